@@ -1,0 +1,100 @@
+//! Renders a scene file to PNG, optionally with depth (OpenEXR) and statistics (JSON).
+//!
+//! ```text
+//! cargo run --release --example render -- examples/scenes/showcase.json -o showcase.png \
+//!     [--depth depth.exr] [--width W --height H] [--device auto|gpu|cpu] [--stats-json stats.json]
+//! ```
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+use clap::{Parser, ValueEnum};
+use sdfmarch::compile::Tape;
+use sdfmarch::scene::SceneFile;
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+enum Device {
+    /// A GPU adapter if there is one, else the CPU.
+    Auto,
+    /// A GPU adapter, or fail.
+    Gpu,
+    /// The CPU reference (f32).
+    Cpu,
+}
+
+#[derive(Parser)]
+#[command(about = "Render an sdfmarch scene file to PNG")]
+struct Args {
+    /// Scene file (JSON).
+    scene: PathBuf,
+    /// Output PNG.
+    #[arg(short, long)]
+    output: PathBuf,
+    /// Also write depth as single-channel float OpenEXR (channel Z, +inf for misses).
+    #[arg(long)]
+    depth: Option<PathBuf>,
+    /// Override the file's width.
+    #[arg(long)]
+    width: Option<u32>,
+    /// Override the file's height.
+    #[arg(long)]
+    height: Option<u32>,
+    /// Where to render.
+    #[arg(long, value_enum, default_value_t = Device::Auto)]
+    device: Device,
+    /// Write render statistics as JSON.
+    #[arg(long)]
+    stats_json: Option<PathBuf>,
+}
+
+fn run(args: Args) -> sdfmarch::Result<()> {
+    let mut file = SceneFile::load(&args.scene)?;
+    if let Some(w) = args.width {
+        file.settings.width = w;
+    }
+    if let Some(h) = args.height {
+        file.settings.height = h;
+    }
+    file.settings.validate()?;
+    let tape = Tape::compile(&file.scene)?;
+    let frame = match args.device {
+        Device::Gpu => {
+            return Err(sdfmarch::Error::NoAdapter("the GPU path is not built yet".into()));
+        }
+        Device::Auto => {
+            eprintln!("note: no GPU path yet; rendering on the CPU");
+            sdfmarch::cpu::render::<f32>(&tape, &file.camera, &file.lighting, &file.settings)?
+        }
+        Device::Cpu => sdfmarch::cpu::render::<f32>(&tape, &file.camera, &file.lighting, &file.settings)?,
+    };
+    frame.save_png(&args.output)?;
+    if let Some(path) = &args.depth {
+        frame.save_depth_exr(path)?;
+    }
+    let s = &frame.stats;
+    eprintln!(
+        "{}: {}x{}, {} hits, {:.1} steps/pixel, {:.0} node evals/pixel, {:.1} ms",
+        s.device,
+        s.width,
+        s.height,
+        s.hits,
+        s.steps_per_pixel,
+        s.node_evals_per_pixel.unwrap_or(f64::NAN),
+        s.wall_ms
+    );
+    if let Some(path) = &args.stats_json {
+        let text = serde_json::to_string_pretty(s).expect("stats always serialise");
+        std::fs::write(path, text + "\n").map_err(|source| sdfmarch::Error::Io { path: path.display().to_string(), source })?;
+    }
+    Ok(())
+}
+
+fn main() -> ExitCode {
+    match run(Args::parse()) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {e}");
+            ExitCode::FAILURE
+        }
+    }
+}

@@ -1,0 +1,134 @@
+//! The GPU storage-buffer layout: `#[repr(C)]` plain-old-data in std430 order.
+//!
+//! The buffer is an array of 16-byte words (`array<vec4<u32>>` in WGSL):
+//!
+//! | words | contents |
+//! | --- | --- |
+//! | 0..2 | [`GpuHeader`] |
+//! | 2..2+n | one [`GpuInstr`] per instruction |
+//! | `params_base`.. | parameters, four `f32` per word |
+//! | `transforms_base`.. | one [`GpuTransform`] (4 words) per transform |
+//! | `materials_base`.. | one [`GpuMaterial`] (2 words) per material |
+//!
+//! Instructions hold absolute word indices, so the kernel adds nothing per instruction.
+
+use bytemuck::{Pod, Zeroable};
+
+use super::{NO_TRANSFORM, Tape};
+use crate::{Error, Result};
+
+/// The first two words of the buffer.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, PartialEq, Pod, Zeroable)]
+pub struct GpuHeader {
+    /// Number of instructions.
+    pub instr_count: u32,
+    /// Word index of the first parameter word.
+    pub params_base: u32,
+    /// Word index of the first transform.
+    pub transforms_base: u32,
+    /// Word index of the first material.
+    pub materials_base: u32,
+    /// World bounding sphere: centre xyz and radius (infinite when unbounded).
+    pub bounds: [f32; 4],
+}
+
+/// One instruction word.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Pod, Zeroable)]
+pub struct GpuInstr {
+    /// Opcode in bits 0..8, the swapped flag in bit 8, the smooth kernel in bits 16..24.
+    pub code: u32,
+    /// Word index of the parameters (a blend's `k` is the first lane).
+    pub param: u32,
+    /// Word index of the transform, or [`NO_TRANSFORM`].
+    pub transform: u32,
+    /// Word index of the material.
+    pub material: u32,
+}
+
+/// A world-to-local transform: `p_local = rows * vec4(p, 1)`, distance times `scale.x`.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, PartialEq, Pod, Zeroable)]
+pub struct GpuTransform {
+    /// The three rows of the affine map.
+    pub rows: [[f32; 4]; 3],
+    /// Scale in lane 0; the rest is padding.
+    pub scale: [f32; 4],
+}
+
+/// A material.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, PartialEq, Pod, Zeroable)]
+pub struct GpuMaterial {
+    /// Linear albedo in xyz, roughness in w.
+    pub albedo_roughness: [f32; 4],
+    /// Metalness in lane 0; the rest is padding.
+    pub metalness: [f32; 4],
+}
+
+/// Bit 8 of [`GpuInstr::code`].
+pub const SWAPPED_BIT: u32 = 1 << 8;
+
+/// A tape packed into the bytes of one storage buffer.
+#[derive(Clone, Debug, PartialEq)]
+pub struct PackedTape {
+    /// The buffer contents; a multiple of 16 bytes long.
+    pub bytes: Vec<u8>,
+    /// The header at the start of `bytes`.
+    pub header: GpuHeader,
+}
+
+impl PackedTape {
+    /// Packs a tape. Fails if an index would not fit in 32 bits.
+    pub fn pack(tape: &Tape) -> Result<PackedTape> {
+        let words = |n: usize| -> Result<u32> {
+            u32::try_from(n).map_err(|_| Error::TapeTooLarge { what: "buffer words", needed: n as u64, limit: u32::MAX as u64 })
+        };
+        let params_base = 2 + tape.instrs.len();
+        let transforms_base = params_base + tape.params.len() / 4;
+        let materials_base = transforms_base + 4 * tape.transforms.len();
+        let total = materials_base + 2 * tape.materials.len().max(1);
+        words(total)?;
+        let b = &tape.bounds;
+        let header = GpuHeader {
+            instr_count: tape.instrs.len() as u32,
+            params_base: params_base as u32,
+            transforms_base: transforms_base as u32,
+            materials_base: materials_base as u32,
+            bounds: [b.center.x as f32, b.center.y as f32, b.center.z as f32, b.radius as f32],
+        };
+        let mut bytes = Vec::with_capacity(total * 16);
+        bytes.extend_from_slice(bytemuck::bytes_of(&header));
+        for i in &tape.instrs {
+            let code = i.op.code() | if i.swapped { SWAPPED_BIT } else { 0 } | (i.kernel as u32) << 16;
+            let transform =
+                if i.transform == NO_TRANSFORM { NO_TRANSFORM } else { (transforms_base + 4 * i.transform as usize) as u32 };
+            let g = GpuInstr {
+                code,
+                param: (params_base + i.param as usize / 4) as u32,
+                transform,
+                material: (materials_base + 2 * i.material as usize) as u32,
+            };
+            bytes.extend_from_slice(bytemuck::bytes_of(&g));
+        }
+        for p in &tape.params {
+            bytes.extend_from_slice(&(*p as f32).to_le_bytes());
+        }
+        for t in &tape.transforms {
+            let m = t.matrix;
+            let row = |r: usize| [m.col(0)[r] as f32, m.col(1)[r] as f32, m.col(2)[r] as f32, t.offset[r] as f32];
+            let g = GpuTransform { rows: [row(0), row(1), row(2)], scale: [t.scale as f32, 0.0, 0.0, 0.0] };
+            bytes.extend_from_slice(bytemuck::bytes_of(&g));
+        }
+        for m in &tape.materials {
+            let g = GpuMaterial {
+                albedo_roughness: [m.albedo.x, m.albedo.y, m.albedo.z, m.roughness],
+                metalness: [m.metalness, 0.0, 0.0, 0.0],
+            };
+            bytes.extend_from_slice(bytemuck::bytes_of(&g));
+        }
+        bytes.resize(total * 16, 0);
+        Ok(PackedTape { bytes, header })
+    }
+}

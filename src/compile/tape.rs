@@ -1,0 +1,308 @@
+//! The postorder tape: one linear instruction stream that every evaluator runs.
+
+use std::collections::{BTreeSet, HashMap};
+
+use glam::{DMat3, DQuat, DVec3};
+
+use crate::scene::{Blend, BlendOp, Bounds, Material, NodeId, NodeKind, PrimitiveKind, Scene, SmoothKernel};
+use crate::{Error, Result};
+
+/// `Instr::transform` of a leaf whose world transform is the identity.
+pub const NO_TRANSFORM: u32 = u32::MAX;
+
+/// What an instruction does. The numeric code is shared with `shaders/opcodes.wgsl`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub enum Opcode {
+    /// Push the distance of a primitive.
+    Primitive(PrimitiveKind),
+    /// Pop two distances and push their blend.
+    Blend(BlendOp),
+}
+
+impl Opcode {
+    /// The numeric code.
+    pub fn code(self) -> u32 {
+        match self {
+            Opcode::Primitive(k) => k as u32,
+            Opcode::Blend(op) => op as u32,
+        }
+    }
+
+    /// Every opcode, in code order.
+    pub fn all() -> impl Iterator<Item = Opcode> {
+        PrimitiveKind::ALL.iter().map(|&k| Opcode::Primitive(k)).chain(BlendOp::ALL.iter().map(|&b| Opcode::Blend(b)))
+    }
+
+    /// The name of the WGSL constant that holds this code, such as `OP_ROUND_BOX`.
+    pub fn wgsl_name(self) -> String {
+        let name = match self {
+            Opcode::Primitive(k) => k.name(),
+            Opcode::Blend(b) => b.name(),
+        };
+        format!("OP_{}", name.to_uppercase())
+    }
+}
+
+/// One tape instruction.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Instr {
+    /// The operation.
+    pub op: Opcode,
+    /// Offset into [`Tape::params`] (a multiple of 4): a primitive's packed parameters, or
+    /// a blend's world-space `k`.
+    pub param: u32,
+    /// For a primitive, its index into [`Tape::transforms`], or [`NO_TRANSFORM`].
+    pub transform: u32,
+    /// For a primitive, its index into [`Tape::materials`].
+    pub material: u32,
+    /// For a smooth blend, its kernel.
+    pub kernel: SmoothKernel,
+    /// For a blend, whether operand `b` was evaluated first, so that `a` is on top of the
+    /// stack. Keeps non-commutative operations correct under reordering.
+    pub swapped: bool,
+    /// The scene node this came from; `None` for the implicit union of the roots.
+    pub node: Option<NodeId>,
+}
+
+/// A world-to-local similarity: `p_local = matrix * p + offset`, and a local distance
+/// becomes a world distance when multiplied by `scale`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct InverseTransform {
+    /// Rotation over scale, world to local.
+    pub matrix: DMat3,
+    /// Translation, world to local.
+    pub offset: DVec3,
+    /// Uniform world scale of the local frame.
+    pub scale: f64,
+}
+
+/// Which primitives, blends and kernels a tape uses, and what else it needs.
+#[derive(Clone, Debug, Default, PartialEq, Eq, Hash)]
+pub struct FeatureSet {
+    /// Primitive kinds present.
+    pub primitives: BTreeSet<PrimitiveKind>,
+    /// Blend operations present, including the implicit union of several roots.
+    pub blends: BTreeSet<BlendOp>,
+    /// Smooth kernels used by smooth blends.
+    pub kernels: BTreeSet<SmoothKernel>,
+    /// Whether any primitive has a non-identity world transform.
+    pub transforms: bool,
+    /// Whether more than one material is referenced.
+    pub materials_differ: bool,
+}
+
+/// A compiled scene: the postorder instruction stream with its parameter, transform and
+/// material tables. Every evaluator (CPU f32, CPU f64, WGSL) runs exactly this.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Tape {
+    /// Instructions in evaluation order.
+    pub instrs: Vec<Instr>,
+    /// Packed parameters; each entry's block starts at a multiple of 4.
+    pub params: Vec<f64>,
+    /// World-to-local transforms of the primitives, deduplicated.
+    pub transforms: Vec<InverseTransform>,
+    /// Materials, indexed by [`Instr::material`].
+    pub materials: Vec<Material>,
+    /// The deepest the evaluation stack gets.
+    pub max_depth: u32,
+    /// World-space bounding sphere of everything drawn.
+    pub bounds: Bounds,
+    /// What the tape uses.
+    pub features: FeatureSet,
+}
+
+/// A similarity transform (rotation, uniform scale, translation) in f64.
+#[derive(Clone, Copy, Debug)]
+struct Similarity {
+    rotation: DQuat,
+    translation: DVec3,
+    scale: f64,
+}
+
+impl Similarity {
+    const IDENTITY: Similarity = Similarity { rotation: DQuat::IDENTITY, translation: DVec3::ZERO, scale: 1.0 };
+
+    fn then_local(&self, t: &crate::scene::Transform) -> Similarity {
+        Similarity {
+            rotation: (self.rotation * t.drotation()).normalize(),
+            translation: self.translation + self.rotation * (t.translation.as_dvec3() * self.scale),
+            scale: self.scale * t.scale as f64,
+        }
+    }
+
+    fn is_identity(&self) -> bool {
+        self.rotation == DQuat::IDENTITY && self.translation == DVec3::ZERO && self.scale == 1.0
+    }
+
+    fn inverse(&self) -> InverseTransform {
+        let matrix = DMat3::from_quat(self.rotation).transpose() * (1.0 / self.scale);
+        InverseTransform { matrix, offset: -(matrix * self.translation), scale: self.scale }
+    }
+}
+
+/// A node of the tree being emitted: a scene node, or the j-th link of the implicit
+/// union chain over the roots.
+#[derive(Clone, Copy)]
+enum Item {
+    Node(NodeId),
+    Roots(usize),
+}
+
+impl Tape {
+    /// The most instructions a tape may hold (a scene that shares nodes can expand).
+    pub const MAX_INSTRUCTIONS: usize = 1 << 22;
+
+    /// Compiles a scene. Children are ordered by Sethi-Ullman number so that the stack
+    /// is as shallow as possible.
+    pub fn compile(scene: &Scene) -> Result<Tape> {
+        let roots = scene.roots();
+        if roots.is_empty() {
+            return Err(Error::EmptyScene);
+        }
+        let nodes = scene.nodes();
+        // Sethi-Ullman labels; children always precede parents in the arena.
+        let mut label = vec![1u32; nodes.len()];
+        for (i, n) in nodes.iter().enumerate() {
+            if let NodeKind::Blend { a, b, .. } = n.kind {
+                label[i] = join_labels(label[a.index()], label[b.index()]);
+            }
+        }
+        let mut root_label = vec![label[roots[0].index()]];
+        for r in &roots[1..] {
+            let prev = *root_label.last().unwrap_or(&1);
+            root_label.push(join_labels(prev, label[r.index()]));
+        }
+        let label_of = |item: Item| match item {
+            Item::Node(id) => label[id.index()],
+            Item::Roots(j) => root_label[j],
+        };
+
+        let mut tape = Tape {
+            instrs: Vec::new(),
+            params: Vec::new(),
+            transforms: Vec::new(),
+            materials: scene.materials().to_vec(),
+            max_depth: 0,
+            bounds: scene.bounds(),
+            features: FeatureSet::default(),
+        };
+        let mut transform_ids: HashMap<[u64; 13], u32> = HashMap::new();
+        let mut param_ids: HashMap<NodeId, u32> = HashMap::new();
+        let mut materials = BTreeSet::new();
+
+        enum Work {
+            Visit(Item, Similarity),
+            Emit(Instr),
+        }
+        let mut work = vec![Work::Visit(Item::Roots(roots.len() - 1), Similarity::IDENTITY)];
+        let mut depth = 0u32;
+        while let Some(w) = work.pop() {
+            let (item, parent) = match w {
+                Work::Emit(instr) => {
+                    // A blend pops two operands and pushes one.
+                    depth -= 1;
+                    tape.instrs.push(instr);
+                    continue;
+                }
+                Work::Visit(item, parent) => (item, parent),
+            };
+            if tape.instrs.len() + work.len() >= Self::MAX_INSTRUCTIONS {
+                return Err(Error::TapeTooLarge {
+                    what: "instructions",
+                    needed: (tape.instrs.len() + work.len()) as u64,
+                    limit: Self::MAX_INSTRUCTIONS as u64,
+                });
+            }
+            let (blend, a, b, world, node) = match item {
+                Item::Roots(0) => {
+                    work.push(Work::Visit(Item::Node(roots[0]), parent));
+                    continue;
+                }
+                Item::Roots(j) => (Blend::hard(BlendOp::Union), Item::Roots(j - 1), Item::Node(roots[j]), parent, None),
+                Item::Node(id) => {
+                    let n = &nodes[id.index()];
+                    let world = parent.then_local(&n.transform);
+                    match n.kind {
+                        NodeKind::Primitive { shape, material } => {
+                            let param = *param_ids.entry(id).or_insert_with(|| {
+                                let at = tape.params.len() as u32;
+                                tape.params.extend(shape.params());
+                                at
+                            });
+                            let transform = if world.is_identity() {
+                                NO_TRANSFORM
+                            } else {
+                                tape.features.transforms = true;
+                                let inv = world.inverse();
+                                let key = transform_key(&inv);
+                                *transform_ids.entry(key).or_insert_with(|| {
+                                    tape.transforms.push(inv);
+                                    tape.transforms.len() as u32 - 1
+                                })
+                            };
+                            tape.features.primitives.insert(shape.kind());
+                            materials.insert(material.index());
+                            depth += 1;
+                            tape.max_depth = tape.max_depth.max(depth);
+                            tape.instrs.push(Instr {
+                                op: Opcode::Primitive(shape.kind()),
+                                param,
+                                transform,
+                                material: material.index() as u32,
+                                kernel: SmoothKernel::default(),
+                                swapped: false,
+                                node: Some(id),
+                            });
+                            continue;
+                        }
+                        NodeKind::Blend { blend, a, b } => (blend, Item::Node(a), Item::Node(b), world, Some(id)),
+                    }
+                }
+            };
+            tape.features.blends.insert(blend.op);
+            if blend.op.is_smooth() {
+                tape.features.kernels.insert(blend.kernel);
+            }
+            let param = tape.params.len() as u32;
+            tape.params.extend([blend.k as f64 * world.scale, 0.0, 0.0, 0.0]);
+            let swapped = label_of(b) > label_of(a);
+            let (first, second) = if swapped { (b, a) } else { (a, b) };
+            work.push(Work::Emit(Instr {
+                op: Opcode::Blend(blend.op),
+                param,
+                transform: NO_TRANSFORM,
+                material: 0,
+                kernel: blend.kernel,
+                swapped,
+                node,
+            }));
+            work.push(Work::Visit(second, world));
+            work.push(Work::Visit(first, world));
+        }
+        tape.features.materials_differ = materials.len() > 1;
+        Ok(tape)
+    }
+
+    /// The number of instructions.
+    pub fn len(&self) -> usize {
+        self.instrs.len()
+    }
+
+    /// Whether the tape is empty (never, for a compiled scene).
+    pub fn is_empty(&self) -> bool {
+        self.instrs.is_empty()
+    }
+}
+
+fn join_labels(a: u32, b: u32) -> u32 {
+    if a == b { a + 1 } else { a.max(b) }
+}
+
+fn transform_key(t: &InverseTransform) -> [u64; 13] {
+    let m = t.matrix.to_cols_array();
+    let mut k = [0u64; 13];
+    for (slot, v) in k.iter_mut().zip(m.iter().chain(t.offset.to_array().iter()).chain([t.scale].iter())) {
+        *slot = v.to_bits();
+    }
+    k
+}

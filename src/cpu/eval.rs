@@ -1,0 +1,122 @@
+//! The reference tape interpreter: a postorder stack machine, generic over precision and
+//! over what travels on the stack (a distance, or a distance with its material).
+
+use super::real::{Real, V3, v3};
+use super::sdf;
+use crate::compile::{NO_TRANSFORM, Opcode, Tape};
+
+/// What the stack carries: a bare distance or a [`Sample`].
+pub trait StackValue<T: Real>: Copy {
+    /// The value a primitive pushes.
+    fn leaf(tape: &Tape, material: u32, dist: T) -> Self;
+    /// The combination a blend pushes, given its distance and the weight of `a`.
+    fn blend(a: Self, b: Self, dist: T, weight_a: T) -> Self;
+    /// The distance.
+    fn dist(&self) -> T;
+}
+
+impl<T: Real> StackValue<T> for T {
+    fn leaf(_: &Tape, _: u32, dist: T) -> Self {
+        dist
+    }
+    fn blend(_: Self, _: Self, dist: T, _: T) -> Self {
+        dist
+    }
+    fn dist(&self) -> T {
+        *self
+    }
+}
+
+/// A distance with the surface material at that point.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Sample<T> {
+    /// Signed distance.
+    pub dist: T,
+    /// Linear albedo.
+    pub albedo: V3<T>,
+    /// Roughness.
+    pub roughness: T,
+    /// Metalness.
+    pub metalness: T,
+    /// The material with the largest weight.
+    pub material: u32,
+    /// That material's weight, to pick the dominant one.
+    weight: T,
+}
+
+impl<T: Real> StackValue<T> for Sample<T> {
+    fn leaf(tape: &Tape, material: u32, dist: T) -> Self {
+        let m = &tape.materials[material as usize];
+        Sample {
+            dist,
+            albedo: v3(T::of(m.albedo.x as f64), T::of(m.albedo.y as f64), T::of(m.albedo.z as f64)),
+            roughness: T::of(m.roughness as f64),
+            metalness: T::of(m.metalness as f64),
+            material,
+            weight: T::ONE,
+        }
+    }
+    fn blend(a: Self, b: Self, dist: T, w: T) -> Self {
+        let mix = |x: T, y: T| y + (x - y) * w;
+        let (wa, wb) = (a.weight * w, b.weight * (T::ONE - w));
+        let (material, weight) = if wa >= wb { (a.material, wa) } else { (b.material, wb) };
+        Sample {
+            dist,
+            albedo: b.albedo + (a.albedo - b.albedo) * w,
+            roughness: mix(a.roughness, b.roughness),
+            metalness: mix(a.metalness, b.metalness),
+            material,
+            weight: weight.max(T::of(1e-30)),
+        }
+    }
+    fn dist(&self) -> T {
+        self.dist
+    }
+}
+
+/// Evaluates the tape at `p`, using `stack` as scratch (its capacity is kept between calls).
+pub fn eval<T: Real, V: StackValue<T>>(tape: &Tape, p: V3<T>, stack: &mut Vec<V>) -> V {
+    stack.clear();
+    for i in &tape.instrs {
+        let q = &tape.params[i.param as usize..];
+        match i.op {
+            Opcode::Primitive(kind) => {
+                let d = if i.transform == NO_TRANSFORM {
+                    sdf::primitive(kind, p, q)
+                } else {
+                    let t = &tape.transforms[i.transform as usize];
+                    let m = t.matrix;
+                    let row = |r: usize| v3(T::of(m.col(0)[r]), T::of(m.col(1)[r]), T::of(m.col(2)[r]));
+                    let local = v3(
+                        row(0).dot(p) + T::of(t.offset.x),
+                        row(1).dot(p) + T::of(t.offset.y),
+                        row(2).dot(p) + T::of(t.offset.z),
+                    );
+                    sdf::primitive(kind, local, q) * T::of(t.scale)
+                };
+                stack.push(V::leaf(tape, i.material, d));
+            }
+            Opcode::Blend(op) => {
+                let (top, second) = (pop(stack), pop(stack));
+                let (a, b) = if i.swapped { (top, second) } else { (second, top) };
+                let (d, w) = sdf::blend(op, i.kernel, T::of(q[0]), a.dist(), b.dist());
+                stack.push(V::blend(a, b, d, w));
+            }
+        }
+    }
+    pop(stack)
+}
+
+fn pop<V>(stack: &mut Vec<V>) -> V {
+    stack.pop().expect("a compiled tape is balanced")
+}
+
+/// The distance at `p` (allocates its own stack; use [`eval`] in loops).
+pub fn distance<T: Real>(tape: &Tape, p: V3<T>) -> T {
+    eval::<T, T>(tape, p, &mut Vec::with_capacity(tape.max_depth as usize))
+}
+
+/// The distance and material at `p` (allocates its own stack).
+pub fn sample<T: Real>(tape: &Tape, p: V3<T>) -> Sample<T> {
+    eval::<T, Sample<T>>(tape, p, &mut Vec::with_capacity(tape.max_depth as usize))
+}

@@ -1,0 +1,13 @@
+//! The CPU reference: the tape interpreter and sphere tracer in `f32` and `f64`.
+//!
+//! It is the oracle the GPU kernel is tested against, and the fallback where no GPU
+//! adapter exists.
+
+mod eval;
+mod real;
+pub mod sdf;
+mod trace;
+
+pub use eval::{Sample, StackValue, distance, eval, sample};
+pub use real::{Real, V2, V3, v2, v3};
+pub use trace::{PixelResult, encode_srgb, ray_sphere, render};

@@ -1,0 +1,252 @@
+//! The reference sphere tracer and shader, parallel over rows with rayon.
+//!
+//! `shaders/trace.wgsl` follows this file step for step.
+
+use std::time::Instant;
+
+use rayon::prelude::*;
+
+use super::eval::{Sample, eval};
+use super::real::{Real, V3, v3};
+use crate::compile::Tape;
+use crate::frame::{Frame, RenderStats};
+use crate::scene::{Camera, Lighting, RenderSettings};
+use crate::Result;
+
+/// One pixel's result.
+#[derive(Clone, Copy, Debug)]
+pub struct PixelResult<T> {
+    /// Linear RGB, before the sRGB transfer.
+    pub color: V3<T>,
+    /// Distance along the unit ray to the surface; infinite on a miss.
+    pub depth: T,
+    /// Unit surface normal; zero on a miss.
+    pub normal: V3<T>,
+    /// Dominant material; `u32::MAX` on a miss.
+    pub material: u32,
+    /// Sphere-tracing steps taken by the primary ray.
+    pub steps: u32,
+    /// Tape instructions evaluated by the primary ray.
+    pub node_evals: u64,
+}
+
+/// Everything per frame that the per-pixel code reads.
+struct Context<'a, T> {
+    tape: &'a Tape,
+    camera: &'a Camera,
+    lighting: &'a Lighting,
+    width: u32,
+    height: u32,
+    max_steps: u32,
+    shadow_steps: u32,
+    max_distance: T,
+    /// Hit tolerance at distance t is `cone * t + flat`.
+    cone: T,
+    flat: T,
+    bounds: Option<(V3<T>, T)>,
+}
+
+/// The `[t0, t1]` interval where the ray is inside the sphere `(c, r)`, or `None`.
+pub fn ray_sphere<T: Real>(o: V3<T>, d: V3<T>, c: V3<T>, r: T) -> Option<(T, T)> {
+    let oc = o - c;
+    let b = oc.dot(d);
+    let disc = b * b - (oc.dot(oc) - r * r);
+    if disc < T::ZERO {
+        return None;
+    }
+    let s = disc.sqrt();
+    Some((-b - s, -b + s))
+}
+
+impl<T: Real> Context<'_, T> {
+    fn clip(&self, o: V3<T>, d: V3<T>) -> Option<(T, T)> {
+        let (t0, t1) = match self.bounds {
+            Some((c, r)) => ray_sphere(o, d, c, r)?,
+            None => (T::ZERO, self.max_distance),
+        };
+        let (t0, t1) = (t0.max(T::ZERO), t1.min(self.max_distance));
+        if t0 <= t1 { Some((t0, t1)) } else { None }
+    }
+
+    fn pixel(&self, i: u32, j: u32, stack: &mut Vec<T>, samples: &mut Vec<Sample<T>>) -> PixelResult<T> {
+        let (o64, d64) = self.camera.ray(i, j, self.width, self.height);
+        let o = v3(T::of(o64.x), T::of(o64.y), T::of(o64.z));
+        let dir = v3(T::of(d64.x), T::of(d64.y), T::of(d64.z));
+        let n_instr = self.tape.len() as u64;
+        let mut out = PixelResult {
+            color: lighting_vec(self.lighting.background),
+            depth: T::INFINITY,
+            normal: V3::splat(T::ZERO),
+            material: u32::MAX,
+            steps: 0,
+            node_evals: 0,
+        };
+        let Some((t0, t1)) = self.clip(o, dir) else { return out };
+        let mut t = t0;
+        let mut hit = false;
+        while out.steps < self.max_steps {
+            let d = eval::<T, T>(self.tape, o + dir * t, stack);
+            out.steps += 1;
+            if d < self.cone * t + self.flat {
+                hit = true;
+                break;
+            }
+            t = t + d;
+            if t > t1 {
+                break;
+            }
+        }
+        out.node_evals = out.steps as u64 * n_instr;
+        if !hit {
+            return out;
+        }
+        let p = o + dir * t;
+        let tol = self.cone * t + self.flat;
+        let h = tol.max(T::of(1e-6) * (T::ONE + p.length()));
+        let n = self.normal(p, h, stack);
+        let n = if n.dot(n) > T::ZERO { n } else { -dir };
+        let s = eval::<T, Sample<T>>(self.tape, p, samples);
+        out.depth = t;
+        out.normal = n;
+        out.material = s.material;
+        out.color = self.shade(p, n, dir, &s, h, stack);
+        out
+    }
+
+    /// The tetrahedral four-tap gradient, normalised.
+    fn normal(&self, p: V3<T>, h: T, stack: &mut Vec<T>) -> V3<T> {
+        let (one, m) = (T::ONE, -T::ONE);
+        let taps = [v3(one, m, m), v3(m, m, one), v3(m, one, m), v3(one, one, one)];
+        let mut g = V3::splat(T::ZERO);
+        for k in taps {
+            g = g + k * eval::<T, T>(self.tape, p + k * h, stack);
+        }
+        g.normalize_or_zero()
+    }
+
+    fn shade(&self, p: V3<T>, n: V3<T>, dir: V3<T>, s: &Sample<T>, h: T, stack: &mut Vec<T>) -> V3<T> {
+        let l = self.lighting;
+        let half = T::of(0.5);
+        let sky = half + half * n.y;
+        let mut c = lighting_vec(l.ambient).mul_v(s.albedo) * sky;
+        let v = -dir;
+        let rough = s.roughness.max(T::of(0.02));
+        let shininess = T::of(2.0) / (rough * rough * rough * rough) - T::of(2.0);
+        let f0 = V3::splat(T::of(0.04)) + (s.albedo - V3::splat(T::of(0.04))) * s.metalness;
+        let diffuse = s.albedo * (T::ONE - s.metalness);
+        let origin = p + n * (h * T::of(2.0));
+        for light in &l.lights {
+            let ld = lighting_vec(light.direction).normalize_or_zero();
+            let ndl = n.dot(ld);
+            if ndl <= T::ZERO {
+                continue;
+            }
+            let shadow = if light.shadows && self.shadow_steps > 0 { self.soft_shadow(origin, ld, h, stack) } else { T::ONE };
+            let hv = (ld + v).normalize_or_zero();
+            let ndh = n.dot(hv).max(T::ZERO);
+            let spec = f0 * ((shininess + T::of(8.0)) / T::of(8.0) * ndh.powf(shininess));
+            c = c + lighting_vec(light.color).mul_v(diffuse + spec) * (ndl * shadow);
+        }
+        c
+    }
+
+    /// Quilez's soft shadow: the smallest `hardness * d / t` along the ray to the light.
+    fn soft_shadow(&self, o: V3<T>, l: V3<T>, tmin: T, stack: &mut Vec<T>) -> T {
+        let Some((_, tmax)) = self.clip(o, l) else { return T::ONE };
+        let hardness = T::of(self.lighting.shadow_hardness as f64);
+        let mut res = T::ONE;
+        let mut t = tmin;
+        for _ in 0..self.shadow_steps {
+            let d = eval::<T, T>(self.tape, o + l * t, stack);
+            res = res.min(hardness * d / t);
+            if res < T::ZERO {
+                break;
+            }
+            t = t + d.max(tmin);
+            if t > tmax {
+                break;
+            }
+        }
+        let r = res.clamp(T::ZERO, T::ONE);
+        r * r * (T::of(3.0) - T::of(2.0) * r)
+    }
+}
+
+fn lighting_vec<T: Real>(v: glam::Vec3) -> V3<T> {
+    v3(T::of(v.x as f64), T::of(v.y as f64), T::of(v.z as f64))
+}
+
+/// The sRGB transfer function, as `rgba8unorm` storage rounds it.
+pub fn encode_srgb(linear: f64) -> u8 {
+    let c = linear.clamp(0.0, 1.0);
+    let s = if c <= 0.003_130_8 { 12.92 * c } else { 1.055 * c.powf(1.0 / 2.4) - 0.055 };
+    (s * 255.0 + 0.5).floor() as u8
+}
+
+/// Renders a frame on the CPU in precision `T`: colour, depth, normals and material ids,
+/// with exact step and node-evaluation counts.
+pub fn render<T: Real>(tape: &Tape, camera: &Camera, lighting: &Lighting, settings: &RenderSettings) -> Result<Frame> {
+    camera.validate()?;
+    lighting.validate()?;
+    settings.validate()?;
+    let start = Instant::now();
+    let (cone, flat) = camera.pixel_footprint(settings.height);
+    let eps = settings.epsilon as f64;
+    let b = tape.bounds;
+    let ctx = Context::<T> {
+        tape,
+        camera,
+        lighting,
+        width: settings.width,
+        height: settings.height,
+        max_steps: settings.max_steps,
+        shadow_steps: settings.shadow_steps,
+        max_distance: T::of(settings.max_distance as f64),
+        cone: T::of(cone * eps),
+        flat: T::of(flat * eps),
+        bounds: (!b.is_infinite()).then(|| (v3(T::of(b.center.x), T::of(b.center.y), T::of(b.center.z)), T::of(b.radius))),
+    };
+    let rows: Vec<Vec<PixelResult<T>>> = (0..settings.height)
+        .into_par_iter()
+        .map(|j| {
+            let mut stack = Vec::with_capacity(tape.max_depth as usize);
+            let mut samples = Vec::with_capacity(tape.max_depth as usize);
+            (0..settings.width).map(|i| ctx.pixel(i, j, &mut stack, &mut samples)).collect()
+        })
+        .collect();
+    let pixels: Vec<PixelResult<T>> = rows.into_iter().flatten().collect();
+    let wall_ms = start.elapsed().as_secs_f64() * 1e3;
+    Ok(Frame::from_pixels(settings.width, settings.height, &pixels, wall_ms, format!("cpu-{}", std::any::type_name::<T>())))
+}
+
+impl Frame {
+    fn from_pixels<T: Real>(width: u32, height: u32, pixels: &[PixelResult<T>], wall_ms: f64, device: String) -> Frame {
+        let mut color = image::RgbaImage::new(width, height);
+        for (px, r) in color.pixels_mut().zip(pixels) {
+            let c = r.color;
+            *px = image::Rgba([encode_srgb(c.x.f64()), encode_srgb(c.y.f64()), encode_srgb(c.z.f64()), 255]);
+        }
+        let n = pixels.len() as f64;
+        let steps: u64 = pixels.iter().map(|p| p.steps as u64).sum();
+        let evals: u64 = pixels.iter().map(|p| p.node_evals).sum();
+        Frame {
+            width,
+            height,
+            color,
+            depth: pixels.iter().map(|p| p.depth.f64() as f32).collect(),
+            normals: Some(pixels.iter().map(|p| [p.normal.x.f64() as f32, p.normal.y.f64() as f32, p.normal.z.f64() as f32]).collect()),
+            material_ids: Some(pixels.iter().map(|p| p.material).collect()),
+            stats: RenderStats {
+                device,
+                adapter: None,
+                width,
+                height,
+                hits: pixels.iter().filter(|p| p.depth.is_finite()).count() as u64,
+                steps_per_pixel: steps as f64 / n,
+                node_evals_per_pixel: Some(evals as f64 / n),
+                wall_ms,
+                gpu_ms: None,
+            },
+        }
+    }
+}

@@ -1,0 +1,78 @@
+//! A rendered frame, from either path, and its statistics.
+
+use std::path::Path;
+
+use serde::Serialize;
+
+use crate::{Error, Result};
+
+/// Counters and timings of one render.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct RenderStats {
+    /// Which path rendered: `cpu-f32`, `cpu-f64` or `gpu`.
+    pub device: String,
+    /// The GPU adapter's name, for GPU renders.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub adapter: Option<String>,
+    /// Image width.
+    pub width: u32,
+    /// Image height.
+    pub height: u32,
+    /// Pixels whose primary ray hit a surface.
+    pub hits: u64,
+    /// Primary-ray sphere-tracing steps per pixel.
+    pub steps_per_pixel: f64,
+    /// Tape instructions evaluated by primary rays, per pixel; `None` where not counted.
+    pub node_evals_per_pixel: Option<f64>,
+    /// Wall-clock time of the render, in milliseconds.
+    pub wall_ms: f64,
+    /// GPU time from timestamp queries, where the adapter supports them.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub gpu_ms: Option<f64>,
+}
+
+/// A rendered image with its depth and, where the path produces them, normals and
+/// material ids. Pixels are row-major from the top left.
+#[derive(Clone, Debug)]
+pub struct Frame {
+    /// Width in pixels.
+    pub width: u32,
+    /// Height in pixels.
+    pub height: u32,
+    /// sRGB colour.
+    pub color: image::RgbaImage,
+    /// Distance along the unit ray to the first surface; `+inf` on a miss.
+    pub depth: Vec<f32>,
+    /// Unit normals (zero on a miss).
+    pub normals: Option<Vec<[f32; 3]>>,
+    /// Dominant material per pixel (`u32::MAX` on a miss).
+    pub material_ids: Option<Vec<u32>>,
+    /// Counters and timings.
+    pub stats: RenderStats,
+}
+
+impl Frame {
+    /// Writes the colour as PNG.
+    pub fn save_png(&self, path: impl AsRef<Path>) -> Result<()> {
+        let path = path.as_ref();
+        self.color.save(path).map_err(|e| Error::Image { path: path.display().to_string(), message: e.to_string() })
+    }
+
+    /// Writes the depth as a single-channel 32-bit float OpenEXR, channel `Z`, with
+    /// `+inf` for misses.
+    pub fn save_depth_exr(&self, path: impl AsRef<Path>) -> Result<()> {
+        use exr::prelude::{AnyChannel, AnyChannels, Encoding, FlatSamples, Image, Layer, LayerAttributes, WritableImage};
+        let path = path.as_ref();
+        let channel = AnyChannel::new("Z", FlatSamples::F32(self.depth.clone()));
+        let layer = Layer::new(
+            (self.width as usize, self.height as usize),
+            LayerAttributes::default(),
+            Encoding::FAST_LOSSLESS,
+            AnyChannels::sort(std::iter::once(channel).collect()),
+        );
+        Image::from_layer(layer)
+            .write()
+            .to_file(path)
+            .map_err(|e| Error::Image { path: path.display().to_string(), message: e.to_string() })
+    }
+}

@@ -1,0 +1,1 @@
+//! The GPU path: WGSL assembly, pipelines and the renderer.

@@ -1,0 +1,177 @@
+//! The JSON scene-file format (see `docs/scene-format.md`).
+//!
+//! A file lists materials, then nodes, each of which may only refer to nodes listed
+//! before it, then the roots. Loading validates everything and names the JSON path of
+//! the first offending value; saving and loading round-trip exactly.
+
+use std::path::Path;
+
+use serde::{Deserialize, Serialize};
+
+use super::{Blend, Camera, Lighting, Material, MaterialId, Node, NodeId, NodeKind, Primitive, RenderSettings, Scene, Transform};
+use crate::{Error, Result};
+
+/// A scene with everything needed to render it.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SceneFile {
+    /// The geometry and materials.
+    pub scene: Scene,
+    /// The view.
+    pub camera: Camera,
+    /// The lights.
+    pub lighting: Lighting,
+    /// Image size and quality.
+    pub settings: RenderSettings,
+}
+
+#[derive(Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawFile {
+    camera: Camera,
+    #[serde(default)]
+    lighting: Lighting,
+    #[serde(default)]
+    settings: RenderSettings,
+    materials: Vec<Material>,
+    nodes: Vec<RawNode>,
+    roots: Vec<u32>,
+}
+
+#[derive(Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawNode {
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    primitive: Option<Primitive>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    material: Option<u32>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    blend: Option<Blend>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    a: Option<u32>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    b: Option<u32>,
+    #[serde(default, skip_serializing_if = "Transform::is_identity")]
+    transform: Transform,
+}
+
+fn at(path: String, reason: impl Into<String>) -> Error {
+    Error::SceneFile { path, reason: reason.into() }
+}
+
+impl SceneFile {
+    /// Reads and validates a scene file.
+    pub fn load(path: impl AsRef<Path>) -> Result<Self> {
+        let path = path.as_ref();
+        let text = std::fs::read_to_string(path).map_err(|source| Error::Io { path: path.display().to_string(), source })?;
+        Self::from_json(&text)
+    }
+
+    /// Parses and validates a scene file's text.
+    pub fn from_json(text: &str) -> Result<Self> {
+        let raw: RawFile = serde_json::from_str(text)
+            .map_err(|e| Error::Syntax { line: e.line(), column: e.column(), message: e.to_string() })?;
+        raw.camera.validate().map_err(rephrase)?;
+        raw.lighting.validate().map_err(rephrase)?;
+        raw.settings.validate().map_err(rephrase)?;
+        let mut scene = Scene::new();
+        for (i, m) in raw.materials.iter().enumerate() {
+            scene.add_material(*m).map_err(|e| match e {
+                Error::InvalidMaterial { field, reason, .. } => at(format!("materials[{i}].{field}"), reason),
+                other => other,
+            })?;
+        }
+        for (i, n) in raw.nodes.iter().enumerate() {
+            let kind = match (n.primitive, n.blend) {
+                (Some(shape), None) => {
+                    let m = n.material.ok_or_else(|| at(format!("nodes[{i}]"), "a primitive needs a `material`"))?;
+                    if m as usize >= raw.materials.len() {
+                        return Err(at(format!("nodes[{i}].material"), format!("refers to material {m}, but there are {}", raw.materials.len())));
+                    }
+                    NodeKind::Primitive { shape, material: MaterialId(m) }
+                }
+                (None, Some(blend)) => {
+                    let child = |field: &str, v: Option<u32>| -> Result<NodeId> {
+                        let c = v.ok_or_else(|| at(format!("nodes[{i}]"), format!("a blend needs `{field}`")))?;
+                        if c as usize >= i {
+                            return Err(at(format!("nodes[{i}].{field}"), format!("refers to node {c}, which is not listed before node {i}")));
+                        }
+                        Ok(NodeId(c))
+                    };
+                    NodeKind::Blend { blend, a: child("a", n.a)?, b: child("b", n.b)? }
+                }
+                _ => return Err(at(format!("nodes[{i}]"), "needs exactly one of `primitive` and `blend`")),
+            };
+            scene.push(Node { kind, transform: n.transform }).map_err(|e| match e {
+                Error::InvalidNode { field, reason, .. } => {
+                    let prefix = match kind {
+                        _ if field.starts_with("transform.") => "",
+                        NodeKind::Primitive { .. } => "primitive.",
+                        NodeKind::Blend { .. } => "blend.",
+                    };
+                    at(format!("nodes[{i}].{prefix}{field}"), reason)
+                }
+                other => other,
+            })?;
+        }
+        if raw.roots.is_empty() {
+            return Err(at("roots".into(), "must name at least one node"));
+        }
+        for (j, &r) in raw.roots.iter().enumerate() {
+            if r as usize >= raw.nodes.len() {
+                return Err(at(format!("roots[{j}]"), format!("refers to node {r}, but there are {}", raw.nodes.len())));
+            }
+            scene.add_root(NodeId(r))?;
+        }
+        Ok(SceneFile { scene, camera: raw.camera, lighting: raw.lighting, settings: raw.settings })
+    }
+
+    /// The file's text, pretty-printed.
+    pub fn to_json(&self) -> String {
+        let nodes = self
+            .scene
+            .nodes()
+            .iter()
+            .map(|n| match n.kind {
+                NodeKind::Primitive { shape, material } => RawNode {
+                    primitive: Some(shape),
+                    material: Some(material.0),
+                    blend: None,
+                    a: None,
+                    b: None,
+                    transform: n.transform,
+                },
+                NodeKind::Blend { blend, a, b } => RawNode {
+                    primitive: None,
+                    material: None,
+                    blend: Some(blend),
+                    a: Some(a.0),
+                    b: Some(b.0),
+                    transform: n.transform,
+                },
+            })
+            .collect();
+        let raw = RawFile {
+            camera: self.camera,
+            lighting: self.lighting.clone(),
+            settings: self.settings,
+            materials: self.scene.materials().to_vec(),
+            nodes,
+            roots: self.scene.roots().iter().map(|r| r.0).collect(),
+        };
+        serde_json::to_string_pretty(&raw).expect("a scene always serialises") + "\n"
+    }
+
+    /// Writes the file.
+    pub fn save(&self, path: impl AsRef<Path>) -> Result<()> {
+        let path = path.as_ref();
+        std::fs::write(path, self.to_json()).map_err(|source| Error::Io { path: path.display().to_string(), source })
+    }
+}
+
+/// Settings errors already carry their path (`camera.fov_y`); report them as file errors.
+fn rephrase(e: Error) -> Error {
+    match e {
+        Error::InvalidSetting { field, reason } => Error::SceneFile { path: field, reason },
+        other => other,
+    }
+}

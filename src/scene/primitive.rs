@@ -1,0 +1,372 @@
+//! Primitive shapes, after Inigo Quilez's distance-function catalogue.
+
+use glam::Vec3;
+use serde::{Deserialize, Serialize};
+
+use super::{FieldError, check_finite, check_non_negative, check_positive};
+
+/// A primitive shape in its own local frame, centred on the origin unless noted.
+///
+/// Sizes are in local units. Every variant documents whether its distance is exact (a true
+/// Euclidean distance) or a bound (never larger than the true distance).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "type", rename_all = "snake_case", deny_unknown_fields)]
+pub enum Primitive {
+    /// A sphere. Exact.
+    Sphere {
+        /// Radius.
+        radius: f32,
+    },
+    /// An axis-aligned box. Exact.
+    Box {
+        /// Half the size along each axis.
+        half_extents: Vec3,
+    },
+    /// A box with rounded edges; `half_extents` is the outer size. Exact.
+    RoundBox {
+        /// Half the outer size along each axis.
+        half_extents: Vec3,
+        /// Edge radius, at most the smallest half extent.
+        radius: f32,
+    },
+    /// The edges of a box, as square bars. Exact.
+    BoxFrame {
+        /// Half the outer size along each axis.
+        half_extents: Vec3,
+        /// Bar thickness, at most the smallest half extent.
+        thickness: f32,
+    },
+    /// A torus around the y axis. Exact.
+    Torus {
+        /// Distance from the centre to the middle of the tube.
+        major_radius: f32,
+        /// Tube radius.
+        minor_radius: f32,
+    },
+    /// An arc of a torus whose tube circle lies in the xy plane (axis z), symmetric about
+    /// +y, spanning `half_angle` radians either side of +y. Exact.
+    CappedTorus {
+        /// Distance from the centre to the middle of the tube.
+        major_radius: f32,
+        /// Tube radius.
+        minor_radius: f32,
+        /// Half the arc's opening angle, in radians, in `[0, pi]`.
+        half_angle: f32,
+    },
+    /// A capsule between two points. Exact.
+    Capsule {
+        /// First end point.
+        a: Vec3,
+        /// Second end point.
+        b: Vec3,
+        /// Radius.
+        radius: f32,
+    },
+    /// A capsule along the y axis from `-half_height` to `+half_height`. Exact.
+    VerticalCapsule {
+        /// Half the length of the axis segment.
+        half_height: f32,
+        /// Radius.
+        radius: f32,
+    },
+    /// A capped cylinder along the y axis. Exact.
+    Cylinder {
+        /// Half the height.
+        half_height: f32,
+        /// Radius.
+        radius: f32,
+    },
+    /// A capped cylinder along y with rounded rims; sizes are outer sizes. Exact.
+    RoundedCylinder {
+        /// Half the outer height.
+        half_height: f32,
+        /// Outer radius.
+        radius: f32,
+        /// Rim radius, at most `radius` and `half_height`.
+        rounding: f32,
+    },
+    /// An axis-aligned ellipsoid. A bound, not exact.
+    Ellipsoid {
+        /// Semi-axes; each must be positive.
+        radii: Vec3,
+    },
+    /// A hexagonal prism along z. Exact.
+    HexPrism {
+        /// Distance from the axis to the middle of a side (the apothem).
+        apothem: f32,
+        /// Half the length along z.
+        half_length: f32,
+    },
+    /// An equilateral triangular prism along z, apex towards +y. A bound.
+    TriPrism {
+        /// Circumradius of the triangle (centre to a corner).
+        radius: f32,
+        /// Half the length along z.
+        half_length: f32,
+    },
+    /// A cone with its tip at the origin and its base `height` below it. Exact.
+    Cone {
+        /// Base radius; positive.
+        radius: f32,
+        /// Height; positive.
+        height: f32,
+    },
+    /// A truncated cone along y from `-half_height` (radius `bottom_radius`) to
+    /// `+half_height` (radius `top_radius`). Exact.
+    CappedCone {
+        /// Half the height; positive.
+        half_height: f32,
+        /// Radius at `y = -half_height`.
+        bottom_radius: f32,
+        /// Radius at `y = +half_height`.
+        top_radius: f32,
+    },
+    /// The half-space `dot(p, normal) + offset <= 0`. Exact, and unbounded.
+    Plane {
+        /// Outward normal; any non-zero length, normalised on compile.
+        normal: Vec3,
+        /// Signed offset along the normal.
+        offset: f32,
+    },
+}
+
+macro_rules! primitive_kinds {
+    ($($kind:ident = $code:literal, $name:literal, $exact:literal;)+) => {
+        /// The kind of a [`Primitive`], without its parameters. The discriminant is the
+        /// opcode that the tape and the WGSL kernel use.
+        #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
+        #[repr(u32)]
+        pub enum PrimitiveKind {
+            $(
+                #[doc = concat!("See [`Primitive::", stringify!($kind), "`].")]
+                $kind = $code,
+            )+
+        }
+
+        impl PrimitiveKind {
+            /// Every kind, in opcode order.
+            pub const ALL: &[PrimitiveKind] = &[$(PrimitiveKind::$kind),+];
+
+            /// The snake-case name used in scene files.
+            pub fn name(self) -> &'static str {
+                match self { $(PrimitiveKind::$kind => $name),+ }
+            }
+
+            /// Whether the distance is exact (true) or only a lower bound (false).
+            pub fn is_exact(self) -> bool {
+                match self { $(PrimitiveKind::$kind => $exact),+ }
+            }
+        }
+
+        impl Primitive {
+            /// The kind of this primitive.
+            pub fn kind(&self) -> PrimitiveKind {
+                match self { $(Primitive::$kind { .. } => PrimitiveKind::$kind),+ }
+            }
+        }
+    };
+}
+
+primitive_kinds! {
+    Sphere = 0, "sphere", true;
+    Box = 1, "box", true;
+    RoundBox = 2, "round_box", true;
+    BoxFrame = 3, "box_frame", true;
+    Torus = 4, "torus", true;
+    CappedTorus = 5, "capped_torus", true;
+    Capsule = 6, "capsule", true;
+    VerticalCapsule = 7, "vertical_capsule", true;
+    Cylinder = 8, "cylinder", true;
+    RoundedCylinder = 9, "rounded_cylinder", true;
+    Ellipsoid = 10, "ellipsoid", false;
+    HexPrism = 11, "hex_prism", true;
+    TriPrism = 12, "tri_prism", false;
+    Cone = 13, "cone", true;
+    CappedCone = 14, "capped_cone", true;
+    Plane = 15, "plane", true;
+}
+
+impl Primitive {
+    /// Whether the distance is exact rather than a bound.
+    pub fn is_exact(&self) -> bool {
+        self.kind().is_exact()
+    }
+
+    /// Checks every parameter, naming the first bad field.
+    pub fn validate(&self) -> Result<(), FieldError> {
+        match *self {
+            Primitive::Sphere { radius } => check_non_negative("radius", radius),
+            Primitive::Box { half_extents } => check_vec_non_negative("half_extents", half_extents),
+            Primitive::RoundBox { half_extents, radius } => {
+                check_vec_non_negative("half_extents", half_extents)?;
+                check_non_negative("radius", radius)?;
+                check_at_most("radius", radius, half_extents.min_element(), "the smallest half extent")
+            }
+            Primitive::BoxFrame { half_extents, thickness } => {
+                check_vec_non_negative("half_extents", half_extents)?;
+                check_non_negative("thickness", thickness)?;
+                check_at_most("thickness", thickness, half_extents.min_element(), "the smallest half extent")
+            }
+            Primitive::Torus { major_radius, minor_radius } => {
+                check_non_negative("major_radius", major_radius)?;
+                check_non_negative("minor_radius", minor_radius)
+            }
+            Primitive::CappedTorus { major_radius, minor_radius, half_angle } => {
+                check_non_negative("major_radius", major_radius)?;
+                check_non_negative("minor_radius", minor_radius)?;
+                check_non_negative("half_angle", half_angle)?;
+                check_at_most("half_angle", half_angle, std::f32::consts::PI, "pi")
+            }
+            Primitive::Capsule { a, b, radius } => {
+                check_vec_finite("a", a)?;
+                check_vec_finite("b", b)?;
+                check_non_negative("radius", radius)
+            }
+            Primitive::VerticalCapsule { half_height, radius } | Primitive::Cylinder { half_height, radius } => {
+                check_non_negative("half_height", half_height)?;
+                check_non_negative("radius", radius)
+            }
+            Primitive::RoundedCylinder { half_height, radius, rounding } => {
+                check_non_negative("half_height", half_height)?;
+                check_non_negative("radius", radius)?;
+                check_non_negative("rounding", rounding)?;
+                check_at_most("rounding", rounding, radius.min(half_height), "radius and half_height")
+            }
+            Primitive::Ellipsoid { radii } => {
+                for (field, v) in [("radii.x", radii.x), ("radii.y", radii.y), ("radii.z", radii.z)] {
+                    check_positive(field, v)?;
+                }
+                Ok(())
+            }
+            Primitive::HexPrism { apothem, half_length } => {
+                check_non_negative("apothem", apothem)?;
+                check_non_negative("half_length", half_length)
+            }
+            Primitive::TriPrism { radius, half_length } => {
+                check_non_negative("radius", radius)?;
+                check_non_negative("half_length", half_length)
+            }
+            Primitive::Cone { radius, height } => {
+                check_positive("radius", radius)?;
+                check_positive("height", height)
+            }
+            Primitive::CappedCone { half_height, bottom_radius, top_radius } => {
+                check_positive("half_height", half_height)?;
+                check_non_negative("bottom_radius", bottom_radius)?;
+                check_non_negative("top_radius", top_radius)
+            }
+            Primitive::Plane { normal, offset } => {
+                check_vec_finite("normal", normal)?;
+                check_finite("offset", offset)?;
+                if normal.length_squared() > 0.0 {
+                    Ok(())
+                } else {
+                    Err(FieldError::new("normal", "must have a non-zero length"))
+                }
+            }
+        }
+    }
+
+    /// The packed parameters the tape stores for this primitive, with derived values
+    /// (sines, normalised normals) computed here once rather than per sample.
+    ///
+    /// The layout per kind is the contract with `shaders/primitives.wgsl`; its length is
+    /// always a multiple of four, so each primitive starts on a `vec4`.
+    pub fn params(&self) -> Vec<f64> {
+        let f = |v: f32| v as f64;
+        let mut p = match *self {
+            Primitive::Sphere { radius } => vec![f(radius)],
+            Primitive::Box { half_extents: h } => vec![f(h.x), f(h.y), f(h.z)],
+            Primitive::RoundBox { half_extents: h, radius } => vec![f(h.x), f(h.y), f(h.z), f(radius)],
+            Primitive::BoxFrame { half_extents: h, thickness } => vec![f(h.x), f(h.y), f(h.z), f(thickness)],
+            Primitive::Torus { major_radius, minor_radius } => vec![f(major_radius), f(minor_radius)],
+            Primitive::CappedTorus { major_radius, minor_radius, half_angle } => {
+                let a = f(half_angle);
+                vec![f(major_radius), f(minor_radius), a.sin(), a.cos()]
+            }
+            Primitive::Capsule { a, b, radius } => {
+                vec![f(a.x), f(a.y), f(a.z), f(radius), f(b.x), f(b.y), f(b.z)]
+            }
+            Primitive::VerticalCapsule { half_height, radius } | Primitive::Cylinder { half_height, radius } => {
+                vec![f(half_height), f(radius)]
+            }
+            Primitive::RoundedCylinder { half_height, radius, rounding } => {
+                vec![f(half_height), f(radius), f(rounding)]
+            }
+            Primitive::Ellipsoid { radii: r } => vec![f(r.x), f(r.y), f(r.z)],
+            Primitive::HexPrism { apothem, half_length } => vec![f(apothem), f(half_length)],
+            Primitive::TriPrism { radius, half_length } => vec![f(radius), f(half_length)],
+            Primitive::Cone { radius, height } => vec![f(radius), f(height)],
+            Primitive::CappedCone { half_height, bottom_radius, top_radius } => {
+                vec![f(half_height), f(bottom_radius), f(top_radius)]
+            }
+            Primitive::Plane { normal, offset } => {
+                let n = normal.as_dvec3();
+                let len = n.length();
+                vec![n.x / len, n.y / len, n.z / len, f(offset)]
+            }
+        };
+        p.resize(p.len().div_ceil(4) * 4, 0.0);
+        p
+    }
+
+    /// Centre and radius of a sphere, in the local frame, that contains the shape;
+    /// the radius is infinite for unbounded shapes.
+    pub fn local_bounds(&self) -> (glam::DVec3, f64) {
+        use glam::DVec3;
+        let f = |v: f32| v as f64;
+        let hyp = |a: f64, b: f64| (a * a + b * b).sqrt();
+        match *self {
+            Primitive::Sphere { radius } => (DVec3::ZERO, f(radius)),
+            Primitive::Box { half_extents: h }
+            | Primitive::RoundBox { half_extents: h, .. }
+            | Primitive::BoxFrame { half_extents: h, .. } => (DVec3::ZERO, h.as_dvec3().length()),
+            Primitive::Torus { major_radius, minor_radius }
+            | Primitive::CappedTorus { major_radius, minor_radius, .. } => (DVec3::ZERO, f(major_radius) + f(minor_radius)),
+            Primitive::Capsule { a, b, radius } => {
+                let (a, b) = (a.as_dvec3(), b.as_dvec3());
+                ((a + b) * 0.5, (b - a).length() * 0.5 + f(radius))
+            }
+            Primitive::VerticalCapsule { half_height, radius } => (DVec3::ZERO, f(half_height) + f(radius)),
+            Primitive::Cylinder { half_height, radius } | Primitive::RoundedCylinder { half_height, radius, .. } => {
+                (DVec3::ZERO, hyp(f(half_height), f(radius)))
+            }
+            Primitive::Ellipsoid { radii } => (DVec3::ZERO, f(radii.max_element())),
+            Primitive::HexPrism { apothem, half_length } => {
+                (DVec3::ZERO, hyp(f(apothem) * 2.0 / 3f64.sqrt(), f(half_length)))
+            }
+            Primitive::TriPrism { radius, half_length } => (DVec3::ZERO, hyp(f(radius), f(half_length))),
+            Primitive::Cone { radius, height } => {
+                let (r, h) = (f(radius), f(height));
+                // The smallest sphere through the tip and the base rim, or around the base.
+                if r >= h {
+                    (DVec3::new(0.0, -h, 0.0), r)
+                } else {
+                    let c = (r * r + h * h) / (2.0 * h);
+                    (DVec3::new(0.0, -c, 0.0), c)
+                }
+            }
+            Primitive::CappedCone { half_height, bottom_radius, top_radius } => {
+                (DVec3::ZERO, hyp(f(half_height), f(bottom_radius.max(top_radius))))
+            }
+            Primitive::Plane { .. } => (DVec3::ZERO, f64::INFINITY),
+        }
+    }
+}
+
+fn check_vec_finite(field: &'static str, v: Vec3) -> Result<(), FieldError> {
+    if v.is_finite() { Ok(()) } else { Err(FieldError::new(field, "must be finite")) }
+}
+
+fn check_vec_non_negative(field: &'static str, v: Vec3) -> Result<(), FieldError> {
+    check_vec_finite(field, v)?;
+    if v.min_element() >= 0.0 { Ok(()) } else { Err(FieldError::new(field, "must not be negative")) }
+}
+
+fn check_at_most(field: &'static str, v: f32, limit: f32, what: &str) -> Result<(), FieldError> {
+    if v <= limit {
+        Ok(())
+    } else {
+        Err(FieldError::new(field, format!("{v} exceeds {what} ({limit})")))
+    }
+}

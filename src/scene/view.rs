@@ -1,0 +1,287 @@
+//! Camera, lighting and render settings: everything besides the geometry that a scene
+//! file carries.
+
+use glam::{DVec3, Vec3};
+use serde::{Deserialize, Serialize};
+
+use crate::{Error, Result};
+
+/// How the camera projects.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "type", rename_all = "snake_case", deny_unknown_fields)]
+pub enum Projection {
+    /// A pinhole camera.
+    Perspective {
+        /// Vertical field of view in degrees, in `(0, 180)`.
+        fov_y: f32,
+    },
+    /// Parallel rays.
+    Orthographic {
+        /// Height of the view in world units; positive.
+        height: f32,
+    },
+}
+
+/// A look-at camera, with the conventions in `docs/architecture.md`.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Camera {
+    /// Position of the eye (the ray origin, or the centre of the orthographic view).
+    pub eye: Vec3,
+    /// The point looked at.
+    pub target: Vec3,
+    /// Approximate up direction.
+    #[serde(default = "default_up")]
+    pub up: Vec3,
+    /// Projection.
+    pub projection: Projection,
+}
+
+fn default_up() -> Vec3 {
+    Vec3::Y
+}
+
+/// A camera's orthonormal basis, in f64.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct CameraBasis {
+    /// Unit view direction.
+    pub forward: DVec3,
+    /// Unit right vector.
+    pub right: DVec3,
+    /// Unit up vector, orthogonal to the other two.
+    pub up: DVec3,
+}
+
+impl Camera {
+    /// A perspective camera.
+    pub fn perspective(eye: Vec3, target: Vec3, fov_y: f32) -> Self {
+        Camera { eye, target, up: Vec3::Y, projection: Projection::Perspective { fov_y } }
+    }
+
+    /// Checks the camera, naming the first bad field.
+    pub fn validate(&self) -> Result<()> {
+        let bad = |field: &str, reason: &str| Err(Error::InvalidSetting { field: format!("camera.{field}"), reason: reason.into() });
+        for (field, v) in [("eye", self.eye), ("target", self.target), ("up", self.up)] {
+            if !v.is_finite() {
+                return bad(field, "must be finite");
+            }
+        }
+        let forward = (self.target - self.eye).as_dvec3();
+        if forward.length_squared() == 0.0 {
+            return bad("target", "must differ from eye");
+        }
+        if forward.normalize().cross(self.up.as_dvec3()).length_squared() < 1e-12 {
+            return bad("up", "must not be parallel to the view direction");
+        }
+        match self.projection {
+            Projection::Perspective { fov_y } if !(fov_y > 0.0 && fov_y < 180.0) => {
+                bad("projection.fov_y", "must be in (0, 180) degrees")
+            }
+            Projection::Orthographic { height } if !(height > 0.0 && height.is_finite()) => {
+                bad("projection.height", "must be positive and finite")
+            }
+            _ => Ok(()),
+        }
+    }
+
+    /// The orthonormal basis: `forward = normalize(target - eye)`,
+    /// `right = normalize(cross(forward, up))`, `up' = cross(right, forward)`.
+    pub fn basis(&self) -> CameraBasis {
+        let forward = (self.target - self.eye).as_dvec3().normalize();
+        let right = forward.cross(self.up.as_dvec3()).normalize();
+        CameraBasis { forward, right, up: right.cross(forward) }
+    }
+
+    /// The ray through the centre of pixel `(i, j)` (counted from the top left) of a
+    /// `width` x `height` image: origin and unit direction.
+    pub fn ray(&self, i: u32, j: u32, width: u32, height: u32) -> (DVec3, DVec3) {
+        let b = self.basis();
+        let aspect = width as f64 / height as f64;
+        let sx = 2.0 * (i as f64 + 0.5) / width as f64 - 1.0;
+        let sy = 1.0 - 2.0 * (j as f64 + 0.5) / height as f64;
+        let eye = self.eye.as_dvec3();
+        match self.projection {
+            Projection::Perspective { fov_y } => {
+                let t = ((fov_y as f64).to_radians() * 0.5).tan();
+                let dir = (b.forward + b.right * (sx * t * aspect) + b.up * (sy * t)).normalize();
+                (eye, dir)
+            }
+            Projection::Orthographic { height: h } => {
+                let half = h as f64 * 0.5;
+                (eye + b.right * (sx * half * aspect) + b.up * (sy * half), b.forward)
+            }
+        }
+    }
+
+    /// The angular (perspective) or linear (orthographic) size of one pixel: the
+    /// hit tolerance at distance `t` is `epsilon * (cone * t + width)`, with this
+    /// returning `(cone, width)`.
+    pub fn pixel_footprint(&self, height: u32) -> (f64, f64) {
+        match self.projection {
+            Projection::Perspective { fov_y } => (2.0 * ((fov_y as f64).to_radians() * 0.5).tan() / height as f64, 0.0),
+            Projection::Orthographic { height: h } => (0.0, h as f64 / height as f64),
+        }
+    }
+}
+
+/// A light at infinity.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct DirectionalLight {
+    /// Direction towards the light; any non-zero length.
+    pub direction: Vec3,
+    /// Linear RGB radiance.
+    pub color: Vec3,
+    /// Whether it casts (soft) shadows.
+    #[serde(default = "yes")]
+    pub shadows: bool,
+}
+
+fn yes() -> bool {
+    true
+}
+
+/// How the scene is lit.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Lighting {
+    /// Up to [`Lighting::MAX_LIGHTS`] directional lights.
+    pub lights: Vec<DirectionalLight>,
+    /// Linear RGB ambient (sky) light.
+    pub ambient: Vec3,
+    /// Linear RGB colour of rays that miss.
+    pub background: Vec3,
+    /// Penumbra sharpness of soft shadows: larger is harder.
+    #[serde(default = "default_softness")]
+    pub shadow_hardness: f32,
+}
+
+fn default_softness() -> f32 {
+    16.0
+}
+
+impl Default for Lighting {
+    fn default() -> Self {
+        Lighting {
+            lights: vec![DirectionalLight { direction: Vec3::new(0.6, 0.8, 0.4), color: Vec3::new(1.3, 1.25, 1.15), shadows: true }],
+            ambient: Vec3::new(0.3, 0.33, 0.4),
+            background: Vec3::new(0.55, 0.65, 0.8),
+            shadow_hardness: default_softness(),
+        }
+    }
+}
+
+impl Lighting {
+    /// The most lights a scene may have.
+    pub const MAX_LIGHTS: usize = 4;
+
+    /// Checks the lighting, naming the first bad field.
+    pub fn validate(&self) -> Result<()> {
+        let bad = |field: String, reason: &str| Err(Error::InvalidSetting { field, reason: reason.into() });
+        if self.lights.len() > Self::MAX_LIGHTS {
+            return bad("lighting.lights".into(), "has more than 4 lights");
+        }
+        for (i, l) in self.lights.iter().enumerate() {
+            if !l.direction.is_finite() || l.direction.length_squared() == 0.0 {
+                return bad(format!("lighting.lights[{i}].direction"), "must be finite and non-zero");
+            }
+            if !l.color.is_finite() || l.color.min_element() < 0.0 {
+                return bad(format!("lighting.lights[{i}].color"), "must be finite and not negative");
+            }
+        }
+        for (field, v) in [("ambient", self.ambient), ("background", self.background)] {
+            if !v.is_finite() || v.min_element() < 0.0 {
+                return bad(format!("lighting.{field}"), "must be finite and not negative");
+            }
+        }
+        if !(self.shadow_hardness > 0.0 && self.shadow_hardness.is_finite()) {
+            return bad("lighting.shadow_hardness".into(), "must be positive and finite");
+        }
+        Ok(())
+    }
+}
+
+/// Image size and sphere-tracing quality.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RenderSettings {
+    /// Image width in pixels.
+    pub width: u32,
+    /// Image height in pixels.
+    pub height: u32,
+    /// Most sphere-tracing steps per ray.
+    #[serde(default = "default_steps")]
+    pub max_steps: u32,
+    /// Hit tolerance as a fraction of the pixel footprint at the hit distance
+    /// (a pixel-cone epsilon): a ray stops when `d < epsilon * pixel_size(t)`.
+    #[serde(default = "default_epsilon")]
+    pub epsilon: f32,
+    /// Furthest distance a ray travels in an unbounded scene (one with a plane).
+    #[serde(default = "default_max_distance")]
+    pub max_distance: f32,
+    /// Most steps of each shadow ray; 0 turns shadows off.
+    #[serde(default = "default_shadow_steps")]
+    pub shadow_steps: u32,
+}
+
+fn default_steps() -> u32 {
+    256
+}
+fn default_epsilon() -> f32 {
+    0.25
+}
+fn default_max_distance() -> f32 {
+    100.0
+}
+fn default_shadow_steps() -> u32 {
+    48
+}
+
+impl Default for RenderSettings {
+    fn default() -> Self {
+        RenderSettings {
+            width: 512,
+            height: 512,
+            max_steps: default_steps(),
+            epsilon: default_epsilon(),
+            max_distance: default_max_distance(),
+            shadow_steps: default_shadow_steps(),
+        }
+    }
+}
+
+impl RenderSettings {
+    /// The largest width or height accepted.
+    pub const MAX_SIZE: u32 = 16384;
+    /// The most pixels accepted.
+    pub const MAX_PIXELS: u64 = 1 << 26;
+    /// The most steps accepted.
+    pub const MAX_STEPS: u32 = 1 << 16;
+
+    /// Checks the settings, naming the first bad field.
+    pub fn validate(&self) -> Result<()> {
+        let bad = |field: &str, reason: String| Err(Error::InvalidSetting { field: format!("settings.{field}"), reason });
+        for (field, v) in [("width", self.width), ("height", self.height)] {
+            if v == 0 || v > Self::MAX_SIZE {
+                return bad(field, format!("must be in 1..={}, not {v}", Self::MAX_SIZE));
+            }
+        }
+        let pixels = self.width as u64 * self.height as u64;
+        if pixels > Self::MAX_PIXELS {
+            return bad("width", format!("x height is {pixels} pixels, over the limit of {}", Self::MAX_PIXELS));
+        }
+        if self.max_steps == 0 || self.max_steps > Self::MAX_STEPS {
+            return bad("max_steps", format!("must be in 1..={}, not {}", Self::MAX_STEPS, self.max_steps));
+        }
+        if self.shadow_steps > Self::MAX_STEPS {
+            return bad("shadow_steps", format!("must be at most {}", Self::MAX_STEPS));
+        }
+        if !(self.epsilon > 0.0 && self.epsilon.is_finite()) {
+            return bad("epsilon", format!("must be positive and finite, not {}", self.epsilon));
+        }
+        if !(self.max_distance > 0.0 && self.max_distance.is_finite()) {
+            return bad("max_distance", format!("must be positive and finite, not {}", self.max_distance));
+        }
+        Ok(())
+    }
+}

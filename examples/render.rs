@@ -10,6 +10,7 @@ use std::process::ExitCode;
 
 use clap::{Parser, ValueEnum};
 use sdfmarch::compile::Tape;
+use sdfmarch::gpu::Renderer;
 use sdfmarch::scene::SceneFile;
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
@@ -57,15 +58,25 @@ fn run(args: Args) -> sdfmarch::Result<()> {
     }
     file.settings.validate()?;
     let tape = Tape::compile(&file.scene)?;
-    let frame = match args.device {
-        Device::Gpu => {
-            return Err(sdfmarch::Error::NoAdapter("the GPU path is not built yet".into()));
+    let gpu = match args.device {
+        Device::Cpu => None,
+        Device::Gpu => Some(Renderer::headless()?),
+        Device::Auto => match Renderer::headless() {
+            Ok(r) => Some(r),
+            Err(e @ (sdfmarch::Error::NoAdapter(_) | sdfmarch::Error::RequestDevice(_))) => {
+                eprintln!("note: {e}; rendering on the CPU instead");
+                None
+            }
+            Err(e) => return Err(e),
+        },
+    };
+    let frame = match gpu {
+        Some(mut renderer) => {
+            eprintln!("adapter: {}", renderer.adapter_name());
+            renderer.upload(&tape)?;
+            renderer.render(&file.camera, &file.lighting, &file.settings)?
         }
-        Device::Auto => {
-            eprintln!("note: no GPU path yet; rendering on the CPU");
-            sdfmarch::cpu::render::<f32>(&tape, &file.camera, &file.lighting, &file.settings)?
-        }
-        Device::Cpu => sdfmarch::cpu::render::<f32>(&tape, &file.camera, &file.lighting, &file.settings)?,
+        None => sdfmarch::cpu::render::<f32>(&tape, &file.camera, &file.lighting, &file.settings)?,
     };
     frame.save_png(&args.output)?;
     if let Some(path) = &args.depth {
@@ -73,14 +84,15 @@ fn run(args: Args) -> sdfmarch::Result<()> {
     }
     let s = &frame.stats;
     eprintln!(
-        "{}: {}x{}, {} hits, {:.1} steps/pixel, {:.0} node evals/pixel, {:.1} ms",
+        "{}: {}x{}, {} hits, {:.1} steps/pixel, {:.0} node evals/pixel, {:.1} ms wall{}",
         s.device,
         s.width,
         s.height,
         s.hits,
         s.steps_per_pixel,
         s.node_evals_per_pixel.unwrap_or(f64::NAN),
-        s.wall_ms
+        s.wall_ms,
+        s.gpu_ms.map(|g| format!(", {g:.2} ms GPU")).unwrap_or_default()
     );
     if let Some(path) = &args.stats_json {
         let text = serde_json::to_string_pretty(s).expect("stats always serialise");

@@ -109,9 +109,11 @@ pub enum Error {
         limit: u64,
     },
     /// The assembled WGSL failed to parse or validate.
-    #[error("WGSL error at line {line}, column {column}: {message}")]
+    #[error("WGSL error in {file} at line {line}, column {column}: {message}")]
     Shader {
-        /// 1-based line in the assembled source.
+        /// The source file (under `shaders/`) the error points into.
+        file: String,
+        /// 1-based line in that file.
         line: usize,
         /// 1-based column.
         column: usize,

@@ -29,7 +29,7 @@ pub struct GpuHeader {
     pub transforms_base: u32,
     /// Word index of the first material.
     pub materials_base: u32,
-    /// World bounding sphere: centre xyz and radius (infinite when unbounded).
+    /// World bounding sphere: centre xyz and radius, or radius -1 when unbounded.
     pub bounds: [f32; 4],
 }
 
@@ -96,7 +96,12 @@ impl PackedTape {
             params_base: params_base as u32,
             transforms_base: transforms_base as u32,
             materials_base: materials_base as u32,
-            bounds: [b.center.x as f32, b.center.y as f32, b.center.z as f32, b.radius as f32],
+            bounds: [
+                b.center.x as f32,
+                b.center.y as f32,
+                b.center.z as f32,
+                if b.is_infinite() { -1.0 } else { b.radius as f32 },
+            ],
         };
         let mut bytes = Vec::with_capacity(total * 16);
         bytes.extend_from_slice(bytemuck::bytes_of(&header));

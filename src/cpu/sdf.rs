@@ -127,7 +127,10 @@ pub fn smooth_min<T: Real>(a: T, b: T, k: T, kernel: SmoothKernel) -> (T, T) {
             }
             let h = (s - x) / s;
             let hp = if kernel == SmoothKernel::Quadratic { h * h } else { h * h * h };
-            (a.min(b) - hp * s * inv, material_weight(a, b, s))
+            // The farther operand's weight is hp / 2 (Quilez's mix factor): 1/2 where
+            // a = b, falling to 0 at the edge of the support.
+            let far = hp * T::of(0.5);
+            (a.min(b) - hp * s * inv, if a < b { T::ONE - far } else { far })
         }
         SmoothKernel::Exponential => {
             if !(k > T::ZERO) {
@@ -137,11 +140,6 @@ pub fn smooth_min<T: Real>(a: T, b: T, k: T, kernel: SmoothKernel) -> (T, T) {
             (d, T::ONE / (T::ONE + ((a - b) / k).exp2()))
         }
     }
-}
-
-/// The weight of `a` across a blend of support `s`: a linear ramp, 1/2 where `a = b`.
-fn material_weight<T: Real>(a: T, b: T, s: T) -> T {
-    (T::of(0.5) + T::of(0.5) * (b - a) / s).clamp(T::ZERO, T::ONE)
 }
 
 /// Applies a blend to operand distances `a` and `b` with world-space `k`: the distance and

@@ -1,0 +1,19 @@
+// The compute entry point: one invocation per pixel, one dispatch for the whole scene.
+
+override WG_X: u32 = 8u;
+override WG_Y: u32 = 8u;
+
+@group(0) @binding(2) var out_color: texture_storage_2d<rgba8unorm, write>;
+@group(0) @binding(3) var out_depth: texture_storage_2d<r32float, write>;
+@group(0) @binding(4) var out_steps: texture_storage_2d<r32uint, write>;
+
+@compute @workgroup_size(WG_X, WG_Y)
+fn main(@builtin(global_invocation_id) id: vec3<u32>) {
+    if (id.x >= frame.size.x || id.y >= frame.size.y) {
+        return;
+    }
+    let px = trace_pixel(id.xy);
+    textureStore(out_color, id.xy, vec4f(encode_srgb(px.color), 1.0));
+    textureStore(out_depth, id.xy, vec4f(px.depth, 0.0, 0.0, 0.0));
+    textureStore(out_steps, id.xy, vec4<u32>(px.steps, 0u, 0u, 0u));
+}

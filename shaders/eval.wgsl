@@ -1,0 +1,96 @@
+// The tape interpreter: a translation of `src/cpu/eval.rs`. It depends on no entry
+// point: any stage that binds `tape` can call it. STACK_SIZE is the scene's maximum
+// stack depth, prepended by the assembler.
+
+// The compiled scene (layout in `src/compile/pack.rs`).
+@group(0) @binding(0) var<storage, read> tape: array<vec4<u32>>;
+
+// The point `p` in a primitive's local frame, and the factor back to world distance.
+fn to_local(p: vec3f, t: u32) -> vec4f {
+    if (t == NO_TRANSFORM) {
+        return vec4f(p, 1.0);
+    }
+    let hp = vec4f(p, 1.0);
+    let q = vec3f(dot(param(t), hp), dot(param(t + 1u), hp), dot(param(t + 2u), hp));
+    return vec4f(q, param(t + 3u).x);
+}
+
+fn leaf_distance(ins: vec4<u32>, p: vec3f) -> f32 {
+    let q = to_local(p, ins.z);
+    return primitive_distance(ins.x & 0xffu, q.xyz, ins.y) * q.w;
+}
+
+// The signed distance at `p`: the inner loop of sphere tracing.
+fn eval_distance(p: vec3f) -> f32 {
+    var stack: array<f32, STACK_SIZE>;
+    var sp = 0u;
+    let n = tape[0].x;
+    for (var pc = 0u; pc < n; pc++) {
+        let ins = tape[2u + pc];
+        let op = ins.x & 0xffu;
+        if (op < OP_UNION) {
+            stack[sp] = leaf_distance(ins, p);
+            sp++;
+        } else {
+            sp--;
+            let top = stack[sp];
+            let second = stack[sp - 1u];
+            let swapped = (ins.x & SWAPPED_BIT) != 0u;
+            let a = select(second, top, swapped);
+            let b = select(top, second, swapped);
+            stack[sp - 1u] = blend(op, (ins.x >> 16u) & 0xffu, param(ins.y).x, a, b).x;
+        }
+    }
+    return stack[0];
+}
+
+// A distance with its surface material.
+struct Sample {
+    dist: f32,
+    albedo: vec3f,
+    roughness: f32,
+    metalness: f32,
+    material: u32,
+}
+
+// The distance and material at `p`: run once per hit, not per step.
+fn eval_sample(p: vec3f) -> Sample {
+    var dist: array<f32, STACK_SIZE>;
+    var albedo_rough: array<vec4f, STACK_SIZE>;
+    var metal_weight: array<vec2f, STACK_SIZE>;
+    var material: array<u32, STACK_SIZE>;
+    var sp = 0u;
+    let n = tape[0].x;
+    let materials = tape[0].w;
+    for (var pc = 0u; pc < n; pc++) {
+        let ins = tape[2u + pc];
+        let op = ins.x & 0xffu;
+        if (op < OP_UNION) {
+            dist[sp] = leaf_distance(ins, p);
+            albedo_rough[sp] = param(ins.w);
+            metal_weight[sp] = vec2f(param(ins.w + 1u).x, 1.0);
+            material[sp] = (ins.w - materials) / 2u;
+            sp++;
+        } else {
+            sp--;
+            let swapped = (ins.x & SWAPPED_BIT) != 0u;
+            let ia = select(sp - 1u, sp, swapped);
+            let ib = select(sp, sp - 1u, swapped);
+            let r = blend(op, (ins.x >> 16u) & 0xffu, param(ins.y).x, dist[ia], dist[ib]);
+            let w = r.y;
+            let wa = metal_weight[ia].y * w;
+            let wb = metal_weight[ib].y * (1.0 - w);
+            var m = material[ib];
+            if (wa >= wb) {
+                m = material[ia];
+            }
+            let ar = albedo_rough[ib] + (albedo_rough[ia] - albedo_rough[ib]) * w;
+            let metal = metal_weight[ib].x + (metal_weight[ia].x - metal_weight[ib].x) * w;
+            dist[sp - 1u] = r.x;
+            albedo_rough[sp - 1u] = ar;
+            metal_weight[sp - 1u] = vec2f(metal, max(max(wa, wb), 1e-30));
+            material[sp - 1u] = m;
+        }
+    }
+    return Sample(dist[0], albedo_rough[0].xyz, albedo_rough[0].w, metal_weight[0].x, material[0]);
+}

@@ -1,0 +1,208 @@
+// The sphere tracer and shader: a translation of `src/cpu/trace.rs`. Like the
+// evaluator, it depends on no entry point.
+
+struct Light {
+    // xyz: unit direction towards the light; w: 1 if it casts shadows.
+    direction: vec4f,
+    // rgb: radiance.
+    color: vec4f,
+}
+
+// Per-frame constants (layout in `src/gpu/frame.rs`).
+struct Frame {
+    // xyz: eye; w: 0 for perspective, 1 for orthographic.
+    eye: vec4f,
+    // xyz: unit forward; w: tan(fov_y / 2), or half the orthographic height.
+    forward: vec4f,
+    // xyz: unit right; w: aspect ratio.
+    right: vec4f,
+    // xyz: unit up; w: maximum ray distance.
+    up: vec4f,
+    // x: hit tolerance per unit distance (pixel cone); y: constant tolerance;
+    // z: shadow hardness; w: the depth written for a miss (+inf).
+    tolerance: vec4f,
+    ambient: vec4f,
+    background: vec4f,
+    // width, height, max_steps, shadow_steps.
+    size: vec4<u32>,
+    // x: number of lights.
+    counts: vec4<u32>,
+    lights: array<Light, 4>,
+}
+
+@group(0) @binding(1) var<uniform> frame: Frame;
+
+struct Ray {
+    origin: vec3f,
+    dir: vec3f,
+}
+
+// The ray through the centre of pixel `px` (from the top left).
+fn camera_ray(px: vec2<u32>) -> Ray {
+    let size = vec2f(frame.size.xy);
+    let sx = 2.0 * (f32(px.x) + 0.5) / size.x - 1.0;
+    let sy = 1.0 - 2.0 * (f32(px.y) + 0.5) / size.y;
+    let s = frame.forward.w;
+    let aspect = frame.right.w;
+    if (frame.eye.w == 0.0) {
+        let d = normalize(frame.forward.xyz + frame.right.xyz * (sx * s * aspect) + frame.up.xyz * (sy * s));
+        return Ray(frame.eye.xyz, d);
+    }
+    let o = frame.eye.xyz + frame.right.xyz * (sx * s * aspect) + frame.up.xyz * (sy * s);
+    return Ray(o, frame.forward.xyz);
+}
+
+// The interval [t0, t1] of the ray inside the scene bounds and the distance limit;
+// empty when t0 > t1.
+fn clip_ray(o: vec3f, d: vec3f) -> vec2f {
+    let bounds = bitcast<vec4f>(tape[1]);
+    var t = vec2f(0.0, frame.up.w);
+    if (bounds.w >= 0.0) {
+        let oc = o - bounds.xyz;
+        let b = dot(oc, d);
+        let disc = b * b - (dot(oc, oc) - bounds.w * bounds.w);
+        if (disc < 0.0) {
+            return vec2f(1.0, 0.0);
+        }
+        let s = sqrt(disc);
+        t = vec2f(-b - s, -b + s);
+    }
+    return vec2f(max(t.x, 0.0), min(t.y, frame.up.w));
+}
+
+struct March {
+    t: f32,
+    hit: bool,
+    steps: u32,
+}
+
+// Sphere-traces from t0 until the distance falls under the pixel cone, the ray leaves
+// [t0, t1], or the step budget runs out.
+fn march(o: vec3f, d: vec3f, t0: f32, t1: f32) -> March {
+    var t = t0;
+    var steps = 0u;
+    loop {
+        if (steps >= frame.size.z) {
+            break;
+        }
+        let dist = eval_distance(o + d * t);
+        steps++;
+        if (dist < frame.tolerance.x * t + frame.tolerance.y) {
+            return March(t, true, steps);
+        }
+        t = t + dist;
+        if (t > t1) {
+            break;
+        }
+    }
+    return March(t, false, steps);
+}
+
+// The tetrahedral four-tap gradient, normalised (zero if degenerate).
+fn surface_normal(p: vec3f, h: f32) -> vec3f {
+    let k0 = vec3f(1.0, -1.0, -1.0);
+    let k1 = vec3f(-1.0, -1.0, 1.0);
+    let k2 = vec3f(-1.0, 1.0, -1.0);
+    let k3 = vec3f(1.0, 1.0, 1.0);
+    let g = k0 * eval_distance(p + k0 * h) + k1 * eval_distance(p + k1 * h)
+        + k2 * eval_distance(p + k2 * h) + k3 * eval_distance(p + k3 * h);
+    let l = length(g);
+    if (l > 0.0) {
+        return g / l;
+    }
+    return vec3f(0.0);
+}
+
+// Quilez's soft shadow towards unit direction `l`.
+fn soft_shadow(o: vec3f, l: vec3f, tmin: f32) -> f32 {
+    let span = clip_ray(o, l);
+    if (span.x > span.y) {
+        return 1.0;
+    }
+    let hardness = frame.tolerance.z;
+    var res = 1.0;
+    var t = tmin;
+    for (var i = 0u; i < frame.size.w; i++) {
+        let d = eval_distance(o + l * t);
+        res = min(res, hardness * d / t);
+        if (res < 0.0) {
+            break;
+        }
+        t = t + max(d, tmin);
+        if (t > span.y) {
+            break;
+        }
+    }
+    let r = clamp(res, 0.0, 1.0);
+    return r * r * (3.0 - 2.0 * r);
+}
+
+fn shade(p: vec3f, n: vec3f, dir: vec3f, s: Sample, h: f32) -> vec3f {
+    let sky = 0.5 + 0.5 * n.y;
+    var c = frame.ambient.xyz * s.albedo * sky;
+    let v = -dir;
+    let rough = max(s.roughness, 0.02);
+    let shininess = 2.0 / (rough * rough * rough * rough) - 2.0;
+    let f0 = vec3f(0.04) + (s.albedo - vec3f(0.04)) * s.metalness;
+    let diffuse = s.albedo * (1.0 - s.metalness);
+    let origin = p + n * (h * 2.0);
+    for (var i = 0u; i < frame.counts.x; i++) {
+        let light = frame.lights[i];
+        let ld = light.direction.xyz;
+        let ndl = dot(n, ld);
+        if (ndl <= 0.0) {
+            continue;
+        }
+        var shadow = 1.0;
+        if (light.direction.w > 0.0 && frame.size.w > 0u) {
+            shadow = soft_shadow(origin, ld, h);
+        }
+        let hv = normalize(ld + v);
+        let ndh = max(dot(n, hv), 0.0);
+        let spec = f0 * ((shininess + 8.0) / 8.0 * pow(ndh, shininess));
+        c = c + light.color.xyz * (diffuse + spec) * (ndl * shadow);
+    }
+    return c;
+}
+
+struct Pixel {
+    color: vec3f,
+    depth: f32,
+    normal: vec3f,
+    material: u32,
+    steps: u32,
+}
+
+// Everything about one pixel: its colour (linear), depth, normal and material.
+fn trace_pixel(px: vec2<u32>) -> Pixel {
+    let ray = camera_ray(px);
+    var out = Pixel(frame.background.xyz, frame.tolerance.w, vec3f(0.0), 0xffffffffu, 0u);
+    let span = clip_ray(ray.origin, ray.dir);
+    if (span.x > span.y) {
+        return out;
+    }
+    let m = march(ray.origin, ray.dir, span.x, span.y);
+    out.steps = m.steps;
+    if (!m.hit) {
+        return out;
+    }
+    let p = ray.origin + ray.dir * m.t;
+    let tol = frame.tolerance.x * m.t + frame.tolerance.y;
+    let h = max(tol, 1e-6 * (1.0 + length(p)));
+    var n = surface_normal(p, h);
+    if (dot(n, n) == 0.0) {
+        n = -ray.dir;
+    }
+    let s = eval_sample(p);
+    out.depth = m.t;
+    out.normal = n;
+    out.material = s.material;
+    out.color = shade(p, n, ray.dir, s, h);
+    return out;
+}
+
+// The sRGB transfer function.
+fn encode_srgb(c: vec3f) -> vec3f {
+    let x = clamp(c, vec3f(0.0), vec3f(1.0));
+    return select(1.055 * pow(x, vec3f(1.0 / 2.4)) - 0.055, 12.92 * x, x <= vec3f(0.0031308));
+}

@@ -96,7 +96,8 @@ fn run(args: Args) -> sdfmarch::Result<()> {
     );
     if let Some(path) = &args.stats_json {
         let text = serde_json::to_string_pretty(s).expect("stats always serialise");
-        std::fs::write(path, text + "\n").map_err(|source| sdfmarch::Error::Io { path: path.display().to_string(), source })?;
+        std::fs::write(path, text + "\n")
+            .map_err(|source| sdfmarch::Error::Io { path: path.display().to_string(), source })?;
     }
     Ok(())
 }

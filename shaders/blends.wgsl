@@ -9,7 +9,7 @@ fn smooth_min(a: f32, b: f32, k: f32, kernel: u32) -> vec2f {
     }
     let hard = vec2f(min(a, b), wa);
     if (kernel == KERNEL_EXPONENTIAL) {
-        if (!(k > 0.0)) {
+        if (k <= 0.0) {
             return hard;
         }
         let d = min(a, b) - k * log2(1.0 + exp2(-x / k));
@@ -22,7 +22,7 @@ fn smooth_min(a: f32, b: f32, k: f32, kernel: u32) -> vec2f {
         inv = 1.0 / 6.0;
     }
     let s = k * scale;
-    if (!(x < s)) {
+    if (x >= s) {
         return hard;
     }
     let h = (s - x) / s;

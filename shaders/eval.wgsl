@@ -20,26 +20,49 @@ fn leaf_distance(ins: vec4<u32>, p: vec3f) -> f32 {
     return primitive_distance(ins.x & 0xffu, q.xyz, ins.y) * q.w;
 }
 
+// Whether the interpreter loop runs four instructions per iteration. The renderer sets
+// it on CPU adapters: llvmpipe, the software driver CI uses, ends every loop of an
+// invocation once their iterations add up to 65535, which a long tape reaches within a
+// pixel. Elsewhere it stays off, and the driver drops the unrolled copy.
+override UNROLL: bool = false;
+
+// Executes instruction `pc` on the distance stack of `sp` entries; returns the new `sp`.
+fn exec_distance(pc: u32, p: vec3f, stack: ptr<function, array<f32, STACK_SIZE>>, sp: u32) -> u32 {
+    let ins = tape[2u + pc];
+    let op = ins.x & 0xffu;
+    if (op < OP_UNION) {
+        (*stack)[sp] = leaf_distance(ins, p);
+        return sp + 1u;
+    }
+    let top = (*stack)[sp - 1u];
+    let second = (*stack)[sp - 2u];
+    let swapped = (ins.x & SWAPPED_BIT) != 0u;
+    let a = select(second, top, swapped);
+    let b = select(top, second, swapped);
+    (*stack)[sp - 2u] = blend(op, (ins.x >> 16u) & 0xffu, param(ins.y).x, a, b).x;
+    return sp - 1u;
+}
+
 // The signed distance at `p`: the inner loop of sphere tracing.
 fn eval_distance(p: vec3f) -> f32 {
     var stack: array<f32, STACK_SIZE>;
     var sp = 0u;
+    var pc = 0u;
     let n = tape[0].x;
-    for (var pc = 0u; pc < n; pc++) {
-        let ins = tape[2u + pc];
-        let op = ins.x & 0xffu;
-        if (op < OP_UNION) {
-            stack[sp] = leaf_distance(ins, p);
-            sp++;
-        } else {
-            sp--;
-            let top = stack[sp];
-            let second = stack[sp - 1u];
-            let swapped = (ins.x & SWAPPED_BIT) != 0u;
-            let a = select(second, top, swapped);
-            let b = select(top, second, swapped);
-            stack[sp - 1u] = blend(op, (ins.x >> 16u) & 0xffu, param(ins.y).x, a, b).x;
+    loop {
+        if (UNROLL && pc + 4u <= n) {
+            sp = exec_distance(pc, p, &stack, sp);
+            sp = exec_distance(pc + 1u, p, &stack, sp);
+            sp = exec_distance(pc + 2u, p, &stack, sp);
+            sp = exec_distance(pc + 3u, p, &stack, sp);
+            pc += 4u;
+            continue;
         }
+        if (pc >= n) {
+            break;
+        }
+        sp = exec_distance(pc, p, &stack, sp);
+        pc++;
     }
     return stack[0];
 }
@@ -61,7 +84,6 @@ fn eval_sample(p: vec3f) -> Sample {
     var material: array<u32, STACK_SIZE>;
     var sp = 0u;
     let n = tape[0].x;
-    let materials = tape[0].w;
     for (var pc = 0u; pc < n; pc++) {
         let ins = tape[2u + pc];
         let op = ins.x & 0xffu;
@@ -69,28 +91,23 @@ fn eval_sample(p: vec3f) -> Sample {
             dist[sp] = leaf_distance(ins, p);
             albedo_rough[sp] = param(ins.w);
             metal_weight[sp] = vec2f(param(ins.w + 1u).x, 1.0);
-            material[sp] = (ins.w - materials) / 2u;
+            material[sp] = (ins.w - tape[0].w) / 2u;
             sp++;
-        } else {
-            sp--;
-            let swapped = (ins.x & SWAPPED_BIT) != 0u;
-            let ia = select(sp - 1u, sp, swapped);
-            let ib = select(sp, sp - 1u, swapped);
-            let r = blend(op, (ins.x >> 16u) & 0xffu, param(ins.y).x, dist[ia], dist[ib]);
-            let w = r.y;
-            let wa = metal_weight[ia].y * w;
-            let wb = metal_weight[ib].y * (1.0 - w);
-            var m = material[ib];
-            if (wa >= wb) {
-                m = material[ia];
-            }
-            let ar = albedo_rough[ib] + (albedo_rough[ia] - albedo_rough[ib]) * w;
-            let metal = metal_weight[ib].x + (metal_weight[ia].x - metal_weight[ib].x) * w;
-            dist[sp - 1u] = r.x;
-            albedo_rough[sp - 1u] = ar;
-            metal_weight[sp - 1u] = vec2f(metal, max(max(wa, wb), 1e-30));
-            material[sp - 1u] = m;
+            continue;
         }
+        sp--;
+        let swapped = (ins.x & SWAPPED_BIT) != 0u;
+        let ia = select(sp - 1u, sp, swapped);
+        let ib = select(sp, sp - 1u, swapped);
+        let r = blend(op, (ins.x >> 16u) & 0xffu, param(ins.y).x, dist[ia], dist[ib]);
+        let w = r.y;
+        let wa = metal_weight[ia].y * w;
+        let wb = metal_weight[ib].y * (1.0 - w);
+        dist[sp - 1u] = r.x;
+        albedo_rough[sp - 1u] = albedo_rough[ib] + (albedo_rough[ia] - albedo_rough[ib]) * w;
+        let metal = metal_weight[ib].x + (metal_weight[ia].x - metal_weight[ib].x) * w;
+        metal_weight[sp - 1u] = vec2f(metal, max(max(wa, wb), 1e-30));
+        material[sp - 1u] = select(material[ib], material[ia], wa >= wb);
     }
     return Sample(dist[0], albedo_rough[0].xyz, albedo_rough[0].w, metal_weight[0].x, material[0]);
 }

@@ -81,6 +81,7 @@ struct March {
 fn march(o: vec3f, d: vec3f, t0: f32, t1: f32) -> March {
     var t = t0;
     var steps = 0u;
+    var hit = false;
     loop {
         if (steps >= frame.size.z) {
             break;
@@ -88,14 +89,15 @@ fn march(o: vec3f, d: vec3f, t0: f32, t1: f32) -> March {
         let dist = eval_distance(o + d * t);
         steps++;
         if (dist < frame.tolerance.x * t + frame.tolerance.y) {
-            return March(t, true, steps);
+            hit = true;
+            break;
         }
         t = t + dist;
         if (t > t1) {
             break;
         }
     }
-    return March(t, false, steps);
+    return March(t, hit, steps);
 }
 
 // The tetrahedral four-tap gradient, normalised (zero if degenerate).
@@ -113,13 +115,14 @@ fn surface_normal(p: vec3f, h: f32) -> vec3f {
     return vec3f(0.0);
 }
 
-// Quilez's soft shadow towards unit direction `l`.
+// Quilez's soft shadow towards unit direction `l`; see `soft_shadow` in trace.rs.
 fn soft_shadow(o: vec3f, l: vec3f, tmin: f32) -> f32 {
     let span = clip_ray(o, l);
     if (span.x > span.y) {
         return 1.0;
     }
     let hardness = frame.tolerance.z;
+    let floor = 0.01 / hardness;
     var res = 1.0;
     var t = tmin;
     for (var i = 0u; i < frame.size.w; i++) {
@@ -128,7 +131,7 @@ fn soft_shadow(o: vec3f, l: vec3f, tmin: f32) -> f32 {
         if (res < 0.0) {
             break;
         }
-        t = t + max(d, tmin);
+        t = t + max(d, t * floor);
         if (t > span.y) {
             break;
         }
@@ -150,17 +153,16 @@ fn shade(p: vec3f, n: vec3f, dir: vec3f, s: Sample, h: f32) -> vec3f {
         let light = frame.lights[i];
         let ld = light.direction.xyz;
         let ndl = dot(n, ld);
-        if (ndl <= 0.0) {
-            continue;
+        if (ndl > 0.0) {
+            var shadow = 1.0;
+            if (light.direction.w > 0.0 && frame.size.w > 0u) {
+                shadow = soft_shadow(origin, ld, h);
+            }
+            let hv = normalize(ld + v);
+            let ndh = max(dot(n, hv), 0.0);
+            let spec = f0 * ((shininess + 8.0) / 8.0 * pow(ndh, shininess));
+            c = c + light.color.xyz * (diffuse + spec) * (ndl * shadow);
         }
-        var shadow = 1.0;
-        if (light.direction.w > 0.0 && frame.size.w > 0u) {
-            shadow = soft_shadow(origin, ld, h);
-        }
-        let hv = normalize(ld + v);
-        let ndh = max(dot(n, hv), 0.0);
-        let spec = f0 * ((shininess + 8.0) / 8.0 * pow(ndh, shininess));
-        c = c + light.color.xyz * (diffuse + spec) * (ndl * shadow);
     }
     return c;
 }

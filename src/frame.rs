@@ -61,7 +61,9 @@ impl Frame {
     /// Writes the depth as a single-channel 32-bit float OpenEXR, channel `Z`, with
     /// `+inf` for misses.
     pub fn save_depth_exr(&self, path: impl AsRef<Path>) -> Result<()> {
-        use exr::prelude::{AnyChannel, AnyChannels, Encoding, FlatSamples, Image, Layer, LayerAttributes, WritableImage};
+        use exr::prelude::{
+            AnyChannel, AnyChannels, Encoding, FlatSamples, Image, Layer, LayerAttributes, WritableImage,
+        };
         let path = path.as_ref();
         let channel = AnyChannel::new("Z", FlatSamples::F32(self.depth.clone()));
         let layer = Layer::new(

@@ -83,7 +83,11 @@ impl PackedTape {
     /// Packs a tape. Fails if an index would not fit in 32 bits.
     pub fn pack(tape: &Tape) -> Result<PackedTape> {
         let words = |n: usize| -> Result<u32> {
-            u32::try_from(n).map_err(|_| Error::TapeTooLarge { what: "buffer words", needed: n as u64, limit: u32::MAX as u64 })
+            u32::try_from(n).map_err(|_| Error::TapeTooLarge {
+                what: "buffer words",
+                needed: n as u64,
+                limit: u32::MAX as u64,
+            })
         };
         let params_base = 2 + tape.instrs.len();
         let transforms_base = params_base + tape.params.len() / 4;
@@ -107,8 +111,11 @@ impl PackedTape {
         bytes.extend_from_slice(bytemuck::bytes_of(&header));
         for i in &tape.instrs {
             let code = i.op.code() | if i.swapped { SWAPPED_BIT } else { 0 } | (i.kernel as u32) << 16;
-            let transform =
-                if i.transform == NO_TRANSFORM { NO_TRANSFORM } else { (transforms_base + 4 * i.transform as usize) as u32 };
+            let transform = if i.transform == NO_TRANSFORM {
+                NO_TRANSFORM
+            } else {
+                (transforms_base + 4 * i.transform as usize) as u32
+            };
             let g = GpuInstr {
                 code,
                 param: (params_base + i.param as usize / 4) as u32,

@@ -216,11 +216,7 @@ impl<T: Real> V3<T> {
     }
     /// Cross product.
     pub fn cross(self, o: Self) -> Self {
-        v3(
-            self.y * o.z - self.z * o.y,
-            self.z * o.x - self.x * o.z,
-            self.x * o.y - self.y * o.x,
-        )
+        v3(self.y * o.z - self.z * o.y, self.z * o.x - self.x * o.z, self.x * o.y - self.y * o.x)
     }
     /// Unit vector, or zero where the length is zero (WGSL code does the same).
     pub fn normalize_or_zero(self) -> Self {

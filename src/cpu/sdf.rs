@@ -55,10 +55,7 @@ pub fn primitive<T: Real>(kind: PrimitiveKind, p: V3<T>, q: &[f64]) -> T {
             let kxy = v2(k.x, k.y);
             let m = T::of(2.0) * kxy.dot(v2(p.x, p.y)).min(T::ZERO);
             let (px, py) = (p.x - m * k.x, p.y - m * k.y);
-            let d = v2(
-                v2(px - px.clamp(-k.z * h, k.z * h), py - h).length() * (py - h).sign(),
-                p.z - len,
-            );
+            let d = v2(v2(px - px.clamp(-k.z * h, k.z * h), py - h).length() * (py - h).sign(), p.z - len);
             rect_outside(d)
         }
         PrimitiveKind::TriPrism => {
@@ -122,7 +119,7 @@ pub fn smooth_min<T: Real>(a: T, b: T, k: T, kernel: SmoothKernel) -> (T, T) {
                 _ => (T::of(6.0), T::of(1.0 / 6.0)),
             };
             let s = k * scale;
-            if !(x < s) {
+            if x >= s {
                 return hard;
             }
             let h = (s - x) / s;
@@ -133,7 +130,7 @@ pub fn smooth_min<T: Real>(a: T, b: T, k: T, kernel: SmoothKernel) -> (T, T) {
             (a.min(b) - hp * s * inv, if a < b { T::ONE - far } else { far })
         }
         SmoothKernel::Exponential => {
-            if !(k > T::ZERO) {
+            if k <= T::ZERO {
                 return hard;
             }
             let d = a.min(b) - k * (T::ONE + (-x / k).exp2()).log2();

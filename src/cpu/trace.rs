@@ -8,10 +8,10 @@ use rayon::prelude::*;
 
 use super::eval::{Sample, eval};
 use super::real::{Real, V3, v3};
+use crate::Result;
 use crate::compile::Tape;
 use crate::frame::{Frame, RenderStats};
 use crate::scene::{Camera, Lighting, RenderSettings};
-use crate::Result;
 
 /// One pixel's result.
 #[derive(Clone, Copy, Debug)]
@@ -141,7 +141,8 @@ impl<T: Real> Context<'_, T> {
             if ndl <= T::ZERO {
                 continue;
             }
-            let shadow = if light.shadows && self.shadow_steps > 0 { self.soft_shadow(origin, ld, h, stack) } else { T::ONE };
+            let shadow =
+                if light.shadows && self.shadow_steps > 0 { self.soft_shadow(origin, ld, h, stack) } else { T::ONE };
             let hv = (ld + v).normalize_or_zero();
             let ndh = n.dot(hv).max(T::ZERO);
             let spec = f0 * ((shininess + T::of(8.0)) / T::of(8.0) * ndh.powf(shininess));
@@ -151,9 +152,14 @@ impl<T: Real> Context<'_, T> {
     }
 
     /// Quilez's soft shadow: the smallest `hardness * d / t` along the ray to the light.
+    ///
+    /// Steps are at least `t * 0.01 / hardness`, so a step can only skip past a surface
+    /// once `res` is below 0.01: the result cannot flip between lit and dark through
+    /// tunnelling, whatever the rounding.
     fn soft_shadow(&self, o: V3<T>, l: V3<T>, tmin: T, stack: &mut Vec<T>) -> T {
         let Some((_, tmax)) = self.clip(o, l) else { return T::ONE };
         let hardness = T::of(self.lighting.shadow_hardness as f64);
+        let floor = T::of(0.01) / hardness;
         let mut res = T::ONE;
         let mut t = tmin;
         for _ in 0..self.shadow_steps {
@@ -162,7 +168,7 @@ impl<T: Real> Context<'_, T> {
             if res < T::ZERO {
                 break;
             }
-            t = t + d.max(tmin);
+            t = t + d.max(t * floor);
             if t > tmax {
                 break;
             }
@@ -204,7 +210,8 @@ pub fn render<T: Real>(tape: &Tape, camera: &Camera, lighting: &Lighting, settin
         max_distance: T::of(settings.max_distance as f64),
         cone: T::of(cone * eps),
         flat: T::of(flat * eps),
-        bounds: (!b.is_infinite()).then(|| (v3(T::of(b.center.x), T::of(b.center.y), T::of(b.center.z)), T::of(b.radius))),
+        bounds: (!b.is_infinite())
+            .then(|| (v3(T::of(b.center.x), T::of(b.center.y), T::of(b.center.z)), T::of(b.radius))),
     };
     let rows: Vec<Vec<PixelResult<T>>> = (0..settings.height)
         .into_par_iter()
@@ -216,7 +223,13 @@ pub fn render<T: Real>(tape: &Tape, camera: &Camera, lighting: &Lighting, settin
         .collect();
     let pixels: Vec<PixelResult<T>> = rows.into_iter().flatten().collect();
     let wall_ms = start.elapsed().as_secs_f64() * 1e3;
-    Ok(Frame::from_pixels(settings.width, settings.height, &pixels, wall_ms, format!("cpu-{}", std::any::type_name::<T>())))
+    Ok(Frame::from_pixels(
+        settings.width,
+        settings.height,
+        &pixels,
+        wall_ms,
+        format!("cpu-{}", std::any::type_name::<T>()),
+    ))
 }
 
 impl Frame {
@@ -234,7 +247,12 @@ impl Frame {
             height,
             color,
             depth: pixels.iter().map(|p| p.depth.f64() as f32).collect(),
-            normals: Some(pixels.iter().map(|p| [p.normal.x.f64() as f32, p.normal.y.f64() as f32, p.normal.z.f64() as f32]).collect()),
+            normals: Some(
+                pixels
+                    .iter()
+                    .map(|p| [p.normal.x.f64() as f32, p.normal.y.f64() as f32, p.normal.z.f64() as f32])
+                    .collect(),
+            ),
             material_ids: Some(pixels.iter().map(|p| p.material).collect()),
             stats: RenderStats {
                 device,

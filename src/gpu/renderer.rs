@@ -44,6 +44,7 @@ impl RenderTargets {
                 format,
                 usage: wgpu::TextureUsages::STORAGE_BINDING
                     | wgpu::TextureUsages::COPY_SRC
+                    | wgpu::TextureUsages::COPY_DST
                     | wgpu::TextureUsages::TEXTURE_BINDING,
                 view_formats: &[],
             })
@@ -94,9 +95,12 @@ fn check_size(device: &wgpu::Device, width: u32, height: u32) -> Result<()> {
 
 struct Uploaded {
     buffer: wgpu::Buffer,
-    key: KernelKey,
+    stack_size: u32,
     instructions: usize,
 }
+
+/// llvmpipe ends all loops of an invocation once their iterations add up to this.
+const LLVMPIPE_LOOP_LIMIT: u64 = 65535;
 
 struct Timer {
     queries: wgpu::QuerySet,
@@ -115,6 +119,7 @@ pub struct Renderer {
     pipelines: HashMap<KernelKey, wgpu::ComputePipeline>,
     pipeline_builds: usize,
     workgroup: [u32; 2],
+    cpu_adapter: bool,
     uniforms: wgpu::Buffer,
     scene: Option<Uploaded>,
     timer: Option<Timer>,
@@ -184,7 +189,12 @@ impl Renderer {
         });
         let timer = device.features().contains(wgpu::Features::TIMESTAMP_QUERY).then(|| {
             let buffer = |label, usage| {
-                device.create_buffer(&wgpu::BufferDescriptor { label: Some(label), size: 16, usage, mapped_at_creation: false })
+                device.create_buffer(&wgpu::BufferDescriptor {
+                    label: Some(label),
+                    size: 16,
+                    usage,
+                    mapped_at_creation: false,
+                })
             };
             Timer {
                 queries: device.create_query_set(&wgpu::QuerySetDescriptor {
@@ -208,6 +218,7 @@ impl Renderer {
             pipelines: HashMap::new(),
             pipeline_builds: 0,
             workgroup: Self::DEFAULT_WORKGROUP,
+            cpu_adapter: info.device_type == wgpu::DeviceType::Cpu,
             uniforms,
             scene: None,
             timer,
@@ -257,7 +268,11 @@ impl Renderer {
     pub fn set_workgroup_size(&mut self, x: u32, y: u32) -> Result<()> {
         let l = self.device.limits();
         if x == 0 || y == 0 || x > l.max_compute_workgroup_size_x || y > l.max_compute_workgroup_size_y {
-            return Err(Error::DeviceLimit { what: "a workgroup side", value: x.max(y) as u64, limit: l.max_compute_workgroup_size_x.min(l.max_compute_workgroup_size_y) as u64 });
+            return Err(Error::DeviceLimit {
+                what: "a workgroup side",
+                value: x.max(y) as u64,
+                limit: l.max_compute_workgroup_size_x.min(l.max_compute_workgroup_size_y) as u64,
+            });
         }
         if x * y > l.max_compute_invocations_per_workgroup {
             return Err(Error::DeviceLimit {
@@ -287,13 +302,11 @@ impl Renderer {
                 return Err(Error::DeviceLimit { what, value: size, limit });
             }
         }
-        let key = KernelKey { stack_size: tape.max_depth };
-        self.pipeline(key)?;
         let reuse = self.scene.as_ref().is_some_and(|s| s.buffer.size() >= size);
         if reuse {
             let s = self.scene.as_mut().expect("checked above");
             self.queue.write_buffer(&s.buffer, 0, &packed.bytes);
-            s.key = key;
+            s.stack_size = tape.max_depth;
             s.instructions = tape.len();
         } else {
             let scope = self.device.push_error_scope(wgpu::ErrorFilter::OutOfMemory);
@@ -305,7 +318,7 @@ impl Renderer {
             });
             block_on_scope(scope)?;
             self.queue.write_buffer(&buffer, 0, &packed.bytes);
-            self.scene = Some(Uploaded { buffer, key, instructions: tape.len() });
+            self.scene = Some(Uploaded { buffer, stack_size: tape.max_depth, instructions: tape.len() });
         }
         Ok(())
     }
@@ -326,7 +339,11 @@ impl Renderer {
                 module: &module,
                 entry_point: Some("main"),
                 compilation_options: wgpu::PipelineCompilationOptions {
-                    constants: &[("WG_X", x as f64), ("WG_Y", y as f64)],
+                    constants: &[
+                        ("WG_X", x as f64),
+                        ("WG_Y", y as f64),
+                        ("UNROLL", if key.unroll { 1.0 } else { 0.0 }),
+                    ],
                     ..Default::default()
                 },
                 cache: None,
@@ -364,12 +381,23 @@ impl Renderer {
             });
         }
         check_size(&self.device, settings.width, settings.height)?;
-        let key = self.scene.as_ref().ok_or(Error::EmptyScene)?.key;
+        let scene = self.scene.as_ref().ok_or(Error::EmptyScene)?;
+        // On llvmpipe, unroll the interpreter where a pixel's worst case would pass the
+        // loop limit: primary steps, four normal taps, the sample, and the shadow rays.
+        let shadow_rays = lighting.lights.iter().filter(|l| l.shadows).count() as u64;
+        let evals = settings.max_steps as u64 + 5 + settings.shadow_steps as u64 * shadow_rays;
+        let unroll = self.cpu_adapter && evals * scene.instructions as u64 > LLVMPIPE_LOOP_LIMIT;
+        let key = KernelKey { stack_size: scene.stack_size, unroll };
+        self.pipeline(key)?;
         let [wx, wy] = self.workgroup;
         let groups = [settings.width.div_ceil(wx), settings.height.div_ceil(wy)];
         let max_groups = self.device.limits().max_compute_workgroups_per_dimension;
         if groups[0].max(groups[1]) > max_groups {
-            return Err(Error::DeviceLimit { what: "workgroups per dimension", value: groups[0].max(groups[1]) as u64, limit: max_groups as u64 });
+            return Err(Error::DeviceLimit {
+                what: "workgroups per dimension",
+                value: groups[0].max(groups[1]) as u64,
+                limit: max_groups as u64,
+            });
         }
         self.queue.write_buffer(&self.uniforms, 0, bytemuck::bytes_of(&GpuFrame::new(camera, lighting, settings)));
         let scope = self.device.push_error_scope(wgpu::ErrorFilter::Validation);
@@ -424,7 +452,8 @@ impl Renderer {
         settings: &RenderSettings,
     ) -> Result<Frame> {
         let start = Instant::now();
-        let mut encoder = self.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("sdfmarch") });
+        let mut encoder =
+            self.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("sdfmarch") });
         self.encode(&mut encoder, targets, camera, lighting, settings)?;
         self.queue.submit([encoder.finish()]);
         let gpu_ms = self.read_timer()?;
@@ -470,9 +499,7 @@ impl Renderer {
             let _ = send.send(r);
         });
         self.device.poll(wgpu::PollType::wait_indefinitely()).map_err(|e| Error::Gpu(e.to_string()))?;
-        recv.recv()
-            .map_err(|e| Error::Gpu(e.to_string()))?
-            .map_err(|e| Error::Gpu(e.to_string()))?;
+        recv.recv().map_err(|e| Error::Gpu(e.to_string()))?.map_err(|e| Error::Gpu(e.to_string()))?;
         let bytes = buffer.slice(..len).get_mapped_range().map_err(|e| Error::Gpu(e.to_string()))?.to_vec();
         buffer.unmap();
         Ok(bytes)
@@ -484,7 +511,8 @@ impl Renderer {
         let row = (w * 4).div_ceil(wgpu::COPY_BYTES_PER_ROW_ALIGNMENT) * wgpu::COPY_BYTES_PER_ROW_ALIGNMENT;
         let size = row as u64 * h as u64;
         let scope = self.device.push_error_scope(wgpu::ErrorFilter::Validation);
-        let mut encoder = self.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("sdfmarch readback") });
+        let mut encoder =
+            self.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("sdfmarch readback") });
         let buffers: Vec<wgpu::Buffer> = [&targets.color, &targets.depth, &targets.steps]
             .iter()
             .map(|texture| {
@@ -498,7 +526,11 @@ impl Renderer {
                     texture.as_image_copy(),
                     wgpu::TexelCopyBufferInfo {
                         buffer: &buffer,
-                        layout: wgpu::TexelCopyBufferLayout { offset: 0, bytes_per_row: Some(row), rows_per_image: Some(h) },
+                        layout: wgpu::TexelCopyBufferLayout {
+                            offset: 0,
+                            bytes_per_row: Some(row),
+                            rows_per_image: Some(h),
+                        },
                     },
                     wgpu::Extent3d { width: w, height: h, depth_or_array_layers: 1 },
                 );

@@ -12,11 +12,13 @@ pub const SOURCES: &[(&str, &str)] = &[
     ("shaders/compute.wgsl", include_str!("../../shaders/compute.wgsl")),
 ];
 
-/// What a kernel is specialised on: a different key is a different pipeline.
+/// What a pipeline is specialised on: a different key is a different pipeline.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub struct KernelKey {
     /// Size of the private evaluation stacks: the tape's maximum depth.
     pub stack_size: u32,
+    /// The `UNROLL` pipeline constant (see `shaders/eval.wgsl`).
+    pub unroll: bool,
 }
 
 /// Assembled WGSL with a map back to the source files.
@@ -60,7 +62,8 @@ impl Kernel {
 
     fn error(&self, at: Option<naga::SourceLocation>, message: String) -> Error {
         let (line, column) = at.map_or((0, 0), |l| (l.line_number as usize, l.line_position as usize));
-        let (start, file) = self.parts.iter().rev().find(|(start, _)| *start <= line.max(1)).copied().unwrap_or((1, "<generated>"));
+        let (start, file) =
+            self.parts.iter().rev().find(|(start, _)| *start <= line.max(1)).copied().unwrap_or((1, "<generated>"));
         Error::Shader { file: file.to_string(), line: line + 1 - start.min(line.max(1)), column, message }
     }
 }

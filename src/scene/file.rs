@@ -8,7 +8,9 @@ use std::path::Path;
 
 use serde::{Deserialize, Serialize};
 
-use super::{Blend, Camera, Lighting, Material, MaterialId, Node, NodeId, NodeKind, Primitive, RenderSettings, Scene, Transform};
+use super::{
+    Blend, Camera, Lighting, Material, MaterialId, Node, NodeId, NodeKind, Primitive, RenderSettings, Scene, Transform,
+};
 use crate::{Error, Result};
 
 /// A scene with everything needed to render it.
@@ -62,14 +64,20 @@ impl SceneFile {
     /// Reads and validates a scene file.
     pub fn load(path: impl AsRef<Path>) -> Result<Self> {
         let path = path.as_ref();
-        let text = std::fs::read_to_string(path).map_err(|source| Error::Io { path: path.display().to_string(), source })?;
+        let text =
+            std::fs::read_to_string(path).map_err(|source| Error::Io { path: path.display().to_string(), source })?;
         Self::from_json(&text)
     }
 
     /// Parses and validates a scene file's text.
     pub fn from_json(text: &str) -> Result<Self> {
-        let raw: RawFile = serde_json::from_str(text)
-            .map_err(|e| Error::Syntax { line: e.line(), column: e.column(), message: e.to_string() })?;
+        let raw: RawFile = serde_json::from_str(text).map_err(|e| {
+            // serde_json's text ends with its own " at line L column C"; the error carries those.
+            let full = e.to_string();
+            let suffix = format!(" at line {} column {}", e.line(), e.column());
+            let message = full.strip_suffix(&suffix).unwrap_or(&full).to_string();
+            Error::Syntax { line: e.line(), column: e.column(), message }
+        })?;
         raw.camera.validate().map_err(rephrase)?;
         raw.lighting.validate().map_err(rephrase)?;
         raw.settings.validate().map_err(rephrase)?;
@@ -83,17 +91,37 @@ impl SceneFile {
         for (i, n) in raw.nodes.iter().enumerate() {
             let kind = match (n.primitive, n.blend) {
                 (Some(shape), None) => {
+                    for (field, v) in [("a", n.a), ("b", n.b)] {
+                        if v.is_some() {
+                            return Err(at(
+                                format!("nodes[{i}].{field}"),
+                                "is only for blends, but this node is a primitive",
+                            ));
+                        }
+                    }
                     let m = n.material.ok_or_else(|| at(format!("nodes[{i}]"), "a primitive needs a `material`"))?;
                     if m as usize >= raw.materials.len() {
-                        return Err(at(format!("nodes[{i}].material"), format!("refers to material {m}, but there are {}", raw.materials.len())));
+                        return Err(at(
+                            format!("nodes[{i}].material"),
+                            format!("refers to material {m}, but there are {}", raw.materials.len()),
+                        ));
                     }
                     NodeKind::Primitive { shape, material: MaterialId(m) }
                 }
                 (None, Some(blend)) => {
+                    if n.material.is_some() {
+                        return Err(at(
+                            format!("nodes[{i}].material"),
+                            "is only for primitives, but this node is a blend",
+                        ));
+                    }
                     let child = |field: &str, v: Option<u32>| -> Result<NodeId> {
                         let c = v.ok_or_else(|| at(format!("nodes[{i}]"), format!("a blend needs `{field}`")))?;
                         if c as usize >= i {
-                            return Err(at(format!("nodes[{i}].{field}"), format!("refers to node {c}, which is not listed before node {i}")));
+                            return Err(at(
+                                format!("nodes[{i}].{field}"),
+                                format!("refers to node {c}, which is not listed before node {i}"),
+                            ));
                         }
                         Ok(NodeId(c))
                     };
@@ -118,7 +146,10 @@ impl SceneFile {
         }
         for (j, &r) in raw.roots.iter().enumerate() {
             if r as usize >= raw.nodes.len() {
-                return Err(at(format!("roots[{j}]"), format!("refers to node {r}, but there are {}", raw.nodes.len())));
+                return Err(at(
+                    format!("roots[{j}]"),
+                    format!("refers to node {r}, but there are {}", raw.nodes.len()),
+                ));
             }
             scene.add_root(NodeId(r))?;
         }

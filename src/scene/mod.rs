@@ -296,13 +296,11 @@ impl Scene {
     /// Replaces a primitive's shape (a parameter edit), keeping its material.
     pub fn set_shape(&mut self, node: NodeId, shape: Primitive) -> Result<()> {
         match self.node(node)?.kind {
-            NodeKind::Primitive { .. } => {
-                self.replace(node, |n| {
-                    if let NodeKind::Primitive { shape: s, .. } = &mut n.kind {
-                        *s = shape;
-                    }
-                })
-            }
+            NodeKind::Primitive { .. } => self.replace(node, |n| {
+                if let NodeKind::Primitive { shape: s, .. } = &mut n.kind {
+                    *s = shape;
+                }
+            }),
             NodeKind::Blend { .. } => Err(Error::InvalidNode {
                 node,
                 field: "primitive".into(),
@@ -319,11 +317,9 @@ impl Scene {
                     *b = blend;
                 }
             }),
-            NodeKind::Primitive { .. } => Err(Error::InvalidNode {
-                node,
-                field: "blend".into(),
-                reason: "is a primitive, not a blend".into(),
-            }),
+            NodeKind::Primitive { .. } => {
+                Err(Error::InvalidNode { node, field: "blend".into(), reason: "is a primitive, not a blend".into() })
+            }
         }
     }
 
@@ -369,14 +365,20 @@ impl Scene {
             NodeKind::Primitive { shape, material } => {
                 shape.validate().map_err(field_err)?;
                 if material.index() >= self.materials.len() {
-                    return Err(Error::UnknownHandle { what: format!("node {id} `material`"), target: format!("material {material}") });
+                    return Err(Error::UnknownHandle {
+                        what: format!("node {id} `material`"),
+                        target: format!("material {material}"),
+                    });
                 }
             }
             NodeKind::Blend { blend, a, b } => {
                 blend.validate().map_err(field_err)?;
                 for (field, child) in [("a", a), ("b", b)] {
                     if child.index() >= id.index() {
-                        return Err(Error::UnknownHandle { what: format!("node {id} `{field}`"), target: format!("node {child}") });
+                        return Err(Error::UnknownHandle {
+                            what: format!("node {id} `{field}`"),
+                            target: format!("node {child}"),
+                        });
                     }
                 }
             }
@@ -388,23 +390,30 @@ impl Scene {
     /// indexed like [`Scene::nodes`]. Conservative: the node's surface lies inside.
     pub fn node_bounds(&self) -> Vec<Bounds> {
         let mut out: Vec<Bounds> = Vec::with_capacity(self.nodes.len());
+        // With each sphere, a stretch `c`: where the node's distance is `s >= 0`, the point is
+        // within `c * s` of the sphere (see `Primitive::bound_stretch`). A smooth union lowers
+        // the distance by up to `k`, so it grows the sphere by `c * k`, not `k`.
+        let mut stretch: Vec<f64> = Vec::with_capacity(self.nodes.len());
         for node in &self.nodes {
-            let local = match node.kind {
+            let (local, c) = match node.kind {
                 NodeKind::Primitive { shape, .. } => {
                     let (center, radius) = shape.local_bounds();
-                    Bounds { center, radius }
+                    (Bounds { center, radius }, shape.bound_stretch())
                 }
                 NodeKind::Blend { blend, a, b } => {
                     let (ba, bb) = (out[a.index()], out[b.index()]);
-                    match blend.op {
+                    let c = stretch[a.index()].max(stretch[b.index()]);
+                    let local = match blend.op {
                         BlendOp::Union | BlendOp::Xor => ba.union(&bb),
-                        BlendOp::SmoothUnion => ba.union(&bb).grown(blend.k as f64),
+                        BlendOp::SmoothUnion => ba.union(&bb).grown(c * blend.k as f64),
                         BlendOp::Intersection | BlendOp::SmoothIntersection => ba.intersection(&bb),
                         BlendOp::Subtraction | BlendOp::SmoothSubtraction => ba,
-                    }
+                    };
+                    (local, c)
                 }
             };
             out.push(local.transformed(&node.transform));
+            stretch.push(c);
         }
         out
     }

@@ -322,7 +322,9 @@ impl Primitive {
             | Primitive::RoundBox { half_extents: h, .. }
             | Primitive::BoxFrame { half_extents: h, .. } => (DVec3::ZERO, h.as_dvec3().length()),
             Primitive::Torus { major_radius, minor_radius }
-            | Primitive::CappedTorus { major_radius, minor_radius, .. } => (DVec3::ZERO, f(major_radius) + f(minor_radius)),
+            | Primitive::CappedTorus { major_radius, minor_radius, .. } => {
+                (DVec3::ZERO, f(major_radius) + f(minor_radius))
+            }
             Primitive::Capsule { a, b, radius } => {
                 let (a, b) = (a.as_dvec3(), b.as_dvec3());
                 ((a + b) * 0.5, (b - a).length() * 0.5 + f(radius))
@@ -352,6 +354,20 @@ impl Primitive {
             Primitive::Plane { .. } => (DVec3::ZERO, f64::INFINITY),
         }
     }
+
+    /// How far from the shape a point can be per unit of its distance: where the distance is
+    /// `d >= 0`, the point is within `d` times this of the shape. 1 for exact distances.
+    pub fn bound_stretch(&self) -> f64 {
+        match *self {
+            // A max of face planes: pushing every face out by d moves a corner (two sides and
+            // a cap, or a side, the base and a cap) by sqrt(5) d.
+            Primitive::TriPrism { .. } => 5f64.sqrt(),
+            // The surface point on the ray from the centre, p / |p / r|, is at most
+            // d * max(r) / min(r) away.
+            Primitive::Ellipsoid { radii } => radii.max_element() as f64 / radii.min_element() as f64,
+            _ => 1.0,
+        }
+    }
 }
 
 fn check_vec_finite(field: &'static str, v: Vec3) -> Result<(), FieldError> {
@@ -364,9 +380,5 @@ fn check_vec_non_negative(field: &'static str, v: Vec3) -> Result<(), FieldError
 }
 
 fn check_at_most(field: &'static str, v: f32, limit: f32, what: &str) -> Result<(), FieldError> {
-    if v <= limit {
-        Ok(())
-    } else {
-        Err(FieldError::new(field, format!("{v} exceeds {what} ({limit})")))
-    }
+    if v <= limit { Ok(()) } else { Err(FieldError::new(field, format!("{v} exceeds {what} ({limit})"))) }
 }

@@ -60,7 +60,9 @@ impl Camera {
 
     /// Checks the camera, naming the first bad field.
     pub fn validate(&self) -> Result<()> {
-        let bad = |field: &str, reason: &str| Err(Error::InvalidSetting { field: format!("camera.{field}"), reason: reason.into() });
+        let bad = |field: &str, reason: &str| {
+            Err(Error::InvalidSetting { field: format!("camera.{field}"), reason: reason.into() })
+        };
         for (field, v) in [("eye", self.eye), ("target", self.target), ("up", self.up)] {
             if !v.is_finite() {
                 return bad(field, "must be finite");
@@ -163,7 +165,11 @@ fn default_softness() -> f32 {
 impl Default for Lighting {
     fn default() -> Self {
         Lighting {
-            lights: vec![DirectionalLight { direction: Vec3::new(0.6, 0.8, 0.4), color: Vec3::new(1.3, 1.25, 1.15), shadows: true }],
+            lights: vec![DirectionalLight {
+                direction: Vec3::new(0.6, 0.8, 0.4),
+                color: Vec3::new(1.3, 1.25, 1.15),
+                shadows: true,
+            }],
             ambient: Vec3::new(0.3, 0.33, 0.4),
             background: Vec3::new(0.55, 0.65, 0.8),
             shadow_hardness: default_softness(),
@@ -260,7 +266,8 @@ impl RenderSettings {
 
     /// Checks the settings, naming the first bad field.
     pub fn validate(&self) -> Result<()> {
-        let bad = |field: &str, reason: String| Err(Error::InvalidSetting { field: format!("settings.{field}"), reason });
+        let bad =
+            |field: &str, reason: String| Err(Error::InvalidSetting { field: format!("settings.{field}"), reason });
         for (field, v) in [("width", self.width), ("height", self.height)] {
             if v == 0 || v > Self::MAX_SIZE {
                 return bad(field, format!("must be in 1..={}, not {v}", Self::MAX_SIZE));

@@ -1,0 +1,611 @@
+//! The compiled tape against a naive recursive f64 evaluation of the scene hierarchy
+//! written here (transforms through `Transform::to_daffine().inverse()`), its stack depth
+//! against Sethi-Ullman numbers worked out by hand, its reported features, and the scene's
+//! bounding spheres against sampled interiors.
+
+use glam::{DQuat, DVec3, Quat, Vec3};
+use sdfmarch::Error;
+use sdfmarch::compile::{Opcode, Tape};
+use sdfmarch::cpu::{distance, sample, v3};
+use sdfmarch::scene::{
+    Blend, BlendOp, Material, MaterialId, NodeId, NodeKind, Primitive, PrimitiveKind, Scene, SmoothKernel, Transform,
+};
+
+/// xorshift64*: deterministic and dependency-free.
+struct Rng(u64);
+
+impl Rng {
+    fn new(seed: u64) -> Self {
+        Rng(seed.wrapping_mul(0x9E37_79B9_7F4A_7C15) | 1)
+    }
+    fn next_u64(&mut self) -> u64 {
+        let mut x = self.0;
+        x ^= x >> 12;
+        x ^= x << 25;
+        x ^= x >> 27;
+        self.0 = x;
+        x.wrapping_mul(0x2545_F491_4F6C_DD1D)
+    }
+    fn range(&mut self, lo: f64, hi: f64) -> f64 {
+        lo + (hi - lo) * ((self.next_u64() >> 11) as f64 / (1u64 << 53) as f64)
+    }
+    fn below(&mut self, n: usize) -> usize {
+        (self.next_u64() % n as u64) as usize
+    }
+    fn f32(&mut self, lo: f64, hi: f64) -> f32 {
+        self.range(lo, hi) as f32
+    }
+    fn dvec(&mut self, half: f64) -> DVec3 {
+        DVec3::new(self.range(-half, half), self.range(-half, half), self.range(-half, half))
+    }
+}
+
+// ---------------------------------------------------------------------------------------
+// The naive oracle.
+
+fn box_ref(p: DVec3, h: DVec3) -> f64 {
+    let q = p.abs();
+    if q.cmple(h).all() { -(h - q).min_element() } else { (q - q.min(h)).length() }
+}
+
+/// Closed-form distances of the primitives the random scenes use.
+fn primitive_ref(shape: &Primitive, p: DVec3) -> f64 {
+    match *shape {
+        Primitive::Sphere { radius } => p.length() - radius as f64,
+        Primitive::Box { half_extents } => box_ref(p, half_extents.as_dvec3()),
+        Primitive::RoundBox { half_extents, radius } => {
+            let r = radius as f64;
+            box_ref(p, half_extents.as_dvec3() - DVec3::splat(r)) - r
+        }
+        Primitive::Torus { major_radius, minor_radius } => {
+            let rho = (p.x * p.x + p.z * p.z).sqrt();
+            (rho - major_radius as f64).hypot(p.y) - minor_radius as f64
+        }
+        Primitive::Capsule { a, b, radius } => {
+            let (a, b) = (a.as_dvec3(), b.as_dvec3());
+            let t = ((p - a).dot(b - a) / (b - a).length_squared()).clamp(0.0, 1.0);
+            (p - (a + (b - a) * t)).length() - radius as f64
+        }
+        Primitive::Plane { normal, offset } => p.dot(normal.as_dvec3().normalize()) + offset as f64,
+        other => unimplemented!("no reference for {other:?}"),
+    }
+}
+
+/// Blends written out: min/max for the hard ones, Quilez's normalised kernels for the smooth.
+fn blend_ref(blend: &Blend, a: f64, b: f64) -> f64 {
+    let k = blend.k as f64;
+    let smin = |a: f64, b: f64| match blend.kernel {
+        _ if k == 0.0 => a.min(b),
+        SmoothKernel::Quadratic => {
+            let h = (4.0 * k - (a - b).abs()).max(0.0) / (4.0 * k);
+            a.min(b) - h * h * k
+        }
+        SmoothKernel::Cubic => {
+            let h = (6.0 * k - (a - b).abs()).max(0.0) / (6.0 * k);
+            a.min(b) - h * h * h * k
+        }
+        SmoothKernel::Exponential => -k * ((-a / k).exp2() + (-b / k).exp2()).log2(),
+    };
+    match blend.op {
+        BlendOp::Union => a.min(b),
+        BlendOp::Intersection => a.max(b),
+        BlendOp::Subtraction => a.max(-b),
+        BlendOp::Xor => a.min(b).max(-a.max(b)),
+        BlendOp::SmoothUnion => smin(a, b),
+        BlendOp::SmoothIntersection => -smin(-a, -b),
+        BlendOp::SmoothSubtraction => -smin(-a, b),
+    }
+}
+
+/// A node's distance at `p` in its parent's frame: undo the node's own transform, evaluate
+/// (children in this node's frame), and rescale the local distance to the parent's units.
+fn node_ref(scene: &Scene, id: NodeId, p: DVec3) -> f64 {
+    let node = &scene.nodes()[id.index()];
+    let local = node.transform.to_daffine().inverse().transform_point3(p);
+    let d = match node.kind {
+        NodeKind::Primitive { shape, .. } => primitive_ref(&shape, local),
+        NodeKind::Blend { blend, a, b } => blend_ref(&blend, node_ref(scene, a, local), node_ref(scene, b, local)),
+    };
+    d * node.transform.scale as f64
+}
+
+/// The scene's distance: the union of its roots.
+fn scene_ref(scene: &Scene, p: DVec3) -> f64 {
+    scene.roots().iter().map(|&r| node_ref(scene, r, p)).fold(f64::INFINITY, f64::min)
+}
+
+fn tape_d(tape: &Tape, p: DVec3) -> f64 {
+    distance::<f64>(tape, v3(p.x, p.y, p.z))
+}
+
+// ---------------------------------------------------------------------------------------
+// Scene builders.
+
+fn material(scene: &mut Scene) -> MaterialId {
+    scene.add_material(Material::new(Vec3::splat(0.5))).unwrap()
+}
+
+fn random_transform(rng: &mut Rng) -> Transform {
+    match rng.below(4) {
+        0 => Transform::IDENTITY,
+        _ => Transform {
+            translation: Vec3::new(rng.f32(-1.0, 1.0), rng.f32(-1.0, 1.0), rng.f32(-1.0, 1.0)),
+            // Unnormalised on purpose: the crate normalises on compile.
+            rotation: Quat::from_xyzw(rng.f32(-1.0, 1.0), rng.f32(-1.0, 1.0), rng.f32(-1.0, 1.0), rng.f32(0.1, 2.0)),
+            scale: rng.f32(0.5, 2.0),
+        },
+    }
+}
+
+fn random_shape(rng: &mut Rng, with_plane: bool) -> Primitive {
+    let v = |rng: &mut Rng, lo, hi| Vec3::new(rng.f32(lo, hi), rng.f32(lo, hi), rng.f32(lo, hi));
+    match rng.below(if with_plane { 6 } else { 5 }) {
+        0 => Primitive::Sphere { radius: rng.f32(0.2, 1.0) },
+        1 => Primitive::Box { half_extents: v(rng, 0.1, 0.8) },
+        2 => {
+            let h = v(rng, 0.2, 0.8);
+            Primitive::RoundBox { half_extents: h, radius: h.min_element() * rng.f32(0.0, 1.0) }
+        }
+        3 => Primitive::Torus { major_radius: rng.f32(0.3, 0.9), minor_radius: rng.f32(0.05, 0.3) },
+        4 => Primitive::Capsule { a: v(rng, -0.6, 0.6), b: v(rng, -0.6, 0.6), radius: rng.f32(0.05, 0.4) },
+        _ => Primitive::Plane { normal: v(rng, -1.0, 1.0) + Vec3::Y * 0.1, offset: rng.f32(-1.5, -0.5) },
+    }
+}
+
+fn random_blend(rng: &mut Rng) -> Blend {
+    let op = BlendOp::ALL[rng.below(BlendOp::ALL.len())];
+    let kernel = SmoothKernel::ALL[rng.below(SmoothKernel::ALL.len())];
+    let k = if op.is_smooth() && rng.below(5) > 0 { rng.f32(0.05, 0.5) } else { 0.0 };
+    Blend { op, k, kernel }
+}
+
+/// A random DAG: leaves with random transforms, blends of random earlier nodes (so subtrees
+/// are shared, and deep on either side), and one to three roots.
+fn random_scene(rng: &mut Rng, leaves: usize, blends: usize, with_plane: bool) -> Scene {
+    let mut scene = Scene::new();
+    let m = [material(&mut scene), material(&mut scene)];
+    let mut ids = Vec::new();
+    for _ in 0..leaves {
+        let id = scene.add_primitive(random_shape(rng, with_plane), m[rng.below(2)]).unwrap();
+        scene.set_transform(id, random_transform(rng)).unwrap();
+        ids.push(id);
+    }
+    for _ in 0..blends {
+        // Favour recent nodes, so chains grow deep.
+        let pick = |rng: &mut Rng| ids[ids.len() - 1 - rng.below(ids.len().min(4))];
+        let (a, b) = (pick(rng), pick(rng));
+        let id = scene.add_blend(random_blend(rng), a, b).unwrap();
+        scene.set_transform(id, random_transform(rng)).unwrap();
+        ids.push(id);
+    }
+    scene.add_root(*ids.last().unwrap()).unwrap();
+    for _ in 0..rng.below(3) {
+        scene.add_root(ids[rng.below(ids.len())]).unwrap();
+    }
+    scene
+}
+
+fn leaf(scene: &mut Scene, m: MaterialId, at: Vec3) -> NodeId {
+    let id = scene.add_primitive(Primitive::Sphere { radius: 0.5 }, m).unwrap();
+    scene.set_transform(id, Transform::from_translation(at)).unwrap();
+    id
+}
+
+// ---------------------------------------------------------------------------------------
+// Stack depth.
+
+/// A right-deep chain of 1000 unions needs a stack of 2 (Sethi-Ullman: evaluate the chain first).
+#[test]
+fn right_deep_chain_has_depth_two() {
+    let mut scene = Scene::new();
+    let m = material(&mut scene);
+    let mut chain = leaf(&mut scene, m, Vec3::ZERO);
+    for i in 1..1000 {
+        let l = leaf(&mut scene, m, Vec3::new(i as f32 * 0.01, 0.0, 0.0));
+        chain = scene.add_blend(Blend::hard(BlendOp::Union), l, chain).unwrap();
+    }
+    scene.add_root(chain).unwrap();
+    let tape = Tape::compile(&scene).unwrap();
+    assert_eq!((tape.len(), tape.max_depth), (1999, 2));
+    // Union of spheres of radius 0.5 at x = 0, 0.01, ..., 9.99 (as f32).
+    for p in [DVec3::new(-1.0, 0.2, 0.0), DVec3::new(4.005, 0.0, 0.3), DVec3::new(11.0, 1.0, 1.0)] {
+        let expected = (0..1000)
+            .map(|i| (p - DVec3::new((i as f32 * 0.01) as f64, 0.0, 0.0)).length() - 0.5)
+            .fold(f64::INFINITY, f64::min);
+        assert!((tape_d(&tape, p) - expected).abs() <= 1e-12, "{p}");
+    }
+}
+
+/// Left- and right-deep chains of 1000 unions, subtractions and smooth unions need a stack of 2 and match the naive recursion.
+#[test]
+fn left_deep_chains_have_depth_two() {
+    for op in [BlendOp::Union, BlendOp::Subtraction, BlendOp::SmoothUnion] {
+        for right_deep in [false, true] {
+            let mut scene = Scene::new();
+            let m = material(&mut scene);
+            let mut chain = leaf(&mut scene, m, Vec3::ZERO);
+            for i in 1..1000 {
+                let l = leaf(&mut scene, m, Vec3::new(0.0, i as f32 * 0.002, 0.0));
+                let (a, b) = if right_deep { (l, chain) } else { (chain, l) };
+                chain = scene.add_blend(Blend { op, k: 0.01, kernel: SmoothKernel::Cubic }, a, b).unwrap();
+            }
+            scene.add_root(chain).unwrap();
+            let tape = Tape::compile(&scene).unwrap();
+            assert_eq!((tape.len(), tape.max_depth), (1999, 2), "{op:?} right_deep={right_deep}");
+            let mut rng = Rng::new(1);
+            for _ in 0..20 {
+                let p = rng.dvec(2.0);
+                let (d, e) = (tape_d(&tape, p), scene_ref(&scene, p));
+                assert!((d - e).abs() <= 1e-9, "{op:?} right_deep={right_deep} at {p}: {d} vs {e}");
+            }
+        }
+    }
+}
+
+/// A balanced tree of 2^n leaves needs a stack of n + 1, and has 2^(n+1) - 1 instructions.
+#[test]
+fn balanced_tree_depth_is_n_plus_one() {
+    for n in 0..=10u32 {
+        let mut scene = Scene::new();
+        let m = material(&mut scene);
+        let mut level: Vec<NodeId> =
+            (0..1u32 << n).map(|i| leaf(&mut scene, m, Vec3::new(i as f32, 0.0, 0.0))).collect();
+        while level.len() > 1 {
+            level =
+                level.chunks(2).map(|c| scene.add_blend(Blend::hard(BlendOp::Union), c[0], c[1]).unwrap()).collect();
+        }
+        scene.add_root(level[0]).unwrap();
+        let tape = Tape::compile(&scene).unwrap();
+        assert_eq!((tape.len(), tape.max_depth), ((1usize << (n + 1)) - 1, n + 1), "n = {n}");
+    }
+}
+
+/// Order follows Sethi-Ullman numbers, not height: a 4-leaf balanced tree (label 3) beside a 10-long chain (label 2) needs 3, not 4.
+#[test]
+fn order_follows_sethi_ullman_not_height() {
+    for tree_first in [true, false] {
+        let mut scene = Scene::new();
+        let m = material(&mut scene);
+        let leaves: Vec<NodeId> = (0..4).map(|i| leaf(&mut scene, m, Vec3::new(i as f32, 0.0, 0.0))).collect();
+        let u1 = scene.add_blend(Blend::hard(BlendOp::Union), leaves[0], leaves[1]).unwrap();
+        let u2 = scene.add_blend(Blend::hard(BlendOp::Union), leaves[2], leaves[3]).unwrap();
+        let tree = scene.add_blend(Blend::hard(BlendOp::Union), u1, u2).unwrap();
+        let mut chain = leaf(&mut scene, m, Vec3::Y);
+        for i in 1..10 {
+            let l = leaf(&mut scene, m, Vec3::new(i as f32, 1.0, 0.0));
+            chain = scene.add_blend(Blend::hard(BlendOp::Union), chain, l).unwrap();
+        }
+        let (a, b) = if tree_first { (tree, chain) } else { (chain, tree) };
+        let root = scene.add_blend(Blend::hard(BlendOp::Subtraction), a, b).unwrap();
+        scene.add_root(root).unwrap();
+        let tape = Tape::compile(&scene).unwrap();
+        // Tree first needs 3 and then holds 1 while the chain needs 2: 3. Chain first would
+        // hold 1 while the tree needs 3: 4.
+        assert_eq!((tape.len(), tape.max_depth), (27, 3), "tree_first={tree_first}");
+        assert_eq!(tape.instrs.last().unwrap().swapped, !tree_first);
+        let mut rng = Rng::new(11);
+        for _ in 0..200 {
+            let p = rng.dvec(3.0) + DVec3::new(2.0, 0.5, 0.0);
+            assert!((tape_d(&tape, p) - scene_ref(&scene, p)).abs() <= 1e-12, "at {p}");
+        }
+    }
+}
+
+// ---------------------------------------------------------------------------------------
+// Evaluation against the naive recursion.
+
+/// Random DAG scenes (all ops, kernels, nested transforms, several roots): tape equals the naive recursion.
+#[test]
+fn random_scenes_match_naive_recursion() {
+    let mut rng = Rng::new(2024);
+    let mut swapped_seen = 0;
+    for s in 0..300 {
+        let (leaves, blends) = (2 + rng.below(6), 1 + rng.below(10));
+        let scene = random_scene(&mut rng, leaves, blends, s % 3 == 0);
+        let tape = Tape::compile(&scene).unwrap();
+        swapped_seen += tape.instrs.iter().filter(|i| i.swapped).count();
+        for _ in 0..100 {
+            let p = rng.dvec(3.0);
+            let (d, e) = (tape_d(&tape, p), scene_ref(&scene, p));
+            assert!((d - e).abs() <= 1e-9 * (1.0 + e.abs()), "scene {s} at {p}: tape {d}, naive {e}\n{scene:#?}");
+        }
+    }
+    assert!(swapped_seen > 50, "the scenes must exercise reordered operands ({swapped_seen})");
+}
+
+/// Subtraction whose deeper subtrahend is evaluated first (swapped) is still `a` minus `b` (closed-form sphere and boxes).
+#[test]
+fn swapped_subtraction_is_still_a_minus_b() {
+    for subtrahend_deep in [true, false] {
+        let mut scene = Scene::new();
+        let m = material(&mut scene);
+        let sphere = scene.add_primitive(Primitive::Sphere { radius: 1.0 }, m).unwrap();
+        // Four small boxes at the corners of a square, as a balanced union (label 3).
+        let boxes: Vec<NodeId> = [(0.5, 0.5), (-0.5, 0.5), (0.5, -0.5), (-0.5, -0.5)]
+            .iter()
+            .map(|&(x, y)| {
+                let id = scene.add_primitive(Primitive::Box { half_extents: Vec3::splat(0.3) }, m).unwrap();
+                scene.set_transform(id, Transform::from_translation(Vec3::new(x, y, 0.0))).unwrap();
+                id
+            })
+            .collect();
+        let u1 = scene.add_blend(Blend::hard(BlendOp::Union), boxes[0], boxes[1]).unwrap();
+        let u2 = scene.add_blend(Blend::hard(BlendOp::Union), boxes[2], boxes[3]).unwrap();
+        let four = scene.add_blend(Blend::hard(BlendOp::Union), u1, u2).unwrap();
+        let (a, b) = if subtrahend_deep { (sphere, four) } else { (four, sphere) };
+        let sub = scene.add_blend(Blend::hard(BlendOp::Subtraction), a, b).unwrap();
+        scene.add_root(sub).unwrap();
+        let tape = Tape::compile(&scene).unwrap();
+        let last = tape.instrs.last().unwrap();
+        assert_eq!((last.op, last.swapped), (Opcode::Blend(BlendOp::Subtraction), subtrahend_deep));
+        assert_eq!(tape.max_depth, 3);
+        let mut rng = Rng::new(3);
+        for _ in 0..3000 {
+            let p = rng.dvec(1.5);
+            let ds = p.length() - 1.0;
+            let db = [(0.5, 0.5), (-0.5, 0.5), (0.5, -0.5), (-0.5, -0.5)]
+                .iter()
+                .map(|&(x, y)| box_ref(p - DVec3::new(x, y, 0.0), DVec3::splat(0.3f32 as f64)))
+                .fold(f64::INFINITY, f64::min);
+            let expected = if subtrahend_deep { ds.max(-db) } else { db.max(-ds) };
+            assert!(
+                (tape_d(&tape, p) - expected).abs() <= 1e-12,
+                "deep={subtrahend_deep} at {p}: {} vs {expected} (sphere {ds}, boxes {db})",
+                tape_d(&tape, p)
+            );
+        }
+    }
+}
+
+/// Undoes `t` by hand with the conjugate quaternion: `(R^-1 (p - translation)) / scale`.
+fn undo(t: &Transform, p: DVec3) -> DVec3 {
+    let q = DQuat::from_xyzw(t.rotation.x as f64, t.rotation.y as f64, t.rotation.z as f64, t.rotation.w as f64)
+        .normalize();
+    q.conjugate() * (p - t.translation.as_dvec3()) / t.scale as f64
+}
+
+/// A transformed primitive's distance is the primitive's at the inverse-transformed point, times the scale.
+#[test]
+fn transformed_primitive_is_rescaled_local_distance() {
+    let mut rng = Rng::new(4);
+    for _ in 0..50 {
+        let mut scene = Scene::new();
+        let m = material(&mut scene);
+        let shape = random_shape(&mut rng, false);
+        let t = Transform {
+            translation: Vec3::new(rng.f32(-2.0, 2.0), rng.f32(-2.0, 2.0), rng.f32(-2.0, 2.0)),
+            rotation: Quat::from_xyzw(rng.f32(-1.0, 1.0), rng.f32(-1.0, 1.0), rng.f32(-1.0, 1.0), rng.f32(-1.0, 1.0)),
+            scale: rng.f32(0.25, 4.0),
+        };
+        let id = scene.add_primitive(shape, m).unwrap();
+        scene.set_transform(id, t).unwrap();
+        scene.add_root(id).unwrap();
+        let tape = Tape::compile(&scene).unwrap();
+        assert!(tape.features.transforms);
+        for _ in 0..200 {
+            let p = rng.dvec(4.0);
+            let expected = primitive_ref(&shape, undo(&t, p)) * t.scale as f64;
+            assert!((tape_d(&tape, p) - expected).abs() <= 1e-9, "{shape:?} {t:?} at {p}");
+        }
+    }
+}
+
+/// Transforms on a blend and on its children compose (parent outermost), and the blend's `k` scales with its node.
+#[test]
+fn nested_transforms_compose() {
+    let mut rng = Rng::new(5);
+    for _ in 0..50 {
+        let mut scene = Scene::new();
+        let m = material(&mut scene);
+        let (sa, sb) = (random_shape(&mut rng, false), random_shape(&mut rng, false));
+        let (ta, tb, tp, tq) = (
+            random_transform(&mut rng),
+            random_transform(&mut rng),
+            random_transform(&mut rng),
+            random_transform(&mut rng),
+        );
+        let a = scene.add_primitive(sa, m).unwrap();
+        scene.set_transform(a, ta).unwrap();
+        let b = scene.add_primitive(sb, m).unwrap();
+        scene.set_transform(b, tb).unwrap();
+        let blend = Blend::smooth(BlendOp::SmoothUnion, 0.3);
+        let inner = scene.add_blend(blend, a, b).unwrap();
+        scene.set_transform(inner, tp).unwrap();
+        // One more transformed level: the blend intersected with itself (the same node twice).
+        let outer = scene.add_blend(Blend::hard(BlendOp::Intersection), inner, inner).unwrap();
+        scene.set_transform(outer, tq).unwrap();
+        scene.add_root(outer).unwrap();
+        let tape = Tape::compile(&scene).unwrap();
+        for _ in 0..200 {
+            let p = rng.dvec(3.0);
+            let pp = undo(&tp, undo(&tq, p));
+            let da = primitive_ref(&sa, undo(&ta, pp)) * ta.scale as f64;
+            let db = primitive_ref(&sb, undo(&tb, pp)) * tb.scale as f64;
+            let k = 0.3f32 as f64;
+            let h = (4.0 * k - (da - db).abs()).max(0.0) / (4.0 * k);
+            let expected = (da.min(db) - h * h * k) * tp.scale as f64 * tq.scale as f64;
+            assert!((tape_d(&tape, p) - expected).abs() <= 1e-9 * (1.0 + expected.abs()), "at {p}");
+        }
+    }
+}
+
+/// Several roots are drawn as their union: the nearest root's distance and material (closed-form spheres).
+#[test]
+fn multiple_roots_are_their_union() {
+    let mut scene = Scene::new();
+    let ms: Vec<MaterialId> =
+        (0..3).map(|i| scene.add_material(Material::new(Vec3::splat(i as f32 * 0.25))).unwrap()).collect();
+    let centres = [Vec3::new(-1.0, 0.0, 0.0), Vec3::new(1.0, 0.5, 0.0), Vec3::new(0.0, -1.0, 1.0)];
+    for (c, m) in centres.iter().zip(&ms) {
+        let id = leaf(&mut scene, *m, *c);
+        scene.add_root(id).unwrap();
+    }
+    let tape = Tape::compile(&scene).unwrap();
+    assert_eq!(tape.len(), 5);
+    assert_eq!(tape.features.blends.iter().copied().collect::<Vec<_>>(), [BlendOp::Union]);
+    let mut rng = Rng::new(6);
+    for _ in 0..2000 {
+        let p = rng.dvec(2.5);
+        let ds: Vec<f64> = centres.iter().map(|c| (p - c.as_dvec3()).length() - 0.5).collect();
+        let (nearest, d) =
+            ds.iter().enumerate().fold((0, f64::INFINITY), |b, (i, &d)| if d < b.1 { (i, d) } else { b });
+        assert_eq!(tape_d(&tape, p), d);
+        assert_eq!(sample::<f64>(&tape, v3(p.x, p.y, p.z)).material, ms[nearest].index() as u32);
+    }
+    // No roots is an error, not an empty tape.
+    assert!(matches!(Tape::compile(&Scene::new()), Err(Error::EmptyScene)));
+}
+
+/// The tape reports its instruction count, stack depth and features (counted by hand).
+#[test]
+fn tape_reports_len_depth_and_features() {
+    let mut scene = Scene::new();
+    let m0 = material(&mut scene);
+    let m1 = material(&mut scene);
+    let s = scene.add_primitive(Primitive::Sphere { radius: 1.0 }, m0).unwrap();
+    let single = {
+        let mut one = scene.clone();
+        one.add_root(s).unwrap();
+        Tape::compile(&one).unwrap()
+    };
+    assert_eq!((single.len(), single.max_depth), (1, 1));
+    assert_eq!(single.features.primitives.iter().copied().collect::<Vec<_>>(), [PrimitiveKind::Sphere]);
+    assert!(single.features.blends.is_empty() && single.features.kernels.is_empty());
+    assert!(!single.features.transforms && !single.features.materials_differ);
+
+    let b = scene.add_primitive(Primitive::Box { half_extents: Vec3::ONE }, m0).unwrap();
+    let su = scene.add_blend(Blend::smooth(BlendOp::SmoothUnion, 0.2).with_kernel(SmoothKernel::Cubic), s, b).unwrap();
+    // A hard op with a non-default kernel: the kernel is not a feature.
+    let hx = scene.add_blend(Blend::hard(BlendOp::Xor).with_kernel(SmoothKernel::Exponential), su, s).unwrap();
+    // An identity rotation written unnormalised is still no transform.
+    scene.set_transform(hx, Transform::from_rotation(Quat::from_xyzw(0.0, 0.0, 0.0, 2.0))).unwrap();
+    scene.add_root(hx).unwrap();
+    let tape = Tape::compile(&scene).unwrap();
+    // s, b, su, s, xor.
+    assert_eq!((tape.len(), tape.max_depth), (5, 2));
+    assert_eq!(tape.features.blends.iter().copied().collect::<Vec<_>>(), [BlendOp::Xor, BlendOp::SmoothUnion]);
+    assert_eq!(tape.features.kernels.iter().copied().collect::<Vec<_>>(), [SmoothKernel::Cubic]);
+    assert!(!tape.features.transforms && !tape.features.materials_differ);
+
+    let t = scene.add_primitive(Primitive::Torus { major_radius: 1.0, minor_radius: 0.25 }, m1).unwrap();
+    scene.set_transform(t, Transform::from_translation(Vec3::X * 3.0)).unwrap();
+    scene.add_root(t).unwrap();
+    let tape = Tape::compile(&scene).unwrap();
+    assert_eq!((tape.len(), tape.max_depth), (7, 2));
+    assert_eq!(
+        tape.features.primitives.iter().copied().collect::<Vec<_>>(),
+        [PrimitiveKind::Sphere, PrimitiveKind::Box, PrimitiveKind::Torus]
+    );
+    assert_eq!(
+        tape.features.blends.iter().copied().collect::<Vec<_>>(),
+        [BlendOp::Union, BlendOp::Xor, BlendOp::SmoothUnion]
+    );
+    assert!(tape.features.transforms && tape.features.materials_differ);
+    let primitives = tape.instrs.iter().filter(|i| matches!(i.op, Opcode::Primitive(_))).count();
+    assert_eq!(primitives, 4);
+}
+
+// ---------------------------------------------------------------------------------------
+// Bounds.
+
+/// Every node's bounding sphere (and the scene's) contains every sampled point where the naive distance is <= 0.
+#[test]
+fn bounds_contain_the_surface() {
+    let mut rng = Rng::new(7);
+    let mut inside_total = 0;
+    for s in 0..150 {
+        let (leaves, blends) = (2 + rng.below(5), 1 + rng.below(8));
+        let scene = random_scene(&mut rng, leaves, blends, false);
+        let tape = Tape::compile(&scene).unwrap();
+        assert_eq!(tape.bounds, scene.bounds());
+        let all = scene.node_bounds();
+        let b = scene.bounds();
+        assert!(b.radius.is_finite() && b.radius > 0.0);
+        for _ in 0..300 {
+            let p = b.center + rng.dvec(1.2 * b.radius);
+            if tape_d(&tape, p) <= 0.0 {
+                inside_total += 1;
+                assert!((p - b.center).length() <= b.radius + 1e-9, "scene {s}: {p} inside, outside {b:?}");
+            }
+        }
+        for id in scene.node_ids() {
+            let nb = all[id.index()];
+            for _ in 0..200 {
+                // Points in the node's parent frame, around (and beyond) its bounds.
+                let p = nb.center + rng.dvec(1.2 * nb.radius);
+                if node_ref(&scene, id, p) <= 0.0 {
+                    assert!((p - nb.center).length() <= nb.radius + 1e-9, "scene {s} node {id}: {p} outside {nb:?}");
+                }
+            }
+        }
+    }
+    assert!(inside_total > 1000, "{inside_total} interior samples");
+}
+
+/// The same scene with only `id` as its root, so that its tape is that node's distance in its parent's frame.
+fn rooted_at(scene: &Scene, id: NodeId) -> Scene {
+    let mut out = Scene::new();
+    for m in scene.materials() {
+        out.add_material(*m).unwrap();
+    }
+    for n in scene.nodes() {
+        out.push(*n).unwrap();
+    }
+    out.add_root(id).unwrap();
+    out
+}
+
+/// Scans shells around each node's bounding sphere (directions on a latitude-longitude grid,
+/// radii from 0.3 to 2 times its radius) and checks every point where the node's own tape
+/// distance is <= 0 lies inside.
+fn assert_every_node_contained(scene: &Scene, what: &str) {
+    let all = scene.node_bounds();
+    for id in scene.node_ids() {
+        let tape = Tape::compile(&rooted_at(scene, id)).unwrap();
+        let b = all[id.index()];
+        let (n_lat, n_lon, n_r) = (60, 120, 60);
+        for i in 0..n_lat {
+            let theta = std::f64::consts::PI * (i as f64 + 0.5) / n_lat as f64;
+            for j in 0..n_lon {
+                let phi = std::f64::consts::TAU * j as f64 / n_lon as f64;
+                let u = DVec3::new(theta.sin() * phi.cos(), theta.cos(), theta.sin() * phi.sin());
+                for r in 0..n_r {
+                    let rho = b.radius * (0.3 + 1.7 * r as f64 / (n_r - 1) as f64);
+                    let p = b.center + u * rho;
+                    if tape_d(&tape, p) <= 0.0 {
+                        assert!(
+                            rho <= b.radius + 1e-9,
+                            "{what}: node {id} is inside at {p}, {rho} from the centre of {b:?}"
+                        );
+                    }
+                }
+            }
+        }
+    }
+}
+
+/// Smooth blends of bound primitives (tri prism, ellipsoid) stay inside their bounds: a dense scan of the tape's interior.
+#[test]
+fn bounds_contain_smooth_blends_of_bound_primitives() {
+    let shapes = [
+        Primitive::TriPrism { radius: 1.0, half_length: 0.25 },
+        Primitive::Ellipsoid { radii: Vec3::new(1.0, 0.1, 0.1) },
+        Primitive::Ellipsoid { radii: Vec3::new(0.2, 0.9, 0.5) },
+    ];
+    for shape in shapes {
+        for &kernel in SmoothKernel::ALL {
+            for op in [BlendOp::SmoothUnion, BlendOp::SmoothIntersection, BlendOp::SmoothSubtraction] {
+                let mut scene = Scene::new();
+                let m = material(&mut scene);
+                let a = scene.add_primitive(shape, m).unwrap();
+                // Its twin, nudged, so that the fillet runs along the corners and tips.
+                let b = scene.add_primitive(shape, m).unwrap();
+                scene.set_transform(b, Transform::from_translation(Vec3::new(0.02, 0.0, 0.05))).unwrap();
+                let blend = scene.add_blend(Blend { op, k: 0.3, kernel }, a, b).unwrap();
+                scene.set_transform(blend, Transform { scale: 1.5, ..Transform::from_translation(Vec3::X) }).unwrap();
+                scene.add_root(blend).unwrap();
+                assert_every_node_contained(&scene, &format!("{shape:?} {op:?} {kernel:?}"));
+            }
+        }
+    }
+}

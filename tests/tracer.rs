@@ -1,0 +1,419 @@
+//! The f64 CPU tracer against analytic ray-sphere, ray-box and ray-plane intersections on
+//! small images, with every pixel's ray built here from the conventions of
+//! `shared/ANCHORS.md` ("Camera and depth conventions"), independently of `Camera::ray`.
+//!
+//! Tolerances. A ray stops at the first step where the distance is below
+//! `tol(t) = epsilon * footprint(t)`: `footprint(t) = 2 tan(fov_y / 2) / H * t` for a
+//! perspective camera, `view_height / H` for an orthographic one. Every shape here is exact
+//! and convex, so sphere tracing never passes the surface, and at a point `delta` before a
+//! hit whose incidence cosine is `c` the distance is at least `delta * c` (a plane or face:
+//! exactly; a sphere: `sqrt(r^2 + 2 delta r c + delta^2) >= r + delta c`). So
+//! `0 <= t* - t < tol(t*) / c`, which each hit pixel is checked against; `epsilon` is chosen
+//! so that this is below `1e-4 t*` at every pixel, which is checked too. With the pixel cone
+//! of these tiny images (about 0.03 rad) that needs `epsilon` near 1e-4 rather than 0.01:
+//! at 0.01 the tolerance alone would be 3e-4 t. `max_steps` is generous because grazing
+//! rays converge slowly (the gap shrinks by about a factor `1 - c` per step).
+//!
+//! Each test also checks its own preconditions: no missing ray passes within `tol` of a
+//! surface (it would rightly count as a hit), and no hitting ray passes within `tol` of
+//! another shape before its hit (it would rightly stop there).
+
+use glam::{DQuat, DVec3, Quat, Vec3};
+use sdfmarch::Frame;
+use sdfmarch::compile::Tape;
+use sdfmarch::cpu::render;
+use sdfmarch::scene::{
+    Camera, Lighting, Material, MaterialId, Primitive, Projection, RenderSettings, Scene, Transform,
+};
+
+/// An analytic shape with its material id.
+#[derive(Clone, Copy, Debug)]
+enum Shape {
+    Sphere {
+        c: DVec3,
+        r: f64,
+    },
+    /// A box of half extents `h`, rotated by `q` and then moved to `c`.
+    Box {
+        c: DVec3,
+        q: DQuat,
+        h: DVec3,
+    },
+    /// The half-space `dot(n, p) + offset <= 0`, `n` unit.
+    Plane {
+        n: DVec3,
+        offset: f64,
+    },
+}
+
+impl Shape {
+    fn sd(&self, p: DVec3) -> f64 {
+        match *self {
+            Shape::Sphere { c, r } => (p - c).length() - r,
+            Shape::Box { c, q, h } => {
+                let l = (q.conjugate() * (p - c)).abs();
+                if l.cmple(h).all() { -(h - l).min_element() } else { (l - l.min(h)).length() }
+            }
+            Shape::Plane { n, offset } => n.dot(p) + offset,
+        }
+    }
+
+    /// The first intersection `t >= 0` of the ray `o + t d` (unit `d`, `o` outside), and the
+    /// outward normal there.
+    fn hit(&self, o: DVec3, d: DVec3) -> Option<(f64, DVec3)> {
+        match *self {
+            Shape::Sphere { c, r } => {
+                let oc = o - c;
+                let b = oc.dot(d);
+                let disc = b * b - (oc.length_squared() - r * r);
+                if disc < 0.0 {
+                    return None;
+                }
+                let t = -b - disc.sqrt();
+                (t >= 0.0).then(|| (t, (o + d * t - c) / r))
+            }
+            Shape::Box { c, q, h } => {
+                // Slabs in the box's frame.
+                let (lo, ld) = (q.conjugate() * (o - c), q.conjugate() * d);
+                let (mut t_near, mut t_far, mut axis) = (f64::NEG_INFINITY, f64::INFINITY, 0);
+                for i in 0..3 {
+                    if ld[i] == 0.0 {
+                        if lo[i].abs() > h[i] {
+                            return None;
+                        }
+                        continue;
+                    }
+                    let (t0, t1) = ((-h[i] - lo[i]) / ld[i], (h[i] - lo[i]) / ld[i]);
+                    let (t0, t1) = (t0.min(t1), t0.max(t1));
+                    if t0 > t_near {
+                        t_near = t0;
+                        axis = i;
+                    }
+                    t_far = t_far.min(t1);
+                }
+                if t_near > t_far || t_near < 0.0 {
+                    return None;
+                }
+                let mut n = DVec3::ZERO;
+                n[axis] = -ld[axis].signum();
+                Some((t_near, q * n))
+            }
+            Shape::Plane { n, offset } => {
+                let nd = n.dot(d);
+                if nd >= 0.0 {
+                    return None;
+                }
+                let t = -(n.dot(o) + offset) / nd;
+                (t >= 0.0).then_some((t, n))
+            }
+        }
+    }
+
+    /// The gradient of `sd` at `p`: the analytic normal of the nearest surface feature.
+    fn gradient(&self, p: DVec3) -> DVec3 {
+        match *self {
+            Shape::Sphere { c, .. } => (p - c).normalize(),
+            Shape::Box { c, q, h } => {
+                let l = q.conjugate() * (p - c);
+                let a = l.abs();
+                let g = if a.cmple(h).all() {
+                    // Inside: the nearest face.
+                    let gap = h - a;
+                    let i = if gap.x <= gap.y && gap.x <= gap.z {
+                        0
+                    } else if gap.y <= gap.z {
+                        1
+                    } else {
+                        2
+                    };
+                    let mut n = DVec3::ZERO;
+                    n[i] = l[i].signum();
+                    n
+                } else {
+                    (l - l.clamp(-h, h)).normalize()
+                };
+                q * g
+            }
+            Shape::Plane { n, .. } => n,
+        }
+    }
+
+    /// The smallest `sd(o + t d) - tol(t)` over `t` in `[0, t_end]`, by golden-section search:
+    /// convex shapes make `sd` convex along a line, and `tol` is affine.
+    fn min_clearance(&self, o: DVec3, d: DVec3, t_end: f64, tol: &dyn Fn(f64) -> f64) -> f64 {
+        let f = |t: f64| self.sd(o + d * t) - tol(t);
+        let g = (5f64.sqrt() - 1.0) / 2.0;
+        let (mut a, mut b) = (0.0, t_end);
+        for _ in 0..200 {
+            let (x1, x2) = (b - g * (b - a), a + g * (b - a));
+            if f(x1) < f(x2) { b = x2 } else { a = x1 }
+        }
+        f(0.5 * (a + b)).min(f(0.0)).min(f(t_end))
+    }
+}
+
+/// The ANCHORS.md camera, in f64.
+struct Rays {
+    eye: DVec3,
+    forward: DVec3,
+    right: DVec3,
+    up: DVec3,
+    projection: Projection,
+    w: u32,
+    h: u32,
+}
+
+impl Rays {
+    fn new(cam: &Camera, w: u32, h: u32) -> Self {
+        let v = |v: Vec3| DVec3::new(v.x as f64, v.y as f64, v.z as f64);
+        let eye = v(cam.eye);
+        let forward = (v(cam.target) - eye).normalize();
+        let right = forward.cross(v(cam.up)).normalize();
+        let up = right.cross(forward);
+        Rays { eye, forward, right, up, projection: cam.projection, w, h }
+    }
+
+    /// Pixel `(i, j)` from the top left: origin and unit direction through its centre.
+    fn ray(&self, i: u32, j: u32) -> (DVec3, DVec3) {
+        let (w, h) = (self.w as f64, self.h as f64);
+        let sx = 2.0 * (i as f64 + 0.5) / w - 1.0;
+        let sy = 1.0 - 2.0 * (j as f64 + 0.5) / h;
+        match self.projection {
+            Projection::Perspective { fov_y } => {
+                let tan = (fov_y as f64 / 2.0).to_radians().tan();
+                let (x, y) = (sx * tan * w / h, sy * tan);
+                (self.eye, (self.forward + self.right * x + self.up * y).normalize())
+            }
+            Projection::Orthographic { height } => {
+                let half = height as f64 / 2.0;
+                let (x, y) = (sx * half * w / h, sy * half);
+                (self.eye + self.right * x + self.up * y, self.forward)
+            }
+        }
+    }
+
+    /// `epsilon` times the pixel footprint at distance `t`.
+    fn tol(&self, epsilon: f64, t: f64) -> f64 {
+        match self.projection {
+            Projection::Perspective { fov_y } => {
+                epsilon * 2.0 * (fov_y as f64 / 2.0).to_radians().tan() / self.h as f64 * t
+            }
+            Projection::Orthographic { height } => epsilon * height as f64 / self.h as f64,
+        }
+    }
+}
+
+/// A scene built twice: in the crate, and as analytic shapes with their material ids.
+struct Case {
+    scene: Scene,
+    shapes: Vec<(Shape, MaterialId)>,
+}
+
+impl Case {
+    fn new() -> Self {
+        let mut scene = Scene::new();
+        // Material 0 is unused, so that a wrong id of 0 cannot pass.
+        scene.add_material(Material::new(Vec3::splat(0.5))).unwrap();
+        Case { scene, shapes: Vec::new() }
+    }
+
+    fn add(&mut self, shape: Primitive, t: Transform, analytic: Shape) {
+        let m = self.scene.add_material(Material::new(Vec3::new(0.2, 0.6, 0.9))).unwrap();
+        let id = self.scene.add_primitive(shape, m).unwrap();
+        self.scene.set_transform(id, t).unwrap();
+        self.scene.add_root(id).unwrap();
+        self.shapes.push((analytic, m));
+    }
+
+    fn sphere(&mut self, c: Vec3, r: f32) {
+        let analytic = Shape::Sphere { c: c.as_dvec3(), r: r as f64 };
+        self.add(Primitive::Sphere { radius: r }, Transform::from_translation(c), analytic);
+    }
+
+    fn boxed(&mut self, c: Vec3, q: Quat, h: Vec3) {
+        let t = Transform { translation: c, rotation: q, scale: 1.0 };
+        let analytic = Shape::Box { c: c.as_dvec3(), q: t.drotation(), h: h.as_dvec3() };
+        self.add(Primitive::Box { half_extents: h }, t, analytic);
+    }
+
+    fn plane(&mut self, n: Vec3, offset: f32) {
+        let analytic = Shape::Plane { n: n.as_dvec3().normalize(), offset: offset as f64 };
+        self.add(Primitive::Plane { normal: n, offset }, Transform::IDENTITY, analytic);
+    }
+}
+
+/// Renders `case` in f64 and checks every pixel against the analytic shapes.
+fn check(case: &Case, camera: Camera, w: u32, h: u32, epsilon: f32, max_distance: f32) -> Frame {
+    let settings = RenderSettings { width: w, height: h, max_steps: 20_000, epsilon, max_distance, shadow_steps: 0 };
+    let tape = Tape::compile(&case.scene).unwrap();
+    let frame = render::<f64>(&tape, &camera, &Lighting::default(), &settings).unwrap();
+    let rays = Rays::new(&camera, w, h);
+    let (eps, max_d) = (epsilon as f64, max_distance as f64);
+    let tol = |t: f64| rays.tol(eps, t);
+    let (normals, materials) = (frame.normals.as_ref().unwrap(), frame.material_ids.as_ref().unwrap());
+    let mut hits = 0;
+    for j in 0..h {
+        for i in 0..w {
+            let px = (j * w + i) as usize;
+            let (o, d) = rays.ray(i, j);
+            // The nearest analytic hit within max_distance.
+            let nearest = case
+                .shapes
+                .iter()
+                .enumerate()
+                .filter_map(|(k, (s, _))| s.hit(o, d).map(|(t, n)| (t, n, k)))
+                .filter(|&(t, _, _)| t <= max_d)
+                .min_by(|a, b| a.0.total_cmp(&b.0));
+            let depth = frame.depth[px] as f64;
+            let Some((t_star, n_star, k)) = nearest else {
+                // Precondition: the ray clears every surface by more than the tolerance.
+                for (s, _) in &case.shapes {
+                    let clear = s.min_clearance(o, d, max_d, &tol);
+                    assert!(
+                        clear > 0.0,
+                        "pixel ({i}, {j}) grazes {s:?} within the tolerance ({clear}); pick another view"
+                    );
+                }
+                assert_eq!(depth, f64::INFINITY, "pixel ({i}, {j}) should miss");
+                assert_eq!(normals[px], [0.0; 3], "pixel ({i}, {j}): miss normal");
+                assert_eq!(materials[px], u32::MAX, "pixel ({i}, {j}): miss material");
+                continue;
+            };
+            hits += 1;
+            // Preconditions: no other shape comes within tolerance before the hit, the hit is
+            // not within tolerance of max_distance, and the bound below is under 1e-4 t*.
+            for (m, (s, _)) in case.shapes.iter().enumerate() {
+                if m != k {
+                    let clear = s.min_clearance(o, d, t_star, &tol);
+                    assert!(clear > 0.0, "pixel ({i}, {j}) grazes {s:?} before its hit ({clear}); pick another view");
+                }
+            }
+            let cos = -n_star.dot(d);
+            let bound = tol(t_star) / cos;
+            assert!(bound <= 1e-4 * t_star, "pixel ({i}, {j}): incidence cosine {cos} too grazing for epsilon {eps}");
+            assert!(t_star + bound < max_d, "pixel ({i}, {j}): hit at {t_star} too close to max_distance");
+
+            // Depth: never beyond the surface, and short of it by less than tol / cos. The
+            // slack covers the f32 the frame stores depth in.
+            let f32_slack = 1e-7 * t_star;
+            assert!(depth.is_finite(), "pixel ({i}, {j}) should hit {:?} at {t_star}", case.shapes[k].0);
+            assert!(depth <= t_star + f32_slack, "pixel ({i}, {j}): depth {depth} beyond the surface at {t_star}");
+            assert!(
+                t_star - depth <= bound + f32_slack,
+                "pixel ({i}, {j}): depth {depth}, surface at {t_star}, bound {bound}"
+            );
+            assert!((depth - t_star).abs() <= 1e-4 * t_star, "pixel ({i}, {j}): depth {depth} vs {t_star}");
+
+            // Normal: the analytic gradient at the returned point. The tracer differentiates
+            // with four tetrahedral taps a step `h` (the hit tolerance, at least 1e-6 (1 + |p|))
+            // apart; their second-order error does not cancel, and is at most about
+            // 2.6 h |Hessian| per unit gradient, the Hessian being zero on planes and box faces
+            // and 1 / r on a sphere. On top: f32 storage, and the f32 depth's offset along the
+            // ray (under 1e-6 over radii of at least 0.5).
+            let n = normals[px];
+            let n = DVec3::new(n[0] as f64, n[1] as f64, n[2] as f64);
+            let p = o + d * depth;
+            let step = tol(depth).max(1e-6 * (1.0 + p.length()));
+            let curvature = match case.shapes[k].0 {
+                Shape::Sphere { r, .. } => 1.0 / r,
+                _ => 0.0,
+            };
+            let expected = case.shapes[k].0.gradient(p);
+            let n_tol = 2e-6 + 6.0 * step * curvature;
+            assert!((n - expected).length() <= n_tol, "pixel ({i}, {j}): normal {n} vs {expected} (allowed {n_tol})");
+            // And the normal at the exact hit point: the returned point is t* - depth before
+            // it, and outside a sphere of radius r the normal turns by at most 1/r per unit
+            // moved (faces and planes: not at all).
+            let hit_tol = n_tol + (t_star - depth).abs() * curvature;
+            assert!(
+                (n - n_star).length() <= hit_tol,
+                "pixel ({i}, {j}): normal {n} vs hit normal {n_star} (allowed {hit_tol})"
+            );
+
+            assert_eq!(materials[px], case.shapes[k].1.index() as u32, "pixel ({i}, {j}): material");
+        }
+    }
+    assert_eq!(frame.stats.hits, hits as u64);
+    assert!(hits > 0 && hits < (w * h) as usize, "the view must show both hits and misses ({hits})");
+    frame
+}
+
+fn camera(eye: Vec3, target: Vec3, up: Vec3, projection: Projection) -> Camera {
+    Camera { eye, target, up, projection }
+}
+
+fn two_spheres() -> Case {
+    let mut case = Case::new();
+    case.sphere(Vec3::new(0.0, 0.0, 0.0), 1.0);
+    case.sphere(Vec3::new(1.4, 0.7, -0.9), 0.5);
+    case
+}
+
+fn rotated_box() -> Case {
+    let mut case = Case::new();
+    let q = Quat::from_axis_angle(Vec3::new(1.0, 2.0, 0.5).normalize(), 0.7);
+    case.boxed(Vec3::new(0.2, -0.1, 0.0), q, Vec3::new(0.8, 0.5, 0.6));
+    case.sphere(Vec3::new(-1.3, 0.6, 0.4), 0.5);
+    case
+}
+
+fn plane_and_sphere() -> Case {
+    let mut case = Case::new();
+    case.plane(Vec3::new(0.0, 1.0, 0.1), 1.0);
+    case.sphere(Vec3::new(0.3, 0.0, 0.0), 0.75);
+    case
+}
+
+/// Perspective, two spheres (non-square image, tilted up vector): analytic ray-sphere hits.
+#[test]
+fn perspective_spheres_match_analytic_hits() {
+    let cam = camera(
+        Vec3::new(0.5, 1.0, 5.0),
+        Vec3::new(0.3, 0.1, 0.0),
+        Vec3::new(0.2, 1.0, 0.1),
+        Projection::Perspective { fov_y: 45.0 },
+    );
+    check(&two_spheres(), cam, 48, 32, 1e-4, 100.0);
+}
+
+/// Perspective, a rotated box and a sphere: analytic slab and ray-sphere hits.
+#[test]
+fn perspective_box_matches_analytic_hits() {
+    let cam = camera(Vec3::new(2.5, 2.0, 4.0), Vec3::ZERO, Vec3::Y, Projection::Perspective { fov_y: 40.0 });
+    check(&rotated_box(), cam, 40, 40, 1e-4, 100.0);
+}
+
+/// Perspective, a plane (unbounded scene, clipped at max_distance) and a sphere: analytic ray-plane and ray-sphere hits.
+#[test]
+fn perspective_plane_matches_analytic_hits() {
+    let cam =
+        camera(Vec3::new(0.0, 1.5, 5.0), Vec3::new(0.0, -0.5, 0.0), Vec3::Y, Projection::Perspective { fov_y: 60.0 });
+    check(&plane_and_sphere(), cam, 32, 32, 1e-4, 40.0);
+}
+
+/// Orthographic, two spheres: analytic hits of parallel rays from the view plane.
+#[test]
+fn orthographic_spheres_match_analytic_hits() {
+    let cam = camera(
+        Vec3::new(0.5, 1.0, 5.0),
+        Vec3::new(0.3, 0.1, 0.0),
+        Vec3::new(0.2, 1.0, 0.1),
+        Projection::Orthographic { height: 3.5 },
+    );
+    check(&two_spheres(), cam, 48, 32, 1e-5, 100.0);
+}
+
+/// Orthographic, a rotated box and a sphere: analytic slab and ray-sphere hits.
+#[test]
+fn orthographic_box_matches_analytic_hits() {
+    let cam = camera(Vec3::new(2.5, 2.0, 4.0), Vec3::ZERO, Vec3::Y, Projection::Orthographic { height: 3.0 });
+    check(&rotated_box(), cam, 40, 40, 1e-5, 100.0);
+}
+
+/// Orthographic, a plane and a sphere, looking slightly down: the upper rows reach the plane beyond max_distance and miss.
+#[test]
+fn orthographic_plane_matches_analytic_hits() {
+    let cam =
+        camera(Vec3::new(0.0, 1.5, 5.0), Vec3::new(0.0, 1.3, 0.0), Vec3::Y, Projection::Orthographic { height: 4.0 });
+    check(&plane_and_sphere(), cam, 32, 32, 1e-5, 20.0);
+}

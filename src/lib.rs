@@ -1,4 +1,41 @@
 //! Sphere-traces signed-distance-field scenes on the GPU, in one wgpu compute dispatch.
+//!
+//! A scene is a typed node arena of primitives and binary blends ([`scene`]). It compiles
+//! into a postorder tape with a minimal stack depth ([`compile`]), which packs into one
+//! storage buffer. One WGSL compute kernel sphere-traces every pixel with a stack-based
+//! evaluator over that tape ([`gpu`]). The same tape runs on the CPU reference in `f32`
+//! and `f64` ([`cpu`]): the oracle for the GPU, and the fallback where no adapter exists.
+//!
+//! ```
+//! use glam::Vec3;
+//! use sdfmarch::compile::Tape;
+//! use sdfmarch::scene::{Blend, BlendOp, Camera, Lighting, Material, Primitive, RenderSettings, Scene, Transform};
+//!
+//! # fn main() -> sdfmarch::Result<()> {
+//! let mut scene = Scene::new();
+//! let red = scene.add_material(Material::new(Vec3::new(0.8, 0.1, 0.1)))?;
+//! let ball = scene.add_primitive(Primitive::Sphere { radius: 1.0 }, red)?;
+//! let cube = scene.add_primitive(Primitive::Box { half_extents: Vec3::splat(0.7) }, red)?;
+//! scene.set_transform(cube, Transform::from_translation(Vec3::new(0.9, 0.0, 0.0)))?;
+//! let blob = scene.add_blend(Blend::smooth(BlendOp::SmoothUnion, 0.2), ball, cube)?;
+//! scene.add_root(blob)?;
+//!
+//! let tape = Tape::compile(&scene)?;
+//! assert_eq!(tape.max_depth, 2);
+//!
+//! let camera = Camera::perspective(Vec3::new(0.0, 1.0, 5.0), Vec3::ZERO, 45.0);
+//! let settings = RenderSettings { width: 32, height: 32, ..RenderSettings::default() };
+//! // On the GPU: `gpu::Renderer::headless()?` (or `Renderer::new(&device, &queue)`), then
+//! // `upload(&tape)` and `render(&camera, &lighting, &settings)`. Here, the CPU reference:
+//! let frame = sdfmarch::cpu::render::<f32>(&tape, &camera, &Lighting::default(), &settings)?;
+//! assert!(frame.depth[16 * 32 + 16].is_finite()); // the centre ray hits
+//! assert!(frame.depth[0].is_infinite()); // the corner misses
+//! # Ok(())
+//! # }
+//! ```
+//!
+//! `docs/architecture.md` shows how a scene becomes pixels.
+
 pub mod compile;
 pub mod cpu;
 mod error;
@@ -8,3 +45,8 @@ pub mod scene;
 
 pub use error::{Error, Result};
 pub use frame::{Frame, RenderStats};
+
+/// The README's examples, compiled as doctests.
+#[doc = include_str!("../README.md")]
+#[cfg(doctest)]
+pub struct ReadmeDoctests;

@@ -1,0 +1,413 @@
+//! The GPU kernel against the CPU reference, on whatever adapter wgpu finds (lavapipe in
+//! CI, where `SDFMARCH_REQUIRE_GPU=1` turns a missing adapter into a failure).
+//!
+//! Thresholds. The CPU reference here runs in f32, the kernel's precision, with the
+//! same algorithm step for step, so the two differ only by rounding: GPU `sqrt`, `pow`,
+//! `exp2` and fused multiply-adds round differently from Rust's by a few ulp. Continuous
+//! quantities (depth, normals, shading) then move by about 1e-6 relative, far under the
+//! 1e-3 depth bound and under one 8-bit colour step, except where a value sits on a
+//! rounding boundary (hence 2/255, not 0). Discrete decisions (does this step fall under
+//! the hit tolerance? does this shadow ray stop?) can flip only where a value lies within
+//! rounding of its threshold, a vanishing set of pixels: hence at least 99.9% agreement
+//! on hit/miss masks and on colour.
+
+mod common;
+
+use std::sync::{Mutex, OnceLock};
+
+use glam::Vec3;
+use sdfmarch::compile::{Opcode, Tape};
+use sdfmarch::gpu::{COLOR_FORMAT, GpuFrame, GpuLight, Kernel, KernelKey, RenderTargets, Renderer};
+use sdfmarch::scene::{
+    Blend, BlendOp, Camera, Lighting, Material, Primitive, PrimitiveKind, RenderSettings, Scene, SceneFile,
+    SmoothKernel, Transform,
+};
+use sdfmarch::{Error, Frame};
+
+/// One renderer for the whole binary, so that each pipeline compiles once.
+fn shared() -> Option<&'static Mutex<Renderer>> {
+    static R: OnceLock<Option<Mutex<Renderer>>> = OnceLock::new();
+    R.get_or_init(|| common::renderer().map(Mutex::new)).as_ref()
+}
+
+fn settings(size: u32) -> RenderSettings {
+    RenderSettings { width: size, height: size, ..RenderSettings::default() }
+}
+
+fn gpu_frame(r: &mut Renderer, tape: &Tape, camera: &Camera, lighting: &Lighting, s: &RenderSettings) -> Frame {
+    r.upload(tape).expect("upload");
+    r.render(camera, lighting, s).expect("GPU render")
+}
+
+/// Asserts the thresholds of the module documentation.
+fn assert_agrees(name: &str, gpu: &Frame, cpu: &Frame) {
+    let a = common::agreement(gpu, cpu, 2);
+    assert!(a.mask >= 0.999, "{name}: hit/miss agree on only {:.4}%", a.mask * 100.0);
+    assert!(a.depth_rel <= 1e-3, "{name}: depth differs by {:e} relative", a.depth_rel);
+    assert!(a.color_over <= 0.001, "{name}: {:.3}% of pixels differ by more than 2/255", a.color_over * 100.0);
+    assert!(gpu.depth.iter().all(|d| !d.is_nan()), "{name}: NaN depth");
+}
+
+fn compare(name: &str, r: &mut Renderer, tape: &Tape, camera: &Camera, lighting: &Lighting, s: &RenderSettings) {
+    let gpu = gpu_frame(r, tape, camera, lighting, s);
+    let cpu = sdfmarch::cpu::render::<f32>(tape, camera, lighting, s).expect("CPU render");
+    assert_agrees(name, &gpu, &cpu);
+}
+
+/// Every shipped scene, GPU against the f32 CPU reference at 128x128.
+#[test]
+fn shipped_scenes_match_cpu() {
+    let Some(r) = shared() else { return };
+    let mut r = r.lock().unwrap();
+    for name in ["showcase", "primitives", "spheres-1024"] {
+        let f = SceneFile::load(format!("examples/scenes/{name}.json")).unwrap();
+        let s = RenderSettings { width: 128, height: 128, ..f.settings };
+        let tape = Tape::compile(&f.scene).unwrap();
+        compare(name, &mut r, &tape, &f.camera, &f.lighting, &s);
+    }
+}
+
+fn micro_scene(build: impl FnOnce(&mut Scene) -> sdfmarch::scene::NodeId) -> (Tape, Camera) {
+    let mut scene = Scene::new();
+    let root = build(&mut scene);
+    scene.add_root(root).unwrap();
+    let camera = Camera::perspective(Vec3::new(2.2, 1.8, 3.0), Vec3::ZERO, 40.0);
+    (Tape::compile(&scene).unwrap(), camera)
+}
+
+fn sample_primitive(kind: PrimitiveKind) -> Primitive {
+    match kind {
+        PrimitiveKind::Sphere => Primitive::Sphere { radius: 0.8 },
+        PrimitiveKind::Box => Primitive::Box { half_extents: Vec3::new(0.7, 0.5, 0.6) },
+        PrimitiveKind::RoundBox => Primitive::RoundBox { half_extents: Vec3::new(0.7, 0.5, 0.6), radius: 0.15 },
+        PrimitiveKind::BoxFrame => Primitive::BoxFrame { half_extents: Vec3::splat(0.7), thickness: 0.08 },
+        PrimitiveKind::Torus => Primitive::Torus { major_radius: 0.7, minor_radius: 0.2 },
+        PrimitiveKind::CappedTorus => Primitive::CappedTorus { major_radius: 0.7, minor_radius: 0.15, half_angle: 2.0 },
+        PrimitiveKind::Capsule => {
+            Primitive::Capsule { a: Vec3::new(-0.6, -0.3, 0.0), b: Vec3::new(0.5, 0.4, 0.1), radius: 0.25 }
+        }
+        PrimitiveKind::VerticalCapsule => Primitive::VerticalCapsule { half_height: 0.5, radius: 0.3 },
+        PrimitiveKind::Cylinder => Primitive::Cylinder { half_height: 0.6, radius: 0.5 },
+        PrimitiveKind::RoundedCylinder => Primitive::RoundedCylinder { half_height: 0.6, radius: 0.5, rounding: 0.1 },
+        PrimitiveKind::Ellipsoid => Primitive::Ellipsoid { radii: Vec3::new(0.9, 0.5, 0.6) },
+        PrimitiveKind::HexPrism => Primitive::HexPrism { apothem: 0.6, half_length: 0.4 },
+        PrimitiveKind::TriPrism => Primitive::TriPrism { radius: 0.8, half_length: 0.4 },
+        PrimitiveKind::Cone => Primitive::Cone { radius: 0.5, height: 1.0 },
+        PrimitiveKind::CappedCone => Primitive::CappedCone { half_height: 0.5, bottom_radius: 0.6, top_radius: 0.25 },
+        PrimitiveKind::Plane => Primitive::Plane { normal: Vec3::new(0.1, 1.0, 0.2), offset: 0.3 },
+    }
+}
+
+/// Each primitive alone, rotated so that no face is axis-aligned with the view.
+#[test]
+fn every_primitive_matches_cpu() {
+    let Some(r) = shared() else { return };
+    let mut r = r.lock().unwrap();
+    for &kind in PrimitiveKind::ALL {
+        let (tape, camera) = micro_scene(|s| {
+            let m = s.add_material(Material::new(Vec3::new(0.7, 0.4, 0.3))).unwrap();
+            let id = s.add_primitive(sample_primitive(kind), m).unwrap();
+            let t = Transform { rotation: glam::Quat::from_rotation_y(0.4), ..Transform::IDENTITY };
+            s.set_transform(id, t).unwrap();
+            id
+        });
+        compare(kind.name(), &mut r, &tape, &camera, &Lighting::default(), &settings(128));
+    }
+}
+
+/// Each blend, hard and smooth with every kernel, of a box and a sphere in two materials.
+#[test]
+fn every_blend_matches_cpu() {
+    let Some(r) = shared() else { return };
+    let mut r = r.lock().unwrap();
+    for &op in BlendOp::ALL {
+        let kernels: &[SmoothKernel] = if op.is_smooth() { SmoothKernel::ALL } else { &[SmoothKernel::Quadratic] };
+        for &kernel in kernels {
+            let (tape, camera) = micro_scene(|s| {
+                let m0 = s.add_material(Material::new(Vec3::new(0.8, 0.2, 0.2))).unwrap();
+                let m1 = s
+                    .add_material(Material { albedo: Vec3::new(0.2, 0.3, 0.9), roughness: 0.3, metalness: 0.5 })
+                    .unwrap();
+                let a = s.add_primitive(Primitive::Box { half_extents: Vec3::splat(0.6) }, m0).unwrap();
+                let b = s.add_primitive(Primitive::Sphere { radius: 0.75 }, m1).unwrap();
+                s.set_transform(b, Transform::from_translation(Vec3::new(0.4, 0.35, 0.3))).unwrap();
+                s.add_blend(Blend::smooth(op, 0.15).with_kernel(kernel), a, b).unwrap()
+            });
+            let name = format!("{} {}", op.name(), kernel.name());
+            compare(&name, &mut r, &tape, &camera, &Lighting::default(), &settings(128));
+        }
+    }
+}
+
+/// A chain of `leaves` spheres; `balanced` gives a stack depth of log2(leaves) + 1.
+fn tree(leaves: usize, balanced: bool) -> Scene {
+    let mut s = Scene::new();
+    let m = s.add_material(Material::new(Vec3::splat(0.6))).unwrap();
+    let mut level: Vec<_> = (0..leaves)
+        .map(|i| {
+            let id = s.add_primitive(Primitive::Sphere { radius: 0.12 }, m).unwrap();
+            let a = i as f32 * 2.399;
+            let p = Vec3::new(a.cos(), (i as f32 / leaves as f32) - 0.5, a.sin()) * 0.8;
+            s.set_transform(id, Transform::from_translation(p)).unwrap();
+            id
+        })
+        .collect();
+    while level.len() > 1 {
+        level = if balanced {
+            level
+                .chunks(2)
+                .map(|c| s.add_blend(Blend::smooth(BlendOp::SmoothUnion, 0.05), c[0], c[1]).unwrap())
+                .collect()
+        } else {
+            let (a, b) = (level[0], level[1]);
+            let mut rest = vec![s.add_blend(Blend::hard(BlendOp::Union), a, b).unwrap()];
+            rest.extend_from_slice(&level[2..]);
+            rest
+        };
+    }
+    s.add_root(level[0]).unwrap();
+    s
+}
+
+fn stack_array_size(module: &naga::Module, function: &str) -> Option<u32> {
+    let (_, f) = module.functions.iter().find(|(_, f)| f.name.as_deref() == Some(function))?;
+    f.local_variables.iter().find_map(|(_, v)| match module.types[v.ty].inner {
+        naga::TypeInner::Array { size: naga::ArraySize::Constant(n), .. } if v.name.as_deref() == Some("stack") => {
+            Some(n.get())
+        }
+        _ => None,
+    })
+}
+
+/// A scene needing depth N runs with stacks of exactly N (N = 1, 2, 7), and agrees with
+/// the CPU; the kernel for N = 64 assembles and validates too (no tree of fewer than
+/// 2^63 leaves needs it).
+#[test]
+fn stack_is_sized_to_the_scene() {
+    for (leaves, depth) in [(1usize, 1u32), (2, 2), (64, 7)] {
+        let scene = tree(leaves, true);
+        let tape = Tape::compile(&scene).unwrap();
+        assert_eq!(tape.max_depth, depth);
+        let module = Kernel::assemble(KernelKey { stack_size: depth, unroll: false }).validate().unwrap();
+        assert_eq!(stack_array_size(&module, "eval_distance"), Some(depth));
+        if let Some(r) = shared() {
+            let camera = Camera::perspective(Vec3::new(0.0, 1.5, 3.0), Vec3::ZERO, 45.0);
+            compare(
+                &format!("depth {depth}"),
+                &mut r.lock().unwrap(),
+                &tape,
+                &camera,
+                &Lighting::default(),
+                &settings(128),
+            );
+        }
+    }
+    let module = Kernel::assemble(KernelKey { stack_size: 64, unroll: false }).validate().unwrap();
+    assert_eq!(stack_array_size(&module, "eval_distance"), Some(64));
+}
+
+/// The assembled WGSL validates with naga for every shipped scene's stack size and for
+/// random ones.
+#[test]
+fn assembled_wgsl_validates() {
+    let mut sizes = vec![];
+    for name in ["showcase", "primitives", "spheres-1024"] {
+        let f = SceneFile::load(format!("examples/scenes/{name}.json")).unwrap();
+        sizes.push(Tape::compile(&f.scene).unwrap().max_depth);
+    }
+    let mut x = 0x9e37_79b9u32;
+    for _ in 0..8 {
+        x ^= x << 13;
+        x ^= x >> 17;
+        x ^= x << 5;
+        sizes.push(1 + x % 200);
+    }
+    for size in sizes {
+        for unroll in [false, true] {
+            Kernel::assemble(KernelKey { stack_size: size, unroll }).validate().unwrap();
+        }
+    }
+}
+
+/// Every opcode, kernel and flag constant in `shaders/opcodes.wgsl` equals its Rust value.
+#[test]
+fn wgsl_constants_match_rust() {
+    let module = Kernel::assemble(KernelKey { stack_size: 2, unroll: false }).validate().unwrap();
+    let value = |name: &str| -> u32 {
+        let (_, c) = module.constants.iter().find(|(_, c)| c.name.as_deref() == Some(name)).unwrap_or_else(|| {
+            panic!("no WGSL constant {name}");
+        });
+        match module.global_expressions[c.init] {
+            naga::Expression::Literal(naga::Literal::U32(v)) => v,
+            ref e => panic!("{name} is {e:?}"),
+        }
+    };
+    for op in Opcode::all() {
+        assert_eq!(value(&op.wgsl_name()), op.code(), "{}", op.wgsl_name());
+    }
+    for &k in SmoothKernel::ALL {
+        assert_eq!(value(&format!("KERNEL_{}", k.name().to_uppercase())), k as u32);
+    }
+    assert_eq!(value("NO_TRANSFORM"), sdfmarch::compile::NO_TRANSFORM);
+    assert_eq!(value("SWAPPED_BIT"), sdfmarch::compile::SWAPPED_BIT);
+    let ops = module.constants.iter().filter(|(_, c)| c.name.as_deref().is_some_and(|n| n.starts_with("OP_"))).count();
+    assert_eq!(ops, Opcode::all().count(), "WGSL has opcodes Rust does not");
+}
+
+/// The WGSL `Frame` and `Light` structs have the byte layout of `GpuFrame` and `GpuLight`.
+#[test]
+fn uniform_layout_matches_rust() {
+    let module = Kernel::assemble(KernelKey { stack_size: 2, unroll: false }).validate().unwrap();
+    let offsets = |name: &str| -> (Vec<u32>, u32) {
+        let (_, ty) = module.types.iter().find(|(_, t)| t.name.as_deref() == Some(name)).unwrap();
+        match &ty.inner {
+            naga::TypeInner::Struct { members, span } => (members.iter().map(|m| m.offset).collect(), *span),
+            other => panic!("{name} is {other:?}"),
+        }
+    };
+    use std::mem::{offset_of, size_of};
+    let frame = [
+        offset_of!(GpuFrame, eye),
+        offset_of!(GpuFrame, forward),
+        offset_of!(GpuFrame, right),
+        offset_of!(GpuFrame, up),
+        offset_of!(GpuFrame, tolerance),
+        offset_of!(GpuFrame, ambient),
+        offset_of!(GpuFrame, background),
+        offset_of!(GpuFrame, size),
+        offset_of!(GpuFrame, counts),
+        offset_of!(GpuFrame, lights),
+    ];
+    let (members, span) = offsets("Frame");
+    assert_eq!(members, frame.map(|o| o as u32).to_vec());
+    assert_eq!(span as usize, size_of::<GpuFrame>());
+    let (members, span) = offsets("Light");
+    assert_eq!(members, vec![offset_of!(GpuLight, direction) as u32, offset_of!(GpuLight, color) as u32]);
+    assert_eq!(span as usize, size_of::<GpuLight>());
+}
+
+/// Every pixel is written: targets poisoned beforehand hold no poison afterwards.
+#[test]
+fn every_pixel_is_written() {
+    let Some(r) = shared() else { return };
+    let mut r = r.lock().unwrap();
+    let f = SceneFile::load("examples/scenes/showcase.json").unwrap();
+    let (w, h) = (67, 45); // not multiples of the 8x8 workgroup
+    let s = RenderSettings { width: w, height: h, ..f.settings };
+    let targets = RenderTargets::new(r.device(), w, h).unwrap();
+    let poison_color = [1u8, 2, 3, 4];
+    let poison = |texture: &wgpu::Texture, texel: [u8; 4]| {
+        let data: Vec<u8> = (0..w * h).flat_map(|_| texel).collect();
+        r.queue().write_texture(
+            texture.as_image_copy(),
+            &data,
+            wgpu::TexelCopyBufferLayout { offset: 0, bytes_per_row: Some(4 * w), rows_per_image: Some(h) },
+            wgpu::Extent3d { width: w, height: h, depth_or_array_layers: 1 },
+        );
+    };
+    poison(&targets.color, poison_color);
+    poison(&targets.depth, f32::NAN.to_le_bytes());
+    poison(&targets.steps, 0xdead_beefu32.to_le_bytes());
+    r.upload(&Tape::compile(&f.scene).unwrap()).unwrap();
+    r.render_to(&targets, &f.camera, &f.lighting, &s).unwrap();
+    let (color, depth, steps) = r.read_targets(&targets).unwrap();
+    assert!(color.chunks(4).all(|c| c != poison_color), "a colour texel kept its poison");
+    assert!(color.chunks(4).all(|c| c[3] == 255), "alpha not written");
+    assert!(depth.iter().all(|d| !d.is_nan()), "a depth texel kept its poison");
+    assert!(steps.iter().all(|&s| s != 0xdead_beef), "a step texel kept its poison");
+}
+
+/// A parameter edit rewrites the buffer and reuses the pipeline, and the picture follows
+/// the edit (checked against the CPU).
+#[test]
+fn parameter_edit_reuses_the_pipeline() {
+    let Some(r) = shared() else { return };
+    let mut r = r.lock().unwrap();
+    let mut scene = Scene::new();
+    let m = scene.add_material(Material::new(Vec3::new(0.3, 0.7, 0.3))).unwrap();
+    let a = scene.add_primitive(Primitive::Sphere { radius: 0.5 }, m).unwrap();
+    let b = scene.add_primitive(Primitive::Box { half_extents: Vec3::splat(0.4) }, m).unwrap();
+    let u = scene.add_blend(Blend::smooth(BlendOp::SmoothUnion, 0.1), a, b).unwrap();
+    scene.add_root(u).unwrap();
+    let camera = Camera::perspective(Vec3::new(0.0, 1.0, 3.0), Vec3::ZERO, 45.0);
+    let s = settings(96);
+    gpu_frame(&mut r, &Tape::compile(&scene).unwrap(), &camera, &Lighting::default(), &s);
+    let builds = r.pipeline_builds();
+    scene.set_shape(a, Primitive::Sphere { radius: 0.8 }).unwrap();
+    scene.set_blend(u, Blend::smooth(BlendOp::SmoothUnion, 0.3)).unwrap();
+    let tape = Tape::compile(&scene).unwrap();
+    compare("edited", &mut r, &tape, &camera, &Lighting::default(), &s);
+    assert_eq!(r.pipeline_builds(), builds, "a parameter edit rebuilt the pipeline");
+}
+
+/// Bring your own device: a renderer on a device made here renders through the public
+/// API into a texture made here, and reads it back; the result matches the CPU.
+#[test]
+fn renders_on_the_callers_device() {
+    let instance = wgpu::Instance::new(wgpu::InstanceDescriptor::new_without_display_handle_from_env());
+    let adapter = match pollster::block_on(instance.request_adapter(&wgpu::RequestAdapterOptions::default())) {
+        Ok(a) => a,
+        Err(e) => {
+            assert!(std::env::var("SDFMARCH_REQUIRE_GPU").as_deref() != Ok("1"), "no adapter: {e}");
+            eprintln!("skipping GPU test: {e}");
+            return;
+        }
+    };
+    let (device, queue) = pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor::default())).unwrap();
+    let f = SceneFile::load("examples/scenes/primitives.json").unwrap();
+    let s = RenderSettings { width: 96, height: 80, ..f.settings };
+    let texture = device.create_texture(&wgpu::TextureDescriptor {
+        label: Some("mine"),
+        size: wgpu::Extent3d { width: s.width, height: s.height, depth_or_array_layers: 1 },
+        mip_level_count: 1,
+        sample_count: 1,
+        dimension: wgpu::TextureDimension::D2,
+        format: COLOR_FORMAT,
+        usage: wgpu::TextureUsages::STORAGE_BINDING | wgpu::TextureUsages::COPY_SRC,
+        view_formats: &[],
+    });
+    let mut r = Renderer::new(&device, &queue).unwrap();
+    let targets = RenderTargets::with_color(&device, texture).unwrap();
+    let tape = Tape::compile(&f.scene).unwrap();
+    r.upload(&tape).unwrap();
+    let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor::default());
+    r.encode(&mut encoder, &targets, &f.camera, &f.lighting, &s).unwrap();
+    queue.submit([encoder.finish()]);
+    let (color, depth, _) = r.read_targets(&targets).unwrap();
+    let cpu = sdfmarch::cpu::render::<f32>(&tape, &f.camera, &f.lighting, &s).unwrap();
+    let mut gpu = cpu.clone();
+    gpu.color = image::RgbaImage::from_raw(s.width, s.height, color).unwrap();
+    gpu.depth = depth;
+    assert_agrees("own device", &gpu, &cpu);
+}
+
+/// A target larger than the device allows is refused with a device-limit error.
+#[test]
+fn oversized_target_is_refused() {
+    let Some(r) = shared() else { return };
+    let r = r.lock().unwrap();
+    let max = r.device().limits().max_texture_dimension_2d;
+    match RenderTargets::new(r.device(), max + 1, 16) {
+        Err(Error::DeviceLimit { limit, value, .. }) => assert_eq!((limit, value), (max as u64, max as u64 + 1)),
+        other => panic!("expected a device-limit error, got {other:?}"),
+    }
+}
+
+/// A tape larger than the device's storage-buffer binding limit is refused on upload.
+#[test]
+fn oversized_tape_is_refused() {
+    let instance = wgpu::Instance::new(wgpu::InstanceDescriptor::new_without_display_handle_from_env());
+    let Ok(adapter) = pollster::block_on(instance.request_adapter(&wgpu::RequestAdapterOptions::default())) else {
+        assert!(std::env::var("SDFMARCH_REQUIRE_GPU").as_deref() != Ok("1"), "no adapter");
+        return;
+    };
+    let limits = wgpu::Limits { max_storage_buffer_binding_size: 1 << 16, ..wgpu::Limits::default() };
+    let desc = wgpu::DeviceDescriptor { required_limits: limits, ..Default::default() };
+    let (device, queue) = pollster::block_on(adapter.request_device(&desc)).unwrap();
+    let mut r = Renderer::new(&device, &queue).unwrap();
+    let tape = Tape::compile(&tree(4096, true)).unwrap();
+    match r.upload(&tape) {
+        Err(Error::DeviceLimit { limit, .. }) => assert_eq!(limit, 1 << 16),
+        other => panic!("expected a device-limit error, got {other:?}"),
+    }
+}

@@ -1,32 +1,15 @@
 //! Every blend operation with every smooth kernel, against min/max formulas and Quilez's
 //! normalised smooth-minimum written fresh here, and material carrying through blends.
 
+mod common;
+use common::Rng;
+
 use glam::Vec3;
 use sdfmarch::Error;
 use sdfmarch::compile::Tape;
 use sdfmarch::cpu::sdf::blend;
 use sdfmarch::cpu::{distance, sample, v3};
 use sdfmarch::scene::{Blend, BlendOp, Material, MaterialId, NodeId, Primitive, Scene, SmoothKernel, Transform};
-
-/// xorshift64*: deterministic and dependency-free.
-struct Rng(u64);
-
-impl Rng {
-    fn new(seed: u64) -> Self {
-        Rng(seed.wrapping_mul(0x9E37_79B9_7F4A_7C15) | 1)
-    }
-    fn next_u64(&mut self) -> u64 {
-        let mut x = self.0;
-        x ^= x >> 12;
-        x ^= x << 25;
-        x ^= x >> 27;
-        self.0 = x;
-        x.wrapping_mul(0x2545_F491_4F6C_DD1D)
-    }
-    fn range(&mut self, lo: f64, hi: f64) -> f64 {
-        lo + (hi - lo) * ((self.next_u64() >> 11) as f64 / (1u64 << 53) as f64)
-    }
-}
 
 /// Operand pairs: random ones, plus ties, signed zeros, opposites and large magnitudes.
 fn operand_pairs(n: usize, seed: u64) -> Vec<(f64, f64)> {

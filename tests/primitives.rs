@@ -2,6 +2,9 @@
 //! written fresh here: closed forms, 2D polygon distances of cross-sections, and (for the
 //! ellipsoid) a numerically solved closest point.
 
+mod common;
+use common::Rng;
+
 use glam::{Quat, Vec3};
 use sdfmarch::Error;
 use sdfmarch::compile::Tape;
@@ -10,33 +13,6 @@ use sdfmarch::scene::{Material, Node, NodeKind, Primitive, PrimitiveKind, Scene,
 
 // ---------------------------------------------------------------------------------------
 // Small deterministic tools.
-
-/// xorshift64*: deterministic and dependency-free.
-struct Rng(u64);
-
-impl Rng {
-    fn new(seed: u64) -> Self {
-        Rng(seed.wrapping_mul(0x9E37_79B9_7F4A_7C15) | 1)
-    }
-    fn next_u64(&mut self) -> u64 {
-        let mut x = self.0;
-        x ^= x >> 12;
-        x ^= x << 25;
-        x ^= x >> 27;
-        self.0 = x;
-        x.wrapping_mul(0x2545_F491_4F6C_DD1D)
-    }
-    /// Uniform in `[0, 1)`.
-    fn unit(&mut self) -> f64 {
-        (self.next_u64() >> 11) as f64 / (1u64 << 53) as f64
-    }
-    fn range(&mut self, lo: f64, hi: f64) -> f64 {
-        lo + (hi - lo) * self.unit()
-    }
-    fn point(&mut self, c: [f64; 3], half: f64) -> [f64; 3] {
-        [c[0] + self.range(-half, half), c[1] + self.range(-half, half), c[2] + self.range(-half, half)]
-    }
-}
 
 type P3 = [f64; 3];
 type P2 = [f64; 2];

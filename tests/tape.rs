@@ -3,6 +3,9 @@
 //! against Sethi-Ullman numbers worked out by hand, its reported features, and the scene's
 //! bounding spheres against sampled interiors.
 
+mod common;
+use common::Rng;
+
 use glam::{DQuat, DVec3, Quat, Vec3};
 use sdfmarch::Error;
 use sdfmarch::compile::{Opcode, Tape};
@@ -10,35 +13,6 @@ use sdfmarch::cpu::{distance, sample, v3};
 use sdfmarch::scene::{
     Blend, BlendOp, Material, MaterialId, NodeId, NodeKind, Primitive, PrimitiveKind, Scene, SmoothKernel, Transform,
 };
-
-/// xorshift64*: deterministic and dependency-free.
-struct Rng(u64);
-
-impl Rng {
-    fn new(seed: u64) -> Self {
-        Rng(seed.wrapping_mul(0x9E37_79B9_7F4A_7C15) | 1)
-    }
-    fn next_u64(&mut self) -> u64 {
-        let mut x = self.0;
-        x ^= x >> 12;
-        x ^= x << 25;
-        x ^= x >> 27;
-        self.0 = x;
-        x.wrapping_mul(0x2545_F491_4F6C_DD1D)
-    }
-    fn range(&mut self, lo: f64, hi: f64) -> f64 {
-        lo + (hi - lo) * ((self.next_u64() >> 11) as f64 / (1u64 << 53) as f64)
-    }
-    fn below(&mut self, n: usize) -> usize {
-        (self.next_u64() % n as u64) as usize
-    }
-    fn f32(&mut self, lo: f64, hi: f64) -> f32 {
-        self.range(lo, hi) as f32
-    }
-    fn dvec(&mut self, half: f64) -> DVec3 {
-        DVec3::new(self.range(-half, half), self.range(-half, half), self.range(-half, half))
-    }
-}
 
 // ---------------------------------------------------------------------------------------
 // The naive oracle.

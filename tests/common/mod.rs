@@ -1,4 +1,4 @@
-//! Helpers shared by the GPU tests.
+//! Helpers shared by the integration tests.
 
 #![allow(dead_code)]
 
@@ -59,4 +59,47 @@ pub fn agreement(a: &Frame, b: &Frame, color_tol: u8) -> Agreement {
         }
     }
     Agreement { mask: mask as f64 / n as f64, depth_rel, color_max, color_over: over as f64 / n as f64 }
+}
+
+/// xorshift64*: a deterministic, dependency-free source of test inputs.
+pub struct Rng(u64);
+
+impl Rng {
+    /// A generator seeded with `seed`.
+    pub fn new(seed: u64) -> Self {
+        Rng(seed.wrapping_mul(0x9E37_79B9_7F4A_7C15) | 1)
+    }
+    /// The next 64 random bits.
+    pub fn next_u64(&mut self) -> u64 {
+        let mut x = self.0;
+        x ^= x >> 12;
+        x ^= x << 25;
+        x ^= x >> 27;
+        self.0 = x;
+        x.wrapping_mul(0x2545_F491_4F6C_DD1D)
+    }
+    /// Uniform in `[0, 1)`.
+    pub fn unit(&mut self) -> f64 {
+        (self.next_u64() >> 11) as f64 / (1u64 << 53) as f64
+    }
+    /// Uniform in `[lo, hi)`.
+    pub fn range(&mut self, lo: f64, hi: f64) -> f64 {
+        lo + (hi - lo) * self.unit()
+    }
+    /// Uniform in `0..n`.
+    pub fn below(&mut self, n: usize) -> usize {
+        (self.next_u64() % n as u64) as usize
+    }
+    /// Uniform in `[lo, hi)`, as `f32`.
+    pub fn f32(&mut self, lo: f64, hi: f64) -> f32 {
+        self.range(lo, hi) as f32
+    }
+    /// Uniform in the cube of half-size `half` around the origin.
+    pub fn dvec(&mut self, half: f64) -> glam::DVec3 {
+        glam::DVec3::new(self.range(-half, half), self.range(-half, half), self.range(-half, half))
+    }
+    /// Uniform in the cube of half-size `half` around `c`.
+    pub fn point(&mut self, c: [f64; 3], half: f64) -> [f64; 3] {
+        [c[0] + self.range(-half, half), c[1] + self.range(-half, half), c[2] + self.range(-half, half)]
+    }
 }

@@ -3,6 +3,7 @@
 //! ```text
 //! cargo run --release --example render -- examples/scenes/showcase.json -o showcase.png \
 //!     [--depth depth.exr] [--width W --height H] [--device auto|gpu|cpu] [--stats-json stats.json]
+//!     [--kernel specialised|generic]
 //! ```
 
 use std::path::PathBuf;
@@ -10,7 +11,7 @@ use std::process::ExitCode;
 
 use clap::{Parser, ValueEnum};
 use sdfmarch::compile::Tape;
-use sdfmarch::gpu::Renderer;
+use sdfmarch::gpu::{KernelKind, Renderer};
 use sdfmarch::scene::SceneFile;
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
@@ -21,6 +22,14 @@ enum Device {
     Gpu,
     /// The CPU reference (f32).
     Cpu,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+enum Kernel {
+    /// Only the primitives and blends the scene uses.
+    Specialised,
+    /// Every primitive and blend.
+    Generic,
 }
 
 #[derive(Parser)]
@@ -43,6 +52,9 @@ struct Args {
     /// Where to render.
     #[arg(long, value_enum, default_value_t = Device::Auto)]
     device: Device,
+    /// Which GPU kernel: only what the scene uses, or everything.
+    #[arg(long, value_enum, default_value_t = Kernel::Specialised)]
+    kernel: Kernel,
     /// Write render statistics as JSON.
     #[arg(long)]
     stats_json: Option<PathBuf>,
@@ -73,6 +85,10 @@ fn run(args: Args) -> sdfmarch::Result<()> {
     let frame = match gpu {
         Some(mut renderer) => {
             eprintln!("adapter: {}", renderer.adapter_name());
+            renderer.set_kernel(match args.kernel {
+                Kernel::Specialised => KernelKind::Specialised,
+                Kernel::Generic => KernelKind::Generic,
+            });
             renderer.upload(&tape)?;
             renderer.render(&file.camera, &file.lighting, &file.settings)?
         }

@@ -42,21 +42,35 @@ fn pick(c: bool) -> f32 {
     return select(0.0, 1.0, c);
 }
 
-fn blend(op: u32, kernel: u32, k: f32, a: f32, b: f32) -> vec2f {
-    switch op {
-        case OP_UNION: { return vec2f(min(a, b), pick(a <= b)); }
-        case OP_INTERSECTION: { return vec2f(max(a, b), pick(a >= b)); }
-        case OP_SUBTRACTION: { return vec2f(max(a, -b), pick(a >= -b)); }
-        case OP_XOR: { return vec2f(max(min(a, b), -max(a, b)), pick(abs(a) <= abs(b))); }
-        case OP_SMOOTH_UNION: { return smooth_min(a, b, k, kernel); }
-        case OP_SMOOTH_INTERSECTION: {
-            let r = smooth_min(-a, -b, k, kernel);
-            return vec2f(-r.x, r.y);
-        }
-        case OP_SMOOTH_SUBTRACTION: {
-            let r = smooth_min(-a, b, k, kernel);
-            return vec2f(-r.x, r.y);
-        }
-        default: { return vec2f(min(a, b), 1.0); }
-    }
+// Each operation is `fn blend_<name>(a, b, k, kernel) -> vec2f`; the assembler generates
+// the dispatch over the operations a scene uses (`blend`).
+
+fn blend_union(a: f32, b: f32, k: f32, kernel: u32) -> vec2f {
+    return vec2f(min(a, b), pick(a <= b));
+}
+
+fn blend_intersection(a: f32, b: f32, k: f32, kernel: u32) -> vec2f {
+    return vec2f(max(a, b), pick(a >= b));
+}
+
+fn blend_subtraction(a: f32, b: f32, k: f32, kernel: u32) -> vec2f {
+    return vec2f(max(a, -b), pick(a >= -b));
+}
+
+fn blend_xor(a: f32, b: f32, k: f32, kernel: u32) -> vec2f {
+    return vec2f(max(min(a, b), -max(a, b)), pick(abs(a) <= abs(b)));
+}
+
+fn blend_smooth_union(a: f32, b: f32, k: f32, kernel: u32) -> vec2f {
+    return smooth_min(a, b, k, kernel);
+}
+
+fn blend_smooth_intersection(a: f32, b: f32, k: f32, kernel: u32) -> vec2f {
+    let r = smooth_min(-a, -b, k, kernel);
+    return vec2f(-r.x, r.y);
+}
+
+fn blend_smooth_subtraction(a: f32, b: f32, k: f32, kernel: u32) -> vec2f {
+    let r = smooth_min(-a, b, k, kernel);
+    return vec2f(-r.x, r.y);
 }

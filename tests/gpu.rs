@@ -188,7 +188,7 @@ fn stack_is_sized_to_the_scene() {
         let scene = tree(leaves, true);
         let tape = Tape::compile(&scene).unwrap();
         assert_eq!(tape.max_depth, depth);
-        let module = Kernel::assemble(KernelKey { stack_size: depth, unroll: false }).validate().unwrap();
+        let module = Kernel::assemble(KernelKey::generic(depth, false)).validate().unwrap();
         assert_eq!(stack_array_size(&module, "eval_distance"), Some(depth));
         if let Some(r) = shared() {
             let camera = Camera::perspective(Vec3::new(0.0, 1.5, 3.0), Vec3::ZERO, 45.0);
@@ -202,7 +202,7 @@ fn stack_is_sized_to_the_scene() {
             );
         }
     }
-    let module = Kernel::assemble(KernelKey { stack_size: 64, unroll: false }).validate().unwrap();
+    let module = Kernel::assemble(KernelKey::generic(64, false)).validate().unwrap();
     assert_eq!(stack_array_size(&module, "eval_distance"), Some(64));
 }
 
@@ -224,7 +224,7 @@ fn assembled_wgsl_validates() {
     }
     for size in sizes {
         for unroll in [false, true] {
-            Kernel::assemble(KernelKey { stack_size: size, unroll }).validate().unwrap();
+            Kernel::assemble(KernelKey::generic(size, unroll)).validate().unwrap();
         }
     }
 }
@@ -232,7 +232,7 @@ fn assembled_wgsl_validates() {
 /// Every opcode, kernel and flag constant in `shaders/opcodes.wgsl` equals its Rust value.
 #[test]
 fn wgsl_constants_match_rust() {
-    let module = Kernel::assemble(KernelKey { stack_size: 2, unroll: false }).validate().unwrap();
+    let module = Kernel::assemble(KernelKey::generic(2, false)).validate().unwrap();
     let value = |name: &str| -> u32 {
         let (_, c) = module.constants.iter().find(|(_, c)| c.name.as_deref() == Some(name)).unwrap_or_else(|| {
             panic!("no WGSL constant {name}");
@@ -257,7 +257,7 @@ fn wgsl_constants_match_rust() {
 /// The WGSL `Frame` and `Light` structs have the byte layout of `GpuFrame` and `GpuLight`.
 #[test]
 fn uniform_layout_matches_rust() {
-    let module = Kernel::assemble(KernelKey { stack_size: 2, unroll: false }).validate().unwrap();
+    let module = Kernel::assemble(KernelKey::generic(2, false)).validate().unwrap();
     let offsets = |name: &str| -> (Vec<u32>, u32) {
         let (_, ty) = module.types.iter().find(|(_, t)| t.name.as_deref() == Some(name)).unwrap();
         match &ty.inner {
@@ -410,4 +410,90 @@ fn oversized_tape_is_refused() {
         Err(Error::DeviceLimit { limit, .. }) => assert_eq!(limit, 1 << 16),
         other => panic!("expected a device-limit error, got {other:?}"),
     }
+}
+
+fn function_names(module: &naga::Module) -> Vec<String> {
+    module.functions.iter().filter_map(|(_, f)| f.name.clone()).collect()
+}
+
+fn expression_count(module: &naga::Module) -> usize {
+    module.functions.iter().map(|(_, f)| f.expressions.len()).sum::<usize>()
+        + module.entry_points.iter().map(|e| e.function.expressions.len()).sum::<usize>()
+}
+
+/// The specialised kernel of a sphere-only scene holds no function of another primitive
+/// or of an unused blend, and fewer expressions than the generic kernel.
+#[test]
+fn specialised_kernel_drops_unused_code() {
+    let mut scene = Scene::new();
+    let m = scene.add_material(Material::new(Vec3::ONE)).unwrap();
+    let a = scene.add_primitive(Primitive::Sphere { radius: 1.0 }, m).unwrap();
+    let b = scene.add_primitive(Primitive::Sphere { radius: 0.5 }, m).unwrap();
+    scene.set_transform(b, Transform::from_translation(Vec3::X)).unwrap();
+    let u = scene.add_blend(Blend::hard(BlendOp::Union), a, b).unwrap();
+    scene.add_root(u).unwrap();
+    let tape = Tape::compile(&scene).unwrap();
+    let kind = sdfmarch::gpu::KernelKind::Specialised;
+    let special = Kernel::assemble(KernelKey::for_tape(&tape, kind, false)).specialised_module().unwrap();
+    let generic = Kernel::assemble(KernelKey::generic(tape.max_depth, false)).specialised_module().unwrap();
+    let names = function_names(&special);
+    let sd: Vec<_> = names.iter().filter(|n| n.starts_with("sd_")).collect();
+    assert_eq!(sd, ["sd_sphere"], "primitive functions in a sphere-only kernel");
+    let blends: Vec<_> = names.iter().filter(|n| n.starts_with("blend_")).collect();
+    assert_eq!(blends, ["blend_union"], "blend functions in a union-only kernel");
+    let generic_sd = function_names(&generic).iter().filter(|n| n.starts_with("sd_")).count();
+    assert_eq!(generic_sd, PrimitiveKind::ALL.len());
+    // Everything the generic kernel holds beyond the specialised one is at least the
+    // bodies of the dropped primitive and blend functions.
+    let dropped: usize = generic
+        .functions
+        .iter()
+        .filter(|(_, f)| f.name.as_deref().is_some_and(|n| !names.iter().any(|m| m == n)))
+        .map(|(_, f)| f.expressions.len())
+        .sum();
+    let (s, g) = (expression_count(&special), expression_count(&generic));
+    assert!(dropped > 0 && s + dropped <= g, "specialised {s} + dropped {dropped} expressions > generic {g}");
+}
+
+/// Specialised and generic kernels give the same pictures on every shipped scene.
+#[test]
+fn specialised_matches_generic() {
+    let Some(r) = shared() else { return };
+    let mut r = r.lock().unwrap();
+    for name in ["showcase", "primitives"] {
+        let f = SceneFile::load(format!("examples/scenes/{name}.json")).unwrap();
+        let s = RenderSettings { width: 96, height: 96, ..f.settings };
+        let tape = Tape::compile(&f.scene).unwrap();
+        r.set_kernel(sdfmarch::gpu::KernelKind::Generic);
+        let generic = gpu_frame(&mut r, &tape, &f.camera, &f.lighting, &s);
+        r.set_kernel(sdfmarch::gpu::KernelKind::Specialised);
+        let special = gpu_frame(&mut r, &tape, &f.camera, &f.lighting, &s);
+        assert_agrees(name, &special, &generic);
+    }
+}
+
+/// Adding a node of a kind already present, at the same stack depth, reuses the pipeline.
+#[test]
+fn adding_a_known_kind_reuses_the_pipeline() {
+    let Some(r) = shared() else { return };
+    let mut r = r.lock().unwrap();
+    let mut scene = Scene::new();
+    let m = scene.add_material(Material::new(Vec3::new(0.9, 0.5, 0.2))).unwrap();
+    let a = scene.add_primitive(Primitive::Sphere { radius: 0.5 }, m).unwrap();
+    let b = scene.add_primitive(Primitive::Sphere { radius: 0.4 }, m).unwrap();
+    scene.set_transform(b, Transform::from_translation(Vec3::new(0.7, 0.0, 0.0))).unwrap();
+    let u = scene.add_blend(Blend::hard(BlendOp::Union), a, b).unwrap();
+    let camera = Camera::perspective(Vec3::new(0.0, 1.0, 3.5), Vec3::ZERO, 45.0);
+    let mut grown = scene.clone();
+    scene.add_root(u).unwrap();
+    gpu_frame(&mut r, &Tape::compile(&scene).unwrap(), &camera, &Lighting::default(), &settings(64));
+    let builds = r.pipeline_builds();
+    let c = grown.add_primitive(Primitive::Sphere { radius: 0.3 }, m).unwrap();
+    grown.set_transform(c, Transform::from_translation(Vec3::new(-0.7, 0.2, 0.0))).unwrap();
+    let u2 = grown.add_blend(Blend::hard(BlendOp::Union), u, c).unwrap();
+    grown.add_root(u2).unwrap();
+    let tape = Tape::compile(&grown).unwrap();
+    assert_eq!(tape.max_depth, 2);
+    compare("grown", &mut r, &tape, &camera, &Lighting::default(), &settings(64));
+    assert_eq!(r.pipeline_builds(), builds, "adding a sphere rebuilt the pipeline");
 }

@@ -8,5 +8,5 @@ pub mod shader;
 mod uniforms;
 
 pub use renderer::{COLOR_FORMAT, DEPTH_FORMAT, RenderTargets, Renderer, STEPS_FORMAT};
-pub use shader::{Kernel, KernelKey};
+pub use shader::{Kernel, KernelKey, KernelKind};
 pub use uniforms::{GpuFrame, GpuLight};

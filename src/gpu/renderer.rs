@@ -4,7 +4,7 @@
 use std::collections::HashMap;
 use std::time::Instant;
 
-use super::shader::{Kernel, KernelKey};
+use super::shader::{Kernel, KernelKey, KernelKind};
 use super::uniforms::GpuFrame;
 use crate::compile::{PackedTape, Tape};
 use crate::frame::{Frame, RenderStats};
@@ -95,7 +95,8 @@ fn check_size(device: &wgpu::Device, width: u32, height: u32) -> Result<()> {
 
 struct Uploaded {
     buffer: wgpu::Buffer,
-    stack_size: u32,
+    /// The kernel key, before the per-render choice of unrolling.
+    key: KernelKey,
     instructions: usize,
 }
 
@@ -119,6 +120,7 @@ pub struct Renderer {
     pipelines: HashMap<KernelKey, wgpu::ComputePipeline>,
     pipeline_builds: usize,
     workgroup: [u32; 2],
+    kernel: KernelKind,
     cpu_adapter: bool,
     uniforms: wgpu::Buffer,
     scene: Option<Uploaded>,
@@ -218,6 +220,7 @@ impl Renderer {
             pipelines: HashMap::new(),
             pipeline_builds: 0,
             workgroup: Self::DEFAULT_WORKGROUP,
+            kernel: KernelKind::default(),
             cpu_adapter: info.device_type == wgpu::DeviceType::Cpu,
             uniforms,
             scene: None,
@@ -288,6 +291,11 @@ impl Renderer {
         Ok(())
     }
 
+    /// Chooses the kernel built for scenes uploaded from now on.
+    pub fn set_kernel(&mut self, kind: KernelKind) {
+        self.kernel = kind;
+    }
+
     /// Uploads a compiled scene. A tape with the same structure as the last one (a
     /// parameter edit) rewrites the buffer in place and reuses the pipeline.
     pub fn upload(&mut self, tape: &Tape) -> Result<()> {
@@ -306,7 +314,7 @@ impl Renderer {
         if reuse {
             let s = self.scene.as_mut().expect("checked above");
             self.queue.write_buffer(&s.buffer, 0, &packed.bytes);
-            s.stack_size = tape.max_depth;
+            s.key = KernelKey::for_tape(tape, self.kernel, false);
             s.instructions = tape.len();
         } else {
             let scope = self.device.push_error_scope(wgpu::ErrorFilter::OutOfMemory);
@@ -318,19 +326,19 @@ impl Renderer {
             });
             block_on_scope(scope)?;
             self.queue.write_buffer(&buffer, 0, &packed.bytes);
-            self.scene = Some(Uploaded { buffer, stack_size: tape.max_depth, instructions: tape.len() });
+            self.scene =
+                Some(Uploaded { buffer, key: KernelKey::for_tape(tape, self.kernel, false), instructions: tape.len() });
         }
         Ok(())
     }
 
     fn pipeline(&mut self, key: KernelKey) -> Result<&wgpu::ComputePipeline> {
         if !self.pipelines.contains_key(&key) {
-            let kernel = Kernel::assemble(key);
-            kernel.validate()?;
+            let module = Kernel::assemble(key).specialised_module()?;
             let scope = self.device.push_error_scope(wgpu::ErrorFilter::Validation);
             let module = self.device.create_shader_module(wgpu::ShaderModuleDescriptor {
                 label: Some("sdfmarch kernel"),
-                source: wgpu::ShaderSource::Wgsl(kernel.source.into()),
+                source: wgpu::ShaderSource::Naga(std::borrow::Cow::Owned(module)),
             });
             let [x, y] = self.workgroup;
             let pipeline = self.device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
@@ -387,7 +395,7 @@ impl Renderer {
         let shadow_rays = lighting.lights.iter().filter(|l| l.shadows).count() as u64;
         let evals = settings.max_steps as u64 + 5 + settings.shadow_steps as u64 * shadow_rays;
         let unroll = self.cpu_adapter && evals * scene.instructions as u64 > LLVMPIPE_LOOP_LIMIT;
-        let key = KernelKey { stack_size: scene.stack_size, unroll };
+        let key = KernelKey { unroll, ..scene.key };
         self.pipeline(key)?;
         let [wx, wy] = self.workgroup;
         let groups = [settings.width.div_ceil(wx), settings.height.div_ceil(wy)];

@@ -1,5 +1,8 @@
-//! Assembles the kernel's WGSL from the files in `shaders/` and validates it with naga.
+//! Assembles the kernel's WGSL from the files in `shaders/`, specialised to what a scene
+//! uses, and validates it with naga.
 
+use crate::compile::{FeatureSet, Opcode, Tape};
+use crate::scene::{BlendOp, PrimitiveKind};
 use crate::{Error, Result};
 
 /// The WGSL sources, in assembly order, with their paths for error messages.
@@ -12,6 +15,16 @@ pub const SOURCES: &[(&str, &str)] = &[
     ("shaders/compute.wgsl", include_str!("../../shaders/compute.wgsl")),
 ];
 
+/// Which kernel to build for a scene.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+pub enum KernelKind {
+    /// Only the primitives and blends the scene uses. The default.
+    #[default]
+    Specialised,
+    /// Every primitive and blend, whatever the scene: for comparison.
+    Generic,
+}
+
 /// What a pipeline is specialised on: a different key is a different pipeline.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub struct KernelKey {
@@ -19,21 +32,81 @@ pub struct KernelKey {
     pub stack_size: u32,
     /// The `UNROLL` pipeline constant (see `shaders/eval.wgsl`).
     pub unroll: bool,
+    /// Bit `k` set: primitive opcode `k` is compiled in.
+    pub primitives: u32,
+    /// Bit `k` set: blend opcode `32 + k` is compiled in.
+    pub blends: u32,
+}
+
+impl KernelKey {
+    /// The key of `kind` for a tape.
+    pub fn for_tape(tape: &Tape, kind: KernelKind, unroll: bool) -> KernelKey {
+        match kind {
+            KernelKind::Specialised => KernelKey::specialised(&tape.features, tape.max_depth, unroll),
+            KernelKind::Generic => KernelKey::generic(tape.max_depth, unroll),
+        }
+    }
+
+    /// Everything compiled in.
+    pub fn generic(stack_size: u32, unroll: bool) -> KernelKey {
+        let primitives = PrimitiveKind::ALL.iter().fold(0, |m, &k| m | 1 << k as u32);
+        let blends = BlendOp::ALL.iter().fold(0, |m, &b| m | 1 << (b as u32 - 32));
+        KernelKey { stack_size, unroll, primitives, blends }
+    }
+
+    /// Only what `features` lists.
+    pub fn specialised(features: &FeatureSet, stack_size: u32, unroll: bool) -> KernelKey {
+        let primitives = features.primitives.iter().fold(0, |m, &k| m | 1 << k as u32);
+        let blends = features.blends.iter().fold(0, |m, &b| m | 1 << (b as u32 - 32));
+        KernelKey { stack_size, unroll, primitives, blends }
+    }
+
+    fn opcodes(&self) -> impl Iterator<Item = Opcode> + '_ {
+        Opcode::all().filter(|op| match op {
+            Opcode::Primitive(k) => self.primitives & (1 << *k as u32) != 0,
+            Opcode::Blend(b) => self.blends & (1 << (*b as u32 - 32)) != 0,
+        })
+    }
 }
 
 /// Assembled WGSL with a map back to the source files.
 #[derive(Clone, Debug)]
 pub struct Kernel {
-    /// The whole module's source.
+    /// The whole module's source, before specialisation drops what is unused.
     pub source: String,
-    /// `(first line, file)` of each part, in order; the generated prelude is `<generated>`.
+    /// `(first line, file)` of each part, in order.
     parts: Vec<(usize, &'static str)>,
+}
+
+/// The generated prelude: the stack size and the dispatch over the compiled-in opcodes.
+fn prelude(key: KernelKey) -> String {
+    let mut prims = String::new();
+    let mut blends = String::new();
+    for op in key.opcodes() {
+        match op {
+            Opcode::Primitive(k) => {
+                prims += &format!("        case {}: {{ return sd_{}(p, w); }}\n", op.wgsl_name(), k.name());
+            }
+            Opcode::Blend(b) => {
+                blends +=
+                    &format!("        case {}: {{ return blend_{}(a, b, k, kernel); }}\n", op.wgsl_name(), b.name());
+            }
+        }
+    }
+    format!(
+        "const STACK_SIZE: u32 = {}u;\n\
+         \n\
+         fn primitive_distance(op: u32, p: vec3f, w: u32) -> f32 {{\n    switch op {{\n{prims}        default: {{ return 0.0; }}\n    }}\n}}\n\
+         \n\
+         fn blend(op: u32, kernel: u32, k: f32, a: f32, b: f32) -> vec2f {{\n    switch op {{\n{blends}        default: {{ return vec2f(min(a, b), 1.0); }}\n    }}\n}}\n",
+        key.stack_size.max(1)
+    )
 }
 
 impl Kernel {
     /// Assembles the kernel for `key`.
     pub fn assemble(key: KernelKey) -> Kernel {
-        let mut source = format!("const STACK_SIZE: u32 = {}u;\n", key.stack_size.max(1));
+        let mut source = prelude(key);
         let mut parts = vec![(1, "<generated>")];
         for (path, text) in SOURCES {
             parts.push((source.lines().count() + 1, *path));
@@ -45,18 +118,32 @@ impl Kernel {
         Kernel { source, parts }
     }
 
-    /// Parses and validates the source with naga, without a device.
+    /// Parses and validates the assembled source with naga, without a device.
     pub fn validate(&self) -> Result<naga::Module> {
         let module = naga::front::wgsl::parse_str(&self.source).map_err(|e| {
             let at = e.location(&self.source);
             self.error(at, e.emit_to_string(&self.source))
         })?;
+        self.check(&module)?;
+        Ok(module)
+    }
+
+    fn check(&self, module: &naga::Module) -> Result<naga::valid::ModuleInfo> {
         naga::valid::Validator::new(naga::valid::ValidationFlags::all(), naga::valid::Capabilities::default())
-            .validate(&module)
+            .validate(module)
             .map_err(|e| {
                 let at = e.location(&self.source);
                 self.error(at, e.emit_to_string(&self.source))
-            })?;
+            })
+    }
+
+    /// The validated module with everything the entry point cannot reach removed: the
+    /// functions of primitives and blends that are not compiled in are gone. The pipeline
+    /// is built from this module directly.
+    pub fn specialised_module(&self) -> Result<naga::Module> {
+        let mut module = self.validate()?;
+        naga::compact::compact(&mut module, naga::compact::KeepUnused::No);
+        self.check(&module)?;
         Ok(module)
     }
 

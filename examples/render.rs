@@ -3,7 +3,7 @@
 //! ```text
 //! cargo run --release --example render -- examples/scenes/showcase.json -o showcase.png \
 //!     [--depth depth.exr] [--width W --height H] [--device auto|gpu|cpu] [--stats-json stats.json]
-//!     [--kernel specialised|generic]
+//!     [--kernel specialised|generic] [--no-cull]
 //! ```
 
 use std::path::PathBuf;
@@ -52,6 +52,9 @@ struct Args {
     /// Where to render.
     #[arg(long, value_enum, default_value_t = Device::Auto)]
     device: Device,
+    /// Evaluate every object at every step (for comparison; the picture is the same).
+    #[arg(long)]
+    no_cull: bool,
     /// Which GPU kernel: only what the scene uses, or everything.
     #[arg(long, value_enum, default_value_t = Kernel::Specialised)]
     kernel: Kernel,
@@ -68,6 +71,7 @@ fn run(args: Args) -> sdfmarch::Result<()> {
     if let Some(h) = args.height {
         file.settings.height = h;
     }
+    file.settings.cull = !args.no_cull;
     file.settings.validate()?;
     let tape = Tape::compile(&file.scene)?;
     let gpu = match args.device {

@@ -5,7 +5,8 @@ override WG_Y: u32 = 8u;
 
 @group(0) @binding(2) var out_color: texture_storage_2d<rgba8unorm, write>;
 @group(0) @binding(3) var out_depth: texture_storage_2d<r32float, write>;
-@group(0) @binding(4) var out_steps: texture_storage_2d<r32uint, write>;
+// x: sphere-tracing steps, y: tape instructions run, both for the primary ray.
+@group(0) @binding(4) var out_counts: texture_storage_2d<rg32uint, write>;
 
 @compute @workgroup_size(WG_X, WG_Y)
 fn main(@builtin(global_invocation_id) id: vec3<u32>) {
@@ -15,5 +16,5 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
     let px = trace_pixel(id.xy);
     textureStore(out_color, id.xy, vec4f(encode_srgb(px.color), 1.0));
     textureStore(out_depth, id.xy, vec4f(px.depth, 0.0, 0.0, 0.0));
-    textureStore(out_steps, id.xy, vec4<u32>(px.steps, 0u, 0u, 0u));
+    textureStore(out_counts, id.xy, vec4<u32>(px.steps, px.evals, 0u, 0u));
 }

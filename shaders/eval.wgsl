@@ -26,9 +26,12 @@ fn leaf_distance(ins: vec4<u32>, p: vec3f) -> f32 {
 // pixel. Elsewhere it stays off, and the driver drops the unrolled copy.
 override UNROLL: bool = false;
 
+// Tape instructions run by this invocation, for the statistics.
+var<private> node_evals: u32;
+
 // Executes instruction `pc` on the distance stack of `sp` entries; returns the new `sp`.
 fn exec_distance(pc: u32, p: vec3f, stack: ptr<function, array<f32, STACK_SIZE>>, sp: u32) -> u32 {
-    let ins = tape[2u + pc];
+    let ins = tape[HEADER_WORDS + pc];
     let op = ins.x & 0xffu;
     if (op < OP_UNION) {
         (*stack)[sp] = leaf_distance(ins, p);
@@ -43,14 +46,14 @@ fn exec_distance(pc: u32, p: vec3f, stack: ptr<function, array<f32, STACK_SIZE>>
     return sp - 1u;
 }
 
-// The signed distance at `p`: the inner loop of sphere tracing.
-fn eval_distance(p: vec3f) -> f32 {
+// The distance computed by instructions `start..end`.
+fn eval_range(start: u32, end: u32, p: vec3f) -> f32 {
     var stack: array<f32, STACK_SIZE>;
     var sp = 0u;
-    var pc = 0u;
-    let n = tape[0].x;
+    var pc = start;
+    node_evals += end - start;
     loop {
-        if (UNROLL && pc + 4u <= n) {
+        if (UNROLL && pc + 4u <= end) {
             sp = exec_distance(pc, p, &stack, sp);
             sp = exec_distance(pc + 1u, p, &stack, sp);
             sp = exec_distance(pc + 2u, p, &stack, sp);
@@ -58,13 +61,41 @@ fn eval_distance(p: vec3f) -> f32 {
             pc += 4u;
             continue;
         }
-        if (pc >= n) {
+        if (pc >= end) {
             break;
         }
         sp = exec_distance(pc, p, &stack, sp);
         pc++;
     }
     return stack[0];
+}
+
+// Whether object `o` can be skipped at `p` because its bounds prove it no nearer than
+// `best`: then the minimum is the same without it (see `eval_culled` in eval.rs).
+fn object_skippable(o: u32, p: vec3f, best: f32) -> bool {
+    let base = tape[2].x + 2u * o;
+    let sphere = bitcast<vec4f>(tape[base + 1u]);
+    let outside = length(p - sphere.xyz) - sphere.w;
+    return sphere.w >= 0.0 && outside > 0.0 && outside * bitcast<f32>(tape[base].z) >= best;
+}
+
+// The signed distance at `p`: the inner loop of sphere tracing. With culling on, the
+// minimum over the objects, skipping those that cannot be nearer.
+fn eval_distance(p: vec3f) -> f32 {
+    if (frame.counts.y == 0u) {
+        return eval_range(0u, tape[0].x, p);
+    }
+    let count = tape[2].y;
+    let first = tape[tape[2].x];
+    var best = eval_range(first.x, first.y, p);
+    for (var o = 1u; o < count; o++) {
+        if (object_skippable(o, p, best)) {
+            continue;
+        }
+        let range = tape[tape[2].x + 2u * o];
+        best = min(best, eval_range(range.x, range.y, p));
+    }
+    return best;
 }
 
 // A distance with its surface material.
@@ -76,16 +107,15 @@ struct Sample {
     material: u32,
 }
 
-// The distance and material at `p`: run once per hit, not per step.
-fn eval_sample(p: vec3f) -> Sample {
+// The distance and material computed by instructions `start..end`.
+fn eval_sample_range(start: u32, end: u32, p: vec3f) -> Sample {
     var dist: array<f32, STACK_SIZE>;
     var albedo_rough: array<vec4f, STACK_SIZE>;
     var metal_weight: array<vec2f, STACK_SIZE>;
     var material: array<u32, STACK_SIZE>;
     var sp = 0u;
-    let n = tape[0].x;
-    for (var pc = 0u; pc < n; pc++) {
-        let ins = tape[2u + pc];
+    for (var pc = start; pc < end; pc++) {
+        let ins = tape[HEADER_WORDS + pc];
         let op = ins.x & 0xffu;
         if (op < OP_UNION) {
             dist[sp] = leaf_distance(ins, p);
@@ -104,10 +134,32 @@ fn eval_sample(p: vec3f) -> Sample {
         let wa = metal_weight[ia].y * w;
         let wb = metal_weight[ib].y * (1.0 - w);
         dist[sp - 1u] = r.x;
-        albedo_rough[sp - 1u] = albedo_rough[ib] + (albedo_rough[ia] - albedo_rough[ib]) * w;
-        let metal = metal_weight[ib].x + (metal_weight[ia].x - metal_weight[ib].x) * w;
+        // `a w + b (1 - w)` is exact at w = 0 and w = 1, as a hard blend needs.
+        albedo_rough[sp - 1u] = albedo_rough[ia] * w + albedo_rough[ib] * (1.0 - w);
+        let metal = metal_weight[ia].x * w + metal_weight[ib].x * (1.0 - w);
         metal_weight[sp - 1u] = vec2f(metal, max(max(wa, wb), 1e-30));
         material[sp - 1u] = select(material[ib], material[ia], wa >= wb);
     }
     return Sample(dist[0], albedo_rough[0].xyz, albedo_rough[0].w, metal_weight[0].x, material[0]);
+}
+
+// The distance and material at `p`: run once per hit, not per step.
+fn eval_sample(p: vec3f) -> Sample {
+    if (frame.counts.y == 0u) {
+        return eval_sample_range(0u, tape[0].x, p);
+    }
+    let count = tape[2].y;
+    let first = tape[tape[2].x];
+    var best = eval_sample_range(first.x, first.y, p);
+    for (var o = 1u; o < count; o++) {
+        if (object_skippable(o, p, best.dist)) {
+            continue;
+        }
+        let range = tape[tape[2].x + 2u * o];
+        let s = eval_sample_range(range.x, range.y, p);
+        if (s.dist < best.dist) {
+            best = s;
+        }
+    }
+    return best;
 }

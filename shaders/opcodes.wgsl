@@ -35,3 +35,5 @@ const KERNEL_EXPONENTIAL: u32 = 2u;
 const SWAPPED_BIT: u32 = 256u;
 // A primitive without a transform.
 const NO_TRANSFORM: u32 = 0xffffffffu;
+// Words of the buffer's header: the first instruction's word index.
+const HEADER_WORDS: u32 = 3u;

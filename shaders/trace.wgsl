@@ -25,7 +25,7 @@ struct Frame {
     background: vec4f,
     // width, height, max_steps, shadow_steps.
     size: vec4<u32>,
-    // x: number of lights.
+    // x: number of lights; y: 1 if evaluation culls objects by their bounds.
     counts: vec4<u32>,
     lights: array<Light, 4>,
 }
@@ -173,18 +173,22 @@ struct Pixel {
     normal: vec3f,
     material: u32,
     steps: u32,
+    // Tape instructions run by the primary ray.
+    evals: u32,
 }
 
 // Everything about one pixel: its colour (linear), depth, normal and material.
 fn trace_pixel(px: vec2<u32>) -> Pixel {
     let ray = camera_ray(px);
-    var out = Pixel(frame.background.xyz, frame.tolerance.w, vec3f(0.0), 0xffffffffu, 0u);
+    var out = Pixel(frame.background.xyz, frame.tolerance.w, vec3f(0.0), 0xffffffffu, 0u, 0u);
     let span = clip_ray(ray.origin, ray.dir);
     if (span.x > span.y) {
         return out;
     }
+    node_evals = 0u;
     let m = march(ray.origin, ray.dir, span.x, span.y);
     out.steps = m.steps;
+    out.evals = node_evals;
     if (!m.hit) {
         return out;
     }

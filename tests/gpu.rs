@@ -189,7 +189,7 @@ fn stack_is_sized_to_the_scene() {
         let tape = Tape::compile(&scene).unwrap();
         assert_eq!(tape.max_depth, depth);
         let module = Kernel::assemble(KernelKey::generic(depth, false)).validate().unwrap();
-        assert_eq!(stack_array_size(&module, "eval_distance"), Some(depth));
+        assert_eq!(stack_array_size(&module, "eval_range"), Some(depth));
         if let Some(r) = shared() {
             let camera = Camera::perspective(Vec3::new(0.0, 1.5, 3.0), Vec3::ZERO, 45.0);
             compare(
@@ -203,7 +203,7 @@ fn stack_is_sized_to_the_scene() {
         }
     }
     let module = Kernel::assemble(KernelKey::generic(64, false)).validate().unwrap();
-    assert_eq!(stack_array_size(&module, "eval_distance"), Some(64));
+    assert_eq!(stack_array_size(&module, "eval_range"), Some(64));
 }
 
 /// The assembled WGSL validates with naga for every shipped scene's stack size and for
@@ -250,6 +250,7 @@ fn wgsl_constants_match_rust() {
     }
     assert_eq!(value("NO_TRANSFORM"), sdfmarch::compile::NO_TRANSFORM);
     assert_eq!(value("SWAPPED_BIT"), sdfmarch::compile::SWAPPED_BIT);
+    assert_eq!(value("HEADER_WORDS") as usize, sdfmarch::compile::HEADER_WORDS);
     let ops = module.constants.iter().filter(|(_, c)| c.name.as_deref().is_some_and(|n| n.starts_with("OP_"))).count();
     assert_eq!(ops, Opcode::all().count(), "WGSL has opcodes Rust does not");
 }
@@ -296,25 +297,29 @@ fn every_pixel_is_written() {
     let s = RenderSettings { width: w, height: h, ..f.settings };
     let targets = RenderTargets::new(r.device(), w, h).unwrap();
     let poison_color = [1u8, 2, 3, 4];
-    let poison = |texture: &wgpu::Texture, texel: [u8; 4]| {
-        let data: Vec<u8> = (0..w * h).flat_map(|_| texel).collect();
+    let texels = |texture: &wgpu::Texture, texel: &[u8]| {
+        let data: Vec<u8> = (0..w * h).flat_map(|_| texel.iter().copied()).collect();
         r.queue().write_texture(
             texture.as_image_copy(),
             &data,
-            wgpu::TexelCopyBufferLayout { offset: 0, bytes_per_row: Some(4 * w), rows_per_image: Some(h) },
+            wgpu::TexelCopyBufferLayout {
+                offset: 0,
+                bytes_per_row: Some(texel.len() as u32 * w),
+                rows_per_image: Some(h),
+            },
             wgpu::Extent3d { width: w, height: h, depth_or_array_layers: 1 },
         );
     };
-    poison(&targets.color, poison_color);
-    poison(&targets.depth, f32::NAN.to_le_bytes());
-    poison(&targets.steps, 0xdead_beefu32.to_le_bytes());
+    texels(&targets.color, &poison_color);
+    texels(&targets.depth, &f32::NAN.to_le_bytes());
+    texels(&targets.counts, bytemuck::bytes_of(&[0xdead_beefu32; 2]));
     r.upload(&Tape::compile(&f.scene).unwrap()).unwrap();
     r.render_to(&targets, &f.camera, &f.lighting, &s).unwrap();
-    let (color, depth, steps) = r.read_targets(&targets).unwrap();
+    let sdfmarch::gpu::Readback { color, depth, counts } = r.read_targets(&targets).unwrap();
     assert!(color.chunks(4).all(|c| c != poison_color), "a colour texel kept its poison");
     assert!(color.chunks(4).all(|c| c[3] == 255), "alpha not written");
     assert!(depth.iter().all(|d| !d.is_nan()), "a depth texel kept its poison");
-    assert!(steps.iter().all(|&s| s != 0xdead_beef), "a step texel kept its poison");
+    assert!(counts.iter().flatten().all(|&c| c != 0xdead_beef), "a counter texel kept its poison");
 }
 
 /// A parameter edit rewrites the buffer and reuses the pipeline, and the picture follows
@@ -373,7 +378,7 @@ fn renders_on_the_callers_device() {
     let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor::default());
     r.encode(&mut encoder, &targets, &f.camera, &f.lighting, &s).unwrap();
     queue.submit([encoder.finish()]);
-    let (color, depth, _) = r.read_targets(&targets).unwrap();
+    let sdfmarch::gpu::Readback { color, depth, .. } = r.read_targets(&targets).unwrap();
     let cpu = sdfmarch::cpu::render::<f32>(&tape, &f.camera, &f.lighting, &s).unwrap();
     let mut gpu = cpu.clone();
     gpu.color = image::RgbaImage::from_raw(s.width, s.height, color).unwrap();
@@ -496,4 +501,26 @@ fn adding_a_known_kind_reuses_the_pipeline() {
     assert_eq!(tape.max_depth, 2);
     compare("grown", &mut r, &tape, &camera, &Lighting::default(), &settings(64));
     assert_eq!(r.pipeline_builds(), builds, "adding a sphere rebuilt the pipeline");
+}
+
+/// With culling, the GPU draws the same picture as without, and runs fewer instructions;
+/// its counts equal the CPU reference's.
+#[test]
+fn culling_keeps_the_picture() {
+    let Some(r) = shared() else { return };
+    let mut r = r.lock().unwrap();
+    let f = SceneFile::load("examples/scenes/spheres-1024.json").unwrap();
+    let tape = Tape::compile(&f.scene).unwrap();
+    let culled = RenderSettings { width: 64, height: 64, ..f.settings };
+    let unculled = RenderSettings { cull: false, ..culled };
+    let a = gpu_frame(&mut r, &tape, &f.camera, &f.lighting, &culled);
+    let b = gpu_frame(&mut r, &tape, &f.camera, &f.lighting, &unculled);
+    let agree = common::agreement(&a, &b, 0);
+    assert!(agree.mask >= 0.9999 && agree.depth_rel <= 1e-4, "{agree:?}");
+    let (ea, eb) = (a.stats.node_evals_per_pixel.unwrap(), b.stats.node_evals_per_pixel.unwrap());
+    assert!(ea * 10.0 < eb, "culled {ea} vs unculled {eb} node evaluations per pixel");
+    let cpu = sdfmarch::cpu::render::<f32>(&tape, &f.camera, &f.lighting, &culled).unwrap();
+    assert_eq!(a.stats.steps_per_pixel, cpu.stats.steps_per_pixel);
+    let ec = cpu.stats.node_evals_per_pixel.unwrap();
+    assert!((ea - ec).abs() <= 1e-3 * ec, "GPU {ea} vs CPU {ec} node evaluations per pixel");
 }

@@ -4,5 +4,5 @@
 mod pack;
 mod tape;
 
-pub use pack::{GpuHeader, GpuInstr, GpuMaterial, GpuTransform, PackedTape, SWAPPED_BIT};
-pub use tape::{FeatureSet, Instr, InverseTransform, NO_TRANSFORM, Opcode, Tape};
+pub use pack::{GpuHeader, GpuInstr, GpuMaterial, GpuObject, GpuTransform, HEADER_WORDS, PackedTape, SWAPPED_BIT};
+pub use tape::{FeatureSet, Instr, InverseTransform, NO_TRANSFORM, Object, Opcode, Tape};

@@ -4,11 +4,12 @@
 //!
 //! | words | contents |
 //! | --- | --- |
-//! | 0..2 | [`GpuHeader`] |
-//! | 2..2+n | one [`GpuInstr`] per instruction |
+//! | 0..3 | [`GpuHeader`] |
+//! | 3..3+n | one [`GpuInstr`] per instruction |
 //! | `params_base`.. | parameters, four `f32` per word |
 //! | `transforms_base`.. | one [`GpuTransform`] (4 words) per transform |
 //! | `materials_base`.. | one [`GpuMaterial`] (2 words) per material |
+//! | `objects_base`.. | one [`GpuObject`] (2 words) per root |
 //!
 //! Instructions hold absolute word indices, so the kernel adds nothing per instruction.
 
@@ -17,7 +18,7 @@ use bytemuck::{Pod, Zeroable};
 use super::{NO_TRANSFORM, Tape};
 use crate::{Error, Result};
 
-/// The first two words of the buffer.
+/// The first three words of the buffer.
 #[repr(C)]
 #[derive(Clone, Copy, Debug, PartialEq, Pod, Zeroable)]
 pub struct GpuHeader {
@@ -31,6 +32,25 @@ pub struct GpuHeader {
     pub materials_base: u32,
     /// World bounding sphere: centre xyz and radius, or radius -1 when unbounded.
     pub bounds: [f32; 4],
+    /// Word index of the first object.
+    pub objects_base: u32,
+    /// Number of objects (roots).
+    pub object_count: u32,
+    /// Padding.
+    pub pad: [u32; 2],
+}
+
+/// Words in the header: the first instruction's word index.
+pub const HEADER_WORDS: usize = size_of::<GpuHeader>() / 16;
+
+/// One root of the scene (see [`Object`](super::Object)).
+#[repr(C)]
+#[derive(Clone, Copy, Debug, PartialEq, Pod, Zeroable)]
+pub struct GpuObject {
+    /// First instruction, one past the last, `1 / stretch` as `f32` bits, padding.
+    pub range: [u32; 4],
+    /// Bounding sphere: centre xyz and radius, or radius -1 when unbounded.
+    pub sphere: [f32; 4],
 }
 
 /// One instruction word.
@@ -89,23 +109,25 @@ impl PackedTape {
                 limit: u32::MAX as u64,
             })
         };
-        let params_base = 2 + tape.instrs.len();
+        let params_base = HEADER_WORDS + tape.instrs.len();
         let transforms_base = params_base + tape.params.len() / 4;
         let materials_base = transforms_base + 4 * tape.transforms.len();
-        let total = materials_base + 2 * tape.materials.len().max(1);
+        let objects_base = materials_base + 2 * tape.materials.len();
+        let total = objects_base + 2 * tape.objects.len();
         words(total)?;
-        let b = &tape.bounds;
+        let sphere = |b: &crate::scene::Bounds| {
+            let r = if b.is_infinite() { -1.0 } else { b.radius as f32 };
+            [b.center.x as f32, b.center.y as f32, b.center.z as f32, r]
+        };
         let header = GpuHeader {
             instr_count: tape.instrs.len() as u32,
             params_base: params_base as u32,
             transforms_base: transforms_base as u32,
             materials_base: materials_base as u32,
-            bounds: [
-                b.center.x as f32,
-                b.center.y as f32,
-                b.center.z as f32,
-                if b.is_infinite() { -1.0 } else { b.radius as f32 },
-            ],
+            bounds: sphere(&tape.bounds),
+            objects_base: objects_base as u32,
+            object_count: tape.objects.len() as u32,
+            pad: [0; 2],
         };
         let mut bytes = Vec::with_capacity(total * 16);
         bytes.extend_from_slice(bytemuck::bytes_of(&header));
@@ -140,7 +162,12 @@ impl PackedTape {
             };
             bytes.extend_from_slice(bytemuck::bytes_of(&g));
         }
-        bytes.resize(total * 16, 0);
+        for o in &tape.objects {
+            let inv_stretch = (1.0 / o.bounds.stretch) as f32;
+            let g = GpuObject { range: [o.start, o.end, inv_stretch.to_bits(), 0], sphere: sphere(&o.bounds) };
+            bytes.extend_from_slice(bytemuck::bytes_of(&g));
+        }
+        debug_assert_eq!(bytes.len(), total * 16);
         Ok(PackedTape { bytes, header })
     }
 }

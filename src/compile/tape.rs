@@ -76,6 +76,20 @@ pub struct InverseTransform {
     pub scale: f64,
 }
 
+/// One root of the scene: the instructions `start..end` of the tape compute its distance
+/// on their own, and `bounds` encloses it. The scene's distance is the minimum over the
+/// objects, which lets an evaluator skip an object whose bounds are farther than the
+/// distance it already has, with an identical result.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Object {
+    /// First instruction.
+    pub start: u32,
+    /// One past the last instruction.
+    pub end: u32,
+    /// World-space bounds.
+    pub bounds: Bounds,
+}
+
 /// Which primitives, blends and kernels a tape uses, and what else it needs.
 #[derive(Clone, Debug, Default, PartialEq, Eq, Hash)]
 pub struct FeatureSet {
@@ -107,6 +121,8 @@ pub struct Tape {
     pub max_depth: u32,
     /// World-space bounding sphere of everything drawn.
     pub bounds: Bounds,
+    /// The roots, in order, as ranges of `instrs`.
+    pub objects: Vec<Object>,
     /// What the tape uses.
     pub features: FeatureSet,
 }
@@ -184,17 +200,25 @@ impl Tape {
             materials: scene.materials().to_vec(),
             max_depth: 0,
             bounds: scene.bounds(),
+            objects: Vec::with_capacity(roots.len()),
             features: FeatureSet::default(),
         };
+        let node_bounds = scene.node_bounds();
+        for r in roots {
+            tape.objects.push(Object { start: 0, end: 0, bounds: node_bounds[r.index()] });
+        }
         let mut transform_ids: HashMap<[u64; 13], u32> = HashMap::new();
         let mut param_ids: HashMap<NodeId, u32> = HashMap::new();
         let mut materials = BTreeSet::new();
 
         enum Work {
-            Visit(Item, Similarity),
+            /// Visit a node; the index is set for a root's top node.
+            Visit(Item, Similarity, Option<usize>),
             Emit(Instr),
+            /// Root `j`'s instructions end here.
+            EndObject(usize),
         }
-        let mut work = vec![Work::Visit(Item::Roots(roots.len() - 1), Similarity::IDENTITY)];
+        let mut work = vec![Work::Visit(Item::Roots(roots.len() - 1), Similarity::IDENTITY, None)];
         let mut depth = 0u32;
         while let Some(w) = work.pop() {
             let (item, parent) = match w {
@@ -204,7 +228,17 @@ impl Tape {
                     tape.instrs.push(instr);
                     continue;
                 }
-                Work::Visit(item, parent) => (item, parent),
+                Work::EndObject(j) => {
+                    tape.objects[j].end = tape.instrs.len() as u32;
+                    continue;
+                }
+                Work::Visit(item, parent, root) => {
+                    if let Some(j) = root {
+                        tape.objects[j].start = tape.instrs.len() as u32;
+                        work.push(Work::EndObject(j));
+                    }
+                    (item, parent)
+                }
             };
             if tape.instrs.len() + work.len() >= Self::MAX_INSTRUCTIONS {
                 return Err(Error::TapeTooLarge {
@@ -215,7 +249,7 @@ impl Tape {
             }
             let (blend, a, b, world, node) = match item {
                 Item::Roots(0) => {
-                    work.push(Work::Visit(Item::Node(roots[0]), parent));
+                    work.push(Work::Visit(Item::Node(roots[0]), parent, Some(0)));
                     continue;
                 }
                 Item::Roots(j) => (Blend::hard(BlendOp::Union), Item::Roots(j - 1), Item::Node(roots[j]), parent, None),
@@ -266,7 +300,12 @@ impl Tape {
             let param = tape.params.len() as u32;
             tape.params.extend([blend.k as f64 * world.scale, 0.0, 0.0, 0.0]);
             let swapped = label_of(b) > label_of(a);
-            let (first, second) = if swapped { (b, a) } else { (a, b) };
+            // In the chain over the roots, `b` of link `j` is root `j` itself.
+            let b_root = match item {
+                Item::Roots(j) => Some(j),
+                Item::Node(_) => None,
+            };
+            let (first, second) = if swapped { ((b, b_root), (a, None)) } else { ((a, None), (b, b_root)) };
             work.push(Work::Emit(Instr {
                 op: Opcode::Blend(blend.op),
                 param,
@@ -276,8 +315,8 @@ impl Tape {
                 swapped,
                 node,
             }));
-            work.push(Work::Visit(second, world));
-            work.push(Work::Visit(first, world));
+            work.push(Work::Visit(second.0, world, second.1));
+            work.push(Work::Visit(first.0, world, first.1));
         }
         tape.features.materials_differ = materials.len() > 1;
         Ok(tape)

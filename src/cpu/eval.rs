@@ -57,12 +57,13 @@ impl<T: Real> StackValue<T> for Sample<T> {
         }
     }
     fn blend(a: Self, b: Self, dist: T, w: T) -> Self {
-        let mix = |x: T, y: T| y + (x - y) * w;
+        // `x w + y (1 - w)` is exact at w = 0 and w = 1, as a hard blend needs.
+        let mix = |x: T, y: T| x * w + y * (T::ONE - w);
         let (wa, wb) = (a.weight * w, b.weight * (T::ONE - w));
         let (material, weight) = if wa >= wb { (a.material, wa) } else { (b.material, wb) };
         Sample {
             dist,
-            albedo: b.albedo + (a.albedo - b.albedo) * w,
+            albedo: v3(mix(a.albedo.x, b.albedo.x), mix(a.albedo.y, b.albedo.y), mix(a.albedo.z, b.albedo.z)),
             roughness: mix(a.roughness, b.roughness),
             metalness: mix(a.metalness, b.metalness),
             material,
@@ -74,10 +75,41 @@ impl<T: Real> StackValue<T> for Sample<T> {
     }
 }
 
-/// Evaluates the tape at `p`, using `stack` as scratch (its capacity is kept between calls).
+/// Evaluates the whole tape at `p`, using `stack` as scratch (its capacity is kept
+/// between calls).
 pub fn eval<T: Real, V: StackValue<T>>(tape: &Tape, p: V3<T>, stack: &mut Vec<V>) -> V {
+    eval_range(tape, 0..tape.len(), p, stack)
+}
+
+/// The same value as [`eval`], computed as the minimum over the tape's objects in order,
+/// skipping each object whose bounds prove it no nearer than the minimum so far. Also
+/// returns the number of instructions it ran.
+pub fn eval_culled<T: Real, V: StackValue<T>>(tape: &Tape, p: V3<T>, stack: &mut Vec<V>) -> (V, u64) {
+    let p64 = glam::DVec3::new(p.x.f64(), p.y.f64(), p.z.f64());
+    let mut best: Option<V> = None;
+    let mut evals = 0;
+    for o in &tape.objects {
+        if best.is_some_and(|b| T::of(o.bounds.lower_bound(p64)) >= b.dist()) {
+            continue;
+        }
+        let v = eval_range(tape, o.start as usize..o.end as usize, p, stack);
+        evals += (o.end - o.start) as u64;
+        if best.is_none_or(|b| v.dist() < b.dist()) {
+            best = Some(v);
+        }
+    }
+    (best.expect("a compiled tape has an object"), evals)
+}
+
+/// Runs instructions `range` of the tape, which must compute one value.
+pub fn eval_range<T: Real, V: StackValue<T>>(
+    tape: &Tape,
+    range: std::ops::Range<usize>,
+    p: V3<T>,
+    stack: &mut Vec<V>,
+) -> V {
     stack.clear();
-    for i in &tape.instrs {
+    for i in &tape.instrs[range] {
         let q = &tape.params[i.param as usize..];
         match i.op {
             Opcode::Primitive(kind) => {

@@ -6,7 +6,7 @@ use std::time::Instant;
 
 use rayon::prelude::*;
 
-use super::eval::{Sample, eval};
+use super::eval::{Sample, StackValue, eval, eval_culled};
 use super::real::{Real, V3, v3};
 use crate::Result;
 use crate::compile::Tape;
@@ -44,6 +44,7 @@ struct Context<'a, T> {
     cone: T,
     flat: T,
     bounds: Option<(V3<T>, T)>,
+    cull: bool,
 }
 
 /// The `[t0, t1]` interval where the ray is inside the sphere `(c, r)`, or `None`.
@@ -59,6 +60,15 @@ pub fn ray_sphere<T: Real>(o: V3<T>, d: V3<T>, c: V3<T>, r: T) -> Option<(T, T)>
 }
 
 impl<T: Real> Context<'_, T> {
+    /// The scene's value at `p`, culled or not, and the instructions that took.
+    fn value<V: StackValue<T>>(&self, p: V3<T>, stack: &mut Vec<V>) -> (V, u64) {
+        if self.cull { eval_culled(self.tape, p, stack) } else { (eval(self.tape, p, stack), self.tape.len() as u64) }
+    }
+
+    fn dist(&self, p: V3<T>, stack: &mut Vec<T>) -> T {
+        self.value(p, stack).0
+    }
+
     fn clip(&self, o: V3<T>, d: V3<T>) -> Option<(T, T)> {
         let (t0, t1) = match self.bounds {
             Some((c, r)) => ray_sphere(o, d, c, r)?,
@@ -72,7 +82,6 @@ impl<T: Real> Context<'_, T> {
         let (o64, d64) = self.camera.ray(i, j, self.width, self.height);
         let o = v3(T::of(o64.x), T::of(o64.y), T::of(o64.z));
         let dir = v3(T::of(d64.x), T::of(d64.y), T::of(d64.z));
-        let n_instr = self.tape.len() as u64;
         let mut out = PixelResult {
             color: lighting_vec(self.lighting.background),
             depth: T::INFINITY,
@@ -85,8 +94,9 @@ impl<T: Real> Context<'_, T> {
         let mut t = t0;
         let mut hit = false;
         while out.steps < self.max_steps {
-            let d = eval::<T, T>(self.tape, o + dir * t, stack);
+            let (d, evals) = self.value(o + dir * t, stack);
             out.steps += 1;
+            out.node_evals += evals;
             if d < self.cone * t + self.flat {
                 hit = true;
                 break;
@@ -96,7 +106,6 @@ impl<T: Real> Context<'_, T> {
                 break;
             }
         }
-        out.node_evals = out.steps as u64 * n_instr;
         if !hit {
             return out;
         }
@@ -105,7 +114,7 @@ impl<T: Real> Context<'_, T> {
         let h = tol.max(T::of(1e-6) * (T::ONE + p.length()));
         let n = self.normal(p, h, stack);
         let n = if n.dot(n) > T::ZERO { n } else { -dir };
-        let s = eval::<T, Sample<T>>(self.tape, p, samples);
+        let s = self.value(p, samples).0;
         out.depth = t;
         out.normal = n;
         out.material = s.material;
@@ -119,7 +128,7 @@ impl<T: Real> Context<'_, T> {
         let taps = [v3(one, m, m), v3(m, m, one), v3(m, one, m), v3(one, one, one)];
         let mut g = V3::splat(T::ZERO);
         for k in taps {
-            g = g + k * eval::<T, T>(self.tape, p + k * h, stack);
+            g = g + k * self.dist(p + k * h, stack);
         }
         g.normalize_or_zero()
     }
@@ -163,7 +172,7 @@ impl<T: Real> Context<'_, T> {
         let mut res = T::ONE;
         let mut t = tmin;
         for _ in 0..self.shadow_steps {
-            let d = eval::<T, T>(self.tape, o + l * t, stack);
+            let d = self.dist(o + l * t, stack);
             res = res.min(hardness * d / t);
             if res < T::ZERO {
                 break;
@@ -212,6 +221,7 @@ pub fn render<T: Real>(tape: &Tape, camera: &Camera, lighting: &Lighting, settin
         flat: T::of(flat * eps),
         bounds: (!b.is_infinite())
             .then(|| (v3(T::of(b.center.x), T::of(b.center.y), T::of(b.center.z)), T::of(b.radius))),
+        cull: settings.cull,
     };
     let rows: Vec<Vec<PixelResult<T>>> = (0..settings.height)
         .into_par_iter()

@@ -7,6 +7,6 @@ mod renderer;
 pub mod shader;
 mod uniforms;
 
-pub use renderer::{COLOR_FORMAT, DEPTH_FORMAT, RenderTargets, Renderer, STEPS_FORMAT};
+pub use renderer::{COLOR_FORMAT, COUNTS_FORMAT, DEPTH_FORMAT, Readback, RenderTargets, Renderer};
 pub use shader::{Kernel, KernelKey, KernelKind};
 pub use uniforms::{GpuFrame, GpuLight};

@@ -15,19 +15,20 @@ use crate::{Error, Result};
 pub const COLOR_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba8Unorm;
 /// The depth target's format.
 pub const DEPTH_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::R32Float;
-/// The per-pixel step-count target's format.
-pub const STEPS_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::R32Uint;
+/// The per-pixel counters' format: steps and tape instructions of the primary ray.
+pub const COUNTS_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rg32Uint;
 
 /// The storage textures one dispatch writes: colour (sRGB-encoded `rgba8unorm`), depth
-/// (`r32float`, distance along the unit ray, `+inf` on a miss) and steps (`r32uint`).
+/// (`r32float`, distance along the unit ray, `+inf` on a miss) and counters (`rg32uint`:
+/// steps and tape instructions of the primary ray).
 #[derive(Clone, Debug)]
 pub struct RenderTargets {
     /// Colour.
     pub color: wgpu::Texture,
     /// Depth.
     pub depth: wgpu::Texture,
-    /// Sphere-tracing steps per pixel.
-    pub steps: wgpu::Texture,
+    /// Sphere-tracing steps and tape instructions per pixel.
+    pub counts: wgpu::Texture,
 }
 
 impl RenderTargets {
@@ -52,7 +53,7 @@ impl RenderTargets {
         Ok(RenderTargets {
             color: make("sdfmarch color", COLOR_FORMAT),
             depth: make("sdfmarch depth", DEPTH_FORMAT),
-            steps: make("sdfmarch steps", STEPS_FORMAT),
+            counts: make("sdfmarch counts", COUNTS_FORMAT),
         })
     }
 
@@ -93,11 +94,23 @@ fn check_size(device: &wgpu::Device, width: u32, height: u32) -> Result<()> {
     Ok(())
 }
 
+/// The contents of [`RenderTargets`], row-major from the top left.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Readback {
+    /// RGBA8 bytes, sRGB-encoded.
+    pub color: Vec<u8>,
+    /// Distance along the unit ray; `+inf` on a miss.
+    pub depth: Vec<f32>,
+    /// Sphere-tracing steps and tape instructions of each pixel's primary ray.
+    pub counts: Vec<[u32; 2]>,
+}
+
 struct Uploaded {
     buffer: wgpu::Buffer,
     /// The kernel key, before the per-render choice of unrolling.
     key: KernelKey,
-    instructions: usize,
+    /// Loop iterations of one unculled evaluation: the instructions and the objects.
+    loop_iterations: u64,
 }
 
 /// llvmpipe ends all loops of an invocation once their iterations add up to this.
@@ -175,7 +188,7 @@ impl Renderer {
                 ),
                 entry(2, storage_texture(COLOR_FORMAT)),
                 entry(3, storage_texture(DEPTH_FORMAT)),
-                entry(4, storage_texture(STEPS_FORMAT)),
+                entry(4, storage_texture(COUNTS_FORMAT)),
             ],
         });
         let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
@@ -315,7 +328,7 @@ impl Renderer {
             let s = self.scene.as_mut().expect("checked above");
             self.queue.write_buffer(&s.buffer, 0, &packed.bytes);
             s.key = KernelKey::for_tape(tape, self.kernel, false);
-            s.instructions = tape.len();
+            s.loop_iterations = (tape.len() + tape.objects.len()) as u64;
         } else {
             let scope = self.device.push_error_scope(wgpu::ErrorFilter::OutOfMemory);
             let buffer = self.device.create_buffer(&wgpu::BufferDescriptor {
@@ -326,8 +339,11 @@ impl Renderer {
             });
             block_on_scope(scope)?;
             self.queue.write_buffer(&buffer, 0, &packed.bytes);
-            self.scene =
-                Some(Uploaded { buffer, key: KernelKey::for_tape(tape, self.kernel, false), instructions: tape.len() });
+            self.scene = Some(Uploaded {
+                buffer,
+                key: KernelKey::for_tape(tape, self.kernel, false),
+                loop_iterations: (tape.len() + tape.objects.len()) as u64,
+            });
         }
         Ok(())
     }
@@ -394,7 +410,7 @@ impl Renderer {
         // loop limit: primary steps, four normal taps, the sample, and the shadow rays.
         let shadow_rays = lighting.lights.iter().filter(|l| l.shadows).count() as u64;
         let evals = settings.max_steps as u64 + 5 + settings.shadow_steps as u64 * shadow_rays;
-        let unroll = self.cpu_adapter && evals * scene.instructions as u64 > LLVMPIPE_LOOP_LIMIT;
+        let unroll = self.cpu_adapter && evals * scene.loop_iterations > LLVMPIPE_LOOP_LIMIT;
         let key = KernelKey { unroll, ..scene.key };
         self.pipeline(key)?;
         let [wx, wy] = self.workgroup;
@@ -410,7 +426,7 @@ impl Renderer {
         self.queue.write_buffer(&self.uniforms, 0, bytemuck::bytes_of(&GpuFrame::new(camera, lighting, settings)));
         let scope = self.device.push_error_scope(wgpu::ErrorFilter::Validation);
         let view = |t: &wgpu::Texture| t.create_view(&wgpu::TextureViewDescriptor::default());
-        let (color, depth, steps) = (view(&targets.color), view(&targets.depth), view(&targets.steps));
+        let (color, depth, counts) = (view(&targets.color), view(&targets.depth), view(&targets.counts));
         let scene = self.scene.as_ref().ok_or(Error::EmptyScene)?;
         let bind_group = self.device.create_bind_group(&wgpu::BindGroupDescriptor {
             label: Some("sdfmarch"),
@@ -420,7 +436,7 @@ impl Renderer {
                 wgpu::BindGroupEntry { binding: 1, resource: self.uniforms.as_entire_binding() },
                 wgpu::BindGroupEntry { binding: 2, resource: wgpu::BindingResource::TextureView(&color) },
                 wgpu::BindGroupEntry { binding: 3, resource: wgpu::BindingResource::TextureView(&depth) },
-                wgpu::BindGroupEntry { binding: 4, resource: wgpu::BindingResource::TextureView(&steps) },
+                wgpu::BindGroupEntry { binding: 4, resource: wgpu::BindingResource::TextureView(&counts) },
             ],
         });
         let pipeline = &self.pipelines[&key];
@@ -465,12 +481,12 @@ impl Renderer {
         self.encode(&mut encoder, targets, camera, lighting, settings)?;
         self.queue.submit([encoder.finish()]);
         let gpu_ms = self.read_timer()?;
-        let (color, depth, steps) = self.read_targets(targets)?;
+        let Readback { color, depth, counts } = self.read_targets(targets)?;
         let wall_ms = start.elapsed().as_secs_f64() * 1e3;
-        let instructions = self.scene.as_ref().map_or(0, |s| s.instructions) as f64;
         let (width, height) = (targets.width(), targets.height());
         let pixels = (width as f64) * (height as f64);
-        let total_steps: u64 = steps.iter().map(|&s| s as u64).sum();
+        let total_steps: u64 = counts.iter().map(|c| c[0] as u64).sum();
+        let total_evals: u64 = counts.iter().map(|c| c[1] as u64).sum();
         let color = image::RgbaImage::from_raw(width, height, color)
             .ok_or_else(|| Error::Gpu("the colour readback has the wrong size".into()))?;
         Ok(Frame {
@@ -484,7 +500,7 @@ impl Renderer {
                 height,
                 hits: depth.iter().filter(|d| d.is_finite()).count() as u64,
                 steps_per_pixel: total_steps as f64 / pixels,
-                node_evals_per_pixel: Some(total_steps as f64 * instructions / pixels),
+                node_evals_per_pixel: Some(total_evals as f64 / pixels),
                 wall_ms,
                 gpu_ms,
             },
@@ -513,20 +529,20 @@ impl Renderer {
         Ok(bytes)
     }
 
-    /// Copies the three targets back: RGBA8 bytes, depths and step counts, row-major.
-    pub fn read_targets(&self, targets: &RenderTargets) -> Result<(Vec<u8>, Vec<f32>, Vec<u32>)> {
+    /// Copies the three targets back.
+    pub fn read_targets(&self, targets: &RenderTargets) -> Result<Readback> {
         let (w, h) = (targets.width(), targets.height());
-        let row = (w * 4).div_ceil(wgpu::COPY_BYTES_PER_ROW_ALIGNMENT) * wgpu::COPY_BYTES_PER_ROW_ALIGNMENT;
-        let size = row as u64 * h as u64;
         let scope = self.device.push_error_scope(wgpu::ErrorFilter::Validation);
         let mut encoder =
             self.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("sdfmarch readback") });
-        let buffers: Vec<wgpu::Buffer> = [&targets.color, &targets.depth, &targets.steps]
+        let readbacks: Vec<(wgpu::Buffer, u32, u32)> = [&targets.color, &targets.depth, &targets.counts]
             .iter()
             .map(|texture| {
+                let texel = texture.format().block_copy_size(None).unwrap_or(4);
+                let row = (w * texel).div_ceil(wgpu::COPY_BYTES_PER_ROW_ALIGNMENT) * wgpu::COPY_BYTES_PER_ROW_ALIGNMENT;
                 let buffer = self.device.create_buffer(&wgpu::BufferDescriptor {
                     label: Some("sdfmarch readback"),
-                    size,
+                    size: row as u64 * h as u64,
                     usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
                     mapped_at_creation: false,
                 });
@@ -542,23 +558,24 @@ impl Renderer {
                     },
                     wgpu::Extent3d { width: w, height: h, depth_or_array_layers: 1 },
                 );
-                buffer
+                (buffer, row, texel)
             })
             .collect();
         self.queue.submit([encoder.finish()]);
         block_on_scope(scope)?;
         let mut planes = Vec::with_capacity(3);
-        for b in &buffers {
-            let bytes = self.map_read(b, size)?;
-            let mut tight = Vec::with_capacity((w * h * 4) as usize);
+        for (buffer, row, texel) in &readbacks {
+            let bytes = self.map_read(buffer, buffer.size())?;
+            let tight_row = (w * texel) as usize;
+            let mut tight = Vec::with_capacity(tight_row * h as usize);
             for r in 0..h as usize {
-                tight.extend_from_slice(&bytes[r * row as usize..][..(w * 4) as usize]);
+                tight.extend_from_slice(&bytes[r * *row as usize..][..tight_row]);
             }
             planes.push(tight);
         }
-        let steps = bytemuck::pod_collect_to_vec(&planes[2]);
+        let counts = bytemuck::pod_collect_to_vec(&planes[2]);
         let depth = bytemuck::pod_collect_to_vec(&planes[1]);
         let color = std::mem::take(&mut planes[0]);
-        Ok((color, depth, steps))
+        Ok(Readback { color, depth, counts })
     }
 }

@@ -35,7 +35,7 @@ pub struct GpuFrame {
     pub background: [f32; 4],
     /// Width, height, max steps, shadow steps.
     pub size: [u32; 4],
-    /// Number of lights.
+    /// Number of lights, and 1 if evaluation culls objects by their bounds.
     pub counts: [u32; 4],
     /// The lights.
     pub lights: [GpuLight; Lighting::MAX_LIGHTS],
@@ -67,7 +67,7 @@ impl GpuFrame {
             ambient: lighting.ambient.extend(0.0).to_array(),
             background: lighting.background.extend(0.0).to_array(),
             size: [settings.width, settings.height, settings.max_steps, settings.shadow_steps],
-            counts: [lighting.lights.len() as u32, 0, 0, 0],
+            counts: [lighting.lights.len() as u32, settings.cull as u32, 0, 0],
             lights,
         }
     }

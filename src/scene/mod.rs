@@ -387,33 +387,34 @@ impl Scene {
     }
 
     /// The bounding sphere of every node in its parent's frame (after its own transform),
-    /// indexed like [`Scene::nodes`]. Conservative: the node's surface lies inside.
+    /// indexed like [`Scene::nodes`]. Conservative: the node's surface lies inside, and its
+    /// field is at least the distance to the sphere over [`Bounds::stretch`].
     pub fn node_bounds(&self) -> Vec<Bounds> {
         let mut out: Vec<Bounds> = Vec::with_capacity(self.nodes.len());
-        // With each sphere, a stretch `c`: where the node's distance is `s >= 0`, the point is
-        // within `c * s` of the sphere (see `Primitive::bound_stretch`). A smooth union lowers
-        // the distance by up to `k`, so it grows the sphere by `c * k`, not `k`.
-        let mut stretch: Vec<f64> = Vec::with_capacity(self.nodes.len());
         for node in &self.nodes {
-            let (local, c) = match node.kind {
+            let local = match node.kind {
                 NodeKind::Primitive { shape, .. } => {
                     let (center, radius) = shape.local_bounds();
-                    (Bounds { center, radius }, shape.bound_stretch())
+                    Bounds { center, radius, stretch: shape.bound_stretch() }
                 }
                 NodeKind::Blend { blend, a, b } => {
                     let (ba, bb) = (out[a.index()], out[b.index()]);
-                    let c = stretch[a.index()].max(stretch[b.index()]);
-                    let local = match blend.op {
+                    match blend.op {
                         BlendOp::Union | BlendOp::Xor => ba.union(&bb),
-                        BlendOp::SmoothUnion => ba.union(&bb).grown(c * blend.k as f64),
+                        // A smooth union lowers the distance by up to `k`; where the field
+                        // underestimates by `stretch`, the surface moves out by `stretch * k`.
+                        BlendOp::SmoothUnion => {
+                            let u = ba.union(&bb);
+                            u.grown(u.stretch * blend.k as f64)
+                        }
                         BlendOp::Intersection | BlendOp::SmoothIntersection => ba.intersection(&bb),
-                        BlendOp::Subtraction | BlendOp::SmoothSubtraction => ba,
-                    };
-                    (local, c)
+                        BlendOp::Subtraction | BlendOp::SmoothSubtraction => {
+                            Bounds { stretch: ba.stretch.max(bb.stretch), ..ba }
+                        }
+                    }
                 }
             };
             out.push(local.transformed(&node.transform));
-            stretch.push(c);
         }
         out
     }

@@ -228,6 +228,14 @@ pub struct RenderSettings {
     /// Most steps of each shadow ray; 0 turns shadows off.
     #[serde(default = "default_shadow_steps")]
     pub shadow_steps: u32,
+    /// Whether evaluation skips objects whose bounds prove them no nearer than what it
+    /// has (the picture is the same either way; `false` is for comparison).
+    #[serde(default = "yes", skip_serializing_if = "is_true")]
+    pub cull: bool,
+}
+
+fn is_true(v: &bool) -> bool {
+    *v
 }
 
 fn default_steps() -> u32 {
@@ -252,6 +260,7 @@ impl Default for RenderSettings {
             epsilon: default_epsilon(),
             max_distance: default_max_distance(),
             shadow_steps: default_shadow_steps(),
+            cull: true,
         }
     }
 }

@@ -1,0 +1,80 @@
+//! Culling by object bounds against the unculled evaluation, which is the oracle: the
+//! values must be identical, not merely close, because a skipped object is one that
+//! provably cannot lower the minimum.
+
+mod common;
+
+use common::Rng;
+use glam::Vec3;
+use sdfmarch::compile::Tape;
+use sdfmarch::cpu::{eval, eval_culled, v3};
+use sdfmarch::scene::{Blend, BlendOp, Material, Primitive, RenderSettings, Scene, SceneFile, SmoothKernel, Transform};
+
+/// Every shipped scene renders bit-identically with and without culling (f32 CPU), with
+/// fewer tape instructions.
+#[test]
+fn shipped_scenes_render_identically() {
+    for name in ["showcase", "primitives", "spheres-1024"] {
+        let f = SceneFile::load(format!("examples/scenes/{name}.json")).unwrap();
+        let tape = Tape::compile(&f.scene).unwrap();
+        let culled = RenderSettings { width: 40, height: 40, ..f.settings };
+        let a = sdfmarch::cpu::render::<f32>(&tape, &f.camera, &f.lighting, &culled).unwrap();
+        let b = sdfmarch::cpu::render::<f32>(&tape, &f.camera, &f.lighting, &RenderSettings { cull: false, ..culled })
+            .unwrap();
+        assert_eq!(a.color, b.color, "{name}: colour");
+        let bits = |d: &[f32]| d.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+        assert_eq!(bits(&a.depth), bits(&b.depth), "{name}: depth");
+        assert_eq!(a.material_ids, b.material_ids, "{name}: materials");
+        assert!(a.stats.node_evals_per_pixel < b.stats.node_evals_per_pixel, "{name}: no instructions saved");
+    }
+}
+
+/// Random scenes of several roots (every primitive kind, smooth blends of every kernel,
+/// transforms with scale): the culled value and material equal the unculled ones at
+/// random points, in f32 and f64.
+#[test]
+fn random_scenes_evaluate_identically() {
+    let mut rng = Rng::new(41);
+    for _ in 0..40 {
+        let mut scene = Scene::new();
+        let mats: Vec<_> =
+            (0..3).map(|i| scene.add_material(Material::new(Vec3::splat(0.2 + 0.3 * i as f32))).unwrap()).collect();
+        for _ in 0..1 + rng.below(6) {
+            let mut prim = || {
+                let shape = match rng.below(4) {
+                    0 => Primitive::Sphere { radius: rng.f32(0.1, 0.6) },
+                    1 => Primitive::Ellipsoid { radii: Vec3::new(rng.f32(0.05, 0.6), rng.f32(0.05, 0.6), 0.3) },
+                    2 => Primitive::TriPrism { radius: rng.f32(0.1, 0.6), half_length: rng.f32(0.05, 0.5) },
+                    _ => Primitive::Box { half_extents: Vec3::new(rng.f32(0.1, 0.5), 0.2, rng.f32(0.1, 0.5)) },
+                };
+                let id = scene.add_primitive(shape, mats[rng.below(3)]).unwrap();
+                let t = Transform {
+                    translation: rng.dvec(2.0).as_vec3(),
+                    rotation: glam::Quat::from_rotation_z(rng.f32(0.0, 3.0)),
+                    scale: rng.f32(0.5, 2.0),
+                };
+                scene.set_transform(id, t).unwrap();
+                id
+            };
+            let (a, b) = (prim(), prim());
+            let op = [BlendOp::SmoothUnion, BlendOp::Union, BlendOp::SmoothSubtraction, BlendOp::Xor][rng.below(4)];
+            let kernel = SmoothKernel::ALL[rng.below(3)];
+            let root = scene.add_blend(Blend::smooth(op, rng.f32(0.0, 0.3)).with_kernel(kernel), a, b).unwrap();
+            scene.add_root(root).unwrap();
+        }
+        let tape = Tape::compile(&scene).unwrap();
+        let (mut s64, mut s32) = (Vec::new(), Vec::new());
+        let (mut m64, mut m32) = (Vec::new(), Vec::new());
+        for _ in 0..300 {
+            let p = rng.dvec(4.0);
+            let q = v3(p.x, p.y, p.z);
+            assert_eq!(eval_culled::<f64, f64>(&tape, q, &mut s64).0, eval::<f64, f64>(&tape, q, &mut s64));
+            let q32 = q.cast::<f32>();
+            assert_eq!(eval_culled::<f32, f32>(&tape, q32, &mut s32).0, eval::<f32, f32>(&tape, q32, &mut s32));
+            let culled = eval_culled::<f64, sdfmarch::cpu::Sample<f64>>(&tape, q, &mut m64).0;
+            assert_eq!(culled, eval(&tape, q, &mut m64));
+            let culled = eval_culled::<f32, sdfmarch::cpu::Sample<f32>>(&tape, q32, &mut m32).0;
+            assert_eq!(culled, eval(&tape, q32, &mut m32));
+        }
+    }
+}

@@ -27,6 +27,8 @@ struct Frame {
     size: vec4<u32>,
     // x: number of lights; y: 1 if evaluation culls objects by their bounds.
     counts: vec4<u32>,
+    // x: over-relaxation factor omega.
+    march: vec4f,
     lights: array<Light, 4>,
 }
 
@@ -77,9 +79,13 @@ struct March {
 }
 
 // Sphere-traces from t0 until the distance falls under the pixel cone, the ray leaves
-// [t0, t1], or the step budget runs out.
+// [t0, t1], or the step budget runs out. Steps are over-relaxed by omega, with the
+// fallback of `trace.rs` when consecutive unbounding spheres stop overlapping.
 fn march(o: vec3f, d: vec3f, t0: f32, t1: f32) -> March {
+    var omega = frame.march.x;
     var t = t0;
+    var t_prev = t0;
+    var d_prev = 0.0;
     var steps = 0u;
     var hit = false;
     loop {
@@ -88,11 +94,18 @@ fn march(o: vec3f, d: vec3f, t0: f32, t1: f32) -> March {
         }
         let dist = eval_distance(o + d * t);
         steps++;
+        if (omega > 1.0 && abs(dist) + d_prev < t - t_prev) {
+            t = t_prev + d_prev;
+            omega = 1.0;
+            continue;
+        }
         if (dist < frame.tolerance.x * t + frame.tolerance.y) {
             hit = true;
             break;
         }
-        t = t + dist;
+        t_prev = t;
+        d_prev = dist;
+        t = t + dist * omega;
         if (t > t1) {
             break;
         }

@@ -277,6 +277,7 @@ fn uniform_layout_matches_rust() {
         offset_of!(GpuFrame, background),
         offset_of!(GpuFrame, size),
         offset_of!(GpuFrame, counts),
+        offset_of!(GpuFrame, march),
         offset_of!(GpuFrame, lights),
     ];
     let (members, span) = offsets("Frame");

@@ -244,8 +244,15 @@ impl Case {
 
 /// Renders `case` in f64 and checks every pixel against the analytic shapes.
 fn check(case: &Case, camera: Camera, w: u32, h: u32, epsilon: f32, max_distance: f32) -> Frame {
-    let settings =
-        RenderSettings { width: w, height: h, max_steps: 20_000, epsilon, max_distance, shadow_steps: 0, cull: true };
+    let settings = RenderSettings {
+        width: w,
+        height: h,
+        max_steps: 20_000,
+        epsilon,
+        max_distance,
+        shadow_steps: 0,
+        ..RenderSettings::default()
+    };
     let tape = Tape::compile(&case.scene).unwrap();
     let frame = render::<f64>(&tape, &camera, &Lighting::default(), &settings).unwrap();
     let rays = Rays::new(&camera, w, h);

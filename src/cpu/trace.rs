@@ -45,6 +45,7 @@ struct Context<'a, T> {
     flat: T,
     bounds: Option<(V3<T>, T)>,
     cull: bool,
+    omega: T,
 }
 
 /// The `[t0, t1]` interval where the ray is inside the sphere `(c, r)`, or `None`.
@@ -91,17 +92,28 @@ impl<T: Real> Context<'_, T> {
             node_evals: 0,
         };
         let Some((t0, t1)) = self.clip(o, dir) else { return out };
+        // Over-relaxed sphere tracing (Keinert et al. 2014): step `omega * d`. When the
+        // unbounding spheres of two consecutive points stop overlapping, the long step may
+        // have passed a surface: go back to the safe point and trace with omega = 1.
+        let mut omega = self.omega;
         let mut t = t0;
+        let (mut t_prev, mut d_prev) = (t0, T::ZERO);
         let mut hit = false;
         while out.steps < self.max_steps {
             let (d, evals) = self.value(o + dir * t, stack);
             out.steps += 1;
             out.node_evals += evals;
+            if omega > T::ONE && d.abs() + d_prev < t - t_prev {
+                t = t_prev + d_prev;
+                omega = T::ONE;
+                continue;
+            }
             if d < self.cone * t + self.flat {
                 hit = true;
                 break;
             }
-            t = t + d;
+            (t_prev, d_prev) = (t, d);
+            t = t + d * omega;
             if t > t1 {
                 break;
             }
@@ -222,6 +234,7 @@ pub fn render<T: Real>(tape: &Tape, camera: &Camera, lighting: &Lighting, settin
         bounds: (!b.is_infinite())
             .then(|| (v3(T::of(b.center.x), T::of(b.center.y), T::of(b.center.z)), T::of(b.radius))),
         cull: settings.cull,
+        omega: T::of(settings.omega as f64),
     };
     let rows: Vec<Vec<PixelResult<T>>> = (0..settings.height)
         .into_par_iter()

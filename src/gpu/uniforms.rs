@@ -37,6 +37,8 @@ pub struct GpuFrame {
     pub size: [u32; 4],
     /// Number of lights, and 1 if evaluation culls objects by their bounds.
     pub counts: [u32; 4],
+    /// Over-relaxation factor omega.
+    pub march: [f32; 4],
     /// The lights.
     pub lights: [GpuLight; Lighting::MAX_LIGHTS],
 }
@@ -68,6 +70,7 @@ impl GpuFrame {
             background: lighting.background.extend(0.0).to_array(),
             size: [settings.width, settings.height, settings.max_steps, settings.shadow_steps],
             counts: [lighting.lights.len() as u32, settings.cull as u32, 0, 0],
+            march: [settings.omega, 0.0, 0.0, 0.0],
             lights,
         }
     }

@@ -232,6 +232,16 @@ pub struct RenderSettings {
     /// has (the picture is the same either way; `false` is for comparison).
     #[serde(default = "yes", skip_serializing_if = "is_true")]
     pub cull: bool,
+    /// Over-relaxation factor of sphere tracing, in `[1, 2)`: steps are `omega * d`, with a
+    /// fallback to plain steps once a long step overshoots (Keinert et al.).
+    #[serde(default = "default_omega")]
+    pub omega: f32,
+}
+
+/// Measured on the shipped scenes (`docs/performance.md`): 1.2 takes the fewest steps;
+/// larger factors overshoot near surfaces and fall back to plain steps sooner.
+fn default_omega() -> f32 {
+    1.2
 }
 
 fn is_true(v: &bool) -> bool {
@@ -261,6 +271,7 @@ impl Default for RenderSettings {
             max_distance: default_max_distance(),
             shadow_steps: default_shadow_steps(),
             cull: true,
+            omega: default_omega(),
         }
     }
 }
@@ -294,6 +305,9 @@ impl RenderSettings {
         }
         if !(self.epsilon > 0.0 && self.epsilon.is_finite()) {
             return bad("epsilon", format!("must be positive and finite, not {}", self.epsilon));
+        }
+        if !(1.0..2.0).contains(&self.omega) {
+            return bad("omega", format!("must be in [1, 2), not {}", self.omega));
         }
         if !(self.max_distance > 0.0 && self.max_distance.is_finite()) {
             return bad("max_distance", format!("must be positive and finite, not {}", self.max_distance));

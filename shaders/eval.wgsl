@@ -79,21 +79,32 @@ fn object_skippable(o: u32, p: vec3f, best: f32) -> bool {
     return sphere.w >= 0.0 && outside > 0.0 && outside * bitcast<f32>(tape[base].z) >= best;
 }
 
-// The signed distance at `p`: the inner loop of sphere tracing. With culling on, the
-// minimum over the objects, skipping those that cannot be nearer.
-fn eval_distance(p: vec3f) -> f32 {
+// The instruction range of object `o`, or the whole tape as one object when culling is
+// off; and the number of objects to visit.
+fn object_range(o: u32) -> vec2<u32> {
     if (frame.counts.y == 0u) {
-        return eval_range(0u, tape[0].x, p);
+        return vec2<u32>(0u, tape[0].x);
     }
-    let count = tape[2].y;
-    let first = tape[tape[2].x];
-    var best = eval_range(first.x, first.y, p);
-    for (var o = 1u; o < count; o++) {
-        if (object_skippable(o, p, best)) {
+    return tape[tape[2].x + 2u * o].xy;
+}
+
+fn object_count() -> u32 {
+    return select(1u, tape[2].y, frame.counts.y != 0u);
+}
+
+// The signed distance at `p`: the inner loop of sphere tracing. With culling on, the
+// minimum over the objects, skipping those that cannot be nearer. One call site of the
+// interpreter, so that drivers inline one copy.
+fn eval_distance(p: vec3f) -> f32 {
+    var best = 0.0;
+    let count = object_count();
+    for (var o = 0u; o < count; o++) {
+        if (o > 0u && object_skippable(o, p, best)) {
             continue;
         }
-        let range = tape[tape[2].x + 2u * o];
-        best = min(best, eval_range(range.x, range.y, p));
+        let range = object_range(o);
+        let d = eval_range(range.x, range.y, p);
+        best = select(min(best, d), d, o == 0u);
     }
     return best;
 }
@@ -145,19 +156,15 @@ fn eval_sample_range(start: u32, end: u32, p: vec3f) -> Sample {
 
 // The distance and material at `p`: run once per hit, not per step.
 fn eval_sample(p: vec3f) -> Sample {
-    if (frame.counts.y == 0u) {
-        return eval_sample_range(0u, tape[0].x, p);
-    }
-    let count = tape[2].y;
-    let first = tape[tape[2].x];
-    var best = eval_sample_range(first.x, first.y, p);
-    for (var o = 1u; o < count; o++) {
-        if (object_skippable(o, p, best.dist)) {
+    var best: Sample;
+    let count = object_count();
+    for (var o = 0u; o < count; o++) {
+        if (o > 0u && object_skippable(o, p, best.dist)) {
             continue;
         }
-        let range = tape[tape[2].x + 2u * o];
+        let range = object_range(o);
         let s = eval_sample_range(range.x, range.y, p);
-        if (s.dist < best.dist) {
+        if (o == 0u || s.dist < best.dist) {
             best = s;
         }
     }

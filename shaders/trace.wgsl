@@ -113,14 +113,15 @@ fn march(o: vec3f, d: vec3f, t0: f32, t1: f32) -> March {
     return March(t, hit, steps);
 }
 
-// The tetrahedral four-tap gradient, normalised (zero if degenerate).
+// The tetrahedral four-tap gradient, normalised (zero if degenerate). The taps are
+// (1,-1,-1), (-1,-1,1), (-1,1,-1), (1,1,1), in that order, in a loop so that drivers
+// inline one copy of the evaluator.
 fn surface_normal(p: vec3f, h: f32) -> vec3f {
-    let k0 = vec3f(1.0, -1.0, -1.0);
-    let k1 = vec3f(-1.0, -1.0, 1.0);
-    let k2 = vec3f(-1.0, 1.0, -1.0);
-    let k3 = vec3f(1.0, 1.0, 1.0);
-    let g = k0 * eval_distance(p + k0 * h) + k1 * eval_distance(p + k1 * h)
-        + k2 * eval_distance(p + k2 * h) + k3 * eval_distance(p + k3 * h);
+    var g = vec3f(0.0);
+    for (var i = 0u; i < 4u; i++) {
+        let k = 2.0 * vec3f(f32(((i + 3u) >> 1u) & 1u), f32((i >> 1u) & 1u), f32(i & 1u)) - 1.0;
+        g = g + k * eval_distance(p + k * h);
+    }
     let l = length(g);
     if (l > 0.0) {
         return g / l;

@@ -3,7 +3,7 @@
 //! ```text
 //! cargo run --release --example render -- examples/scenes/showcase.json -o showcase.png \
 //!     [--depth depth.exr] [--width W --height H] [--device auto|gpu|cpu] [--stats-json stats.json]
-//!     [--kernel specialised|generic] [--no-cull]
+//!     [--kernel specialised|generic] [--no-cull] [--repeat N]
 //! ```
 
 use std::path::PathBuf;
@@ -58,6 +58,10 @@ struct Args {
     /// Which GPU kernel: only what the scene uses, or everything.
     #[arg(long, value_enum, default_value_t = Kernel::Specialised)]
     kernel: Kernel,
+    /// Render this many times and report the last: later renders are warm (drivers such
+    /// as lavapipe compile the kernel at its first dispatch).
+    #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u32).range(1..=100))]
+    repeat: u32,
     /// Write render statistics as JSON.
     #[arg(long)]
     stats_json: Option<PathBuf>,
@@ -94,9 +98,19 @@ fn run(args: Args) -> sdfmarch::Result<()> {
                 Kernel::Generic => KernelKind::Generic,
             });
             renderer.upload(&tape)?;
-            renderer.render(&file.camera, &file.lighting, &file.settings)?
+            let mut frame = renderer.render(&file.camera, &file.lighting, &file.settings)?;
+            for _ in 1..args.repeat {
+                frame = renderer.render(&file.camera, &file.lighting, &file.settings)?;
+            }
+            frame
         }
-        None => sdfmarch::cpu::render::<f32>(&tape, &file.camera, &file.lighting, &file.settings)?,
+        None => {
+            let mut frame = sdfmarch::cpu::render::<f32>(&tape, &file.camera, &file.lighting, &file.settings)?;
+            for _ in 1..args.repeat {
+                frame = sdfmarch::cpu::render::<f32>(&tape, &file.camera, &file.lighting, &file.settings)?;
+            }
+            frame
+        }
     };
     frame.save_png(&args.output)?;
     if let Some(path) = &args.depth {

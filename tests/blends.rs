@@ -2,7 +2,7 @@
 //! normalised smooth-minimum written fresh here, and material carrying through blends.
 
 mod common;
-use common::Rng;
+use common::{Rng, quilez_smin};
 
 use glam::Vec3;
 use sdfmarch::Error;
@@ -54,21 +54,6 @@ fn hard_formula(op: BlendOp, a: f64, b: f64) -> f64 {
         BlendOp::Subtraction => a.max(-b),
         BlendOp::Xor => a.min(b).max(-a.max(b)),
         _ => unreachable!(),
-    }
-}
-
-/// Quilez's normalised smooth minimum, written fresh: `k` is the thickness whatever the kernel.
-fn quilez_smin(a: f64, b: f64, k: f64, kernel: SmoothKernel) -> f64 {
-    match kernel {
-        SmoothKernel::Quadratic => {
-            let h = (4.0 * k - (a - b).abs()).max(0.0) / (4.0 * k);
-            a.min(b) - h * h * k
-        }
-        SmoothKernel::Cubic => {
-            let h = (6.0 * k - (a - b).abs()).max(0.0) / (6.0 * k);
-            a.min(b) - h * h * h * k
-        }
-        SmoothKernel::Exponential => -k * ((-a / k).exp2() + (-b / k).exp2()).log2(),
     }
 }
 

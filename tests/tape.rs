@@ -4,7 +4,7 @@
 //! bounding spheres against sampled interiors.
 
 mod common;
-use common::Rng;
+use common::{Rng, quilez_smin};
 
 use glam::{DQuat, DVec3, Quat, Vec3};
 use sdfmarch::Error;
@@ -48,18 +48,7 @@ fn primitive_ref(shape: &Primitive, p: DVec3) -> f64 {
 /// Blends written out: min/max for the hard ones, Quilez's normalised kernels for the smooth.
 fn blend_ref(blend: &Blend, a: f64, b: f64) -> f64 {
     let k = blend.k as f64;
-    let smin = |a: f64, b: f64| match blend.kernel {
-        _ if k == 0.0 => a.min(b),
-        SmoothKernel::Quadratic => {
-            let h = (4.0 * k - (a - b).abs()).max(0.0) / (4.0 * k);
-            a.min(b) - h * h * k
-        }
-        SmoothKernel::Cubic => {
-            let h = (6.0 * k - (a - b).abs()).max(0.0) / (6.0 * k);
-            a.min(b) - h * h * h * k
-        }
-        SmoothKernel::Exponential => -k * ((-a / k).exp2() + (-b / k).exp2()).log2(),
-    };
+    let smin = |a: f64, b: f64| if k == 0.0 { a.min(b) } else { quilez_smin(a, b, k, blend.kernel) };
     match blend.op {
         BlendOp::Union => a.min(b),
         BlendOp::Intersection => a.max(b),

@@ -4,6 +4,7 @@
 
 use sdfmarch::Frame;
 use sdfmarch::gpu::Renderer;
+use sdfmarch::scene::SmoothKernel;
 
 /// A headless renderer, or `None` (with the reason printed) when there is no adapter.
 /// With `SDFMARCH_REQUIRE_GPU=1` (as in CI) a missing adapter fails the test instead.
@@ -101,5 +102,20 @@ impl Rng {
     /// Uniform in the cube of half-size `half` around `c`.
     pub fn point(&mut self, c: [f64; 3], half: f64) -> [f64; 3] {
         [c[0] + self.range(-half, half), c[1] + self.range(-half, half), c[2] + self.range(-half, half)]
+    }
+}
+
+/// Quilez's normalised smooth minimum, written fresh: `k` is the thickness whatever the kernel.
+pub fn quilez_smin(a: f64, b: f64, k: f64, kernel: SmoothKernel) -> f64 {
+    match kernel {
+        SmoothKernel::Quadratic => {
+            let h = (4.0 * k - (a - b).abs()).max(0.0) / (4.0 * k);
+            a.min(b) - h * h * k
+        }
+        SmoothKernel::Cubic => {
+            let h = (6.0 * k - (a - b).abs()).max(0.0) / (6.0 * k);
+            a.min(b) - h * h * h * k
+        }
+        SmoothKernel::Exponential => -k * ((-a / k).exp2() + (-b / k).exp2()).log2(),
     }
 }

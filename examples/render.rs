@@ -3,7 +3,7 @@
 //! ```text
 //! cargo run --release --example render -- examples/scenes/showcase.json -o showcase.png \
 //!     [--depth depth.exr] [--width W --height H] [--device auto|gpu|cpu] [--stats-json stats.json]
-//!     [--kernel specialised|generic] [--no-cull] [--repeat N]
+//!     [--kernel specialised|generic] [--no-cull] [--repeat N] [--heatmap steps|evals FILE.png]
 //! ```
 
 use std::path::PathBuf;
@@ -58,6 +58,10 @@ struct Args {
     /// Which GPU kernel: only what the scene uses, or everything.
     #[arg(long, value_enum, default_value_t = Kernel::Specialised)]
     kernel: Kernel,
+    /// Also write a per-pixel counter (steps or tape instructions of the primary ray) as a
+    /// false-colour PNG: `--heatmap steps FILE.png`.
+    #[arg(long, num_args = 2, value_names = ["steps|evals", "FILE"])]
+    heatmap: Option<Vec<String>>,
     /// Render this many times and report the last: later renders are warm (drivers such
     /// as lavapipe compile the kernel at its first dispatch).
     #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u32).range(1..=100))]
@@ -68,6 +72,19 @@ struct Args {
 }
 
 fn run(args: Args) -> sdfmarch::Result<()> {
+    let heatmap = match args.heatmap.as_deref() {
+        Some([which, path]) => match which.as_str() {
+            "steps" => Some((0, path.clone())),
+            "evals" => Some((1, path.clone())),
+            other => {
+                return Err(sdfmarch::Error::InvalidSetting {
+                    field: "--heatmap".into(),
+                    reason: format!("takes steps or evals, not {other}"),
+                });
+            }
+        },
+        _ => None,
+    };
     let mut file = SceneFile::load(&args.scene)?;
     if let Some(w) = args.width {
         file.settings.width = w;
@@ -115,6 +132,9 @@ fn run(args: Args) -> sdfmarch::Result<()> {
     frame.save_png(&args.output)?;
     if let Some(path) = &args.depth {
         frame.save_depth_exr(path)?;
+    }
+    if let Some((counter, path)) = &heatmap {
+        frame.save_heatmap(*counter, path)?;
     }
     let s = &frame.stats;
     eprintln!(

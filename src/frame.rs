@@ -47,6 +47,8 @@ pub struct Frame {
     pub normals: Option<Vec<[f32; 3]>>,
     /// Dominant material per pixel (`u32::MAX` on a miss).
     pub material_ids: Option<Vec<u32>>,
+    /// Per pixel, the primary ray's sphere-tracing steps and tape instructions.
+    pub counts: Vec<[u32; 2]>,
     /// Counters and timings.
     pub stats: RenderStats,
 }
@@ -56,6 +58,27 @@ impl Frame {
     pub fn save_png(&self, path: impl AsRef<Path>) -> Result<()> {
         let path = path.as_ref();
         self.color.save(path).map_err(|e| Error::Image { path: path.display().to_string(), message: e.to_string() })
+    }
+
+    /// Writes one of [`Frame::counts`] (0: steps, 1: tape instructions) as a false-colour
+    /// PNG, from dark blue (none) through green to yellow (the frame's maximum).
+    pub fn save_heatmap(&self, counter: usize, path: impl AsRef<Path>) -> Result<()> {
+        let path = path.as_ref();
+        let max = self.counts.iter().map(|c| c[counter]).max().unwrap_or(0).max(1) as f32;
+        let ramp = |x: f32| {
+            // A three-stop ramp: (0.1, 0.1, 0.4) -> (0.1, 0.7, 0.4) -> (1.0, 0.9, 0.1).
+            let (a, b, t) = if x < 0.5 {
+                ([0.1, 0.1, 0.4], [0.1, 0.7, 0.4], x * 2.0)
+            } else {
+                ([0.1, 0.7, 0.4], [1.0, 0.9, 0.1], x * 2.0 - 1.0)
+            };
+            let c = |i: usize| ((a[i] + (b[i] - a[i]) * t) * 255.0 + 0.5) as u8;
+            image::Rgba([c(0), c(1), c(2), 255])
+        };
+        let img = image::RgbaImage::from_fn(self.width, self.height, |i, j| {
+            ramp(self.counts[(j * self.width + i) as usize][counter] as f32 / max)
+        });
+        img.save(path).map_err(|e| Error::Image { path: path.display().to_string(), message: e.to_string() })
     }
 
     /// Writes the depth as a single-channel 32-bit float OpenEXR, channel `Z`, with

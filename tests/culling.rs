@@ -78,3 +78,24 @@ fn random_scenes_evaluate_identically() {
         }
     }
 }
+
+/// The per-pixel counters add up to the frame's statistics, and the heatmap is written
+/// at the frame's size.
+#[test]
+fn counters_add_up_and_heatmap_is_written() {
+    let f = SceneFile::load("examples/scenes/showcase.json").unwrap();
+    let tape = Tape::compile(&f.scene).unwrap();
+    let s = RenderSettings { width: 24, height: 20, ..f.settings };
+    let frame = sdfmarch::cpu::render::<f32>(&tape, &f.camera, &f.lighting, &s).unwrap();
+    let n = frame.counts.len() as f64;
+    assert_eq!(frame.counts.len(), 24 * 20);
+    let steps: f64 = frame.counts.iter().map(|c| c[0] as f64).sum();
+    let evals: f64 = frame.counts.iter().map(|c| c[1] as f64).sum();
+    assert_eq!(steps / n, frame.stats.steps_per_pixel);
+    assert_eq!(Some(evals / n), frame.stats.node_evals_per_pixel);
+    let path = std::env::temp_dir().join(format!("sdfmarch-heatmap-{}.png", std::process::id()));
+    frame.save_heatmap(1, &path).unwrap();
+    let img = image::open(&path).unwrap();
+    std::fs::remove_file(&path).unwrap();
+    assert_eq!((img.width(), img.height()), (24, 20));
+}

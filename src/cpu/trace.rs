@@ -277,6 +277,7 @@ impl Frame {
                     .collect(),
             ),
             material_ids: Some(pixels.iter().map(|p| p.material).collect()),
+            counts: pixels.iter().map(|p| [p.steps, p.node_evals.min(u32::MAX as u64) as u32]).collect(),
             stats: RenderStats {
                 device,
                 adapter: None,

@@ -507,6 +507,7 @@ impl Renderer {
             depth,
             normals: None,
             material_ids: None,
+            counts,
         })
     }
 

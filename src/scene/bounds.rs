@@ -23,11 +23,6 @@ impl Bounds {
     /// Contains nothing.
     pub const EMPTY: Bounds = Bounds { center: DVec3::ZERO, radius: -1.0, stretch: 1.0 };
 
-    /// A sphere around an exact field.
-    pub fn new(center: DVec3, radius: f64) -> Bounds {
-        Bounds { center, radius, stretch: 1.0 }
-    }
-
     /// A lower bound of the shape's distance at `p` from the sphere alone: the distance
     /// to the sphere over `stretch` outside it, and `-inf` inside or when unbounded.
     pub fn lower_bound(&self, p: DVec3) -> f64 {
@@ -90,25 +85,5 @@ impl Bounds {
             radius: self.radius * t.scale as f64,
             stretch: self.stretch,
         }
-    }
-
-    /// The parameter interval `[t0, t1]` where the ray `o + t d` (unit `d`) is inside the
-    /// sphere, or `None` if it misses.
-    pub fn ray_interval(&self, o: DVec3, d: DVec3) -> Option<(f64, f64)> {
-        if self.is_empty() {
-            return None;
-        }
-        if self.is_infinite() {
-            return Some((f64::NEG_INFINITY, f64::INFINITY));
-        }
-        let oc = o - self.center;
-        let b = oc.dot(d);
-        let c = oc.length_squared() - self.radius * self.radius;
-        let disc = b * b - c;
-        if disc < 0.0 {
-            return None;
-        }
-        let s = disc.sqrt();
-        Some((-b - s, -b + s))
     }
 }

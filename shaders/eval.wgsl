@@ -71,12 +71,14 @@ fn eval_range(start: u32, end: u32, p: vec3f) -> f32 {
 }
 
 // Whether object `o` can be skipped at `p` because its bounds prove it no nearer than
-// `best`: then the minimum is the same without it (see `eval_culled` in eval.rs).
-fn object_skippable(o: u32, p: vec3f, best: f32) -> bool {
+// the minimum `best` of object `best_o` (ties go to the lower index): then the minimum is
+// the same without it (see `eval_culled` in eval.rs).
+fn object_skippable(o: u32, p: vec3f, best: f32, best_o: u32) -> bool {
     let base = tape[2].x + 2u * o;
     let sphere = bitcast<vec4f>(tape[base + 1u]);
     let outside = length(p - sphere.xyz) - sphere.w;
-    return sphere.w >= 0.0 && outside > 0.0 && outside * bitcast<f32>(tape[base].z) >= best;
+    let lb = outside * bitcast<f32>(tape[base].z);
+    return sphere.w >= 0.0 && outside > 0.0 && (lb > best || (lb == best && o > best_o));
 }
 
 // The instruction range of object `o`, or the whole tape as one object when culling is
@@ -92,20 +94,43 @@ fn object_count() -> u32 {
     return select(1u, tape[2].y, frame.counts.y != 0u);
 }
 
+// The object that won the last evaluation along this ray; the tracer resets it per
+// pixel. Visiting it first lowers the minimum early, so more objects are skipped.
+var<private> hint: u32;
+
+// The object visited `k`-th: the hint, then the others in order.
+fn object_index(k: u32) -> u32 {
+    if (k == 0u) {
+        return hint;
+    }
+    return select(k, k - 1u, k <= hint);
+}
+
+// Whether a value `d` of object `o` replaces the minimum `best` of object `best_o`.
+fn improves(k: u32, d: f32, o: u32, best: f32, best_o: u32) -> bool {
+    return k == 0u || d < best || (d == best && o < best_o);
+}
+
 // The signed distance at `p`: the inner loop of sphere tracing. With culling on, the
 // minimum over the objects, skipping those that cannot be nearer. One call site of the
 // interpreter, so that drivers inline one copy.
 fn eval_distance(p: vec3f) -> f32 {
     var best = 0.0;
+    var best_o = 0u;
     let count = object_count();
-    for (var o = 0u; o < count; o++) {
-        if (o > 0u && object_skippable(o, p, best)) {
+    for (var k = 0u; k < count; k++) {
+        let o = object_index(k);
+        if (k > 0u && object_skippable(o, p, best, best_o)) {
             continue;
         }
         let range = object_range(o);
         let d = eval_range(range.x, range.y, p);
-        best = select(min(best, d), d, o == 0u);
+        if (improves(k, d, o, best, best_o)) {
+            best = d;
+            best_o = o;
+        }
     }
+    hint = best_o;
     return best;
 }
 
@@ -157,16 +182,20 @@ fn eval_sample_range(start: u32, end: u32, p: vec3f) -> Sample {
 // The distance and material at `p`: run once per hit, not per step.
 fn eval_sample(p: vec3f) -> Sample {
     var best: Sample;
+    var best_o = 0u;
     let count = object_count();
-    for (var o = 0u; o < count; o++) {
-        if (o > 0u && object_skippable(o, p, best.dist)) {
+    for (var k = 0u; k < count; k++) {
+        let o = object_index(k);
+        if (k > 0u && object_skippable(o, p, best.dist, best_o)) {
             continue;
         }
         let range = object_range(o);
         let s = eval_sample_range(range.x, range.y, p);
-        if (o == 0u || s.dist < best.dist) {
+        if (improves(k, s.dist, o, best.dist, best_o)) {
             best = s;
+            best_o = o;
         }
     }
+    hint = best_o;
     return best;
 }

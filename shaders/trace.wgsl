@@ -200,6 +200,7 @@ fn trace_pixel(px: vec2<u32>) -> Pixel {
         return out;
     }
     node_evals = 0u;
+    hint = 0u;
     let m = march(ray.origin, ray.dir, span.x, span.y);
     out.steps = m.steps;
     out.evals = node_evals;

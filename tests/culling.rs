@@ -29,9 +29,9 @@ fn shipped_scenes_render_identically() {
     }
 }
 
-/// Random scenes of several roots (every primitive kind, smooth blends of every kernel,
-/// transforms with scale): the culled value and material equal the unculled ones at
-/// random points, in f32 and f64.
+/// Random scenes of several roots (bound and exact primitives, smooth blends of every
+/// kernel, transforms with scale): the culled value and material equal the unculled ones
+/// at random points, whichever object goes first, in f32 and f64.
 #[test]
 fn random_scenes_evaluate_identically() {
     let mut rng = Rng::new(41);
@@ -68,12 +68,14 @@ fn random_scenes_evaluate_identically() {
         for _ in 0..300 {
             let p = rng.dvec(4.0);
             let q = v3(p.x, p.y, p.z);
-            assert_eq!(eval_culled::<f64, f64>(&tape, q, &mut s64).0, eval::<f64, f64>(&tape, q, &mut s64));
+            // Any object may go first; the value and the tie-breaking must not change.
+            let first = rng.below(tape.objects.len());
+            assert_eq!(eval_culled::<f64, f64>(&tape, q, &mut s64, first).0, eval::<f64, f64>(&tape, q, &mut s64));
             let q32 = q.cast::<f32>();
-            assert_eq!(eval_culled::<f32, f32>(&tape, q32, &mut s32).0, eval::<f32, f32>(&tape, q32, &mut s32));
-            let culled = eval_culled::<f64, sdfmarch::cpu::Sample<f64>>(&tape, q, &mut m64).0;
+            assert_eq!(eval_culled::<f32, f32>(&tape, q32, &mut s32, first).0, eval::<f32, f32>(&tape, q32, &mut s32));
+            let culled = eval_culled::<f64, sdfmarch::cpu::Sample<f64>>(&tape, q, &mut m64, first).0;
             assert_eq!(culled, eval(&tape, q, &mut m64));
-            let culled = eval_culled::<f32, sdfmarch::cpu::Sample<f32>>(&tape, q32, &mut m32).0;
+            let culled = eval_culled::<f32, sdfmarch::cpu::Sample<f32>>(&tape, q32, &mut m32, first).0;
             assert_eq!(culled, eval(&tape, q32, &mut m32));
         }
     }
@@ -98,4 +100,30 @@ fn counters_add_up_and_heatmap_is_written() {
     let img = image::open(&path).unwrap();
     std::fs::remove_file(&path).unwrap();
     assert_eq!((img.width(), img.height()), (24, 20));
+}
+
+/// Two coincident roots of different materials: the earlier root's material wins, as in
+/// the union chain, whichever object the culled evaluation tries first.
+#[test]
+fn coincident_roots_keep_the_first_material() {
+    let mut scene = Scene::new();
+    let m0 = scene.add_material(Material::new(Vec3::new(1.0, 0.0, 0.0))).unwrap();
+    let m1 = scene.add_material(Material::new(Vec3::new(0.0, 0.0, 1.0))).unwrap();
+    for m in [m0, m1] {
+        let id = scene.add_primitive(Primitive::Sphere { radius: 1.0 }, m).unwrap();
+        scene.add_root(id).unwrap();
+    }
+    let tape = Tape::compile(&scene).unwrap();
+    let mut stack = Vec::new();
+    let mut rng = Rng::new(5);
+    for _ in 0..200 {
+        let p = rng.dvec(3.0);
+        let q = v3(p.x, p.y, p.z);
+        let reference: sdfmarch::cpu::Sample<f64> = eval(&tape, q, &mut stack);
+        assert_eq!(reference.material, m0.index() as u32);
+        for first in 0..2 {
+            let (culled, _, winner) = eval_culled::<f64, sdfmarch::cpu::Sample<f64>>(&tape, q, &mut stack, first);
+            assert_eq!((culled, winner), (reference, 0));
+        }
+    }
 }

@@ -81,24 +81,43 @@ pub fn eval<T: Real, V: StackValue<T>>(tape: &Tape, p: V3<T>, stack: &mut Vec<V>
     eval_range(tape, 0..tape.len(), p, stack)
 }
 
-/// The same value as [`eval`], computed as the minimum over the tape's objects in order,
-/// skipping each object whose bounds prove it no nearer than the minimum so far. Also
-/// returns the number of instructions it ran.
-pub fn eval_culled<T: Real, V: StackValue<T>>(tape: &Tape, p: V3<T>, stack: &mut Vec<V>) -> (V, u64) {
+/// The same value as [`eval`], computed as the minimum over the tape's objects, skipping
+/// each object whose bounds prove it no nearer than the minimum so far. Object `first`
+/// goes first (pass the last call's winner along a ray: it lowers the minimum early, so
+/// more objects are skipped); ties go to the lower index whatever the order, as in the
+/// union chain. Returns the value, the instructions it ran, and the winning object.
+pub fn eval_culled<T: Real, V: StackValue<T>>(
+    tape: &Tape,
+    p: V3<T>,
+    stack: &mut Vec<V>,
+    first: usize,
+) -> (V, u64, usize) {
     let p64 = glam::DVec3::new(p.x.f64(), p.y.f64(), p.z.f64());
-    let mut best: Option<V> = None;
+    let n = tape.objects.len();
+    let first = first.min(n - 1);
+    let mut best: Option<(V, usize)> = None;
     let mut evals = 0;
-    for o in &tape.objects {
-        if best.is_some_and(|b| T::of(o.bounds.lower_bound(p64)) >= b.dist()) {
-            continue;
+    for k in 0..n {
+        let i = match k {
+            0 => first,
+            _ if k <= first => k - 1,
+            _ => k,
+        };
+        let o = &tape.objects[i];
+        if let Some((b, bi)) = best {
+            let lb = T::of(o.bounds.lower_bound(p64));
+            if lb > b.dist() || (lb == b.dist() && i > bi) {
+                continue;
+            }
         }
         let v = eval_range(tape, o.start as usize..o.end as usize, p, stack);
         evals += (o.end - o.start) as u64;
-        if best.is_none_or(|b| v.dist() < b.dist()) {
-            best = Some(v);
+        if best.is_none_or(|(b, bi)| v.dist() < b.dist() || (v.dist() == b.dist() && i < bi)) {
+            best = Some((v, i));
         }
     }
-    (best.expect("a compiled tape has an object"), evals)
+    let (v, i) = best.expect("a compiled tape has an object");
+    (v, evals, i)
 }
 
 /// Runs instructions `range` of the tape, which must compute one value.

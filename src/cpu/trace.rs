@@ -61,13 +61,20 @@ pub fn ray_sphere<T: Real>(o: V3<T>, d: V3<T>, c: V3<T>, r: T) -> Option<(T, T)>
 }
 
 impl<T: Real> Context<'_, T> {
-    /// The scene's value at `p`, culled or not, and the instructions that took.
-    fn value<V: StackValue<T>>(&self, p: V3<T>, stack: &mut Vec<V>) -> (V, u64) {
-        if self.cull { eval_culled(self.tape, p, stack) } else { (eval(self.tape, p, stack), self.tape.len() as u64) }
+    /// The scene's value at `p`, culled or not, and the instructions that took. `hint`
+    /// is the object that won the last evaluation along this ray.
+    fn value<V: StackValue<T>>(&self, p: V3<T>, stack: &mut Vec<V>, hint: &mut usize) -> (V, u64) {
+        if self.cull {
+            let (v, evals, winner) = eval_culled(self.tape, p, stack, *hint);
+            *hint = winner;
+            (v, evals)
+        } else {
+            (eval(self.tape, p, stack), self.tape.len() as u64)
+        }
     }
 
-    fn dist(&self, p: V3<T>, stack: &mut Vec<T>) -> T {
-        self.value(p, stack).0
+    fn dist(&self, p: V3<T>, stack: &mut Vec<T>, hint: &mut usize) -> T {
+        self.value(p, stack, hint).0
     }
 
     fn clip(&self, o: V3<T>, d: V3<T>) -> Option<(T, T)> {
@@ -96,11 +103,12 @@ impl<T: Real> Context<'_, T> {
         // unbounding spheres of two consecutive points stop overlapping, the long step may
         // have passed a surface: go back to the safe point and trace with omega = 1.
         let mut omega = self.omega;
+        let mut hint = 0;
         let mut t = t0;
         let (mut t_prev, mut d_prev) = (t0, T::ZERO);
         let mut hit = false;
         while out.steps < self.max_steps {
-            let (d, evals) = self.value(o + dir * t, stack);
+            let (d, evals) = self.value(o + dir * t, stack, &mut hint);
             out.steps += 1;
             out.node_evals += evals;
             if omega > T::ONE && d.abs() + d_prev < t - t_prev {
@@ -124,28 +132,38 @@ impl<T: Real> Context<'_, T> {
         let p = o + dir * t;
         let tol = self.cone * t + self.flat;
         let h = tol.max(T::of(1e-6) * (T::ONE + p.length()));
-        let n = self.normal(p, h, stack);
+        let n = self.normal(p, h, stack, &mut hint);
         let n = if n.dot(n) > T::ZERO { n } else { -dir };
-        let s = self.value(p, samples).0;
+        let s = self.value(p, samples, &mut hint).0;
         out.depth = t;
         out.normal = n;
         out.material = s.material;
-        out.color = self.shade(p, n, dir, &s, h, stack);
+        out.color = self.shade(p, n, dir, &s, h, stack, &mut hint);
         out
     }
 
     /// The tetrahedral four-tap gradient, normalised.
-    fn normal(&self, p: V3<T>, h: T, stack: &mut Vec<T>) -> V3<T> {
+    fn normal(&self, p: V3<T>, h: T, stack: &mut Vec<T>, hint: &mut usize) -> V3<T> {
         let (one, m) = (T::ONE, -T::ONE);
         let taps = [v3(one, m, m), v3(m, m, one), v3(m, one, m), v3(one, one, one)];
         let mut g = V3::splat(T::ZERO);
         for k in taps {
-            g = g + k * self.dist(p + k * h, stack);
+            g = g + k * self.dist(p + k * h, stack, hint);
         }
         g.normalize_or_zero()
     }
 
-    fn shade(&self, p: V3<T>, n: V3<T>, dir: V3<T>, s: &Sample<T>, h: T, stack: &mut Vec<T>) -> V3<T> {
+    #[allow(clippy::too_many_arguments)]
+    fn shade(
+        &self,
+        p: V3<T>,
+        n: V3<T>,
+        dir: V3<T>,
+        s: &Sample<T>,
+        h: T,
+        stack: &mut Vec<T>,
+        hint: &mut usize,
+    ) -> V3<T> {
         let l = self.lighting;
         let half = T::of(0.5);
         let sky = half + half * n.y;
@@ -162,8 +180,11 @@ impl<T: Real> Context<'_, T> {
             if ndl <= T::ZERO {
                 continue;
             }
-            let shadow =
-                if light.shadows && self.shadow_steps > 0 { self.soft_shadow(origin, ld, h, stack) } else { T::ONE };
+            let shadow = if light.shadows && self.shadow_steps > 0 {
+                self.soft_shadow(origin, ld, h, stack, hint)
+            } else {
+                T::ONE
+            };
             let hv = (ld + v).normalize_or_zero();
             let ndh = n.dot(hv).max(T::ZERO);
             let spec = f0 * ((shininess + T::of(8.0)) / T::of(8.0) * ndh.powf(shininess));
@@ -177,14 +198,14 @@ impl<T: Real> Context<'_, T> {
     /// Steps are at least `t * 0.01 / hardness`, so a step can only skip past a surface
     /// once `res` is below 0.01: the result cannot flip between lit and dark through
     /// tunnelling, whatever the rounding.
-    fn soft_shadow(&self, o: V3<T>, l: V3<T>, tmin: T, stack: &mut Vec<T>) -> T {
+    fn soft_shadow(&self, o: V3<T>, l: V3<T>, tmin: T, stack: &mut Vec<T>, hint: &mut usize) -> T {
         let Some((_, tmax)) = self.clip(o, l) else { return T::ONE };
         let hardness = T::of(self.lighting.shadow_hardness as f64);
         let floor = T::of(0.01) / hardness;
         let mut res = T::ONE;
         let mut t = tmin;
         for _ in 0..self.shadow_steps {
-            let d = self.dist(o + l * t, stack);
+            let d = self.dist(o + l * t, stack, hint);
             res = res.min(hardness * d / t);
             if res < T::ZERO {
                 break;

@@ -35,6 +35,8 @@ struct Context<'a, T> {
     tape: &'a Tape,
     camera: &'a Camera,
     lighting: &'a Lighting,
+    /// Per light, computed once per frame: unit direction, radiance, whether it casts shadows.
+    lights: Vec<(V3<T>, V3<T>, bool)>,
     width: u32,
     height: u32,
     max_steps: u32,
@@ -174,21 +176,17 @@ impl<T: Real> Context<'_, T> {
         let f0 = V3::splat(T::of(0.04)) + (s.albedo - V3::splat(T::of(0.04))) * s.metalness;
         let diffuse = s.albedo * (T::ONE - s.metalness);
         let origin = p + n * (h * T::of(2.0));
-        for light in &l.lights {
-            let ld = lighting_vec(light.direction).normalize_or_zero();
+        for &(ld, color, shadows) in &self.lights {
             let ndl = n.dot(ld);
             if ndl <= T::ZERO {
                 continue;
             }
-            let shadow = if light.shadows && self.shadow_steps > 0 {
-                self.soft_shadow(origin, ld, h, stack, hint)
-            } else {
-                T::ONE
-            };
+            let shadow =
+                if shadows && self.shadow_steps > 0 { self.soft_shadow(origin, ld, h, stack, hint) } else { T::ONE };
             let hv = (ld + v).normalize_or_zero();
             let ndh = n.dot(hv).max(T::ZERO);
             let spec = f0 * ((shininess + T::of(8.0)) / T::of(8.0) * ndh.powf(shininess));
-            c = c + lighting_vec(light.color).mul_v(diffuse + spec) * (ndl * shadow);
+            c = c + color.mul_v(diffuse + spec) * (ndl * shadow);
         }
         c
     }
@@ -245,6 +243,11 @@ pub fn render<T: Real>(tape: &Tape, camera: &Camera, lighting: &Lighting, settin
         tape,
         camera,
         lighting,
+        lights: lighting
+            .lights
+            .iter()
+            .map(|l| (lighting_vec(l.direction).normalize_or_zero(), lighting_vec(l.color), l.shadows))
+            .collect(),
         width: settings.width,
         height: settings.height,
         max_steps: settings.max_steps,

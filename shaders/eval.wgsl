@@ -29,14 +29,44 @@ override UNROLL: bool = false;
 // Tape instructions run by this invocation, for the statistics.
 var<private> node_evals: u32;
 
-// Executes instruction `pc` on the distance stack of `sp` entries; returns the new `sp`.
-fn exec_distance(pc: u32, p: vec3f, stack: ptr<function, array<f32, STACK_SIZE>>, sp: u32) -> u32 {
-    let ins = tape[HEADER_WORDS + pc];
+// Whether prune instruction `ins` fires at `p` over the value `top` on the stack (see
+// `Prune` in tape.rs): the operand's bounding sphere proves the blend equals `top`.
+fn prune_fires(ins: vec4<u32>, p: vec3f, top: f32) -> bool {
+    let sphere = param(ins.y);
+    let rest = param(ins.y + 1u);
+    let outside = length(p - sphere.xyz) - sphere.w;
+    return outside > 0.0 && outside * rest.x > rest.z * top + rest.y;
+}
+
+// Whether prune instruction `ins` runs: only with culling on, as in `eval_culled`.
+fn prune_runs(ins: vec4<u32>) -> bool {
+    return HAS_PRUNES && (ins.x & 0xffu) == OP_PRUNE && frame.counts.y != 0u;
+}
+
+// Executes the instruction at `*pc` on the distance stack of `sp` entries and advances
+// `*pc`; returns the new `sp`. Past `end` it does nothing.
+fn exec_distance(pc: ptr<function, u32>, end: u32, p: vec3f, stack: ptr<function, array<f32, STACK_SIZE>>, sp: u32) -> u32 {
+    if (*pc >= end) {
+        return sp;
+    }
+    let ins = tape[HEADER_WORDS + *pc];
+    *pc += 1u;
     let op = ins.x & 0xffu;
     if (op < OP_UNION) {
+        node_evals++;
         (*stack)[sp] = leaf_distance(ins, p);
         return sp + 1u;
     }
+    if (HAS_PRUNES && op == OP_PRUNE) {
+        if (prune_runs(ins)) {
+            node_evals++;
+            if (prune_fires(ins, p, (*stack)[sp - 1u])) {
+                *pc += ins.z;
+            }
+        }
+        return sp;
+    }
+    node_evals++;
     let top = (*stack)[sp - 1u];
     let second = (*stack)[sp - 2u];
     let swapped = (ins.x & SWAPPED_BIT) != 0u;
@@ -51,21 +81,18 @@ fn eval_range(start: u32, end: u32, p: vec3f) -> f32 {
     var stack: array<f32, STACK_SIZE>;
     var sp = 0u;
     var pc = start;
-    node_evals += end - start;
     loop {
         if (UNROLL && pc + 4u <= end) {
-            sp = exec_distance(pc, p, &stack, sp);
-            sp = exec_distance(pc + 1u, p, &stack, sp);
-            sp = exec_distance(pc + 2u, p, &stack, sp);
-            sp = exec_distance(pc + 3u, p, &stack, sp);
-            pc += 4u;
+            sp = exec_distance(&pc, end, p, &stack, sp);
+            sp = exec_distance(&pc, end, p, &stack, sp);
+            sp = exec_distance(&pc, end, p, &stack, sp);
+            sp = exec_distance(&pc, end, p, &stack, sp);
             continue;
         }
         if (pc >= end) {
             break;
         }
-        sp = exec_distance(pc, p, &stack, sp);
-        pc++;
+        sp = exec_distance(&pc, end, p, &stack, sp);
     }
     return stack[0];
 }
@@ -150,9 +177,17 @@ fn eval_sample_range(start: u32, end: u32, p: vec3f) -> Sample {
     var metal_weight: array<vec2f, STACK_SIZE>;
     var material: array<u32, STACK_SIZE>;
     var sp = 0u;
-    for (var pc = start; pc < end; pc++) {
+    var pc = start;
+    while (pc < end) {
         let ins = tape[HEADER_WORDS + pc];
+        pc++;
         let op = ins.x & 0xffu;
+        if (HAS_PRUNES && op == OP_PRUNE) {
+            if (prune_runs(ins) && prune_fires(ins, p, dist[sp - 1u])) {
+                pc += ins.z;
+            }
+            continue;
+        }
         if (op < OP_UNION) {
             dist[sp] = leaf_distance(ins, p);
             albedo_rough[sp] = param(ins.w);

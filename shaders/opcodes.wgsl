@@ -27,6 +27,8 @@ const OP_SMOOTH_UNION: u32 = 36u;
 const OP_SMOOTH_INTERSECTION: u32 = 37u;
 const OP_SMOOTH_SUBTRACTION: u32 = 38u;
 
+const OP_PRUNE: u32 = 40u;
+
 const KERNEL_QUADRATIC: u32 = 0u;
 const KERNEL_CUBIC: u32 = 1u;
 const KERNEL_EXPONENTIAL: u32 = 2u;

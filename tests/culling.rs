@@ -81,6 +81,65 @@ fn random_scenes_evaluate_identically() {
     }
 }
 
+/// Random trees (every blend and kernel, transforms with scale on inner nodes, shared
+/// subtrees): with the tape's prunes taken, the value and material equal the canonical
+/// unpruned evaluation at random points, in f32 and f64; and prunes do fire.
+#[test]
+fn random_trees_prune_identically() {
+    let mut rng = Rng::new(77);
+    let (mut ran, mut full) = (0u64, 0u64);
+    for _ in 0..60 {
+        let mut scene = Scene::new();
+        let mats: Vec<_> =
+            (0..3).map(|i| scene.add_material(Material::new(Vec3::splat(0.2 + 0.3 * i as f32))).unwrap()).collect();
+        let mut ids = Vec::new();
+        for _ in 0..2 + rng.below(10) {
+            let shape = match rng.below(3) {
+                0 => Primitive::Sphere { radius: rng.f32(0.05, 0.5) },
+                1 => Primitive::Ellipsoid { radii: Vec3::new(rng.f32(0.05, 0.5), rng.f32(0.05, 0.5), 0.2) },
+                _ => Primitive::Box { half_extents: Vec3::new(rng.f32(0.05, 0.4), 0.2, rng.f32(0.05, 0.4)) },
+            };
+            let id = scene.add_primitive(shape, mats[rng.below(3)]).unwrap();
+            scene.set_transform(id, Transform::from_translation(rng.dvec(2.5).as_vec3())).unwrap();
+            ids.push(id);
+        }
+        while ids.len() > 1 {
+            let a = ids.remove(rng.below(ids.len()));
+            // Now and then an operand is shared rather than consumed.
+            let b = if rng.below(6) == 0 { ids[rng.below(ids.len())] } else { ids.remove(rng.below(ids.len())) };
+            let op = BlendOp::ALL[rng.below(BlendOp::ALL.len())];
+            let kernel = SmoothKernel::ALL[rng.below(3)];
+            let id = scene.add_blend(Blend::smooth(op, rng.f32(0.0, 0.2)).with_kernel(kernel), a, b).unwrap();
+            if rng.below(3) == 0 {
+                let t = Transform {
+                    translation: rng.dvec(0.5).as_vec3(),
+                    rotation: glam::Quat::from_rotation_y(rng.f32(0.0, 3.0)),
+                    scale: rng.f32(0.5, 2.0),
+                };
+                scene.set_transform(id, t).unwrap();
+            }
+            ids.push(id);
+        }
+        scene.add_root(ids[0]).unwrap();
+        let tape = Tape::compile(&scene).unwrap();
+        let (mut s64, mut s32, mut m64, mut m32) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
+        for _ in 0..200 {
+            let p = rng.dvec(4.0);
+            let q = v3(p.x, p.y, p.z);
+            let (v, evals, _) = eval_culled::<f64, f64>(&tape, q, &mut s64, 0);
+            assert_eq!(v, eval::<f64, f64>(&tape, q, &mut s64));
+            (ran, full) = (ran + evals, full + tape.node_len() as u64);
+            let q32 = q.cast::<f32>();
+            assert_eq!(eval_culled::<f32, f32>(&tape, q32, &mut s32, 0).0, eval::<f32, f32>(&tape, q32, &mut s32));
+            let culled = eval_culled::<f64, sdfmarch::cpu::Sample<f64>>(&tape, q, &mut m64, 0).0;
+            assert_eq!(culled, eval(&tape, q, &mut m64));
+            let culled = eval_culled::<f32, sdfmarch::cpu::Sample<f32>>(&tape, q32, &mut m32, 0).0;
+            assert_eq!(culled, eval(&tape, q32, &mut m32));
+        }
+    }
+    assert!(ran * 10 < full * 9, "prunes saved too little to be exercised: {ran} of {full} instructions");
+}
+
 /// The per-pixel counters add up to the frame's statistics, and the heatmap is written
 /// at the frame's size.
 #[test]

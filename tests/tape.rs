@@ -205,7 +205,8 @@ fn left_deep_chains_have_depth_two() {
     }
 }
 
-/// A balanced tree of 2^n leaves needs a stack of n + 1, and has 2^(n+1) - 1 instructions.
+/// A balanced tree of 2^n leaves needs a stack of n + 1, and has 2^(n+1) - 1 nodes, with a
+/// prune in front of each second operand that is not a leaf: 2^(n-1) - 1 of them.
 #[test]
 fn balanced_tree_depth_is_n_plus_one() {
     for n in 0..=10u32 {
@@ -219,7 +220,9 @@ fn balanced_tree_depth_is_n_plus_one() {
         }
         scene.add_root(level[0]).unwrap();
         let tape = Tape::compile(&scene).unwrap();
-        assert_eq!((tape.len(), tape.max_depth), ((1usize << (n + 1)) - 1, n + 1), "n = {n}");
+        assert_eq!((tape.node_len(), tape.max_depth), ((1usize << (n + 1)) - 1, n + 1), "n = {n}");
+        let prunes = if n == 0 { 0 } else { (1usize << (n - 1)) - 1 };
+        assert_eq!(tape.len() - tape.node_len(), prunes, "n = {n}");
     }
 }
 
@@ -244,7 +247,9 @@ fn order_follows_sethi_ullman_not_height() {
         let tape = Tape::compile(&scene).unwrap();
         // Tree first needs 3 and then holds 1 while the chain needs 2: 3. Chain first would
         // hold 1 while the tree needs 3: 4.
-        assert_eq!((tape.len(), tape.max_depth), (27, 3), "tree_first={tree_first}");
+        assert_eq!((tape.node_len(), tape.max_depth), (27, 3), "tree_first={tree_first}");
+        // One prune in the tree; one for the chain when it is subtracted second.
+        assert_eq!(tape.len() - tape.node_len(), if tree_first { 2 } else { 1 }, "tree_first={tree_first}");
         assert_eq!(tape.instrs.last().unwrap().swapped, !tree_first);
         let mut rng = Rng::new(11);
         for _ in 0..200 {

@@ -5,4 +5,6 @@ mod pack;
 mod tape;
 
 pub use pack::{GpuHeader, GpuInstr, GpuMaterial, GpuObject, GpuTransform, HEADER_WORDS, PackedTape, SWAPPED_BIT};
-pub use tape::{FeatureSet, Instr, InverseTransform, NO_TRANSFORM, Object, Opcode, Tape};
+pub use tape::{
+    FeatureSet, Instr, InverseTransform, MIN_PRUNED_LEN, NO_TRANSFORM, Object, Opcode, PRUNE_CODE, Prune, Tape,
+};

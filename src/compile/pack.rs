@@ -15,7 +15,7 @@
 
 use bytemuck::{Pod, Zeroable};
 
-use super::{NO_TRANSFORM, Tape};
+use super::{NO_TRANSFORM, Opcode, Tape};
 use crate::{Error, Result};
 
 /// The first three words of the buffer.
@@ -61,7 +61,8 @@ pub struct GpuInstr {
     pub code: u32,
     /// Word index of the parameters (a blend's `k` is the first lane).
     pub param: u32,
-    /// Word index of the transform, or [`NO_TRANSFORM`].
+    /// Word index of the transform, or [`NO_TRANSFORM`]; for a prune, its
+    /// [`skip`](super::Instr::skip).
     pub transform: u32,
     /// Word index of the material.
     pub material: u32,
@@ -133,7 +134,9 @@ impl PackedTape {
         bytes.extend_from_slice(bytemuck::bytes_of(&header));
         for i in &tape.instrs {
             let code = i.op.code() | if i.swapped { SWAPPED_BIT } else { 0 } | (i.kernel as u32) << 16;
-            let transform = if i.transform == NO_TRANSFORM {
+            let transform = if i.op == Opcode::Prune {
+                i.skip
+            } else if i.transform == NO_TRANSFORM {
                 NO_TRANSFORM
             } else {
                 (transforms_base + 4 * i.transform as usize) as u32

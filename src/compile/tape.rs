@@ -17,6 +17,67 @@ pub enum Opcode {
     Primitive(PrimitiveKind),
     /// Pop two distances and push their blend.
     Blend(BlendOp),
+    /// A bounding proxy before the second operand of a blend: if the operand's bounding
+    /// sphere proves that it cannot change the blend of the value on top of the stack,
+    /// jump over the operand and the blend (see [`Prune`]).
+    Prune,
+}
+
+/// The code of [`Opcode::Prune`].
+pub const PRUNE_CODE: u32 = 40;
+
+/// A subtree needs at least this many instructions to get a [`Opcode::Prune`] in front of
+/// it: below that, the proxy costs about as much as the subtree.
+pub const MIN_PRUNED_LEN: usize = 3;
+
+/// The parameters of an [`Opcode::Prune`], eight values at [`Instr::param`]:
+/// `center.xyz, radius, 1 / stretch, margin, sign, 0`. With `top` the value on the stack
+/// and `lb` the sphere's lower bound of the operand at `p`, the prune fires when
+/// `lb > sign * top + margin`: then the blend returns `top` exactly, with its material.
+///
+/// - Union (`sign = 1`): the operand is at least `lb`, above `top`.
+/// - Subtraction of the operand (`sign = -1`): its negation is at most `-lb`, below `top`.
+/// - Their smooth forms with a polynomial kernel: the same, `margin` beyond the kernel's
+///   support, where the smooth blend is exactly the hard one (Lipschitz pruning's
+///   compact-support argument).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Prune {
+    /// The operand's world bounding sphere.
+    pub bounds: Bounds,
+    /// How far beyond `top` the operand must be.
+    pub margin: f64,
+    /// 1 for a union, -1 for a subtraction of the operand.
+    pub sign: f64,
+}
+
+impl Prune {
+    /// The prune for blending `blend` with an operand bounded by `bounds` evaluated second,
+    /// or `None` where no bound can prove the blend equal to the first operand: an
+    /// intersection, xor, an exponential kernel, the first operand of a subtraction, or an
+    /// unbounded operand.
+    pub fn for_blend(blend: &Blend, k_world: f64, second_is_b: bool, bounds: Bounds) -> Option<Prune> {
+        if bounds.is_infinite() || bounds.is_empty() {
+            return None;
+        }
+        let support = match (blend.op.is_smooth(), blend.kernel) {
+            (false, _) => 0.0,
+            (true, SmoothKernel::Quadratic) => 4.0 * k_world,
+            (true, SmoothKernel::Cubic) => 6.0 * k_world,
+            (true, SmoothKernel::Exponential) => return None,
+        };
+        let sign = match blend.op {
+            BlendOp::Union | BlendOp::SmoothUnion => 1.0,
+            BlendOp::Subtraction | BlendOp::SmoothSubtraction if second_is_b => -1.0,
+            _ => return None,
+        };
+        Some(Prune { bounds, margin: support, sign })
+    }
+
+    /// The packed parameters.
+    pub fn params(&self) -> [f64; 8] {
+        let c = self.bounds.center;
+        [c.x, c.y, c.z, self.bounds.radius, 1.0 / self.bounds.stretch, self.margin, self.sign, 0.0]
+    }
 }
 
 impl Opcode {
@@ -25,12 +86,14 @@ impl Opcode {
         match self {
             Opcode::Primitive(k) => k as u32,
             Opcode::Blend(op) => op as u32,
+            Opcode::Prune => PRUNE_CODE,
         }
     }
 
     /// Every opcode, in code order.
     pub fn all() -> impl Iterator<Item = Opcode> {
-        PrimitiveKind::ALL.iter().map(|&k| Opcode::Primitive(k)).chain(BlendOp::ALL.iter().map(|&b| Opcode::Blend(b)))
+        let prims = PrimitiveKind::ALL.iter().map(|&k| Opcode::Primitive(k));
+        prims.chain(BlendOp::ALL.iter().map(|&b| Opcode::Blend(b))).chain([Opcode::Prune])
     }
 
     /// The name of the WGSL constant that holds this code, such as `OP_ROUND_BOX`.
@@ -38,6 +101,7 @@ impl Opcode {
         let name = match self {
             Opcode::Primitive(k) => k.name(),
             Opcode::Blend(b) => b.name(),
+            Opcode::Prune => "prune",
         };
         format!("OP_{}", name.to_uppercase())
     }
@@ -48,8 +112,8 @@ impl Opcode {
 pub struct Instr {
     /// The operation.
     pub op: Opcode,
-    /// Offset into [`Tape::params`] (a multiple of 4): a primitive's packed parameters, or
-    /// a blend's world-space `k`.
+    /// Offset into [`Tape::params`] (a multiple of 4): a primitive's packed parameters, a
+    /// blend's world-space `k`, or a prune's [`Prune::params`].
     pub param: u32,
     /// For a primitive, its index into [`Tape::transforms`], or [`NO_TRANSFORM`].
     pub transform: u32,
@@ -60,6 +124,9 @@ pub struct Instr {
     /// For a blend, whether operand `b` was evaluated first, so that `a` is on top of the
     /// stack. Keeps non-commutative operations correct under reordering.
     pub swapped: bool,
+    /// For a prune, how many instructions it jumps over when it fires: the operand and
+    /// the blend.
+    pub skip: u32,
     /// The scene node this came from; `None` for the implicit union of the roots.
     pub node: Option<NodeId>,
 }
@@ -103,6 +170,8 @@ pub struct FeatureSet {
     pub transforms: bool,
     /// Whether more than one material is referenced.
     pub materials_differ: bool,
+    /// Whether the tape holds [`Opcode::Prune`] instructions.
+    pub prunes: bool,
 }
 
 /// A compiled scene: the postorder instruction stream with its parameter, transform and
@@ -150,6 +219,15 @@ impl Similarity {
         self.rotation == DQuat::IDENTITY && self.translation == DVec3::ZERO && self.scale == 1.0
     }
 
+    /// Bounds in this frame's parent: placed by the similarity.
+    fn place(&self, b: &Bounds) -> Bounds {
+        if b.is_empty() || b.is_infinite() {
+            return *b;
+        }
+        let center = self.translation + self.rotation * (b.center * self.scale);
+        Bounds { center, radius: b.radius * self.scale, stretch: b.stretch }
+    }
+
     fn inverse(&self) -> InverseTransform {
         let matrix = DMat3::from_quat(self.rotation).transpose() * (1.0 / self.scale);
         InverseTransform { matrix, offset: -(matrix * self.translation), scale: self.scale }
@@ -176,11 +254,13 @@ impl Tape {
             return Err(Error::EmptyScene);
         }
         let nodes = scene.nodes();
-        // Sethi-Ullman labels; children always precede parents in the arena.
+        // Sethi-Ullman labels and subtree sizes; children always precede parents in the arena.
         let mut label = vec![1u32; nodes.len()];
+        let mut size = vec![1usize; nodes.len()];
         for (i, n) in nodes.iter().enumerate() {
             if let NodeKind::Blend { a, b, .. } = n.kind {
                 label[i] = join_labels(label[a.index()], label[b.index()]);
+                size[i] = size[a.index()].saturating_add(size[b.index()]).saturating_add(1);
             }
         }
         let mut root_label = vec![label[roots[0].index()]];
@@ -214,18 +294,43 @@ impl Tape {
         enum Work {
             /// Visit a node; the index is set for a root's top node.
             Visit(Item, Similarity, Option<usize>),
-            Emit(Instr),
+            /// Emit a blend; with `true`, it closes the last prune still open.
+            Emit(Instr, bool),
+            /// Open a prune in front of the next operand.
+            Prune(Prune),
             /// Root `j`'s instructions end here.
             EndObject(usize),
         }
         let mut work = vec![Work::Visit(Item::Roots(roots.len() - 1), Similarity::IDENTITY, None)];
         let mut depth = 0u32;
+        let mut open_prunes = Vec::new();
         while let Some(w) = work.pop() {
             let (item, parent) = match w {
-                Work::Emit(instr) => {
+                Work::Emit(instr, closes) => {
                     // A blend pops two operands and pushes one.
                     depth -= 1;
                     tape.instrs.push(instr);
+                    if closes {
+                        let at: usize = open_prunes.pop().expect("a prune was opened for this blend");
+                        tape.instrs[at].skip = (tape.instrs.len() - at - 1) as u32;
+                    }
+                    continue;
+                }
+                Work::Prune(prune) => {
+                    open_prunes.push(tape.instrs.len());
+                    tape.features.prunes = true;
+                    let param = tape.params.len() as u32;
+                    tape.params.extend(prune.params());
+                    tape.instrs.push(Instr {
+                        op: Opcode::Prune,
+                        param,
+                        transform: NO_TRANSFORM,
+                        material: 0,
+                        kernel: SmoothKernel::default(),
+                        swapped: false,
+                        skip: 0,
+                        node: None,
+                    });
                     continue;
                 }
                 Work::EndObject(j) => {
@@ -285,6 +390,7 @@ impl Tape {
                                 material: material.index() as u32,
                                 kernel: SmoothKernel::default(),
                                 swapped: false,
+                                skip: 0,
                                 node: Some(id),
                             });
                             continue;
@@ -298,7 +404,8 @@ impl Tape {
                 tape.features.kernels.insert(blend.kernel);
             }
             let param = tape.params.len() as u32;
-            tape.params.extend([blend.k as f64 * world.scale, 0.0, 0.0, 0.0]);
+            let k_world = blend.k as f64 * world.scale;
+            tape.params.extend([k_world, 0.0, 0.0, 0.0]);
             let swapped = label_of(b) > label_of(a);
             // In the chain over the roots, `b` of link `j` is root `j` itself.
             let b_root = match item {
@@ -306,16 +413,31 @@ impl Tape {
                 Item::Node(_) => None,
             };
             let (first, second) = if swapped { ((b, b_root), (a, None)) } else { ((a, None), (b, b_root)) };
-            work.push(Work::Emit(Instr {
-                op: Opcode::Blend(blend.op),
-                param,
-                transform: NO_TRANSFORM,
-                material: 0,
-                kernel: blend.kernel,
-                swapped,
-                node,
-            }));
+            // Inside a root, a large second operand gets a bounding proxy; the chain over the
+            // roots has object culling instead.
+            let prune = match second.0 {
+                Item::Node(id) if size[id.index()] >= MIN_PRUNED_LEN => {
+                    Prune::for_blend(&blend, k_world, !swapped, world.place(&node_bounds[id.index()]))
+                }
+                _ => None,
+            };
+            work.push(Work::Emit(
+                Instr {
+                    op: Opcode::Blend(blend.op),
+                    param,
+                    transform: NO_TRANSFORM,
+                    material: 0,
+                    kernel: blend.kernel,
+                    swapped,
+                    skip: 0,
+                    node,
+                },
+                prune.is_some(),
+            ));
             work.push(Work::Visit(second.0, world, second.1));
+            if let Some(prune) = prune {
+                work.push(Work::Prune(prune));
+            }
             work.push(Work::Visit(first.0, world, first.1));
         }
         tape.features.materials_differ = materials.len() > 1;
@@ -325,6 +447,12 @@ impl Tape {
     /// The number of instructions.
     pub fn len(&self) -> usize {
         self.instrs.len()
+    }
+
+    /// The number of primitive and blend instructions: what an evaluation without
+    /// pruning runs.
+    pub fn node_len(&self) -> usize {
+        self.instrs.iter().filter(|i| i.op != Opcode::Prune).count()
     }
 
     /// Whether the tape is empty (never, for a compiled scene).

@@ -82,10 +82,11 @@ pub fn eval<T: Real, V: StackValue<T>>(tape: &Tape, p: V3<T>, stack: &mut Vec<V>
 }
 
 /// The same value as [`eval`], computed as the minimum over the tape's objects, skipping
-/// each object whose bounds prove it no nearer than the minimum so far. Object `first`
-/// goes first (pass the last call's winner along a ray: it lowers the minimum early, so
-/// more objects are skipped); ties go to the lower index whatever the order, as in the
-/// union chain. Returns the value, the instructions it ran, and the winning object.
+/// each object whose bounds prove it no nearer than the minimum so far, and running the
+/// tape's prunes. Object `first` goes first (pass the last call's winner along a ray: it
+/// lowers the minimum early, so more objects are skipped); ties go to the lower index
+/// whatever the order, as in the union chain. Returns the value, the instructions it ran,
+/// and the winning object.
 pub fn eval_culled<T: Real, V: StackValue<T>>(
     tape: &Tape,
     p: V3<T>,
@@ -110,8 +111,8 @@ pub fn eval_culled<T: Real, V: StackValue<T>>(
                 continue;
             }
         }
-        let v = eval_range(tape, o.start as usize..o.end as usize, p, stack);
-        evals += (o.end - o.start) as u64;
+        let (v, ran) = run(tape, o.start as usize..o.end as usize, p, stack, true);
+        evals += ran;
         if best.is_none_or(|(b, bi)| v.dist() < b.dist() || (v.dist() == b.dist() && i < bi)) {
             best = Some((v, i));
         }
@@ -120,15 +121,39 @@ pub fn eval_culled<T: Real, V: StackValue<T>>(
     (v, evals, i)
 }
 
-/// Runs instructions `range` of the tape, which must compute one value.
+/// Runs instructions `range` of the tape, which must compute one value. Prunes are not
+/// taken: this is the canonical definition that the pruned evaluation must equal.
 pub fn eval_range<T: Real, V: StackValue<T>>(
     tape: &Tape,
     range: std::ops::Range<usize>,
     p: V3<T>,
     stack: &mut Vec<V>,
 ) -> V {
+    run(tape, range, p, stack, false).0
+}
+
+/// Whether prune `i` fires at `p` over the value `top`, computed in `T` from the packed
+/// parameters as the kernel does.
+fn prune_fires<T: Real>(q: &[f64], p: V3<T>, top: T) -> bool {
+    let outside = (p - v3(T::of(q[0]), T::of(q[1]), T::of(q[2]))).length() - T::of(q[3]);
+    outside > T::ZERO && outside * T::of(q[4]) > T::of(q[6]) * top + T::of(q[5])
+}
+
+/// Runs instructions `range`, taking prunes when `prune` is set; returns the value and
+/// the instructions run (prunes that are not taken are not run).
+fn run<T: Real, V: StackValue<T>>(
+    tape: &Tape,
+    range: std::ops::Range<usize>,
+    p: V3<T>,
+    stack: &mut Vec<V>,
+    prune: bool,
+) -> (V, u64) {
     stack.clear();
-    for i in &tape.instrs[range] {
+    let mut ran = 0;
+    let mut pc = range.start;
+    while pc < range.end {
+        let i = &tape.instrs[pc];
+        pc += 1;
         let q = &tape.params[i.param as usize..];
         match i.op {
             Opcode::Primitive(kind) => {
@@ -153,9 +178,19 @@ pub fn eval_range<T: Real, V: StackValue<T>>(
                 let (d, w) = sdf::blend(op, i.kernel, T::of(q[0]), a.dist(), b.dist());
                 stack.push(V::blend(a, b, d, w));
             }
+            Opcode::Prune => {
+                if !prune {
+                    continue;
+                }
+                let top = stack.last().expect("a prune follows its first operand").dist();
+                if prune_fires(q, p, top) {
+                    pc += i.skip as usize;
+                }
+            }
         }
+        ran += 1;
     }
-    pop(stack)
+    (pop(stack), ran)
 }
 
 fn pop<V>(stack: &mut Vec<V>) -> V {

@@ -47,6 +47,8 @@ struct Context<'a, T> {
     flat: T,
     bounds: Option<(V3<T>, T)>,
     cull: bool,
+    /// Instructions an unculled evaluation runs: the tape less its prunes.
+    nodes: u64,
     omega: T,
 }
 
@@ -71,7 +73,7 @@ impl<T: Real> Context<'_, T> {
             *hint = winner;
             (v, evals)
         } else {
-            (eval(self.tape, p, stack), self.tape.len() as u64)
+            (eval(self.tape, p, stack), self.nodes)
         }
     }
 
@@ -258,6 +260,7 @@ pub fn render<T: Real>(tape: &Tape, camera: &Camera, lighting: &Lighting, settin
         bounds: (!b.is_infinite())
             .then(|| (v3(T::of(b.center.x), T::of(b.center.y), T::of(b.center.z)), T::of(b.radius))),
         cull: settings.cull,
+        nodes: tape.node_len() as u64,
         omega: T::of(settings.omega as f64),
     };
     let rows: Vec<Vec<PixelResult<T>>> = (0..settings.height)

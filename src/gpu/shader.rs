@@ -36,6 +36,8 @@ pub struct KernelKey {
     pub primitives: u32,
     /// Bit `k` set: blend opcode `32 + k` is compiled in.
     pub blends: u32,
+    /// Whether prune instructions are compiled in.
+    pub prunes: bool,
 }
 
 impl KernelKey {
@@ -51,20 +53,21 @@ impl KernelKey {
     pub fn generic(stack_size: u32, unroll: bool) -> KernelKey {
         let primitives = PrimitiveKind::ALL.iter().fold(0, |m, &k| m | 1 << k as u32);
         let blends = BlendOp::ALL.iter().fold(0, |m, &b| m | 1 << (b as u32 - 32));
-        KernelKey { stack_size, unroll, primitives, blends }
+        KernelKey { stack_size, unroll, primitives, blends, prunes: true }
     }
 
     /// Only what `features` lists.
     pub fn specialised(features: &FeatureSet, stack_size: u32, unroll: bool) -> KernelKey {
         let primitives = features.primitives.iter().fold(0, |m, &k| m | 1 << k as u32);
         let blends = features.blends.iter().fold(0, |m, &b| m | 1 << (b as u32 - 32));
-        KernelKey { stack_size, unroll, primitives, blends }
+        KernelKey { stack_size, unroll, primitives, blends, prunes: features.prunes }
     }
 
     fn opcodes(&self) -> impl Iterator<Item = Opcode> + '_ {
         Opcode::all().filter(|op| match op {
             Opcode::Primitive(k) => self.primitives & (1 << *k as u32) != 0,
             Opcode::Blend(b) => self.blends & (1 << (*b as u32 - 32)) != 0,
+            Opcode::Prune => false,
         })
     }
 }
@@ -91,15 +94,18 @@ fn prelude(key: KernelKey) -> String {
                 blends +=
                     &format!("        case {}: {{ return blend_{}(a, b, k, kernel); }}\n", op.wgsl_name(), b.name());
             }
+            Opcode::Prune => {}
         }
     }
     format!(
         "const STACK_SIZE: u32 = {}u;\n\
+         const HAS_PRUNES: bool = {};\n\
          \n\
          fn primitive_distance(op: u32, p: vec3f, w: u32) -> f32 {{\n    switch op {{\n{prims}        default: {{ return 0.0; }}\n    }}\n}}\n\
          \n\
          fn blend(op: u32, kernel: u32, k: f32, a: f32, b: f32) -> vec2f {{\n    switch op {{\n{blends}        default: {{ return vec2f(min(a, b), 1.0); }}\n    }}\n}}\n",
-        key.stack_size.max(1)
+        key.stack_size.max(1),
+        key.prunes
     )
 }
 

@@ -236,6 +236,9 @@ pub fn render<T: Real>(tape: &Tape, camera: &Camera, lighting: &Lighting, settin
     lighting.validate()?;
     settings.validate()?;
     let start = Instant::now();
+    // Camera-relative coordinates: points near the eye stay small numbers in `T`.
+    let origin = Tape::origin_for(camera.eye.as_dvec3());
+    let (tape, camera) = (&tape.rebased(origin), &camera.relative_to(origin));
     let (cone, flat) = camera.pixel_footprint(settings.height);
     let eps = settings.epsilon as f64;
     let b = tape.bounds;

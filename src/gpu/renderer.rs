@@ -4,6 +4,8 @@
 use std::collections::HashMap;
 use std::time::Instant;
 
+use glam::DVec3;
+
 use super::shader::{Kernel, KernelKey, KernelKind};
 use super::uniforms::GpuFrame;
 use crate::compile::{PackedTape, Tape};
@@ -106,6 +108,10 @@ pub struct Readback {
 }
 
 struct Uploaded {
+    /// The tape as uploaded, in world coordinates.
+    tape: Tape,
+    /// The origin the buffer's copy is rebased to (see [`Tape::rebased`]).
+    origin: DVec3,
     buffer: wgpu::Buffer,
     /// The kernel key, before the per-render choice of unrolling.
     key: KernelKey,
@@ -311,8 +317,29 @@ impl Renderer {
 
     /// Uploads a compiled scene. A tape with the same structure as the last one (a
     /// parameter edit) rewrites the buffer in place and reuses the pipeline.
+    ///
+    /// The renderer keeps a copy of the tape: the buffer holds it rebased to the origin
+    /// [`Tape::origin_for`] picks for the eye last rendered ([`Tape::rebased`]), so that coordinates near the camera
+    /// keep their f32 precision far from the world origin. A render that needs another origin
+    /// rewrites the buffer; so two dispatches encoded with different origins before one
+    /// submission both see the last one's buffer.
     pub fn upload(&mut self, tape: &Tape) -> Result<()> {
-        let packed = PackedTape::pack(tape)?;
+        self.write_tape(tape.clone(), DVec3::ZERO)
+    }
+
+    /// Makes the buffer hold the uploaded tape rebased to `origin`.
+    fn rebase(&mut self, origin: DVec3) -> Result<()> {
+        let scene = self.scene.as_mut().ok_or(Error::EmptyScene)?;
+        if scene.origin == origin {
+            return Ok(());
+        }
+        let tape = scene.tape.clone();
+        self.write_tape(tape, origin)
+    }
+
+    /// Packs `tape` rebased to `origin` into the buffer, growing it if needed.
+    fn write_tape(&mut self, tape: Tape, origin: DVec3) -> Result<()> {
+        let packed = PackedTape::pack(&tape.rebased(origin))?;
         let size = packed.bytes.len() as u64;
         let limits = self.device.limits();
         for (what, limit) in [
@@ -323,28 +350,25 @@ impl Renderer {
                 return Err(Error::DeviceLimit { what, value: size, limit });
             }
         }
+        let key = KernelKey::for_tape(&tape, self.kernel, false);
+        let loop_iterations = (tape.len() + tape.objects.len()) as u64;
         let reuse = self.scene.as_ref().is_some_and(|s| s.buffer.size() >= size);
-        if reuse {
-            let s = self.scene.as_mut().expect("checked above");
-            self.queue.write_buffer(&s.buffer, 0, &packed.bytes);
-            s.key = KernelKey::for_tape(tape, self.kernel, false);
-            s.loop_iterations = (tape.len() + tape.objects.len()) as u64;
-        } else {
-            let scope = self.device.push_error_scope(wgpu::ErrorFilter::OutOfMemory);
-            let buffer = self.device.create_buffer(&wgpu::BufferDescriptor {
-                label: Some("sdfmarch tape"),
-                size,
-                usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST,
-                mapped_at_creation: false,
-            });
-            block_on_scope(scope)?;
-            self.queue.write_buffer(&buffer, 0, &packed.bytes);
-            self.scene = Some(Uploaded {
-                buffer,
-                key: KernelKey::for_tape(tape, self.kernel, false),
-                loop_iterations: (tape.len() + tape.objects.len()) as u64,
-            });
-        }
+        let buffer = match self.scene.take() {
+            Some(s) if reuse => s.buffer,
+            _ => {
+                let scope = self.device.push_error_scope(wgpu::ErrorFilter::OutOfMemory);
+                let buffer = self.device.create_buffer(&wgpu::BufferDescriptor {
+                    label: Some("sdfmarch tape"),
+                    size,
+                    usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST,
+                    mapped_at_creation: false,
+                });
+                block_on_scope(scope)?;
+                buffer
+            }
+        };
+        self.queue.write_buffer(&buffer, 0, &packed.bytes);
+        self.scene = Some(Uploaded { tape, origin, buffer, key, loop_iterations });
         Ok(())
     }
 
@@ -405,6 +429,9 @@ impl Renderer {
             });
         }
         check_size(&self.device, settings.width, settings.height)?;
+        let origin = Tape::origin_for(camera.eye.as_dvec3());
+        self.rebase(origin)?;
+        let camera = &camera.relative_to(origin);
         let scene = self.scene.as_ref().ok_or(Error::EmptyScene)?;
         // On llvmpipe, unroll the interpreter where a pixel's worst case would pass the
         // loop limit: primary steps, four normal taps, the sample, and the shadow rays.

@@ -86,6 +86,14 @@ impl Camera {
         }
     }
 
+    /// The same view with `origin` subtracted from the eye and the target, in f64: the
+    /// camera for a tape rebased to `origin` (`Tape::rebased`). With `origin` the eye,
+    /// the new eye is exactly zero.
+    pub fn relative_to(&self, origin: DVec3) -> Camera {
+        let rel = |v: Vec3| (v.as_dvec3() - origin).as_vec3();
+        Camera { eye: rel(self.eye), target: rel(self.target), ..*self }
+    }
+
     /// The orthonormal basis: `forward = normalize(target - eye)`,
     /// `right = normalize(cross(forward, up))`, `up' = cross(right, forward)`.
     pub fn basis(&self) -> CameraBasis {

@@ -170,48 +170,73 @@ struct Sample {
     material: u32,
 }
 
-// The distance and material computed by instructions `start..end`.
+// The stacks of the material evaluation.
+struct SampleStack {
+    dist: array<f32, STACK_SIZE>,
+    albedo_rough: array<vec4f, STACK_SIZE>,
+    metal_weight: array<vec2f, STACK_SIZE>,
+    material: array<u32, STACK_SIZE>,
+}
+
+// `exec_distance` with materials: executes the instruction at `*pc` on `st`'s stacks of
+// `sp` entries and advances `*pc`; returns the new `sp`. Past `end` it does nothing.
+fn exec_sample(pc: ptr<function, u32>, end: u32, p: vec3f, st: ptr<function, SampleStack>, sp_in: u32) -> u32 {
+    if (*pc >= end) {
+        return sp_in;
+    }
+    let ins = tape[HEADER_WORDS + *pc];
+    *pc += 1u;
+    let op = ins.x & 0xffu;
+    if (HAS_PRUNES && op == OP_PRUNE) {
+        if (prune_runs(ins) && prune_fires(ins, p, (*st).dist[sp_in - 1u])) {
+            *pc += ins.z;
+        }
+        return sp_in;
+    }
+    if (op < OP_UNION) {
+        (*st).dist[sp_in] = leaf_distance(ins, p);
+        (*st).albedo_rough[sp_in] = param(ins.w);
+        (*st).metal_weight[sp_in] = vec2f(param(ins.w + 1u).x, 1.0);
+        (*st).material[sp_in] = (ins.w - tape[0].w) / 2u;
+        return sp_in + 1u;
+    }
+    let sp = sp_in - 1u;
+    let swapped = (ins.x & SWAPPED_BIT) != 0u;
+    let ia = select(sp - 1u, sp, swapped);
+    let ib = select(sp, sp - 1u, swapped);
+    let r = blend(op, (ins.x >> 16u) & 0xffu, param(ins.y).x, (*st).dist[ia], (*st).dist[ib]);
+    let w = r.y;
+    let wa = (*st).metal_weight[ia].y * w;
+    let wb = (*st).metal_weight[ib].y * (1.0 - w);
+    (*st).dist[sp - 1u] = r.x;
+    // `a w + b (1 - w)` is exact at w = 0 and w = 1, as a hard blend needs.
+    (*st).albedo_rough[sp - 1u] = (*st).albedo_rough[ia] * w + (*st).albedo_rough[ib] * (1.0 - w);
+    let metal = (*st).metal_weight[ia].x * w + (*st).metal_weight[ib].x * (1.0 - w);
+    (*st).metal_weight[sp - 1u] = vec2f(metal, max(max(wa, wb), 1e-30));
+    (*st).material[sp - 1u] = select((*st).material[ib], (*st).material[ia], wa >= wb);
+    return sp;
+}
+
+// The distance and material computed by instructions `start..end`, unrolled like
+// `eval_range` where the renderer asks.
 fn eval_sample_range(start: u32, end: u32, p: vec3f) -> Sample {
-    var dist: array<f32, STACK_SIZE>;
-    var albedo_rough: array<vec4f, STACK_SIZE>;
-    var metal_weight: array<vec2f, STACK_SIZE>;
-    var material: array<u32, STACK_SIZE>;
+    var st: SampleStack;
     var sp = 0u;
     var pc = start;
-    while (pc < end) {
-        let ins = tape[HEADER_WORDS + pc];
-        pc++;
-        let op = ins.x & 0xffu;
-        if (HAS_PRUNES && op == OP_PRUNE) {
-            if (prune_runs(ins) && prune_fires(ins, p, dist[sp - 1u])) {
-                pc += ins.z;
-            }
+    loop {
+        if (UNROLL && pc + 4u <= end) {
+            sp = exec_sample(&pc, end, p, &st, sp);
+            sp = exec_sample(&pc, end, p, &st, sp);
+            sp = exec_sample(&pc, end, p, &st, sp);
+            sp = exec_sample(&pc, end, p, &st, sp);
             continue;
         }
-        if (op < OP_UNION) {
-            dist[sp] = leaf_distance(ins, p);
-            albedo_rough[sp] = param(ins.w);
-            metal_weight[sp] = vec2f(param(ins.w + 1u).x, 1.0);
-            material[sp] = (ins.w - tape[0].w) / 2u;
-            sp++;
-            continue;
+        if (pc >= end) {
+            break;
         }
-        sp--;
-        let swapped = (ins.x & SWAPPED_BIT) != 0u;
-        let ia = select(sp - 1u, sp, swapped);
-        let ib = select(sp, sp - 1u, swapped);
-        let r = blend(op, (ins.x >> 16u) & 0xffu, param(ins.y).x, dist[ia], dist[ib]);
-        let w = r.y;
-        let wa = metal_weight[ia].y * w;
-        let wb = metal_weight[ib].y * (1.0 - w);
-        dist[sp - 1u] = r.x;
-        // `a w + b (1 - w)` is exact at w = 0 and w = 1, as a hard blend needs.
-        albedo_rough[sp - 1u] = albedo_rough[ia] * w + albedo_rough[ib] * (1.0 - w);
-        let metal = metal_weight[ia].x * w + metal_weight[ib].x * (1.0 - w);
-        metal_weight[sp - 1u] = vec2f(metal, max(max(wa, wb), 1e-30));
-        material[sp - 1u] = select(material[ib], material[ia], wa >= wb);
+        sp = exec_sample(&pc, end, p, &st, sp);
     }
-    return Sample(dist[0], albedo_rough[0].xyz, albedo_rough[0].w, metal_weight[0].x, material[0]);
+    return Sample(st.dist[0], st.albedo_rough[0].xyz, st.albedo_rough[0].w, st.metal_weight[0].x, st.material[0]);
 }
 
 // The distance and material at `p`: run once per hit, not per step.

@@ -543,7 +543,6 @@ fn camera_inside_a_solid_sees_depth_zero() {
 /// tolerance of the first step); a ray going up leaves the surface and sees the sphere or
 /// nothing.
 #[test]
-#[ignore = "fails today: rays from a surface point take zero-length steps (docs/stability.md)"]
 fn camera_on_a_surface_sees_past_it() {
     let scene = scene_of(&[
         (Primitive::Plane { normal: Vec3::Y, offset: 0.0 }, Transform::IDENTITY),
@@ -725,10 +724,12 @@ fn deep_and_wide_trees_are_stable() {
 }
 
 /// The chain of 4096 smooth blends and the balanced tree of 4096 leaves, as above. On
-/// llvmpipe the GPU colour is wrong on 4% and 0.6% of pixels (depth agrees): `eval_sample_range` is not unrolled, so the loop limit cuts the
-/// material evaluation short (`docs/stability.md`).
+/// llvmpipe the GPU colour is wrong on 2.9% of pixels of the chain (depth agrees): even
+/// with the distance and material passes unrolled four ways, a pixel's march, normal taps
+/// and material pass over 8193 instructions add up past the driver's loop limit
+/// (`docs/stability.md`).
 #[test]
-#[ignore = "fails on llvmpipe: the material pass passes the driver's loop limit (docs/stability.md)"]
+#[ignore = "fails on llvmpipe: a pixel's loops over 8193 instructions pass the driver's loop limit (docs/stability.md)"]
 fn trees_of_4096_leaves_are_stable() {
     trees(&[
         ("chain of 4096 smooth blends", spheres(4097, 0.05, Blend::smooth(BlendOp::SmoothUnion, 0.02), false)),

@@ -464,7 +464,7 @@ impl Tape {
     /// the scene is from the world origin.
     ///
     /// The offsets are folded in f64 here: each transform's offset gains `matrix * origin`,
-    /// untransformed primitives get a shared translation, and every plane becomes a world
+    /// untransformed primitives get a shared translation, prune spheres move, and every plane becomes a world
     /// plane with its offset folded (a plane is unbounded, so it can pass near the camera
     /// while its own frame's origin is far away). Bounds move by `-origin`. The
     /// instruction stream, its opcodes and the stack depth are unchanged.
@@ -490,6 +490,13 @@ impl Tape {
                     ins.param = tape.params.len() as u32;
                     ins.transform = NO_TRANSFORM;
                     tape.params.extend([n.x, n.y, n.z, c + n.dot(origin)]);
+                }
+                Opcode::Prune => {
+                    // The proxy's sphere is in world space: move its centre.
+                    let at = ins.param as usize;
+                    for (c, o) in tape.params[at..at + 3].iter_mut().zip(origin.to_array()) {
+                        *c -= o;
+                    }
                 }
                 Opcode::Primitive(_) if ins.transform == NO_TRANSFORM => {
                     ins.transform = *shift.get_or_insert_with(|| {

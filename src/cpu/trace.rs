@@ -125,7 +125,9 @@ impl<T: Real> Context<'_, T> {
                 break;
             }
             (t_prev, d_prev) = (t, d);
-            t = t + d * omega;
+            // A floor on the step: from a point on a surface (d = 0, with no tolerance at
+            // t = 0) the ray still moves, and sees which side it is on.
+            t = t + (d * omega).max(T::of(1e-6) * (T::ONE + t));
             if t > t1 {
                 break;
             }

@@ -105,8 +105,7 @@ fn march(o: vec3f, d: vec3f, t0: f32, t1: f32) -> March {
         }
         t_prev = t;
         d_prev = dist;
-        // A floor on the step, as in trace.rs: a ray from a surface point still moves.
-        t = t + max(dist * omega, 1e-6 * (1.0 + t));
+        t = t + dist * omega;
         if (t > t1) {
             break;
         }

@@ -125,9 +125,7 @@ impl<T: Real> Context<'_, T> {
                 break;
             }
             (t_prev, d_prev) = (t, d);
-            // A floor on the step: from a point on a surface (d = 0, with no tolerance at
-            // t = 0) the ray still moves, and sees which side it is on.
-            t = t + (d * omega).max(T::of(1e-6) * (T::ONE + t));
+            t = t + d * omega;
             if t > t1 {
                 break;
             }

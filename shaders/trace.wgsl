@@ -78,30 +78,96 @@ struct March {
     steps: u32,
 }
 
-// Sphere-traces from t0 until the distance falls under the pixel cone, the ray leaves
-// [t0, t1], or the step budget runs out. Steps are over-relaxed by omega, with the
-// fallback of `trace.rs` when consecutive unbounding spheres stop overlapping.
+// Evaluations spent settling a candidate hit: `REFINE_STEPS` in trace.rs.
+const REFINE_STEPS: u32 = 4u;
+
+// The refinement of a candidate hit (`Refine` in trace.rs): points a before b and the
+// point of smallest |d| so far, as vec2f(t, d), and the evaluations left.
+struct Refine {
+    a: vec2f,
+    b: vec2f,
+    best: vec2f,
+    left: u32,
+}
+
+fn bracketed(r: Refine) -> bool {
+    return r.a.y > 0.0 && r.b.y < 0.0;
+}
+
+// Regula falsi inside a bracket, else the forward secant through a and b, at most four
+// times b's distance (a sphere step where they give no slope).
+fn refine_next(r: Refine) -> f32 {
+    if (bracketed(r)) {
+        return r.a.x + r.a.y * (r.b.x - r.a.x) / (r.a.y - r.b.y);
+    }
+    if (r.a.y > r.b.y && r.b.x > r.a.x) {
+        return r.b.x + min(r.b.y * (r.b.x - r.a.x) / (r.a.y - r.b.y), 4.0 * r.b.y);
+    }
+    return r.b.x + r.b.y;
+}
+
+// The depth of a point: itself, or stepped back out by |d| if inside.
+fn refined_depth(p: vec2f) -> f32 {
+    return p.x + min(p.y, 0.0);
+}
+
+// Sphere-traces from t0 until a hit, the ray leaves [t0, t1], or the step budget runs
+// out; see `Context::march` in trace.rs. Steps are over-relaxed by omega, with its
+// fallback; a hit is settled by `Refine`, in the same loop, so that the evaluator has
+// one call site here.
 fn march(o: vec3f, d: vec3f, t0: f32, t1: f32) -> March {
     var omega = frame.march.x;
     var t = t0;
     var t_prev = t0;
     var d_prev = 0.0;
     var steps = 0u;
-    var hit = false;
+    var refining = false;
+    var r = Refine(vec2f(0.0), vec2f(0.0), vec2f(0.0), 0u);
     loop {
         if (steps >= frame.size.z) {
             break;
         }
         let dist = eval_distance(o + d * t);
         steps++;
+        let tiny = 1e-6 * t;
+        if (refining) {
+            if (abs(dist) < abs(r.best.y)) {
+                r.best = vec2f(t, dist);
+            }
+            if (bracketed(r)) {
+                if (dist > 0.0) {
+                    r.a = vec2f(t, dist);
+                } else {
+                    r.b = vec2f(t, dist);
+                }
+            } else {
+                r.a = r.b;
+                r.b = vec2f(t, dist);
+            }
+            r.left -= 1u;
+            if (abs(dist) <= tiny || r.left == 0u) {
+                return March(refined_depth(r.best), true, steps);
+            }
+            t = refine_next(r);
+            continue;
+        }
         if (omega > 1.0 && abs(dist) + d_prev < t - t_prev) {
             t = t_prev + d_prev;
             omega = 1.0;
             continue;
         }
         if (dist < frame.tolerance.x * t + frame.tolerance.y) {
-            hit = true;
-            break;
+            // Starting inside a solid, or already on the surface: the hit is here.
+            if (dist <= 0.0 && (d_prev <= 0.0 || t <= t_prev)) {
+                return March(t, true, steps);
+            }
+            if (abs(dist) <= tiny) {
+                return March(refined_depth(vec2f(t, dist)), true, steps);
+            }
+            r = Refine(vec2f(t_prev, d_prev), vec2f(t, dist), vec2f(t, dist), REFINE_STEPS);
+            refining = true;
+            t = refine_next(r);
+            continue;
         }
         t_prev = t;
         d_prev = dist;
@@ -110,7 +176,8 @@ fn march(o: vec3f, d: vec3f, t0: f32, t1: f32) -> March {
             break;
         }
     }
-    return March(t, hit, steps);
+    // Out of steps while settling: still a hit.
+    return March(refined_depth(r.best), refining, steps);
 }
 
 // The tetrahedral four-tap gradient, normalised (zero if degenerate). The taps are
@@ -210,7 +277,8 @@ fn trace_pixel(px: vec2<u32>) -> Pixel {
     let p = ray.origin + ray.dir * m.t;
     let tol = frame.tolerance.x * m.t + frame.tolerance.y;
     let h = max(tol, 1e-6 * (1.0 + length(p)));
-    var n = surface_normal(p, h);
+    // A tap's length back along the ray, as in trace.rs.
+    var n = surface_normal(p - ray.dir * h, h);
     if (dot(n, n) == 0.0) {
         n = -ray.dir;
     }

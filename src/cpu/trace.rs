@@ -13,6 +13,68 @@ use crate::compile::Tape;
 use crate::frame::{Frame, RenderStats};
 use crate::scene::{Camera, Lighting, RenderSettings};
 
+/// Evaluations spent settling a candidate hit (see `Context::march`), counted as steps.
+pub const REFINE_STEPS: u32 = 4;
+
+/// The refinement of a candidate hit: two points `(t, d)` on the ray, `a` before `b`,
+/// the point of smallest |d| so far, and the evaluations left. `shaders/trace.wgsl`
+/// follows it step for step.
+#[derive(Clone, Copy)]
+struct Refine<T> {
+    a: (T, T),
+    b: (T, T),
+    best: (T, T),
+    left: u32,
+}
+
+impl<T: Real> Refine<T> {
+    fn new(a: (T, T), b: (T, T)) -> Self {
+        Refine { a, b, best: b, left: REFINE_STEPS }
+    }
+
+    fn bracketed(&self) -> bool {
+        self.a.1 > T::ZERO && self.b.1 < T::ZERO
+    }
+
+    /// The next point: regula falsi inside a bracket, else the forward secant through
+    /// `a` and `b`, at most four times `b`'s distance (a sphere step where they give no
+    /// slope).
+    fn next(&self) -> T {
+        let ((ta, da), (tb, db)) = (self.a, self.b);
+        if self.bracketed() {
+            ta + da * (tb - ta) / (da - db)
+        } else if da > db && tb > ta {
+            tb + (db * (tb - ta) / (da - db)).min(T::of(4.0) * db)
+        } else {
+            tb + db
+        }
+    }
+
+    /// The depth of a point: itself, or stepped back out by |d| if inside.
+    fn depth((t, d): (T, T)) -> T {
+        t + d.min(T::ZERO)
+    }
+
+    /// Takes the value `d` at `t`, the point `next` gave; returns the hit's depth once
+    /// settled.
+    fn step(&mut self, t: T, d: T, tiny: T) -> Option<T> {
+        if d.abs() < self.best.1.abs() {
+            self.best = (t, d);
+        }
+        if self.bracketed() {
+            if d > T::ZERO {
+                self.a = (t, d);
+            } else {
+                self.b = (t, d);
+            }
+        } else {
+            (self.a, self.b) = (self.b, (t, d));
+        }
+        self.left -= 1;
+        if d.abs() <= tiny || self.left == 0 { Some(Self::depth(self.best)) } else { None }
+    }
+}
+
 /// One pixel's result.
 #[derive(Clone, Copy, Debug)]
 pub struct PixelResult<T> {
@@ -103,40 +165,14 @@ impl<T: Real> Context<'_, T> {
             node_evals: 0,
         };
         let Some((t0, t1)) = self.clip(o, dir) else { return out };
-        // Over-relaxed sphere tracing (Keinert et al. 2014): step `omega * d`. When the
-        // unbounding spheres of two consecutive points stop overlapping, the long step may
-        // have passed a surface: go back to the safe point and trace with omega = 1.
-        let mut omega = self.omega;
         let mut hint = 0;
-        let mut t = t0;
-        let (mut t_prev, mut d_prev) = (t0, T::ZERO);
-        let mut hit = false;
-        while out.steps < self.max_steps {
-            let (d, evals) = self.value(o + dir * t, stack, &mut hint);
-            out.steps += 1;
-            out.node_evals += evals;
-            if omega > T::ONE && d.abs() + d_prev < t - t_prev {
-                t = t_prev + d_prev;
-                omega = T::ONE;
-                continue;
-            }
-            if d < self.cone * t + self.flat {
-                hit = true;
-                break;
-            }
-            (t_prev, d_prev) = (t, d);
-            t = t + d * omega;
-            if t > t1 {
-                break;
-            }
-        }
-        if !hit {
-            return out;
-        }
+        let Some(t) = self.march(o, dir, t0, t1, stack, &mut hint, &mut out) else { return out };
         let p = o + dir * t;
         let tol = self.cone * t + self.flat;
         let h = tol.max(T::of(1e-6) * (T::ONE + p.length()));
-        let n = self.normal(p, h, stack, &mut hint);
+        // The gradient is taken a tap's length back along the ray: a refined hit lies on
+        // the surface, where the taps of a zero-thickness shape (a disc) would straddle it.
+        let n = self.normal(p - dir * h, h, stack, &mut hint);
         let n = if n.dot(n) > T::ZERO { n } else { -dir };
         let s = self.value(p, samples, &mut hint).0;
         out.depth = t;
@@ -144,6 +180,72 @@ impl<T: Real> Context<'_, T> {
         out.material = s.material;
         out.color = self.shade(p, n, dir, &s, h, stack, &mut hint);
         out
+    }
+
+    /// Sphere-traces from `t0` to `t1` and returns the depth of the hit, if any.
+    ///
+    /// Steps are over-relaxed (Keinert et al. 2014): `omega * d`. When the unbounding
+    /// spheres of two consecutive points stop overlapping, the long step may have passed
+    /// a surface: go back to the safe point and trace with omega = 1.
+    ///
+    /// A point with `d` under the pixel-cone tolerance is a hit, which up to
+    /// [`REFINE_STEPS`] more evaluations settle (`Refine`): regula falsi once a sign
+    /// change brackets the surface (an overshoot), a forward secant before. The depth is
+    /// that of the point of smallest |d| seen, stepped back out by |d| if inside, so it
+    /// depends on the surface more than on where the march happened to stop.
+    #[allow(clippy::too_many_arguments)]
+    fn march(
+        &self,
+        o: V3<T>,
+        dir: V3<T>,
+        t0: T,
+        t1: T,
+        stack: &mut Vec<T>,
+        hint: &mut usize,
+        out: &mut PixelResult<T>,
+    ) -> Option<T> {
+        let mut omega = self.omega;
+        let mut t = t0;
+        let (mut t_prev, mut d_prev) = (t0, T::ZERO);
+        let mut refine: Option<Refine<T>> = None;
+        while out.steps < self.max_steps {
+            let (d, evals) = self.value(o + dir * t, stack, hint);
+            out.steps += 1;
+            out.node_evals += evals;
+            let tiny = T::of(1e-6) * t;
+            if let Some(r) = refine.as_mut() {
+                if let Some(depth) = r.step(t, d, tiny) {
+                    return Some(depth);
+                }
+                t = r.next();
+                continue;
+            }
+            if omega > T::ONE && d.abs() + d_prev < t - t_prev {
+                t = t_prev + d_prev;
+                omega = T::ONE;
+                continue;
+            }
+            if d < self.cone * t + self.flat {
+                // Starting inside a solid, or already on the surface: the hit is here.
+                if d <= T::ZERO && (d_prev <= T::ZERO || t <= t_prev) {
+                    return Some(t);
+                }
+                if d.abs() <= tiny {
+                    return Some(Refine::depth((t, d)));
+                }
+                let r = Refine::new((t_prev, d_prev), (t, d));
+                t = r.next();
+                refine = Some(r);
+                continue;
+            }
+            (t_prev, d_prev) = (t, d);
+            t = t + d * omega;
+            if t > t1 {
+                return None;
+            }
+        }
+        // Out of steps while settling: still a hit.
+        refine.map(|r| Refine::depth(r.best))
     }
 
     /// The tetrahedral four-tap gradient, normalised.

@@ -94,14 +94,14 @@ fn bracketed(r: Refine) -> bool {
     return r.a.y > 0.0 && r.b.y < 0.0;
 }
 
-// Regula falsi inside a bracket, else the forward secant through a and b, at most four
-// times b's distance (a sphere step where they give no slope).
-fn refine_next(r: Refine) -> f32 {
+// Regula falsi inside a bracket, else the forward secant through a and b, at most to t1
+// (a sphere step where they give no slope).
+fn refine_next(r: Refine, t1: f32) -> f32 {
     if (bracketed(r)) {
         return r.a.x + r.a.y * (r.b.x - r.a.x) / (r.a.y - r.b.y);
     }
     if (r.a.y > r.b.y && r.b.x > r.a.x) {
-        return r.b.x + min(r.b.y * (r.b.x - r.a.x) / (r.a.y - r.b.y), 4.0 * r.b.y);
+        return r.b.x + min(r.b.y * (r.b.x - r.a.x) / (r.a.y - r.b.y), t1 - r.b.x);
     }
     return r.b.x + r.b.y;
 }
@@ -148,7 +148,7 @@ fn march(o: vec3f, d: vec3f, t0: f32, t1: f32) -> March {
             if (abs(dist) <= tiny || r.left == 0u) {
                 return March(refined_depth(r.best), true, steps);
             }
-            t = refine_next(r);
+            t = refine_next(r, t1);
             continue;
         }
         if (omega > 1.0 && abs(dist) + d_prev < t - t_prev) {
@@ -166,7 +166,7 @@ fn march(o: vec3f, d: vec3f, t0: f32, t1: f32) -> March {
             }
             r = Refine(vec2f(t_prev, d_prev), vec2f(t, dist), vec2f(t, dist), REFINE_STEPS);
             refining = true;
-            t = refine_next(r);
+            t = refine_next(r, t1);
             continue;
         }
         t_prev = t;

@@ -3,8 +3,10 @@
 
 mod pack;
 mod tape;
+mod tiles;
 
 pub use pack::{GpuHeader, GpuInstr, GpuMaterial, GpuObject, GpuTransform, HEADER_WORDS, PackedTape, SWAPPED_BIT};
 pub use tape::{
     FeatureSet, Instr, InverseTransform, MIN_PRUNED_LEN, NO_TRANSFORM, Object, Opcode, PRUNE_CODE, Prune, Tape,
 };
+pub use tiles::{TILE_SIZE, TileLists};

@@ -93,8 +93,33 @@ pub fn eval_culled<T: Real, V: StackValue<T>>(
     stack: &mut Vec<V>,
     first: usize,
 ) -> (V, u64, usize) {
+    eval_objects(tape, tape.objects.len(), |k| k, p, stack, first)
+}
+
+/// [`eval_culled`] over the objects of `list` alone (ascending indices, such as a tile's
+/// list): their minimum, which is the scene's value only where the others cannot be
+/// nearer. `first` and the winner are positions in `list`.
+pub fn eval_listed<T: Real, V: StackValue<T>>(
+    tape: &Tape,
+    list: &[u32],
+    p: V3<T>,
+    stack: &mut Vec<V>,
+    first: usize,
+) -> (V, u64, usize) {
+    eval_objects(tape, list.len(), |k| list[k] as usize, p, stack, first)
+}
+
+/// The culled minimum over objects `object(0..n)`, ascending; `first` and the winner are
+/// positions, and ties go to the lower position.
+fn eval_objects<T: Real, V: StackValue<T>>(
+    tape: &Tape,
+    n: usize,
+    object: impl Fn(usize) -> usize,
+    p: V3<T>,
+    stack: &mut Vec<V>,
+    first: usize,
+) -> (V, u64, usize) {
     let p64 = glam::DVec3::new(p.x.f64(), p.y.f64(), p.z.f64());
-    let n = tape.objects.len();
     let first = first.min(n - 1);
     let mut best: Option<(V, usize)> = None;
     let mut evals = 0;
@@ -104,7 +129,7 @@ pub fn eval_culled<T: Real, V: StackValue<T>>(
             _ if k <= first => k - 1,
             _ => k,
         };
-        let o = &tape.objects[i];
+        let o = &tape.objects[object(i)];
         if let Some((b, bi)) = best {
             let lb = T::of(o.bounds.lower_bound(p64));
             if lb > b.dist() || (lb == b.dist() && i > bi) {
@@ -117,7 +142,7 @@ pub fn eval_culled<T: Real, V: StackValue<T>>(
             best = Some((v, i));
         }
     }
-    let (v, i) = best.expect("a compiled tape has an object");
+    let (v, i) = best.expect("an object list is not empty");
     (v, evals, i)
 }
 

@@ -8,6 +8,6 @@ mod real;
 pub mod sdf;
 mod trace;
 
-pub use eval::{Sample, StackValue, distance, eval, eval_culled, eval_range, sample};
+pub use eval::{Sample, StackValue, distance, eval, eval_culled, eval_listed, eval_range, sample};
 pub use real::{Real, V2, V3, v2, v3};
 pub use trace::{PixelResult, encode_srgb, ray_sphere, render};

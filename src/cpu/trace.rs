@@ -6,10 +6,10 @@ use std::time::Instant;
 
 use rayon::prelude::*;
 
-use super::eval::{Sample, StackValue, eval, eval_culled};
+use super::eval::{Sample, StackValue, eval, eval_culled, eval_listed};
 use super::real::{Real, V3, v3};
 use crate::Result;
-use crate::compile::Tape;
+use crate::compile::{Tape, TileLists};
 use crate::frame::{Frame, RenderStats};
 use crate::scene::{Camera, Lighting, RenderSettings};
 
@@ -37,14 +37,15 @@ impl<T: Real> Refine<T> {
     }
 
     /// The next point: regula falsi inside a bracket, else the forward secant through
-    /// `a` and `b`, at most four times `b`'s distance (a sphere step where they give no
-    /// slope).
-    fn next(&self) -> T {
+    /// `a` and `b`, at most to `t1` (a sphere step where they give no slope). A secant
+    /// that runs off a curved surface only costs an evaluation: the hit is the point of
+    /// smallest |d|.
+    fn next(&self, t1: T) -> T {
         let ((ta, da), (tb, db)) = (self.a, self.b);
         if self.bracketed() {
             ta + da * (tb - ta) / (da - db)
         } else if da > db && tb > ta {
-            tb + (db * (tb - ta) / (da - db)).min(T::of(4.0) * db)
+            tb + (db * (tb - ta) / (da - db)).min(t1 - tb)
         } else {
             tb + db
         }
@@ -109,6 +110,8 @@ struct Context<'a, T> {
     flat: T,
     bounds: Option<(V3<T>, T)>,
     cull: bool,
+    /// With culling, the objects each tile's primary rays can reach.
+    tiles: Option<TileLists>,
     /// Instructions an unculled evaluation runs: the tape less its prunes.
     nodes: u64,
     omega: T,
@@ -139,6 +142,15 @@ impl<T: Real> Context<'_, T> {
         }
     }
 
+    /// A primary ray's distance: over its tile's `list` when there is one (`hint` is then
+    /// a position in the list), else [`Self::value`].
+    fn primary(&self, p: V3<T>, stack: &mut Vec<T>, hint: &mut usize, list: Option<&[u32]>) -> (T, u64) {
+        let Some(list) = list else { return self.value(p, stack, hint) };
+        let (v, evals, winner) = eval_listed(self.tape, list, p, stack, *hint);
+        *hint = winner;
+        (v, evals)
+    }
+
     fn dist(&self, p: V3<T>, stack: &mut Vec<T>, hint: &mut usize) -> T {
         self.value(p, stack, hint).0
     }
@@ -149,6 +161,26 @@ impl<T: Real> Context<'_, T> {
             None => (T::ZERO, self.max_distance),
         };
         let (t0, t1) = (t0.max(T::ZERO), t1.min(self.max_distance));
+        if t0 <= t1 { Some((t0, t1)) } else { None }
+    }
+
+    /// [`Self::clip`], narrowed to the span over which the ray is inside the bounds of
+    /// some object of `list`; `None` where it meets none of them.
+    fn clip_listed(&self, o: V3<T>, d: V3<T>, list: &[u32]) -> Option<(T, T)> {
+        let (t0, t1) = self.clip(o, d)?;
+        let mut span: Option<(T, T)> = None;
+        for &k in list {
+            let b = &self.tape.objects[k as usize].bounds;
+            if b.is_infinite() {
+                return Some((t0, t1));
+            }
+            let c = v3(T::of(b.center.x), T::of(b.center.y), T::of(b.center.z));
+            if let Some((a, z)) = ray_sphere(o, d, c, T::of(b.radius)) {
+                span = Some(span.map_or((a, z), |(sa, sz)| (sa.min(a), sz.max(z))));
+            }
+        }
+        let (a, z) = span?;
+        let (t0, t1) = (t0.max(a), t1.min(z));
         if t0 <= t1 { Some((t0, t1)) } else { None }
     }
 
@@ -164,9 +196,19 @@ impl<T: Real> Context<'_, T> {
             steps: 0,
             node_evals: 0,
         };
-        let Some((t0, t1)) = self.clip(o, dir) else { return out };
+        let list = self.tiles.as_ref().map(|t| t.list(i, j));
+        let span = match list {
+            Some(list) => self.clip_listed(o, dir, list),
+            None => self.clip(o, dir),
+        };
+        let Some((t0, t1)) = span else { return out };
         let mut hint = 0;
-        let Some(t) = self.march(o, dir, t0, t1, stack, &mut hint, &mut out) else { return out };
+        let hit = self.march(o, dir, t0, t1, list, stack, &mut hint, &mut out);
+        // From here on every object counts: normals, materials and shadows leave the tile.
+        if let Some(list) = list {
+            hint = list[hint] as usize;
+        }
+        let Some(t) = hit else { return out };
         let p = o + dir * t;
         let tol = self.cone * t + self.flat;
         let h = tol.max(T::of(1e-6) * (T::ONE + p.length()));
@@ -182,7 +224,8 @@ impl<T: Real> Context<'_, T> {
         out
     }
 
-    /// Sphere-traces from `t0` to `t1` and returns the depth of the hit, if any.
+    /// Sphere-traces from `t0` to `t1` and returns the depth of the hit, if any, over
+    /// the objects of `list` where there is one (a tile's).
     ///
     /// Steps are over-relaxed (Keinert et al. 2014): `omega * d`. When the unbounding
     /// spheres of two consecutive points stop overlapping, the long step may have passed
@@ -200,6 +243,7 @@ impl<T: Real> Context<'_, T> {
         dir: V3<T>,
         t0: T,
         t1: T,
+        list: Option<&[u32]>,
         stack: &mut Vec<T>,
         hint: &mut usize,
         out: &mut PixelResult<T>,
@@ -209,7 +253,7 @@ impl<T: Real> Context<'_, T> {
         let (mut t_prev, mut d_prev) = (t0, T::ZERO);
         let mut refine: Option<Refine<T>> = None;
         while out.steps < self.max_steps {
-            let (d, evals) = self.value(o + dir * t, stack, hint);
+            let (d, evals) = self.primary(o + dir * t, stack, hint, list);
             out.steps += 1;
             out.node_evals += evals;
             let tiny = T::of(1e-6) * t;
@@ -217,7 +261,7 @@ impl<T: Real> Context<'_, T> {
                 if let Some(depth) = r.step(t, d, tiny) {
                     return Some(depth);
                 }
-                t = r.next();
+                t = r.next(t1);
                 continue;
             }
             if omega > T::ONE && d.abs() + d_prev < t - t_prev {
@@ -234,7 +278,7 @@ impl<T: Real> Context<'_, T> {
                     return Some(Refine::depth((t, d)));
                 }
                 let r = Refine::new((t_prev, d_prev), (t, d));
-                t = r.next();
+                t = r.next(t1);
                 refine = Some(r);
                 continue;
             }
@@ -365,6 +409,7 @@ pub fn render<T: Real>(tape: &Tape, camera: &Camera, lighting: &Lighting, settin
         bounds: (!b.is_infinite())
             .then(|| (v3(T::of(b.center.x), T::of(b.center.y), T::of(b.center.z)), T::of(b.radius))),
         cull: settings.cull,
+        tiles: settings.cull.then(|| TileLists::build(tape, camera, settings.width, settings.height)),
         nodes: tape.node_len() as u64,
         omega: T::of(settings.omega as f64),
     };

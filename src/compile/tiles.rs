@@ -1,0 +1,147 @@
+//! Per-tile object lists: for each square of pixels on the screen, the tape's objects
+//! whose bounding spheres the tile's primary rays can reach. Objects in no list are
+//! outside the view frustum.
+//!
+//! The lists are conservative: every primary ray of a tile lies inside a cone (or, for
+//! orthographic cameras, a box) around the tile's corner rays, and an object is left out
+//! only when its sphere misses that volume. A ray can therefore hit only listed objects,
+//! and marching on their minimum alone is a valid sphere trace of that ray. Shadow rays
+//! and normals leave the tile and use every object.
+
+use glam::DVec3;
+
+use super::Tape;
+use crate::scene::{Camera, Projection};
+
+/// Pixels along each side of a tile.
+pub const TILE_SIZE: u32 = 16;
+
+/// Angular (perspective) or relative (orthographic) slack added to every tile's volume, so
+/// that `f32` rays a few ulps outside the `f64` corner rays stay inside.
+const SLACK: f64 = 1e-5;
+
+/// The object list of every tile of one view.
+#[derive(Clone, Debug, PartialEq)]
+pub struct TileLists {
+    /// Tiles per row.
+    pub tiles_x: u32,
+    /// Tile rows.
+    pub tiles_y: u32,
+    /// Per tile, row-major from the top left: the first index into `objects` and the count.
+    pub ranges: Vec<[u32; 2]>,
+    /// Object indices, ascending within each tile.
+    pub objects: Vec<u32>,
+}
+
+impl TileLists {
+    /// Bins the tape's objects into the tiles of a `width` x `height` view.
+    pub fn build(tape: &Tape, camera: &Camera, width: u32, height: u32) -> TileLists {
+        let tiles_x = width.div_ceil(TILE_SIZE);
+        let tiles_y = height.div_ceil(TILE_SIZE);
+        let mut ranges = Vec::with_capacity((tiles_x * tiles_y) as usize);
+        let mut objects = Vec::new();
+        for ty in 0..tiles_y {
+            for tx in 0..tiles_x {
+                let (i0, j0) = (tx * TILE_SIZE, ty * TILE_SIZE);
+                let (i1, j1) = ((i0 + TILE_SIZE).min(width) - 1, (j0 + TILE_SIZE).min(height) - 1);
+                let corners = [(i0, j0), (i1, j0), (i0, j1), (i1, j1)].map(|(i, j)| camera.ray(i, j, width, height));
+                let volume = TileVolume::new(camera, &corners);
+                let start = objects.len() as u32;
+                for (k, o) in tape.objects.iter().enumerate() {
+                    let b = &o.bounds;
+                    if b.is_infinite() || (!b.is_empty() && volume.touches(b.center, b.radius)) {
+                        objects.push(k as u32);
+                    }
+                }
+                ranges.push([start, objects.len() as u32 - start]);
+            }
+        }
+        TileLists { tiles_x, tiles_y, ranges, objects }
+    }
+
+    /// The objects that pixel `(i, j)`'s primary ray can reach.
+    pub fn list(&self, i: u32, j: u32) -> &[u32] {
+        let [start, count] = self.ranges[((j / TILE_SIZE) * self.tiles_x + i / TILE_SIZE) as usize];
+        &self.objects[start as usize..(start + count) as usize]
+    }
+
+    /// The number of tiles.
+    pub fn tiles(&self) -> usize {
+        self.ranges.len()
+    }
+
+    /// The mean length of a tile's list.
+    pub fn objects_per_tile(&self) -> f64 {
+        self.objects.len() as f64 / self.ranges.len().max(1) as f64
+    }
+
+    /// How many objects are in at least one list: those inside the view frustum.
+    pub fn visible_objects(&self) -> usize {
+        let mut seen: Vec<u32> = self.objects.clone();
+        seen.sort_unstable();
+        seen.dedup();
+        seen.len()
+    }
+
+    /// The GPU layout, as `u32` words: `tiles_x`, [`TILE_SIZE`], the word index of the
+    /// ranges (4) and of the object indices, then the ranges and the indices.
+    pub fn to_words(&self) -> Vec<u32> {
+        let objects_at = 4 + 2 * self.ranges.len() as u32;
+        let mut words = vec![self.tiles_x, TILE_SIZE, 4, objects_at];
+        words.extend(self.ranges.iter().flatten());
+        words.extend(&self.objects);
+        words
+    }
+}
+
+/// The region of space that a tile's primary rays sweep.
+enum TileVolume {
+    /// A cone from `apex` around unit `axis`, of half-angle `angle`.
+    Cone { apex: DVec3, axis: DVec3, angle: f64 },
+    /// The rays from a rectangle of the image plane along `forward`: `min..max` in the
+    /// `(right, up)` coordinates of `origin`.
+    Slab { origin: DVec3, right: DVec3, up: DVec3, forward: DVec3, min: [f64; 2], max: [f64; 2] },
+}
+
+impl TileVolume {
+    fn new(camera: &Camera, corners: &[(DVec3, DVec3); 4]) -> TileVolume {
+        match camera.projection {
+            Projection::Perspective { .. } => {
+                let axis = corners.iter().map(|c| c.1).sum::<DVec3>().normalize();
+                let angle = corners.iter().map(|c| axis.dot(c.1).clamp(-1.0, 1.0).acos()).fold(0.0, f64::max);
+                TileVolume::Cone { apex: corners[0].0, axis, angle: angle + SLACK }
+            }
+            Projection::Orthographic { .. } => {
+                let b = camera.basis();
+                let origin = camera.eye.as_dvec3();
+                let coords = corners.map(|c| [(c.0 - origin).dot(b.right), (c.0 - origin).dot(b.up)]);
+                let min = [0, 1].map(|a| coords.iter().map(|c| c[a]).fold(f64::INFINITY, f64::min));
+                let max = [0, 1].map(|a| coords.iter().map(|c| c[a]).fold(f64::NEG_INFINITY, f64::max));
+                TileVolume::Slab { origin, right: b.right, up: b.up, forward: b.forward, min, max }
+            }
+        }
+    }
+
+    /// Whether the sphere at `c` of radius `r` can meet the volume.
+    fn touches(&self, c: DVec3, r: f64) -> bool {
+        match *self {
+            TileVolume::Cone { apex, axis, angle } => {
+                let v = c - apex;
+                let dist = v.length();
+                if dist <= r {
+                    return true;
+                }
+                let off_axis = (axis.dot(v) / dist).clamp(-1.0, 1.0).acos();
+                off_axis <= angle + (r / dist).asin()
+            }
+            TileVolume::Slab { origin, right, up, forward, min, max } => {
+                let v = c - origin;
+                let (x, y) = (v.dot(right), v.dot(up));
+                let slack = SLACK * (1.0 + (max[0] - min[0]).max(max[1] - min[1]) + x.abs() + y.abs());
+                let dx = (min[0] - x).max(x - max[0]).max(0.0);
+                let dy = (min[1] - y).max(y - max[1]).max(0.0);
+                v.dot(forward) >= -r && (dx * dx + dy * dy).sqrt() <= r + slack
+            }
+        }
+    }
+}

@@ -97,15 +97,30 @@ fn eval_range(start: u32, end: u32, p: vec3f) -> f32 {
     return stack[0];
 }
 
-// Whether object `o` can be skipped at `p` because its bounds prove it no nearer than
-// the minimum `best` of object `best_o` (ties go to the lower index): then the minimum is
-// the same without it (see `eval_culled` in eval.rs).
-fn object_skippable(o: u32, p: vec3f, best: f32, best_o: u32) -> bool {
+// Per-tile object lists (layout in `src/compile/tiles.rs`), and the list this
+// invocation evaluates: `list_count` objects from word `list_start`, or every object
+// when `list_count` is 0. The tracer sets it for primary rays only.
+@group(0) @binding(5) var<storage, read> tiles: array<u32>;
+var<private> list_start: u32;
+var<private> list_count: u32;
+
+// The object at position `k` of the current list.
+fn listed_object(k: u32) -> u32 {
+    if (list_count == 0u) {
+        return k;
+    }
+    return tiles[list_start + k];
+}
+
+// Whether object `o`, at position `k`, can be skipped at `p` because its bounds prove it
+// no nearer than the minimum `best` of position `best_k` (ties go to the lower
+// position): then the minimum is the same without it (see `eval_objects` in eval.rs).
+fn object_skippable(o: u32, k: u32, p: vec3f, best: f32, best_k: u32) -> bool {
     let base = tape[2].x + 2u * o;
     let sphere = bitcast<vec4f>(tape[base + 1u]);
     let outside = length(p - sphere.xyz) - sphere.w;
     let lb = outside * bitcast<f32>(tape[base].z);
-    return sphere.w >= 0.0 && outside > 0.0 && (lb > best || (lb == best && o > best_o));
+    return sphere.w >= 0.0 && outside > 0.0 && (lb > best || (lb == best && k > best_k));
 }
 
 // The instruction range of object `o`, or the whole tape as one object when culling is
@@ -118,14 +133,18 @@ fn object_range(o: u32) -> vec2<u32> {
 }
 
 fn object_count() -> u32 {
-    return select(1u, tape[2].y, frame.counts.y != 0u);
+    if (frame.counts.y == 0u) {
+        return 1u;
+    }
+    return select(tape[2].y, list_count, list_count != 0u);
 }
 
-// The object that won the last evaluation along this ray; the tracer resets it per
-// pixel. Visiting it first lowers the minimum early, so more objects are skipped.
+// The position in the list that won the last evaluation along this ray; the tracer
+// resets it per pixel. Visiting it first lowers the minimum early, so more objects are
+// skipped.
 var<private> hint: u32;
 
-// The object visited `k`-th: the hint, then the others in order.
+// The position visited `k`-th: the hint, then the others in order.
 fn object_index(k: u32) -> u32 {
     if (k == 0u) {
         return hint;
@@ -133,31 +152,32 @@ fn object_index(k: u32) -> u32 {
     return select(k, k - 1u, k <= hint);
 }
 
-// Whether a value `d` of object `o` replaces the minimum `best` of object `best_o`.
-fn improves(k: u32, d: f32, o: u32, best: f32, best_o: u32) -> bool {
-    return k == 0u || d < best || (d == best && o < best_o);
+// Whether a value `d` at position `i` replaces the minimum `best` of position `best_i`.
+fn improves(k: u32, d: f32, i: u32, best: f32, best_i: u32) -> bool {
+    return k == 0u || d < best || (d == best && i < best_i);
 }
 
 // The signed distance at `p`: the inner loop of sphere tracing. With culling on, the
-// minimum over the objects, skipping those that cannot be nearer. One call site of the
-// interpreter, so that drivers inline one copy.
+// minimum over the objects of the current list, skipping those that cannot be nearer.
+// One call site of the interpreter, so that drivers inline one copy.
 fn eval_distance(p: vec3f) -> f32 {
     var best = 0.0;
-    var best_o = 0u;
+    var best_i = 0u;
     let count = object_count();
     for (var k = 0u; k < count; k++) {
-        let o = object_index(k);
-        if (k > 0u && object_skippable(o, p, best, best_o)) {
+        let i = object_index(k);
+        let o = listed_object(i);
+        if (k > 0u && object_skippable(o, i, p, best, best_i)) {
             continue;
         }
         let range = object_range(o);
         let d = eval_range(range.x, range.y, p);
-        if (improves(k, d, o, best, best_o)) {
+        if (improves(k, d, i, best, best_i)) {
             best = d;
-            best_o = o;
+            best_i = i;
         }
     }
-    hint = best_o;
+    hint = best_i;
     return best;
 }
 
@@ -246,7 +266,7 @@ fn eval_sample(p: vec3f) -> Sample {
     let count = object_count();
     for (var k = 0u; k < count; k++) {
         let o = object_index(k);
-        if (k > 0u && object_skippable(o, p, best.dist, best_o)) {
+        if (k > 0u && object_skippable(o, o, p, best.dist, best_o)) {
             continue;
         }
         let range = object_range(o);

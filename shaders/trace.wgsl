@@ -54,6 +54,33 @@ fn camera_ray(px: vec2<u32>) -> Ray {
     return Ray(o, frame.forward.xyz);
 }
 
+// The interval of `clip_ray`, narrowed to where the ray is inside the bounds of some
+// object of the current list (`clip_listed` in trace.rs); empty when t0 > t1.
+fn clip_listed(o: vec3f, d: vec3f) -> vec2f {
+    let t = clip_ray(o, d);
+    var lo = 3.0e38;
+    var hi = -3.0e38;
+    for (var k = 0u; k < list_count; k++) {
+        let sphere = bitcast<vec4f>(tape[tape[2].x + 2u * listed_object(k) + 1u]);
+        if (sphere.w < 0.0) {
+            return t;
+        }
+        let oc = o - sphere.xyz;
+        let b = dot(oc, d);
+        let disc = b * b - (dot(oc, oc) - sphere.w * sphere.w);
+        if (disc >= 0.0) {
+            let s = sqrt(disc);
+            lo = min(lo, -b - s);
+            hi = max(hi, -b + s);
+        }
+    }
+    if (lo > hi) {
+        return vec2f(1.0, 0.0);
+    }
+    // A little before the first sphere, as in trace.rs.
+    return vec2f(max(t.x, lo - 1e-4 * abs(lo)), min(t.y, hi));
+}
+
 // The interval [t0, t1] of the ray inside the scene bounds and the distance limit;
 // empty when t0 > t1.
 fn clip_ray(o: vec3f, d: vec3f) -> vec2f {
@@ -82,12 +109,14 @@ struct March {
 const REFINE_STEPS: u32 = 4u;
 
 // The refinement of a candidate hit (`Refine` in trace.rs): points a before b and the
-// point of smallest |d| so far, as vec2f(t, d), and the evaluations left.
+// point of smallest |d| so far, as vec2f(t, d); the evaluations left; and which end of
+// the bracket the last step replaced (1: a, 2: b, 0: none).
 struct Refine {
     a: vec2f,
     b: vec2f,
     best: vec2f,
     left: u32,
+    kept: u32,
 }
 
 fn bracketed(r: Refine) -> bool {
@@ -106,15 +135,19 @@ fn refine_next(r: Refine, t1: f32) -> f32 {
     return r.b.x + r.b.y;
 }
 
-// The depth of a point: itself, or stepped back out by |d| if inside.
-fn refined_depth(p: vec2f) -> f32 {
-    return p.x + min(p.y, 0.0);
+// The depth of the hit: the point of smallest |d| where it is outside, else the
+// bracket's regula falsi estimate.
+fn refine_depth(r: Refine) -> f32 {
+    if (r.best.y >= 0.0 || !bracketed(r)) {
+        return r.best.x;
+    }
+    return refine_next(r, 3.0e38);
 }
 
 // Sphere-traces from t0 until a hit, the ray leaves [t0, t1], or the step budget runs
-// out; see `Context::march` in trace.rs. Steps are over-relaxed by omega, with its
-// fallback; a hit is settled by `Refine`, in the same loop, so that the evaluator has
-// one call site here.
+// out; see `Context::march` in trace.rs, which this follows step for step: over-relaxed
+// steps with their fallback, and a candidate hit settled by `Refine`. All in one loop,
+// so that the evaluator has one call site here.
 fn march(o: vec3f, d: vec3f, t0: f32, t1: f32) -> March {
     var omega = frame.march.x;
     var t = t0;
@@ -122,7 +155,7 @@ fn march(o: vec3f, d: vec3f, t0: f32, t1: f32) -> March {
     var d_prev = 0.0;
     var steps = 0u;
     var refining = false;
-    var r = Refine(vec2f(0.0), vec2f(0.0), vec2f(0.0), 0u);
+    var r = Refine(vec2f(0.0), vec2f(0.0), vec2f(0.0), 0u, 0u);
     loop {
         if (steps >= frame.size.z) {
             break;
@@ -130,12 +163,23 @@ fn march(o: vec3f, d: vec3f, t0: f32, t1: f32) -> March {
         let dist = eval_distance(o + d * t);
         steps++;
         let tiny = 1e-6 * t;
+        let tol = frame.tolerance.x * t + frame.tolerance.y;
         if (refining) {
             if (abs(dist) < abs(r.best.y)) {
                 r.best = vec2f(t, dist);
             }
             if (bracketed(r)) {
-                if (dist > 0.0) {
+                // Illinois: an end kept twice in a row has its value halved.
+                let side = select(2u, 1u, dist > 0.0);
+                if (side == r.kept) {
+                    if (side == 1u) {
+                        r.b.y = r.b.y * 0.5;
+                    } else {
+                        r.a.y = r.a.y * 0.5;
+                    }
+                }
+                r.kept = side;
+                if (side == 1u) {
                     r.a = vec2f(t, dist);
                 } else {
                     r.b = vec2f(t, dist);
@@ -146,7 +190,7 @@ fn march(o: vec3f, d: vec3f, t0: f32, t1: f32) -> March {
             }
             r.left -= 1u;
             if (abs(dist) <= tiny || r.left == 0u) {
-                return March(refined_depth(r.best), true, steps);
+                return March(refine_depth(r), true, steps);
             }
             t = refine_next(r, t1);
             continue;
@@ -156,15 +200,12 @@ fn march(o: vec3f, d: vec3f, t0: f32, t1: f32) -> March {
             omega = 1.0;
             continue;
         }
-        if (dist < frame.tolerance.x * t + frame.tolerance.y) {
+        if (dist < tol) {
             // Starting inside a solid, or already on the surface: the hit is here.
-            if (dist <= 0.0 && (d_prev <= 0.0 || t <= t_prev)) {
+            if ((dist <= 0.0 && (d_prev <= 0.0 || t <= t_prev)) || (dist >= 0.0 && dist <= tiny)) {
                 return March(t, true, steps);
             }
-            if (abs(dist) <= tiny) {
-                return March(refined_depth(vec2f(t, dist)), true, steps);
-            }
-            r = Refine(vec2f(t_prev, d_prev), vec2f(t, dist), vec2f(t, dist), REFINE_STEPS);
+            r = Refine(vec2f(t_prev, d_prev), vec2f(t, dist), vec2f(t, dist), REFINE_STEPS, 0u);
             refining = true;
             t = refine_next(r, t1);
             continue;
@@ -177,7 +218,7 @@ fn march(o: vec3f, d: vec3f, t0: f32, t1: f32) -> March {
         }
     }
     // Out of steps while settling: still a hit.
-    return March(refined_depth(r.best), refining, steps);
+    return March(refine_depth(r), refining, steps);
 }
 
 // The tetrahedral four-tap gradient, normalised (zero if degenerate). The taps are
@@ -262,13 +303,26 @@ struct Pixel {
 fn trace_pixel(px: vec2<u32>) -> Pixel {
     let ray = camera_ray(px);
     var out = Pixel(frame.background.xyz, frame.tolerance.w, vec3f(0.0), 0xffffffffu, 0u, 0u);
-    let span = clip_ray(ray.origin, ray.dir);
+    var span = clip_ray(ray.origin, ray.dir);
+    if (frame.counts.y != 0u) {
+        // With culling, the primary ray sees only its tile's objects.
+        let tile = tiles[2] + 2u * ((px.y / tiles[1]) * tiles[0] + px.x / tiles[1]);
+        if (tiles[tile + 1u] == 0u) {
+            return out;
+        }
+        list_start = tiles[3] + tiles[tile];
+        list_count = tiles[tile + 1u];
+        span = clip_listed(ray.origin, ray.dir);
+    }
     if (span.x > span.y) {
         return out;
     }
     node_evals = 0u;
     hint = 0u;
     let m = march(ray.origin, ray.dir, span.x, span.y);
+    // From here on every object counts: normals, materials and shadows leave the tile.
+    hint = listed_object(hint);
+    list_count = 0u;
     out.steps = m.steps;
     out.evals = node_evals;
     if (!m.hit) {

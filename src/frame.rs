@@ -24,6 +24,15 @@ pub struct RenderStats {
     pub steps_per_pixel: f64,
     /// Tape instructions evaluated by primary rays, per pixel; `None` where not counted.
     pub node_evals_per_pixel: Option<f64>,
+    /// With culling, the screen tiles of the per-tile object lists.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub tiles: Option<u64>,
+    /// With culling, the mean length of a tile's object list.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub objects_per_tile: Option<f64>,
+    /// With culling, the objects in at least one tile's list: those not frustum-culled.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub visible_objects: Option<u64>,
     /// Wall-clock time of the render, in milliseconds.
     pub wall_ms: f64,
     /// GPU time from timestamp queries, where the adapter supports them.

@@ -10,43 +10,19 @@ use sdfmarch::compile::Tape;
 use sdfmarch::cpu::{eval, eval_culled, v3};
 use sdfmarch::scene::{Blend, BlendOp, Material, Primitive, RenderSettings, Scene, SceneFile, SmoothKernel, Transform};
 
-/// Every shipped scene renders the same with and without culling (f32 CPU), with fewer
-/// tape instructions. Prunes and object culling are exact, but tile lists and ray
-/// clipping change the step sequence (a ray marches on the minimum over the objects it
-/// can reach), so the pictures agree to tolerances, not bit for bit:
-/// - hit/miss on 99.99% of pixels, as issue 4 asks;
-/// - depth within 1e-4 relative on 99% of the pixels both hit (the refinement after a
-///   hit takes the depth to the surface wherever the field crosses zero). Issue 4 asks
-///   for all of them; the rest are near-misses at silhouettes and on grazing curved
-///   surfaces, which stop anywhere inside the pixel-cone tolerance in either render;
-/// - a different surface altogether (depth apart by more than the tolerance) on at most
-///   0.1% of pixels: a near-miss that one render counts as a hit and the other passes.
+/// Every shipped scene renders the same with and without culling (f32 CPU), to the
+/// tolerances of `common::assert_cull_agrees`, with fewer tape instructions.
 #[test]
 fn shipped_scenes_render_the_same() {
-    for (name, size) in [("showcase", 128), ("primitives", 128), ("spheres-1024", 64)] {
+    for (name, size) in [("showcase", 128), ("primitives", 128), ("spheres-1024", 128)] {
         let f = SceneFile::load(format!("examples/scenes/{name}.json")).unwrap();
         let tape = Tape::compile(&f.scene).unwrap();
         let culled = RenderSettings { width: size, height: size, ..f.settings };
         let a = sdfmarch::cpu::render::<f32>(&tape, &f.camera, &f.lighting, &culled).unwrap();
         let b = sdfmarch::cpu::render::<f32>(&tape, &f.camera, &f.lighting, &RenderSettings { cull: false, ..culled })
             .unwrap();
-        let n = a.depth.len();
-        let mismatched = a.depth.iter().zip(&b.depth).filter(|(x, y)| x.is_finite() != y.is_finite()).count();
-        assert!(mismatched as f64 <= 1e-4 * n as f64, "{name}: {mismatched} of {n} pixels differ in hit/miss");
         let (cone, _) = f.camera.pixel_footprint(size);
-        let both: Vec<f32> = a
-            .depth
-            .iter()
-            .zip(&b.depth)
-            .filter(|(x, y)| x.is_finite() && y.is_finite())
-            .map(|(x, y)| ((x - y) / y).abs())
-            .collect();
-        let close = both.iter().filter(|&&r| r <= 1e-4).count();
-        assert!(close as f64 >= 0.99 * both.len() as f64, "{name}: depth within 1e-4 on {close} of {}", both.len());
-        let tolerance = (cone * f.settings.epsilon as f64) as f32;
-        let other_surface = both.iter().filter(|&&r| r > tolerance).count();
-        eprintln!("DBG {name}: close {close} of {} other {other_surface} mism {mismatched} evals {:?} {:?}", both.len(), a.stats.node_evals_per_pixel, b.stats.node_evals_per_pixel);
-        assert!(other_surface as f64 <= 1e-3 * n as f64, "{name}: {other_surface} of {n} pixels hit another surface");
+        common::assert_cull_agrees(name, &a, &b, cone * f.settings.epsilon as f64);
         assert!(a.stats.node_evals_per_pixel < b.stats.node_evals_per_pixel, "{name}: no instructions saved");
     }
 }

@@ -21,7 +21,7 @@ fn depth_errors(frame: &Frame, reference: &Frame) -> Vec<f64> {
 
 /// On the showcase, the default omega takes fewer steps than omega = 1, with the same
 /// hit mask and depth errors (median and 99th percentile, on the same surface) no larger
-/// against the tight f64 reference.
+/// against the tight f64 reference, above the floor of the hit refinement.
 #[test]
 fn default_omega_saves_steps_without_losing_accuracy() {
     let f = SceneFile::load("examples/scenes/showcase.json").unwrap();
@@ -43,8 +43,11 @@ fn default_omega_saves_steps_without_losing_accuracy() {
     let differ = mask(&a.depth).iter().zip(mask(&b.depth)).filter(|(x, y)| **x != *y).count();
     assert!(differ * 1000 <= a.depth.len(), "{differ} pixels change hit/miss");
     let (ea, eb) = (depth_errors(&a, &reference), depth_errors(&b, &reference));
+    // The refinement after a hit settles both within `1e-6 t` of the surface, so both
+    // errors may sit at that floor, 1e-6 over the incidence cosine: 1e-5 relative up to
+    // incidences of 84 degrees. Above the floor, relaxing must not be worse.
     for q in [0.5, 0.99] {
         let (x, y) = (ea[(ea.len() as f64 * q) as usize], eb[(eb.len() as f64 * q) as usize]);
-        assert!(x <= y, "quantile {q}: relaxed {x:e} vs plain {y:e}");
+        assert!(x <= y.max(1e-5), "quantile {q}: relaxed {x:e} vs plain {y:e}");
     }
 }

@@ -25,11 +25,13 @@ struct Refine<T> {
     b: (T, T),
     best: (T, T),
     left: u32,
+    /// Which end of the bracket the last step replaced: 1 for `a`, 2 for `b`, 0 none.
+    kept: u32,
 }
 
 impl<T: Real> Refine<T> {
     fn new(a: (T, T), b: (T, T)) -> Self {
-        Refine { a, b, best: b, left: REFINE_STEPS }
+        Refine { a, b, best: b, left: REFINE_STEPS, kept: 0 }
     }
 
     fn bracketed(&self) -> bool {
@@ -51,19 +53,30 @@ impl<T: Real> Refine<T> {
         }
     }
 
-    /// The depth of a point: itself, or stepped back out by |d| if inside.
-    fn depth((t, d): (T, T)) -> T {
-        t + d.min(T::ZERO)
+    /// The depth of the hit: the point of smallest |d| where it is outside, else the
+    /// bracket's regula falsi estimate, on the line between its ends.
+    fn depth(&self) -> T {
+        if self.best.1 >= T::ZERO || !self.bracketed() { self.best.0 } else { self.next(T::INFINITY) }
     }
 
-    /// Takes the value `d` at `t`, the point `next` gave; returns the hit's depth once
-    /// settled.
-    fn step(&mut self, t: T, d: T, tiny: T) -> Option<T> {
+    /// Takes the value `d` at `t`, the point `next` gave.
+    fn step(&mut self, t: T, d: T, tiny: T) -> Settled<T> {
         if d.abs() < self.best.1.abs() {
             self.best = (t, d);
         }
         if self.bracketed() {
-            if d > T::ZERO {
+            // Illinois: an end kept twice in a row has its value halved, so that both
+            // ends close in on the crossing.
+            let side = if d > T::ZERO { 1 } else { 2 };
+            if side == self.kept {
+                if side == 1 {
+                    self.b.1 = self.b.1 * T::of(0.5);
+                } else {
+                    self.a.1 = self.a.1 * T::of(0.5);
+                }
+            }
+            self.kept = side;
+            if side == 1 {
                 self.a = (t, d);
             } else {
                 self.b = (t, d);
@@ -72,8 +85,16 @@ impl<T: Real> Refine<T> {
             (self.a, self.b) = (self.b, (t, d));
         }
         self.left -= 1;
-        if d.abs() <= tiny || self.left == 0 { Some(Self::depth(self.best)) } else { None }
+        if d.abs() <= tiny || self.left == 0 { Settled::Hit(self.depth()) } else { Settled::Next }
     }
+}
+
+/// What a refinement step decided.
+enum Settled<T> {
+    /// A hit, at this depth.
+    Hit(T),
+    /// Not yet: evaluate at `next`.
+    Next,
 }
 
 /// One pixel's result.
@@ -179,8 +200,10 @@ impl<T: Real> Context<'_, T> {
                 span = Some(span.map_or((a, z), |(sa, sz)| (sa.min(a), sz.max(z))));
             }
         }
+        // The march starts a little before the first sphere: a shape whose sphere is its
+        // own surface would otherwise start on it, rounded to either side.
         let (a, z) = span?;
-        let (t0, t1) = (t0.max(a), t1.min(z));
+        let (t0, t1) = (t0.max(a - T::of(1e-4) * a.abs()), t1.min(z));
         if t0 <= t1 { Some((t0, t1)) } else { None }
     }
 
@@ -231,11 +254,13 @@ impl<T: Real> Context<'_, T> {
     /// spheres of two consecutive points stop overlapping, the long step may have passed
     /// a surface: go back to the safe point and trace with omega = 1.
     ///
-    /// A point with `d` under the pixel-cone tolerance is a hit, which up to
-    /// [`REFINE_STEPS`] more evaluations settle (`Refine`): regula falsi once a sign
-    /// change brackets the surface (an overshoot), a forward secant before. The depth is
-    /// that of the point of smallest |d| seen, stepped back out by |d| if inside, so it
-    /// depends on the surface more than on where the march happened to stop.
+    /// A point with `d` under the pixel-cone tolerance is a candidate hit, which up to
+    /// [`REFINE_STEPS`] more evaluations settle (`Refine`): Illinois regula falsi once a
+    /// sign change brackets the surface (an overshoot), a forward secant before, until a
+    /// point lies within `1e-6 t` of the surface. The depth is that of the point of
+    /// smallest |d| seen where it is outside, else the bracket's estimate of the
+    /// crossing, so that it is never beyond the surface. It depends on the surface more than on where the march happened to
+    /// stop.
     #[allow(clippy::too_many_arguments)]
     fn march(
         &self,
@@ -257,11 +282,12 @@ impl<T: Real> Context<'_, T> {
             out.steps += 1;
             out.node_evals += evals;
             let tiny = T::of(1e-6) * t;
+            let tol = self.cone * t + self.flat;
             if let Some(r) = refine.as_mut() {
-                if let Some(depth) = r.step(t, d, tiny) {
-                    return Some(depth);
+                match r.step(t, d, tiny) {
+                    Settled::Hit(depth) => return Some(depth),
+                    Settled::Next => t = r.next(t1),
                 }
-                t = r.next(t1);
                 continue;
             }
             if omega > T::ONE && d.abs() + d_prev < t - t_prev {
@@ -269,13 +295,13 @@ impl<T: Real> Context<'_, T> {
                 omega = T::ONE;
                 continue;
             }
-            if d < self.cone * t + self.flat {
+            if d < tol {
                 // Starting inside a solid, or already on the surface: the hit is here.
                 if d <= T::ZERO && (d_prev <= T::ZERO || t <= t_prev) {
                     return Some(t);
                 }
-                if d.abs() <= tiny {
-                    return Some(Refine::depth((t, d)));
+                if d >= T::ZERO && d <= tiny {
+                    return Some(t);
                 }
                 let r = Refine::new((t_prev, d_prev), (t, d));
                 t = r.next(t1);
@@ -289,7 +315,7 @@ impl<T: Real> Context<'_, T> {
             }
         }
         // Out of steps while settling: still a hit.
-        refine.map(|r| Refine::depth(r.best))
+        refine.map(|r| r.depth())
     }
 
     /// The tetrahedral four-tap gradient, normalised.
@@ -423,13 +449,19 @@ pub fn render<T: Real>(tape: &Tape, camera: &Camera, lighting: &Lighting, settin
         .collect();
     let pixels: Vec<PixelResult<T>> = rows.into_iter().flatten().collect();
     let wall_ms = start.elapsed().as_secs_f64() * 1e3;
-    Ok(Frame::from_pixels(
+    let mut frame = Frame::from_pixels(
         settings.width,
         settings.height,
         &pixels,
         wall_ms,
         format!("cpu-{}", std::any::type_name::<T>()),
-    ))
+    );
+    if let Some(t) = &ctx.tiles {
+        frame.stats.tiles = Some(t.tiles() as u64);
+        frame.stats.objects_per_tile = Some(t.objects_per_tile());
+        frame.stats.visible_objects = Some(t.visible_objects() as u64);
+    }
+    Ok(frame)
 }
 
 impl Frame {
@@ -463,6 +495,9 @@ impl Frame {
                 hits: pixels.iter().filter(|p| p.depth.is_finite()).count() as u64,
                 steps_per_pixel: steps as f64 / n,
                 node_evals_per_pixel: Some(evals as f64 / n),
+                tiles: None,
+                objects_per_tile: None,
+                visible_objects: None,
                 wall_ms,
                 gpu_ms: None,
             },

@@ -8,7 +8,9 @@ use glam::DVec3;
 
 use super::shader::{Kernel, KernelKey, KernelKind};
 use super::uniforms::GpuFrame;
-use crate::compile::{PackedTape, Tape};
+use wgpu::util::DeviceExt;
+
+use crate::compile::{PackedTape, Tape, TileLists};
 use crate::frame::{Frame, RenderStats};
 use crate::scene::{Camera, Lighting, RenderSettings};
 use crate::{Error, Result};
@@ -144,6 +146,8 @@ pub struct Renderer {
     uniforms: wgpu::Buffer,
     scene: Option<Uploaded>,
     timer: Option<Timer>,
+    /// The last dispatch's tiles, mean objects per tile and objects in view.
+    tile_stats: Option<(u64, f64, u64)>,
 }
 
 fn block_on_scope(scope: wgpu::ErrorScopeGuard) -> Result<()> {
@@ -195,6 +199,14 @@ impl Renderer {
                 entry(2, storage_texture(COLOR_FORMAT)),
                 entry(3, storage_texture(DEPTH_FORMAT)),
                 entry(4, storage_texture(COUNTS_FORMAT)),
+                entry(
+                    5,
+                    wgpu::BindingType::Buffer {
+                        ty: wgpu::BufferBindingType::Storage { read_only: true },
+                        has_dynamic_offset: false,
+                        min_binding_size: None,
+                    },
+                ),
             ],
         });
         let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
@@ -244,6 +256,7 @@ impl Renderer {
             uniforms,
             scene: None,
             timer,
+            tile_stats: None,
         })
     }
 
@@ -431,6 +444,7 @@ impl Renderer {
         check_size(&self.device, settings.width, settings.height)?;
         let origin = Tape::origin_for(camera.eye.as_dvec3());
         self.rebase(origin)?;
+        let world_camera = camera;
         let camera = &camera.relative_to(origin);
         let scene = self.scene.as_ref().ok_or(Error::EmptyScene)?;
         // On llvmpipe, unroll the interpreter where a pixel's worst case would pass the
@@ -451,6 +465,25 @@ impl Renderer {
             });
         }
         self.queue.write_buffer(&self.uniforms, 0, bytemuck::bytes_of(&GpuFrame::new(camera, lighting, settings)));
+        // Per-tile object lists, binned on the CPU (the kernel reads a header of zeros
+        // when culling is off, and never looks further).
+        let scene = self.scene.as_ref().ok_or(Error::EmptyScene)?;
+        let lists = settings.cull.then(|| TileLists::build(&scene.tape, world_camera, settings.width, settings.height));
+        let words = lists.as_ref().map_or_else(|| vec![0u32; 4], TileLists::to_words);
+        let limit = self.device.limits().max_storage_buffer_binding_size as u64;
+        if words.len() as u64 * 4 > limit {
+            return Err(Error::DeviceLimit {
+                what: "storage buffer binding size (tile lists)",
+                value: words.len() as u64 * 4,
+                limit,
+            });
+        }
+        self.tile_stats = lists.as_ref().map(|l| (l.tiles() as u64, l.objects_per_tile(), l.visible_objects() as u64));
+        let tiles = self.device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+            label: Some("sdfmarch tiles"),
+            contents: bytemuck::cast_slice(&words),
+            usage: wgpu::BufferUsages::STORAGE,
+        });
         let scope = self.device.push_error_scope(wgpu::ErrorFilter::Validation);
         let view = |t: &wgpu::Texture| t.create_view(&wgpu::TextureViewDescriptor::default());
         let (color, depth, counts) = (view(&targets.color), view(&targets.depth), view(&targets.counts));
@@ -464,6 +497,7 @@ impl Renderer {
                 wgpu::BindGroupEntry { binding: 2, resource: wgpu::BindingResource::TextureView(&color) },
                 wgpu::BindGroupEntry { binding: 3, resource: wgpu::BindingResource::TextureView(&depth) },
                 wgpu::BindGroupEntry { binding: 4, resource: wgpu::BindingResource::TextureView(&counts) },
+                wgpu::BindGroupEntry { binding: 5, resource: tiles.as_entire_binding() },
             ],
         });
         let pipeline = &self.pipelines[&key];
@@ -528,6 +562,9 @@ impl Renderer {
                 hits: depth.iter().filter(|d| d.is_finite()).count() as u64,
                 steps_per_pixel: total_steps as f64 / pixels,
                 node_evals_per_pixel: Some(total_evals as f64 / pixels),
+                tiles: self.tile_stats.map(|t| t.0),
+                objects_per_tile: self.tile_stats.map(|t| t.1),
+                visible_objects: self.tile_stats.map(|t| t.2),
                 wall_ms,
                 gpu_ms,
             },

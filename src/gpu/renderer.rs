@@ -470,7 +470,7 @@ impl Renderer {
         let scene = self.scene.as_ref().ok_or(Error::EmptyScene)?;
         let lists = settings.cull.then(|| TileLists::build(&scene.tape, world_camera, settings.width, settings.height));
         let words = lists.as_ref().map_or_else(|| vec![0u32; 4], TileLists::to_words);
-        let limit = self.device.limits().max_storage_buffer_binding_size as u64;
+        let limit = self.device.limits().max_storage_buffer_binding_size;
         if words.len() as u64 * 4 > limit {
             return Err(Error::DeviceLimit {
                 what: "storage buffer binding size (tile lists)",

@@ -30,6 +30,9 @@ enum Kernel {
     Specialised,
     /// Every primitive and blend.
     Generic,
+    /// Straight-line code generated from the tape (falls back to specialised past
+    /// `gpu::generate::GENERATED_MAX_INSTRUCTIONS`).
+    Generated,
 }
 
 #[derive(Parser)]
@@ -113,6 +116,7 @@ fn run(args: Args) -> sdfmarch::Result<()> {
             renderer.set_kernel(match args.kernel {
                 Kernel::Specialised => KernelKind::Specialised,
                 Kernel::Generic => KernelKind::Generic,
+                Kernel::Generated => KernelKind::Generated,
             });
             renderer.upload(&tape)?;
             let mut frame = renderer.render(&file.camera, &file.lighting, &file.settings)?;

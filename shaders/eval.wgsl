@@ -123,10 +123,11 @@ fn object_skippable(o: u32, k: u32, p: vec3f, best: f32, best_k: u32) -> bool {
     return sphere.w >= 0.0 && outside > 0.0 && (lb > best || (lb == best && k > best_k));
 }
 
-// The instruction range of object `o`, or the whole tape as one object when culling is
-// off; and the number of objects to visit.
+// The instruction range of object `o`, or for the interpreters the whole tape as one
+// object when culling is off; and the number of objects to visit. The generated kernel
+// has code per object only: without culling it visits every object, skipping none.
 fn object_range(o: u32) -> vec2<u32> {
-    if (frame.counts.y == 0u) {
+    if (!GENERATED && frame.counts.y == 0u) {
         return vec2<u32>(0u, tape[0].x);
     }
     return tape[tape[2].x + 2u * o].xy;
@@ -134,7 +135,7 @@ fn object_range(o: u32) -> vec2<u32> {
 
 fn object_count() -> u32 {
     if (frame.counts.y == 0u) {
-        return 1u;
+        return select(1u, tape[2].y, GENERATED);
     }
     return select(tape[2].y, list_count, list_count != 0u);
 }
@@ -159,23 +160,29 @@ fn improves(k: u32, d: f32, i: u32, best: f32, best_i: u32) -> bool {
 
 // The signed distance at `p`: the inner loop of sphere tracing. With culling on, the
 // minimum over the objects of the current list, skipping those that cannot be nearer.
-// One call site of the interpreter, so that drivers inline one copy.
-fn eval_distance(p: vec3f) -> f32 {
+// `object_distance` is the interpreter over the object's instructions or, with `code`
+// in a generated kernel, the straight-line code made for it (both assembled by
+// `src/gpu/shader.rs`). Primary rays take the code; normals and shadow rays take the
+// interpreter, so that the code is inlined once.
+fn eval_distance(p: vec3f, code: bool) -> f32 {
     var best = 0.0;
     var best_i = 0u;
     let count = object_count();
     for (var k = 0u; k < count; k++) {
         let i = object_index(k);
         let o = listed_object(i);
-        if (k > 0u && object_skippable(o, i, p, best, best_i)) {
+        if (k > 0u && frame.counts.y != 0u && object_skippable(o, i, p, best, best_i)) {
             continue;
         }
-        let range = object_range(o);
-        let d = eval_range(range.x, range.y, p);
+        let d = object_distance(o, p, code);
         if (improves(k, d, i, best, best_i)) {
             best = d;
             best_i = i;
         }
+    }
+    if (GENERATED && frame.counts.y == 0u) {
+        // The union chain over the objects, as the unculled tape counts it.
+        node_evals += count - 1u;
     }
     hint = best_i;
     return best;
@@ -266,7 +273,7 @@ fn eval_sample(p: vec3f) -> Sample {
     let count = object_count();
     for (var k = 0u; k < count; k++) {
         let o = object_index(k);
-        if (k > 0u && object_skippable(o, o, p, best.dist, best_o)) {
+        if (k > 0u && frame.counts.y != 0u && object_skippable(o, o, p, best.dist, best_o)) {
             continue;
         }
         let range = object_range(o);

@@ -160,7 +160,7 @@ fn march(o: vec3f, d: vec3f, t0: f32, t1: f32) -> March {
         if (steps >= frame.size.z) {
             break;
         }
-        let dist = eval_distance(o + d * t);
+        let dist = eval_distance(o + d * t, true);
         steps++;
         let tiny = 1e-6 * t;
         let tol = frame.tolerance.x * t + frame.tolerance.y;
@@ -228,7 +228,7 @@ fn surface_normal(p: vec3f, h: f32) -> vec3f {
     var g = vec3f(0.0);
     for (var i = 0u; i < 4u; i++) {
         let k = 2.0 * vec3f(f32(((i + 3u) >> 1u) & 1u), f32((i >> 1u) & 1u), f32(i & 1u)) - 1.0;
-        g = g + k * eval_distance(p + k * h);
+        g = g + k * eval_distance(p + k * h, false);
     }
     let l = length(g);
     if (l > 0.0) {
@@ -248,7 +248,7 @@ fn soft_shadow(o: vec3f, l: vec3f, tmin: f32) -> f32 {
     var res = 1.0;
     var t = tmin;
     for (var i = 0u; i < frame.size.w; i++) {
-        let d = eval_distance(o + l * t);
+        let d = eval_distance(o + l * t, false);
         res = min(res, hardness * d / t);
         if (res < 0.0) {
             break;

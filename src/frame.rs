@@ -24,6 +24,10 @@ pub struct RenderStats {
     pub steps_per_pixel: f64,
     /// Tape instructions evaluated by primary rays, per pixel; `None` where not counted.
     pub node_evals_per_pixel: Option<f64>,
+    /// For GPU renders, the kernel that ran: `specialised`, `generic` or `generated`
+    /// (a generated kernel past its size limit runs as `specialised`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub kernel: Option<String>,
     /// With culling, the screen tiles of the per-tile object lists.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub tiles: Option<u64>,

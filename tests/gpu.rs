@@ -323,8 +323,8 @@ fn every_pixel_is_written() {
     assert!(counts.iter().flatten().all(|&c| c != 0xdead_beef), "a counter texel kept its poison");
 }
 
-/// A parameter edit rewrites the buffer and reuses the pipeline, and the picture follows
-/// the edit (checked against the CPU).
+/// A parameter edit rewrites the buffer and reuses the pipeline, interpreted or
+/// generated, and the picture follows the edit (checked against the CPU).
 #[test]
 fn parameter_edit_reuses_the_pipeline() {
     let Some(r) = shared() else { return };
@@ -337,13 +337,19 @@ fn parameter_edit_reuses_the_pipeline() {
     scene.add_root(u).unwrap();
     let camera = Camera::perspective(Vec3::new(0.0, 1.0, 3.0), Vec3::ZERO, 45.0);
     let s = settings(96);
-    gpu_frame(&mut r, &Tape::compile(&scene).unwrap(), &camera, &Lighting::default(), &s);
-    let builds = r.pipeline_builds();
-    scene.set_shape(a, Primitive::Sphere { radius: 0.8 }).unwrap();
-    scene.set_blend(u, Blend::smooth(BlendOp::SmoothUnion, 0.3)).unwrap();
-    let tape = Tape::compile(&scene).unwrap();
-    compare("edited", &mut r, &tape, &camera, &Lighting::default(), &s);
-    assert_eq!(r.pipeline_builds(), builds, "a parameter edit rebuilt the pipeline");
+    // The generated kernel reads parameters from the buffer too.
+    for kind in [sdfmarch::gpu::KernelKind::Specialised, sdfmarch::gpu::KernelKind::Generated] {
+        r.set_kernel(kind);
+        let mut scene = scene.clone();
+        gpu_frame(&mut r, &Tape::compile(&scene).unwrap(), &camera, &Lighting::default(), &s);
+        let builds = r.pipeline_builds();
+        scene.set_shape(a, Primitive::Sphere { radius: 0.8 }).unwrap();
+        scene.set_blend(u, Blend::smooth(BlendOp::SmoothUnion, 0.3)).unwrap();
+        let tape = Tape::compile(&scene).unwrap();
+        compare("edited", &mut r, &tape, &camera, &Lighting::default(), &s);
+        r.set_kernel(sdfmarch::gpu::KernelKind::Specialised);
+        assert_eq!(r.pipeline_builds(), builds, "a parameter edit rebuilt the {kind:?} pipeline");
+    }
 }
 
 /// Bring your own device: a renderer on a device made here renders through the public
@@ -440,7 +446,7 @@ fn specialised_kernel_drops_unused_code() {
     scene.add_root(u).unwrap();
     let tape = Tape::compile(&scene).unwrap();
     let kind = sdfmarch::gpu::KernelKind::Specialised;
-    let special = Kernel::assemble(KernelKey::for_tape(&tape, kind, false)).specialised_module().unwrap();
+    let special = Kernel::assemble(KernelKey::for_tape(&tape, kind, false).unwrap()).specialised_module().unwrap();
     let generic = Kernel::assemble(KernelKey::generic(tape.max_depth, false)).specialised_module().unwrap();
     let names = function_names(&special);
     let sd: Vec<_> = names.iter().filter(|n| n.starts_with("sd_")).collect();
@@ -461,21 +467,73 @@ fn specialised_kernel_drops_unused_code() {
     assert!(dropped > 0 && s + dropped <= g, "specialised {s} + dropped {dropped} expressions > generic {g}");
 }
 
-/// Specialised and generic kernels give the same pictures on every shipped scene.
+/// Specialised, generic and generated kernels give the same pictures on the shipped
+/// scenes and on random trees (every blend and kernel, prunes, transforms), with the
+/// same counters.
 #[test]
-fn specialised_matches_generic() {
+fn kernels_agree() {
+    use sdfmarch::gpu::KernelKind;
     let Some(r) = shared() else { return };
     let mut r = r.lock().unwrap();
-    for name in ["showcase", "primitives"] {
-        let f = SceneFile::load(format!("examples/scenes/{name}.json")).unwrap();
-        let s = RenderSettings { width: 96, height: 96, ..f.settings };
-        let tape = Tape::compile(&f.scene).unwrap();
-        r.set_kernel(sdfmarch::gpu::KernelKind::Generic);
-        let generic = gpu_frame(&mut r, &tape, &f.camera, &f.lighting, &s);
-        r.set_kernel(sdfmarch::gpu::KernelKind::Specialised);
-        let special = gpu_frame(&mut r, &tape, &f.camera, &f.lighting, &s);
-        assert_agrees(name, &special, &generic);
+    let mut cases: Vec<(String, Tape, Camera, Lighting, RenderSettings)> = ["showcase", "primitives"]
+        .iter()
+        .map(|name| {
+            let f = SceneFile::load(format!("examples/scenes/{name}.json")).unwrap();
+            let s = RenderSettings { width: 96, height: 96, ..f.settings };
+            (name.to_string(), Tape::compile(&f.scene).unwrap(), f.camera, f.lighting, s)
+        })
+        .collect();
+    let mut rng = common::Rng::new(19);
+    for n in 0..3 {
+        let (tape, camera) = micro_scene(|s| random_tree(s, &mut rng));
+        cases.push((format!("random tree {n}"), tape, camera, Lighting::default(), settings(64)));
     }
+    for (name, tape, camera, lighting, s) in &cases {
+        let frames: Vec<Frame> = [KernelKind::Specialised, KernelKind::Generic, KernelKind::Generated]
+            .iter()
+            .map(|&kind| {
+                r.set_kernel(kind);
+                let f = gpu_frame(&mut r, tape, camera, lighting, s);
+                assert_eq!(f.stats.kernel.as_deref(), Some(kind.name()), "{name}");
+                f
+            })
+            .collect();
+        r.set_kernel(KernelKind::Specialised);
+        for (other, label) in [(&frames[1], "generic"), (&frames[2], "generated")] {
+            assert_agrees(&format!("{name}: specialised vs {label}"), &frames[0], other);
+            assert_eq!(frames[0].counts, other.counts, "{name}: {label} counts");
+        }
+    }
+}
+
+/// A random tree of 3 to 8 leaves under `micro_scene`, of every blend and kernel, with
+/// transformed inner nodes.
+fn random_tree(s: &mut Scene, rng: &mut common::Rng) -> sdfmarch::scene::NodeId {
+    let m = s.add_material(Material::new(Vec3::new(0.7, 0.4, 0.3))).unwrap();
+    let mut ids: Vec<_> = (0..3 + rng.below(6))
+        .map(|_| {
+            let shape = match rng.below(3) {
+                0 => Primitive::Sphere { radius: rng.f32(0.15, 0.4) },
+                1 => Primitive::Box { half_extents: Vec3::new(rng.f32(0.1, 0.35), 0.2, rng.f32(0.1, 0.35)) },
+                _ => Primitive::Torus { major_radius: rng.f32(0.2, 0.4), minor_radius: 0.08 },
+            };
+            let id = s.add_primitive(shape, m).unwrap();
+            s.set_transform(id, Transform::from_translation(rng.dvec(0.7).as_vec3())).unwrap();
+            id
+        })
+        .collect();
+    while ids.len() > 1 {
+        let a = ids.remove(rng.below(ids.len()));
+        let b = ids.remove(rng.below(ids.len()));
+        let op = BlendOp::ALL[rng.below(BlendOp::ALL.len())];
+        let kernel = SmoothKernel::ALL[rng.below(SmoothKernel::ALL.len())];
+        let id = s.add_blend(Blend::smooth(op, rng.f32(0.0, 0.1)).with_kernel(kernel), a, b).unwrap();
+        if rng.below(2) == 0 {
+            s.set_transform(id, Transform::from_rotation(glam::Quat::from_rotation_y(rng.f32(0.0, 3.0)))).unwrap();
+        }
+        ids.push(id);
+    }
+    ids[0]
 }
 
 /// Adding a node of a kind already present, at the same stack depth, reuses the pipeline.

@@ -495,6 +495,7 @@ impl Frame {
                 hits: pixels.iter().filter(|p| p.depth.is_finite()).count() as u64,
                 steps_per_pixel: steps as f64 / n,
                 node_evals_per_pixel: Some(evals as f64 / n),
+                kernel: None,
                 tiles: None,
                 objects_per_tile: None,
                 visible_objects: None,

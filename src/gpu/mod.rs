@@ -3,6 +3,7 @@
 //! [`Renderer::new`] takes the caller's `wgpu::Device` and `wgpu::Queue`;
 //! [`Renderer::headless`] makes its own.
 
+pub mod generate;
 mod renderer;
 pub mod shader;
 mod uniforms;

@@ -148,6 +148,8 @@ pub struct Renderer {
     timer: Option<Timer>,
     /// The last dispatch's tiles, mean objects per tile and objects in view.
     tile_stats: Option<(u64, f64, u64)>,
+    /// The kernel the last dispatch ran.
+    last_kernel: KernelKind,
 }
 
 fn block_on_scope(scope: wgpu::ErrorScopeGuard) -> Result<()> {
@@ -257,6 +259,7 @@ impl Renderer {
             scene: None,
             timer,
             tile_stats: None,
+            last_kernel: KernelKind::default(),
         })
     }
 
@@ -363,7 +366,7 @@ impl Renderer {
                 return Err(Error::DeviceLimit { what, value: size, limit });
             }
         }
-        let key = KernelKey::for_tape(&tape, self.kernel, false);
+        let key = KernelKey::for_tape(&tape.rebased(origin), self.kernel, false)?;
         let loop_iterations = (tape.len() + tape.objects.len()) as u64;
         let reuse = self.scene.as_ref().is_some_and(|s| s.buffer.size() >= size);
         let buffer = match self.scene.take() {
@@ -387,7 +390,8 @@ impl Renderer {
 
     fn pipeline(&mut self, key: KernelKey) -> Result<&wgpu::ComputePipeline> {
         if !self.pipelines.contains_key(&key) {
-            let module = Kernel::assemble(key).specialised_module()?;
+            let scene = self.scene.as_ref().ok_or(Error::EmptyScene)?;
+            let module = Kernel::assemble_for(key, &scene.tape.rebased(scene.origin))?.specialised_module()?;
             let scope = self.device.push_error_scope(wgpu::ErrorFilter::Validation);
             let module = self.device.create_shader_module(wgpu::ShaderModuleDescriptor {
                 label: Some("sdfmarch kernel"),
@@ -453,6 +457,10 @@ impl Renderer {
         let evals = settings.max_steps as u64 + 5 + settings.shadow_steps as u64 * shadow_rays;
         let unroll = self.cpu_adapter && evals * scene.loop_iterations > LLVMPIPE_LOOP_LIMIT;
         let key = KernelKey { unroll, ..scene.key };
+        self.last_kernel = match self.kernel {
+            KernelKind::Generated if !key.is_generated() => KernelKind::Specialised,
+            kind => kind,
+        };
         self.pipeline(key)?;
         let [wx, wy] = self.workgroup;
         let groups = [settings.width.div_ceil(wx), settings.height.div_ceil(wy)];
@@ -562,6 +570,7 @@ impl Renderer {
                 hits: depth.iter().filter(|d| d.is_finite()).count() as u64,
                 steps_per_pixel: total_steps as f64 / pixels,
                 node_evals_per_pixel: Some(total_evals as f64 / pixels),
+                kernel: Some(self.last_kernel.name().into()),
                 tiles: self.tile_stats.map(|t| t.0),
                 objects_per_tile: self.tile_stats.map(|t| t.1),
                 visible_objects: self.tile_stats.map(|t| t.2),

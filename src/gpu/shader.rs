@@ -1,6 +1,7 @@
 //! Assembles the kernel's WGSL from the files in `shaders/`, specialised to what a scene
 //! uses, and validates it with naga.
 
+use super::generate::{GENERATED_MAX_INSTRUCTIONS, generated_objects, structure_hash};
 use crate::compile::{FeatureSet, Opcode, Tape};
 use crate::scene::{BlendOp, PrimitiveKind};
 use crate::{Error, Result};
@@ -23,6 +24,22 @@ pub enum KernelKind {
     Specialised,
     /// Every primitive and blend, whatever the scene: for comparison.
     Generic,
+    /// Straight-line code generated from the tape, one function per object, with no
+    /// interpreter loop and no stack (`gpu::generate`); parameters are still read from
+    /// the buffer. Tapes longer than [`GENERATED_MAX_INSTRUCTIONS`] fall back to
+    /// [`KernelKind::Specialised`].
+    Generated,
+}
+
+impl KernelKind {
+    /// The name used on the command line and in statistics.
+    pub fn name(self) -> &'static str {
+        match self {
+            KernelKind::Specialised => "specialised",
+            KernelKind::Generic => "generic",
+            KernelKind::Generated => "generated",
+        }
+    }
 }
 
 /// What a pipeline is specialised on: a different key is a different pipeline.
@@ -38,29 +55,44 @@ pub struct KernelKey {
     pub blends: u32,
     /// Whether prune instructions are compiled in.
     pub prunes: bool,
+    /// For a generated kernel, the tape's [`structure_hash`]; 0 for the interpreters.
+    pub structure: u64,
 }
 
 impl KernelKey {
-    /// The key of `kind` for a tape.
-    pub fn for_tape(tape: &Tape, kind: KernelKind, unroll: bool) -> KernelKey {
-        match kind {
+    /// The key of `kind` for a tape. A generated kernel for a tape past
+    /// [`GENERATED_MAX_INSTRUCTIONS`] is the specialised one.
+    pub fn for_tape(tape: &Tape, kind: KernelKind, unroll: bool) -> Result<KernelKey> {
+        Ok(match kind {
             KernelKind::Specialised => KernelKey::specialised(&tape.features, tape.max_depth, unroll),
             KernelKind::Generic => KernelKey::generic(tape.max_depth, unroll),
-        }
+            KernelKind::Generated if tape.len() > GENERATED_MAX_INSTRUCTIONS => {
+                KernelKey::specialised(&tape.features, tape.max_depth, unroll)
+            }
+            KernelKind::Generated => KernelKey {
+                structure: structure_hash(tape)?,
+                ..KernelKey::specialised(&tape.features, tape.max_depth, unroll)
+            },
+        })
+    }
+
+    /// Whether this key builds a generated kernel.
+    pub fn is_generated(&self) -> bool {
+        self.structure != 0
     }
 
     /// Everything compiled in.
     pub fn generic(stack_size: u32, unroll: bool) -> KernelKey {
         let primitives = PrimitiveKind::ALL.iter().fold(0, |m, &k| m | 1 << k as u32);
         let blends = BlendOp::ALL.iter().fold(0, |m, &b| m | 1 << (b as u32 - 32));
-        KernelKey { stack_size, unroll, primitives, blends, prunes: true }
+        KernelKey { stack_size, unroll, primitives, blends, prunes: true, structure: 0 }
     }
 
     /// Only what `features` lists.
     pub fn specialised(features: &FeatureSet, stack_size: u32, unroll: bool) -> KernelKey {
         let primitives = features.primitives.iter().fold(0, |m, &k| m | 1 << k as u32);
         let blends = features.blends.iter().fold(0, |m, &b| m | 1 << (b as u32 - 32));
-        KernelKey { stack_size, unroll, primitives, blends, prunes: features.prunes }
+        KernelKey { stack_size, unroll, primitives, blends, prunes: features.prunes, structure: 0 }
     }
 
     fn opcodes(&self) -> impl Iterator<Item = Opcode> + '_ {
@@ -81,6 +113,23 @@ pub struct Kernel {
     parts: Vec<(usize, &'static str)>,
 }
 
+/// `object_distance`: the tape's instructions for the object, or with `code` in a
+/// generated kernel, `generated_distance`.
+const OBJECT_DISTANCE: &str = "fn object_distance(o: u32, p: vec3f, code: bool) -> f32 {
+    if (GENERATED && code) {
+        return generated_distance(o, p);
+    }
+    let range = object_range(o);
+    return eval_range(range.x, range.y, p);
+}
+";
+
+/// The interpreters' `generated_distance`, never called.
+const NO_GENERATED_CODE: &str = "fn generated_distance(o: u32, p: vec3f) -> f32 {
+    return 0.0;
+}
+";
+
 /// The generated prelude: the stack size and the dispatch over the compiled-in opcodes.
 fn prelude(key: KernelKey) -> String {
     let mut prims = String::new();
@@ -100,18 +149,33 @@ fn prelude(key: KernelKey) -> String {
     format!(
         "const STACK_SIZE: u32 = {}u;\n\
          const HAS_PRUNES: bool = {};\n\
+         const GENERATED: bool = {};\n\
          \n\
          fn primitive_distance(op: u32, p: vec3f, w: u32) -> f32 {{\n    switch op {{\n{prims}        default: {{ return 0.0; }}\n    }}\n}}\n\
          \n\
          fn blend(op: u32, kernel: u32, k: f32, a: f32, b: f32) -> vec2f {{\n    switch op {{\n{blends}        default: {{ return vec2f(min(a, b), 1.0); }}\n    }}\n}}\n",
         key.stack_size.max(1),
-        key.prunes
+        key.prunes,
+        key.is_generated()
     )
 }
 
 impl Kernel {
-    /// Assembles the kernel for `key`.
+    /// Assembles an interpreter kernel for `key`.
     pub fn assemble(key: KernelKey) -> Kernel {
+        Kernel::with_objects(key, NO_GENERATED_CODE)
+    }
+
+    /// Assembles the kernel for `key` and the tape it was made for: for a generated key,
+    /// with the tape's straight-line code in place of the interpreter's distance.
+    pub fn assemble_for(key: KernelKey, tape: &Tape) -> Result<Kernel> {
+        if !key.is_generated() {
+            return Ok(Kernel::assemble(key));
+        }
+        Ok(Kernel::with_objects(key, &generated_objects(tape)?))
+    }
+
+    fn with_objects(key: KernelKey, objects: &str) -> Kernel {
         let mut source = prelude(key);
         let mut parts = vec![(1, "<generated>")];
         for (path, text) in SOURCES {
@@ -121,6 +185,9 @@ impl Kernel {
                 source.push('\n');
             }
         }
+        parts.push((source.lines().count() + 1, "<generated objects>"));
+        source.push_str(OBJECT_DISTANCE);
+        source.push_str(objects);
         Kernel { source, parts }
     }
 

@@ -1,0 +1,125 @@
+//! The generated kernel's distance: straight-line WGSL emitted from a tape, one function
+//! per object, with no interpreter loop and no stack. Parameters are still read from the
+//! storage buffer by word index, so editing one rewrites the buffer and reuses the
+//! pipeline; only a change of structure (opcodes, their order, the buffer layout)
+//! generates new code.
+
+use std::collections::hash_map::DefaultHasher;
+use std::fmt::Write;
+use std::hash::{Hash, Hasher};
+
+use crate::Result;
+use crate::compile::{GpuInstr, HEADER_WORDS, NO_TRANSFORM, Opcode, PackedTape, SWAPPED_BIT, Tape};
+
+/// Past this many instructions the generated kernel falls back to the specialised
+/// interpreter. Measured on llvmpipe (`docs/performance.md`), the generated code of a
+/// balanced smooth union runs 2.5x slower than the interpreter at 38 instructions, 17x
+/// at 158 and 78x at 638: the straight-line code is inlined whole, and its prune
+/// branches run masked across the SIMD lanes.
+pub const GENERATED_MAX_INSTRUCTIONS: usize = 128;
+
+/// A hash of everything the generated code depends on: the instruction words (opcodes,
+/// flags and buffer word indices) and the object ranges, but no parameter value.
+pub fn structure_hash(tape: &Tape) -> Result<u64> {
+    let packed = PackedTape::pack(tape)?;
+    let mut h = DefaultHasher::new();
+    bytemuck::cast_slice::<GpuInstr, u32>(instructions(&packed, tape)).hash(&mut h);
+    for o in &tape.objects {
+        (o.start, o.end).hash(&mut h);
+    }
+    Ok(h.finish())
+}
+
+fn instructions<'a>(packed: &'a PackedTape, tape: &Tape) -> &'a [GpuInstr] {
+    let start = HEADER_WORDS * 16;
+    bytemuck::cast_slice(&packed.bytes[start..start + tape.len() * 16])
+}
+
+/// The WGSL of `generated_distance(o, p)` for `tape`: a function per object and a
+/// dispatch over them. Without culling, `eval_distance` takes the minimum over every object, as
+/// the union chain over the roots does (`GENERATED` in the prelude).
+pub fn generated_objects(tape: &Tape) -> Result<String> {
+    let packed = PackedTape::pack(tape)?;
+    let words = instructions(&packed, tape);
+    let mut out = String::new();
+    for (k, o) in tape.objects.iter().enumerate() {
+        let mut g = Emitter { tape, words, next: 0 };
+        let mut stack = Vec::new();
+        let body = g.block(o.start as usize, o.end as usize, &mut stack, 1);
+        let top = stack.pop().expect("an object computes one value");
+        let _ = write!(out, "fn object_{k}(p: vec3f) -> f32 {{\n{body}    return {top};\n}}\n\n");
+    }
+    out += "fn generated_distance(o: u32, p: vec3f) -> f32 {\n    switch o {\n";
+    for k in 0..tape.objects.len() {
+        let _ = writeln!(out, "        case {k}u: {{ return object_{k}(p); }}");
+    }
+    out += "        default: { return 0.0; }\n    }\n}\n";
+    Ok(out)
+}
+
+struct Emitter<'a> {
+    tape: &'a Tape,
+    words: &'a [GpuInstr],
+    next: usize,
+}
+
+impl Emitter<'_> {
+    fn fresh(&mut self) -> String {
+        self.next += 1;
+        format!("v{}", self.next)
+    }
+
+    /// The code of instructions `start..end` at `depth` levels of indentation, on a stack
+    /// of value names; it begins by counting the nodes it runs, as the interpreter does.
+    fn block(&mut self, start: usize, end: usize, stack: &mut Vec<String>, depth: usize) -> String {
+        let pad = "    ".repeat(depth);
+        let mut code = String::new();
+        let mut nodes = 0;
+        let mut pc = start;
+        while pc < end {
+            let (ins, w) = (&self.tape.instrs[pc], self.words[pc]);
+            pc += 1;
+            match ins.op {
+                Opcode::Primitive(kind) => {
+                    nodes += 1;
+                    let v = self.fresh();
+                    if w.transform == NO_TRANSFORM {
+                        let _ = writeln!(code, "{pad}let {v} = sd_{}(p, {}u);", kind.name(), w.param);
+                    } else {
+                        let _ = writeln!(code, "{pad}let q{v} = to_local(p, {}u);", w.transform);
+                        let _ = writeln!(code, "{pad}let {v} = sd_{}(q{v}.xyz, {}u) * q{v}.w;", kind.name(), w.param);
+                    }
+                    stack.push(v);
+                }
+                Opcode::Blend(op) => {
+                    nodes += 1;
+                    let (top, second) = (stack.pop().expect("balanced"), stack.pop().expect("balanced"));
+                    let (a, b) = if w.code & SWAPPED_BIT != 0 { (top, second) } else { (second, top) };
+                    let v = self.fresh();
+                    let k = format!("param({}u).x", w.param);
+                    let kernel = (w.code >> 16) & 0xff;
+                    let _ = writeln!(code, "{pad}let {v} = blend_{}({a}, {b}, {k}, {kernel}u).x;", op.name());
+                    stack.push(v);
+                }
+                Opcode::Prune => {
+                    // The operand and its blend, unless the proxy proves them unchanged.
+                    let top = stack.last().expect("a prune follows its first operand").clone();
+                    let v = self.fresh();
+                    let skip = ins.skip as usize;
+                    let inner = self.block(pc, pc + skip, stack, depth + 1);
+                    // The blend consumed `top` and left its value.
+                    let result = stack.pop().expect("the blend leaves its value");
+                    let _ = writeln!(code, "{pad}var {v} = {top};");
+                    let _ = writeln!(code, "{pad}if (frame.counts.y != 0u) {{\n{pad}    node_evals += 1u;\n{pad}}}");
+                    let fires = format!("prune_fires(vec4<u32>(0u, {}u, 0u, 0u), p, {top})", w.param);
+                    let _ = writeln!(code, "{pad}if (frame.counts.y == 0u || !{fires}) {{");
+                    code += &inner;
+                    let _ = writeln!(code, "{pad}    {v} = {result};\n{pad}}}");
+                    stack.push(v);
+                    pc += skip;
+                }
+            }
+        }
+        format!("{pad}node_evals += {nodes}u;\n{code}")
+    }
+}

@@ -1,6 +1,6 @@
 //! Kernel configurations that change GPU occupancy, compared in one run on one adapter:
-//! workgroup shapes and specialised against generic kernels on the shipped scenes and a
-//! one-sphere scene, with the CPU reference as a baseline.
+//! workgroup shapes, and specialised, generic and generated kernels on the shipped scenes
+//! and a one-sphere scene, with the CPU reference as a baseline.
 //!
 //! `cargo bench --bench kernels`. The adapter is part of every benchmark's name, because
 //! a software adapter (lavapipe) says little about a real GPU.
@@ -65,11 +65,11 @@ fn kernels(c: &mut Criterion) {
     group.sample_size(10);
     let scenes = [("primitives", load("primitives")), ("one-sphere", one_sphere()), ("showcase", load("showcase"))];
     for (name, (file, tape, settings)) in &scenes {
-        for (label, kind) in [("specialised", KernelKind::Specialised), ("generic", KernelKind::Generic)] {
+        for kind in [KernelKind::Specialised, KernelKind::Generic, KernelKind::Generated] {
             renderer.set_kernel(kind);
             renderer.upload(tape).expect("upload");
             renderer.render(&file.camera, &file.lighting, settings).expect("render");
-            group.bench_with_input(BenchmarkId::new(*name, label), &(), |b, _| {
+            group.bench_with_input(BenchmarkId::new(*name, kind.name()), &(), |b, _| {
                 b.iter(|| renderer.render(&file.camera, &file.lighting, settings).expect("render"))
             });
         }
@@ -89,5 +89,11 @@ fn cpu_reference(c: &mut Criterion) {
     group.finish();
 }
 
-criterion_group!(benches, kernels, workgroups, cpu_reference);
+// No HTML plots: criterion draws them with plotters, which the quality example builds
+// with embedded-font text (`ab_glyph`), and criterion registers no font for it.
+criterion_group! {
+    name = benches;
+    config = Criterion::default().without_plots();
+    targets = kernels, workgroups, cpu_reference
+}
 criterion_main!(benches);

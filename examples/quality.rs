@@ -32,7 +32,7 @@ use sdfmarch::scene::{Camera, Lighting, RenderSettings, SceneFile};
 use sdfmarch::{Frame, RenderStats};
 
 /// The GPU kernels compared; add a kind here to sweep it too.
-const KERNELS: &[KernelKind] = &[KernelKind::Specialised, KernelKind::Generic];
+const KERNELS: &[KernelKind] = &[KernelKind::Specialised, KernelKind::Generic, KernelKind::Generated];
 /// Maximum steps swept (the default's is added if missing).
 const STEPS: &[u32] = &[16, 32, 64, 128, 256, 512, 1024];
 /// Epsilon as a multiple of the default's.
@@ -90,7 +90,7 @@ struct Setting {
 
 /// A kernel's name in the outputs: `cpu` for the CPU tracer.
 fn kernel_name(kernel: Option<KernelKind>) -> String {
-    kernel.map_or_else(|| "cpu".to_string(), |k| format!("{k:?}").to_lowercase())
+    kernel.map_or_else(|| "cpu".to_string(), |k| k.name().to_string())
 }
 
 impl Setting {

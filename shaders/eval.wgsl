@@ -266,8 +266,9 @@ fn eval_sample_range(start: u32, end: u32, p: vec3f) -> Sample {
     return Sample(st.dist[0], st.albedo_rough[0].xyz, st.albedo_rough[0].w, st.metal_weight[0].x, st.material[0]);
 }
 
-// The distance and material at `p`: run once per hit, not per step.
-fn eval_sample(p: vec3f) -> Sample {
+// The distance and material at `p` over the objects: run once per hit, not per step.
+// Kernels for scenes of one material call it not at all (`eval_sample` in the prelude).
+fn eval_sample_objects(p: vec3f) -> Sample {
     var best: Sample;
     var best_o = 0u;
     let count = object_count();

@@ -467,6 +467,42 @@ fn specialised_kernel_drops_unused_code() {
     assert!(dropped > 0 && s + dropped <= g, "specialised {s} + dropped {dropped} expressions > generic {g}");
 }
 
+/// A scene of one material gets a kernel without the material stack; a scene of two
+/// keeps it. Both render like the CPU, which blends materials in either case.
+#[test]
+fn one_material_kernel_has_no_material_stack() {
+    let kind = sdfmarch::gpu::KernelKind::Specialised;
+    let mut functions = Vec::new();
+    for materials in [1, 2] {
+        let mut scene = Scene::new();
+        let ms: Vec<_> = (0..materials)
+            .map(|i| scene.add_material(Material::new(Vec3::new(0.8, 0.3 + 0.4 * i as f32, 0.2))).unwrap())
+            .collect();
+        let a = scene.add_primitive(Primitive::Sphere { radius: 0.6 }, ms[0]).unwrap();
+        let b = scene.add_primitive(Primitive::Box { half_extents: Vec3::splat(0.4) }, ms[materials - 1]).unwrap();
+        scene.set_transform(b, Transform::from_translation(Vec3::new(0.5, 0.2, 0.0))).unwrap();
+        let u = scene.add_blend(Blend::smooth(BlendOp::SmoothUnion, 0.2), a, b).unwrap();
+        scene.add_root(u).unwrap();
+        let tape = Tape::compile(&scene).unwrap();
+        let key = KernelKey::for_tape(&tape, kind, false).unwrap();
+        functions.push(function_names(&Kernel::assemble(key).specialised_module().unwrap()));
+        if let Some(r) = shared() {
+            let camera = Camera::perspective(Vec3::new(0.0, 1.0, 3.0), Vec3::ZERO, 45.0);
+            compare(
+                &format!("{materials} materials"),
+                &mut r.lock().unwrap(),
+                &tape,
+                &camera,
+                &Lighting::default(),
+                &settings(64),
+            );
+        }
+    }
+    let has = |names: &[String], f: &str| names.iter().any(|n| n == f);
+    assert!(!has(&functions[0], "eval_sample_range") && !has(&functions[0], "eval_sample_objects"));
+    assert!(has(&functions[1], "eval_sample_range") && has(&functions[1], "eval_sample_objects"));
+}
+
 /// Specialised, generic and generated kernels give the same pictures on the shipped
 /// scenes and on random trees (every blend and kernel, prunes, transforms), with the
 /// same counters.

@@ -55,6 +55,9 @@ pub struct KernelKey {
     pub blends: u32,
     /// Whether prune instructions are compiled in.
     pub prunes: bool,
+    /// Whether the material evaluation is compiled in; without it, every hit has the
+    /// material of the tape's first primitive (a scene of one material).
+    pub materials: bool,
     /// For a generated kernel, the tape's [`structure_hash`]; 0 for the interpreters.
     pub structure: u64,
 }
@@ -85,14 +88,22 @@ impl KernelKey {
     pub fn generic(stack_size: u32, unroll: bool) -> KernelKey {
         let primitives = PrimitiveKind::ALL.iter().fold(0, |m, &k| m | 1 << k as u32);
         let blends = BlendOp::ALL.iter().fold(0, |m, &b| m | 1 << (b as u32 - 32));
-        KernelKey { stack_size, unroll, primitives, blends, prunes: true, structure: 0 }
+        KernelKey { stack_size, unroll, primitives, blends, prunes: true, materials: true, structure: 0 }
     }
 
     /// Only what `features` lists.
     pub fn specialised(features: &FeatureSet, stack_size: u32, unroll: bool) -> KernelKey {
         let primitives = features.primitives.iter().fold(0, |m, &k| m | 1 << k as u32);
         let blends = features.blends.iter().fold(0, |m, &b| m | 1 << (b as u32 - 32));
-        KernelKey { stack_size, unroll, primitives, blends, prunes: features.prunes, structure: 0 }
+        KernelKey {
+            stack_size,
+            unroll,
+            primitives,
+            blends,
+            prunes: features.prunes,
+            materials: features.materials_differ,
+            structure: 0,
+        }
     }
 
     fn opcodes(&self) -> impl Iterator<Item = Opcode> + '_ {
@@ -127,6 +138,20 @@ const OBJECT_DISTANCE: &str = "fn object_distance(o: u32, p: vec3f, code: bool) 
 /// The interpreters' `generated_distance`, never called.
 const NO_GENERATED_CODE: &str = "fn generated_distance(o: u32, p: vec3f) -> f32 {
     return 0.0;
+}
+";
+
+/// `eval_sample` for scenes of several materials: the material stack over the objects.
+const SAMPLE_MATERIALS: &str = "fn eval_sample(p: vec3f) -> Sample {
+    return eval_sample_objects(p);
+}
+";
+
+/// `eval_sample` for a scene of one material: the distance, and that material.
+const SAMPLE_ONE_MATERIAL: &str = "fn eval_sample(p: vec3f) -> Sample {
+    let m = tape[HEADER_WORDS].w;
+    let a = param(m);
+    return Sample(eval_distance(p, false), a.xyz, a.w, param(m + 1u).x, (m - tape[0].w) / 2u);
 }
 ";
 
@@ -187,6 +212,7 @@ impl Kernel {
         }
         parts.push((source.lines().count() + 1, "<generated objects>"));
         source.push_str(OBJECT_DISTANCE);
+        source.push_str(if key.materials { SAMPLE_MATERIALS } else { SAMPLE_ONE_MATERIAL });
         source.push_str(objects);
         Kernel { source, parts }
     }

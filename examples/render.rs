@@ -55,10 +55,16 @@ struct Args {
     /// Where to render.
     #[arg(long, value_enum, default_value_t = Device::Auto)]
     device: Device,
-    /// Evaluate every object at every step (for comparison; the picture is the same).
+    /// Turn off culling and pruning (for comparison; the picture agrees to the hit
+    /// tolerance).
     #[arg(long)]
     no_cull: bool,
-    /// Which GPU kernel: only what the scene uses, or everything.
+    /// Compute depth only: no normals, materials, shadows or shading (the PNG shows the
+    /// background).
+    #[arg(long)]
+    depth_only: bool,
+    /// Which GPU kernel: only what the scene uses, everything, or code generated from the
+    /// tape.
     #[arg(long, value_enum, default_value_t = Kernel::Specialised)]
     kernel: Kernel,
     /// Also write a per-pixel counter (steps or tape instructions of the primary ray) as a
@@ -96,6 +102,7 @@ fn run(args: Args) -> sdfmarch::Result<()> {
         file.settings.height = h;
     }
     file.settings.cull = !args.no_cull;
+    file.settings.shading &= !args.depth_only;
     file.settings.validate()?;
     let tape = Tape::compile(&file.scene)?;
     let gpu = match args.device {

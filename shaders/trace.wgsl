@@ -328,8 +328,27 @@ fn trace_pixel(px: vec2<u32>) -> Pixel {
     if (!m.hit) {
         return out;
     }
-    let p = ray.origin + ray.dir * m.t;
-    let tol = frame.tolerance.x * m.t + frame.tolerance.y;
+    out.depth = m.t;
+    let s = surface(ray, m.t);
+    out.normal = s.normal;
+    out.material = s.material;
+    out.color = s.color;
+    return out;
+}
+
+// What a hit looks like.
+struct Surface {
+    color: vec3f,
+    normal: vec3f,
+    material: u32,
+}
+
+// The normal, material and shaded colour of the hit at depth `t`. The prelude's
+// `surface` calls it, or for a depth-only kernel does not, and then none of this code
+// (normals, materials, shadows, shading) is in the kernel.
+fn shade_surface(ray: Ray, t: f32) -> Surface {
+    let p = ray.origin + ray.dir * t;
+    let tol = frame.tolerance.x * t + frame.tolerance.y;
     let h = max(tol, 1e-6 * (1.0 + length(p)));
     // A tap's length back along the ray, as in trace.rs.
     var n = surface_normal(p - ray.dir * h, h);
@@ -337,11 +356,7 @@ fn trace_pixel(px: vec2<u32>) -> Pixel {
         n = -ray.dir;
     }
     let s = eval_sample(p);
-    out.depth = m.t;
-    out.normal = n;
-    out.material = s.material;
-    out.color = shade(p, n, ray.dir, s, h);
-    return out;
+    return Surface(shade(p, n, ray.dir, s, h), n, s.material);
 }
 
 // The sRGB transfer function.

@@ -467,6 +467,41 @@ fn specialised_kernel_drops_unused_code() {
     assert!(dropped > 0 && s + dropped <= g, "specialised {s} + dropped {dropped} expressions > generic {g}");
 }
 
+/// A depth-only kernel holds no normal, material, shadow or shading code; its depths
+/// equal the shaded render's bit for bit, on the GPU and the CPU, and its colour is the
+/// background.
+#[test]
+fn depth_only_kernel_drops_shading() {
+    let f = SceneFile::load("examples/scenes/showcase.json").unwrap();
+    let tape = Tape::compile(&f.scene).unwrap();
+    let key = KernelKey::for_tape(&tape, sdfmarch::gpu::KernelKind::Specialised, false).unwrap();
+    let names = function_names(&Kernel::assemble(KernelKey { shading: false, ..key }).specialised_module().unwrap());
+    for gone in ["shade_surface", "surface_normal", "soft_shadow", "shade", "eval_sample_objects"] {
+        assert!(!names.iter().any(|n| n == gone), "a depth-only kernel holds {gone}");
+    }
+    let shaded = RenderSettings { width: 48, height: 48, ..f.settings };
+    let depth_only = RenderSettings { shading: false, ..shaded };
+    let bits = |d: &[f32]| d.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+    let background = f.lighting.background.to_array().map(|c| sdfmarch::cpu::encode_srgb(c as f64));
+    let mut frames = vec![(
+        sdfmarch::cpu::render::<f32>(&tape, &f.camera, &f.lighting, &shaded).unwrap(),
+        sdfmarch::cpu::render::<f32>(&tape, &f.camera, &f.lighting, &depth_only).unwrap(),
+    )];
+    if let Some(r) = shared() {
+        let mut r = r.lock().unwrap();
+        let a = gpu_frame(&mut r, &tape, &f.camera, &f.lighting, &shaded);
+        frames.push((a, gpu_frame(&mut r, &tape, &f.camera, &f.lighting, &depth_only)));
+    }
+    for (full, depth) in &frames {
+        assert_eq!(bits(&full.depth), bits(&depth.depth), "{}", depth.stats.device);
+        assert!(depth.depth.iter().any(|d| d.is_finite()));
+        for px in depth.color.pixels() {
+            let diff = (0..3).map(|c| px.0[c].abs_diff(background[c])).max().unwrap();
+            assert!(diff <= 1, "{}: a depth-only pixel is not the background", depth.stats.device);
+        }
+    }
+}
+
 /// A scene of one material gets a kernel without the material stack; a scene of two
 /// keeps it. Both render like the CPU, which blends materials in either case.
 #[test]

@@ -133,6 +133,8 @@ struct Context<'a, T> {
     cull: bool,
     /// With culling, the objects each tile's primary rays can reach.
     tiles: Option<TileLists>,
+    /// Whether hits are shaded (else depth only).
+    shading: bool,
     /// Instructions an unculled evaluation runs: the tape less its prunes.
     nodes: u64,
     omega: T,
@@ -232,6 +234,10 @@ impl<T: Real> Context<'_, T> {
             hint = list[hint] as usize;
         }
         let Some(t) = hit else { return out };
+        out.depth = t;
+        if !self.shading {
+            return out;
+        }
         let p = o + dir * t;
         let tol = self.cone * t + self.flat;
         let h = tol.max(T::of(1e-6) * (T::ONE + p.length()));
@@ -240,7 +246,6 @@ impl<T: Real> Context<'_, T> {
         let n = self.normal(p - dir * h, h, stack, &mut hint);
         let n = if n.dot(n) > T::ZERO { n } else { -dir };
         let s = self.value(p, samples, &mut hint).0;
-        out.depth = t;
         out.normal = n;
         out.material = s.material;
         out.color = self.shade(p, n, dir, &s, h, stack, &mut hint);
@@ -436,6 +441,7 @@ pub fn render<T: Real>(tape: &Tape, camera: &Camera, lighting: &Lighting, settin
             .then(|| (v3(T::of(b.center.x), T::of(b.center.y), T::of(b.center.z)), T::of(b.radius))),
         cull: settings.cull,
         tiles: settings.cull.then(|| TileLists::build(tape, camera, settings.width, settings.height)),
+        shading: settings.shading,
         nodes: tape.node_len() as u64,
         omega: T::of(settings.omega as f64),
     };

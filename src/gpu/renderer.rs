@@ -456,7 +456,7 @@ impl Renderer {
         let shadow_rays = lighting.lights.iter().filter(|l| l.shadows).count() as u64;
         let evals = settings.max_steps as u64 + 5 + settings.shadow_steps as u64 * shadow_rays;
         let unroll = self.cpu_adapter && evals * scene.loop_iterations > LLVMPIPE_LOOP_LIMIT;
-        let key = KernelKey { unroll, ..scene.key };
+        let key = KernelKey { unroll, shading: settings.shading, ..scene.key };
         self.last_kernel = match self.kernel {
             KernelKind::Generated if !key.is_generated() => KernelKind::Specialised,
             kind => kind,

@@ -58,6 +58,9 @@ pub struct KernelKey {
     /// Whether the material evaluation is compiled in; without it, every hit has the
     /// material of the tape's first primitive (a scene of one material).
     pub materials: bool,
+    /// Whether hits are shaded; without it, a depth-only kernel with no normals,
+    /// materials, shadows or shading.
+    pub shading: bool,
     /// For a generated kernel, the tape's [`structure_hash`]; 0 for the interpreters.
     pub structure: u64,
 }
@@ -88,7 +91,7 @@ impl KernelKey {
     pub fn generic(stack_size: u32, unroll: bool) -> KernelKey {
         let primitives = PrimitiveKind::ALL.iter().fold(0, |m, &k| m | 1 << k as u32);
         let blends = BlendOp::ALL.iter().fold(0, |m, &b| m | 1 << (b as u32 - 32));
-        KernelKey { stack_size, unroll, primitives, blends, prunes: true, materials: true, structure: 0 }
+        KernelKey { stack_size, unroll, primitives, blends, prunes: true, materials: true, shading: true, structure: 0 }
     }
 
     /// Only what `features` lists.
@@ -102,6 +105,7 @@ impl KernelKey {
             blends,
             prunes: features.prunes,
             materials: features.materials_differ,
+            shading: true,
             structure: 0,
         }
     }
@@ -152,6 +156,18 @@ const SAMPLE_ONE_MATERIAL: &str = "fn eval_sample(p: vec3f) -> Sample {
     let m = tape[HEADER_WORDS].w;
     let a = param(m);
     return Sample(eval_distance(p, false), a.xyz, a.w, param(m + 1u).x, (m - tape[0].w) / 2u);
+}
+";
+
+/// `surface` for shaded renders.
+const SURFACE_SHADED: &str = "fn surface(ray: Ray, t: f32) -> Surface {
+    return shade_surface(ray, t);
+}
+";
+
+/// `surface` for depth-only renders: the background, and no normal or material.
+const SURFACE_DEPTH_ONLY: &str = "fn surface(ray: Ray, t: f32) -> Surface {
+    return Surface(frame.background.xyz, vec3f(0.0), 0xffffffffu);
 }
 ";
 
@@ -213,6 +229,7 @@ impl Kernel {
         parts.push((source.lines().count() + 1, "<generated objects>"));
         source.push_str(OBJECT_DISTANCE);
         source.push_str(if key.materials { SAMPLE_MATERIALS } else { SAMPLE_ONE_MATERIAL });
+        source.push_str(if key.shading { SURFACE_SHADED } else { SURFACE_DEPTH_ONLY });
         source.push_str(objects);
         Kernel { source, parts }
     }

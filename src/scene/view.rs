@@ -240,6 +240,10 @@ pub struct RenderSettings {
     /// has (the picture is the same either way; `false` is for comparison).
     #[serde(default = "yes", skip_serializing_if = "is_true")]
     pub cull: bool,
+    /// Whether hits are shaded. With `false`, a depth-only render: no normals, materials,
+    /// shadows or shading are computed, and the colour is the background.
+    #[serde(default = "yes", skip_serializing_if = "is_true")]
+    pub shading: bool,
     /// Over-relaxation factor of sphere tracing, in `[1, 2)`: steps are `omega * d`, with a
     /// fallback to plain steps once a long step overshoots (Keinert et al.).
     #[serde(default = "default_omega")]
@@ -279,6 +283,7 @@ impl Default for RenderSettings {
             max_distance: default_max_distance(),
             shadow_steps: default_shadow_steps(),
             cull: true,
+            shading: true,
             omega: default_omega(),
         }
     }

@@ -27,7 +27,8 @@ mod common;
 
 use std::sync::{Mutex, OnceLock};
 
-use glam::{DVec3, Vec3};
+use common::shapes::Shape;
+use glam::{DQuat, DVec3, Vec3};
 use sdfmarch::Frame;
 use sdfmarch::compile::Tape;
 use sdfmarch::cpu::{encode_srgb, render};
@@ -193,107 +194,6 @@ fn unscaled(frame: &Frame, s: f64) -> Frame {
     f
 }
 
-/// An analytic convex shape, for the closed-form oracle.
-#[derive(Clone, Copy, Debug)]
-enum Shape {
-    Sphere {
-        c: DVec3,
-        r: f64,
-    },
-    /// The half-space `dot(n, p) + offset <= 0`, `n` unit.
-    Plane {
-        n: DVec3,
-        offset: f64,
-    },
-    /// An axis-aligned box of half extents `h`.
-    Box {
-        c: DVec3,
-        h: DVec3,
-    },
-    /// A horizontal disc of radius `r` (a cylinder of zero height).
-    Disc {
-        c: DVec3,
-        r: f64,
-    },
-}
-
-impl Shape {
-    fn sd(&self, p: DVec3) -> f64 {
-        match *self {
-            Shape::Sphere { c, r } => (p - c).length() - r,
-            Shape::Plane { n, offset } => n.dot(p) + offset,
-            Shape::Box { c, h } => {
-                let q = (p - c).abs() - h;
-                q.max(DVec3::ZERO).length() + q.max_element().min(0.0)
-            }
-            Shape::Disc { c, r } => {
-                let q = p - c;
-                let radial = (q.x.hypot(q.z) - r).max(0.0);
-                radial.hypot(q.y)
-            }
-        }
-    }
-
-    /// The first hit `t >= 0` of the ray `o + t d` (unit `d`, `o` outside) and the
-    /// outward normal there.
-    fn hit(&self, o: DVec3, d: DVec3) -> Option<(f64, DVec3)> {
-        match *self {
-            Shape::Sphere { c, r } => {
-                let oc = o - c;
-                let b = oc.dot(d);
-                let disc = b * b - (oc.length_squared() - r * r);
-                let t = -b - disc.max(0.0).sqrt();
-                (disc >= 0.0 && t >= 0.0 && r > 0.0).then(|| (t, (o + d * t - c) / r))
-            }
-            Shape::Plane { n, offset } => {
-                let t = -(n.dot(o) + offset) / n.dot(d);
-                (n.dot(d) < 0.0 && t >= 0.0).then_some((t, n))
-            }
-            Shape::Box { c, h } => {
-                let (mut near, mut far, mut axis) = (f64::NEG_INFINITY, f64::INFINITY, 0);
-                for i in 0..3 {
-                    if d[i] == 0.0 {
-                        if (o[i] - c[i]).abs() > h[i] {
-                            return None;
-                        }
-                        continue;
-                    }
-                    let (t0, t1) = ((c[i] - h[i] - o[i]) / d[i], (c[i] + h[i] - o[i]) / d[i]);
-                    if t0.min(t1) > near {
-                        near = t0.min(t1);
-                        axis = i;
-                    }
-                    far = far.min(t0.max(t1));
-                }
-                if near > far || near < 0.0 {
-                    return None;
-                }
-                let mut n = DVec3::ZERO;
-                n[axis] = -d[axis].signum();
-                Some((near, n))
-            }
-            Shape::Disc { c, r } => {
-                let t = (c.y - o.y) / d.y;
-                let q = o + d * t - c;
-                (d.y != 0.0 && t >= 0.0 && q.x.hypot(q.z) <= r).then(|| (t, DVec3::new(0.0, -d.y.signum(), 0.0)))
-            }
-        }
-    }
-
-    /// The least `sd(o + t d) - tol(t)` over `[0, t_end]`, by golden-section search: the
-    /// shape is convex, so `sd` is convex along a line, and `tol` is affine.
-    fn clearance(&self, o: DVec3, d: DVec3, t_end: f64, tol: &dyn Fn(f64) -> f64) -> f64 {
-        let f = |t: f64| self.sd(o + d * t) - tol(t);
-        let g = (5f64.sqrt() - 1.0) / 2.0;
-        let (mut a, mut b) = (0.0, t_end);
-        for _ in 0..120 {
-            let (x1, x2) = (b - g * (b - a), a + g * (b - a));
-            if f(x1) < f(x2) { b = x2 } else { a = x1 }
-        }
-        f(0.5 * (a + b)).min(f(0.0)).min(f(t_end))
-    }
-}
-
 /// Holds `frame` to the closed-form hits of `shapes` (the scene drawn, as analytic
 /// shapes), as the module documentation explains; `slack` is the relative depth error of
 /// the path's arithmetic. Returns the worst `(t* - depth) / t*` over decided hits.
@@ -317,7 +217,8 @@ fn assert_closed_form(what: &str, case: &Case, frame: &Frame, shapes: &[Shape], 
                 .min_by(|a, b| a.0.total_cmp(&b.0));
             match nearest {
                 Some((t, n, k)) if t + tol(t) < max_d => {
-                    let clear = shapes.iter().enumerate().all(|(m, sh)| m == k || sh.clearance(o, d, t, &tol) > 0.0);
+                    let clear =
+                        shapes.iter().enumerate().all(|(m, sh)| m == k || sh.min_clearance(o, d, t, &tol) > 0.0);
                     if !clear {
                         continue;
                     }
@@ -331,7 +232,7 @@ fn assert_closed_form(what: &str, case: &Case, frame: &Frame, shapes: &[Shape], 
                 }
                 Some(_) => continue,
                 None => {
-                    if shapes.iter().any(|sh| sh.clearance(o, d, max_d, &tol) <= 0.0) {
+                    if shapes.iter().any(|sh| sh.min_clearance(o, d, max_d, &tol) <= 0.0) {
                         continue;
                     }
                     assert_eq!(depth, f64::INFINITY, "{what}: pixel ({i}, {j}) should miss");
@@ -449,7 +350,7 @@ fn framed(s: f32, offset: Vec3) -> (Case, Vec<Shape>) {
     let (o, s) = (offset.as_dvec3(), s as f64);
     let shapes = vec![
         Shape::Sphere { c: o + sphere.0.as_dvec3() * s, r: sphere.1 as f64 * s },
-        Shape::Box { c: o + cube.0.as_dvec3() * s, h: cube.1.as_dvec3() * s },
+        Shape::Box { c: o + cube.0.as_dvec3() * s, q: DQuat::IDENTITY, h: cube.1.as_dvec3() * s },
         Shape::Plane { n: DVec3::Y, offset: -(o.y + ground as f64 * s) },
     ];
     (case(format!("scale {s:e} at {offset}"), &scene, camera, settings), shapes)
@@ -505,7 +406,7 @@ fn grazing_rays_are_stable() {
     ]);
     let shapes = [
         Shape::Plane { n: DVec3::Y, offset: 0.0 },
-        Shape::Box { c: DVec3::new(0.0, 0.5, 0.0), h: DVec3::new(1.0, 0.5, 1.0) },
+        Shape::Box { c: DVec3::new(0.0, 0.5, 0.0), q: DQuat::IDENTITY, h: DVec3::new(1.0, 0.5, 1.0) },
     ];
     // The eye at the height of the top face and on the plane of the side face x = 1.
     let camera = Camera::perspective(Vec3::new(1.0, 1.0, 6.0), Vec3::new(1.0, 1.0, 0.0), 50.0);
@@ -572,7 +473,7 @@ fn camera_on_a_surface_sees_past_it() {
                             let bound = tol(t) / -n.dot(d) + 2e-5 * t;
                             assert!((t - depth).abs() <= bound, "{what}: depth {depth}, the sphere is at {t}");
                         }
-                        None if sphere.clearance(o, d, s.max_distance as f64, &ambiguous) > 0.0 => {
+                        None if sphere.min_clearance(o, d, s.max_distance as f64, &ambiguous) > 0.0 => {
                             assert_eq!(depth, f64::INFINITY, "{what} should miss");
                         }
                         None => {}
@@ -589,7 +490,7 @@ fn camera_on_a_surface_sees_past_it() {
 fn thin_slab_is_not_tunnelled() {
     let h = DVec3::new(1.0, 0.5e-5, 1.0);
     let scene = scene_of(&[(Primitive::Box { half_extents: h.as_vec3() }, Transform::IDENTITY)]);
-    let shapes = [Shape::Box { c: DVec3::ZERO, h }];
+    let shapes = [Shape::Box { c: DVec3::ZERO, q: DQuat::IDENTITY, h }];
     for (name, eye) in [("thin slab", Vec3::new(0.5, 1.5, 3.0)), ("thin slab, oblique", Vec3::new(0.4, 0.25, 3.5))] {
         let c = case(name, &scene, Camera::perspective(eye, Vec3::ZERO, 45.0), settings(64));
         let v = render_views(&c);
@@ -619,7 +520,7 @@ fn degenerate_primitives_are_stable() {
     let shapes = [
         Shape::Sphere { c: DVec3::ZERO, r: 0.5 },
         Shape::Sphere { c: DVec3::new(0.9, 0.3, 0.0), r: 0.0 },
-        Shape::Box { c: DVec3::new(-0.9, 0.3, 0.0), h: DVec3::ZERO },
+        Shape::Box { c: DVec3::new(-0.9, 0.3, 0.0), q: DQuat::IDENTITY, h: DVec3::ZERO },
         Shape::Disc { c: DVec3::new(0.2, 0.8, -0.6), r: 0.4 },
         Shape::Plane { n: DVec3::Y, offset: 0.6 },
     ];

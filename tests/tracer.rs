@@ -18,139 +18,16 @@
 //! surface (it would rightly count as a hit), and no hitting ray passes within `tol` of
 //! another shape before its hit (it would rightly stop there).
 
-use glam::{DQuat, DVec3, Quat, Vec3};
+mod common;
+
+use common::shapes::Shape;
+use glam::{DVec3, Quat, Vec3};
 use sdfmarch::Frame;
 use sdfmarch::compile::Tape;
 use sdfmarch::cpu::render;
 use sdfmarch::scene::{
     Camera, Lighting, Material, MaterialId, Primitive, Projection, RenderSettings, Scene, Transform,
 };
-
-/// An analytic shape with its material id.
-#[derive(Clone, Copy, Debug)]
-enum Shape {
-    Sphere {
-        c: DVec3,
-        r: f64,
-    },
-    /// A box of half extents `h`, rotated by `q` and then moved to `c`.
-    Box {
-        c: DVec3,
-        q: DQuat,
-        h: DVec3,
-    },
-    /// The half-space `dot(n, p) + offset <= 0`, `n` unit.
-    Plane {
-        n: DVec3,
-        offset: f64,
-    },
-}
-
-impl Shape {
-    fn sd(&self, p: DVec3) -> f64 {
-        match *self {
-            Shape::Sphere { c, r } => (p - c).length() - r,
-            Shape::Box { c, q, h } => {
-                let l = (q.conjugate() * (p - c)).abs();
-                if l.cmple(h).all() { -(h - l).min_element() } else { (l - l.min(h)).length() }
-            }
-            Shape::Plane { n, offset } => n.dot(p) + offset,
-        }
-    }
-
-    /// The first intersection `t >= 0` of the ray `o + t d` (unit `d`, `o` outside), and the
-    /// outward normal there.
-    fn hit(&self, o: DVec3, d: DVec3) -> Option<(f64, DVec3)> {
-        match *self {
-            Shape::Sphere { c, r } => {
-                let oc = o - c;
-                let b = oc.dot(d);
-                let disc = b * b - (oc.length_squared() - r * r);
-                if disc < 0.0 {
-                    return None;
-                }
-                let t = -b - disc.sqrt();
-                (t >= 0.0).then(|| (t, (o + d * t - c) / r))
-            }
-            Shape::Box { c, q, h } => {
-                // Slabs in the box's frame.
-                let (lo, ld) = (q.conjugate() * (o - c), q.conjugate() * d);
-                let (mut t_near, mut t_far, mut axis) = (f64::NEG_INFINITY, f64::INFINITY, 0);
-                for i in 0..3 {
-                    if ld[i] == 0.0 {
-                        if lo[i].abs() > h[i] {
-                            return None;
-                        }
-                        continue;
-                    }
-                    let (t0, t1) = ((-h[i] - lo[i]) / ld[i], (h[i] - lo[i]) / ld[i]);
-                    let (t0, t1) = (t0.min(t1), t0.max(t1));
-                    if t0 > t_near {
-                        t_near = t0;
-                        axis = i;
-                    }
-                    t_far = t_far.min(t1);
-                }
-                if t_near > t_far || t_near < 0.0 {
-                    return None;
-                }
-                let mut n = DVec3::ZERO;
-                n[axis] = -ld[axis].signum();
-                Some((t_near, q * n))
-            }
-            Shape::Plane { n, offset } => {
-                let nd = n.dot(d);
-                if nd >= 0.0 {
-                    return None;
-                }
-                let t = -(n.dot(o) + offset) / nd;
-                (t >= 0.0).then_some((t, n))
-            }
-        }
-    }
-
-    /// The gradient of `sd` at `p`: the analytic normal of the nearest surface feature.
-    fn gradient(&self, p: DVec3) -> DVec3 {
-        match *self {
-            Shape::Sphere { c, .. } => (p - c).normalize(),
-            Shape::Box { c, q, h } => {
-                let l = q.conjugate() * (p - c);
-                let a = l.abs();
-                let g = if a.cmple(h).all() {
-                    // Inside: the nearest face.
-                    let gap = h - a;
-                    let i = if gap.x <= gap.y && gap.x <= gap.z {
-                        0
-                    } else if gap.y <= gap.z {
-                        1
-                    } else {
-                        2
-                    };
-                    let mut n = DVec3::ZERO;
-                    n[i] = l[i].signum();
-                    n
-                } else {
-                    (l - l.clamp(-h, h)).normalize()
-                };
-                q * g
-            }
-            Shape::Plane { n, .. } => n,
-        }
-    }
-
-    /// The smallest `sd(o + t d) - tol(t)` over `t` in `[0, t_end]`, by golden-section search:
-    /// convex shapes make `sd` convex along a line, and `tol` is affine.
-    fn min_clearance(&self, o: DVec3, d: DVec3, t_end: f64, tol: &dyn Fn(f64) -> f64) -> f64 {
-        let f = |t: f64| self.sd(o + d * t) - tol(t);
-        let g = (5f64.sqrt() - 1.0) / 2.0;
-        let (mut a, mut b) = (0.0, t_end);
-        for _ in 0..200 {
-            let (x1, x2) = (b - g * (b - a), a + g * (b - a));
-            if f(x1) < f(x2) { b = x2 } else { a = x1 }
-        }
-        f(0.5 * (a + b)).min(f(0.0)).min(f(t_end))
-    }
-}
 
 /// The ANCHORS.md camera, in f64.
 struct Rays {

@@ -2,6 +2,8 @@
 
 #![allow(dead_code)]
 
+pub mod shapes;
+
 use sdfmarch::Frame;
 use sdfmarch::gpu::Renderer;
 use sdfmarch::scene::SmoothKernel;

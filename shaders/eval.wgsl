@@ -20,11 +20,11 @@ fn leaf_distance(ins: vec4<u32>, p: vec3f) -> f32 {
     return primitive_distance(ins.x & 0xffu, q.xyz, ins.y) * q.w;
 }
 
-// Whether the interpreter loop runs four instructions per iteration. The renderer sets
+// Instructions the interpreter loop runs per iteration: 1, 4 or 16. The renderer raises
 // it on CPU adapters: llvmpipe, the software driver CI uses, ends every loop of an
 // invocation once their iterations add up to 65535, which a long tape reaches within a
-// pixel. Elsewhere it stays off, and the driver drops the unrolled copy.
-override UNROLL: bool = false;
+// pixel. Elsewhere it stays 1, and the driver drops the unrolled copies.
+override UNROLL: u32 = 1u;
 
 // Tape instructions run by this invocation, for the statistics.
 var<private> node_evals: u32;
@@ -82,7 +82,27 @@ fn eval_range(start: u32, end: u32, p: vec3f) -> f32 {
     var sp = 0u;
     var pc = start;
     loop {
-        if (UNROLL && pc + 4u <= end) {
+        // Written out, not a loop: llvmpipe counts the iterations of every loop.
+        if (UNROLL >= 16u && pc + 16u <= end) {
+            sp = exec_distance(&pc, end, p, &stack, sp);
+            sp = exec_distance(&pc, end, p, &stack, sp);
+            sp = exec_distance(&pc, end, p, &stack, sp);
+            sp = exec_distance(&pc, end, p, &stack, sp);
+            sp = exec_distance(&pc, end, p, &stack, sp);
+            sp = exec_distance(&pc, end, p, &stack, sp);
+            sp = exec_distance(&pc, end, p, &stack, sp);
+            sp = exec_distance(&pc, end, p, &stack, sp);
+            sp = exec_distance(&pc, end, p, &stack, sp);
+            sp = exec_distance(&pc, end, p, &stack, sp);
+            sp = exec_distance(&pc, end, p, &stack, sp);
+            sp = exec_distance(&pc, end, p, &stack, sp);
+            sp = exec_distance(&pc, end, p, &stack, sp);
+            sp = exec_distance(&pc, end, p, &stack, sp);
+            sp = exec_distance(&pc, end, p, &stack, sp);
+            sp = exec_distance(&pc, end, p, &stack, sp);
+            continue;
+        }
+        if (UNROLL >= 4u && pc + 4u <= end) {
             sp = exec_distance(&pc, end, p, &stack, sp);
             sp = exec_distance(&pc, end, p, &stack, sp);
             sp = exec_distance(&pc, end, p, &stack, sp);
@@ -251,7 +271,26 @@ fn eval_sample_range(start: u32, end: u32, p: vec3f) -> Sample {
     var sp = 0u;
     var pc = start;
     loop {
-        if (UNROLL && pc + 4u <= end) {
+        if (UNROLL >= 16u && pc + 16u <= end) {
+            sp = exec_sample(&pc, end, p, &st, sp);
+            sp = exec_sample(&pc, end, p, &st, sp);
+            sp = exec_sample(&pc, end, p, &st, sp);
+            sp = exec_sample(&pc, end, p, &st, sp);
+            sp = exec_sample(&pc, end, p, &st, sp);
+            sp = exec_sample(&pc, end, p, &st, sp);
+            sp = exec_sample(&pc, end, p, &st, sp);
+            sp = exec_sample(&pc, end, p, &st, sp);
+            sp = exec_sample(&pc, end, p, &st, sp);
+            sp = exec_sample(&pc, end, p, &st, sp);
+            sp = exec_sample(&pc, end, p, &st, sp);
+            sp = exec_sample(&pc, end, p, &st, sp);
+            sp = exec_sample(&pc, end, p, &st, sp);
+            sp = exec_sample(&pc, end, p, &st, sp);
+            sp = exec_sample(&pc, end, p, &st, sp);
+            sp = exec_sample(&pc, end, p, &st, sp);
+            continue;
+        }
+        if (UNROLL >= 4u && pc + 4u <= end) {
             sp = exec_sample(&pc, end, p, &st, sp);
             sp = exec_sample(&pc, end, p, &st, sp);
             sp = exec_sample(&pc, end, p, &st, sp);

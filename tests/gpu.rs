@@ -188,7 +188,7 @@ fn stack_is_sized_to_the_scene() {
         let scene = tree(leaves, true);
         let tape = Tape::compile(&scene).unwrap();
         assert_eq!(tape.max_depth, depth);
-        let module = Kernel::assemble(KernelKey::generic(depth, false)).validate().unwrap();
+        let module = Kernel::assemble(KernelKey::generic(depth, 1)).validate().unwrap();
         assert_eq!(stack_array_size(&module, "eval_range"), Some(depth));
         if let Some(r) = shared() {
             let camera = Camera::perspective(Vec3::new(0.0, 1.5, 3.0), Vec3::ZERO, 45.0);
@@ -202,7 +202,7 @@ fn stack_is_sized_to_the_scene() {
             );
         }
     }
-    let module = Kernel::assemble(KernelKey::generic(64, false)).validate().unwrap();
+    let module = Kernel::assemble(KernelKey::generic(64, 1)).validate().unwrap();
     assert_eq!(stack_array_size(&module, "eval_range"), Some(64));
 }
 
@@ -223,7 +223,7 @@ fn assembled_wgsl_validates() {
         sizes.push(1 + x % 200);
     }
     for size in sizes {
-        for unroll in [false, true] {
+        for unroll in [1, 4, 16] {
             Kernel::assemble(KernelKey::generic(size, unroll)).validate().unwrap();
         }
     }
@@ -232,7 +232,7 @@ fn assembled_wgsl_validates() {
 /// Every opcode, kernel and flag constant in `shaders/opcodes.wgsl` equals its Rust value.
 #[test]
 fn wgsl_constants_match_rust() {
-    let module = Kernel::assemble(KernelKey::generic(2, false)).validate().unwrap();
+    let module = Kernel::assemble(KernelKey::generic(2, 1)).validate().unwrap();
     let value = |name: &str| -> u32 {
         let (_, c) = module.constants.iter().find(|(_, c)| c.name.as_deref() == Some(name)).unwrap_or_else(|| {
             panic!("no WGSL constant {name}");
@@ -258,7 +258,7 @@ fn wgsl_constants_match_rust() {
 /// The WGSL `Frame` and `Light` structs have the byte layout of `GpuFrame` and `GpuLight`.
 #[test]
 fn uniform_layout_matches_rust() {
-    let module = Kernel::assemble(KernelKey::generic(2, false)).validate().unwrap();
+    let module = Kernel::assemble(KernelKey::generic(2, 1)).validate().unwrap();
     let offsets = |name: &str| -> (Vec<u32>, u32) {
         let (_, ty) = module.types.iter().find(|(_, t)| t.name.as_deref() == Some(name)).unwrap();
         match &ty.inner {
@@ -446,8 +446,8 @@ fn specialised_kernel_drops_unused_code() {
     scene.add_root(u).unwrap();
     let tape = Tape::compile(&scene).unwrap();
     let kind = sdfmarch::gpu::KernelKind::Specialised;
-    let special = Kernel::assemble(KernelKey::for_tape(&tape, kind, false).unwrap()).specialised_module().unwrap();
-    let generic = Kernel::assemble(KernelKey::generic(tape.max_depth, false)).specialised_module().unwrap();
+    let special = Kernel::assemble(KernelKey::for_tape(&tape, kind, 1).unwrap()).specialised_module().unwrap();
+    let generic = Kernel::assemble(KernelKey::generic(tape.max_depth, 1)).specialised_module().unwrap();
     let names = function_names(&special);
     let sd: Vec<_> = names.iter().filter(|n| n.starts_with("sd_")).collect();
     assert_eq!(sd, ["sd_sphere"], "primitive functions in a sphere-only kernel");
@@ -474,7 +474,7 @@ fn specialised_kernel_drops_unused_code() {
 fn depth_only_kernel_drops_shading() {
     let f = SceneFile::load("examples/scenes/showcase.json").unwrap();
     let tape = Tape::compile(&f.scene).unwrap();
-    let key = KernelKey::for_tape(&tape, sdfmarch::gpu::KernelKind::Specialised, false).unwrap();
+    let key = KernelKey::for_tape(&tape, sdfmarch::gpu::KernelKind::Specialised, 1).unwrap();
     let names = function_names(&Kernel::assemble(KernelKey { shading: false, ..key }).specialised_module().unwrap());
     for gone in ["shade_surface", "surface_normal", "soft_shadow", "shade", "eval_sample_objects"] {
         assert!(!names.iter().any(|n| n == gone), "a depth-only kernel holds {gone}");
@@ -519,7 +519,7 @@ fn one_material_kernel_has_no_material_stack() {
         let u = scene.add_blend(Blend::smooth(BlendOp::SmoothUnion, 0.2), a, b).unwrap();
         scene.add_root(u).unwrap();
         let tape = Tape::compile(&scene).unwrap();
-        let key = KernelKey::for_tape(&tape, kind, false).unwrap();
+        let key = KernelKey::for_tape(&tape, kind, 1).unwrap();
         functions.push(function_names(&Kernel::assemble(key).specialised_module().unwrap()));
         if let Some(r) = shared() {
             let camera = Camera::perspective(Vec3::new(0.0, 1.0, 3.0), Vec3::ZERO, 45.0);

@@ -626,12 +626,11 @@ fn deep_and_wide_trees_are_stable() {
 }
 
 /// The chain of 4096 smooth blends and the balanced tree of 4096 leaves, as above. On
-/// llvmpipe the GPU colour is wrong on 2.9% of pixels of the chain (depth agrees): even
-/// with the distance and material passes unrolled four ways, a pixel's march, normal taps
-/// and material pass over 8193 instructions add up past the driver's loop limit
+/// llvmpipe the interpreter runs 16 instructions per iteration here: unrolled four ways,
+/// a pixel's march, normal taps and material pass over 8193 instructions added up past
+/// the driver's loop limit, and 2.9% of the chain's pixels had the wrong colour
 /// (`docs/stability.md`).
 #[test]
-#[ignore = "fails on llvmpipe: a pixel's loops over 8193 instructions pass the driver's loop limit (docs/stability.md)"]
 fn trees_of_4096_leaves_are_stable() {
     trees(&[
         ("chain of 4096 smooth blends", spheres(4097, 0.05, Blend::smooth(BlendOp::SmoothUnion, 0.02), false)),

@@ -366,7 +366,7 @@ impl Renderer {
                 return Err(Error::DeviceLimit { what, value: size, limit });
             }
         }
-        let key = KernelKey::for_tape(&tape.rebased(origin), self.kernel, false)?;
+        let key = KernelKey::for_tape(&tape.rebased(origin), self.kernel, 1)?;
         let loop_iterations = (tape.len() + tape.objects.len()) as u64;
         let reuse = self.scene.as_ref().is_some_and(|s| s.buffer.size() >= size);
         let buffer = match self.scene.take() {
@@ -404,11 +404,7 @@ impl Renderer {
                 module: &module,
                 entry_point: Some("main"),
                 compilation_options: wgpu::PipelineCompilationOptions {
-                    constants: &[
-                        ("WG_X", x as f64),
-                        ("WG_Y", y as f64),
-                        ("UNROLL", if key.unroll { 1.0 } else { 0.0 }),
-                    ],
+                    constants: &[("WG_X", x as f64), ("WG_Y", y as f64), ("UNROLL", key.unroll as f64)],
                     ..Default::default()
                 },
                 cache: None,
@@ -455,7 +451,12 @@ impl Renderer {
         // loop limit: primary steps, four normal taps, the sample, and the shadow rays.
         let shadow_rays = lighting.lights.iter().filter(|l| l.shadows).count() as u64;
         let evals = settings.max_steps as u64 + 5 + settings.shadow_steps as u64 * shadow_rays;
-        let unroll = self.cpu_adapter && evals * scene.loop_iterations > LLVMPIPE_LOOP_LIMIT;
+        let worst = evals * scene.loop_iterations;
+        let unroll = match worst {
+            _ if !self.cpu_adapter || worst <= LLVMPIPE_LOOP_LIMIT => 1,
+            _ if worst <= 4 * LLVMPIPE_LOOP_LIMIT => 4,
+            _ => 16,
+        };
         let key = KernelKey { unroll, shading: settings.shading, ..scene.key };
         self.last_kernel = match self.kernel {
             KernelKind::Generated if !key.is_generated() => KernelKind::Specialised,

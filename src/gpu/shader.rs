@@ -47,8 +47,9 @@ impl KernelKind {
 pub struct KernelKey {
     /// Size of the private evaluation stacks: the tape's maximum depth.
     pub stack_size: u32,
-    /// The `UNROLL` pipeline constant (see `shaders/eval.wgsl`).
-    pub unroll: bool,
+    /// The `UNROLL` pipeline constant (see `shaders/eval.wgsl`): instructions per
+    /// interpreter iteration, 1, 4 or 16.
+    pub unroll: u32,
     /// Bit `k` set: primitive opcode `k` is compiled in.
     pub primitives: u32,
     /// Bit `k` set: blend opcode `32 + k` is compiled in.
@@ -68,7 +69,7 @@ pub struct KernelKey {
 impl KernelKey {
     /// The key of `kind` for a tape. A generated kernel for a tape past
     /// [`GENERATED_MAX_INSTRUCTIONS`] is the specialised one.
-    pub fn for_tape(tape: &Tape, kind: KernelKind, unroll: bool) -> Result<KernelKey> {
+    pub fn for_tape(tape: &Tape, kind: KernelKind, unroll: u32) -> Result<KernelKey> {
         Ok(match kind {
             KernelKind::Specialised => KernelKey::specialised(&tape.features, tape.max_depth, unroll),
             KernelKind::Generic => KernelKey::generic(tape.max_depth, unroll),
@@ -88,14 +89,14 @@ impl KernelKey {
     }
 
     /// Everything compiled in.
-    pub fn generic(stack_size: u32, unroll: bool) -> KernelKey {
+    pub fn generic(stack_size: u32, unroll: u32) -> KernelKey {
         let primitives = PrimitiveKind::ALL.iter().fold(0, |m, &k| m | 1 << k as u32);
         let blends = BlendOp::ALL.iter().fold(0, |m, &b| m | 1 << (b as u32 - 32));
         KernelKey { stack_size, unroll, primitives, blends, prunes: true, materials: true, shading: true, structure: 0 }
     }
 
     /// Only what `features` lists.
-    pub fn specialised(features: &FeatureSet, stack_size: u32, unroll: bool) -> KernelKey {
+    pub fn specialised(features: &FeatureSet, stack_size: u32, unroll: u32) -> KernelKey {
         let primitives = features.primitives.iter().fold(0, |m, &k| m | 1 << k as u32);
         let blends = features.blends.iter().fold(0, |m, &b| m | 1 << (b as u32 - 32));
         KernelKey {

@@ -195,6 +195,13 @@ fn march(o: vec3f, d: vec3f, t0: f32, t1: f32) -> March {
             t = refine_next(r, t1);
             continue;
         }
+        if (dist == 0.0 && steps == 1u) {
+            // The ray starts on a surface: step off it without over-relaxation, as in
+            // trace.rs.
+            omega = 1.0;
+            t = t + 1e-6 * (1.0 + t);
+            continue;
+        }
         if (omega > 1.0 && abs(dist) + d_prev < t - t_prev) {
             t = t_prev + d_prev;
             omega = 1.0;

@@ -444,7 +444,6 @@ fn camera_inside_a_solid_sees_depth_zero() {
 /// tolerance of the first step); a ray going up leaves the surface and sees the sphere or
 /// nothing.
 #[test]
-#[ignore = "fails today: rays from a surface point take zero-length steps (docs/stability.md)"]
 fn camera_on_a_surface_sees_past_it() {
     let scene = scene_of(&[
         (Primitive::Plane { normal: Vec3::Y, offset: 0.0 }, Transform::IDENTITY),

@@ -295,6 +295,14 @@ impl<T: Real> Context<'_, T> {
                 }
                 continue;
             }
+            if d == T::ZERO && out.steps == 1 {
+                // The ray starts on a surface, where d and the tolerance are both 0: step
+                // off it, without over-relaxation (whose fallback would step back), and
+                // see which side the ray is on.
+                omega = T::ONE;
+                t = t + T::of(1e-6) * (T::ONE + t);
+                continue;
+            }
             if omega > T::ONE && d.abs() + d_prev < t - t_prev {
                 t = t_prev + d_prev;
                 omega = T::ONE;

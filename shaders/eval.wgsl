@@ -76,37 +76,30 @@ fn exec_distance(pc: ptr<function, u32>, end: u32, p: vec3f, stack: ptr<function
     return sp - 1u;
 }
 
+// Four `exec_distance` calls, for the unrolled loop.
+fn exec_distance4(pc: ptr<function, u32>, end: u32, p: vec3f, stack: ptr<function, array<f32, STACK_SIZE>>, sp: u32) -> u32 {
+    var s = exec_distance(pc, end, p, stack, sp);
+    s = exec_distance(pc, end, p, stack, s);
+    s = exec_distance(pc, end, p, stack, s);
+    return exec_distance(pc, end, p, stack, s);
+}
+
 // The distance computed by instructions `start..end`.
 fn eval_range(start: u32, end: u32, p: vec3f) -> f32 {
     var stack: array<f32, STACK_SIZE>;
     var sp = 0u;
     var pc = start;
     loop {
-        // Written out, not a loop: llvmpipe counts the iterations of every loop.
+        // Calls, not a loop: llvmpipe counts the iterations of every loop.
         if (UNROLL >= 16u && pc + 16u <= end) {
-            sp = exec_distance(&pc, end, p, &stack, sp);
-            sp = exec_distance(&pc, end, p, &stack, sp);
-            sp = exec_distance(&pc, end, p, &stack, sp);
-            sp = exec_distance(&pc, end, p, &stack, sp);
-            sp = exec_distance(&pc, end, p, &stack, sp);
-            sp = exec_distance(&pc, end, p, &stack, sp);
-            sp = exec_distance(&pc, end, p, &stack, sp);
-            sp = exec_distance(&pc, end, p, &stack, sp);
-            sp = exec_distance(&pc, end, p, &stack, sp);
-            sp = exec_distance(&pc, end, p, &stack, sp);
-            sp = exec_distance(&pc, end, p, &stack, sp);
-            sp = exec_distance(&pc, end, p, &stack, sp);
-            sp = exec_distance(&pc, end, p, &stack, sp);
-            sp = exec_distance(&pc, end, p, &stack, sp);
-            sp = exec_distance(&pc, end, p, &stack, sp);
-            sp = exec_distance(&pc, end, p, &stack, sp);
+            sp = exec_distance4(&pc, end, p, &stack, sp);
+            sp = exec_distance4(&pc, end, p, &stack, sp);
+            sp = exec_distance4(&pc, end, p, &stack, sp);
+            sp = exec_distance4(&pc, end, p, &stack, sp);
             continue;
         }
         if (UNROLL >= 4u && pc + 4u <= end) {
-            sp = exec_distance(&pc, end, p, &stack, sp);
-            sp = exec_distance(&pc, end, p, &stack, sp);
-            sp = exec_distance(&pc, end, p, &stack, sp);
-            sp = exec_distance(&pc, end, p, &stack, sp);
+            sp = exec_distance4(&pc, end, p, &stack, sp);
             continue;
         }
         if (pc >= end) {
@@ -264,6 +257,14 @@ fn exec_sample(pc: ptr<function, u32>, end: u32, p: vec3f, st: ptr<function, Sam
     return sp;
 }
 
+// Four `exec_sample` calls, for the unrolled loop.
+fn exec_sample4(pc: ptr<function, u32>, end: u32, p: vec3f, st: ptr<function, SampleStack>, sp: u32) -> u32 {
+    var s = exec_sample(pc, end, p, st, sp);
+    s = exec_sample(pc, end, p, st, s);
+    s = exec_sample(pc, end, p, st, s);
+    return exec_sample(pc, end, p, st, s);
+}
+
 // The distance and material computed by instructions `start..end`, unrolled like
 // `eval_range` where the renderer asks.
 fn eval_sample_range(start: u32, end: u32, p: vec3f) -> Sample {
@@ -272,29 +273,14 @@ fn eval_sample_range(start: u32, end: u32, p: vec3f) -> Sample {
     var pc = start;
     loop {
         if (UNROLL >= 16u && pc + 16u <= end) {
-            sp = exec_sample(&pc, end, p, &st, sp);
-            sp = exec_sample(&pc, end, p, &st, sp);
-            sp = exec_sample(&pc, end, p, &st, sp);
-            sp = exec_sample(&pc, end, p, &st, sp);
-            sp = exec_sample(&pc, end, p, &st, sp);
-            sp = exec_sample(&pc, end, p, &st, sp);
-            sp = exec_sample(&pc, end, p, &st, sp);
-            sp = exec_sample(&pc, end, p, &st, sp);
-            sp = exec_sample(&pc, end, p, &st, sp);
-            sp = exec_sample(&pc, end, p, &st, sp);
-            sp = exec_sample(&pc, end, p, &st, sp);
-            sp = exec_sample(&pc, end, p, &st, sp);
-            sp = exec_sample(&pc, end, p, &st, sp);
-            sp = exec_sample(&pc, end, p, &st, sp);
-            sp = exec_sample(&pc, end, p, &st, sp);
-            sp = exec_sample(&pc, end, p, &st, sp);
+            sp = exec_sample4(&pc, end, p, &st, sp);
+            sp = exec_sample4(&pc, end, p, &st, sp);
+            sp = exec_sample4(&pc, end, p, &st, sp);
+            sp = exec_sample4(&pc, end, p, &st, sp);
             continue;
         }
         if (UNROLL >= 4u && pc + 4u <= end) {
-            sp = exec_sample(&pc, end, p, &st, sp);
-            sp = exec_sample(&pc, end, p, &st, sp);
-            sp = exec_sample(&pc, end, p, &st, sp);
-            sp = exec_sample(&pc, end, p, &st, sp);
+            sp = exec_sample4(&pc, end, p, &st, sp);
             continue;
         }
         if (pc >= end) {

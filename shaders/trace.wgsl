@@ -105,18 +105,28 @@ struct March {
     steps: u32,
 }
 
-// Evaluations spent settling a candidate hit: `REFINE_STEPS` in trace.rs.
-const REFINE_STEPS: u32 = 4u;
 
 // The refinement of a candidate hit (`Refine` in trace.rs): points a before b and the
-// point of smallest |d| so far, as vec2f(t, d); the evaluations left; and which end of
-// the bracket the last step replaced (1: a, 2: b, 0: none).
+// point of smallest |d| so far, as vec2f(t, v); the evaluations left; which end of the
+// bracket the last step replaced (1: a, 2: b, 0: none); whether stage 1 (the cone's
+// contact, where v is d less the tolerance) is over, so that v is d; and the contact's
+// depth.
 struct Refine {
     a: vec2f,
     b: vec2f,
     best: vec2f,
     left: u32,
     kept: u32,
+    on_surface: bool,
+    contact: f32,
+}
+
+// From the march's last two points, as (t, d) and as (t, d - tolerance).
+fn refine_start(a: vec2f, b: vec2f, ca: vec2f, cb: vec2f) -> Refine {
+    if (b.y < 0.0 || !(ca.y > 0.0 && cb.y < 0.0)) {
+        return Refine(a, b, b, REFINE_STEPS, 0u, true, b.x);
+    }
+    return Refine(ca, cb, b, CONE_STEPS, 0u, false, b.x);
 }
 
 fn bracketed(r: Refine) -> bool {
@@ -135,13 +145,21 @@ fn refine_next(r: Refine, t1: f32) -> f32 {
     return r.b.x + r.b.y;
 }
 
-// The depth of the hit: the point of smallest |d| where it is outside, else the
-// bracket's regula falsi estimate.
+// The depth of the hit so far: in stage 1 the estimate of the contact; in stage 2 the
+// bracket's estimate where one is open and the point of smallest |d| is inside, else
+// that point.
 fn refine_depth(r: Refine) -> f32 {
-    if (r.best.y >= 0.0 || !bracketed(r)) {
-        return r.best.x;
+    if (!r.on_surface || (r.best.y < 0.0 && bracketed(r))) {
+        return refine_next(r, 3.0e38);
     }
-    return refine_next(r, 3.0e38);
+    return r.best.x;
+}
+
+// The over-relaxation factor of the next step from the slope of d along the ray, at
+// most omega: `relaxation` in trace.rs.
+fn relaxation(omega: f32, slope: f32) -> f32 {
+    let planar = (1.0 - slope) / (1.0 + max(slope, -0.5));
+    return clamp(1.0 + RELAX_SAFETY * planar, 1.0, omega);
 }
 
 // Sphere-traces from t0 until a hit, the ray leaves [t0, t1], or the step budget runs
@@ -155,7 +173,8 @@ fn march(o: vec3f, d: vec3f, t0: f32, t1: f32) -> March {
     var d_prev = 0.0;
     var steps = 0u;
     var refining = false;
-    var r = Refine(vec2f(0.0), vec2f(0.0), vec2f(0.0), 0u, 0u);
+    var plain = false;
+    var r = Refine(vec2f(0.0), vec2f(0.0), vec2f(0.0), 0u, 0u, true, 0.0);
     loop {
         if (steps >= frame.size.z) {
             break;
@@ -165,12 +184,13 @@ fn march(o: vec3f, d: vec3f, t0: f32, t1: f32) -> March {
         let tiny = 1e-6 * t;
         let tol = frame.tolerance.x * t + frame.tolerance.y;
         if (refining) {
-            if (abs(dist) < abs(r.best.y)) {
+            let v = select(dist - tol, dist, r.on_surface);
+            if (r.on_surface && abs(dist) < abs(r.best.y)) {
                 r.best = vec2f(t, dist);
             }
             if (bracketed(r)) {
                 // Illinois: an end kept twice in a row has its value halved.
-                let side = select(2u, 1u, dist > 0.0);
+                let side = select(2u, 1u, v > 0.0);
                 if (side == r.kept) {
                     if (side == 1u) {
                         r.b.y = r.b.y * 0.5;
@@ -180,17 +200,31 @@ fn march(o: vec3f, d: vec3f, t0: f32, t1: f32) -> March {
                 }
                 r.kept = side;
                 if (side == 1u) {
-                    r.a = vec2f(t, dist);
+                    r.a = vec2f(t, v);
                 } else {
-                    r.b = vec2f(t, dist);
+                    r.b = vec2f(t, v);
                 }
             } else {
                 r.a = r.b;
-                r.b = vec2f(t, dist);
+                r.b = vec2f(t, v);
             }
             r.left -= 1u;
-            if (abs(dist) <= tiny || r.left == 0u) {
-                return March(refine_depth(r), true, steps);
+            if (r.on_surface) {
+                if (abs(dist) <= tiny || (r.left == 0u && bracketed(r))) {
+                    return March(refine_depth(r), true, steps);
+                }
+                if (r.left == 0u) {
+                    return March(r.contact, true, steps);
+                }
+            } else if (abs(v) <= tiny || r.left == 0u) {
+                // The contact found: look for the surface from there, with a sphere step.
+                r.contact = refine_next(r, 3.0e38);
+                r.a = vec2f(t, dist);
+                r.b = vec2f(t, dist);
+                r.best = vec2f(t, dist);
+                r.kept = 0u;
+                r.left = REFINE_STEPS;
+                r.on_surface = true;
             }
             t = refine_next(r, t1);
             continue;
@@ -202,9 +236,9 @@ fn march(o: vec3f, d: vec3f, t0: f32, t1: f32) -> March {
             t = t + 1e-6 * (1.0 + t);
             continue;
         }
-        if (omega > 1.0 && abs(dist) + d_prev < t - t_prev) {
+        if (omega > 1.0 && !plain && abs(dist) + d_prev < t - t_prev) {
             t = t_prev + d_prev;
-            omega = 1.0;
+            plain = true;
             continue;
         }
         if (dist < tol) {
@@ -212,14 +246,21 @@ fn march(o: vec3f, d: vec3f, t0: f32, t1: f32) -> March {
             if ((dist <= 0.0 && (d_prev <= 0.0 || t <= t_prev)) || (dist >= 0.0 && dist <= tiny)) {
                 return March(t, true, steps);
             }
-            r = Refine(vec2f(t_prev, d_prev), vec2f(t, dist), vec2f(t, dist), REFINE_STEPS, 0u);
+            let tol_prev = frame.tolerance.x * t_prev + frame.tolerance.y;
+            r = refine_start(vec2f(t_prev, d_prev), vec2f(t, dist), vec2f(t_prev, d_prev - tol_prev), vec2f(t, dist - tol));
             refining = true;
             t = refine_next(r, t1);
             continue;
         }
+        // The first step, and the one after a fallback, are plain.
+        var w = 1.0;
+        if (!plain && t > t_prev) {
+            w = relaxation(omega, (d_prev - dist) / (t - t_prev));
+        }
+        plain = false;
         t_prev = t;
         d_prev = dist;
-        t = t + dist * omega;
+        t = t + dist * w;
         if (t > t1) {
             break;
         }

@@ -21,8 +21,7 @@ fn shipped_scenes_render_the_same() {
         let a = sdfmarch::cpu::render::<f32>(&tape, &f.camera, &f.lighting, &culled).unwrap();
         let b = sdfmarch::cpu::render::<f32>(&tape, &f.camera, &f.lighting, &RenderSettings { cull: false, ..culled })
             .unwrap();
-        let (cone, _) = f.camera.pixel_footprint(size);
-        common::assert_cull_agrees(name, &a, &b, cone * f.settings.epsilon as f64);
+        common::assert_cull_agrees(name, &a, &b);
         assert!(a.stats.node_evals_per_pixel < b.stats.node_evals_per_pixel, "{name}: no instructions saved");
     }
 }

@@ -646,8 +646,7 @@ fn culling_keeps_the_picture() {
     let unculled = RenderSettings { cull: false, ..culled };
     let a = gpu_frame(&mut r, &tape, &f.camera, &f.lighting, &culled);
     let b = gpu_frame(&mut r, &tape, &f.camera, &f.lighting, &unculled);
-    let (cone, _) = f.camera.pixel_footprint(64);
-    common::assert_cull_agrees("spheres-1024 on the GPU", &a, &b, cone * f.settings.epsilon as f64);
+    common::assert_cull_agrees("spheres-1024 on the GPU", &a, &b);
     let (ea, eb) = (a.stats.node_evals_per_pixel.unwrap(), b.stats.node_evals_per_pixel.unwrap());
     assert!(ea * 10.0 < eb, "culled {ea} vs unculled {eb} node evaluations per pixel");
     let cpu = sdfmarch::cpu::render::<f32>(&tape, &f.camera, &f.lighting, &culled).unwrap();

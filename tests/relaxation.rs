@@ -19,7 +19,7 @@ fn depth_errors(frame: &Frame, reference: &Frame) -> Vec<f64> {
     e
 }
 
-/// On the showcase, the default omega takes fewer steps than omega = 1, with the same
+/// On the showcase, the default omega takes at least 20% fewer steps than omega = 1, with the same
 /// hit mask and depth errors (median and 99th percentile, on the same surface) no larger
 /// against the tight f64 reference, above the floor of the hit refinement.
 #[test]
@@ -33,21 +33,25 @@ fn default_omega_saves_steps_without_losing_accuracy() {
     let reference = render::<f64>(&tape, &f.camera, &f.lighting, &oracle).unwrap();
     let a = render::<f32>(&tape, &f.camera, &f.lighting, &relaxed).unwrap();
     let b = render::<f32>(&tape, &f.camera, &f.lighting, &plain).unwrap();
-    assert!(
-        a.stats.steps_per_pixel < b.stats.steps_per_pixel,
-        "{} vs {}",
-        a.stats.steps_per_pixel,
-        b.stats.steps_per_pixel
-    );
     let mask = |d: &[f32]| d.iter().map(|x| x.is_finite()).collect::<Vec<_>>();
     let differ = mask(&a.depth).iter().zip(mask(&b.depth)).filter(|(x, y)| **x != *y).count();
     assert!(differ * 1000 <= a.depth.len(), "{differ} pixels change hit/miss");
     let (ea, eb) = (depth_errors(&a, &reference), depth_errors(&b, &reference));
     // The refinement after a hit settles both within `1e-6 t` of the surface, so both
     // errors may sit at that floor, 1e-6 over the incidence cosine: 1e-5 relative up to
-    // incidences of 84 degrees. Above the floor, relaxing must not be worse.
+    // incidences of 84 degrees. Above the floor, relaxing must not be worse. The 99th
+    // percentile lies on silhouettes, where both renders return the same point, where
+    // the pixel cone first touches the surface, settled to `1e-6 t` by regula falsi: the
+    // two may differ by that much.
     for q in [0.5, 0.99] {
         let (x, y) = (ea[(ea.len() as f64 * q) as usize], eb[(eb.len() as f64 * q) as usize]);
-        assert!(x <= y.max(1e-5), "quantile {q}: relaxed {x:e} vs plain {y:e}");
+        assert!(x <= y.max(1e-5) + 1e-6, "quantile {q}: relaxed {x:e} vs plain {y:e}");
     }
+    // Issue 4's target: at least 20% fewer steps.
+    assert!(
+        a.stats.steps_per_pixel <= 0.8 * b.stats.steps_per_pixel,
+        "{} vs {} steps per pixel",
+        a.stats.steps_per_pixel,
+        b.stats.steps_per_pixel
+    );
 }

@@ -16,9 +16,50 @@ use crate::scene::{Camera, Lighting, RenderSettings};
 /// Evaluations spent settling a candidate hit (see `Context::march`), counted as steps.
 pub const REFINE_STEPS: u32 = 4;
 
-/// The refinement of a candidate hit: two points `(t, d)` on the ray, `a` before `b`,
+/// The fraction of the planar-surface step that [`relaxation`] takes.
+pub const RELAX_SAFETY: f32 = 0.9;
+
+/// The over-relaxation factor of the next step, from the `slope` of `d` along the ray
+/// between the last two points (1 when heading straight at a plane, 0 when parallel to
+/// it), at most `omega`.
+///
+/// Were the surface a plane, the step `2 d / (1 + slope)` would put the next unbounding
+/// sphere just touching this one (Bálint and Valasek 2018); [`RELAX_SAFETY`] of the excess
+/// over a plain step leaves room for curvature. Grazing rays, whose `d` barely falls,
+/// take long steps; rays heading at a surface take plain ones, which is where a fixed
+/// factor overshoots. With `omega = 1` every step is plain.
+fn relaxation<T: Real>(omega: T, slope: T) -> T {
+    let planar = (T::ONE - slope) / (T::ONE + slope.max(T::of(-0.5)));
+    (T::ONE + T::of(RELAX_SAFETY as f64) * planar).clamp(T::ONE, omega)
+}
+
+/// Evaluations spent finding where the pixel cone first touches the surface near a
+/// candidate hit, counted as steps.
+pub const CONE_STEPS: u32 = 4;
+
+/// The refinement of a candidate hit: two points `(t, v)` on the ray, `a` before `b`,
 /// the point of smallest |d| so far, and the evaluations left. `shaders/trace.wgsl`
 /// follows it step for step.
+///
+/// A candidate is a point within the pixel-cone tolerance of a surface; the ray may
+/// cross that surface or pass it within the cone. Settling it takes two stages:
+///
+/// 1. **The cone's contact.** `v` is `d` less the tolerance, and [`CONE_STEPS`]
+///    evaluations find where the cone first touches the surface, which the march's last
+///    two points bracket. It depends on the ray and the surface, not on where the march
+///    happened to stop, so renders that march differently (culled and unculled) start
+///    the next stage from the same point.
+/// 2. **The surface.** `v` is `d`, and [`REFINE_STEPS`] evaluations look for the surface
+///    from the contact: a sphere step, then a forward secant, then Illinois regula falsi
+///    once a sign change brackets it. (A secant through the contact's last two points,
+///    which lie within rounding of each other, would divide rounding error by rounding
+///    error.) The depth is the point of smallest |d| where
+///    it is outside, else the bracket's estimate of the crossing, so that it is never
+///    beyond the surface. If none lies on or beyond it, the ray passes the surface
+///    within the cone, and the depth is the contact.
+///
+/// A march that has already stepped inside the surface starts at stage 2, with the
+/// sign change as its bracket.
 #[derive(Clone, Copy)]
 struct Refine<T> {
     a: (T, T),
@@ -27,11 +68,18 @@ struct Refine<T> {
     left: u32,
     /// Which end of the bracket the last step replaced: 1 for `a`, 2 for `b`, 0 none.
     kept: u32,
+    /// Whether stage 1 is over.
+    on_surface: bool,
+    /// The depth of the cone's contact, once stage 1 has found it.
+    contact: T,
 }
 
 impl<T: Real> Refine<T> {
-    fn new(a: (T, T), b: (T, T)) -> Self {
-        Refine { a, b, best: b, left: REFINE_STEPS, kept: 0 }
+    /// From the march's last two points, as `(t, d)` and as `(t, d - tolerance)`.
+    fn new(a: (T, T), b: (T, T), cone: ((T, T), (T, T))) -> Self {
+        let on_surface = b.1 < T::ZERO || !(cone.0.1 > T::ZERO && cone.1.1 < T::ZERO);
+        let (start, left) = if on_surface { ((a, b), REFINE_STEPS) } else { (cone, CONE_STEPS) };
+        Refine { a: start.0, b: start.1, best: b, left, kept: 0, on_surface, contact: b.0 }
     }
 
     fn bracketed(&self) -> bool {
@@ -40,8 +88,7 @@ impl<T: Real> Refine<T> {
 
     /// The next point: regula falsi inside a bracket, else the forward secant through
     /// `a` and `b`, at most to `t1` (a sphere step where they give no slope). A secant
-    /// that runs off a curved surface only costs an evaluation: the hit is the point of
-    /// smallest |d|.
+    /// that runs off a curved surface only costs an evaluation.
     fn next(&self, t1: T) -> T {
         let ((ta, da), (tb, db)) = (self.a, self.b);
         if self.bracketed() {
@@ -53,21 +100,28 @@ impl<T: Real> Refine<T> {
         }
     }
 
-    /// The depth of the hit: the point of smallest |d| where it is outside, else the
-    /// bracket's regula falsi estimate, on the line between its ends.
+    /// The depth of the hit so far: in stage 1, the estimate of the contact; in stage 2,
+    /// the bracket's estimate of the crossing where one is open and the point of
+    /// smallest |d| is inside, else that point.
     fn depth(&self) -> T {
-        if self.best.1 >= T::ZERO || !self.bracketed() { self.best.0 } else { self.next(T::INFINITY) }
+        if !self.on_surface || (self.best.1 < T::ZERO && self.bracketed()) {
+            self.next(T::INFINITY)
+        } else {
+            self.best.0
+        }
     }
 
-    /// Takes the value `d` at `t`, the point `next` gave.
-    fn step(&mut self, t: T, d: T, tiny: T) -> Settled<T> {
-        if d.abs() < self.best.1.abs() {
+    /// Takes the distance `d` and `g`, `d` less the tolerance, at `t`, the point `next`
+    /// gave.
+    fn step(&mut self, t: T, d: T, g: T, tiny: T) -> Settled<T> {
+        let v = if self.on_surface { d } else { g };
+        if self.on_surface && d.abs() < self.best.1.abs() {
             self.best = (t, d);
         }
         if self.bracketed() {
             // Illinois: an end kept twice in a row has its value halved, so that both
             // ends close in on the crossing.
-            let side = if d > T::ZERO { 1 } else { 2 };
+            let side = if v > T::ZERO { 1 } else { 2 };
             if side == self.kept {
                 if side == 1 {
                     self.b.1 = self.b.1 * T::of(0.5);
@@ -77,15 +131,27 @@ impl<T: Real> Refine<T> {
             }
             self.kept = side;
             if side == 1 {
-                self.a = (t, d);
+                self.a = (t, v);
             } else {
-                self.b = (t, d);
+                self.b = (t, v);
             }
         } else {
-            (self.a, self.b) = (self.b, (t, d));
+            (self.a, self.b) = (self.b, (t, v));
         }
         self.left -= 1;
-        if d.abs() <= tiny || self.left == 0 { Settled::Hit(self.depth()) } else { Settled::Next }
+        if self.on_surface {
+            if d.abs() <= tiny || (self.left == 0 && self.bracketed()) {
+                return Settled::Hit(self.depth());
+            }
+            if self.left == 0 {
+                return Settled::Hit(self.contact);
+            }
+        } else if g.abs() <= tiny || self.left == 0 {
+            self.contact = self.next(T::INFINITY);
+            (self.a, self.b, self.best, self.kept, self.left, self.on_surface) =
+                ((t, d), (t, d), (t, d), 0, REFINE_STEPS, true);
+        }
+        Settled::Next
     }
 }
 
@@ -255,17 +321,18 @@ impl<T: Real> Context<'_, T> {
     /// Sphere-traces from `t0` to `t1` and returns the depth of the hit, if any, over
     /// the objects of `list` where there is one (a tile's).
     ///
-    /// Steps are over-relaxed (Keinert et al. 2014): `omega * d`. When the unbounding
-    /// spheres of two consecutive points stop overlapping, the long step may have passed
-    /// a surface: go back to the safe point and trace with omega = 1.
+    /// Steps are over-relaxed (Keinert et al. 2014): `w * d`, with `w` at most `omega`
+    /// and chosen per step by [`relaxation`]. When the unbounding spheres of two
+    /// consecutive points stop overlapping, the long step may have passed a surface: go
+    /// back to the safe point and take one plain step from there.
     ///
     /// A point with `d` under the pixel-cone tolerance is a candidate hit, which up to
     /// [`REFINE_STEPS`] more evaluations settle (`Refine`): Illinois regula falsi once a
     /// sign change brackets the surface (an overshoot), a forward secant before, until a
     /// point lies within `1e-6 t` of the surface. The depth is that of the point of
     /// smallest |d| seen where it is outside, else the bracket's estimate of the
-    /// crossing, so that it is never beyond the surface. It depends on the surface more than on where the march happened to
-    /// stop.
+    /// crossing, so that it is never beyond the surface. It depends on the surface more
+    /// than on where the march happened to stop.
     #[allow(clippy::too_many_arguments)]
     fn march(
         &self,
@@ -282,6 +349,7 @@ impl<T: Real> Context<'_, T> {
         let mut t = t0;
         let (mut t_prev, mut d_prev) = (t0, T::ZERO);
         let mut refine: Option<Refine<T>> = None;
+        let mut plain = false;
         while out.steps < self.max_steps {
             let (d, evals) = self.primary(o + dir * t, stack, hint, list);
             out.steps += 1;
@@ -289,7 +357,7 @@ impl<T: Real> Context<'_, T> {
             let tiny = T::of(1e-6) * t;
             let tol = self.cone * t + self.flat;
             if let Some(r) = refine.as_mut() {
-                match r.step(t, d, tiny) {
+                match r.step(t, d, d - tol, tiny) {
                     Settled::Hit(depth) => return Some(depth),
                     Settled::Next => t = r.next(t1),
                 }
@@ -303,9 +371,9 @@ impl<T: Real> Context<'_, T> {
                 t = t + T::of(1e-6) * (T::ONE + t);
                 continue;
             }
-            if omega > T::ONE && d.abs() + d_prev < t - t_prev {
+            if omega > T::ONE && !plain && d.abs() + d_prev < t - t_prev {
                 t = t_prev + d_prev;
-                omega = T::ONE;
+                plain = true;
                 continue;
             }
             if d < tol {
@@ -316,13 +384,17 @@ impl<T: Real> Context<'_, T> {
                 if d >= T::ZERO && d <= tiny {
                     return Some(t);
                 }
-                let r = Refine::new((t_prev, d_prev), (t, d));
+                let cone = ((t_prev, d_prev - (self.cone * t_prev + self.flat)), (t, d - tol));
+                let r = Refine::new((t_prev, d_prev), (t, d), cone);
                 t = r.next(t1);
                 refine = Some(r);
                 continue;
             }
+            // The first step, and the one after a fallback, are plain.
+            let w = if plain || t <= t_prev { T::ONE } else { relaxation(omega, (d_prev - d) / (t - t_prev)) };
+            plain = false;
             (t_prev, d_prev) = (t, d);
-            t = t + d * omega;
+            t = t + d * w;
             if t > t1 {
                 return None;
             }

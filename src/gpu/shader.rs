@@ -192,13 +192,19 @@ fn prelude(key: KernelKey) -> String {
         "const STACK_SIZE: u32 = {}u;\n\
          const HAS_PRUNES: bool = {};\n\
          const GENERATED: bool = {};\n\
+         const REFINE_STEPS: u32 = {}u;\n\
+         const CONE_STEPS: u32 = {}u;\n\
+         const RELAX_SAFETY: f32 = {:?};\n\
          \n\
          fn primitive_distance(op: u32, p: vec3f, w: u32) -> f32 {{\n    switch op {{\n{prims}        default: {{ return 0.0; }}\n    }}\n}}\n\
          \n\
          fn blend(op: u32, kernel: u32, k: f32, a: f32, b: f32) -> vec2f {{\n    switch op {{\n{blends}        default: {{ return vec2f(min(a, b), 1.0); }}\n    }}\n}}\n",
         key.stack_size.max(1),
         key.prunes,
-        key.is_generated()
+        key.is_generated(),
+        crate::cpu::REFINE_STEPS,
+        crate::cpu::CONE_STEPS,
+        crate::cpu::RELAX_SAFETY
     )
 }
 

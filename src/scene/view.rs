@@ -244,16 +244,18 @@ pub struct RenderSettings {
     /// shadows or shading are computed, and the colour is the background.
     #[serde(default = "yes", skip_serializing_if = "is_true")]
     pub shading: bool,
-    /// Over-relaxation factor of sphere tracing, in `[1, 2)`: steps are `omega * d`, with a
-    /// fallback to plain steps once a long step overshoots (Keinert et al.).
+    /// The largest over-relaxation factor of sphere tracing, in `[1, 2)`: steps are
+    /// `w * d`, where `w` is at most `omega` and set per step from how fast `d` falls,
+    /// with a fallback to a plain step when a long one may have passed a surface
+    /// (Keinert et al.). `1` is plain sphere tracing.
     #[serde(default = "default_omega")]
     pub omega: f32,
 }
 
-/// Measured on the shipped scenes (`docs/performance.md`): 1.2 takes the fewest steps;
-/// larger factors overshoot near surfaces and fall back to plain steps sooner.
+/// Measured on the shipped scenes (`docs/performance.md`): with the per-step factor,
+/// 1.8 takes the fewest steps on the showcase; 1.9 and above overshoot more often.
 fn default_omega() -> f32 {
-    1.2
+    1.8
 }
 
 fn is_true(v: &bool) -> bool {

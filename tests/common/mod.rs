@@ -28,7 +28,11 @@ pub fn renderer() -> Option<Renderer> {
 pub struct Agreement {
     /// Fraction of pixels on which hit/miss agree.
     pub mask: f64,
-    /// Largest relative depth difference where both hit.
+    /// Largest relative depth difference where both hit, over all but the worst 0.1% of
+    /// the pixels: whether a ray crosses a surface it grazes or passes it within the pixel
+    /// cone is a discrete decision like hit/miss, and as for hit/miss, rounding may flip
+    /// it on pixels that lie within rounding of the boundary, moving the depth from the
+    /// crossing to the cone's contact.
     pub depth_rel: f64,
     /// Largest per-channel colour difference (0-255) over all pixels.
     pub color_max: u8,
@@ -42,16 +46,18 @@ pub fn agreement(a: &Frame, b: &Frame, color_tol: u8) -> Agreement {
     assert_eq!((a.width, a.height), (b.width, b.height));
     let n = a.depth.len();
     let mut mask = 0usize;
-    let mut depth_rel = 0f64;
+    let mut rel = Vec::new();
     for (&da, &db) in a.depth.iter().zip(&b.depth) {
         assert!(!da.is_nan() && !db.is_nan(), "NaN depth");
         if da.is_finite() == db.is_finite() {
             mask += 1;
         }
         if da.is_finite() && db.is_finite() {
-            depth_rel = depth_rel.max(((da - db).abs() / da.abs().max(1e-6)) as f64);
+            rel.push(((da - db).abs() / da.abs().max(1e-6)) as f64);
         }
     }
+    rel.sort_by(f64::total_cmp);
+    let depth_rel = rel.iter().rev().nth(n / 1000).copied().unwrap_or(0.0);
     let mut color_max = 0u8;
     let mut over = 0usize;
     for (pa, pb) in a.color.pixels().zip(b.color.pixels()) {
@@ -127,19 +133,17 @@ pub fn quilez_smin(a: f64, b: f64, k: f64, kernel: SmoothKernel) -> f64 {
 /// the minimum over the objects it can reach), so the two agree to tolerances, not bit
 /// for bit:
 /// - hit/miss on 99.99% of pixels, as issue 4 asks;
-/// - depth within the pixel-cone `tolerance` (relative), the accuracy either render
-///   has against the true surface, on all but 0.5% of pixels. Issue 4 asks for 1e-4
-///   relative on all of them. The refinement after a hit takes most depths to the
-///   surface, but a ray that passes within the tolerance of a silhouette without
-///   crossing it has no surface to settle on, and stops wherever its march was: those
-///   pixels (0.5% to 2% of hits on the shipped scenes, `docs/performance.md`) differ by
-///   up to the tolerance, and rarely see another surface.
-pub fn assert_cull_agrees(name: &str, culled: &Frame, unculled: &Frame, tolerance: f64) {
+/// - depth within 1e-4 relative, as issue 4 asks, on all but 0.3% of the pixels. A hit
+///   is settled from where the pixel cone first touches the surface, which does not
+///   depend on the march, but a march that steps past a near miss that the other one
+///   touches sees another surface, and a ray that barely crosses a surface may find the
+///   crossing in one render and not in the other: on the shipped scenes at 128², 0.05%
+///   to 0.22% of pixels (`docs/performance.md`).
+pub fn assert_cull_agrees(name: &str, culled: &Frame, unculled: &Frame) {
     let n = culled.depth.len();
     let pairs = || culled.depth.iter().zip(&unculled.depth);
     let mismatched = pairs().filter(|(x, y)| x.is_finite() != y.is_finite()).count();
     assert!(mismatched as f64 <= 1e-4 * n as f64, "{name}: {mismatched} of {n} pixels differ in hit/miss");
-    let apart = pairs().filter(|(x, y)| x.is_finite() && y.is_finite() && ((*x - *y) / *y).abs() as f64 > tolerance);
-    let apart = apart.count();
-    assert!(apart as f64 <= 5e-3 * n as f64, "{name}: {apart} of {n} pixels differ by more than the tolerance");
+    let apart = pairs().filter(|(x, y)| x.is_finite() && y.is_finite() && ((*x - *y) / *y).abs() > 1e-4).count();
+    assert!(apart as f64 <= 3e-3 * n as f64, "{name}: {apart} of {n} pixels differ in depth by more than 1e-4");
 }

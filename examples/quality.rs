@@ -38,7 +38,7 @@ const STEPS: &[u32] = &[16, 32, 64, 128, 256, 512, 1024];
 /// Epsilon as a multiple of the default's.
 const EPSILON_SCALES: &[f32] = &[0.25, 0.5, 1.0, 2.0, 4.0];
 /// Over-relaxation factors swept (the default's is part of the grid).
-const OMEGAS: &[f32] = &[1.0, 1.2, 1.4];
+const OMEGAS: &[f32] = &[1.0, 1.4, 1.8];
 /// The reference's epsilon as a fraction of the default's, and its step budget.
 const REFERENCE_EPSILON_FRACTION: f32 = 1.0 / 64.0;
 const REFERENCE_STEPS: u32 = 4096;

@@ -253,7 +253,7 @@ pub struct RenderSettings {
 }
 
 /// Measured on the shipped scenes (`docs/performance.md`): with the per-step factor,
-/// 1.8 takes the fewest steps on the showcase; 1.9 and above overshoot more often.
+/// 1.8 takes the fewest steps on the showcase; larger factors take no fewer.
 fn default_omega() -> f32 {
     1.8
 }

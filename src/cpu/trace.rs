@@ -326,13 +326,11 @@ impl<T: Real> Context<'_, T> {
     /// consecutive points stop overlapping, the long step may have passed a surface: go
     /// back to the safe point and take one plain step from there.
     ///
-    /// A point with `d` under the pixel-cone tolerance is a candidate hit, which up to
-    /// [`REFINE_STEPS`] more evaluations settle (`Refine`): Illinois regula falsi once a
-    /// sign change brackets the surface (an overshoot), a forward secant before, until a
-    /// point lies within `1e-6 t` of the surface. The depth is that of the point of
-    /// smallest |d| seen where it is outside, else the bracket's estimate of the
-    /// crossing, so that it is never beyond the surface. It depends on the surface more
-    /// than on where the march happened to stop.
+    /// A point with `d` under the pixel-cone tolerance is a candidate hit, which `Refine`
+    /// settles: first where the pixel cone touches the surface, then the surface from
+    /// there, within `1e-6 t`, or the contact if the ray passes the surface within the
+    /// cone. The depth depends on the ray and the surface, not on where the march
+    /// happened to stop.
     #[allow(clippy::too_many_arguments)]
     fn march(
         &self,

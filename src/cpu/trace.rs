@@ -16,7 +16,7 @@ use crate::scene::{Camera, Lighting, RenderSettings};
 /// Evaluations spent settling a candidate hit (see `Context::march`), counted as steps.
 pub const REFINE_STEPS: u32 = 4;
 
-/// The fraction of the planar-surface step that [`relaxation`] takes.
+/// The fraction of the planar-surface step that each over-relaxed step takes (`relaxation`).
 pub const RELAX_SAFETY: f32 = 0.9;
 
 /// The over-relaxation factor of the next step, from the `slope` of `d` along the ray

@@ -82,10 +82,14 @@ fn clip_listed(o: vec3f, d: vec3f) -> vec2f {
 }
 
 // The interval [t0, t1] of the ray inside the scene bounds and the distance limit;
-// empty when t0 > t1.
+// empty when t0 > t1. The bounds' radius is -1 when unbounded, -2 when the scene draws
+// nothing.
 fn clip_ray(o: vec3f, d: vec3f) -> vec2f {
     let bounds = bitcast<vec4f>(tape[1]);
     var t = vec2f(0.0, frame.up.w);
+    if (bounds.w < -1.5) {
+        return vec2f(1.0, 0.0);
+    }
     if (bounds.w >= 0.0) {
         let oc = o - bounds.xyz;
         let b = dot(oc, d);

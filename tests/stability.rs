@@ -566,7 +566,6 @@ fn coincident_surfaces_do_not_sparkle() {
 
 /// A sphere minus itself, hard and smooth, is empty: every pixel is the background.
 #[test]
-#[ignore = "fails today: max(d, -d) = |d| draws the surface as a shell (docs/stability.md)"]
 fn shape_minus_itself_is_empty() {
     let camera = Camera::perspective(Vec3::new(0.4, 1.0, 3.0), Vec3::ZERO, 45.0);
     for blend in [Blend::hard(BlendOp::Subtraction), Blend::smooth(BlendOp::SmoothSubtraction, 0.1)] {

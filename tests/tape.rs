@@ -67,9 +67,32 @@ fn node_ref(scene: &Scene, id: NodeId, p: DVec3) -> f64 {
     let local = node.transform.to_daffine().inverse().transform_point3(p);
     let d = match node.kind {
         NodeKind::Primitive { shape, .. } => primitive_ref(&shape, local),
+        // A shape minus itself, or xor itself, is empty: `+inf`, whose blends with `x` are
+        // `x` or `+inf`.
+        NodeKind::Blend { blend, a, b }
+            if matches!(blend.op, BlendOp::Subtraction | BlendOp::SmoothSubtraction | BlendOp::Xor)
+                && same_geometry(scene, a, b) =>
+        {
+            f64::INFINITY
+        }
         NodeKind::Blend { blend, a, b } => blend_ref(&blend, node_ref(scene, a, local), node_ref(scene, b, local)),
     };
     d * node.transform.scale as f64
+}
+
+/// Whether two nodes are the same shape in their parent's frame: the same transforms and,
+/// recursively, the same primitives or blends.
+fn same_geometry(scene: &Scene, a: NodeId, b: NodeId) -> bool {
+    let (na, nb) = (&scene.nodes()[a.index()], &scene.nodes()[b.index()]);
+    a == b
+        || na.transform == nb.transform
+            && match (na.kind, nb.kind) {
+                (NodeKind::Primitive { shape: x, .. }, NodeKind::Primitive { shape: y, .. }) => x == y,
+                (NodeKind::Blend { blend: x, a: xa, b: xb }, NodeKind::Blend { blend: y, a: ya, b: yb }) => {
+                    x == y && same_geometry(scene, xa, ya) && same_geometry(scene, xb, yb)
+                }
+                _ => false,
+            }
 }
 
 /// The scene's distance: the union of its roots.
@@ -275,7 +298,10 @@ fn random_scenes_match_naive_recursion() {
         for _ in 0..100 {
             let p = rng.dvec(3.0);
             let (d, e) = (tape_d(&tape, p), scene_ref(&scene, p));
-            assert!((d - e).abs() <= 1e-9 * (1.0 + e.abs()), "scene {s} at {p}: tape {d}, naive {e}\n{scene:#?}");
+            assert!(
+                d == e || (d - e).abs() <= 1e-9 * (1.0 + e.abs()),
+                "scene {s} at {p}: tape {d}, naive {e}\n{scene:#?}"
+            );
         }
     }
     assert!(swapped_seen > 50, "the scenes must exercise reordered operands ({swapped_seen})");
@@ -424,6 +450,55 @@ fn multiple_roots_are_their_union() {
     assert!(matches!(Tape::compile(&Scene::new()), Err(Error::EmptyScene)));
 }
 
+/// A shape minus itself (hard or smooth) or xor itself is empty, whatever the materials:
+/// the tape leaves it out, so a union with it is the other operand, value for value, and a
+/// scene of it alone compiles to no objects and empty bounds. A shape minus a copy a hair
+/// larger is a thin shell, which stays.
+#[test]
+fn shape_minus_itself_is_left_out() {
+    let at = Vec3::new(0.2, -0.1, 0.3);
+    let blends =
+        [Blend::hard(BlendOp::Subtraction), Blend::smooth(BlendOp::SmoothSubtraction, 0.1), Blend::hard(BlendOp::Xor)];
+    for blend in blends {
+        for radii in [(0.8, 0.8), (0.8, 0.8001)] {
+            let build = |with_other: bool| {
+                let mut scene = Scene::new();
+                let (m0, m1) = (material(&mut scene), material(&mut scene));
+                let a = scene.add_primitive(Primitive::Sphere { radius: radii.0 }, m0).unwrap();
+                let b = scene.add_primitive(Primitive::Sphere { radius: radii.1 }, m1).unwrap();
+                for id in [a, b] {
+                    scene.set_transform(id, Transform::from_translation(at)).unwrap();
+                }
+                let mut root = scene.add_blend(blend, a, b).unwrap();
+                if with_other {
+                    let x = leaf(&mut scene, m0, Vec3::new(1.5, 0.0, 0.0));
+                    root = scene.add_blend(Blend::hard(BlendOp::Union), x, root).unwrap();
+                }
+                scene.add_root(root).unwrap();
+                scene
+            };
+            let (alone, beside) = (build(false), build(true));
+            let (ta, tb) = (Tape::compile(&alone).unwrap(), Tape::compile(&beside).unwrap());
+            let what = format!("{} of radii {radii:?}", blend.op.name());
+            let mut rng = Rng::new(8);
+            if radii.0 == radii.1 {
+                assert!(ta.objects.is_empty() && ta.bounds.is_empty() && ta.is_empty(), "{what}: not left out");
+                assert_eq!(tb.len(), 1, "{what}");
+                for _ in 0..500 {
+                    let p = rng.dvec(2.5);
+                    assert_eq!(tape_d(&tb, p), (p - DVec3::new(1.5, 0.0, 0.0)).length() - 0.5, "{what} at {p}");
+                }
+            } else {
+                assert_eq!((ta.len(), tb.len()), (3, 5), "{what}");
+                for _ in 0..500 {
+                    let p = rng.dvec(2.5);
+                    assert!((tape_d(&tb, p) - scene_ref(&beside, p)).abs() <= 1e-6, "{what} at {p}");
+                }
+            }
+        }
+    }
+}
+
 /// The tape reports its instruction count, stack depth and features (counted by hand).
 #[test]
 fn tape_reports_len_depth_and_features() {
@@ -488,6 +563,11 @@ fn bounds_contain_the_surface() {
         assert_eq!(tape.bounds, scene.bounds());
         let all = scene.node_bounds();
         let b = scene.bounds();
+        if b.is_empty() {
+            // Every root is a shape minus itself.
+            assert!(scene.roots().iter().all(|&r| node_ref(&scene, r, DVec3::ZERO) == f64::INFINITY), "scene {s}");
+            continue;
+        }
         assert!(b.radius.is_finite() && b.radius > 0.0);
         for _ in 0..300 {
             let p = b.center + rng.dvec(1.2 * b.radius);
@@ -498,6 +578,10 @@ fn bounds_contain_the_surface() {
         }
         for id in scene.node_ids() {
             let nb = all[id.index()];
+            if nb.is_empty() {
+                assert_eq!(node_ref(&scene, id, DVec3::ZERO), f64::INFINITY, "scene {s} node {id}: empty bounds");
+                continue;
+            }
             for _ in 0..200 {
                 // Points in the node's parent frame, around (and beyond) its bounds.
                 let p = nb.center + rng.dvec(1.2 * nb.radius);

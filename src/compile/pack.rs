@@ -30,7 +30,8 @@ pub struct GpuHeader {
     pub transforms_base: u32,
     /// Word index of the first material.
     pub materials_base: u32,
-    /// World bounding sphere: centre xyz and radius, or radius -1 when unbounded.
+    /// World bounding sphere: centre xyz and radius; radius -1 when unbounded, -2 when
+    /// empty (the scene draws nothing).
     pub bounds: [f32; 4],
     /// Word index of the first object.
     pub objects_base: u32,
@@ -117,7 +118,13 @@ impl PackedTape {
         let total = objects_base + 2 * tape.objects.len();
         words(total)?;
         let sphere = |b: &crate::scene::Bounds| {
-            let r = if b.is_infinite() { -1.0 } else { b.radius as f32 };
+            let r = if b.is_infinite() {
+                -1.0
+            } else if b.is_empty() {
+                -2.0
+            } else {
+                b.radius as f32
+            };
             [b.center.x as f32, b.center.y as f32, b.center.z as f32, r]
         };
         let header = GpuHeader {

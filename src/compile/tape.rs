@@ -248,11 +248,19 @@ impl Tape {
 
     /// Compiles a scene. Children are ordered by Sethi-Ullman number so that the stack
     /// is as shallow as possible.
+    ///
+    /// Empty nodes ([`Scene::node_bounds`]) are left out: a root that is empty draws
+    /// nothing, and a blend with an empty operand is its other operand (`a ∪ ∅ = a`,
+    /// `a - ∅ = a`, also for the smooth kinds, whose blend with `+inf` is the plain
+    /// value). A scene whose roots are all empty compiles to a tape with no objects,
+    /// which every ray misses.
     pub fn compile(scene: &Scene) -> Result<Tape> {
-        let roots = scene.roots();
-        if roots.is_empty() {
+        if scene.roots().is_empty() {
             return Err(Error::EmptyScene);
         }
+        let node_bounds = scene.node_bounds();
+        let empty = |id: NodeId| node_bounds[id.index()].is_empty();
+        let roots: Vec<NodeId> = scene.roots().iter().copied().filter(|&r| !empty(r)).collect();
         let nodes = scene.nodes();
         // Sethi-Ullman labels and subtree sizes; children always precede parents in the arena.
         let mut label = vec![1u32; nodes.len()];
@@ -263,8 +271,8 @@ impl Tape {
                 size[i] = size[a.index()].saturating_add(size[b.index()]).saturating_add(1);
             }
         }
-        let mut root_label = vec![label[roots[0].index()]];
-        for r in &roots[1..] {
+        let mut root_label: Vec<u32> = roots.first().map(|r| label[r.index()]).into_iter().collect();
+        for r in roots.iter().skip(1) {
             let prev = *root_label.last().unwrap_or(&1);
             root_label.push(join_labels(prev, label[r.index()]));
         }
@@ -283,9 +291,11 @@ impl Tape {
             objects: Vec::with_capacity(roots.len()),
             features: FeatureSet::default(),
         };
-        let node_bounds = scene.node_bounds();
-        for r in roots {
+        for r in &roots {
             tape.objects.push(Object { start: 0, end: 0, bounds: node_bounds[r.index()] });
+        }
+        if roots.is_empty() {
+            return Ok(tape);
         }
         let mut transform_ids: HashMap<[u64; 13], u32> = HashMap::new();
         let mut param_ids: HashMap<NodeId, u32> = HashMap::new();
@@ -393,6 +403,10 @@ impl Tape {
                                 skip: 0,
                                 node: Some(id),
                             });
+                            continue;
+                        }
+                        NodeKind::Blend { a, b, .. } if empty(a) || empty(b) => {
+                            work.push(Work::Visit(Item::Node(if empty(a) { b } else { a }), world, None));
                             continue;
                         }
                         NodeKind::Blend { blend, a, b } => (blend, Item::Node(a), Item::Node(b), world, Some(id)),

@@ -13,6 +13,8 @@ pub trait StackValue<T: Real>: Copy {
     fn blend(a: Self, b: Self, dist: T, weight_a: T) -> Self;
     /// The distance.
     fn dist(&self) -> T;
+    /// The value of a tape with no objects, which draws nothing: distance `+inf`.
+    fn nothing() -> Self;
 }
 
 impl<T: Real> StackValue<T> for T {
@@ -24,6 +26,9 @@ impl<T: Real> StackValue<T> for T {
     }
     fn dist(&self) -> T {
         *self
+    }
+    fn nothing() -> Self {
+        T::INFINITY
     }
 }
 
@@ -73,11 +78,25 @@ impl<T: Real> StackValue<T> for Sample<T> {
     fn dist(&self) -> T {
         self.dist
     }
+    fn nothing() -> Self {
+        let zero = T::ZERO;
+        Sample {
+            dist: T::INFINITY,
+            albedo: v3(zero, zero, zero),
+            roughness: zero,
+            metalness: zero,
+            material: u32::MAX,
+            weight: zero,
+        }
+    }
 }
 
 /// Evaluates the whole tape at `p`, using `stack` as scratch (its capacity is kept
 /// between calls).
 pub fn eval<T: Real, V: StackValue<T>>(tape: &Tape, p: V3<T>, stack: &mut Vec<V>) -> V {
+    if tape.objects.is_empty() {
+        return V::nothing();
+    }
     eval_range(tape, 0..tape.len(), p, stack)
 }
 
@@ -119,6 +138,9 @@ fn eval_objects<T: Real, V: StackValue<T>>(
     stack: &mut Vec<V>,
     first: usize,
 ) -> (V, u64, usize) {
+    if n == 0 {
+        return (V::nothing(), 0, 0);
+    }
     let p64 = glam::DVec3::new(p.x.f64(), p.y.f64(), p.z.f64());
     let first = first.min(n - 1);
     let mut best: Option<(V, usize)> = None;

@@ -245,6 +245,9 @@ impl<T: Real> Context<'_, T> {
     }
 
     fn clip(&self, o: V3<T>, d: V3<T>) -> Option<(T, T)> {
+        if self.tape.bounds.is_empty() {
+            return None;
+        }
         let (t0, t1) = match self.bounds {
             Some((c, r)) => ray_sphere(o, d, c, r)?,
             None => (T::ZERO, self.max_distance),

@@ -16,6 +16,8 @@ pub use file::SceneFile;
 pub use primitive::{Primitive, PrimitiveKind};
 pub use view::{Camera, DirectionalLight, Lighting, Projection, RenderSettings};
 
+use std::collections::HashMap;
+
 use glam::{DAffine3, DQuat, DVec3, Quat, Vec3};
 use serde::{Deserialize, Serialize};
 
@@ -389,7 +391,12 @@ impl Scene {
     /// The bounding sphere of every node in its parent's frame (after its own transform),
     /// indexed like [`Scene::nodes`]. Conservative: the node's surface lies inside, and its
     /// field is at least the distance to the sphere over [`Bounds::stretch`].
+    ///
+    /// A subtraction or xor of two operands of the same geometry (`A - A`, hard or smooth)
+    /// is empty, [`Bounds::EMPTY`]: its field, `max(a, -a) = |a|` or a smooth maximum above
+    /// it, is never negative. The compiler leaves empty nodes out.
     pub fn node_bounds(&self) -> Vec<Bounds> {
+        let geometry = self.geometry_ids();
         let mut out: Vec<Bounds> = Vec::with_capacity(self.nodes.len());
         for node in &self.nodes {
             let local = match node.kind {
@@ -400,6 +407,11 @@ impl Scene {
                 NodeKind::Blend { blend, a, b } => {
                     let (ba, bb) = (out[a.index()], out[b.index()]);
                     match blend.op {
+                        BlendOp::Subtraction | BlendOp::SmoothSubtraction | BlendOp::Xor
+                            if geometry[a.index()] == geometry[b.index()] =>
+                        {
+                            Bounds::EMPTY
+                        }
                         BlendOp::Union | BlendOp::Xor => ba.union(&bb),
                         // A smooth union lowers the distance by up to `k`; where the field
                         // underestimates by `stretch`, the surface moves out by `stretch * k`.
@@ -415,6 +427,36 @@ impl Scene {
                 }
             };
             out.push(local.transformed(&node.transform));
+        }
+        out
+    }
+
+    /// An id per node, indexed like [`Scene::nodes`], equal for two nodes exactly when
+    /// they have the same geometry: the same primitives with the same parameters, blends
+    /// and transforms, whatever their materials.
+    fn geometry_ids(&self) -> Vec<u32> {
+        let mut ids: HashMap<Vec<u64>, u32> = HashMap::new();
+        let mut out = Vec::with_capacity(self.nodes.len());
+        for node in &self.nodes {
+            let t = &node.transform;
+            let mut key: Vec<u64> = [t.translation.to_array(), [t.scale; 3]]
+                .iter()
+                .flatten()
+                .chain(&t.rotation.to_array())
+                .map(|x| x.to_bits() as u64)
+                .collect();
+            match node.kind {
+                NodeKind::Primitive { shape, .. } => {
+                    key.push(shape.kind() as u64);
+                    key.extend(shape.params().iter().map(|x| x.to_bits()));
+                }
+                NodeKind::Blend { blend, a, b } => {
+                    key.extend([u64::MAX, blend.op as u64, blend.k.to_bits() as u64, blend.kernel as u64]);
+                    key.extend([out[a.index()] as u64, out[b.index()] as u64]);
+                }
+            }
+            let next = ids.len() as u32;
+            out.push(*ids.entry(key).or_insert(next));
         }
         out
     }

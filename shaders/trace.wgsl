@@ -27,7 +27,8 @@ struct Frame {
     size: vec4<u32>,
     // x: number of lights; y: 1 if evaluation culls objects by their bounds.
     counts: vec4<u32>,
-    // x: over-relaxation factor omega.
+    // x: over-relaxation factor omega; y: the smallest normal tap (`TAP_FLOOR` in
+    // trace.rs, times the scene's length scale).
     march: vec4f,
     lights: array<Light, 4>,
 }
@@ -266,7 +267,11 @@ fn march(o: vec3f, d: vec3f, t0: f32, t1: f32) -> March {
         d_prev = dist;
         t = t + dist * w;
         if (t > t1) {
-            break;
+            // Look at t1 once where the cone may touch a surface before it, as in trace.rs.
+            if (t_prev >= t1 || dist - (t1 - t_prev) >= frame.tolerance.x * t1 + frame.tolerance.y) {
+                break;
+            }
+            t = t1;
         }
     }
     // Out of steps while settling: still a hit.
@@ -401,7 +406,7 @@ struct Surface {
 fn shade_surface(ray: Ray, t: f32) -> Surface {
     let p = ray.origin + ray.dir * t;
     let tol = frame.tolerance.x * t + frame.tolerance.y;
-    let h = max(tol, 1e-6 * (1.0 + length(p)));
+    let h = max(max(tol, 1e-6 * length(p)), frame.march.y);
     // A tap's length back along the ray, as in trace.rs.
     var n = surface_normal(p - ray.dir * h, h);
     if (dot(n, n) == 0.0) {

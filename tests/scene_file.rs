@@ -215,7 +215,7 @@ fn defaults_fill_in_and_round_trip() {
     let file = load_value(&v).unwrap();
     let s = file.settings;
     assert_eq!((s.width, s.height, s.max_steps, s.shadow_steps), (512, 512, 256, 48));
-    assert_eq!((s.epsilon, s.max_distance), (0.25, 100.0));
+    assert_eq!((s.epsilon, s.max_distance), (0.125, 100.0));
     assert_eq!(file.lighting.lights.len(), 1);
     assert_eq!(file.lighting.shadow_hardness, 16.0);
     assert!(file.lighting.lights[0].shadows);

@@ -190,7 +190,8 @@ fn check(case: &Case, camera: Camera, w: u32, h: u32, epsilon: f32, max_distance
             assert!((depth - t_star).abs() <= 1e-4 * t_star, "pixel ({i}, {j}): depth {depth} vs {t_star}");
 
             // Normal: the analytic gradient at the returned point. The tracer differentiates
-            // with four tetrahedral taps a step `h` (the hit tolerance, at least 1e-6 (1 + |p|))
+            // with four tetrahedral taps a step `h` (the hit tolerance, at least 1e-6 |p| and
+            // `TAP_FLOOR` of the scene's length scale)
             // apart; their second-order error does not cancel, and is at most about
             // 2.6 h |Hessian| per unit gradient, the Hessian being zero on planes and box faces
             // and 1 / r on a sphere. On top: f32 storage, and the f32 depth's offset along the
@@ -198,7 +199,8 @@ fn check(case: &Case, camera: Camera, w: u32, h: u32, epsilon: f32, max_distance
             let n = normals[px];
             let n = DVec3::new(n[0] as f64, n[1] as f64, n[2] as f64);
             let p = o + d * depth;
-            let step = tol(depth).max(1e-6 * (1.0 + p.length()));
+            let floor = sdfmarch::cpu::TAP_FLOOR * tape.length_scale(max_distance);
+            let step = tol(depth).max(1e-6 * p.length()).max(floor);
             let curvature = match case.shapes[k].0 {
                 Shape::Sphere { r, .. } => 1.0 / r,
                 _ => 0.0,

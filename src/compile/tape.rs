@@ -470,6 +470,15 @@ impl Tape {
         if eye.length() > Self::REBASE_DISTANCE { eye } else { DVec3::ZERO }
     }
 
+    /// The size of what a render sees, for tolerances that must scale with it: the radius
+    /// of the scene's bounding sphere, at most `max_distance` (the distance limit of the
+    /// rays, which bounds what an unbounded scene shows).
+    pub fn length_scale(&self, max_distance: f32) -> f64 {
+        let r = self.bounds.radius;
+        let limit = max_distance as f64;
+        if r > 0.0 { r.min(limit) } else { limit }
+    }
+
     /// This tape in coordinates relative to `origin`: the result evaluated at `p` is this
     /// tape evaluated at `origin + p`. Renderers draw a tape rebased to the camera's eye
     /// far from the world origin ([`Tape::origin_for`], with

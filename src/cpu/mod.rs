@@ -10,4 +10,4 @@ mod trace;
 
 pub use eval::{Sample, StackValue, distance, eval, eval_culled, eval_listed, eval_range, sample};
 pub use real::{Real, V2, V3, v2, v3};
-pub use trace::{CONE_STEPS, PixelResult, REFINE_STEPS, RELAX_SAFETY, encode_srgb, ray_sphere, render};
+pub use trace::{CONE_STEPS, PixelResult, REFINE_STEPS, RELAX_SAFETY, TAP_FLOOR, encode_srgb, ray_sphere, render};

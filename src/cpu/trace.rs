@@ -16,6 +16,11 @@ use crate::scene::{Camera, Lighting, RenderSettings};
 /// Evaluations spent settling a candidate hit (see `Context::march`), counted as steps.
 pub const REFINE_STEPS: u32 = 4;
 
+/// The smallest normal tap, as a fraction of the scene's
+/// [`Tape::length_scale`](crate::compile::Tape::length_scale): a floor for a hit at the
+/// eye (inside a solid), where the pixel cone has no width, that scales with the scene.
+pub const TAP_FLOOR: f64 = 1e-6;
+
 /// The fraction of the planar-surface step that each over-relaxed step takes (`relaxation`).
 pub const RELAX_SAFETY: f32 = 0.9;
 
@@ -196,6 +201,8 @@ struct Context<'a, T> {
     cone: T,
     flat: T,
     bounds: Option<(V3<T>, T)>,
+    /// The smallest normal tap ([`TAP_FLOOR`]).
+    tap_floor: T,
     cull: bool,
     /// With culling, the objects each tile's primary rays can reach.
     tiles: Option<TileLists>,
@@ -309,7 +316,7 @@ impl<T: Real> Context<'_, T> {
         }
         let p = o + dir * t;
         let tol = self.cone * t + self.flat;
-        let h = tol.max(T::of(1e-6) * (T::ONE + p.length()));
+        let h = tol.max(T::of(1e-6) * p.length()).max(self.tap_floor);
         // The gradient is taken a tap's length back along the ray: a refined hit lies on
         // the surface, where the taps of a zero-thickness shape (a disc) would straddle it.
         let n = self.normal(p - dir * h, h, stack, &mut hint);
@@ -397,7 +404,12 @@ impl<T: Real> Context<'_, T> {
             (t_prev, d_prev) = (t, d);
             t = t + d * w;
             if t > t1 {
-                return None;
+                // The pixel cone may touch a surface before `t1` without the step showing
+                // it; where the bound `d - s` allows that, look at `t1` once.
+                if t_prev >= t1 || d - (t1 - t_prev) >= self.cone * t1 + self.flat {
+                    return None;
+                }
+                t = t1;
             }
         }
         // Out of steps while settling: still a hit.
@@ -520,6 +532,7 @@ pub fn render<T: Real>(tape: &Tape, camera: &Camera, lighting: &Lighting, settin
         flat: T::of(flat * eps),
         bounds: (!b.is_infinite())
             .then(|| (v3(T::of(b.center.x), T::of(b.center.y), T::of(b.center.z)), T::of(b.radius))),
+        tap_floor: T::of(TAP_FLOOR * tape.length_scale(settings.max_distance)),
         cull: settings.cull,
         tiles: settings.cull.then(|| TileLists::build(tape, camera, settings.width, settings.height)),
         shading: settings.shading,

@@ -473,10 +473,11 @@ impl Renderer {
                 limit: max_groups as u64,
             });
         }
-        self.queue.write_buffer(&self.uniforms, 0, bytemuck::bytes_of(&GpuFrame::new(camera, lighting, settings)));
+        let scene = self.scene.as_ref().ok_or(Error::EmptyScene)?;
+        let frame = GpuFrame::new(camera, lighting, settings, &scene.tape);
+        self.queue.write_buffer(&self.uniforms, 0, bytemuck::bytes_of(&frame));
         // Per-tile object lists, binned on the CPU (the kernel reads a header of zeros
         // when culling is off, and never looks further).
-        let scene = self.scene.as_ref().ok_or(Error::EmptyScene)?;
         let lists = settings.cull.then(|| TileLists::build(&scene.tape, world_camera, settings.width, settings.height));
         let words = lists.as_ref().map_or_else(|| vec![0u32; 4], TileLists::to_words);
         let limit = self.device.limits().max_storage_buffer_binding_size;

@@ -3,6 +3,8 @@
 
 use bytemuck::{Pod, Zeroable};
 
+use crate::compile::Tape;
+use crate::cpu::TAP_FLOOR;
 use crate::scene::{Camera, Lighting, Projection, RenderSettings};
 
 /// One light, as the kernel reads it.
@@ -37,7 +39,8 @@ pub struct GpuFrame {
     pub size: [u32; 4],
     /// Number of lights, and 1 if evaluation culls objects by their bounds.
     pub counts: [u32; 4],
-    /// Over-relaxation factor omega.
+    /// Over-relaxation factor omega; the smallest normal tap, `1e-6` of the scene's
+    /// [`Tape::length_scale`](crate::compile::Tape::length_scale).
     pub march: [f32; 4],
     /// The lights.
     pub lights: [GpuLight; Lighting::MAX_LIGHTS],
@@ -45,7 +48,7 @@ pub struct GpuFrame {
 
 impl GpuFrame {
     /// Builds the block; the inputs must already be validated.
-    pub fn new(camera: &Camera, lighting: &Lighting, settings: &RenderSettings) -> GpuFrame {
+    pub fn new(camera: &Camera, lighting: &Lighting, settings: &RenderSettings, tape: &Tape) -> GpuFrame {
         let b = camera.basis();
         let v4 = |v: glam::DVec3, w: f64| [v.x as f32, v.y as f32, v.z as f32, w as f32];
         let (kind, scale) = match camera.projection {
@@ -70,7 +73,7 @@ impl GpuFrame {
             background: lighting.background.extend(0.0).to_array(),
             size: [settings.width, settings.height, settings.max_steps, settings.shadow_steps],
             counts: [lighting.lights.len() as u32, settings.cull as u32, 0, 0],
-            march: [settings.omega, 0.0, 0.0, 0.0],
+            march: [settings.omega, (TAP_FLOOR * tape.length_scale(settings.max_distance)) as f32, 0.0, 0.0],
             lights,
         }
     }

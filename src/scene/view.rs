@@ -265,8 +265,10 @@ fn is_true(v: &bool) -> bool {
 fn default_steps() -> u32 {
     256
 }
+/// From the quality sweep (`docs/quality.md`): against 0.25, 29% less colour error and a
+/// depth p99 of 3e-3 instead of 6e-2, for 7% more steps.
 fn default_epsilon() -> f32 {
-    0.25
+    0.125
 }
 fn default_max_distance() -> f32 {
     100.0

@@ -355,7 +355,8 @@ impl Renderer {
 
     /// Packs `tape` rebased to `origin` into the buffer, growing it if needed.
     fn write_tape(&mut self, tape: Tape, origin: DVec3) -> Result<()> {
-        let packed = PackedTape::pack(&tape.rebased(origin))?;
+        let rebased = tape.rebased(origin);
+        let packed = PackedTape::pack(&rebased)?;
         let size = packed.bytes.len() as u64;
         let limits = self.device.limits();
         for (what, limit) in [
@@ -366,7 +367,7 @@ impl Renderer {
                 return Err(Error::DeviceLimit { what, value: size, limit });
             }
         }
-        let key = KernelKey::for_tape(&tape.rebased(origin), self.kernel, 1)?;
+        let key = KernelKey::for_tape(&rebased, self.kernel, 1)?;
         let loop_iterations = (tape.len() + tape.objects.len()) as u64;
         let reuse = self.scene.as_ref().is_some_and(|s| s.buffer.size() >= size);
         let buffer = match self.scene.take() {

@@ -4,6 +4,7 @@
 //! pipeline; only a change of structure (opcodes, their order, the buffer layout)
 //! generates new code.
 
+use std::collections::HashMap;
 use std::collections::hash_map::DefaultHasher;
 use std::fmt::Write;
 use std::hash::{Hash, Hasher};
@@ -45,7 +46,7 @@ pub fn generated_objects(tape: &Tape) -> Result<String> {
     for (k, o) in tape.objects.iter().enumerate() {
         let mut g = Emitter { tape, words, next: 0 };
         let mut stack = Vec::new();
-        let body = g.block(o.start as usize, o.end as usize, &mut stack, 1);
+        let body = g.block(o.start as usize, o.end as usize, &mut stack, 1, &HashMap::new());
         let top = stack.pop().expect("an object computes one value");
         let _ = write!(out, "fn object_{k}(p: vec3f) -> f32 {{\n{body}    return {top};\n}}\n\n");
     }
@@ -71,8 +72,18 @@ impl Emitter<'_> {
 
     /// The code of instructions `start..end` at `depth` levels of indentation, on a stack
     /// of value names; it begins by counting the nodes it runs, as the interpreter does.
-    fn block(&mut self, start: usize, end: usize, stack: &mut Vec<String>, depth: usize) -> String {
+    /// `outer` names the points already moved into a transform's frame by the enclosing
+    /// blocks, so that primitives sharing a transform share one `to_local`.
+    fn block(
+        &mut self,
+        start: usize,
+        end: usize,
+        stack: &mut Vec<String>,
+        depth: usize,
+        outer: &HashMap<u32, String>,
+    ) -> String {
         let pad = "    ".repeat(depth);
+        let mut local = outer.clone();
         let mut code = String::new();
         let mut nodes = 0;
         let mut pc = start;
@@ -86,8 +97,11 @@ impl Emitter<'_> {
                     if w.transform == NO_TRANSFORM {
                         let _ = writeln!(code, "{pad}let {v} = sd_{}(p, {}u);", kind.name(), w.param);
                     } else {
-                        let _ = writeln!(code, "{pad}let q{v} = to_local(p, {}u);", w.transform);
-                        let _ = writeln!(code, "{pad}let {v} = sd_{}(q{v}.xyz, {}u) * q{v}.w;", kind.name(), w.param);
+                        let q = local.entry(w.transform).or_insert_with(|| {
+                            let _ = writeln!(code, "{pad}let q{v} = to_local(p, {}u);", w.transform);
+                            format!("q{v}")
+                        });
+                        let _ = writeln!(code, "{pad}let {v} = sd_{}({q}.xyz, {}u) * {q}.w;", kind.name(), w.param);
                     }
                     stack.push(v);
                 }
@@ -106,7 +120,7 @@ impl Emitter<'_> {
                     let top = stack.last().expect("a prune follows its first operand").clone();
                     let v = self.fresh();
                     let skip = ins.skip as usize;
-                    let inner = self.block(pc, pc + skip, stack, depth + 1);
+                    let inner = self.block(pc, pc + skip, stack, depth + 1, &local);
                     // The blend consumed `top` and left its value.
                     let result = stack.pop().expect("the blend leaves its value");
                     let _ = writeln!(code, "{pad}var {v} = {top};");

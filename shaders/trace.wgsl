@@ -55,6 +55,12 @@ fn camera_ray(px: vec2<u32>) -> Ray {
     return Ray(o, frame.forward.xyz);
 }
 
+// The radius r of a bounding sphere at offset oc from the ray's origin, grown by the
+// hit tolerance at its far side (`reach` in trace.rs).
+fn reach(oc: vec3f, r: f32) -> f32 {
+    return r + frame.tolerance.x * (length(oc) + r) + frame.tolerance.y;
+}
+
 // The interval of `clip_ray`, narrowed to where the ray is inside the bounds of some
 // object of the current list (`clip_listed` in trace.rs); empty when t0 > t1.
 fn clip_listed(o: vec3f, d: vec3f) -> vec2f {
@@ -68,7 +74,8 @@ fn clip_listed(o: vec3f, d: vec3f) -> vec2f {
         }
         let oc = o - sphere.xyz;
         let b = dot(oc, d);
-        let disc = b * b - (dot(oc, oc) - sphere.w * sphere.w);
+        let r = reach(oc, sphere.w);
+        let disc = b * b - (dot(oc, oc) - r * r);
         if (disc >= 0.0) {
             let s = sqrt(disc);
             lo = min(lo, -b - s);
@@ -94,7 +101,8 @@ fn clip_ray(o: vec3f, d: vec3f) -> vec2f {
     if (bounds.w >= 0.0) {
         let oc = o - bounds.xyz;
         let b = dot(oc, d);
-        let disc = b * b - (dot(oc, oc) - bounds.w * bounds.w);
+        let r = reach(oc, bounds.w);
+        let disc = b * b - (dot(oc, oc) - r * r);
         if (disc < 0.0) {
             return vec2f(1.0, 0.0);
         }

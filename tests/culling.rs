@@ -8,7 +8,10 @@ use common::Rng;
 use glam::Vec3;
 use sdfmarch::compile::Tape;
 use sdfmarch::cpu::{eval, eval_culled, v3};
-use sdfmarch::scene::{Blend, BlendOp, Material, Primitive, RenderSettings, Scene, SceneFile, SmoothKernel, Transform};
+use sdfmarch::scene::{
+    Blend, BlendOp, Camera, Lighting, Material, Primitive, Projection, RenderSettings, Scene, SceneFile, SmoothKernel,
+    Transform,
+};
 
 /// Every shipped scene renders the same with and without culling (f32 CPU), to the
 /// tolerances of `common::assert_cull_agrees`, with fewer tape instructions.
@@ -182,4 +185,51 @@ fn coincident_roots_keep_the_first_material() {
             assert_eq!((culled, winner), (reference, 0));
         }
     }
+}
+
+/// A ray hits where its pixel cone touches a surface, and that may lie outside the
+/// surface's bounding sphere: a lone sphere seen orthographically (so that the tolerance
+/// is the same on every ray) is hit by the rays that pass it within half the tolerance and
+/// missed by those that pass it by more than twice, with and without culling (closed form:
+/// a ray at distance `h` from the centre passes the surface by `h - r`).
+#[test]
+fn near_misses_within_the_cone_hit() {
+    let mut scene = Scene::new();
+    let m = scene.add_material(Material::new(Vec3::splat(0.7))).unwrap();
+    let s = scene.add_primitive(Primitive::Sphere { radius: 1.0 }, m).unwrap();
+    scene.add_root(s).unwrap();
+    let tape = Tape::compile(&scene).unwrap();
+    let mut camera = Camera::perspective(Vec3::new(0.0, 0.0, 5.0), Vec3::ZERO, 45.0);
+    camera.projection = Projection::Orthographic { height: 2.5 };
+    let size = 96;
+    let settings = RenderSettings { width: size, height: size, epsilon: 0.5, ..RenderSettings::default() };
+    let tol = camera.pixel_footprint(size).1 * settings.epsilon as f64;
+    let (mut near, mut far) = (0, 0);
+    for cull in [true, false] {
+        let f =
+            sdfmarch::cpu::render::<f64>(&tape, &camera, &Lighting::default(), &RenderSettings { cull, ..settings })
+                .unwrap();
+        for j in 0..size {
+            for i in 0..size {
+                let (o, d) = camera.ray(i, j, size, size);
+                let gap = o.cross(d).length() - 1.0;
+                let hit = f.depth[(j * size + i) as usize].is_finite();
+                if gap > 0.0 && gap < 0.5 * tol {
+                    near += 1;
+                    assert!(
+                        hit,
+                        "cull {cull}: pixel ({i}, {j}) passes {gap:e} from the sphere, under tolerance {tol:e}"
+                    );
+                } else if gap > 2.0 * tol {
+                    far += 1;
+                    assert!(
+                        !hit,
+                        "cull {cull}: pixel ({i}, {j}) passes {gap:e} from the sphere, over tolerance {tol:e}"
+                    );
+                }
+            }
+        }
+    }
+    assert!(near >= 4, "only {near} rays pass within the tolerance");
+    assert!(far > 0);
 }

@@ -34,8 +34,12 @@ pub struct TileLists {
 }
 
 impl TileLists {
-    /// Bins the tape's objects into the tiles of a `width` x `height` view.
-    pub fn build(tape: &Tape, camera: &Camera, width: u32, height: u32) -> TileLists {
+    /// Bins the tape's objects into the tiles of a `width` x `height` view. `tolerance`
+    /// is the hit tolerance, per unit distance and constant (`Camera::pixel_footprint`
+    /// times epsilon): a tile lists an object where its rays can come within that of the
+    /// object's bounds, since a ray hits where its pixel cone touches a surface.
+    pub fn build(tape: &Tape, camera: &Camera, width: u32, height: u32, tolerance: (f64, f64)) -> TileLists {
+        let eye = camera.eye.as_dvec3();
         let tiles_x = width.div_ceil(TILE_SIZE);
         let tiles_y = height.div_ceil(TILE_SIZE);
         let mut ranges = Vec::with_capacity((tiles_x * tiles_y) as usize);
@@ -49,7 +53,8 @@ impl TileLists {
                 let start = objects.len() as u32;
                 for (k, o) in tape.objects.iter().enumerate() {
                     let b = &o.bounds;
-                    if b.is_infinite() || (!b.is_empty() && volume.touches(b.center, b.radius)) {
+                    let reach = tolerance.0 * ((b.center - eye).length() + b.radius) + tolerance.1;
+                    if b.is_infinite() || (!b.is_empty() && volume.touches(b.center, b.radius + reach)) {
                         objects.push(k as u32);
                     }
                 }

@@ -256,11 +256,18 @@ impl<T: Real> Context<'_, T> {
             return None;
         }
         let (t0, t1) = match self.bounds {
-            Some((c, r)) => ray_sphere(o, d, c, r)?,
+            Some((c, r)) => ray_sphere(o, d, c, self.reach(o, c, r))?,
             None => (T::ZERO, self.max_distance),
         };
         let (t0, t1) = (t0.max(T::ZERO), t1.min(self.max_distance));
         if t0 <= t1 { Some((t0, t1)) } else { None }
+    }
+
+    /// The radius of a bounding sphere `(c, r)` grown by the hit tolerance at its far
+    /// side from `o`: a ray hits where its pixel cone touches a surface, which may lie
+    /// that much outside the sphere.
+    fn reach(&self, o: V3<T>, c: V3<T>, r: T) -> T {
+        r + self.cone * ((c - o).length() + r) + self.flat
     }
 
     /// [`Self::clip`], narrowed to the span over which the ray is inside the bounds of
@@ -274,7 +281,7 @@ impl<T: Real> Context<'_, T> {
                 return Some((t0, t1));
             }
             let c = v3(T::of(b.center.x), T::of(b.center.y), T::of(b.center.z));
-            if let Some((a, z)) = ray_sphere(o, d, c, T::of(b.radius)) {
+            if let Some((a, z)) = ray_sphere(o, d, c, self.reach(o, c, T::of(b.radius))) {
                 span = Some(span.map_or((a, z), |(sa, sz)| (sa.min(a), sz.max(z))));
             }
         }
@@ -534,7 +541,9 @@ pub fn render<T: Real>(tape: &Tape, camera: &Camera, lighting: &Lighting, settin
             .then(|| (v3(T::of(b.center.x), T::of(b.center.y), T::of(b.center.z)), T::of(b.radius))),
         tap_floor: T::of(TAP_FLOOR * tape.length_scale(settings.max_distance)),
         cull: settings.cull,
-        tiles: settings.cull.then(|| TileLists::build(tape, camera, settings.width, settings.height)),
+        tiles: settings
+            .cull
+            .then(|| TileLists::build(tape, camera, settings.width, settings.height, (cone * eps, flat * eps))),
         shading: settings.shading,
         nodes: tape.node_len() as u64,
         omega: T::of(settings.omega as f64),

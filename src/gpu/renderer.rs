@@ -479,7 +479,12 @@ impl Renderer {
         self.queue.write_buffer(&self.uniforms, 0, bytemuck::bytes_of(&frame));
         // Per-tile object lists, binned on the CPU (the kernel reads a header of zeros
         // when culling is off, and never looks further).
-        let lists = settings.cull.then(|| TileLists::build(&scene.tape, world_camera, settings.width, settings.height));
+        let (cone, flat) = camera.pixel_footprint(settings.height);
+        let eps = settings.epsilon as f64;
+        let tolerance = (cone * eps, flat * eps);
+        let lists = settings
+            .cull
+            .then(|| TileLists::build(&scene.tape, world_camera, settings.width, settings.height, tolerance));
         let words = lists.as_ref().map_or_else(|| vec![0u32; 4], TileLists::to_words);
         let limit = self.device.limits().max_storage_buffer_binding_size;
         if words.len() as u64 * 4 > limit {

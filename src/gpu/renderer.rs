@@ -8,7 +8,6 @@ use glam::DVec3;
 
 use super::shader::{Kernel, KernelKey, KernelKind};
 use super::uniforms::GpuFrame;
-use wgpu::util::DeviceExt;
 
 use crate::compile::{PackedTape, Tape, TileLists};
 use crate::frame::{Frame, RenderStats};
@@ -148,6 +147,8 @@ pub struct Renderer {
     timer: Option<Timer>,
     /// The last dispatch's tiles, mean objects per tile and objects in view.
     tile_stats: Option<(u64, f64, u64)>,
+    /// The tile lists' buffer, kept while it is large enough (written like `uniforms`).
+    tiles: Option<wgpu::Buffer>,
     /// The kernel the last dispatch ran.
     last_kernel: KernelKind,
 }
@@ -259,6 +260,7 @@ impl Renderer {
             scene: None,
             timer,
             tile_stats: None,
+            tiles: None,
             last_kernel: KernelKind::default(),
         })
     }
@@ -495,11 +497,17 @@ impl Renderer {
             });
         }
         self.tile_stats = lists.as_ref().map(|l| (l.tiles() as u64, l.objects_per_tile(), l.visible_objects() as u64));
-        let tiles = self.device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-            label: Some("sdfmarch tiles"),
-            contents: bytemuck::cast_slice(&words),
-            usage: wgpu::BufferUsages::STORAGE,
-        });
+        let bytes: &[u8] = bytemuck::cast_slice(&words);
+        if self.tiles.as_ref().is_none_or(|b| b.size() < bytes.len() as u64) {
+            self.tiles = Some(self.device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some("sdfmarch tiles"),
+                size: bytes.len() as u64,
+                usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST,
+                mapped_at_creation: false,
+            }));
+        }
+        let tiles = self.tiles.as_ref().expect("created above");
+        self.queue.write_buffer(tiles, 0, bytes);
         let scope = self.device.push_error_scope(wgpu::ErrorFilter::Validation);
         let view = |t: &wgpu::Texture| t.create_view(&wgpu::TextureViewDescriptor::default());
         let (color, depth, counts) = (view(&targets.color), view(&targets.depth), view(&targets.counts));

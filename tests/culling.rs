@@ -233,3 +233,28 @@ fn near_misses_within_the_cone_hit() {
     assert!(near >= 4, "only {near} rays pass within the tolerance");
     assert!(far > 0);
 }
+
+/// `TileLists::visible_objects` counts the distinct objects over every tile's list.
+#[test]
+fn visible_objects_are_the_distinct_listed_ones() {
+    let f = SceneFile::load("examples/scenes/spheres-1024.json").unwrap();
+    let tape = Tape::compile(&f.scene).unwrap();
+    for (camera, size) in
+        [(f.camera, 128), (Camera::perspective(Vec3::new(0.3, 0.2, 1.5), Vec3::new(2.0, 0.0, -1.0), 30.0), 64)]
+    {
+        let lists = sdfmarch::compile::TileLists::build(&tape, &camera, size, size, (1e-3, 0.0));
+        let mut seen = std::collections::BTreeSet::new();
+        for j in 0..size {
+            for i in 0..size {
+                seen.extend(lists.list(i, j).iter().copied());
+            }
+        }
+        assert_eq!(lists.visible_objects(), seen.len());
+        assert!(
+            seen.len() < tape.objects.len() || size == 128,
+            "the close-up sees {} of {}",
+            seen.len(),
+            tape.objects.len()
+        );
+    }
+}

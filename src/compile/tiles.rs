@@ -82,10 +82,11 @@ impl TileLists {
 
     /// How many objects are in at least one list: those inside the view frustum.
     pub fn visible_objects(&self) -> usize {
-        let mut seen: Vec<u32> = self.objects.clone();
-        seen.sort_unstable();
-        seen.dedup();
-        seen.len()
+        let mut seen = vec![false; self.objects.iter().max().map_or(0, |&k| k as usize + 1)];
+        for &k in &self.objects {
+            seen[k as usize] = true;
+        }
+        seen.into_iter().filter(|&s| s).count()
     }
 
     /// The GPU layout, as `u32` words: `tiles_x`, [`TILE_SIZE`], the word index of the

@@ -117,6 +117,16 @@ fn eval_range(start: u32, end: u32, p: vec3f) -> f32 {
 var<private> list_start: u32;
 var<private> list_count: u32;
 
+// Makes `count` objects from word `start` the current list (0: every object), and tells
+// a generated kernel which objects' code to run.
+fn set_list(start: u32, count: u32) {
+    list_start = start;
+    list_count = count;
+    if (GENERATED) {
+        generated_list();
+    }
+}
+
 // The object at position `k` of the current list.
 fn listed_object(k: u32) -> u32 {
     if (list_count == 0u) {
@@ -173,11 +183,13 @@ fn improves(k: u32, d: f32, i: u32, best: f32, best_i: u32) -> bool {
 
 // The signed distance at `p`: the inner loop of sphere tracing. With culling on, the
 // minimum over the objects of the current list, skipping those that cannot be nearer.
-// `object_distance` is the interpreter over the object's instructions or, with `code`
-// in a generated kernel, the straight-line code made for it (both assembled by
-// `src/gpu/shader.rs`). Primary rays take the code; normals and shadow rays take the
-// interpreter, so that the code is inlined once.
-fn eval_distance(p: vec3f, code: bool) -> f32 {
+// `object_distance` is the interpreter over the object's instructions or, in a
+// generated kernel, the value of the straight-line code made for it, which
+// `generated_all` runs for every object first (both assembled by `src/gpu/shader.rs`).
+fn eval_distance(p: vec3f) -> f32 {
+    if (GENERATED) {
+        generated_all(p);
+    }
     var best = 0.0;
     var best_i = 0u;
     let count = object_count();
@@ -187,7 +199,7 @@ fn eval_distance(p: vec3f, code: bool) -> f32 {
         if (k > 0u && frame.counts.y != 0u && object_skippable(o, i, p, best, best_i)) {
             continue;
         }
-        let d = object_distance(o, p, code);
+        let d = object_distance(o, p);
         if (improves(k, d, i, best, best_i)) {
             best = d;
             best_i = i;

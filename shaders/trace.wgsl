@@ -192,7 +192,7 @@ fn march(o: vec3f, d: vec3f, t0: f32, t1: f32) -> March {
         if (steps >= frame.size.z) {
             break;
         }
-        let dist = eval_distance(o + d * t, true);
+        let dist = eval_distance(o + d * t);
         steps++;
         let tiny = 1e-6 * t;
         let tol = frame.tolerance.x * t + frame.tolerance.y;
@@ -293,7 +293,7 @@ fn surface_normal(p: vec3f, h: f32) -> vec3f {
     var g = vec3f(0.0);
     for (var i = 0u; i < 4u; i++) {
         let k = 2.0 * vec3f(f32(((i + 3u) >> 1u) & 1u), f32((i >> 1u) & 1u), f32(i & 1u)) - 1.0;
-        g = g + k * eval_distance(p + k * h, false);
+        g = g + k * eval_distance(p + k * h);
     }
     let l = length(g);
     if (l > 0.0) {
@@ -313,7 +313,7 @@ fn soft_shadow(o: vec3f, l: vec3f, tmin: f32) -> f32 {
     var res = 1.0;
     var t = tmin;
     for (var i = 0u; i < frame.size.w; i++) {
-        let d = eval_distance(o + l * t, false);
+        let d = eval_distance(o + l * t);
         res = min(res, hardness * d / t);
         if (res < 0.0) {
             break;
@@ -369,14 +369,14 @@ fn trace_pixel(px: vec2<u32>) -> Pixel {
     let ray = camera_ray(px);
     var out = Pixel(frame.background.xyz, frame.tolerance.w, vec3f(0.0), 0xffffffffu, 0u, 0u);
     var span = clip_ray(ray.origin, ray.dir);
+    set_list(0u, 0u);
     if (frame.counts.y != 0u) {
         // With culling, the primary ray sees only its tile's objects.
         let tile = tiles[2] + 2u * ((px.y / tiles[1]) * tiles[0] + px.x / tiles[1]);
         if (tiles[tile + 1u] == 0u) {
             return out;
         }
-        list_start = tiles[3] + tiles[tile];
-        list_count = tiles[tile + 1u];
+        set_list(tiles[3] + tiles[tile], tiles[tile + 1u]);
         span = clip_listed(ray.origin, ray.dir);
     }
     if (span.x > span.y) {
@@ -387,7 +387,7 @@ fn trace_pixel(px: vec2<u32>) -> Pixel {
     let m = march(ray.origin, ray.dir, span.x, span.y);
     // From here on every object counts: normals, materials and shadows leave the tile.
     hint = listed_object(hint);
-    list_count = 0u;
+    set_list(0u, 0u);
     out.steps = m.steps;
     out.evals = node_evals;
     if (!m.hit) {

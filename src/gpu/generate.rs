@@ -13,11 +13,12 @@ use crate::Result;
 use crate::compile::{GpuInstr, HEADER_WORDS, NO_TRANSFORM, Opcode, PackedTape, SWAPPED_BIT, Tape};
 
 /// Past this many instructions the generated kernel falls back to the specialised
-/// interpreter. Measured on llvmpipe (`docs/performance.md`), the generated code of a
-/// balanced smooth union runs 2.5x slower than the interpreter at 38 instructions, 17x
-/// at 158 and 78x at 638: the straight-line code is inlined whole, and its prune
-/// branches run masked across the SIMD lanes.
-pub const GENERATED_MAX_INSTRUCTIONS: usize = 128;
+/// interpreter, because its compile time grows faster than the tape. Measured on
+/// llvmpipe (`docs/performance.md`), a first compile takes 11 s for the showcase's 66
+/// instructions (the interpreter's: 3.5 s), 35 s for a balanced smooth union of 78, 58 s
+/// at 98 and 181 s at 158; run times stayed within 0.6x to 1.3x of the interpreter's,
+/// except on scenes of many one-primitive objects (2.7x at 64 objects).
+pub const GENERATED_MAX_INSTRUCTIONS: usize = 80;
 
 /// A hash of everything the generated code depends on: the instruction words (opcodes,
 /// flags and buffer word indices) and the object ranges, but no parameter value.
@@ -36,25 +37,54 @@ fn instructions<'a>(packed: &'a PackedTape, tape: &Tape) -> &'a [GpuInstr] {
     bytemuck::cast_slice(&packed.bytes[start..start + tape.len() * 16])
 }
 
-/// The WGSL of `generated_distance(o, p)` for `tape`: a function per object and a
-/// dispatch over them. Without culling, `eval_distance` takes the minimum over every object, as
-/// the union chain over the roots does (`GENERATED` in the prelude).
+/// The WGSL of the generated distance for `tape`: `generated_all(p)` runs the
+/// straight-line code of every object in the current list once and keeps each value and
+/// instruction count, and `generated_distance(o)` returns object `o`'s, so that the
+/// object loop in `eval_distance` (its order, bounds skipping and counts) is the
+/// interpreters'. Running the objects at once is what wins on llvmpipe, which runs both
+/// sides of every branch under a lane mask: a dispatch by object there ran the code of
+/// all objects for each object visited (`docs/performance.md`). `generated_list` marks
+/// the objects of the list that `set_list` made current. Without culling,
+/// `eval_distance` takes the minimum over every object, as the union chain over the
+/// roots does (`GENERATED` in the prelude).
 pub fn generated_objects(tape: &Tape) -> Result<String> {
     let packed = PackedTape::pack(tape)?;
     let words = instructions(&packed, tape);
-    let mut out = String::new();
+    let n = tape.objects.len().max(1);
+    let masks = n.div_ceil(32);
+    let mut out = format!(
+        "var<private> generated_values: array<f32, {n}>;\n\
+         var<private> generated_counts: array<u32, {n}>;\n\
+         var<private> generated_listed: array<u32, {masks}>;\n\n\
+         fn generated_list() {{\n    \
+             let all = select(0u, 0xffffffffu, list_count == 0u);\n    \
+             for (var w = 0u; w < {masks}u; w++) {{\n        generated_listed[w] = all;\n    }}\n    \
+             for (var k = 0u; k < list_count; k++) {{\n        \
+                 let o = tiles[list_start + k];\n        \
+                 generated_listed[o / 32u] |= 1u << (o % 32u);\n    }}\n}}\n\n"
+    );
+    let mut all = String::new();
     for (k, o) in tape.objects.iter().enumerate() {
         let mut g = Emitter { tape, words, next: 0 };
         let mut stack = Vec::new();
         let body = g.block(o.start as usize, o.end as usize, &mut stack, 1, &HashMap::new());
         let top = stack.pop().expect("an object computes one value");
-        let _ = write!(out, "fn object_{k}(p: vec3f) -> f32 {{\n{body}    return {top};\n}}\n\n");
+        let _ = write!(
+            out,
+            "fn object_{k}(p: vec3f) {{\n    var n = 0u;\n{body}    generated_values[{k}] = {top};\n    generated_counts[{k}] = n;\n}}\n\n"
+        );
+        let _ = writeln!(
+            all,
+            "    if ((generated_listed[{}] & {}u) != 0u) {{\n        object_{k}(p);\n    }}",
+            k / 32,
+            1u32 << (k % 32)
+        );
     }
-    out += "fn generated_distance(o: u32, p: vec3f) -> f32 {\n    switch o {\n";
-    for k in 0..tape.objects.len() {
-        let _ = writeln!(out, "        case {k}u: {{ return object_{k}(p); }}");
-    }
-    out += "        default: { return 0.0; }\n    }\n}\n";
+    let _ = write!(
+        out,
+        "fn generated_all(p: vec3f) {{\n{all}}}\n\n\
+         fn generated_distance(o: u32) -> f32 {{\n    node_evals += generated_counts[o];\n    return generated_values[o];\n}}\n"
+    );
     Ok(out)
 }
 
@@ -71,7 +101,8 @@ impl Emitter<'_> {
     }
 
     /// The code of instructions `start..end` at `depth` levels of indentation, on a stack
-    /// of value names; it begins by counting the nodes it runs, as the interpreter does.
+    /// of value names; it begins by adding the nodes it runs to `n`, as the interpreter
+    /// counts them.
     /// `outer` names the points already moved into a transform's frame by the enclosing
     /// blocks, so that primitives sharing a transform share one `to_local`.
     fn block(
@@ -124,7 +155,7 @@ impl Emitter<'_> {
                     // The blend consumed `top` and left its value.
                     let result = stack.pop().expect("the blend leaves its value");
                     let _ = writeln!(code, "{pad}var {v} = {top};");
-                    let _ = writeln!(code, "{pad}if (frame.counts.y != 0u) {{\n{pad}    node_evals += 1u;\n{pad}}}");
+                    let _ = writeln!(code, "{pad}if (frame.counts.y != 0u) {{\n{pad}    n += 1u;\n{pad}}}");
                     let fires = format!("prune_fires(vec4<u32>(0u, {}u, 0u, 0u), p, {top})", w.param);
                     let _ = writeln!(code, "{pad}if (frame.counts.y == 0u || !{fires}) {{");
                     code += &inner;
@@ -134,6 +165,6 @@ impl Emitter<'_> {
                 }
             }
         }
-        format!("{pad}node_evals += {nodes}u;\n{code}")
+        format!("{pad}n += {nodes}u;\n{code}")
     }
 }

@@ -129,19 +129,24 @@ pub struct Kernel {
     parts: Vec<(usize, &'static str)>,
 }
 
-/// `object_distance`: the tape's instructions for the object, or with `code` in a
-/// generated kernel, `generated_distance`.
-const OBJECT_DISTANCE: &str = "fn object_distance(o: u32, p: vec3f, code: bool) -> f32 {
-    if (GENERATED && code) {
-        return generated_distance(o, p);
+/// `object_distance`: the tape's instructions for the object, or in a generated kernel,
+/// the value `generated_all` left for it.
+const OBJECT_DISTANCE: &str = "fn object_distance(o: u32, p: vec3f) -> f32 {
+    if (GENERATED) {
+        return generated_distance(o);
     }
     let range = object_range(o);
     return eval_range(range.x, range.y, p);
 }
 ";
 
-/// The interpreters' `generated_distance`, never called.
-const NO_GENERATED_CODE: &str = "fn generated_distance(o: u32, p: vec3f) -> f32 {
+/// The interpreters' `generated_list`, `generated_all` and `generated_distance`, never
+/// called.
+const NO_GENERATED_CODE: &str = "fn generated_list() {}
+
+fn generated_all(p: vec3f) {}
+
+fn generated_distance(o: u32) -> f32 {
     return 0.0;
 }
 ";
@@ -156,7 +161,7 @@ const SAMPLE_MATERIALS: &str = "fn eval_sample(p: vec3f) -> Sample {
 const SAMPLE_ONE_MATERIAL: &str = "fn eval_sample(p: vec3f) -> Sample {
     let m = tape[HEADER_WORDS].w;
     let a = param(m);
-    return Sample(eval_distance(p, false), a.xyz, a.w, param(m + 1u).x, (m - tape[0].w) / 2u);
+    return Sample(eval_distance(p), a.xyz, a.w, param(m + 1u).x, (m - tape[0].w) / 2u);
 }
 ";
 

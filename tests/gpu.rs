@@ -467,6 +467,37 @@ fn specialised_kernel_drops_unused_code() {
     assert!(dropped > 0 && s + dropped <= g, "specialised {s} + dropped {dropped} expressions > generic {g}");
 }
 
+/// The generated kernel of a two-sphere scene holds a function per object and no
+/// distance interpreter; the material interpreter stays for a scene of two materials.
+/// The specialised kernel of the same scene holds the distance interpreter.
+#[test]
+fn generated_kernel_has_no_distance_interpreter() {
+    use sdfmarch::gpu::KernelKind;
+    let mut scene = Scene::new();
+    for (i, x) in [-0.6f32, 0.6].into_iter().enumerate() {
+        let m = scene.add_material(Material::new(Vec3::new(0.8, 0.3 * i as f32, 0.2))).unwrap();
+        let s = scene.add_primitive(Primitive::Sphere { radius: 0.5 }, m).unwrap();
+        scene.set_transform(s, Transform::from_translation(Vec3::new(x, 0.0, 0.0))).unwrap();
+        scene.add_root(s).unwrap();
+    }
+    let tape = Tape::compile(&scene).unwrap();
+    assert_eq!(tape.objects.len(), 2);
+    let names = |kind| {
+        let key = KernelKey::for_tape(&tape, kind, 1).unwrap();
+        function_names(&Kernel::assemble_for(key, &tape).unwrap().specialised_module().unwrap())
+    };
+    let (generated, special) = (names(KernelKind::Generated), names(KernelKind::Specialised));
+    let has = |names: &[String], f: &str| names.iter().any(|n| n == f);
+    for f in ["object_0", "object_1", "generated_all", "eval_sample_range"] {
+        assert!(has(&generated, f), "the generated kernel lacks {f}");
+    }
+    for f in ["eval_range", "exec_distance", "exec_distance4"] {
+        assert!(!has(&generated, f), "the generated kernel holds {f}");
+        assert!(has(&special, f), "the specialised kernel lacks {f}");
+    }
+    assert!(!has(&special, "object_0"));
+}
+
 /// A depth-only kernel holds no normal, material, shadow or shading code; its depths
 /// equal the shaded render's bit for bit, on the GPU and the CPU, and its colour is the
 /// background.

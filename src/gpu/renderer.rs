@@ -395,21 +395,23 @@ impl Renderer {
         if !self.pipelines.contains_key(&key) {
             let scene = self.scene.as_ref().ok_or(Error::EmptyScene)?;
             let module = Kernel::assemble_for(key, &scene.tape.rebased(scene.origin))?.specialised_module()?;
+            // A generated kernel of one material has no interpreter left, and no `UNROLL`.
+            let [x, y] = self.workgroup;
+            let constants: Vec<(&str, f64)> = [("WG_X", x as f64), ("WG_Y", y as f64), ("UNROLL", key.unroll as f64)]
+                .into_iter()
+                .filter(|(name, _)| module.overrides.iter().any(|(_, o)| o.name.as_deref() == Some(*name)))
+                .collect();
             let scope = self.device.push_error_scope(wgpu::ErrorFilter::Validation);
             let module = self.device.create_shader_module(wgpu::ShaderModuleDescriptor {
                 label: Some("sdfmarch kernel"),
                 source: wgpu::ShaderSource::Naga(std::borrow::Cow::Owned(module)),
             });
-            let [x, y] = self.workgroup;
             let pipeline = self.device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
                 label: Some("sdfmarch trace"),
                 layout: Some(&self.pipeline_layout),
                 module: &module,
                 entry_point: Some("main"),
-                compilation_options: wgpu::PipelineCompilationOptions {
-                    constants: &[("WG_X", x as f64), ("WG_Y", y as f64), ("UNROLL", key.unroll as f64)],
-                    ..Default::default()
-                },
+                compilation_options: wgpu::PipelineCompilationOptions { constants: &constants, ..Default::default() },
                 cache: None,
             });
             block_on_scope(scope)?;

@@ -129,14 +129,17 @@ pub struct Kernel {
     parts: Vec<(usize, &'static str)>,
 }
 
-/// `object_distance`: the tape's instructions for the object, or in a generated kernel,
-/// the value `generated_all` left for it.
-const OBJECT_DISTANCE: &str = "fn object_distance(o: u32, p: vec3f) -> f32 {
-    if (GENERATED) {
-        return generated_distance(o);
-    }
+/// The interpreters' `object_distance`: the tape's instructions for the object.
+const OBJECT_DISTANCE_INTERPRETED: &str = "fn object_distance(o: u32, p: vec3f) -> f32 {
     let range = object_range(o);
     return eval_range(range.x, range.y, p);
+}
+";
+
+/// The generated kernel's `object_distance`: the value `generated_all` left for the
+/// object. The distance interpreter is then unreachable, and compaction drops it.
+const OBJECT_DISTANCE_GENERATED: &str = "fn object_distance(o: u32, p: vec3f) -> f32 {
+    return generated_distance(o);
 }
 ";
 
@@ -239,7 +242,7 @@ impl Kernel {
             }
         }
         parts.push((source.lines().count() + 1, "<generated objects>"));
-        source.push_str(OBJECT_DISTANCE);
+        source.push_str(if key.is_generated() { OBJECT_DISTANCE_GENERATED } else { OBJECT_DISTANCE_INTERPRETED });
         source.push_str(if key.materials { SAMPLE_MATERIALS } else { SAMPLE_ONE_MATERIAL });
         source.push_str(if key.shading { SURFACE_SHADED } else { SURFACE_DEPTH_ONLY });
         source.push_str(objects);

@@ -3,7 +3,7 @@
 //! ```text
 //! cargo run --release --example render -- examples/scenes/showcase.json -o showcase.png \
 //!     [--depth depth.exr] [--width W --height H] [--device auto|gpu|cpu] [--stats-json stats.json]
-//!     [--kernel specialised|generic] [--no-cull] [--repeat N] [--heatmap steps|evals FILE.png]
+//!     [--kernel specialised|generic|generated] [--no-cull] [--repeat N] [--heatmap steps|evals FILE.png]
 //! ```
 
 use std::path::PathBuf;

@@ -369,8 +369,9 @@ fn trace_pixel(px: vec2<u32>) -> Pixel {
     let ray = camera_ray(px);
     var out = Pixel(frame.background.xyz, frame.tolerance.w, vec3f(0.0), 0xffffffffu, 0u, 0u);
     var span = clip_ray(ray.origin, ray.dir);
-    set_list(0u, 0u);
-    if (frame.counts.y != 0u) {
+    if (frame.counts.y == 0u) {
+        set_list(0u, 0u);
+    } else {
         // With culling, the primary ray sees only its tile's objects.
         let tile = tiles[2] + 2u * ((px.y / tiles[1]) * tiles[0] + px.x / tiles[1]);
         if (tiles[tile + 1u] == 0u) {

@@ -39,14 +39,15 @@ fn instructions<'a>(packed: &'a PackedTape, tape: &Tape) -> &'a [GpuInstr] {
 
 /// The WGSL of the generated distance for `tape`: `generated_all(p)` runs the
 /// straight-line code of every object in the current list once and keeps each value and
-/// instruction count, and `generated_distance(o)` returns object `o`'s, so that the
+/// instruction count, and `object_distance(o, p)` returns object `o`'s, so that the
 /// object loop in `eval_distance` (its order, bounds skipping and counts) is the
 /// interpreters'. Running the objects at once is what wins on llvmpipe, which runs both
 /// sides of every branch under a lane mask: a dispatch by object there ran the code of
 /// all objects for each object visited (`docs/performance.md`). `generated_list` marks
 /// the objects of the list that `set_list` made current. Without culling,
 /// `eval_distance` takes the minimum over every object, as the union chain over the
-/// roots does (`GENERATED` in the prelude).
+/// roots does (`GENERATED` in the prelude). The distance interpreter is then
+/// unreachable, and compaction drops it.
 pub fn generated_objects(tape: &Tape) -> Result<String> {
     let packed = PackedTape::pack(tape)?;
     let words = instructions(&packed, tape);
@@ -83,7 +84,7 @@ pub fn generated_objects(tape: &Tape) -> Result<String> {
     let _ = write!(
         out,
         "fn generated_all(p: vec3f) {{\n{all}}}\n\n\
-         fn generated_distance(o: u32) -> f32 {{\n    node_evals += generated_counts[o];\n    return generated_values[o];\n}}\n"
+         fn object_distance(o: u32, p: vec3f) -> f32 {{\n    node_evals += generated_counts[o];\n    return generated_values[o];\n}}\n"
     );
     Ok(out)
 }

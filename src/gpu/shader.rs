@@ -129,29 +129,16 @@ pub struct Kernel {
     parts: Vec<(usize, &'static str)>,
 }
 
-/// The interpreters' `object_distance`: the tape's instructions for the object.
-const OBJECT_DISTANCE_INTERPRETED: &str = "fn object_distance(o: u32, p: vec3f) -> f32 {
+/// The interpreters' part in place of the generated code: `object_distance` runs the
+/// tape's instructions for the object, and the generated kernel's hooks do nothing.
+const INTERPRETED_OBJECTS: &str = "fn object_distance(o: u32, p: vec3f) -> f32 {
     let range = object_range(o);
     return eval_range(range.x, range.y, p);
 }
-";
 
-/// The generated kernel's `object_distance`: the value `generated_all` left for the
-/// object. The distance interpreter is then unreachable, and compaction drops it.
-const OBJECT_DISTANCE_GENERATED: &str = "fn object_distance(o: u32, p: vec3f) -> f32 {
-    return generated_distance(o);
-}
-";
-
-/// The interpreters' `generated_list`, `generated_all` and `generated_distance`, never
-/// called.
-const NO_GENERATED_CODE: &str = "fn generated_list() {}
+fn generated_list() {}
 
 fn generated_all(p: vec3f) {}
-
-fn generated_distance(o: u32) -> f32 {
-    return 0.0;
-}
 ";
 
 /// `eval_sample` for scenes of several materials: the material stack over the objects.
@@ -219,7 +206,7 @@ fn prelude(key: KernelKey) -> String {
 impl Kernel {
     /// Assembles an interpreter kernel for `key`.
     pub fn assemble(key: KernelKey) -> Kernel {
-        Kernel::with_objects(key, NO_GENERATED_CODE)
+        Kernel::with_objects(key, INTERPRETED_OBJECTS)
     }
 
     /// Assembles the kernel for `key` and the tape it was made for: for a generated key,
@@ -242,7 +229,6 @@ impl Kernel {
             }
         }
         parts.push((source.lines().count() + 1, "<generated objects>"));
-        source.push_str(if key.is_generated() { OBJECT_DISTANCE_GENERATED } else { OBJECT_DISTANCE_INTERPRETED });
         source.push_str(if key.materials { SAMPLE_MATERIALS } else { SAMPLE_ONE_MATERIAL });
         source.push_str(if key.shading { SURFACE_SHADED } else { SURFACE_DEPTH_ONLY });
         source.push_str(objects);

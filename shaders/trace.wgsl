@@ -28,7 +28,7 @@ struct Frame {
     // x: number of lights; y: 1 if evaluation culls objects by their bounds.
     counts: vec4<u32>,
     // x: over-relaxation factor omega; y: the smallest normal tap (`TAP_FLOOR` in
-    // trace.rs, times the scene's length scale).
+    // trace.rs, times the scene's length scale); z: the step of the march's lattice.
     march: vec4f,
     lights: array<Light, 4>,
 }
@@ -119,27 +119,21 @@ struct March {
 }
 
 
-// The refinement of a candidate hit (`Refine` in trace.rs): points a before b and the
-// point of smallest |d| so far, as vec2f(t, v); the evaluations left; which end of the
-// bracket the last step replaced (1: a, 2: b, 0: none); whether stage 1 (the cone's
-// contact, where v is d less the tolerance) is over, so that v is d; and the contact's
-// depth.
+// The refinement of a contact (`Refine` in trace.rs): points a before b and the point
+// of smallest |d| so far, as vec2f(t, d); the evaluations left; which end of the
+// bracket the last step replaced (1: a, 2: b, 0: none); and the contact's depth.
 struct Refine {
     a: vec2f,
     b: vec2f,
     best: vec2f,
     left: u32,
     kept: u32,
-    on_surface: bool,
     contact: f32,
 }
 
-// From the march's last two points, as (t, d) and as (t, d - tolerance).
-fn refine_start(a: vec2f, b: vec2f, ca: vec2f, cb: vec2f) -> Refine {
-    if (b.y < 0.0 || !(ca.y > 0.0 && cb.y < 0.0)) {
-        return Refine(a, b, b, REFINE_STEPS, 0u, true, b.x);
-    }
-    return Refine(ca, cb, b, CONE_STEPS, 0u, false, b.x);
+// From the contact b and the march's point a before it.
+fn refine_start(a: vec2f, b: vec2f) -> Refine {
+    return Refine(select(b, a, b.y < 0.0), b, b, REFINE_STEPS, 0u, b.x);
 }
 
 fn bracketed(r: Refine) -> bool {
@@ -158,14 +152,43 @@ fn refine_next(r: Refine, t1: f32) -> f32 {
     return r.b.x + r.b.y;
 }
 
-// The depth of the hit so far: in stage 1 the estimate of the contact; in stage 2 the
-// bracket's estimate where one is open and the point of smallest |d| is inside, else
-// that point.
+// The depth of the hit so far: the bracket's estimate where one is open and the point
+// of smallest |d| is inside, else that point.
 fn refine_depth(r: Refine) -> f32 {
-    if (!r.on_surface || (r.best.y < 0.0 && bracketed(r))) {
+    if (r.best.y < 0.0 && bracketed(r)) {
         return refine_next(r, 3.0e38);
     }
     return r.best.x;
+}
+
+// Lattice point i (`Lattice` in trace.rs); frame.march.z is its step.
+fn lattice_at(i: i32) -> f32 {
+    let cone = frame.tolerance.x;
+    if (cone > 0.0) {
+        return exp2(f32(i) * frame.march.z) - frame.tolerance.y / cone;
+    }
+    return f32(i) * frame.march.z;
+}
+
+// The last lattice point at or before t.
+fn lattice_index(t: f32) -> i32 {
+    let cone = frame.tolerance.x;
+    var x = t / frame.march.z;
+    if (cone > 0.0) {
+        x = log2(max(t + frame.tolerance.y / cone, 1e-30)) / frame.march.z;
+    }
+    var i = i32(floor(x));
+    for (var k = 0; k < 2; k++) {
+        if (lattice_at(i + 1) <= t) {
+            i++;
+        }
+    }
+    for (var k = 0; k < 2; k++) {
+        if (lattice_at(i) > t) {
+            i--;
+        }
+    }
+    return i;
 }
 
 // The over-relaxation factor of the next step from the slope of d along the ray, at
@@ -176,18 +199,21 @@ fn relaxation(omega: f32, slope: f32) -> f32 {
 }
 
 // Sphere-traces from t0 until a hit, the ray leaves [t0, t1], or the step budget runs
-// out; see `Context::march` in trace.rs, which this follows step for step: over-relaxed
-// steps with their fallback, and a candidate hit settled by `Refine`. All in one loop,
-// so that the evaluator has one call site here.
+// out; see `Context::march` in trace.rs, which this follows step for step: plain steps
+// to the end of the point's cone and at least to the next lattice point, over-relaxed
+// steps with their fallback, and a contact settled by `Refine`. All in one loop, so
+// that the evaluator has one call site here.
 fn march(o: vec3f, d: vec3f, t0: f32, t1: f32) -> March {
     var omega = frame.march.x;
+    let lip = 1.0 + frame.tolerance.x;
     var t = t0;
     var t_prev = t0;
     var d_prev = 0.0;
     var steps = 0u;
     var refining = false;
+    var relaxed = false;
     var plain = false;
-    var r = Refine(vec2f(0.0), vec2f(0.0), vec2f(0.0), 0u, 0u, true, 0.0);
+    var r = Refine(vec2f(0.0), vec2f(0.0), vec2f(0.0), 0u, 0u, 0.0);
     loop {
         if (steps >= frame.size.z) {
             break;
@@ -197,13 +223,12 @@ fn march(o: vec3f, d: vec3f, t0: f32, t1: f32) -> March {
         let tiny = 1e-6 * t;
         let tol = frame.tolerance.x * t + frame.tolerance.y;
         if (refining) {
-            let v = select(dist - tol, dist, r.on_surface);
-            if (r.on_surface && abs(dist) < abs(r.best.y)) {
+            if (abs(dist) < abs(r.best.y)) {
                 r.best = vec2f(t, dist);
             }
             if (bracketed(r)) {
                 // Illinois: an end kept twice in a row has its value halved.
-                let side = select(2u, 1u, v > 0.0);
+                let side = select(2u, 1u, dist > 0.0);
                 if (side == r.kept) {
                     if (side == 1u) {
                         r.b.y = r.b.y * 0.5;
@@ -213,31 +238,20 @@ fn march(o: vec3f, d: vec3f, t0: f32, t1: f32) -> March {
                 }
                 r.kept = side;
                 if (side == 1u) {
-                    r.a = vec2f(t, v);
+                    r.a = vec2f(t, dist);
                 } else {
-                    r.b = vec2f(t, v);
+                    r.b = vec2f(t, dist);
                 }
             } else {
                 r.a = r.b;
-                r.b = vec2f(t, v);
+                r.b = vec2f(t, dist);
             }
             r.left -= 1u;
-            if (r.on_surface) {
-                if (abs(dist) <= tiny || (r.left == 0u && bracketed(r))) {
-                    return March(refine_depth(r), true, steps);
-                }
-                if (r.left == 0u) {
-                    return March(r.contact, true, steps);
-                }
-            } else if (abs(v) <= tiny || r.left == 0u) {
-                // The contact found: look for the surface from there, with a sphere step.
-                r.contact = refine_next(r, 3.0e38);
-                r.a = vec2f(t, dist);
-                r.b = vec2f(t, dist);
-                r.best = vec2f(t, dist);
-                r.kept = 0u;
-                r.left = REFINE_STEPS;
-                r.on_surface = true;
+            if (abs(dist) <= tiny || (r.left == 0u && bracketed(r))) {
+                return March(refine_depth(r), true, steps);
+            }
+            if (r.left == 0u) {
+                return March(r.contact, true, steps);
             }
             t = refine_next(r, t1);
             continue;
@@ -249,38 +263,44 @@ fn march(o: vec3f, d: vec3f, t0: f32, t1: f32) -> March {
             t = t + 1e-6 * (1.0 + t);
             continue;
         }
-        if (omega > 1.0 && !plain && abs(dist) + d_prev < t - t_prev) {
-            t = t_prev + d_prev;
+        let g = dist - tol;
+        let g_prev = d_prev - (frame.tolerance.x * t_prev + frame.tolerance.y);
+        if (relaxed && (g < 0.0 || g + g_prev < lip * (t - t_prev))) {
+            t = max(t_prev + g_prev / lip, lattice_at(lattice_index(t_prev) + 1));
+            relaxed = false;
             plain = true;
             continue;
         }
-        if (dist < tol) {
+        if (g < 0.0) {
             // Starting inside a solid, or already on the surface: the hit is here.
             if ((dist <= 0.0 && (d_prev <= 0.0 || t <= t_prev)) || (dist >= 0.0 && dist <= tiny)) {
                 return March(t, true, steps);
             }
-            let tol_prev = frame.tolerance.x * t_prev + frame.tolerance.y;
-            r = refine_start(vec2f(t_prev, d_prev), vec2f(t, dist), vec2f(t_prev, d_prev - tol_prev), vec2f(t, dist - tol));
+            r = refine_start(vec2f(t_prev, d_prev), vec2f(t, dist));
             refining = true;
             t = refine_next(r, t1);
             continue;
         }
+        let clear = t + g / lip;
+        let next = lattice_at(lattice_index(t) + 1);
+        if (clear >= t1 || next > t1) {
+            break;
+        }
+        let plain_step = max(clear, next);
         // The first step, and the one after a fallback, are plain.
         var w = 1.0;
         if (!plain && t > t_prev) {
             w = relaxation(omega, (d_prev - dist) / (t - t_prev));
         }
+        var to = plain_step;
+        if (w > 1.0) {
+            to = max(plain_step, min(t + w * g / lip, t1));
+        }
+        relaxed = to > plain_step;
         plain = false;
         t_prev = t;
         d_prev = dist;
-        t = t + dist * w;
-        if (t > t1) {
-            // Look at t1 once where the cone may touch a surface before it, as in trace.rs.
-            if (t_prev >= t1 || dist - (t1 - t_prev) >= frame.tolerance.x * t1 + frame.tolerance.y) {
-                break;
-            }
-            t = t1;
-        }
+        t = to;
     }
     // Out of steps while settling: still a hit.
     return March(refine_depth(r), refining, steps);

@@ -10,4 +10,5 @@ mod trace;
 
 pub use eval::{Sample, StackValue, distance, eval, eval_culled, eval_listed, eval_range, sample};
 pub use real::{Real, V2, V3, v2, v3};
-pub use trace::{CONE_STEPS, PixelResult, REFINE_STEPS, RELAX_SAFETY, TAP_FLOOR, encode_srgb, ray_sphere, render};
+pub(crate) use trace::lattice_step;
+pub use trace::{LATTICE, PixelResult, REFINE_STEPS, RELAX_SAFETY, TAP_FLOOR, encode_srgb, ray_sphere, render};

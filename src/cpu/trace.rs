@@ -38,33 +38,18 @@ fn relaxation<T: Real>(omega: T, slope: T) -> T {
     (T::ONE + T::of(RELAX_SAFETY as f64) * planar).clamp(T::ONE, omega)
 }
 
-/// Evaluations spent finding where the pixel cone first touches the surface near a
-/// candidate hit, counted as steps.
-pub const CONE_STEPS: u32 = 4;
-
-/// The refinement of a candidate hit: two points `(t, v)` on the ray, `a` before `b`,
-/// the point of smallest |d| so far, and the evaluations left. `shaders/trace.wgsl`
-/// follows it step for step.
+/// The refinement of a contact, the first [`Lattice`] point within the pixel-cone
+/// tolerance of a surface: two points `(t, d)` on the ray, `a` before `b`, the point of
+/// smallest |d| so far, and the evaluations left. `shaders/trace.wgsl` follows it step
+/// for step.
 ///
-/// A candidate is a point within the pixel-cone tolerance of a surface; the ray may
-/// cross that surface or pass it within the cone. Settling it takes two stages:
-///
-/// 1. **The cone's contact.** `v` is `d` less the tolerance, and [`CONE_STEPS`]
-///    evaluations find where the cone first touches the surface, which the march's last
-///    two points bracket. It depends on the ray and the surface, not on where the march
-///    happened to stop, so renders that march differently (culled and unculled) start
-///    the next stage from the same point.
-/// 2. **The surface.** `v` is `d`, and [`REFINE_STEPS`] evaluations look for the surface
-///    from the contact: a sphere step, then a forward secant, then Illinois regula falsi
-///    once a sign change brackets it. (A secant through the contact's last two points,
-///    which lie within rounding of each other, would divide rounding error by rounding
-///    error.) The depth is the point of smallest |d| where
-///    it is outside, else the bracket's estimate of the crossing, so that it is never
-///    beyond the surface. If none lies on or beyond it, the ray passes the surface
-///    within the cone, and the depth is the contact.
-///
-/// A march that has already stepped inside the surface starts at stage 2, with the
-/// sign change as its bracket.
+/// The ray may cross that surface or pass it within the cone. [`REFINE_STEPS`]
+/// evaluations look for the surface from the contact: a sphere step, then a forward
+/// secant, then Illinois regula falsi once a sign change brackets it; a contact that is
+/// already inside starts with the march's last two points as its bracket. The depth is
+/// the point of smallest |d| where it is outside, else the bracket's estimate of the
+/// crossing, so that it is never beyond the surface. If none lies on or beyond it, the
+/// ray passes the surface within the cone, and the depth is the contact.
 #[derive(Clone, Copy)]
 struct Refine<T> {
     a: (T, T),
@@ -73,18 +58,15 @@ struct Refine<T> {
     left: u32,
     /// Which end of the bracket the last step replaced: 1 for `a`, 2 for `b`, 0 none.
     kept: u32,
-    /// Whether stage 1 is over.
-    on_surface: bool,
-    /// The depth of the cone's contact, once stage 1 has found it.
+    /// Where the refinement began.
     contact: T,
 }
 
 impl<T: Real> Refine<T> {
-    /// From the march's last two points, as `(t, d)` and as `(t, d - tolerance)`.
-    fn new(a: (T, T), b: (T, T), cone: ((T, T), (T, T))) -> Self {
-        let on_surface = b.1 < T::ZERO || !(cone.0.1 > T::ZERO && cone.1.1 < T::ZERO);
-        let (start, left) = if on_surface { ((a, b), REFINE_STEPS) } else { (cone, CONE_STEPS) };
-        Refine { a: start.0, b: start.1, best: b, left, kept: 0, on_surface, contact: b.0 }
+    /// From the contact `b` and the march's point `a` before it.
+    fn new(a: (T, T), b: (T, T)) -> Self {
+        let a = if b.1 < T::ZERO { a } else { b };
+        Refine { a, b, best: b, left: REFINE_STEPS, kept: 0, contact: b.0 }
     }
 
     fn bracketed(&self) -> bool {
@@ -105,28 +87,21 @@ impl<T: Real> Refine<T> {
         }
     }
 
-    /// The depth of the hit so far: in stage 1, the estimate of the contact; in stage 2,
-    /// the bracket's estimate of the crossing where one is open and the point of
-    /// smallest |d| is inside, else that point.
+    /// The depth of the hit so far: the bracket's estimate of the crossing where one is
+    /// open and the point of smallest |d| is inside, else that point.
     fn depth(&self) -> T {
-        if !self.on_surface || (self.best.1 < T::ZERO && self.bracketed()) {
-            self.next(T::INFINITY)
-        } else {
-            self.best.0
-        }
+        if self.best.1 < T::ZERO && self.bracketed() { self.next(T::INFINITY) } else { self.best.0 }
     }
 
-    /// Takes the distance `d` and `g`, `d` less the tolerance, at `t`, the point `next`
-    /// gave.
-    fn step(&mut self, t: T, d: T, g: T, tiny: T) -> Settled<T> {
-        let v = if self.on_surface { d } else { g };
-        if self.on_surface && d.abs() < self.best.1.abs() {
+    /// Takes the distance `d` at `t`, the point `next` gave.
+    fn step(&mut self, t: T, d: T, tiny: T) -> Settled<T> {
+        if d.abs() < self.best.1.abs() {
             self.best = (t, d);
         }
         if self.bracketed() {
             // Illinois: an end kept twice in a row has its value halved, so that both
             // ends close in on the crossing.
-            let side = if v > T::ZERO { 1 } else { 2 };
+            let side = if d > T::ZERO { 1 } else { 2 };
             if side == self.kept {
                 if side == 1 {
                     self.b.1 = self.b.1 * T::of(0.5);
@@ -136,28 +111,85 @@ impl<T: Real> Refine<T> {
             }
             self.kept = side;
             if side == 1 {
-                self.a = (t, v);
+                self.a = (t, d);
             } else {
-                self.b = (t, v);
+                self.b = (t, d);
             }
         } else {
-            (self.a, self.b) = (self.b, (t, v));
+            (self.a, self.b) = (self.b, (t, d));
         }
         self.left -= 1;
-        if self.on_surface {
-            if d.abs() <= tiny || (self.left == 0 && self.bracketed()) {
-                return Settled::Hit(self.depth());
-            }
-            if self.left == 0 {
-                return Settled::Hit(self.contact);
-            }
-        } else if g.abs() <= tiny || self.left == 0 {
-            self.contact = self.next(T::INFINITY);
-            (self.a, self.b, self.best, self.kept, self.left, self.on_surface) =
-                ((t, d), (t, d), (t, d), 0, REFINE_STEPS, true);
+        if d.abs() <= tiny || (self.left == 0 && self.bracketed()) {
+            return Settled::Hit(self.depth());
+        }
+        if self.left == 0 {
+            return Settled::Hit(self.contact);
         }
         Settled::Next
     }
+}
+
+/// The spacing of the march's lattice (`Lattice`), as a fraction of the hit tolerance.
+pub const LATTICE: f64 = 1.0;
+
+/// The points on a ray where the march looks for hits: spaced [`LATTICE`] times the hit
+/// tolerance `cone * t + flat`, so at `(1 + LATTICE * cone)^i - flat / cone` for integer
+/// `i` (at `i * LATTICE * flat` when `cone` is 0), whatever the march did before.
+///
+/// The march visits every lattice point that the cones of its earlier points do not
+/// clear, so every march of a ray, culled or not, finds the same first lattice point
+/// where the pixel cone touches a surface, whatever its steps were before.
+#[derive(Clone, Copy)]
+struct Lattice<T> {
+    cone: T,
+    flat: T,
+    /// `log2(1 + LATTICE * cone)` if `cone > 0`, else the spacing.
+    step: T,
+}
+
+impl<T: Real> Lattice<T> {
+    fn new(cone: T, flat: T) -> Self {
+        let step = if cone > T::ZERO { (T::ONE + T::of(LATTICE) * cone).log2() } else { T::of(LATTICE) * flat };
+        Lattice { cone, flat, step }
+    }
+
+    /// Lattice point `i`.
+    fn at(&self, i: i64) -> T {
+        if self.cone > T::ZERO {
+            (T::of(i as f64) * self.step).exp2() - self.flat / self.cone
+        } else {
+            T::of(i as f64) * self.step
+        }
+    }
+
+    /// The last lattice point at or before `t`.
+    fn index(&self, t: T) -> i64 {
+        let x = if self.cone > T::ZERO {
+            (t + self.flat / self.cone).max(T::of(1e-30)).log2() / self.step
+        } else {
+            t / self.step
+        };
+        // Rounding leaves `x` within one of the index; points within 1e-30 of the eye
+        // share the first one.
+        let mut i = x.f64().floor() as i64;
+        for _ in 0..2 {
+            if self.at(i + 1) <= t {
+                i += 1;
+            }
+        }
+        for _ in 0..2 {
+            if self.at(i) > t {
+                i -= 1;
+            }
+        }
+        i
+    }
+}
+
+/// The step of the march's lattice for these tolerances, as the GPU kernel reads it
+/// (`frame.march.z`).
+pub(crate) fn lattice_step(cone: f32, flat: f32) -> f32 {
+    Lattice::new(cone, flat).step
 }
 
 /// What a refinement step decided.
@@ -338,16 +370,20 @@ impl<T: Real> Context<'_, T> {
     /// Sphere-traces from `t0` to `t1` and returns the depth of the hit, if any, over
     /// the objects of `list` where there is one (a tile's).
     ///
-    /// Steps are over-relaxed (Keinert et al. 2014): `w * d`, with `w` at most `omega`
-    /// and chosen per step by [`relaxation`]. When the unbounding spheres of two
-    /// consecutive points stop overlapping, the long step may have passed a surface: go
-    /// back to the safe point and take one plain step from there.
+    /// The march looks for the first point of the ray's [`Lattice`] where the pixel cone
+    /// touches a surface: where `g`, `d` less the tolerance, is negative. `g` changes by
+    /// at most `lip = 1 + cone` per unit along the ray, so a point clears the ray up to
+    /// `t + g / lip`, its cone's end. The plain step goes there, and at least to the next
+    /// lattice point, so it passes no lattice point unseen.
     ///
-    /// A point with `d` under the pixel-cone tolerance is a candidate hit, which `Refine`
-    /// settles: first where the pixel cone touches the surface, then the surface from
-    /// there, within `1e-6 t`, or the contact if the ray passes the surface within the
-    /// cone. The depth depends on the ray and the surface, not on where the march
-    /// happened to stop.
+    /// Steps are over-relaxed (Keinert et al. 2014): `w` times the plain one, with `w`
+    /// at most `omega` and chosen per step by [`relaxation`]. When the cones of two
+    /// consecutive points stop overlapping, the long step may have passed a contact: go
+    /// back and take the plain step instead.
+    ///
+    /// `Refine` settles the contact: the surface near it, within `1e-6 t`, or the contact
+    /// itself if the ray passes the surface within the cone. Every march of the ray that
+    /// reaches the contact, however it got there, settles it the same way.
     #[allow(clippy::too_many_arguments)]
     fn march(
         &self,
@@ -361,10 +397,14 @@ impl<T: Real> Context<'_, T> {
         out: &mut PixelResult<T>,
     ) -> Option<T> {
         let mut omega = self.omega;
+        let lattice = Lattice::new(self.cone, self.flat);
+        let lip = T::ONE + self.cone;
         let mut t = t0;
         let (mut t_prev, mut d_prev) = (t0, T::ZERO);
         let mut refine: Option<Refine<T>> = None;
-        let mut plain = false;
+        // Whether the step to this point went past the plain one; whether the step from it
+        // must be plain.
+        let (mut relaxed, mut plain) = (false, false);
         while out.steps < self.max_steps {
             let (d, evals) = self.primary(o + dir * t, stack, hint, list);
             out.steps += 1;
@@ -372,7 +412,7 @@ impl<T: Real> Context<'_, T> {
             let tiny = T::of(1e-6) * t;
             let tol = self.cone * t + self.flat;
             if let Some(r) = refine.as_mut() {
-                match r.step(t, d, d - tol, tiny) {
+                match r.step(t, d, tiny) {
                     Settled::Hit(depth) => return Some(depth),
                     Settled::Next => t = r.next(t1),
                 }
@@ -386,12 +426,14 @@ impl<T: Real> Context<'_, T> {
                 t = t + T::of(1e-6) * (T::ONE + t);
                 continue;
             }
-            if omega > T::ONE && !plain && d.abs() + d_prev < t - t_prev {
-                t = t_prev + d_prev;
-                plain = true;
+            let g = d - tol;
+            let g_prev = d_prev - (self.cone * t_prev + self.flat);
+            if relaxed && (g < T::ZERO || g + g_prev < lip * (t - t_prev)) {
+                t = (t_prev + g_prev / lip).max(lattice.at(lattice.index(t_prev) + 1));
+                (relaxed, plain) = (false, true);
                 continue;
             }
-            if d < tol {
+            if g < T::ZERO {
                 // Starting inside a solid, or already on the surface: the hit is here.
                 if d <= T::ZERO && (d_prev <= T::ZERO || t <= t_prev) {
                     return Some(t);
@@ -399,25 +441,24 @@ impl<T: Real> Context<'_, T> {
                 if d >= T::ZERO && d <= tiny {
                     return Some(t);
                 }
-                let cone = ((t_prev, d_prev - (self.cone * t_prev + self.flat)), (t, d - tol));
-                let r = Refine::new((t_prev, d_prev), (t, d), cone);
+                let r = Refine::new((t_prev, d_prev), (t, d));
                 t = r.next(t1);
                 refine = Some(r);
                 continue;
             }
+            // None is left where the cone clears `t1`, or no lattice point is.
+            let clear = t + g / lip;
+            let next = lattice.at(lattice.index(t) + 1);
+            if clear >= t1 || next > t1 {
+                return None;
+            }
+            let plain_step = clear.max(next);
             // The first step, and the one after a fallback, are plain.
             let w = if plain || t <= t_prev { T::ONE } else { relaxation(omega, (d_prev - d) / (t - t_prev)) };
-            plain = false;
+            let target = if w > T::ONE { plain_step.max((t + w * g / lip).min(t1)) } else { plain_step };
+            (relaxed, plain) = (target > plain_step, false);
             (t_prev, d_prev) = (t, d);
-            t = t + d * w;
-            if t > t1 {
-                // The pixel cone may touch a surface before `t1` without the step showing
-                // it; where the bound `d - s` allows that, look at `t1` once.
-                if t_prev >= t1 || d - (t1 - t_prev) >= self.cone * t1 + self.flat {
-                    return None;
-                }
-                t = t1;
-            }
+            t = target;
         }
         // Out of steps while settling: still a hit.
         refine.map(|r| r.depth())

@@ -188,7 +188,6 @@ fn prelude(key: KernelKey) -> String {
          const HAS_PRUNES: bool = {};\n\
          const GENERATED: bool = {};\n\
          const REFINE_STEPS: u32 = {}u;\n\
-         const CONE_STEPS: u32 = {}u;\n\
          const RELAX_SAFETY: f32 = {:?};\n\
          \n\
          fn primitive_distance(op: u32, p: vec3f, w: u32) -> f32 {{\n    switch op {{\n{prims}        default: {{ return 0.0; }}\n    }}\n}}\n\
@@ -198,7 +197,6 @@ fn prelude(key: KernelKey) -> String {
         key.prunes,
         key.is_generated(),
         crate::cpu::REFINE_STEPS,
-        crate::cpu::CONE_STEPS,
         crate::cpu::RELAX_SAFETY
     )
 }

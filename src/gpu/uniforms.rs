@@ -4,7 +4,7 @@
 use bytemuck::{Pod, Zeroable};
 
 use crate::compile::Tape;
-use crate::cpu::TAP_FLOOR;
+use crate::cpu::{TAP_FLOOR, lattice_step};
 use crate::scene::{Camera, Lighting, Projection, RenderSettings};
 
 /// One light, as the kernel reads it.
@@ -40,7 +40,8 @@ pub struct GpuFrame {
     /// Number of lights, and 1 if evaluation culls objects by their bounds.
     pub counts: [u32; 4],
     /// Over-relaxation factor omega; the smallest normal tap, `1e-6` of the scene's
-    /// [`Tape::length_scale`](crate::compile::Tape::length_scale).
+    /// [`Tape::length_scale`](crate::compile::Tape::length_scale); the step of the
+    /// march's lattice ([`LATTICE`](crate::cpu::LATTICE)).
     pub march: [f32; 4],
     /// The lights.
     pub lights: [GpuLight; Lighting::MAX_LIGHTS],
@@ -73,7 +74,12 @@ impl GpuFrame {
             background: lighting.background.extend(0.0).to_array(),
             size: [settings.width, settings.height, settings.max_steps, settings.shadow_steps],
             counts: [lighting.lights.len() as u32, settings.cull as u32, 0, 0],
-            march: [settings.omega, (TAP_FLOOR * tape.length_scale(settings.max_distance)) as f32, 0.0, 0.0],
+            march: [
+                settings.omega,
+                (TAP_FLOOR * tape.length_scale(settings.max_distance)) as f32,
+                lattice_step((cone * eps) as f32, (flat * eps) as f32),
+                0.0,
+            ],
             lights,
         }
     }

@@ -128,22 +128,16 @@ pub fn quilez_smin(a: f64, b: f64, k: f64, kernel: SmoothKernel) -> f64 {
     }
 }
 
-/// Asserts that a culled frame agrees with the unculled one. Prunes and object culling
-/// are exact, but tile lists and ray clipping change the step sequence (a ray marches on
-/// the minimum over the objects it can reach), so the two agree to tolerances, not bit
-/// for bit:
-/// - hit/miss on 99.99% of pixels, as issue 4 asks;
-/// - depth within 1e-4 relative, as issue 4 asks, on all but 0.3% of the pixels. A hit
-///   is settled from where the pixel cone first touches the surface, which does not
-///   depend on the march, but a march that steps past a near miss that the other one
-///   touches sees another surface, and a ray that barely crosses a surface may find the
-///   crossing in one render and not in the other: on the shipped scenes at 128², 0.05%
-///   to 0.22% of pixels (`docs/performance.md`).
+/// Asserts that a culled frame agrees with the unculled one, as issue 4 asks: hit/miss
+/// on 99.99% of pixels, and depth within 1e-4 relative on every pixel that both hit.
+/// Prunes and object culling are exact, but tile lists and ray clipping change the step
+/// sequence (a ray marches on the minimum over the objects it can reach); the march's
+/// lattice makes both find the same contact anyway.
 pub fn assert_cull_agrees(name: &str, culled: &Frame, unculled: &Frame) {
     let n = culled.depth.len();
     let pairs = || culled.depth.iter().zip(&unculled.depth);
     let mismatched = pairs().filter(|(x, y)| x.is_finite() != y.is_finite()).count();
     assert!(mismatched as f64 <= 1e-4 * n as f64, "{name}: {mismatched} of {n} pixels differ in hit/miss");
     let apart = pairs().filter(|(x, y)| x.is_finite() && y.is_finite() && ((*x - *y) / *y).abs() > 1e-4).count();
-    assert!(apart as f64 <= 3e-3 * n as f64, "{name}: {apart} of {n} pixels differ in depth by more than 1e-4");
+    assert_eq!(apart, 0, "{name}: {apart} of {n} pixels differ in depth by more than 1e-4");
 }

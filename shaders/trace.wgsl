@@ -170,25 +170,20 @@ fn lattice_at(i: i32) -> f32 {
     return f32(i) * frame.march.z;
 }
 
-// The last lattice point at or before t.
-fn lattice_index(t: f32) -> i32 {
+// The first lattice point after t (`Lattice::next` in trace.rs).
+fn lattice_next(t: f32) -> f32 {
     let cone = frame.tolerance.x;
     var x = t / frame.march.z;
     if (cone > 0.0) {
         x = log2(max(t + frame.tolerance.y / cone, 1e-30)) / frame.march.z;
     }
-    var i = i32(floor(x));
-    for (var k = 0; k < 2; k++) {
-        if (lattice_at(i + 1) <= t) {
-            i++;
-        }
+    let i = i32(floor(x));
+    let before = lattice_at(i);
+    let after = lattice_at(i + 1);
+    if (after <= t) {
+        return lattice_at(i + 2);
     }
-    for (var k = 0; k < 2; k++) {
-        if (lattice_at(i) > t) {
-            i--;
-        }
-    }
-    return i;
+    return select(after, before, before > t);
 }
 
 // The over-relaxation factor of the next step from the slope of d along the ray, at
@@ -266,7 +261,7 @@ fn march(o: vec3f, d: vec3f, t0: f32, t1: f32) -> March {
         let g = dist - tol;
         let g_prev = d_prev - (frame.tolerance.x * t_prev + frame.tolerance.y);
         if (relaxed && (g < 0.0 || g + g_prev < lip * (t - t_prev))) {
-            t = max(t_prev + g_prev / lip, lattice_at(lattice_index(t_prev) + 1));
+            t = max(t_prev + g_prev / lip, lattice_next(t_prev));
             relaxed = false;
             plain = true;
             continue;
@@ -282,7 +277,7 @@ fn march(o: vec3f, d: vec3f, t0: f32, t1: f32) -> March {
             continue;
         }
         let clear = t + g / lip;
-        let next = lattice_at(lattice_index(t) + 1);
+        let next = lattice_next(t);
         if (clear >= t1 || next > t1) {
             break;
         }

@@ -40,9 +40,8 @@ fn default_omega_saves_steps_without_losing_accuracy() {
     // The refinement after a hit settles both within `1e-6 t` of the surface, so both
     // errors may sit at that floor, 1e-6 over the incidence cosine: 1e-5 relative up to
     // incidences of 84 degrees. Above the floor, relaxing must not be worse. The 99th
-    // percentile lies on silhouettes, where both renders return the same point, where
-    // the pixel cone first touches the surface, settled to `1e-6 t` by regula falsi: the
-    // two may differ by that much.
+    // percentile lies on silhouettes, where both renders return the same point: the
+    // first lattice point where the pixel cone touches the surface.
     for q in [0.5, 0.99] {
         let (x, y) = (ea[(ea.len() as f64 * q) as usize], eb[(eb.len() as f64 * q) as usize]);
         assert!(x <= y.max(1e-5) + 1e-6, "quantile {q}: relaxed {x:e} vs plain {y:e}");

@@ -162,27 +162,24 @@ impl<T: Real> Lattice<T> {
         }
     }
 
-    /// The last lattice point at or before `t`.
-    fn index(&self, t: T) -> i64 {
+    /// The first lattice point after `t`.
+    fn next(&self, t: T) -> T {
         let x = if self.cone > T::ZERO {
             (t + self.flat / self.cone).max(T::of(1e-30)).log2() / self.step
         } else {
             t / self.step
         };
-        // Rounding leaves `x` within one of the index; points within 1e-30 of the eye
-        // share the first one.
-        let mut i = x.f64().floor() as i64;
-        for _ in 0..2 {
-            if self.at(i + 1) <= t {
-                i += 1;
-            }
+        // Rounding leaves `x` within one of the index of the last point at or before `t`
+        // (points within 1e-30 of the eye share the first one).
+        let i = x.f64().floor() as i64;
+        let (before, after) = (self.at(i), self.at(i + 1));
+        if after <= t {
+            self.at(i + 2)
+        } else if before > t {
+            before
+        } else {
+            after
         }
-        for _ in 0..2 {
-            if self.at(i) > t {
-                i -= 1;
-            }
-        }
-        i
     }
 }
 
@@ -382,8 +379,8 @@ impl<T: Real> Context<'_, T> {
     /// back and take the plain step instead.
     ///
     /// `Refine` settles the contact: the surface near it, within `1e-6 t`, or the contact
-    /// itself if the ray passes the surface within the cone. Every march of the ray that
-    /// reaches the contact, however it got there, settles it the same way.
+    /// itself if the ray passes the surface within the cone. Every march of the ray stops
+    /// at the same contact, however its steps went before.
     #[allow(clippy::too_many_arguments)]
     fn march(
         &self,
@@ -429,7 +426,7 @@ impl<T: Real> Context<'_, T> {
             let g = d - tol;
             let g_prev = d_prev - (self.cone * t_prev + self.flat);
             if relaxed && (g < T::ZERO || g + g_prev < lip * (t - t_prev)) {
-                t = (t_prev + g_prev / lip).max(lattice.at(lattice.index(t_prev) + 1));
+                t = (t_prev + g_prev / lip).max(lattice.next(t_prev));
                 (relaxed, plain) = (false, true);
                 continue;
             }
@@ -448,7 +445,7 @@ impl<T: Real> Context<'_, T> {
             }
             // None is left where the cone clears `t1`, or no lattice point is.
             let clear = t + g / lip;
-            let next = lattice.at(lattice.index(t) + 1);
+            let next = lattice.next(t);
             if clear >= t1 || next > t1 {
                 return None;
             }

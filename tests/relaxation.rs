@@ -44,7 +44,7 @@ fn default_omega_saves_steps_without_losing_accuracy() {
     // first lattice point where the pixel cone touches the surface.
     for q in [0.5, 0.99] {
         let (x, y) = (ea[(ea.len() as f64 * q) as usize], eb[(eb.len() as f64 * q) as usize]);
-        assert!(x <= y.max(1e-5) + 1e-6, "quantile {q}: relaxed {x:e} vs plain {y:e}");
+        assert!(x <= y.max(1e-5), "quantile {q}: relaxed {x:e} vs plain {y:e}");
     }
     // Issue 4's target: at least 20% fewer steps.
     assert!(

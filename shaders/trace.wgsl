@@ -170,6 +170,16 @@ fn lattice_at(i: i32) -> f32 {
     return f32(i) * frame.march.z;
 }
 
+// The plain step from t, where d less the tolerance is g (`Lattice::plain_step` in
+// trace.rs): to the end of the point's cone, and at least to the next lattice point.
+fn lattice_plain_step(t: f32, g: f32) -> f32 {
+    let clear = t + g / (1.0 + frame.tolerance.x);
+    if (clear - t > 2.0 * LATTICE * (frame.tolerance.x * t + frame.tolerance.y)) {
+        return clear;
+    }
+    return max(clear, lattice_next(t));
+}
+
 // The first lattice point after t (`Lattice::next` in trace.rs).
 fn lattice_next(t: f32) -> f32 {
     let cone = frame.tolerance.x;
@@ -261,7 +271,7 @@ fn march(o: vec3f, d: vec3f, t0: f32, t1: f32) -> March {
         let g = dist - tol;
         let g_prev = d_prev - (frame.tolerance.x * t_prev + frame.tolerance.y);
         if (relaxed && (g < 0.0 || g + g_prev < lip * (t - t_prev))) {
-            t = max(t_prev + g_prev / lip, lattice_next(t_prev));
+            t = lattice_plain_step(t_prev, g_prev);
             relaxed = false;
             plain = true;
             continue;
@@ -276,12 +286,10 @@ fn march(o: vec3f, d: vec3f, t0: f32, t1: f32) -> March {
             t = refine_next(r, t1);
             continue;
         }
-        let clear = t + g / lip;
-        let next = lattice_next(t);
-        if (clear >= t1 || next > t1) {
+        let plain_step = lattice_plain_step(t, g);
+        if (plain_step >= t1) {
             break;
         }
-        let plain_step = max(clear, next);
         // The first step, and the one after a fallback, are plain.
         var w = 1.0;
         if (!plain && t > t_prev) {

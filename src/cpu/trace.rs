@@ -162,6 +162,15 @@ impl<T: Real> Lattice<T> {
         }
     }
 
+    /// The plain step from `t`, where `d` less the tolerance is `g`: to the end of the
+    /// point's cone, `t + g / (1 + cone)`, and at least to the next lattice point.
+    fn plain_step(&self, t: T, g: T) -> T {
+        let clear = t + g / (T::ONE + self.cone);
+        // The next lattice point is at most one spacing, `LATTICE` tolerances, after `t`:
+        // look it up only where the cone may end before it.
+        if clear - t > T::of(2.0 * LATTICE) * (self.cone * t + self.flat) { clear } else { clear.max(self.next(t)) }
+    }
+
     /// The first lattice point after `t`.
     fn next(&self, t: T) -> T {
         let x = if self.cone > T::ZERO {
@@ -370,8 +379,8 @@ impl<T: Real> Context<'_, T> {
     /// The march looks for the first point of the ray's [`Lattice`] where the pixel cone
     /// touches a surface: where `g`, `d` less the tolerance, is negative. `g` changes by
     /// at most `lip = 1 + cone` per unit along the ray, so a point clears the ray up to
-    /// `t + g / lip`, its cone's end. The plain step goes there, and at least to the next
-    /// lattice point, so it passes no lattice point unseen.
+    /// `t + g / lip`, its cone's end. The plain step (`Lattice::plain_step`) goes there,
+    /// and at least to the next lattice point, so it passes no lattice point unseen.
     ///
     /// Steps are over-relaxed (Keinert et al. 2014): `w` times the plain one, with `w`
     /// at most `omega` and chosen per step by [`relaxation`]. When the cones of two
@@ -426,7 +435,7 @@ impl<T: Real> Context<'_, T> {
             let g = d - tol;
             let g_prev = d_prev - (self.cone * t_prev + self.flat);
             if relaxed && (g < T::ZERO || g + g_prev < lip * (t - t_prev)) {
-                t = (t_prev + g_prev / lip).max(lattice.next(t_prev));
+                t = lattice.plain_step(t_prev, g_prev);
                 (relaxed, plain) = (false, true);
                 continue;
             }
@@ -444,12 +453,10 @@ impl<T: Real> Context<'_, T> {
                 continue;
             }
             // None is left where the cone clears `t1`, or no lattice point is.
-            let clear = t + g / lip;
-            let next = lattice.next(t);
-            if clear >= t1 || next > t1 {
+            let plain_step = lattice.plain_step(t, g);
+            if plain_step >= t1 {
                 return None;
             }
-            let plain_step = clear.max(next);
             // The first step, and the one after a fallback, are plain.
             let w = if plain || t <= t_prev { T::ONE } else { relaxation(omega, (d_prev - d) / (t - t_prev)) };
             let target = if w > T::ONE { plain_step.max((t + w * g / lip).min(t1)) } else { plain_step };

@@ -189,6 +189,7 @@ fn prelude(key: KernelKey) -> String {
          const GENERATED: bool = {};\n\
          const REFINE_STEPS: u32 = {}u;\n\
          const RELAX_SAFETY: f32 = {:?};\n\
+         const LATTICE: f32 = {:?};\n\
          \n\
          fn primitive_distance(op: u32, p: vec3f, w: u32) -> f32 {{\n    switch op {{\n{prims}        default: {{ return 0.0; }}\n    }}\n}}\n\
          \n\
@@ -197,7 +198,8 @@ fn prelude(key: KernelKey) -> String {
         key.prunes,
         key.is_generated(),
         crate::cpu::REFINE_STEPS,
-        crate::cpu::RELAX_SAFETY
+        crate::cpu::RELAX_SAFETY,
+        crate::cpu::LATTICE as f32
     )
 }
 

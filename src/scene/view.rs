@@ -244,10 +244,10 @@ pub struct RenderSettings {
     /// shadows or shading are computed, and the colour is the background.
     #[serde(default = "yes", skip_serializing_if = "is_true")]
     pub shading: bool,
-    /// The largest over-relaxation factor of sphere tracing, in `[1, 2)`: steps are
-    /// `w * d`, where `w` is at most `omega` and set per step from how fast `d` falls,
-    /// with a fallback to a plain step when a long one may have passed a surface
-    /// (Keinert et al.). `1` is plain sphere tracing.
+    /// The largest over-relaxation factor of sphere tracing, in `[1, 2)`: steps are `w`
+    /// times the plain step, where `w` is at most `omega` and set per step from how fast
+    /// `d` falls, with a fallback to the plain step when a long one may have passed a
+    /// surface (Keinert et al.). `1` is plain sphere tracing.
     #[serde(default = "default_omega")]
     pub omega: f32,
 }

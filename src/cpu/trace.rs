@@ -130,6 +130,11 @@ impl<T: Real> Refine<T> {
 }
 
 /// The spacing of the march's lattice (`Lattice`), as a fraction of the hit tolerance.
+///
+/// 1 is the largest safe spacing: a step to the next lattice point is then at most the
+/// tolerance, and is taken from a point at least that far from every surface, so it
+/// never passes the surface itself. At 2 the stability tests see thin and grazing
+/// surfaces tunnelled.
 pub const LATTICE: f64 = 1.0;
 
 /// The points on a ray where the march looks for hits: spaced [`LATTICE`] times the hit

@@ -161,6 +161,11 @@ fn refine_depth(r: Refine) -> f32 {
     return r.best.x;
 }
 
+// The hit tolerance at distance t (`Lattice::tolerance` in trace.rs).
+fn hit_tolerance(t: f32) -> f32 {
+    return frame.tolerance.x * t + frame.tolerance.y;
+}
+
 // Lattice point i (`Lattice` in trace.rs); frame.march.z is its step.
 fn lattice_at(i: i32) -> f32 {
     let cone = frame.tolerance.x;
@@ -174,7 +179,7 @@ fn lattice_at(i: i32) -> f32 {
 // trace.rs): to the end of the point's cone, and at least to the next lattice point.
 fn lattice_plain_step(t: f32, g: f32) -> f32 {
     let clear = t + g / (1.0 + frame.tolerance.x);
-    if (clear - t > 2.0 * LATTICE * (frame.tolerance.x * t + frame.tolerance.y)) {
+    if (clear - t > 2.0 * LATTICE * hit_tolerance(t)) {
         return clear;
     }
     return max(clear, lattice_next(t));
@@ -226,7 +231,7 @@ fn march(o: vec3f, d: vec3f, t0: f32, t1: f32) -> March {
         let dist = eval_distance(o + d * t);
         steps++;
         let tiny = 1e-6 * t;
-        let tol = frame.tolerance.x * t + frame.tolerance.y;
+        let tol = hit_tolerance(t);
         if (refining) {
             if (abs(dist) < abs(r.best.y)) {
                 r.best = vec2f(t, dist);
@@ -269,7 +274,7 @@ fn march(o: vec3f, d: vec3f, t0: f32, t1: f32) -> March {
             continue;
         }
         let g = dist - tol;
-        let g_prev = d_prev - (frame.tolerance.x * t_prev + frame.tolerance.y);
+        let g_prev = d_prev - hit_tolerance(t_prev);
         if (relaxed && (g < 0.0 || g + g_prev < lip * (t - t_prev))) {
             t = lattice_plain_step(t_prev, g_prev);
             relaxed = false;
@@ -437,7 +442,7 @@ struct Surface {
 // (normals, materials, shadows, shading) is in the kernel.
 fn shade_surface(ray: Ray, t: f32) -> Surface {
     let p = ray.origin + ray.dir * t;
-    let tol = frame.tolerance.x * t + frame.tolerance.y;
+    let tol = hit_tolerance(t);
     let h = max(max(tol, 1e-6 * length(p)), frame.march.y);
     // A tap's length back along the ray, as in trace.rs.
     var n = surface_normal(p - ray.dir * h, h);

@@ -158,6 +158,11 @@ impl<T: Real> Lattice<T> {
         Lattice { cone, flat, step }
     }
 
+    /// The hit tolerance at distance `t`.
+    fn tolerance(&self, t: T) -> T {
+        self.cone * t + self.flat
+    }
+
     /// Lattice point `i`.
     fn at(&self, i: i64) -> T {
         if self.cone > T::ZERO {
@@ -173,7 +178,7 @@ impl<T: Real> Lattice<T> {
         let clear = t + g / (T::ONE + self.cone);
         // The next lattice point is at most one spacing, `LATTICE` tolerances, after `t`:
         // look it up only where the cone may end before it.
-        if clear - t > T::of(2.0 * LATTICE) * (self.cone * t + self.flat) { clear } else { clear.max(self.next(t)) }
+        if clear - t > T::of(2.0 * LATTICE) * self.tolerance(t) { clear } else { clear.max(self.next(t)) }
     }
 
     /// The first lattice point after `t`.
@@ -240,9 +245,8 @@ struct Context<'a, T> {
     max_steps: u32,
     shadow_steps: u32,
     max_distance: T,
-    /// Hit tolerance at distance t is `cone * t + flat`.
-    cone: T,
-    flat: T,
+    /// The hit tolerance, and the march's lattice that it spaces.
+    lattice: Lattice<T>,
     bounds: Option<(V3<T>, T)>,
     /// The smallest normal tap ([`TAP_FLOOR`]).
     tap_floor: T,
@@ -310,7 +314,7 @@ impl<T: Real> Context<'_, T> {
     /// side from `o`: a ray hits where its pixel cone touches a surface, which may lie
     /// that much outside the sphere.
     fn reach(&self, o: V3<T>, c: V3<T>, r: T) -> T {
-        r + self.cone * ((c - o).length() + r) + self.flat
+        r + self.lattice.cone * ((c - o).length() + r) + self.lattice.flat
     }
 
     /// [`Self::clip`], narrowed to the span over which the ray is inside the bounds of
@@ -365,7 +369,7 @@ impl<T: Real> Context<'_, T> {
             return out;
         }
         let p = o + dir * t;
-        let tol = self.cone * t + self.flat;
+        let tol = self.lattice.tolerance(t);
         let h = tol.max(T::of(1e-6) * p.length()).max(self.tap_floor);
         // The gradient is taken a tap's length back along the ray: a refined hit lies on
         // the surface, where the taps of a zero-thickness shape (a disc) would straddle it.
@@ -408,8 +412,8 @@ impl<T: Real> Context<'_, T> {
         out: &mut PixelResult<T>,
     ) -> Option<T> {
         let mut omega = self.omega;
-        let lattice = Lattice::new(self.cone, self.flat);
-        let lip = T::ONE + self.cone;
+        let lattice = &self.lattice;
+        let lip = T::ONE + lattice.cone;
         let mut t = t0;
         let (mut t_prev, mut d_prev) = (t0, T::ZERO);
         let mut refine: Option<Refine<T>> = None;
@@ -421,7 +425,7 @@ impl<T: Real> Context<'_, T> {
             out.steps += 1;
             out.node_evals += evals;
             let tiny = T::of(1e-6) * t;
-            let tol = self.cone * t + self.flat;
+            let tol = lattice.tolerance(t);
             if let Some(r) = refine.as_mut() {
                 match r.step(t, d, tiny) {
                     Settled::Hit(depth) => return Some(depth),
@@ -438,7 +442,7 @@ impl<T: Real> Context<'_, T> {
                 continue;
             }
             let g = d - tol;
-            let g_prev = d_prev - (self.cone * t_prev + self.flat);
+            let g_prev = d_prev - lattice.tolerance(t_prev);
             if relaxed && (g < T::ZERO || g + g_prev < lip * (t - t_prev)) {
                 t = lattice.plain_step(t_prev, g_prev);
                 (relaxed, plain) = (false, true);
@@ -585,8 +589,7 @@ pub fn render<T: Real>(tape: &Tape, camera: &Camera, lighting: &Lighting, settin
         max_steps: settings.max_steps,
         shadow_steps: settings.shadow_steps,
         max_distance: T::of(settings.max_distance as f64),
-        cone: T::of(cone * eps),
-        flat: T::of(flat * eps),
+        lattice: Lattice::new(T::of(cone * eps), T::of(flat * eps)),
         bounds: (!b.is_infinite())
             .then(|| (v3(T::of(b.center.x), T::of(b.center.y), T::of(b.center.z)), T::of(b.radius))),
         tap_floor: T::of(TAP_FLOOR * tape.length_scale(settings.max_distance)),

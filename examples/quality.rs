@@ -293,7 +293,7 @@ fn hit_normals(tape: &Tape, camera: &Camera, settings: &RenderSettings, depth: &
             let p = o + dir * t as f64;
             let h = (eps * (cone * t as f64 + flat))
                 .max(1e-6 * p.length())
-                .max(sdfmarch::cpu::TAP_FLOOR * tape.length_scale(settings.max_distance));
+                .max(sdfmarch::march::TAP_FLOOR * tape.length_scale(settings.max_distance));
             let mut g = glam::DVec3::ZERO;
             for tap in taps {
                 let tap = glam::DVec3::from_array(tap);

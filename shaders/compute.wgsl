@@ -10,7 +10,7 @@ override WG_Y: u32 = 8u;
 
 @compute @workgroup_size(WG_X, WG_Y)
 fn main(@builtin(global_invocation_id) id: vec3<u32>) {
-    if (id.x >= frame.size.x || id.y >= frame.size.y) {
+    if (id.x >= config.width || id.y >= config.height) {
         return;
     }
     let px = trace_pixel(id.xy);

@@ -1,12 +1,8 @@
-// Primitive distance functions: a translation of `src/cpu/sdf.rs`, which is canonical.
-// Each primitive is `fn sd_<name>(p: vec3f, w: u32) -> f32`, with `p` in its local frame
-// and `w` the word index of its packed parameters in `tape`. The assembler generates the
-// dispatch over the kinds a scene uses (`primitive_distance`), so a kernel holds only
-// those functions.
-
-fn param(w: u32) -> vec4f {
-    return bitcast<vec4f>(tape[w]);
-}
+// Primitive distance functions: a translation of `src/cpu/primitives.rs`, which is
+// canonical. Each primitive is `fn sd_<name>(p: vec3f, w: u32) -> f32`, with `p` in its
+// local frame and `w` the word index of its packed parameters (`param` in pack.wgsl). The
+// assembler generates the dispatch over the kinds a scene uses (`primitive_distance`), so
+// a kernel holds only those functions.
 
 fn box_distance(p: vec3f, b: vec3f) -> f32 {
     let q = abs(p) - b;

@@ -4,6 +4,7 @@ use std::path::Path;
 
 use serde::Serialize;
 
+use crate::compile::TileLists;
 use crate::{Error, Result};
 
 /// Counters and timings of one render.
@@ -60,13 +61,72 @@ pub struct Frame {
     pub normals: Option<Vec<[f32; 3]>>,
     /// Dominant material per pixel (`u32::MAX` on a miss).
     pub material_ids: Option<Vec<u32>>,
-    /// Per pixel, the primary ray's sphere-tracing steps and tape instructions.
+    /// Per pixel, the primary ray's sphere-tracing steps and tape instructions (each at
+    /// most `u32::MAX`).
     pub counts: Vec<[u32; 2]>,
     /// Counters and timings.
     pub stats: RenderStats,
 }
 
+/// The per-pixel planes a render produces, row-major from the top left.
+pub(crate) struct Planes {
+    /// sRGB colour.
+    pub color: image::RgbaImage,
+    /// Depth; `+inf` on a miss.
+    pub depth: Vec<f32>,
+    /// Steps and tape instructions of each primary ray.
+    pub counts: Vec<[u32; 2]>,
+    /// Unit normals, where the path produces them.
+    pub normals: Option<Vec<[f32; 3]>>,
+    /// Dominant materials, where the path produces them.
+    pub material_ids: Option<Vec<u32>>,
+}
+
+/// Which path rendered a frame, and how long it took.
+pub(crate) struct Provenance {
+    /// See [`RenderStats::device`].
+    pub device: String,
+    /// See [`RenderStats::adapter`].
+    pub adapter: Option<String>,
+    /// See [`RenderStats::kernel`].
+    pub kernel: Option<String>,
+    /// See [`RenderStats::wall_ms`].
+    pub wall_ms: f64,
+    /// See [`RenderStats::gpu_ms`].
+    pub gpu_ms: Option<f64>,
+}
+
 impl Frame {
+    /// A frame of `width` x `height` pixels from its planes, with its statistics counted
+    /// from them and from the tile lists the render used.
+    pub(crate) fn assemble(
+        width: u32,
+        height: u32,
+        planes: Planes,
+        tiles: Option<&TileLists>,
+        source: Provenance,
+    ) -> Frame {
+        let pixels = planes.depth.len() as f64;
+        let total = |i: usize| planes.counts.iter().map(|c| c[i] as u64).sum::<u64>() as f64;
+        let stats = RenderStats {
+            device: source.device,
+            adapter: source.adapter,
+            width,
+            height,
+            hits: planes.depth.iter().filter(|d| d.is_finite()).count() as u64,
+            steps_per_pixel: total(0) / pixels,
+            node_evals_per_pixel: Some(total(1) / pixels),
+            kernel: source.kernel,
+            tiles: tiles.map(|t| t.tiles() as u64),
+            objects_per_tile: tiles.map(TileLists::objects_per_tile),
+            visible_objects: tiles.map(|t| t.visible_objects() as u64),
+            wall_ms: source.wall_ms,
+            gpu_ms: source.gpu_ms,
+        };
+        let Planes { color, depth, counts, normals, material_ids } = planes;
+        Frame { width, height, color, depth, normals, material_ids, counts, stats }
+    }
+
     /// Writes the colour as PNG.
     pub fn save_png(&self, path: impl AsRef<Path>) -> Result<()> {
         let path = path.as_ref();

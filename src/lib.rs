@@ -39,8 +39,10 @@
 pub mod compile;
 pub mod cpu;
 mod error;
-pub mod frame;
+mod frame;
 pub mod gpu;
+pub mod march;
+mod real;
 pub mod scene;
 
 pub use error::{Error, Result};

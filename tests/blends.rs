@@ -7,7 +7,7 @@ use common::{Rng, quilez_smin};
 use glam::Vec3;
 use sdfmarch::Error;
 use sdfmarch::compile::Tape;
-use sdfmarch::cpu::sdf::blend;
+use sdfmarch::cpu::blend;
 use sdfmarch::cpu::{distance, sample, v3};
 use sdfmarch::scene::{Blend, BlendOp, Material, MaterialId, NodeId, Primitive, Scene, SmoothKernel, Transform};
 

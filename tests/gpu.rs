@@ -16,8 +16,8 @@ mod common;
 use std::sync::{Mutex, OnceLock};
 
 use glam::Vec3;
-use sdfmarch::compile::{Opcode, Tape};
-use sdfmarch::gpu::{COLOR_FORMAT, GpuFrame, GpuLight, Kernel, KernelKey, RenderTargets, Renderer};
+use sdfmarch::compile::Tape;
+use sdfmarch::gpu::{COLOR_FORMAT, Kernel, KernelKey, RenderTargets, Renderer};
 use sdfmarch::scene::{
     Blend, BlendOp, Camera, Lighting, Material, Primitive, PrimitiveKind, RenderSettings, Scene, SceneFile,
     SmoothKernel, Transform,
@@ -189,7 +189,7 @@ fn stack_is_sized_to_the_scene() {
         let tape = Tape::compile(&scene).unwrap();
         assert_eq!(tape.max_depth, depth);
         let module = Kernel::assemble(KernelKey::generic(depth, 1)).validate().unwrap();
-        assert_eq!(stack_array_size(&module, "eval_range"), Some(depth));
+        assert_eq!(stack_array_size(&module, "eval_distance_range"), Some(depth));
         if let Some(r) = shared() {
             let camera = Camera::perspective(Vec3::new(0.0, 1.5, 3.0), Vec3::ZERO, 45.0);
             compare(
@@ -203,7 +203,7 @@ fn stack_is_sized_to_the_scene() {
         }
     }
     let module = Kernel::assemble(KernelKey::generic(64, 1)).validate().unwrap();
-    assert_eq!(stack_array_size(&module, "eval_range"), Some(64));
+    assert_eq!(stack_array_size(&module, "eval_distance_range"), Some(64));
 }
 
 /// The assembled WGSL validates with naga for every shipped scene's stack size and for
@@ -227,65 +227,6 @@ fn assembled_wgsl_validates() {
             Kernel::assemble(KernelKey::generic(size, unroll)).validate().unwrap();
         }
     }
-}
-
-/// Every opcode, kernel and flag constant in `shaders/opcodes.wgsl` equals its Rust value.
-#[test]
-fn wgsl_constants_match_rust() {
-    let module = Kernel::assemble(KernelKey::generic(2, 1)).validate().unwrap();
-    let value = |name: &str| -> u32 {
-        let (_, c) = module.constants.iter().find(|(_, c)| c.name.as_deref() == Some(name)).unwrap_or_else(|| {
-            panic!("no WGSL constant {name}");
-        });
-        match module.global_expressions[c.init] {
-            naga::Expression::Literal(naga::Literal::U32(v)) => v,
-            ref e => panic!("{name} is {e:?}"),
-        }
-    };
-    for op in Opcode::all() {
-        assert_eq!(value(&op.wgsl_name()), op.code(), "{}", op.wgsl_name());
-    }
-    for &k in SmoothKernel::ALL {
-        assert_eq!(value(&format!("KERNEL_{}", k.name().to_uppercase())), k as u32);
-    }
-    assert_eq!(value("NO_TRANSFORM"), sdfmarch::compile::NO_TRANSFORM);
-    assert_eq!(value("SWAPPED_BIT"), sdfmarch::compile::SWAPPED_BIT);
-    assert_eq!(value("HEADER_WORDS") as usize, sdfmarch::compile::HEADER_WORDS);
-    let ops = module.constants.iter().filter(|(_, c)| c.name.as_deref().is_some_and(|n| n.starts_with("OP_"))).count();
-    assert_eq!(ops, Opcode::all().count(), "WGSL has opcodes Rust does not");
-}
-
-/// The WGSL `Frame` and `Light` structs have the byte layout of `GpuFrame` and `GpuLight`.
-#[test]
-fn uniform_layout_matches_rust() {
-    let module = Kernel::assemble(KernelKey::generic(2, 1)).validate().unwrap();
-    let offsets = |name: &str| -> (Vec<u32>, u32) {
-        let (_, ty) = module.types.iter().find(|(_, t)| t.name.as_deref() == Some(name)).unwrap();
-        match &ty.inner {
-            naga::TypeInner::Struct { members, span } => (members.iter().map(|m| m.offset).collect(), *span),
-            other => panic!("{name} is {other:?}"),
-        }
-    };
-    use std::mem::{offset_of, size_of};
-    let frame = [
-        offset_of!(GpuFrame, eye),
-        offset_of!(GpuFrame, forward),
-        offset_of!(GpuFrame, right),
-        offset_of!(GpuFrame, up),
-        offset_of!(GpuFrame, tolerance),
-        offset_of!(GpuFrame, ambient),
-        offset_of!(GpuFrame, background),
-        offset_of!(GpuFrame, size),
-        offset_of!(GpuFrame, counts),
-        offset_of!(GpuFrame, march),
-        offset_of!(GpuFrame, lights),
-    ];
-    let (members, span) = offsets("Frame");
-    assert_eq!(members, frame.map(|o| o as u32).to_vec());
-    assert_eq!(span as usize, size_of::<GpuFrame>());
-    let (members, span) = offsets("Light");
-    assert_eq!(members, vec![offset_of!(GpuLight, direction) as u32, offset_of!(GpuLight, color) as u32]);
-    assert_eq!(span as usize, size_of::<GpuLight>());
 }
 
 /// Every pixel is written: targets poisoned beforehand hold no poison afterwards.
@@ -491,7 +432,7 @@ fn generated_kernel_has_no_distance_interpreter() {
     for f in ["object_0", "object_1", "generated_all", "eval_sample_range"] {
         assert!(has(&generated, f), "the generated kernel lacks {f}");
     }
-    for f in ["eval_range", "exec_distance", "exec_distance4"] {
+    for f in ["eval_distance_range", "exec_distance", "exec_distance4"] {
         assert!(!has(&generated, f), "the generated kernel holds {f}");
         assert!(has(&special, f), "the specialised kernel lacks {f}");
     }

@@ -8,7 +8,7 @@ use common::{Rng, quilez_smin};
 
 use glam::{DQuat, DVec3, Quat, Vec3};
 use sdfmarch::Error;
-use sdfmarch::compile::{Opcode, Tape};
+use sdfmarch::compile::{Instr, Tape};
 use sdfmarch::cpu::{distance, sample, v3};
 use sdfmarch::scene::{
     Blend, BlendOp, Material, MaterialId, NodeId, NodeKind, Primitive, PrimitiveKind, Scene, SmoothKernel, Transform,
@@ -273,7 +273,7 @@ fn order_follows_sethi_ullman_not_height() {
         assert_eq!((tape.node_len(), tape.max_depth), (27, 3), "tree_first={tree_first}");
         // One prune in the tree; one for the chain when it is subtracted second.
         assert_eq!(tape.len() - tape.node_len(), if tree_first { 2 } else { 1 }, "tree_first={tree_first}");
-        assert_eq!(tape.instrs.last().unwrap().swapped, !tree_first);
+        assert!(matches!(tape.instrs.last(), Some(&Instr::Blend { swapped, .. }) if swapped != tree_first));
         let mut rng = Rng::new(11);
         for _ in 0..200 {
             let p = rng.dvec(3.0) + DVec3::new(2.0, 0.5, 0.0);
@@ -294,7 +294,7 @@ fn random_scenes_match_naive_recursion() {
         let (leaves, blends) = (2 + rng.below(6), 1 + rng.below(10));
         let scene = random_scene(&mut rng, leaves, blends, s % 3 == 0);
         let tape = Tape::compile(&scene).unwrap();
-        swapped_seen += tape.instrs.iter().filter(|i| i.swapped).count();
+        swapped_seen += tape.instrs.iter().filter(|i| matches!(i, Instr::Blend { swapped: true, .. })).count();
         for _ in 0..100 {
             let p = rng.dvec(3.0);
             let (d, e) = (tape_d(&tape, p), scene_ref(&scene, p));
@@ -331,7 +331,10 @@ fn swapped_subtraction_is_still_a_minus_b() {
         scene.add_root(sub).unwrap();
         let tape = Tape::compile(&scene).unwrap();
         let last = tape.instrs.last().unwrap();
-        assert_eq!((last.op, last.swapped), (Opcode::Blend(BlendOp::Subtraction), subtrahend_deep));
+        assert!(
+            matches!(*last, Instr::Blend { op: BlendOp::Subtraction, swapped, .. } if swapped == subtrahend_deep),
+            "{last:?}"
+        );
         assert_eq!(tape.max_depth, 3);
         let mut rng = Rng::new(3);
         for _ in 0..3000 {
@@ -544,7 +547,7 @@ fn tape_reports_len_depth_and_features() {
         [BlendOp::Union, BlendOp::Xor, BlendOp::SmoothUnion]
     );
     assert!(tape.features.transforms && tape.features.materials_differ);
-    let primitives = tape.instrs.iter().filter(|i| matches!(i.op, Opcode::Primitive(_))).count();
+    let primitives = tape.instrs.iter().filter(|i| matches!(i, Instr::Primitive { .. })).count();
     assert_eq!(primitives, 4);
 }
 

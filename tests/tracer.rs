@@ -199,7 +199,7 @@ fn check(case: &Case, camera: Camera, w: u32, h: u32, epsilon: f32, max_distance
             let n = normals[px];
             let n = DVec3::new(n[0] as f64, n[1] as f64, n[2] as f64);
             let p = o + d * depth;
-            let floor = sdfmarch::cpu::TAP_FLOOR * tape.length_scale(max_distance);
+            let floor = sdfmarch::march::TAP_FLOOR * tape.length_scale(max_distance);
             let step = tol(depth).max(1e-6 * p.length()).max(floor);
             let curvature = match case.shapes[k].0 {
                 Shape::Sphere { r, .. } => 1.0 / r,

@@ -1,12 +1,24 @@
-//! Compiles a [`Scene`](crate::scene::Scene) into a postorder [`Tape`], and packs the tape
-//! into the byte layout of the GPU storage buffer.
+//! Compiles a [`Scene`](crate::scene::Scene) into a postorder [`Tape`], encodes its
+//! instructions and parameters, and packs the tape into the byte layout of the GPU storage
+//! buffer.
 
+mod emit;
+mod opcode;
 mod pack;
+mod params;
+mod prune;
+mod rebase;
 mod tape;
 mod tiles;
 
-pub use pack::{GpuHeader, GpuInstr, GpuMaterial, GpuObject, GpuTransform, HEADER_WORDS, PackedTape, SWAPPED_BIT};
-pub use tape::{
-    FeatureSet, Instr, InverseTransform, MIN_PRUNED_LEN, NO_TRANSFORM, Object, Opcode, PRUNE_CODE, Prune, Tape,
-};
+pub use opcode::{BLEND_BASE, Opcode, PRUNE_CODE, kernel_code};
+pub(crate) use opcode::{NO_TRANSFORM, code_word, wgsl_constants};
+#[cfg(test)]
+pub(crate) use pack::GpuHeader;
+pub(crate) use pack::{GpuInstr, HEADER_WORDS, PackedTape};
+pub use params::primitive_params;
+pub use prune::{MIN_PRUNED_LEN, Prune};
+pub use tape::{FeatureSet, Instr, InverseTransform, Object, Tape};
+#[cfg(test)]
+pub(crate) use tiles::GpuTileHeader;
 pub use tiles::{TILE_SIZE, TileLists};

@@ -1,24 +1,28 @@
 //! The GPU storage-buffer layout: `#[repr(C)]` plain-old-data in std430 order.
+//! `shaders/pack.wgsl` is the WGSL twin, and a test holds its structs to these.
 //!
-//! The buffer is an array of 16-byte words (`array<vec4<u32>>` in WGSL):
+//! The buffer is a [`GpuHeader`] (three 16-byte words) followed by a body of 16-byte words
+//! (`struct TapeBuffer { header: Header, words: array<vec4<u32>> }` in WGSL). Word
+//! indices count from the body's first word:
 //!
-//! | words | contents |
+//! | body words | contents |
 //! | --- | --- |
-//! | 0..3 | [`GpuHeader`] |
-//! | 3..3+n | one [`GpuInstr`] per instruction |
+//! | 0..n | one [`GpuInstr`] per instruction |
 //! | `params_base`.. | parameters, four `f32` per word |
 //! | `transforms_base`.. | one [`GpuTransform`] (4 words) per transform |
 //! | `materials_base`.. | one [`GpuMaterial`] (2 words) per material |
 //! | `objects_base`.. | one [`GpuObject`] (2 words) per root |
 //!
-//! Instructions hold absolute word indices, so the kernel adds nothing per instruction.
+//! Instructions hold the word indices of their parameters, transform and material, so the
+//! kernel adds nothing per instruction.
 
 use bytemuck::{Pod, Zeroable};
 
-use super::{NO_TRANSFORM, Opcode, Tape};
+use super::{Instr, NO_TRANSFORM, Tape, code_word};
+use crate::scene::SmoothKernel;
 use crate::{Error, Result};
 
-/// The first three words of the buffer.
+/// The buffer's header, before its body.
 #[repr(C)]
 #[derive(Clone, Copy, Debug, PartialEq, Pod, Zeroable)]
 pub struct GpuHeader {
@@ -38,10 +42,10 @@ pub struct GpuHeader {
     /// Number of objects (roots).
     pub object_count: u32,
     /// Padding.
-    pub pad: [u32; 2],
+    pub _pad: [u32; 2],
 }
 
-/// Words in the header: the first instruction's word index.
+/// 16-byte words in the header.
 pub const HEADER_WORDS: usize = size_of::<GpuHeader>() / 16;
 
 /// One root of the scene (see [`Object`](super::Object)).
@@ -58,14 +62,14 @@ pub struct GpuObject {
 #[repr(C)]
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Pod, Zeroable)]
 pub struct GpuInstr {
-    /// Opcode in bits 0..8, the swapped flag in bit 8, the smooth kernel in bits 16..24.
+    /// The [`code_word`]: opcode, swapped flag and smooth kernel.
     pub code: u32,
     /// Word index of the parameters (a blend's `k` is the first lane).
     pub param: u32,
-    /// Word index of the transform, or [`NO_TRANSFORM`]; for a prune, its
-    /// [`skip`](super::Instr::skip).
-    pub transform: u32,
-    /// Word index of the material.
+    /// A primitive's transform word index, or [`NO_TRANSFORM`]; a prune's skip count
+    /// (WGSL reads the lane as `instr_transform` or `instr_skip`); 0 for a blend.
+    pub operand: u32,
+    /// A primitive's material word index; 0 otherwise.
     pub material: u32,
 }
 
@@ -89,9 +93,6 @@ pub struct GpuMaterial {
     pub metalness: [f32; 4],
 }
 
-/// Bit 8 of [`GpuInstr::code`].
-pub const SWAPPED_BIT: u32 = 1 << 8;
-
 /// A tape packed into the bytes of one storage buffer.
 #[derive(Clone, Debug, PartialEq)]
 pub struct PackedTape {
@@ -111,11 +112,11 @@ impl PackedTape {
                 limit: u32::MAX as u64,
             })
         };
-        let params_base = HEADER_WORDS + tape.instrs.len();
+        let params_base = tape.instrs.len();
         let transforms_base = params_base + tape.params.len() / 4;
         let materials_base = transforms_base + 4 * tape.transforms.len();
         let objects_base = materials_base + 2 * tape.materials.len();
-        let total = objects_base + 2 * tape.objects.len();
+        let total = HEADER_WORDS + objects_base + 2 * tape.objects.len();
         words(total)?;
         let sphere = |b: &crate::scene::Bounds| {
             let r = if b.is_infinite() {
@@ -135,24 +136,28 @@ impl PackedTape {
             bounds: sphere(&tape.bounds),
             objects_base: objects_base as u32,
             object_count: tape.objects.len() as u32,
-            pad: [0; 2],
+            _pad: [0; 2],
         };
         let mut bytes = Vec::with_capacity(total * 16);
         bytes.extend_from_slice(bytemuck::bytes_of(&header));
         for i in &tape.instrs {
-            let code = i.op.code() | if i.swapped { SWAPPED_BIT } else { 0 } | (i.kernel as u32) << 16;
-            let transform = if i.op == Opcode::Prune {
-                i.skip
-            } else if i.transform == NO_TRANSFORM {
-                NO_TRANSFORM
-            } else {
-                (transforms_base + 4 * i.transform as usize) as u32
-            };
-            let g = GpuInstr {
-                code,
-                param: (params_base + i.param as usize / 4) as u32,
-                transform,
-                material: (materials_base + 2 * i.material as usize) as u32,
+            let param = (params_base + i.param() as usize / 4) as u32;
+            let g = match *i {
+                Instr::Primitive { transform, material, .. } => GpuInstr {
+                    code: code_word(i.opcode(), false, SmoothKernel::default()),
+                    param,
+                    operand: transform.map_or(NO_TRANSFORM, |t| (transforms_base + 4 * t as usize) as u32),
+                    material: (materials_base + 2 * material as usize) as u32,
+                },
+                Instr::Blend { kernel, swapped, .. } => {
+                    GpuInstr { code: code_word(i.opcode(), swapped, kernel), param, operand: 0, material: 0 }
+                }
+                Instr::Prune { skip, .. } => GpuInstr {
+                    code: code_word(i.opcode(), false, SmoothKernel::default()),
+                    param,
+                    operand: skip,
+                    material: 0,
+                },
             };
             bytes.extend_from_slice(bytemuck::bytes_of(&g));
         }

@@ -20,6 +20,20 @@ pub const TILE_SIZE: u32 = 16;
 /// that `f32` rays a few ulps outside the `f64` corner rays stay inside.
 const SLACK: f64 = 1e-5;
 
+/// The head of the tile lists' buffer; word indices count from the word after it.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, bytemuck::Pod, bytemuck::Zeroable)]
+pub(crate) struct GpuTileHeader {
+    /// Tiles per row.
+    pub tiles_x: u32,
+    /// [`TILE_SIZE`].
+    pub tile_size: u32,
+    /// Word index of the first tile's range.
+    pub ranges_base: u32,
+    /// Word index of the first object index.
+    pub objects_base: u32,
+}
+
 /// The object list of every tile of one view.
 #[derive(Clone, Debug, PartialEq)]
 pub struct TileLists {
@@ -89,14 +103,25 @@ impl TileLists {
         seen.into_iter().filter(|&s| s).count()
     }
 
-    /// The GPU layout, as `u32` words: `tiles_x`, [`TILE_SIZE`], the word index of the
-    /// ranges (4) and of the object indices, then the ranges and the indices.
-    pub fn to_words(&self) -> Vec<u32> {
-        let objects_at = 4 + 2 * self.ranges.len() as u32;
-        let mut words = vec![self.tiles_x, TILE_SIZE, 4, objects_at];
+    /// The GPU layout, as `u32` words: a [`GpuTileHeader`], then the ranges and the
+    /// object indices (`TileBuffer` in `shaders/objects.wgsl`).
+    pub(crate) fn to_words(&self) -> Vec<u32> {
+        let header = GpuTileHeader {
+            tiles_x: self.tiles_x,
+            tile_size: TILE_SIZE,
+            ranges_base: 0,
+            objects_base: 2 * self.ranges.len() as u32,
+        };
+        let mut words = bytemuck::cast::<GpuTileHeader, [u32; 4]>(header).to_vec();
         words.extend(self.ranges.iter().flatten());
         words.extend(&self.objects);
         words
+    }
+
+    /// The words of an empty buffer, bound where culling is off: a header of zeros and
+    /// one body word, the least a binding of `TileBuffer` may hold.
+    pub(crate) fn empty_words() -> Vec<u32> {
+        vec![0; 5]
     }
 }
 

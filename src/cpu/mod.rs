@@ -1,14 +1,24 @@
 //! The CPU reference: the tape interpreter and sphere tracer in `f32` and `f64`.
 //!
 //! It is the oracle the GPU kernel is tested against, and the fallback where no GPU
-//! adapter exists.
+//! adapter exists. Each file has a WGSL twin of the same name in `shaders/`.
 
+mod blends;
+mod clip;
 mod eval;
-mod real;
-pub mod sdf;
-mod trace;
+mod march;
+mod objects;
+mod pixel;
+mod primitives;
+mod render;
+mod shade;
+mod value;
 
-pub use eval::{Sample, StackValue, distance, eval, eval_culled, eval_listed, eval_range, sample};
-pub use real::{Real, V2, V3, v2, v3};
-pub(crate) use trace::lattice_step;
-pub use trace::{LATTICE, PixelResult, REFINE_STEPS, RELAX_SAFETY, TAP_FLOOR, encode_srgb, ray_sphere, render};
+pub use crate::real::{Real, V2, V3, v2, v3};
+pub use blends::{blend, smooth_min};
+pub use eval::{distance, eval, eval_range, sample};
+pub use objects::{eval_culled, eval_listed};
+pub use primitives::primitive;
+pub use render::render;
+pub use shade::encode_srgb;
+pub use value::{Sample, StackValue};

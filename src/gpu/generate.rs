@@ -10,14 +10,11 @@ use std::fmt::Write;
 use std::hash::{Hash, Hasher};
 
 use crate::Result;
-use crate::compile::{GpuInstr, HEADER_WORDS, NO_TRANSFORM, Opcode, PackedTape, SWAPPED_BIT, Tape};
+use crate::compile::{GpuInstr, HEADER_WORDS, Instr, NO_TRANSFORM, PackedTape, Tape, kernel_code};
 
 /// Past this many instructions the generated kernel falls back to the specialised
-/// interpreter, because its compile time grows faster than the tape. Measured on
-/// llvmpipe (`docs/performance.md`), a first compile takes 11 s for the showcase's 66
-/// instructions (the interpreter's: 3.5 s), 35 s for a balanced smooth union of 78, 58 s
-/// at 98 and 181 s at 158; run times stayed within 0.6x to 1.3x of the interpreter's,
-/// except on scenes of many one-primitive objects (2.7x at 64 objects).
+/// interpreter, because its compile time grows faster than the tape
+/// (`docs/performance.md`, "Where generation loses").
 pub const GENERATED_MAX_INSTRUCTIONS: usize = 80;
 
 /// A hash of everything the generated code depends on: the instruction words (opcodes,
@@ -32,6 +29,7 @@ pub fn structure_hash(tape: &Tape) -> Result<u64> {
     Ok(h.finish())
 }
 
+/// The packed instruction words, whose word indices the generated code names.
 fn instructions<'a>(packed: &'a PackedTape, tape: &Tape) -> &'a [GpuInstr] {
     let start = HEADER_WORDS * 16;
     bytemuck::cast_slice(&packed.bytes[start..start + tape.len() * 16])
@@ -41,13 +39,11 @@ fn instructions<'a>(packed: &'a PackedTape, tape: &Tape) -> &'a [GpuInstr] {
 /// straight-line code of every object in the current list once and keeps each value and
 /// instruction count, and `object_distance(o, p)` returns object `o`'s, so that the
 /// object loop in `eval_distance` (its order, bounds skipping and counts) is the
-/// interpreters'. Running the objects at once is what wins on llvmpipe, which runs both
-/// sides of every branch under a lane mask: a dispatch by object there ran the code of
-/// all objects for each object visited (`docs/performance.md`). `generated_list` marks
-/// the objects of the list that `set_list` made current. Without culling,
-/// `eval_distance` takes the minimum over every object, as the union chain over the
-/// roots does (`GENERATED` in the prelude). The distance interpreter is then
-/// unreachable, and compaction drops it.
+/// interpreters'. Running the objects at once, not dispatching by object, is the design
+/// `docs/architecture.md` explains. `generated_list` marks the objects of the list that
+/// `set_list` made current. Without culling, `eval_distance` takes the minimum over every
+/// object, as the union chain over the roots does (`GENERATED` in the prelude). The
+/// distance interpreter is then unreachable, and compaction drops it.
 pub fn generated_objects(tape: &Tape) -> Result<String> {
     let packed = PackedTape::pack(tape)?;
     let words = instructions(&packed, tape);
@@ -61,7 +57,7 @@ pub fn generated_objects(tape: &Tape) -> Result<String> {
              let all = select(0u, 0xffffffffu, list_count == 0u);\n    \
              for (var w = 0u; w < {masks}u; w++) {{\n        generated_listed[w] = all;\n    }}\n    \
              for (var k = 0u; k < list_count; k++) {{\n        \
-                 let o = tiles[list_start + k];\n        \
+                 let o = tiles.words[list_start + k];\n        \
                  generated_listed[o / 32u] |= 1u << (o % 32u);\n    }}\n}}\n\n"
     );
     let mut all = String::new();
@@ -120,45 +116,45 @@ impl Emitter<'_> {
         let mut nodes = 0;
         let mut pc = start;
         while pc < end {
-            let (ins, w) = (&self.tape.instrs[pc], self.words[pc]);
+            let (ins, w) = (self.tape.instrs[pc], self.words[pc]);
             pc += 1;
-            match ins.op {
-                Opcode::Primitive(kind) => {
+            match ins {
+                Instr::Primitive { kind, .. } => {
                     nodes += 1;
                     let v = self.fresh();
-                    if w.transform == NO_TRANSFORM {
+                    if w.operand == NO_TRANSFORM {
                         let _ = writeln!(code, "{pad}let {v} = sd_{}(p, {}u);", kind.name(), w.param);
                     } else {
-                        let q = local.entry(w.transform).or_insert_with(|| {
-                            let _ = writeln!(code, "{pad}let q{v} = to_local(p, {}u);", w.transform);
+                        let q = local.entry(w.operand).or_insert_with(|| {
+                            let _ = writeln!(code, "{pad}let q{v} = to_local(p, {}u);", w.operand);
                             format!("q{v}")
                         });
                         let _ = writeln!(code, "{pad}let {v} = sd_{}({q}.xyz, {}u) * {q}.w;", kind.name(), w.param);
                     }
                     stack.push(v);
                 }
-                Opcode::Blend(op) => {
+                Instr::Blend { op, kernel, swapped, .. } => {
                     nodes += 1;
                     let (top, second) = (stack.pop().expect("balanced"), stack.pop().expect("balanced"));
-                    let (a, b) = if w.code & SWAPPED_BIT != 0 { (top, second) } else { (second, top) };
+                    let (a, b) = if swapped { (top, second) } else { (second, top) };
                     let v = self.fresh();
                     let k = format!("param({}u).x", w.param);
-                    let kernel = (w.code >> 16) & 0xff;
+                    let kernel = kernel_code(kernel);
                     let _ = writeln!(code, "{pad}let {v} = blend_{}({a}, {b}, {k}, {kernel}u).x;", op.name());
                     stack.push(v);
                 }
-                Opcode::Prune => {
+                Instr::Prune { skip, .. } => {
                     // The operand and its blend, unless the proxy proves them unchanged.
                     let top = stack.last().expect("a prune follows its first operand").clone();
                     let v = self.fresh();
-                    let skip = ins.skip as usize;
+                    let skip = skip as usize;
                     let inner = self.block(pc, pc + skip, stack, depth + 1, &local);
                     // The blend consumed `top` and left its value.
                     let result = stack.pop().expect("the blend leaves its value");
                     let _ = writeln!(code, "{pad}var {v} = {top};");
-                    let _ = writeln!(code, "{pad}if (frame.counts.y != 0u) {{\n{pad}    n += 1u;\n{pad}}}");
-                    let fires = format!("prune_fires(vec4<u32>(0u, {}u, 0u, 0u), p, {top})", w.param);
-                    let _ = writeln!(code, "{pad}if (frame.counts.y == 0u || !{fires}) {{");
+                    let _ = writeln!(code, "{pad}if (culling) {{\n{pad}    n += 1u;\n{pad}}}");
+                    let fires = format!("prune_fires({}u, p, {top})", w.param);
+                    let _ = writeln!(code, "{pad}if (!culling || !{fires}) {{");
                     code += &inner;
                     let _ = writeln!(code, "{pad}    {v} = {result};\n{pad}}}");
                     stack.push(v);

@@ -3,11 +3,23 @@
 //! [`Renderer::new`] takes the caller's `wgpu::Device` and `wgpu::Queue`;
 //! [`Renderer::headless`] makes its own.
 
+mod config;
+mod device;
+mod dispatch;
 pub mod generate;
+mod kernel;
+mod llvmpipe;
+mod pipelines;
 mod renderer;
 pub mod shader;
-mod uniforms;
+mod targets;
+mod timer;
+mod upload;
 
-pub use renderer::{COLOR_FORMAT, COUNTS_FORMAT, DEPTH_FORMAT, Readback, RenderTargets, Renderer};
-pub use shader::{Kernel, KernelKey, KernelKind};
-pub use uniforms::{GpuFrame, GpuLight};
+#[cfg(test)]
+mod layout_tests;
+
+pub use kernel::{KernelKey, KernelKind};
+pub use renderer::Renderer;
+pub use shader::Kernel;
+pub use targets::{COLOR_FORMAT, COUNTS_FORMAT, DEPTH_FORMAT, Readback, RenderTargets};

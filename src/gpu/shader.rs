@@ -1,206 +1,97 @@
 //! Assembles the kernel's WGSL from the files in `shaders/`, specialised to what a scene
 //! uses, and validates it with naga.
 
-use super::generate::{GENERATED_MAX_INSTRUCTIONS, generated_objects, structure_hash};
-use crate::compile::{FeatureSet, Opcode, Tape};
-use crate::scene::{BlendOp, PrimitiveKind};
+use super::generate::generated_objects;
+use super::kernel::KernelKey;
+use crate::compile::{Opcode, Tape, wgsl_constants};
+use crate::march::{Kept, LATTICE, REFINE_STEPS, RELAX_SAFETY};
 use crate::{Error, Result};
 
-/// The WGSL sources, in assembly order, with their paths for error messages.
+/// The WGSL sources every kernel holds, in assembly order, with their paths for error
+/// messages. `shaders/eval.wgsl` and `shaders/variants/` are assembled apart.
 pub const SOURCES: &[(&str, &str)] = &[
-    ("shaders/opcodes.wgsl", include_str!("../../shaders/opcodes.wgsl")),
+    ("shaders/pack.wgsl", include_str!("../../shaders/pack.wgsl")),
+    ("shaders/config.wgsl", include_str!("../../shaders/config.wgsl")),
     ("shaders/primitives.wgsl", include_str!("../../shaders/primitives.wgsl")),
     ("shaders/blends.wgsl", include_str!("../../shaders/blends.wgsl")),
-    ("shaders/eval.wgsl", include_str!("../../shaders/eval.wgsl")),
-    ("shaders/trace.wgsl", include_str!("../../shaders/trace.wgsl")),
+    ("shaders/value.wgsl", include_str!("../../shaders/value.wgsl")),
+    ("shaders/objects.wgsl", include_str!("../../shaders/objects.wgsl")),
+    ("shaders/step.wgsl", include_str!("../../shaders/step.wgsl")),
+    ("shaders/refine.wgsl", include_str!("../../shaders/refine.wgsl")),
+    ("shaders/clip.wgsl", include_str!("../../shaders/clip.wgsl")),
+    ("shaders/march.wgsl", include_str!("../../shaders/march.wgsl")),
+    ("shaders/shade.wgsl", include_str!("../../shaders/shade.wgsl")),
+    ("shaders/pixel.wgsl", include_str!("../../shaders/pixel.wgsl")),
     ("shaders/compute.wgsl", include_str!("../../shaders/compute.wgsl")),
 ];
-
-/// Which kernel to build for a scene.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
-pub enum KernelKind {
-    /// Only the primitives and blends the scene uses. The default.
-    #[default]
-    Specialised,
-    /// Every primitive and blend, whatever the scene: for comparison.
-    Generic,
-    /// Straight-line code generated from the tape, one function per object, with no
-    /// interpreter loop and no stack (`gpu::generate`); parameters are still read from
-    /// the buffer. Tapes longer than [`GENERATED_MAX_INSTRUCTIONS`] fall back to
-    /// [`KernelKind::Specialised`].
-    Generated,
-}
-
-impl KernelKind {
-    /// The name used on the command line and in statistics.
-    pub fn name(self) -> &'static str {
-        match self {
-            KernelKind::Specialised => "specialised",
-            KernelKind::Generic => "generic",
-            KernelKind::Generated => "generated",
-        }
-    }
-}
-
-/// What a pipeline is specialised on: a different key is a different pipeline.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
-pub struct KernelKey {
-    /// Size of the private evaluation stacks: the tape's maximum depth.
-    pub stack_size: u32,
-    /// The `UNROLL` pipeline constant (see `shaders/eval.wgsl`): instructions per
-    /// interpreter iteration, 1, 4 or 16.
-    pub unroll: u32,
-    /// Bit `k` set: primitive opcode `k` is compiled in.
-    pub primitives: u32,
-    /// Bit `k` set: blend opcode `32 + k` is compiled in.
-    pub blends: u32,
-    /// Whether prune instructions are compiled in.
-    pub prunes: bool,
-    /// Whether the material evaluation is compiled in; without it, every hit has the
-    /// material of the tape's first primitive (a scene of one material).
-    pub materials: bool,
-    /// Whether hits are shaded; without it, a depth-only kernel with no normals,
-    /// materials, shadows or shading.
-    pub shading: bool,
-    /// For a generated kernel, the tape's [`structure_hash`]; 0 for the interpreters.
-    pub structure: u64,
-}
-
-impl KernelKey {
-    /// The key of `kind` for a tape. A generated kernel for a tape past
-    /// [`GENERATED_MAX_INSTRUCTIONS`] is the specialised one.
-    pub fn for_tape(tape: &Tape, kind: KernelKind, unroll: u32) -> Result<KernelKey> {
-        Ok(match kind {
-            KernelKind::Specialised => KernelKey::specialised(&tape.features, tape.max_depth, unroll),
-            KernelKind::Generic => KernelKey::generic(tape.max_depth, unroll),
-            KernelKind::Generated if tape.len() > GENERATED_MAX_INSTRUCTIONS => {
-                KernelKey::specialised(&tape.features, tape.max_depth, unroll)
-            }
-            KernelKind::Generated => KernelKey {
-                structure: structure_hash(tape)?,
-                ..KernelKey::specialised(&tape.features, tape.max_depth, unroll)
-            },
-        })
-    }
-
-    /// Whether this key builds a generated kernel.
-    pub fn is_generated(&self) -> bool {
-        self.structure != 0
-    }
-
-    /// Everything compiled in.
-    pub fn generic(stack_size: u32, unroll: u32) -> KernelKey {
-        let primitives = PrimitiveKind::ALL.iter().fold(0, |m, &k| m | 1 << k as u32);
-        let blends = BlendOp::ALL.iter().fold(0, |m, &b| m | 1 << (b as u32 - 32));
-        KernelKey { stack_size, unroll, primitives, blends, prunes: true, materials: true, shading: true, structure: 0 }
-    }
-
-    /// Only what `features` lists.
-    pub fn specialised(features: &FeatureSet, stack_size: u32, unroll: u32) -> KernelKey {
-        let primitives = features.primitives.iter().fold(0, |m, &k| m | 1 << k as u32);
-        let blends = features.blends.iter().fold(0, |m, &b| m | 1 << (b as u32 - 32));
-        KernelKey {
-            stack_size,
-            unroll,
-            primitives,
-            blends,
-            prunes: features.prunes,
-            materials: features.materials_differ,
-            shading: true,
-            structure: 0,
-        }
-    }
-
-    fn opcodes(&self) -> impl Iterator<Item = Opcode> + '_ {
-        Opcode::all().filter(|op| match op {
-            Opcode::Primitive(k) => self.primitives & (1 << *k as u32) != 0,
-            Opcode::Blend(b) => self.blends & (1 << (*b as u32 - 32)) != 0,
-            Opcode::Prune => false,
-        })
-    }
-}
 
 /// Assembled WGSL with a map back to the source files.
 #[derive(Clone, Debug)]
 pub struct Kernel {
     /// The whole module's source, before specialisation drops what is unused.
     pub source: String,
-    /// `(first line, file)` of each part, in order.
-    parts: Vec<(usize, &'static str)>,
+    /// `(first line, file, the file's line there)` of each part, in order.
+    parts: Vec<(usize, &'static str, usize)>,
 }
 
-/// The interpreters' part in place of the generated code: `object_distance` runs the
-/// tape's instructions for the object, and the generated kernel's hooks do nothing.
-const INTERPRETED_OBJECTS: &str = "fn object_distance(o: u32, p: vec3f) -> f32 {
-    let range = object_range(o);
-    return eval_range(range.x, range.y, p);
-}
+/// The interpreter, assembled once per value type of `shaders/value.wgsl`.
+const EVAL: &str = include_str!("../../shaders/eval.wgsl");
 
-fn generated_list() {}
+/// The line of `shaders/eval.wgsl` after which it is written over a value type.
+const PER_VALUE: &str = "// Per value type.\n";
 
-fn generated_all(p: vec3f) {}
-";
+/// The value types the interpreter is assembled for.
+const VALUES: [&str; 2] = ["distance", "sample"];
 
-/// `eval_sample` for scenes of several materials: the material stack over the objects.
-const SAMPLE_MATERIALS: &str = "fn eval_sample(p: vec3f) -> Sample {
-    return eval_sample_objects(p);
-}
-";
+/// Each choice between two parts of the kernel, by what the kernel key says: the
+/// interpreters' object distance, unless a generated kernel brings its own; the material
+/// evaluation of several materials or of one; shading, or depth only.
+const INTERPRETED_OBJECTS: (&str, &str) =
+    ("shaders/variants/objects_interpreted.wgsl", include_str!("../../shaders/variants/objects_interpreted.wgsl"));
+const SAMPLE_MATERIALS: (&str, &str) =
+    ("shaders/variants/sample_materials.wgsl", include_str!("../../shaders/variants/sample_materials.wgsl"));
+const SAMPLE_ONE_MATERIAL: (&str, &str) =
+    ("shaders/variants/sample_one_material.wgsl", include_str!("../../shaders/variants/sample_one_material.wgsl"));
+const SURFACE_SHADED: (&str, &str) =
+    ("shaders/variants/surface_shaded.wgsl", include_str!("../../shaders/variants/surface_shaded.wgsl"));
+const SURFACE_DEPTH_ONLY: (&str, &str) =
+    ("shaders/variants/surface_depth_only.wgsl", include_str!("../../shaders/variants/surface_depth_only.wgsl"));
 
-/// `eval_sample` for a scene of one material: the distance, and that material.
-const SAMPLE_ONE_MATERIAL: &str = "fn eval_sample(p: vec3f) -> Sample {
-    let m = tape[HEADER_WORDS].w;
-    let a = param(m);
-    return Sample(eval_distance(p), a.xyz, a.w, param(m + 1u).x, (m - tape[0].w) / 2u);
-}
-";
-
-/// `surface` for shaded renders.
-const SURFACE_SHADED: &str = "fn surface(ray: Ray, t: f32) -> Surface {
-    return shade_surface(ray, t);
-}
-";
-
-/// `surface` for depth-only renders: the background, and no normal or material.
-const SURFACE_DEPTH_ONLY: &str = "fn surface(ray: Ray, t: f32) -> Surface {
-    return Surface(frame.background.xyz, vec3f(0.0), 0xffffffffu);
-}
-";
-
-/// The generated prelude: the stack size and the dispatch over the compiled-in opcodes.
+/// The generated prelude: the stack size, the switches, every constant the WGSL shares
+/// with Rust (the encoding's, the march's and the refinement's), and the dispatch over
+/// the compiled-in opcodes.
 fn prelude(key: KernelKey) -> String {
-    let mut prims = String::new();
-    let mut blends = String::new();
-    for op in key.opcodes() {
-        match op {
-            Opcode::Primitive(k) => {
-                prims += &format!("        case {}: {{ return sd_{}(p, w); }}\n", op.wgsl_name(), k.name());
-            }
-            Opcode::Blend(b) => {
-                blends +=
-                    &format!("        case {}: {{ return blend_{}(a, b, k, kernel); }}\n", op.wgsl_name(), b.name());
-            }
-            Opcode::Prune => {}
-        }
-    }
-    format!(
-        "const STACK_SIZE: u32 = {}u;\n\
-         const HAS_PRUNES: bool = {};\n\
-         const GENERATED: bool = {};\n\
-         const REFINE_STEPS: u32 = {}u;\n\
-         const RELAX_SAFETY: f32 = {:?};\n\
-         const LATTICE: f32 = {:?};\n\
-         \n\
-         fn primitive_distance(op: u32, p: vec3f, w: u32) -> f32 {{\n    switch op {{\n{prims}        default: {{ return 0.0; }}\n    }}\n}}\n\
-         \n\
-         fn blend(op: u32, kernel: u32, k: f32, a: f32, b: f32) -> vec2f {{\n    switch op {{\n{blends}        default: {{ return vec2f(min(a, b), 1.0); }}\n    }}\n}}\n",
+    let mut out = format!(
+        "const STACK_SIZE: u32 = {}u;\nconst HAS_PRUNES: bool = {};\nconst GENERATED: bool = {};\n",
         key.stack_size.max(1),
         key.prunes,
         key.is_generated(),
-        crate::cpu::REFINE_STEPS,
-        crate::cpu::RELAX_SAFETY,
-        crate::cpu::LATTICE as f32
-    )
+    );
+    for (name, value) in wgsl_constants() {
+        out += &format!("const {name}: u32 = {value}u;\n");
+    }
+    for (kept, name) in Kept::ALL {
+        out += &format!("const {name}: u32 = {}u;\n", kept as u32);
+    }
+    out += &format!(
+        "const REFINE_STEPS: u32 = {REFINE_STEPS}u;\nconst RELAX_SAFETY: f32 = {RELAX_SAFETY:?};\nconst LATTICE: f32 = {:?};\n\n",
+        LATTICE as f32
+    );
+    let mut prims = String::new();
+    let mut blends = String::new();
+    for op in key.opcodes() {
+        let case = match op {
+            Opcode::Primitive(_) => format!("sd_{}(p, w)", op.name()),
+            _ => format!("blend_{}(a, b, k, kernel)", op.name()),
+        };
+        let arm = format!("        case {}: {{ return {case}; }}\n", op.wgsl_name());
+        if matches!(op, Opcode::Primitive(_)) { prims += &arm } else { blends += &arm }
+    }
+    out += &format!(
+        "fn primitive_distance(op: u32, p: vec3f, w: u32) -> f32 {{\n    switch op {{\n{prims}        default: {{ return 0.0; }}\n    }}\n}}\n\n\
+         fn blend(op: u32, kernel: u32, k: f32, a: f32, b: f32) -> vec2f {{\n    switch op {{\n{blends}        default: {{ return vec2f(min(a, b), 1.0); }}\n    }}\n}}\n"
+    );
+    out
 }
 
 impl Kernel {
@@ -215,24 +106,39 @@ impl Kernel {
         if !key.is_generated() {
             return Ok(Kernel::assemble(key));
         }
-        Ok(Kernel::with_objects(key, &generated_objects(tape)?))
+        Ok(Kernel::with_objects(key, ("<generated objects>", &generated_objects(tape)?)))
     }
 
-    fn with_objects(key: KernelKey, objects: &str) -> Kernel {
-        let mut source = prelude(key);
-        let mut parts = vec![(1, "<generated>")];
+    /// Assembles the kernel for `key` with `objects` as its object distance: the
+    /// interpreters' part, or a generated kernel's code.
+    fn with_objects(key: KernelKey, objects: (&'static str, &str)) -> Kernel {
+        let mut kernel = Kernel { source: String::new(), parts: Vec::new() };
+        kernel.push("<generated prelude>", 1, &prelude(key));
         for (path, text) in SOURCES {
-            parts.push((source.lines().count() + 1, *path));
-            source.push_str(text);
-            if !text.ends_with('\n') {
-                source.push('\n');
-            }
+            kernel.push(path, 1, text);
         }
-        parts.push((source.lines().count() + 1, "<generated objects>"));
-        source.push_str(if key.materials { SAMPLE_MATERIALS } else { SAMPLE_ONE_MATERIAL });
-        source.push_str(if key.shading { SURFACE_SHADED } else { SURFACE_DEPTH_ONLY });
-        source.push_str(objects);
-        Kernel { source, parts }
+        let (shared, per_value) = EVAL.split_once(PER_VALUE).expect("eval.wgsl marks its per-value part");
+        kernel.push("shaders/eval.wgsl", 1, shared);
+        for value in VALUES {
+            kernel.push("shaders/eval.wgsl", shared.lines().count() + 2, &per_value.replace("VALUE", value));
+        }
+        for (path, text) in [
+            if key.materials { SAMPLE_MATERIALS } else { SAMPLE_ONE_MATERIAL },
+            if key.shading { SURFACE_SHADED } else { SURFACE_DEPTH_ONLY },
+            objects,
+        ] {
+            kernel.push(path, 1, text);
+        }
+        kernel
+    }
+
+    /// Appends `text`, which is `file` from its line `first_line` on.
+    fn push(&mut self, file: &'static str, first_line: usize, text: &str) {
+        self.parts.push((self.source.lines().count() + 1, file, first_line));
+        self.source.push_str(text);
+        if !text.ends_with('\n') {
+            self.source.push('\n');
+        }
     }
 
     /// Parses and validates the assembled source with naga, without a device.
@@ -266,8 +172,12 @@ impl Kernel {
 
     fn error(&self, at: Option<naga::SourceLocation>, message: String) -> Error {
         let (line, column) = at.map_or((0, 0), |l| (l.line_number as usize, l.line_position as usize));
-        let (start, file) =
-            self.parts.iter().rev().find(|(start, _)| *start <= line.max(1)).copied().unwrap_or((1, "<generated>"));
-        Error::Shader { file: file.to_string(), line: line + 1 - start.min(line.max(1)), column, message }
+        let (start, file, first) =
+            self.parts.iter().rev().find(|(start, ..)| *start <= line.max(1)).copied().unwrap_or((
+                1,
+                "<generated prelude>",
+                1,
+            ));
+        Error::Shader { file: file.to_string(), line: line.max(1) - start + first, column, message }
     }
 }

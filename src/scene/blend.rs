@@ -7,26 +7,25 @@ use super::FieldError;
 /// How two child distances `a` and `b` combine.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
-#[repr(u32)]
 pub enum BlendOp {
     /// `min(a, b)`: inside either.
-    Union = 32,
+    Union,
     /// `max(a, b)`: inside both.
-    Intersection = 33,
+    Intersection,
     /// `a` minus `b`, `max(a, -b)`: inside `a` and outside `b`.
-    Subtraction = 34,
+    Subtraction,
     /// Inside exactly one of `a` and `b`: `max(min(a, b), -max(a, b))`.
-    Xor = 35,
+    Xor,
     /// Union with a fillet of thickness `k`.
-    SmoothUnion = 36,
+    SmoothUnion,
     /// Intersection with a fillet of thickness `k`.
-    SmoothIntersection = 37,
+    SmoothIntersection,
     /// `a` minus `b`, with a fillet of thickness `k`.
-    SmoothSubtraction = 38,
+    SmoothSubtraction,
 }
 
 impl BlendOp {
-    /// Every operation, in opcode order.
+    /// Every operation, in the order of their opcodes.
     pub const ALL: &[BlendOp] = &[
         BlendOp::Union,
         BlendOp::Intersection,
@@ -65,19 +64,18 @@ impl BlendOp {
 /// blend thickness in world units whatever the kernel, and `k = 0` is the hard operation.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
-#[repr(u32)]
 pub enum SmoothKernel {
     /// Quadratic polynomial, support `4k`. The default.
     #[default]
-    Quadratic = 0,
+    Quadratic,
     /// Cubic polynomial, support `6k`; C2 continuous.
-    Cubic = 1,
+    Cubic,
     /// Exponential (log-sum-exp); infinite support, so it never prunes.
-    Exponential = 2,
+    Exponential,
 }
 
 impl SmoothKernel {
-    /// Every kernel, in code order.
+    /// Every kernel, in the order of their codes.
     pub const ALL: &[SmoothKernel] = &[SmoothKernel::Quadratic, SmoothKernel::Cubic, SmoothKernel::Exponential];
 
     /// The snake-case name used in scene files.

@@ -435,26 +435,30 @@ impl Scene {
     /// they have the same geometry: the same primitives with the same parameters, blends
     /// and transforms, whatever their materials.
     fn geometry_ids(&self) -> Vec<u32> {
-        let mut ids: HashMap<Vec<u64>, u32> = HashMap::new();
+        /// A node's geometry: its transform's bits, then the shape, or the blend and the
+        /// geometry ids of its operands. `Debug` prints every `f32` exactly (the shortest
+        /// string that reads back as the same value), so equal strings are equal shapes.
+        #[derive(PartialEq, Eq, Hash)]
+        enum Key {
+            Primitive([u32; 8], String),
+            Blend([u32; 8], BlendOp, u32, SmoothKernel, [u32; 2]),
+        }
+        let mut ids: HashMap<Key, u32> = HashMap::new();
         let mut out = Vec::with_capacity(self.nodes.len());
         for node in &self.nodes {
             let t = &node.transform;
-            let mut key: Vec<u64> = [t.translation.to_array(), [t.scale; 3]]
-                .iter()
-                .flatten()
-                .chain(&t.rotation.to_array())
-                .map(|x| x.to_bits() as u64)
-                .collect();
-            match node.kind {
-                NodeKind::Primitive { shape, .. } => {
-                    key.push(shape.kind() as u64);
-                    key.extend(shape.params().iter().map(|x| x.to_bits()));
-                }
-                NodeKind::Blend { blend, a, b } => {
-                    key.extend([u64::MAX, blend.op as u64, blend.k.to_bits() as u64, blend.kernel as u64]);
-                    key.extend([out[a.index()] as u64, out[b.index()] as u64]);
-                }
+            let mut bits = [0u32; 8];
+            for (b, v) in
+                bits.iter_mut().zip(t.translation.to_array().into_iter().chain([t.scale]).chain(t.rotation.to_array()))
+            {
+                *b = v.to_bits();
             }
+            let key = match node.kind {
+                NodeKind::Primitive { shape, .. } => Key::Primitive(bits, format!("{shape:?}")),
+                NodeKind::Blend { blend, a, b } => {
+                    Key::Blend(bits, blend.op, blend.k.to_bits(), blend.kernel, [out[a.index()], out[b.index()]])
+                }
+            };
             let next = ids.len() as u32;
             out.push(*ids.entry(key).or_insert(next));
         }

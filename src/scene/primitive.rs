@@ -131,20 +131,18 @@ pub enum Primitive {
 }
 
 macro_rules! primitive_kinds {
-    ($($kind:ident = $code:literal, $name:literal, $exact:literal;)+) => {
-        /// The kind of a [`Primitive`], without its parameters. The discriminant is the
-        /// opcode that the tape and the WGSL kernel use.
+    ($($kind:ident, $name:literal, $exact:literal;)+) => {
+        /// The kind of a [`Primitive`], without its parameters.
         #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
-        #[repr(u32)]
         pub enum PrimitiveKind {
             $(
                 #[doc = concat!("See [`Primitive::", stringify!($kind), "`].")]
-                $kind = $code,
+                $kind,
             )+
         }
 
         impl PrimitiveKind {
-            /// Every kind, in opcode order.
+            /// Every kind, in the order of their opcodes.
             pub const ALL: &[PrimitiveKind] = &[$(PrimitiveKind::$kind),+];
 
             /// The snake-case name used in scene files.
@@ -168,22 +166,22 @@ macro_rules! primitive_kinds {
 }
 
 primitive_kinds! {
-    Sphere = 0, "sphere", true;
-    Box = 1, "box", true;
-    RoundBox = 2, "round_box", true;
-    BoxFrame = 3, "box_frame", true;
-    Torus = 4, "torus", true;
-    CappedTorus = 5, "capped_torus", true;
-    Capsule = 6, "capsule", true;
-    VerticalCapsule = 7, "vertical_capsule", true;
-    Cylinder = 8, "cylinder", true;
-    RoundedCylinder = 9, "rounded_cylinder", true;
-    Ellipsoid = 10, "ellipsoid", false;
-    HexPrism = 11, "hex_prism", true;
-    TriPrism = 12, "tri_prism", false;
-    Cone = 13, "cone", true;
-    CappedCone = 14, "capped_cone", true;
-    Plane = 15, "plane", true;
+    Sphere, "sphere", true;
+    Box, "box", true;
+    RoundBox, "round_box", true;
+    BoxFrame, "box_frame", true;
+    Torus, "torus", true;
+    CappedTorus, "capped_torus", true;
+    Capsule, "capsule", true;
+    VerticalCapsule, "vertical_capsule", true;
+    Cylinder, "cylinder", true;
+    RoundedCylinder, "rounded_cylinder", true;
+    Ellipsoid, "ellipsoid", false;
+    HexPrism, "hex_prism", true;
+    TriPrism, "tri_prism", false;
+    Cone, "cone", true;
+    CappedCone, "capped_cone", true;
+    Plane, "plane", true;
 }
 
 impl Primitive {
@@ -265,49 +263,6 @@ impl Primitive {
                 }
             }
         }
-    }
-
-    /// The packed parameters the tape stores for this primitive, with derived values
-    /// (sines, normalised normals) computed here once rather than per sample.
-    ///
-    /// The layout per kind is the contract with `shaders/primitives.wgsl`; its length is
-    /// always a multiple of four, so each primitive starts on a `vec4`.
-    pub fn params(&self) -> Vec<f64> {
-        let f = |v: f32| v as f64;
-        let mut p = match *self {
-            Primitive::Sphere { radius } => vec![f(radius)],
-            Primitive::Box { half_extents: h } => vec![f(h.x), f(h.y), f(h.z)],
-            Primitive::RoundBox { half_extents: h, radius } => vec![f(h.x), f(h.y), f(h.z), f(radius)],
-            Primitive::BoxFrame { half_extents: h, thickness } => vec![f(h.x), f(h.y), f(h.z), f(thickness)],
-            Primitive::Torus { major_radius, minor_radius } => vec![f(major_radius), f(minor_radius)],
-            Primitive::CappedTorus { major_radius, minor_radius, half_angle } => {
-                let a = f(half_angle);
-                vec![f(major_radius), f(minor_radius), a.sin(), a.cos()]
-            }
-            Primitive::Capsule { a, b, radius } => {
-                vec![f(a.x), f(a.y), f(a.z), f(radius), f(b.x), f(b.y), f(b.z)]
-            }
-            Primitive::VerticalCapsule { half_height, radius } | Primitive::Cylinder { half_height, radius } => {
-                vec![f(half_height), f(radius)]
-            }
-            Primitive::RoundedCylinder { half_height, radius, rounding } => {
-                vec![f(half_height), f(radius), f(rounding)]
-            }
-            Primitive::Ellipsoid { radii: r } => vec![f(r.x), f(r.y), f(r.z)],
-            Primitive::HexPrism { apothem, half_length } => vec![f(apothem), f(half_length)],
-            Primitive::TriPrism { radius, half_length } => vec![f(radius), f(half_length)],
-            Primitive::Cone { radius, height } => vec![f(radius), f(height)],
-            Primitive::CappedCone { half_height, bottom_radius, top_radius } => {
-                vec![f(half_height), f(bottom_radius), f(top_radius)]
-            }
-            Primitive::Plane { normal, offset } => {
-                let n = normal.as_dvec3();
-                let len = n.length();
-                vec![n.x / len, n.y / len, n.z / len, f(offset)]
-            }
-        };
-        p.resize(p.len().div_ceil(4) * 4, 0.0);
-        p
     }
 
     /// Centre and radius of a sphere, in the local frame, that contains the shape;

@@ -1,7 +1,8 @@
-//! The scalar and small-vector types the reference evaluator is generic over.
+//! The scalar and small-vector types that the march's definition and the CPU reference are
+//! generic over.
 //!
-//! Every distance function is written once, against [`Real`], and runs in `f32` (to mirror
-//! the GPU) and in `f64` (the oracle).
+//! Every distance function and every step rule is written once, against [`Real`], and runs
+//! in `f32` (to mirror the GPU) and in `f64` (the oracle).
 
 use std::ops::{Add, Div, Mul, Neg, Sub};
 

@@ -1,0 +1,154 @@
+// The scene's value as the minimum over its objects, skipping each object whose bounds
+// prove it no nearer than the minimum so far: a translation of `src/cpu/objects.rs`.
+// The caller says whether to cull (`set_culling`) and which objects to visit
+// (`set_list`); nothing here reads the tracer's uniforms.
+
+// Whether evaluation culls objects by their bounds and runs prunes.
+var<private> culling: bool;
+
+fn set_culling(on: bool) {
+    culling = on;
+}
+
+// Per-tile object lists (`TileLists` in `src/compile/tiles.rs`, with the layout of
+// `GpuTileHeader`): per tile, row-major, the first word of its list and its length, then
+// the lists' object indices. Word indices count from `words[0]`.
+struct TileBuffer {
+    tiles_x: u32,
+    tile_size: u32,
+    ranges_base: u32,
+    objects_base: u32,
+    words: array<u32>,
+}
+
+@group(0) @binding(5) var<storage, read> tiles: TileBuffer;
+
+// The list of the tile of pixel `px`: its first word and its length.
+fn tile_list(px: vec2<u32>) -> vec2<u32> {
+    let at = tiles.ranges_base + 2u * ((px.y / tiles.tile_size) * tiles.tiles_x + px.x / tiles.tile_size);
+    return vec2<u32>(tiles.objects_base + tiles.words[at], tiles.words[at + 1u]);
+}
+
+// The list this invocation evaluates: `list_count` objects from word `list_start`, or
+// every object when `list_count` is 0. The tracer sets it for primary rays only.
+var<private> list_start: u32;
+var<private> list_count: u32;
+
+// Makes `count` objects from word `start` the current list (0: every object), and tells
+// a generated kernel which objects' code to run.
+fn set_list(start: u32, count: u32) {
+    list_start = start;
+    list_count = count;
+    if (GENERATED) {
+        generated_list();
+    }
+}
+
+// The object at position `k` of the current list.
+fn listed_object(k: u32) -> u32 {
+    if (list_count == 0u) {
+        return k;
+    }
+    return tiles.words[list_start + k];
+}
+
+// Whether object `o`, at position `k`, can be skipped at `p` because its bounds prove it
+// no nearer than the minimum `best` of position `best_k` (ties go to the lower
+// position): then the minimum is the same without it (see `eval_objects` in objects.rs).
+fn object_skippable(o: u32, k: u32, p: vec3f, best: f32, best_k: u32) -> bool {
+    let ob = object(o);
+    let outside = length(p - ob.sphere.xyz) - ob.sphere.w;
+    let lb = outside * ob.inv_stretch;
+    return ob.sphere.w >= 0.0 && outside > 0.0 && (lb > best || (lb == best && k > best_k));
+}
+
+// The instruction range of object `o`, or for the interpreters the whole tape as one
+// object when culling is off; and the number of objects to visit. The generated kernel
+// has code per object only: without culling it visits every object, skipping none.
+fn object_range(o: u32) -> vec2<u32> {
+    if (!GENERATED && !culling) {
+        return vec2<u32>(0u, tape.header.instr_count);
+    }
+    let ob = object(o);
+    return vec2<u32>(ob.start, ob.end);
+}
+
+fn object_count() -> u32 {
+    if (!culling) {
+        return select(1u, tape.header.object_count, GENERATED);
+    }
+    return select(tape.header.object_count, list_count, list_count != 0u);
+}
+
+// The position in the list that won the last evaluation along this ray; the tracer
+// resets it per pixel. Visiting it first lowers the minimum early, so more objects are
+// skipped.
+var<private> hint: u32;
+
+// The position visited `k`-th: the hint, then the others in order.
+fn object_index(k: u32) -> u32 {
+    if (k == 0u) {
+        return hint;
+    }
+    return select(k, k - 1u, k <= hint);
+}
+
+// Whether a value `d` at position `i` replaces the minimum `best` of position `best_i`.
+fn improves(k: u32, d: f32, i: u32, best: f32, best_i: u32) -> bool {
+    return k == 0u || d < best || (d == best && i < best_i);
+}
+
+// The signed distance at `p`: the inner loop of sphere tracing. With culling on, the
+// minimum over the objects of the current list, skipping those that cannot be nearer.
+// `object_distance` is the interpreter over the object's instructions or, in a
+// generated kernel, the value of the straight-line code made for it, which
+// `generated_all` runs for every object first (both assembled by `src/gpu/shader.rs`).
+fn eval_distance(p: vec3f) -> f32 {
+    if (GENERATED) {
+        generated_all(p);
+    }
+    var best = 0.0;
+    var best_i = 0u;
+    let count = object_count();
+    for (var k = 0u; k < count; k++) {
+        let i = object_index(k);
+        let o = listed_object(i);
+        if (k > 0u && culling && object_skippable(o, i, p, best, best_i)) {
+            continue;
+        }
+        let d = object_distance(o, p);
+        if (improves(k, d, i, best, best_i)) {
+            best = d;
+            best_i = i;
+        }
+    }
+    if (GENERATED && !culling) {
+        // The union chain over the objects, as the unculled tape counts it.
+        node_evals += count - 1u;
+    }
+    hint = best_i;
+    return best;
+}
+
+// The distance and material at `p` over every object: run once per hit, not per step.
+// Kernels for scenes of one material call it not at all (`eval_sample` is assembled per
+// kernel).
+fn eval_sample_objects(p: vec3f) -> Sample {
+    var best: Sample;
+    var best_o = 0u;
+    let count = object_count();
+    for (var k = 0u; k < count; k++) {
+        let o = object_index(k);
+        if (k > 0u && culling && object_skippable(o, o, p, best.dist, best_o)) {
+            continue;
+        }
+        let range = object_range(o);
+        let s = eval_sample_range(range.x, range.y, p);
+        if (improves(k, s.dist, o, best.dist, best_o)) {
+            best = s;
+            best_o = o;
+        }
+    }
+    hint = best_o;
+    return best;
+}

@@ -1,0 +1,109 @@
+// The compiled scene's storage buffer: a header, then a body of 16-byte words whose
+// indices every instruction holds (layout in `src/compile/pack.rs`, the Rust twin; a test
+// holds `Header` to `GpuHeader`). Accessors name each lane, so no other file reads the
+// buffer's words.
+
+struct Header {
+    instr_count: u32,
+    params_base: u32,
+    transforms_base: u32,
+    materials_base: u32,
+    // xyz: the scene's bounding sphere's centre; w: its radius, -1 when unbounded, -2
+    // when the scene draws nothing.
+    bounds: vec4f,
+    objects_base: u32,
+    object_count: u32,
+}
+
+struct TapeBuffer {
+    header: Header,
+    words: array<vec4<u32>>,
+}
+
+@group(0) @binding(0) var<storage, read> tape: TapeBuffer;
+
+// One instruction (`GpuInstr`): its code word (opcode, swapped flag, kernel), the word of
+// its parameters, its operand lane and its material word.
+struct Instr {
+    code: u32,
+    param: u32,
+    operand: u32,
+    material: u32,
+}
+
+fn instr(i: u32) -> Instr {
+    let w = tape.words[i];
+    return Instr(w.x, w.y, w.z, w.w);
+}
+
+fn instr_op(ins: Instr) -> u32 {
+    return ins.code & OP_MASK;
+}
+
+// A blend's flag: operand b was evaluated first, so a is on top of the stack.
+fn instr_swapped(ins: Instr) -> bool {
+    return (ins.code & SWAPPED_BIT) != 0u;
+}
+
+// A smooth blend's kernel.
+fn instr_kernel(ins: Instr) -> u32 {
+    return (ins.code >> KERNEL_SHIFT) & OP_MASK;
+}
+
+// A primitive's transform word, or NO_TRANSFORM.
+fn instr_transform(ins: Instr) -> u32 {
+    return ins.operand;
+}
+
+// A prune's skip count: the instructions of the operand and its blend.
+fn instr_skip(ins: Instr) -> u32 {
+    return ins.operand;
+}
+
+// Four parameters at word w.
+fn param(w: u32) -> vec4f {
+    return bitcast<vec4f>(tape.words[w]);
+}
+
+// A material (`GpuMaterial`) at word w.
+struct Material {
+    albedo: vec3f,
+    roughness: f32,
+    metalness: f32,
+}
+
+fn material(w: u32) -> Material {
+    let a = param(w);
+    return Material(a.xyz, a.w, param(w + 1u).x);
+}
+
+// The index of the material at word w.
+fn material_id(w: u32) -> u32 {
+    return (w - tape.header.materials_base) / 2u;
+}
+
+// One root of the scene (`GpuObject`): its instructions start..end, and its bounding
+// sphere (radius -1 when unbounded) with the factor 1 / stretch of its lower bound.
+struct Object {
+    start: u32,
+    end: u32,
+    inv_stretch: f32,
+    sphere: vec4f,
+}
+
+fn object(o: u32) -> Object {
+    let w = tape.header.objects_base + 2u * o;
+    let range = tape.words[w];
+    return Object(range.x, range.y, bitcast<f32>(range.z), bitcast<vec4f>(tape.words[w + 1u]));
+}
+
+// The point p in the local frame of the transform at word t (or NO_TRANSFORM), and the
+// factor back to world distance.
+fn to_local(p: vec3f, t: u32) -> vec4f {
+    if (t == NO_TRANSFORM) {
+        return vec4f(p, 1.0);
+    }
+    let hp = vec4f(p, 1.0);
+    let q = vec3f(dot(param(t), hp), dot(param(t + 1u), hp), dot(param(t + 2u), hp));
+    return vec4f(q, param(t + 3u).x);
+}

@@ -1,0 +1,263 @@
+//! The compiler: a scene's blend hierarchy, flattened into a postorder tape with the
+//! shallowest stack, its transforms composed in f64 and its empty nodes left out.
+
+use std::collections::{BTreeSet, HashMap};
+
+use glam::{DMat3, DQuat, DVec3};
+
+use super::{FeatureSet, Instr, InverseTransform, MIN_PRUNED_LEN, Object, Prune, Tape, primitive_params};
+use crate::scene::{Blend, BlendOp, Bounds, NodeId, NodeKind, Scene};
+use crate::{Error, Result};
+
+/// A similarity transform (rotation, uniform scale, translation) in f64.
+#[derive(Clone, Copy, Debug)]
+struct Similarity {
+    rotation: DQuat,
+    translation: DVec3,
+    scale: f64,
+}
+
+impl Similarity {
+    const IDENTITY: Similarity = Similarity { rotation: DQuat::IDENTITY, translation: DVec3::ZERO, scale: 1.0 };
+
+    fn then_local(&self, t: &crate::scene::Transform) -> Similarity {
+        Similarity {
+            rotation: (self.rotation * t.drotation()).normalize(),
+            translation: self.translation + self.rotation * (t.translation.as_dvec3() * self.scale),
+            scale: self.scale * t.scale as f64,
+        }
+    }
+
+    fn is_identity(&self) -> bool {
+        self.rotation == DQuat::IDENTITY && self.translation == DVec3::ZERO && self.scale == 1.0
+    }
+
+    /// Bounds in this frame's parent: placed by the similarity.
+    fn place(&self, b: &Bounds) -> Bounds {
+        if b.is_empty() || b.is_infinite() {
+            return *b;
+        }
+        let center = self.translation + self.rotation * (b.center * self.scale);
+        Bounds { center, radius: b.radius * self.scale, stretch: b.stretch }
+    }
+
+    fn inverse(&self) -> InverseTransform {
+        let matrix = DMat3::from_quat(self.rotation).transpose() * (1.0 / self.scale);
+        InverseTransform { matrix, offset: -(matrix * self.translation), scale: self.scale }
+    }
+}
+
+/// A node of the tree being emitted: a scene node, or the j-th link of the implicit
+/// union chain over the roots.
+#[derive(Clone, Copy)]
+enum Item {
+    Node(NodeId),
+    Roots(usize),
+}
+
+impl Tape {
+    /// Compiles a scene. Children are ordered by Sethi-Ullman number so that the stack
+    /// is as shallow as possible.
+    ///
+    /// Empty nodes ([`Scene::node_bounds`]) are left out: a root that is empty draws
+    /// nothing, and a blend with an empty operand is its other operand (`a ∪ ∅ = a`,
+    /// `a - ∅ = a`, also for the smooth kinds, whose blend with `+inf` is the plain
+    /// value). A scene whose roots are all empty compiles to a tape with no objects,
+    /// which every ray misses.
+    pub fn compile(scene: &Scene) -> Result<Tape> {
+        if scene.roots().is_empty() {
+            return Err(Error::EmptyScene);
+        }
+        let node_bounds = scene.node_bounds();
+        let empty = |id: NodeId| node_bounds[id.index()].is_empty();
+        let roots: Vec<NodeId> = scene.roots().iter().copied().filter(|&r| !empty(r)).collect();
+        let nodes = scene.nodes();
+        // Sethi-Ullman labels and subtree sizes; children always precede parents in the arena.
+        let mut label = vec![1u32; nodes.len()];
+        let mut size = vec![1usize; nodes.len()];
+        for (i, n) in nodes.iter().enumerate() {
+            if let NodeKind::Blend { a, b, .. } = n.kind {
+                label[i] = join_labels(label[a.index()], label[b.index()]);
+                size[i] = size[a.index()].saturating_add(size[b.index()]).saturating_add(1);
+            }
+        }
+        let mut root_label: Vec<u32> = roots.first().map(|r| label[r.index()]).into_iter().collect();
+        for r in roots.iter().skip(1) {
+            let prev = *root_label.last().unwrap_or(&1);
+            root_label.push(join_labels(prev, label[r.index()]));
+        }
+        let label_of = |item: Item| match item {
+            Item::Node(id) => label[id.index()],
+            Item::Roots(j) => root_label[j],
+        };
+
+        let mut tape = Tape {
+            instrs: Vec::new(),
+            params: Vec::new(),
+            transforms: Vec::new(),
+            materials: scene.materials().to_vec(),
+            max_depth: 0,
+            bounds: scene.bounds(),
+            objects: Vec::with_capacity(roots.len()),
+            features: FeatureSet::default(),
+        };
+        for r in &roots {
+            tape.objects.push(Object { start: 0, end: 0, bounds: node_bounds[r.index()] });
+        }
+        if roots.is_empty() {
+            return Ok(tape);
+        }
+        let mut transform_ids: HashMap<[u64; 13], u32> = HashMap::new();
+        let mut param_ids: HashMap<NodeId, u32> = HashMap::new();
+        let mut materials = BTreeSet::new();
+
+        enum Work {
+            /// Visit a node; the index is set for a root's top node.
+            Visit(Item, Similarity, Option<usize>),
+            /// Emit a blend; with `true`, it closes the last prune still open.
+            Emit(Instr, bool),
+            /// Open a prune in front of the next operand.
+            Prune(Prune),
+            /// Root `j`'s instructions end here.
+            EndObject(usize),
+        }
+        let mut work = vec![Work::Visit(Item::Roots(roots.len() - 1), Similarity::IDENTITY, None)];
+        let mut depth = 0u32;
+        let mut open_prunes = Vec::new();
+        while let Some(w) = work.pop() {
+            let (item, parent) = match w {
+                Work::Emit(instr, closes) => {
+                    // A blend pops two operands and pushes one.
+                    depth -= 1;
+                    tape.instrs.push(instr);
+                    if closes {
+                        let at: usize = open_prunes.pop().expect("a prune was opened for this blend");
+                        let len = tape.instrs.len();
+                        if let Instr::Prune { skip, .. } = &mut tape.instrs[at] {
+                            *skip = (len - at - 1) as u32;
+                        }
+                    }
+                    continue;
+                }
+                Work::Prune(prune) => {
+                    open_prunes.push(tape.instrs.len());
+                    tape.features.prunes = true;
+                    let param = tape.params.len() as u32;
+                    tape.params.extend(prune.params());
+                    tape.instrs.push(Instr::Prune { param, skip: 0 });
+                    continue;
+                }
+                Work::EndObject(j) => {
+                    tape.objects[j].end = tape.instrs.len() as u32;
+                    continue;
+                }
+                Work::Visit(item, parent, root) => {
+                    if let Some(j) = root {
+                        tape.objects[j].start = tape.instrs.len() as u32;
+                        work.push(Work::EndObject(j));
+                    }
+                    (item, parent)
+                }
+            };
+            if tape.instrs.len() + work.len() >= Self::MAX_INSTRUCTIONS {
+                return Err(Error::TapeTooLarge {
+                    what: "instructions",
+                    needed: (tape.instrs.len() + work.len()) as u64,
+                    limit: Self::MAX_INSTRUCTIONS as u64,
+                });
+            }
+            let (blend, a, b, world, node) = match item {
+                Item::Roots(0) => {
+                    work.push(Work::Visit(Item::Node(roots[0]), parent, Some(0)));
+                    continue;
+                }
+                Item::Roots(j) => (Blend::hard(BlendOp::Union), Item::Roots(j - 1), Item::Node(roots[j]), parent, None),
+                Item::Node(id) => {
+                    let n = &nodes[id.index()];
+                    let world = parent.then_local(&n.transform);
+                    match n.kind {
+                        NodeKind::Primitive { shape, material } => {
+                            let param = *param_ids.entry(id).or_insert_with(|| {
+                                let at = tape.params.len() as u32;
+                                tape.params.extend(primitive_params(&shape));
+                                at
+                            });
+                            let transform = (!world.is_identity()).then(|| {
+                                tape.features.transforms = true;
+                                let inv = world.inverse();
+                                let key = transform_key(&inv);
+                                *transform_ids.entry(key).or_insert_with(|| {
+                                    tape.transforms.push(inv);
+                                    tape.transforms.len() as u32 - 1
+                                })
+                            });
+                            tape.features.primitives.insert(shape.kind());
+                            materials.insert(material.index());
+                            depth += 1;
+                            tape.max_depth = tape.max_depth.max(depth);
+                            tape.instrs.push(Instr::Primitive {
+                                kind: shape.kind(),
+                                param,
+                                transform,
+                                material: material.index() as u32,
+                                node: id,
+                            });
+                            continue;
+                        }
+                        NodeKind::Blend { a, b, .. } if empty(a) || empty(b) => {
+                            work.push(Work::Visit(Item::Node(if empty(a) { b } else { a }), world, None));
+                            continue;
+                        }
+                        NodeKind::Blend { blend, a, b } => (blend, Item::Node(a), Item::Node(b), world, Some(id)),
+                    }
+                }
+            };
+            tape.features.blends.insert(blend.op);
+            if blend.op.is_smooth() {
+                tape.features.kernels.insert(blend.kernel);
+            }
+            let param = tape.params.len() as u32;
+            let k_world = blend.k as f64 * world.scale;
+            tape.params.extend([k_world, 0.0, 0.0, 0.0]);
+            let swapped = label_of(b) > label_of(a);
+            // In the chain over the roots, `b` of link `j` is root `j` itself.
+            let b_root = match item {
+                Item::Roots(j) => Some(j),
+                Item::Node(_) => None,
+            };
+            let (first, second) = if swapped { ((b, b_root), (a, None)) } else { ((a, None), (b, b_root)) };
+            // Inside a root, a large second operand gets a bounding proxy; the chain over the
+            // roots has object culling instead.
+            let prune = match second.0 {
+                Item::Node(id) if size[id.index()] >= MIN_PRUNED_LEN => {
+                    Prune::for_blend(&blend, k_world, !swapped, world.place(&node_bounds[id.index()]))
+                }
+                _ => None,
+            };
+            work.push(Work::Emit(
+                Instr::Blend { op: blend.op, kernel: blend.kernel, param, swapped, node },
+                prune.is_some(),
+            ));
+            work.push(Work::Visit(second.0, world, second.1));
+            if let Some(prune) = prune {
+                work.push(Work::Prune(prune));
+            }
+            work.push(Work::Visit(first.0, world, first.1));
+        }
+        tape.features.materials_differ = materials.len() > 1;
+        Ok(tape)
+    }
+}
+
+fn join_labels(a: u32, b: u32) -> u32 {
+    if a == b { a + 1 } else { a.max(b) }
+}
+
+fn transform_key(t: &InverseTransform) -> [u64; 13] {
+    let m = t.matrix.to_cols_array();
+    let mut k = [0u64; 13];
+    for (slot, v) in k.iter_mut().zip(m.iter().chain(t.offset.to_array().iter()).chain([t.scale].iter())) {
+        *slot = v.to_bits();
+    }
+    k
+}

@@ -1,0 +1,103 @@
+//! The instruction encoding: the opcode table, the bit fields of an instruction's code
+//! word, and the constants the WGSL kernel reads. This table is the one source of every
+//! number the tape and the kernel share; the kernel's prelude is generated from
+//! [`wgsl_constants`].
+
+use crate::scene::{BlendOp, PrimitiveKind, SmoothKernel};
+
+/// What an instruction does.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub enum Opcode {
+    /// Push the distance of a primitive.
+    Primitive(PrimitiveKind),
+    /// Pop two distances and push their blend.
+    Blend(BlendOp),
+    /// A bounding proxy before the second operand of a blend: if the operand's bounding
+    /// sphere proves that it cannot change the blend of the value on top of the stack,
+    /// jump over the operand and the blend (see [`Prune`](super::Prune)).
+    Prune,
+}
+
+/// The code of the first blend opcode; primitives count up from 0.
+pub const BLEND_BASE: u32 = 32;
+
+/// The code of [`Opcode::Prune`].
+pub const PRUNE_CODE: u32 = 40;
+
+/// The opcode's bits in an instruction's code word.
+pub const OP_MASK: u32 = 0xff;
+
+/// The bit of an instruction's code word that says a blend's operand `b` was evaluated
+/// first.
+pub const SWAPPED_BIT: u32 = 1 << 8;
+
+/// Where a smooth blend's kernel sits in an instruction's code word (8 bits).
+pub const KERNEL_SHIFT: u32 = 16;
+
+/// An instruction's transform word when its primitive has none.
+pub const NO_TRANSFORM: u32 = u32::MAX;
+
+impl Opcode {
+    /// The numeric code: a primitive's position in [`PrimitiveKind::ALL`], [`BLEND_BASE`]
+    /// plus a blend's position in [`BlendOp::ALL`], or [`PRUNE_CODE`].
+    pub fn code(self) -> u32 {
+        match self {
+            Opcode::Primitive(k) => position(PrimitiveKind::ALL, k),
+            Opcode::Blend(b) => BLEND_BASE + position(BlendOp::ALL, b),
+            Opcode::Prune => PRUNE_CODE,
+        }
+    }
+
+    /// Every opcode, in code order.
+    pub fn all() -> impl Iterator<Item = Opcode> {
+        let prims = PrimitiveKind::ALL.iter().map(|&k| Opcode::Primitive(k));
+        prims.chain(BlendOp::ALL.iter().map(|&b| Opcode::Blend(b))).chain([Opcode::Prune])
+    }
+
+    /// The snake-case name: the scene file's name of a primitive or blend, or `prune`.
+    pub fn name(self) -> &'static str {
+        match self {
+            Opcode::Primitive(k) => k.name(),
+            Opcode::Blend(b) => b.name(),
+            Opcode::Prune => "prune",
+        }
+    }
+
+    /// The name of the WGSL constant that holds this code, such as `OP_ROUND_BOX`.
+    pub fn wgsl_name(self) -> String {
+        format!("OP_{}", self.name().to_uppercase())
+    }
+}
+
+/// The code of a smooth kernel: its position in [`SmoothKernel::ALL`].
+pub fn kernel_code(kernel: SmoothKernel) -> u32 {
+    position(SmoothKernel::ALL, kernel)
+}
+
+/// The code word of an instruction: the opcode, the swapped flag and the kernel.
+pub fn code_word(op: Opcode, swapped: bool, kernel: SmoothKernel) -> u32 {
+    op.code() | if swapped { SWAPPED_BIT } else { 0 } | kernel_code(kernel) << KERNEL_SHIFT
+}
+
+fn position<T: PartialEq>(all: &[T], x: T) -> u32 {
+    all.iter().position(|y| *y == x).expect("every value is in its table") as u32
+}
+
+/// Every constant of the encoding, by its WGSL name: the opcodes (`OP_SPHERE`, ...), the
+/// smooth kernels (`KERNEL_QUADRATIC`, ...) and the code word's fields (`OP_MASK`,
+/// `SWAPPED_BIT`, `KERNEL_SHIFT`, `NO_TRANSFORM`).
+pub fn wgsl_constants() -> Vec<(String, u32)> {
+    let mut out: Vec<(String, u32)> = Opcode::all().map(|op| (op.wgsl_name(), op.code())).collect();
+    for &k in SmoothKernel::ALL {
+        out.push((format!("KERNEL_{}", k.name().to_uppercase()), kernel_code(k)));
+    }
+    for (name, v) in [
+        ("OP_MASK", OP_MASK),
+        ("SWAPPED_BIT", SWAPPED_BIT),
+        ("KERNEL_SHIFT", KERNEL_SHIFT),
+        ("NO_TRANSFORM", NO_TRANSFORM),
+    ] {
+        out.push((name.to_string(), v));
+    }
+    out
+}

@@ -1,0 +1,81 @@
+//! Drawing a tape relative to an origin far from the world's: the rebased tape keeps f32
+//! precision near the camera however far the scene is from the world origin.
+
+use glam::{DMat3, DVec3};
+
+use super::{Instr, InverseTransform, Tape};
+use crate::scene::PrimitiveKind;
+
+impl Tape {
+    /// Past this distance of the eye from the world origin, renderers draw the tape
+    /// rebased to the eye ([`Tape::origin_for`]).
+    pub const REBASE_DISTANCE: f64 = 1024.0;
+
+    /// The origin a renderer rebases the tape to for an eye at `eye`: the eye itself once
+    /// it is farther than [`Tape::REBASE_DISTANCE`] from the world origin (f32 spacing
+    /// there is over 6e-5), else the world origin, so that scenes near it draw exactly
+    /// as compiled.
+    pub fn origin_for(eye: DVec3) -> DVec3 {
+        if eye.length() > Self::REBASE_DISTANCE { eye } else { DVec3::ZERO }
+    }
+
+    /// This tape in coordinates relative to `origin`: the result evaluated at `p` is this
+    /// tape evaluated at `origin + p`. Renderers draw a tape rebased to the camera's eye
+    /// far from the world origin ([`Tape::origin_for`], with
+    /// [`Camera::relative_to`](crate::scene::Camera::relative_to)), so that the
+    /// f32 points near the camera are small numbers and keep their precision however far
+    /// the scene is from the world origin.
+    ///
+    /// The offsets are folded in f64 here: each transform's offset gains `matrix * origin`,
+    /// untransformed primitives get a shared translation, prune spheres move, and every plane becomes a world
+    /// plane with its offset folded (a plane is unbounded, so it can pass near the camera
+    /// while its own frame's origin is far away). Bounds move by `-origin`. The
+    /// instruction stream, its opcodes and the stack depth are unchanged.
+    pub fn rebased(&self, origin: DVec3) -> Tape {
+        let mut tape = self.clone();
+        if origin == DVec3::ZERO {
+            return tape;
+        }
+        for t in &mut tape.transforms {
+            t.offset += t.matrix * origin;
+        }
+        let mut shift = None;
+        for ins in &mut tape.instrs {
+            match ins {
+                Instr::Primitive { kind: PrimitiveKind::Plane, param, transform, .. } => {
+                    let q = &self.params[*param as usize..];
+                    let (n, c) = (DVec3::new(q[0], q[1], q[2]), q[3]);
+                    // In world space the plane is `dot(s M^T n, p) + s (dot(n, offset) + c)`.
+                    let (n, c) = match transform.map(|t| &self.transforms[t as usize]) {
+                        Some(t) => ((t.matrix.transpose() * n) * t.scale, t.scale * (n.dot(t.offset) + c)),
+                        None => (n, c),
+                    };
+                    *param = tape.params.len() as u32;
+                    *transform = None;
+                    tape.params.extend([n.x, n.y, n.z, c + n.dot(origin)]);
+                }
+                Instr::Prune { param, .. } => {
+                    // The proxy's sphere is in world space: move its centre.
+                    let at = *param as usize;
+                    for (c, o) in tape.params[at..at + 3].iter_mut().zip(origin.to_array()) {
+                        *c -= o;
+                    }
+                }
+                Instr::Primitive { transform: transform @ None, .. } => {
+                    *transform = Some(*shift.get_or_insert_with(|| {
+                        let matrix = DMat3::IDENTITY;
+                        tape.transforms.push(InverseTransform { matrix, offset: origin, scale: 1.0 });
+                        tape.transforms.len() as u32 - 1
+                    }));
+                }
+                _ => {}
+            }
+        }
+        tape.features.transforms = tape.instrs.iter().any(|i| matches!(i, Instr::Primitive { transform: Some(_), .. }));
+        tape.bounds.center -= origin;
+        for o in &mut tape.objects {
+            o.bounds.center -= origin;
+        }
+        tape
+    }
+}

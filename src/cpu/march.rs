@@ -1,0 +1,91 @@
+//! The reference sphere tracer's march: plain and over-relaxed steps over the lattice,
+//! and the contact settled, as [`march`](crate::march) defines them.
+//! `shaders/march.wgsl` is the WGSL twin, step for step.
+
+use super::pixel::{Pixel, Tracer};
+use crate::march::{Refine, Settled, relaxation};
+use crate::real::{Real, V3};
+
+impl<T: Real> Tracer<'_, T> {
+    /// Sphere-traces from `t0` to `t1` and returns the depth of the hit, if any, over
+    /// the objects of `list` where there is one (a tile's). The algorithm is the one the
+    /// [`march`](crate::march) module describes; `lip = 1 + cone` bounds how fast `g`,
+    /// `d` less the tolerance, changes along the ray.
+    #[allow(clippy::too_many_arguments)]
+    pub fn march(
+        &self,
+        o: V3<T>,
+        dir: V3<T>,
+        t0: T,
+        t1: T,
+        list: Option<&[u32]>,
+        stack: &mut Vec<T>,
+        hint: &mut usize,
+        out: &mut Pixel<T>,
+    ) -> Option<T> {
+        let mut omega = self.omega;
+        let lattice = &self.lattice;
+        let lip = T::ONE + lattice.cone;
+        let mut t = t0;
+        let (mut t_prev, mut d_prev) = (t0, T::ZERO);
+        let mut refine: Option<Refine<T>> = None;
+        // Whether the step to this point went past the plain one; whether the step from it
+        // must be plain.
+        let (mut relaxed, mut plain) = (false, false);
+        while out.steps < self.setup.settings.max_steps {
+            let (d, evals) = self.primary(o + dir * t, stack, hint, list);
+            out.steps += 1;
+            out.node_evals += evals;
+            let tiny = T::of(1e-6) * t;
+            let tol = lattice.tolerance(t);
+            if let Some(r) = refine.as_mut() {
+                match r.step(t, d, tiny) {
+                    Settled::Hit(depth) => return Some(depth),
+                    Settled::Next => t = r.next(t1),
+                }
+                continue;
+            }
+            if d == T::ZERO && out.steps == 1 {
+                // The ray starts on a surface, where d and the tolerance are both 0: step
+                // off it, without over-relaxation (whose fallback would step back), and
+                // see which side the ray is on.
+                omega = T::ONE;
+                t = t + T::of(1e-6) * (T::ONE + t);
+                continue;
+            }
+            let g = d - tol;
+            let g_prev = d_prev - lattice.tolerance(t_prev);
+            if relaxed && (g < T::ZERO || g + g_prev < lip * (t - t_prev)) {
+                t = lattice.plain_step(t_prev, g_prev);
+                (relaxed, plain) = (false, true);
+                continue;
+            }
+            if g < T::ZERO {
+                // Starting inside a solid, or already on the surface: the hit is here.
+                if d <= T::ZERO && (d_prev <= T::ZERO || t <= t_prev) {
+                    return Some(t);
+                }
+                if d >= T::ZERO && d <= tiny {
+                    return Some(t);
+                }
+                let r = Refine::new((t_prev, d_prev), (t, d));
+                t = r.next(t1);
+                refine = Some(r);
+                continue;
+            }
+            // None is left where the cone clears `t1`, or no lattice point is.
+            let plain_step = lattice.plain_step(t, g);
+            if plain_step >= t1 {
+                return None;
+            }
+            // The first step, and the one after a fallback, are plain.
+            let w = if plain || t <= t_prev { T::ONE } else { relaxation(omega, (d_prev - d) / (t - t_prev)) };
+            let target = if w > T::ONE { plain_step.max((t + w * g / lip).min(t1)) } else { plain_step };
+            (relaxed, plain) = (target > plain_step, false);
+            (t_prev, d_prev) = (t, d);
+            t = target;
+        }
+        // Out of steps while settling: still a hit.
+        refine.map(|r| r.depth())
+    }
+}

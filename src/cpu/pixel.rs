@@ -1,0 +1,148 @@
+//! One pixel of the reference tracer: its ray, clipped, marched and shaded; and the
+//! per-frame state every pixel reads. `shaders/pixel.wgsl` is the WGSL twin.
+
+use super::eval::eval;
+use super::objects::{eval_culled, eval_listed};
+use super::shade::lighting_vec;
+use super::value::{Sample, StackValue};
+use crate::compile::{Tape, TileLists};
+use crate::march::{FrameSetup, Lattice};
+use crate::real::{Real, V3, v3};
+use crate::scene::Lighting;
+
+/// One pixel's result.
+#[derive(Clone, Copy, Debug)]
+pub(super) struct Pixel<T> {
+    /// Linear RGB, before the sRGB transfer.
+    pub color: V3<T>,
+    /// Distance along the unit ray to the surface; infinite on a miss.
+    pub depth: T,
+    /// Unit surface normal; zero on a miss.
+    pub normal: V3<T>,
+    /// Dominant material; `u32::MAX` on a miss.
+    pub material: u32,
+    /// Sphere-tracing steps taken by the primary ray.
+    pub steps: u32,
+    /// Tape instructions evaluated by the primary ray.
+    pub node_evals: u64,
+}
+
+/// Everything per frame that the per-pixel code reads, in precision `T`.
+pub(super) struct Tracer<'a, T> {
+    /// The tape, rebased to the setup's origin.
+    pub tape: &'a Tape,
+    /// The frame's setup: the camera relative to that origin, the settings, the tolerance.
+    pub setup: &'a FrameSetup,
+    pub lighting: &'a Lighting,
+    /// Per light, computed once per frame: unit direction, radiance, whether it casts shadows.
+    pub lights: Vec<(V3<T>, V3<T>, bool)>,
+    pub max_distance: T,
+    /// The hit tolerance, and the march's lattice that it spaces.
+    pub lattice: Lattice<T>,
+    /// The scene's bounding sphere; `None` when unbounded.
+    pub bounds: Option<(V3<T>, T)>,
+    /// The smallest normal tap ([`TAP_FLOOR`](crate::march::TAP_FLOOR)).
+    pub tap_floor: T,
+    /// With culling, the objects each tile's primary rays can reach.
+    pub tiles: Option<TileLists>,
+    /// Instructions an unculled evaluation runs: the tape less its prunes.
+    pub nodes: u64,
+    pub omega: T,
+}
+
+impl<'a, T: Real> Tracer<'a, T> {
+    /// The tracer of `tape`, rebased to `setup`'s origin.
+    pub fn new(tape: &'a Tape, setup: &'a FrameSetup, lighting: &'a Lighting) -> Self {
+        let b = tape.bounds;
+        let s = &setup.settings;
+        Tracer {
+            tape,
+            setup,
+            lighting,
+            lights: lighting
+                .lights
+                .iter()
+                .map(|l| (lighting_vec(l.direction).normalize_or_zero(), lighting_vec(l.color), l.shadows))
+                .collect(),
+            max_distance: T::of(s.max_distance as f64),
+            lattice: setup.lattice(),
+            bounds: (!b.is_infinite())
+                .then(|| (v3(T::of(b.center.x), T::of(b.center.y), T::of(b.center.z)), T::of(b.radius))),
+            tap_floor: T::of(setup.tap_floor(tape)),
+            tiles: setup.tiles(tape),
+            nodes: tape.node_len() as u64,
+            omega: T::of(s.omega as f64),
+        }
+    }
+
+    /// The scene's value at `p`, culled or not, and the instructions that took. `hint`
+    /// is the object that won the last evaluation along this ray.
+    pub fn value<V: StackValue<T>>(&self, p: V3<T>, stack: &mut Vec<V>, hint: &mut usize) -> (V, u64) {
+        if self.setup.settings.cull {
+            let (v, evals, winner) = eval_culled(self.tape, p, stack, *hint);
+            *hint = winner;
+            (v, evals)
+        } else {
+            (eval(self.tape, p, stack), self.nodes)
+        }
+    }
+
+    /// A primary ray's distance: over its tile's `list` when there is one (`hint` is then
+    /// a position in the list), else [`Self::value`].
+    pub fn primary(&self, p: V3<T>, stack: &mut Vec<T>, hint: &mut usize, list: Option<&[u32]>) -> (T, u64) {
+        let Some(list) = list else { return self.value(p, stack, hint) };
+        let (v, evals, winner) = eval_listed(self.tape, list, p, stack, *hint);
+        *hint = winner;
+        (v, evals)
+    }
+
+    /// The scene's distance at `p`.
+    pub fn dist(&self, p: V3<T>, stack: &mut Vec<T>, hint: &mut usize) -> T {
+        self.value(p, stack, hint).0
+    }
+
+    /// Pixel `(i, j)`, counted from the top left.
+    pub fn pixel(&self, i: u32, j: u32, stack: &mut Vec<T>, samples: &mut Vec<Sample<T>>) -> Pixel<T> {
+        let s = &self.setup.settings;
+        let (o64, d64) = self.setup.camera.ray(i, j, s.width, s.height);
+        let o = v3(T::of(o64.x), T::of(o64.y), T::of(o64.z));
+        let dir = v3(T::of(d64.x), T::of(d64.y), T::of(d64.z));
+        let mut out = Pixel {
+            color: lighting_vec(self.lighting.background),
+            depth: T::INFINITY,
+            normal: V3::splat(T::ZERO),
+            material: u32::MAX,
+            steps: 0,
+            node_evals: 0,
+        };
+        let list = self.tiles.as_ref().map(|t| t.list(i, j));
+        let span = match list {
+            Some(list) => self.clip_listed(o, dir, list),
+            None => self.clip(o, dir),
+        };
+        let Some((t0, t1)) = span else { return out };
+        let mut hint = 0;
+        let hit = self.march(o, dir, t0, t1, list, stack, &mut hint, &mut out);
+        // From here on every object counts: normals, materials and shadows leave the tile.
+        if let Some(list) = list {
+            hint = list[hint] as usize;
+        }
+        let Some(t) = hit else { return out };
+        out.depth = t;
+        if !s.shading {
+            return out;
+        }
+        let p = o + dir * t;
+        let tol = self.lattice.tolerance(t);
+        let h = tol.max(T::of(1e-6) * p.length()).max(self.tap_floor);
+        // The gradient is taken a tap's length back along the ray: a refined hit lies on
+        // the surface, where the taps of a zero-thickness shape (a disc) would straddle it.
+        let n = self.normal(p - dir * h, h, stack, &mut hint);
+        let n = if n.dot(n) > T::ZERO { n } else { -dir };
+        let sample = self.value(p, samples, &mut hint).0;
+        out.normal = n;
+        out.material = sample.material;
+        out.color = self.shade(p, n, dir, &sample, h, stack, &mut hint);
+        out
+    }
+}

@@ -1,0 +1,81 @@
+//! The device around the renderer: a headless one where the caller has none, error
+//! scopes turned into `Result`s, buffer reads, and the bind group layout every kernel
+//! shares.
+
+use super::config::GpuConfig;
+use super::targets::{COLOR_FORMAT, COUNTS_FORMAT, DEPTH_FORMAT};
+use crate::{Error, Result};
+
+/// The first adapter wgpu finds, and a device on it with timestamp queries where the
+/// adapter has them.
+pub(super) fn headless() -> Result<(wgpu::Device, wgpu::Queue)> {
+    let instance = wgpu::Instance::new(wgpu::InstanceDescriptor::new_without_display_handle_from_env());
+    let adapter = pollster::block_on(instance.request_adapter(&wgpu::RequestAdapterOptions {
+        power_preference: wgpu::PowerPreference::HighPerformance,
+        ..Default::default()
+    }))
+    .map_err(|e| Error::NoAdapter(e.to_string()))?;
+    pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor {
+        label: Some("sdfmarch"),
+        required_features: adapter.features() & wgpu::Features::TIMESTAMP_QUERY,
+        required_limits: adapter.limits(),
+        ..Default::default()
+    }))
+    .map_err(|e| Error::RequestDevice(e.to_string()))
+}
+
+/// Waits for an error scope and returns its error, if any.
+pub(super) fn block_on_scope(scope: wgpu::ErrorScopeGuard) -> Result<()> {
+    match pollster::block_on(scope.pop()) {
+        Some(e) => Err(Error::Gpu(e.to_string())),
+        None => Ok(()),
+    }
+}
+
+/// Maps the first `len` bytes of `buffer` (a `MAP_READ` buffer), waits, and copies them.
+pub(super) fn map_read(device: &wgpu::Device, buffer: &wgpu::Buffer, len: u64) -> Result<Vec<u8>> {
+    let (send, recv) = std::sync::mpsc::channel();
+    buffer.slice(..len).map_async(wgpu::MapMode::Read, move |r| {
+        let _ = send.send(r);
+    });
+    device.poll(wgpu::PollType::wait_indefinitely()).map_err(|e| Error::Gpu(e.to_string()))?;
+    recv.recv().map_err(|e| Error::Gpu(e.to_string()))?.map_err(|e| Error::Gpu(e.to_string()))?;
+    let bytes = buffer.slice(..len).get_mapped_range().map_err(|e| Error::Gpu(e.to_string()))?.to_vec();
+    buffer.unmap();
+    Ok(bytes)
+}
+
+/// The bindings of every kernel: the tape (0), the configuration (1), the colour, depth
+/// and counter targets (2 to 4) and the tile lists (5).
+pub(super) fn bind_group_layout(device: &wgpu::Device) -> wgpu::BindGroupLayout {
+    let entry =
+        |binding, ty| wgpu::BindGroupLayoutEntry { binding, visibility: wgpu::ShaderStages::COMPUTE, ty, count: None };
+    let storage = wgpu::BindingType::Buffer {
+        ty: wgpu::BufferBindingType::Storage { read_only: true },
+        has_dynamic_offset: false,
+        min_binding_size: None,
+    };
+    let storage_texture = |format| wgpu::BindingType::StorageTexture {
+        access: wgpu::StorageTextureAccess::WriteOnly,
+        format,
+        view_dimension: wgpu::TextureViewDimension::D2,
+    };
+    device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+        label: Some("sdfmarch"),
+        entries: &[
+            entry(0, storage),
+            entry(
+                1,
+                wgpu::BindingType::Buffer {
+                    ty: wgpu::BufferBindingType::Uniform,
+                    has_dynamic_offset: false,
+                    min_binding_size: wgpu::BufferSize::new(size_of::<GpuConfig>() as u64),
+                },
+            ),
+            entry(2, storage_texture(COLOR_FORMAT)),
+            entry(3, storage_texture(DEPTH_FORMAT)),
+            entry(4, storage_texture(COUNTS_FORMAT)),
+            entry(5, storage),
+        ],
+    })
+}

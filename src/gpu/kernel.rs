@@ -1,0 +1,125 @@
+//! Which kernel a scene gets: the kind the user chose, and the key that a pipeline is
+//! specialised on.
+
+use super::generate::{GENERATED_MAX_INSTRUCTIONS, structure_hash};
+use crate::Result;
+use crate::compile::{BLEND_BASE, FeatureSet, Opcode, Tape};
+use crate::scene::{BlendOp, PrimitiveKind};
+
+/// Which kernel to build for a scene.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+pub enum KernelKind {
+    /// Only the primitives and blends the scene uses. The default.
+    #[default]
+    Specialised,
+    /// Every primitive and blend, whatever the scene: for comparison.
+    Generic,
+    /// Straight-line code generated from the tape, one function per object, with no
+    /// interpreter loop and no stack (`gpu::generate`); parameters are still read from
+    /// the buffer. Tapes longer than [`GENERATED_MAX_INSTRUCTIONS`] fall back to
+    /// [`KernelKind::Specialised`].
+    Generated,
+}
+
+impl KernelKind {
+    /// The name used on the command line and in statistics.
+    pub fn name(self) -> &'static str {
+        match self {
+            KernelKind::Specialised => "specialised",
+            KernelKind::Generic => "generic",
+            KernelKind::Generated => "generated",
+        }
+    }
+}
+
+/// What a pipeline is specialised on: a different key is a different pipeline.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub struct KernelKey {
+    /// Size of the private evaluation stacks: the tape's maximum depth.
+    pub stack_size: u32,
+    /// The `UNROLL` pipeline constant (see `shaders/eval.wgsl`): instructions per
+    /// interpreter iteration, 1, 4 or 16.
+    pub unroll: u32,
+    /// Bit `k` set: primitive opcode `k` is compiled in.
+    pub primitives: u32,
+    /// Bit `k` set: blend opcode [`BLEND_BASE`]` + k` is compiled in.
+    pub blends: u32,
+    /// Whether prune instructions are compiled in.
+    pub prunes: bool,
+    /// Whether the material evaluation is compiled in; without it, every hit has the
+    /// material of the tape's first primitive (a scene of one material).
+    pub materials: bool,
+    /// Whether hits are shaded; without it, a depth-only kernel with no normals,
+    /// materials, shadows or shading.
+    pub shading: bool,
+    /// For a generated kernel, the tape's [`structure_hash`]; 0 for the interpreters.
+    pub structure: u64,
+}
+
+impl KernelKey {
+    /// The key of `kind` for a tape. A generated kernel for a tape past
+    /// [`GENERATED_MAX_INSTRUCTIONS`] is the specialised one.
+    pub fn for_tape(tape: &Tape, kind: KernelKind, unroll: u32) -> Result<KernelKey> {
+        Ok(match kind {
+            KernelKind::Specialised => KernelKey::specialised(&tape.features, tape.max_depth, unroll),
+            KernelKind::Generic => KernelKey::generic(tape.max_depth, unroll),
+            KernelKind::Generated if tape.len() > GENERATED_MAX_INSTRUCTIONS => {
+                KernelKey::specialised(&tape.features, tape.max_depth, unroll)
+            }
+            KernelKind::Generated => KernelKey {
+                structure: structure_hash(tape)?,
+                ..KernelKey::specialised(&tape.features, tape.max_depth, unroll)
+            },
+        })
+    }
+
+    /// Whether this key builds a generated kernel.
+    pub fn is_generated(&self) -> bool {
+        self.structure != 0
+    }
+
+    /// Everything compiled in.
+    pub fn generic(stack_size: u32, unroll: u32) -> KernelKey {
+        let primitives = mask(PrimitiveKind::ALL.iter().map(|&k| Opcode::Primitive(k)));
+        let blends = mask(BlendOp::ALL.iter().map(|&b| Opcode::Blend(b)));
+        KernelKey { stack_size, unroll, primitives, blends, prunes: true, materials: true, shading: true, structure: 0 }
+    }
+
+    /// Only what `features` lists.
+    pub fn specialised(features: &FeatureSet, stack_size: u32, unroll: u32) -> KernelKey {
+        let primitives = mask(features.primitives.iter().map(|&k| Opcode::Primitive(k)));
+        let blends = mask(features.blends.iter().map(|&b| Opcode::Blend(b)));
+        KernelKey {
+            stack_size,
+            unroll,
+            primitives,
+            blends,
+            prunes: features.prunes,
+            materials: features.materials_differ,
+            shading: true,
+            structure: 0,
+        }
+    }
+
+    /// The primitive and blend opcodes compiled in.
+    pub(crate) fn opcodes(&self) -> impl Iterator<Item = Opcode> + '_ {
+        Opcode::all().filter(|&op| match op {
+            Opcode::Primitive(_) => self.primitives & bit(op) != 0,
+            Opcode::Blend(_) => self.blends & bit(op) != 0,
+            Opcode::Prune => false,
+        })
+    }
+}
+
+/// The bit of a primitive or blend opcode in [`KernelKey::primitives`] or
+/// [`KernelKey::blends`].
+fn bit(op: Opcode) -> u32 {
+    match op {
+        Opcode::Blend(_) => 1 << (op.code() - BLEND_BASE),
+        _ => 1 << op.code(),
+    }
+}
+
+fn mask(ops: impl Iterator<Item = Opcode>) -> u32 {
+    ops.fold(0, |m, op| m | bit(op))
+}

@@ -1,0 +1,60 @@
+//! The one workaround for a driver: llvmpipe, Mesa's software rasteriser (lavapipe, which
+//! CI uses), ends every loop of an invocation once their iterations together reach
+//! [`LOOP_LIMIT`], and until then computes silently wrong distances. The renderer
+//! unrolls the interpreter where a pixel could get there.
+
+use crate::scene::{Lighting, RenderSettings};
+
+/// llvmpipe ends all loops of an invocation once their iterations add up to this.
+pub(super) const LOOP_LIMIT: u64 = 65535;
+
+/// The `UNROLL` pipeline constant, the instructions per interpreter iteration, that keeps
+/// a pixel's worst case under llvmpipe's loop limit on a CPU adapter: 1 where it is under
+/// anyway, 4 up to four times the limit, else 16. The worst case is the primary steps,
+/// four normal taps, the material sample and every shadow step of every shadowed light,
+/// times `loop_iterations`, the loop iterations of one unculled evaluation. Adapters that
+/// are not CPUs always get 1.
+pub(super) fn unroll(cpu_adapter: bool, settings: &RenderSettings, lighting: &Lighting, loop_iterations: u64) -> u32 {
+    let shadow_rays = lighting.lights.iter().filter(|l| l.shadows).count() as u64;
+    let evals = settings.max_steps as u64 + 5 + settings.shadow_steps as u64 * shadow_rays;
+    let worst = evals * loop_iterations;
+    match worst {
+        _ if !cpu_adapter || worst <= LOOP_LIMIT => 1,
+        _ if worst <= 4 * LOOP_LIMIT => 4,
+        _ => 16,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Settings with `max_steps` primary steps and no shadows: a pixel's worst case is
+    /// `max_steps + 5` evaluations.
+    fn steps(max_steps: u32) -> (RenderSettings, Lighting) {
+        (RenderSettings { max_steps, shadow_steps: 0, ..RenderSettings::default() }, Lighting::default())
+    }
+
+    #[test]
+    fn unrolls_only_past_the_limit_on_cpu_adapters() {
+        let (s, l) = steps(251);
+        // 256 evaluations of 256 iterations: 65536, one past the limit.
+        assert_eq!(unroll(true, &s, &l, 255), 1, "65280 iterations are within the limit");
+        assert_eq!(unroll(true, &s, &l, 256), 4);
+        assert_eq!(unroll(false, &s, &l, 256), 1, "a hardware GPU never unrolls");
+        assert_eq!(unroll(true, &s, &l, 4 * 255), 4, "261120 iterations are within four times the limit");
+        assert_eq!(unroll(true, &s, &l, 4 * 256), 16);
+        assert_eq!(unroll(false, &s, &l, 1 << 20), 1);
+    }
+
+    #[test]
+    fn counts_every_shadow_step_of_every_shadowed_light() {
+        let (mut s, mut l) = steps(100);
+        s.shadow_steps = 50;
+        let shadowed = l.lights[0];
+        l.lights = vec![shadowed, shadowed, crate::scene::DirectionalLight { shadows: false, ..shadowed }];
+        // 100 + 5 + 2 * 50 = 205 evaluations per pixel; 65535 / 205 = 319.7.
+        assert_eq!(unroll(true, &s, &l, 319), 1);
+        assert_eq!(unroll(true, &s, &l, 320), 4);
+    }
+}

@@ -1,0 +1,93 @@
+//! A scene on the device: the uploaded tape, the copy in the storage buffer rebased to an
+//! origin near the eye, and what its pipeline is keyed on.
+
+use glam::DVec3;
+
+use super::device::block_on_scope;
+use super::kernel::{KernelKey, KernelKind};
+use crate::compile::{PackedTape, Tape};
+use crate::{Error, Result};
+
+/// An uploaded scene.
+pub(super) struct Uploaded {
+    /// The tape as uploaded, in world coordinates.
+    pub tape: Tape,
+    /// The tape rebased to `origin` ([`Tape::rebased`]): what the buffer holds.
+    pub rebased: Tape,
+    /// The origin of the buffer's copy.
+    pub origin: DVec3,
+    pub buffer: wgpu::Buffer,
+    /// The kernel key, before the per-render choice of unrolling and shading.
+    pub key: KernelKey,
+    /// Loop iterations of one unculled evaluation: the instructions and the objects.
+    pub loop_iterations: u64,
+}
+
+impl Uploaded {
+    /// Uploads `tape` rebased to `origin`, for kernels of `kind`, into `reuse` where that
+    /// buffer is large enough, else into a new one.
+    pub fn new(
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+        tape: Tape,
+        origin: DVec3,
+        kind: KernelKind,
+        reuse: Option<wgpu::Buffer>,
+    ) -> Result<Uploaded> {
+        let rebased = tape.rebased(origin);
+        let key = KernelKey::for_tape(&rebased, kind, 1)?;
+        let buffer = write(device, queue, &rebased, reuse)?;
+        let loop_iterations = (tape.len() + tape.objects.len()) as u64;
+        Ok(Uploaded { tape, rebased, origin, buffer, key, loop_iterations })
+    }
+
+    /// Makes the buffer hold the tape rebased to `origin`, for kernels of `kind`.
+    pub fn rebase(
+        &mut self,
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+        origin: DVec3,
+        kind: KernelKind,
+    ) -> Result<()> {
+        if self.origin == origin {
+            return Ok(());
+        }
+        let rebased = self.tape.rebased(origin);
+        self.key = KernelKey::for_tape(&rebased, kind, 1)?;
+        self.buffer = write(device, queue, &rebased, Some(self.buffer.clone()))?;
+        (self.rebased, self.origin) = (rebased, origin);
+        Ok(())
+    }
+}
+
+/// Packs `tape` into `reuse` where it fits, else into a new buffer, after checking its
+/// size against the device's limits.
+fn write(device: &wgpu::Device, queue: &wgpu::Queue, tape: &Tape, reuse: Option<wgpu::Buffer>) -> Result<wgpu::Buffer> {
+    let packed = PackedTape::pack(tape)?;
+    let size = packed.bytes.len() as u64;
+    let limits = device.limits();
+    for (what, limit) in [
+        ("the tape's size in bytes", limits.max_storage_buffer_binding_size),
+        ("the tape's buffer size in bytes", limits.max_buffer_size),
+    ] {
+        if size > limit {
+            return Err(Error::DeviceLimit { what, value: size, limit });
+        }
+    }
+    let buffer = match reuse {
+        Some(b) if b.size() >= size => b,
+        _ => {
+            let scope = device.push_error_scope(wgpu::ErrorFilter::OutOfMemory);
+            let buffer = device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some("sdfmarch tape"),
+                size,
+                usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST,
+                mapped_at_creation: false,
+            });
+            block_on_scope(scope)?;
+            buffer
+        }
+    };
+    queue.write_buffer(&buffer, 0, &packed.bytes);
+    Ok(buffer)
+}

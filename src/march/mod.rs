@@ -1,0 +1,60 @@
+//! The sphere tracer's definition, shared by both backends: where a march looks for hits,
+//! how far each step goes, how a contact is settled, and what a frame sets up before its
+//! first ray. `cpu` runs it in `f32` and `f64`; `gpu` packs its constants and tolerances
+//! into the kernel's uniforms, and `shaders/step.wgsl` and `shaders/refine.wgsl` are its
+//! WGSL twins.
+//!
+//! # The march
+//!
+//! A ray hits where its pixel cone touches a surface: where `g`, the distance `d` less the
+//! hit tolerance `epsilon * pixel_size(t)` (`Lattice::tolerance`), is negative.
+//!
+//! - **The lattice.** The march looks for the first point of a fixed lattice on the ray
+//!   where `g < 0`. Its points are spaced [`LATTICE`] tolerances apart, at `(1 + cone)^i`
+//!   for a perspective camera and `i * flat` for an orthographic one, whatever the march
+//!   did before (`Lattice`).
+//! - **The plain step.** `g` changes by at most `1 + cone` per unit along the ray, so a
+//!   point clears the ray up to `t + g / (1 + cone)`, its cone's end. The plain step goes
+//!   there, and at least to the next lattice point, so it passes no lattice point unseen
+//!   (`Lattice::plain_step`).
+//! - **Over-relaxation** (Keinert et al. 2014). A step is `w` times the plain one, with `w`
+//!   at most `omega` and chosen per step from the slope of `d` along the ray
+//!   (`relaxation`, after Bálint and Valasek 2018). The first step is plain. When the
+//!   cones of two consecutive points stop overlapping, the long step may have passed a
+//!   contact: the ray goes back and takes the plain step instead.
+//! - **The contact.** So every march of a ray, culled or not, stops at the same lattice
+//!   point with `g < 0`, however its steps went before. `Refine` settles it: the surface
+//!   near it, within `1e-6 t`, or the contact itself where the ray passes the surface
+//!   within the cone.
+//! - **The ends.** The march also ends when the plain step clears the clipped interval, or
+//!   at `max_steps`. A ray that starts exactly on a surface (`d = 0` at `t = 0`, where the
+//!   perspective tolerance is 0 too) first steps off it by `1e-6 (1 + t)`, without
+//!   over-relaxation, and sees which side it is on.
+
+mod refine;
+mod setup;
+mod step;
+
+pub(crate) use refine::{Kept, Refine, Settled};
+pub(crate) use setup::FrameSetup;
+pub(crate) use step::{Lattice, relaxation};
+
+/// Evaluations spent settling a contact (`Refine`), counted as steps.
+pub const REFINE_STEPS: u32 = 4;
+
+/// The smallest normal tap, as a fraction of the scene's
+/// [`Tape::length_scale`](crate::compile::Tape::length_scale): a floor for a hit at the
+/// eye (inside a solid), where the pixel cone has no width, that scales with the scene.
+pub const TAP_FLOOR: f64 = 1e-6;
+
+/// The fraction of the planar-surface step that each over-relaxed step takes
+/// (`relaxation`).
+pub const RELAX_SAFETY: f32 = 0.9;
+
+/// The spacing of the march's lattice (`Lattice`), as a fraction of the hit tolerance.
+///
+/// 1 is the largest safe spacing: a step to the next lattice point is then at most the
+/// tolerance, and is taken from a point at least that far from every surface, so it
+/// never passes the surface itself. At 2 the stability tests see thin and grazing
+/// surfaces tunnelled (`docs/performance.md`).
+pub const LATTICE: f64 = 1.0;

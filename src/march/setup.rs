@@ -1,0 +1,58 @@
+//! What a frame sets up before its first ray, the same for both backends: validated
+//! inputs, the origin the tape is drawn relative to, the hit tolerance, the normal taps'
+//! floor and the per-tile object lists.
+
+use glam::DVec3;
+
+use super::{Lattice, TAP_FLOOR};
+use crate::Result;
+use crate::compile::{Tape, TileLists};
+use crate::real::Real;
+use crate::scene::{Camera, Lighting, RenderSettings};
+
+/// One frame's view of the scene, in the coordinates its rays are traced in.
+#[derive(Clone, Debug)]
+pub(crate) struct FrameSetup {
+    /// The origin the tape is rebased to ([`Tape::origin_for`] the eye).
+    pub origin: DVec3,
+    /// The camera relative to `origin`.
+    pub camera: Camera,
+    /// The settings, validated.
+    pub settings: RenderSettings,
+    /// The hit tolerance per unit distance: `epsilon` times the pixel cone.
+    pub cone: f64,
+    /// The constant hit tolerance: `epsilon` times an orthographic pixel.
+    pub flat: f64,
+}
+
+impl FrameSetup {
+    /// Validates the inputs and sets the frame up.
+    pub fn new(camera: &Camera, lighting: &Lighting, settings: &RenderSettings) -> Result<FrameSetup> {
+        camera.validate()?;
+        lighting.validate()?;
+        settings.validate()?;
+        // Camera-relative coordinates: points near the eye stay small numbers in f32.
+        let origin = Tape::origin_for(camera.eye.as_dvec3());
+        let camera = camera.relative_to(origin);
+        let (cone, flat) = camera.pixel_footprint(settings.height);
+        let eps = settings.epsilon as f64;
+        Ok(FrameSetup { origin, camera, settings: *settings, cone: cone * eps, flat: flat * eps })
+    }
+
+    /// The march's lattice in precision `T`.
+    pub fn lattice<T: Real>(&self) -> Lattice<T> {
+        Lattice::new(T::of(self.cone), T::of(self.flat))
+    }
+
+    /// The smallest normal tap for `tape`: [`TAP_FLOOR`] of its length scale.
+    pub fn tap_floor(&self, tape: &Tape) -> f64 {
+        TAP_FLOOR * tape.length_scale(self.settings.max_distance)
+    }
+
+    /// With culling, the objects each tile's primary rays can reach; `tape` is rebased to
+    /// [`FrameSetup::origin`].
+    pub fn tiles(&self, tape: &Tape) -> Option<TileLists> {
+        let s = &self.settings;
+        s.cull.then(|| TileLists::build(tape, &self.camera, s.width, s.height, (self.cone, self.flat)))
+    }
+}

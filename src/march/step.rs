@@ -1,0 +1,87 @@
+//! How far a step goes: the lattice of points where the march looks for hits, the plain
+//! step to the end of a point's cone, and the over-relaxation factor of a long step.
+//! `shaders/step.wgsl` is the WGSL twin.
+
+use super::{LATTICE, RELAX_SAFETY};
+use crate::real::Real;
+
+/// The points on a ray where the march looks for hits: spaced [`LATTICE`] times the hit
+/// tolerance `cone * t + flat`, so at `(1 + LATTICE * cone)^i - flat / cone` for integer
+/// `i` (at `i * LATTICE * flat` when `cone` is 0), whatever the march did before.
+///
+/// The march visits every lattice point that the cones of its earlier points do not
+/// clear, so every march of a ray, culled or not, finds the same first lattice point
+/// where the pixel cone touches a surface, whatever its steps were before.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct Lattice<T> {
+    /// The hit tolerance per unit distance (the pixel cone).
+    pub cone: T,
+    /// The constant hit tolerance (an orthographic pixel).
+    pub flat: T,
+    /// `log2(1 + LATTICE * cone)` if `cone > 0`, else the spacing.
+    pub step: T,
+}
+
+impl<T: Real> Lattice<T> {
+    pub fn new(cone: T, flat: T) -> Self {
+        let step = if cone > T::ZERO { (T::ONE + T::of(LATTICE) * cone).log2() } else { T::of(LATTICE) * flat };
+        Lattice { cone, flat, step }
+    }
+
+    /// The hit tolerance at distance `t`.
+    pub fn tolerance(&self, t: T) -> T {
+        self.cone * t + self.flat
+    }
+
+    /// Lattice point `i`.
+    fn at(&self, i: i64) -> T {
+        if self.cone > T::ZERO {
+            (T::of(i as f64) * self.step).exp2() - self.flat / self.cone
+        } else {
+            T::of(i as f64) * self.step
+        }
+    }
+
+    /// The plain step from `t`, where `d` less the tolerance is `g`: to the end of the
+    /// point's cone, `t + g / (1 + cone)`, and at least to the next lattice point.
+    pub fn plain_step(&self, t: T, g: T) -> T {
+        let clear = t + g / (T::ONE + self.cone);
+        // The next lattice point is at most one spacing, `LATTICE` tolerances, after `t`:
+        // look it up only where the cone may end before it.
+        if clear - t > T::of(2.0 * LATTICE) * self.tolerance(t) { clear } else { clear.max(self.next(t)) }
+    }
+
+    /// The first lattice point after `t`.
+    fn next(&self, t: T) -> T {
+        let x = if self.cone > T::ZERO {
+            (t + self.flat / self.cone).max(T::of(1e-30)).log2() / self.step
+        } else {
+            t / self.step
+        };
+        // Rounding leaves `x` within one of the index of the last point at or before `t`
+        // (points within 1e-30 of the eye share the first one).
+        let i = x.f64().floor() as i64;
+        let (before, after) = (self.at(i), self.at(i + 1));
+        if after <= t {
+            self.at(i + 2)
+        } else if before > t {
+            before
+        } else {
+            after
+        }
+    }
+}
+
+/// The over-relaxation factor of the next step, from the `slope` of `d` along the ray
+/// between the last two points (1 when heading straight at a plane, 0 when parallel to
+/// it), at most `omega`.
+///
+/// Were the surface a plane, the step `2 d / (1 + slope)` would put the next unbounding
+/// sphere just touching this one (Bálint and Valasek 2018); [`RELAX_SAFETY`] of the excess
+/// over a plain step leaves room for curvature. Grazing rays, whose `d` barely falls,
+/// take long steps; rays heading at a surface take plain ones, which is where a fixed
+/// factor overshoots. With `omega = 1` every step is plain.
+pub(crate) fn relaxation<T: Real>(omega: T, slope: T) -> T {
+    let planar = (T::ONE - slope) / (T::ONE + slope.max(T::of(-0.5)));
+    (T::ONE + T::of(RELAX_SAFETY as f64) * planar).clamp(T::ONE, omega)
+}

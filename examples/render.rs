@@ -31,7 +31,7 @@ enum Kernel {
     /// Every primitive and blend.
     Generic,
     /// Straight-line code generated from the tape (falls back to specialised past
-    /// `gpu::generate::GENERATED_MAX_INSTRUCTIONS`).
+    /// `gpu::GENERATED_MAX_INSTRUCTIONS`).
     Generated,
 }
 

@@ -45,7 +45,7 @@ fn clip_listed(o: vec3f, d: vec3f) -> vec2f {
     var lo = 3.0e38;
     var hi = -3.0e38;
     for (var k = 0u; k < list_count; k++) {
-        let sphere = object(listed_object(k)).sphere;
+        let sphere = object_sphere(listed_object(k));
         if (sphere.w < 0.0) {
             return t;
         }

@@ -2,13 +2,9 @@
 // the culling switch (`objects.wgsl`), so any entry point that binds the tape can call it.
 // The part after the line `// Per value type.` is written once, over a value type
 // `VALUE`, and assembled once per type of `value.wgsl`: the assembler replaces `VALUE`
-// with `distance` and with `sample`.
-
-// Instructions the interpreter loop runs per iteration: 1, 4 or 16. The renderer raises
-// it on CPU adapters: llvmpipe, the software driver CI uses, ends every loop of an
-// invocation once their iterations add up to 65535, which a long tape reaches within a
-// pixel. Elsewhere it stays 1, and the driver drops the unrolled copies.
-override UNROLL: u32 = 1u;
+// with `distance` and with `sample`. The loop over an instruction range,
+// `eval_VALUE_range`, is assembled with it from `variants/range_plain.wgsl` or, where
+// llvmpipe needs it, `variants/range_unrolled.wgsl`.
 
 // Tape instructions run by this invocation, for the statistics.
 var<private> node_evals: u32;
@@ -57,38 +53,4 @@ fn exec_VALUE(pc: ptr<function, u32>, end: u32, p: vec3f, stack: ptr<function, V
     node_evals++;
     VALUE_blend(stack, sp, ins);
     return sp - 1u;
-}
-
-// Four `exec_VALUE` calls, for the unrolled loop.
-fn exec_VALUE4(pc: ptr<function, u32>, end: u32, p: vec3f, stack: ptr<function, VALUE_stack>, sp: u32) -> u32 {
-    var s = exec_VALUE(pc, end, p, stack, sp);
-    s = exec_VALUE(pc, end, p, stack, s);
-    s = exec_VALUE(pc, end, p, stack, s);
-    return exec_VALUE(pc, end, p, stack, s);
-}
-
-// The value computed by instructions `start..end`.
-fn eval_VALUE_range(start: u32, end: u32, p: vec3f) -> VALUE_value {
-    var stack: VALUE_stack;
-    var sp = 0u;
-    var pc = start;
-    loop {
-        // Calls, not a loop: llvmpipe counts the iterations of every loop.
-        if (UNROLL >= 16u && pc + 16u <= end) {
-            sp = exec_VALUE4(&pc, end, p, &stack, sp);
-            sp = exec_VALUE4(&pc, end, p, &stack, sp);
-            sp = exec_VALUE4(&pc, end, p, &stack, sp);
-            sp = exec_VALUE4(&pc, end, p, &stack, sp);
-            continue;
-        }
-        if (UNROLL >= 4u && pc + 4u <= end) {
-            sp = exec_VALUE4(&pc, end, p, &stack, sp);
-            continue;
-        }
-        if (pc >= end) {
-            break;
-        }
-        sp = exec_VALUE(&pc, end, p, &stack, sp);
-    }
-    return VALUE_result(&stack);
 }

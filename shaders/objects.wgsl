@@ -56,10 +56,10 @@ fn listed_object(k: u32) -> u32 {
 // no nearer than the minimum `best` of position `best_k` (ties go to the lower
 // position): then the minimum is the same without it (see `eval_objects` in objects.rs).
 fn object_skippable(o: u32, k: u32, p: vec3f, best: f32, best_k: u32) -> bool {
-    let ob = object(o);
-    let outside = length(p - ob.sphere.xyz) - ob.sphere.w;
-    let lb = outside * ob.inv_stretch;
-    return ob.sphere.w >= 0.0 && outside > 0.0 && (lb > best || (lb == best && k > best_k));
+    let sphere = object_sphere(o);
+    let outside = length(p - sphere.xyz) - sphere.w;
+    let lb = outside * object_inv_stretch(o);
+    return sphere.w >= 0.0 && outside > 0.0 && (lb > best || (lb == best && k > best_k));
 }
 
 // The instruction range of object `o`, or for the interpreters the whole tape as one
@@ -69,8 +69,7 @@ fn object_range(o: u32) -> vec2<u32> {
     if (!GENERATED && !culling) {
         return vec2<u32>(0u, tape.header.instr_count);
     }
-    let ob = object(o);
-    return vec2<u32>(ob.start, ob.end);
+    return object_instructions(o);
 }
 
 fn object_count() -> u32 {

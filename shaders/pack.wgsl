@@ -82,19 +82,19 @@ fn material_id(w: u32) -> u32 {
     return (w - tape.header.materials_base) / 2u;
 }
 
-// One root of the scene (`GpuObject`): its instructions start..end, and its bounding
-// sphere (radius -1 when unbounded) with the factor 1 / stretch of its lower bound.
-struct Object {
-    start: u32,
-    end: u32,
-    inv_stretch: f32,
-    sphere: vec4f,
+// One root of the scene (`GpuObject`), two words: its instructions start..end and the
+// factor 1 / stretch of its lower bound, then its bounding sphere (radius -1 when
+// unbounded). Each accessor reads one word.
+fn object_instructions(o: u32) -> vec2<u32> {
+    return tape.words[tape.header.objects_base + 2u * o].xy;
 }
 
-fn object(o: u32) -> Object {
-    let w = tape.header.objects_base + 2u * o;
-    let range = tape.words[w];
-    return Object(range.x, range.y, bitcast<f32>(range.z), bitcast<vec4f>(tape.words[w + 1u]));
+fn object_inv_stretch(o: u32) -> f32 {
+    return bitcast<f32>(tape.words[tape.header.objects_base + 2u * o].z);
+}
+
+fn object_sphere(o: u32) -> vec4f {
+    return bitcast<vec4f>(tape.words[tape.header.objects_base + 2u * o + 1u]);
 }
 
 // The point p in the local frame of the transform at word t (or NO_TRANSFORM), and the

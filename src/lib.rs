@@ -5,6 +5,7 @@
 //! storage buffer. One WGSL compute kernel sphere-traces every pixel with a stack-based
 //! evaluator over that tape ([`gpu`]). The same tape runs on the CPU reference in `f32`
 //! and `f64` ([`cpu`]): the oracle for the GPU, and the fallback where no adapter exists.
+//! Both run the sphere tracer that [`march`] defines.
 //!
 //! ```
 //! use glam::Vec3;

@@ -14,7 +14,7 @@ use sdfmarch::scene::{
 };
 
 /// Every shipped scene renders the same with and without culling (f32 CPU), to the
-/// tolerances of `common::assert_cull_agrees`, with fewer tape instructions.
+/// tolerances of `common::agree::assert_cull_agrees`, with fewer tape instructions.
 #[test]
 fn shipped_scenes_render_the_same() {
     for (name, size) in [("showcase", 128), ("primitives", 128), ("spheres-1024", 128)] {
@@ -24,7 +24,7 @@ fn shipped_scenes_render_the_same() {
         let a = sdfmarch::cpu::render::<f32>(&tape, &f.camera, &f.lighting, &culled).unwrap();
         let b = sdfmarch::cpu::render::<f32>(&tape, &f.camera, &f.lighting, &RenderSettings { cull: false, ..culled })
             .unwrap();
-        common::assert_cull_agrees(name, &a, &b);
+        common::agree::assert_cull_agrees(name, &a, &b);
         assert!(a.stats.node_evals_per_pixel < b.stats.node_evals_per_pixel, "{name}: no instructions saved");
     }
 }

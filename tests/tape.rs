@@ -1,175 +1,23 @@
-//! The compiled tape against a naive recursive f64 evaluation of the scene hierarchy
-//! written here (transforms through `Transform::to_daffine().inverse()`), its stack depth
-//! against Sethi-Ullman numbers worked out by hand, its reported features, and the scene's
-//! bounding spheres against sampled interiors.
+//! The compiled tape against the naive recursive f64 evaluation of the scene hierarchy
+//! (`common::naive`), its stack depth against Sethi-Ullman numbers worked out by hand,
+//! and its reported features.
 
 mod common;
-use common::{Rng, quilez_smin};
+use common::naive::scene_ref;
+use common::reference::{box_ref, reference_at};
+use common::scenes::{material, random_scene, random_shape, random_transform};
+use common::{Rng, tape_distance};
 
 use glam::{DQuat, DVec3, Quat, Vec3};
 use sdfmarch::Error;
 use sdfmarch::compile::{Instr, Tape};
-use sdfmarch::cpu::{distance, sample, v3};
+use sdfmarch::cpu::{sample, v3};
 use sdfmarch::scene::{
-    Blend, BlendOp, Material, MaterialId, NodeId, NodeKind, Primitive, PrimitiveKind, Scene, SmoothKernel, Transform,
+    Blend, BlendOp, Material, MaterialId, NodeId, Primitive, PrimitiveKind, Scene, SmoothKernel, Transform,
 };
 
 // ---------------------------------------------------------------------------------------
-// The naive oracle.
-
-fn box_ref(p: DVec3, h: DVec3) -> f64 {
-    let q = p.abs();
-    if q.cmple(h).all() { -(h - q).min_element() } else { (q - q.min(h)).length() }
-}
-
-/// Closed-form distances of the primitives the random scenes use.
-fn primitive_ref(shape: &Primitive, p: DVec3) -> f64 {
-    match *shape {
-        Primitive::Sphere { radius } => p.length() - radius as f64,
-        Primitive::Box { half_extents } => box_ref(p, half_extents.as_dvec3()),
-        Primitive::RoundBox { half_extents, radius } => {
-            let r = radius as f64;
-            box_ref(p, half_extents.as_dvec3() - DVec3::splat(r)) - r
-        }
-        Primitive::Torus { major_radius, minor_radius } => {
-            let rho = (p.x * p.x + p.z * p.z).sqrt();
-            (rho - major_radius as f64).hypot(p.y) - minor_radius as f64
-        }
-        Primitive::Capsule { a, b, radius } => {
-            let (a, b) = (a.as_dvec3(), b.as_dvec3());
-            let t = ((p - a).dot(b - a) / (b - a).length_squared()).clamp(0.0, 1.0);
-            (p - (a + (b - a) * t)).length() - radius as f64
-        }
-        Primitive::Plane { normal, offset } => p.dot(normal.as_dvec3().normalize()) + offset as f64,
-        other => unimplemented!("no reference for {other:?}"),
-    }
-}
-
-/// Blends written out: min/max for the hard ones, Quilez's normalised kernels for the smooth.
-fn blend_ref(blend: &Blend, a: f64, b: f64) -> f64 {
-    let k = blend.k as f64;
-    let smin = |a: f64, b: f64| if k == 0.0 { a.min(b) } else { quilez_smin(a, b, k, blend.kernel) };
-    match blend.op {
-        BlendOp::Union => a.min(b),
-        BlendOp::Intersection => a.max(b),
-        BlendOp::Subtraction => a.max(-b),
-        BlendOp::Xor => a.min(b).max(-a.max(b)),
-        BlendOp::SmoothUnion => smin(a, b),
-        BlendOp::SmoothIntersection => -smin(-a, -b),
-        BlendOp::SmoothSubtraction => -smin(-a, b),
-    }
-}
-
-/// A node's distance at `p` in its parent's frame: undo the node's own transform, evaluate
-/// (children in this node's frame), and rescale the local distance to the parent's units.
-fn node_ref(scene: &Scene, id: NodeId, p: DVec3) -> f64 {
-    let node = &scene.nodes()[id.index()];
-    let local = node.transform.to_daffine().inverse().transform_point3(p);
-    let d = match node.kind {
-        NodeKind::Primitive { shape, .. } => primitive_ref(&shape, local),
-        // A shape minus itself, or xor itself, is empty: `+inf`, whose blends with `x` are
-        // `x` or `+inf`.
-        NodeKind::Blend { blend, a, b }
-            if matches!(blend.op, BlendOp::Subtraction | BlendOp::SmoothSubtraction | BlendOp::Xor)
-                && same_geometry(scene, a, b) =>
-        {
-            f64::INFINITY
-        }
-        NodeKind::Blend { blend, a, b } => blend_ref(&blend, node_ref(scene, a, local), node_ref(scene, b, local)),
-    };
-    d * node.transform.scale as f64
-}
-
-/// Whether two nodes are the same shape in their parent's frame: the same transforms and,
-/// recursively, the same primitives or blends.
-fn same_geometry(scene: &Scene, a: NodeId, b: NodeId) -> bool {
-    let (na, nb) = (&scene.nodes()[a.index()], &scene.nodes()[b.index()]);
-    a == b
-        || na.transform == nb.transform
-            && match (na.kind, nb.kind) {
-                (NodeKind::Primitive { shape: x, .. }, NodeKind::Primitive { shape: y, .. }) => x == y,
-                (NodeKind::Blend { blend: x, a: xa, b: xb }, NodeKind::Blend { blend: y, a: ya, b: yb }) => {
-                    x == y && same_geometry(scene, xa, ya) && same_geometry(scene, xb, yb)
-                }
-                _ => false,
-            }
-}
-
-/// The scene's distance: the union of its roots.
-fn scene_ref(scene: &Scene, p: DVec3) -> f64 {
-    scene.roots().iter().map(|&r| node_ref(scene, r, p)).fold(f64::INFINITY, f64::min)
-}
-
-fn tape_d(tape: &Tape, p: DVec3) -> f64 {
-    distance::<f64>(tape, v3(p.x, p.y, p.z))
-}
-
-// ---------------------------------------------------------------------------------------
 // Scene builders.
-
-fn material(scene: &mut Scene) -> MaterialId {
-    scene.add_material(Material::new(Vec3::splat(0.5))).unwrap()
-}
-
-fn random_transform(rng: &mut Rng) -> Transform {
-    match rng.below(4) {
-        0 => Transform::IDENTITY,
-        _ => Transform {
-            translation: Vec3::new(rng.f32(-1.0, 1.0), rng.f32(-1.0, 1.0), rng.f32(-1.0, 1.0)),
-            // Unnormalised on purpose: the crate normalises on compile.
-            rotation: Quat::from_xyzw(rng.f32(-1.0, 1.0), rng.f32(-1.0, 1.0), rng.f32(-1.0, 1.0), rng.f32(0.1, 2.0)),
-            scale: rng.f32(0.5, 2.0),
-        },
-    }
-}
-
-fn random_shape(rng: &mut Rng, with_plane: bool) -> Primitive {
-    let v = |rng: &mut Rng, lo, hi| Vec3::new(rng.f32(lo, hi), rng.f32(lo, hi), rng.f32(lo, hi));
-    match rng.below(if with_plane { 6 } else { 5 }) {
-        0 => Primitive::Sphere { radius: rng.f32(0.2, 1.0) },
-        1 => Primitive::Box { half_extents: v(rng, 0.1, 0.8) },
-        2 => {
-            let h = v(rng, 0.2, 0.8);
-            Primitive::RoundBox { half_extents: h, radius: h.min_element() * rng.f32(0.0, 1.0) }
-        }
-        3 => Primitive::Torus { major_radius: rng.f32(0.3, 0.9), minor_radius: rng.f32(0.05, 0.3) },
-        4 => Primitive::Capsule { a: v(rng, -0.6, 0.6), b: v(rng, -0.6, 0.6), radius: rng.f32(0.05, 0.4) },
-        _ => Primitive::Plane { normal: v(rng, -1.0, 1.0) + Vec3::Y * 0.1, offset: rng.f32(-1.5, -0.5) },
-    }
-}
-
-fn random_blend(rng: &mut Rng) -> Blend {
-    let op = BlendOp::ALL[rng.below(BlendOp::ALL.len())];
-    let kernel = SmoothKernel::ALL[rng.below(SmoothKernel::ALL.len())];
-    let k = if op.is_smooth() && rng.below(5) > 0 { rng.f32(0.05, 0.5) } else { 0.0 };
-    Blend { op, k, kernel }
-}
-
-/// A random DAG: leaves with random transforms, blends of random earlier nodes (so subtrees
-/// are shared, and deep on either side), and one to three roots.
-fn random_scene(rng: &mut Rng, leaves: usize, blends: usize, with_plane: bool) -> Scene {
-    let mut scene = Scene::new();
-    let m = [material(&mut scene), material(&mut scene)];
-    let mut ids = Vec::new();
-    for _ in 0..leaves {
-        let id = scene.add_primitive(random_shape(rng, with_plane), m[rng.below(2)]).unwrap();
-        scene.set_transform(id, random_transform(rng)).unwrap();
-        ids.push(id);
-    }
-    for _ in 0..blends {
-        // Favour recent nodes, so chains grow deep.
-        let pick = |rng: &mut Rng| ids[ids.len() - 1 - rng.below(ids.len().min(4))];
-        let (a, b) = (pick(rng), pick(rng));
-        let id = scene.add_blend(random_blend(rng), a, b).unwrap();
-        scene.set_transform(id, random_transform(rng)).unwrap();
-        ids.push(id);
-    }
-    scene.add_root(*ids.last().unwrap()).unwrap();
-    for _ in 0..rng.below(3) {
-        scene.add_root(ids[rng.below(ids.len())]).unwrap();
-    }
-    scene
-}
 
 fn leaf(scene: &mut Scene, m: MaterialId, at: Vec3) -> NodeId {
     let id = scene.add_primitive(Primitive::Sphere { radius: 0.5 }, m).unwrap();
@@ -198,7 +46,7 @@ fn right_deep_chain_has_depth_two() {
         let expected = (0..1000)
             .map(|i| (p - DVec3::new((i as f32 * 0.01) as f64, 0.0, 0.0)).length() - 0.5)
             .fold(f64::INFINITY, f64::min);
-        assert!((tape_d(&tape, p) - expected).abs() <= 1e-12, "{p}");
+        assert!((tape_distance(&tape, p) - expected).abs() <= 1e-12, "{p}");
     }
 }
 
@@ -221,7 +69,7 @@ fn left_deep_chains_have_depth_two() {
             let mut rng = Rng::new(1);
             for _ in 0..20 {
                 let p = rng.dvec(2.0);
-                let (d, e) = (tape_d(&tape, p), scene_ref(&scene, p));
+                let (d, e) = (tape_distance(&tape, p), scene_ref(&scene, p));
                 assert!((d - e).abs() <= 1e-9, "{op:?} right_deep={right_deep} at {p}: {d} vs {e}");
             }
         }
@@ -277,7 +125,7 @@ fn order_follows_sethi_ullman_not_height() {
         let mut rng = Rng::new(11);
         for _ in 0..200 {
             let p = rng.dvec(3.0) + DVec3::new(2.0, 0.5, 0.0);
-            assert!((tape_d(&tape, p) - scene_ref(&scene, p)).abs() <= 1e-12, "at {p}");
+            assert!((tape_distance(&tape, p) - scene_ref(&scene, p)).abs() <= 1e-12, "at {p}");
         }
     }
 }
@@ -297,7 +145,7 @@ fn random_scenes_match_naive_recursion() {
         swapped_seen += tape.instrs.iter().filter(|i| matches!(i, Instr::Blend { swapped: true, .. })).count();
         for _ in 0..100 {
             let p = rng.dvec(3.0);
-            let (d, e) = (tape_d(&tape, p), scene_ref(&scene, p));
+            let (d, e) = (tape_distance(&tape, p), scene_ref(&scene, p));
             assert!(
                 d == e || (d - e).abs() <= 1e-9 * (1.0 + e.abs()),
                 "scene {s} at {p}: tape {d}, naive {e}\n{scene:#?}"
@@ -342,13 +190,13 @@ fn swapped_subtraction_is_still_a_minus_b() {
             let ds = p.length() - 1.0;
             let db = [(0.5, 0.5), (-0.5, 0.5), (0.5, -0.5), (-0.5, -0.5)]
                 .iter()
-                .map(|&(x, y)| box_ref(p - DVec3::new(x, y, 0.0), DVec3::splat(0.3f32 as f64)))
+                .map(|&(x, y)| box_ref([p.x, p.y, p.z], [x, y, 0.0], [0.3f32 as f64; 3]))
                 .fold(f64::INFINITY, f64::min);
             let expected = if subtrahend_deep { ds.max(-db) } else { db.max(-ds) };
             assert!(
-                (tape_d(&tape, p) - expected).abs() <= 1e-12,
+                (tape_distance(&tape, p) - expected).abs() <= 1e-12,
                 "deep={subtrahend_deep} at {p}: {} vs {expected} (sphere {ds}, boxes {db})",
-                tape_d(&tape, p)
+                tape_distance(&tape, p)
             );
         }
     }
@@ -381,8 +229,8 @@ fn transformed_primitive_is_rescaled_local_distance() {
         assert!(tape.features.transforms);
         for _ in 0..200 {
             let p = rng.dvec(4.0);
-            let expected = primitive_ref(&shape, undo(&t, p)) * t.scale as f64;
-            assert!((tape_d(&tape, p) - expected).abs() <= 1e-9, "{shape:?} {t:?} at {p}");
+            let expected = reference_at(&shape, undo(&t, p)) * t.scale as f64;
+            assert!((tape_distance(&tape, p) - expected).abs() <= 1e-9, "{shape:?} {t:?} at {p}");
         }
     }
 }
@@ -416,12 +264,12 @@ fn nested_transforms_compose() {
         for _ in 0..200 {
             let p = rng.dvec(3.0);
             let pp = undo(&tp, undo(&tq, p));
-            let da = primitive_ref(&sa, undo(&ta, pp)) * ta.scale as f64;
-            let db = primitive_ref(&sb, undo(&tb, pp)) * tb.scale as f64;
+            let da = reference_at(&sa, undo(&ta, pp)) * ta.scale as f64;
+            let db = reference_at(&sb, undo(&tb, pp)) * tb.scale as f64;
             let k = 0.3f32 as f64;
             let h = (4.0 * k - (da - db).abs()).max(0.0) / (4.0 * k);
             let expected = (da.min(db) - h * h * k) * tp.scale as f64 * tq.scale as f64;
-            assert!((tape_d(&tape, p) - expected).abs() <= 1e-9 * (1.0 + expected.abs()), "at {p}");
+            assert!((tape_distance(&tape, p) - expected).abs() <= 1e-9 * (1.0 + expected.abs()), "at {p}");
         }
     }
 }
@@ -446,7 +294,7 @@ fn multiple_roots_are_their_union() {
         let ds: Vec<f64> = centres.iter().map(|c| (p - c.as_dvec3()).length() - 0.5).collect();
         let (nearest, d) =
             ds.iter().enumerate().fold((0, f64::INFINITY), |b, (i, &d)| if d < b.1 { (i, d) } else { b });
-        assert_eq!(tape_d(&tape, p), d);
+        assert_eq!(tape_distance(&tape, p), d);
         assert_eq!(sample::<f64>(&tape, v3(p.x, p.y, p.z)).material, ms[nearest].index() as u32);
     }
     // No roots is an error, not an empty tape.
@@ -489,13 +337,13 @@ fn shape_minus_itself_is_left_out() {
                 assert_eq!(tb.len(), 1, "{what}");
                 for _ in 0..500 {
                     let p = rng.dvec(2.5);
-                    assert_eq!(tape_d(&tb, p), (p - DVec3::new(1.5, 0.0, 0.0)).length() - 0.5, "{what} at {p}");
+                    assert_eq!(tape_distance(&tb, p), (p - DVec3::new(1.5, 0.0, 0.0)).length() - 0.5, "{what} at {p}");
                 }
             } else {
                 assert_eq!((ta.len(), tb.len()), (3, 5), "{what}");
                 for _ in 0..500 {
                     let p = rng.dvec(2.5);
-                    assert!((tape_d(&tb, p) - scene_ref(&beside, p)).abs() <= 1e-6, "{what} at {p}");
+                    assert!((tape_distance(&tb, p) - scene_ref(&beside, p)).abs() <= 1e-6, "{what} at {p}");
                 }
             }
         }
@@ -549,118 +397,4 @@ fn tape_reports_len_depth_and_features() {
     assert!(tape.features.transforms && tape.features.materials_differ);
     let primitives = tape.instrs.iter().filter(|i| matches!(i, Instr::Primitive { .. })).count();
     assert_eq!(primitives, 4);
-}
-
-// ---------------------------------------------------------------------------------------
-// Bounds.
-
-/// Every node's bounding sphere (and the scene's) contains every sampled point where the naive distance is <= 0.
-#[test]
-fn bounds_contain_the_surface() {
-    let mut rng = Rng::new(7);
-    let mut inside_total = 0;
-    for s in 0..150 {
-        let (leaves, blends) = (2 + rng.below(5), 1 + rng.below(8));
-        let scene = random_scene(&mut rng, leaves, blends, false);
-        let tape = Tape::compile(&scene).unwrap();
-        assert_eq!(tape.bounds, scene.bounds());
-        let all = scene.node_bounds();
-        let b = scene.bounds();
-        if b.is_empty() {
-            // Every root is a shape minus itself.
-            assert!(scene.roots().iter().all(|&r| node_ref(&scene, r, DVec3::ZERO) == f64::INFINITY), "scene {s}");
-            continue;
-        }
-        assert!(b.radius.is_finite() && b.radius > 0.0);
-        for _ in 0..300 {
-            let p = b.center + rng.dvec(1.2 * b.radius);
-            if tape_d(&tape, p) <= 0.0 {
-                inside_total += 1;
-                assert!((p - b.center).length() <= b.radius + 1e-9, "scene {s}: {p} inside, outside {b:?}");
-            }
-        }
-        for id in scene.node_ids() {
-            let nb = all[id.index()];
-            if nb.is_empty() {
-                assert_eq!(node_ref(&scene, id, DVec3::ZERO), f64::INFINITY, "scene {s} node {id}: empty bounds");
-                continue;
-            }
-            for _ in 0..200 {
-                // Points in the node's parent frame, around (and beyond) its bounds.
-                let p = nb.center + rng.dvec(1.2 * nb.radius);
-                if node_ref(&scene, id, p) <= 0.0 {
-                    assert!((p - nb.center).length() <= nb.radius + 1e-9, "scene {s} node {id}: {p} outside {nb:?}");
-                }
-            }
-        }
-    }
-    assert!(inside_total > 1000, "{inside_total} interior samples");
-}
-
-/// The same scene with only `id` as its root, so that its tape is that node's distance in its parent's frame.
-fn rooted_at(scene: &Scene, id: NodeId) -> Scene {
-    let mut out = Scene::new();
-    for m in scene.materials() {
-        out.add_material(*m).unwrap();
-    }
-    for n in scene.nodes() {
-        out.push(*n).unwrap();
-    }
-    out.add_root(id).unwrap();
-    out
-}
-
-/// Scans shells around each node's bounding sphere (directions on a latitude-longitude grid,
-/// radii from 0.3 to 2 times its radius) and checks every point where the node's own tape
-/// distance is <= 0 lies inside.
-fn assert_every_node_contained(scene: &Scene, what: &str) {
-    let all = scene.node_bounds();
-    for id in scene.node_ids() {
-        let tape = Tape::compile(&rooted_at(scene, id)).unwrap();
-        let b = all[id.index()];
-        let (n_lat, n_lon, n_r) = (60, 120, 60);
-        for i in 0..n_lat {
-            let theta = std::f64::consts::PI * (i as f64 + 0.5) / n_lat as f64;
-            for j in 0..n_lon {
-                let phi = std::f64::consts::TAU * j as f64 / n_lon as f64;
-                let u = DVec3::new(theta.sin() * phi.cos(), theta.cos(), theta.sin() * phi.sin());
-                for r in 0..n_r {
-                    let rho = b.radius * (0.3 + 1.7 * r as f64 / (n_r - 1) as f64);
-                    let p = b.center + u * rho;
-                    if tape_d(&tape, p) <= 0.0 {
-                        assert!(
-                            rho <= b.radius + 1e-9,
-                            "{what}: node {id} is inside at {p}, {rho} from the centre of {b:?}"
-                        );
-                    }
-                }
-            }
-        }
-    }
-}
-
-/// Smooth blends of bound primitives (tri prism, ellipsoid) stay inside their bounds: a dense scan of the tape's interior.
-#[test]
-fn bounds_contain_smooth_blends_of_bound_primitives() {
-    let shapes = [
-        Primitive::TriPrism { radius: 1.0, half_length: 0.25 },
-        Primitive::Ellipsoid { radii: Vec3::new(1.0, 0.1, 0.1) },
-        Primitive::Ellipsoid { radii: Vec3::new(0.2, 0.9, 0.5) },
-    ];
-    for shape in shapes {
-        for &kernel in SmoothKernel::ALL {
-            for op in [BlendOp::SmoothUnion, BlendOp::SmoothIntersection, BlendOp::SmoothSubtraction] {
-                let mut scene = Scene::new();
-                let m = material(&mut scene);
-                let a = scene.add_primitive(shape, m).unwrap();
-                // Its twin, nudged, so that the fillet runs along the corners and tips.
-                let b = scene.add_primitive(shape, m).unwrap();
-                scene.set_transform(b, Transform::from_translation(Vec3::new(0.02, 0.0, 0.05))).unwrap();
-                let blend = scene.add_blend(Blend { op, k: 0.3, kernel }, a, b).unwrap();
-                scene.set_transform(blend, Transform { scale: 1.5, ..Transform::from_translation(Vec3::X) }).unwrap();
-                scene.add_root(blend).unwrap();
-                assert_every_node_contained(&scene, &format!("{shape:?} {op:?} {kernel:?}"));
-            }
-        }
-    }
 }

@@ -33,9 +33,11 @@ pub(super) struct Tracer<'a, T> {
     pub tape: &'a Tape,
     /// The frame's setup: the camera relative to that origin, the settings, the tolerance.
     pub setup: &'a FrameSetup,
+    /// The lights, ambient and background.
     pub lighting: &'a Lighting,
     /// Per light, computed once per frame: unit direction, radiance, whether it casts shadows.
     pub lights: Vec<(V3<T>, V3<T>, bool)>,
+    /// The farthest a ray travels.
     pub max_distance: T,
     /// The hit tolerance, and the march's lattice that it spaces.
     pub lattice: Lattice<T>,
@@ -47,6 +49,7 @@ pub(super) struct Tracer<'a, T> {
     pub tiles: Option<TileLists>,
     /// Instructions an unculled evaluation runs: the tape less its prunes.
     pub nodes: u64,
+    /// The largest over-relaxation factor.
     pub omega: T,
 }
 

@@ -19,7 +19,7 @@ pub const GENERATED_MAX_INSTRUCTIONS: usize = 80;
 
 /// A hash of everything the generated code depends on: the instruction words (opcodes,
 /// flags and buffer word indices) and the object ranges, but no parameter value.
-pub fn structure_hash(tape: &Tape) -> Result<u64> {
+pub(crate) fn structure_hash(tape: &Tape) -> Result<u64> {
     let packed = PackedTape::pack(tape)?;
     let mut h = DefaultHasher::new();
     bytemuck::cast_slice::<GpuInstr, u32>(instructions(&packed, tape)).hash(&mut h);
@@ -44,7 +44,7 @@ fn instructions<'a>(packed: &'a PackedTape, tape: &Tape) -> &'a [GpuInstr] {
 /// `set_list` made current. Without culling, `eval_distance` takes the minimum over every
 /// object, as the union chain over the roots does (`GENERATED` in the prelude). The
 /// distance interpreter is then unreachable, and compaction drops it.
-pub fn generated_objects(tape: &Tape) -> Result<String> {
+pub(crate) fn generated_objects(tape: &Tape) -> Result<String> {
     let packed = PackedTape::pack(tape)?;
     let words = instructions(&packed, tape);
     let n = tape.objects.len().max(1);

@@ -15,8 +15,8 @@ pub enum KernelKind {
     /// Every primitive and blend, whatever the scene: for comparison.
     Generic,
     /// Straight-line code generated from the tape, one function per object, with no
-    /// interpreter loop and no stack (`gpu::generate`); parameters are still read from
-    /// the buffer. Tapes longer than [`GENERATED_MAX_INSTRUCTIONS`] fall back to
+    /// interpreter loop and no stack (`docs/architecture.md`); parameters are still read
+    /// from the buffer. Tapes longer than [`GENERATED_MAX_INSTRUCTIONS`] fall back to
     /// [`KernelKind::Specialised`].
     Generated,
 }
@@ -37,12 +37,13 @@ impl KernelKind {
 pub struct KernelKey {
     /// Size of the private evaluation stacks: the tape's maximum depth.
     pub stack_size: u32,
-    /// The `UNROLL` pipeline constant (see `shaders/eval.wgsl`): instructions per
-    /// interpreter iteration, 1, 4 or 16.
+    /// Instructions per interpreter iteration, 1, 4 or 16 (`shaders/variants/range_*.wgsl`):
+    /// more than 1 only on llvmpipe, where a pixel's loops could pass its loop limit.
     pub unroll: u32,
     /// Bit `k` set: primitive opcode `k` is compiled in.
     pub primitives: u32,
-    /// Bit `k` set: blend opcode [`BLEND_BASE`]` + k` is compiled in.
+    /// Bit `k` set: blend opcode [`BLEND_BASE`](crate::compile::BLEND_BASE)` + k` is
+    /// compiled in.
     pub blends: u32,
     /// Whether prune instructions are compiled in.
     pub prunes: bool,
@@ -52,7 +53,8 @@ pub struct KernelKey {
     /// Whether hits are shaded; without it, a depth-only kernel with no normals,
     /// materials, shadows or shading.
     pub shading: bool,
-    /// For a generated kernel, the tape's [`structure_hash`]; 0 for the interpreters.
+    /// For a generated kernel, a hash of the tape's structure (its instruction words and
+    /// object ranges, but no parameter value); 0 for the interpreters.
     pub structure: u64,
 }
 

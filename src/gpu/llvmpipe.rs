@@ -8,7 +8,7 @@ use crate::scene::{Lighting, RenderSettings};
 /// llvmpipe ends all loops of an invocation once their iterations add up to this.
 pub(super) const LOOP_LIMIT: u64 = 65535;
 
-/// The `UNROLL` pipeline constant, the instructions per interpreter iteration, that keeps
+/// The instructions per interpreter iteration ([`KernelKey::unroll`](super::KernelKey::unroll)) that keep
 /// a pixel's worst case under llvmpipe's loop limit on a CPU adapter: 1 where it is under
 /// anyway, 4 up to four times the limit, else 16. The worst case is the primary steps,
 /// four normal taps, the material sample and every shadow step of every shadowed light,

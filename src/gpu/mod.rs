@@ -6,12 +6,12 @@
 mod config;
 mod device;
 mod dispatch;
-pub mod generate;
+mod generate;
 mod kernel;
 mod llvmpipe;
 mod pipelines;
 mod renderer;
-pub mod shader;
+mod shader;
 mod targets;
 mod timer;
 mod upload;
@@ -19,6 +19,7 @@ mod upload;
 #[cfg(test)]
 mod layout_tests;
 
+pub use generate::GENERATED_MAX_INSTRUCTIONS;
 pub use kernel::{KernelKey, KernelKind};
 pub use renderer::Renderer;
 pub use shader::Kernel;

@@ -62,12 +62,8 @@ impl Pipelines {
     pub fn get(&mut self, device: &wgpu::Device, key: KernelKey, tape: &Tape) -> Result<&wgpu::ComputePipeline> {
         if !self.cache.contains_key(&key) {
             let module = Kernel::assemble_for(key, tape)?.specialised_module()?;
-            // A generated kernel of one material has no interpreter left, and no `UNROLL`.
             let [x, y] = self.workgroup;
-            let constants: Vec<(&str, f64)> = [("WG_X", x as f64), ("WG_Y", y as f64), ("UNROLL", key.unroll as f64)]
-                .into_iter()
-                .filter(|(name, _)| module.overrides.iter().any(|(_, o)| o.name.as_deref() == Some(*name)))
-                .collect();
+            let constants = [("WG_X", x as f64), ("WG_Y", y as f64)];
             let scope = device.push_error_scope(wgpu::ErrorFilter::Validation);
             let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
                 label: Some("sdfmarch kernel"),

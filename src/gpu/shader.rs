@@ -9,7 +9,7 @@ use crate::{Error, Result};
 
 /// The WGSL sources every kernel holds, in assembly order, with their paths for error
 /// messages. `shaders/eval.wgsl` and `shaders/variants/` are assembled apart.
-pub const SOURCES: &[(&str, &str)] = &[
+const SOURCES: &[(&str, &str)] = &[
     ("shaders/pack.wgsl", include_str!("../../shaders/pack.wgsl")),
     ("shaders/config.wgsl", include_str!("../../shaders/config.wgsl")),
     ("shaders/primitives.wgsl", include_str!("../../shaders/primitives.wgsl")),
@@ -44,8 +44,13 @@ const PER_VALUE: &str = "// Per value type.\n";
 const VALUES: [&str; 2] = ["distance", "sample"];
 
 /// Each choice between two parts of the kernel, by what the kernel key says: the
-/// interpreters' object distance, unless a generated kernel brings its own; the material
-/// evaluation of several materials or of one; shading, or depth only.
+/// interpreter's loop, plain or unrolled; the interpreters' object distance, unless a
+/// generated kernel brings its own; the material evaluation of several materials or of
+/// one; shading, or depth only.
+const RANGE_PLAIN: (&str, &str) =
+    ("shaders/variants/range_plain.wgsl", include_str!("../../shaders/variants/range_plain.wgsl"));
+const RANGE_UNROLLED: (&str, &str) =
+    ("shaders/variants/range_unrolled.wgsl", include_str!("../../shaders/variants/range_unrolled.wgsl"));
 const INTERPRETED_OBJECTS: (&str, &str) =
     ("shaders/variants/objects_interpreted.wgsl", include_str!("../../shaders/variants/objects_interpreted.wgsl"));
 const SAMPLE_MATERIALS: (&str, &str) =
@@ -62,10 +67,11 @@ const SURFACE_DEPTH_ONLY: (&str, &str) =
 /// the compiled-in opcodes.
 fn prelude(key: KernelKey) -> String {
     let mut out = format!(
-        "const STACK_SIZE: u32 = {}u;\nconst HAS_PRUNES: bool = {};\nconst GENERATED: bool = {};\n",
+        "const STACK_SIZE: u32 = {}u;\nconst HAS_PRUNES: bool = {};\nconst GENERATED: bool = {};\nconst UNROLL: u32 = {}u;\n",
         key.stack_size.max(1),
         key.prunes,
         key.is_generated(),
+        key.unroll,
     );
     for (name, value) in wgsl_constants() {
         out += &format!("const {name}: u32 = {value}u;\n");
@@ -119,8 +125,10 @@ impl Kernel {
         }
         let (shared, per_value) = EVAL.split_once(PER_VALUE).expect("eval.wgsl marks its per-value part");
         kernel.push("shaders/eval.wgsl", 1, shared);
+        let (range_path, range) = if key.unroll > 1 { RANGE_UNROLLED } else { RANGE_PLAIN };
         for value in VALUES {
             kernel.push("shaders/eval.wgsl", shared.lines().count() + 2, &per_value.replace("VALUE", value));
+            kernel.push(range_path, 1, &range.replace("VALUE", value));
         }
         for (path, text) in [
             if key.materials { SAMPLE_MATERIALS } else { SAMPLE_ONE_MATERIAL },

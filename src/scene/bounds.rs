@@ -1,8 +1,10 @@
-//! Conservative bounding spheres.
+//! Conservative bounding spheres, of shapes and of every node of a scene.
+
+use std::collections::HashMap;
 
 use glam::DVec3;
 
-use super::Transform;
+use super::{BlendOp, NodeKind, Scene, SmoothKernel, Transform};
 
 /// A sphere that contains a shape. An infinite radius means "unbounded".
 ///
@@ -85,5 +87,90 @@ impl Bounds {
             radius: self.radius * t.scale as f64,
             stretch: self.stretch,
         }
+    }
+}
+
+impl Scene {
+    /// The bounding sphere of every node in its parent's frame (after its own transform),
+    /// indexed like [`Scene::nodes`]. Conservative: the node's surface lies inside, and its
+    /// field is at least the distance to the sphere over [`Bounds::stretch`].
+    ///
+    /// A subtraction or xor of two operands of the same geometry (`A - A`, hard or smooth)
+    /// is empty, [`Bounds::EMPTY`]: its field, `max(a, -a) = |a|` or a smooth maximum above
+    /// it, is never negative. The compiler leaves empty nodes out.
+    pub fn node_bounds(&self) -> Vec<Bounds> {
+        let geometry = self.geometry_ids();
+        let mut out: Vec<Bounds> = Vec::with_capacity(self.nodes.len());
+        for node in &self.nodes {
+            let local = match node.kind {
+                NodeKind::Primitive { shape, .. } => {
+                    let (center, radius) = shape.local_bounds();
+                    Bounds { center, radius, stretch: shape.bound_stretch() }
+                }
+                NodeKind::Blend { blend, a, b } => {
+                    let (ba, bb) = (out[a.index()], out[b.index()]);
+                    match blend.op {
+                        BlendOp::Subtraction | BlendOp::SmoothSubtraction | BlendOp::Xor
+                            if geometry[a.index()] == geometry[b.index()] =>
+                        {
+                            Bounds::EMPTY
+                        }
+                        BlendOp::Union | BlendOp::Xor => ba.union(&bb),
+                        // A smooth union lowers the distance by up to `k`; where the field
+                        // underestimates by `stretch`, the surface moves out by `stretch * k`.
+                        BlendOp::SmoothUnion => {
+                            let u = ba.union(&bb);
+                            u.grown(u.stretch * blend.k as f64)
+                        }
+                        BlendOp::Intersection | BlendOp::SmoothIntersection => ba.intersection(&bb),
+                        BlendOp::Subtraction | BlendOp::SmoothSubtraction => {
+                            Bounds { stretch: ba.stretch.max(bb.stretch), ..ba }
+                        }
+                    }
+                }
+            };
+            out.push(local.transformed(&node.transform));
+        }
+        out
+    }
+
+    /// An id per node, indexed like [`Scene::nodes`], equal for two nodes exactly when
+    /// they have the same geometry: the same primitives with the same parameters, blends
+    /// and transforms, whatever their materials.
+    fn geometry_ids(&self) -> Vec<u32> {
+        /// A node's geometry: its transform's bits, then the shape, or the blend and the
+        /// geometry ids of its operands. `Debug` prints every `f32` exactly (the shortest
+        /// string that reads back as the same value), so equal strings are equal shapes.
+        #[derive(PartialEq, Eq, Hash)]
+        enum Key {
+            Primitive([u32; 8], String),
+            Blend([u32; 8], BlendOp, u32, SmoothKernel, [u32; 2]),
+        }
+        let mut ids: HashMap<Key, u32> = HashMap::new();
+        let mut out = Vec::with_capacity(self.nodes.len());
+        for node in &self.nodes {
+            let t = &node.transform;
+            let mut bits = [0u32; 8];
+            for (b, v) in
+                bits.iter_mut().zip(t.translation.to_array().into_iter().chain([t.scale]).chain(t.rotation.to_array()))
+            {
+                *b = v.to_bits();
+            }
+            let key = match node.kind {
+                NodeKind::Primitive { shape, .. } => Key::Primitive(bits, format!("{shape:?}")),
+                NodeKind::Blend { blend, a, b } => {
+                    Key::Blend(bits, blend.op, blend.k.to_bits(), blend.kernel, [out[a.index()], out[b.index()]])
+                }
+            };
+            let next = ids.len() as u32;
+            out.push(*ids.entry(key).or_insert(next));
+        }
+        out
+    }
+
+    /// The bounding sphere of everything drawn, in world space.
+    pub fn bounds(&self) -> Bounds {
+        let all = self.node_bounds();
+        self.roots.iter().map(|r| all[r.index()]).reduce(|a, b| a.union(&b)).unwrap_or(Bounds::EMPTY)
     }
 }

@@ -252,8 +252,7 @@ pub struct RenderSettings {
     pub omega: f32,
 }
 
-/// Measured on the shipped scenes (`docs/performance.md`): with the per-step factor,
-/// 1.8 takes the fewest steps on the showcase; larger factors take no fewer.
+/// The factor that takes the fewest steps (`docs/performance.md`, "Over-relaxation").
 fn default_omega() -> f32 {
     1.8
 }
@@ -265,8 +264,8 @@ fn is_true(v: &bool) -> bool {
 fn default_steps() -> u32 {
     256
 }
-/// From the quality sweep (`docs/quality.md`): against 0.25, 29% less colour error and a
-/// depth p99 of 3e-3 instead of 6e-2, for 7% more steps.
+
+/// The quality sweep's recommendation (`docs/quality.md`, "The default").
 fn default_epsilon() -> f32 {
     0.125
 }

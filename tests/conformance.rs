@@ -1,6 +1,8 @@
-//! The f64 CPU tracer against analytic ray-sphere, ray-box and ray-plane intersections on
-//! small images, with every pixel's ray built here from the conventions of
-//! `shared/ANCHORS.md` ("Camera and depth conventions"), independently of `Camera::ray`.
+//! Conformance: every tracer (the CPU reference in f32 and in f64, and the GPU kernel of
+//! each kind) against analytic ray-sphere, ray-box and ray-plane intersections on small
+//! images, with every pixel's ray built here from the conventions of `shared/ANCHORS.md`
+//! ("Camera and depth conventions"), independently of `Camera::ray`. `conformance!` runs
+//! each case on each tracer, as a test of its own.
 //!
 //! Tolerances. A ray stops at the first step where the distance is below
 //! `tol(t) = epsilon * footprint(t)`: `footprint(t) = 2 tan(fov_y / 2) / H * t` for a
@@ -11,23 +13,119 @@
 //! `0 <= t* - t < tol(t*) / c`, which each hit pixel is checked against; `epsilon` is chosen
 //! so that this is below `1e-4 t*` at every pixel, which is checked too. With the pixel cone
 //! of these tiny images (about 0.03 rad) that needs `epsilon` near 1e-4 rather than 0.01:
-//! at 0.01 the tolerance alone would be 3e-4 t. `max_steps` is generous because grazing
-//! rays converge slowly (the gap shrinks by about a factor `1 - c` per step).
+//! at 0.01 the tolerance alone would be 3e-4 t. `max_steps` (2048) is eight times the
+//! most any pixel here takes (246, a grazing ray on the plane), and small enough that
+//! llvmpipe runs the plain interpreter.
 //!
 //! Each test also checks its own preconditions: no missing ray passes within `tol` of a
 //! surface (it would rightly count as a hit), and no hitting ray passes within `tol` of
 //! another shape before its hit (it would rightly stop there).
+//!
+//! Precision. The f64 tracer is held to those bounds with the slack of the f32 its frame
+//! stores depth in (1e-7 t*). The f32 tracers compute each distance to within a few ulps
+//! of the coordinates, `eps32 (|o| + t*)`, which moves the point where the march stops by
+//! that over the incidence cosine: their depths get a slack of `4 eps32 (|o| + t*) / cos`
+//! on either side (measured on the CPU: at most 0.75 eps32 (|o| + t*) beyond the surface
+//! and 0.28 over the bound short of it). Their normals get `eps32 (|o| + t*) / h` more,
+//! the rounding of a tap over the tap spacing `h` (measured: at most 0.1 of it). The GPU
+//! returns no normals or material ids; its depths and hits are checked alike.
 
 mod common;
 
+use common::gpu::{gpu_frame, shared};
 use common::shapes::Shape;
 use glam::{DVec3, Quat, Vec3};
 use sdfmarch::Frame;
 use sdfmarch::compile::Tape;
 use sdfmarch::cpu::render;
+use sdfmarch::gpu::KernelKind;
 use sdfmarch::scene::{
     Camera, Lighting, Material, MaterialId, Primitive, Projection, RenderSettings, Scene, Transform,
 };
+
+/// A tracer under test.
+#[derive(Clone, Copy, Debug)]
+enum Tracer {
+    Cpu32,
+    Cpu64,
+    Gpu(KernelKind),
+}
+
+impl Tracer {
+    /// The frame of `tape`, or `None` where the GPU is missing (and the test skips).
+    fn render(self, tape: &Tape, camera: &Camera, settings: &RenderSettings) -> Option<Frame> {
+        let lighting = Lighting::default();
+        Some(match self {
+            Tracer::Cpu32 => render::<f32>(tape, camera, &lighting, settings).unwrap(),
+            Tracer::Cpu64 => render::<f64>(tape, camera, &lighting, settings).unwrap(),
+            Tracer::Gpu(kind) => {
+                let mut r = shared()?;
+                r.set_kernel(kind);
+                let frame = gpu_frame(&mut r, tape, camera, &lighting, settings);
+                assert_eq!(frame.stats.kernel.as_deref(), Some(kind.name()));
+                frame
+            }
+        })
+    }
+
+    /// The slack of this tracer's depths at a hit `t_star` along a ray from `o` at
+    /// incidence cosine `cos`, and of its normals there with taps `h` apart (see the
+    /// module documentation).
+    fn slack(self, o: DVec3, t_star: f64, cos: f64, h: f64) -> (f64, f64) {
+        let storage = 1e-7 * t_star;
+        match self {
+            Tracer::Cpu64 => (storage, 0.0),
+            _ => {
+                let coordinates = f32::EPSILON as f64 * (o.length() + t_star);
+                (storage + 4.0 * coordinates / cos, coordinates / h)
+            }
+        }
+    }
+}
+
+/// Runs each case, a function of a [`Tracer`], as one test per tracer, in a module named
+/// after the case.
+macro_rules! conformance {
+    ($($case:ident),+ $(,)?) => {$(
+        mod $case {
+            use super::{KernelKind, Tracer};
+
+            #[test]
+            fn cpu_f32() {
+                super::$case(Tracer::Cpu32);
+            }
+
+            #[test]
+            fn cpu_f64() {
+                super::$case(Tracer::Cpu64);
+            }
+
+            #[test]
+            fn gpu_specialised() {
+                super::$case(Tracer::Gpu(KernelKind::Specialised));
+            }
+
+            #[test]
+            fn gpu_generic() {
+                super::$case(Tracer::Gpu(KernelKind::Generic));
+            }
+
+            #[test]
+            fn gpu_generated() {
+                super::$case(Tracer::Gpu(KernelKind::Generated));
+            }
+        }
+    )+};
+}
+
+conformance!(
+    perspective_spheres,
+    perspective_box,
+    perspective_plane,
+    orthographic_spheres,
+    orthographic_box,
+    orthographic_plane,
+);
 
 /// The ANCHORS.md camera, in f64.
 struct Rays {
@@ -119,23 +217,24 @@ impl Case {
     }
 }
 
-/// Renders `case` in f64 and checks every pixel against the analytic shapes.
-fn check(case: &Case, camera: Camera, w: u32, h: u32, epsilon: f32, max_distance: f32) -> Frame {
+/// Renders `case` with `tracer` and checks every pixel against the analytic shapes.
+#[allow(clippy::too_many_arguments)]
+fn check(tracer: Tracer, case: &Case, camera: Camera, w: u32, h: u32, epsilon: f32, max_distance: f32) {
     let settings = RenderSettings {
         width: w,
         height: h,
-        max_steps: 20_000,
+        max_steps: 2048,
         epsilon,
         max_distance,
         shadow_steps: 0,
         ..RenderSettings::default()
     };
     let tape = Tape::compile(&case.scene).unwrap();
-    let frame = render::<f64>(&tape, &camera, &Lighting::default(), &settings).unwrap();
+    let Some(frame) = tracer.render(&tape, &camera, &settings) else { return };
     let rays = Rays::new(&camera, w, h);
     let (eps, max_d) = (epsilon as f64, max_distance as f64);
     let tol = |t: f64| rays.tol(eps, t);
-    let (normals, materials) = (frame.normals.as_ref().unwrap(), frame.material_ids.as_ref().unwrap());
+    let floor = sdfmarch::march::TAP_FLOOR * tape.length_scale(max_distance);
     let mut hits = 0;
     for j in 0..h {
         for i in 0..w {
@@ -160,8 +259,10 @@ fn check(case: &Case, camera: Camera, w: u32, h: u32, epsilon: f32, max_distance
                     );
                 }
                 assert_eq!(depth, f64::INFINITY, "pixel ({i}, {j}) should miss");
-                assert_eq!(normals[px], [0.0; 3], "pixel ({i}, {j}): miss normal");
-                assert_eq!(materials[px], u32::MAX, "pixel ({i}, {j}): miss material");
+                if let (Some(normals), Some(materials)) = (&frame.normals, &frame.material_ids) {
+                    assert_eq!(normals[px], [0.0; 3], "pixel ({i}, {j}): miss normal");
+                    assert_eq!(materials[px], u32::MAX, "pixel ({i}, {j}): miss material");
+                }
                 continue;
             };
             hits += 1;
@@ -178,35 +279,34 @@ fn check(case: &Case, camera: Camera, w: u32, h: u32, epsilon: f32, max_distance
             assert!(bound <= 1e-4 * t_star, "pixel ({i}, {j}): incidence cosine {cos} too grazing for epsilon {eps}");
             assert!(t_star + bound < max_d, "pixel ({i}, {j}): hit at {t_star} too close to max_distance");
 
-            // Depth: never beyond the surface, and short of it by less than tol / cos. The
-            // slack covers the f32 the frame stores depth in.
-            let f32_slack = 1e-7 * t_star;
+            // Depth: never beyond the surface, and short of it by less than tol / cos, to
+            // the tracer's slack. The normal taps are a step `h` (the hit tolerance, at
+            // least 1e-6 |p| and `TAP_FLOOR` of the scene's length scale) apart.
+            let p = o + d * depth;
+            let step = tol(depth).max(1e-6 * p.length()).max(floor);
+            let (slack, normal_slack) = tracer.slack(o, t_star, cos, step);
             assert!(depth.is_finite(), "pixel ({i}, {j}) should hit {:?} at {t_star}", case.shapes[k].0);
-            assert!(depth <= t_star + f32_slack, "pixel ({i}, {j}): depth {depth} beyond the surface at {t_star}");
+            assert!(depth <= t_star + slack, "pixel ({i}, {j}): depth {depth} beyond the surface at {t_star}");
             assert!(
-                t_star - depth <= bound + f32_slack,
+                t_star - depth <= bound + slack,
                 "pixel ({i}, {j}): depth {depth}, surface at {t_star}, bound {bound}"
             );
             assert!((depth - t_star).abs() <= 1e-4 * t_star, "pixel ({i}, {j}): depth {depth} vs {t_star}");
+            let (Some(normals), Some(materials)) = (&frame.normals, &frame.material_ids) else { continue };
 
-            // Normal: the analytic gradient at the returned point. The tracer differentiates
-            // with four tetrahedral taps a step `h` (the hit tolerance, at least 1e-6 |p| and
-            // `TAP_FLOOR` of the scene's length scale)
-            // apart; their second-order error does not cancel, and is at most about
-            // 2.6 h |Hessian| per unit gradient, the Hessian being zero on planes and box faces
-            // and 1 / r on a sphere. On top: f32 storage, and the f32 depth's offset along the
-            // ray (under 1e-6 over radii of at least 0.5).
+            // Normal: the analytic gradient at the returned point. The four tetrahedral taps'
+            // second-order error does not cancel, and is at most about 2.6 h |Hessian| per
+            // unit gradient, the Hessian being zero on planes and box faces and 1 / r on a
+            // sphere. On top: f32 storage, and the f32 depth's offset along the ray (under
+            // 1e-6 over radii of at least 0.5).
             let n = normals[px];
             let n = DVec3::new(n[0] as f64, n[1] as f64, n[2] as f64);
-            let p = o + d * depth;
-            let floor = sdfmarch::march::TAP_FLOOR * tape.length_scale(max_distance);
-            let step = tol(depth).max(1e-6 * p.length()).max(floor);
             let curvature = match case.shapes[k].0 {
                 Shape::Sphere { r, .. } => 1.0 / r,
                 _ => 0.0,
             };
             let expected = case.shapes[k].0.gradient(p);
-            let n_tol = 2e-6 + 6.0 * step * curvature;
+            let n_tol = 2e-6 + 6.0 * step * curvature + normal_slack;
             assert!((n - expected).length() <= n_tol, "pixel ({i}, {j}): normal {n} vs {expected} (allowed {n_tol})");
             // And the normal at the exact hit point: the returned point is t* - depth before
             // it, and outside a sphere of radius r the normal turns by at most 1/r per unit
@@ -222,7 +322,6 @@ fn check(case: &Case, camera: Camera, w: u32, h: u32, epsilon: f32, max_distance
     }
     assert_eq!(frame.stats.hits, hits as u64);
     assert!(hits > 0 && hits < (w * h) as usize, "the view must show both hits and misses ({hits})");
-    frame
 }
 
 fn camera(eye: Vec3, target: Vec3, up: Vec3, projection: Projection) -> Camera {
@@ -252,55 +351,49 @@ fn plane_and_sphere() -> Case {
 }
 
 /// Perspective, two spheres (non-square image, tilted up vector): analytic ray-sphere hits.
-#[test]
-fn perspective_spheres_match_analytic_hits() {
+fn perspective_spheres(tracer: Tracer) {
     let cam = camera(
         Vec3::new(0.5, 1.0, 5.0),
         Vec3::new(0.3, 0.1, 0.0),
         Vec3::new(0.2, 1.0, 0.1),
         Projection::Perspective { fov_y: 45.0 },
     );
-    check(&two_spheres(), cam, 48, 32, 1e-4, 100.0);
+    check(tracer, &two_spheres(), cam, 48, 32, 1e-4, 100.0);
 }
 
 /// Perspective, a rotated box and a sphere: analytic slab and ray-sphere hits.
-#[test]
-fn perspective_box_matches_analytic_hits() {
+fn perspective_box(tracer: Tracer) {
     let cam = camera(Vec3::new(2.5, 2.0, 4.0), Vec3::ZERO, Vec3::Y, Projection::Perspective { fov_y: 40.0 });
-    check(&rotated_box(), cam, 40, 40, 1e-4, 100.0);
+    check(tracer, &rotated_box(), cam, 40, 40, 1e-4, 100.0);
 }
 
 /// Perspective, a plane (unbounded scene, clipped at max_distance) and a sphere: analytic ray-plane and ray-sphere hits.
-#[test]
-fn perspective_plane_matches_analytic_hits() {
+fn perspective_plane(tracer: Tracer) {
     let cam =
         camera(Vec3::new(0.0, 1.5, 5.0), Vec3::new(0.0, -0.5, 0.0), Vec3::Y, Projection::Perspective { fov_y: 60.0 });
-    check(&plane_and_sphere(), cam, 32, 32, 1e-4, 40.0);
+    check(tracer, &plane_and_sphere(), cam, 32, 32, 1e-4, 40.0);
 }
 
 /// Orthographic, two spheres: analytic hits of parallel rays from the view plane.
-#[test]
-fn orthographic_spheres_match_analytic_hits() {
+fn orthographic_spheres(tracer: Tracer) {
     let cam = camera(
         Vec3::new(0.5, 1.0, 5.0),
         Vec3::new(0.3, 0.1, 0.0),
         Vec3::new(0.2, 1.0, 0.1),
         Projection::Orthographic { height: 3.5 },
     );
-    check(&two_spheres(), cam, 48, 32, 1e-5, 100.0);
+    check(tracer, &two_spheres(), cam, 48, 32, 1e-5, 100.0);
 }
 
 /// Orthographic, a rotated box and a sphere: analytic slab and ray-sphere hits.
-#[test]
-fn orthographic_box_matches_analytic_hits() {
+fn orthographic_box(tracer: Tracer) {
     let cam = camera(Vec3::new(2.5, 2.0, 4.0), Vec3::ZERO, Vec3::Y, Projection::Orthographic { height: 3.0 });
-    check(&rotated_box(), cam, 40, 40, 1e-5, 100.0);
+    check(tracer, &rotated_box(), cam, 40, 40, 1e-5, 100.0);
 }
 
 /// Orthographic, a plane and a sphere, looking slightly down: the upper rows reach the plane beyond max_distance and miss.
-#[test]
-fn orthographic_plane_matches_analytic_hits() {
+fn orthographic_plane(tracer: Tracer) {
     let cam =
         camera(Vec3::new(0.0, 1.5, 5.0), Vec3::new(0.0, 1.3, 0.0), Vec3::Y, Projection::Orthographic { height: 4.0 });
-    check(&plane_and_sphere(), cam, 32, 32, 1e-5, 20.0);
+    check(tracer, &plane_and_sphere(), cam, 32, 32, 1e-5, 20.0);
 }

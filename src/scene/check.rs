@@ -1,0 +1,36 @@
+//! Field checks: each names the field it rejects and says why.
+
+/// A field that failed validation, before it is attached to a node.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct FieldError {
+    /// The field, such as `radius`.
+    pub field: String,
+    /// What is wrong.
+    pub reason: String,
+}
+
+impl FieldError {
+    /// A new error for `field`.
+    pub fn new(field: impl Into<String>, reason: impl Into<String>) -> Self {
+        FieldError { field: field.into(), reason: reason.into() }
+    }
+}
+
+pub(crate) fn check_finite(field: &'static str, v: f32) -> Result<(), FieldError> {
+    if v.is_finite() { Ok(()) } else { Err(FieldError::new(field, format!("must be finite, not {v}"))) }
+}
+
+pub(crate) fn check_non_negative(field: &'static str, v: f32) -> Result<(), FieldError> {
+    check_finite(field, v)?;
+    if v >= 0.0 { Ok(()) } else { Err(FieldError::new(field, format!("must not be negative, not {v}"))) }
+}
+
+pub(crate) fn check_positive(field: &'static str, v: f32) -> Result<(), FieldError> {
+    check_finite(field, v)?;
+    if v > 0.0 { Ok(()) } else { Err(FieldError::new(field, format!("must be positive, not {v}"))) }
+}
+
+pub(crate) fn check_unit(field: &'static str, v: f32) -> Result<(), FieldError> {
+    check_finite(field, v)?;
+    if (0.0..=1.0).contains(&v) { Ok(()) } else { Err(FieldError::new(field, format!("must be in [0, 1], not {v}"))) }
+}

@@ -1,0 +1,67 @@
+//! The arena's nodes and the handles that name nodes and materials.
+
+use super::{Blend, Primitive, Transform};
+
+/// A handle to a node of a [`Scene`].
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub struct NodeId(pub(super) u32);
+
+impl NodeId {
+    /// The node's position in the arena.
+    pub fn index(self) -> usize {
+        self.0 as usize
+    }
+}
+
+impl std::fmt::Display for NodeId {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "{}", self.0)
+    }
+}
+
+/// A handle to a material of a [`Scene`].
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub struct MaterialId(pub(super) u32);
+
+impl MaterialId {
+    /// The material's position in the scene's table.
+    pub fn index(self) -> usize {
+        self.0 as usize
+    }
+}
+
+impl std::fmt::Display for MaterialId {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "{}", self.0)
+    }
+}
+
+/// What a node is.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum NodeKind {
+    /// A leaf shape with its material.
+    Primitive {
+        /// The shape.
+        shape: Primitive,
+        /// Its material.
+        material: MaterialId,
+    },
+    /// A binary blend of two earlier nodes.
+    Blend {
+        /// The operation.
+        blend: Blend,
+        /// First operand (the minuend of a subtraction).
+        a: NodeId,
+        /// Second operand (the subtrahend of a subtraction).
+        b: NodeId,
+    },
+}
+
+/// One node of the arena.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Node {
+    /// Primitive or blend.
+    pub kind: NodeKind,
+    /// Where the node sits in its parent's frame (the world frame for a root).
+    pub transform: Transform,
+}

@@ -1,0 +1,123 @@
+//! The scene's bounding spheres against sampled interiors: every node's sphere, and the
+//! scene's, contains every point where the naive oracle (or the node's own tape) is
+//! inside.
+
+mod common;
+use common::naive::node_ref;
+use common::scenes::{material, random_scene};
+use common::{Rng, tape_distance};
+
+use glam::{DVec3, Vec3};
+use sdfmarch::compile::Tape;
+use sdfmarch::scene::{Blend, BlendOp, NodeId, Primitive, Scene, SmoothKernel, Transform};
+
+/// Every node's bounding sphere (and the scene's) contains every sampled point where the naive distance is <= 0.
+#[test]
+fn bounds_contain_the_surface() {
+    let mut rng = Rng::new(7);
+    let mut inside_total = 0;
+    for s in 0..150 {
+        let (leaves, blends) = (2 + rng.below(5), 1 + rng.below(8));
+        let scene = random_scene(&mut rng, leaves, blends, false);
+        let tape = Tape::compile(&scene).unwrap();
+        assert_eq!(tape.bounds, scene.bounds());
+        let all = scene.node_bounds();
+        let b = scene.bounds();
+        if b.is_empty() {
+            // Every root is a shape minus itself.
+            assert!(scene.roots().iter().all(|&r| node_ref(&scene, r, DVec3::ZERO) == f64::INFINITY), "scene {s}");
+            continue;
+        }
+        assert!(b.radius.is_finite() && b.radius > 0.0);
+        for _ in 0..300 {
+            let p = b.center + rng.dvec(1.2 * b.radius);
+            if tape_distance(&tape, p) <= 0.0 {
+                inside_total += 1;
+                assert!((p - b.center).length() <= b.radius + 1e-9, "scene {s}: {p} inside, outside {b:?}");
+            }
+        }
+        for id in scene.node_ids() {
+            let nb = all[id.index()];
+            if nb.is_empty() {
+                assert_eq!(node_ref(&scene, id, DVec3::ZERO), f64::INFINITY, "scene {s} node {id}: empty bounds");
+                continue;
+            }
+            for _ in 0..200 {
+                // Points in the node's parent frame, around (and beyond) its bounds.
+                let p = nb.center + rng.dvec(1.2 * nb.radius);
+                if node_ref(&scene, id, p) <= 0.0 {
+                    assert!((p - nb.center).length() <= nb.radius + 1e-9, "scene {s} node {id}: {p} outside {nb:?}");
+                }
+            }
+        }
+    }
+    assert!(inside_total > 1000, "{inside_total} interior samples");
+}
+
+/// The same scene with only `id` as its root, so that its tape is that node's distance in its parent's frame.
+fn rooted_at(scene: &Scene, id: NodeId) -> Scene {
+    let mut out = Scene::new();
+    for m in scene.materials() {
+        out.add_material(*m).unwrap();
+    }
+    for n in scene.nodes() {
+        out.push(*n).unwrap();
+    }
+    out.add_root(id).unwrap();
+    out
+}
+
+/// Scans shells around each node's bounding sphere (directions on a latitude-longitude grid,
+/// radii from 0.3 to 2 times its radius) and checks every point where the node's own tape
+/// distance is <= 0 lies inside.
+fn assert_every_node_contained(scene: &Scene, what: &str) {
+    let all = scene.node_bounds();
+    for id in scene.node_ids() {
+        let tape = Tape::compile(&rooted_at(scene, id)).unwrap();
+        let b = all[id.index()];
+        let (n_lat, n_lon, n_r) = (60, 120, 60);
+        for i in 0..n_lat {
+            let theta = std::f64::consts::PI * (i as f64 + 0.5) / n_lat as f64;
+            for j in 0..n_lon {
+                let phi = std::f64::consts::TAU * j as f64 / n_lon as f64;
+                let u = DVec3::new(theta.sin() * phi.cos(), theta.cos(), theta.sin() * phi.sin());
+                for r in 0..n_r {
+                    let rho = b.radius * (0.3 + 1.7 * r as f64 / (n_r - 1) as f64);
+                    let p = b.center + u * rho;
+                    if tape_distance(&tape, p) <= 0.0 {
+                        assert!(
+                            rho <= b.radius + 1e-9,
+                            "{what}: node {id} is inside at {p}, {rho} from the centre of {b:?}"
+                        );
+                    }
+                }
+            }
+        }
+    }
+}
+
+/// Smooth blends of bound primitives (tri prism, ellipsoid) stay inside their bounds: a dense scan of the tape's interior.
+#[test]
+fn bounds_contain_smooth_blends_of_bound_primitives() {
+    let shapes = [
+        Primitive::TriPrism { radius: 1.0, half_length: 0.25 },
+        Primitive::Ellipsoid { radii: Vec3::new(1.0, 0.1, 0.1) },
+        Primitive::Ellipsoid { radii: Vec3::new(0.2, 0.9, 0.5) },
+    ];
+    for shape in shapes {
+        for &kernel in SmoothKernel::ALL {
+            for op in [BlendOp::SmoothUnion, BlendOp::SmoothIntersection, BlendOp::SmoothSubtraction] {
+                let mut scene = Scene::new();
+                let m = material(&mut scene);
+                let a = scene.add_primitive(shape, m).unwrap();
+                // Its twin, nudged, so that the fillet runs along the corners and tips.
+                let b = scene.add_primitive(shape, m).unwrap();
+                scene.set_transform(b, Transform::from_translation(Vec3::new(0.02, 0.0, 0.05))).unwrap();
+                let blend = scene.add_blend(Blend { op, k: 0.3, kernel }, a, b).unwrap();
+                scene.set_transform(blend, Transform { scale: 1.5, ..Transform::from_translation(Vec3::X) }).unwrap();
+                scene.add_root(blend).unwrap();
+                assert_every_node_contained(&scene, &format!("{shape:?} {op:?} {kernel:?}"));
+            }
+        }
+    }
+}

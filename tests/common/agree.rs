@@ -1,0 +1,105 @@
+//! How closely two frames agree, and the bounds the tests hold them to.
+
+use sdfmarch::Frame;
+
+/// How closely a frame must agree with another.
+#[derive(Clone, Copy, Debug)]
+pub struct Bound {
+    /// Least fraction of pixels whose hit/miss agree.
+    pub mask: f64,
+    /// Largest relative depth difference where both hit (see [`Agreement::depth_rel`]).
+    pub depth_rel: f64,
+    /// Per-channel colour tolerance (0-255)...
+    pub color_tol: u8,
+    /// ...and the largest fraction of pixels allowed over it.
+    pub color_frac: f64,
+}
+
+/// Differences of rounding alone, between two paths that run the same algorithm step for
+/// step: the GPU kernel and the f32 CPU reference, or either and the f64 one where the
+/// field is well conditioned.
+///
+/// GPU `sqrt`, `pow`, `exp2` and fused multiply-adds round differently from Rust's by a
+/// few ulp. Continuous quantities (depth, normals, shading) then move by about 1e-6
+/// relative, far under the 1e-3 depth bound and under one 8-bit colour step, except where
+/// a value sits on a rounding boundary (hence 2/255, not 0). Discrete decisions (does this
+/// step fall under the hit tolerance? does this shadow ray stop?) flip only where a value
+/// lies within rounding of its threshold, a vanishing set of pixels: hence 99.9% agreement
+/// on hit/miss masks and on colour.
+pub const ROUNDING: Bound = Bound { mask: 0.999, depth_rel: 1e-3, color_tol: 2, color_frac: 0.001 };
+
+/// How closely two frames agree.
+#[derive(Debug)]
+pub struct Agreement {
+    /// Fraction of pixels on which hit/miss agree.
+    pub mask: f64,
+    /// Largest relative depth difference where both hit, over all but the worst 0.1% of
+    /// the pixels: whether a ray crosses a surface it grazes or passes it within the pixel
+    /// cone is a discrete decision like hit/miss, and as for hit/miss, rounding may flip
+    /// it on pixels that lie within rounding of the boundary, moving the depth from the
+    /// crossing to the cone's contact.
+    pub depth_rel: f64,
+    /// Largest per-channel colour difference (0-255) over all pixels.
+    pub color_max: u8,
+    /// Fraction of pixels whose largest channel difference exceeds `color_tol`.
+    pub color_over: f64,
+}
+
+/// Compares `a` against `b`; `color_tol` is the per-channel tolerance counted in
+/// [`Agreement::color_over`].
+pub fn agreement(a: &Frame, b: &Frame, color_tol: u8) -> Agreement {
+    assert_eq!((a.width, a.height), (b.width, b.height));
+    let n = a.depth.len();
+    let mut mask = 0usize;
+    let mut rel = Vec::new();
+    for (&da, &db) in a.depth.iter().zip(&b.depth) {
+        assert!(!da.is_nan() && !db.is_nan(), "NaN depth");
+        if da.is_finite() == db.is_finite() {
+            mask += 1;
+        }
+        if da.is_finite() && db.is_finite() {
+            rel.push(((da - db).abs() / da.abs().max(1e-6)) as f64);
+        }
+    }
+    rel.sort_by(f64::total_cmp);
+    let depth_rel = rel.iter().rev().nth(n / 1000).copied().unwrap_or(0.0);
+    let mut color_max = 0u8;
+    let mut over = 0usize;
+    for (pa, pb) in a.color.pixels().zip(b.color.pixels()) {
+        let m = (0..3).map(|c| pa.0[c].abs_diff(pb.0[c])).max().unwrap_or(0);
+        color_max = color_max.max(m);
+        if m > color_tol {
+            over += 1;
+        }
+    }
+    Agreement { mask: mask as f64 / n as f64, depth_rel, color_max, color_over: over as f64 / n as f64 }
+}
+
+/// Asserts that `a` agrees with `b` within `bound`, and returns how closely.
+pub fn assert_agree(what: &str, a: &Frame, b: &Frame, bound: Bound) -> Agreement {
+    let g = agreement(a, b, bound.color_tol);
+    assert!(g.mask >= bound.mask, "{what}: hit/miss agree on only {:.3}% of pixels ({g:?})", g.mask * 100.0);
+    assert!(g.depth_rel <= bound.depth_rel, "{what}: depth differs by {:e} relative ({g:?})", g.depth_rel);
+    assert!(
+        g.color_over <= bound.color_frac,
+        "{what}: {:.3}% of pixels differ by more than {}/255 in colour ({g:?})",
+        g.color_over * 100.0,
+        bound.color_tol
+    );
+    assert!(a.depth.iter().all(|d| !d.is_nan()), "{what}: NaN depth");
+    g
+}
+
+/// Asserts that a culled frame agrees with the unculled one: hit/miss on 99.99% of
+/// pixels, and depth within 1e-4 relative on every pixel that both hit. Prunes and object
+/// culling are exact, but tile lists and ray clipping change the step sequence (a ray
+/// marches on the minimum over the objects it can reach); the march's lattice makes both
+/// find the same contact anyway.
+pub fn assert_cull_agrees(name: &str, culled: &Frame, unculled: &Frame) {
+    let n = culled.depth.len();
+    let pairs = || culled.depth.iter().zip(&unculled.depth);
+    let mismatched = pairs().filter(|(x, y)| x.is_finite() != y.is_finite()).count();
+    assert!(mismatched as f64 <= 1e-4 * n as f64, "{name}: {mismatched} of {n} pixels differ in hit/miss");
+    let apart = pairs().filter(|(x, y)| x.is_finite() && y.is_finite() && ((*x - *y) / *y).abs() > 1e-4).count();
+    assert_eq!(apart, 0, "{name}: {apart} of {n} pixels differ in depth by more than 1e-4");
+}

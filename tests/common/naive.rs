@@ -1,0 +1,64 @@
+//! The naive oracle of a scene: its hierarchy evaluated recursively in f64, written here
+//! (transforms through `Transform::to_daffine().inverse()`, blends as min/max and Quilez's
+//! kernels, primitives by `reference`).
+
+use glam::DVec3;
+use sdfmarch::scene::{Blend, BlendOp, NodeId, NodeKind, Scene};
+
+use super::quilez_smin;
+use super::reference::reference_at;
+
+/// Blends written out: min/max for the hard ones, Quilez's normalised kernels for the smooth.
+pub fn blend_ref(blend: &Blend, a: f64, b: f64) -> f64 {
+    let k = blend.k as f64;
+    let smin = |a: f64, b: f64| if k == 0.0 { a.min(b) } else { quilez_smin(a, b, k, blend.kernel) };
+    match blend.op {
+        BlendOp::Union => a.min(b),
+        BlendOp::Intersection => a.max(b),
+        BlendOp::Subtraction => a.max(-b),
+        BlendOp::Xor => a.min(b).max(-a.max(b)),
+        BlendOp::SmoothUnion => smin(a, b),
+        BlendOp::SmoothIntersection => -smin(-a, -b),
+        BlendOp::SmoothSubtraction => -smin(-a, b),
+    }
+}
+
+/// A node's distance at `p` in its parent's frame: undo the node's own transform, evaluate
+/// (children in this node's frame), and rescale the local distance to the parent's units.
+pub fn node_ref(scene: &Scene, id: NodeId, p: DVec3) -> f64 {
+    let node = &scene.nodes()[id.index()];
+    let local = node.transform.to_daffine().inverse().transform_point3(p);
+    let d = match node.kind {
+        NodeKind::Primitive { shape, .. } => reference_at(&shape, local),
+        // A shape minus itself, or xor itself, is empty: `+inf`, whose blends with `x` are
+        // `x` or `+inf`.
+        NodeKind::Blend { blend, a, b }
+            if matches!(blend.op, BlendOp::Subtraction | BlendOp::SmoothSubtraction | BlendOp::Xor)
+                && same_geometry(scene, a, b) =>
+        {
+            f64::INFINITY
+        }
+        NodeKind::Blend { blend, a, b } => blend_ref(&blend, node_ref(scene, a, local), node_ref(scene, b, local)),
+    };
+    d * node.transform.scale as f64
+}
+
+/// Whether two nodes are the same shape in their parent's frame: the same transforms and,
+/// recursively, the same primitives or blends.
+pub fn same_geometry(scene: &Scene, a: NodeId, b: NodeId) -> bool {
+    let (na, nb) = (&scene.nodes()[a.index()], &scene.nodes()[b.index()]);
+    a == b
+        || na.transform == nb.transform
+            && match (na.kind, nb.kind) {
+                (NodeKind::Primitive { shape: x, .. }, NodeKind::Primitive { shape: y, .. }) => x == y,
+                (NodeKind::Blend { blend: x, a: xa, b: xb }, NodeKind::Blend { blend: y, a: ya, b: yb }) => {
+                    x == y && same_geometry(scene, xa, ya) && same_geometry(scene, xb, yb)
+                }
+                _ => false,
+            }
+}
+
+/// The scene's distance: the union of its roots.
+pub fn scene_ref(scene: &Scene, p: DVec3) -> f64 {
+    scene.roots().iter().map(|&r| node_ref(scene, r, p)).fold(f64::INFINITY, f64::min)
+}

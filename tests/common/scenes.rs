@@ -1,0 +1,185 @@
+//! Scenes several test binaries build.
+
+use glam::{Quat, Vec3};
+use sdfmarch::scene::{Blend, BlendOp, Material, MaterialId, Primitive, PrimitiveKind, Scene, SmoothKernel, Transform};
+
+use super::Rng;
+
+/// A chain of `leaves` spheres; `balanced` gives a stack depth of log2(leaves) + 1.
+pub fn tree(leaves: usize, balanced: bool) -> Scene {
+    let mut s = Scene::new();
+    let m = s.add_material(Material::new(Vec3::splat(0.6))).unwrap();
+    let mut level: Vec<_> = (0..leaves)
+        .map(|i| {
+            let id = s.add_primitive(Primitive::Sphere { radius: 0.12 }, m).unwrap();
+            let a = i as f32 * 2.399;
+            let p = Vec3::new(a.cos(), (i as f32 / leaves as f32) - 0.5, a.sin()) * 0.8;
+            s.set_transform(id, Transform::from_translation(p)).unwrap();
+            id
+        })
+        .collect();
+    while level.len() > 1 {
+        level = if balanced {
+            level
+                .chunks(2)
+                .map(|c| s.add_blend(Blend::smooth(BlendOp::SmoothUnion, 0.05), c[0], c[1]).unwrap())
+                .collect()
+        } else {
+            let (a, b) = (level[0], level[1]);
+            let mut rest = vec![s.add_blend(Blend::hard(BlendOp::Union), a, b).unwrap()];
+            rest.extend_from_slice(&level[2..]);
+            rest
+        };
+    }
+    s.add_root(level[0]).unwrap();
+    s
+}
+
+pub fn material(scene: &mut Scene) -> MaterialId {
+    scene.add_material(Material::new(Vec3::splat(0.5))).unwrap()
+}
+
+pub fn random_transform(rng: &mut Rng) -> Transform {
+    match rng.below(4) {
+        0 => Transform::IDENTITY,
+        _ => Transform {
+            translation: Vec3::new(rng.f32(-1.0, 1.0), rng.f32(-1.0, 1.0), rng.f32(-1.0, 1.0)),
+            // Unnormalised on purpose: the crate normalises on compile.
+            rotation: Quat::from_xyzw(rng.f32(-1.0, 1.0), rng.f32(-1.0, 1.0), rng.f32(-1.0, 1.0), rng.f32(0.1, 2.0)),
+            scale: rng.f32(0.5, 2.0),
+        },
+    }
+}
+
+pub fn random_shape(rng: &mut Rng, with_plane: bool) -> Primitive {
+    let v = |rng: &mut Rng, lo, hi| Vec3::new(rng.f32(lo, hi), rng.f32(lo, hi), rng.f32(lo, hi));
+    match rng.below(if with_plane { 6 } else { 5 }) {
+        0 => Primitive::Sphere { radius: rng.f32(0.2, 1.0) },
+        1 => Primitive::Box { half_extents: v(rng, 0.1, 0.8) },
+        2 => {
+            let h = v(rng, 0.2, 0.8);
+            Primitive::RoundBox { half_extents: h, radius: h.min_element() * rng.f32(0.0, 1.0) }
+        }
+        3 => Primitive::Torus { major_radius: rng.f32(0.3, 0.9), minor_radius: rng.f32(0.05, 0.3) },
+        4 => Primitive::Capsule { a: v(rng, -0.6, 0.6), b: v(rng, -0.6, 0.6), radius: rng.f32(0.05, 0.4) },
+        _ => Primitive::Plane { normal: v(rng, -1.0, 1.0) + Vec3::Y * 0.1, offset: rng.f32(-1.5, -0.5) },
+    }
+}
+
+pub fn random_blend(rng: &mut Rng) -> Blend {
+    let op = BlendOp::ALL[rng.below(BlendOp::ALL.len())];
+    let kernel = SmoothKernel::ALL[rng.below(SmoothKernel::ALL.len())];
+    let k = if op.is_smooth() && rng.below(5) > 0 { rng.f32(0.05, 0.5) } else { 0.0 };
+    Blend { op, k, kernel }
+}
+
+/// A random DAG: leaves with random transforms, blends of random earlier nodes (so subtrees
+/// are shared, and deep on either side), and one to three roots.
+pub fn random_scene(rng: &mut Rng, leaves: usize, blends: usize, with_plane: bool) -> Scene {
+    let mut scene = Scene::new();
+    let m = [material(&mut scene), material(&mut scene)];
+    let mut ids = Vec::new();
+    for _ in 0..leaves {
+        let id = scene.add_primitive(random_shape(rng, with_plane), m[rng.below(2)]).unwrap();
+        scene.set_transform(id, random_transform(rng)).unwrap();
+        ids.push(id);
+    }
+    for _ in 0..blends {
+        // Favour recent nodes, so chains grow deep.
+        let pick = |rng: &mut Rng| ids[ids.len() - 1 - rng.below(ids.len().min(4))];
+        let (a, b) = (pick(rng), pick(rng));
+        let id = scene.add_blend(random_blend(rng), a, b).unwrap();
+        scene.set_transform(id, random_transform(rng)).unwrap();
+        ids.push(id);
+    }
+    scene.add_root(*ids.last().unwrap()).unwrap();
+    for _ in 0..rng.below(3) {
+        scene.add_root(ids[rng.below(ids.len())]).unwrap();
+    }
+    scene
+}
+
+/// Parameter sets per kind, including the edge cases that validation allows.
+pub fn primitive_cases(kind: PrimitiveKind) -> Vec<Primitive> {
+    use std::f32::consts::PI;
+    let v = Vec3::new;
+    match kind {
+        PrimitiveKind::Sphere => vec![Primitive::Sphere { radius: 1.25 }, Primitive::Sphere { radius: 0.0 }],
+        PrimitiveKind::Box => {
+            vec![Primitive::Box { half_extents: v(1.0, 0.5, 0.75) }, Primitive::Box { half_extents: v(0.3, 1.7, 0.0) }]
+        }
+        PrimitiveKind::RoundBox => vec![
+            Primitive::RoundBox { half_extents: v(1.0, 0.5, 0.75), radius: 0.2 },
+            Primitive::RoundBox { half_extents: v(0.6, 0.6, 1.1), radius: 0.6 },
+        ],
+        PrimitiveKind::BoxFrame => vec![
+            Primitive::BoxFrame { half_extents: v(1.0, 0.75, 0.5), thickness: 0.1 },
+            Primitive::BoxFrame { half_extents: v(0.8, 1.2, 0.6), thickness: 0.35 },
+        ],
+        PrimitiveKind::Torus => vec![
+            Primitive::Torus { major_radius: 1.0, minor_radius: 0.3 },
+            Primitive::Torus { major_radius: 0.4, minor_radius: 0.6 },
+        ],
+        PrimitiveKind::CappedTorus => vec![
+            Primitive::CappedTorus { major_radius: 1.0, minor_radius: 0.25, half_angle: 1.0 },
+            Primitive::CappedTorus { major_radius: 0.8, minor_radius: 0.2, half_angle: 2.5 },
+            Primitive::CappedTorus { major_radius: 1.2, minor_radius: 0.1, half_angle: 0.3 },
+            Primitive::CappedTorus { major_radius: 1.0, minor_radius: 0.3, half_angle: PI },
+        ],
+        PrimitiveKind::Capsule => vec![
+            Primitive::Capsule { a: v(-0.5, -0.25, 0.3), b: v(0.75, 0.5, -0.2), radius: 0.4 },
+            Primitive::Capsule { a: v(0.2, 0.1, 0.0), b: v(0.2, 0.1, 0.0), radius: 0.5 },
+        ],
+        PrimitiveKind::VerticalCapsule => vec![
+            Primitive::VerticalCapsule { half_height: 0.75, radius: 0.4 },
+            Primitive::VerticalCapsule { half_height: 0.0, radius: 0.5 },
+        ],
+        PrimitiveKind::Cylinder => vec![
+            Primitive::Cylinder { half_height: 0.75, radius: 0.5 },
+            Primitive::Cylinder { half_height: 0.2, radius: 1.3 },
+        ],
+        PrimitiveKind::RoundedCylinder => vec![
+            Primitive::RoundedCylinder { half_height: 0.75, radius: 0.5, rounding: 0.1 },
+            Primitive::RoundedCylinder { half_height: 0.4, radius: 1.0, rounding: 0.4 },
+        ],
+        PrimitiveKind::Ellipsoid => {
+            vec![Primitive::Ellipsoid { radii: v(1.0, 0.5, 0.75) }, Primitive::Ellipsoid { radii: v(0.3, 1.5, 0.9) }]
+        }
+        PrimitiveKind::HexPrism => vec![
+            Primitive::HexPrism { apothem: 0.6, half_length: 0.4 },
+            Primitive::HexPrism { apothem: 0.3, half_length: 1.2 },
+        ],
+        PrimitiveKind::TriPrism => vec![
+            Primitive::TriPrism { radius: 0.8, half_length: 0.4 },
+            Primitive::TriPrism { radius: 0.5, half_length: 1.1 },
+        ],
+        PrimitiveKind::Cone => {
+            vec![Primitive::Cone { radius: 0.5, height: 1.2 }, Primitive::Cone { radius: 1.5, height: 0.6 }]
+        }
+        PrimitiveKind::CappedCone => vec![
+            Primitive::CappedCone { half_height: 0.6, bottom_radius: 0.8, top_radius: 0.3 },
+            Primitive::CappedCone { half_height: 0.5, bottom_radius: 0.2, top_radius: 0.9 },
+            Primitive::CappedCone { half_height: 0.7, bottom_radius: 0.0, top_radius: 0.6 },
+            Primitive::CappedCone { half_height: 0.7, bottom_radius: 0.5, top_radius: 0.5 },
+        ],
+        PrimitiveKind::Plane => vec![
+            Primitive::Plane { normal: v(0.0, 1.0, 0.0), offset: 0.5 },
+            Primitive::Plane { normal: v(1.0, -2.0, 0.5), offset: -0.3 },
+        ],
+    }
+}
+
+/// A sphere and a box, the box moved aside, in a smooth union: both of one material, or
+/// each of its own when `materials` is 2.
+pub fn blob(materials: usize) -> Scene {
+    let mut scene = Scene::new();
+    let ms: Vec<_> = (0..materials)
+        .map(|i| scene.add_material(Material::new(Vec3::new(0.8, 0.3 + 0.4 * i as f32, 0.2))).unwrap())
+        .collect();
+    let a = scene.add_primitive(Primitive::Sphere { radius: 0.6 }, ms[0]).unwrap();
+    let b = scene.add_primitive(Primitive::Box { half_extents: Vec3::splat(0.4) }, ms[materials - 1]).unwrap();
+    scene.set_transform(b, Transform::from_translation(Vec3::new(0.5, 0.2, 0.0))).unwrap();
+    let u = scene.add_blend(Blend::smooth(BlendOp::SmoothUnion, 0.2), a, b).unwrap();
+    scene.add_root(u).unwrap();
+    scene
+}

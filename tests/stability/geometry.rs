@@ -1,0 +1,271 @@
+//! Geometry at the edges of f32: extreme scales, far from the origin, grazing rays, the
+//! camera inside a solid or on a surface, thin and degenerate shapes, coincident surfaces.
+
+use glam::{DQuat, DVec3, Vec3};
+use sdfmarch::scene::{Blend, BlendOp, Camera, Material, Primitive, RenderSettings, Scene, Transform};
+
+use crate::common::agree::{Bound, ROUNDING, assert_agree};
+use crate::common::settings;
+use crate::common::shapes::Shape;
+use crate::harness::{Case, assert_closed_form, assert_match_f64, at, case, render_views, scene_of, unscaled};
+
+/// A sphere, a box and a ground plane, scaled by `s`, as one union whose root is moved by
+/// `offset` (transforms compose in f64, so an f32 offset of 1e7 keeps sub-unit detail),
+/// with the camera (and `max_distance`) following; and the analytic shapes.
+fn framed(s: f32, offset: Vec3) -> (Case, Vec<Shape>) {
+    let sphere = (Vec3::new(-0.4, 0.0, 0.0), 0.7);
+    let cube = (Vec3::new(0.8, -0.2, -0.5), Vec3::new(0.4, 0.5, 0.3));
+    let ground = -0.7;
+    let mut scene = Scene::new();
+    let mut add = |p: Primitive, t: Transform, albedo: Vec3| {
+        let m = scene.add_material(Material::new(albedo)).unwrap();
+        let id = scene.add_primitive(p, m).unwrap();
+        scene.set_transform(id, t).unwrap();
+        id
+    };
+    let a = add(Primitive::Sphere { radius: sphere.1 * s }, at(sphere.0 * s), Vec3::new(0.8, 0.3, 0.2));
+    let b = add(Primitive::Box { half_extents: cube.1 * s }, at(cube.0 * s), Vec3::new(0.2, 0.5, 0.8));
+    let g = add(Primitive::Plane { normal: Vec3::Y, offset: -ground * s }, Transform::IDENTITY, Vec3::splat(0.6));
+    let ab = scene.add_blend(Blend::hard(BlendOp::Union), a, b).unwrap();
+    let all = scene.add_blend(Blend::hard(BlendOp::Union), ab, g).unwrap();
+    scene.set_transform(all, at(offset)).unwrap();
+    scene.add_root(all).unwrap();
+    // Integer offsets, so that the f32 eye is exact at 1e7 too.
+    let camera = Camera::perspective(offset + Vec3::new(1.0, 2.0, 4.0) * s, offset, 45.0);
+    let settings = RenderSettings { max_distance: 20.0 * s, ..settings(64) };
+    let (o, s) = (offset.as_dvec3(), s as f64);
+    let shapes = vec![
+        Shape::Sphere { c: o + sphere.0.as_dvec3() * s, r: sphere.1 as f64 * s },
+        Shape::Box { c: o + cube.0.as_dvec3() * s, q: DQuat::IDENTITY, h: cube.1.as_dvec3() * s },
+        Shape::Plane { n: DVec3::Y, offset: -(o.y + ground as f64 * s) },
+    ];
+    (case(format!("scale {s:e} at {offset}"), &scene, camera, settings), shapes)
+}
+
+/// Objects of size 1e-4 and 1e4 give the size-1 picture (depths scaled): ROUNDING, since
+/// every tolerance of the tracer is relative to the pixel footprint, and the closed-form
+/// hits hold at every scale.
+#[test]
+fn extreme_scales_give_the_same_picture() {
+    let (unit, shapes) = framed(1.0, Vec3::ZERO);
+    let reference = render_views(&unit);
+    assert_closed_form("scale 1 [cpu-f64]", &unit, &reference.f64, &shapes, 1e-6);
+    for s in [1e-4f32, 1e4] {
+        let (c, shapes) = framed(s, Vec3::ZERO);
+        let v = render_views(&c);
+        assert_match_f64(&c, &v, ROUNDING);
+        for ((path, a), (_, b)) in v.all().into_iter().zip(reference.all()) {
+            assert_agree(&format!("{} [{path} vs scale 1]", c.name), &unscaled(a, s as f64), b, ROUNDING);
+            // f32 arithmetic: about 1e-7 per operation over a few hundred steps.
+            let slack = if path == "cpu-f64" { 1e-6 } else { 2e-5 };
+            assert_closed_form(&format!("{} [{path}]", c.name), &c, a, &shapes, slack);
+        }
+    }
+}
+
+/// The scene moved 1e5 and 1e7 units from the origin, the camera following, gives the
+/// picture at the origin (ROUNDING) and the closed-form hits.
+#[test]
+fn far_from_the_origin_gives_the_same_picture() {
+    let (home, _) = framed(1.0, Vec3::ZERO);
+    let reference = render_views(&home);
+    for offset in [Vec3::new(1e5, 0.0, -1e5), Vec3::new(1e7, 1e7, 0.0), Vec3::new(-1e7, 0.0, 1e7)] {
+        let (c, shapes) = framed(1.0, offset);
+        let v = render_views(&c);
+        assert_match_f64(&c, &v, ROUNDING);
+        for ((path, a), (_, b)) in v.all().into_iter().zip(reference.all()) {
+            assert_agree(&format!("{} [{path} vs at the origin]", c.name), a, b, ROUNDING);
+            let slack = if path == "cpu-f64" { 1e-6 } else { 2e-5 };
+            assert_closed_form(&format!("{} [{path}]", c.name), &c, a, &shapes, slack);
+        }
+    }
+}
+
+/// Rays parallel to a ground plane and to a box's top and side faces, running in their
+/// planes (odd image sizes put the centre row and column exactly on them): ROUNDING
+/// against f64, and the closed-form hits.
+#[test]
+fn grazing_rays_are_stable() {
+    let scene = scene_of(&[
+        (Primitive::Plane { normal: Vec3::Y, offset: 0.0 }, Transform::IDENTITY),
+        (Primitive::Box { half_extents: Vec3::new(1.0, 0.5, 1.0) }, at(Vec3::new(0.0, 0.5, 0.0))),
+    ]);
+    let shapes = [
+        Shape::Plane { n: DVec3::Y, offset: 0.0 },
+        Shape::Box { c: DVec3::new(0.0, 0.5, 0.0), q: DQuat::IDENTITY, h: DVec3::new(1.0, 0.5, 1.0) },
+    ];
+    // The eye at the height of the top face and on the plane of the side face x = 1.
+    let camera = Camera::perspective(Vec3::new(1.0, 1.0, 6.0), Vec3::new(1.0, 1.0, 0.0), 50.0);
+    let c = case("grazing", &scene, camera, settings(49));
+    let v = render_views(&c);
+    assert_match_f64(&c, &v, ROUNDING);
+    for (path, f) in v.all() {
+        let slack = if path == "cpu-f64" { 1e-6 } else { 2e-5 };
+        assert_closed_form(&format!("grazing [{path}]"), &c, f, &shapes, slack);
+    }
+}
+
+/// The camera inside a sphere and inside a box: every ray starts in the solid, so every
+/// pixel has depth exactly 0 on every path (the first distance is negative), with
+/// finite shading.
+#[test]
+fn camera_inside_a_solid_sees_depth_zero() {
+    for (name, shape) in [
+        ("inside a sphere", Primitive::Sphere { radius: 2.0 }),
+        ("inside a box", Primitive::Box { half_extents: Vec3::new(2.0, 1.0, 1.5) }),
+    ] {
+        let scene = scene_of(&[(shape, Transform::IDENTITY)]);
+        let camera = Camera::perspective(Vec3::new(0.3, 0.2, 0.1), Vec3::new(1.0, 0.0, 0.0), 60.0);
+        let c = case(name, &scene, camera, settings(32));
+        let v = render_views(&c);
+        assert_match_f64(&c, &v, ROUNDING);
+        for (path, f) in v.all() {
+            assert!(f.depth.iter().all(|&d| d == 0.0), "{name} [{path}]: a pixel's depth is not 0");
+        }
+    }
+}
+
+/// The eye exactly on a ground plane, looking slightly down, with a sphere ahead and
+/// above. Closed form: a ray going down enters the solid at once (depth 0, within the
+/// tolerance of the first step); a ray going up leaves the surface and sees the sphere or
+/// nothing.
+#[test]
+fn camera_on_a_surface_sees_past_it() {
+    let scene = scene_of(&[
+        (Primitive::Plane { normal: Vec3::Y, offset: 0.0 }, Transform::IDENTITY),
+        (Primitive::Sphere { radius: 0.6 }, at(Vec3::new(0.0, 0.9, 0.0))),
+    ]);
+    let camera = Camera::perspective(Vec3::new(0.0, 0.0, 4.0), Vec3::new(0.0, -0.3, 0.0), 50.0);
+    let c = case("on a surface", &scene, camera, settings(48));
+    let v = render_views(&c);
+    assert_match_f64(&c, &v, ROUNDING);
+    let sphere = Shape::Sphere { c: DVec3::new(0.0, 0.9, 0.0), r: 0.6 };
+    let s = &c.settings;
+    let (cone, _) = c.camera.pixel_footprint(s.height);
+    let tol = |t: f64| s.epsilon as f64 * cone * t;
+    let ambiguous = |t: f64| 2.0 * tol(t);
+    for (path, f) in v.all() {
+        for j in 0..s.height {
+            for i in 0..s.width {
+                let (o, d) = c.camera.ray(i, j, s.width, s.height);
+                let depth = f.depth[(j * s.width + i) as usize] as f64;
+                let what = format!("on a surface [{path}]: pixel ({i}, {j})");
+                if d.y < -1e-3 {
+                    assert!(depth <= tol(1e-3), "{what} goes down, but its depth is {depth}");
+                } else if d.y > 1e-3 {
+                    match sphere.hit(o, d) {
+                        Some((t, n)) => {
+                            let bound = tol(t) / -n.dot(d) + 2e-5 * t;
+                            assert!((t - depth).abs() <= bound, "{what}: depth {depth}, the sphere is at {t}");
+                        }
+                        None if sphere.min_clearance(o, d, s.max_distance as f64, &ambiguous) > 0.0 => {
+                            assert_eq!(depth, f64::INFINITY, "{what} should miss");
+                        }
+                        None => {}
+                    }
+                }
+            }
+        }
+    }
+}
+
+/// A slab of thickness 1e-5 (the scene is 2 across) at default settings: over-relaxed
+/// steps must not tunnel through it. The closed-form slab hits, and ROUNDING against f64.
+#[test]
+fn thin_slab_is_not_tunnelled() {
+    let h = DVec3::new(1.0, 0.5e-5, 1.0);
+    let scene = scene_of(&[(Primitive::Box { half_extents: h.as_vec3() }, Transform::IDENTITY)]);
+    let shapes = [Shape::Box { c: DVec3::ZERO, q: DQuat::IDENTITY, h }];
+    for (name, eye) in [("thin slab", Vec3::new(0.5, 1.5, 3.0)), ("thin slab, oblique", Vec3::new(0.4, 0.25, 3.5))] {
+        let c = case(name, &scene, Camera::perspective(eye, Vec3::ZERO, 45.0), settings(64));
+        let v = render_views(&c);
+        // A flat face makes the stopping step flip between paths on many pixels (the
+        // distance falls under the tolerance at a different step), moving the depth by up to
+        // tol / cos: that bound is checked per pixel against the closed form below.
+        assert_match_f64(&c, &v, Bound { depth_rel: f64::INFINITY, ..ROUNDING });
+        for (path, f) in v.all() {
+            let slack = if path == "cpu-f64" { 1e-6 } else { 2e-5 };
+            assert_closed_form(&format!("{name} [{path}]"), &c, f, &shapes, slack);
+        }
+    }
+}
+
+/// A zero-radius sphere, a zero-size box and a zero-height cylinder (a disc) beside a
+/// sphere, over an infinite plane, in one union: the closed-form hits (the point-like
+/// shapes only make the pixels near them ambiguous), and ROUNDING against f64.
+#[test]
+fn degenerate_primitives_are_stable() {
+    let scene = scene_of(&[
+        (Primitive::Sphere { radius: 0.5 }, Transform::IDENTITY),
+        (Primitive::Sphere { radius: 0.0 }, at(Vec3::new(0.9, 0.3, 0.0))),
+        (Primitive::Box { half_extents: Vec3::ZERO }, at(Vec3::new(-0.9, 0.3, 0.0))),
+        (Primitive::Cylinder { half_height: 0.0, radius: 0.4 }, at(Vec3::new(0.2, 0.8, -0.6))),
+        (Primitive::Plane { normal: Vec3::Y, offset: 0.6 }, Transform::IDENTITY),
+    ]);
+    let shapes = [
+        Shape::Sphere { c: DVec3::ZERO, r: 0.5 },
+        Shape::Sphere { c: DVec3::new(0.9, 0.3, 0.0), r: 0.0 },
+        Shape::Box { c: DVec3::new(-0.9, 0.3, 0.0), q: DQuat::IDENTITY, h: DVec3::ZERO },
+        Shape::Disc { c: DVec3::new(0.2, 0.8, -0.6), r: 0.4 },
+        Shape::Plane { n: DVec3::Y, offset: 0.6 },
+    ];
+    let camera = Camera::perspective(Vec3::new(0.5, 2.0, 3.0), Vec3::new(0.0, 0.1, 0.0), 50.0);
+    let c = Case {
+        settings: RenderSettings { max_distance: 12.0, ..settings(64) },
+        ..case("degenerate", &scene, camera, settings(64))
+    };
+    let v = render_views(&c);
+    assert_match_f64(&c, &v, ROUNDING);
+    for (path, f) in v.all() {
+        let slack = if path == "cpu-f64" { 1e-6 } else { 2e-5 };
+        assert_closed_form(&format!("degenerate [{path}]"), &c, f, &shapes, slack);
+    }
+}
+
+/// Two coincident spheres in a union, of one material and of two: on every path, the
+/// picture is bit-identical to the first sphere alone (`min(a, a) = a`, and ties keep
+/// `a`'s material), so the surface cannot sparkle.
+#[test]
+fn coincident_surfaces_do_not_sparkle() {
+    let camera = Camera::perspective(Vec3::new(0.4, 1.0, 3.0), Vec3::ZERO, 45.0);
+    let mut one = Scene::new();
+    let red = one.add_material(Material::new(Vec3::new(0.8, 0.2, 0.2))).unwrap();
+    let blue = one.add_material(Material::new(Vec3::new(0.2, 0.3, 0.9))).unwrap();
+    let mut two = [one.clone(), one.clone()];
+    let a = one.add_primitive(Primitive::Sphere { radius: 0.8 }, red).unwrap();
+    one.add_root(a).unwrap();
+    let alone = render_views(&case("alone", &one, camera, settings(48)));
+    for (scene, second) in two.iter_mut().zip([red, blue]) {
+        let a = scene.add_primitive(Primitive::Sphere { radius: 0.8 }, red).unwrap();
+        let b = scene.add_primitive(Primitive::Sphere { radius: 0.8 }, second).unwrap();
+        let u = scene.add_blend(Blend::hard(BlendOp::Union), a, b).unwrap();
+        scene.add_root(u).unwrap();
+        let name = format!("coincident, second material {}", second.index());
+        let v = render_views(&case(&name, scene, camera, settings(48)));
+        for ((path, f), (_, g)) in v.all().into_iter().zip(alone.all()) {
+            assert_eq!(f.color, g.color, "{name} [{path}]: colour differs from one sphere");
+            let bits = |d: &[f32]| d.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+            assert_eq!(bits(&f.depth), bits(&g.depth), "{name} [{path}]: depth differs from one sphere");
+        }
+    }
+}
+
+/// A sphere minus itself, hard and smooth, is empty: every pixel is the background.
+#[test]
+fn shape_minus_itself_is_empty() {
+    let camera = Camera::perspective(Vec3::new(0.4, 1.0, 3.0), Vec3::ZERO, 45.0);
+    for blend in [Blend::hard(BlendOp::Subtraction), Blend::smooth(BlendOp::SmoothSubtraction, 0.1)] {
+        let mut s = Scene::new();
+        let m = s.add_material(Material::new(Vec3::new(0.8, 0.2, 0.2))).unwrap();
+        let a = s.add_primitive(Primitive::Sphere { radius: 0.8 }, m).unwrap();
+        let b = s.add_primitive(Primitive::Sphere { radius: 0.8 }, m).unwrap();
+        let u = s.add_blend(blend, a, b).unwrap();
+        s.add_root(u).unwrap();
+        let name = format!("sphere {} itself", blend.op.name());
+        let v = render_views(&case(&name, &s, camera, settings(48)));
+        for (path, f) in v.all() {
+            let hits = f.depth.iter().filter(|d| d.is_finite()).count();
+            assert_eq!(hits, 0, "{name} [{path}]: {hits} pixels hit");
+        }
+    }
+}

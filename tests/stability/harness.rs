@@ -1,0 +1,201 @@
+//! The suite's harness: a case rendered on every path, each render checked for sanity
+//! and completeness, held to the f64 reference and to closed-form ray hits.
+
+use glam::Vec3;
+use sdfmarch::Frame;
+use sdfmarch::compile::Tape;
+use sdfmarch::cpu::{encode_srgb, render};
+use sdfmarch::gpu::{RenderTargets, Renderer};
+use sdfmarch::scene::{Blend, Camera, Lighting, Material, Primitive, RenderSettings, Scene, Transform};
+
+use crate::common::agree::{Bound, assert_agree};
+use crate::common::gpu::{poison, shared};
+use crate::common::shapes::Shape;
+
+/// A scene with its view, ready to render.
+pub struct Case {
+    pub name: String,
+    pub tape: Tape,
+    pub camera: Camera,
+    pub settings: RenderSettings,
+    pub lighting: Lighting,
+}
+
+/// The three renders of a case.
+pub struct Views {
+    pub f64: Frame,
+    pub f32: Frame,
+    pub gpu: Option<Frame>,
+}
+
+impl Views {
+    /// The renders held to the f64 reference, by name.
+    pub fn approximations(&self) -> Vec<(&'static str, &Frame)> {
+        let mut v = vec![("cpu-f32", &self.f32)];
+        if let Some(g) = &self.gpu {
+            v.push(("gpu", g));
+        }
+        v
+    }
+
+    /// Every render, by name.
+    pub fn all(&self) -> Vec<(&'static str, &Frame)> {
+        let mut v = vec![("cpu-f64", &self.f64)];
+        v.extend(self.approximations());
+        v
+    }
+}
+
+pub fn background(l: &Lighting) -> [u8; 3] {
+    let b = l.background;
+    [encode_srgb(b.x as f64), encode_srgb(b.y as f64), encode_srgb(b.z as f64)]
+}
+
+/// Renders `case` three ways and checks each render's sanity and completeness.
+pub fn render_views(case: &Case) -> Views {
+    let f64 = render::<f64>(&case.tape, &case.camera, &case.lighting, &case.settings).expect("f64 render");
+    let f32 = render::<f32>(&case.tape, &case.camera, &case.lighting, &case.settings).expect("f32 render");
+    let gpu = shared().map(|mut r| gpu_render(&mut r, case));
+    let views = Views { f64, f32, gpu };
+    let bg = background(&case.lighting);
+    for (path, f) in views.all() {
+        assert_sane(&format!("{} [{path}]", case.name), f, bg, if path == "gpu" { 1 } else { 0 });
+    }
+    views
+}
+
+/// Renders on the GPU into poisoned targets, and checks that every texel was written.
+pub fn gpu_render(r: &mut Renderer, case: &Case) -> Frame {
+    let s = &case.settings;
+    r.upload(&case.tape).expect("upload");
+    let targets = RenderTargets::new(r.device(), s.width, s.height).expect("targets");
+    poison(r, &targets);
+    let frame = r.render_to(&targets, &case.camera, &case.lighting, s).expect("GPU render");
+    let name = &case.name;
+    assert!(frame.color.pixels().all(|p| p.0[3] == 255), "{name} [gpu]: a colour texel kept its poison");
+    assert!(frame.depth.iter().all(|d| !d.is_nan()), "{name} [gpu]: a depth texel kept its poison");
+    frame
+}
+
+/// No NaN or -inf depth; unit normals on hits and zero ones on misses (where the path
+/// returns normals); the background colour, within `bg_tol`, on misses.
+pub fn assert_sane(name: &str, f: &Frame, bg: [u8; 3], bg_tol: u8) {
+    for (px, &d) in f.depth.iter().enumerate() {
+        assert!(d == f32::INFINITY || (d.is_finite() && d >= 0.0), "{name}: pixel {px} has depth {d}");
+        let c = f.color.as_raw()[4 * px..4 * px + 3].to_vec();
+        if d.is_infinite() {
+            let off = (0..3).map(|i| c[i].abs_diff(bg[i])).max().unwrap_or(0);
+            assert!(off <= bg_tol, "{name}: pixel {px} misses but has colour {c:?}, not the background {bg:?}");
+        }
+        if let Some(normals) = &f.normals {
+            let n = Vec3::from(normals[px]);
+            if d.is_infinite() {
+                assert_eq!(n, Vec3::ZERO, "{name}: pixel {px} misses with normal {n}");
+            } else {
+                assert!(n.is_finite() && (n.length() - 1.0).abs() < 1e-3, "{name}: pixel {px} has normal {n}");
+            }
+        }
+    }
+}
+
+/// The f32 and GPU renders against the f64 reference.
+pub fn assert_match_f64(case: &Case, views: &Views, bound: Bound) {
+    for (path, f) in views.approximations() {
+        assert_agree(&format!("{} [{path} vs cpu-f64]", case.name), f, &views.f64, bound);
+    }
+}
+
+/// `frame` with its depth divided by `s`, to compare a scene scaled by `s` with the original.
+pub fn unscaled(frame: &Frame, s: f64) -> Frame {
+    let mut f = frame.clone();
+    for d in &mut f.depth {
+        *d = (*d as f64 / s) as f32;
+    }
+    f
+}
+
+/// Holds `frame` to the closed-form hits of `shapes` (the scene drawn, as analytic
+/// shapes), as the module documentation explains; `slack` is the relative depth error of
+/// the path's arithmetic. Returns the worst `(t* - depth) / t*` over decided hits.
+pub fn assert_closed_form(what: &str, case: &Case, frame: &Frame, shapes: &[Shape], slack: f64) -> f64 {
+    let s = &case.settings;
+    let (cone, flat) = case.camera.pixel_footprint(s.height);
+    let eps = s.epsilon as f64;
+    // Twice the hit tolerance marks a ray ambiguous.
+    let tol = |t: f64| 2.0 * eps * (cone * t + flat);
+    let max_d = s.max_distance as f64;
+    let (mut decided, mut worst) = (0usize, 0f64);
+    for j in 0..s.height {
+        for i in 0..s.width {
+            let px = (j * s.width + i) as usize;
+            let (o, d) = case.camera.ray(i, j, s.width, s.height);
+            let depth = frame.depth[px] as f64;
+            let nearest = shapes
+                .iter()
+                .enumerate()
+                .filter_map(|(k, sh)| sh.hit(o, d).map(|(t, n)| (t, n, k)))
+                .min_by(|a, b| a.0.total_cmp(&b.0));
+            match nearest {
+                Some((t, n, k)) if t + tol(t) < max_d => {
+                    let clear =
+                        shapes.iter().enumerate().all(|(m, sh)| m == k || sh.min_clearance(o, d, t, &tol) > 0.0);
+                    if !clear {
+                        continue;
+                    }
+                    let cos = -n.dot(d);
+                    let bound = eps * (cone * t + flat) / cos + slack * t;
+                    assert!(
+                        depth.is_finite() && depth <= t + slack * t && t - depth <= bound,
+                        "{what}: pixel ({i}, {j}) has depth {depth}, the surface is at {t} (allowed {bound} short)"
+                    );
+                    worst = worst.max((t - depth) / t);
+                }
+                Some(_) => continue,
+                None => {
+                    if shapes.iter().any(|sh| sh.min_clearance(o, d, max_d, &tol) <= 0.0) {
+                        continue;
+                    }
+                    assert_eq!(depth, f64::INFINITY, "{what}: pixel ({i}, {j}) should miss");
+                }
+            }
+            decided += 1;
+        }
+    }
+    let total = (s.width * s.height) as usize;
+    assert!(decided * 10 >= total * 8, "{what}: only {decided} of {total} pixels decided; pick another view");
+    worst
+}
+
+/// A scene of `shapes`, each a root with its own material.
+pub fn scene_of(shapes: &[(Primitive, Transform)]) -> Scene {
+    let mut s = Scene::new();
+    for (i, &(p, t)) in shapes.iter().enumerate() {
+        let c = i as f32 / shapes.len().max(1) as f32;
+        let m = s.add_material(Material::new(Vec3::new(0.8 - 0.5 * c, 0.3 + 0.4 * c, 0.4))).unwrap();
+        let id = s.add_primitive(p, m).unwrap();
+        s.set_transform(id, t).unwrap();
+        s.add_root(id).unwrap();
+    }
+    s
+}
+
+pub fn case(name: impl Into<String>, scene: &Scene, camera: Camera, settings: RenderSettings) -> Case {
+    Case { name: name.into(), tape: Tape::compile(scene).unwrap(), camera, settings, lighting: Lighting::default() }
+}
+
+pub fn at(p: Vec3) -> Transform {
+    Transform::from_translation(p)
+}
+
+/// A box and a sphere in two materials, blended by `blend`.
+pub fn box_and_sphere(blend: Blend) -> Scene {
+    let mut s = Scene::new();
+    let m0 = s.add_material(Material::new(Vec3::new(0.8, 0.2, 0.2))).unwrap();
+    let m1 = s.add_material(Material { albedo: Vec3::new(0.2, 0.3, 0.9), roughness: 0.3, metalness: 0.5 }).unwrap();
+    let a = s.add_primitive(Primitive::Box { half_extents: Vec3::splat(0.6) }, m0).unwrap();
+    let b = s.add_primitive(Primitive::Sphere { radius: 0.75 }, m1).unwrap();
+    s.set_transform(b, at(Vec3::new(0.4, 0.35, 0.3))).unwrap();
+    let u = s.add_blend(blend, a, b).unwrap();
+    s.add_root(u).unwrap();
+    s
+}

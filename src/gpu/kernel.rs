@@ -42,7 +42,7 @@ pub struct KernelKey {
     pub unroll: u32,
     /// Bit `k` set: primitive opcode `k` is compiled in.
     pub primitives: u32,
-    /// Bit `k` set: blend opcode [`BLEND_BASE`](crate::compile::BLEND_BASE)` + k` is
+    /// Bit `k` set: blend opcode [`BLEND_BASE`]` + k` is
     /// compiled in.
     pub blends: u32,
     /// Whether prune instructions are compiled in.

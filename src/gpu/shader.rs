@@ -7,22 +7,29 @@ use crate::compile::{Opcode, Tape, wgsl_constants};
 use crate::march::{Kept, LATTICE, REFINE_STEPS, RELAX_SAFETY};
 use crate::{Error, Result};
 
+/// A WGSL file of the crate: its path, for error messages, and its text.
+macro_rules! wgsl {
+    ($path:literal) => {
+        ($path, include_str!(concat!("../../", $path)))
+    };
+}
+
 /// The WGSL sources every kernel holds, in assembly order, with their paths for error
 /// messages. `shaders/eval.wgsl` and `shaders/variants/` are assembled apart.
 const SOURCES: &[(&str, &str)] = &[
-    ("shaders/pack.wgsl", include_str!("../../shaders/pack.wgsl")),
-    ("shaders/config.wgsl", include_str!("../../shaders/config.wgsl")),
-    ("shaders/primitives.wgsl", include_str!("../../shaders/primitives.wgsl")),
-    ("shaders/blends.wgsl", include_str!("../../shaders/blends.wgsl")),
-    ("shaders/value.wgsl", include_str!("../../shaders/value.wgsl")),
-    ("shaders/objects.wgsl", include_str!("../../shaders/objects.wgsl")),
-    ("shaders/step.wgsl", include_str!("../../shaders/step.wgsl")),
-    ("shaders/refine.wgsl", include_str!("../../shaders/refine.wgsl")),
-    ("shaders/clip.wgsl", include_str!("../../shaders/clip.wgsl")),
-    ("shaders/march.wgsl", include_str!("../../shaders/march.wgsl")),
-    ("shaders/shade.wgsl", include_str!("../../shaders/shade.wgsl")),
-    ("shaders/pixel.wgsl", include_str!("../../shaders/pixel.wgsl")),
-    ("shaders/compute.wgsl", include_str!("../../shaders/compute.wgsl")),
+    wgsl!("shaders/pack.wgsl"),
+    wgsl!("shaders/config.wgsl"),
+    wgsl!("shaders/primitives.wgsl"),
+    wgsl!("shaders/blends.wgsl"),
+    wgsl!("shaders/value.wgsl"),
+    wgsl!("shaders/objects.wgsl"),
+    wgsl!("shaders/step.wgsl"),
+    wgsl!("shaders/refine.wgsl"),
+    wgsl!("shaders/clip.wgsl"),
+    wgsl!("shaders/march.wgsl"),
+    wgsl!("shaders/shade.wgsl"),
+    wgsl!("shaders/pixel.wgsl"),
+    wgsl!("shaders/compute.wgsl"),
 ];
 
 /// Assembled WGSL with a map back to the source files.
@@ -35,7 +42,7 @@ pub struct Kernel {
 }
 
 /// The interpreter, assembled once per value type of `shaders/value.wgsl`.
-const EVAL: &str = include_str!("../../shaders/eval.wgsl");
+const EVAL: (&str, &str) = wgsl!("shaders/eval.wgsl");
 
 /// The line of `shaders/eval.wgsl` after which it is written over a value type.
 const PER_VALUE: &str = "// Per value type.\n";
@@ -47,20 +54,13 @@ const VALUES: [&str; 2] = ["distance", "sample"];
 /// interpreter's loop, plain or unrolled; the interpreters' object distance, unless a
 /// generated kernel brings its own; the material evaluation of several materials or of
 /// one; shading, or depth only.
-const RANGE_PLAIN: (&str, &str) =
-    ("shaders/variants/range_plain.wgsl", include_str!("../../shaders/variants/range_plain.wgsl"));
-const RANGE_UNROLLED: (&str, &str) =
-    ("shaders/variants/range_unrolled.wgsl", include_str!("../../shaders/variants/range_unrolled.wgsl"));
-const INTERPRETED_OBJECTS: (&str, &str) =
-    ("shaders/variants/objects_interpreted.wgsl", include_str!("../../shaders/variants/objects_interpreted.wgsl"));
-const SAMPLE_MATERIALS: (&str, &str) =
-    ("shaders/variants/sample_materials.wgsl", include_str!("../../shaders/variants/sample_materials.wgsl"));
-const SAMPLE_ONE_MATERIAL: (&str, &str) =
-    ("shaders/variants/sample_one_material.wgsl", include_str!("../../shaders/variants/sample_one_material.wgsl"));
-const SURFACE_SHADED: (&str, &str) =
-    ("shaders/variants/surface_shaded.wgsl", include_str!("../../shaders/variants/surface_shaded.wgsl"));
-const SURFACE_DEPTH_ONLY: (&str, &str) =
-    ("shaders/variants/surface_depth_only.wgsl", include_str!("../../shaders/variants/surface_depth_only.wgsl"));
+const RANGE_PLAIN: (&str, &str) = wgsl!("shaders/variants/range_plain.wgsl");
+const RANGE_UNROLLED: (&str, &str) = wgsl!("shaders/variants/range_unrolled.wgsl");
+const INTERPRETED_OBJECTS: (&str, &str) = wgsl!("shaders/variants/objects_interpreted.wgsl");
+const SAMPLE_MATERIALS: (&str, &str) = wgsl!("shaders/variants/sample_materials.wgsl");
+const SAMPLE_ONE_MATERIAL: (&str, &str) = wgsl!("shaders/variants/sample_one_material.wgsl");
+const SURFACE_SHADED: (&str, &str) = wgsl!("shaders/variants/surface_shaded.wgsl");
+const SURFACE_DEPTH_ONLY: (&str, &str) = wgsl!("shaders/variants/surface_depth_only.wgsl");
 
 /// The generated prelude: the stack size, the switches, every constant the WGSL shares
 /// with Rust (the encoding's, the march's and the refinement's), and the dispatch over
@@ -123,11 +123,12 @@ impl Kernel {
         for (path, text) in SOURCES {
             kernel.push(path, 1, text);
         }
-        let (shared, per_value) = EVAL.split_once(PER_VALUE).expect("eval.wgsl marks its per-value part");
-        kernel.push("shaders/eval.wgsl", 1, shared);
+        let (eval_path, eval) = EVAL;
+        let (shared, per_value) = eval.split_once(PER_VALUE).expect("eval.wgsl marks its per-value part");
+        kernel.push(eval_path, 1, shared);
         let (range_path, range) = if key.unroll > 1 { RANGE_UNROLLED } else { RANGE_PLAIN };
         for value in VALUES {
-            kernel.push("shaders/eval.wgsl", shared.lines().count() + 2, &per_value.replace("VALUE", value));
+            kernel.push(eval_path, shared.lines().count() + 2, &per_value.replace("VALUE", value));
             kernel.push(range_path, 1, &range.replace("VALUE", value));
         }
         for (path, text) in [
@@ -187,5 +188,35 @@ impl Kernel {
                 1,
             ));
         Error::Shader { file: file.to_string(), line: line.max(1) - start + first, column, message }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The 1-based number of the first line of `text` that contains `needle`.
+    fn line_of(text: &str, needle: &str) -> usize {
+        text.lines().position(|l| l.contains(needle)).expect("the line exists") + 1
+    }
+
+    /// An error in each copy of the per-value interpreter, and in a plain file, names the
+    /// file and the line there.
+    #[test]
+    fn errors_name_their_file_and_line() {
+        let template = line_of(EVAL.1, "fn exec_VALUE(");
+        let march = line_of(wgsl!("shaders/march.wgsl").1, "fn march(");
+        for (needle, file, line) in [
+            ("fn exec_distance(", "shaders/eval.wgsl", template),
+            ("fn exec_sample(", "shaders/eval.wgsl", template),
+            ("fn march(", "shaders/march.wgsl", march),
+        ] {
+            let mut kernel = Kernel::assemble(KernelKey::generic(2, 1));
+            kernel.source = kernel.source.replacen(needle, &format!("{needle}!"), 1);
+            match kernel.validate() {
+                Err(Error::Shader { file: f, line: l, .. }) => assert_eq!((f.as_str(), l), (file, line), "{needle}"),
+                other => panic!("{needle}: expected a shader error, got {other:?}"),
+            }
+        }
     }
 }

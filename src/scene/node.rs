@@ -2,7 +2,7 @@
 
 use super::{Blend, Primitive, Transform};
 
-/// A handle to a node of a [`Scene`].
+/// A handle to a node of a [`Scene`](super::Scene).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
 pub struct NodeId(pub(super) u32);
 
@@ -19,7 +19,7 @@ impl std::fmt::Display for NodeId {
     }
 }
 
-/// A handle to a material of a [`Scene`].
+/// A handle to a material of a [`Scene`](super::Scene).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
 pub struct MaterialId(pub(super) u32);
 

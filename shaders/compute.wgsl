@@ -1,4 +1,5 @@
 // The compute entry point: one invocation per pixel, one dispatch for the whole scene.
+// `src/cpu/render.rs` is its CPU counterpart, in parallel over rows.
 
 override WG_X: u32 = 8u;
 override WG_Y: u32 = 8u;

@@ -23,7 +23,7 @@ pub struct RenderStats {
     pub hits: u64,
     /// Primary-ray sphere-tracing steps per pixel.
     pub steps_per_pixel: f64,
-    /// Tape instructions evaluated by primary rays, per pixel; `None` where not counted.
+    /// Tape instructions evaluated by primary rays, per pixel (both paths count them).
     pub node_evals_per_pixel: Option<f64>,
     /// For GPU renders, the kernel that ran: `specialised`, `generic` or `generated`
     /// (a generated kernel past its size limit runs as `specialised`).
@@ -136,6 +136,12 @@ impl Frame {
     /// Writes one of [`Frame::counts`] (0: steps, 1: tape instructions) as a false-colour
     /// PNG, from dark blue (none) through green to yellow (the frame's maximum).
     pub fn save_heatmap(&self, counter: usize, path: impl AsRef<Path>) -> Result<()> {
+        if counter > 1 {
+            return Err(Error::InvalidSetting {
+                field: "counter".into(),
+                reason: format!("must be 0 (steps) or 1 (tape instructions), not {counter}"),
+            });
+        }
         let path = path.as_ref();
         let max = self.counts.iter().map(|c| c[counter]).max().unwrap_or(0).max(1) as f32;
         let ramp = |x: f32| {

@@ -1,7 +1,7 @@
 //! Conformance: every tracer (the CPU reference in f32 and in f64, and the GPU kernel of
 //! each kind) against analytic ray-sphere, ray-box and ray-plane intersections on small
-//! images, with every pixel's ray built here from the conventions of `shared/ANCHORS.md`
-//! ("Camera and depth conventions"), independently of `Camera::ray`. `conformance!` runs
+//! images, with every pixel's ray built here from the conventions of
+//! `docs/architecture.md` ("Conventions"), independently of `Camera::ray`. `conformance!` runs
 //! each case on each tracer, as a test of its own.
 //!
 //! Tolerances. A ray stops at the first step where the distance is below
@@ -127,7 +127,7 @@ conformance!(
     orthographic_plane,
 );
 
-/// The ANCHORS.md camera, in f64.
+/// The camera of `docs/architecture.md`'s conventions, in f64.
 struct Rays {
     eye: DVec3,
     forward: DVec3,

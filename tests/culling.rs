@@ -159,6 +159,12 @@ fn counters_add_up_and_heatmap_is_written() {
     let img = image::open(&path).unwrap();
     std::fs::remove_file(&path).unwrap();
     assert_eq!((img.width(), img.height()), (24, 20));
+    // There is no third counter: an error that names it, not a panic.
+    match frame.save_heatmap(2, &path) {
+        Err(sdfmarch::Error::InvalidSetting { field, .. }) => assert_eq!(field, "counter"),
+        other => panic!("expected an invalid-setting error, got {other:?}"),
+    }
+    assert!(!path.exists());
 }
 
 /// Two coincident roots of different materials: the earlier root's material wins, as in

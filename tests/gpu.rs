@@ -250,7 +250,8 @@ fn oversized_target_is_refused() {
     }
 }
 
-/// A tape larger than the device's storage-buffer binding limit is refused on upload.
+/// A tape larger than the device's storage-buffer binding limit is refused on upload,
+/// and the scene uploaded before it stays.
 #[test]
 fn oversized_tape_is_refused() {
     let Some(adapter) = adapter() else { return };
@@ -258,11 +259,39 @@ fn oversized_tape_is_refused() {
     let desc = wgpu::DeviceDescriptor { required_limits: limits, ..Default::default() };
     let (device, queue) = pollster::block_on(adapter.request_device(&desc)).unwrap();
     let mut r = Renderer::new(&device, &queue).unwrap();
+    let small = Tape::compile(&tree(4, true)).unwrap();
+    let camera = Camera::perspective(Vec3::new(0.0, 1.5, 3.0), Vec3::ZERO, 45.0);
+    let before = gpu_frame(&mut r, &small, &camera, &Lighting::default(), &settings(32));
     let tape = Tape::compile(&tree(4096, true)).unwrap();
     match r.upload(&tape) {
         Err(Error::DeviceLimit { limit, .. }) => assert_eq!(limit, 1 << 16),
         other => panic!("expected a device-limit error, got {other:?}"),
     }
+    let after = r.render(&camera, &Lighting::default(), &settings(32)).expect("the last scene stays uploaded");
+    assert_eq!(after.depth, before.depth);
+}
+
+/// `set_kernel` chooses the kernel of the scenes uploaded after it: the scene already
+/// uploaded keeps its kernel, near the origin and far from it (where the renderer
+/// rebases the tape), and the statistics name the kernel that ran.
+#[test]
+fn set_kernel_applies_to_the_next_upload() {
+    let Some(mut r) = shared() else { return };
+    let tape = Tape::compile(&tree(4, true)).unwrap();
+    let near = Camera::perspective(Vec3::new(0.0, 1.5, 3.0), Vec3::ZERO, 45.0);
+    let far = Camera::perspective(Vec3::new(0.0, 1.5, 3000.0), Vec3::ZERO, 0.05);
+    let kernel = |r: &mut Renderer, camera: &Camera| {
+        let frame = r.render(camera, &Lighting::default(), &settings(16)).unwrap();
+        frame.stats.kernel.unwrap()
+    };
+    r.set_kernel(KernelKind::Specialised);
+    r.upload(&tape).unwrap();
+    r.set_kernel(KernelKind::Generic);
+    assert_eq!(kernel(&mut r, &near), "specialised");
+    assert_eq!(kernel(&mut r, &far), "specialised");
+    r.upload(&tape).unwrap();
+    assert_eq!(kernel(&mut r, &near), "generic");
+    r.set_kernel(KernelKind::Specialised);
 }
 
 /// Specialised, generic and generated kernels give the same pictures on the shipped
@@ -358,7 +387,7 @@ fn adding_a_known_kind_reuses_the_pipeline() {
 }
 
 /// With culling, the GPU draws the same picture as without (to the tolerances of
-/// `common::assert_cull_agrees`), and runs fewer instructions; its counts equal the CPU
+/// `common::agree::assert_cull_agrees`), and runs fewer instructions; its counts equal the CPU
 /// reference's.
 #[test]
 fn culling_keeps_the_picture() {

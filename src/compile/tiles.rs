@@ -1,6 +1,6 @@
 //! Per-tile object lists: for each square of pixels on the screen, the tape's objects
 //! whose bounding spheres the tile's primary rays can reach. Objects in no list are
-//! outside the view frustum.
+//! outside the view frustum. `shaders/objects.wgsl` reads them (`TileBuffer`).
 //!
 //! The lists are conservative: every primary ray of a tile lies inside a cone (or, for
 //! orthographic cameras, a box) around the tile's corner rays, and an object is left out

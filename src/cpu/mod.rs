@@ -1,7 +1,8 @@
 //! The CPU reference: the tape interpreter and sphere tracer in `f32` and `f64`.
 //!
 //! It is the oracle the GPU kernel is tested against, and the fallback where no GPU
-//! adapter exists. Each file has a WGSL twin of the same name in `shaders/`.
+//! adapter exists. Each stage has a WGSL twin of the same name in `shaders/`; the driver
+//! over every pixel, `render.rs`, has the entry point `compute.wgsl` for its counterpart.
 
 mod blends;
 mod clip;

@@ -1,4 +1,5 @@
 //! The reference renderer: every pixel of a frame, in parallel over rows with rayon.
+//! `shaders/compute.wgsl`, one invocation per pixel, is its WGSL counterpart.
 
 use std::time::Instant;
 

@@ -10,7 +10,7 @@ pub(super) const LOOP_LIMIT: u64 = 65535;
 
 /// The instructions per interpreter iteration ([`KernelKey::unroll`](super::KernelKey::unroll)) that keep
 /// a pixel's worst case under llvmpipe's loop limit on a CPU adapter: 1 where it is under
-/// anyway, 4 up to four times the limit, else 16. The worst case is the primary steps,
+/// anyway, 4 under four times the limit, else 16. The worst case is the primary steps,
 /// four normal taps, the material sample and every shadow step of every shadowed light,
 /// times `loop_iterations`, the loop iterations of one unculled evaluation. Adapters that
 /// are not CPUs always get 1.
@@ -19,8 +19,8 @@ pub(super) fn unroll(cpu_adapter: bool, settings: &RenderSettings, lighting: &Li
     let evals = settings.max_steps as u64 + 5 + settings.shadow_steps as u64 * shadow_rays;
     let worst = evals * loop_iterations;
     match worst {
-        _ if !cpu_adapter || worst <= LOOP_LIMIT => 1,
-        _ if worst <= 4 * LOOP_LIMIT => 4,
+        _ if !cpu_adapter || worst < LOOP_LIMIT => 1,
+        _ if worst < 4 * LOOP_LIMIT => 4,
         _ => 16,
     }
 }
@@ -42,6 +42,9 @@ mod tests {
         assert_eq!(unroll(true, &s, &l, 255), 1, "65280 iterations are within the limit");
         assert_eq!(unroll(true, &s, &l, 256), 4);
         assert_eq!(unroll(false, &s, &l, 256), 1, "a hardware GPU never unrolls");
+        // 257 evaluations of 255 iterations reach the limit exactly: loops end there.
+        let (s257, _) = steps(252);
+        assert_eq!(unroll(true, &s257, &l, 255), 4);
         assert_eq!(unroll(true, &s, &l, 4 * 255), 4, "261120 iterations are within four times the limit");
         assert_eq!(unroll(true, &s, &l, 4 * 256), 16);
         assert_eq!(unroll(false, &s, &l, 1 << 20), 1);

@@ -114,8 +114,11 @@ impl Renderer {
     /// coordinates near the camera keep their f32 precision far from the world origin. A
     /// render that needs another origin rewrites the buffer; so two dispatches encoded
     /// with different origins before one submission both see the last one's buffer.
+    ///
+    /// A tape that fails to upload (too large for the device, say) leaves the last one
+    /// uploaded in place.
     pub fn upload(&mut self, tape: &Tape) -> Result<()> {
-        let reuse = self.scene.take().map(|s| s.buffer);
+        let reuse = self.scene.as_ref().map(|s| s.buffer.clone());
         let scene = Uploaded::new(&self.device, &self.queue, tape.clone(), DVec3::ZERO, self.kernel, reuse)?;
         self.scene = Some(scene);
         Ok(())
@@ -123,6 +126,10 @@ impl Renderer {
 
     /// Records the dispatch that renders the uploaded scene into `targets`, into the
     /// caller's encoder. `settings.width` and `height` must match the targets.
+    ///
+    /// The camera, settings and tile lists go to the device with `Queue::write_buffer`,
+    /// so every dispatch encoded before one submission renders what the last `encode`
+    /// wrote: submit between views.
     pub fn encode(
         &mut self,
         encoder: &mut wgpu::CommandEncoder,
@@ -146,10 +153,10 @@ impl Renderer {
         }
         check_size(&self.device, settings.width, settings.height)?;
         let scene = self.scene.as_mut().ok_or(Error::EmptyScene)?;
-        scene.rebase(&self.device, &self.queue, setup.origin, self.kernel)?;
+        scene.rebase(&self.device, &self.queue, setup.origin)?;
         let unroll = llvmpipe::unroll(self.cpu_adapter, settings, lighting, scene.loop_iterations);
         let key = KernelKey { unroll, shading: settings.shading, ..scene.key };
-        self.last_kernel = match self.kernel {
+        self.last_kernel = match scene.kind {
             KernelKind::Generated if !key.is_generated() => KernelKind::Specialised,
             kind => kind,
         };

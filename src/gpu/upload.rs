@@ -17,6 +17,8 @@ pub(super) struct Uploaded {
     /// The origin of the buffer's copy.
     pub origin: DVec3,
     pub buffer: wgpu::Buffer,
+    /// The kernel kind chosen when the tape was uploaded.
+    pub kind: KernelKind,
     /// The kernel key, before the per-render choice of unrolling and shading.
     pub key: KernelKey,
     /// Loop iterations of one unculled evaluation: the instructions and the objects.
@@ -38,30 +40,25 @@ impl Uploaded {
         let key = KernelKey::for_tape(&rebased, kind, 1)?;
         let buffer = write(device, queue, &rebased, reuse)?;
         let loop_iterations = (tape.len() + tape.objects.len()) as u64;
-        Ok(Uploaded { tape, rebased, origin, buffer, key, loop_iterations })
+        Ok(Uploaded { tape, rebased, origin, buffer, kind, key, loop_iterations })
     }
 
-    /// Makes the buffer hold the tape rebased to `origin`, for kernels of `kind`.
-    pub fn rebase(
-        &mut self,
-        device: &wgpu::Device,
-        queue: &wgpu::Queue,
-        origin: DVec3,
-        kind: KernelKind,
-    ) -> Result<()> {
+    /// Makes the buffer hold the tape rebased to `origin`; on an error it is unchanged.
+    pub fn rebase(&mut self, device: &wgpu::Device, queue: &wgpu::Queue, origin: DVec3) -> Result<()> {
         if self.origin == origin {
             return Ok(());
         }
         let rebased = self.tape.rebased(origin);
-        self.key = KernelKey::for_tape(&rebased, kind, 1)?;
-        self.buffer = write(device, queue, &rebased, Some(self.buffer.clone()))?;
-        (self.rebased, self.origin) = (rebased, origin);
+        let key = KernelKey::for_tape(&rebased, self.kind, 1)?;
+        let buffer = write(device, queue, &rebased, Some(self.buffer.clone()))?;
+        (self.rebased, self.origin, self.key, self.buffer) = (rebased, origin, key, buffer);
         Ok(())
     }
 }
 
 /// Packs `tape` into `reuse` where it fits, else into a new buffer, after checking its
-/// size against the device's limits.
+/// size against the device's limits. Every check comes before the write, so a failure
+/// leaves `reuse` as it was.
 fn write(device: &wgpu::Device, queue: &wgpu::Queue, tape: &Tape, reuse: Option<wgpu::Buffer>) -> Result<wgpu::Buffer> {
     let packed = PackedTape::pack(tape)?;
     let size = packed.bytes.len() as u64;

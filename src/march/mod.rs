@@ -6,13 +6,16 @@
 //!
 //! # The march
 //!
+//! The crate-internal items named here are in `src/march/step.rs` (`Lattice`,
+//! `relaxation`) and `src/march/refine.rs` (`Refine`).
+//!
 //! A ray hits where its pixel cone touches a surface: where `g`, the distance `d` less the
 //! hit tolerance `epsilon * pixel_size(t)` (`Lattice::tolerance`), is negative.
 //!
 //! - **The lattice.** The march looks for the first point of a fixed lattice on the ray
-//!   where `g < 0`. Its points are spaced [`LATTICE`] tolerances apart, at `(1 + cone)^i`
-//!   for a perspective camera and `i * flat` for an orthographic one, whatever the march
-//!   did before (`Lattice`).
+//!   where `g < 0`. Its points are spaced [`LATTICE`] tolerances apart, at
+//!   `(1 + LATTICE * cone)^i - flat / cone` for a perspective camera and
+//!   `i * LATTICE * flat` for an orthographic one, whatever the march did before.
 //! - **The plain step.** `g` changes by at most `1 + cone` per unit along the ray, so a
 //!   point clears the ray up to `t + g / (1 + cone)`, its cone's end. The plain step goes
 //!   there, and at least to the next lattice point, so it passes no lattice point unseen

@@ -1,6 +1,7 @@
 //! What a frame sets up before its first ray, the same for both backends: validated
 //! inputs, the origin the tape is drawn relative to, the hit tolerance, the normal taps'
-//! floor and the per-tile object lists.
+//! floor and the per-tile object lists. The GPU carries it in its uniform block
+//! (`src/gpu/config.rs`, `shaders/config.wgsl`).
 
 use glam::DVec3;
 

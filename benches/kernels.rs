@@ -52,7 +52,7 @@ fn one_sphere() -> (SceneFile, Tape, RenderSettings) {
     let m = scene.add_material(Material::new(glam::Vec3::new(0.8, 0.3, 0.2))).expect("valid material");
     let s = scene.add_primitive(Primitive::Sphere { radius: 1.0 }, m).expect("valid sphere");
     scene.add_root(s).expect("known node");
-    let camera = Camera::perspective(glam::Vec3::new(0.0, 1.0, 3.0), glam::Vec3::ZERO, 45.0);
+    let camera = Camera::perspective_degrees(glam::Vec3::new(0.0, 1.0, 3.0), glam::Vec3::ZERO, 45.0);
     let settings = RenderSettings { width: SIZE, height: SIZE, ..RenderSettings::default() };
     let tape = Tape::compile(&scene).expect("compiles");
     (SceneFile { scene, camera, lighting: Lighting::default(), settings }, tape, settings)

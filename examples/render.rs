@@ -13,6 +13,7 @@ use clap::{Parser, ValueEnum};
 use sdfmarch::compile::Tape;
 use sdfmarch::gpu::{KernelKind, Renderer};
 use sdfmarch::scene::SceneFile;
+use sdfmarch::{Counter, Error, FileError, GpuError, SceneError};
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
 enum Device {
@@ -83,13 +84,14 @@ struct Args {
 fn run(args: Args) -> sdfmarch::Result<()> {
     let heatmap = match args.heatmap.as_deref() {
         Some([which, path]) => match which.as_str() {
-            "steps" => Some((0, path.clone())),
-            "evals" => Some((1, path.clone())),
+            "steps" => Some((Counter::Steps, path.clone())),
+            "evals" => Some((Counter::Evals, path.clone())),
             other => {
-                return Err(sdfmarch::Error::InvalidSetting {
+                return Err(SceneError::InvalidSetting {
                     field: "--heatmap".into(),
                     reason: format!("takes steps or evals, not {other}"),
-                });
+                }
+                .into());
             }
         },
         _ => None,
@@ -110,7 +112,7 @@ fn run(args: Args) -> sdfmarch::Result<()> {
         Device::Gpu => Some(Renderer::headless()?),
         Device::Auto => match Renderer::headless() {
             Ok(r) => Some(r),
-            Err(e @ (sdfmarch::Error::NoAdapter(_) | sdfmarch::Error::RequestDevice(_))) => {
+            Err(e @ Error::Gpu(GpuError::NoAdapter(_) | GpuError::RequestDevice(_))) => {
                 eprintln!("note: {e}; rendering on the CPU instead");
                 None
             }
@@ -162,7 +164,7 @@ fn run(args: Args) -> sdfmarch::Result<()> {
     if let Some(path) = &args.stats_json {
         let text = serde_json::to_string_pretty(s).expect("stats always serialise");
         std::fs::write(path, text + "\n")
-            .map_err(|source| sdfmarch::Error::Io { path: path.display().to_string(), source })?;
+            .map_err(|source| FileError::Io { path: path.display().to_string(), source })?;
     }
     Ok(())
 }

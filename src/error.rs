@@ -1,10 +1,39 @@
-//! The crate's error type.
+//! The crate's errors: one top-level [`Error`] over an error type for each area (the
+//! scene, files, the GPU), each naming what was wrong and where, and keeping its source.
 
 use crate::scene::{MaterialId, NodeId};
 
-/// Everything that can go wrong, each naming what was wrong and where.
+/// Everything that can go wrong. Each area has its own type; `?` converts.
+///
+/// ```
+/// use sdfmarch::glam::Vec3;
+/// use sdfmarch::scene::{Material, Primitive, Scene};
+/// use sdfmarch::{Error, SceneError};
+///
+/// let mut scene = Scene::new();
+/// let red = scene.add_material(Material::new(Vec3::ONE)).unwrap();
+/// let err = scene.add_primitive(Primitive::Sphere { radius: -1.0 }, red).unwrap_err();
+/// assert!(matches!(&err, Error::Scene(SceneError::InvalidNode { field, .. }) if field == "radius"));
+/// assert_eq!(err.to_string(), "node 0: `radius` must not be negative, not -1");
+/// ```
 #[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
 pub enum Error {
+    /// A scene, camera, lighting or setting that is out of range.
+    #[error(transparent)]
+    Scene(#[from] SceneError),
+    /// A file that could not be read, parsed or written.
+    #[error(transparent)]
+    File(#[from] FileError),
+    /// The GPU: no adapter, a device limit, a shader or a wgpu error.
+    #[error(transparent)]
+    Gpu(#[from] GpuError),
+}
+
+/// A scene, or the view and settings it is rendered with, that is out of range.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum SceneError {
     /// A node's parameter is out of range.
     #[error("node {node}: `{field}` {reason}")]
     InvalidNode {
@@ -33,36 +62,18 @@ pub enum Error {
         /// The handle.
         target: String,
     },
-    /// The scene has nothing to draw.
+    /// The scene has no roots, so nothing to draw.
     #[error("the scene has no roots")]
-    EmptyScene,
+    NoRoots,
     /// A camera, lighting or render setting is out of range.
     #[error("{field} {reason}")]
     InvalidSetting {
-        /// The offending field, such as `camera.fov_y`.
+        /// The offending field, such as `camera.fov_y_degrees`.
         field: String,
         /// What is wrong with it.
         reason: String,
     },
-    /// A scene file that parsed but does not describe a valid scene.
-    #[error("{path}: {reason}")]
-    SceneFile {
-        /// JSON path of the offending value, such as `nodes[3].primitive.radius`.
-        path: String,
-        /// What is wrong with it.
-        reason: String,
-    },
-    /// A scene file that is not valid JSON, or does not have the expected shape.
-    #[error("line {line}, column {column}: {message}")]
-    Syntax {
-        /// 1-based line.
-        line: usize,
-        /// 1-based column.
-        column: usize,
-        /// The parser's message.
-        message: String,
-    },
-    /// The compiled tape exceeds a size the crate or the device can hold.
+    /// The compiled tape exceeds a size the crate can encode.
     #[error("the tape needs {needed} {what}, more than the limit of {limit}")]
     TapeTooLarge {
         /// What overflowed.
@@ -72,7 +83,13 @@ pub enum Error {
         /// The limit.
         limit: u64,
     },
-    /// Reading or writing a file failed.
+}
+
+/// A file that could not be read, parsed or written.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum FileError {
+    /// Reading or writing the file failed.
     #[error("{path}: {source}")]
     Io {
         /// The file.
@@ -81,23 +98,70 @@ pub enum Error {
         #[source]
         source: std::io::Error,
     },
-    /// Encoding an image failed.
-    #[error("{path}: {message}")]
+    /// A scene file that is not valid JSON, or a value of the wrong type or shape.
+    #[cfg(feature = "json")]
+    #[error("line {line}, column {column}{}: {message}", at_path(path))]
+    Syntax {
+        /// JSON path of the offending value, such as `nodes[3].primitive`, where the parser
+        /// got that far (empty otherwise).
+        path: String,
+        /// 1-based line.
+        line: usize,
+        /// 1-based column.
+        column: usize,
+        /// The parser's message, without its position.
+        message: String,
+        /// The parser's error.
+        #[source]
+        source: serde_json::Error,
+    },
+    /// A scene file that parsed but does not describe a valid scene.
+    #[error("{path}: {reason}")]
+    Invalid {
+        /// JSON path of the offending value, such as `nodes[3].primitive.radius`.
+        path: String,
+        /// What is wrong with it.
+        reason: String,
+    },
+    /// Encoding or writing an image failed.
+    #[error("{path}: {source}")]
     Image {
         /// The file.
         path: String,
-        /// The encoder's message.
-        message: String,
+        /// The encoder's error.
+        #[source]
+        source: image::ImageError,
     },
+    /// Encoding or writing an OpenEXR file failed.
+    #[cfg(feature = "exr")]
+    #[error("{path}: {source}")]
+    Exr {
+        /// The file.
+        path: String,
+        /// The encoder's error.
+        #[source]
+        source: exr::error::Error,
+    },
+}
+
+#[cfg(feature = "json")]
+fn at_path(path: &str) -> String {
+    if path.is_empty() { String::new() } else { format!(", at `{path}`") }
+}
+
+/// The GPU: no adapter, a device limit, a shader that does not validate, or a wgpu error.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum GpuError {
     /// No GPU adapter could be found.
     #[error(
         "no GPU adapter found ({0}); on a machine without a GPU, install a software Vulkan driver \
          (`apt-get install mesa-vulkan-drivers`) or use the CPU path"
     )]
-    NoAdapter(String),
+    NoAdapter(#[source] wgpu::RequestAdapterError),
     /// The adapter refused to create a device.
     #[error("could not create a GPU device: {0}")]
-    RequestDevice(String),
+    RequestDevice(#[source] wgpu::RequestDeviceError),
     /// A request exceeds a limit of the device.
     #[error("{what} is {value}, over the device limit of {limit}")]
     DeviceLimit {
@@ -120,9 +184,24 @@ pub enum Error {
         /// naga's message.
         message: String,
     },
+    /// A render or prepare before any scene was uploaded.
+    #[error("no scene is uploaded: call `Renderer::upload` first")]
+    NothingUploaded,
+    /// A caller's texture that the renderer cannot use, or a read of a target it lacks.
+    #[error("render target: {0}")]
+    Target(String),
     /// A wgpu validation or out-of-memory error, caught with an error scope.
-    #[error("GPU error: {0}")]
-    Gpu(String),
+    #[error("wgpu: {0}")]
+    Wgpu(#[source] wgpu::Error),
+    /// Waiting for the device failed.
+    #[error("waiting for the device: {0}")]
+    Poll(#[source] wgpu::PollError),
+    /// Mapping a readback buffer failed.
+    #[error("reading back from the device: {0}")]
+    Map(#[source] wgpu::BufferAsyncError),
+    /// Reading a mapped readback buffer failed.
+    #[error("reading back from the device: {0}")]
+    MapRange(#[source] wgpu::MapRangeError),
 }
 
 /// Shorthand for results with [`Error`].

@@ -1,14 +1,27 @@
 //! A rendered frame, from either path, and its statistics.
 
+#[cfg(any(feature = "png", feature = "exr"))]
 use std::path::Path;
 
 use serde::Serialize;
 
+#[cfg(any(feature = "png", feature = "exr"))]
+use crate::Result;
 use crate::compile::TileLists;
-use crate::{Error, Result};
+
+/// One of the per-pixel counters in [`Frame::counts`], in the order they are stored.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+#[non_exhaustive]
+pub enum Counter {
+    /// Sphere-tracing steps of the primary ray.
+    Steps = 0,
+    /// Tape instructions the primary ray evaluated.
+    Evals = 1,
+}
 
 /// Counters and timings of one render.
 #[derive(Clone, Debug, PartialEq, Serialize)]
+#[non_exhaustive]
 pub struct RenderStats {
     /// Which path rendered: `cpu-f32`, `cpu-f64` or `gpu`.
     pub device: String,
@@ -48,6 +61,7 @@ pub struct RenderStats {
 /// A rendered image with its depth and, where the path produces them, normals and
 /// material ids. Pixels are row-major from the top left.
 #[derive(Clone, Debug)]
+#[non_exhaustive]
 pub struct Frame {
     /// Width in pixels.
     pub width: u32,
@@ -62,7 +76,7 @@ pub struct Frame {
     /// Dominant material per pixel (`u32::MAX` on a miss).
     pub material_ids: Option<Vec<u32>>,
     /// Per pixel, the primary ray's sphere-tracing steps and tape instructions (each at
-    /// most `u32::MAX`).
+    /// most `u32::MAX`), indexed by [`Counter`].
     pub counts: Vec<[u32; 2]>,
     /// Counters and timings.
     pub stats: RenderStats,
@@ -128,40 +142,29 @@ impl Frame {
     }
 
     /// Writes the colour as PNG.
+    #[cfg(feature = "png")]
     pub fn save_png(&self, path: impl AsRef<Path>) -> Result<()> {
         let path = path.as_ref();
-        self.color.save(path).map_err(|e| Error::Image { path: path.display().to_string(), message: e.to_string() })
+        self.color.save(path).map_err(|source| image_error(path, source))
     }
 
-    /// Writes one of [`Frame::counts`] (0: steps, 1: tape instructions) as a false-colour
-    /// PNG, from dark blue (none) through green to yellow (the frame's maximum).
-    pub fn save_heatmap(&self, counter: usize, path: impl AsRef<Path>) -> Result<()> {
-        if counter > 1 {
-            return Err(Error::InvalidSetting {
-                field: "counter".into(),
-                reason: format!("must be 0 (steps) or 1 (tape instructions), not {counter}"),
-            });
-        }
+    /// Writes one of the per-pixel [`Counter`]s as a false-colour PNG on the viridis ramp,
+    /// from dark blue (none) through green to yellow (the frame's maximum).
+    #[cfg(feature = "png")]
+    pub fn save_heatmap(&self, counter: Counter, path: impl AsRef<Path>) -> Result<()> {
         let path = path.as_ref();
-        let max = self.counts.iter().map(|c| c[counter]).max().unwrap_or(0).max(1) as f32;
-        let ramp = |x: f32| {
-            // A three-stop ramp: (0.1, 0.1, 0.4) -> (0.1, 0.7, 0.4) -> (1.0, 0.9, 0.1).
-            let (a, b, t) = if x < 0.5 {
-                ([0.1, 0.1, 0.4], [0.1, 0.7, 0.4], x * 2.0)
-            } else {
-                ([0.1, 0.7, 0.4], [1.0, 0.9, 0.1], x * 2.0 - 1.0)
-            };
-            let c = |i: usize| ((a[i] + (b[i] - a[i]) * t) * 255.0 + 0.5) as u8;
-            image::Rgba([c(0), c(1), c(2), 255])
-        };
-        let img = image::RgbaImage::from_fn(self.width, self.height, |i, j| {
-            ramp(self.counts[(j * self.width + i) as usize][counter] as f32 / max)
+        let i = counter as usize;
+        let max = self.counts.iter().map(|c| c[i]).max().unwrap_or(0).max(1) as f64;
+        let img = image::RgbaImage::from_fn(self.width, self.height, |x, y| {
+            let c = colorous::VIRIDIS.eval_continuous(self.counts[(y * self.width + x) as usize][i] as f64 / max);
+            image::Rgba([c.r, c.g, c.b, 255])
         });
-        img.save(path).map_err(|e| Error::Image { path: path.display().to_string(), message: e.to_string() })
+        img.save(path).map_err(|source| image_error(path, source))
     }
 
     /// Writes the depth as a single-channel 32-bit float OpenEXR, channel `Z`, with
     /// `+inf` for misses.
+    #[cfg(feature = "exr")]
     pub fn save_depth_exr(&self, path: impl AsRef<Path>) -> Result<()> {
         use exr::prelude::{
             AnyChannel, AnyChannels, Encoding, FlatSamples, Image, Layer, LayerAttributes, WritableImage,
@@ -177,6 +180,11 @@ impl Frame {
         Image::from_layer(layer)
             .write()
             .to_file(path)
-            .map_err(|e| Error::Image { path: path.display().to_string(), message: e.to_string() })
+            .map_err(|source| crate::FileError::Exr { path: path.display().to_string(), source }.into())
     }
+}
+
+#[cfg(feature = "png")]
+fn image_error(path: &Path, source: image::ImageError) -> crate::Error {
+    crate::FileError::Image { path: path.display().to_string(), source }.into()
 }

@@ -8,9 +8,9 @@
 //! Both run the sphere tracer that [`march`] defines.
 //!
 //! ```
-//! use glam::Vec3;
+//! use sdfmarch::glam::Vec3;
 //! use sdfmarch::compile::Tape;
-//! use sdfmarch::scene::{Blend, BlendOp, Camera, Lighting, Material, Primitive, RenderSettings, Scene, Transform};
+//! use sdfmarch::scene::{Blend, Camera, Lighting, Material, Primitive, RenderSettings, Scene, Transform};
 //!
 //! # fn main() -> sdfmarch::Result<()> {
 //! let mut scene = Scene::new();
@@ -18,13 +18,13 @@
 //! let ball = scene.add_primitive(Primitive::Sphere { radius: 1.0 }, red)?;
 //! let cube = scene.add_primitive(Primitive::Box { half_extents: Vec3::splat(0.7) }, red)?;
 //! scene.set_transform(cube, Transform::from_translation(Vec3::new(0.9, 0.0, 0.0)))?;
-//! let blob = scene.add_blend(Blend::smooth(BlendOp::SmoothUnion, 0.2), ball, cube)?;
+//! let blob = scene.add_blend(Blend::smooth_union(0.2), ball, cube)?;
 //! scene.add_root(blob)?;
 //!
 //! let tape = Tape::compile(&scene)?;
-//! assert_eq!(tape.max_depth, 2);
+//! assert_eq!(tape.max_depth(), 2);
 //!
-//! let camera = Camera::perspective(Vec3::new(0.0, 1.0, 5.0), Vec3::ZERO, 45.0);
+//! let camera = Camera::perspective_degrees(Vec3::new(0.0, 1.0, 5.0), Vec3::ZERO, 45.0);
 //! let settings = RenderSettings { width: 32, height: 32, ..RenderSettings::default() };
 //! // On the GPU: `gpu::Renderer::headless()?` (or `Renderer::new(&device, &queue)`), then
 //! // `upload(&tape)` and `render(&camera, &lighting, &settings)`. Here, the CPU reference:
@@ -35,10 +35,28 @@
 //! # }
 //! ```
 //!
-//! `docs/architecture.md` shows how a scene becomes pixels.
+//! The crates whose types appear in this API are re-exported, so a dependent crate needs
+//! no second, possibly mismatched, copy: [`glam`], [`wgpu`] (and its [`naga`]) and
+//! [`image`].
+//!
+//! # Features
+//!
+//! All on by default; a renderer-only build turns them off with
+//! `default-features = false`:
+//!
+//! - `cpu`: the CPU reference renderer, [`cpu::render`] (pulls in rayon).
+//! - `json`: JSON scene files, [`scene::SceneFile`] (serde_json, serde_path_to_error).
+//! - `png`: [`Frame::save_png`] and [`Frame::save_heatmap`] (image's PNG codec, colorous).
+//! - `exr`: [`Frame::save_depth_exr`] (exr).
+//!
+//! [`docs::architecture`] shows how a scene becomes pixels: read it first.
+
+#![deny(missing_docs)]
 
 pub mod compile;
+#[cfg(feature = "cpu")]
 pub mod cpu;
+pub mod docs;
 mod error;
 mod frame;
 pub mod gpu;
@@ -46,8 +64,9 @@ pub mod march;
 mod real;
 pub mod scene;
 
-pub use error::{Error, Result};
-pub use frame::{Frame, RenderStats};
+pub use error::{Error, FileError, GpuError, Result, SceneError};
+pub use frame::{Counter, Frame, RenderStats};
+pub use {glam, image, wgpu, wgpu::naga};
 
 /// The README's examples, compiled as doctests.
 #[doc = include_str!("../README.md")]

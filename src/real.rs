@@ -4,6 +4,9 @@
 //! Every distance function and every step rule is written once, against [`Real`], and runs
 //! in `f32` (to mirror the GPU) and in `f64` (the oracle).
 
+// Only the CPU reference runs the march in Rust; the GPU path reads its constants alone.
+#![cfg_attr(not(feature = "cpu"), allow(dead_code))]
+
 use std::ops::{Add, Div, Mul, Neg, Sub};
 
 /// A floating-point scalar: `f32` or `f64`.

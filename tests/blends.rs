@@ -5,11 +5,11 @@ mod common;
 use common::{Rng, quilez_smin};
 
 use glam::Vec3;
-use sdfmarch::Error;
 use sdfmarch::compile::Tape;
 use sdfmarch::cpu::blend;
 use sdfmarch::cpu::{distance, sample, v3};
 use sdfmarch::scene::{Blend, BlendOp, Material, MaterialId, NodeId, Primitive, Scene, SmoothKernel, Transform};
+use sdfmarch::{Error, SceneError};
 
 /// Operand pairs: random ones, plus ties, signed zeros, opposites and large magnitudes.
 fn operand_pairs(n: usize, seed: u64) -> Vec<(f64, f64)> {
@@ -226,7 +226,7 @@ fn tape_blends_match_formulas_on_spheres() {
     for &op in BlendOp::ALL {
         for &kernel in SmoothKernel::ALL {
             let k = if op.is_smooth() { 0.3 } else { 0.0 };
-            let (tape, _) = tape_for(Blend { op, k, kernel });
+            let (tape, _) = tape_for(common::blend(op, k, kernel));
             for p in points(1500, 8) {
                 let (a, b) = (sphere_d(p, CA, RA), sphere_d(p, CB, RB));
                 let expected = match op {
@@ -248,7 +248,7 @@ fn zero_k_tapes_are_bit_identical_to_hard() {
     for &op in BlendOp::ALL.iter().filter(|op| op.is_smooth()) {
         for &kernel in SmoothKernel::ALL {
             let (smooth, _) = tape_for(Blend { op, k: 0.0, kernel });
-            let (hard, _) = tape_for(Blend::hard(hard_of(op)));
+            let (hard, _) = tape_for(Blend::new(hard_of(op), 0.0));
             for p in points(1000, 9) {
                 let p = v3(p[0], p[1], p[2]);
                 assert_eq!(distance::<f64>(&smooth, p).to_bits(), distance::<f64>(&hard, p).to_bits());
@@ -262,8 +262,10 @@ fn zero_k_tapes_are_bit_identical_to_hard() {
 /// Subtraction is `a` minus `b`: inside `a` and outside `b` is inside; inside `b` is outside (closed-form spheres).
 #[test]
 fn subtraction_is_a_minus_b() {
-    for blend in [Blend::hard(BlendOp::Subtraction), Blend::smooth(BlendOp::SmoothSubtraction, 0.1)] {
-        for &kernel in SmoothKernel::ALL {
+    for blend in [Blend::subtraction(), Blend::smooth_subtraction(0.1)] {
+        let kernels: &[SmoothKernel] =
+            if blend.op.is_smooth() { SmoothKernel::ALL } else { &[SmoothKernel::Quadratic] };
+        for &kernel in kernels {
             let (tape, _) = tape_for(blend.with_kernel(kernel));
             let (mut kept, mut cut, mut cut_from_a) = (0, 0, 0);
             let mut rng = Rng::new(10);
@@ -290,7 +292,7 @@ fn subtraction_is_a_minus_b() {
 /// A hard union's sample carries the nearer operand's material id and albedo (closed-form spheres).
 #[test]
 fn hard_union_picks_the_nearer_material() {
-    let (tape, pr) = tape_for(Blend::hard(BlendOp::Union));
+    let (tape, pr) = tape_for(Blend::union());
     for p in points(3000, 11) {
         let (a, b) = (sphere_d(p, CA, RA), sphere_d(p, CB, RB));
         let s = sample::<f64>(&tape, v3(p[0], p[1], p[2]));
@@ -305,7 +307,7 @@ fn hard_union_picks_the_nearer_material() {
 #[test]
 fn hard_ops_carry_the_active_operand_material() {
     for op in [BlendOp::Intersection, BlendOp::Subtraction, BlendOp::Xor] {
-        let (tape, pr) = tape_for(Blend::hard(op));
+        let (tape, pr) = tape_for(Blend::new(op, 0.0));
         for p in points(2000, 12) {
             let (a, b) = (sphere_d(p, CA, RA), sphere_d(p, CB, RB));
             let a_active = match op {
@@ -325,7 +327,7 @@ fn hard_ops_carry_the_active_operand_material() {
 fn smooth_union_mixes_albedo_by_weight() {
     let k = 0.25f32;
     for &kernel in SmoothKernel::ALL {
-        let (tape, pr) = tape_for(Blend::smooth(BlendOp::SmoothUnion, k).with_kernel(kernel));
+        let (tape, pr) = tape_for(Blend::smooth_union(k).with_kernel(kernel));
         let k = k as f64;
         // Walk the segment between the centres; the red weight w is the albedo's red channel.
         let mut last_w = f64::INFINITY;
@@ -352,6 +354,7 @@ fn smooth_union_mixes_albedo_by_weight() {
                 SmoothKernel::Quadratic => 4.0 * k,
                 SmoothKernel::Cubic => 6.0 * k,
                 SmoothKernel::Exponential => f64::INFINITY,
+                other => unimplemented!("no support for {other:?}"),
             };
             if (a - b).abs() >= support {
                 assert_eq!(w, if a < b { 1.0 } else { 0.0 }, "{kernel:?}: pure outside the support");
@@ -372,26 +375,40 @@ fn smooth_union_mixes_albedo_by_weight() {
 fn validation_names_k() {
     let mut p = pair();
     for k in [-1.0, -1e-30, f32::NAN, f32::INFINITY] {
-        match p.scene.add_blend(Blend::smooth(BlendOp::SmoothUnion, k), p.a, p.b) {
-            Err(Error::InvalidNode { node, field, .. }) => {
+        match p.scene.add_blend(Blend::smooth_union(k), p.a, p.b) {
+            Err(Error::Scene(SceneError::InvalidNode { node, field, .. })) => {
                 assert_eq!((node.index(), field.as_str()), (2, "k"), "k = {k}")
             }
             other => panic!("k = {k}: expected InvalidNode, got {other:?}"),
         }
     }
     // Edits are checked the same way, and a blend can only name earlier nodes.
-    let n = p.scene.add_blend(Blend::hard(BlendOp::Union), p.a, p.b).unwrap();
+    let n = p.scene.add_blend(Blend::union(), p.a, p.b).unwrap();
     assert!(
-        matches!(p.scene.set_blend(n, Blend::smooth(BlendOp::SmoothUnion, -2.0)), Err(Error::InvalidNode { field, .. }) if field == "k")
+        matches!(p.scene.set_blend(n, Blend::smooth_union(-2.0)), Err(Error::Scene(SceneError::InvalidNode { field, .. })) if field == "k")
     );
     assert_eq!(
         p.scene.nodes()[n.index()].kind,
-        sdfmarch::scene::NodeKind::Blend { blend: Blend::hard(BlendOp::Union), a: p.a, b: p.b }
+        sdfmarch::scene::NodeKind::Blend { blend: Blend::union(), a: p.a, b: p.b }
     );
+    // A hard operation has no thickness or kernel to ignore.
+    for blend in [Blend::new(BlendOp::Union, 0.3), Blend::subtraction().with_kernel(SmoothKernel::Cubic)] {
+        let field = if blend.k != 0.0 { "k" } else { "kernel" };
+        match p.scene.add_blend(blend, p.a, p.b) {
+            Err(Error::Scene(SceneError::InvalidNode { field: got, reason, .. })) => {
+                assert_eq!(got, field, "{blend:?}");
+                assert!(reason.starts_with("is only for smooth operations"), "{reason}");
+            }
+            other => panic!("{blend:?}: expected InvalidNode, got {other:?}"),
+        }
+    }
     let mut bigger = pair();
     let mut later = bigger.a;
     for _ in 0..3 {
-        later = bigger.scene.add_blend(Blend::hard(BlendOp::Union), bigger.a, later).unwrap();
+        later = bigger.scene.add_blend(Blend::union(), bigger.a, later).unwrap();
     }
-    assert!(matches!(p.scene.add_blend(Blend::hard(BlendOp::Union), p.a, later), Err(Error::UnknownHandle { .. })));
+    assert!(matches!(
+        p.scene.add_blend(Blend::union(), p.a, later),
+        Err(Error::Scene(SceneError::UnknownHandle { .. }))
+    ));
 }

@@ -9,7 +9,7 @@ use common::{Rng, tape_distance};
 
 use glam::{DVec3, Vec3};
 use sdfmarch::compile::Tape;
-use sdfmarch::scene::{Blend, BlendOp, NodeId, Primitive, Scene, SmoothKernel, Transform};
+use sdfmarch::scene::{Blend, BlendOp, NodeId, NodeKind, Primitive, Scene, SmoothKernel, Transform};
 
 /// Every node's bounding sphere (and the scene's) contains every sampled point where the naive distance is <= 0.
 #[test]
@@ -20,7 +20,7 @@ fn bounds_contain_the_surface() {
         let (leaves, blends) = (2 + rng.below(5), 1 + rng.below(8));
         let scene = random_scene(&mut rng, leaves, blends, false);
         let tape = Tape::compile(&scene).unwrap();
-        assert_eq!(tape.bounds, scene.bounds());
+        assert_eq!(tape.bounds(), scene.bounds());
         let all = scene.node_bounds();
         let b = scene.bounds();
         if b.is_empty() {
@@ -61,7 +61,12 @@ fn rooted_at(scene: &Scene, id: NodeId) -> Scene {
         out.add_material(*m).unwrap();
     }
     for n in scene.nodes() {
-        out.push(*n).unwrap();
+        let copy = match n.kind {
+            NodeKind::Primitive { shape, material } => out.add_primitive(shape, material),
+            NodeKind::Blend { blend, a, b } => out.add_blend(blend, a, b),
+            other => unimplemented!("cannot copy {other:?}"),
+        };
+        out.set_transform(copy.unwrap(), n.transform).unwrap();
     }
     out.add_root(id).unwrap();
     out

@@ -154,8 +154,8 @@ impl Rays {
         let sx = 2.0 * (i as f64 + 0.5) / w - 1.0;
         let sy = 1.0 - 2.0 * (j as f64 + 0.5) / h;
         match self.projection {
-            Projection::Perspective { fov_y } => {
-                let tan = (fov_y as f64 / 2.0).to_radians().tan();
+            Projection::Perspective { fov_y_degrees } => {
+                let tan = (fov_y_degrees as f64 / 2.0).to_radians().tan();
                 let (x, y) = (sx * tan * w / h, sy * tan);
                 (self.eye, (self.forward + self.right * x + self.up * y).normalize())
             }
@@ -164,16 +164,18 @@ impl Rays {
                 let (x, y) = (sx * half * w / h, sy * half);
                 (self.eye + self.right * x + self.up * y, self.forward)
             }
+            other => unimplemented!("no reference rays for {other:?}"),
         }
     }
 
     /// `epsilon` times the pixel footprint at distance `t`.
     fn tol(&self, epsilon: f64, t: f64) -> f64 {
         match self.projection {
-            Projection::Perspective { fov_y } => {
-                epsilon * 2.0 * (fov_y as f64 / 2.0).to_radians().tan() / self.h as f64 * t
+            Projection::Perspective { fov_y_degrees } => {
+                epsilon * 2.0 * (fov_y_degrees as f64 / 2.0).to_radians().tan() / self.h as f64 * t
             }
             Projection::Orthographic { height } => epsilon * height as f64 / self.h as f64,
+            other => unimplemented!("no reference footprint for {other:?}"),
         }
     }
 }
@@ -356,21 +358,25 @@ fn perspective_spheres(tracer: Tracer) {
         Vec3::new(0.5, 1.0, 5.0),
         Vec3::new(0.3, 0.1, 0.0),
         Vec3::new(0.2, 1.0, 0.1),
-        Projection::Perspective { fov_y: 45.0 },
+        Projection::Perspective { fov_y_degrees: 45.0 },
     );
     check(tracer, &two_spheres(), cam, 48, 32, 1e-4, 100.0);
 }
 
 /// Perspective, a rotated box and a sphere: analytic slab and ray-sphere hits.
 fn perspective_box(tracer: Tracer) {
-    let cam = camera(Vec3::new(2.5, 2.0, 4.0), Vec3::ZERO, Vec3::Y, Projection::Perspective { fov_y: 40.0 });
+    let cam = camera(Vec3::new(2.5, 2.0, 4.0), Vec3::ZERO, Vec3::Y, Projection::Perspective { fov_y_degrees: 40.0 });
     check(tracer, &rotated_box(), cam, 40, 40, 1e-4, 100.0);
 }
 
 /// Perspective, a plane (unbounded scene, clipped at max_distance) and a sphere: analytic ray-plane and ray-sphere hits.
 fn perspective_plane(tracer: Tracer) {
-    let cam =
-        camera(Vec3::new(0.0, 1.5, 5.0), Vec3::new(0.0, -0.5, 0.0), Vec3::Y, Projection::Perspective { fov_y: 60.0 });
+    let cam = camera(
+        Vec3::new(0.0, 1.5, 5.0),
+        Vec3::new(0.0, -0.5, 0.0),
+        Vec3::Y,
+        Projection::Perspective { fov_y_degrees: 60.0 },
+    );
     check(tracer, &plane_and_sphere(), cam, 32, 32, 1e-4, 40.0);
 }
 

@@ -6,10 +6,11 @@ mod common;
 
 use common::Rng;
 use glam::Vec3;
+use sdfmarch::Counter;
 use sdfmarch::compile::Tape;
 use sdfmarch::cpu::{eval, eval_culled, v3};
 use sdfmarch::scene::{
-    Blend, BlendOp, Camera, Lighting, Material, Primitive, Projection, RenderSettings, Scene, SceneFile, SmoothKernel,
+    BlendOp, Camera, Lighting, Material, Primitive, Projection, RenderSettings, Scene, SceneFile, SmoothKernel,
     Transform,
 };
 
@@ -59,7 +60,7 @@ fn random_scenes_evaluate_identically() {
             let (a, b) = (prim(), prim());
             let op = [BlendOp::SmoothUnion, BlendOp::Union, BlendOp::SmoothSubtraction, BlendOp::Xor][rng.below(4)];
             let kernel = SmoothKernel::ALL[rng.below(3)];
-            let root = scene.add_blend(Blend::smooth(op, rng.f32(0.0, 0.3)).with_kernel(kernel), a, b).unwrap();
+            let root = scene.add_blend(common::blend(op, rng.f32(0.0, 0.3), kernel), a, b).unwrap();
             scene.add_root(root).unwrap();
         }
         let tape = Tape::compile(&scene).unwrap();
@@ -69,7 +70,7 @@ fn random_scenes_evaluate_identically() {
             let p = rng.dvec(4.0);
             let q = v3(p.x, p.y, p.z);
             // Any object may go first; the value and the tie-breaking must not change.
-            let first = rng.below(tape.objects.len());
+            let first = rng.below(tape.objects().len());
             assert_eq!(eval_culled::<f64, f64>(&tape, q, &mut s64, first).0, eval::<f64, f64>(&tape, q, &mut s64));
             let q32 = q.cast::<f32>();
             assert_eq!(eval_culled::<f32, f32>(&tape, q32, &mut s32, first).0, eval::<f32, f32>(&tape, q32, &mut s32));
@@ -109,7 +110,7 @@ fn random_trees_prune_identically() {
             let b = if rng.below(6) == 0 { ids[rng.below(ids.len())] } else { ids.remove(rng.below(ids.len())) };
             let op = BlendOp::ALL[rng.below(BlendOp::ALL.len())];
             let kernel = SmoothKernel::ALL[rng.below(3)];
-            let id = scene.add_blend(Blend::smooth(op, rng.f32(0.0, 0.2)).with_kernel(kernel), a, b).unwrap();
+            let id = scene.add_blend(common::blend(op, rng.f32(0.0, 0.2), kernel), a, b).unwrap();
             if rng.below(3) == 0 {
                 let t = Transform {
                     translation: rng.dvec(0.5).as_vec3(),
@@ -155,16 +156,19 @@ fn counters_add_up_and_heatmap_is_written() {
     assert_eq!(steps / n, frame.stats.steps_per_pixel);
     assert_eq!(Some(evals / n), frame.stats.node_evals_per_pixel);
     let path = std::env::temp_dir().join(format!("sdfmarch-heatmap-{}.png", std::process::id()));
-    frame.save_heatmap(1, &path).unwrap();
-    let img = image::open(&path).unwrap();
+    frame.save_heatmap(Counter::Evals, &path).unwrap();
+    let img = image::open(&path).unwrap().to_rgba8();
     std::fs::remove_file(&path).unwrap();
     assert_eq!((img.width(), img.height()), (24, 20));
-    // There is no third counter: an error that names it, not a panic.
-    match frame.save_heatmap(2, &path) {
-        Err(sdfmarch::Error::InvalidSetting { field, .. }) => assert_eq!(field, "counter"),
-        other => panic!("expected an invalid-setting error, got {other:?}"),
-    }
-    assert!(!path.exists());
+    // The ramp's ends: the darkest pixel counted the fewest instructions, the brightest the most.
+    let luma = |p: &image::Rgba<u8>| p[0] as u32 * 299 + p[1] as u32 * 587 + p[2] as u32 * 114;
+    let (dark, bright) = (0..24 * 20).fold((0, 0), |(d, b), i| {
+        let at = |i: usize| img.get_pixel(i as u32 % 24, i as u32 / 24);
+        (if luma(at(i)) < luma(at(d)) { i } else { d }, if luma(at(i)) > luma(at(b)) { i } else { b })
+    });
+    let evals: Vec<u32> = frame.counts.iter().map(|c| c[1]).collect();
+    assert_eq!(evals[dark], *evals.iter().min().unwrap());
+    assert_eq!(evals[bright], *evals.iter().max().unwrap());
 }
 
 /// Two coincident roots of different materials: the earlier root's material wins, as in
@@ -205,7 +209,7 @@ fn near_misses_within_the_cone_hit() {
     let s = scene.add_primitive(Primitive::Sphere { radius: 1.0 }, m).unwrap();
     scene.add_root(s).unwrap();
     let tape = Tape::compile(&scene).unwrap();
-    let mut camera = Camera::perspective(Vec3::new(0.0, 0.0, 5.0), Vec3::ZERO, 45.0);
+    let mut camera = Camera::perspective_degrees(Vec3::new(0.0, 0.0, 5.0), Vec3::ZERO, 45.0);
     camera.projection = Projection::Orthographic { height: 2.5 };
     let size = 96;
     let settings = RenderSettings { width: size, height: size, epsilon: 0.5, ..RenderSettings::default() };
@@ -246,7 +250,7 @@ fn visible_objects_are_the_distinct_listed_ones() {
     let f = SceneFile::load("examples/scenes/spheres-1024.json").unwrap();
     let tape = Tape::compile(&f.scene).unwrap();
     for (camera, size) in
-        [(f.camera, 128), (Camera::perspective(Vec3::new(0.3, 0.2, 1.5), Vec3::new(2.0, 0.0, -1.0), 30.0), 64)]
+        [(f.camera, 128), (Camera::perspective_degrees(Vec3::new(0.3, 0.2, 1.5), Vec3::new(2.0, 0.0, -1.0), 30.0), 64)]
     {
         let lists = sdfmarch::compile::TileLists::build(&tape, &camera, size, size, (1e-3, 0.0));
         let mut seen = std::collections::BTreeSet::new();
@@ -257,10 +261,10 @@ fn visible_objects_are_the_distinct_listed_ones() {
         }
         assert_eq!(lists.visible_objects(), seen.len());
         assert!(
-            seen.len() < tape.objects.len() || size == 128,
+            seen.len() < tape.objects().len() || size == 128,
             "the close-up sees {} of {}",
             seen.len(),
-            tape.objects.len()
+            tape.objects().len()
         );
     }
 }

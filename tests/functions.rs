@@ -20,6 +20,7 @@ use common::scenes::primitive_cases;
 use sdfmarch::compile::{Opcode, primitive_params};
 use sdfmarch::cpu::{V3, blend, primitive, v3};
 use sdfmarch::gpu::{Kernel, KernelKey, Renderer};
+use sdfmarch::naga;
 use sdfmarch::scene::{BlendOp, PrimitiveKind, SmoothKernel};
 use wgpu::util::DeviceExt;
 

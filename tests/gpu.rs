@@ -16,7 +16,7 @@ use sdfmarch::scene::{
     Blend, BlendOp, Camera, Lighting, Material, Primitive, PrimitiveKind, RenderSettings, Scene, SceneFile,
     SmoothKernel, Transform,
 };
-use sdfmarch::{Error, Frame};
+use sdfmarch::{Error, Frame, GpuError};
 
 /// Renders on the GPU and on the f32 CPU reference, and holds the two to [`ROUNDING`].
 fn compare(name: &str, r: &mut Renderer, tape: &Tape, camera: &Camera, lighting: &Lighting, s: &RenderSettings) {
@@ -41,7 +41,7 @@ fn micro_scene(build: impl FnOnce(&mut Scene) -> sdfmarch::scene::NodeId) -> (Ta
     let mut scene = Scene::new();
     let root = build(&mut scene);
     scene.add_root(root).unwrap();
-    let camera = Camera::perspective(Vec3::new(2.2, 1.8, 3.0), Vec3::ZERO, 40.0);
+    let camera = Camera::perspective_degrees(Vec3::new(2.2, 1.8, 3.0), Vec3::ZERO, 40.0);
     (Tape::compile(&scene).unwrap(), camera)
 }
 
@@ -65,6 +65,7 @@ fn sample_primitive(kind: PrimitiveKind) -> Primitive {
         PrimitiveKind::Cone => Primitive::Cone { radius: 0.5, height: 1.0 },
         PrimitiveKind::CappedCone => Primitive::CappedCone { half_height: 0.5, bottom_radius: 0.6, top_radius: 0.25 },
         PrimitiveKind::Plane => Primitive::Plane { normal: Vec3::new(0.1, 1.0, 0.2), offset: 0.3 },
+        other => unimplemented!("no sample for {other:?}"),
     }
 }
 
@@ -99,7 +100,7 @@ fn every_blend_matches_cpu() {
                 let a = s.add_primitive(Primitive::Box { half_extents: Vec3::splat(0.6) }, m0).unwrap();
                 let b = s.add_primitive(Primitive::Sphere { radius: 0.75 }, m1).unwrap();
                 s.set_transform(b, Transform::from_translation(Vec3::new(0.4, 0.35, 0.3))).unwrap();
-                s.add_blend(Blend::smooth(op, 0.15).with_kernel(kernel), a, b).unwrap()
+                s.add_blend(common::blend(op, 0.15, kernel), a, b).unwrap()
             });
             let name = format!("{} {}", op.name(), kernel.name());
             compare(&name, &mut r, &tape, &camera, &Lighting::default(), &settings(128));
@@ -111,10 +112,10 @@ fn every_blend_matches_cpu() {
 #[test]
 fn stacks_of_every_depth_match_cpu() {
     let Some(mut r) = shared() else { return };
-    let camera = Camera::perspective(Vec3::new(0.0, 1.5, 3.0), Vec3::ZERO, 45.0);
+    let camera = Camera::perspective_degrees(Vec3::new(0.0, 1.5, 3.0), Vec3::ZERO, 45.0);
     for leaves in [1, 2, 64] {
         let tape = Tape::compile(&tree(leaves, true)).unwrap();
-        let name = format!("depth {}", tape.max_depth);
+        let name = format!("depth {}", tape.max_depth());
         compare(&name, &mut r, &tape, &camera, &Lighting::default(), &settings(128));
     }
 }
@@ -154,7 +155,7 @@ fn one_and_two_materials_match_cpu() {
     let Some(mut r) = shared() else { return };
     for materials in [1, 2] {
         let scene = blob(materials);
-        let camera = Camera::perspective(Vec3::new(0.0, 1.0, 3.0), Vec3::ZERO, 45.0);
+        let camera = Camera::perspective_degrees(Vec3::new(0.0, 1.0, 3.0), Vec3::ZERO, 45.0);
         let tape = Tape::compile(&scene).unwrap();
         compare(&format!("{materials} materials"), &mut r, &tape, &camera, &Lighting::default(), &settings(64));
     }
@@ -171,7 +172,7 @@ fn every_pixel_is_written() {
     poison(&r, &targets);
     r.upload(&Tape::compile(&f.scene).unwrap()).unwrap();
     r.render_to(&targets, &f.camera, &f.lighting, &s).unwrap();
-    let sdfmarch::gpu::Readback { color, depth, counts } = r.read_targets(&targets).unwrap();
+    let sdfmarch::gpu::Readback { color, depth, counts, .. } = r.read_targets(&targets).unwrap();
     assert!(color.chunks(4).all(|c| c != POISON_COLOR), "a colour texel kept its poison");
     assert!(color.chunks(4).all(|c| c[3] == 255), "alpha not written");
     assert!(depth.iter().all(|d| !d.is_nan()), "a depth texel kept its poison");
@@ -187,9 +188,9 @@ fn parameter_edit_reuses_the_pipeline() {
     let m = scene.add_material(Material::new(Vec3::new(0.3, 0.7, 0.3))).unwrap();
     let a = scene.add_primitive(Primitive::Sphere { radius: 0.5 }, m).unwrap();
     let b = scene.add_primitive(Primitive::Box { half_extents: Vec3::splat(0.4) }, m).unwrap();
-    let u = scene.add_blend(Blend::smooth(BlendOp::SmoothUnion, 0.1), a, b).unwrap();
+    let u = scene.add_blend(Blend::smooth_union(0.1), a, b).unwrap();
     scene.add_root(u).unwrap();
-    let camera = Camera::perspective(Vec3::new(0.0, 1.0, 3.0), Vec3::ZERO, 45.0);
+    let camera = Camera::perspective_degrees(Vec3::new(0.0, 1.0, 3.0), Vec3::ZERO, 45.0);
     let s = settings(96);
     // The generated kernel reads parameters from the buffer too.
     for kind in [KernelKind::Specialised, KernelKind::Generated] {
@@ -198,7 +199,7 @@ fn parameter_edit_reuses_the_pipeline() {
         gpu_frame(&mut r, &Tape::compile(&scene).unwrap(), &camera, &Lighting::default(), &s);
         let builds = r.pipeline_builds();
         scene.set_shape(a, Primitive::Sphere { radius: 0.8 }).unwrap();
-        scene.set_blend(u, Blend::smooth(BlendOp::SmoothUnion, 0.3)).unwrap();
+        scene.set_blend(u, Blend::smooth_union(0.3)).unwrap();
         let tape = Tape::compile(&scene).unwrap();
         compare("edited", &mut r, &tape, &camera, &Lighting::default(), &s);
         r.set_kernel(KernelKind::Specialised);
@@ -245,7 +246,9 @@ fn oversized_target_is_refused() {
     let Some(r) = shared() else { return };
     let max = r.device().limits().max_texture_dimension_2d;
     match RenderTargets::new(r.device(), max + 1, 16) {
-        Err(Error::DeviceLimit { limit, value, .. }) => assert_eq!((limit, value), (max as u64, max as u64 + 1)),
+        Err(Error::Gpu(GpuError::DeviceLimit { limit, value, .. })) => {
+            assert_eq!((limit, value), (max as u64, max as u64 + 1))
+        }
         other => panic!("expected a device-limit error, got {other:?}"),
     }
 }
@@ -260,11 +263,11 @@ fn oversized_tape_is_refused() {
     let (device, queue) = pollster::block_on(adapter.request_device(&desc)).unwrap();
     let mut r = Renderer::new(&device, &queue).unwrap();
     let small = Tape::compile(&tree(4, true)).unwrap();
-    let camera = Camera::perspective(Vec3::new(0.0, 1.5, 3.0), Vec3::ZERO, 45.0);
+    let camera = Camera::perspective_degrees(Vec3::new(0.0, 1.5, 3.0), Vec3::ZERO, 45.0);
     let before = gpu_frame(&mut r, &small, &camera, &Lighting::default(), &settings(32));
     let tape = Tape::compile(&tree(4096, true)).unwrap();
     match r.upload(&tape) {
-        Err(Error::DeviceLimit { limit, .. }) => assert_eq!(limit, 1 << 16),
+        Err(Error::Gpu(GpuError::DeviceLimit { limit, .. })) => assert_eq!(limit, 1 << 16),
         other => panic!("expected a device-limit error, got {other:?}"),
     }
     let after = r.render(&camera, &Lighting::default(), &settings(32)).expect("the last scene stays uploaded");
@@ -278,8 +281,8 @@ fn oversized_tape_is_refused() {
 fn set_kernel_applies_to_the_next_upload() {
     let Some(mut r) = shared() else { return };
     let tape = Tape::compile(&tree(4, true)).unwrap();
-    let near = Camera::perspective(Vec3::new(0.0, 1.5, 3.0), Vec3::ZERO, 45.0);
-    let far = Camera::perspective(Vec3::new(0.0, 1.5, 3000.0), Vec3::ZERO, 0.05);
+    let near = Camera::perspective_degrees(Vec3::new(0.0, 1.5, 3.0), Vec3::ZERO, 45.0);
+    let far = Camera::perspective_degrees(Vec3::new(0.0, 1.5, 3000.0), Vec3::ZERO, 0.05);
     let kernel = |r: &mut Renderer, camera: &Camera| {
         let frame = r.render(camera, &Lighting::default(), &settings(16)).unwrap();
         frame.stats.kernel.unwrap()
@@ -352,7 +355,7 @@ fn random_tree(s: &mut Scene, rng: &mut common::Rng) -> sdfmarch::scene::NodeId 
         let b = ids.remove(rng.below(ids.len()));
         let op = BlendOp::ALL[rng.below(BlendOp::ALL.len())];
         let kernel = SmoothKernel::ALL[rng.below(SmoothKernel::ALL.len())];
-        let id = s.add_blend(Blend::smooth(op, rng.f32(0.0, 0.1)).with_kernel(kernel), a, b).unwrap();
+        let id = s.add_blend(common::blend(op, rng.f32(0.0, 0.1), kernel), a, b).unwrap();
         if rng.below(2) == 0 {
             s.set_transform(id, Transform::from_rotation(glam::Quat::from_rotation_y(rng.f32(0.0, 3.0)))).unwrap();
         }
@@ -370,18 +373,18 @@ fn adding_a_known_kind_reuses_the_pipeline() {
     let a = scene.add_primitive(Primitive::Sphere { radius: 0.5 }, m).unwrap();
     let b = scene.add_primitive(Primitive::Sphere { radius: 0.4 }, m).unwrap();
     scene.set_transform(b, Transform::from_translation(Vec3::new(0.7, 0.0, 0.0))).unwrap();
-    let u = scene.add_blend(Blend::hard(BlendOp::Union), a, b).unwrap();
-    let camera = Camera::perspective(Vec3::new(0.0, 1.0, 3.5), Vec3::ZERO, 45.0);
+    let u = scene.add_blend(Blend::union(), a, b).unwrap();
+    let camera = Camera::perspective_degrees(Vec3::new(0.0, 1.0, 3.5), Vec3::ZERO, 45.0);
     let mut grown = scene.clone();
     scene.add_root(u).unwrap();
     gpu_frame(&mut r, &Tape::compile(&scene).unwrap(), &camera, &Lighting::default(), &settings(64));
     let builds = r.pipeline_builds();
     let c = grown.add_primitive(Primitive::Sphere { radius: 0.3 }, m).unwrap();
     grown.set_transform(c, Transform::from_translation(Vec3::new(-0.7, 0.2, 0.0))).unwrap();
-    let u2 = grown.add_blend(Blend::hard(BlendOp::Union), u, c).unwrap();
+    let u2 = grown.add_blend(Blend::union(), u, c).unwrap();
     grown.add_root(u2).unwrap();
     let tape = Tape::compile(&grown).unwrap();
-    assert_eq!(tape.max_depth, 2);
+    assert_eq!(tape.max_depth(), 2);
     compare("grown", &mut r, &tape, &camera, &Lighting::default(), &settings(64));
     assert_eq!(r.pipeline_builds(), builds, "adding a sphere rebuilt the pipeline");
 }
@@ -411,4 +414,98 @@ fn culling_keeps_the_picture() {
     assert!(same * 100 >= a.counts.len() * 99, "GPU and CPU steps agree on only {same} pixels");
     let ec = cpu.stats.node_evals_per_pixel.unwrap();
     assert!((ea - ec).abs() <= 1e-3 * ec, "GPU {ea} vs CPU {ec} node evaluations per pixel");
+}
+
+/// A texture of the caller's, as `RenderTargets::color_only` wraps it.
+fn color_texture(device: &wgpu::Device, w: u32, h: u32) -> wgpu::Texture {
+    device.create_texture(&wgpu::TextureDescriptor {
+        label: Some("caller's colour"),
+        size: wgpu::Extent3d { width: w, height: h, depth_or_array_layers: 1 },
+        mip_level_count: 1,
+        sample_count: 1,
+        dimension: wgpu::TextureDimension::D2,
+        format: COLOR_FORMAT,
+        usage: wgpu::TextureUsages::STORAGE_BINDING | wgpu::TextureUsages::COPY_SRC,
+        view_formats: &[],
+    })
+}
+
+/// Reads a colour texture back, row by row.
+fn read_color(r: &Renderer, texture: &wgpu::Texture) -> Vec<u8> {
+    let targets = RenderTargets::with_color(r.device(), texture.clone()).unwrap();
+    r.read_targets(&targets).unwrap().color
+}
+
+/// `encode` renders at the targets' size whatever the settings say, into colour-only
+/// targets as into full ones, and the picture is `render`'s at that size, byte for byte.
+#[test]
+fn encode_renders_at_the_targets_size() {
+    let Some(mut r) = shared() else { return };
+    let f = SceneFile::load("examples/scenes/showcase.json").unwrap();
+    r.upload(&Tape::compile(&f.scene).unwrap()).unwrap();
+    let (w, h) = (40, 28);
+    let rendered = r.render(&f.camera, &f.lighting, &RenderSettings { width: w, height: h, ..f.settings }).unwrap();
+    // Settings of another size: the targets decide.
+    let other = RenderSettings { width: 640, height: 480, ..f.settings };
+    let texture = color_texture(r.device(), w, h);
+    let targets = RenderTargets::color_only(r.device(), texture.clone()).unwrap();
+    assert!(targets.depth().is_none() && targets.counts().is_none());
+    let mut encoder = r.device().create_command_encoder(&wgpu::CommandEncoderDescriptor::default());
+    r.encode(&mut encoder, &targets, &f.camera, &f.lighting, &other).unwrap();
+    r.queue().submit([encoder.finish()]);
+    assert_eq!(read_color(&r, &texture), rendered.color.as_raw().as_slice());
+    // Colour-only targets have nothing else to read back: an error, not a wrong picture.
+    match r.read_targets(&targets) {
+        Err(Error::Gpu(GpuError::Target(reason))) => assert!(reason.contains("colour-only"), "{reason}"),
+        other => panic!("expected a target error, got {other:?}"),
+    }
+}
+
+/// `prepare` builds the pipeline the next `encode` needs, once: the frame then builds none.
+#[test]
+fn prepare_builds_the_pipeline_before_the_frame() {
+    let Some(adapter) = adapter() else { return };
+    let (device, queue) = pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor::default())).unwrap();
+    let mut r = Renderer::new(&device, &queue).unwrap();
+    let f = SceneFile::load("examples/scenes/primitives.json").unwrap();
+    match r.prepare(&f.lighting, &f.settings) {
+        Err(Error::Gpu(GpuError::NothingUploaded)) => {}
+        other => panic!("expected nothing uploaded, got {other:?}"),
+    }
+    r.upload(&Tape::compile(&f.scene).unwrap()).unwrap();
+    r.set_kernel(KernelKind::Specialised);
+    assert_eq!(r.pipeline_builds(), 0);
+    r.prepare(&f.lighting, &f.settings).unwrap();
+    r.prepare(&f.lighting, &f.settings).unwrap();
+    assert_eq!(r.pipeline_builds(), 1);
+    let targets = RenderTargets::color_only(&device, color_texture(&device, 24, 16)).unwrap();
+    let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor::default());
+    r.encode(&mut encoder, &targets, &f.camera, &f.lighting, &f.settings).unwrap();
+    queue.submit([encoder.finish()]);
+    assert_eq!(r.pipeline_builds(), 1, "the frame built a pipeline that prepare should have");
+}
+
+/// The encode path reports GPU time once the caller's submission has completed, and
+/// `render` reports it for its own dispatch, where the device has timestamp queries;
+/// without them, neither reports any.
+#[test]
+fn gpu_time_is_reported_on_the_encode_path() {
+    let Some(mut r) = shared() else { return };
+    let f = SceneFile::load("examples/scenes/primitives.json").unwrap();
+    r.upload(&Tape::compile(&f.scene).unwrap()).unwrap();
+    let timed = r.device().features().contains(wgpu::Features::TIMESTAMP_QUERY);
+    let frame = r.render(&f.camera, &f.lighting, &settings(32)).unwrap();
+    assert_eq!(frame.stats.gpu_ms.is_some_and(|ms| ms > 0.0), timed, "{:?}", frame.stats.gpu_ms);
+    let targets = RenderTargets::color_only(r.device(), color_texture(r.device(), 32, 32)).unwrap();
+    // An encoder dropped unsubmitted leaves no timing in flight for ever.
+    for _ in 0..8 {
+        let mut dropped = r.device().create_command_encoder(&wgpu::CommandEncoderDescriptor::default());
+        r.encode(&mut dropped, &targets, &f.camera, &f.lighting, &f.settings).unwrap();
+    }
+    let mut encoder = r.device().create_command_encoder(&wgpu::CommandEncoderDescriptor::default());
+    r.encode(&mut encoder, &targets, &f.camera, &f.lighting, &f.settings).unwrap();
+    r.queue().submit([encoder.finish()]);
+    r.device().poll(wgpu::PollType::wait_indefinitely()).unwrap();
+    let ms = r.last_gpu_ms();
+    assert_eq!(ms.is_some_and(|ms| ms > 0.0 && ms.is_finite()), timed, "{ms:?}");
 }

@@ -8,7 +8,8 @@ use common::scenes::{blob, tree};
 use glam::Vec3;
 use sdfmarch::compile::{Opcode, Tape};
 use sdfmarch::gpu::{Kernel, KernelKey, KernelKind};
-use sdfmarch::scene::{Blend, BlendOp, Material, Primitive, PrimitiveKind, Scene, SceneFile, Transform};
+use sdfmarch::naga;
+use sdfmarch::scene::{Blend, Material, Primitive, PrimitiveKind, Scene, SceneFile, Transform};
 
 fn function_names(module: &naga::Module) -> Vec<String> {
     module.functions.iter().filter_map(|(_, f)| f.name.clone()).collect()
@@ -45,7 +46,7 @@ fn specialised(tape: &Tape, kind: KernelKind) -> naga::Module {
 fn stack_is_sized_to_the_scene() {
     for (leaves, depth) in [(1usize, 1u32), (2, 2), (64, 7)] {
         let tape = Tape::compile(&tree(leaves, true)).unwrap();
-        assert_eq!(tape.max_depth, depth);
+        assert_eq!(tape.max_depth(), depth);
         let module = Kernel::assemble(KernelKey::generic(depth, 1)).validate().unwrap();
         assert_eq!(stack_array_size(&module, "eval_distance_range"), Some(depth));
     }
@@ -60,7 +61,7 @@ fn assembled_wgsl_validates() {
     let mut sizes = vec![];
     for name in ["showcase", "primitives", "spheres-1024"] {
         let f = SceneFile::load(format!("examples/scenes/{name}.json")).unwrap();
-        sizes.push(Tape::compile(&f.scene).unwrap().max_depth);
+        sizes.push(Tape::compile(&f.scene).unwrap().max_depth());
     }
     let mut rng = common::Rng::new(5);
     sizes.extend((0..8).map(|_| 1 + rng.below(200) as u32));
@@ -126,11 +127,11 @@ fn specialised_kernel_drops_unused_code() {
     let a = scene.add_primitive(Primitive::Sphere { radius: 1.0 }, m).unwrap();
     let b = scene.add_primitive(Primitive::Sphere { radius: 0.5 }, m).unwrap();
     scene.set_transform(b, Transform::from_translation(Vec3::X)).unwrap();
-    let u = scene.add_blend(Blend::hard(BlendOp::Union), a, b).unwrap();
+    let u = scene.add_blend(Blend::union(), a, b).unwrap();
     scene.add_root(u).unwrap();
     let tape = Tape::compile(&scene).unwrap();
     let special = specialised(&tape, KernelKind::Specialised);
-    let generic = Kernel::assemble(KernelKey::generic(tape.max_depth, 1)).specialised_module().unwrap();
+    let generic = Kernel::assemble(KernelKey::generic(tape.max_depth(), 1)).specialised_module().unwrap();
     let names = function_names(&special);
     let sd: Vec<_> = names.iter().filter(|n| n.starts_with("sd_")).collect();
     assert_eq!(sd, ["sd_sphere"], "primitive functions in a sphere-only kernel");
@@ -163,7 +164,7 @@ fn generated_kernel_has_no_distance_interpreter() {
         scene.add_root(s).unwrap();
     }
     let tape = Tape::compile(&scene).unwrap();
-    assert_eq!(tape.objects.len(), 2);
+    assert_eq!(tape.objects().len(), 2);
     let generated = function_names(&specialised(&tape, KernelKind::Generated));
     let special = function_names(&specialised(&tape, KernelKind::Specialised));
     for f in ["object_0", "object_1", "generated_all", "eval_sample_range"] {

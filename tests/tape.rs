@@ -9,12 +9,12 @@ use common::scenes::{material, random_scene, random_shape, random_transform};
 use common::{Rng, tape_distance};
 
 use glam::{DQuat, DVec3, Quat, Vec3};
-use sdfmarch::Error;
 use sdfmarch::compile::{Instr, Tape};
 use sdfmarch::cpu::{sample, v3};
 use sdfmarch::scene::{
     Blend, BlendOp, Material, MaterialId, NodeId, Primitive, PrimitiveKind, Scene, SmoothKernel, Transform,
 };
+use sdfmarch::{Error, SceneError};
 
 // ---------------------------------------------------------------------------------------
 // Scene builders.
@@ -36,11 +36,11 @@ fn right_deep_chain_has_depth_two() {
     let mut chain = leaf(&mut scene, m, Vec3::ZERO);
     for i in 1..1000 {
         let l = leaf(&mut scene, m, Vec3::new(i as f32 * 0.01, 0.0, 0.0));
-        chain = scene.add_blend(Blend::hard(BlendOp::Union), l, chain).unwrap();
+        chain = scene.add_blend(Blend::union(), l, chain).unwrap();
     }
     scene.add_root(chain).unwrap();
     let tape = Tape::compile(&scene).unwrap();
-    assert_eq!((tape.len(), tape.max_depth), (1999, 2));
+    assert_eq!((tape.len(), tape.max_depth()), (1999, 2));
     // Union of spheres of radius 0.5 at x = 0, 0.01, ..., 9.99 (as f32).
     for p in [DVec3::new(-1.0, 0.2, 0.0), DVec3::new(4.005, 0.0, 0.3), DVec3::new(11.0, 1.0, 1.0)] {
         let expected = (0..1000)
@@ -61,11 +61,11 @@ fn left_deep_chains_have_depth_two() {
             for i in 1..1000 {
                 let l = leaf(&mut scene, m, Vec3::new(0.0, i as f32 * 0.002, 0.0));
                 let (a, b) = if right_deep { (l, chain) } else { (chain, l) };
-                chain = scene.add_blend(Blend { op, k: 0.01, kernel: SmoothKernel::Cubic }, a, b).unwrap();
+                chain = scene.add_blend(common::blend(op, 0.01, SmoothKernel::Cubic), a, b).unwrap();
             }
             scene.add_root(chain).unwrap();
             let tape = Tape::compile(&scene).unwrap();
-            assert_eq!((tape.len(), tape.max_depth), (1999, 2), "{op:?} right_deep={right_deep}");
+            assert_eq!((tape.len(), tape.max_depth()), (1999, 2), "{op:?} right_deep={right_deep}");
             let mut rng = Rng::new(1);
             for _ in 0..20 {
                 let p = rng.dvec(2.0);
@@ -86,12 +86,11 @@ fn balanced_tree_depth_is_n_plus_one() {
         let mut level: Vec<NodeId> =
             (0..1u32 << n).map(|i| leaf(&mut scene, m, Vec3::new(i as f32, 0.0, 0.0))).collect();
         while level.len() > 1 {
-            level =
-                level.chunks(2).map(|c| scene.add_blend(Blend::hard(BlendOp::Union), c[0], c[1]).unwrap()).collect();
+            level = level.chunks(2).map(|c| scene.add_blend(Blend::union(), c[0], c[1]).unwrap()).collect();
         }
         scene.add_root(level[0]).unwrap();
         let tape = Tape::compile(&scene).unwrap();
-        assert_eq!((tape.node_len(), tape.max_depth), ((1usize << (n + 1)) - 1, n + 1), "n = {n}");
+        assert_eq!((tape.node_len(), tape.max_depth()), ((1usize << (n + 1)) - 1, n + 1), "n = {n}");
         let prunes = if n == 0 { 0 } else { (1usize << (n - 1)) - 1 };
         assert_eq!(tape.len() - tape.node_len(), prunes, "n = {n}");
     }
@@ -104,24 +103,24 @@ fn order_follows_sethi_ullman_not_height() {
         let mut scene = Scene::new();
         let m = material(&mut scene);
         let leaves: Vec<NodeId> = (0..4).map(|i| leaf(&mut scene, m, Vec3::new(i as f32, 0.0, 0.0))).collect();
-        let u1 = scene.add_blend(Blend::hard(BlendOp::Union), leaves[0], leaves[1]).unwrap();
-        let u2 = scene.add_blend(Blend::hard(BlendOp::Union), leaves[2], leaves[3]).unwrap();
-        let tree = scene.add_blend(Blend::hard(BlendOp::Union), u1, u2).unwrap();
+        let u1 = scene.add_blend(Blend::union(), leaves[0], leaves[1]).unwrap();
+        let u2 = scene.add_blend(Blend::union(), leaves[2], leaves[3]).unwrap();
+        let tree = scene.add_blend(Blend::union(), u1, u2).unwrap();
         let mut chain = leaf(&mut scene, m, Vec3::Y);
         for i in 1..10 {
             let l = leaf(&mut scene, m, Vec3::new(i as f32, 1.0, 0.0));
-            chain = scene.add_blend(Blend::hard(BlendOp::Union), chain, l).unwrap();
+            chain = scene.add_blend(Blend::union(), chain, l).unwrap();
         }
         let (a, b) = if tree_first { (tree, chain) } else { (chain, tree) };
-        let root = scene.add_blend(Blend::hard(BlendOp::Subtraction), a, b).unwrap();
+        let root = scene.add_blend(Blend::subtraction(), a, b).unwrap();
         scene.add_root(root).unwrap();
         let tape = Tape::compile(&scene).unwrap();
         // Tree first needs 3 and then holds 1 while the chain needs 2: 3. Chain first would
         // hold 1 while the tree needs 3: 4.
-        assert_eq!((tape.node_len(), tape.max_depth), (27, 3), "tree_first={tree_first}");
+        assert_eq!((tape.node_len(), tape.max_depth()), (27, 3), "tree_first={tree_first}");
         // One prune in the tree; one for the chain when it is subtracted second.
         assert_eq!(tape.len() - tape.node_len(), if tree_first { 2 } else { 1 }, "tree_first={tree_first}");
-        assert!(matches!(tape.instrs.last(), Some(&Instr::Blend { swapped, .. }) if swapped != tree_first));
+        assert!(matches!(tape.instrs().last(), Some(&Instr::Blend { swapped, .. }) if swapped != tree_first));
         let mut rng = Rng::new(11);
         for _ in 0..200 {
             let p = rng.dvec(3.0) + DVec3::new(2.0, 0.5, 0.0);
@@ -142,7 +141,7 @@ fn random_scenes_match_naive_recursion() {
         let (leaves, blends) = (2 + rng.below(6), 1 + rng.below(10));
         let scene = random_scene(&mut rng, leaves, blends, s % 3 == 0);
         let tape = Tape::compile(&scene).unwrap();
-        swapped_seen += tape.instrs.iter().filter(|i| matches!(i, Instr::Blend { swapped: true, .. })).count();
+        swapped_seen += tape.instrs().iter().filter(|i| matches!(i, Instr::Blend { swapped: true, .. })).count();
         for _ in 0..100 {
             let p = rng.dvec(3.0);
             let (d, e) = (tape_distance(&tape, p), scene_ref(&scene, p));
@@ -171,19 +170,19 @@ fn swapped_subtraction_is_still_a_minus_b() {
                 id
             })
             .collect();
-        let u1 = scene.add_blend(Blend::hard(BlendOp::Union), boxes[0], boxes[1]).unwrap();
-        let u2 = scene.add_blend(Blend::hard(BlendOp::Union), boxes[2], boxes[3]).unwrap();
-        let four = scene.add_blend(Blend::hard(BlendOp::Union), u1, u2).unwrap();
+        let u1 = scene.add_blend(Blend::union(), boxes[0], boxes[1]).unwrap();
+        let u2 = scene.add_blend(Blend::union(), boxes[2], boxes[3]).unwrap();
+        let four = scene.add_blend(Blend::union(), u1, u2).unwrap();
         let (a, b) = if subtrahend_deep { (sphere, four) } else { (four, sphere) };
-        let sub = scene.add_blend(Blend::hard(BlendOp::Subtraction), a, b).unwrap();
+        let sub = scene.add_blend(Blend::subtraction(), a, b).unwrap();
         scene.add_root(sub).unwrap();
         let tape = Tape::compile(&scene).unwrap();
-        let last = tape.instrs.last().unwrap();
+        let last = tape.instrs().last().unwrap();
         assert!(
             matches!(*last, Instr::Blend { op: BlendOp::Subtraction, swapped, .. } if swapped == subtrahend_deep),
             "{last:?}"
         );
-        assert_eq!(tape.max_depth, 3);
+        assert_eq!(tape.max_depth(), 3);
         let mut rng = Rng::new(3);
         for _ in 0..3000 {
             let p = rng.dvec(1.5);
@@ -226,7 +225,7 @@ fn transformed_primitive_is_rescaled_local_distance() {
         scene.set_transform(id, t).unwrap();
         scene.add_root(id).unwrap();
         let tape = Tape::compile(&scene).unwrap();
-        assert!(tape.features.transforms);
+        assert!(tape.features().transforms);
         for _ in 0..200 {
             let p = rng.dvec(4.0);
             let expected = reference_at(&shape, undo(&t, p)) * t.scale as f64;
@@ -253,11 +252,11 @@ fn nested_transforms_compose() {
         scene.set_transform(a, ta).unwrap();
         let b = scene.add_primitive(sb, m).unwrap();
         scene.set_transform(b, tb).unwrap();
-        let blend = Blend::smooth(BlendOp::SmoothUnion, 0.3);
+        let blend = Blend::smooth_union(0.3);
         let inner = scene.add_blend(blend, a, b).unwrap();
         scene.set_transform(inner, tp).unwrap();
         // One more transformed level: the blend intersected with itself (the same node twice).
-        let outer = scene.add_blend(Blend::hard(BlendOp::Intersection), inner, inner).unwrap();
+        let outer = scene.add_blend(Blend::intersection(), inner, inner).unwrap();
         scene.set_transform(outer, tq).unwrap();
         scene.add_root(outer).unwrap();
         let tape = Tape::compile(&scene).unwrap();
@@ -287,7 +286,7 @@ fn multiple_roots_are_their_union() {
     }
     let tape = Tape::compile(&scene).unwrap();
     assert_eq!(tape.len(), 5);
-    assert_eq!(tape.features.blends.iter().copied().collect::<Vec<_>>(), [BlendOp::Union]);
+    assert_eq!(tape.features().blends.iter().copied().collect::<Vec<_>>(), [BlendOp::Union]);
     let mut rng = Rng::new(6);
     for _ in 0..2000 {
         let p = rng.dvec(2.5);
@@ -298,7 +297,7 @@ fn multiple_roots_are_their_union() {
         assert_eq!(sample::<f64>(&tape, v3(p.x, p.y, p.z)).material, ms[nearest].index() as u32);
     }
     // No roots is an error, not an empty tape.
-    assert!(matches!(Tape::compile(&Scene::new()), Err(Error::EmptyScene)));
+    assert!(matches!(Tape::compile(&Scene::new()), Err(Error::Scene(SceneError::NoRoots))));
 }
 
 /// A shape minus itself (hard or smooth) or xor itself is empty, whatever the materials:
@@ -308,8 +307,7 @@ fn multiple_roots_are_their_union() {
 #[test]
 fn shape_minus_itself_is_left_out() {
     let at = Vec3::new(0.2, -0.1, 0.3);
-    let blends =
-        [Blend::hard(BlendOp::Subtraction), Blend::smooth(BlendOp::SmoothSubtraction, 0.1), Blend::hard(BlendOp::Xor)];
+    let blends = [Blend::subtraction(), Blend::smooth_subtraction(0.1), Blend::xor()];
     for blend in blends {
         for radii in [(0.8, 0.8), (0.8, 0.8001)] {
             let build = |with_other: bool| {
@@ -323,7 +321,7 @@ fn shape_minus_itself_is_left_out() {
                 let mut root = scene.add_blend(blend, a, b).unwrap();
                 if with_other {
                     let x = leaf(&mut scene, m0, Vec3::new(1.5, 0.0, 0.0));
-                    root = scene.add_blend(Blend::hard(BlendOp::Union), x, root).unwrap();
+                    root = scene.add_blend(Blend::union(), x, root).unwrap();
                 }
                 scene.add_root(root).unwrap();
                 scene
@@ -333,7 +331,7 @@ fn shape_minus_itself_is_left_out() {
             let what = format!("{} of radii {radii:?}", blend.op.name());
             let mut rng = Rng::new(8);
             if radii.0 == radii.1 {
-                assert!(ta.objects.is_empty() && ta.bounds.is_empty() && ta.is_empty(), "{what}: not left out");
+                assert!(ta.objects().is_empty() && ta.bounds().is_empty() && ta.is_empty(), "{what}: not left out");
                 assert_eq!(tb.len(), 1, "{what}");
                 for _ in 0..500 {
                     let p = rng.dvec(2.5);
@@ -362,39 +360,40 @@ fn tape_reports_len_depth_and_features() {
         one.add_root(s).unwrap();
         Tape::compile(&one).unwrap()
     };
-    assert_eq!((single.len(), single.max_depth), (1, 1));
-    assert_eq!(single.features.primitives.iter().copied().collect::<Vec<_>>(), [PrimitiveKind::Sphere]);
-    assert!(single.features.blends.is_empty() && single.features.kernels.is_empty());
-    assert!(!single.features.transforms && !single.features.materials_differ);
+    assert_eq!((single.len(), single.max_depth()), (1, 1));
+    assert_eq!(single.features().primitives.iter().copied().collect::<Vec<_>>(), [PrimitiveKind::Sphere]);
+    assert!(single.features().blends.is_empty() && single.features().kernels.is_empty());
+    assert!(!single.features().transforms && !single.features().materials_differ);
 
     let b = scene.add_primitive(Primitive::Box { half_extents: Vec3::ONE }, m0).unwrap();
-    let su = scene.add_blend(Blend::smooth(BlendOp::SmoothUnion, 0.2).with_kernel(SmoothKernel::Cubic), s, b).unwrap();
-    // A hard op with a non-default kernel: the kernel is not a feature.
-    let hx = scene.add_blend(Blend::hard(BlendOp::Xor).with_kernel(SmoothKernel::Exponential), su, s).unwrap();
+    let su = scene.add_blend(Blend::smooth_union(0.2).with_kernel(SmoothKernel::Cubic), s, b).unwrap();
+    // A hard op has no kernel of its own to add.
+    assert!(scene.add_blend(Blend::xor().with_kernel(SmoothKernel::Exponential), su, s).is_err());
+    let hx = scene.add_blend(Blend::xor(), su, s).unwrap();
     // An identity rotation written unnormalised is still no transform.
     scene.set_transform(hx, Transform::from_rotation(Quat::from_xyzw(0.0, 0.0, 0.0, 2.0))).unwrap();
     scene.add_root(hx).unwrap();
     let tape = Tape::compile(&scene).unwrap();
     // s, b, su, s, xor.
-    assert_eq!((tape.len(), tape.max_depth), (5, 2));
-    assert_eq!(tape.features.blends.iter().copied().collect::<Vec<_>>(), [BlendOp::Xor, BlendOp::SmoothUnion]);
-    assert_eq!(tape.features.kernels.iter().copied().collect::<Vec<_>>(), [SmoothKernel::Cubic]);
-    assert!(!tape.features.transforms && !tape.features.materials_differ);
+    assert_eq!((tape.len(), tape.max_depth()), (5, 2));
+    assert_eq!(tape.features().blends.iter().copied().collect::<Vec<_>>(), [BlendOp::Xor, BlendOp::SmoothUnion]);
+    assert_eq!(tape.features().kernels.iter().copied().collect::<Vec<_>>(), [SmoothKernel::Cubic]);
+    assert!(!tape.features().transforms && !tape.features().materials_differ);
 
     let t = scene.add_primitive(Primitive::Torus { major_radius: 1.0, minor_radius: 0.25 }, m1).unwrap();
     scene.set_transform(t, Transform::from_translation(Vec3::X * 3.0)).unwrap();
     scene.add_root(t).unwrap();
     let tape = Tape::compile(&scene).unwrap();
-    assert_eq!((tape.len(), tape.max_depth), (7, 2));
+    assert_eq!((tape.len(), tape.max_depth()), (7, 2));
     assert_eq!(
-        tape.features.primitives.iter().copied().collect::<Vec<_>>(),
+        tape.features().primitives.iter().copied().collect::<Vec<_>>(),
         [PrimitiveKind::Sphere, PrimitiveKind::Box, PrimitiveKind::Torus]
     );
     assert_eq!(
-        tape.features.blends.iter().copied().collect::<Vec<_>>(),
+        tape.features().blends.iter().copied().collect::<Vec<_>>(),
         [BlendOp::Union, BlendOp::Xor, BlendOp::SmoothUnion]
     );
-    assert!(tape.features.transforms && tape.features.materials_differ);
-    let primitives = tape.instrs.iter().filter(|i| matches!(i, Instr::Primitive { .. })).count();
+    assert!(tape.features().transforms && tape.features().materials_differ);
+    let primitives = tape.instrs().iter().filter(|i| matches!(i, Instr::Primitive { .. })).count();
     assert_eq!(primitives, 4);
 }

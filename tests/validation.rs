@@ -3,12 +3,12 @@
 //! hand-written table. (`tests/blends.rs` checks blend radii.)
 
 use glam::{Quat, Vec3};
-use sdfmarch::Error;
-use sdfmarch::scene::{Material, Node, NodeKind, Primitive, Scene, Transform};
+use sdfmarch::scene::{Material, NodeKind, Primitive, Scene, Transform};
+use sdfmarch::{Error, SceneError};
 
 fn invalid_field(result: sdfmarch::Result<sdfmarch::scene::NodeId>) -> (usize, String) {
     match result {
-        Err(Error::InvalidNode { node, field, .. }) => (node.index(), field),
+        Err(Error::Scene(SceneError::InvalidNode { node, field, .. })) => (node.index(), field),
         other => panic!("expected an InvalidNode error, got {other:?}"),
     }
 }
@@ -71,7 +71,6 @@ fn validation_names_the_transform_field() {
     let mut scene = Scene::new();
     let m = scene.add_material(Material::new(Vec3::ONE)).unwrap();
     let shape = Primitive::Sphere { radius: 1.0 };
-    let node = |transform| Node { kind: NodeKind::Primitive { shape, material: m }, transform };
     let bad = [
         (Transform { rotation: Quat::from_xyzw(0.0, 0.0, 0.0, 0.0), ..Transform::IDENTITY }, "transform.rotation"),
         (Transform { rotation: Quat::from_xyzw(f32::NAN, 0.0, 0.0, 1.0), ..Transform::IDENTITY }, "transform.rotation"),
@@ -81,13 +80,13 @@ fn validation_names_the_transform_field() {
         (Transform::from_scale(f32::INFINITY), "transform.scale"),
         (Transform::from_translation(Vec3::new(0.0, f32::INFINITY, 0.0)), "transform.translation"),
     ];
-    let ok = scene.push(node(Transform::IDENTITY)).unwrap();
+    let ok = scene.add_primitive(shape, m).unwrap();
     for (t, field) in bad {
-        assert_eq!(invalid_field(scene.push(node(t))), (1, field.to_string()), "{t:?}");
         assert_eq!(invalid_field(scene.set_transform(ok, t).map(|_| ok)), (0, field.to_string()), "{t:?}");
     }
     // Any non-zero quaternion length is accepted.
-    scene.push(node(Transform::from_rotation(Quat::from_xyzw(0.0, 0.0, 0.0, 3.0)))).unwrap();
+    let other = scene.add_primitive(shape, m).unwrap();
+    scene.set_transform(other, Transform::from_rotation(Quat::from_xyzw(0.0, 0.0, 0.0, 3.0))).unwrap();
     assert_eq!(scene.nodes().len(), 2);
     assert!(scene.nodes()[0].transform.is_identity());
 }
@@ -105,7 +104,7 @@ fn validation_names_the_material_field() {
     ];
     for (mat, field) in cases {
         match scene.add_material(mat) {
-            Err(Error::InvalidMaterial { material, field: got, .. }) => {
+            Err(Error::Scene(SceneError::InvalidMaterial { material, field: got, .. })) => {
                 assert_eq!((material.index(), got.as_str()), (0, field));
             }
             other => panic!("{mat:?}: expected InvalidMaterial, got {other:?}"),

@@ -125,7 +125,7 @@ impl Tracer {
 }
 
 fn io_error(path: &Path) -> impl FnOnce(std::io::Error) -> sdfmarch::Error + '_ {
-    move |source| sdfmarch::Error::Io { path: path.display().to_string(), source }
+    move |source| sdfmarch::FileError::Io { path: path.display().to_string(), source }.into()
 }
 
 /// Renders one setting, again while a render built a pipeline: that render was cold
@@ -165,7 +165,7 @@ fn run(args: Args) -> Result<(), Box<dyn Error>> {
         Device::Gpu => Some(Renderer::headless()?),
         Device::Auto => match Renderer::headless() {
             Ok(r) => Some(r),
-            Err(e @ (sdfmarch::Error::NoAdapter(_) | sdfmarch::Error::RequestDevice(_))) => {
+            Err(e @ sdfmarch::Error::Gpu(sdfmarch::GpuError::NoAdapter(_) | sdfmarch::GpuError::RequestDevice(_))) => {
                 eprintln!("note: {e}; rendering on the CPU instead");
                 None
             }

@@ -149,8 +149,6 @@ pub fn plot(
         root.present()?;
     }
     let image = image::RgbImage::from_raw(w, h, buffer).ok_or("the plot buffer has the wrong size")?;
-    image
-        .save(path)
-        .map_err(|e| sdfmarch::Error::Image { path: path.display().to_string(), message: e.to_string() })?;
+    image.save(path).map_err(|source| sdfmarch::FileError::Image { path: path.display().to_string(), source })?;
     Ok(())
 }

@@ -96,7 +96,7 @@ pub fn hit_normals(tape: &Tape, camera: &Camera, settings: &RenderSettings, dept
     let (cone, flat) = camera.pixel_footprint(settings.height);
     let eps = settings.epsilon as f64;
     let taps = [[1.0, -1.0, -1.0], [-1.0, -1.0, 1.0], [-1.0, 1.0, -1.0], [1.0, 1.0, 1.0]];
-    let mut stack = Vec::with_capacity(tape.max_depth as usize);
+    let mut stack = Vec::with_capacity(tape.max_depth() as usize);
     let w = settings.width;
     depth
         .iter()

@@ -6,8 +6,8 @@ use std::collections::{BTreeSet, HashMap};
 use glam::{DMat3, DQuat, DVec3};
 
 use super::{FeatureSet, Instr, InverseTransform, MIN_PRUNED_LEN, Object, Prune, Tape, primitive_params};
-use crate::scene::{Blend, BlendOp, Bounds, NodeId, NodeKind, Scene};
-use crate::{Error, Result};
+use crate::scene::{Blend, Bounds, NodeId, NodeKind, Scene};
+use crate::{Result, SceneError};
 
 /// A similarity transform (rotation, uniform scale, translation) in f64.
 #[derive(Clone, Copy, Debug)]
@@ -66,7 +66,7 @@ impl Tape {
     /// which every ray misses.
     pub fn compile(scene: &Scene) -> Result<Tape> {
         if scene.roots().is_empty() {
-            return Err(Error::EmptyScene);
+            return Err(SceneError::NoRoots.into());
         }
         let node_bounds = scene.node_bounds();
         let empty = |id: NodeId| node_bounds[id.index()].is_empty();
@@ -160,18 +160,19 @@ impl Tape {
                 }
             };
             if tape.instrs.len() + work.len() >= Self::MAX_INSTRUCTIONS {
-                return Err(Error::TapeTooLarge {
+                return Err(SceneError::TapeTooLarge {
                     what: "instructions",
                     needed: (tape.instrs.len() + work.len()) as u64,
                     limit: Self::MAX_INSTRUCTIONS as u64,
-                });
+                }
+                .into());
             }
             let (blend, a, b, world, node) = match item {
                 Item::Roots(0) => {
                     work.push(Work::Visit(Item::Node(roots[0]), parent, Some(0)));
                     continue;
                 }
-                Item::Roots(j) => (Blend::hard(BlendOp::Union), Item::Roots(j - 1), Item::Node(roots[j]), parent, None),
+                Item::Roots(j) => (Blend::union(), Item::Roots(j - 1), Item::Node(roots[j]), parent, None),
                 Item::Node(id) => {
                     let n = &nodes[id.index()];
                     let world = parent.then_local(&n.transform);

@@ -11,14 +11,20 @@ mod rebase;
 mod tape;
 mod tiles;
 
+#[doc(hidden)]
 pub use opcode::{BLEND_BASE, Opcode, PRUNE_CODE, kernel_code};
 pub(crate) use opcode::{NO_TRANSFORM, code_word, wgsl_constants};
 #[cfg(test)]
 pub(crate) use pack::GpuHeader;
 pub(crate) use pack::{GpuInstr, HEADER_WORDS, PackedTape};
+#[doc(hidden)]
 pub use params::primitive_params;
+#[doc(hidden)]
 pub use prune::{MIN_PRUNED_LEN, Prune};
-pub use tape::{FeatureSet, Instr, InverseTransform, Object, Tape};
+pub use tape::{FeatureSet, Tape};
+#[doc(hidden)]
+pub use tape::{Instr, InverseTransform, Object};
 #[cfg(test)]
 pub(crate) use tiles::GpuTileHeader;
+#[doc(hidden)]
 pub use tiles::{TILE_SIZE, TileLists};

@@ -20,7 +20,7 @@ use bytemuck::{Pod, Zeroable};
 
 use super::{Instr, NO_TRANSFORM, Tape, code_word};
 use crate::scene::SmoothKernel;
-use crate::{Error, Result};
+use crate::{Result, SceneError};
 
 /// The buffer's header, before its body.
 #[repr(C)]
@@ -106,10 +106,8 @@ impl PackedTape {
     /// Packs a tape. Fails if an index would not fit in 32 bits.
     pub fn pack(tape: &Tape) -> Result<PackedTape> {
         let words = |n: usize| -> Result<u32> {
-            u32::try_from(n).map_err(|_| Error::TapeTooLarge {
-                what: "buffer words",
-                needed: n as u64,
-                limit: u32::MAX as u64,
+            u32::try_from(n).map_err(|_| {
+                SceneError::TapeTooLarge { what: "buffer words", needed: n as u64, limit: u32::MAX as u64 }.into()
             })
         };
         let params_base = tape.instrs.len();

@@ -9,13 +9,13 @@ use crate::scene::PrimitiveKind;
 impl Tape {
     /// Past this distance of the eye from the world origin, renderers draw the tape
     /// rebased to the eye ([`Tape::origin_for`]).
-    pub const REBASE_DISTANCE: f64 = 1024.0;
+    pub(crate) const REBASE_DISTANCE: f64 = 1024.0;
 
     /// The origin a renderer rebases the tape to for an eye at `eye`: the eye itself once
     /// it is farther than [`Tape::REBASE_DISTANCE`] from the world origin (f32 spacing
     /// there is over 6e-5), else the world origin, so that scenes near it draw exactly
     /// as compiled.
-    pub fn origin_for(eye: DVec3) -> DVec3 {
+    pub(crate) fn origin_for(eye: DVec3) -> DVec3 {
         if eye.length() > Self::REBASE_DISTANCE { eye } else { DVec3::ZERO }
     }
 
@@ -31,7 +31,7 @@ impl Tape {
     /// plane with its offset folded (a plane is unbounded, so it can pass near the camera
     /// while its own frame's origin is far away). Bounds move by `-origin`. The
     /// instruction stream, its opcodes and the stack depth are unchanged.
-    pub fn rebased(&self, origin: DVec3) -> Tape {
+    pub(crate) fn rebased(&self, origin: DVec3) -> Tape {
         let mut tape = self.clone();
         if origin == DVec3::ZERO {
             return tape;

@@ -9,6 +9,7 @@ use super::Opcode;
 use crate::scene::{BlendOp, Bounds, Material, NodeId, PrimitiveKind, SmoothKernel};
 
 /// One tape instruction.
+#[doc(hidden)]
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Instr {
     /// Push the distance of a primitive.
@@ -69,6 +70,7 @@ impl Instr {
 
 /// A world-to-local similarity: `p_local = matrix * p + offset`, and a local distance
 /// becomes a world distance when multiplied by `scale`.
+#[doc(hidden)]
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct InverseTransform {
     /// Rotation over scale, world to local.
@@ -83,6 +85,7 @@ pub struct InverseTransform {
 /// on their own, and `bounds` encloses it. The scene's distance is the minimum over the
 /// objects, which lets an evaluator skip an object whose bounds are farther than the
 /// distance it already has, with an identical result.
+#[doc(hidden)]
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Object {
     /// First instruction.
@@ -93,8 +96,10 @@ pub struct Object {
     pub bounds: Bounds,
 }
 
-/// Which primitives, blends and kernels a tape uses, and what else it needs.
+/// Which primitives, blends and kernels a tape uses, and what else it needs: what a
+/// specialised kernel holds.
 #[derive(Clone, Debug, Default, PartialEq, Eq, Hash)]
+#[non_exhaustive]
 pub struct FeatureSet {
     /// Primitive kinds present.
     pub primitives: BTreeSet<PrimitiveKind>,
@@ -106,31 +111,54 @@ pub struct FeatureSet {
     pub transforms: bool,
     /// Whether more than one material is referenced.
     pub materials_differ: bool,
-    /// Whether the tape holds [`Instr::Prune`] instructions.
+    /// Whether the tape holds prune instructions (`docs::architecture`, culling).
     pub prunes: bool,
 }
 
 /// A compiled scene: the postorder instruction stream with its parameter, transform and
 /// material tables. Every evaluator (CPU f32, CPU f64, WGSL) runs exactly this.
-/// [`Tape::compile`] makes one.
+/// [`Tape::compile`] makes one; its contents are the crate's own, read through the
+/// accessors.
+///
+/// ```
+/// use sdfmarch::compile::Tape;
+/// use sdfmarch::glam::Vec3;
+/// use sdfmarch::scene::{Blend, Material, Primitive, PrimitiveKind, Scene};
+///
+/// # fn main() -> sdfmarch::Result<()> {
+/// let mut scene = Scene::new();
+/// let grey = scene.add_material(Material::new(Vec3::splat(0.5)))?;
+/// // A chain of unions, however deep, needs a stack of two.
+/// let mut chain = scene.add_primitive(Primitive::Sphere { radius: 1.0 }, grey)?;
+/// for _ in 0..100 {
+///     let cube = scene.add_primitive(Primitive::Box { half_extents: Vec3::ONE }, grey)?;
+///     chain = scene.add_blend(Blend::union(), chain, cube)?;
+/// }
+/// scene.add_root(chain)?;
+/// let tape = Tape::compile(&scene)?;
+/// assert_eq!((tape.node_len(), tape.max_depth()), (201, 2));
+/// assert!(tape.features().primitives.contains(&PrimitiveKind::Box));
+/// # Ok(())
+/// # }
+/// ```
 #[derive(Clone, Debug, PartialEq)]
 pub struct Tape {
     /// Instructions in evaluation order.
-    pub instrs: Vec<Instr>,
+    pub(crate) instrs: Vec<Instr>,
     /// Packed parameters; each entry's block starts at a multiple of 4.
-    pub params: Vec<f64>,
+    pub(crate) params: Vec<f64>,
     /// World-to-local transforms of the primitives, deduplicated.
-    pub transforms: Vec<InverseTransform>,
+    pub(crate) transforms: Vec<InverseTransform>,
     /// Materials, indexed by a primitive's `material`.
-    pub materials: Vec<Material>,
+    pub(crate) materials: Vec<Material>,
     /// The deepest the evaluation stack gets.
-    pub max_depth: u32,
+    pub(crate) max_depth: u32,
     /// World-space bounding sphere of everything drawn.
-    pub bounds: Bounds,
+    pub(crate) bounds: Bounds,
     /// The roots, in order, as ranges of `instrs`.
-    pub objects: Vec<Object>,
+    pub(crate) objects: Vec<Object>,
     /// What the tape uses.
-    pub features: FeatureSet,
+    pub(crate) features: FeatureSet,
 }
 
 impl Tape {
@@ -157,8 +185,52 @@ impl Tape {
         self.instrs.iter().filter(|i| !matches!(i, Instr::Prune { .. })).count()
     }
 
-    /// Whether the tape is empty (never, for a compiled scene).
+    /// Whether the tape is empty: a scene whose every root is empty, which every ray misses.
     pub fn is_empty(&self) -> bool {
         self.instrs.is_empty()
+    }
+
+    /// The deepest the evaluation stack gets: the size of the kernel's stack.
+    pub fn max_depth(&self) -> u32 {
+        self.max_depth
+    }
+
+    /// The world-space bounding sphere of everything drawn.
+    pub fn bounds(&self) -> Bounds {
+        self.bounds
+    }
+
+    /// What the tape uses: the primitives, blends and kernels a specialised kernel holds.
+    pub fn features(&self) -> &FeatureSet {
+        &self.features
+    }
+
+    /// The materials, indexed by a primitive's material id.
+    pub fn materials(&self) -> &[Material] {
+        &self.materials
+    }
+
+    /// The instructions, in evaluation order.
+    #[doc(hidden)]
+    pub fn instrs(&self) -> &[Instr] {
+        &self.instrs
+    }
+
+    /// The packed parameters.
+    #[doc(hidden)]
+    pub fn params(&self) -> &[f64] {
+        &self.params
+    }
+
+    /// The deduplicated world-to-local transforms.
+    #[doc(hidden)]
+    pub fn transforms(&self) -> &[InverseTransform] {
+        &self.transforms
+    }
+
+    /// The roots, in order, as ranges of the instructions.
+    #[doc(hidden)]
+    pub fn objects(&self) -> &[Object] {
+        &self.objects
     }
 }

@@ -15,11 +15,21 @@ mod render;
 mod shade;
 mod value;
 
-pub use crate::real::{Real, V2, V3, v2, v3};
+pub use crate::real::Real;
+#[doc(hidden)]
+pub use crate::real::{V2, V3, v2, v3};
+#[doc(hidden)]
 pub use blends::{blend, smooth_min};
-pub use eval::{distance, eval, eval_range, sample};
+pub use eval::{distance, sample};
+#[doc(hidden)]
+pub use eval::{eval, eval_range};
+#[doc(hidden)]
 pub use objects::{eval_culled, eval_listed};
+#[doc(hidden)]
 pub use primitives::primitive;
 pub use render::render;
+#[doc(hidden)]
 pub use shade::encode_srgb;
-pub use value::{Sample, StackValue};
+pub use value::Sample;
+#[doc(hidden)]
+pub use value::StackValue;

@@ -58,7 +58,7 @@ impl GpuConfig {
         let b = camera.basis();
         let v3 = |v: glam::DVec3| [v.x as f32, v.y as f32, v.z as f32];
         let (orthographic, view_scale) = match camera.projection {
-            Projection::Perspective { fov_y } => (0, ((fov_y as f64).to_radians() * 0.5).tan()),
+            Projection::Perspective { fov_y_degrees } => (0, ((fov_y_degrees as f64).to_radians() * 0.5).tan()),
             Projection::Orthographic { height } => (1, height as f64 * 0.5),
         };
         let mut lights = [GpuLight::default(); Lighting::MAX_LIGHTS];

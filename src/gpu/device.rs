@@ -4,7 +4,7 @@
 
 use super::config::GpuConfig;
 use super::targets::{COLOR_FORMAT, COUNTS_FORMAT, DEPTH_FORMAT};
-use crate::{Error, Result};
+use crate::{GpuError, Result};
 
 /// The first adapter wgpu finds, and a device on it with timestamp queries where the
 /// adapter has them.
@@ -14,20 +14,20 @@ pub(super) fn headless() -> Result<(wgpu::Device, wgpu::Queue)> {
         power_preference: wgpu::PowerPreference::HighPerformance,
         ..Default::default()
     }))
-    .map_err(|e| Error::NoAdapter(e.to_string()))?;
+    .map_err(GpuError::NoAdapter)?;
     pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor {
         label: Some("sdfmarch"),
         required_features: adapter.features() & wgpu::Features::TIMESTAMP_QUERY,
         required_limits: adapter.limits(),
         ..Default::default()
     }))
-    .map_err(|e| Error::RequestDevice(e.to_string()))
+    .map_err(|e| GpuError::RequestDevice(e).into())
 }
 
 /// Waits for an error scope and returns its error, if any.
 pub(super) fn block_on_scope(scope: wgpu::ErrorScopeGuard) -> Result<()> {
     match pollster::block_on(scope.pop()) {
-        Some(e) => Err(Error::Gpu(e.to_string())),
+        Some(e) => Err(GpuError::Wgpu(e).into()),
         None => Ok(()),
     }
 }
@@ -38,9 +38,9 @@ pub(super) fn map_read(device: &wgpu::Device, buffer: &wgpu::Buffer, len: u64) -
     buffer.slice(..len).map_async(wgpu::MapMode::Read, move |r| {
         let _ = send.send(r);
     });
-    device.poll(wgpu::PollType::wait_indefinitely()).map_err(|e| Error::Gpu(e.to_string()))?;
-    recv.recv().map_err(|e| Error::Gpu(e.to_string()))?.map_err(|e| Error::Gpu(e.to_string()))?;
-    let bytes = buffer.slice(..len).get_mapped_range().map_err(|e| Error::Gpu(e.to_string()))?.to_vec();
+    device.poll(wgpu::PollType::wait_indefinitely()).map_err(GpuError::Poll)?;
+    recv.recv().unwrap_or(Err(wgpu::BufferAsyncError)).map_err(GpuError::Map)?;
+    let bytes = buffer.slice(..len).get_mapped_range().map_err(GpuError::MapRange)?.to_vec();
     buffer.unmap();
     Ok(bytes)
 }

@@ -3,7 +3,7 @@
 //! submission reads what the last `encode` wrote.
 
 use super::config::GpuConfig;
-use crate::{Error, Result};
+use crate::{GpuError, Result};
 
 /// The configuration's uniform buffer, and the tile lists' storage buffer, kept while it
 /// is large enough.
@@ -35,11 +35,12 @@ impl DispatchBuffers {
         let bytes: &[u8] = bytemuck::cast_slice(tile_words);
         let limit = device.limits().max_storage_buffer_binding_size;
         if bytes.len() as u64 > limit {
-            return Err(Error::DeviceLimit {
+            return Err(GpuError::DeviceLimit {
                 what: "storage buffer binding size (tile lists)",
                 value: bytes.len() as u64,
                 limit,
-            });
+            }
+            .into());
         }
         if self.tiles.size() < bytes.len() as u64 {
             self.tiles = tile_buffer(device, bytes.len() as u64);

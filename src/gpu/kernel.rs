@@ -8,6 +8,7 @@ use crate::scene::{BlendOp, PrimitiveKind};
 
 /// Which kernel to build for a scene.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+#[non_exhaustive]
 pub enum KernelKind {
     /// Only the primitives and blends the scene uses. The default.
     #[default]

@@ -20,17 +20,17 @@ macro_rules! fields {
 }
 
 /// `(name, offset)` of each member of the WGSL struct `name`, and its size.
-fn wgsl_struct(module: &naga::Module, name: &str) -> (Vec<(String, u32)>, u32) {
+fn wgsl_struct(module: &wgpu::naga::Module, name: &str) -> (Vec<(String, u32)>, u32) {
     let (_, ty) = module.types.iter().find(|(_, t)| t.name.as_deref() == Some(name)).expect("the struct exists");
     match &ty.inner {
-        naga::TypeInner::Struct { members, span } => {
+        wgpu::naga::TypeInner::Struct { members, span } => {
             (members.iter().map(|m| (m.name.clone().unwrap_or_default(), m.offset)).collect(), *span)
         }
         other => panic!("{name} is {other:?}"),
     }
 }
 
-fn module() -> naga::Module {
+fn module() -> wgpu::naga::Module {
     Kernel::assemble(KernelKey::generic(2, 1)).validate().expect("the generic kernel validates")
 }
 

@@ -20,7 +20,10 @@ mod upload;
 mod layout_tests;
 
 pub use generate::GENERATED_MAX_INSTRUCTIONS;
-pub use kernel::{KernelKey, KernelKind};
+#[doc(hidden)]
+pub use kernel::KernelKey;
+pub use kernel::KernelKind;
 pub use renderer::Renderer;
+#[doc(hidden)]
 pub use shader::Kernel;
 pub use targets::{COLOR_FORMAT, COUNTS_FORMAT, DEPTH_FORMAT, Readback, RenderTargets};

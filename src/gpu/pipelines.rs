@@ -7,7 +7,7 @@ use super::device::block_on_scope;
 use super::kernel::KernelKey;
 use super::shader::Kernel;
 use crate::compile::Tape;
-use crate::{Error, Result};
+use crate::{GpuError, Result};
 
 /// The cache.
 pub(super) struct Pipelines {
@@ -37,18 +37,20 @@ impl Pipelines {
     pub fn set_workgroup(&mut self, device: &wgpu::Device, x: u32, y: u32) -> Result<()> {
         let l = device.limits();
         if x == 0 || y == 0 || x > l.max_compute_workgroup_size_x || y > l.max_compute_workgroup_size_y {
-            return Err(Error::DeviceLimit {
+            return Err(GpuError::DeviceLimit {
                 what: "a workgroup side",
                 value: x.max(y) as u64,
                 limit: l.max_compute_workgroup_size_x.min(l.max_compute_workgroup_size_y) as u64,
-            });
+            }
+            .into());
         }
         if x * y > l.max_compute_invocations_per_workgroup {
-            return Err(Error::DeviceLimit {
+            return Err(GpuError::DeviceLimit {
                 what: "invocations per workgroup",
                 value: (x * y) as u64,
                 limit: l.max_compute_invocations_per_workgroup as u64,
-            });
+            }
+            .into());
         }
         if self.workgroup != [x, y] {
             self.workgroup = [x, y];

@@ -18,9 +18,42 @@ use crate::compile::{Tape, TileLists};
 use crate::frame::{Frame, Planes, Provenance};
 use crate::march::FrameSetup;
 use crate::scene::{Camera, Lighting, RenderSettings};
-use crate::{Error, Result};
+use crate::{GpuError, Result};
 
 /// Renders compiled scenes on a wgpu device: the caller's, or its own.
+///
+/// A renderer holds the scene uploaded last, the pipelines built so far (one per kernel,
+/// cached), and the buffers one dispatch reads. [`Renderer::render`] renders into new
+/// targets and reads them back; [`Renderer::encode`] records the dispatch into the
+/// caller's encoder, for a frame of the caller's own.
+///
+/// ```no_run
+/// use sdfmarch::compile::Tape;
+/// use sdfmarch::glam::Vec3;
+/// use sdfmarch::gpu::Renderer;
+/// use sdfmarch::scene::{Camera, Lighting, Material, Primitive, RenderSettings, Scene};
+///
+/// # fn main() -> sdfmarch::Result<()> {
+/// let mut scene = Scene::new();
+/// let red = scene.add_material(Material::new(Vec3::new(0.8, 0.1, 0.1)))?;
+/// let mut ball = scene.add_primitive(Primitive::Sphere { radius: 1.0 }, red)?;
+/// scene.add_root(ball)?;
+///
+/// let mut renderer = Renderer::headless()?;
+/// renderer.upload(&Tape::compile(&scene)?)?;
+/// let camera = Camera::perspective_degrees(Vec3::new(0.0, 1.0, 4.0), Vec3::ZERO, 45.0);
+/// let settings = RenderSettings { width: 320, height: 240, ..RenderSettings::default() };
+/// // Build the pipeline now, rather than inside the first frame.
+/// renderer.prepare(&Lighting::default(), &settings)?;
+/// let frame = renderer.render(&camera, &Lighting::default(), &settings)?;
+/// println!("{} hits on {}", frame.stats.hits, renderer.adapter_name());
+///
+/// // A parameter edit: compile and upload again; the pipeline is reused.
+/// scene.set_shape(ball, Primitive::Sphere { radius: 1.2 })?;
+/// renderer.upload(&Tape::compile(&scene)?)?;
+/// # Ok(())
+/// # }
+/// ```
 pub struct Renderer {
     device: wgpu::Device,
     queue: wgpu::Queue,
@@ -109,8 +142,8 @@ impl Renderer {
     /// Uploads a compiled scene. A tape with the same structure as the last one (a
     /// parameter edit) rewrites the buffer in place and reuses the pipeline.
     ///
-    /// The renderer keeps a copy of the tape: the buffer holds it rebased to the origin
-    /// [`Tape::origin_for`] picks for the eye last rendered ([`Tape::rebased`]), so that
+    /// The renderer keeps a copy of the tape: the buffer holds it rebased to an origin
+    /// near the eye last rendered ([`docs::stability`](crate::docs::stability)), so that
     /// coordinates near the camera keep their f32 precision far from the world origin. A
     /// render that needs another origin rewrites the buffer; so two dispatches encoded
     /// with different origins before one submission both see the last one's buffer.
@@ -124,12 +157,52 @@ impl Renderer {
         Ok(())
     }
 
+    /// Builds the pipeline that rendering the uploaded scene with `lighting` and
+    /// `settings` needs, if it is not built yet, so that the first [`Renderer::encode`]
+    /// does not compile it inside the caller's frame (on a software adapter that takes
+    /// seconds). Pipelines stay cached by kernel; a parameter edit needs none.
+    pub fn prepare(&mut self, lighting: &Lighting, settings: &RenderSettings) -> Result<()> {
+        lighting.validate()?;
+        settings.validate()?;
+        let scene = self.scene.as_ref().ok_or(GpuError::NothingUploaded)?;
+        let key = kernel_key(self.cpu_adapter, scene, lighting, settings);
+        self.pipelines.get(&self.device, key, &scene.rebased)?;
+        Ok(())
+    }
+
     /// Records the dispatch that renders the uploaded scene into `targets`, into the
-    /// caller's encoder. `settings.width` and `height` must match the targets.
+    /// caller's encoder. The render's size is the targets': `settings.width` and `height`
+    /// are not read.
     ///
     /// The camera, settings and tile lists go to the device with `Queue::write_buffer`,
     /// so every dispatch encoded before one submission renders what the last `encode`
-    /// wrote: submit between views.
+    /// wrote: submit between views. The first `encode` of a kernel builds its pipeline;
+    /// [`Renderer::prepare`] builds it beforehand. Once the submission has completed,
+    /// [`Renderer::last_gpu_ms`] has its GPU time.
+    ///
+    /// ```no_run
+    /// use sdfmarch::gpu::{RenderTargets, Renderer};
+    /// use sdfmarch::scene::{Camera, Lighting, RenderSettings};
+    /// use sdfmarch::wgpu;
+    ///
+    /// // In an application's frame, with its device, queue and colour texture.
+    /// fn draw(
+    ///     renderer: &mut Renderer,
+    ///     device: &wgpu::Device,
+    ///     queue: &wgpu::Queue,
+    ///     targets: &RenderTargets,
+    ///     camera: &Camera,
+    /// ) -> sdfmarch::Result<()> {
+    ///     let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor::default());
+    ///     renderer.encode(&mut encoder, targets, camera, &Lighting::default(), &RenderSettings::default())?;
+    ///     // ... the application's own passes, which may sample `targets.color()` ...
+    ///     queue.submit([encoder.finish()]);
+    ///     if let Some(ms) = renderer.last_gpu_ms() {
+    ///         println!("the scene took {ms:.2} ms on the GPU");
+    ///     }
+    ///     Ok(())
+    /// }
+    /// ```
     pub fn encode(
         &mut self,
         encoder: &mut wgpu::CommandEncoder,
@@ -138,24 +211,12 @@ impl Renderer {
         lighting: &Lighting,
         settings: &RenderSettings,
     ) -> Result<()> {
+        let settings = &RenderSettings { width: targets.width(), height: targets.height(), ..*settings };
         let setup = FrameSetup::new(camera, lighting, settings)?;
-        if (settings.width, settings.height) != (targets.width(), targets.height()) {
-            return Err(Error::InvalidSetting {
-                field: "settings.width".into(),
-                reason: format!(
-                    "and height ({}x{}) must match the targets ({}x{})",
-                    settings.width,
-                    settings.height,
-                    targets.width(),
-                    targets.height()
-                ),
-            });
-        }
         check_size(&self.device, settings.width, settings.height)?;
-        let scene = self.scene.as_mut().ok_or(Error::EmptyScene)?;
+        let scene = self.scene.as_mut().ok_or(GpuError::NothingUploaded)?;
         scene.rebase(&self.device, &self.queue, setup.origin)?;
-        let unroll = llvmpipe::unroll(self.cpu_adapter, settings, lighting, scene.loop_iterations);
-        let key = KernelKey { unroll, shading: settings.shading, ..scene.key };
+        let key = kernel_key(self.cpu_adapter, scene, lighting, settings);
         self.last_kernel = match scene.kind {
             KernelKind::Generated if !key.is_generated() => KernelKind::Specialised,
             kind => kind,
@@ -164,11 +225,12 @@ impl Renderer {
         let groups = [settings.width.div_ceil(wx), settings.height.div_ceil(wy)];
         let max_groups = self.device.limits().max_compute_workgroups_per_dimension;
         if groups[0].max(groups[1]) > max_groups {
-            return Err(Error::DeviceLimit {
+            return Err(GpuError::DeviceLimit {
                 what: "workgroups per dimension",
                 value: groups[0].max(groups[1]) as u64,
                 limit: max_groups as u64,
-            });
+            }
+            .into());
         }
         let pipeline = self.pipelines.get(&self.device, key, &scene.rebased)?;
         // Per-tile object lists, binned on the CPU (the kernel reads a header of zeros
@@ -180,7 +242,7 @@ impl Renderer {
         self.last_tiles = lists;
         let scope = self.device.push_error_scope(wgpu::ErrorFilter::Validation);
         let view = |t: &wgpu::Texture| t.create_view(&wgpu::TextureViewDescriptor::default());
-        let (color, depth, counts) = (view(&targets.color), view(&targets.depth), view(&targets.counts));
+        let [color, depth, counts] = targets.bound().map(view);
         let bind_group = self.device.create_bind_group(&wgpu::BindGroupDescriptor {
             label: Some("sdfmarch"),
             layout: &self.layout,
@@ -193,29 +255,44 @@ impl Renderer {
                 wgpu::BindGroupEntry { binding: 5, resource: self.buffers.tiles.as_entire_binding() },
             ],
         });
+        let slot = self.timer.as_mut().and_then(|t| t.acquire(&self.device).map(|slot| (t, slot)));
         {
             let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
                 label: Some("sdfmarch trace"),
-                timestamp_writes: self.timer.as_ref().map(Timer::pass_writes),
+                timestamp_writes: slot.as_ref().map(|(t, _)| t.pass_writes()),
             });
             pass.set_pipeline(pipeline);
             pass.set_bind_group(0, &bind_group, &[]);
             pass.dispatch_workgroups(groups[0], groups[1], 1);
         }
-        if let Some(t) = &self.timer {
-            t.resolve(encoder);
+        if let Some((t, slot)) = slot {
+            t.resolve(encoder, slot);
         }
         block_on_scope(scope)
     }
 
-    /// Renders the uploaded scene into new targets and reads the result back.
+    /// The GPU time, in milliseconds, of the newest dispatch whose timestamps have come
+    /// back: usually the frame before last on the [`Renderer::encode`] path, as wgpu maps
+    /// them once a submission completes (this call polls the device without waiting).
+    /// `None` until one has, or where the device lacks `Features::TIMESTAMP_QUERY`; a
+    /// device of the caller's must have been created with that feature for timings.
+    pub fn last_gpu_ms(&mut self) -> Option<f64> {
+        let timer = self.timer.as_mut()?;
+        let _ = self.device.poll(wgpu::PollType::Poll);
+        timer.collect().map(|(_, ms)| ms)
+    }
+
+    /// Renders the uploaded scene into new targets of `settings.width` x `settings.height`
+    /// and reads the result back.
     pub fn render(&mut self, camera: &Camera, lighting: &Lighting, settings: &RenderSettings) -> Result<Frame> {
         settings.validate()?;
         let targets = RenderTargets::new(&self.device, settings.width, settings.height)?;
         self.render_to(&targets, camera, lighting, settings)
     }
 
-    /// Renders the uploaded scene into `targets`, waits, and reads them back.
+    /// Renders the uploaded scene into `targets` (at their size), waits, and reads them
+    /// back; the targets need their depth and counter planes ([`RenderTargets::new`] or
+    /// [`RenderTargets::with_color`]).
     pub fn render_to(
         &mut self,
         targets: &RenderTargets,
@@ -224,15 +301,22 @@ impl Renderer {
         settings: &RenderSettings,
     ) -> Result<Frame> {
         let start = Instant::now();
+        let issued = self.timer.as_ref().map(Timer::issued);
         let mut encoder =
             self.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("sdfmarch") });
         self.encode(&mut encoder, targets, camera, lighting, settings)?;
         self.queue.submit([encoder.finish()]);
-        let gpu_ms = self.timer.as_ref().map(|t| t.read_ms(&self.device)).transpose()?;
         let Readback { color, depth, counts } = self.read_targets(targets)?;
+        // The readback waited for the device, so this dispatch's timestamps, if it was
+        // timed, are mapped by now.
+        let gpu_ms = self
+            .timer
+            .as_mut()
+            .zip(issued)
+            .and_then(|(t, before)| t.collect().filter(|&(number, _)| number > before).map(|(_, ms)| ms));
         let (width, height) = (targets.width(), targets.height());
         let color = image::RgbaImage::from_raw(width, height, color)
-            .ok_or_else(|| Error::Gpu("the colour readback has the wrong size".into()))?;
+            .ok_or_else(|| GpuError::Target("the colour readback has the wrong size".into()))?;
         let planes = Planes { color, depth, counts, normals: None, material_ids: None };
         let source = Provenance {
             device: "gpu".into(),
@@ -244,8 +328,28 @@ impl Renderer {
         Ok(Frame::assemble(width, height, planes, self.last_tiles.as_ref(), source))
     }
 
-    /// Copies the three targets back.
+    /// Copies the three targets back, waiting for the device.
     pub fn read_targets(&self, targets: &RenderTargets) -> Result<Readback> {
         Readback::read(&self.device, &self.queue, targets)
     }
+}
+
+impl std::fmt::Debug for Renderer {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Renderer")
+            .field("adapter", &self.adapter)
+            .field("kernel", &self.kernel)
+            .field("workgroup", &self.pipelines.workgroup)
+            .field("uploaded", &self.scene.as_ref().map(|s| s.kind))
+            .field("pipeline_builds", &self.pipelines.builds)
+            .field("timestamps", &self.timer.is_some())
+            .finish_non_exhaustive()
+    }
+}
+
+/// The kernel that renders `scene` with `lighting` and `settings`: the uploaded key, with
+/// llvmpipe's unrolling and the shading the settings ask for.
+fn kernel_key(cpu_adapter: bool, scene: &Uploaded, lighting: &Lighting, settings: &RenderSettings) -> KernelKey {
+    let unroll = llvmpipe::unroll(cpu_adapter, settings, lighting, scene.loop_iterations);
+    KernelKey { unroll, shading: settings.shading, ..scene.key }
 }

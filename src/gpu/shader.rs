@@ -5,7 +5,7 @@ use super::generate::generated_objects;
 use super::kernel::KernelKey;
 use crate::compile::{Opcode, Tape, wgsl_constants};
 use crate::march::{Kept, LATTICE, REFINE_STEPS, RELAX_SAFETY};
-use crate::{Error, Result};
+use crate::{Error, GpuError, Result};
 
 /// A WGSL file of the crate: its path, for error messages, and its text.
 macro_rules! wgsl {
@@ -151,8 +151,8 @@ impl Kernel {
     }
 
     /// Parses and validates the assembled source with naga, without a device.
-    pub fn validate(&self) -> Result<naga::Module> {
-        let module = naga::front::wgsl::parse_str(&self.source).map_err(|e| {
+    pub fn validate(&self) -> Result<wgpu::naga::Module> {
+        let module = wgpu::naga::front::wgsl::parse_str(&self.source).map_err(|e| {
             let at = e.location(&self.source);
             self.error(at, e.emit_to_string(&self.source))
         })?;
@@ -160,26 +160,29 @@ impl Kernel {
         Ok(module)
     }
 
-    fn check(&self, module: &naga::Module) -> Result<naga::valid::ModuleInfo> {
-        naga::valid::Validator::new(naga::valid::ValidationFlags::all(), naga::valid::Capabilities::default())
-            .validate(module)
-            .map_err(|e| {
-                let at = e.location(&self.source);
-                self.error(at, e.emit_to_string(&self.source))
-            })
+    fn check(&self, module: &wgpu::naga::Module) -> Result<wgpu::naga::valid::ModuleInfo> {
+        wgpu::naga::valid::Validator::new(
+            wgpu::naga::valid::ValidationFlags::all(),
+            wgpu::naga::valid::Capabilities::default(),
+        )
+        .validate(module)
+        .map_err(|e| {
+            let at = e.location(&self.source);
+            self.error(at, e.emit_to_string(&self.source))
+        })
     }
 
     /// The validated module with everything the entry point cannot reach removed: the
     /// functions of primitives and blends that are not compiled in are gone. The pipeline
     /// is built from this module directly.
-    pub fn specialised_module(&self) -> Result<naga::Module> {
+    pub fn specialised_module(&self) -> Result<wgpu::naga::Module> {
         let mut module = self.validate()?;
-        naga::compact::compact(&mut module, naga::compact::KeepUnused::No);
+        wgpu::naga::compact::compact(&mut module, wgpu::naga::compact::KeepUnused::No);
         self.check(&module)?;
         Ok(module)
     }
 
-    fn error(&self, at: Option<naga::SourceLocation>, message: String) -> Error {
+    fn error(&self, at: Option<wgpu::naga::SourceLocation>, message: String) -> Error {
         let (line, column) = at.map_or((0, 0), |l| (l.line_number as usize, l.line_position as usize));
         let (start, file, first) =
             self.parts.iter().rev().find(|(start, ..)| *start <= line.max(1)).copied().unwrap_or((
@@ -187,7 +190,7 @@ impl Kernel {
                 "<generated prelude>",
                 1,
             ));
-        Error::Shader { file: file.to_string(), line: line.max(1) - start + first, column, message }
+        GpuError::Shader { file: file.to_string(), line: line.max(1) - start + first, column, message }.into()
     }
 }
 
@@ -214,7 +217,9 @@ mod tests {
             let mut kernel = Kernel::assemble(KernelKey::generic(2, 1));
             kernel.source = kernel.source.replacen(needle, &format!("{needle}!"), 1);
             match kernel.validate() {
-                Err(Error::Shader { file: f, line: l, .. }) => assert_eq!((f.as_str(), l), (file, line), "{needle}"),
+                Err(crate::Error::Gpu(GpuError::Shader { file: f, line: l, .. })) => {
+                    assert_eq!((f.as_str(), l), (file, line), "{needle}")
+                }
                 other => panic!("{needle}: expected a shader error, got {other:?}"),
             }
         }

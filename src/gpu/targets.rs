@@ -1,7 +1,7 @@
 //! The storage textures a dispatch writes, and reading them back.
 
 use super::device::{block_on_scope, map_read};
-use crate::{Error, Result};
+use crate::{GpuError, Result, SceneError};
 
 /// The colour target's format.
 pub const COLOR_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba8Unorm;
@@ -10,67 +10,147 @@ pub const DEPTH_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::R32Float;
 /// The per-pixel counters' format: steps and tape instructions of the primary ray.
 pub const COUNTS_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rg32Uint;
 
-/// The storage textures one dispatch writes: colour (sRGB-encoded `rgba8unorm`), depth
-/// (`r32float`, distance along the unit ray, `+inf` on a miss) and counters (`rg32uint`:
-/// steps and tape instructions of the primary ray).
+/// The storage textures one dispatch writes: colour (sRGB-encoded values in an
+/// [`COLOR_FORMAT`] texture), depth ([`DEPTH_FORMAT`], distance along the unit ray, `+inf`
+/// on a miss) and counters ([`COUNTS_FORMAT`]: steps and tape instructions of the
+/// primary ray). The render's size is the colour target's.
+///
+/// The colour holds sRGB-encoded values in a linear format, because storage textures
+/// cannot be sRGB: a caller that samples it should treat the values as sRGB (draw it
+/// as-is into an sRGB-unaware pass, or copy it into an `Rgba8UnormSrgb` texture).
+///
+/// ```no_run
+/// use sdfmarch::gpu::{COLOR_FORMAT, RenderTargets, Renderer};
+/// use sdfmarch::wgpu;
+///
+/// # fn main() -> sdfmarch::Result<()> {
+/// let renderer = Renderer::headless()?;
+/// let device = renderer.device();
+/// // The renderer's own three targets, which `Renderer::read_targets` reads back.
+/// let all = RenderTargets::new(device, 640, 480)?;
+/// // A texture of the caller's, drawn into and never read back: no depth or counter
+/// // planes are allocated at its size.
+/// let texture = device.create_texture(&wgpu::TextureDescriptor {
+///     label: Some("scene"),
+///     size: wgpu::Extent3d { width: 640, height: 480, depth_or_array_layers: 1 },
+///     mip_level_count: 1,
+///     sample_count: 1,
+///     dimension: wgpu::TextureDimension::D2,
+///     format: COLOR_FORMAT,
+///     usage: wgpu::TextureUsages::STORAGE_BINDING | wgpu::TextureUsages::TEXTURE_BINDING,
+///     view_formats: &[],
+/// });
+/// let view_only = RenderTargets::color_only(device, texture)?;
+/// assert_eq!((view_only.width(), view_only.height()), (all.width(), all.height()));
+/// assert!(view_only.depth().is_none());
+/// # Ok(())
+/// # }
+/// ```
 #[derive(Clone, Debug)]
 pub struct RenderTargets {
-    /// Colour.
-    pub color: wgpu::Texture,
-    /// Depth.
-    pub depth: wgpu::Texture,
-    /// Sphere-tracing steps and tape instructions per pixel.
-    pub counts: wgpu::Texture,
+    color: wgpu::Texture,
+    depth: wgpu::Texture,
+    counts: wgpu::Texture,
+    /// Whether depth and counts are at the colour's size, rather than placeholders.
+    planes: bool,
 }
 
 impl RenderTargets {
     /// Creates all three targets, checking the size against the device's limits.
     pub fn new(device: &wgpu::Device, width: u32, height: u32) -> Result<RenderTargets> {
         check_size(device, width, height)?;
-        let make = |label, format| {
-            device.create_texture(&wgpu::TextureDescriptor {
-                label: Some(label),
-                size: wgpu::Extent3d { width, height, depth_or_array_layers: 1 },
-                mip_level_count: 1,
-                sample_count: 1,
-                dimension: wgpu::TextureDimension::D2,
-                format,
-                usage: wgpu::TextureUsages::STORAGE_BINDING
-                    | wgpu::TextureUsages::COPY_SRC
-                    | wgpu::TextureUsages::COPY_DST
-                    | wgpu::TextureUsages::TEXTURE_BINDING,
-                view_formats: &[],
-            })
-        };
         Ok(RenderTargets {
-            color: make("sdfmarch color", COLOR_FORMAT),
-            depth: make("sdfmarch depth", DEPTH_FORMAT),
-            counts: make("sdfmarch counts", COUNTS_FORMAT),
+            color: plane(device, "sdfmarch color", COLOR_FORMAT, width, height),
+            depth: plane(device, "sdfmarch depth", DEPTH_FORMAT, width, height),
+            counts: plane(device, "sdfmarch counts", COUNTS_FORMAT, width, height),
+            planes: true,
         })
     }
 
-    /// Uses a caller's colour texture (format [`COLOR_FORMAT`], usage `STORAGE_BINDING`)
-    /// and creates matching depth and step targets.
+    /// Uses a caller's colour texture and creates depth and counter targets at its size,
+    /// so that [`Renderer::read_targets`](super::Renderer::read_targets) can read all three
+    /// (the colour then needs `COPY_SRC` too). The texture must be [`COLOR_FORMAT`] with
+    /// `STORAGE_BINDING`.
     pub fn with_color(device: &wgpu::Device, color: wgpu::Texture) -> Result<RenderTargets> {
-        if color.format() != COLOR_FORMAT {
-            return Err(Error::Gpu(format!("the colour target must be {COLOR_FORMAT:?}, not {:?}", color.format())));
-        }
-        if !color.usage().contains(wgpu::TextureUsages::STORAGE_BINDING) {
-            return Err(Error::Gpu("the colour target needs TextureUsages::STORAGE_BINDING".into()));
-        }
+        check_color(&color)?;
         let own = RenderTargets::new(device, color.width(), color.height())?;
         Ok(RenderTargets { color, ..own })
     }
 
-    /// Width in pixels.
+    /// Uses a caller's colour texture alone: depth and counters go to 1x1 placeholders, so
+    /// a view that is only drawn allocates nothing at its size. The texture must be
+    /// [`COLOR_FORMAT`] with `STORAGE_BINDING`.
+    pub fn color_only(device: &wgpu::Device, color: wgpu::Texture) -> Result<RenderTargets> {
+        check_color(&color)?;
+        check_size(device, color.width(), color.height())?;
+        Ok(RenderTargets {
+            depth: plane(device, "sdfmarch depth placeholder", DEPTH_FORMAT, 1, 1),
+            counts: plane(device, "sdfmarch counts placeholder", COUNTS_FORMAT, 1, 1),
+            color,
+            planes: false,
+        })
+    }
+
+    /// Width in pixels: the render's.
     pub fn width(&self) -> u32 {
         self.color.width()
     }
 
-    /// Height in pixels.
+    /// Height in pixels: the render's.
     pub fn height(&self) -> u32 {
         self.color.height()
     }
+
+    /// The colour texture.
+    pub fn color(&self) -> &wgpu::Texture {
+        &self.color
+    }
+
+    /// The depth texture; `None` for [`RenderTargets::color_only`].
+    pub fn depth(&self) -> Option<&wgpu::Texture> {
+        self.planes.then_some(&self.depth)
+    }
+
+    /// The counter texture (steps, tape instructions); `None` for
+    /// [`RenderTargets::color_only`].
+    pub fn counts(&self) -> Option<&wgpu::Texture> {
+        self.planes.then_some(&self.counts)
+    }
+
+    /// The three textures the kernel binds, placeholders included.
+    pub(super) fn bound(&self) -> [&wgpu::Texture; 3] {
+        [&self.color, &self.depth, &self.counts]
+    }
+}
+
+/// A storage texture the kernel writes and a readback can copy.
+fn plane(device: &wgpu::Device, label: &str, format: wgpu::TextureFormat, width: u32, height: u32) -> wgpu::Texture {
+    device.create_texture(&wgpu::TextureDescriptor {
+        label: Some(label),
+        size: wgpu::Extent3d { width, height, depth_or_array_layers: 1 },
+        mip_level_count: 1,
+        sample_count: 1,
+        dimension: wgpu::TextureDimension::D2,
+        format,
+        usage: wgpu::TextureUsages::STORAGE_BINDING
+            | wgpu::TextureUsages::COPY_SRC
+            | wgpu::TextureUsages::COPY_DST
+            | wgpu::TextureUsages::TEXTURE_BINDING,
+        view_formats: &[],
+    })
+}
+
+/// Checks that a caller's colour texture is one the kernel can write.
+fn check_color(color: &wgpu::Texture) -> Result<()> {
+    if color.format() != COLOR_FORMAT {
+        return Err(
+            GpuError::Target(format!("the colour target must be {COLOR_FORMAT:?}, not {:?}", color.format())).into()
+        );
+    }
+    if !color.usage().contains(wgpu::TextureUsages::STORAGE_BINDING) {
+        return Err(GpuError::Target("the colour target needs TextureUsages::STORAGE_BINDING".into()).into());
+    }
+    Ok(())
 }
 
 /// Checks a target size against the device's limits.
@@ -78,10 +158,10 @@ pub(super) fn check_size(device: &wgpu::Device, width: u32, height: u32) -> Resu
     let max = device.limits().max_texture_dimension_2d;
     for (what, v) in [("the target width", width), ("the target height", height)] {
         if v == 0 {
-            return Err(Error::InvalidSetting { field: what.into(), reason: "must be positive".into() });
+            return Err(SceneError::InvalidSetting { field: what.into(), reason: "must be positive".into() }.into());
         }
         if v > max {
-            return Err(Error::DeviceLimit { what, value: v as u64, limit: max as u64 });
+            return Err(GpuError::DeviceLimit { what, value: v as u64, limit: max as u64 }.into());
         }
     }
     Ok(())
@@ -89,6 +169,7 @@ pub(super) fn check_size(device: &wgpu::Device, width: u32, height: u32) -> Resu
 
 /// The contents of [`RenderTargets`], row-major from the top left.
 #[derive(Clone, Debug, PartialEq)]
+#[non_exhaustive]
 pub struct Readback {
     /// RGBA8 bytes, sRGB-encoded.
     pub color: Vec<u8>,
@@ -101,15 +182,22 @@ pub struct Readback {
 impl Readback {
     /// Copies the three targets back, and waits for them.
     pub(super) fn read(device: &wgpu::Device, queue: &wgpu::Queue, targets: &RenderTargets) -> Result<Readback> {
+        if !targets.planes {
+            return Err(GpuError::Target(
+                "colour-only targets have no depth or counters to read back: use RenderTargets::with_color".into(),
+            )
+            .into());
+        }
         let (w, h) = (targets.width(), targets.height());
         let scope = device.push_error_scope(wgpu::ErrorFilter::Validation);
         let mut encoder =
             device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("sdfmarch readback") });
-        let readbacks: Vec<(wgpu::Buffer, u32, u32)> = [&targets.color, &targets.depth, &targets.counts]
+        let readbacks: Vec<(wgpu::Buffer, u32, u32)> = targets
+            .bound()
             .iter()
             .map(|texture| {
                 let texel = texture.format().block_copy_size(None).unwrap_or(4);
-                let row = (w * texel).div_ceil(wgpu::COPY_BYTES_PER_ROW_ALIGNMENT) * wgpu::COPY_BYTES_PER_ROW_ALIGNMENT;
+                let row = wgpu::util::align_to(w * texel, wgpu::COPY_BYTES_PER_ROW_ALIGNMENT);
                 let buffer = device.create_buffer(&wgpu::BufferDescriptor {
                     label: Some("sdfmarch readback"),
                     size: row as u64 * h as u64,

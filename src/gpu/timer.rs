@@ -1,14 +1,40 @@
-//! GPU time of a dispatch, from timestamp queries where the device has them.
+//! GPU time of a dispatch, from timestamp queries where the device has them, read back
+//! without stalling: each dispatch's two timestamps are copied into a readback buffer of
+//! its own, which wgpu maps once the caller's submission completes.
 
-use super::device::map_read;
-use crate::Result;
+use std::sync::{Arc, Mutex};
 
-/// Two timestamps around the compute pass, resolved into a buffer that can be read back.
+/// The most dispatches whose timestamps can be in flight at once; a dispatch beyond them
+/// is not timed.
+const MAX_IN_FLIGHT: usize = 4;
+
+/// Two timestamps around the compute pass, resolved into a small pool of readback buffers.
 pub(super) struct Timer {
     queries: wgpu::QuerySet,
     resolve: wgpu::Buffer,
-    readback: wgpu::Buffer,
+    slots: Vec<Slot>,
     period_ns: f64,
+    /// How many dispatches have been timed, to order the slots.
+    issued: u64,
+    /// The newest completed dispatch's time: its number and milliseconds.
+    last: Option<(u64, f64)>,
+}
+
+/// One readback buffer and where its mapping stands.
+struct Slot {
+    buffer: wgpu::Buffer,
+    state: Arc<Mutex<State>>,
+    /// Which dispatch it holds.
+    number: u64,
+}
+
+#[derive(Clone, Copy, PartialEq)]
+enum State {
+    Free,
+    /// Recorded into an encoder, mapped when that encoder's submission completes.
+    Pending,
+    /// The mapping finished (`true`) or failed (`false`).
+    Mapped(bool),
 }
 
 impl Timer {
@@ -17,23 +43,36 @@ impl Timer {
         if !device.features().contains(wgpu::Features::TIMESTAMP_QUERY) {
             return None;
         }
-        let buffer = |label, usage| {
-            device.create_buffer(&wgpu::BufferDescriptor {
-                label: Some(label),
-                size: 16,
-                usage,
-                mapped_at_creation: false,
-            })
-        };
         Some(Timer {
             queries: device.create_query_set(&wgpu::QuerySetDescriptor {
                 label: Some("sdfmarch timestamps"),
                 ty: wgpu::QueryType::Timestamp,
                 count: 2,
             }),
-            resolve: buffer("sdfmarch resolve", wgpu::BufferUsages::QUERY_RESOLVE | wgpu::BufferUsages::COPY_SRC),
-            readback: buffer("sdfmarch timestamps", wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST),
+            resolve: buffer(
+                device,
+                "sdfmarch resolve",
+                wgpu::BufferUsages::QUERY_RESOLVE | wgpu::BufferUsages::COPY_SRC,
+            ),
+            slots: Vec::new(),
             period_ns: queue.get_timestamp_period() as f64,
+            issued: 0,
+            last: None,
+        })
+    }
+
+    /// A free readback slot for the next dispatch, reading any that have completed first;
+    /// `None` if [`MAX_IN_FLIGHT`] are in flight.
+    pub fn acquire(&mut self, device: &wgpu::Device) -> Option<usize> {
+        self.collect();
+        let free = self.slots.iter().position(|s| *s.state.lock().unwrap() == State::Free);
+        free.or_else(|| {
+            (self.slots.len() < MAX_IN_FLIGHT).then(|| {
+                let usage = wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST;
+                let buffer = buffer(device, "sdfmarch timestamps", usage);
+                self.slots.push(Slot { buffer, state: Arc::new(Mutex::new(State::Free)), number: 0 });
+                self.slots.len() - 1
+            })
         })
     }
 
@@ -46,16 +85,54 @@ impl Timer {
         }
     }
 
-    /// Records the copy of the timestamps into the readback buffer.
-    pub fn resolve(&self, encoder: &mut wgpu::CommandEncoder) {
+    /// Records the copy of the timestamps into `slot`, which wgpu maps once the encoder's
+    /// submission completes.
+    pub fn resolve(&mut self, encoder: &mut wgpu::CommandEncoder, slot: usize) {
+        self.issued += 1;
+        let s = &mut self.slots[slot];
+        s.number = self.issued;
+        *s.state.lock().unwrap() = State::Pending;
         encoder.resolve_query_set(&self.queries, 0..2, &self.resolve, 0);
-        encoder.copy_buffer_to_buffer(&self.resolve, 0, &self.readback, 0, 16);
+        encoder.copy_buffer_to_buffer(&self.resolve, 0, &s.buffer, 0, 16);
+        let state = Arc::clone(&s.state);
+        encoder.map_buffer_on_submit(&s.buffer, wgpu::MapMode::Read, .., move |r| {
+            *state.lock().unwrap() = State::Mapped(r.is_ok());
+        });
     }
 
-    /// The milliseconds between the two timestamps of the last submitted pass.
-    pub fn read_ms(&self, device: &wgpu::Device) -> Result<f64> {
-        let bytes = map_read(device, &self.readback, 16)?;
-        let stamps: [u64; 2] = bytemuck::pod_read_unaligned(&bytes);
-        Ok(stamps[1].saturating_sub(stamps[0]) as f64 * self.period_ns / 1e6)
+    /// How many dispatches have been timed so far; each is numbered by the count after it.
+    pub fn issued(&self) -> u64 {
+        self.issued
     }
+
+    /// The newest dispatch whose timestamps have come back, its number and milliseconds,
+    /// reading every slot whose mapping has finished.
+    pub fn collect(&mut self) -> Option<(u64, f64)> {
+        for s in &mut self.slots {
+            let mut state = s.state.lock().unwrap();
+            match *state {
+                State::Mapped(ok) => {
+                    let view = if ok { s.buffer.slice(..).get_mapped_range().ok() } else { None };
+                    if let Some(view) = view {
+                        let stamps: [u64; 2] = bytemuck::pod_read_unaligned(&view);
+                        drop(view);
+                        let ms = stamps[1].saturating_sub(stamps[0]) as f64 * self.period_ns / 1e6;
+                        if self.last.is_none_or(|(n, _)| n < s.number) {
+                            self.last = Some((s.number, ms));
+                        }
+                    }
+                    s.buffer.unmap();
+                    *state = State::Free;
+                }
+                // An encoder dropped unsubmitted drops its callback, the state's other owner.
+                State::Pending if Arc::strong_count(&s.state) == 1 => *state = State::Free,
+                _ => {}
+            }
+        }
+        self.last
+    }
+}
+
+fn buffer(device: &wgpu::Device, label: &str, usage: wgpu::BufferUsages) -> wgpu::Buffer {
+    device.create_buffer(&wgpu::BufferDescriptor { label: Some(label), size: 16, usage, mapped_at_creation: false })
 }

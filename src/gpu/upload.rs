@@ -6,7 +6,7 @@ use glam::DVec3;
 use super::device::block_on_scope;
 use super::kernel::{KernelKey, KernelKind};
 use crate::compile::{PackedTape, Tape};
-use crate::{Error, Result};
+use crate::{GpuError, Result};
 
 /// An uploaded scene.
 pub(super) struct Uploaded {
@@ -68,7 +68,7 @@ fn write(device: &wgpu::Device, queue: &wgpu::Queue, tape: &Tape, reuse: Option<
         ("the tape's buffer size in bytes", limits.max_buffer_size),
     ] {
         if size > limit {
-            return Err(Error::DeviceLimit { what, value: size, limit });
+            return Err(GpuError::DeviceLimit { what, value: size, limit }.into());
         }
     }
     let buffer = match reuse {

@@ -13,7 +13,7 @@
 //! hit tolerance `epsilon * pixel_size(t)` (`Lattice::tolerance`), is negative.
 //!
 //! - **The lattice.** The march looks for the first point of a fixed lattice on the ray
-//!   where `g < 0`. Its points are spaced [`LATTICE`] tolerances apart, at
+//!   where `g < 0`. Its points are spaced `LATTICE` (1) tolerances apart, at
 //!   `(1 + LATTICE * cone)^i - flat / cone` for a perspective camera and
 //!   `i * LATTICE * flat` for an orthographic one, whatever the march did before.
 //! - **The plain step.** `g` changes by at most `1 + cone` per unit along the ray, so a
@@ -38,20 +38,27 @@ mod refine;
 mod setup;
 mod step;
 
-pub(crate) use refine::{Kept, Refine, Settled};
+pub(crate) use refine::Kept;
+#[cfg(feature = "cpu")]
+pub(crate) use refine::{Refine, Settled};
 pub(crate) use setup::FrameSetup;
-pub(crate) use step::{Lattice, relaxation};
+pub(crate) use step::Lattice;
+#[cfg(feature = "cpu")]
+pub(crate) use step::relaxation;
 
 /// Evaluations spent settling a contact (`Refine`), counted as steps.
+#[doc(hidden)]
 pub const REFINE_STEPS: u32 = 4;
 
 /// The smallest normal tap, as a fraction of the scene's
 /// [`Tape::length_scale`](crate::compile::Tape::length_scale): a floor for a hit at the
 /// eye (inside a solid), where the pixel cone has no width, that scales with the scene.
+#[doc(hidden)]
 pub const TAP_FLOOR: f64 = 1e-6;
 
 /// The fraction of the planar-surface step that each over-relaxed step takes
 /// (`relaxation`).
+#[doc(hidden)]
 pub const RELAX_SAFETY: f32 = 0.9;
 
 /// The spacing of the march's lattice (`Lattice`), as a fraction of the hit tolerance.
@@ -60,4 +67,5 @@ pub const RELAX_SAFETY: f32 = 0.9;
 /// tolerance, and is taken from a point at least that far from every surface, so it
 /// never passes the surface itself. At 2 the stability tests see thin and grazing
 /// surfaces tunnelled (`docs/performance.md`).
+#[doc(hidden)]
 pub const LATTICE: f64 = 1.0;

@@ -1,6 +1,9 @@
 //! Settling a contact: the first lattice point where the pixel cone touches a surface,
 //! refined to the surface near it. `shaders/refine.wgsl` is the WGSL twin.
 
+// Only the CPU reference runs the march in Rust; the GPU path reads its constants alone.
+#![cfg_attr(not(feature = "cpu"), allow(dead_code))]
+
 use super::REFINE_STEPS;
 use crate::real::Real;
 

@@ -14,7 +14,7 @@ use crate::scene::{Camera, Lighting, RenderSettings};
 /// One frame's view of the scene, in the coordinates its rays are traced in.
 #[derive(Clone, Debug)]
 pub(crate) struct FrameSetup {
-    /// The origin the tape is rebased to ([`Tape::origin_for`] the eye).
+    /// The origin the tape is rebased to (`Tape::origin_for` the eye).
     pub origin: DVec3,
     /// The camera relative to `origin`.
     pub camera: Camera,

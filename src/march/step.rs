@@ -2,6 +2,9 @@
 //! step to the end of a point's cone, and the over-relaxation factor of a long step.
 //! `shaders/step.wgsl` is the WGSL twin.
 
+// Only the CPU reference runs the march in Rust; the GPU path reads its constants alone.
+#![cfg_attr(not(feature = "cpu"), allow(dead_code))]
+
 use super::{LATTICE, RELAX_SAFETY};
 use crate::real::Real;
 

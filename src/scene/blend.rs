@@ -7,6 +7,7 @@ use super::FieldError;
 /// How two child distances `a` and `b` combine.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
+#[non_exhaustive]
 pub enum BlendOp {
     /// `min(a, b)`: inside either.
     Union,
@@ -64,6 +65,7 @@ impl BlendOp {
 /// blend thickness in world units whatever the kernel, and `k = 0` is the hard operation.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
+#[non_exhaustive]
 pub enum SmoothKernel {
     /// Quadratic polynomial, support `4k`. The default.
     #[default]
@@ -111,23 +113,69 @@ fn is_default_kernel(k: &SmoothKernel) -> bool {
 }
 
 impl Blend {
-    /// A hard operation (`k = 0`).
-    pub fn hard(op: BlendOp) -> Self {
-        Blend { op, k: 0.0, kernel: SmoothKernel::default() }
-    }
-
-    /// A smooth operation with the default (quadratic) kernel.
-    pub fn smooth(op: BlendOp, k: f32) -> Self {
+    /// `op` with blend thickness `k`: positive for a smooth operation (0 makes it hard), and
+    /// 0 for a hard one, which has no thickness (validation rejects any other `k`). The
+    /// kernel is the default, quadratic one. For a fixed operation the named constructors
+    /// ([`Blend::union`], [`Blend::smooth_union`], ...) read better.
+    pub fn new(op: BlendOp, k: f32) -> Self {
         Blend { op, k, kernel: SmoothKernel::default() }
     }
 
-    /// The same blend with another kernel.
+    /// `min(a, b)`: inside either.
+    pub fn union() -> Self {
+        Blend::new(BlendOp::Union, 0.0)
+    }
+
+    /// `max(a, b)`: inside both.
+    pub fn intersection() -> Self {
+        Blend::new(BlendOp::Intersection, 0.0)
+    }
+
+    /// `a` minus `b`: inside `a` and outside `b`.
+    pub fn subtraction() -> Self {
+        Blend::new(BlendOp::Subtraction, 0.0)
+    }
+
+    /// Inside exactly one of `a` and `b`.
+    pub fn xor() -> Self {
+        Blend::new(BlendOp::Xor, 0.0)
+    }
+
+    /// Union with a fillet of thickness `k`, with the quadratic kernel.
+    pub fn smooth_union(k: f32) -> Self {
+        Blend::new(BlendOp::SmoothUnion, k)
+    }
+
+    /// Intersection with a fillet of thickness `k`, with the quadratic kernel.
+    pub fn smooth_intersection(k: f32) -> Self {
+        Blend::new(BlendOp::SmoothIntersection, k)
+    }
+
+    /// `a` minus `b`, with a fillet of thickness `k`, with the quadratic kernel.
+    pub fn smooth_subtraction(k: f32) -> Self {
+        Blend::new(BlendOp::SmoothSubtraction, k)
+    }
+
+    /// The same smooth blend with another kernel (a hard blend has none: validation
+    /// rejects any but the default).
     pub fn with_kernel(self, kernel: SmoothKernel) -> Self {
         Blend { kernel, ..self }
     }
 
-    /// Checks `k`, naming the field if it is bad.
+    /// Checks `k` and `kernel`, naming the field if one is bad: `k` is finite and not
+    /// negative, and a hard operation has neither a thickness nor a kernel of its own.
     pub fn validate(&self) -> Result<(), FieldError> {
-        super::check_non_negative("k", self.k)
+        super::check_non_negative("k", self.k)?;
+        if !self.op.is_smooth() {
+            let only =
+                |field| Err(FieldError::new(field, format!("is only for smooth operations, not `{}`", self.op.name())));
+            if self.k != 0.0 {
+                return only("k");
+            }
+            if self.kernel != SmoothKernel::default() {
+                return only("kernel");
+            }
+        }
+        Ok(())
     }
 }

@@ -11,7 +11,7 @@ use serde::{Deserialize, Serialize};
 use super::{
     Blend, Camera, Lighting, Material, MaterialId, Node, NodeId, NodeKind, Primitive, RenderSettings, Scene, Transform,
 };
-use crate::{Error, Result};
+use crate::{Error, FileError, Result, SceneError};
 
 /// A scene with everything needed to render it.
 #[derive(Clone, Debug, PartialEq)]
@@ -57,34 +57,39 @@ struct RawNode {
 }
 
 fn at(path: String, reason: impl Into<String>) -> Error {
-    Error::SceneFile { path, reason: reason.into() }
+    FileError::Invalid { path, reason: reason.into() }.into()
 }
 
 impl SceneFile {
     /// Reads and validates a scene file.
     pub fn load(path: impl AsRef<Path>) -> Result<Self> {
         let path = path.as_ref();
-        let text =
-            std::fs::read_to_string(path).map_err(|source| Error::Io { path: path.display().to_string(), source })?;
+        let text = std::fs::read_to_string(path)
+            .map_err(|source| FileError::Io { path: path.display().to_string(), source })?;
         Self::from_json(&text)
     }
 
     /// Parses and validates a scene file's text.
     pub fn from_json(text: &str) -> Result<Self> {
-        let raw: RawFile = serde_json::from_str(text).map_err(|e| {
-            // serde_json's text ends with its own " at line L column C"; the error carries those.
-            let full = e.to_string();
-            let suffix = format!(" at line {} column {}", e.line(), e.column());
-            let message = full.strip_suffix(&suffix).unwrap_or(&full).to_string();
-            Error::Syntax { line: e.line(), column: e.column(), message }
-        })?;
+        let raw: RawFile =
+            serde_path_to_error::deserialize(&mut serde_json::Deserializer::from_str(text)).map_err(|e| {
+                let path = json_path(e.path());
+                let source = e.into_inner();
+                // serde_json's text ends with its own " at line L column C"; the error carries those.
+                let full = source.to_string();
+                let suffix = format!(" at line {} column {}", source.line(), source.column());
+                let message = full.strip_suffix(&suffix).unwrap_or(&full).to_string();
+                FileError::Syntax { path, line: source.line(), column: source.column(), message, source }
+            })?;
         raw.camera.validate().map_err(rephrase)?;
         raw.lighting.validate().map_err(rephrase)?;
         raw.settings.validate().map_err(rephrase)?;
         let mut scene = Scene::new();
         for (i, m) in raw.materials.iter().enumerate() {
             scene.add_material(*m).map_err(|e| match e {
-                Error::InvalidMaterial { field, reason, .. } => at(format!("materials[{i}].{field}"), reason),
+                Error::Scene(SceneError::InvalidMaterial { field, reason, .. }) => {
+                    at(format!("materials[{i}].{field}"), reason)
+                }
                 other => other,
             })?;
         }
@@ -130,7 +135,7 @@ impl SceneFile {
                 _ => return Err(at(format!("nodes[{i}]"), "needs exactly one of `primitive` and `blend`")),
             };
             scene.push(Node { kind, transform: n.transform }).map_err(|e| match e {
-                Error::InvalidNode { field, reason, .. } => {
+                Error::Scene(SceneError::InvalidNode { field, reason, .. }) => {
                     let prefix = match kind {
                         _ if field.starts_with("transform.") => "",
                         NodeKind::Primitive { .. } => "primitive.",
@@ -195,14 +200,35 @@ impl SceneFile {
     /// Writes the file.
     pub fn save(&self, path: impl AsRef<Path>) -> Result<()> {
         let path = path.as_ref();
-        std::fs::write(path, self.to_json()).map_err(|source| Error::Io { path: path.display().to_string(), source })
+        std::fs::write(path, self.to_json())
+            .map_err(|source| FileError::Io { path: path.display().to_string(), source }.into())
     }
 }
 
-/// Settings errors already carry their path (`camera.fov_y`); report them as file errors.
+/// Settings errors already carry their path (`camera.fov_y_degrees`); report them as file errors.
 fn rephrase(e: Error) -> Error {
     match e {
-        Error::InvalidSetting { field, reason } => Error::SceneFile { path: field, reason },
+        Error::Scene(SceneError::InvalidSetting { field, reason }) => at(field, reason),
         other => other,
     }
+}
+
+/// A parser's path in the form the value errors use (`nodes[3].primitive`), without the
+/// segments it could not name (a key it had not read yet).
+fn json_path(path: &serde_path_to_error::Path) -> String {
+    use serde_path_to_error::Segment;
+    let mut out = String::new();
+    for segment in path {
+        match segment {
+            Segment::Seq { index } => out += &format!("[{index}]"),
+            Segment::Map { key } | Segment::Enum { variant: key } => {
+                if !out.is_empty() {
+                    out.push('.');
+                }
+                out += key;
+            }
+            Segment::Unknown => {}
+        }
+    }
+    out
 }

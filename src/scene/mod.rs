@@ -7,6 +7,7 @@
 mod blend;
 mod bounds;
 mod check;
+#[cfg(feature = "json")]
 mod file;
 mod material;
 mod node;
@@ -18,14 +19,15 @@ pub use blend::{Blend, BlendOp, SmoothKernel};
 pub use bounds::Bounds;
 pub use check::FieldError;
 pub(crate) use check::{check_finite, check_non_negative, check_positive};
+#[cfg(feature = "json")]
 pub use file::SceneFile;
 pub use material::Material;
 pub use node::{MaterialId, Node, NodeId, NodeKind};
 pub use primitive::{Primitive, PrimitiveKind};
 pub use transform::Transform;
-pub use view::{Camera, DirectionalLight, Lighting, Projection, RenderSettings};
+pub use view::{Camera, CameraBasis, DirectionalLight, Lighting, Projection, RenderSettings};
 
-use crate::{Error, Result};
+use crate::{Result, SceneError};
 
 /// The node arena. Its roots are drawn as their implicit union.
 #[derive(Clone, Debug, Default, PartialEq)]
@@ -44,7 +46,11 @@ impl Scene {
     /// Adds a material.
     pub fn add_material(&mut self, material: Material) -> Result<MaterialId> {
         let id = MaterialId(self.materials.len() as u32);
-        material.validate().map_err(|e| Error::InvalidMaterial { material: id, field: e.field, reason: e.reason })?;
+        material.validate().map_err(|e| SceneError::InvalidMaterial {
+            material: id,
+            field: e.field,
+            reason: e.reason,
+        })?;
         self.materials.push(material);
         Ok(id)
     }
@@ -60,7 +66,7 @@ impl Scene {
     }
 
     /// Adds a node of any kind.
-    pub fn push(&mut self, node: Node) -> Result<NodeId> {
+    pub(crate) fn push(&mut self, node: Node) -> Result<NodeId> {
         let id = NodeId(self.nodes.len() as u32);
         self.check_node(id, &node)?;
         self.nodes.push(node);
@@ -87,11 +93,12 @@ impl Scene {
                     *s = shape;
                 }
             }),
-            NodeKind::Blend { .. } => Err(Error::InvalidNode {
+            NodeKind::Blend { .. } => Err(SceneError::InvalidNode {
                 node,
                 field: "primitive".into(),
                 reason: "is a blend, not a primitive".into(),
-            }),
+            }
+            .into()),
         }
     }
 
@@ -103,9 +110,12 @@ impl Scene {
                     *b = blend;
                 }
             }),
-            NodeKind::Primitive { .. } => {
-                Err(Error::InvalidNode { node, field: "blend".into(), reason: "is a primitive, not a blend".into() })
+            NodeKind::Primitive { .. } => Err(SceneError::InvalidNode {
+                node,
+                field: "blend".into(),
+                reason: "is a primitive, not a blend".into(),
             }
+            .into()),
         }
     }
 
@@ -121,7 +131,7 @@ impl Scene {
     pub fn node(&self, id: NodeId) -> Result<&Node> {
         self.nodes
             .get(id.index())
-            .ok_or_else(|| Error::UnknownHandle { what: "a lookup".into(), target: format!("node {id}") })
+            .ok_or_else(|| SceneError::UnknownHandle { what: "a lookup".into(), target: format!("node {id}") }.into())
     }
 
     /// Every node, in insertion order (children before parents).
@@ -145,26 +155,28 @@ impl Scene {
     }
 
     fn check_node(&self, id: NodeId, node: &Node) -> Result<()> {
-        let field_err = |e: FieldError| Error::InvalidNode { node: id, field: e.field, reason: e.reason };
+        let field_err = |e: FieldError| SceneError::InvalidNode { node: id, field: e.field, reason: e.reason };
         node.transform.validate().map_err(field_err)?;
         match node.kind {
             NodeKind::Primitive { shape, material } => {
                 shape.validate().map_err(field_err)?;
                 if material.index() >= self.materials.len() {
-                    return Err(Error::UnknownHandle {
+                    return Err(SceneError::UnknownHandle {
                         what: format!("node {id} `material`"),
                         target: format!("material {material}"),
-                    });
+                    }
+                    .into());
                 }
             }
             NodeKind::Blend { blend, a, b } => {
                 blend.validate().map_err(field_err)?;
                 for (field, child) in [("a", a), ("b", b)] {
                     if child.index() >= id.index() {
-                        return Err(Error::UnknownHandle {
+                        return Err(SceneError::UnknownHandle {
                             what: format!("node {id} `{field}`"),
                             target: format!("node {child}"),
-                        });
+                        }
+                        .into());
                     }
                 }
             }

@@ -38,6 +38,7 @@ impl std::fmt::Display for MaterialId {
 
 /// What a node is.
 #[derive(Clone, Copy, Debug, PartialEq)]
+#[non_exhaustive]
 pub enum NodeKind {
     /// A leaf shape with its material.
     Primitive {

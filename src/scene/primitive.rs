@@ -11,6 +11,7 @@ use super::{FieldError, check_finite, check_non_negative, check_positive};
 /// Euclidean distance) or a bound (never larger than the true distance).
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(tag = "type", rename_all = "snake_case", deny_unknown_fields)]
+#[non_exhaustive]
 pub enum Primitive {
     /// A sphere. Exact.
     Sphere {
@@ -134,6 +135,7 @@ macro_rules! primitive_kinds {
     ($($kind:ident, $name:literal, $exact:literal;)+) => {
         /// The kind of a [`Primitive`], without its parameters.
         #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
+        #[non_exhaustive]
         pub enum PrimitiveKind {
             $(
                 #[doc = concat!("See [`Primitive::", stringify!($kind), "`].")]

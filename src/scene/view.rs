@@ -4,16 +4,17 @@
 use glam::{DVec3, Vec3};
 use serde::{Deserialize, Serialize};
 
-use crate::{Error, Result};
+use crate::{Result, SceneError};
 
 /// How the camera projects.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(tag = "type", rename_all = "snake_case", deny_unknown_fields)]
+#[non_exhaustive]
 pub enum Projection {
     /// A pinhole camera.
     Perspective {
-        /// Vertical field of view in degrees, in `(0, 180)`.
-        fov_y: f32,
+        /// Vertical field of view in degrees (not radians), in `(0, 180)`.
+        fov_y_degrees: f32,
     },
     /// Parallel rays.
     Orthographic {
@@ -22,7 +23,19 @@ pub enum Projection {
     },
 }
 
-/// A look-at camera, with the conventions in `docs/architecture.md`.
+/// A look-at camera, with the conventions in [`docs::architecture`](crate::docs::architecture).
+///
+/// ```
+/// use sdfmarch::glam::Vec3;
+/// use sdfmarch::scene::Camera;
+///
+/// let camera = Camera::perspective_degrees(Vec3::new(0.0, 2.0, 5.0), Vec3::ZERO, 45.0).with_up(Vec3::Z);
+/// assert!(camera.validate().is_ok());
+/// let plan = Camera::orthographic(Vec3::new(0.0, 10.0, 0.0), Vec3::ZERO, 4.0).with_up(Vec3::Z);
+/// let (origin, direction) = plan.ray(0, 0, 64, 64);
+/// assert!((direction - sdfmarch::glam::DVec3::NEG_Y).length() < 1e-12);
+/// assert!(origin.y == 10.0 && origin.z > 1.9); // the top row of a 4-unit-high view
+/// ```
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Camera {
@@ -53,15 +66,28 @@ pub struct CameraBasis {
 }
 
 impl Camera {
-    /// A perspective camera.
-    pub fn perspective(eye: Vec3, target: Vec3, fov_y: f32) -> Self {
-        Camera { eye, target, up: Vec3::Y, projection: Projection::Perspective { fov_y } }
+    /// A pinhole camera at `eye` looking at `target`, with a vertical field of view of
+    /// `fov_y_degrees` degrees, in `(0, 180)`, and `+Y` up.
+    pub fn perspective_degrees(eye: Vec3, target: Vec3, fov_y_degrees: f32) -> Self {
+        Camera { eye, target, up: Vec3::Y, projection: Projection::Perspective { fov_y_degrees } }
+    }
+
+    /// A camera with parallel rays along `target - eye`, centred on `eye`, showing `height`
+    /// world units vertically, with `+Y` up.
+    pub fn orthographic(eye: Vec3, target: Vec3, height: f32) -> Self {
+        Camera { eye, target, up: Vec3::Y, projection: Projection::Orthographic { height } }
+    }
+
+    /// The same camera with `up` as its approximate up direction; it must not be parallel
+    /// to the view direction.
+    pub fn with_up(self, up: Vec3) -> Self {
+        Camera { up, ..self }
     }
 
     /// Checks the camera, naming the first bad field.
     pub fn validate(&self) -> Result<()> {
         let bad = |field: &str, reason: &str| {
-            Err(Error::InvalidSetting { field: format!("camera.{field}"), reason: reason.into() })
+            Err(SceneError::InvalidSetting { field: format!("camera.{field}"), reason: reason.into() }.into())
         };
         for (field, v) in [("eye", self.eye), ("target", self.target), ("up", self.up)] {
             if !v.is_finite() {
@@ -76,8 +102,8 @@ impl Camera {
             return bad("up", "must not be parallel to the view direction");
         }
         match self.projection {
-            Projection::Perspective { fov_y } if !(fov_y > 0.0 && fov_y < 180.0) => {
-                bad("projection.fov_y", "must be in (0, 180) degrees")
+            Projection::Perspective { fov_y_degrees } if !(fov_y_degrees > 0.0 && fov_y_degrees < 180.0) => {
+                bad("projection.fov_y_degrees", "must be in (0, 180) degrees")
             }
             Projection::Orthographic { height } if !(height > 0.0 && height.is_finite()) => {
                 bad("projection.height", "must be positive and finite")
@@ -89,7 +115,7 @@ impl Camera {
     /// The same view with `origin` subtracted from the eye and the target, in f64: the
     /// camera for a tape rebased to `origin` (`Tape::rebased`). With `origin` the eye,
     /// the new eye is exactly zero.
-    pub fn relative_to(&self, origin: DVec3) -> Camera {
+    pub(crate) fn relative_to(&self, origin: DVec3) -> Camera {
         let rel = |v: Vec3| (v.as_dvec3() - origin).as_vec3();
         Camera { eye: rel(self.eye), target: rel(self.target), ..*self }
     }
@@ -111,8 +137,8 @@ impl Camera {
         let sy = 1.0 - 2.0 * (j as f64 + 0.5) / height as f64;
         let eye = self.eye.as_dvec3();
         match self.projection {
-            Projection::Perspective { fov_y } => {
-                let t = ((fov_y as f64).to_radians() * 0.5).tan();
+            Projection::Perspective { fov_y_degrees } => {
+                let t = ((fov_y_degrees as f64).to_radians() * 0.5).tan();
                 let dir = (b.forward + b.right * (sx * t * aspect) + b.up * (sy * t)).normalize();
                 (eye, dir)
             }
@@ -128,7 +154,9 @@ impl Camera {
     /// returning `(cone, width)`.
     pub fn pixel_footprint(&self, height: u32) -> (f64, f64) {
         match self.projection {
-            Projection::Perspective { fov_y } => (2.0 * ((fov_y as f64).to_radians() * 0.5).tan() / height as f64, 0.0),
+            Projection::Perspective { fov_y_degrees } => {
+                (2.0 * ((fov_y_degrees as f64).to_radians() * 0.5).tan() / height as f64, 0.0)
+            }
             Projection::Orthographic { height: h } => (0.0, h as f64 / height as f64),
         }
     }
@@ -191,7 +219,7 @@ impl Lighting {
 
     /// Checks the lighting, naming the first bad field.
     pub fn validate(&self) -> Result<()> {
-        let bad = |field: String, reason: &str| Err(Error::InvalidSetting { field, reason: reason.into() });
+        let bad = |field: String, reason: &str| Err(SceneError::InvalidSetting { field, reason: reason.into() }.into());
         if self.lights.len() > Self::MAX_LIGHTS {
             return bad("lighting.lights".into(), "has more than 4 lights");
         }
@@ -302,8 +330,9 @@ impl RenderSettings {
 
     /// Checks the settings, naming the first bad field.
     pub fn validate(&self) -> Result<()> {
-        let bad =
-            |field: &str, reason: String| Err(Error::InvalidSetting { field: format!("settings.{field}"), reason });
+        let bad = |field: &str, reason: String| {
+            Err(SceneError::InvalidSetting { field: format!("settings.{field}"), reason }.into())
+        };
         for (field, v) in [("width", self.width), ("height", self.height)] {
             if v == 0 || v > Self::MAX_SIZE {
                 return bad(field, format!("must be in 1..={}, not {v}", Self::MAX_SIZE));

@@ -67,7 +67,7 @@ pub fn poison(r: &Renderer, targets: &RenderTargets) {
             wgpu::Extent3d { width: w, height: h, depth_or_array_layers: 1 },
         );
     };
-    fill(&targets.color, &POISON_COLOR);
-    fill(&targets.depth, &f32::NAN.to_le_bytes());
-    fill(&targets.counts, bytemuck::bytes_of(&[POISON_COUNT; 2]));
+    fill(targets.color(), &POISON_COLOR);
+    fill(targets.depth().expect("a depth target"), &f32::NAN.to_le_bytes());
+    fill(targets.counts().expect("a counter target"), bytemuck::bytes_of(&[POISON_COUNT; 2]));
 }

@@ -11,11 +11,16 @@ pub mod shapes;
 
 use sdfmarch::compile::Tape;
 use sdfmarch::cpu::{distance, v3};
-use sdfmarch::scene::{RenderSettings, SmoothKernel};
+use sdfmarch::scene::{Blend, BlendOp, RenderSettings, SmoothKernel};
 
 /// The default settings at `size` x `size` pixels.
 pub fn settings(size: u32) -> RenderSettings {
     RenderSettings { width: size, height: size, ..RenderSettings::default() }
+}
+
+/// `op` with thickness `k` and `kernel` where it is smooth; a hard `op` has neither.
+pub fn blend(op: BlendOp, k: f32, kernel: SmoothKernel) -> Blend {
+    if op.is_smooth() { Blend::new(op, k).with_kernel(kernel) } else { Blend::new(op, 0.0) }
 }
 
 /// The tape's distance at `p`, in f64.
@@ -78,5 +83,6 @@ pub fn quilez_smin(a: f64, b: f64, k: f64, kernel: SmoothKernel) -> f64 {
             a.min(b) - h * h * h * k
         }
         SmoothKernel::Exponential => -k * ((-a / k).exp2() + (-b / k).exp2()).log2(),
+        other => unimplemented!("no reference kernel for {other:?}"),
     }
 }

@@ -20,6 +20,7 @@ pub fn blend_ref(blend: &Blend, a: f64, b: f64) -> f64 {
         BlendOp::SmoothUnion => smin(a, b),
         BlendOp::SmoothIntersection => -smin(-a, -b),
         BlendOp::SmoothSubtraction => -smin(-a, b),
+        other => unimplemented!("no reference blend for {other:?}"),
     }
 }
 
@@ -39,6 +40,7 @@ pub fn node_ref(scene: &Scene, id: NodeId, p: DVec3) -> f64 {
             f64::INFINITY
         }
         NodeKind::Blend { blend, a, b } => blend_ref(&blend, node_ref(scene, a, local), node_ref(scene, b, local)),
+        other => unimplemented!("no reference for {other:?}"),
     };
     d * node.transform.scale as f64
 }

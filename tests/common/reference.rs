@@ -205,6 +205,7 @@ pub fn reference(shape: &Primitive, p: P3) -> f64 {
             let n = fv(normal);
             dot(p, n) / len(n) + f(offset)
         }
+        other => unimplemented!("no reference distance for {other:?}"),
     }
 }
 

@@ -20,13 +20,10 @@ pub fn tree(leaves: usize, balanced: bool) -> Scene {
         .collect();
     while level.len() > 1 {
         level = if balanced {
-            level
-                .chunks(2)
-                .map(|c| s.add_blend(Blend::smooth(BlendOp::SmoothUnion, 0.05), c[0], c[1]).unwrap())
-                .collect()
+            level.chunks(2).map(|c| s.add_blend(Blend::smooth_union(0.05), c[0], c[1]).unwrap()).collect()
         } else {
             let (a, b) = (level[0], level[1]);
-            let mut rest = vec![s.add_blend(Blend::hard(BlendOp::Union), a, b).unwrap()];
+            let mut rest = vec![s.add_blend(Blend::union(), a, b).unwrap()];
             rest.extend_from_slice(&level[2..]);
             rest
         };
@@ -70,7 +67,7 @@ pub fn random_blend(rng: &mut Rng) -> Blend {
     let op = BlendOp::ALL[rng.below(BlendOp::ALL.len())];
     let kernel = SmoothKernel::ALL[rng.below(SmoothKernel::ALL.len())];
     let k = if op.is_smooth() && rng.below(5) > 0 { rng.f32(0.05, 0.5) } else { 0.0 };
-    Blend { op, k, kernel }
+    super::blend(op, k, kernel)
 }
 
 /// A random DAG: leaves with random transforms, blends of random earlier nodes (so subtrees
@@ -166,6 +163,7 @@ pub fn primitive_cases(kind: PrimitiveKind) -> Vec<Primitive> {
             Primitive::Plane { normal: v(0.0, 1.0, 0.0), offset: 0.5 },
             Primitive::Plane { normal: v(1.0, -2.0, 0.5), offset: -0.3 },
         ],
+        other => unimplemented!("no cases for {other:?}"),
     }
 }
 
@@ -179,7 +177,7 @@ pub fn blob(materials: usize) -> Scene {
     let a = scene.add_primitive(Primitive::Sphere { radius: 0.6 }, ms[0]).unwrap();
     let b = scene.add_primitive(Primitive::Box { half_extents: Vec3::splat(0.4) }, ms[materials - 1]).unwrap();
     scene.set_transform(b, Transform::from_translation(Vec3::new(0.5, 0.2, 0.0))).unwrap();
-    let u = scene.add_blend(Blend::smooth(BlendOp::SmoothUnion, 0.2), a, b).unwrap();
+    let u = scene.add_blend(Blend::smooth_union(0.2), a, b).unwrap();
     scene.add_root(u).unwrap();
     scene
 }

@@ -1,8 +1,8 @@
 //! Bad scene files: syntax and shape errors at their line and column, and invalid values
 //! at their JSON path.
 
-use sdfmarch::Error;
 use sdfmarch::scene::SceneFile;
+use sdfmarch::{Error, FileError};
 use serde_json::{Value, json};
 
 use super::{base, expect_path, expect_syntax, load_value, position_of, repo_path, with};
@@ -10,19 +10,20 @@ use super::{base, expect_path, expect_syntax, load_value, position_of, repo_path
 // ---------------------------------------------------------------------------------------
 // Syntax and shape errors.
 
-/// Malformed JSON gives `Error::Syntax` at the line and column of the offending character.
+/// Malformed JSON gives `FileError::Syntax` at the line and column of the offending character.
 #[test]
 fn syntax_error_has_line_and_column() {
     // A comma is missing between "target" and "projection" on line 3.
-    let text = "{\n  \"camera\": {\"eye\": [0, 0, 5],\n    \"target\": [0, 0, 0] \"projection\": {\"type\": \"perspective\", \"fov_y\": 45}},\n  \"materials\": [], \"nodes\": [], \"roots\": []\n}\n";
+    let text = "{\n  \"camera\": {\"eye\": [0, 0, 5],\n    \"target\": [0, 0, 0] \"projection\": {\"type\": \"perspective\", \"fov_y_degrees\": 45}},\n  \"materials\": [], \"nodes\": [], \"roots\": []\n}\n";
     let (line, column, message) = expect_syntax(text);
     assert_eq!((line, column), position_of(text, "\"projection\""));
     assert_eq!((line, column), (3, 25));
     assert!(message.contains("expected `,` or `}`"), "{message}");
     // The message does not repeat the position that the error already carries.
     assert!(!message.contains("at line"), "{message}");
+    // The parser was inside the camera, before the key it could not read.
     let shown = SceneFile::from_json(text).unwrap_err().to_string();
-    assert_eq!(shown, format!("line 3, column 25: {message}"));
+    assert_eq!(shown, format!("line 3, column 25, at `camera`: {message}"));
 }
 
 /// A truncated file is a syntax error on its last line.
@@ -47,7 +48,7 @@ fn eof_after_newline_reports_column_zero() {
 /// A trailing comma is reported at the character after it.
 #[test]
 fn trailing_comma_is_a_syntax_error() {
-    let text = "{\"camera\": {\"eye\": [0, 0, 5], \"target\": [0, 0, 0], \"projection\": {\"type\": \"perspective\", \"fov_y\": 45}},\n\"materials\": [], \"nodes\": [], \"roots\": [],}";
+    let text = "{\"camera\": {\"eye\": [0, 0, 5], \"target\": [0, 0, 0], \"projection\": {\"type\": \"perspective\", \"fov_y_degrees\": 45}},\n\"materials\": [], \"nodes\": [], \"roots\": [],}";
     let (line, column, message) = expect_syntax(text);
     assert_eq!(message, "trailing comma");
     let (comma_line, comma_column) = position_of(text, ",}");
@@ -167,6 +168,18 @@ fn negative_k() {
     assert!(reason.starts_with("must not be negative"), "{reason}");
 }
 
+/// A hard operation has no thickness and no kernel: either is reported at its path, not
+/// ignored.
+#[test]
+fn hard_blend_with_k_or_kernel() {
+    let hard = |blend: Value| with("/nodes/2/blend", blend);
+    let reason = expect_path(&hard(json!({"op": "union", "k": 0.2})), "nodes[2].blend.k");
+    assert_eq!(reason, "is only for smooth operations, not `union`");
+    let reason = expect_path(&hard(json!({"op": "xor", "kernel": "cubic"})), "nodes[2].blend.kernel");
+    assert_eq!(reason, "is only for smooth operations, not `xor`");
+    load_value(&hard(json!({"op": "union", "k": 0, "kernel": "quadratic"}))).unwrap();
+}
+
 /// A zero-length quaternion is reported at `nodes[1].transform.rotation`.
 #[test]
 fn zero_quaternion() {
@@ -257,8 +270,8 @@ fn bad_camera() {
     let reason = expect_path(&with("/camera/target", json!([3, 2.5, 4])), "camera.target");
     assert_eq!(reason, "must differ from eye");
     expect_path(&with("/camera/up", json!([3, 2.5, 4])), "camera.up");
-    expect_path(&with("/camera/projection/fov_y", json!(180)), "camera.projection.fov_y");
-    expect_path(&with("/camera/projection/fov_y", json!(0)), "camera.projection.fov_y");
+    expect_path(&with("/camera/projection/fov_y_degrees", json!(180)), "camera.projection.fov_y_degrees");
+    expect_path(&with("/camera/projection/fov_y_degrees", json!(0)), "camera.projection.fov_y_degrees");
     expect_path(&with("/camera/projection", json!({"type": "orthographic", "height": 0})), "camera.projection.height");
 }
 
@@ -282,12 +295,45 @@ fn bad_lighting() {
     expect_path(&lighting(json!([]), 0.0), "lighting.shadow_hardness");
 }
 
-/// A file that does not exist gives `Error::Io` naming the path.
+/// A file that does not exist gives `FileError::Io` naming the path.
 #[test]
 fn missing_file_is_an_io_error() {
     let path = repo_path("examples/scenes/no-such-scene.json");
     match SceneFile::load(&path) {
-        Err(e @ Error::Io { .. }) => assert!(e.to_string().contains("no-such-scene.json"), "{e}"),
+        Err(e @ Error::File(FileError::Io { .. })) => assert!(e.to_string().contains("no-such-scene.json"), "{e}"),
         other => panic!("expected an Io error, got {other:?}"),
     }
+}
+
+/// A value of the wrong type is a syntax error that names its JSON path, keeps the
+/// parser's error as its source, and shows both.
+#[test]
+fn wrong_type_names_its_path_and_keeps_its_source() {
+    let text = serde_json::to_string_pretty(&with("/materials/1/roughness", json!("rough"))).unwrap();
+    let err = SceneFile::from_json(&text).unwrap_err();
+    let Error::File(FileError::Syntax { path, line, column, message, .. }) = &err else {
+        panic!("expected a syntax error, got {err:?}")
+    };
+    assert_eq!(path, "materials[1].roughness");
+    // At the offending value: its line, and a column within it.
+    let (value_line, value_column) = position_of(&text, "\"rough\"");
+    assert_eq!(*line, value_line);
+    assert!((value_column..value_column + "\"rough\"".len()).contains(column), "column {column}");
+    let source = std::error::Error::source(&err).expect("the parser's error");
+    assert!(source.to_string().starts_with(message.as_str()), "{source} vs {message}");
+    assert_eq!(err.to_string(), format!("line {line}, column {column}, at `materials[1].roughness`: {message}"));
+}
+
+/// An image that cannot be written is a file error naming the path, with the encoder's
+/// error as its source.
+#[test]
+fn unwritable_image_keeps_its_source() {
+    let f = load_value(&base()).unwrap();
+    let tape = sdfmarch::compile::Tape::compile(&f.scene).unwrap();
+    let s = sdfmarch::scene::RenderSettings { width: 4, height: 4, ..f.settings };
+    let frame = sdfmarch::cpu::render::<f32>(&tape, &f.camera, &f.lighting, &s).unwrap();
+    let path = std::env::temp_dir().join("sdfmarch-no-such-dir").join("frame.png");
+    let err = frame.save_png(&path).unwrap_err();
+    assert!(matches!(&err, Error::File(FileError::Image { path: p, .. }) if p.ends_with("frame.png")), "{err:?}");
+    assert!(std::error::Error::source(&err).is_some(), "{err:?}");
 }

@@ -5,8 +5,8 @@ mod errors;
 
 use std::path::PathBuf;
 
-use sdfmarch::Error;
 use sdfmarch::scene::{BlendOp, PrimitiveKind, SceneFile, SmoothKernel};
+use sdfmarch::{Error, FileError};
 use serde_json::{Value, json};
 
 // ---------------------------------------------------------------------------------------
@@ -37,7 +37,7 @@ fn assert_round_trips(file: &SceneFile, what: &str) {
 /// plane (node 3), with two materials. Tests break one value of it.
 fn base() -> Value {
     json!({
-        "camera": {"eye": [3, 2.5, 4], "target": [0, 0, 0], "projection": {"type": "perspective", "fov_y": 45}},
+        "camera": {"eye": [3, 2.5, 4], "target": [0, 0, 0], "projection": {"type": "perspective", "fov_y_degrees": 45}},
         "settings": {"width": 64, "height": 48},
         "materials": [{"albedo": [0.8, 0.2, 0.2]}, {"albedo": [0.6, 0.6, 0.6], "roughness": 0.9}],
         "nodes": [
@@ -70,12 +70,12 @@ fn load_value(v: &Value) -> Result<SceneFile, Error> {
     SceneFile::from_json(&serde_json::to_string_pretty(v).unwrap())
 }
 
-/// Loads `v`, expecting `Error::SceneFile` at exactly `path`; returns the reason.
+/// Loads `v`, expecting `FileError::Invalid` at exactly `path`; returns the reason.
 fn expect_path(v: &Value, path: &str) -> String {
     match load_value(v) {
-        Err(Error::SceneFile { path: p, reason }) => {
+        Err(Error::File(FileError::Invalid { path: p, reason })) => {
             assert_eq!(p, path, "wrong path (reason: {reason})");
-            let shown = Error::SceneFile { path: p, reason: reason.clone() }.to_string();
+            let shown = FileError::Invalid { path: p, reason: reason.clone() }.to_string();
             assert!(!shown.contains('\n'), "the message is not one line: {shown:?}");
             reason
         }
@@ -84,10 +84,10 @@ fn expect_path(v: &Value, path: &str) -> String {
     }
 }
 
-/// Parses `text`, expecting `Error::Syntax`; returns line, column and message.
+/// Parses `text`, expecting `FileError::Syntax`; returns line, column and message.
 fn expect_syntax(text: &str) -> (usize, usize, String) {
     match SceneFile::from_json(text) {
-        Err(Error::Syntax { line, column, message }) => (line, column, message),
+        Err(Error::File(FileError::Syntax { line, column, message, .. })) => (line, column, message),
         Err(e) => panic!("expected a syntax error, got {e:?}"),
         Ok(_) => panic!("expected a syntax error, but the file loaded"),
     }
@@ -175,7 +175,7 @@ fn primitives_scene_has_every_kind_once() {
         .iter()
         .filter_map(|n| match n.kind {
             NodeKind::Primitive { shape, .. } => Some(shape.kind()),
-            NodeKind::Blend { .. } => None,
+            _ => None,
         })
         .collect();
     kinds.sort();

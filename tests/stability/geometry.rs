@@ -2,7 +2,7 @@
 //! camera inside a solid or on a surface, thin and degenerate shapes, coincident surfaces.
 
 use glam::{DQuat, DVec3, Vec3};
-use sdfmarch::scene::{Blend, BlendOp, Camera, Material, Primitive, RenderSettings, Scene, Transform};
+use sdfmarch::scene::{Blend, Camera, Material, Primitive, RenderSettings, Scene, Transform};
 
 use crate::common::agree::{Bound, ROUNDING, assert_agree};
 use crate::common::settings;
@@ -26,12 +26,12 @@ fn framed(s: f32, offset: Vec3) -> (Case, Vec<Shape>) {
     let a = add(Primitive::Sphere { radius: sphere.1 * s }, at(sphere.0 * s), Vec3::new(0.8, 0.3, 0.2));
     let b = add(Primitive::Box { half_extents: cube.1 * s }, at(cube.0 * s), Vec3::new(0.2, 0.5, 0.8));
     let g = add(Primitive::Plane { normal: Vec3::Y, offset: -ground * s }, Transform::IDENTITY, Vec3::splat(0.6));
-    let ab = scene.add_blend(Blend::hard(BlendOp::Union), a, b).unwrap();
-    let all = scene.add_blend(Blend::hard(BlendOp::Union), ab, g).unwrap();
+    let ab = scene.add_blend(Blend::union(), a, b).unwrap();
+    let all = scene.add_blend(Blend::union(), ab, g).unwrap();
     scene.set_transform(all, at(offset)).unwrap();
     scene.add_root(all).unwrap();
     // Integer offsets, so that the f32 eye is exact at 1e7 too.
-    let camera = Camera::perspective(offset + Vec3::new(1.0, 2.0, 4.0) * s, offset, 45.0);
+    let camera = Camera::perspective_degrees(offset + Vec3::new(1.0, 2.0, 4.0) * s, offset, 45.0);
     let settings = RenderSettings { max_distance: 20.0 * s, ..settings(64) };
     let (o, s) = (offset.as_dvec3(), s as f64);
     let shapes = vec![
@@ -95,7 +95,7 @@ fn grazing_rays_are_stable() {
         Shape::Box { c: DVec3::new(0.0, 0.5, 0.0), q: DQuat::IDENTITY, h: DVec3::new(1.0, 0.5, 1.0) },
     ];
     // The eye at the height of the top face and on the plane of the side face x = 1.
-    let camera = Camera::perspective(Vec3::new(1.0, 1.0, 6.0), Vec3::new(1.0, 1.0, 0.0), 50.0);
+    let camera = Camera::perspective_degrees(Vec3::new(1.0, 1.0, 6.0), Vec3::new(1.0, 1.0, 0.0), 50.0);
     let c = case("grazing", &scene, camera, settings(49));
     let v = render_views(&c);
     assert_match_f64(&c, &v, ROUNDING);
@@ -115,7 +115,7 @@ fn camera_inside_a_solid_sees_depth_zero() {
         ("inside a box", Primitive::Box { half_extents: Vec3::new(2.0, 1.0, 1.5) }),
     ] {
         let scene = scene_of(&[(shape, Transform::IDENTITY)]);
-        let camera = Camera::perspective(Vec3::new(0.3, 0.2, 0.1), Vec3::new(1.0, 0.0, 0.0), 60.0);
+        let camera = Camera::perspective_degrees(Vec3::new(0.3, 0.2, 0.1), Vec3::new(1.0, 0.0, 0.0), 60.0);
         let c = case(name, &scene, camera, settings(32));
         let v = render_views(&c);
         assert_match_f64(&c, &v, ROUNDING);
@@ -135,7 +135,7 @@ fn camera_on_a_surface_sees_past_it() {
         (Primitive::Plane { normal: Vec3::Y, offset: 0.0 }, Transform::IDENTITY),
         (Primitive::Sphere { radius: 0.6 }, at(Vec3::new(0.0, 0.9, 0.0))),
     ]);
-    let camera = Camera::perspective(Vec3::new(0.0, 0.0, 4.0), Vec3::new(0.0, -0.3, 0.0), 50.0);
+    let camera = Camera::perspective_degrees(Vec3::new(0.0, 0.0, 4.0), Vec3::new(0.0, -0.3, 0.0), 50.0);
     let c = case("on a surface", &scene, camera, settings(48));
     let v = render_views(&c);
     assert_match_f64(&c, &v, ROUNDING);
@@ -177,7 +177,7 @@ fn thin_slab_is_not_tunnelled() {
     let scene = scene_of(&[(Primitive::Box { half_extents: h.as_vec3() }, Transform::IDENTITY)]);
     let shapes = [Shape::Box { c: DVec3::ZERO, q: DQuat::IDENTITY, h }];
     for (name, eye) in [("thin slab", Vec3::new(0.5, 1.5, 3.0)), ("thin slab, oblique", Vec3::new(0.4, 0.25, 3.5))] {
-        let c = case(name, &scene, Camera::perspective(eye, Vec3::ZERO, 45.0), settings(64));
+        let c = case(name, &scene, Camera::perspective_degrees(eye, Vec3::ZERO, 45.0), settings(64));
         let v = render_views(&c);
         // A flat face makes the stopping step flip between paths on many pixels (the
         // distance falls under the tolerance at a different step), moving the depth by up to
@@ -209,7 +209,7 @@ fn degenerate_primitives_are_stable() {
         Shape::Disc { c: DVec3::new(0.2, 0.8, -0.6), r: 0.4 },
         Shape::Plane { n: DVec3::Y, offset: 0.6 },
     ];
-    let camera = Camera::perspective(Vec3::new(0.5, 2.0, 3.0), Vec3::new(0.0, 0.1, 0.0), 50.0);
+    let camera = Camera::perspective_degrees(Vec3::new(0.5, 2.0, 3.0), Vec3::new(0.0, 0.1, 0.0), 50.0);
     let c = Case {
         settings: RenderSettings { max_distance: 12.0, ..settings(64) },
         ..case("degenerate", &scene, camera, settings(64))
@@ -227,7 +227,7 @@ fn degenerate_primitives_are_stable() {
 /// `a`'s material), so the surface cannot sparkle.
 #[test]
 fn coincident_surfaces_do_not_sparkle() {
-    let camera = Camera::perspective(Vec3::new(0.4, 1.0, 3.0), Vec3::ZERO, 45.0);
+    let camera = Camera::perspective_degrees(Vec3::new(0.4, 1.0, 3.0), Vec3::ZERO, 45.0);
     let mut one = Scene::new();
     let red = one.add_material(Material::new(Vec3::new(0.8, 0.2, 0.2))).unwrap();
     let blue = one.add_material(Material::new(Vec3::new(0.2, 0.3, 0.9))).unwrap();
@@ -238,7 +238,7 @@ fn coincident_surfaces_do_not_sparkle() {
     for (scene, second) in two.iter_mut().zip([red, blue]) {
         let a = scene.add_primitive(Primitive::Sphere { radius: 0.8 }, red).unwrap();
         let b = scene.add_primitive(Primitive::Sphere { radius: 0.8 }, second).unwrap();
-        let u = scene.add_blend(Blend::hard(BlendOp::Union), a, b).unwrap();
+        let u = scene.add_blend(Blend::union(), a, b).unwrap();
         scene.add_root(u).unwrap();
         let name = format!("coincident, second material {}", second.index());
         let v = render_views(&case(&name, scene, camera, settings(48)));
@@ -253,8 +253,8 @@ fn coincident_surfaces_do_not_sparkle() {
 /// A sphere minus itself, hard and smooth, is empty: every pixel is the background.
 #[test]
 fn shape_minus_itself_is_empty() {
-    let camera = Camera::perspective(Vec3::new(0.4, 1.0, 3.0), Vec3::ZERO, 45.0);
-    for blend in [Blend::hard(BlendOp::Subtraction), Blend::smooth(BlendOp::SmoothSubtraction, 0.1)] {
+    let camera = Camera::perspective_degrees(Vec3::new(0.4, 1.0, 3.0), Vec3::ZERO, 45.0);
+    for blend in [Blend::subtraction(), Blend::smooth_subtraction(0.1)] {
         let mut s = Scene::new();
         let m = s.add_material(Material::new(Vec3::new(0.8, 0.2, 0.2))).unwrap();
         let a = s.add_primitive(Primitive::Sphere { radius: 0.8 }, m).unwrap();

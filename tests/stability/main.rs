@@ -40,18 +40,18 @@ use sdfmarch::scene::{Blend, BlendOp, Camera, RenderSettings, SmoothKernel};
 /// `k` (under 1e-6, far below the hit tolerance of about 1e-2 here).
 #[test]
 fn tiny_blend_radius_is_the_hard_blend() {
-    let camera = Camera::perspective(Vec3::new(2.2, 1.8, 3.0), Vec3::ZERO, 40.0);
+    let camera = Camera::perspective_degrees(Vec3::new(2.2, 1.8, 3.0), Vec3::ZERO, 40.0);
     let hard_of = |op| match op {
         BlendOp::SmoothUnion => BlendOp::Union,
         BlendOp::SmoothIntersection => BlendOp::Intersection,
         _ => BlendOp::Subtraction,
     };
     for op in [BlendOp::SmoothUnion, BlendOp::SmoothIntersection, BlendOp::SmoothSubtraction] {
-        let hard = render_views(&case(op.name(), &box_and_sphere(Blend::hard(hard_of(op))), camera, settings(48)));
+        let hard = render_views(&case(op.name(), &box_and_sphere(Blend::new(hard_of(op), 0.0)), camera, settings(48)));
         for &kernel in SmoothKernel::ALL {
             for k in [0.0, 1e-12, 1e-6] {
                 let name = format!("{} {} k={k:e}", op.name(), kernel.name());
-                let c = case(&name, &box_and_sphere(Blend::smooth(op, k).with_kernel(kernel)), camera, settings(48));
+                let c = case(&name, &box_and_sphere(Blend::new(op, k).with_kernel(kernel)), camera, settings(48));
                 let v = render_views(&c);
                 assert_match_f64(&c, &v, ROUNDING);
                 for ((path, a), (_, b)) in v.all().into_iter().zip(hard.all()) {
@@ -69,9 +69,9 @@ fn huge_blend_radius_stays_finite() {
     for &kernel in SmoothKernel::ALL {
         for op in [BlendOp::SmoothUnion, BlendOp::SmoothIntersection, BlendOp::SmoothSubtraction] {
             let name = format!("{} {} k=1e3", op.name(), kernel.name());
-            let camera = Camera::perspective(Vec3::new(2200.0, 1800.0, 3000.0), Vec3::ZERO, 40.0);
+            let camera = Camera::perspective_degrees(Vec3::new(2200.0, 1800.0, 3000.0), Vec3::ZERO, 40.0);
             let s = RenderSettings { max_distance: 1e4, ..settings(48) };
-            let c = case(&name, &box_and_sphere(Blend::smooth(op, 1e3).with_kernel(kernel)), camera, s);
+            let c = case(&name, &box_and_sphere(Blend::new(op, 1e3).with_kernel(kernel)), camera, s);
             let v = render_views(&c);
             assert_match_f64(&c, &v, ROUNDING);
         }

@@ -1,7 +1,7 @@
 //! Deep and wide trees, bound fields and stiff blends.
 
 use glam::Vec3;
-use sdfmarch::scene::{Blend, BlendOp, Camera, Material, Primitive, RenderSettings, Scene, SmoothKernel, Transform};
+use sdfmarch::scene::{Blend, Camera, Material, Primitive, RenderSettings, Scene, SmoothKernel, Transform};
 
 use crate::common::agree::{Bound, ROUNDING};
 use crate::common::settings;
@@ -43,7 +43,7 @@ fn spheres(leaves: usize, radius: f32, join: Blend, balanced: bool) -> Scene {
 /// instructions pass that even unrolled (`docs/stability.md`).
 #[test]
 fn deep_and_wide_trees_are_stable() {
-    trees(&[("1024 overlapping smooth unions", spheres(1024, 0.06, Blend::smooth(BlendOp::SmoothUnion, 0.05), true))]);
+    trees(&[("1024 overlapping smooth unions", spheres(1024, 0.06, Blend::smooth_union(0.05), true))]);
 }
 
 /// The chain of 4096 smooth blends and the balanced tree of 4096 leaves, as above. On
@@ -54,13 +54,13 @@ fn deep_and_wide_trees_are_stable() {
 #[test]
 fn trees_of_4096_leaves_are_stable() {
     trees(&[
-        ("chain of 4096 smooth blends", spheres(4097, 0.05, Blend::smooth(BlendOp::SmoothUnion, 0.02), false)),
-        ("balanced tree of 4096 leaves", spheres(4096, 0.05, Blend::smooth(BlendOp::SmoothUnion, 0.02), true)),
+        ("chain of 4096 smooth blends", spheres(4097, 0.05, Blend::smooth_union(0.02), false)),
+        ("balanced tree of 4096 leaves", spheres(4096, 0.05, Blend::smooth_union(0.02), true)),
     ]);
 }
 
 fn trees(scenes: &[(&str, Scene)]) {
-    let camera = Camera::perspective(Vec3::new(0.0, 1.5, 3.0), Vec3::ZERO, 45.0);
+    let camera = Camera::perspective_degrees(Vec3::new(0.0, 1.5, 3.0), Vec3::ZERO, 45.0);
     let s = RenderSettings { shadow_steps: 0, ..settings(32) };
     for (name, scene) in scenes {
         let c = case(*name, scene, camera, s);
@@ -76,7 +76,7 @@ fn trees(scenes: &[(&str, Scene)]) {
 /// step may flip, moving the depth within the pixel's tolerance.
 #[test]
 fn non_exact_fields_are_stable() {
-    let camera = Camera::perspective(Vec3::new(1.2, 1.6, 3.0), Vec3::ZERO, 45.0);
+    let camera = Camera::perspective_degrees(Vec3::new(1.2, 1.6, 3.0), Vec3::ZERO, 45.0);
     for (name, radii) in
         [("flat ellipsoid", Vec3::new(1.0, 1e-3, 0.8)), ("needle ellipsoid", Vec3::new(1.2, 1.2e-3, 1.2e-3))]
     {
@@ -108,7 +108,7 @@ fn non_exact_fields_are_stable() {
     }
     for &kernel in SmoothKernel::ALL {
         let name = format!("smooth intersection {}", kernel.name());
-        let scene = box_and_sphere(Blend::smooth(BlendOp::SmoothIntersection, 0.2).with_kernel(kernel));
+        let scene = box_and_sphere(Blend::smooth_intersection(0.2).with_kernel(kernel));
         let c = case(&name, &scene, camera, settings(64));
         let v = render_views(&c);
         assert_match_f64(&c, &v, Bound { depth_rel: f64::INFINITY, ..ROUNDING });
@@ -127,9 +127,9 @@ fn stiff_blend_has_continuous_normals() {
     let a = s.add_primitive(Primitive::Sphere { radius: 0.7 }, m).unwrap();
     let b = s.add_primitive(Primitive::Sphere { radius: 0.5 }, m).unwrap();
     s.set_transform(b, at(Vec3::new(0.9, 0.3, 0.0))).unwrap();
-    let u = s.add_blend(Blend::smooth(BlendOp::SmoothUnion, 1e-4), a, b).unwrap();
+    let u = s.add_blend(Blend::smooth_union(1e-4), a, b).unwrap();
     s.add_root(u).unwrap();
-    let camera = Camera::perspective(Vec3::new(0.3, 0.8, 3.0), Vec3::new(0.3, 0.1, 0.0), 45.0);
+    let camera = Camera::perspective_degrees(Vec3::new(0.3, 0.8, 3.0), Vec3::new(0.3, 0.1, 0.0), 45.0);
     let c = case("stiff blend", &s, camera, settings(64));
     let v = render_views(&c);
     assert_match_f64(&c, &v, Bound { depth_rel: f64::INFINITY, ..ROUNDING });

@@ -100,11 +100,11 @@ pub enum FileError {
     },
     /// A scene file that is not valid JSON, or a value of the wrong type or shape.
     #[cfg(feature = "json")]
-    #[error("line {line}, column {column}{}: {message}", at_path(path))]
+    #[error("line {line}, column {column}{}: {message}", at_path(json_path))]
     Syntax {
         /// JSON path of the offending value, such as `nodes[3].primitive`, where the parser
         /// got that far (empty otherwise).
-        path: String,
+        json_path: String,
         /// 1-based line.
         line: usize,
         /// 1-based column.
@@ -116,10 +116,10 @@ pub enum FileError {
         source: serde_json::Error,
     },
     /// A scene file that parsed but does not describe a valid scene.
-    #[error("{path}: {reason}")]
+    #[error("{json_path}: {reason}")]
     Invalid {
         /// JSON path of the offending value, such as `nodes[3].primitive.radius`.
-        path: String,
+        json_path: String,
         /// What is wrong with it.
         reason: String,
     },

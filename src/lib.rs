@@ -36,8 +36,9 @@
 //! ```
 //!
 //! The crates whose types appear in this API are re-exported, so a dependent crate needs
-//! no second, possibly mismatched, copy: [`glam`], [`wgpu`] (and its [`naga`]) and
-//! [`image`].
+//! no second, possibly mismatched, copy: [`glam`], [`wgpu`] (and its [`naga`]),
+//! [`image`], and with their features `serde_json` and `exr` (whose errors
+//! [`FileError`] carries).
 //!
 //! # Features
 //!
@@ -65,7 +66,11 @@ mod real;
 pub mod scene;
 
 pub use error::{Error, FileError, GpuError, Result, SceneError};
+#[cfg(feature = "exr")]
+pub use exr;
 pub use frame::{Counter, Frame, RenderStats};
+#[cfg(feature = "json")]
+pub use serde_json;
 pub use {glam, image, wgpu, wgpu::naga};
 
 /// The README's examples, compiled as doctests.

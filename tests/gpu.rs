@@ -509,3 +509,36 @@ fn gpu_time_is_reported_on_the_encode_path() {
     let ms = r.last_gpu_ms();
     assert_eq!(ms.is_some_and(|ms| ms > 0.0 && ms.is_finite()), timed, "{ms:?}");
 }
+
+/// Targets made on another device of the same adapter, and a colour texture that cannot
+/// be read back, are refused with target errors rather than a panic inside wgpu.
+#[test]
+fn foreign_or_unreadable_targets_are_refused() {
+    let Some(adapter) = adapter() else { return };
+    let device = || pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor::default())).unwrap();
+    let ((mine, queue), (other, _)) = (device(), device());
+    let mut r = Renderer::new(&mine, &queue).unwrap();
+    let f = SceneFile::load("examples/scenes/primitives.json").unwrap();
+    r.upload(&Tape::compile(&f.scene).unwrap()).unwrap();
+    let foreign = RenderTargets::new(&other, 16, 16).unwrap();
+    let expect = |result: sdfmarch::Result<()>, needle: &str| match result {
+        Err(Error::Gpu(GpuError::Target(reason))) => assert!(reason.contains(needle), "{reason}"),
+        other => panic!("expected a target error naming {needle:?}, got {other:?}"),
+    };
+    let mut encoder = r.device().create_command_encoder(&wgpu::CommandEncoderDescriptor::default());
+    expect(r.encode(&mut encoder, &foreign, &f.camera, &f.lighting, &f.settings), "another device");
+    expect(r.read_targets(&foreign).map(|_| ()), "another device");
+    expect(r.render_to(&foreign, &f.camera, &f.lighting, &f.settings).map(|_| ()), "another device");
+    let unreadable = r.device().create_texture(&wgpu::TextureDescriptor {
+        label: Some("no COPY_SRC"),
+        size: wgpu::Extent3d { width: 16, height: 16, depth_or_array_layers: 1 },
+        mip_level_count: 1,
+        sample_count: 1,
+        dimension: wgpu::TextureDimension::D2,
+        format: COLOR_FORMAT,
+        usage: wgpu::TextureUsages::STORAGE_BINDING,
+        view_formats: &[],
+    });
+    expect(RenderTargets::with_color(r.device(), unreadable.clone()).map(|_| ()), "COPY_SRC");
+    RenderTargets::color_only(r.device(), unreadable).unwrap();
+}

@@ -112,3 +112,13 @@ fn validation_names_the_material_field() {
     }
     assert!(scene.materials().is_empty());
 }
+
+/// A field error on its own (from `validate`) says which field and why, and is an error
+/// that `?` can box.
+#[test]
+fn field_errors_display_their_field() {
+    let err = Primitive::Sphere { radius: -1.0 }.validate().unwrap_err();
+    assert_eq!(err.to_string(), "`radius` must not be negative, not -1");
+    let boxed: Box<dyn std::error::Error> = Box::new(err);
+    assert!(boxed.source().is_none());
+}

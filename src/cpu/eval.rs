@@ -92,12 +92,30 @@ fn pop<V>(stack: &mut Vec<V>) -> V {
     stack.pop().expect("a compiled tape is balanced")
 }
 
-/// The distance at `p` (allocates its own stack; use [`eval`] in loops).
+/// The signed distance of the compiled scene at `p`, in precision `T`: what a collision
+/// or picking query needs, on the CPU.
+///
+/// ```
+/// use sdfmarch::compile::Tape;
+/// use sdfmarch::cpu::{distance, v3};
+/// use sdfmarch::glam::Vec3;
+/// use sdfmarch::scene::{Material, Primitive, Scene};
+///
+/// # fn main() -> sdfmarch::Result<()> {
+/// let mut scene = Scene::new();
+/// let m = scene.add_material(Material::new(Vec3::ONE))?;
+/// let ball = scene.add_primitive(Primitive::Sphere { radius: 1.0 }, m)?;
+/// scene.add_root(ball)?;
+/// let tape = Tape::compile(&scene)?;
+/// assert_eq!(distance::<f64>(&tape, v3(0.0, 3.0, 0.0)), 2.0);
+/// # Ok(())
+/// # }
+/// ```
 pub fn distance<T: Real>(tape: &Tape, p: V3<T>) -> T {
     eval::<T, T>(tape, p, &mut Vec::with_capacity(tape.max_depth as usize))
 }
 
-/// The distance and material at `p` (allocates its own stack).
+/// The distance at `p` with the material and blend weights there, in precision `T`.
 pub fn sample<T: Real>(tape: &Tape, p: V3<T>) -> Sample<T> {
     eval::<T, Sample<T>>(tape, p, &mut Vec::with_capacity(tape.max_depth as usize))
 }

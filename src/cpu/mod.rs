@@ -15,9 +15,9 @@ mod render;
 mod shade;
 mod value;
 
-pub use crate::real::Real;
+pub use crate::real::{Real, V3, v3};
 #[doc(hidden)]
-pub use crate::real::{V2, V3, v2, v3};
+pub use crate::real::{V2, v2};
 #[doc(hidden)]
 pub use blends::{blend, smooth_min};
 pub use eval::{distance, sample};

@@ -6,10 +6,13 @@ use super::config::GpuConfig;
 use super::targets::{COLOR_FORMAT, COUNTS_FORMAT, DEPTH_FORMAT};
 use crate::{GpuError, Result};
 
-/// The first adapter wgpu finds, and a device on it with timestamp queries where the
-/// adapter has them.
+/// The first adapter wgpu finds on Vulkan, Metal or DirectX 12 (or on the backends that
+/// `WGPU_BACKEND` names), and a device on it with timestamp queries where the adapter
+/// has them. OpenGL is left out: it has no write-only `rg32uint` storage textures.
 pub(super) fn headless() -> Result<(wgpu::Device, wgpu::Queue)> {
-    let instance = wgpu::Instance::new(wgpu::InstanceDescriptor::new_without_display_handle_from_env());
+    let mut descriptor = wgpu::InstanceDescriptor::new_without_display_handle_from_env();
+    descriptor.backends = wgpu::Backends::from_env().unwrap_or(wgpu::Backends::PRIMARY);
+    let instance = wgpu::Instance::new(descriptor);
     let adapter = pollster::block_on(instance.request_adapter(&wgpu::RequestAdapterOptions {
         power_preference: wgpu::PowerPreference::HighPerformance,
         ..Default::default()

@@ -20,16 +20,13 @@ pub(super) struct Pipelines {
 }
 
 impl Pipelines {
-    /// The default workgroup size, 8x8.
-    pub const DEFAULT_WORKGROUP: [u32; 2] = [8, 8];
-
     pub fn new(device: &wgpu::Device, bind_group_layout: &wgpu::BindGroupLayout) -> Pipelines {
         let layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
             label: Some("sdfmarch"),
             bind_group_layouts: &[Some(bind_group_layout)],
             immediate_size: 0,
         });
-        Pipelines { layout, cache: HashMap::new(), builds: 0, workgroup: Self::DEFAULT_WORKGROUP }
+        Pipelines { layout, cache: HashMap::new(), builds: 0, workgroup: super::Renderer::DEFAULT_WORKGROUP }
     }
 
     /// Sets the workgroup size, checked against the device's limits; a new size drops

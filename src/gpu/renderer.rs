@@ -27,6 +27,11 @@ use crate::{GpuError, Result};
 /// targets and reads them back; [`Renderer::encode`] records the dispatch into the
 /// caller's encoder, for a frame of the caller's own.
 ///
+/// `encode` takes `&mut self`: it writes the per-frame buffers and builds pipelines on
+/// demand. So an application owns the renderer in its own state and encodes into an
+/// encoder of its own before its UI draws (as `examples/egui.rs` does), or keeps it in
+/// egui-wgpu's `CallbackResources` to encode inside a paint callback's `prepare`.
+///
 /// ```no_run
 /// use sdfmarch::compile::Tape;
 /// use sdfmarch::glam::Vec3;
@@ -73,7 +78,7 @@ pub struct Renderer {
 
 impl Renderer {
     /// The default workgroup size, 8x8.
-    pub const DEFAULT_WORKGROUP: [u32; 2] = Pipelines::DEFAULT_WORKGROUP;
+    pub const DEFAULT_WORKGROUP: [u32; 2] = [8, 8];
 
     /// A renderer on the caller's device and queue, so that it drops into an existing
     /// wgpu application. GPU timings are reported where the device has
@@ -211,6 +216,7 @@ impl Renderer {
         lighting: &Lighting,
         settings: &RenderSettings,
     ) -> Result<()> {
+        let bound = targets.bound(&self.device)?;
         let settings = &RenderSettings { width: targets.width(), height: targets.height(), ..*settings };
         let setup = FrameSetup::new(camera, lighting, settings)?;
         check_size(&self.device, settings.width, settings.height)?;
@@ -242,7 +248,7 @@ impl Renderer {
         self.last_tiles = lists;
         let scope = self.device.push_error_scope(wgpu::ErrorFilter::Validation);
         let view = |t: &wgpu::Texture| t.create_view(&wgpu::TextureViewDescriptor::default());
-        let [color, depth, counts] = targets.bound().map(view);
+        let [color, depth, counts] = bound.map(view);
         let bind_group = self.device.create_bind_group(&wgpu::BindGroupDescriptor {
             label: Some("sdfmarch"),
             layout: &self.layout,

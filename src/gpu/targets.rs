@@ -3,17 +3,25 @@
 use super::device::{block_on_scope, map_read};
 use crate::{GpuError, Result, SceneError};
 
-/// The colour target's format.
+/// The colour target's format, `Rgba8Unorm`: sRGB-encoded values, as storage textures
+/// cannot be sRGB.
 pub const COLOR_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba8Unorm;
-/// The depth target's format.
+/// The depth target's format, `R32Float`: distance along the unit ray, `+inf` on a miss.
 pub const DEPTH_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::R32Float;
-/// The per-pixel counters' format: steps and tape instructions of the primary ray.
+/// The per-pixel counters' format, `Rg32Uint`: steps and tape instructions of the primary
+/// ray.
 pub const COUNTS_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rg32Uint;
 
 /// The storage textures one dispatch writes: colour (sRGB-encoded values in an
 /// [`COLOR_FORMAT`] texture), depth ([`DEPTH_FORMAT`], distance along the unit ray, `+inf`
 /// on a miss) and counters ([`COUNTS_FORMAT`]: steps and tape instructions of the
 /// primary ray). The render's size is the colour target's.
+///
+/// Targets belong to the renderer's device: `encode` and `read_targets` refuse targets made
+/// on another device of the same `wgpu::Instance`. (Devices of different instances look
+/// alike to wgpu, so a renderer from [`Renderer::headless`](super::Renderer::headless),
+/// which has an instance of its own, needs targets made on its
+/// [`device`](super::Renderer::device).)
 ///
 /// The colour holds sRGB-encoded values in a linear format, because storage textures
 /// cannot be sRGB: a caller that samples it should treat the values as sRGB (draw it
@@ -48,6 +56,8 @@ pub const COUNTS_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rg32Uint;
 /// ```
 #[derive(Clone, Debug)]
 pub struct RenderTargets {
+    /// The device the targets were made with, which must be the renderer's.
+    device: wgpu::Device,
     color: wgpu::Texture,
     depth: wgpu::Texture,
     counts: wgpu::Texture,
@@ -60,6 +70,7 @@ impl RenderTargets {
     pub fn new(device: &wgpu::Device, width: u32, height: u32) -> Result<RenderTargets> {
         check_size(device, width, height)?;
         Ok(RenderTargets {
+            device: device.clone(),
             color: plane(device, "sdfmarch color", COLOR_FORMAT, width, height),
             depth: plane(device, "sdfmarch depth", DEPTH_FORMAT, width, height),
             counts: plane(device, "sdfmarch counts", COUNTS_FORMAT, width, height),
@@ -67,23 +78,32 @@ impl RenderTargets {
         })
     }
 
-    /// Uses a caller's colour texture and creates depth and counter targets at its size,
-    /// so that [`Renderer::read_targets`](super::Renderer::read_targets) can read all three
-    /// (the colour then needs `COPY_SRC` too). The texture must be [`COLOR_FORMAT`] with
-    /// `STORAGE_BINDING`.
+    /// Uses a caller's colour texture, made on `device`, and creates depth and counter
+    /// targets at its size, so that
+    /// [`Renderer::read_targets`](super::Renderer::read_targets) can read all three. The
+    /// texture must be [`COLOR_FORMAT`] with `STORAGE_BINDING` and, for the readback,
+    /// `COPY_SRC`.
     pub fn with_color(device: &wgpu::Device, color: wgpu::Texture) -> Result<RenderTargets> {
         check_color(&color)?;
+        if !color.usage().contains(wgpu::TextureUsages::COPY_SRC) {
+            return Err(GpuError::Target(
+                "the colour target needs TextureUsages::COPY_SRC to be read back (RenderTargets::color_only needs none)"
+                    .into(),
+            )
+            .into());
+        }
         let own = RenderTargets::new(device, color.width(), color.height())?;
         Ok(RenderTargets { color, ..own })
     }
 
-    /// Uses a caller's colour texture alone: depth and counters go to 1x1 placeholders, so
-    /// a view that is only drawn allocates nothing at its size. The texture must be
-    /// [`COLOR_FORMAT`] with `STORAGE_BINDING`.
+    /// Uses a caller's colour texture alone, made on `device`: depth and counters go to 1x1
+    /// placeholders, so a view that is only drawn allocates nothing at its size. The
+    /// texture must be [`COLOR_FORMAT`] with `STORAGE_BINDING`.
     pub fn color_only(device: &wgpu::Device, color: wgpu::Texture) -> Result<RenderTargets> {
         check_color(&color)?;
         check_size(device, color.width(), color.height())?;
         Ok(RenderTargets {
+            device: device.clone(),
             depth: plane(device, "sdfmarch depth placeholder", DEPTH_FORMAT, 1, 1),
             counts: plane(device, "sdfmarch counts placeholder", COUNTS_FORMAT, 1, 1),
             color,
@@ -117,9 +137,14 @@ impl RenderTargets {
         self.planes.then_some(&self.counts)
     }
 
-    /// The three textures the kernel binds, placeholders included.
-    pub(super) fn bound(&self) -> [&wgpu::Texture; 3] {
-        [&self.color, &self.depth, &self.counts]
+    /// The three textures the kernel binds, placeholders included, once the targets are
+    /// known to be on `device`. (wgpu tells devices apart only within one `Instance`: a
+    /// device of another instance can pass for this one, and then wgpu panics.)
+    pub(super) fn bound(&self, device: &wgpu::Device) -> Result<[&wgpu::Texture; 3]> {
+        if self.device != *device {
+            return Err(GpuError::Target("the targets were made on another device than the renderer's".into()).into());
+        }
+        Ok([&self.color, &self.depth, &self.counts])
     }
 }
 
@@ -188,12 +213,12 @@ impl Readback {
             )
             .into());
         }
+        let bound = targets.bound(device)?;
         let (w, h) = (targets.width(), targets.height());
         let scope = device.push_error_scope(wgpu::ErrorFilter::Validation);
         let mut encoder =
             device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("sdfmarch readback") });
-        let readbacks: Vec<(wgpu::Buffer, u32, u32)> = targets
-            .bound()
+        let readbacks: Vec<(wgpu::Buffer, u32, u32)> = bound
             .iter()
             .map(|texture| {
                 let texel = texture.format().block_copy_size(None).unwrap_or(4);

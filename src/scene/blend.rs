@@ -50,7 +50,7 @@ impl BlendOp {
         }
     }
 
-    /// Whether the operation reads its blend radius `k`.
+    /// Whether the operation has a blend thickness `k` and a kernel.
     pub fn is_smooth(self) -> bool {
         matches!(self, BlendOp::SmoothUnion | BlendOp::SmoothIntersection | BlendOp::SmoothSubtraction)
     }

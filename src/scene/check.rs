@@ -1,7 +1,9 @@
 //! Field checks: each names the field it rejects and says why.
 
-/// A field that failed validation, before it is attached to a node.
-#[derive(Clone, Debug, PartialEq, Eq)]
+/// A field that failed validation, before it is attached to a node or material (which
+/// [`SceneError`](crate::SceneError) then names).
+#[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
+#[error("`{field}` {reason}")]
 pub struct FieldError {
     /// The field, such as `radius`.
     pub field: String,

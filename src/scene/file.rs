@@ -13,7 +13,27 @@ use super::{
 };
 use crate::{Error, FileError, Result, SceneError};
 
-/// A scene with everything needed to render it.
+/// A scene with everything needed to render it, as a JSON file holds it
+/// ([`docs::scene_format`](crate::docs::scene_format)).
+///
+/// ```
+/// use sdfmarch::scene::SceneFile;
+///
+/// # fn main() -> sdfmarch::Result<()> {
+/// let text = r#"{
+///   "camera": {"eye": [0, 1, 4], "target": [0, 0, 0], "projection": {"type": "perspective", "fov_y_degrees": 45}},
+///   "materials": [{"albedo": [0.8, 0.2, 0.2]}],
+///   "nodes": [{"primitive": {"type": "sphere", "radius": 1}, "material": 0}],
+///   "roots": [0]
+/// }"#;
+/// let file = SceneFile::from_json(text)?;
+/// assert_eq!(SceneFile::from_json(&file.to_json())?, file);
+/// // A bad value is reported at its JSON path.
+/// let err = SceneFile::from_json(&text.replace("\"radius\": 1", "\"radius\": -1")).unwrap_err();
+/// assert_eq!(err.to_string(), "nodes[0].primitive.radius: must not be negative, not -1");
+/// # Ok(())
+/// # }
+/// ```
 #[derive(Clone, Debug, PartialEq)]
 pub struct SceneFile {
     /// The geometry and materials.
@@ -57,7 +77,7 @@ struct RawNode {
 }
 
 fn at(path: String, reason: impl Into<String>) -> Error {
-    FileError::Invalid { path, reason: reason.into() }.into()
+    FileError::Invalid { json_path: path, reason: reason.into() }.into()
 }
 
 impl SceneFile {
@@ -79,7 +99,7 @@ impl SceneFile {
                 let full = source.to_string();
                 let suffix = format!(" at line {} column {}", source.line(), source.column());
                 let message = full.strip_suffix(&suffix).unwrap_or(&full).to_string();
-                FileError::Syntax { path, line: source.line(), column: source.column(), message, source }
+                FileError::Syntax { json_path: path, line: source.line(), column: source.column(), message, source }
             })?;
         raw.camera.validate().map_err(rephrase)?;
         raw.lighting.validate().map_err(rephrase)?;

@@ -30,6 +30,29 @@ pub use view::{Camera, CameraBasis, DirectionalLight, Lighting, Projection, Rend
 use crate::{Result, SceneError};
 
 /// The node arena. Its roots are drawn as their implicit union.
+///
+/// Nodes are only appended, and a blend names nodes already in the arena, so the
+/// hierarchy has no cycles. A node can be used by several blends or roots: each use is
+/// evaluated in its own parent's frame.
+///
+/// ```
+/// use sdfmarch::glam::Vec3;
+/// use sdfmarch::scene::{Blend, Material, Primitive, Scene, Transform};
+///
+/// # fn main() -> sdfmarch::Result<()> {
+/// let mut scene = Scene::new();
+/// let steel = scene.add_material(Material { albedo: Vec3::splat(0.7), roughness: 0.3, metalness: 1.0 })?;
+/// let block = scene.add_primitive(Primitive::Box { half_extents: Vec3::new(1.0, 0.5, 1.0) }, steel)?;
+/// let hole = scene.add_primitive(Primitive::Cylinder { half_height: 1.0, radius: 0.3 }, steel)?;
+/// let drilled = scene.add_blend(Blend::smooth_subtraction(0.05), block, hole)?;
+/// scene.set_transform(drilled, Transform::from_translation(Vec3::Y))?;
+/// scene.add_root(drilled)?;
+/// // Edits are checked like additions, naming the node and the field.
+/// assert!(scene.set_shape(hole, Primitive::Cylinder { half_height: 1.0, radius: -0.3 }).is_err());
+/// assert_eq!(scene.nodes().len(), 3);
+/// # Ok(())
+/// # }
+/// ```
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct Scene {
     nodes: Vec<Node>,

@@ -31,6 +31,10 @@ pub enum Projection {
 ///
 /// let camera = Camera::perspective_degrees(Vec3::new(0.0, 2.0, 5.0), Vec3::ZERO, 45.0).with_up(Vec3::Z);
 /// assert!(camera.validate().is_ok());
+/// // The same view, its field of view in radians as glam takes angles.
+/// let radians = Camera::perspective_radians(Vec3::new(0.0, 2.0, 5.0), Vec3::ZERO, 45f32.to_radians());
+/// let (a, b) = (camera.with_up(Vec3::Y).ray(3, 5, 64, 48).1, radians.ray(3, 5, 64, 48).1);
+/// assert!((a - b).length() < 1e-6);
 /// let plan = Camera::orthographic(Vec3::new(0.0, 10.0, 0.0), Vec3::ZERO, 4.0).with_up(Vec3::Z);
 /// let (origin, direction) = plan.ray(0, 0, 64, 64);
 /// assert!((direction - sdfmarch::glam::DVec3::NEG_Y).length() < 1e-12);
@@ -70,6 +74,12 @@ impl Camera {
     /// `fov_y_degrees` degrees, in `(0, 180)`, and `+Y` up.
     pub fn perspective_degrees(eye: Vec3, target: Vec3, fov_y_degrees: f32) -> Self {
         Camera { eye, target, up: Vec3::Y, projection: Projection::Perspective { fov_y_degrees } }
+    }
+
+    /// [`Camera::perspective_degrees`] with the field of view in radians, as glam takes
+    /// angles: `fov_y_radians` in `(0, pi)`.
+    pub fn perspective_radians(eye: Vec3, target: Vec3, fov_y_radians: f32) -> Self {
+        Camera::perspective_degrees(eye, target, fov_y_radians.to_degrees())
     }
 
     /// A camera with parallel rays along `target - eye`, centred on `eye`, showing `height`

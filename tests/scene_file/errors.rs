@@ -311,10 +311,10 @@ fn missing_file_is_an_io_error() {
 fn wrong_type_names_its_path_and_keeps_its_source() {
     let text = serde_json::to_string_pretty(&with("/materials/1/roughness", json!("rough"))).unwrap();
     let err = SceneFile::from_json(&text).unwrap_err();
-    let Error::File(FileError::Syntax { path, line, column, message, .. }) = &err else {
+    let Error::File(FileError::Syntax { json_path, line, column, message, .. }) = &err else {
         panic!("expected a syntax error, got {err:?}")
     };
-    assert_eq!(path, "materials[1].roughness");
+    assert_eq!(json_path, "materials[1].roughness");
     // At the offending value: its line, and a column within it.
     let (value_line, value_column) = position_of(&text, "\"rough\"");
     assert_eq!(*line, value_line);

@@ -73,9 +73,9 @@ fn load_value(v: &Value) -> Result<SceneFile, Error> {
 /// Loads `v`, expecting `FileError::Invalid` at exactly `path`; returns the reason.
 fn expect_path(v: &Value, path: &str) -> String {
     match load_value(v) {
-        Err(Error::File(FileError::Invalid { path: p, reason })) => {
+        Err(Error::File(FileError::Invalid { json_path: p, reason })) => {
             assert_eq!(p, path, "wrong path (reason: {reason})");
-            let shown = FileError::Invalid { path: p, reason: reason.clone() }.to_string();
+            let shown = FileError::Invalid { json_path: p, reason: reason.clone() }.to_string();
             assert!(!shown.contains('\n'), "the message is not one line: {shown:?}");
             reason
         }

@@ -215,16 +215,7 @@ fn renders_on_the_callers_device() {
     let (device, queue) = pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor::default())).unwrap();
     let f = SceneFile::load("examples/scenes/primitives.json").unwrap();
     let s = RenderSettings { width: 96, height: 80, ..f.settings };
-    let texture = device.create_texture(&wgpu::TextureDescriptor {
-        label: Some("mine"),
-        size: wgpu::Extent3d { width: s.width, height: s.height, depth_or_array_layers: 1 },
-        mip_level_count: 1,
-        sample_count: 1,
-        dimension: wgpu::TextureDimension::D2,
-        format: COLOR_FORMAT,
-        usage: wgpu::TextureUsages::STORAGE_BINDING | wgpu::TextureUsages::COPY_SRC,
-        view_formats: &[],
-    });
+    let texture = color_texture(&device, s.width, s.height, wgpu::TextureUsages::COPY_SRC);
     let mut r = Renderer::new(&device, &queue).unwrap();
     let targets = RenderTargets::with_color(&device, texture).unwrap();
     let tape = Tape::compile(&f.scene).unwrap();
@@ -416,8 +407,8 @@ fn culling_keeps_the_picture() {
     assert!((ea - ec).abs() <= 1e-3 * ec, "GPU {ea} vs CPU {ec} node evaluations per pixel");
 }
 
-/// A texture of the caller's, as `RenderTargets::color_only` wraps it.
-fn color_texture(device: &wgpu::Device, w: u32, h: u32) -> wgpu::Texture {
+/// A colour texture of the caller's, with `STORAGE_BINDING` and `usage`.
+fn color_texture(device: &wgpu::Device, w: u32, h: u32, usage: wgpu::TextureUsages) -> wgpu::Texture {
     device.create_texture(&wgpu::TextureDescriptor {
         label: Some("caller's colour"),
         size: wgpu::Extent3d { width: w, height: h, depth_or_array_layers: 1 },
@@ -425,7 +416,7 @@ fn color_texture(device: &wgpu::Device, w: u32, h: u32) -> wgpu::Texture {
         sample_count: 1,
         dimension: wgpu::TextureDimension::D2,
         format: COLOR_FORMAT,
-        usage: wgpu::TextureUsages::STORAGE_BINDING | wgpu::TextureUsages::COPY_SRC,
+        usage: wgpu::TextureUsages::STORAGE_BINDING | usage,
         view_formats: &[],
     })
 }
@@ -447,7 +438,7 @@ fn encode_renders_at_the_targets_size() {
     let rendered = r.render(&f.camera, &f.lighting, &RenderSettings { width: w, height: h, ..f.settings }).unwrap();
     // Settings of another size: the targets decide.
     let other = RenderSettings { width: 640, height: 480, ..f.settings };
-    let texture = color_texture(r.device(), w, h);
+    let texture = color_texture(r.device(), w, h, wgpu::TextureUsages::COPY_SRC);
     let targets = RenderTargets::color_only(r.device(), texture.clone()).unwrap();
     assert!(targets.depth().is_none() && targets.counts().is_none());
     let mut encoder = r.device().create_command_encoder(&wgpu::CommandEncoderDescriptor::default());
@@ -478,7 +469,8 @@ fn prepare_builds_the_pipeline_before_the_frame() {
     r.prepare(&f.lighting, &f.settings).unwrap();
     r.prepare(&f.lighting, &f.settings).unwrap();
     assert_eq!(r.pipeline_builds(), 1);
-    let targets = RenderTargets::color_only(&device, color_texture(&device, 24, 16)).unwrap();
+    let targets =
+        RenderTargets::color_only(&device, color_texture(&device, 24, 16, wgpu::TextureUsages::empty())).unwrap();
     let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor::default());
     r.encode(&mut encoder, &targets, &f.camera, &f.lighting, &f.settings).unwrap();
     queue.submit([encoder.finish()]);
@@ -496,7 +488,8 @@ fn gpu_time_is_reported_on_the_encode_path() {
     let timed = r.device().features().contains(wgpu::Features::TIMESTAMP_QUERY);
     let frame = r.render(&f.camera, &f.lighting, &settings(32)).unwrap();
     assert_eq!(frame.stats.gpu_ms.is_some_and(|ms| ms > 0.0), timed, "{:?}", frame.stats.gpu_ms);
-    let targets = RenderTargets::color_only(r.device(), color_texture(r.device(), 32, 32)).unwrap();
+    let targets =
+        RenderTargets::color_only(r.device(), color_texture(r.device(), 32, 32, wgpu::TextureUsages::empty())).unwrap();
     // An encoder dropped unsubmitted leaves no timing in flight for ever.
     for _ in 0..8 {
         let mut dropped = r.device().create_command_encoder(&wgpu::CommandEncoderDescriptor::default());
@@ -529,16 +522,7 @@ fn foreign_or_unreadable_targets_are_refused() {
     expect(r.encode(&mut encoder, &foreign, &f.camera, &f.lighting, &f.settings), "another device");
     expect(r.read_targets(&foreign).map(|_| ()), "another device");
     expect(r.render_to(&foreign, &f.camera, &f.lighting, &f.settings).map(|_| ()), "another device");
-    let unreadable = r.device().create_texture(&wgpu::TextureDescriptor {
-        label: Some("no COPY_SRC"),
-        size: wgpu::Extent3d { width: 16, height: 16, depth_or_array_layers: 1 },
-        mip_level_count: 1,
-        sample_count: 1,
-        dimension: wgpu::TextureDimension::D2,
-        format: COLOR_FORMAT,
-        usage: wgpu::TextureUsages::STORAGE_BINDING,
-        view_formats: &[],
-    });
+    let unreadable = color_texture(r.device(), 16, 16, wgpu::TextureUsages::empty());
     expect(RenderTargets::with_color(r.device(), unreadable.clone()).map(|_| ()), "COPY_SRC");
     RenderTargets::color_only(r.device(), unreadable).unwrap();
 }

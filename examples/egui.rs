@@ -201,9 +201,11 @@ impl eframe::App for SceneView {
                 self.edits.pitch = (self.edits.pitch + delta.y * 0.01).clamp(-1.4, 1.4);
                 self.dirty = true;
             }
-            let result = self.resize(size).and_then(|()| if self.dirty { self.render() } else { Ok(()) });
-            if let Err(e) = result {
-                self.error = Some(e.to_string());
+            match self.resize(size).and_then(|()| if self.dirty { self.render().map(|()| true) } else { Ok(false) }) {
+                // Once more, to show this frame's GPU time when its timestamps are back.
+                Ok(true) => ui.ctx().request_repaint(),
+                Ok(false) => {}
+                Err(e) => self.error = Some(e.to_string()),
             }
             if let Some(view) = &self.view {
                 let uv = egui::Rect::from_min_max(egui::pos2(0.0, 0.0), egui::pos2(1.0, 1.0));

@@ -165,7 +165,9 @@ impl Renderer {
     /// Builds the pipeline that rendering the uploaded scene with `lighting` and
     /// `settings` needs, if it is not built yet, so that the first [`Renderer::encode`]
     /// does not compile it inside the caller's frame (on a software adapter that takes
-    /// seconds). Pipelines stay cached by kernel; a parameter edit needs none.
+    /// seconds). The kernel depends on the shading and step counts of `settings` and on
+    /// which lights of `lighting` cast shadows, not on the size. Pipelines stay cached by
+    /// kernel; a parameter edit needs none.
     pub fn prepare(&mut self, lighting: &Lighting, settings: &RenderSettings) -> Result<()> {
         lighting.validate()?;
         settings.validate()?;

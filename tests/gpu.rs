@@ -526,3 +526,34 @@ fn foreign_or_unreadable_targets_are_refused() {
     expect(RenderTargets::with_color(r.device(), unreadable.clone()).map(|_| ()), "COPY_SRC");
     RenderTargets::color_only(r.device(), unreadable).unwrap();
 }
+
+/// Two and eight views encoded into one encoder, each into targets of its own before a
+/// single submission, each show their own camera: byte for byte what a separate `render`
+/// of that view gives.
+#[test]
+fn views_encoded_before_one_submission_keep_their_cameras() {
+    let Some(mut r) = shared() else { return };
+    let f = SceneFile::load("examples/scenes/primitives.json").unwrap();
+    r.upload(&Tape::compile(&f.scene).unwrap()).unwrap();
+    let s = RenderSettings { width: 40, height: 30, ..f.settings };
+    for views in [2, 8] {
+        let cameras: Vec<Camera> = (0..views)
+            .map(|i| {
+                let a = i as f32 * std::f32::consts::TAU / views as f32;
+                Camera { eye: Vec3::new(6.0 * a.sin(), 3.0, 6.0 * a.cos()), ..f.camera }
+            })
+            .collect();
+        let targets: Vec<RenderTargets> = (0..views).map(|_| RenderTargets::new(r.device(), 40, 30).unwrap()).collect();
+        let mut encoder = r.device().create_command_encoder(&wgpu::CommandEncoderDescriptor::default());
+        for (camera, t) in cameras.iter().zip(&targets) {
+            r.encode(&mut encoder, t, camera, &f.lighting, &s).unwrap();
+        }
+        r.queue().submit([encoder.finish()]);
+        for (i, (camera, t)) in cameras.iter().zip(&targets).enumerate() {
+            let encoded = r.read_targets(t).unwrap();
+            let alone = r.render(camera, &f.lighting, &s).unwrap();
+            assert_eq!(encoded.color, alone.color.as_raw().as_slice(), "view {i} of {views}: colour");
+            assert_eq!(encoded.depth, alone.depth, "view {i} of {views}: depth");
+        }
+    }
+}

@@ -87,7 +87,7 @@ impl Renderer {
         let scope = device.push_error_scope(wgpu::ErrorFilter::Validation);
         let layout = device::bind_group_layout(device);
         let pipelines = Pipelines::new(device, &layout);
-        let buffers = DispatchBuffers::new(device);
+        let buffers = DispatchBuffers::new();
         let timer = Timer::new(device, queue);
         block_on_scope(scope)?;
         let info = device.adapter_info();
@@ -181,9 +181,11 @@ impl Renderer {
     /// caller's encoder. The render's size is the targets': `settings.width` and `height`
     /// are not read.
     ///
-    /// The camera, settings and tile lists go to the device with `Queue::write_buffer`,
-    /// so every dispatch encoded before one submission renders what the last `encode`
-    /// wrote: submit between views. The first `encode` of a kernel builds its pipeline;
+    /// Each dispatch gets buffers of its own for the camera, settings and tile lists, so
+    /// several views can be encoded before one submission. They share the tape's buffer,
+    /// which holds the tape rebased near the last eye ([`Renderer::upload`]): views whose
+    /// eyes are far from the world origin and far apart need a submission each. The
+    /// first `encode` of a kernel builds its pipeline;
     /// [`Renderer::prepare`] builds it beforehand. Once the submission has completed,
     /// [`Renderer::last_gpu_ms`] has its GPU time.
     ///
@@ -246,7 +248,7 @@ impl Renderer {
         let lists = setup.tiles(&scene.rebased);
         let words = lists.as_ref().map_or_else(TileLists::empty_words, TileLists::to_words);
         let config = GpuConfig::new(&setup, lighting, &scene.rebased);
-        self.buffers.write(&self.device, &self.queue, &config, &words)?;
+        let set = self.buffers.write(&self.device, &self.queue, encoder, &config, &words)?;
         self.last_tiles = lists;
         let scope = self.device.push_error_scope(wgpu::ErrorFilter::Validation);
         let view = |t: &wgpu::Texture| t.create_view(&wgpu::TextureViewDescriptor::default());
@@ -256,11 +258,11 @@ impl Renderer {
             layout: &self.layout,
             entries: &[
                 wgpu::BindGroupEntry { binding: 0, resource: scene.buffer.as_entire_binding() },
-                wgpu::BindGroupEntry { binding: 1, resource: self.buffers.config.as_entire_binding() },
+                wgpu::BindGroupEntry { binding: 1, resource: set.config.as_entire_binding() },
                 wgpu::BindGroupEntry { binding: 2, resource: wgpu::BindingResource::TextureView(&color) },
                 wgpu::BindGroupEntry { binding: 3, resource: wgpu::BindingResource::TextureView(&depth) },
                 wgpu::BindGroupEntry { binding: 4, resource: wgpu::BindingResource::TextureView(&counts) },
-                wgpu::BindGroupEntry { binding: 5, resource: self.buffers.tiles.as_entire_binding() },
+                wgpu::BindGroupEntry { binding: 5, resource: set.tiles.as_entire_binding() },
             ],
         });
         let slot = self.timer.as_mut().and_then(|t| t.acquire(&self.device).map(|slot| (t, slot)));

@@ -2,39 +2,38 @@
 
 use super::{Blend, Primitive, Transform};
 
-/// A handle to a node of a [`Scene`](super::Scene).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
-pub struct NodeId(pub(super) u32);
+/// A handle type: a position in one of a scene's tables, shown as the bare index.
+macro_rules! handle {
+    ($(#[$doc:meta])* $name:ident, $index_doc:literal) => {
+        $(#[$doc])*
+        #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
+        pub struct $name(pub(super) u32);
 
-impl NodeId {
-    /// The node's position in the arena.
-    pub fn index(self) -> usize {
-        self.0 as usize
-    }
+        impl $name {
+            #[doc = $index_doc]
+            pub fn index(self) -> usize {
+                self.0 as usize
+            }
+        }
+
+        impl std::fmt::Display for $name {
+            fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+                write!(f, "{}", self.0)
+            }
+        }
+    };
 }
 
-impl std::fmt::Display for NodeId {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        write!(f, "{}", self.0)
-    }
-}
-
-/// A handle to a material of a [`Scene`](super::Scene).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
-pub struct MaterialId(pub(super) u32);
-
-impl MaterialId {
-    /// The material's position in the scene's table.
-    pub fn index(self) -> usize {
-        self.0 as usize
-    }
-}
-
-impl std::fmt::Display for MaterialId {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        write!(f, "{}", self.0)
-    }
-}
+handle!(
+    /// A handle to a node of a [`Scene`](super::Scene).
+    NodeId,
+    "The node's position in the arena."
+);
+handle!(
+    /// A handle to a material of a [`Scene`](super::Scene).
+    MaterialId,
+    "The material's position in the scene's table."
+);
 
 /// What a node is.
 #[derive(Clone, Copy, Debug, PartialEq)]

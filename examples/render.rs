@@ -17,9 +17,10 @@ use sdfmarch::{Counter, Error, FileError, GpuError, SceneError};
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
 enum Device {
-    /// A GPU adapter if there is one, else the CPU.
+    /// A hardware GPU adapter if there is one, else the native CPU path (faster than a
+    /// software adapter such as lavapipe on the same cores); says which and why.
     Auto,
-    /// A GPU adapter, or fail.
+    /// Any GPU adapter, software ones included, or fail.
     Gpu,
     /// The CPU reference (f32).
     Cpu,
@@ -111,9 +112,19 @@ fn run(args: Args) -> sdfmarch::Result<()> {
         Device::Cpu => None,
         Device::Gpu => Some(Renderer::headless()?),
         Device::Auto => match Renderer::headless() {
-            Ok(r) => Some(r),
+            Ok(r) if r.is_software() => {
+                eprintln!(
+                    "device: the CPU path, since the only adapter, {}, is a software one (--device gpu uses it)",
+                    r.adapter_name()
+                );
+                None
+            }
+            Ok(r) => {
+                eprintln!("device: the hardware adapter");
+                Some(r)
+            }
             Err(e @ Error::Gpu(GpuError::NoAdapter(_) | GpuError::RequestDevice(_))) => {
-                eprintln!("note: {e}; rendering on the CPU instead");
+                eprintln!("device: the CPU path, since there is no adapter: {e}");
                 None
             }
             Err(e) => return Err(e),

@@ -28,10 +28,13 @@ fn march(o: vec3f, d: vec3f, t0: f32, t1: f32) -> March {
         if (steps >= config.max_steps) {
             break;
         }
+        let tol = hit_tolerance(t);
+        // A bound above the tolerance decides this step as the exact value would;
+        // settling a contact needs the exact value.
+        set_floor(select(tol, NO_FLOOR, refining));
         let dist = eval_distance(o + d * t);
         steps++;
         let tiny = 1e-6 * t;
-        let tol = hit_tolerance(t);
         if (refining) {
             let settled = refine_step(&r, t, dist, tiny);
             if (settled.hit) {

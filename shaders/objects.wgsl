@@ -72,6 +72,58 @@ fn object_range(o: u32) -> vec2<u32> {
     return object_instructions(o);
 }
 
+// The primary ray's floor (`eval_listed` in objects.rs): where an object's cell bound at
+// the point is above it, the bound stands for the object's value. The tracer sets it to
+// the hit tolerance for the steps of a march, and to NO_FLOOR for everything else.
+const NO_FLOOR: f32 = 3.4028235e38;
+var<private> bound_floor: f32;
+fn set_floor(f: f32) {
+    bound_floor = f;
+}
+
+// The instructions that evaluate an object at a point, and a lower bound of its value
+// there (`CELL_NO_BOUND` where there is none).
+struct ObjectCode {
+    range: vec2<u32>,
+    bound: f32,
+}
+const CELL_NO_BOUND: f32 = -3.4028235e38;
+
+// Those of object `o` at `p`: the pruned instructions of the leaf cell that holds `p`,
+// with the cell's bound at `p`, where the object has cells and `p` is inside their cube;
+// else `object_range` (see `object_code` in objects.rs). The descent reads `p`'s cell at
+// the deepest level, as integer coordinates, a bit per level from the top.
+fn object_code(o: u32, p: vec3f) -> ObjectCode {
+    let range = ObjectCode(object_range(o), CELL_NO_BOUND);
+    let root = object_cells(o);
+    if (!culling || root == NO_CELLS) {
+        return range;
+    }
+    let sphere = object_sphere(o);
+    let u = (p - sphere.xyz) * object_inv_radius(o);
+    if (any(abs(u) > vec3f(1.0))) {
+        return range;
+    }
+    let cells = f32(1u << CELL_DEPTH);
+    let at = min(vec3<u32>((u + 1.0) * 0.5 * cells), vec3<u32>((1u << CELL_DEPTH) - 1u));
+    var node = root;
+    for (var level = 0u; level <= CELL_DEPTH; level++) {
+        let c = cell(node);
+        if (c.range.y != CELL_SPLIT) {
+            // The leaf's centre, in the cube's units; a leaf of no code of its own runs
+            // the object's.
+            let centre = (vec3f(at >> vec3<u32>(CELL_DEPTH - level)) + 0.5) / f32(1u << level) * 2.0 - 1.0;
+            let e = u - centre;
+            let own = select(c.range, range.range, c.range.x == c.range.y);
+            return ObjectCode(own, c.bound - sqrt(e.x * e.x + e.y * e.y + e.z * e.z) * sphere.w);
+        }
+        let bit = vec3<u32>(CELL_DEPTH - 1u - level);
+        let b = (at >> bit) & vec3<u32>(1u);
+        node = c.range.x + b.x + 2u * b.y + 4u * b.z;
+    }
+    return range;
+}
+
 fn object_count() -> u32 {
     if (!culling) {
         return select(1u, tape.header.object_count, GENERATED);
@@ -141,7 +193,7 @@ fn eval_sample_objects(p: vec3f) -> Sample {
         if (k > 0u && culling && object_skippable(o, o, p, best.dist, best_o)) {
             continue;
         }
-        let range = object_range(o);
+        let range = object_code(o, p).range;
         let s = eval_sample_range(range.x, range.y, p);
         if (improves(k, s.dist, o, best.dist, best_o)) {
             best = s;

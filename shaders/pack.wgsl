@@ -13,6 +13,7 @@ struct Header {
     bounds: vec4f,
     objects_base: u32,
     object_count: u32,
+    cells_base: u32,
 }
 
 struct TapeBuffer {
@@ -82,19 +83,39 @@ fn material_id(w: u32) -> u32 {
     return (w - tape.header.materials_base) / 2u;
 }
 
-// One root of the scene (`GpuObject`), two words: its instructions start..end and the
-// factor 1 / stretch of its lower bound, then its bounding sphere (radius -1 when
-// unbounded). Each accessor reads one word.
+// One object of the scene (`GpuObject`), three words: its instructions start..end, the
+// factor 1 / stretch of its lower bound and the word of its cell tree's root (or
+// NO_CELLS); its bounding sphere (radius -1 when unbounded); 1 / radius. Each accessor
+// reads one word.
 fn object_instructions(o: u32) -> vec2<u32> {
-    return tape.words[tape.header.objects_base + 2u * o].xy;
+    return tape.words[tape.header.objects_base + 3u * o].xy;
 }
 
 fn object_inv_stretch(o: u32) -> f32 {
-    return bitcast<f32>(tape.words[tape.header.objects_base + 2u * o].z);
+    return bitcast<f32>(tape.words[tape.header.objects_base + 3u * o].z);
+}
+
+fn object_cells(o: u32) -> u32 {
+    return tape.words[tape.header.objects_base + 3u * o].w;
 }
 
 fn object_sphere(o: u32) -> vec4f {
-    return bitcast<vec4f>(tape.words[tape.header.objects_base + 2u * o + 1u]);
+    return bitcast<vec4f>(tape.words[tape.header.objects_base + 3u * o + 1u]);
+}
+
+fn object_inv_radius(o: u32) -> f32 {
+    return bitcast<f32>(tape.words[tape.header.objects_base + 3u * o + 2u].x);
+}
+
+// A cell at word w: a leaf's first and end instruction words and its bound; or a split
+// cell's first child's word and CELL_SPLIT.
+struct Cell {
+    range: vec2<u32>,
+    bound: f32,
+}
+fn cell(w: u32) -> Cell {
+    let c = tape.words[w];
+    return Cell(c.xy, bitcast<f32>(c.z));
 }
 
 // The point p in the local frame of the transform at word t (or NO_TRANSFORM), and the

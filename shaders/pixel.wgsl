@@ -39,6 +39,7 @@ fn trace_pixel(px: vec2<u32>) -> Pixel {
     let ray = camera_ray(px);
     var out = Pixel(config.background, config.miss_depth, vec3f(0.0), 0xffffffffu, 0u, 0u);
     set_culling(config.cull != 0u);
+    set_floor(NO_FLOOR);
     var span = clip_ray(ray.origin, ray.dir);
     if (config.cull == 0u) {
         set_list(0u, 0u);
@@ -57,6 +58,7 @@ fn trace_pixel(px: vec2<u32>) -> Pixel {
     node_evals = 0u;
     hint = 0u;
     let m = march(ray.origin, ray.dir, span.x, span.y);
+    set_floor(NO_FLOOR);
     // From here on every object counts: normals, materials and shadows leave the tile.
     hint = listed_object(hint);
     set_list(0u, 0u);

@@ -59,6 +59,7 @@ pub mod compile;
 pub mod cpu;
 pub mod docs;
 mod error;
+mod field;
 mod frame;
 pub mod gpu;
 pub mod march;

@@ -313,7 +313,13 @@ fn kernels_agree() {
             .map(|&kind| {
                 r.set_kernel(kind);
                 let f = gpu_frame(&mut r, tape, camera, lighting, s);
-                assert_eq!(f.stats.kernel.as_deref(), Some(kind.name()), "{name}");
+                // A tape with cells has no generated kernel: its code is per object.
+                let ran = if kind == KernelKind::Generated && !tape.cells().is_empty() {
+                    KernelKind::Specialised
+                } else {
+                    kind
+                };
+                assert_eq!(f.stats.kernel.as_deref(), Some(ran.name()), "{name}");
                 f
             })
             .collect();

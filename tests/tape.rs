@@ -77,7 +77,8 @@ fn left_deep_chains_have_depth_two() {
 }
 
 /// A balanced tree of 2^n leaves needs a stack of n + 1, and has 2^(n+1) - 1 nodes, with a
-/// prune in front of each second operand that is not a leaf: 2^(n-1) - 1 of them.
+/// prune in front of each second operand that is not a leaf: 2^(n-1) - 1 of them. (The
+/// blends are smooth unions: hard unions compile to separate objects, `tests/regions.rs`.)
 #[test]
 fn balanced_tree_depth_is_n_plus_one() {
     for n in 0..=10u32 {
@@ -86,7 +87,7 @@ fn balanced_tree_depth_is_n_plus_one() {
         let mut level: Vec<NodeId> =
             (0..1u32 << n).map(|i| leaf(&mut scene, m, Vec3::new(i as f32, 0.0, 0.0))).collect();
         while level.len() > 1 {
-            level = level.chunks(2).map(|c| scene.add_blend(Blend::union(), c[0], c[1]).unwrap()).collect();
+            level = level.chunks(2).map(|c| scene.add_blend(Blend::smooth_union(0.1), c[0], c[1]).unwrap()).collect();
         }
         scene.add_root(level[0]).unwrap();
         let tape = Tape::compile(&scene).unwrap();

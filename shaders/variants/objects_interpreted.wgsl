@@ -2,8 +2,12 @@
 // instructions for object `o`, and the generated kernel's hooks, doing nothing.
 
 fn object_distance(o: u32, p: vec3f) -> f32 {
-    let range = object_range(o);
-    return eval_distance_range(range.x, range.y, p);
+    let code = object_code(o, p);
+    if (code.bound > bound_floor) {
+        node_evals += 1u;
+        return code.bound;
+    }
+    return eval_distance_range(code.range.x, code.range.y, p);
 }
 
 fn generated_list() {}

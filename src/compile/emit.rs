@@ -6,7 +6,7 @@ use std::collections::{BTreeSet, HashMap};
 use glam::{DMat3, DQuat, DVec3};
 
 use super::{FeatureSet, Instr, InverseTransform, MIN_PRUNED_LEN, Object, Prune, Tape, primitive_params};
-use crate::scene::{Blend, Bounds, NodeId, NodeKind, Scene};
+use crate::scene::{Blend, BlendOp, Bounds, NodeId, NodeKind, Scene};
 use crate::{Result, SceneError};
 
 /// A similarity transform (rotation, uniform scale, translation) in f64.
@@ -70,8 +70,9 @@ impl Tape {
         }
         let node_bounds = scene.node_bounds();
         let empty = |id: NodeId| node_bounds[id.index()].is_empty();
-        let roots: Vec<NodeId> = scene.roots().iter().copied().filter(|&r| !empty(r)).collect();
         let nodes = scene.nodes();
+        let flat = flatten_unions(scene, &node_bounds);
+        let roots: Vec<NodeId> = flat.iter().map(|&(id, _)| id).collect();
         // Sethi-Ullman labels and subtree sizes; children always precede parents in the arena.
         let mut label = vec![1u32; nodes.len()];
         let mut size = vec![1usize; nodes.len()];
@@ -100,9 +101,11 @@ impl Tape {
             bounds: scene.bounds(),
             objects: Vec::with_capacity(roots.len()),
             features: FeatureSet::default(),
+            cells: Vec::new(),
+            cell_code: Vec::new(),
         };
-        for r in &roots {
-            tape.objects.push(Object { start: 0, end: 0, bounds: node_bounds[r.index()] });
+        for &(r, parent) in &flat {
+            tape.objects.push(Object { start: 0, end: 0, bounds: parent.place(&node_bounds[r.index()]), cells: None });
         }
         if roots.is_empty() {
             return Ok(tape);
@@ -169,7 +172,7 @@ impl Tape {
             }
             let (blend, a, b, world, node) = match item {
                 Item::Roots(0) => {
-                    work.push(Work::Visit(Item::Node(roots[0]), parent, Some(0)));
+                    work.push(Work::Visit(Item::Node(roots[0]), flat[0].1, Some(0)));
                     continue;
                 }
                 Item::Roots(j) => (Blend::union(), Item::Roots(j - 1), Item::Node(roots[j]), parent, None),
@@ -229,8 +232,8 @@ impl Tape {
             let (first, second) = if swapped { ((b, b_root), (a, None)) } else { ((a, None), (b, b_root)) };
             // Inside a root, a large second operand gets a bounding proxy; the chain over the
             // roots has object culling instead.
-            let prune = match second.0 {
-                Item::Node(id) if size[id.index()] >= MIN_PRUNED_LEN => {
+            let prune = match second {
+                (Item::Node(id), None) if size[id.index()] >= MIN_PRUNED_LEN => {
                     Prune::for_blend(&blend, k_world, !swapped, world.place(&node_bounds[id.index()]))
                 }
                 _ => None,
@@ -239,15 +242,46 @@ impl Tape {
                 Instr::Blend { op: blend.op, kernel: blend.kernel, param, swapped, node },
                 prune.is_some(),
             ));
-            work.push(Work::Visit(second.0, world, second.1));
+            // An object of the chain over the roots sits in the frame its unions gave it.
+            let frame = |root: Option<usize>| root.map_or(world, |j| flat[j].1);
+            work.push(Work::Visit(second.0, frame(second.1), second.1));
             if let Some(prune) = prune {
                 work.push(Work::Prune(prune));
             }
-            work.push(Work::Visit(first.0, world, first.1));
+            work.push(Work::Visit(first.0, frame(first.1), first.1));
         }
         tape.features.materials_differ = materials.len() > 1;
+        tape.build_cells();
         Ok(tape)
     }
+}
+
+/// The scene's objects: its roots, with every nest of hard unions under them opened into
+/// its operands, in order (`a` before `b`), each with the frame its unions place it in.
+/// Hard union is associative and commutative, and ties go to `a` as they go to the
+/// earlier object, so the minimum over these objects is the scene's distance, with its
+/// materials. Empty nodes are left out.
+fn flatten_unions(scene: &Scene, node_bounds: &[Bounds]) -> Vec<(NodeId, Similarity)> {
+    let mut out = Vec::with_capacity(scene.roots().len());
+    let mut work: Vec<(NodeId, Similarity)> = Vec::new();
+    for &root in scene.roots() {
+        work.push((root, Similarity::IDENTITY));
+        while let Some((id, parent)) = work.pop() {
+            if node_bounds[id.index()].is_empty() {
+                continue;
+            }
+            let n = &scene.nodes()[id.index()];
+            match n.kind {
+                NodeKind::Blend { blend, a, b } if blend.op == BlendOp::Union => {
+                    let world = parent.then_local(&n.transform);
+                    work.push((b, world));
+                    work.push((a, world));
+                }
+                _ => out.push((id, parent)),
+            }
+        }
+    }
+    out
 }
 
 fn join_labels(a: u32, b: u32) -> u32 {

@@ -2,6 +2,7 @@
 //! instructions and parameters, and packs the tape into the byte layout of the GPU storage
 //! buffer.
 
+mod cells;
 mod emit;
 mod opcode;
 mod pack;
@@ -12,8 +13,10 @@ mod tape;
 mod tiles;
 
 #[doc(hidden)]
+pub use cells::CELL_DEPTH;
+#[doc(hidden)]
 pub use opcode::{BLEND_BASE, Opcode, PRUNE_CODE, kernel_code};
-pub(crate) use opcode::{NO_TRANSFORM, code_word, wgsl_constants};
+pub(crate) use opcode::{CELL_SPLIT, NO_CELLS, NO_TRANSFORM, code_word, wgsl_constants};
 #[cfg(test)]
 pub(crate) use pack::GpuHeader;
 pub(crate) use pack::{GpuInstr, HEADER_WORDS, PackedTape};
@@ -21,9 +24,9 @@ pub(crate) use pack::{GpuInstr, HEADER_WORDS, PackedTape};
 pub use params::primitive_params;
 #[doc(hidden)]
 pub use prune::{MIN_PRUNED_LEN, Prune};
-pub use tape::{FeatureSet, Tape};
 #[doc(hidden)]
-pub use tape::{Instr, InverseTransform, Object};
+pub use tape::{Cell, Instr, InverseTransform, Object};
+pub use tape::{FeatureSet, Tape};
 #[cfg(test)]
 pub(crate) use tiles::GpuTileHeader;
 #[doc(hidden)]

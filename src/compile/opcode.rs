@@ -37,6 +37,12 @@ pub const KERNEL_SHIFT: u32 = 16;
 /// An instruction's transform word when its primitive has none.
 pub const NO_TRANSFORM: u32 = u32::MAX;
 
+/// An object's cell-tree word when it has no cells.
+pub const NO_CELLS: u32 = u32::MAX;
+
+/// The second lane of a cell's word when the cell is split (a leaf holds its end there).
+pub const CELL_SPLIT: u32 = u32::MAX;
+
 impl Opcode {
     /// The numeric code: a primitive's position in [`PrimitiveKind::ALL`], [`BLEND_BASE`]
     /// plus a blend's position in [`BlendOp::ALL`], or [`PRUNE_CODE`].
@@ -85,7 +91,8 @@ fn position<T: PartialEq>(all: &[T], x: T) -> u32 {
 
 /// Every constant of the encoding, by its WGSL name: the opcodes (`OP_SPHERE`, ...), the
 /// smooth kernels (`KERNEL_QUADRATIC`, ...) and the code word's fields (`OP_MASK`,
-/// `SWAPPED_BIT`, `KERNEL_SHIFT`, `NO_TRANSFORM`).
+/// `SWAPPED_BIT`, `KERNEL_SHIFT`, `NO_TRANSFORM`), and the cell trees' (`NO_CELLS`,
+/// `CELL_SPLIT`, `CELL_DEPTH`).
 pub fn wgsl_constants() -> Vec<(String, u32)> {
     let mut out: Vec<(String, u32)> = Opcode::all().map(|op| (op.wgsl_name(), op.code())).collect();
     for &k in SmoothKernel::ALL {
@@ -96,6 +103,9 @@ pub fn wgsl_constants() -> Vec<(String, u32)> {
         ("SWAPPED_BIT", SWAPPED_BIT),
         ("KERNEL_SHIFT", KERNEL_SHIFT),
         ("NO_TRANSFORM", NO_TRANSFORM),
+        ("NO_CELLS", NO_CELLS),
+        ("CELL_SPLIT", CELL_SPLIT),
+        ("CELL_DEPTH", super::CELL_DEPTH),
     ] {
         out.push((name.to_string(), v));
     }

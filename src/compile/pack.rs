@@ -8,17 +8,20 @@
 //! | body words | contents |
 //! | --- | --- |
 //! | 0..n | one [`GpuInstr`] per instruction |
+//! | `instr_count`.. | the cells' pruned instructions, one [`GpuInstr`] each |
 //! | `params_base`.. | parameters, four `f32` per word |
 //! | `transforms_base`.. | one [`GpuTransform`] (4 words) per transform |
 //! | `materials_base`.. | one [`GpuMaterial`] (2 words) per material |
-//! | `objects_base`.. | one [`GpuObject`] (2 words) per root |
+//! | `objects_base`.. | one [`GpuObject`] (3 words) per object |
+//! | `cells_base`.. | one word per cell: a leaf's first and end instruction words, its bound as `f32`; or a split cell's first child's word and [`CELL_SPLIT`] |
 //!
-//! Instructions hold the word indices of their parameters, transform and material, so the
-//! kernel adds nothing per instruction.
+//! Instructions hold the word indices of their parameters, transform and material, and
+//! cells the word indices of their instructions and children, so the kernel adds nothing
+//! per instruction.
 
 use bytemuck::{Pod, Zeroable};
 
-use super::{Instr, NO_TRANSFORM, Tape, code_word};
+use super::{CELL_SPLIT, Cell, Instr, NO_CELLS, NO_TRANSFORM, Tape, code_word};
 use crate::scene::SmoothKernel;
 use crate::{Result, SceneError};
 
@@ -39,10 +42,12 @@ pub struct GpuHeader {
     pub bounds: [f32; 4],
     /// Word index of the first object.
     pub objects_base: u32,
-    /// Number of objects (roots).
+    /// Number of objects.
     pub object_count: u32,
+    /// Word index of the first cell.
+    pub cells_base: u32,
     /// Padding.
-    pub _pad: [u32; 2],
+    pub _pad: u32,
 }
 
 /// 16-byte words in the header.
@@ -52,10 +57,14 @@ pub const HEADER_WORDS: usize = size_of::<GpuHeader>() / 16;
 #[repr(C)]
 #[derive(Clone, Copy, Debug, PartialEq, Pod, Zeroable)]
 pub struct GpuObject {
-    /// First instruction, one past the last, `1 / stretch` as `f32` bits, padding.
+    /// First instruction, one past the last, `1 / stretch` as `f32` bits, and the word
+    /// of its cell tree's root or [`NO_CELLS`].
     pub range: [u32; 4],
     /// Bounding sphere: centre xyz and radius, or radius -1 when unbounded.
     pub sphere: [f32; 4],
+    /// `1 / radius` of the bounding sphere, rounded once, in lane 0: the cell lookup's
+    /// scale; the rest is padding.
+    pub inv_radius: [f32; 4],
 }
 
 /// One instruction word.
@@ -110,11 +119,13 @@ impl PackedTape {
                 SceneError::TapeTooLarge { what: "buffer words", needed: n as u64, limit: u32::MAX as u64 }.into()
             })
         };
-        let params_base = tape.instrs.len();
+        let code_base = tape.instrs.len();
+        let params_base = code_base + tape.cell_code.len();
         let transforms_base = params_base + tape.params.len() / 4;
         let materials_base = transforms_base + 4 * tape.transforms.len();
         let objects_base = materials_base + 2 * tape.materials.len();
-        let total = HEADER_WORDS + objects_base + 2 * tape.objects.len();
+        let cells_base = objects_base + 3 * tape.objects.len();
+        let total = HEADER_WORDS + cells_base + tape.cells.len();
         words(total)?;
         let sphere = |b: &crate::scene::Bounds| {
             let r = if b.is_infinite() {
@@ -134,11 +145,13 @@ impl PackedTape {
             bounds: sphere(&tape.bounds),
             objects_base: objects_base as u32,
             object_count: tape.objects.len() as u32,
-            _pad: [0; 2],
+            cells_base: cells_base as u32,
+            _pad: 0,
         };
         let mut bytes = Vec::with_capacity(total * 16);
         bytes.extend_from_slice(bytemuck::bytes_of(&header));
-        for i in &tape.instrs {
+        let cell_instrs = tape.cell_code.iter().map(|&i| &tape.instrs[i as usize]);
+        for i in tape.instrs.iter().chain(cell_instrs) {
             let param = (params_base + i.param() as usize / 4) as u32;
             let g = match *i {
                 Instr::Primitive { transform, material, .. } => GpuInstr {
@@ -177,8 +190,22 @@ impl PackedTape {
         }
         for o in &tape.objects {
             let inv_stretch = (1.0 / o.bounds.stretch) as f32;
-            let g = GpuObject { range: [o.start, o.end, inv_stretch.to_bits(), 0], sphere: sphere(&o.bounds) };
+            let cells = o.cells.map_or(NO_CELLS, |c| (cells_base + c as usize) as u32);
+            let g = GpuObject {
+                range: [o.start, o.end, inv_stretch.to_bits(), cells],
+                sphere: sphere(&o.bounds),
+                inv_radius: [(1.0 / o.bounds.radius) as f32, 0.0, 0.0, 0.0],
+            };
             bytes.extend_from_slice(bytemuck::bytes_of(&g));
+        }
+        for c in &tape.cells {
+            let word: [u32; 4] = match *c {
+                Cell::Leaf { start, end, bound } => {
+                    [(code_base as u32) + start, (code_base as u32) + end, (bound as f32).to_bits(), 0]
+                }
+                Cell::Split { first } => [(cells_base as u32) + first, CELL_SPLIT, 0, 0],
+            };
+            bytes.extend_from_slice(bytemuck::bytes_of(&word));
         }
         debug_assert_eq!(bytes.len(), total * 16);
         Ok(PackedTape { bytes, header })

@@ -94,6 +94,35 @@ pub struct Object {
     pub end: u32,
     /// World-space bounds.
     pub bounds: Bounds,
+    /// The root of its cell tree in [`Tape::cells`], where it has one: the object's
+    /// instructions pruned per region of its bounding cube (`compile::cells`).
+    pub cells: Option<u32>,
+}
+
+/// A node of an object's cell tree, an octree over the cube around its bounding sphere.
+#[doc(hidden)]
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Cell {
+    /// A cell evaluated by the instructions at `cell_code[start..end]`, or by its
+    /// object's own where `start == end`.
+    Leaf {
+        /// First entry of [`Tape::cell_code`].
+        start: u32,
+        /// One past the last.
+        end: u32,
+        /// The object's value at the cell's centre, less the pruning margin, where its
+        /// field is 1-Lipschitz (every primitive exact); else `-inf`. The object's value
+        /// at `p` is at least `bound - |p - centre|`, which a primary ray may step on
+        /// where that is above its hit tolerance.
+        bound: f64,
+    },
+    /// A cell split into eight, `first..first + 8` in [`Tape::cells`]; child `k` is the
+    /// octant on the positive side of x where bit 0 of `k` is set, of y for bit 1, of z
+    /// for bit 2.
+    Split {
+        /// The first child.
+        first: u32,
+    },
 }
 
 /// Which primitives, blends and kernels a tape uses, and what else it needs: what a
@@ -159,6 +188,11 @@ pub struct Tape {
     pub(crate) objects: Vec<Object>,
     /// What the tape uses.
     pub(crate) features: FeatureSet,
+    /// The objects' cell trees, each node's children after it.
+    pub(crate) cells: Vec<Cell>,
+    /// The cells' pruned instructions, as indices into `instrs`: each leaf's a postorder
+    /// subsequence of its object's, without prunes.
+    pub(crate) cell_code: Vec<u32>,
 }
 
 impl Tape {
@@ -232,5 +266,17 @@ impl Tape {
     #[doc(hidden)]
     pub fn objects(&self) -> &[Object] {
         &self.objects
+    }
+
+    /// The objects' cell trees.
+    #[doc(hidden)]
+    pub fn cells(&self) -> &[Cell] {
+        &self.cells
+    }
+
+    /// The cells' pruned instructions, as indices into [`Tape::instrs`].
+    #[doc(hidden)]
+    pub fn cell_code(&self) -> &[u32] {
+        &self.cell_code
     }
 }

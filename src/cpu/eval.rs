@@ -2,8 +2,8 @@
 //! over what travels on the stack ([`StackValue`]). `shaders/eval.wgsl` is the WGSL twin.
 
 use super::value::{Sample, StackValue};
-use super::{blend, primitive};
 use crate::compile::{Instr, Tape};
+use crate::field::{blend, primitive};
 use crate::real::{Real, V3, v3};
 
 /// Evaluates the whole tape at `p`, using `stack` as scratch (its capacity is kept
@@ -23,7 +23,14 @@ pub fn eval_range<T: Real, V: StackValue<T>>(
     p: V3<T>,
     stack: &mut Vec<V>,
 ) -> V {
-    run(tape, range, p, stack, false).0
+    run(tape, Code::Range(range), p, stack, false).0
+}
+
+/// Instructions to run: a range of the tape, or a cell's pruned code (indices into it).
+#[derive(Clone, Debug)]
+pub(super) enum Code<'a> {
+    Range(std::ops::Range<usize>),
+    Cell(&'a [u32]),
 }
 
 /// Whether a prune of parameters `q` fires at `p` over the value `top`, computed in `T`
@@ -33,20 +40,35 @@ fn prune_fires<T: Real>(q: &[f64], p: V3<T>, top: T) -> bool {
     outside > T::ZERO && outside * T::of(q[4]) > T::of(q[6]) * top + T::of(q[5])
 }
 
-/// Runs instructions `range`, taking prunes when `prune` is set; returns the value and
-/// the instructions run (prunes that are not taken are not run).
+/// Runs `code`, taking prunes when `prune` is set; returns the value and the
+/// instructions run (prunes that are not taken are not run).
 pub(super) fn run<T: Real, V: StackValue<T>>(
     tape: &Tape,
-    range: std::ops::Range<usize>,
+    code: Code,
+    p: V3<T>,
+    stack: &mut Vec<V>,
+    prune: bool,
+) -> (V, u64) {
+    match code {
+        Code::Range(r) => run_over(tape, r, |pc| pc, p, stack, prune),
+        Code::Cell(c) => run_over(tape, 0..c.len(), |pc| c[pc] as usize, p, stack, false),
+    }
+}
+
+/// Runs the instructions `at(pc)` for `pc` in `pcs`.
+fn run_over<T: Real, V: StackValue<T>>(
+    tape: &Tape,
+    pcs: std::ops::Range<usize>,
+    at: impl Fn(usize) -> usize,
     p: V3<T>,
     stack: &mut Vec<V>,
     prune: bool,
 ) -> (V, u64) {
     stack.clear();
     let mut ran = 0;
-    let mut pc = range.start;
-    while pc < range.end {
-        let i = tape.instrs[pc];
+    let mut pc = pcs.start;
+    while pc < pcs.end {
+        let i = tape.instrs[at(pc)];
         pc += 1;
         let q = &tape.params[i.param() as usize..];
         match i {

@@ -33,11 +33,14 @@ impl<T: Real> Tracer<'_, T> {
         // must be plain.
         let (mut relaxed, mut plain) = (false, false);
         while out.steps < self.setup.settings.max_steps {
-            let (d, evals) = self.primary(o + dir * t, stack, hint, list);
+            let tol = lattice.tolerance(t);
+            // A bound above the tolerance decides this step as the exact value would;
+            // settling a contact needs the exact value.
+            let floor = if refine.is_some() { T::INFINITY } else { tol };
+            let (d, evals) = self.primary(o + dir * t, stack, hint, list, floor);
             out.steps += 1;
             out.node_evals += evals;
             let tiny = T::of(1e-6) * t;
-            let tol = lattice.tolerance(t);
             if let Some(r) = refine.as_mut() {
                 match r.step(t, d, tiny) {
                     Settled::Hit(depth) => return Some(depth),

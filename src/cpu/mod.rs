@@ -4,29 +4,27 @@
 //! adapter exists. Each stage has a WGSL twin of the same name in `shaders/`; the driver
 //! over every pixel, `render.rs`, has the entry point `compute.wgsl` for its counterpart.
 
-mod blends;
 mod clip;
 mod eval;
 mod march;
 mod objects;
 mod pixel;
-mod primitives;
 mod render;
 mod shade;
 mod value;
 
+#[doc(hidden)]
+pub use crate::field::primitive;
+#[doc(hidden)]
+pub use crate::field::{blend, smooth_min};
 pub use crate::real::{Real, V3, v3};
 #[doc(hidden)]
 pub use crate::real::{V2, v2};
-#[doc(hidden)]
-pub use blends::{blend, smooth_min};
 pub use eval::{distance, sample};
 #[doc(hidden)]
 pub use eval::{eval, eval_range};
 #[doc(hidden)]
 pub use objects::{eval_culled, eval_listed};
-#[doc(hidden)]
-pub use primitives::primitive;
 pub use render::render;
 #[doc(hidden)]
 pub use shade::encode_srgb;

@@ -1,9 +1,9 @@
 //! The scene's value as the minimum over its objects, skipping each object whose bounds
 //! prove it no nearer than the minimum so far. `shaders/objects.wgsl` is the WGSL twin.
 
-use super::eval::run;
+use super::eval::{Code, run};
 use super::value::StackValue;
-use crate::compile::Tape;
+use crate::compile::{CELL_DEPTH, Cell, Object, Tape};
 use crate::real::{Real, V3};
 
 /// The same value as [`eval`](super::eval()), computed as the minimum over the tape's
@@ -18,20 +18,26 @@ pub fn eval_culled<T: Real, V: StackValue<T>>(
     stack: &mut Vec<V>,
     first: usize,
 ) -> (V, u64, usize) {
-    eval_objects(tape, tape.objects.len(), |k| k, p, stack, first)
+    eval_objects(tape, tape.objects.len(), |k| k, p, stack, first, T::INFINITY)
 }
 
 /// [`eval_culled`] over the objects of `list` alone (ascending indices, such as a tile's
 /// list): their minimum, which is the scene's value only where the others cannot be
 /// nearer. `first` and the winner are positions in `list`.
+///
+/// Where an object's cell bound at `p` (`Cell::Leaf::bound`) is above `floor`, that
+/// bound stands for the object's value, one evaluation: the result is then a lower
+/// bound of the minimum, exact wherever it is at most `floor`. A primary ray passes its
+/// hit tolerance, so that every step decides hit or miss as the exact value would.
 pub fn eval_listed<T: Real, V: StackValue<T>>(
     tape: &Tape,
     list: &[u32],
     p: V3<T>,
     stack: &mut Vec<V>,
     first: usize,
+    floor: T,
 ) -> (V, u64, usize) {
-    eval_objects(tape, list.len(), |k| list[k] as usize, p, stack, first)
+    eval_objects(tape, list.len(), |k| list[k] as usize, p, stack, first, floor)
 }
 
 /// The culled minimum over objects `object(0..n)`, ascending; `first` and the winner are
@@ -43,6 +49,7 @@ fn eval_objects<T: Real, V: StackValue<T>>(
     p: V3<T>,
     stack: &mut Vec<V>,
     first: usize,
+    floor: T,
 ) -> (V, u64, usize) {
     if n == 0 {
         return (V::nothing(), 0, 0);
@@ -64,7 +71,8 @@ fn eval_objects<T: Real, V: StackValue<T>>(
                 continue;
             }
         }
-        let (v, ran) = run(tape, o.start as usize..o.end as usize, p, stack, true);
+        let (code, bound) = object_code(tape, o, p);
+        let (v, ran) = if bound > floor { (V::leaf(tape, 0, bound), 1) } else { run(tape, code, p, stack, true) };
         evals += ran;
         if best.is_none_or(|(b, bi)| v.dist() < b.dist() || (v.dist() == b.dist() && i < bi)) {
             best = Some((v, i));
@@ -72,4 +80,48 @@ fn eval_objects<T: Real, V: StackValue<T>>(
     }
     let (v, i) = best.expect("an object list is not empty");
     (v, evals, i)
+}
+
+/// The code that evaluates object `o` at `p`, and a lower bound of its value there: the
+/// pruned code of the leaf cell that holds `p` with the cell's bound at `p`, where the
+/// object has cells and `p` is inside their cube; else its instructions and `-inf`.
+///
+/// The lookup runs in `T` on the packed values (`1 / radius` rounded once), as the kernel
+/// does (`object_code` in `objects.wgsl`): `p`'s cell at the deepest level, as integer
+/// coordinates, whose bits from the top pick the child at each level of the descent.
+pub(super) fn object_code<'a, T: Real>(tape: &'a Tape, o: &Object, p: V3<T>) -> (Code<'a>, T) {
+    let range = (Code::Range(o.start as usize..o.end as usize), -T::INFINITY);
+    let Some(mut node) = o.cells else { return range };
+    let b = &o.bounds;
+    let (inv, c) = (T::of(1.0 / b.radius), |x: f64| T::of(x));
+    let u = [(p.x - c(b.center.x)) * inv, (p.y - c(b.center.y)) * inv, (p.z - c(b.center.z)) * inv];
+    if u.iter().any(|x| x.abs() > T::ONE) {
+        return range;
+    }
+    let cells = T::of((1u32 << CELL_DEPTH) as f64);
+    let half = T::of(0.5);
+    let at = u.map(|x| (((x + T::ONE) * half * cells).f64() as u32).min((1 << CELL_DEPTH) - 1));
+    for level in 0..=CELL_DEPTH {
+        match tape.cells[node as usize] {
+            Cell::Leaf { start, end, bound } => {
+                // The leaf's centre, in the cube's units: its index at this level.
+                let size = T::of((1u32 << level) as f64);
+                let d2 = (0..3).fold(T::ZERO, |acc, k| {
+                    let centre = (T::of((at[k] >> (CELL_DEPTH - level)) as f64) + half) / size * T::of(2.0) - T::ONE;
+                    acc + (u[k] - centre) * (u[k] - centre)
+                });
+                let code = match start == end {
+                    true => range.0,
+                    false => Code::Cell(&tape.cell_code[start as usize..end as usize]),
+                };
+                return (code, T::of(bound) - d2.sqrt() * T::of(b.radius));
+            }
+            Cell::Split { first } => {
+                let bit = CELL_DEPTH - 1 - level;
+                node = first + (0..3).map(|k| ((at[k] >> bit) & 1) << k).sum::<u32>();
+            }
+        }
+    }
+    // A tree is at most CELL_DEPTH deep, so this is not reached.
+    range
 }

@@ -91,10 +91,11 @@ impl<'a, T: Real> Tracer<'a, T> {
     }
 
     /// A primary ray's distance: over its tile's `list` when there is one (`hint` is then
-    /// a position in the list), else [`Self::value`].
-    pub fn primary(&self, p: V3<T>, stack: &mut Vec<T>, hint: &mut usize, list: Option<&[u32]>) -> (T, u64) {
+    /// a position in the list), and there a lower bound of it where that is above `floor`
+    /// ([`eval_listed`]); else [`Self::value`].
+    pub fn primary(&self, p: V3<T>, stack: &mut Vec<T>, hint: &mut usize, list: Option<&[u32]>, floor: T) -> (T, u64) {
         let Some(list) = list else { return self.value(p, stack, hint) };
-        let (v, evals, winner) = eval_listed(self.tape, list, p, stack, *hint);
+        let (v, evals, winner) = eval_listed(self.tape, list, p, stack, *hint, floor);
         *hint = winner;
         (v, evals)
     }

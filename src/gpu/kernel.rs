@@ -61,12 +61,13 @@ pub struct KernelKey {
 
 impl KernelKey {
     /// The key of `kind` for a tape. A generated kernel for a tape past
-    /// [`GENERATED_MAX_INSTRUCTIONS`] is the specialised one.
+    /// [`GENERATED_MAX_INSTRUCTIONS`], or with cells (its code is per object, not per
+    /// cell), is the specialised one.
     pub fn for_tape(tape: &Tape, kind: KernelKind, unroll: u32) -> Result<KernelKey> {
         Ok(match kind {
             KernelKind::Specialised => KernelKey::specialised(&tape.features, tape.max_depth, unroll),
             KernelKind::Generic => KernelKey::generic(tape.max_depth, unroll),
-            KernelKind::Generated if tape.len() > GENERATED_MAX_INSTRUCTIONS => {
+            KernelKind::Generated if tape.len() > GENERATED_MAX_INSTRUCTIONS || !tape.cells.is_empty() => {
                 KernelKey::specialised(&tape.features, tape.max_depth, unroll)
             }
             KernelKind::Generated => KernelKey {

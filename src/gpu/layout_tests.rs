@@ -85,6 +85,7 @@ fn tape_header_matches_gpu_header() {
         bounds,
         objects_base,
         object_count,
+        cells_base,
         _pad,
     });
     assert_eq!(members, rust);

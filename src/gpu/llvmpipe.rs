@@ -8,16 +8,29 @@ use crate::scene::{Lighting, RenderSettings};
 /// llvmpipe ends all loops of an invocation once their iterations add up to this.
 pub(super) const LOOP_LIMIT: u64 = 65535;
 
+/// The loop iterations of one evaluation at most: of a primary ray's (over its tile's
+/// objects, where it has a tile list), and of any other (over every object).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(super) struct LoopIterations {
+    pub primary: u64,
+    pub full: u64,
+}
+
 /// The instructions per interpreter iteration ([`KernelKey::unroll`](super::KernelKey::unroll)) that keep
 /// a pixel's worst case under llvmpipe's loop limit on a CPU adapter: 1 where it is under
-/// anyway, 4 under four times the limit, else 16. The worst case is the primary steps,
-/// four normal taps, the material sample and every shadow step of every shadowed light,
-/// times `loop_iterations`, the loop iterations of one unculled evaluation. Adapters that
-/// are not CPUs always get 1.
-pub(super) fn unroll(cpu_adapter: bool, settings: &RenderSettings, lighting: &Lighting, loop_iterations: u64) -> u32 {
+/// anyway, 4 under four times the limit, else 16. The worst case is the primary steps
+/// times `iterations.primary`, plus, where the frame is shaded, four normal taps, the
+/// material sample and every shadow step of every shadowed light times
+/// `iterations.full`. Adapters that are not CPUs always get 1.
+pub(super) fn unroll(
+    cpu_adapter: bool,
+    settings: &RenderSettings,
+    lighting: &Lighting,
+    iterations: LoopIterations,
+) -> u32 {
     let shadow_rays = lighting.lights.iter().filter(|l| l.shadows).count() as u64;
-    let evals = settings.max_steps as u64 + 5 + settings.shadow_steps as u64 * shadow_rays;
-    let worst = evals * loop_iterations;
+    let surface = if settings.shading { 5 + settings.shadow_steps as u64 * shadow_rays } else { 0 };
+    let worst = settings.max_steps as u64 * iterations.primary + surface * iterations.full;
     match worst {
         _ if !cpu_adapter || worst < LOOP_LIMIT => 1,
         _ if worst < 4 * LOOP_LIMIT => 4,
@@ -29,6 +42,11 @@ pub(super) fn unroll(cpu_adapter: bool, settings: &RenderSettings, lighting: &Li
 mod tests {
     use super::*;
 
+    /// The same bound for every evaluation.
+    fn same(n: u64) -> LoopIterations {
+        LoopIterations { primary: n, full: n }
+    }
+
     /// Settings with `max_steps` primary steps and no shadows: a pixel's worst case is
     /// `max_steps + 5` evaluations.
     fn steps(max_steps: u32) -> (RenderSettings, Lighting) {
@@ -39,15 +57,26 @@ mod tests {
     fn unrolls_only_past_the_limit_on_cpu_adapters() {
         let (s, l) = steps(251);
         // 256 evaluations of 256 iterations: 65536, one past the limit.
-        assert_eq!(unroll(true, &s, &l, 255), 1, "65280 iterations are within the limit");
-        assert_eq!(unroll(true, &s, &l, 256), 4);
-        assert_eq!(unroll(false, &s, &l, 256), 1, "a hardware GPU never unrolls");
+        assert_eq!(unroll(true, &s, &l, same(255)), 1, "65280 iterations are within the limit");
+        assert_eq!(unroll(true, &s, &l, same(256)), 4);
+        assert_eq!(unroll(false, &s, &l, same(256)), 1, "a hardware GPU never unrolls");
         // 257 evaluations of 255 iterations reach the limit exactly: loops end there.
         let (s257, _) = steps(252);
-        assert_eq!(unroll(true, &s257, &l, 255), 4);
-        assert_eq!(unroll(true, &s, &l, 4 * 255), 4, "261120 iterations are within four times the limit");
-        assert_eq!(unroll(true, &s, &l, 4 * 256), 16);
-        assert_eq!(unroll(false, &s, &l, 1 << 20), 1);
+        assert_eq!(unroll(true, &s257, &l, same(255)), 4);
+        assert_eq!(unroll(true, &s, &l, same(4 * 255)), 4, "261120 iterations are within four times the limit");
+        assert_eq!(unroll(true, &s, &l, same(4 * 256)), 16);
+        assert_eq!(unroll(false, &s, &l, same(1 << 20)), 1);
+    }
+
+    /// A primary ray over a short tile list, in a depth-only frame, stays under the limit
+    /// however long the whole tape is: unrolling follows the work.
+    #[test]
+    fn follows_the_primary_rays_lists_without_shading() {
+        let (s, l) = steps(251);
+        let depth_only = RenderSettings { shading: false, ..s };
+        let lists = LoopIterations { primary: 16, full: 1 << 20 };
+        assert_eq!(unroll(true, &depth_only, &l, lists), 1);
+        assert_eq!(unroll(true, &s, &l, lists), 16, "shading evaluates over every object");
     }
 
     #[test]
@@ -57,7 +86,7 @@ mod tests {
         let shadowed = l.lights[0];
         l.lights = vec![shadowed, shadowed, crate::scene::DirectionalLight { shadows: false, ..shadowed }];
         // 100 + 5 + 2 * 50 = 205 evaluations per pixel; 65535 / 205 = 319.7.
-        assert_eq!(unroll(true, &s, &l, 319), 1);
-        assert_eq!(unroll(true, &s, &l, 320), 4);
+        assert_eq!(unroll(true, &s, &l, same(319)), 1);
+        assert_eq!(unroll(true, &s, &l, same(320)), 4);
     }
 }

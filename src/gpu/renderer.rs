@@ -129,6 +129,13 @@ impl Renderer {
         &self.adapter
     }
 
+    /// Whether the adapter is a CPU implementation of the API (`wgpu::DeviceType::Cpu`,
+    /// such as lavapipe): slower than [`cpu::render`](crate::cpu::render), the crate's
+    /// own CPU path, on the same cores.
+    pub fn is_software(&self) -> bool {
+        self.cpu_adapter
+    }
+
     /// How many compute pipelines have been built so far (each is cached by kernel key).
     pub fn pipeline_builds(&self) -> usize {
         self.pipelines.builds
@@ -168,11 +175,16 @@ impl Renderer {
     /// seconds). The kernel depends on the shading and step counts of `settings` and on
     /// which lights of `lighting` cast shadows, not on the size. Pipelines stay cached by
     /// kernel; a parameter edit needs none.
+    ///
+    /// On a software adapter the kernel also depends on the view, through llvmpipe's loop
+    /// limit (`docs::architecture`): without a camera this builds the kernel for the
+    /// longest evaluation any view can have, and a view whose tiles list fewer objects
+    /// may still build a lighter one.
     pub fn prepare(&mut self, lighting: &Lighting, settings: &RenderSettings) -> Result<()> {
         lighting.validate()?;
         settings.validate()?;
         let scene = self.scene.as_ref().ok_or(GpuError::NothingUploaded)?;
-        let key = kernel_key(self.cpu_adapter, scene, lighting, settings);
+        let key = kernel_key(self.cpu_adapter, scene, lighting, settings, None);
         self.pipelines.get(&self.device, key, &scene.rebased)?;
         Ok(())
     }
@@ -226,7 +238,10 @@ impl Renderer {
         check_size(&self.device, settings.width, settings.height)?;
         let scene = self.scene.as_mut().ok_or(GpuError::NothingUploaded)?;
         scene.rebase(&self.device, &self.queue, setup.origin)?;
-        let key = kernel_key(self.cpu_adapter, scene, lighting, settings);
+        // Per-tile object lists, binned on the CPU (the kernel reads a header of zeros
+        // when culling is off, and never looks further).
+        let lists = setup.tiles(&scene.rebased);
+        let key = kernel_key(self.cpu_adapter, scene, lighting, settings, lists.as_ref());
         self.last_kernel = match scene.kind {
             KernelKind::Generated if !key.is_generated() => KernelKind::Specialised,
             kind => kind,
@@ -243,9 +258,6 @@ impl Renderer {
             .into());
         }
         let pipeline = self.pipelines.get(&self.device, key, &scene.rebased)?;
-        // Per-tile object lists, binned on the CPU (the kernel reads a header of zeros
-        // when culling is off, and never looks further).
-        let lists = setup.tiles(&scene.rebased);
         let words = lists.as_ref().map_or_else(TileLists::empty_words, TileLists::to_words);
         let config = GpuConfig::new(&setup, lighting, &scene.rebased);
         let set = self.buffers.write(&self.device, &self.queue, encoder, &config, &words)?;
@@ -359,7 +371,20 @@ impl std::fmt::Debug for Renderer {
 
 /// The kernel that renders `scene` with `lighting` and `settings`: the uploaded key, with
 /// llvmpipe's unrolling and the shading the settings ask for.
-fn kernel_key(cpu_adapter: bool, scene: &Uploaded, lighting: &Lighting, settings: &RenderSettings) -> KernelKey {
-    let unroll = llvmpipe::unroll(cpu_adapter, settings, lighting, scene.loop_iterations);
+fn kernel_key(
+    cpu_adapter: bool,
+    scene: &Uploaded,
+    lighting: &Lighting,
+    settings: &RenderSettings,
+    lists: Option<&TileLists>,
+) -> KernelKey {
+    let full = scene.loop_iterations;
+    let primary = lists.map_or(full, |lists| {
+        let list = |t: &[u32; 2]| &lists.objects[t[0] as usize..(t[0] + t[1]) as usize];
+        let cost = |t: &[u32; 2]| list(t).iter().map(|&o| scene.object_iterations[o as usize]).sum::<u64>();
+        lists.ranges.iter().map(cost).max().unwrap_or(0)
+    });
+    let iterations = llvmpipe::LoopIterations { primary, full };
+    let unroll = llvmpipe::unroll(cpu_adapter, settings, lighting, iterations);
     KernelKey { unroll, shading: settings.shading, ..scene.key }
 }

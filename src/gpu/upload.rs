@@ -5,7 +5,7 @@ use glam::DVec3;
 
 use super::device::block_on_scope;
 use super::kernel::{KernelKey, KernelKind};
-use crate::compile::{PackedTape, Tape};
+use crate::compile::{CELL_DEPTH, PackedTape, Tape};
 use crate::{GpuError, Result};
 
 /// An uploaded scene.
@@ -21,8 +21,10 @@ pub(super) struct Uploaded {
     pub kind: KernelKind,
     /// The kernel key, before the per-render choice of unrolling and shading.
     pub key: KernelKey,
-    /// Loop iterations of one unculled evaluation: the instructions and the objects.
+    /// Loop iterations of one evaluation over every object at most, culled or not.
     pub loop_iterations: u64,
+    /// Per object, the loop iterations of its evaluation at most.
+    pub object_iterations: Vec<u64>,
 }
 
 impl Uploaded {
@@ -39,8 +41,15 @@ impl Uploaded {
         let rebased = tape.rebased(origin);
         let key = KernelKey::for_tape(&rebased, kind, 1)?;
         let buffer = write(device, queue, &rebased, reuse)?;
-        let loop_iterations = (tape.len() + tape.objects.len()) as u64;
-        Ok(Uploaded { tape, rebased, origin, buffer, kind, key, loop_iterations })
+        // An object's evaluation: its turn of the object loop, its instructions (no cell's
+        // are more) and the descent to its cell.
+        let object_iterations: Vec<u64> = tape
+            .objects
+            .iter()
+            .map(|o| 1 + (o.end - o.start) as u64 + if o.cells.is_some() { CELL_DEPTH as u64 + 1 } else { 0 })
+            .collect();
+        let loop_iterations = (tape.len() as u64 + 1).max(object_iterations.iter().sum());
+        Ok(Uploaded { tape, rebased, origin, buffer, kind, key, loop_iterations, object_iterations })
     }
 
     /// Makes the buffer hold the tape rebased to `origin`; on an error it is unchanged.

@@ -25,6 +25,11 @@
 //!   (`relaxation`, after Bálint and Valasek 2018). The first step is plain. When the
 //!   cones of two consecutive points stop overlapping, the long step may have passed a
 //!   contact: the ray goes back and takes the plain step instead.
+//! - **Lower bounds.** A step may be taken from a lower bound of `d` instead of `d`
+//!   wherever that bound is above the tolerance: there it says `g > 0` as `d` does, and
+//!   its plain step is shorter, so no lattice point is passed unseen. The march passes
+//!   its tolerance as the floor of the bounds it accepts (`compile::cells`, the cells'
+//!   bounds); settling a contact takes exact values.
 //! - **The contact.** So every march of a ray, culled or not, stops at the same lattice
 //!   point with `g < 0`, however its steps went before. `Refine` settles it: the surface
 //!   near it, within `1e-6 t`, or the contact itself where the ray passes the surface

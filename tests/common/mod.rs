@@ -5,6 +5,7 @@
 pub mod agree;
 pub mod gpu;
 pub mod naive;
+pub mod peers;
 pub mod reference;
 pub mod scenes;
 pub mod shapes;

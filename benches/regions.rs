@@ -1,0 +1,71 @@
+//! Pruning per region, measured: the CPU path on the peers' scenes (Fidget's, written
+//! every way: roots, one balanced tree, one chain) at 512², and compiling a scene of
+//! 100 000 primitives, cells and all. `../shared/peers/side-by-side.sh` runs Fidget beside
+//! the render example on the same scenes; this is the in-crate half.
+//!
+//! `cargo bench --bench regions`. Each render's deterministic counters (steps and node
+//! evaluations per pixel) are printed once before it is timed.
+
+#[path = "../tests/common/peers.rs"]
+mod peers;
+
+use criterion::{BenchmarkId, Criterion, criterion_group, criterion_main};
+use glam::Vec3;
+use peers::{WRITTEN, peers, peers_view};
+use sdfmarch::compile::Tape;
+use sdfmarch::scene::{Blend, Lighting, Material, Primitive, Scene, Transform};
+
+/// 25 000 blobs of four spheres, each a balanced quadratic smooth union, on a 250 x 100
+/// grid in the z = 0 plane: 100 000 primitives.
+fn blobs() -> Scene {
+    let mut s = Scene::new();
+    let m = s.add_material(Material::new(Vec3::splat(0.5))).expect("material");
+    for i in 0..25_000u32 {
+        let centre = Vec3::new((i % 250) as f32 * 0.1 - 12.45, (i / 250) as f32 * 0.1 - 4.95, 0.0);
+        let spheres: Vec<_> = (0..4)
+            .map(|k| {
+                let id = s.add_primitive(Primitive::Sphere { radius: 0.02 }, m).expect("sphere");
+                let offset = Vec3::new([-1.0, 1.0][k % 2], [-1.0, 1.0][k / 2], 0.0) * 0.02;
+                s.set_transform(id, Transform::from_translation(centre + offset)).expect("transform");
+                id
+            })
+            .collect();
+        let a = s.add_blend(Blend::smooth_union(0.005), spheres[0], spheres[1]).expect("blend");
+        let b = s.add_blend(Blend::smooth_union(0.005), spheres[2], spheres[3]).expect("blend");
+        let blob = s.add_blend(Blend::smooth_union(0.005), a, b).expect("blend");
+        s.add_root(blob).expect("root");
+    }
+    s
+}
+
+fn compile(c: &mut Criterion) {
+    let scene = blobs();
+    let mut group = c.benchmark_group("compile");
+    group.sample_size(10);
+    group.bench_function("100k primitives", |b| b.iter(|| Tape::compile(&scene).expect("compiles")));
+    group.finish();
+}
+
+fn cpu_peers(c: &mut Criterion) {
+    let (camera, settings) = peers_view(512);
+    let lighting = Lighting::default();
+    let mut group = c.benchmark_group("cpu f32, 512², depth only");
+    group.sample_size(10);
+    for (name, how) in WRITTEN {
+        let tape = Tape::compile(&peers(name, how)).expect("compiles");
+        let frame = sdfmarch::cpu::render::<f32>(&tape, &camera, &lighting, &settings).expect("renders");
+        let s = &frame.stats;
+        eprintln!(
+            "{name} as {how:?}: {:.2} steps/px, {:.2} node evals/px",
+            s.steps_per_pixel,
+            s.node_evals_per_pixel.unwrap_or(0.0)
+        );
+        group.bench_function(BenchmarkId::new(name, format!("{how:?}")), |b| {
+            b.iter(|| sdfmarch::cpu::render::<f32>(&tape, &camera, &lighting, &settings).expect("renders"))
+        });
+    }
+    group.finish();
+}
+
+criterion_group!(benches, compile, cpu_peers);
+criterion_main!(benches);

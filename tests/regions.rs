@@ -1,0 +1,143 @@
+//! Pruning per region against its oracles: hard unions compile to the same objects however
+//! they are written (closed-form distances), and each cell's shortened tape gives its
+//! object's own value (the unpruned evaluation), so culled frames agree with unculled ones.
+
+mod common;
+
+use common::Rng;
+use common::peers::{WRITTEN, Written, peers, peers_view};
+use common::scenes::random_scene;
+use glam::{DVec3, Quat, Vec3};
+use sdfmarch::compile::Tape;
+use sdfmarch::cpu::{Sample, eval, eval_culled, v3};
+use sdfmarch::scene::{Blend, Material, Primitive, Scene, Transform};
+
+/// Scene d as 1024 roots, as one balanced tree of unions and as one chain compiles to
+/// the same tape, whose distance is the closed-form minimum over the spheres.
+#[test]
+fn unions_compile_to_the_same_objects_however_written() {
+    let tapes = [Written::Roots, Written::Tree, Written::Chain].map(|w| Tape::compile(&peers("d", w)).unwrap());
+    assert_eq!(tapes[0].objects().len(), 1024);
+    for (t, how) in tapes[1..].iter().zip(["tree", "chain"]) {
+        assert!(t.objects() == tapes[0].objects(), "{how}: other objects");
+        let ops = |t: &Tape| t.instrs().iter().map(|i| i.opcode()).collect::<Vec<_>>();
+        assert!(ops(t) == ops(&tapes[0]), "{how}: other instructions");
+        assert_eq!(t.max_depth(), tapes[0].max_depth(), "{how}");
+    }
+    let lin = |i: usize| -1.0 + 2.0 * i as f64 / 31.0;
+    let mut rng = Rng::new(5);
+    for _ in 0..200 {
+        let p = rng.dvec(1.5);
+        let exact =
+            (0..1024).map(|i| (p - DVec3::new(lin(i % 32), lin(i / 32), 0.0)).length()).fold(f64::INFINITY, f64::min);
+        let d = sdfmarch::cpu::distance::<f64>(&tapes[0], v3(p.x, p.y, p.z));
+        assert!((d - (exact - 0.05)).abs() < 1e-6, "at {p}: {d} vs {}", exact - 0.05);
+    }
+}
+
+/// Unions under transforms open into objects placed by them: a rotated, scaled and moved
+/// union of two spheres inside another union has the closed-form distance, and where two
+/// operands coincide the material is the first operand's, as the union's tie rule says.
+#[test]
+fn opened_unions_keep_their_frames_and_tie_rule() {
+    let mut s = Scene::new();
+    let red = s.add_material(Material::new(Vec3::X)).unwrap();
+    let blue = s.add_material(Material::new(Vec3::Z)).unwrap();
+    let a = s.add_primitive(Primitive::Sphere { radius: 0.5 }, red).unwrap();
+    let b = s.add_primitive(Primitive::Sphere { radius: 0.5 }, blue).unwrap();
+    s.set_transform(a, Transform::from_translation(Vec3::new(1.0, 0.0, 0.0))).unwrap();
+    s.set_transform(b, Transform::from_translation(Vec3::new(1.0, 0.0, 0.0))).unwrap();
+    let ab = s.add_blend(Blend::union(), a, b).unwrap();
+    let ba = s.add_blend(Blend::union(), b, a).unwrap();
+    let placed = Transform { translation: Vec3::new(0.0, 2.0, 0.0), rotation: Quat::from_rotation_z(1.0), scale: 2.0 };
+    s.set_transform(ab, placed).unwrap();
+    let moved = Transform { translation: Vec3::new(0.0, -3.0, 0.0), ..Transform::IDENTITY };
+    s.set_transform(ba, moved).unwrap();
+    let root = s.add_blend(Blend::union(), ab, ba).unwrap();
+    s.add_root(root).unwrap();
+    let tape = Tape::compile(&s).unwrap();
+    assert_eq!(tape.objects().len(), 4);
+    let center_ab = DVec3::new(0.0, 2.0, 0.0) + glam::DQuat::from_rotation_z(1.0) * DVec3::new(2.0, 0.0, 0.0);
+    let center_ba = DVec3::new(1.0, -3.0, 0.0);
+    let mut rng = Rng::new(9);
+    for _ in 0..200 {
+        let p = rng.dvec(4.0);
+        let exact = ((p - center_ab).length() - 1.0).min((p - center_ba).length() - 0.5);
+        let d = sdfmarch::cpu::distance::<f64>(&tape, v3(p.x, p.y, p.z));
+        // The union's rotation is an f32 quaternion.
+        assert!((d - exact).abs() < 1e-6, "at {p}: {d} vs {exact}");
+    }
+    let material = |p: DVec3| sdfmarch::cpu::sample::<f64>(&tape, v3(p.x, p.y, p.z)).material;
+    assert_eq!(material(center_ab), red.index() as u32, "the first operand of `ab` is red");
+    assert_eq!(material(center_ba), blue.index() as u32, "the first operand of `ba` is blue");
+}
+
+/// Every cell's shortened tape gives its object's own value and material, bit for bit in
+/// f64 and f32, at points all over the object's cube: scene c as a chain and as a tree,
+/// and random trees of every blend and kernel. Near scene c's surface, the shortened
+/// tapes run far fewer instructions.
+#[test]
+fn cells_keep_the_objects_values() {
+    let mut rng = Rng::new(23);
+    let mut scenes = vec![peers("c", Written::Chain), peers("c", Written::Tree)];
+    scenes.extend((0..12).map(|_| random_scene(&mut rng, 12, 16, false)));
+    for (k, scene) in scenes.iter().enumerate() {
+        let tape = Tape::compile(scene).unwrap();
+        if tape.objects().is_empty() {
+            continue;
+        }
+        assert!(k >= 2 || !tape.cells().is_empty(), "scene c ({k}) has no cells");
+        let (mut s64, mut s32, mut m64, mut m32) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
+        let (mut pruned, mut full) = (0u64, 0u64);
+        for _ in 0..4000 {
+            let o = &tape.objects()[rng.below(tape.objects().len())];
+            if o.bounds.is_infinite() {
+                continue;
+            }
+            let p = o.bounds.center + (DVec3::new(rng.unit(), rng.unit(), rng.unit()) * 2.0 - 1.0) * o.bounds.radius;
+            let q = v3(p.x, p.y, p.z);
+            let (v, ran, _) = eval_culled::<f64, f64>(&tape, q, &mut s64, 0);
+            assert_eq!(v, eval::<f64, f64>(&tape, q, &mut s64), "scene {k} at {p}");
+            if v.abs() < 0.05 * o.bounds.radius {
+                // Near the surface, where the march needs the exact value.
+                (pruned, full) = (pruned + ran, full + tape.node_len() as u64);
+            }
+            let q32 = q.cast::<f32>();
+            assert_eq!(eval_culled::<f32, f32>(&tape, q32, &mut s32, 0).0, eval::<f32, f32>(&tape, q32, &mut s32));
+            let culled = eval_culled::<f64, Sample<f64>>(&tape, q, &mut m64, 0).0;
+            assert_eq!(culled, eval(&tape, q, &mut m64), "scene {k} at {p}: sample");
+            let culled = eval_culled::<f32, Sample<f32>>(&tape, q32, &mut m32, 0).0;
+            assert_eq!(culled, eval(&tape, q32, &mut m32), "scene {k} at {p}: f32 sample");
+        }
+        if k < 2 {
+            assert!(pruned * 3 < full, "scene c ({k}): {pruned} of {full} instructions run");
+        }
+    }
+}
+
+/// The peers' scenes, each way they are written, render the same with and without
+/// culling and pruning (`common::agree::assert_cull_agrees`); scene d costs the same
+/// node evaluations per pixel whichever way it is written, and scene c's cells cut its
+/// evaluations.
+#[test]
+fn peers_scenes_agree_and_cost_the_same_however_written() {
+    let (camera, settings) = peers_view(64);
+    let lighting = sdfmarch::scene::Lighting::default();
+    let mut evals = Vec::new();
+    for (name, how) in WRITTEN {
+        let tape = Tape::compile(&peers(name, how)).unwrap();
+        let render = |cull| {
+            let s = sdfmarch::scene::RenderSettings { cull, ..settings };
+            sdfmarch::cpu::render::<f32>(&tape, &camera, &lighting, &s).unwrap()
+        };
+        let (a, b) = (render(true), render(false));
+        let what = format!("{name} as {how:?}");
+        common::agree::assert_cull_agrees(&what, &a, &b);
+        let (ea, eb) = (a.stats.node_evals_per_pixel.unwrap(), b.stats.node_evals_per_pixel.unwrap());
+        assert!(ea * 3.0 < eb, "{what}: {ea} node evaluations per pixel culled, {eb} unculled");
+        evals.push(ea);
+    }
+    let d = &evals[2..];
+    let (lo, hi) = (d.iter().copied().fold(f64::INFINITY, f64::min), d.iter().copied().fold(0.0, f64::max));
+    assert!(hi <= 1.25 * lo, "scene d costs {d:?} node evaluations per pixel as roots, tree and chain");
+}

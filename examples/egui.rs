@@ -13,37 +13,25 @@
 use std::sync::Arc;
 
 use eframe::egui;
-use eframe::egui_wgpu::{self, WgpuSetup, WgpuSetupCreateNew};
+use eframe::egui_wgpu;
 use sdfmarch::compile::Tape;
 use sdfmarch::glam::Vec3;
 use sdfmarch::gpu::{COLOR_FORMAT, RenderTargets, Renderer};
 use sdfmarch::scene::{Blend, Camera, Lighting, Material, NodeId, Primitive, RenderSettings, Scene, Transform};
 use sdfmarch::wgpu;
 
+#[path = "viewer/timestamps.rs"]
+mod timestamps;
+
 fn main() -> eframe::Result {
     let options = eframe::NativeOptions {
         viewport: egui::ViewportBuilder::default().with_inner_size([800.0, 520.0]),
         // The scene's texels reach the window unchanged.
         dithering: false,
-        wgpu_options: egui_wgpu::WgpuConfiguration { wgpu_setup: with_timestamps(), ..Default::default() },
+        wgpu_options: egui_wgpu::WgpuConfiguration { wgpu_setup: timestamps::with_timestamps(), ..Default::default() },
         ..Default::default()
     };
     eframe::run_native("sdfmarch in egui", options, Box::new(|cc| Ok(Box::new(SceneView::new(cc)?))))
-}
-
-/// eframe's default device, with timestamp queries where the adapter has them, so that
-/// `Renderer::last_gpu_ms` can report the dispatch's GPU time.
-fn with_timestamps() -> WgpuSetup {
-    let default = WgpuSetupCreateNew::without_display_handle();
-    let base = Arc::clone(&default.device_descriptor);
-    WgpuSetup::CreateNew(WgpuSetupCreateNew {
-        device_descriptor: Arc::new(move |adapter| {
-            let mut descriptor = base(adapter);
-            descriptor.required_features |= adapter.features() & wgpu::Features::TIMESTAMP_QUERY;
-            descriptor
-        }),
-        ..default
-    })
 }
 
 /// The side panel's width, in points.

@@ -5,6 +5,7 @@ use super::value::{Sample, StackValue};
 use crate::compile::{Instr, Tape};
 use crate::field::{blend, primitive};
 use crate::real::{Real, V3, v3};
+use crate::scene::PrimitiveKind;
 
 /// Evaluates the whole tape at `p`, using `stack` as scratch (its capacity is kept
 /// between calls).
@@ -73,21 +74,7 @@ fn run_over<T: Real, V: StackValue<T>>(
         let q = &tape.params[i.param() as usize..];
         match i {
             Instr::Primitive { kind, transform, material, .. } => {
-                let d = match transform {
-                    None => primitive(kind, p, q),
-                    Some(t) => {
-                        let t = &tape.transforms[t as usize];
-                        let m = t.matrix;
-                        let row = |r: usize| v3(T::of(m.col(0)[r]), T::of(m.col(1)[r]), T::of(m.col(2)[r]));
-                        let local = v3(
-                            row(0).dot(p) + T::of(t.offset.x),
-                            row(1).dot(p) + T::of(t.offset.y),
-                            row(2).dot(p) + T::of(t.offset.z),
-                        );
-                        primitive(kind, local, q) * T::of(t.scale)
-                    }
-                };
-                stack.push(V::leaf(tape, material, d));
+                stack.push(V::leaf(tape, material, primitive_at(tape, kind, transform, q, p)));
             }
             Instr::Blend { op, kernel, swapped, .. } => {
                 let (top, second) = (pop(stack), pop(stack));
@@ -108,6 +95,31 @@ fn run_over<T: Real, V: StackValue<T>>(
         ran += 1;
     }
     (pop(stack), ran)
+}
+
+/// The distance of one primitive instruction (`kind`, its packed parameters `q` and its
+/// world-to-local `transform`) at the world point `p`.
+pub(super) fn primitive_at<T: Real>(
+    tape: &Tape,
+    kind: PrimitiveKind,
+    transform: Option<u32>,
+    q: &[f64],
+    p: V3<T>,
+) -> T {
+    match transform {
+        None => primitive(kind, p, q),
+        Some(t) => {
+            let t = &tape.transforms[t as usize];
+            let m = t.matrix;
+            let row = |r: usize| v3(T::of(m.col(0)[r]), T::of(m.col(1)[r]), T::of(m.col(2)[r]));
+            let local = v3(
+                row(0).dot(p) + T::of(t.offset.x),
+                row(1).dot(p) + T::of(t.offset.y),
+                row(2).dot(p) + T::of(t.offset.z),
+            );
+            primitive(kind, local, q) * T::of(t.scale)
+        }
+    }
 }
 
 fn pop<V>(stack: &mut Vec<V>) -> V {

@@ -8,6 +8,7 @@ mod clip;
 mod eval;
 mod march;
 mod objects;
+mod pick;
 mod pixel;
 mod render;
 mod shade;
@@ -25,6 +26,7 @@ pub use eval::{distance, sample};
 pub use eval::{eval, eval_range};
 #[doc(hidden)]
 pub use objects::{eval_culled, eval_listed};
+pub use pick::{Pick, pick};
 pub use render::render;
 #[doc(hidden)]
 pub use shade::encode_srgb;

@@ -327,6 +327,50 @@ impl Primitive {
     }
 }
 
+impl PrimitiveKind {
+    /// A valid shape of this kind, about one unit across and centred on the origin (the
+    /// plane is `y = 0`): what an editor adds before the user sets its parameters.
+    ///
+    /// ```
+    /// use sdfmarch::scene::PrimitiveKind;
+    ///
+    /// for &kind in PrimitiveKind::ALL {
+    ///     let shape = kind.example();
+    ///     assert_eq!(shape.kind(), kind);
+    ///     assert!(shape.validate().is_ok());
+    /// }
+    /// ```
+    pub fn example(self) -> Primitive {
+        let v = Vec3::splat;
+        match self {
+            PrimitiveKind::Sphere => Primitive::Sphere { radius: 0.5 },
+            PrimitiveKind::Box => Primitive::Box { half_extents: v(0.4) },
+            PrimitiveKind::RoundBox => Primitive::RoundBox { half_extents: v(0.4), radius: 0.08 },
+            PrimitiveKind::BoxFrame => Primitive::BoxFrame { half_extents: v(0.45), thickness: 0.05 },
+            PrimitiveKind::Torus => Primitive::Torus { major_radius: 0.4, minor_radius: 0.12 },
+            PrimitiveKind::CappedTorus => {
+                Primitive::CappedTorus { major_radius: 0.4, minor_radius: 0.1, half_angle: 2.0 }
+            }
+            PrimitiveKind::Capsule => {
+                Primitive::Capsule { a: Vec3::new(0.0, -0.3, 0.0), b: Vec3::new(0.0, 0.3, 0.0), radius: 0.2 }
+            }
+            PrimitiveKind::VerticalCapsule => Primitive::VerticalCapsule { half_height: 0.3, radius: 0.2 },
+            PrimitiveKind::Cylinder => Primitive::Cylinder { half_height: 0.4, radius: 0.3 },
+            PrimitiveKind::RoundedCylinder => {
+                Primitive::RoundedCylinder { half_height: 0.4, radius: 0.3, rounding: 0.05 }
+            }
+            PrimitiveKind::Ellipsoid => Primitive::Ellipsoid { radii: Vec3::new(0.5, 0.3, 0.4) },
+            PrimitiveKind::HexPrism => Primitive::HexPrism { apothem: 0.35, half_length: 0.3 },
+            PrimitiveKind::TriPrism => Primitive::TriPrism { radius: 0.4, half_length: 0.3 },
+            PrimitiveKind::Cone => Primitive::Cone { radius: 0.4, height: 0.8 },
+            PrimitiveKind::CappedCone => {
+                Primitive::CappedCone { half_height: 0.4, bottom_radius: 0.4, top_radius: 0.15 }
+            }
+            PrimitiveKind::Plane => Primitive::Plane { normal: Vec3::Y, offset: 0.0 },
+        }
+    }
+}
+
 fn check_vec_finite(field: &'static str, v: Vec3) -> Result<(), FieldError> {
     if v.is_finite() { Ok(()) } else { Err(FieldError::new(field, "must be finite")) }
 }

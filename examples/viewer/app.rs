@@ -1,0 +1,828 @@
+//! The viewer's state and its panels: the menus, the scene outline, the inspector, the
+//! quality controls and the statistics around the viewport.
+
+use std::path::{Path as FilePath, PathBuf};
+
+use eframe::egui;
+use sdfmarch::compile::Tape;
+use sdfmarch::gpu::{KernelKind, Renderer};
+use sdfmarch::scene::{Blend, BlendOp, Primitive, PrimitiveKind, RenderSettings, SceneFile, SmoothKernel};
+
+use super::colormap::{Quantity, legend};
+use super::document::{Compiled, Document, History, Item, ItemKind, Path, euler_degrees, from_euler_degrees};
+use super::orbit::Orbit;
+use super::viewport::{ViewMode, Viewport};
+
+/// The scenes that ship with the crate, by name.
+pub const SHIPPED: &[&str] = &["showcase", "primitives", "spheres-1024"];
+
+/// The shipped scene `name`'s path.
+pub fn shipped(name: &str) -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("examples/scenes").join(format!("{name}.json"))
+}
+
+/// How long after the last input the view counts as still moving, in seconds.
+const SETTLE: f64 = 0.25;
+/// The most recent files kept.
+const RECENT: usize = 8;
+
+/// The whole viewer.
+pub struct Viewer {
+    pub doc: Document,
+    /// The document as last saved or opened, for the unsaved-changes marker.
+    saved: Document,
+    pub compiled: Compiled,
+    history: History,
+    /// Whether the current pointer gesture has recorded its undo step.
+    in_gesture: bool,
+    pub selected: Option<Path>,
+    /// What the last click in the viewport hit.
+    pub picked: Option<String>,
+    pub orbit: Orbit,
+    pub renderer: Renderer,
+    pub viewport: Viewport,
+    pub mode: ViewMode,
+    /// Where the viewport was last drawn, in points.
+    pub viewport_rect: egui::Rect,
+    /// The false-colour views' ends, per quantity.
+    steps_max: f32,
+    evals_max: f32,
+    kernel: KernelKind,
+    /// The scene file's path, and the path field's text.
+    pub file: Option<PathBuf>,
+    pub path_field: String,
+    pub screenshot_field: String,
+    recent: Vec<PathBuf>,
+    /// The last error, shown until the next success.
+    pub error: Option<String>,
+    pub status: String,
+    /// Whether the picture is out of date, and when the view last changed (egui's clock,
+    /// in seconds; `now` is this frame's).
+    dirty: bool,
+    last_change: f64,
+    now: f64,
+}
+
+impl Viewer {
+    /// The viewer on eframe's own device, with the scene file at `path` or the showcase;
+    /// a file that does not load is reported, and the showcase shown.
+    pub fn new(cc: &eframe::CreationContext<'_>, path: Option<PathBuf>) -> Result<Viewer, String> {
+        let state = cc.wgpu_render_state.as_ref().ok_or("eframe is not running on wgpu")?;
+        let requested = path.unwrap_or_else(|| shipped("showcase"));
+        let (path, file, error) = match SceneFile::load(&requested) {
+            Ok(file) => (requested, file, None),
+            Err(e) => {
+                let showcase = shipped("showcase");
+                let file = SceneFile::load(&showcase).map_err(|e| e.to_string())?;
+                (showcase, file, Some(format!("{}: {e}", requested.display())))
+            }
+        };
+        let doc = Document::from_file(&file);
+        let compiled = doc.compile().map_err(|e| e.to_string())?;
+        let mut renderer = Renderer::new(&state.device, &state.queue).map_err(|e| e.to_string())?;
+        renderer.upload(&compiled.tape).map_err(|e| e.to_string())?;
+        Ok(Viewer {
+            orbit: Orbit::from_camera(&doc.camera),
+            saved: doc.clone(),
+            doc,
+            compiled,
+            history: History::default(),
+            in_gesture: false,
+            selected: None,
+            picked: None,
+            renderer,
+            viewport: Viewport::new(state),
+            mode: ViewMode::Shaded,
+            viewport_rect: egui::Rect::NOTHING,
+            steps_max: 64.0,
+            evals_max: 512.0,
+            kernel: KernelKind::default(),
+            path_field: path.display().to_string(),
+            screenshot_field: "viewer.png".into(),
+            recent: vec![path.clone()],
+            file: Some(path),
+            error,
+            status: String::new(),
+            dirty: true,
+            // The first frame renders at the budget's scale, then refines.
+            last_change: 0.0,
+            now: 0.0,
+        })
+    }
+
+    /// Opens the scene file at `path`; a bad file leaves the current scene and says why.
+    pub fn open(&mut self, path: &FilePath) {
+        match SceneFile::load(path).and_then(|file| {
+            let doc = Document::from_file(&file);
+            doc.compile().map(|c| (doc, c))
+        }) {
+            Ok((doc, compiled)) => {
+                if let Err(e) = self.renderer.upload(&compiled.tape) {
+                    self.error = Some(e.to_string());
+                    return;
+                }
+                self.orbit = Orbit::from_camera(&doc.camera);
+                (self.saved, self.doc, self.compiled) = (doc.clone(), doc, compiled);
+                self.history = History::default();
+                self.selected = None;
+                self.file = Some(path.to_path_buf());
+                self.path_field = path.display().to_string();
+                self.recent.retain(|p| p != path);
+                self.recent.insert(0, path.to_path_buf());
+                self.recent.truncate(RECENT);
+                self.error = None;
+                self.status = format!("opened {}", path.display());
+                self.changed();
+            }
+            Err(e) => self.error = Some(format!("{}: {e}", path.display())),
+        }
+    }
+
+    /// Saves the document to `path`.
+    pub fn save(&mut self, path: &FilePath) {
+        let doc = Document { camera: self.orbit.camera(), ..self.doc.clone() };
+        match doc.to_file().and_then(|(file, _)| file.save(path)) {
+            Ok(()) => {
+                self.saved = self.doc.clone();
+                self.file = Some(path.to_path_buf());
+                self.status = format!("saved {}", path.display());
+                self.error = None;
+            }
+            Err(e) => self.error = Some(e.to_string()),
+        }
+    }
+
+    /// Whether the document differs from the file.
+    pub fn unsaved(&self) -> bool {
+        self.doc != self.saved
+    }
+
+    /// Applies `edit` to the document and shows it; an edit the scene rejects is undone
+    /// and its error shown. One pointer gesture is one undo step.
+    pub fn edit(&mut self, edit: impl FnOnce(&mut Document)) {
+        let before = self.doc.clone();
+        edit(&mut self.doc);
+        if self.doc == before {
+            return;
+        }
+        match self.doc.compile().and_then(|c| self.renderer.upload(&c.tape).map(|()| c)) {
+            Ok(compiled) => {
+                self.compiled = compiled;
+                if !self.in_gesture {
+                    self.history.record(before);
+                }
+                self.in_gesture = true;
+                self.error = None;
+                self.changed();
+            }
+            Err(e) => {
+                self.doc = before;
+                self.error = Some(e.to_string());
+            }
+        }
+    }
+
+    /// Steps back one edit.
+    pub fn undo(&mut self) {
+        if let Some(doc) = self.history.undo(self.doc.clone()) {
+            self.restore(doc);
+        }
+    }
+
+    /// Steps forward one undone edit.
+    pub fn redo(&mut self) {
+        if let Some(doc) = self.history.redo(self.doc.clone()) {
+            self.restore(doc);
+        }
+    }
+
+    fn restore(&mut self, doc: Document) {
+        match doc.compile().and_then(|c| self.renderer.upload(&c.tape).map(|()| c)) {
+            Ok(compiled) => {
+                (self.doc, self.compiled) = (doc, compiled);
+                if self.selected.as_ref().is_some_and(|p| self.doc.get(p).is_none()) {
+                    self.selected = None;
+                }
+                self.changed();
+            }
+            Err(e) => self.error = Some(e.to_string()),
+        }
+    }
+
+    /// Marks the picture out of date, the view as moving.
+    fn changed(&mut self) {
+        self.dirty = true;
+        self.last_change = self.now;
+    }
+
+    /// Selects the primitive under `at`, in `[0, 1]` across the viewport of `full`
+    /// pixels, by a CPU ray cast on the same tape.
+    pub fn pick(&mut self, at: egui::Vec2, full: [u32; 2]) {
+        let camera = self.orbit.camera();
+        let (i, j) = ((at.x * full[0] as f32) as u32, (at.y * full[1] as f32) as u32);
+        let (origin, dir) = camera.ray(i.min(full[0] - 1), j.min(full[1] - 1), full[0], full[1]);
+        let max = self.doc.settings.max_distance as f64;
+        match sdfmarch::cpu::pick(&self.compiled.tape, origin, dir, max) {
+            Some(hit) => {
+                let path = self.compiled.paths[hit.node.index()].clone();
+                let name = self.doc.get(&path).map_or_else(String::new, |item| item.name.clone());
+                self.picked = Some(format!("{name} at depth {:.3}", hit.depth));
+                self.selected = Some(path);
+            }
+            None => {
+                self.picked = Some("nothing".into());
+                self.selected = None;
+            }
+        }
+    }
+
+    /// The render settings the viewport uses.
+    fn settings(&self) -> RenderSettings {
+        self.doc.settings
+    }
+
+    fn frame_all(&mut self) {
+        let bounds = finite_bounds(&self.compiled.tape);
+        self.orbit.frame(&bounds);
+        self.changed();
+    }
+
+    fn frame_selected(&mut self) {
+        let Some(path) = self.selected.clone() else { return };
+        let Some(item) = self.doc.get(&path) else { return };
+        let mut only = Document { roots: vec![item.clone()], ..self.doc.clone() };
+        only.roots[0].transform = super::document::compose(&self.doc.parent_frame(&path), &item.transform);
+        if let Ok(c) = only.compile() {
+            self.orbit.frame(&finite_bounds(&c.tape));
+            self.changed();
+        }
+    }
+
+    fn screenshot(&mut self) {
+        let path = PathBuf::from(&self.screenshot_field);
+        match self.viewport.screenshot(&self.renderer).and_then(|img| {
+            img.save(&path).map_err(|e| sdfmarch::GpuError::Target(format!("{}: {e}", path.display())).into())
+        }) {
+            Ok(()) => {
+                self.status =
+                    format!("screenshot {} ({}x{})", path.display(), self.viewport.size[0], self.viewport.size[1])
+            }
+            Err(e) => self.error = Some(e.to_string()),
+        }
+    }
+
+    fn view_range(&self) -> (f32, f32) {
+        match self.mode {
+            ViewMode::Mapped(Quantity::Depth) => {
+                let b = finite_bounds(&self.compiled.tape);
+                let eye = self.orbit.camera().eye.as_dvec3();
+                if b.is_infinite() || b.is_empty() {
+                    (0.0, self.doc.settings.max_distance)
+                } else {
+                    let d = (eye - b.center).length();
+                    ((d - b.radius).max(0.0) as f32, (d + b.radius) as f32)
+                }
+            }
+            ViewMode::Mapped(Quantity::Steps) => (0.0, self.steps_max),
+            ViewMode::Mapped(Quantity::Evaluations) => (0.0, self.evals_max),
+            ViewMode::Shaded => (0.0, 1.0),
+        }
+    }
+
+    /// Keyboard shortcuts.
+    fn shortcuts(&mut self, ctx: &egui::Context) {
+        let (redo, undo, frame_sel, frame_all) = ctx.input_mut(|i| {
+            let cmd = egui::Modifiers::COMMAND;
+            // Redo first: the plain shortcut also matches with Shift held.
+            (
+                i.consume_key(cmd | egui::Modifiers::SHIFT, egui::Key::Z) || i.consume_key(cmd, egui::Key::Y),
+                i.consume_key(cmd, egui::Key::Z),
+                i.consume_key(egui::Modifiers::NONE, egui::Key::F),
+                i.consume_key(egui::Modifiers::NONE, egui::Key::Home),
+            )
+        });
+        if redo {
+            self.redo();
+        } else if undo {
+            self.undo();
+        }
+        if frame_sel {
+            self.frame_selected();
+        }
+        if frame_all {
+            self.frame_all();
+        }
+    }
+
+    fn menu(&mut self, ui: &mut egui::Ui) {
+        egui::MenuBar::new().ui(ui, |ui| {
+            ui.menu_button("File", |ui| {
+                ui.horizontal(|ui| {
+                    let label = ui.label("Path").id;
+                    ui.text_edit_singleline(&mut self.path_field).labelled_by(label);
+                });
+                ui.horizontal(|ui| {
+                    if ui.button("Open").clicked() {
+                        let path = PathBuf::from(&self.path_field);
+                        self.open(&path);
+                    }
+                    if ui.button("Save").clicked() {
+                        let path = PathBuf::from(&self.path_field);
+                        self.save(&path);
+                    }
+                });
+                ui.menu_button("Shipped scenes", |ui| {
+                    for name in SHIPPED {
+                        if ui.button(*name).clicked() {
+                            self.open(&shipped(name));
+                        }
+                    }
+                });
+                ui.menu_button("Recent", |ui| {
+                    for path in self.recent.clone() {
+                        if ui.button(path.display().to_string()).clicked() {
+                            self.open(&path);
+                        }
+                    }
+                });
+                ui.separator();
+                ui.horizontal(|ui| {
+                    let label = ui.label("Screenshot").id;
+                    ui.text_edit_singleline(&mut self.screenshot_field).labelled_by(label);
+                    if ui.button("Save PNG").clicked() {
+                        self.screenshot();
+                    }
+                });
+            });
+            ui.menu_button("Edit", |ui| {
+                if ui.add_enabled(self.history.can_undo(), egui::Button::new("Undo")).clicked() {
+                    self.undo();
+                }
+                if ui.add_enabled(self.history.can_redo(), egui::Button::new("Redo")).clicked() {
+                    self.redo();
+                }
+            });
+            ui.menu_button("View", |ui| {
+                for (mode, name) in MODES {
+                    if ui.radio(self.mode == *mode, *name).clicked() {
+                        self.mode = *mode;
+                        self.changed();
+                    }
+                }
+                ui.separator();
+                if ui.checkbox(&mut self.orbit.orthographic, "Orthographic").changed() {
+                    self.changed();
+                }
+                if ui.button("Frame all (Home)").clicked() {
+                    self.frame_all();
+                }
+                if ui.button("Frame selected (F)").clicked() {
+                    self.frame_selected();
+                }
+                if ui.button("Reset camera").clicked() {
+                    self.orbit = Orbit::from_camera(&self.doc.camera);
+                    self.changed();
+                }
+            });
+            let name =
+                self.file.as_ref().and_then(|p| p.file_name()).map_or("untitled".into(), |n| n.to_string_lossy());
+            ui.label(format!("{name}{}", if self.unsaved() { " *" } else { "" }));
+        });
+    }
+
+    fn outline(&mut self, ui: &mut egui::Ui) {
+        ui.heading("Scene");
+        ui.horizontal(|ui| {
+            if ui.button("+ Sphere").clicked() {
+                let name = self.doc.new_name("sphere");
+                let item = Item::primitive(name, Primitive::Sphere { radius: 0.5 }, 0);
+                self.edit(|doc| doc.roots.push(item));
+                self.selected = Some(vec![self.doc.roots.len() - 1]);
+            }
+            ui.label(format!("{} roots", self.doc.roots.len()));
+        });
+        egui::ScrollArea::vertical().show(ui, |ui| {
+            for i in 0..self.doc.roots.len() {
+                self.outline_item(ui, vec![i]);
+            }
+        });
+    }
+
+    fn outline_item(&mut self, ui: &mut egui::Ui, path: Path) {
+        let Some(item) = self.doc.get(&path) else { return };
+        let (name, blend) = (item.name.clone(), matches!(item.kind, ItemKind::Blend { .. }));
+        let selected = self.selected.as_ref() == Some(&path);
+        let response = if blend {
+            let id = ui.make_persistent_id(("outline", &path));
+            let (_, header, _) = egui::collapsing_header::CollapsingState::load_with_default_open(ui.ctx(), id, true)
+                .show_header(ui, |ui| ui.selectable_label(selected, &name))
+                .body(|ui| {
+                    for side in 0..2 {
+                        let mut child = path.clone();
+                        child.push(side);
+                        self.outline_item(ui, child);
+                    }
+                });
+            header.inner
+        } else {
+            ui.selectable_label(selected, &name)
+        };
+        if response.clicked() {
+            self.selected = Some(path.clone());
+        }
+        response.context_menu(|ui| self.item_menu(ui, &path));
+    }
+
+    /// The structural edits of the item at `path`.
+    fn item_menu(&mut self, ui: &mut egui::Ui, path: &[usize]) {
+        ui.menu_button("Blend with a new primitive", |ui| {
+            for &op in BlendOp::ALL {
+                if ui.button(op.name()).clicked() {
+                    let other = Item::primitive(self.doc.new_name("sphere"), Primitive::Sphere { radius: 0.4 }, 0);
+                    let blend = Blend::new(op, if op.is_smooth() { 0.1 } else { 0.0 });
+                    self.edit(|doc| {
+                        doc.wrap(path, blend, other);
+                    });
+                    self.selected = Some(path.to_vec());
+                    ui.close();
+                }
+            }
+        });
+        if path.len() > 1 && ui.button("Make root").clicked() {
+            let mut new = None;
+            self.edit(|doc| new = doc.make_root(path));
+            self.selected = new;
+            ui.close();
+        }
+        if path.len() == 1 && self.doc.roots.len() > 1 {
+            ui.menu_button("Union into root", |ui| {
+                for onto in 0..self.doc.roots.len() {
+                    if onto != path[0] && ui.button(self.doc.roots[onto].name.clone()).clicked() {
+                        let mut new = None;
+                        self.edit(|doc| new = doc.combine_roots(path[0], onto, Blend::union()));
+                        self.selected = new;
+                        ui.close();
+                    }
+                }
+            });
+        }
+        if ui.button("Delete").clicked() {
+            self.edit(|doc| {
+                doc.take(path);
+            });
+            self.selected = None;
+            ui.close();
+        }
+    }
+
+    fn inspector(&mut self, ui: &mut egui::Ui) {
+        ui.heading("Inspector");
+        let Some(path) = self.selected.clone() else {
+            ui.label("Select a node in the outline or click the picture.");
+            return;
+        };
+        let Some(item) = self.doc.get(&path).cloned() else { return };
+        let mut new = item.clone();
+        ui.horizontal(|ui| {
+            let label = ui.label("Name").id;
+            ui.text_edit_singleline(&mut new.name).labelled_by(label);
+        });
+        egui::Grid::new("transform").num_columns(2).show(ui, |ui| {
+            let label = ui.label("Translation").id;
+            ui.horizontal(|ui| {
+                for v in new.transform.translation.as_mut() {
+                    ui.add(egui::DragValue::new(v).speed(0.01).range(-1e4..=1e4)).labelled_by(label);
+                }
+            });
+            ui.end_row();
+            let label = ui.label("Rotation (°)").id;
+            let mut angles = euler_degrees(new.transform.rotation);
+            let before = angles;
+            ui.horizontal(|ui| {
+                for a in &mut angles {
+                    ui.add(egui::DragValue::new(a).speed(0.5).range(-180.0..=180.0)).labelled_by(label);
+                }
+            });
+            if angles != before {
+                new.transform.rotation = from_euler_degrees(angles);
+            }
+            ui.end_row();
+            let label = ui.label("Scale").id;
+            ui.add(egui::DragValue::new(&mut new.transform.scale).speed(0.005).range(1e-3..=1e3)).labelled_by(label);
+            ui.end_row();
+        });
+        ui.separator();
+        match &mut new.kind {
+            ItemKind::Primitive { shape, material } => {
+                primitive_ui(ui, shape);
+                ui.separator();
+                material_ui(ui, material, self.doc.materials.len());
+            }
+            ItemKind::Blend { blend, .. } => blend_ui(ui, blend),
+        }
+        if new != item {
+            self.edit(|doc| {
+                if let Some(slot) = doc.get_mut(&path) {
+                    *slot = new;
+                }
+            });
+        }
+        if let ItemKind::Primitive { material, .. } = item.kind {
+            self.material_editor(ui, material);
+        }
+    }
+
+    /// The selected primitive's material's own parameters (shared by its other users).
+    fn material_editor(&mut self, ui: &mut egui::Ui, index: usize) {
+        let Some(m) = self.doc.materials.get(index).copied() else { return };
+        let mut new = m;
+        egui::Grid::new("material").num_columns(2).show(ui, |ui| {
+            let label = ui.label("Albedo").id;
+            let mut rgb = new.albedo.to_array();
+            // The picker's colour round trip is not exact: only an edit writes back.
+            if ui.color_edit_button_rgb(&mut rgb).labelled_by(label).changed() {
+                new.albedo = rgb.into();
+            }
+            ui.end_row();
+            let label = ui.label("Roughness").id;
+            ui.add(egui::Slider::new(&mut new.roughness, 0.0..=1.0)).labelled_by(label);
+            ui.end_row();
+            let label = ui.label("Metalness").id;
+            ui.add(egui::Slider::new(&mut new.metalness, 0.0..=1.0)).labelled_by(label);
+            ui.end_row();
+        });
+        if new != m {
+            self.edit(|doc| doc.materials[index] = new);
+        }
+    }
+
+    fn quality(&mut self, ui: &mut egui::Ui) {
+        ui.heading("Quality");
+        let defaults = RenderSettings::default();
+        let mut s = self.doc.settings;
+        egui::Grid::new("quality").num_columns(2).show(ui, |ui| {
+            let label = ui.label("Max steps").id;
+            ui.add(egui::DragValue::new(&mut s.max_steps).range(1..=4096)).labelled_by(label);
+            ui.end_row();
+            let label = ui.label("Epsilon").id;
+            ui.add(egui::DragValue::new(&mut s.epsilon).speed(0.01).range(0.01..=10.0)).labelled_by(label);
+            ui.end_row();
+            let label = ui.label("Omega").id;
+            ui.add(egui::Slider::new(&mut s.omega, 1.0..=1.99)).labelled_by(label);
+            ui.end_row();
+            let label = ui.label("Shadow steps").id;
+            ui.add(egui::DragValue::new(&mut s.shadow_steps).range(0..=1024)).labelled_by(label);
+            ui.end_row();
+            ui.label("Culling");
+            ui.checkbox(&mut s.cull, "culling and pruning");
+            ui.end_row();
+        });
+        ui.label(format!(
+            "Recommended (the quality example's default): {} steps, epsilon {}, omega {}, culling on",
+            defaults.max_steps, defaults.epsilon, defaults.omega
+        ));
+        if ui.button("Recommended").clicked() {
+            s = RenderSettings { width: s.width, height: s.height, ..defaults };
+        }
+        if s != self.doc.settings {
+            self.edit(|doc| doc.settings = s);
+        }
+        let mut kernel = self.kernel;
+        egui::ComboBox::from_label("Kernel").selected_text(kernel.name()).show_ui(ui, |ui| {
+            for k in [KernelKind::Specialised, KernelKind::Generic, KernelKind::Generated] {
+                ui.selectable_value(&mut kernel, k, k.name());
+            }
+        });
+        if kernel != self.kernel {
+            self.kernel = kernel;
+            self.renderer.set_kernel(kernel);
+            match self.renderer.upload(&self.compiled.tape) {
+                Ok(()) => self.changed(),
+                Err(e) => self.error = Some(e.to_string()),
+            }
+        }
+        if let ViewMode::Mapped(q) = self.mode {
+            ui.separator();
+            let (low, high) = self.view_range();
+            match q {
+                Quantity::Depth => legend(ui, low, high, "units"),
+                Quantity::Steps => {
+                    if ui
+                        .add(egui::DragValue::new(&mut self.steps_max).range(1.0..=4096.0).prefix("scale to "))
+                        .changed()
+                    {
+                        self.changed();
+                    }
+                    legend(ui, low, high, "steps");
+                }
+                Quantity::Evaluations => {
+                    if ui.add(egui::DragValue::new(&mut self.evals_max).range(1.0..=1e6).prefix("scale to ")).changed()
+                    {
+                        self.changed();
+                    }
+                    legend(ui, low, high, "evals");
+                }
+            }
+        }
+    }
+
+    fn stats(&mut self, ui: &mut egui::Ui) {
+        ui.heading("Stats");
+        let v = &self.viewport;
+        let tape = &self.compiled.tape;
+        let mut rows = vec![
+            ("Adapter", self.renderer.adapter_name().to_string()),
+            ("Resolution", format!("{} x {} (scale {:.2})", v.size[0], v.size[1], v.scale)),
+        ];
+        if let Some((ms, gpu)) = v.frame_ms {
+            rows.push(if gpu { ("GPU", format!("{ms:.2} ms")) } else { ("Frame (wall)", format!("{ms:.1} ms")) });
+        }
+        rows.push(("Nodes / instructions", format!("{} / {}", self.compiled.paths.len(), tape.len())));
+        rows.push(("Stack depth", tape.max_depth().to_string()));
+        if let Some(c) = v.counters {
+            rows.push(("Steps / px", format!("{:.2}", c.steps_per_pixel)));
+            rows.push(("Evaluations / px", format!("{:.1}", c.evals_per_pixel)));
+            rows.push(("Hits", c.hits.to_string()));
+        }
+        rows.push(("Pipeline builds", self.renderer.pipeline_builds().to_string()));
+        egui::Grid::new("stats").num_columns(2).show(ui, |ui| {
+            for (k, v) in rows {
+                ui.label(k);
+                ui.label(v);
+                ui.end_row();
+            }
+        });
+        if let Some(p) = &self.picked {
+            ui.label(format!("Picked: {p}"));
+        }
+    }
+
+    fn viewport_ui(&mut self, ui: &mut egui::Ui) {
+        let ppp = ui.pixels_per_point();
+        let rect = ui.available_rect_before_wrap();
+        self.viewport_rect = rect;
+        let full = [(rect.width() * ppp).round().max(1.0) as u32, (rect.height() * ppp).round().max(1.0) as u32];
+        let response = ui.allocate_rect(rect, egui::Sense::click_and_drag());
+        let (scroll, zoom, shift) = ui.input(|i| (i.smooth_scroll_delta.y, i.zoom_delta(), i.modifiers.shift));
+        if response.dragged() {
+            let d = response.drag_delta();
+            let pan = response.dragged_by(egui::PointerButton::Secondary)
+                || response.dragged_by(egui::PointerButton::Middle)
+                || shift;
+            if pan {
+                self.orbit.pan(d.x, d.y, rect.height());
+            } else {
+                self.orbit.rotate(d.x, d.y);
+            }
+            self.changed();
+        }
+        if response.hovered() && (scroll != 0.0 || zoom != 1.0) {
+            self.orbit.zoom(zoom * (scroll * 0.002).exp());
+            self.changed();
+        }
+        if response.clicked()
+            && let Some(pos) = response.interact_pointer_pos()
+        {
+            let at = (pos - rect.min) / rect.size();
+            self.pick(at, full);
+        }
+        let moving = self.now - self.last_change < SETTLE;
+        let scale = if moving { self.viewport.budget_scale(full) } else { 1.0 };
+        let size = full.map(|n| ((n as f32 * scale).round() as u32).max(1));
+        if self.dirty || size != self.viewport.size || (!moving && self.viewport.scale < 1.0) {
+            let camera = self.orbit.camera();
+            let range = self.view_range();
+            let (mode, lighting, settings) = (self.mode, self.doc.lighting.clone(), self.settings());
+            match self.viewport.render(
+                &mut self.renderer,
+                full,
+                scale,
+                &camera,
+                &lighting,
+                &settings,
+                (mode, range.0, range.1),
+            ) {
+                Ok(()) => self.dirty = false,
+                Err(e) => {
+                    self.error = Some(e.to_string());
+                    self.dirty = false;
+                }
+            }
+        }
+        if moving || self.viewport.scale < 1.0 {
+            ui.ctx().request_repaint_after_secs(SETTLE as f32);
+        }
+        if let Some(id) = self.viewport.texture(self.mode) {
+            let uv = egui::Rect::from_min_max(egui::pos2(0.0, 0.0), egui::pos2(1.0, 1.0));
+            ui.painter().image(id, rect, uv, egui::Color32::WHITE);
+        }
+    }
+}
+
+impl eframe::App for Viewer {
+    fn ui(&mut self, ui: &mut egui::Ui, _frame: &mut eframe::Frame) {
+        let ctx = ui.ctx().clone();
+        self.now = ctx.input(|i| i.time);
+        if !ctx.input(|i| i.pointer.any_down()) {
+            self.in_gesture = false;
+        }
+        self.shortcuts(&ctx);
+        egui::Panel::top("menu").show(ui, |ui| self.menu(ui));
+        egui::Panel::bottom("status").show(ui, |ui| match &self.error {
+            Some(e) => ui.colored_label(egui::Color32::from_rgb(230, 80, 60), format!("error: {e}")),
+            None => ui.label(&self.status),
+        });
+        egui::Panel::left("outline").resizable(true).default_size(220.0).show(ui, |ui| self.outline(ui));
+        egui::Panel::right("inspector").resizable(true).default_size(300.0).show(ui, |ui| {
+            egui::ScrollArea::vertical().show(ui, |ui| {
+                self.inspector(ui);
+                ui.separator();
+                self.quality(ui);
+                ui.separator();
+                self.stats(ui);
+            });
+        });
+        egui::CentralPanel::no_frame().show(ui, |ui| self.viewport_ui(ui));
+    }
+}
+
+/// The view modes, with their menu names.
+const MODES: &[(ViewMode, &str)] = &[
+    (ViewMode::Shaded, "Shaded"),
+    (ViewMode::Mapped(Quantity::Depth), "Depth"),
+    (ViewMode::Mapped(Quantity::Steps), "Steps heatmap"),
+    (ViewMode::Mapped(Quantity::Evaluations), "Node evaluations heatmap"),
+];
+
+/// The bounds of the tape's bounded objects (a plane's are infinite).
+fn finite_bounds(tape: &Tape) -> sdfmarch::scene::Bounds {
+    tape.objects()
+        .iter()
+        .map(|o| o.bounds)
+        .filter(|b| !b.is_infinite())
+        .fold(sdfmarch::scene::Bounds::EMPTY, |acc, b| acc.union(&b))
+}
+
+/// Drag values for every parameter of `shape`, through its file form: a number, or three.
+/// Changing the kind puts that kind's example in its place.
+fn primitive_ui(ui: &mut egui::Ui, shape: &mut Primitive) {
+    let mut kind = shape.kind();
+    egui::ComboBox::from_label("Primitive").selected_text(kind.name()).show_ui(ui, |ui| {
+        for &k in PrimitiveKind::ALL {
+            ui.selectable_value(&mut kind, k, k.name());
+        }
+    });
+    if kind != shape.kind() {
+        *shape = kind.example();
+        return;
+    }
+    let Ok(sdfmarch::serde_json::Value::Object(mut fields)) = sdfmarch::serde_json::to_value(*shape) else { return };
+    egui::Grid::new("primitive").num_columns(2).show(ui, |ui| {
+        for (name, value) in fields.iter_mut().filter(|(k, _)| k.as_str() != "type") {
+            let label = ui.label(name.as_str()).id;
+            let signed = matches!(name.as_str(), "offset" | "a" | "b" | "normal");
+            let range = if signed { -1e4..=1e4 } else { 0.0..=1e4 };
+            let drag = |ui: &mut egui::Ui, v: &mut sdfmarch::serde_json::Value| {
+                let mut x = v.as_f64().unwrap_or(0.0) as f32;
+                if ui.add(egui::DragValue::new(&mut x).speed(0.005).range(range.clone())).labelled_by(label).changed() {
+                    *v = x.into();
+                }
+            };
+            ui.horizontal(|ui| match value {
+                sdfmarch::serde_json::Value::Array(xs) => xs.iter_mut().for_each(|x| drag(ui, x)),
+                v => drag(ui, v),
+            });
+            ui.end_row();
+        }
+    });
+    fields.insert("type".into(), kind.name().into());
+    if let Ok(edited) = sdfmarch::serde_json::from_value(sdfmarch::serde_json::Value::Object(fields)) {
+        *shape = edited;
+    }
+}
+
+/// The material a primitive uses, from the scene's table.
+fn material_ui(ui: &mut egui::Ui, material: &mut usize, count: usize) {
+    egui::ComboBox::from_label("Material").selected_text(format!("material {material}")).show_ui(ui, |ui| {
+        for i in 0..count {
+            ui.selectable_value(material, i, format!("material {i}"));
+        }
+    });
+}
+
+/// The blend's operation, kernel and thickness.
+fn blend_ui(ui: &mut egui::Ui, blend: &mut Blend) {
+    egui::ComboBox::from_label("Blend").selected_text(blend.op.name()).show_ui(ui, |ui| {
+        for &op in BlendOp::ALL {
+            ui.selectable_value(&mut blend.op, op, op.name());
+        }
+    });
+    if blend.op.is_smooth() {
+        egui::ComboBox::from_label("Kernel").selected_text(blend.kernel.name()).show_ui(ui, |ui| {
+            for &k in SmoothKernel::ALL {
+                ui.selectable_value(&mut blend.kernel, k, k.name());
+            }
+        });
+        ui.add(egui::DragValue::new(&mut blend.k).speed(0.002).range(0.0..=10.0).prefix("k "));
+    }
+}

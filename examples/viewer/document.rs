@@ -1,0 +1,303 @@
+//! The viewer's editable scene: the blend hierarchy as a tree of named items, with the
+//! structural edits the arena does not have (delete, reparent, wrap), and the undo history.
+
+use sdfmarch::compile::Tape;
+use sdfmarch::glam::Quat;
+use sdfmarch::scene::{
+    Blend, Camera, Lighting, Material, MaterialId, NodeId, NodeKind, Primitive, RenderSettings, Scene, SceneFile,
+    Transform,
+};
+
+/// Where an item sits: its root's index, then 0 (operand `a`) or 1 (`b`) per blend below.
+pub type Path = Vec<usize>;
+
+/// One node of the hierarchy.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Item {
+    pub name: String,
+    /// Where the item sits in its parent's frame.
+    pub transform: Transform,
+    pub kind: ItemKind,
+}
+
+/// A primitive with its material, or a blend of two items.
+#[derive(Clone, Debug, PartialEq)]
+pub enum ItemKind {
+    Primitive { shape: Primitive, material: usize },
+    Blend { blend: Blend, a: Box<Item>, b: Box<Item> },
+}
+
+/// A whole scene file, as the viewer edits it.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Document {
+    pub roots: Vec<Item>,
+    pub materials: Vec<Material>,
+    pub camera: Camera,
+    pub lighting: Lighting,
+    pub settings: RenderSettings,
+}
+
+/// The compiled document: its tape, and the path of the item each arena node came from.
+pub struct Compiled {
+    pub tape: Tape,
+    pub paths: Vec<Path>,
+}
+
+impl Document {
+    /// The document of a loaded file. Nodes shared by several parents become copies.
+    pub fn from_file(file: &SceneFile) -> Document {
+        let scene = &file.scene;
+        let roots = scene.roots().iter().map(|&r| item(scene, r)).collect();
+        Document {
+            roots,
+            materials: scene.materials().to_vec(),
+            camera: file.camera,
+            lighting: file.lighting.clone(),
+            settings: file.settings,
+        }
+    }
+
+    /// The document as a scene file, with the arena node of every item's path.
+    pub fn to_file(&self) -> sdfmarch::Result<(SceneFile, Vec<Path>)> {
+        let mut scene = Scene::new();
+        let materials = self.materials.iter().map(|m| scene.add_material(*m)).collect::<sdfmarch::Result<Vec<_>>>()?;
+        let mut paths = Vec::new();
+        for (i, root) in self.roots.iter().enumerate() {
+            let id = push(&mut scene, &materials, root, &mut vec![i], &mut paths)?;
+            scene.add_root(id)?;
+        }
+        let file = SceneFile { scene, camera: self.camera, lighting: self.lighting.clone(), settings: self.settings };
+        Ok((file, paths))
+    }
+
+    /// Compiles the document.
+    pub fn compile(&self) -> sdfmarch::Result<Compiled> {
+        let (file, paths) = self.to_file()?;
+        Ok(Compiled { tape: Tape::compile(&file.scene)?, paths })
+    }
+
+    /// The item at `path`, if there is one.
+    pub fn get(&self, path: &[usize]) -> Option<&Item> {
+        let (first, rest) = path.split_first()?;
+        rest.iter().try_fold(self.roots.get(*first)?, |item, &side| item.child(side))
+    }
+
+    /// The item at `path`, to edit.
+    pub fn get_mut(&mut self, path: &[usize]) -> Option<&mut Item> {
+        let (first, rest) = path.split_first()?;
+        rest.iter().try_fold(self.roots.get_mut(*first)?, |item, &side| item.child_mut(side))
+    }
+
+    /// The frame `path`'s item sits in: the product of its ancestors' transforms.
+    pub fn parent_frame(&self, path: &[usize]) -> Transform {
+        (1..path.len()).fold(Transform::IDENTITY, |frame, n| {
+            self.get(&path[..n]).map_or(frame, |item| compose(&frame, &item.transform))
+        })
+    }
+
+    /// Removes the item at `path` and returns it with its world transform. A blend that
+    /// loses an operand is replaced by the other, which keeps its place in the world.
+    pub fn take(&mut self, path: &[usize]) -> Option<Item> {
+        let frame = self.parent_frame(path);
+        let (&side, parent) = path.split_last()?;
+        let mut taken = if parent.is_empty() {
+            (side < self.roots.len()).then(|| self.roots.remove(side))?
+        } else {
+            let blend = self.get_mut(parent)?;
+            let ItemKind::Blend { a, b, .. } = &blend.kind else { return None };
+            let (gone, kept) = if side == 0 { (a, b) } else { (b, a) };
+            let (gone, mut kept) = ((**gone).clone(), (**kept).clone());
+            kept.transform = compose(&blend.transform, &kept.transform);
+            *blend = kept;
+            gone
+        };
+        taken.transform = compose(&frame, &taken.transform);
+        Some(taken)
+    }
+
+    /// Moves the item at `path` to a root of its own, where it stays in the world; returns
+    /// its new path.
+    pub fn make_root(&mut self, path: &[usize]) -> Option<Path> {
+        if path.len() < 2 {
+            return Some(path.to_vec());
+        }
+        let item = self.take(path)?;
+        self.roots.push(item);
+        Some(vec![self.roots.len() - 1])
+    }
+
+    /// Replaces the item at `path` by a blend of it and `other` (in the blend's frame,
+    /// the item's parent frame); returns the path of the blend.
+    pub fn wrap(&mut self, path: &[usize], blend: Blend, other: Item) -> Option<Path> {
+        let target = self.get_mut(path)?;
+        let inner = std::mem::replace(target, other.clone());
+        let name = format!("{} {}", blend.op.name(), inner.name);
+        *target = Item {
+            name,
+            transform: Transform::IDENTITY,
+            kind: ItemKind::Blend { blend, a: Box::new(inner), b: Box::new(other) },
+        };
+        Some(path.to_vec())
+    }
+
+    /// Moves the root at `from` into a blend with the root at `onto`; returns the blend's path.
+    pub fn combine_roots(&mut self, from: usize, onto: usize, blend: Blend) -> Option<Path> {
+        if from == onto || from >= self.roots.len() || onto >= self.roots.len() {
+            return None;
+        }
+        let moved = self.roots.remove(from);
+        let onto = if from < onto { onto - 1 } else { onto };
+        self.wrap(&[onto], blend, moved)
+    }
+
+    /// A name for a new item that says what it is: `what` and a number.
+    pub fn new_name(&self, what: &str) -> String {
+        let mut count = 0;
+        for root in &self.roots {
+            root.visit(&mut |item| count += usize::from(item.name.starts_with(what)));
+        }
+        format!("{what} {}", count + 1)
+    }
+}
+
+impl Item {
+    /// A primitive item.
+    pub fn primitive(name: String, shape: Primitive, material: usize) -> Item {
+        Item { name, transform: Transform::IDENTITY, kind: ItemKind::Primitive { shape, material } }
+    }
+
+    /// Operand `side` (0 for `a`, 1 for `b`) of a blend.
+    pub fn child(&self, side: usize) -> Option<&Item> {
+        match &self.kind {
+            ItemKind::Blend { a, b, .. } => [a, b].get(side).map(|c| &***c),
+            ItemKind::Primitive { .. } => None,
+        }
+    }
+
+    fn child_mut(&mut self, side: usize) -> Option<&mut Item> {
+        match &mut self.kind {
+            ItemKind::Blend { a, .. } if side == 0 => Some(a),
+            ItemKind::Blend { b, .. } if side == 1 => Some(b),
+            _ => None,
+        }
+    }
+
+    fn visit(&self, f: &mut impl FnMut(&Item)) {
+        f(self);
+        if let ItemKind::Blend { a, b, .. } = &self.kind {
+            a.visit(f);
+            b.visit(f);
+        }
+    }
+}
+
+/// `outer` after `inner`: the similarity transform of a child of frame `outer`.
+pub fn compose(outer: &Transform, inner: &Transform) -> Transform {
+    Transform {
+        translation: outer.translation + outer.rotation * (outer.scale * inner.translation),
+        rotation: (outer.rotation * inner.rotation).normalize(),
+        scale: outer.scale * inner.scale,
+    }
+}
+
+/// The item of arena node `id`, named after its kind and its index in the file.
+fn item(scene: &Scene, id: NodeId) -> Item {
+    let node = scene.nodes()[id.index()];
+    let kind = match node.kind {
+        NodeKind::Primitive { shape, material } => ItemKind::Primitive { shape, material: material.index() },
+        NodeKind::Blend { blend, a, b } => {
+            ItemKind::Blend { blend, a: Box::new(item(scene, a)), b: Box::new(item(scene, b)) }
+        }
+        _ => unreachable!("the file format has primitives and blends alone"),
+    };
+    let what = match &kind {
+        ItemKind::Primitive { shape, .. } => shape.kind().name(),
+        ItemKind::Blend { blend, .. } => blend.op.name(),
+    };
+    Item { name: format!("{what} #{id}"), transform: node.transform, kind }
+}
+
+/// Adds `item` to the arena, children first, recording each node's path.
+fn push(
+    scene: &mut Scene,
+    materials: &[MaterialId],
+    item: &Item,
+    path: &mut Path,
+    paths: &mut Vec<Path>,
+) -> sdfmarch::Result<NodeId> {
+    let id = match &item.kind {
+        ItemKind::Primitive { shape, material } => {
+            let Some(&m) = materials.get(*material) else {
+                return Err(sdfmarch::SceneError::UnknownHandle {
+                    what: format!("`{}`'s material", item.name),
+                    target: format!("material {material}"),
+                }
+                .into());
+            };
+            scene.add_primitive(*shape, m)?
+        }
+        ItemKind::Blend { blend, a, b } => {
+            let mut ids = [0, 1].map(|_| None);
+            for (side, c) in [a, b].into_iter().enumerate() {
+                path.push(side);
+                ids[side] = Some(push(scene, materials, c, path, paths)?);
+                path.pop();
+            }
+            let [Some(a), Some(b)] = ids else { unreachable!("both operands were pushed") };
+            scene.add_blend(*blend, a, b)?
+        }
+    };
+    scene.set_transform(id, item.transform)?;
+    debug_assert_eq!(paths.len(), id.index());
+    paths.push(path.clone());
+    Ok(id)
+}
+
+/// Undo and redo, as whole documents: small next to a frame, and never out of step.
+#[derive(Default)]
+pub struct History {
+    undo: Vec<Document>,
+    redo: Vec<Document>,
+}
+
+impl History {
+    /// Records `before`, the document as it was before an edit.
+    pub fn record(&mut self, before: Document) {
+        self.undo.push(before);
+        self.redo.clear();
+    }
+
+    /// The document before the last edit, with `now` kept for redo.
+    pub fn undo(&mut self, now: Document) -> Option<Document> {
+        let before = self.undo.pop()?;
+        self.redo.push(now);
+        Some(before)
+    }
+
+    /// The document the last undo left, with `now` kept for undo.
+    pub fn redo(&mut self, now: Document) -> Option<Document> {
+        let after = self.redo.pop()?;
+        self.undo.push(now);
+        Some(after)
+    }
+
+    pub fn can_undo(&self) -> bool {
+        !self.undo.is_empty()
+    }
+
+    pub fn can_redo(&self) -> bool {
+        !self.redo.is_empty()
+    }
+}
+
+/// Rotation as Euler angles in degrees (yaw about y, pitch about x, roll about z), as the
+/// inspector shows it.
+pub fn euler_degrees(q: Quat) -> [f32; 3] {
+    let (y, x, z) = q.to_euler(sdfmarch::glam::EulerRot::YXZ);
+    [x.to_degrees(), y.to_degrees(), z.to_degrees()]
+}
+
+/// The rotation of Euler angles in degrees, [`euler_degrees`]'s inverse.
+pub fn from_euler_degrees([x, y, z]: [f32; 3]) -> Quat {
+    Quat::from_euler(sdfmarch::glam::EulerRot::YXZ, y.to_radians(), x.to_radians(), z.to_radians())
+}

@@ -1,0 +1,41 @@
+//! The example viewer: explore and edit a scene live, on eframe's own wgpu device.
+//!
+//! ```sh
+//! cargo run --release --example viewer [scene.json]
+//! ```
+//!
+//! Drag to orbit, right- or middle-drag (or shift-drag) to pan, scroll or pinch to zoom,
+//! click to select the primitive under the cursor. The outline edits the blend tree
+//! (right-click a node), the inspector its parameters; Ctrl+Z and Ctrl+Shift+Z undo and
+//! redo, F frames the selection and Home the scene. While the view moves the picture
+//! renders at the resolution that fits a 50 ms frame, and refines when it stops.
+
+mod app;
+mod colormap;
+mod document;
+mod orbit;
+mod timestamps;
+mod viewport;
+
+use eframe::egui;
+use eframe::egui_wgpu;
+
+fn main() -> eframe::Result {
+    let path = std::env::args_os().nth(1).map(std::path::PathBuf::from);
+    let options = eframe::NativeOptions {
+        viewport: egui::ViewportBuilder::default().with_inner_size([1280.0, 800.0]).with_title("sdfmarch viewer"),
+        // The scene's texels reach the window unchanged.
+        dithering: false,
+        wgpu_options: egui_wgpu::WgpuConfiguration { wgpu_setup: timestamps::with_timestamps(), ..Default::default() },
+        ..Default::default()
+    };
+    eframe::run_native(
+        "sdfmarch viewer",
+        options,
+        Box::new(move |cc| {
+            Ok(Box::new(
+                app::Viewer::new(cc, path).map_err(|e| -> Box<dyn std::error::Error + Send + Sync> { e.into() })?,
+            ))
+        }),
+    )
+}

@@ -1,0 +1,97 @@
+//! The viewer's camera: an orbit around a target, panned and zoomed, in perspective or
+//! orthographic projection.
+
+use sdfmarch::glam::Vec3;
+use sdfmarch::scene::{Bounds, Camera, Projection};
+
+/// An orbit: the eye at `distance` from `target`, at `yaw` about +y and `pitch` above the
+/// horizon.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Orbit {
+    pub target: Vec3,
+    pub yaw: f32,
+    pub pitch: f32,
+    pub distance: f32,
+    /// Vertical field of view of the perspective projection, in degrees.
+    pub fov_degrees: f32,
+    pub orthographic: bool,
+}
+
+/// The steepest pitch, short of the pole where the look-at basis turns over.
+const MAX_PITCH: f32 = 1.55;
+
+impl Orbit {
+    /// The orbit that sees what `camera` sees.
+    pub fn from_camera(camera: &Camera) -> Orbit {
+        let offset = camera.eye - camera.target;
+        let distance = offset.length().max(1e-3);
+        let (fov_degrees, orthographic) = match camera.projection {
+            Projection::Perspective { fov_y_degrees } => (fov_y_degrees, false),
+            Projection::Orthographic { height } => (fov_for(height, distance), true),
+            _ => (45.0, false),
+        };
+        Orbit {
+            target: camera.target,
+            yaw: offset.x.atan2(offset.z),
+            pitch: (offset.y / distance).clamp(-1.0, 1.0).asin().clamp(-MAX_PITCH, MAX_PITCH),
+            distance,
+            fov_degrees,
+            orthographic,
+        }
+    }
+
+    /// The camera of this orbit. An orthographic view shows the height a perspective one
+    /// shows at the target.
+    pub fn camera(&self) -> Camera {
+        let eye = self.target + self.distance * self.direction();
+        if self.orthographic {
+            let height = 2.0 * self.distance * (self.fov_degrees.to_radians() * 0.5).tan();
+            Camera::orthographic(eye, self.target, height)
+        } else {
+            Camera::perspective_degrees(eye, self.target, self.fov_degrees)
+        }
+    }
+
+    /// From the target towards the eye.
+    fn direction(&self) -> Vec3 {
+        Vec3::new(self.yaw.sin() * self.pitch.cos(), self.pitch.sin(), self.yaw.cos() * self.pitch.cos())
+    }
+
+    /// Turns the view by a drag of `dx`, `dy` points.
+    pub fn rotate(&mut self, dx: f32, dy: f32) {
+        self.yaw -= dx * 0.008;
+        self.pitch = (self.pitch + dy * 0.008).clamp(-MAX_PITCH, MAX_PITCH);
+    }
+
+    /// Moves the target in the view plane by a drag of `dx`, `dy` points over a view
+    /// `height` points high, so that the point under the cursor follows it.
+    pub fn pan(&mut self, dx: f32, dy: f32, height: f32) {
+        let basis = self.camera().basis();
+        let world_per_point = 2.0 * self.distance * (self.fov_degrees.to_radians() * 0.5).tan() / height.max(1.0);
+        let (right, up) = (basis.right.as_vec3(), basis.up.as_vec3());
+        self.target += (-dx * right + dy * up) * world_per_point;
+    }
+
+    /// Zooms by `factor` (above 1 moves in).
+    pub fn zoom(&mut self, factor: f32) {
+        if factor.is_finite() && factor > 0.0 {
+            self.distance = (self.distance / factor).clamp(1e-3, 1e6);
+        }
+    }
+
+    /// Frames `bounds`, keeping the direction of view; unbounded or empty bounds leave the
+    /// orbit as it is.
+    pub fn frame(&mut self, bounds: &Bounds) {
+        if bounds.is_infinite() || bounds.is_empty() {
+            return;
+        }
+        let radius = (bounds.radius as f32).max(1e-3);
+        self.target = bounds.center.as_vec3();
+        self.distance = 1.15 * radius / (self.fov_degrees.to_radians() * 0.5).sin();
+    }
+}
+
+/// The field of view whose height at `distance` is `height`.
+fn fov_for(height: f32, distance: f32) -> f32 {
+    (2.0 * (0.5 * height / distance).atan()).to_degrees().clamp(1.0, 120.0)
+}

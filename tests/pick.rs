@@ -1,0 +1,74 @@
+//! `cpu::pick` against closed forms: the depth of a ray's first hit on spheres, and the
+//! primitive whose surface it is, through transforms and a subtraction's carved face.
+
+mod common;
+
+use common::Rng;
+use glam::{DVec3, Vec3};
+use sdfmarch::compile::Tape;
+use sdfmarch::cpu::pick;
+use sdfmarch::scene::{Blend, Material, Primitive, Scene, Transform};
+
+/// The first hit of the unit ray `o + t d` on the sphere of `centre` and `radius`.
+fn ray_sphere(o: DVec3, d: DVec3, centre: DVec3, radius: f64) -> Option<f64> {
+    let oc = o - centre;
+    let b = oc.dot(d);
+    let closest = (oc - d * b).length_squared();
+    (closest <= radius * radius).then(|| -b - (radius * radius - closest).sqrt()).filter(|t| *t >= 0.0)
+}
+
+#[test]
+fn picks_the_nearest_of_scattered_spheres_at_its_closed_form_depth() {
+    let mut rng = Rng::new(7);
+    let mut scene = Scene::new();
+    let m = scene.add_material(Material::new(Vec3::ONE)).unwrap();
+    let mut spheres = Vec::new();
+    for _ in 0..12 {
+        let (c, r) = (rng.dvec(4.0), rng.range(0.2, 0.8));
+        let s = scene.add_primitive(Primitive::Sphere { radius: r as f32 }, m).unwrap();
+        scene.set_transform(s, Transform::from_translation(c.as_vec3())).unwrap();
+        scene.add_root(s).unwrap();
+        spheres.push((s, c.as_vec3().as_dvec3(), r as f32 as f64));
+    }
+    let tape = Tape::compile(&scene).unwrap();
+    let (mut hits, mut misses) = (0, 0);
+    for _ in 0..400 {
+        let o = DVec3::new(rng.range(-5.0, 5.0), rng.range(-5.0, 5.0), 12.0);
+        let d = (DVec3::new(rng.range(-4.0, 4.0), rng.range(-4.0, 4.0), 0.0) - o).normalize();
+        let expected = spheres
+            .iter()
+            .filter_map(|&(id, c, r)| ray_sphere(o, d, c, r).map(|t| (t, id)))
+            .min_by(|a, b| a.0.total_cmp(&b.0));
+        match (pick(&tape, o, d, 100.0), expected) {
+            (Some(hit), Some((t, id))) => {
+                assert!((hit.depth - t).abs() < 1e-4 * (1.0 + t), "depth {} against {t}", hit.depth);
+                assert_eq!(hit.node, id);
+                assert!((hit.point - (o + d * hit.depth)).length() < 1e-9);
+                hits += 1;
+            }
+            (None, None) => misses += 1,
+            (got, want) => panic!("pick gave {got:?} where the closed form gives {want:?}"),
+        }
+    }
+    assert!(hits > 50 && misses > 50, "{hits} hits and {misses} misses");
+}
+
+#[test]
+fn a_carved_face_belongs_to_the_subtrahend() {
+    let mut scene = Scene::new();
+    let m = scene.add_material(Material::new(Vec3::ONE)).unwrap();
+    let n = scene.add_material(Material::new(Vec3::X)).unwrap();
+    let block = scene.add_primitive(Primitive::Box { half_extents: Vec3::splat(1.0) }, m).unwrap();
+    let hole = scene.add_primitive(Primitive::Sphere { radius: 0.5 }, n).unwrap();
+    scene.set_transform(hole, Transform::from_translation(Vec3::new(0.0, 0.0, 1.0))).unwrap();
+    let carved = scene.add_blend(Blend::subtraction(), block, hole).unwrap();
+    scene.add_root(carved).unwrap();
+    let tape = Tape::compile(&scene).unwrap();
+    // Straight down the hole's axis: the bowl's bottom at z = 0.5; beside it, the face z = 1.
+    let bowl = pick(&tape, DVec3::new(0.0, 0.0, 5.0), DVec3::NEG_Z, 100.0).unwrap();
+    assert!((bowl.depth - 4.5).abs() < 1e-5 && bowl.node == hole, "{bowl:?}");
+    let face = pick(&tape, DVec3::new(0.8, 0.0, 5.0), DVec3::NEG_Z, 100.0).unwrap();
+    assert!((face.depth - 4.0).abs() < 1e-5 && face.node == block, "{face:?}");
+    // Starting past the scene, away from it: nothing.
+    assert!(pick(&tape, DVec3::new(0.0, 0.0, 5.0), DVec3::Z, 100.0).is_none());
+}

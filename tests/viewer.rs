@@ -1,0 +1,189 @@
+//! The example viewer, driven headless through egui_kittest on egui's wgpu renderer, on
+//! the device eframe would give it: what it shows is what the library renders, edits show
+//! without rebuilding the pipeline, clicks select what the closed-form projection says is
+//! there, undo and redo restore the document, and a broken file leaves the scene alone.
+
+#![allow(dead_code)]
+
+#[path = "../examples/viewer/app.rs"]
+mod app;
+#[path = "../examples/viewer/colormap.rs"]
+mod colormap;
+mod common;
+#[path = "../examples/viewer/document.rs"]
+mod document;
+#[path = "../examples/viewer/orbit.rs"]
+mod orbit;
+#[path = "../examples/viewer/viewport.rs"]
+mod viewport;
+
+use std::path::PathBuf;
+
+use eframe::egui::{self, accesskit::Role};
+use egui_kittest::kittest::Queryable;
+use egui_kittest::{Harness, SnapshotOptions};
+use glam::Vec3;
+use sdfmarch::scene::{Camera, Material, Primitive, RenderSettings, Scene, SceneFile, Transform};
+
+use app::Viewer;
+use document::ItemKind;
+
+/// The harness's window, in points.
+const WINDOW: [f32; 2] = [900.0, 520.0];
+
+/// The viewer with the scene file at `path`, settled at full resolution; `None` (after
+/// `common::gpu::skip`) without an adapter.
+fn viewer(path: PathBuf) -> Option<Harness<'static, Viewer>> {
+    common::gpu::adapter()?;
+    let mut harness = Harness::builder()
+        .with_size(WINDOW)
+        .with_max_steps(8)
+        .wgpu()
+        .build_eframe(move |cc| Viewer::new(cc, Some(path)).expect("the viewer starts"));
+    harness.run();
+    Some(harness)
+}
+
+/// A file of the test's own, in the system's temporary directory.
+fn temp_file(name: &str, text: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("sdfmarch-viewer-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).expect("temporary directory");
+    let path = dir.join(name);
+    std::fs::write(&path, text).expect("temporary file");
+    path
+}
+
+/// The viewer's last frame, read back.
+fn picture(h: &Harness<'_, Viewer>) -> sdfmarch::image::RgbaImage {
+    let v = h.state();
+    v.viewport.screenshot(&v.renderer).expect("a frame was rendered")
+}
+
+#[test]
+fn shows_what_the_library_renders() {
+    let Some(h) = viewer(app::shipped("showcase")) else { return };
+    let v = h.state();
+    assert_eq!(v.viewport.scale, 1.0, "settled at full resolution");
+    let shown = picture(&h);
+    // The same scene, camera and size through the library's own render call.
+    let file = SceneFile::load(app::shipped("showcase")).expect("showcase");
+    let mut r = common::gpu::renderer().expect("a renderer");
+    r.upload(&sdfmarch::compile::Tape::compile(&file.scene).expect("compiles")).expect("upload");
+    let settings = RenderSettings { width: shown.width(), height: shown.height(), ..file.settings };
+    let frame = r.render(&v.orbit.camera(), &file.lighting, &settings).expect("renders");
+    let (camera, start) = (v.orbit.camera(), file.camera);
+    assert!((camera.eye - start.eye).length() < 1e-5 && camera.target == start.target, "starts at the file's camera");
+    let differ = shown.pixels().zip(frame.color.pixels()).filter(|(a, b)| a != b).count();
+    assert_eq!(differ, 0, "{differ} of {} pixels differ from Renderer::render", shown.len() / 4);
+    assert!(v.viewport.counters.is_some_and(|c| c.hits > 0 && c.steps_per_pixel > 1.0));
+}
+
+#[test]
+fn a_radius_edit_in_the_inspector_shows_without_a_pipeline_rebuild() {
+    let Some(mut h) = viewer(app::shipped("showcase")) else { return };
+    let (before, builds) = (picture(&h), h.state().renderer.pipeline_builds());
+    h.get_by_label("sphere #3").click();
+    h.run();
+    assert_eq!(h.state().selected, Some(vec![1, 1, 0, 1]), "sphere #3 is b of the intersection");
+    h.get_by_role_and_label(Role::SpinButton, "radius").set_value_accesskit(0.8);
+    h.run();
+    let v = h.state();
+    let item = v.doc.get(&[1, 1, 0, 1]).expect("the sphere");
+    assert!(matches!(item.kind, ItemKind::Primitive { shape: Primitive::Sphere { radius }, .. } if radius == 0.8));
+    let after = picture(&h);
+    let differ = before.pixels().zip(after.pixels()).filter(|(a, b)| a != b).count();
+    assert!(differ > 100, "the picture changed in {differ} pixels");
+    assert_eq!(v.renderer.pipeline_builds(), builds, "a parameter edit reuses the pipeline");
+}
+
+/// Two unit spheres at x = -1.5 and x = +1.5, seen from z = 8.
+fn two_spheres() -> PathBuf {
+    let mut scene = Scene::new();
+    let m = scene.add_material(Material::new(Vec3::ONE)).expect("material");
+    for x in [-1.5, 1.5] {
+        let s = scene.add_primitive(Primitive::Sphere { radius: 1.0 }, m).expect("sphere");
+        scene.set_transform(s, Transform::from_translation(Vec3::new(x, 0.0, 0.0))).expect("transform");
+        scene.add_root(s).expect("root");
+    }
+    let camera = Camera::perspective_degrees(Vec3::new(0.0, 0.0, 8.0), Vec3::ZERO, 40.0);
+    let file = SceneFile { scene, camera, lighting: Default::default(), settings: RenderSettings::default() };
+    temp_file("two-spheres.json", &file.to_json())
+}
+
+#[test]
+fn a_click_selects_the_primitive_the_projection_puts_there() {
+    let Some(mut h) = viewer(two_spheres()) else { return };
+    let rect = h.state().viewport_rect;
+    // The centre of the sphere at x = +1.5, eight units away, through a 40° pinhole: the
+    // right half of the view spans tan(20°) * 8 units at that depth.
+    let aspect = rect.width() / rect.height();
+    let u = 0.5 + 1.5 / (8.0 * 20f32.to_radians().tan() * aspect) * 0.5;
+    let at = rect.min + egui::vec2(u * rect.width(), 0.5 * rect.height());
+    click(&h, at);
+    h.run();
+    assert_eq!(h.state().selected, Some(vec![1]), "the right sphere, root 1");
+    assert!(h.state().picked.as_deref().is_some_and(|p| p.starts_with("sphere #1")));
+    // Midway between them, at x = 0: nothing, 0.5 units from either.
+    click(&h, rect.center());
+    h.run();
+    assert_eq!(h.state().selected, None);
+}
+
+/// A left click at `at`, in points.
+fn click(h: &Harness<'_, Viewer>, at: egui::Pos2) {
+    h.event(egui::Event::PointerMoved(at));
+    for pressed in [true, false] {
+        h.event(egui::Event::PointerButton {
+            pos: at,
+            button: egui::PointerButton::Primary,
+            pressed,
+            modifiers: egui::Modifiers::NONE,
+        });
+    }
+}
+
+#[test]
+fn undo_and_redo_restore_the_document() {
+    let Some(mut h) = viewer(app::shipped("showcase")) else { return };
+    let original = h.state().doc.clone();
+    h.get_by_label("sphere #3").click();
+    h.run();
+    h.get_by_role_and_label(Role::SpinButton, "radius").set_value_accesskit(0.5);
+    h.run();
+    let edited = h.state().doc.clone();
+    assert!(edited != original, "the edit took");
+    h.key_press_modifiers(egui::Modifiers::COMMAND, egui::Key::Z);
+    h.run();
+    assert!(h.state().doc == original, "undo restores the original");
+    h.key_press_modifiers(egui::Modifiers::COMMAND | egui::Modifiers::SHIFT, egui::Key::Z);
+    h.run();
+    assert!(h.state().doc == edited, "redo restores the edit");
+}
+
+#[test]
+fn a_broken_file_shows_its_error_and_keeps_the_scene() {
+    let Some(mut h) = viewer(app::shipped("showcase")) else { return };
+    let before = h.state().doc.clone();
+    let bad = temp_file(
+        "broken.json",
+        r#"{"camera": {"eye": [0, 0, 5], "target": [0, 0, 0], "projection": {"type": "perspective", "fov_y_degrees": 40}},
+            "materials": [{"albedo": [1, 1, 1]}],
+            "nodes": [{"primitive": {"type": "sphere", "radius": -1}, "material": 0}],
+            "roots": [0]}"#,
+    );
+    h.state_mut().open(&bad);
+    h.run();
+    let shown = h.get_by_label_contains("error:").value().unwrap_or_default();
+    assert!(shown.contains("nodes[0]") && shown.contains("radius"), "the error names the field: {shown}");
+    assert!(h.state().doc == before, "the scene is kept");
+}
+
+#[test]
+fn the_window_matches_its_snapshot() {
+    let Some(mut h) = viewer(app::shipped("showcase")) else { return };
+    // The frame time is the one figure that varies from run to run.
+    let time = h.get_by_label_contains(" ms").rect();
+    h.mask(time);
+    // A GPU's shading may differ from lavapipe's by a rounding in a few texels.
+    h.snapshot_options("viewer-showcase", &SnapshotOptions::new().max_failed_pixels(16));
+}

@@ -6,7 +6,7 @@
 //!     [--kernel specialised|generic|generated] [--no-cull] [--repeat N] [--heatmap steps|evals FILE.png]
 //! ```
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 use clap::{Parser, ValueEnum};
@@ -39,7 +39,7 @@ enum Kernel {
 
 #[derive(Parser)]
 #[command(about = "Render an sdfmarch scene file to PNG")]
-struct Args {
+pub struct Args {
     /// Scene file (JSON).
     scene: PathBuf,
     /// Output PNG.
@@ -82,7 +82,49 @@ struct Args {
     stats_json: Option<PathBuf>,
 }
 
-fn run(args: Args) -> sdfmarch::Result<()> {
+/// An output file: checked before the render (its name's extension, its directory
+/// writable, by a temporary file made there), written to that temporary file after it,
+/// and renamed onto its path once every output is written, so that a failure leaves no
+/// output behind, new or half-written.
+struct Output {
+    path: PathBuf,
+    temp: tempfile::NamedTempFile,
+}
+
+impl Output {
+    /// The output `flag` names at `path`, in the format of file name `extension`; where
+    /// `named` is set, the path must have that extension.
+    fn new(flag: &str, path: &Path, extension: &str, named: bool) -> sdfmarch::Result<Output> {
+        let has = path.extension().and_then(|e| e.to_str()).is_some_and(|e| e.eq_ignore_ascii_case(extension));
+        if named && !has {
+            return Err(SceneError::InvalidSetting {
+                field: flag.into(),
+                reason: format!("{} is not a .{extension} file: it is written as {extension}", path.display()),
+            }
+            .into());
+        }
+        let dir = match path.parent() {
+            Some(d) if !d.as_os_str().is_empty() => d,
+            _ => Path::new("."),
+        };
+        let temp = tempfile::Builder::new()
+            .prefix(".sdfmarch-")
+            .suffix(&format!(".{extension}"))
+            .tempfile_in(dir)
+            .map_err(|source| FileError::Io { path: path.display().to_string(), source })?;
+        Ok(Output { path: path.to_path_buf(), temp })
+    }
+
+    /// Moves the written file onto its path.
+    fn commit(self) -> sdfmarch::Result<()> {
+        let path = self.path;
+        self.temp.persist(&path).map_err(|e| FileError::Io { path: path.display().to_string(), source: e.error })?;
+        Ok(())
+    }
+}
+
+/// Checks every output, then renders and writes them.
+pub fn run(args: Args) -> sdfmarch::Result<()> {
     let heatmap = match args.heatmap.as_deref() {
         Some([which, path]) => match which.as_str() {
             "steps" => Some((Counter::Steps, path.clone())),
@@ -97,6 +139,10 @@ fn run(args: Args) -> sdfmarch::Result<()> {
         },
         _ => None,
     };
+    let png = Output::new("--output", &args.output, "png", true)?;
+    let depth = args.depth.as_deref().map(|p| Output::new("--depth", p, "exr", true)).transpose()?;
+    let heat = heatmap.as_ref().map(|(_, p)| Output::new("--heatmap", Path::new(p), "png", true)).transpose()?;
+    let stats = args.stats_json.as_deref().map(|p| Output::new("--stats-json", p, "json", false)).transpose()?;
     let mut file = SceneFile::load(&args.scene)?;
     if let Some(w) = args.width {
         file.settings.width = w;
@@ -153,12 +199,12 @@ fn run(args: Args) -> sdfmarch::Result<()> {
             frame
         }
     };
-    frame.save_png(&args.output)?;
-    if let Some(path) = &args.depth {
-        frame.save_depth_exr(path)?;
+    frame.save_png(png.temp.path())?;
+    if let Some(out) = &depth {
+        frame.save_depth_exr(out.temp.path())?;
     }
-    if let Some((counter, path)) = &heatmap {
-        frame.save_heatmap(*counter, path)?;
+    if let (Some((counter, _)), Some(out)) = (&heatmap, &heat) {
+        frame.save_heatmap(*counter, out.temp.path())?;
     }
     let s = &frame.stats;
     eprintln!(
@@ -172,10 +218,13 @@ fn run(args: Args) -> sdfmarch::Result<()> {
         s.wall_ms,
         s.gpu_ms.map(|g| format!(", {g:.2} ms GPU")).unwrap_or_default()
     );
-    if let Some(path) = &args.stats_json {
+    if let Some(out) = &stats {
         let text = serde_json::to_string_pretty(s).expect("stats always serialise");
-        std::fs::write(path, text + "\n")
-            .map_err(|source| FileError::Io { path: path.display().to_string(), source })?;
+        std::fs::write(out.temp.path(), text + "\n")
+            .map_err(|source| FileError::Io { path: out.path.display().to_string(), source })?;
+    }
+    for out in [Some(png), depth, heat, stats].into_iter().flatten() {
+        out.commit()?;
     }
     Ok(())
 }

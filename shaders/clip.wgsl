@@ -2,11 +2,13 @@
 // tile's objects, each grown by the hit tolerance. A translation of `src/cpu/clip.rs`.
 // An interval vec2f(t0, t1) is empty when t0 > t1.
 
-// The interval where the ray is inside the sphere (c, r).
+// The interval where the unit ray is inside the sphere (c, r), the half chord from the
+// closest approach h = |oc - b d| as (r - h)(r + h), which does not cancel far away.
 fn ray_sphere(o: vec3f, d: vec3f, c: vec3f, r: f32) -> vec2f {
     let oc = o - c;
     let b = dot(oc, d);
-    let disc = b * b - (dot(oc, oc) - r * r);
+    let h = length(oc - d * b);
+    let disc = (r - h) * (r + h);
     if (disc < 0.0) {
         return vec2f(1.0, 0.0);
     }

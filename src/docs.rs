@@ -14,3 +14,6 @@ pub mod quality {}
 
 #[doc = include_str!("../docs/stability.md")]
 pub mod stability {}
+
+#[doc = include_str!("../docs/reliability.md")]
+pub mod reliability {}

@@ -141,11 +141,11 @@ impl Frame {
         Frame { width, height, color, depth, normals, material_ids, counts, stats }
     }
 
-    /// Writes the colour as PNG.
+    /// Writes the colour as PNG, whatever the path's extension.
     #[cfg(feature = "png")]
     pub fn save_png(&self, path: impl AsRef<Path>) -> Result<()> {
         let path = path.as_ref();
-        self.color.save(path).map_err(|source| image_error(path, source))
+        self.color.save_with_format(path, image::ImageFormat::Png).map_err(|source| image_error(path, source))
     }
 
     /// Writes one of the per-pixel [`Counter`]s as a false-colour PNG on the viridis ramp,
@@ -159,7 +159,7 @@ impl Frame {
             let c = colorous::VIRIDIS.eval_continuous(self.counts[(y * self.width + x) as usize][i] as f64 / max);
             image::Rgba([c.r, c.g, c.b, 255])
         });
-        img.save(path).map_err(|source| image_error(path, source))
+        img.save_with_format(path, image::ImageFormat::Png).map_err(|source| image_error(path, source))
     }
 
     /// Writes the depth as a single-channel 32-bit float OpenEXR, channel `Z`, with

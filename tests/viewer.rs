@@ -20,8 +20,9 @@ mod viewport;
 use std::path::PathBuf;
 
 use eframe::egui::{self, accesskit::Role};
+use eframe::egui_wgpu;
 use egui_kittest::kittest::Queryable;
-use egui_kittest::{Harness, SnapshotOptions};
+use egui_kittest::{Harness, SnapshotOptions, wgpu};
 use glam::Vec3;
 use sdfmarch::scene::{Camera, Material, Primitive, RenderSettings, Scene, SceneFile, Transform};
 
@@ -35,11 +36,14 @@ const WINDOW: [f32; 2] = [900.0, 520.0];
 /// `common::gpu::skip`) without an adapter.
 fn viewer(path: PathBuf) -> Option<Harness<'static, Viewer>> {
     common::gpu::adapter()?;
+    // egui's own test device, which the viewer renders on as it does on eframe's.
+    let state = wgpu::create_render_state(wgpu::default_wgpu_setup(), egui_wgpu::RendererOptions::PREDICTABLE);
+    let viewer = Viewer::new(&state, Some(path)).expect("the viewer starts");
     let mut harness = Harness::builder()
         .with_size(WINDOW)
         .with_max_steps(8)
-        .wgpu()
-        .build_eframe(move |cc| Viewer::new(cc, Some(path)).expect("the viewer starts"));
+        .renderer(wgpu::WgpuTestRenderer::from_render_state(state))
+        .build_ui_state(|ui, viewer: &mut Viewer| viewer.show(ui), viewer);
     harness.run();
     Some(harness)
 }

@@ -3,7 +3,7 @@
 
 use std::path::{Path as FilePath, PathBuf};
 
-use eframe::egui;
+use eframe::{egui, egui_wgpu};
 use sdfmarch::compile::Tape;
 use sdfmarch::gpu::{KernelKind, Renderer};
 use sdfmarch::scene::{Blend, BlendOp, Primitive, PrimitiveKind, RenderSettings, SceneFile, SmoothKernel};
@@ -64,10 +64,10 @@ pub struct Viewer {
 }
 
 impl Viewer {
-    /// The viewer on eframe's own device, with the scene file at `path` or the showcase;
+    /// The viewer on egui's device (eframe's own, in the app), with the scene file at
+    /// `path` or the showcase;
     /// a file that does not load is reported, and the showcase shown.
-    pub fn new(cc: &eframe::CreationContext<'_>, path: Option<PathBuf>) -> Result<Viewer, String> {
-        let state = cc.wgpu_render_state.as_ref().ok_or("eframe is not running on wgpu")?;
+    pub fn new(state: &egui_wgpu::RenderState, path: Option<PathBuf>) -> Result<Viewer, String> {
         let requested = path.unwrap_or_else(|| shipped("showcase"));
         let (path, file, error) = match SceneFile::load(&requested) {
             Ok(file) => (requested, file, None),
@@ -721,6 +721,13 @@ impl Viewer {
 
 impl eframe::App for Viewer {
     fn ui(&mut self, ui: &mut egui::Ui, _frame: &mut eframe::Frame) {
+        self.show(ui);
+    }
+}
+
+impl Viewer {
+    /// The whole window's contents.
+    pub fn show(&mut self, ui: &mut egui::Ui) {
         let ctx = ui.ctx().clone();
         self.now = ctx.input(|i| i.time);
         if !ctx.input(|i| i.pointer.any_down()) {

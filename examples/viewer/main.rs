@@ -33,9 +33,8 @@ fn main() -> eframe::Result {
         "sdfmarch viewer",
         options,
         Box::new(move |cc| {
-            Ok(Box::new(
-                app::Viewer::new(cc, path).map_err(|e| -> Box<dyn std::error::Error + Send + Sync> { e.into() })?,
-            ))
+            let state = cc.wgpu_render_state.as_ref().ok_or("eframe is not running on wgpu")?;
+            Ok(Box::new(app::Viewer::new(state, path)?))
         }),
     )
 }

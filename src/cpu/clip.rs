@@ -4,11 +4,16 @@
 use super::pixel::Tracer;
 use crate::real::{Real, V3, v3};
 
-/// The `[t0, t1]` interval where the ray is inside the sphere `(c, r)`, or `None`.
+/// The `[t0, t1]` interval where the unit ray is inside the sphere `(c, r)`, or `None`.
+///
+/// The half chord comes from the ray's closest approach to the centre, `h = |oc - b d|`,
+/// as `(r - h)(r + h)`: the textbook `b^2 - (|oc|^2 - r^2)` subtracts two squares of the
+/// eye's distance and cancels in `f32` once that distance is large against `r`.
 fn ray_sphere<T: Real>(o: V3<T>, d: V3<T>, c: V3<T>, r: T) -> Option<(T, T)> {
     let oc = o - c;
     let b = oc.dot(d);
-    let disc = b * b - (oc.dot(oc) - r * r);
+    let h = (oc - d * b).length();
+    let disc = (r - h) * (r + h);
     if disc < T::ZERO {
         return None;
     }

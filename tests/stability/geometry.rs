@@ -81,6 +81,24 @@ fn far_from_the_origin_gives_the_same_picture() {
     }
 }
 
+/// A sphere seen from far away through a narrow view (issue 17): its silhouette in closed
+/// form on every path. The clips to bounding spheres computed `b^2 - (|oc|^2 - r^2)`, which
+/// cancels in f32 once `|oc|` is large against `r`; they must not.
+#[test]
+fn distant_objects_keep_their_silhouettes() {
+    for (radius, distance, fov) in [(10.0f32, 1e5f32, 0.02f32), (1.0, 1100.0, 0.15)] {
+        let scene = scene_of(&[(Primitive::Sphere { radius }, Transform::IDENTITY)]);
+        let camera = Camera::perspective_degrees(Vec3::new(0.0, 0.0, distance), Vec3::ZERO, fov);
+        let s = RenderSettings { max_distance: 2.0 * distance, ..settings(64) };
+        let c = case(format!("r {radius} from {distance}"), &scene, camera, s);
+        let shapes = [Shape::Sphere { c: DVec3::ZERO, r: radius as f64 }];
+        for (path, f) in render_views(&c).all() {
+            let slack = if path == "cpu-f64" { 1e-6 } else { 2e-5 };
+            assert_closed_form(&format!("{} [{path}]", c.name), &c, f, &shapes, slack);
+        }
+    }
+}
+
 /// Rays parallel to a ground plane and to a box's top and side faces, running in their
 /// planes (odd image sizes put the centre row and column exactly on them): ROUNDING
 /// against f64, and the closed-form hits.

@@ -1,0 +1,81 @@
+//! The render command checks every output before it does any work, and writes its outputs
+//! all or none: a bad output path or format is an error before the scene is even read,
+//! and a failure leaves nothing behind.
+
+#[path = "../examples/render.rs"]
+#[allow(dead_code)]
+mod render;
+
+use std::path::{Path, PathBuf};
+
+use clap::Parser;
+
+/// A directory of the test's own, empty.
+fn dir(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("sdfmarch-render-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).expect("temporary directory");
+    d
+}
+
+/// The render command's result for `args` (after the program name).
+fn render(args: &[&str]) -> sdfmarch::Result<()> {
+    render::run(render::Args::parse_from(std::iter::once("render").chain(args.iter().copied())))
+}
+
+/// The names of the files in `d`.
+fn files(d: &Path) -> Vec<String> {
+    let mut names: Vec<String> =
+        std::fs::read_dir(d).unwrap().map(|e| e.unwrap().file_name().to_string_lossy().into_owned()).collect();
+    names.sort();
+    names
+}
+
+fn showcase() -> String {
+    concat!(env!("CARGO_MANIFEST_DIR"), "/examples/scenes/showcase.json").into()
+}
+
+#[test]
+fn a_bad_output_is_refused_before_the_scene_is_read() {
+    let d = dir("early");
+    let stats = d.join("stats.json");
+    let stats = stats.to_str().unwrap();
+    // The scene does not exist: an error about it would mean the outputs came second.
+    for (output, names) in [("/nonexistent/x.png", "/nonexistent/x.png"), ("x.jpg", "--output")] {
+        let e = render(&["/no/such/scene.json", "-o", output, "--stats-json", stats]).unwrap_err().to_string();
+        assert!(e.contains(names) && !e.contains("scene.json"), "{output}: {e}");
+    }
+    let depth_png = d.join("d.png");
+    let e = render(&[
+        "/no/such/scene.json",
+        "-o",
+        d.join("a.png").to_str().unwrap(),
+        "--depth",
+        depth_png.to_str().unwrap(),
+    ])
+    .unwrap_err()
+    .to_string();
+    assert!(e.contains("--depth") && e.contains("exr"), "{e}");
+    assert!(files(&d).is_empty(), "nothing is written: {:?}", files(&d));
+}
+
+#[test]
+fn outputs_are_written_all_or_none() {
+    let d = dir("atomic");
+    let (png, exr, json) = (d.join("a.png"), d.join("d.exr"), d.join("s.json"));
+    let common = ["--device", "cpu", "--width", "32", "--height", "24"];
+    // An unwritable depth: the picture is not left behind either.
+    let mut args =
+        vec![showcase(), "-o".into(), png.display().to_string(), "--depth".into(), "/nonexistent/d.exr".into()];
+    args.extend(common.iter().map(|s| s.to_string()));
+    assert!(render(&args.iter().map(String::as_str).collect::<Vec<_>>()).is_err());
+    assert!(files(&d).is_empty(), "a failed render leaves {:?}", files(&d));
+    let mut args =
+        vec![showcase(), "-o".into(), png.display().to_string(), "--depth".into(), exr.display().to_string()];
+    args.extend(["--stats-json".into(), json.display().to_string()]);
+    args.extend(common.iter().map(|s| s.to_string()));
+    render(&args.iter().map(String::as_str).collect::<Vec<_>>()).expect("renders");
+    assert_eq!(files(&d), ["a.png", "d.exr", "s.json"], "the three outputs and no temporary file");
+    let picture = sdfmarch::image::open(&png).expect("a PNG").to_rgba8();
+    assert_eq!(picture.dimensions(), (32, 24));
+}

@@ -82,10 +82,10 @@ pub struct Args {
     stats_json: Option<PathBuf>,
 }
 
-/// An output file: checked before the render (its name's extension, its directory
-/// writable, by a temporary file made there), written to that temporary file after it,
-/// and renamed onto its path once every output is written, so that a failure leaves no
-/// output behind, new or half-written.
+/// An output file: checked before the render (its name's extension, not a directory, its
+/// directory writable, by a temporary file made there), written to that temporary file
+/// after it, and renamed onto its path once every output is written: a failure to render
+/// or write leaves no output behind, new or half-written.
 struct Output {
     path: PathBuf,
     temp: tempfile::NamedTempFile,
@@ -103,15 +103,25 @@ impl Output {
             }
             .into());
         }
+        if path.is_dir() {
+            return Err(SceneError::InvalidSetting {
+                field: flag.into(),
+                reason: format!("{} is a directory", path.display()),
+            }
+            .into());
+        }
         let dir = match path.parent() {
             Some(d) if !d.as_os_str().is_empty() => d,
             _ => Path::new("."),
         };
-        let temp = tempfile::Builder::new()
-            .prefix(".sdfmarch-")
-            .suffix(&format!(".{extension}"))
-            .tempfile_in(dir)
-            .map_err(|source| FileError::Io { path: path.display().to_string(), source })?;
+        let suffix = format!(".{extension}");
+        let mut builder = tempfile::Builder::new();
+        builder.prefix(".sdfmarch-").suffix(&suffix);
+        // As `fs::write` would make it: readable by all, less the umask.
+        #[cfg(unix)]
+        builder.permissions(std::os::unix::fs::PermissionsExt::from_mode(0o666));
+        let temp =
+            builder.tempfile_in(dir).map_err(|source| FileError::Io { path: path.display().to_string(), source })?;
         Ok(Output { path: path.to_path_buf(), temp })
     }
 
@@ -143,6 +153,19 @@ pub fn run(args: Args) -> sdfmarch::Result<()> {
     let depth = args.depth.as_deref().map(|p| Output::new("--depth", p, "exr", true)).transpose()?;
     let heat = heatmap.as_ref().map(|(_, p)| Output::new("--heatmap", Path::new(p), "png", true)).transpose()?;
     let stats = args.stats_json.as_deref().map(|p| Output::new("--stats-json", p, "json", false)).transpose()?;
+    let mut paths: Vec<&Path> = [Some(&png), depth.as_ref(), heat.as_ref(), stats.as_ref()]
+        .into_iter()
+        .flatten()
+        .map(|o| o.path.as_path())
+        .collect();
+    paths.sort();
+    if let Some(twice) = paths.windows(2).find(|w| w[0] == w[1]) {
+        return Err(SceneError::InvalidSetting {
+            field: "outputs".into(),
+            reason: format!("{} is named twice", twice[0].display()),
+        }
+        .into());
+    }
     let mut file = SceneFile::load(&args.scene)?;
     if let Some(w) = args.width {
         file.settings.width = w;

@@ -69,6 +69,36 @@ fn a_carved_face_belongs_to_the_subtrahend() {
     assert!((bowl.depth - 4.5).abs() < 1e-5 && bowl.node == hole, "{bowl:?}");
     let face = pick(&tape, DVec3::new(0.8, 0.0, 5.0), DVec3::NEG_Z, 100.0).unwrap();
     assert!((face.depth - 4.0).abs() < 1e-5 && face.node == block, "{face:?}");
+    // The carved face shows the subtrahend's material, as the renderers shade it.
+    assert_eq!((bowl.material, face.material), (n.index() as u32, m.index() as u32));
     // Starting past the scene, away from it: nothing.
     assert!(pick(&tape, DVec3::new(0.0, 0.0, 5.0), DVec3::Z, 100.0).is_none());
+}
+
+#[test]
+fn follows_rotations_and_scales_and_stops_where_told() {
+    let mut scene = Scene::new();
+    let m = scene.add_material(Material::new(Vec3::ONE)).unwrap();
+    // A box 2 x 0.5 x 0.5, turned a quarter about z and doubled: 1 wide along x, 4 tall.
+    let bar = scene.add_primitive(Primitive::Box { half_extents: Vec3::new(1.0, 0.25, 0.25) }, m).unwrap();
+    let turn = Transform {
+        translation: Vec3::new(3.0, 0.0, 0.0),
+        rotation: glam::Quat::from_rotation_z(std::f32::consts::FRAC_PI_2),
+        scale: 2.0,
+    };
+    scene.set_transform(bar, turn).unwrap();
+    scene.add_root(bar).unwrap();
+    let tape = Tape::compile(&scene).unwrap();
+    // Along -z at (3, 1.9): inside the bar's 4-unit height; its front face is at z = 0.5.
+    let hit = pick(&tape, DVec3::new(3.0, 1.9, 5.0), DVec3::new(0.0, 0.0, -2.0), 100.0).expect("the bar");
+    assert!((hit.depth - 4.5).abs() < 1e-5 && hit.node == bar, "{hit:?}");
+    // At (3, 2.1) the ray passes over its top; at (3.6, 0) beside it.
+    assert!(pick(&tape, DVec3::new(3.0, 2.1, 5.0), DVec3::NEG_Z, 100.0).is_none());
+    assert!(pick(&tape, DVec3::new(3.6, 0.0, 5.0), DVec3::NEG_Z, 100.0).is_none());
+    // Short of the surface, or with no direction: nothing.
+    assert!(pick(&tape, DVec3::new(3.0, 0.0, 5.0), DVec3::NEG_Z, 4.0).is_none());
+    assert!(pick(&tape, DVec3::new(3.0, 0.0, 5.0), DVec3::ZERO, 100.0).is_none());
+    // From inside the solid, the hit is where the ray starts.
+    let inside = pick(&tape, DVec3::new(3.0, 0.0, 0.0), DVec3::NEG_Z, 100.0).expect("inside");
+    assert_eq!(inside.depth, 0.0);
 }

@@ -56,6 +56,16 @@ fn a_bad_output_is_refused_before_the_scene_is_read() {
     .unwrap_err()
     .to_string();
     assert!(e.contains("--depth") && e.contains("exr"), "{e}");
+    // A directory for a file, and one path named twice.
+    let a = d.join("a.png");
+    let a = a.to_str().unwrap();
+    let dir_path = d.to_str().unwrap();
+    for args in [["-o", a, "--depth", dir_path], ["-o", a, "--stats-json", a]] {
+        let mut all = vec!["/no/such/scene.json"];
+        all.extend(args);
+        let e = render(&all).unwrap_err().to_string();
+        assert!(!e.contains("scene.json"), "{args:?}: {e}");
+    }
     assert!(files(&d).is_empty(), "nothing is written: {:?}", files(&d));
 }
 

@@ -1,7 +1,8 @@
-//! The example viewer, driven headless through egui_kittest on egui's wgpu renderer, on
-//! the device eframe would give it: what it shows is what the library renders, edits show
-//! without rebuilding the pipeline, clicks select what the closed-form projection says is
-//! there, undo and redo restore the document, and a broken file leaves the scene alone.
+//! The example viewer, driven headless through egui_kittest on egui's wgpu renderer (on
+//! the first adapter, lavapipe in CI): what it shows is what the library renders, edits
+//! show without rebuilding the pipeline, clicks select what the closed-form projection
+//! says is there, undo and redo restore the document, a broken file leaves the scene
+//! alone, and the outline's structural edits keep the field they should.
 
 #![allow(dead_code)]
 
@@ -24,7 +25,7 @@ use eframe::egui_wgpu;
 use egui_kittest::kittest::Queryable;
 use egui_kittest::{Harness, SnapshotOptions, wgpu};
 use glam::Vec3;
-use sdfmarch::scene::{Camera, Material, Primitive, RenderSettings, Scene, SceneFile, Transform};
+use sdfmarch::scene::{Blend, Camera, Material, Primitive, RenderSettings, Scene, SceneFile, Transform};
 
 use app::Viewer;
 use document::ItemKind;
@@ -74,11 +75,13 @@ fn shows_what_the_library_renders() {
     let mut r = common::gpu::renderer().expect("a renderer");
     r.upload(&sdfmarch::compile::Tape::compile(&file.scene).expect("compiles")).expect("upload");
     let settings = RenderSettings { width: shown.width(), height: shown.height(), ..file.settings };
-    let frame = r.render(&v.orbit.camera(), &file.lighting, &settings).expect("renders");
-    let (camera, start) = (v.orbit.camera(), file.camera);
-    assert!((camera.eye - start.eye).length() < 1e-5 && camera.target == start.target, "starts at the file's camera");
+    let frame = r.render(&file.camera, &file.lighting, &settings).expect("renders");
+    let camera = v.orbit.camera();
+    assert!(camera.up == file.camera.up && camera.projection == file.camera.projection, "the file's camera");
+    assert!((camera.eye - file.camera.eye).length() < 1e-5 && camera.target == file.camera.target);
+    // The orbit's eye is the file's to a rounding, which may flip a pixel or two.
     let differ = shown.pixels().zip(frame.color.pixels()).filter(|(a, b)| a != b).count();
-    assert_eq!(differ, 0, "{differ} of {} pixels differ from Renderer::render", shown.len() / 4);
+    assert!(differ * 500 < shown.len() / 4, "{differ} of {} pixels differ from Renderer::render", shown.len() / 4);
     assert!(v.viewport.counters.is_some_and(|c| c.hits > 0 && c.steps_per_pixel > 1.0));
 }
 
@@ -185,9 +188,63 @@ fn a_broken_file_shows_its_error_and_keeps_the_scene() {
 #[test]
 fn the_window_matches_its_snapshot() {
     let Some(mut h) = viewer(app::shipped("showcase")) else { return };
-    // The frame time is the one figure that varies from run to run.
-    let time = h.get_by_label_contains(" ms").rect();
-    h.mask(time);
+    // The stats name the adapter and its timings, which vary between machines and runs.
+    let stats = h.get_by_label("Stats").rect();
+    h.mask(egui::Rect::from_min_max(stats.min, egui::pos2(WINDOW[0], WINDOW[1])));
     // A GPU's shading may differ from lavapipe's by a rounding in a few texels.
     h.snapshot_options("viewer-showcase", &SnapshotOptions::new().max_failed_pixels(16));
+}
+
+/// The showcase's field at a few hundred points around its objects, in f64.
+fn field(doc: &document::Document) -> Vec<f64> {
+    let tape = doc.compile().expect("compiles").tape;
+    let mut rng = common::Rng::new(3);
+    (0..400)
+        .map(|_| {
+            sdfmarch::cpu::distance::<f64>(
+                &tape,
+                sdfmarch::cpu::v3(rng.range(-3.0, 3.0), rng.range(0.0, 2.5), rng.range(-1.5, 3.0)),
+            )
+        })
+        .collect()
+}
+
+fn assert_same_field(what: &str, a: &[f64], b: &[f64]) {
+    let worst = a.iter().zip(b).map(|(x, y)| (x - y).abs()).fold(0.0, f64::max);
+    assert!(worst < 1e-5, "{what}: the field moved by {worst}");
+}
+
+#[test]
+fn structural_edits_keep_the_field_of_a_union() {
+    let file = SceneFile::load(app::shipped("showcase")).expect("showcase");
+    let doc = document::Document::from_file(&file);
+    let before = field(&doc);
+    // `union #11` is union(rounded cylinder, a subtraction rotated and scaled inside it):
+    // moving the subtraction to a root of its own leaves the union of everything alone.
+    let mut moved = doc.clone();
+    let new = moved.make_root(&[1, 1]).expect("an operand");
+    assert_eq!(moved.get(&new).map(|i| i.name.as_str()), Some("subtraction #10"));
+    assert!(moved.get(&[1]).is_some_and(|i| i.name == "rounded_cylinder #1"), "the cylinder takes the union's place");
+    assert_same_field("make_root", &before, &field(&moved));
+    // And a union of two translated roots, one moved into the other's frame.
+    let mut combined = moved.clone();
+    let blend = combined.combine_roots(combined.roots.len() - 1, 3, Blend::union()).expect("two roots");
+    assert_eq!(combined.roots.len(), moved.roots.len() - 1);
+    assert!(matches!(combined.get(&blend).map(|i| &i.kind), Some(ItemKind::Blend { .. })));
+    assert_same_field("combine_roots", &before, &field(&combined));
+    // A union with a new primitive, then deleting that primitive, is where it began.
+    let mut wrapped = doc.clone();
+    let at = wrapped.wrap(
+        &[2],
+        Blend::union(),
+        document::Item::primitive("extra".into(), Primitive::Sphere { radius: 0.1 }, 0),
+    );
+    let at = at.expect("a root");
+    // The new primitive sits at the wrapped item's own origin, where the user sees it.
+    let world = |d: &document::Document, p: &[usize]| {
+        document::compose(&d.parent_frame(p), &d.get(p).expect("an item").transform).translation
+    };
+    assert!((world(&wrapped, &[at[0], 1]) - world(&doc, &[2])).length() < 1e-6, "placed at the item");
+    wrapped.take(&[at[0], 1]).expect("the new operand");
+    assert_same_field("wrap then take", &before, &field(&wrapped));
 }

@@ -9,7 +9,7 @@ use sdfmarch::gpu::{KernelKind, Renderer};
 use sdfmarch::scene::{Blend, BlendOp, Primitive, PrimitiveKind, RenderSettings, SceneFile, SmoothKernel};
 
 use super::colormap::{Quantity, legend};
-use super::document::{Compiled, Document, History, Item, ItemKind, Path, euler_degrees, from_euler_degrees};
+use super::document::{Compiled, Document, History, Item, ItemKind, Path, Snapshot, euler_degrees, from_euler_degrees};
 use super::orbit::Orbit;
 use super::viewport::{ViewMode, Viewport};
 
@@ -19,6 +19,16 @@ pub const SHIPPED: &[&str] = &["showcase", "primitives", "spheres-1024"];
 /// The shipped scene `name`'s path.
 pub fn shipped(name: &str) -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("examples/scenes").join(format!("{name}.json"))
+}
+
+/// Where Save writes a file opened from `path`: the file itself, or for a shipped scene
+/// (the tests' input) a copy of that name in the working directory.
+fn save_path(path: &FilePath) -> String {
+    let shipped_dir = shipped("showcase");
+    match (path.parent(), path.file_name()) {
+        (Some(parent), Some(name)) if Some(parent) == shipped_dir.parent() => name.to_string_lossy().into_owned(),
+        _ => path.display().to_string(),
+    }
 }
 
 /// How long after the last input the view counts as still moving, in seconds.
@@ -65,22 +75,25 @@ pub struct Viewer {
 
 impl Viewer {
     /// The viewer on egui's device (eframe's own, in the app), with the scene file at
-    /// `path` or the showcase;
-    /// a file that does not load is reported, and the showcase shown.
+    /// `path` or the showcase; a file that does not load, compile or upload is reported,
+    /// and the showcase shown.
     pub fn new(state: &egui_wgpu::RenderState, path: Option<PathBuf>) -> Result<Viewer, String> {
         let requested = path.unwrap_or_else(|| shipped("showcase"));
-        let (path, file, error) = match SceneFile::load(&requested) {
-            Ok(file) => (requested, file, None),
+        let mut renderer = Renderer::new(&state.device, &state.queue).map_err(|e| e.to_string())?;
+        let mut start = |path: &FilePath| -> sdfmarch::Result<(Document, Compiled)> {
+            let doc = Document::from_file(&SceneFile::load(path)?);
+            let compiled = doc.compile()?;
+            renderer.upload(&compiled.tape)?;
+            Ok((doc, compiled))
+        };
+        let (path, (doc, compiled), error) = match start(&requested) {
+            Ok(started) => (requested, started, None),
             Err(e) => {
                 let showcase = shipped("showcase");
-                let file = SceneFile::load(&showcase).map_err(|e| e.to_string())?;
-                (showcase, file, Some(format!("{}: {e}", requested.display())))
+                let started = start(&showcase).map_err(|e| e.to_string())?;
+                (showcase, started, Some(format!("{}: {e}", requested.display())))
             }
         };
-        let doc = Document::from_file(&file);
-        let compiled = doc.compile().map_err(|e| e.to_string())?;
-        let mut renderer = Renderer::new(&state.device, &state.queue).map_err(|e| e.to_string())?;
-        renderer.upload(&compiled.tape).map_err(|e| e.to_string())?;
         Ok(Viewer {
             orbit: Orbit::from_camera(&doc.camera),
             saved: doc.clone(),
@@ -97,7 +110,7 @@ impl Viewer {
             steps_max: 64.0,
             evals_max: 512.0,
             kernel: KernelKind::default(),
-            path_field: path.display().to_string(),
+            path_field: save_path(&path),
             screenshot_field: "viewer.png".into(),
             recent: vec![path.clone()],
             file: Some(path),
@@ -112,21 +125,15 @@ impl Viewer {
 
     /// Opens the scene file at `path`; a bad file leaves the current scene and says why.
     pub fn open(&mut self, path: &FilePath) {
-        match SceneFile::load(path).and_then(|file| {
-            let doc = Document::from_file(&file);
-            doc.compile().map(|c| (doc, c))
-        }) {
+        let loaded = SceneFile::load(path).map(|file| Document::from_file(&file));
+        match loaded.and_then(|doc| self.upload(&doc).map(|c| (doc, c))) {
             Ok((doc, compiled)) => {
-                if let Err(e) = self.renderer.upload(&compiled.tape) {
-                    self.error = Some(e.to_string());
-                    return;
-                }
                 self.orbit = Orbit::from_camera(&doc.camera);
                 (self.saved, self.doc, self.compiled) = (doc.clone(), doc, compiled);
                 self.history = History::default();
                 self.selected = None;
                 self.file = Some(path.to_path_buf());
-                self.path_field = path.display().to_string();
+                self.path_field = save_path(path);
                 self.recent.retain(|p| p != path);
                 self.recent.insert(0, path.to_path_buf());
                 self.recent.truncate(RECENT);
@@ -157,52 +164,69 @@ impl Viewer {
         self.doc != self.saved
     }
 
-    /// Applies `edit` to the document and shows it; an edit the scene rejects is undone
-    /// and its error shown. One pointer gesture is one undo step.
-    pub fn edit(&mut self, edit: impl FnOnce(&mut Document)) {
-        let before = self.doc.clone();
-        edit(&mut self.doc);
-        if self.doc == before {
-            return;
-        }
-        match self.doc.compile().and_then(|c| self.renderer.upload(&c.tape).map(|()| c)) {
-            Ok(compiled) => {
-                self.compiled = compiled;
-                if !self.in_gesture {
-                    self.history.record(before);
-                }
-                self.in_gesture = true;
-                self.error = None;
-                self.changed();
-            }
-            Err(e) => {
-                self.doc = before;
-                self.error = Some(e.to_string());
-            }
-        }
+    /// Compiles `doc` and uploads it.
+    fn upload(&mut self, doc: &Document) -> sdfmarch::Result<Compiled> {
+        let compiled = doc.compile()?;
+        self.renderer.upload(&compiled.tape)?;
+        Ok(compiled)
     }
 
-    /// Steps back one edit.
-    pub fn undo(&mut self) {
-        if let Some(doc) = self.history.undo(self.doc.clone()) {
-            self.restore(doc);
+    /// Applies `edit` to the document and shows it, and returns whether it took; an edit
+    /// the scene rejects is undone and its error shown. One pointer gesture is one undo
+    /// step. An edit of the settings alone leaves the tape as it is.
+    pub fn edit(&mut self, edit: impl FnOnce(&mut Document)) -> bool {
+        let mut doc = self.doc.clone();
+        edit(&mut doc);
+        if doc == self.doc {
+            return false;
         }
+        let geometry = doc.roots != self.doc.roots || doc.materials != self.doc.materials;
+        if geometry {
+            match self.upload(&doc) {
+                Ok(compiled) => self.compiled = compiled,
+                Err(e) => {
+                    self.error = Some(e.to_string());
+                    return false;
+                }
+            }
+        }
+        let before = std::mem::replace(&mut self.doc, doc);
+        if !self.in_gesture {
+            self.history.record(Snapshot { doc: before, selected: self.selected.clone() });
+        }
+        self.in_gesture = true;
+        self.error = None;
+        self.changed();
+        true
+    }
+
+    /// Steps back one edit, to the document and selection before it.
+    pub fn undo(&mut self) {
+        self.step(true);
     }
 
     /// Steps forward one undone edit.
     pub fn redo(&mut self) {
-        if let Some(doc) = self.history.redo(self.doc.clone()) {
-            self.restore(doc);
-        }
+        self.step(false);
     }
 
-    fn restore(&mut self, doc: Document) {
-        match doc.compile().and_then(|c| self.renderer.upload(&c.tape).map(|()| c)) {
+    /// Undoes (`back`) or redoes one edit; the history moves only once the document
+    /// it returns to has compiled and uploaded.
+    fn step(&mut self, back: bool) {
+        let target = if back { self.history.peek_undo() } else { self.history.peek_redo() };
+        let Some(target) = target.cloned() else { return };
+        match self.upload(&target.doc) {
             Ok(compiled) => {
-                (self.doc, self.compiled) = (doc, compiled);
-                if self.selected.as_ref().is_some_and(|p| self.doc.get(p).is_none()) {
-                    self.selected = None;
+                let now = Snapshot {
+                    doc: std::mem::replace(&mut self.doc, target.doc),
+                    selected: std::mem::replace(&mut self.selected, target.selected),
+                };
+                if back {
+                    self.history.undo(now);
+                } else {
+                    self.history.redo(now);
                 }
+                self.compiled = compiled;
                 self.changed();
             }
             Err(e) => self.error = Some(e.to_string()),
@@ -218,6 +242,9 @@ impl Viewer {
     /// Selects the primitive under `at`, in `[0, 1]` across the viewport of `full`
     /// pixels, by a CPU ray cast on the same tape.
     pub fn pick(&mut self, at: egui::Vec2, full: [u32; 2]) {
+        if full.contains(&0) {
+            return;
+        }
         let camera = self.orbit.camera();
         let (i, j) = ((at.x * full[0] as f32) as u32, (at.y * full[1] as f32) as u32);
         let (origin, dir) = camera.ray(i.min(full[0] - 1), j.min(full[1] - 1), full[0], full[1]);
@@ -234,11 +261,6 @@ impl Viewer {
                 self.selected = None;
             }
         }
-    }
-
-    /// The render settings the viewport uses.
-    fn settings(&self) -> RenderSettings {
-        self.doc.settings
     }
 
     fn frame_all(&mut self) {
@@ -291,6 +313,10 @@ impl Viewer {
 
     /// Keyboard shortcuts.
     fn shortcuts(&mut self, ctx: &egui::Context) {
+        // Keys typed into a text or number field are the field's.
+        if ctx.egui_wants_keyboard_input() {
+            return;
+        }
         let (redo, undo, frame_sel, frame_all) = ctx.input_mut(|i| {
             let cmd = egui::Modifiers::COMMAND;
             // Redo first: the plain shortcut also matches with Shift held.
@@ -396,8 +422,9 @@ impl Viewer {
             if ui.button("+ Sphere").clicked() {
                 let name = self.doc.new_name("sphere");
                 let item = Item::primitive(name, Primitive::Sphere { radius: 0.5 }, 0);
-                self.edit(|doc| doc.roots.push(item));
-                self.selected = Some(vec![self.doc.roots.len() - 1]);
+                if self.edit(|doc| doc.roots.push(item)) {
+                    self.selected = Some(vec![self.doc.roots.len() - 1]);
+                }
             }
             ui.label(format!("{} roots", self.doc.roots.len()));
         });
@@ -440,37 +467,46 @@ impl Viewer {
                 if ui.button(op.name()).clicked() {
                     let other = Item::primitive(self.doc.new_name("sphere"), Primitive::Sphere { radius: 0.4 }, 0);
                     let blend = Blend::new(op, if op.is_smooth() { 0.1 } else { 0.0 });
-                    self.edit(|doc| {
+                    if self.edit(|doc| {
                         doc.wrap(path, blend, other);
-                    });
-                    self.selected = Some(path.to_vec());
+                    }) {
+                        self.selected = Some(path.to_vec());
+                    }
                     ui.close();
                 }
             }
         });
         if path.len() > 1 && ui.button("Make root").clicked() {
             let mut new = None;
-            self.edit(|doc| new = doc.make_root(path));
-            self.selected = new;
+            if self.edit(|doc| new = doc.make_root(path)) {
+                self.selected = new;
+            }
             ui.close();
         }
         if path.len() == 1 && self.doc.roots.len() > 1 {
+            let names: Vec<String> = self.doc.roots.iter().map(|r| r.name.clone()).collect();
+            let mut chosen = None;
             ui.menu_button("Union into root", |ui| {
-                for onto in 0..self.doc.roots.len() {
-                    if onto != path[0] && ui.button(self.doc.roots[onto].name.clone()).clicked() {
-                        let mut new = None;
-                        self.edit(|doc| new = doc.combine_roots(path[0], onto, Blend::union()));
-                        self.selected = new;
+                for (onto, name) in names.iter().enumerate() {
+                    if onto != path[0] && ui.button(name).clicked() {
+                        chosen = Some(onto);
                         ui.close();
                     }
                 }
             });
+            if let Some(onto) = chosen {
+                let mut new = None;
+                if self.edit(|doc| new = doc.combine_roots(path[0], onto, Blend::union())) {
+                    self.selected = new;
+                }
+            }
         }
         if ui.button("Delete").clicked() {
-            self.edit(|doc| {
+            if self.edit(|doc| {
                 doc.take(path);
-            });
-            self.selected = None;
+            }) {
+                self.selected = None;
+            }
             ui.close();
         }
     }
@@ -491,7 +527,7 @@ impl Viewer {
             let label = ui.label("Translation").id;
             ui.horizontal(|ui| {
                 for v in new.transform.translation.as_mut() {
-                    ui.add(egui::DragValue::new(v).speed(0.01).range(-1e4..=1e4)).labelled_by(label);
+                    ui.add(egui::DragValue::new(v).speed(0.01)).labelled_by(label);
                 }
             });
             ui.end_row();
@@ -499,8 +535,9 @@ impl Viewer {
             let mut angles = euler_degrees(new.transform.rotation);
             let before = angles;
             ui.horizontal(|ui| {
-                for a in &mut angles {
-                    ui.add(egui::DragValue::new(a).speed(0.5).range(-180.0..=180.0)).labelled_by(label);
+                // Pitch spans a half turn, the others a whole one (`euler_degrees`).
+                for (a, limit) in angles.iter_mut().zip([90.0, 180.0, 180.0]) {
+                    ui.add(egui::DragValue::new(a).speed(0.5).range(-limit..=limit)).labelled_by(label);
                 }
             });
             if angles != before {
@@ -508,7 +545,13 @@ impl Viewer {
             }
             ui.end_row();
             let label = ui.label("Scale").id;
-            ui.add(egui::DragValue::new(&mut new.transform.scale).speed(0.005).range(1e-3..=1e3)).labelled_by(label);
+            ui.add(
+                egui::DragValue::new(&mut new.transform.scale)
+                    .speed(0.005)
+                    .range(1e-6..=1e6)
+                    .clamp_existing_to_range(false),
+            )
+            .labelled_by(label);
             ui.end_row();
         });
         ui.separator();
@@ -562,16 +605,18 @@ impl Viewer {
         let mut s = self.doc.settings;
         egui::Grid::new("quality").num_columns(2).show(ui, |ui| {
             let label = ui.label("Max steps").id;
-            ui.add(egui::DragValue::new(&mut s.max_steps).range(1..=4096)).labelled_by(label);
+            ui.add(egui::DragValue::new(&mut s.max_steps).range(1..=RenderSettings::MAX_STEPS)).labelled_by(label);
             ui.end_row();
             let label = ui.label("Epsilon").id;
-            ui.add(egui::DragValue::new(&mut s.epsilon).speed(0.01).range(0.01..=10.0)).labelled_by(label);
+            ui.add(egui::DragValue::new(&mut s.epsilon).speed(0.01).range(1e-4..=10.0).clamp_existing_to_range(false))
+                .labelled_by(label);
             ui.end_row();
             let label = ui.label("Omega").id;
-            ui.add(egui::Slider::new(&mut s.omega, 1.0..=1.99)).labelled_by(label);
+            ui.add(egui::Slider::new(&mut s.omega, 1.0..=1.99).clamping(egui::SliderClamping::Edits))
+                .labelled_by(label);
             ui.end_row();
             let label = ui.label("Shadow steps").id;
-            ui.add(egui::DragValue::new(&mut s.shadow_steps).range(0..=1024)).labelled_by(label);
+            ui.add(egui::DragValue::new(&mut s.shadow_steps).range(0..=RenderSettings::MAX_STEPS)).labelled_by(label);
             ui.end_row();
             ui.label("Culling");
             ui.checkbox(&mut s.cull, "culling and pruning");
@@ -588,7 +633,7 @@ impl Viewer {
             self.edit(|doc| doc.settings = s);
         }
         let mut kernel = self.kernel;
-        egui::ComboBox::from_label("Kernel").selected_text(kernel.name()).show_ui(ui, |ui| {
+        egui::ComboBox::new("gpu-kernel", "Kernel").selected_text(kernel.name()).show_ui(ui, |ui| {
             for k in [KernelKind::Specialised, KernelKind::Generic, KernelKind::Generated] {
                 ui.selectable_value(&mut kernel, k, k.name());
             }
@@ -692,7 +737,7 @@ impl Viewer {
         if self.dirty || size != self.viewport.size || (!moving && self.viewport.scale < 1.0) {
             let camera = self.orbit.camera();
             let range = self.view_range();
-            let (mode, lighting, settings) = (self.mode, self.doc.lighting.clone(), self.settings());
+            let (mode, lighting, settings) = (self.mode, self.doc.lighting.clone(), self.doc.settings);
             match self.viewport.render(
                 &mut self.renderer,
                 full,
@@ -791,7 +836,9 @@ fn primitive_ui(ui: &mut egui::Ui, shape: &mut Primitive) {
             let range = if signed { -1e4..=1e4 } else { 0.0..=1e4 };
             let drag = |ui: &mut egui::Ui, v: &mut sdfmarch::serde_json::Value| {
                 let mut x = v.as_f64().unwrap_or(0.0) as f32;
-                if ui.add(egui::DragValue::new(&mut x).speed(0.005).range(range.clone())).labelled_by(label).changed() {
+                let widget =
+                    egui::DragValue::new(&mut x).speed(0.005).range(range.clone()).clamp_existing_to_range(false);
+                if ui.add(widget).labelled_by(label).changed() {
                     *v = x.into();
                 }
             };
@@ -802,7 +849,6 @@ fn primitive_ui(ui: &mut egui::Ui, shape: &mut Primitive) {
             ui.end_row();
         }
     });
-    fields.insert("type".into(), kind.name().into());
     if let Ok(edited) = sdfmarch::serde_json::from_value(sdfmarch::serde_json::Value::Object(fields)) {
         *shape = edited;
     }
@@ -819,13 +865,22 @@ fn material_ui(ui: &mut egui::Ui, material: &mut usize, count: usize) {
 
 /// The blend's operation, kernel and thickness.
 fn blend_ui(ui: &mut egui::Ui, blend: &mut Blend) {
-    egui::ComboBox::from_label("Blend").selected_text(blend.op.name()).show_ui(ui, |ui| {
-        for &op in BlendOp::ALL {
-            ui.selectable_value(&mut blend.op, op, op.name());
+    let mut op = blend.op;
+    egui::ComboBox::from_label("Blend").selected_text(op.name()).show_ui(ui, |ui| {
+        for &o in BlendOp::ALL {
+            ui.selectable_value(&mut op, o, o.name());
         }
     });
+    if op != blend.op {
+        // A hard operation has no thickness or kernel; a smooth one needs a thickness.
+        *blend = match op.is_smooth() {
+            true if blend.op.is_smooth() => Blend { op, ..*blend },
+            true => Blend::new(op, 0.1),
+            false => Blend::new(op, 0.0),
+        };
+    }
     if blend.op.is_smooth() {
-        egui::ComboBox::from_label("Kernel").selected_text(blend.kernel.name()).show_ui(ui, |ui| {
+        egui::ComboBox::new("blend-kernel", "Kernel").selected_text(blend.kernel.name()).show_ui(ui, |ui| {
             for &k in SmoothKernel::ALL {
                 ui.selectable_value(&mut blend.kernel, k, k.name());
             }

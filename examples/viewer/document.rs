@@ -103,12 +103,15 @@ impl Document {
         let mut taken = if parent.is_empty() {
             (side < self.roots.len()).then(|| self.roots.remove(side))?
         } else {
-            let blend = self.get_mut(parent)?;
-            let ItemKind::Blend { a, b, .. } = &blend.kind else { return None };
-            let (gone, kept) = if side == 0 { (a, b) } else { (b, a) };
-            let (gone, mut kept) = ((**gone).clone(), (**kept).clone());
+            let slot = self.get_mut(parent)?;
+            if side > 1 || !matches!(slot.kind, ItemKind::Blend { .. }) {
+                return None;
+            }
+            let blend = std::mem::replace(slot, Item::primitive(String::new(), Primitive::Sphere { radius: 0.0 }, 0));
+            let ItemKind::Blend { a, b, .. } = blend.kind else { unreachable!("checked above") };
+            let (gone, mut kept) = if side == 0 { (*a, *b) } else { (*b, *a) };
             kept.transform = compose(&blend.transform, &kept.transform);
-            *blend = kept;
+            *slot = kept;
             gone
         };
         taken.transform = compose(&frame, &taken.transform);
@@ -126,17 +129,16 @@ impl Document {
         Some(vec![self.roots.len() - 1])
     }
 
-    /// Replaces the item at `path` by a blend of it and `other` (in the blend's frame,
-    /// the item's parent frame); returns the path of the blend.
+    /// Replaces the item at `path` by a blend of it and `other`. The blend takes the
+    /// item's place and transform, so `other` sits in the item's own frame; returns the
+    /// path of the blend.
     pub fn wrap(&mut self, path: &[usize], blend: Blend, other: Item) -> Option<Path> {
         let target = self.get_mut(path)?;
-        let inner = std::mem::replace(target, other.clone());
+        let placeholder = Item::primitive(String::new(), Primitive::Sphere { radius: 0.0 }, 0);
+        let mut inner = std::mem::replace(target, placeholder);
+        let transform = std::mem::replace(&mut inner.transform, Transform::IDENTITY);
         let name = format!("{} {}", blend.op.name(), inner.name);
-        *target = Item {
-            name,
-            transform: Transform::IDENTITY,
-            kind: ItemKind::Blend { blend, a: Box::new(inner), b: Box::new(other) },
-        };
+        *target = Item { name, transform, kind: ItemKind::Blend { blend, a: Box::new(inner), b: Box::new(other) } };
         Some(path.to_vec())
     }
 
@@ -145,18 +147,23 @@ impl Document {
         if from == onto || from >= self.roots.len() || onto >= self.roots.len() {
             return None;
         }
-        let moved = self.roots.remove(from);
+        let mut moved = self.roots.remove(from);
         let onto = if from < onto { onto - 1 } else { onto };
+        // The blend takes the root's transform: the moved root goes into its frame.
+        moved.transform = compose(&inverse(&self.roots[onto].transform), &moved.transform);
         self.wrap(&[onto], blend, moved)
     }
 
     /// A name for a new item that says what it is: `what` and a number.
     pub fn new_name(&self, what: &str) -> String {
-        let mut count = 0;
+        let mut largest = 0;
         for root in &self.roots {
-            root.visit(&mut |item| count += usize::from(item.name.starts_with(what)));
+            root.visit(&mut |item| {
+                let number = item.name.strip_prefix(what).and_then(|rest| rest.trim().parse::<usize>().ok());
+                largest = largest.max(number.unwrap_or(0));
+            });
         }
-        format!("{what} {}", count + 1)
+        format!("{what} {}", largest + 1)
     }
 }
 
@@ -191,6 +198,13 @@ impl Item {
     }
 }
 
+/// The inverse of a similarity transform.
+pub fn inverse(t: &Transform) -> Transform {
+    let rotation = t.rotation.inverse();
+    let scale = 1.0 / t.scale;
+    Transform { translation: rotation * (-t.translation * scale), rotation, scale }
+}
+
 /// `outer` after `inner`: the similarity transform of a child of frame `outer`.
 pub fn compose(outer: &Transform, inner: &Transform) -> Transform {
     Transform {
@@ -214,7 +228,10 @@ fn item(scene: &Scene, id: NodeId) -> Item {
         ItemKind::Primitive { shape, .. } => shape.kind().name(),
         ItemKind::Blend { blend, .. } => blend.op.name(),
     };
-    Item { name: format!("{what} #{id}"), transform: node.transform, kind }
+    // Files may hold quaternions of any length (normalised on compile); the editor's
+    // compositions and angles need unit ones.
+    let transform = Transform { rotation: node.transform.rotation.normalize(), ..node.transform };
+    Item { name: format!("{what} #{id}"), transform, kind }
 }
 
 /// Adds `item` to the arena, children first, recording each node's path.
@@ -253,32 +270,49 @@ fn push(
     Ok(id)
 }
 
+/// A document with the selection it had, as undo and redo restore it.
+#[derive(Clone, Debug)]
+pub struct Snapshot {
+    pub doc: Document,
+    pub selected: Option<Path>,
+}
+
 /// Undo and redo, as whole documents: small next to a frame, and never out of step.
 #[derive(Default)]
 pub struct History {
-    undo: Vec<Document>,
-    redo: Vec<Document>,
+    undo: Vec<Snapshot>,
+    redo: Vec<Snapshot>,
 }
 
 impl History {
-    /// Records `before`, the document as it was before an edit.
-    pub fn record(&mut self, before: Document) {
+    /// Records `before`, the state before an edit.
+    pub fn record(&mut self, before: Snapshot) {
         self.undo.push(before);
         self.redo.clear();
     }
 
-    /// The document before the last edit, with `now` kept for redo.
-    pub fn undo(&mut self, now: Document) -> Option<Document> {
-        let before = self.undo.pop()?;
-        self.redo.push(now);
-        Some(before)
+    /// The state an undo returns to.
+    pub fn peek_undo(&self) -> Option<&Snapshot> {
+        self.undo.last()
     }
 
-    /// The document the last undo left, with `now` kept for undo.
-    pub fn redo(&mut self, now: Document) -> Option<Document> {
-        let after = self.redo.pop()?;
-        self.undo.push(now);
-        Some(after)
+    /// The state a redo returns to.
+    pub fn peek_redo(&self) -> Option<&Snapshot> {
+        self.redo.last()
+    }
+
+    /// Steps back: drops the state [`Self::peek_undo`] gave, and keeps `now` for redo.
+    pub fn undo(&mut self, now: Snapshot) {
+        if self.undo.pop().is_some() {
+            self.redo.push(now);
+        }
+    }
+
+    /// Steps forward: drops the state [`Self::peek_redo`] gave, and keeps `now` for undo.
+    pub fn redo(&mut self, now: Snapshot) {
+        if self.redo.pop().is_some() {
+            self.undo.push(now);
+        }
     }
 
     pub fn can_undo(&self) -> bool {
@@ -290,8 +324,8 @@ impl History {
     }
 }
 
-/// Rotation as Euler angles in degrees (yaw about y, pitch about x, roll about z), as the
-/// inspector shows it.
+/// Rotation as Euler angles in degrees, `[pitch about x, yaw about y, roll about z]`
+/// (applied yaw, then pitch, then roll; pitch within ±90°), as the inspector shows it.
 pub fn euler_degrees(q: Quat) -> [f32; 3] {
     let (y, x, z) = q.to_euler(sdfmarch::glam::EulerRot::YXZ);
     [x.to_degrees(), y.to_degrees(), z.to_degrees()]

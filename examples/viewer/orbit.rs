@@ -15,6 +15,8 @@ pub struct Orbit {
     /// Vertical field of view of the perspective projection, in degrees.
     pub fov_degrees: f32,
     pub orthographic: bool,
+    /// The camera's up direction, as the file has it.
+    pub up: Vec3,
 }
 
 /// The steepest pitch, short of the pole where the look-at basis turns over.
@@ -37,6 +39,7 @@ impl Orbit {
             distance,
             fov_degrees,
             orthographic,
+            up: camera.up,
         }
     }
 
@@ -46,9 +49,9 @@ impl Orbit {
         let eye = self.target + self.distance * self.direction();
         if self.orthographic {
             let height = 2.0 * self.distance * (self.fov_degrees.to_radians() * 0.5).tan();
-            Camera::orthographic(eye, self.target, height)
+            Camera::orthographic(eye, self.target, height).with_up(self.up)
         } else {
-            Camera::perspective_degrees(eye, self.target, self.fov_degrees)
+            Camera::perspective_degrees(eye, self.target, self.fov_degrees).with_up(self.up)
         }
     }
 

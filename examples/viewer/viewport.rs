@@ -22,7 +22,7 @@ const MIN_SCALE: f32 = 1.0 / 16.0;
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum ViewMode {
     Shaded,
-    /// A false-colour view, from `low` to `high` along the ramp.
+    /// A false-colour view of a quantity, along the ramp between the ends `render` takes.
     Mapped(Quantity),
 }
 
@@ -35,7 +35,7 @@ struct Planes {
 }
 
 /// The per-pixel counters of the last full-resolution frame.
-#[derive(Clone, Copy, Debug, Default)]
+#[derive(Clone, Copy, Debug)]
 pub struct Counters {
     pub hits: u64,
     pub steps_per_pixel: f64,
@@ -52,7 +52,7 @@ pub struct Viewport {
     /// The scale of the last render, and its size in pixels.
     pub scale: f32,
     pub size: [u32; 2],
-    /// Milliseconds per million pixels, from the last frames.
+    /// Milliseconds per million pixels, from the last frame.
     ms_per_megapixel: Option<f64>,
     /// The last frame's time in milliseconds, and whether it is GPU time (timestamps) or
     /// wall time around the submission.

@@ -14,10 +14,11 @@ pub struct Pick {
     pub depth: f64,
     /// The surface point.
     pub point: DVec3,
-    /// The primitive node whose own surface is nearest to the point: the one the user
-    /// sees there, blends and all.
+    /// The primitive node whose own distance at the point is smallest in magnitude: the
+    /// one whose surface is there, or nearest to it inside a smooth blend.
     pub node: NodeId,
-    /// The material at the point (an index into the scene's materials), blends and all.
+    /// The dominant material at the point (an index into the scene's materials), as the
+    /// renderers shade it.
     pub material: u32,
 }
 
@@ -27,8 +28,9 @@ const PICK_STEPS: u32 = 4096;
 /// Sphere-traces the ray from `origin` along `direction` (any non-zero length) over the
 /// tape, in `f64`, up to `max_distance`, and returns the first hit with the primitive
 /// nearest to it: what an editor's click selects. A hit is where the distance falls below
-/// `1e-6 (1 + t)`; `None` where the ray leaves the scene, passes `max_distance` or runs
-/// out of steps first.
+/// `1e-6 (1 + t)`; an origin inside a solid is a hit at depth 0. `None` where the ray
+/// leaves the scene, passes `max_distance` or runs out of steps first, and for a zero or
+/// non-finite direction.
 ///
 /// ```
 /// use sdfmarch::compile::Tape;

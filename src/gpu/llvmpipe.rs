@@ -4,7 +4,6 @@
 //! unrolls the interpreter where a pixel could get there.
 
 use crate::scene::{Lighting, RenderSettings};
-use crate::{GpuError, Result};
 
 /// llvmpipe ends all loops of an invocation once their iterations add up to this.
 pub(super) const LOOP_LIMIT: u64 = 65535;
@@ -22,33 +21,22 @@ pub(super) struct LoopIterations {
 /// anyway, 4 under four times the limit, else 16. The worst case is the primary steps
 /// times `iterations.primary`, plus, where the frame is shaded, four normal taps, the
 /// material sample and every shadow step of every shadowed light times
-/// `iterations.full`. Adapters that are not CPUs always get 1. Past 16 times the limit
-/// no unrolling covers the worst case, and the render could be wrong: an error says so.
+/// `iterations.full`. Adapters that are not CPUs always get 1.
 pub(super) fn unroll(
     cpu_adapter: bool,
     settings: &RenderSettings,
     lighting: &Lighting,
     iterations: LoopIterations,
-) -> Result<u32> {
+) -> u32 {
     let shadow_rays = lighting.lights.iter().filter(|l| l.shadows).count() as u64;
     let surface = if settings.shading { 5 + settings.shadow_steps as u64 * shadow_rays } else { 0 };
     let worst = settings.max_steps as u64 * iterations.primary + surface * iterations.full;
     match worst {
-        _ if !cpu_adapter || worst < LOOP_LIMIT => Ok(1),
-        _ if worst < 4 * LOOP_LIMIT => Ok(4),
-        _ if worst < MAX_UNROLL as u64 * LOOP_LIMIT => Ok(MAX_UNROLL),
-        _ => Err(GpuError::DeviceLimit {
-            what: "a pixel's worst case of loop iterations on llvmpipe (unrolled 16 times; the CPU path, \
-                   `cpu::render`, has no such limit)",
-            value: worst,
-            limit: MAX_UNROLL as u64 * LOOP_LIMIT,
-        }
-        .into()),
+        _ if !cpu_adapter || worst < LOOP_LIMIT => 1,
+        _ if worst < 4 * LOOP_LIMIT => 4,
+        _ => 16,
     }
 }
-
-/// The deepest unrolling: beyond it the kernel's compile time grows past its use.
-const MAX_UNROLL: u32 = 16;
 
 #[cfg(test)]
 mod tests {
@@ -69,19 +57,15 @@ mod tests {
     fn unrolls_only_past_the_limit_on_cpu_adapters() {
         let (s, l) = steps(251);
         // 256 evaluations of 256 iterations: 65536, one past the limit.
-        assert_eq!(unroll(true, &s, &l, same(255)).ok(), Some(1), "65280 iterations are within the limit");
-        assert_eq!(unroll(true, &s, &l, same(256)).ok(), Some(4));
-        assert_eq!(unroll(false, &s, &l, same(256)).ok(), Some(1), "a hardware GPU never unrolls");
+        assert_eq!(unroll(true, &s, &l, same(255)), 1, "65280 iterations are within the limit");
+        assert_eq!(unroll(true, &s, &l, same(256)), 4);
+        assert_eq!(unroll(false, &s, &l, same(256)), 1, "a hardware GPU never unrolls");
         // 257 evaluations of 255 iterations reach the limit exactly: loops end there.
         let (s257, _) = steps(252);
-        assert_eq!(unroll(true, &s257, &l, same(255)).ok(), Some(4));
-        assert_eq!(
-            unroll(true, &s, &l, same(4 * 255)).ok(),
-            Some(4),
-            "261120 iterations are within four times the limit"
-        );
-        assert_eq!(unroll(true, &s, &l, same(4 * 256)).ok(), Some(16));
-        assert_eq!(unroll(false, &s, &l, same(1 << 20)).ok(), Some(1));
+        assert_eq!(unroll(true, &s257, &l, same(255)), 4);
+        assert_eq!(unroll(true, &s, &l, same(4 * 255)), 4, "261120 iterations are within four times the limit");
+        assert_eq!(unroll(true, &s, &l, same(4 * 256)), 16);
+        assert_eq!(unroll(false, &s, &l, same(1 << 20)), 1);
     }
 
     /// A primary ray over a short tile list, in a depth-only frame, stays under the limit
@@ -90,20 +74,9 @@ mod tests {
     fn follows_the_primary_rays_lists_without_shading() {
         let (s, l) = steps(251);
         let depth_only = RenderSettings { shading: false, ..s };
-        let lists = LoopIterations { primary: 16, full: 100_000 };
-        assert_eq!(unroll(true, &depth_only, &l, lists).ok(), Some(1));
-        assert_eq!(unroll(true, &s, &l, lists).ok(), Some(16), "shading evaluates over every object");
-    }
-
-    #[test]
-    fn refuses_what_no_unrolling_covers() {
-        let (s, l) = steps(256);
-        let s = RenderSettings { shading: false, ..s };
-        let covered = 16 * LOOP_LIMIT / 256;
-        assert_eq!(unroll(true, &s, &l, same(covered - 1)).ok(), Some(16));
-        let e = unroll(true, &s, &l, same(covered + 1)).expect_err("past 16 times the limit");
-        assert!(e.to_string().contains("llvmpipe"), "{e}");
-        assert_eq!(unroll(false, &s, &l, same(covered + 1)).ok(), Some(1), "hardware GPUs have no such limit");
+        let lists = LoopIterations { primary: 16, full: 1 << 20 };
+        assert_eq!(unroll(true, &depth_only, &l, lists), 1);
+        assert_eq!(unroll(true, &s, &l, lists), 16, "shading evaluates over every object");
     }
 
     #[test]
@@ -113,7 +86,7 @@ mod tests {
         let shadowed = l.lights[0];
         l.lights = vec![shadowed, shadowed, crate::scene::DirectionalLight { shadows: false, ..shadowed }];
         // 100 + 5 + 2 * 50 = 205 evaluations per pixel; 65535 / 205 = 319.7.
-        assert_eq!(unroll(true, &s, &l, same(319)).ok(), Some(1));
-        assert_eq!(unroll(true, &s, &l, same(320)).ok(), Some(4));
+        assert_eq!(unroll(true, &s, &l, same(319)), 1);
+        assert_eq!(unroll(true, &s, &l, same(320)), 4);
     }
 }

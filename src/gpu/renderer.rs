@@ -184,7 +184,7 @@ impl Renderer {
         lighting.validate()?;
         settings.validate()?;
         let scene = self.scene.as_ref().ok_or(GpuError::NothingUploaded)?;
-        let key = kernel_key(self.cpu_adapter, scene, lighting, settings, None)?;
+        let key = kernel_key(self.cpu_adapter, scene, lighting, settings, None);
         self.pipelines.get(&self.device, key, &scene.rebased)?;
         Ok(())
     }
@@ -241,7 +241,7 @@ impl Renderer {
         // Per-tile object lists, binned on the CPU (the kernel reads a header of zeros
         // when culling is off, and never looks further).
         let lists = setup.tiles(&scene.rebased);
-        let key = kernel_key(self.cpu_adapter, scene, lighting, settings, lists.as_ref())?;
+        let key = kernel_key(self.cpu_adapter, scene, lighting, settings, lists.as_ref());
         self.last_kernel = match scene.kind {
             KernelKind::Generated if !key.is_generated() => KernelKind::Specialised,
             kind => kind,
@@ -377,7 +377,7 @@ fn kernel_key(
     lighting: &Lighting,
     settings: &RenderSettings,
     lists: Option<&TileLists>,
-) -> Result<KernelKey> {
+) -> KernelKey {
     let full = scene.loop_iterations;
     let primary = lists.map_or(full, |lists| {
         let list = |t: &[u32; 2]| &lists.objects[t[0] as usize..(t[0] + t[1]) as usize];
@@ -385,6 +385,6 @@ fn kernel_key(
         lists.ranges.iter().map(cost).max().unwrap_or(0)
     });
     let iterations = llvmpipe::LoopIterations { primary, full };
-    let unroll = llvmpipe::unroll(cpu_adapter, settings, lighting, iterations)?;
-    Ok(KernelKey { unroll, shading: settings.shading, ..scene.key })
+    let unroll = llvmpipe::unroll(cpu_adapter, settings, lighting, iterations);
+    KernelKey { unroll, shading: settings.shading, ..scene.key }
 }

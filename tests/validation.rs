@@ -2,8 +2,10 @@
 //! material and the field: primitive parameters, transforms and materials, each against a
 //! hand-written table. (`tests/blends.rs` checks blend radii.)
 
+mod common;
+
 use glam::{Quat, Vec3};
-use sdfmarch::scene::{Material, NodeKind, Primitive, Scene, Transform};
+use sdfmarch::scene::{Camera, Material, NodeKind, Primitive, Scene, SceneFile, Transform};
 use sdfmarch::{Error, SceneError};
 
 fn invalid_field(result: sdfmarch::Result<sdfmarch::scene::NodeId>) -> (usize, String) {
@@ -121,4 +123,29 @@ fn field_errors_display_their_field() {
     assert_eq!(err.to_string(), "`radius` must not be negative, not -1");
     let boxed: Box<dyn std::error::Error> = Box::new(err);
     assert!(boxed.source().is_none());
+}
+
+/// Messages that say what is wrong (issue 17, "Clear messages"): a zero workgroup side is
+/// not "over the device limit", a tiny `up` is a direction like any other, and a file
+/// that starts with a UTF-8 byte-order mark reads as the same file without it.
+#[test]
+fn messages_say_what_is_wrong() {
+    let tiny =
+        Camera::perspective_degrees(Vec3::new(0.0, 1.0, 5.0), Vec3::ZERO, 40.0).with_up(Vec3::new(0.0, 1e-7, 0.0));
+    assert!(tiny.validate().is_ok(), "a short up vector is a direction");
+    let unit = tiny.with_up(Vec3::Y);
+    let (a, b) = (tiny.ray(3, 5, 16, 16).1, unit.ray(3, 5, 16, 16).1);
+    assert!((a - b).length() < 1e-12, "the same rays: {a} against {b}");
+    let e = tiny.with_up(Vec3::ZERO).validate().unwrap_err().to_string();
+    assert!(e.contains("camera.up") && e.contains("zero"), "{e}");
+
+    let text =
+        std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/examples/scenes/primitives.json")).unwrap();
+    let with_bom = format!("\u{feff}{text}");
+    assert_eq!(SceneFile::from_json(&with_bom).unwrap(), SceneFile::from_json(&text).unwrap());
+
+    if let Some(mut r) = common::gpu::shared() {
+        let e = r.set_workgroup_size(0, 8).unwrap_err().to_string();
+        assert!(e.contains("at least 1") && !e.contains("device limit"), "{e}");
+    }
 }

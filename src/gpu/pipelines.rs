@@ -7,7 +7,7 @@ use super::device::block_on_scope;
 use super::kernel::KernelKey;
 use super::shader::Kernel;
 use crate::compile::Tape;
-use crate::{GpuError, Result};
+use crate::{GpuError, Result, SceneError};
 
 /// The cache.
 pub(super) struct Pipelines {
@@ -33,7 +33,14 @@ impl Pipelines {
     /// the pipelines built for the old one.
     pub fn set_workgroup(&mut self, device: &wgpu::Device, x: u32, y: u32) -> Result<()> {
         let l = device.limits();
-        if x == 0 || y == 0 || x > l.max_compute_workgroup_size_x || y > l.max_compute_workgroup_size_y {
+        if x == 0 || y == 0 {
+            return Err(SceneError::InvalidSetting {
+                field: "workgroup size".into(),
+                reason: format!("each side must be at least 1, not {x} x {y}"),
+            }
+            .into());
+        }
+        if x > l.max_compute_workgroup_size_x || y > l.max_compute_workgroup_size_y {
             return Err(GpuError::DeviceLimit {
                 what: "a workgroup side",
                 value: x.max(y) as u64,

@@ -91,6 +91,8 @@ impl SceneFile {
 
     /// Parses and validates a scene file's text.
     pub fn from_json(text: &str) -> Result<Self> {
+        // Editors on some systems start UTF-8 files with a byte-order mark, which is not JSON.
+        let text = text.strip_prefix('\u{feff}').unwrap_or(text);
         let raw: RawFile =
             serde_path_to_error::deserialize(&mut serde_json::Deserializer::from_str(text)).map_err(|e| {
                 let path = json_path(e.path());

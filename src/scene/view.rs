@@ -108,7 +108,9 @@ impl Camera {
         if forward.length_squared() == 0.0 {
             return bad("target", "must differ from eye");
         }
-        if forward.normalize().cross(self.up.as_dvec3()).length_squared() < 1e-12 {
+        // Any length will do for `up`, which is normalised in f64; only its direction counts.
+        let Some(up) = self.up.as_dvec3().try_normalize() else { return bad("up", "must not be zero") };
+        if forward.normalize().cross(up).length_squared() < 1e-12 {
             return bad("up", "must not be parallel to the view direction");
         }
         match self.projection {

@@ -11,7 +11,7 @@ use sdfmarch::scene::{Blend, BlendOp, Primitive, PrimitiveKind, RenderSettings, 
 use super::colormap::{Quantity, legend};
 use super::document::{Compiled, Document, History, Item, ItemKind, Path, Snapshot, euler_degrees, from_euler_degrees};
 use super::orbit::Orbit;
-use super::viewport::{ViewMode, Viewport};
+use super::viewport::{ViewMode, Viewport, scaled};
 
 /// The scenes that ship with the crate, by name.
 pub const SHIPPED: &[&str] = &["showcase", "primitives", "spheres-1024"];
@@ -733,7 +733,7 @@ impl Viewer {
         }
         let moving = self.now - self.last_change < SETTLE;
         let scale = if moving { self.viewport.budget_scale(full) } else { 1.0 };
-        let size = full.map(|n| ((n as f32 * scale).round() as u32).max(1));
+        let size = scaled(full, scale);
         if self.dirty || size != self.viewport.size || (!moving && self.viewport.scale < 1.0) {
             let camera = self.orbit.camera();
             let range = self.view_range();

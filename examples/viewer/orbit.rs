@@ -48,11 +48,15 @@ impl Orbit {
     pub fn camera(&self) -> Camera {
         let eye = self.target + self.distance * self.direction();
         if self.orthographic {
-            let height = 2.0 * self.distance * (self.fov_degrees.to_radians() * 0.5).tan();
-            Camera::orthographic(eye, self.target, height).with_up(self.up)
+            Camera::orthographic(eye, self.target, self.view_height()).with_up(self.up)
         } else {
             Camera::perspective_degrees(eye, self.target, self.fov_degrees).with_up(self.up)
         }
+    }
+
+    /// The height of the view at the target, in world units.
+    fn view_height(&self) -> f32 {
+        2.0 * self.distance * (self.fov_degrees.to_radians() * 0.5).tan()
     }
 
     /// From the target towards the eye.
@@ -70,7 +74,7 @@ impl Orbit {
     /// `height` points high, so that the point under the cursor follows it.
     pub fn pan(&mut self, dx: f32, dy: f32, height: f32) {
         let basis = self.camera().basis();
-        let world_per_point = 2.0 * self.distance * (self.fov_degrees.to_radians() * 0.5).tan() / height.max(1.0);
+        let world_per_point = self.view_height() / height.max(1.0);
         let (right, up) = (basis.right.as_vec3(), basis.up.as_vec3());
         self.target += (-dx * right + dy * up) * world_per_point;
     }

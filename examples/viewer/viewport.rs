@@ -18,6 +18,11 @@ pub const FRAME_BUDGET_MS: f64 = 50.0;
 /// The smallest scale a moving view renders at.
 const MIN_SCALE: f32 = 1.0 / 16.0;
 
+/// `full` pixels at `scale`, at least one each way.
+pub fn scaled(full: [u32; 2], scale: f32) -> [u32; 2] {
+    full.map(|n| ((n as f32 * scale).round() as u32).max(1))
+}
+
 /// What the viewport shows.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum ViewMode {
@@ -105,7 +110,7 @@ impl Viewport {
         settings: &RenderSettings,
         (mode, low, high): (ViewMode, f32, f32),
     ) -> sdfmarch::Result<()> {
-        let size = full.map(|n| ((n as f32 * scale).round() as u32).max(1));
+        let size = scaled(full, scale);
         self.resize(size)?;
         let planes = self.planes.as_ref().expect("resize made the planes");
         let start = Instant::now();

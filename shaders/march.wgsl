@@ -24,6 +24,7 @@ fn march(o: vec3f, d: vec3f, t0: f32, t1: f32) -> March {
     var relaxed = false;
     var plain = false;
     var r = Refine(vec2f(0.0), vec2f(0.0), vec2f(0.0), 0u, KEPT_NONE, 0.0);
+    set_ray(d, config.cone);
     loop {
         if (steps >= config.max_steps) {
             break;
@@ -69,8 +70,9 @@ fn march(o: vec3f, d: vec3f, t0: f32, t1: f32) -> March {
             t = refine_next(r, t1);
             continue;
         }
-        // None is left where the cone clears t1, or no lattice point is.
-        let plain_step = lattice_plain_step(t, g);
+        // None is left where the cone clears t1, or no lattice point is. A cell bound's
+        // step reaches past the point's cone, to where its ball ends.
+        let plain_step = lattice_plain_step(t, max(g, step_reach - tol));
         if (plain_step >= t1) {
             break;
         }

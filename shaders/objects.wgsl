@@ -52,14 +52,19 @@ fn listed_object(k: u32) -> u32 {
     return tiles.words[list_start + k];
 }
 
-// Whether object `o`, at position `k`, can be skipped at `p` because its bounds prove it
-// no nearer than the minimum `best` of position `best_k` (ties go to the lower
-// position): then the minimum is the same without it (see `eval_objects` in objects.rs).
-fn object_skippable(o: u32, k: u32, p: vec3f, best: f32, best_k: u32) -> bool {
+// A lower bound of object `o`'s value at `p` from its bounding sphere, or -inf inside it
+// (`Bounds::lower_bound`).
+fn object_lower_bound(o: u32, p: vec3f) -> f32 {
     let sphere = object_sphere(o);
     let outside = length(p - sphere.xyz) - sphere.w;
-    let lb = outside * object_inv_stretch(o);
-    return sphere.w >= 0.0 && outside > 0.0 && (lb > best || (lb == best && k > best_k));
+    return select(CELL_NO_BOUND, outside * object_inv_stretch(o), sphere.w >= 0.0 && outside > 0.0);
+}
+
+// Whether an object of lower bound `lb`, at position `k`, can be skipped because that
+// proves it no nearer than the minimum `best` of position `best_k` (ties go to the lower
+// position): then the minimum is the same without it (see `eval_objects` in objects.rs).
+fn object_skippable(lb: f32, k: u32, best: f32, best_k: u32) -> bool {
+    return lb > best || (lb == best && k > best_k);
 }
 
 // The instruction range of object `o`, or for the interpreters the whole tape as one
@@ -81,11 +86,42 @@ fn set_floor(f: f32) {
     bound_floor = f;
 }
 
+// The primary ray's unit direction and pixel cone, which a step's reach needs
+// (`eval_reach` in objects.rs); the tracer sets them per march.
+var<private> ray_dir: vec3f;
+var<private> ray_cone: f32;
+fn set_ray(dir: vec3f, cone: f32) {
+    ray_dir = dir;
+    ray_cone = cone;
+}
+
+// The reach of the last `eval_distance`'s step, as a distance: its value, or beyond it
+// where a cell bound stood for an object's value.
+var<private> step_reach: f32;
+
+// The reach of a step from inside a cell whose bound is `value` at its centre, `e` being
+// the point less the centre: to the far side of the ball about the centre over which the
+// object stays above the tolerance (`ball_reach` in objects.rs).
+fn ball_reach(value: f32, e: vec3f) -> f32 {
+    let rho = (value - bound_floor) / (1.0 + 2.0 * ray_cone);
+    let b = dot(e, ray_dir);
+    let c = dot(e, e) - rho * rho;
+    let at_p = value - length(e);
+    if (c >= 0.0) {
+        return at_p;
+    }
+    let exit = sqrt(b * b - c) - b;
+    return max(exit * (1.0 + ray_cone) + bound_floor, at_p);
+}
+
 // The instructions that evaluate an object at a point, and a lower bound of its value
 // there (`CELL_NO_BOUND` where there is none).
 struct ObjectCode {
     range: vec2<u32>,
     bound: f32,
+    // The cell's bound at its centre, and the point less that centre, in world units.
+    centre_bound: f32,
+    offset: vec3f,
 }
 const CELL_NO_BOUND: f32 = -3.4028235e38;
 
@@ -94,7 +130,7 @@ const CELL_NO_BOUND: f32 = -3.4028235e38;
 // else `object_range` (see `object_code` in objects.rs). The descent reads `p`'s cell at
 // the deepest level, as integer coordinates, a bit per level from the top.
 fn object_code(o: u32, p: vec3f) -> ObjectCode {
-    let range = ObjectCode(object_range(o), CELL_NO_BOUND);
+    let range = ObjectCode(object_range(o), CELL_NO_BOUND, CELL_NO_BOUND, vec3f(0.0));
     let root = object_cells(o);
     if (!culling || root == NO_CELLS) {
         return range;
@@ -113,9 +149,9 @@ fn object_code(o: u32, p: vec3f) -> ObjectCode {
             // The leaf's centre, in the cube's units; a leaf of no code of its own runs
             // the object's.
             let centre = (vec3f(at >> vec3<u32>(CELL_DEPTH - level)) + 0.5) / f32(1u << level) * 2.0 - 1.0;
-            let e = u - centre;
+            let e = (u - centre) * sphere.w;
             let own = select(c.range, range.range, c.range.x == c.range.y);
-            return ObjectCode(own, c.bound - sqrt(e.x * e.x + e.y * e.y + e.z * e.z) * sphere.w);
+            return ObjectCode(own, c.bound - sqrt(e.x * e.x + e.y * e.y + e.z * e.z), c.bound, e);
         }
         let bit = vec3<u32>(CELL_DEPTH - 1u - level);
         let b = (at >> bit) & vec3<u32>(1u);
@@ -160,14 +196,21 @@ fn eval_distance(p: vec3f) -> f32 {
     }
     var best = 0.0;
     var best_i = 0u;
+    step_reach = NO_FLOOR;
     let count = object_count();
     for (var k = 0u; k < count; k++) {
         let i = object_index(k);
         let o = listed_object(i);
-        if (k > 0u && culling && object_skippable(o, i, p, best, best_i)) {
-            continue;
+        if (k > 0u && culling) {
+            let lb = object_lower_bound(o, p);
+            if (object_skippable(lb, i, best, best_i)) {
+                step_reach = min(step_reach, lb);
+                continue;
+            }
         }
-        let d = object_distance(o, p);
+        let value = object_distance(o, p);
+        let d = value.x;
+        step_reach = min(step_reach, value.y);
         if (improves(k, d, i, best, best_i)) {
             best = d;
             best_i = i;
@@ -190,7 +233,7 @@ fn eval_sample_objects(p: vec3f) -> Sample {
     let count = object_count();
     for (var k = 0u; k < count; k++) {
         let o = object_index(k);
-        if (k > 0u && culling && object_skippable(o, o, p, best.dist, best_o)) {
+        if (k > 0u && culling && object_skippable(object_lower_bound(o, p), o, best.dist, best_o)) {
             continue;
         }
         let range = object_code(o, p).range;

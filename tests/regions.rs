@@ -118,7 +118,8 @@ fn cells_keep_the_objects_values() {
 /// The peers' scenes, each way they are written, render the same with and without
 /// culling and pruning (`common::agree::assert_cull_agrees`); scene d costs the same
 /// node evaluations per pixel whichever way it is written, and scene c's cells cut its
-/// evaluations.
+/// evaluations tenfold while its steps on their bounds, which cross a clear cell at once,
+/// stay within a quarter of the steps on exact values.
 #[test]
 fn peers_scenes_agree_and_cost_the_same_however_written() {
     let (camera, settings) = peers_view(64);
@@ -135,6 +136,11 @@ fn peers_scenes_agree_and_cost_the_same_however_written() {
         common::agree::assert_cull_agrees(&what, &a, &b);
         let (ea, eb) = (a.stats.node_evals_per_pixel.unwrap(), b.stats.node_evals_per_pixel.unwrap());
         assert!(ea * 3.0 < eb, "{what}: {ea} node evaluations per pixel culled, {eb} unculled");
+        if name == "c" {
+            assert!(ea * 10.0 < eb, "{what}: {ea} node evaluations per pixel culled, {eb} unculled");
+            let (sa, sb) = (a.stats.steps_per_pixel, b.stats.steps_per_pixel);
+            assert!(sa <= 1.25 * sb, "{what}: {sa} steps per pixel culled, {sb} on exact values");
+        }
         evals.push(ea);
     }
     let d = &evals[2..];

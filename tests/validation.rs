@@ -5,7 +5,8 @@
 mod common;
 
 use glam::{Quat, Vec3};
-use sdfmarch::scene::{Camera, Material, NodeKind, Primitive, Scene, SceneFile, Transform};
+use sdfmarch::compile::Tape;
+use sdfmarch::scene::{Blend, Camera, Material, NodeKind, Primitive, Scene, SceneFile, Transform};
 use sdfmarch::{Error, SceneError};
 
 fn invalid_field(result: sdfmarch::Result<sdfmarch::scene::NodeId>) -> (usize, String) {
@@ -147,5 +148,84 @@ fn messages_say_what_is_wrong() {
     if let Some(mut r) = common::gpu::shared() {
         let e = r.set_workgroup_size(0, 8).unwrap_err().to_string();
         assert!(e.contains("at least 1") && !e.contains("device limit"), "{e}");
+    }
+}
+
+/// Values the `f32` path cannot represent are refused, naming the node and field, where
+/// each used to pass and render a wrong picture: sizes below the smallest normal `f32`, a
+/// blend thickness whose kernel overflows, and transforms whose composed scale leaves
+/// `f32`'s range though each scale alone is valid. Composed scales inside the range keep
+/// the closed-form distance.
+#[test]
+fn values_beyond_f32_are_refused() {
+    let mut scene = Scene::new();
+    let m = scene.add_material(Material::new(Vec3::ONE)).unwrap();
+    let one = scene.add_primitive(Primitive::Sphere { radius: 1.0 }, m).unwrap();
+    let tiny = Primitive::Ellipsoid { radii: Vec3::new(1e-40, 1.0, 1.0) };
+    assert_eq!(invalid_field(scene.add_primitive(tiny, m)), (1, "radii.x".into()));
+    assert_eq!(invalid_field(scene.add_primitive(Primitive::Sphere { radius: 1e-40 }, m)), (1, "radius".into()));
+    let e = scene.set_transform(one, Transform::from_scale(1e-40)).unwrap_err().to_string();
+    assert!(e.contains("transform.scale") && e.contains("smallest normal"), "{e}");
+    let other = scene.add_primitive(Primitive::Sphere { radius: 1.0 }, m).unwrap();
+    let thick = scene.add_blend(Blend::smooth_union(1e38), one, other).map(|_| one);
+    assert_eq!(invalid_field(thick), (2, "k".into()));
+
+    // Nested scales, each valid alone, their product not, as intersections and as unions
+    // (which the compiler opens into objects); 22 levels, the outer 11 scaling down and
+    // the inner 11 up, each with a sphere that is the unit sphere in world units.
+    for blend in [Blend::intersection(), Blend::union()] {
+        for (down, up, ok) in [(1e-10f32, 1e10f32, false), (0.1, 10.0, true)] {
+            let scale = |level: usize| if level < 11 { up } else { down };
+            let world = |level: usize| (level..22).map(|l| scale(l) as f64).product::<f64>();
+            let mut s = Scene::new();
+            let m = s.add_material(Material::new(Vec3::ONE)).unwrap();
+            let unit = |s: &mut Scene, world: f64| {
+                let radius = if ok { (1.0 / world) as f32 } else { 1.0 };
+                s.add_primitive(Primitive::Sphere { radius }, m).unwrap()
+            };
+            let mut node = unit(&mut s, world(0));
+            let mut ids = Vec::new();
+            for level in 0..22 {
+                let other = unit(&mut s, world(level));
+                node = s.add_blend(blend, node, other).unwrap();
+                s.set_transform(node, Transform::from_scale(scale(level))).unwrap();
+                ids.push(node);
+            }
+            s.add_root(node).unwrap();
+            match Tape::compile(&s) {
+                Ok(tape) if ok => {
+                    let d = sdfmarch::cpu::distance::<f64>(&tape, sdfmarch::cpu::v3(0.0, 3.0, 0.0));
+                    let d32 = sdfmarch::cpu::distance::<f32>(&tape, sdfmarch::cpu::v3(0.0, 3.0, 0.0));
+                    assert!(
+                        (d - 2.0).abs() < 1e-4 && (d32 - 2.0).abs() < 1e-4,
+                        "{blend:?}: {d}, {d32} at 3 from a unit sphere"
+                    );
+                }
+                Err(Error::Scene(SceneError::InvalidNode { node, field, reason })) if !ok => {
+                    assert_eq!(field, "transform.scale");
+                    assert!(ids[..21].contains(&node) && reason.contains("composes"), "{node:?}: {reason}");
+                }
+                other => panic!("{blend:?} with scales {down:e} and {up:e}: {:?}", other.map(|_| ())),
+            }
+        }
+    }
+
+    // A thickness valid in its node's frame, too thick in the world's.
+    let mut s = Scene::new();
+    let m = s.add_material(Material::new(Vec3::ONE)).unwrap();
+    let (a, b) = (
+        s.add_primitive(Primitive::Sphere { radius: 1.0 }, m).unwrap(),
+        s.add_primitive(Primitive::Sphere { radius: 1.0 }, m).unwrap(),
+    );
+    let smooth = s.add_blend(Blend::smooth_union(1e37), a, b).unwrap();
+    let c = s.add_primitive(Primitive::Sphere { radius: 1.0 }, m).unwrap();
+    let outer = s.add_blend(Blend::intersection(), smooth, c).unwrap();
+    s.set_transform(outer, Transform::from_scale(100.0)).unwrap();
+    s.add_root(outer).unwrap();
+    match Tape::compile(&s) {
+        Err(Error::Scene(SceneError::InvalidNode { node, field, .. })) => {
+            assert_eq!((node, field.as_str()), (smooth, "k"))
+        }
+        other => panic!("k of 1e39 in world units: {:?}", other.map(|_| ())),
     }
 }

@@ -57,12 +57,12 @@ const FAR_CODE_SHARE: usize = 4;
 /// The budgets. Nodes of an object's tree (16 bytes each on the GPU): this many per
 /// instruction of the object, at least [`MIN_BUDGET`], at most its share (by
 /// instructions) of [`MAX_CELLS`] over the tape.
-const BUDGET_PER_INSTR: usize = 128;
+const BUDGET_PER_INSTR: usize = 1024;
 const MIN_BUDGET: usize = 1 << 8;
 const MAX_CELLS: usize = 1 << 19;
 /// The leaves' stored code (16 bytes an instruction on the GPU): this many instructions
 /// per instruction of the object, at most its share of [`MAX_CELL_CODE`].
-const CODE_PER_INSTR: usize = 256;
+const CODE_PER_INSTR: usize = 2048;
 const MAX_CELL_CODE: usize = 1 << 20;
 /// The instructions that pruning an object's cells may run, the compile time: this many
 /// per instruction of the object, or its share of [`MAX_WORK`] up to [`MIN_WORK`] where

@@ -9,6 +9,11 @@ use super::{FeatureSet, Instr, InverseTransform, MIN_PRUNED_LEN, Object, Prune, 
 use crate::scene::{Blend, BlendOp, Bounds, NodeId, NodeKind, Scene};
 use crate::{Result, SceneError};
 
+/// The composed scales the `f32` path represents, 2^-63 to 2^63: the squares of a scale
+/// and of its inverse stay normal `f32` numbers, as the primitives square coordinates in
+/// their own frame, which a transform's inverse scale maps world coordinates to.
+const SCALE_RANGE: (f64, f64) = (1.0 / (1u64 << 63) as f64, (1u64 << 63) as f64);
+
 /// A similarity transform (rotation, uniform scale, translation) in f64.
 #[derive(Clone, Copy, Debug)]
 struct Similarity {
@@ -26,6 +31,21 @@ impl Similarity {
             translation: self.translation + self.rotation * (t.translation.as_dvec3() * self.scale),
             scale: self.scale * t.scale as f64,
         }
+    }
+
+    /// [`Self::then_local`] for node `id`, or an error naming it where the composed
+    /// scale leaves [`SCALE_RANGE`].
+    fn then_node(&self, id: NodeId, t: &crate::scene::Transform) -> Result<Similarity> {
+        let world = self.then_local(t);
+        let (lo, hi) = SCALE_RANGE;
+        if (lo..=hi).contains(&world.scale) {
+            return Ok(world);
+        }
+        let reason = format!(
+            "composes with its ancestors' scales to {:e}, outside the {lo:e} to {hi:e} that the f32 path represents",
+            world.scale
+        );
+        Err(SceneError::InvalidNode { node: id, field: "transform.scale".into(), reason }.into())
     }
 
     fn is_identity(&self) -> bool {
@@ -71,7 +91,7 @@ impl Tape {
         let node_bounds = scene.node_bounds();
         let empty = |id: NodeId| node_bounds[id.index()].is_empty();
         let nodes = scene.nodes();
-        let flat = flatten_unions(scene, &node_bounds);
+        let flat = flatten_unions(scene, &node_bounds)?;
         let roots: Vec<NodeId> = flat.iter().map(|&(id, _)| id).collect();
         // Sethi-Ullman labels and subtree sizes; children always precede parents in the arena.
         let mut label = vec![1u32; nodes.len()];
@@ -178,7 +198,7 @@ impl Tape {
                 Item::Roots(j) => (Blend::union(), Item::Roots(j - 1), Item::Node(roots[j]), parent, None),
                 Item::Node(id) => {
                     let n = &nodes[id.index()];
-                    let world = parent.then_local(&n.transform);
+                    let world = parent.then_node(id, &n.transform)?;
                     match n.kind {
                         NodeKind::Primitive { shape, material } => {
                             let param = *param_ids.entry(id).or_insert_with(|| {
@@ -222,6 +242,13 @@ impl Tape {
             }
             let param = tape.params.len() as u32;
             let k_world = blend.k as f64 * world.scale;
+            if let (Some(id), true) = (node, k_world > crate::scene::MAX_K as f64) {
+                let reason = format!(
+                    "is {k_world:e} in world units under its ancestors' scales, above the {:e} that the f32 kernels allow",
+                    crate::scene::MAX_K
+                );
+                return Err(SceneError::InvalidNode { node: id, field: "k".into(), reason }.into());
+            }
             tape.params.extend([k_world, 0.0, 0.0, 0.0]);
             let swapped = label_of(b) > label_of(a);
             // In the chain over the roots, `b` of link `j` is root `j` itself.
@@ -261,7 +288,7 @@ impl Tape {
 /// Hard union is associative and commutative, and ties go to `a` as they go to the
 /// earlier object, so the minimum over these objects is the scene's distance, with its
 /// materials. Empty nodes are left out.
-fn flatten_unions(scene: &Scene, node_bounds: &[Bounds]) -> Vec<(NodeId, Similarity)> {
+fn flatten_unions(scene: &Scene, node_bounds: &[Bounds]) -> Result<Vec<(NodeId, Similarity)>> {
     let mut out = Vec::with_capacity(scene.roots().len());
     let mut work: Vec<(NodeId, Similarity)> = Vec::new();
     for &root in scene.roots() {
@@ -273,7 +300,7 @@ fn flatten_unions(scene: &Scene, node_bounds: &[Bounds]) -> Vec<(NodeId, Similar
             let n = &scene.nodes()[id.index()];
             match n.kind {
                 NodeKind::Blend { blend, a, b } if blend.op == BlendOp::Union => {
-                    let world = parent.then_local(&n.transform);
+                    let world = parent.then_node(id, &n.transform)?;
                     work.push((b, world));
                     work.push((a, world));
                 }
@@ -281,7 +308,7 @@ fn flatten_unions(scene: &Scene, node_bounds: &[Bounds]) -> Vec<(NodeId, Similar
             }
         }
     }
-    out
+    Ok(out)
 }
 
 fn join_labels(a: u32, b: u32) -> u32 {

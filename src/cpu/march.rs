@@ -37,7 +37,7 @@ impl<T: Real> Tracer<'_, T> {
             // A bound above the tolerance decides this step as the exact value would;
             // settling a contact needs the exact value.
             let floor = if refine.is_some() { T::INFINITY } else { tol };
-            let (d, evals) = self.primary(o + dir * t, stack, hint, list, floor);
+            let (d, evals, reach) = self.primary(o + dir * t, dir, stack, hint, list, floor);
             out.steps += 1;
             out.node_evals += evals;
             let tiny = T::of(1e-6) * t;
@@ -76,8 +76,9 @@ impl<T: Real> Tracer<'_, T> {
                 refine = Some(r);
                 continue;
             }
-            // None is left where the cone clears `t1`, or no lattice point is.
-            let plain_step = lattice.plain_step(t, g);
+            // None is left where the cone clears `t1`, or no lattice point is. A cell bound's
+            // step reaches past the point's cone, to where its ball ends.
+            let plain_step = lattice.plain_step(t, g.max(reach - tol));
             if plain_step >= t1 {
                 return None;
             }

@@ -18,7 +18,8 @@ pub fn eval_culled<T: Real, V: StackValue<T>>(
     stack: &mut Vec<V>,
     first: usize,
 ) -> (V, u64, usize) {
-    eval_objects(tape, tape.objects.len(), |k| k, p, stack, first, T::INFINITY)
+    let (v, evals, winner, _) = eval_objects(tape, tape.objects.len(), |k| k, p, stack, first, T::INFINITY, None);
+    (v, evals, winner)
 }
 
 /// [`eval_culled`] over the objects of `list` alone (ascending indices, such as a tile's
@@ -37,11 +38,33 @@ pub fn eval_listed<T: Real, V: StackValue<T>>(
     first: usize,
     floor: T,
 ) -> (V, u64, usize) {
-    eval_objects(tape, list.len(), |k| list[k] as usize, p, stack, first, floor)
+    let (v, evals, winner, _) = eval_objects(tape, list.len(), |k| list[k] as usize, p, stack, first, floor, None);
+    (v, evals, winner)
+}
+
+/// [`eval_listed`] for a primary ray's point `p` heading along unit `dir`, whose pixel
+/// cone widens by `cone` per unit: also the reach of the step from `p`, as a distance
+/// (the march steps as far as a value this large would take it). That is the value
+/// itself, or beyond it where the value is a cell bound: a bound holds over a ball about
+/// its cell's centre, so the ray is clear up to where it leaves that ball.
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn eval_reach<T: Real>(
+    tape: &Tape,
+    list: &[u32],
+    p: V3<T>,
+    dir: V3<T>,
+    cone: T,
+    stack: &mut Vec<T>,
+    first: usize,
+    floor: T,
+) -> (T, u64, usize, T) {
+    eval_objects(tape, list.len(), |k| list[k] as usize, p, stack, first, floor, Some((dir, cone)))
 }
 
 /// The culled minimum over objects `object(0..n)`, ascending; `first` and the winner are
-/// positions, and ties go to the lower position.
+/// positions, and ties go to the lower position. With a `ray` (unit direction, cone), also
+/// the step's reach ([`eval_reach`]); else that is the value.
+#[allow(clippy::too_many_arguments)]
 fn eval_objects<T: Real, V: StackValue<T>>(
     tape: &Tape,
     n: usize,
@@ -50,10 +73,13 @@ fn eval_objects<T: Real, V: StackValue<T>>(
     stack: &mut Vec<V>,
     first: usize,
     floor: T,
-) -> (V, u64, usize) {
+    ray: Option<(V3<T>, T)>,
+) -> (V, u64, usize, T) {
     if n == 0 {
-        return (V::nothing(), 0, 0);
+        let v = V::nothing();
+        return (v, 0, 0, v.dist());
     }
+    let mut reach = T::INFINITY;
     let p64 = glam::DVec3::new(p.x.f64(), p.y.f64(), p.z.f64());
     let first = first.min(n - 1);
     let mut best: Option<(V, usize)> = None;
@@ -68,18 +94,39 @@ fn eval_objects<T: Real, V: StackValue<T>>(
         if let Some((b, bi)) = best {
             let lb = T::of(o.bounds.lower_bound(p64));
             if lb > b.dist() || (lb == b.dist() && i > bi) {
+                reach = reach.min(lb);
                 continue;
             }
         }
-        let (code, bound) = object_code(tape, o, p);
+        let (code, bound, ball) = object_code(tape, o, p);
         let (v, ran) = if bound > floor { (V::leaf(tape, 0, bound), 1) } else { run(tape, code, p, stack, true) };
         evals += ran;
+        reach = reach.min(match (ray, ball) {
+            (Some((dir, cone)), Some((value, e))) if bound > floor => ball_reach(value, e, dir, cone, floor),
+            _ => v.dist(),
+        });
         if best.is_none_or(|(b, bi)| v.dist() < b.dist() || (v.dist() == b.dist() && i < bi)) {
             best = Some((v, i));
         }
     }
     let (v, i) = best.expect("an object list is not empty");
-    (v, evals, i)
+    (v, evals, i, reach)
+}
+
+/// The reach, as a distance, of a step from `p` inside a cell whose bound is `value` at
+/// its centre, `e = p - centre`: the object is above the tolerance `floor + cone s` at `s`
+/// along the ray within the ball of radius `(value - floor) / (1 + 2 cone)` about the
+/// centre, so the ray is clear to the ball's far side; at least the bound at `p`.
+fn ball_reach<T: Real>(value: T, e: V3<T>, dir: V3<T>, cone: T, floor: T) -> T {
+    let rho = (value - floor) / (T::ONE + T::of(2.0) * cone);
+    let b = e.dot(dir);
+    let c = e.dot(e) - rho * rho;
+    let at_p = value - e.length();
+    if c >= T::ZERO {
+        return at_p;
+    }
+    let exit = (b * b - c).sqrt() - b;
+    (exit * (T::ONE + cone) + floor).max(at_p)
 }
 
 /// The code that evaluates object `o` at `p`, and a lower bound of its value there: the
@@ -89,8 +136,8 @@ fn eval_objects<T: Real, V: StackValue<T>>(
 /// The lookup runs in `T` on the packed values (`1 / radius` rounded once), as the kernel
 /// does (`object_code` in `objects.wgsl`): `p`'s cell at the deepest level, as integer
 /// coordinates, whose bits from the top pick the child at each level of the descent.
-pub(super) fn object_code<'a, T: Real>(tape: &'a Tape, o: &Object, p: V3<T>) -> (Code<'a>, T) {
-    let range = (Code::Range(o.start as usize..o.end as usize), -T::INFINITY);
+pub(super) fn object_code<'a, T: Real>(tape: &'a Tape, o: &Object, p: V3<T>) -> (Code<'a>, T, Option<(T, V3<T>)>) {
+    let range = (Code::Range(o.start as usize..o.end as usize), -T::INFINITY, None);
     let Some(mut node) = o.cells else { return range };
     let b = &o.bounds;
     let (inv, c) = (T::of(1.0 / b.radius), |x: f64| T::of(x));
@@ -106,15 +153,16 @@ pub(super) fn object_code<'a, T: Real>(tape: &'a Tape, o: &Object, p: V3<T>) -> 
             Cell::Leaf { start, end, bound } => {
                 // The leaf's centre, in the cube's units: its index at this level.
                 let size = T::of((1u32 << level) as f64);
-                let d2 = (0..3).fold(T::ZERO, |acc, k| {
+                let e = [0, 1, 2].map(|k| {
                     let centre = (T::of((at[k] >> (CELL_DEPTH - level)) as f64) + half) / size * T::of(2.0) - T::ONE;
-                    acc + (u[k] - centre) * (u[k] - centre)
+                    (u[k] - centre) * T::of(b.radius)
                 });
+                let e = V3 { x: e[0], y: e[1], z: e[2] };
                 let code = match start == end {
                     true => range.0,
                     false => Code::Cell(&tape.cell_code[start as usize..end as usize]),
                 };
-                return (code, T::of(bound) - d2.sqrt() * T::of(b.radius));
+                return (code, T::of(bound) - e.length(), Some((T::of(bound), e)));
             }
             Cell::Split { first } => {
                 let bit = CELL_DEPTH - 1 - level;

@@ -2,7 +2,7 @@
 //! per-frame state every pixel reads. `shaders/pixel.wgsl` is the WGSL twin.
 
 use super::eval::eval;
-use super::objects::{eval_culled, eval_listed};
+use super::objects::{eval_culled, eval_reach};
 use super::shade::lighting_vec;
 use super::value::{Sample, StackValue};
 use crate::compile::{Tape, TileLists};
@@ -93,11 +93,22 @@ impl<'a, T: Real> Tracer<'a, T> {
     /// A primary ray's distance: over its tile's `list` when there is one (`hint` is then
     /// a position in the list), and there a lower bound of it where that is above `floor`
     /// ([`eval_listed`]); else [`Self::value`].
-    pub fn primary(&self, p: V3<T>, stack: &mut Vec<T>, hint: &mut usize, list: Option<&[u32]>, floor: T) -> (T, u64) {
-        let Some(list) = list else { return self.value(p, stack, hint) };
-        let (v, evals, winner) = eval_listed(self.tape, list, p, stack, *hint, floor);
+    pub fn primary(
+        &self,
+        p: V3<T>,
+        dir: V3<T>,
+        stack: &mut Vec<T>,
+        hint: &mut usize,
+        list: Option<&[u32]>,
+        floor: T,
+    ) -> (T, u64, T) {
+        let Some(list) = list else {
+            let (d, evals) = self.value(p, stack, hint);
+            return (d, evals, d);
+        };
+        let (v, evals, winner, reach) = eval_reach(self.tape, list, p, dir, self.lattice.cone, stack, *hint, floor);
         *hint = winner;
-        (v, evals)
+        (v, evals, reach)
     }
 
     /// The scene's distance at `p`.

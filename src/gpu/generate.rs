@@ -80,7 +80,7 @@ pub(crate) fn generated_objects(tape: &Tape) -> Result<String> {
     let _ = write!(
         out,
         "fn generated_all(p: vec3f) {{\n{all}}}\n\n\
-         fn object_distance(o: u32, p: vec3f) -> f32 {{\n    node_evals += generated_counts[o];\n    return generated_values[o];\n}}\n"
+         fn object_distance(o: u32, p: vec3f) -> vec2f {{\n    node_evals += generated_counts[o];\n    return vec2f(generated_values[o]);\n}}\n"
     );
     Ok(out)
 }

@@ -29,7 +29,9 @@
 //!   wherever that bound is above the tolerance: there it says `g > 0` as `d` does, and
 //!   its plain step is shorter, so no lattice point is passed unseen. The march passes
 //!   its tolerance as the floor of the bounds it accepts (`compile::cells`, the cells'
-//!   bounds); settling a contact takes exact values.
+//!   bounds); settling a contact takes exact values. A cell's bound holds over a ball
+//!   about the cell's centre, so the plain step from it goes on to where the ray leaves
+//!   that ball, its *reach*, as long as the evaluation's other objects allow.
 //! - **The contact.** So every march of a ray, culled or not, stops at the same lattice
 //!   point with `g < 0`, however its steps went before. `Refine` settles it: the surface
 //!   near it, within `1e-6 t`, or the contact itself where the ray passes the surface

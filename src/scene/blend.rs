@@ -4,6 +4,10 @@ use serde::{Deserialize, Serialize};
 
 use super::FieldError;
 
+/// The largest blend thickness `k`, in a node's frame and in world units: the kernels'
+/// supports, up to six times `k`, stay finite in `f32` with room to spare.
+pub(crate) const MAX_K: f32 = f32::MAX / 8.0;
+
 /// How two child distances `a` and `b` combine.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
@@ -166,6 +170,12 @@ impl Blend {
     /// negative, and a hard operation has neither a thickness nor a kernel of its own.
     pub fn validate(&self) -> Result<(), FieldError> {
         super::check_non_negative("k", self.k)?;
+        if self.k > MAX_K {
+            return Err(FieldError::new(
+                "k",
+                format!("must be at most {MAX_K:e}, where the f32 kernels overflow, not {:e}", self.k),
+            ));
+        }
         if !self.op.is_smooth() {
             let only =
                 |field| Err(FieldError::new(field, format!("is only for smooth operations, not `{}`", self.op.name())));

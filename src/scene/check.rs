@@ -24,12 +24,30 @@ pub(crate) fn check_finite(field: &'static str, v: f32) -> Result<(), FieldError
 
 pub(crate) fn check_non_negative(field: &'static str, v: f32) -> Result<(), FieldError> {
     check_finite(field, v)?;
-    if v >= 0.0 { Ok(()) } else { Err(FieldError::new(field, format!("must not be negative, not {v}"))) }
+    if v < 0.0 {
+        return Err(FieldError::new(field, format!("must not be negative, not {v}")));
+    }
+    check_normal(field, v)
 }
 
 pub(crate) fn check_positive(field: &'static str, v: f32) -> Result<(), FieldError> {
     check_finite(field, v)?;
-    if v > 0.0 { Ok(()) } else { Err(FieldError::new(field, format!("must be positive, not {v}"))) }
+    if v <= 0.0 {
+        return Err(FieldError::new(field, format!("must be positive, not {v}")));
+    }
+    check_normal(field, v)
+}
+
+/// A size of 0 or at least the smallest normal `f32`: below it, `f32` arithmetic loses
+/// its precision (and flushes to 0 on many GPUs).
+fn check_normal(field: &'static str, v: f32) -> Result<(), FieldError> {
+    if v == 0.0 || v >= f32::MIN_POSITIVE {
+        return Ok(());
+    }
+    Err(FieldError::new(
+        field,
+        format!("must be 0 or at least {:e}, the smallest normal f32, not {v:e}", f32::MIN_POSITIVE),
+    ))
 }
 
 pub(crate) fn check_unit(field: &'static str, v: f32) -> Result<(), FieldError> {

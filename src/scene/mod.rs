@@ -15,6 +15,7 @@ mod primitive;
 mod transform;
 mod view;
 
+pub(crate) use blend::MAX_K;
 pub use blend::{Blend, BlendOp, SmoothKernel};
 pub use bounds::Bounds;
 pub use check::FieldError;

@@ -99,14 +99,14 @@ fn set_ray(dir: vec3f, cone: f32) {
 // where a cell bound stood for an object's value.
 var<private> step_reach: f32;
 
-// The reach of a step from inside a cell whose bound is `value` at its centre, `e` being
-// the point less the centre: to the far side of the ball about the centre over which the
-// object stays above the tolerance (`ball_reach` in objects.rs).
-fn ball_reach(value: f32, e: vec3f) -> f32 {
+// The reach of a step from inside a cell whose bound is `value` at its centre and `at_p`
+// at the point, `e` being the point less the centre: to the far side of the ball about
+// the centre over which the object stays above the tolerance (`ball_reach` in
+// objects.rs).
+fn ball_reach(value: f32, at_p: f32, e: vec3f) -> f32 {
     let rho = (value - bound_floor) / (1.0 + 2.0 * ray_cone);
     let b = dot(e, ray_dir);
     let c = dot(e, e) - rho * rho;
-    let at_p = value - length(e);
     if (c >= 0.0) {
         return at_p;
     }

@@ -153,8 +153,8 @@ fn messages_say_what_is_wrong() {
 
 /// Values the `f32` path cannot represent are refused, naming the node and field, where
 /// each used to pass and render a wrong picture: sizes below the smallest normal `f32`, a
-/// blend thickness whose kernel overflows, and transforms whose composed scale leaves
-/// `f32`'s range though each scale alone is valid. Composed scales inside the range keep
+/// blend thickness whose kernel overflows, transforms whose composed scale leaves `f32`'s
+/// range though each scale alone is valid, and a `max_distance` whose squares overflow. Composed scales inside the range keep
 /// the closed-form distance.
 #[test]
 fn values_beyond_f32_are_refused() {
@@ -209,6 +209,12 @@ fn values_beyond_f32_are_refused() {
             }
         }
     }
+
+    // A ray length whose squared coordinates overflow f32.
+    let far = sdfmarch::scene::RenderSettings { max_distance: 1e30, ..Default::default() };
+    let e = far.validate().unwrap_err().to_string();
+    assert!(e.contains("max_distance") && e.contains("1e18"), "{e}");
+    assert!(sdfmarch::scene::RenderSettings { max_distance: 1e18, ..far }.validate().is_ok());
 
     // A thickness valid in its node's frame, too thick in the world's.
     let mut s = Scene::new();

@@ -7,7 +7,7 @@ fn object_distance(o: u32, p: vec3f) -> vec2f {
     let code = object_code(o, p);
     if (code.bound > bound_floor) {
         node_evals += 1u;
-        return vec2f(code.bound, ball_reach(code.centre_bound, code.offset));
+        return vec2f(code.bound, ball_reach(code.centre_bound, code.bound, code.offset));
     }
     let d = eval_distance_range(code.range.x, code.range.y, p);
     return vec2f(d, d);

@@ -2,6 +2,7 @@
 //! and the contact settled, as [`march`](crate::march) defines them.
 //! `shaders/march.wgsl` is the WGSL twin, step for step.
 
+use super::objects::RayState;
 use super::pixel::{Pixel, Tracer};
 use crate::march::{Refine, Settled, relaxation};
 use crate::real::{Real, V3};
@@ -32,12 +33,13 @@ impl<T: Real> Tracer<'_, T> {
         // Whether the step to this point went past the plain one; whether the step from it
         // must be plain.
         let (mut relaxed, mut plain) = (false, false);
+        let mut ray = RayState { dir, cone: lattice.cone, leaf: None };
         while out.steps < self.setup.settings.max_steps {
             let tol = lattice.tolerance(t);
             // A bound above the tolerance decides this step as the exact value would;
             // settling a contact needs the exact value.
             let floor = if refine.is_some() { T::INFINITY } else { tol };
-            let (d, evals, reach) = self.primary(o + dir * t, dir, stack, hint, list, floor);
+            let (d, evals, reach) = self.primary(o + dir * t, &mut ray, stack, hint, list, floor);
             out.steps += 1;
             out.node_evals += evals;
             let tiny = T::of(1e-6) * t;

@@ -3,8 +3,8 @@
 
 use super::eval::{Code, run};
 use super::value::StackValue;
-use crate::compile::{CELL_DEPTH, Cell, Object, Tape};
-use crate::real::{Real, V3};
+use crate::compile::{CELL_DEPTH, Cell, Tape};
+use crate::real::{Real, V3, v3};
 
 /// The same value as [`eval`](super::eval()), computed as the minimum over the tape's
 /// objects, skipping each object whose bounds prove it no nearer than the minimum so far,
@@ -47,33 +47,31 @@ pub fn eval_listed<T: Real, V: StackValue<T>>(
 /// (the march steps as far as a value this large would take it). That is the value
 /// itself, or beyond it where the value is a cell bound: a bound holds over a ball about
 /// its cell's centre, so the ray is clear up to where it leaves that ball.
-#[allow(clippy::too_many_arguments)]
-pub(crate) fn eval_reach<T: Real>(
-    tape: &Tape,
+pub(crate) fn eval_reach<'a, T: Real>(
+    tape: &'a Tape,
     list: &[u32],
     p: V3<T>,
-    dir: V3<T>,
-    cone: T,
+    ray: &mut RayState<'a, T>,
     stack: &mut Vec<T>,
     first: usize,
     floor: T,
 ) -> (T, u64, usize, T) {
-    eval_objects(tape, list.len(), |k| list[k] as usize, p, stack, first, floor, Some((dir, cone)))
+    eval_objects(tape, list.len(), |k| list[k] as usize, p, stack, first, floor, Some(ray))
 }
 
 /// The culled minimum over objects `object(0..n)`, ascending; `first` and the winner are
 /// positions, and ties go to the lower position. With a `ray` (unit direction, cone), also
 /// the step's reach ([`eval_reach`]); else that is the value.
 #[allow(clippy::too_many_arguments)]
-fn eval_objects<T: Real, V: StackValue<T>>(
-    tape: &Tape,
+fn eval_objects<'a, T: Real, V: StackValue<T>>(
+    tape: &'a Tape,
     n: usize,
     object: impl Fn(usize) -> usize,
     p: V3<T>,
     stack: &mut Vec<V>,
     first: usize,
     floor: T,
-    ray: Option<(V3<T>, T)>,
+    mut ray: Option<&mut RayState<'a, T>>,
 ) -> (V, u64, usize, T) {
     if n == 0 {
         let v = V::nothing();
@@ -90,7 +88,8 @@ fn eval_objects<T: Real, V: StackValue<T>>(
             _ if k <= first => k - 1,
             _ => k,
         };
-        let o = &tape.objects[object(i)];
+        let at = object(i);
+        let o = &tape.objects[at];
         if let Some((b, bi)) = best {
             let lb = T::of(o.bounds.lower_bound(p64));
             if lb > b.dist() || (lb == b.dist() && i > bi) {
@@ -98,11 +97,11 @@ fn eval_objects<T: Real, V: StackValue<T>>(
                 continue;
             }
         }
-        let (code, bound, ball) = object_code(tape, o, p);
+        let (code, bound, ball) = object_code(tape, at, p, ray.as_deref_mut().map(|r| &mut r.leaf));
         let (v, ran) = if bound > floor { (V::leaf(tape, 0, bound), 1) } else { run(tape, code, p, stack, true) };
         evals += ran;
-        reach = reach.min(match (ray, ball) {
-            (Some((dir, cone)), Some((value, e))) if bound > floor => ball_reach(value, e, dir, cone, floor),
+        reach = reach.min(match (ray.as_deref(), ball) {
+            (Some(r), Some((value, e))) if bound > floor => ball_reach(value, bound, e, r.dir, r.cone, floor),
             _ => v.dist(),
         });
         if best.is_none_or(|(b, bi)| v.dist() < b.dist() || (v.dist() == b.dist() && i < bi)) {
@@ -116,12 +115,11 @@ fn eval_objects<T: Real, V: StackValue<T>>(
 /// The reach, as a distance, of a step from `p` inside a cell whose bound is `value` at
 /// its centre, `e = p - centre`: the object is above the tolerance `floor + cone s` at `s`
 /// along the ray within the ball of radius `(value - floor) / (1 + 2 cone)` about the
-/// centre, so the ray is clear to the ball's far side; at least the bound at `p`.
-fn ball_reach<T: Real>(value: T, e: V3<T>, dir: V3<T>, cone: T, floor: T) -> T {
+/// centre, so the ray is clear to the ball's far side; at least the bound `at_p` at `p`.
+fn ball_reach<T: Real>(value: T, at_p: T, e: V3<T>, dir: V3<T>, cone: T, floor: T) -> T {
     let rho = (value - floor) / (T::ONE + T::of(2.0) * cone);
     let b = e.dot(dir);
     let c = e.dot(e) - rho * rho;
-    let at_p = value - e.length();
     if c >= T::ZERO {
         return at_p;
     }
@@ -129,40 +127,102 @@ fn ball_reach<T: Real>(value: T, e: V3<T>, dir: V3<T>, cone: T, floor: T) -> T {
     (exit * (T::ONE + cone) + floor).max(at_p)
 }
 
-/// The code that evaluates object `o` at `p`, and a lower bound of its value there: the
-/// pruned code of the leaf cell that holds `p` with the cell's bound at `p`, where the
-/// object has cells and `p` is inside their cube; else its instructions and `-inf`.
+/// The leaf cell that a primary ray's last lookup found, which its next step reuses while
+/// the ray stays inside it, skipping the descent: the object (its index in the tape),
+/// the leaf's level and index at that level, its code and its bound at its centre.
+#[derive(Clone, Debug)]
+pub(crate) struct Leaf<'a, T> {
+    object: usize,
+    cube: Cube<T>,
+    level: u32,
+    index: [u32; 3],
+    code: Code<'a>,
+    value: T,
+}
+
+/// An object's cell cube in `T`, as the kernel packs it: its centre, `1 / radius` rounded
+/// once, and its radius.
+#[derive(Clone, Copy, Debug)]
+struct Cube<T> {
+    centre: V3<T>,
+    inv: T,
+    radius: T,
+}
+
+/// What an object's evaluation needs to know of the primary ray it serves: the unit
+/// direction and pixel cone that a step's reach needs, and the leaf it was last in.
+pub(crate) struct RayState<'a, T> {
+    pub dir: V3<T>,
+    pub cone: T,
+    pub leaf: Option<Leaf<'a, T>>,
+}
+
+/// The code that evaluates object `o`, index `k` of the tape, at `p`, and a lower bound
+/// of its value there: the pruned code of the leaf cell that holds `p` with the cell's
+/// bound at `p`, where the object has cells and `p` is inside their cube; else its
+/// instructions and `-inf`. With a cell, also the cell's bound at its centre and `p` less
+/// that centre, for the step's reach. `leaf` is the ray's last leaf, reused where `p` is
+/// in it, and replaced by this one.
 ///
 /// The lookup runs in `T` on the packed values (`1 / radius` rounded once), as the kernel
 /// does (`object_code` in `objects.wgsl`): `p`'s cell at the deepest level, as integer
 /// coordinates, whose bits from the top pick the child at each level of the descent.
-pub(super) fn object_code<'a, T: Real>(tape: &'a Tape, o: &Object, p: V3<T>) -> (Code<'a>, T, Option<(T, V3<T>)>) {
+pub(super) fn object_code<'a, T: Real>(
+    tape: &'a Tape,
+    k: usize,
+    p: V3<T>,
+    leaf: Option<&mut Option<Leaf<'a, T>>>,
+) -> (Code<'a>, T, Option<(T, V3<T>)>) {
+    let o = &tape.objects[k];
     let range = (Code::Range(o.start as usize..o.end as usize), -T::INFINITY, None);
     let Some(mut node) = o.cells else { return range };
-    let b = &o.bounds;
-    let (inv, c) = (T::of(1.0 / b.radius), |x: f64| T::of(x));
-    let u = [(p.x - c(b.center.x)) * inv, (p.y - c(b.center.y)) * inv, (p.z - c(b.center.z)) * inv];
+    let last = leaf.as_deref().and_then(|l| l.as_ref()).filter(|l| l.object == k);
+    let cube = last.map_or_else(
+        || {
+            let (b, c) = (&o.bounds, |x: f64| T::of(x));
+            Cube {
+                centre: v3(c(b.center.x), c(b.center.y), c(b.center.z)),
+                inv: c(1.0 / b.radius),
+                radius: c(b.radius),
+            }
+        },
+        |l| l.cube,
+    );
+    let q = (p - cube.centre) * cube.inv;
+    let u = [q.x, q.y, q.z];
     if u.iter().any(|x| x.abs() > T::ONE) {
         return range;
     }
     let cells = T::of((1u32 << CELL_DEPTH) as f64);
     let half = T::of(0.5);
     let at = u.map(|x| (((x + T::ONE) * half * cells).f64() as u32).min((1 << CELL_DEPTH) - 1));
+    // The leaf's value at `p`: its centre in the cube's units from its index at its level.
+    let found = |l: &Leaf<'a, T>| {
+        let size = T::of((1u32 << l.level) as f64);
+        let e =
+            [0, 1, 2].map(|k| (u[k] - ((T::of(l.index[k] as f64) + half) / size * T::of(2.0) - T::ONE)) * cube.radius);
+        let e = V3 { x: e[0], y: e[1], z: e[2] };
+        (l.code.clone(), l.value - e.length(), Some((l.value, e)))
+    };
+    if let Some(l) = last
+        && (0..3).all(|i| at[i] >> (CELL_DEPTH - l.level) == l.index[i])
+    {
+        return found(l);
+    }
     for level in 0..=CELL_DEPTH {
         match tape.cells[node as usize] {
             Cell::Leaf { start, end, bound } => {
-                // The leaf's centre, in the cube's units: its index at this level.
-                let size = T::of((1u32 << level) as f64);
-                let e = [0, 1, 2].map(|k| {
-                    let centre = (T::of((at[k] >> (CELL_DEPTH - level)) as f64) + half) / size * T::of(2.0) - T::ONE;
-                    (u[k] - centre) * T::of(b.radius)
-                });
-                let e = V3 { x: e[0], y: e[1], z: e[2] };
                 let code = match start == end {
                     true => range.0,
                     false => Code::Cell(&tape.cell_code[start as usize..end as usize]),
                 };
-                return (code, T::of(bound) - e.length(), Some((T::of(bound), e)));
+                let index = at.map(|x| x >> (CELL_DEPTH - level));
+                let l = Leaf { object: k, cube, level, index, code, value: T::of(bound) };
+                let out = found(&l);
+                if let Some(slot) = leaf {
+                    *slot = Some(l);
+                }
+                return out;
             }
             Cell::Split { first } => {
                 let bit = CELL_DEPTH - 1 - level;

@@ -2,7 +2,7 @@
 //! per-frame state every pixel reads. `shaders/pixel.wgsl` is the WGSL twin.
 
 use super::eval::eval;
-use super::objects::{eval_culled, eval_reach};
+use super::objects::{RayState, eval_culled, eval_reach};
 use super::shade::lighting_vec;
 use super::value::{Sample, StackValue};
 use crate::compile::{Tape, TileLists};
@@ -96,7 +96,7 @@ impl<'a, T: Real> Tracer<'a, T> {
     pub fn primary(
         &self,
         p: V3<T>,
-        dir: V3<T>,
+        ray: &mut RayState<'a, T>,
         stack: &mut Vec<T>,
         hint: &mut usize,
         list: Option<&[u32]>,
@@ -106,7 +106,7 @@ impl<'a, T: Real> Tracer<'a, T> {
             let (d, evals) = self.value(p, stack, hint);
             return (d, evals, d);
         };
-        let (v, evals, winner, reach) = eval_reach(self.tape, list, p, dir, self.lattice.cone, stack, *hint, floor);
+        let (v, evals, winner, reach) = eval_reach(self.tape, list, p, ray, stack, *hint, floor);
         *hint = winner;
         (v, evals, reach)
     }

@@ -10,7 +10,10 @@
 //! `relaxation`) and `src/march/refine.rs` (`Refine`).
 //!
 //! A ray hits where its pixel cone touches a surface: where `g`, the distance `d` less the
-//! hit tolerance `epsilon * pixel_size(t)` (`Lattice::tolerance`), is negative.
+//! hit tolerance `epsilon * pixel_size(t)` (`Lattice::tolerance`), is negative. The
+//! tolerance is floored at 16 `f32` units in the last place, of `t` for a perspective
+//! view and of the largest coordinate a ray reaches for an orthographic one, so that a
+//! contact stays resolvable in `f32` (`FrameSetup::new`).
 //!
 //! - **The lattice.** The march looks for the first point of a fixed lattice on the ray
 //!   where `g < 0`. Its points are spaced `LATTICE` (1) tolerances apart, at

@@ -11,6 +11,12 @@ use crate::compile::{Tape, TileLists};
 use crate::real::Real;
 use crate::scene::{Camera, Lighting, RenderSettings};
 
+/// The smallest hit tolerance of a perspective view per unit distance: 16 units in the
+/// last place of an `f32` distance (2^-24 relative each), so that a contact stays
+/// resolvable in `f32`, and the march's lattice keeps distinct points, however narrow the
+/// pixel cone or small `epsilon`.
+const F32_RESOLUTION: f64 = 16.0 / (1u64 << 24) as f64;
+
 /// One frame's view of the scene, in the coordinates its rays are traced in.
 #[derive(Clone, Debug)]
 pub(crate) struct FrameSetup {
@@ -37,7 +43,9 @@ impl FrameSetup {
         let camera = camera.relative_to(origin);
         let (cone, flat) = camera.pixel_footprint(settings.height);
         let eps = settings.epsilon as f64;
-        Ok(FrameSetup { origin, camera, settings: *settings, cone: cone * eps, flat: flat * eps })
+        // A perspective view's tolerance per unit distance stays above what f32 resolves.
+        let cone = if cone > 0.0 { (cone * eps).max(F32_RESOLUTION) } else { 0.0 };
+        Ok(FrameSetup { origin, camera, settings: *settings, cone, flat: flat * eps })
     }
 
     /// The march's lattice in precision `T`.

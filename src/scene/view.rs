@@ -339,6 +339,9 @@ impl RenderSettings {
     pub const MAX_PIXELS: u64 = 1 << 26;
     /// The most steps accepted.
     pub const MAX_STEPS: u32 = 1 << 16;
+    /// The largest `max_distance` accepted: the squares of coordinates up to it stay
+    /// finite in `f32`, with room for a scene's own extent.
+    pub const MAX_DISTANCE: f32 = 1e18;
 
     /// Checks the settings, naming the first bad field.
     pub fn validate(&self) -> Result<()> {
@@ -368,6 +371,14 @@ impl RenderSettings {
         }
         if !(self.max_distance > 0.0 && self.max_distance.is_finite()) {
             return bad("max_distance", format!("must be positive and finite, not {}", self.max_distance));
+        }
+        if self.max_distance > Self::MAX_DISTANCE {
+            let reason = format!(
+                "must be at most {:e}, past which f32 squares of distances overflow, not {:e}",
+                Self::MAX_DISTANCE,
+                self.max_distance
+            );
+            return bad("max_distance", reason);
         }
         Ok(())
     }

@@ -287,3 +287,23 @@ fn shape_minus_itself_is_empty() {
         }
     }
 }
+
+/// Telephoto views (issue 17): a sphere filling a view whose pixels subtend 4.3e-7 rad,
+/// from 5e4 away, and one seen with epsilon 1e-7. The hit tolerance then falls below
+/// what `f32` resolves at that distance, and the march must keep it resolvable: the
+/// hits in closed form on every path.
+#[test]
+fn telephoto_views_keep_their_hits() {
+    let scene = scene_of(&[(Primitive::Sphere { radius: 1.0 }, Transform::IDENTITY)]);
+    let fov = (4.3e-7f64 * 64.0).to_degrees() as f32;
+    for (distance, fov, epsilon) in [(5e4f32, fov, 1.0f32), (20.0, 8.0, 1e-7)] {
+        let camera = Camera::perspective_degrees(Vec3::new(0.3, 0.2, distance), Vec3::ZERO, fov);
+        let s = RenderSettings { max_distance: 2.0 * distance, epsilon, ..settings(64) };
+        let c = case(format!("telephoto from {distance}, epsilon {epsilon}"), &scene, camera, s);
+        let shapes = [Shape::Sphere { c: DVec3::ZERO, r: 1.0 }];
+        for (path, f) in render_views(&c).all() {
+            let slack = if path == "cpu-f64" { 1e-6 } else { 2e-5 };
+            assert_closed_form(&format!("{} [{path}]", c.name), &c, f, &shapes, slack);
+        }
+    }
+}

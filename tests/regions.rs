@@ -118,7 +118,7 @@ fn cells_keep_the_objects_values() {
 /// The peers' scenes, each way they are written, render the same with and without
 /// culling and pruning (`common::agree::assert_cull_agrees`); scene d costs the same
 /// node evaluations per pixel whichever way it is written, and scene c's cells cut its
-/// evaluations tenfold while its steps on their bounds, which cross a clear cell at once,
+/// evaluations tenfold while its steps on their bounds, which cross a cell's ball at once,
 /// stay within a quarter of the steps on exact values.
 #[test]
 fn peers_scenes_agree_and_cost_the_same_however_written() {

@@ -10,10 +10,9 @@
 //! `relaxation`) and `src/march/refine.rs` (`Refine`).
 //!
 //! A ray hits where its pixel cone touches a surface: where `g`, the distance `d` less the
-//! hit tolerance `epsilon * pixel_size(t)` (`Lattice::tolerance`), is negative. The
-//! tolerance is floored at 16 `f32` units in the last place, of `t` for a perspective
-//! view and of the largest coordinate a ray reaches for an orthographic one, so that a
-//! contact stays resolvable in `f32` (`FrameSetup::new`).
+//! hit tolerance `epsilon * pixel_size(t)` (`Lattice::tolerance`), is negative. For a
+//! perspective view the tolerance is at least `16 * 2^-24 t` (8 to 16 `f32` units in the
+//! last place of `t`), so that a contact stays resolvable in `f32` (`FrameSetup::new`).
 //!
 //! - **The lattice.** The march looks for the first point of a fixed lattice on the ray
 //!   where `g < 0`. Its points are spaced `LATTICE` (1) tolerances apart, at
@@ -29,12 +28,13 @@
 //!   cones of two consecutive points stop overlapping, the long step may have passed a
 //!   contact: the ray goes back and takes the plain step instead.
 //! - **Lower bounds.** A step may be taken from a lower bound of `d` instead of `d`
-//!   wherever that bound is above the tolerance: there it says `g > 0` as `d` does, and
-//!   its plain step is shorter, so no lattice point is passed unseen. The march passes
-//!   its tolerance as the floor of the bounds it accepts (`compile::cells`, the cells'
-//!   bounds); settling a contact takes exact values. A cell's bound holds over a ball
-//!   about the cell's centre, so the plain step from it goes on to where the ray leaves
-//!   that ball, its *reach*, as long as the evaluation's other objects allow.
+//!   wherever that bound is above the tolerance: there it says `g > 0` as `d` does. The
+//!   march passes its tolerance as the floor of the bounds it accepts (`compile::cells`,
+//!   the cells' bounds); settling a contact takes exact values. A cell's bound holds
+//!   over a ball about the cell's centre, within which the object stays above the
+//!   tolerance, so the plain step from it goes to where the ray leaves that ball, its
+//!   *reach*, as far as the evaluation's other objects allow: no lattice point it passes
+//!   is unseen, since each lies inside the ball.
 //! - **The contact.** So every march of a ray, culled or not, stops at the same lattice
 //!   point with `g < 0`, however its steps went before. `Refine` settles it: the surface
 //!   near it, within `1e-6 t`, or the contact itself where the ray passes the surface

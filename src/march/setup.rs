@@ -11,10 +11,10 @@ use crate::compile::{Tape, TileLists};
 use crate::real::Real;
 use crate::scene::{Camera, Lighting, RenderSettings};
 
-/// The smallest hit tolerance of a perspective view per unit distance: 16 units in the
-/// last place of an `f32` distance (2^-24 relative each), so that a contact stays
-/// resolvable in `f32`, and the march's lattice keeps distinct points, however narrow the
-/// pixel cone or small `epsilon`.
+/// The smallest hit tolerance of a perspective view per unit distance: `16 * 2^-24`, 8 to
+/// 16 units in the last place of an `f32` distance, so that a contact stays resolvable
+/// in `f32`, and the march's lattice keeps distinct points, however narrow the pixel cone
+/// or small `epsilon`.
 const F32_RESOLUTION: f64 = 16.0 / (1u64 << 24) as f64;
 
 /// One frame's view of the scene, in the coordinates its rays are traced in.

@@ -27,7 +27,7 @@ pub(crate) fn check_non_negative(field: &'static str, v: f32) -> Result<(), Fiel
     if v < 0.0 {
         return Err(FieldError::new(field, format!("must not be negative, not {v}")));
     }
-    check_normal(field, v)
+    check_normal(field, v, "0 or at least")
 }
 
 pub(crate) fn check_positive(field: &'static str, v: f32) -> Result<(), FieldError> {
@@ -35,18 +35,19 @@ pub(crate) fn check_positive(field: &'static str, v: f32) -> Result<(), FieldErr
     if v <= 0.0 {
         return Err(FieldError::new(field, format!("must be positive, not {v}")));
     }
-    check_normal(field, v)
+    check_normal(field, v, "at least")
 }
 
-/// A size of 0 or at least the smallest normal `f32`: below it, `f32` arithmetic loses
-/// its precision (and flushes to 0 on many GPUs).
-fn check_normal(field: &'static str, v: f32) -> Result<(), FieldError> {
+/// A size of 0 (where the caller allows it) or at least the smallest normal `f32`: below
+/// it, `f32` arithmetic loses its precision (and flushes to 0 on many GPUs). `allowed`
+/// says what is, before the bound.
+fn check_normal(field: &'static str, v: f32, allowed: &str) -> Result<(), FieldError> {
     if v == 0.0 || v >= f32::MIN_POSITIVE {
         return Ok(());
     }
     Err(FieldError::new(
         field,
-        format!("must be 0 or at least {:e}, the smallest normal f32, not {v:e}", f32::MIN_POSITIVE),
+        format!("must be {allowed} {:e}, the smallest normal f32, not {v:e}", f32::MIN_POSITIVE),
     ))
 }
 

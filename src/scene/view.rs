@@ -374,7 +374,7 @@ impl RenderSettings {
         }
         if self.max_distance > Self::MAX_DISTANCE {
             let reason = format!(
-                "must be at most {:e}, past which f32 squares of distances overflow, not {:e}",
+                "must be at most {:e}, which keeps f32 squares of distances finite with room to spare, not {:e}",
                 Self::MAX_DISTANCE,
                 self.max_distance
             );

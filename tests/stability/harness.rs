@@ -121,17 +121,9 @@ pub fn assert_closed_form(what: &str, case: &Case, frame: &Frame, shapes: &[Shap
     let s = &case.settings;
     let (cone, flat) = case.camera.pixel_footprint(s.height);
     let eps = s.epsilon as f64;
-    // The hit tolerance, floored at 16 f32 units in the last place of the distance (of
-    // the largest coordinate, for an orthographic view), as `march` documents.
-    let floor = 16.0 / (1u64 << 24) as f64;
-    let (cone, flat) = match cone > 0.0 {
-        true => ((eps * cone).max(floor), 0.0),
-        false => (
-            0.0,
-            (eps * flat)
-                .max(floor * (case.camera.eye.as_dvec3().length() + flat * s.height as f64 + s.max_distance as f64)),
-        ),
-    };
+    // The hit tolerance; a perspective view's, per unit distance, is at least 16 * 2^-24,
+    // as `march` documents.
+    let (cone, flat) = if cone > 0.0 { ((eps * cone).max(16.0 / (1u64 << 24) as f64), 0.0) } else { (0.0, eps * flat) };
     // Twice the hit tolerance marks a ray ambiguous.
     let tol = |t: f64| 2.0 * (cone * t + flat);
     let max_d = s.max_distance as f64;

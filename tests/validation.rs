@@ -145,6 +145,16 @@ fn messages_say_what_is_wrong() {
     let with_bom = format!("\u{feff}{text}");
     assert_eq!(SceneFile::from_json(&with_bom).unwrap(), SceneFile::from_json(&text).unwrap());
 
+    // A handle the scene does not have names the call it was passed to.
+    let mut other = Scene::new();
+    let m = other.add_material(Material::new(Vec3::ONE)).unwrap();
+    let ids: Vec<_> = (0..10).map(|_| other.add_primitive(Primitive::Sphere { radius: 1.0 }, m).unwrap()).collect();
+    let mut small = Scene::new();
+    let e = small.add_root(ids[9]).unwrap_err().to_string();
+    assert_eq!(e, "`Scene::add_root` refers to node 9, which is not in the scene");
+    let e = small.set_transform(ids[9], Transform::IDENTITY).unwrap_err().to_string();
+    assert!(e.starts_with("`Scene::set_transform` refers to node 9"), "{e}");
+
     if let Some(mut r) = common::gpu::shared() {
         let e = r.set_workgroup_size(0, 8).unwrap_err().to_string();
         assert!(e.contains("at least 1") && !e.contains("device limit"), "{e}");

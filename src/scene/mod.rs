@@ -99,20 +99,20 @@ impl Scene {
 
     /// Marks a node as a root to draw.
     pub fn add_root(&mut self, node: NodeId) -> Result<()> {
-        self.node(node)?;
+        self.lookup(node, "`Scene::add_root`")?;
         self.roots.push(node);
         Ok(())
     }
 
     /// Sets a node's transform.
     pub fn set_transform(&mut self, node: NodeId, transform: Transform) -> Result<()> {
-        self.replace(node, |n| n.transform = transform)
+        self.replace(node, "`Scene::set_transform`", |n| n.transform = transform)
     }
 
     /// Replaces a primitive's shape (a parameter edit), keeping its material.
     pub fn set_shape(&mut self, node: NodeId, shape: Primitive) -> Result<()> {
-        match self.node(node)?.kind {
-            NodeKind::Primitive { .. } => self.replace(node, |n| {
+        match self.lookup(node, "`Scene::set_shape`")?.kind {
+            NodeKind::Primitive { .. } => self.replace(node, "`Scene::set_shape`", |n| {
                 if let NodeKind::Primitive { shape: s, .. } = &mut n.kind {
                     *s = shape;
                 }
@@ -128,8 +128,8 @@ impl Scene {
 
     /// Replaces a blend's operation and parameters, keeping its operands.
     pub fn set_blend(&mut self, node: NodeId, blend: Blend) -> Result<()> {
-        match self.node(node)?.kind {
-            NodeKind::Blend { .. } => self.replace(node, |n| {
+        match self.lookup(node, "`Scene::set_blend`")?.kind {
+            NodeKind::Blend { .. } => self.replace(node, "`Scene::set_blend`", |n| {
                 if let NodeKind::Blend { blend: b, .. } = &mut n.kind {
                     *b = blend;
                 }
@@ -143,8 +143,8 @@ impl Scene {
         }
     }
 
-    fn replace(&mut self, id: NodeId, edit: impl FnOnce(&mut Node)) -> Result<()> {
-        let mut node = *self.node(id)?;
+    fn replace(&mut self, id: NodeId, what: &str, edit: impl FnOnce(&mut Node)) -> Result<()> {
+        let mut node = *self.lookup(id, what)?;
         edit(&mut node);
         self.check_node(id, &node)?;
         self.nodes[id.index()] = node;
@@ -153,9 +153,14 @@ impl Scene {
 
     /// The node behind a handle.
     pub fn node(&self, id: NodeId) -> Result<&Node> {
+        self.lookup(id, "`Scene::node`")
+    }
+
+    /// The node behind a handle, or an error that names the call (`what`) it was passed to.
+    fn lookup(&self, id: NodeId, what: &str) -> Result<&Node> {
         self.nodes
             .get(id.index())
-            .ok_or_else(|| SceneError::UnknownHandle { what: "a lookup".into(), target: format!("node {id}") }.into())
+            .ok_or_else(|| SceneError::UnknownHandle { what: what.into(), target: format!("node {id}") }.into())
     }
 
     /// Every node, in insertion order (children before parents).

@@ -1,7 +1,9 @@
 //! The JSON scene-file format: the shipped scenes and the documented example round-trip,
-//! and each kind of bad input is rejected with its own error and JSON path.
+//! each kind of bad input is rejected with its own error and JSON path, and arbitrary
+//! and mutated input never makes the loader panic (`fuzz`).
 
 mod errors;
+mod fuzz;
 
 use std::path::PathBuf;
 

@@ -52,6 +52,9 @@
 //!
 //! [`docs::architecture`] shows how a scene becomes pixels: read it first.
 
+// No panics on any public input: an `expect` only where an invariant proves it, with
+// its reason.
+#![cfg_attr(not(test), deny(clippy::unwrap_used, clippy::expect_used))]
 #![deny(missing_docs)]
 
 pub mod compile;

@@ -174,6 +174,10 @@ impl Tape {
                 }
                 Instr::Blend { op, kernel, param, swapped, .. } => {
                     let (top, second) = (s.stack.pop(), s.stack.pop());
+                    #[expect(
+                        clippy::expect_used,
+                        reason = "cell code is a postorder subsequence of a balanced program"
+                    )]
                     let (top, second) = (top.expect("balanced code"), second.expect("balanced code"));
                     let (a, b) = if swapped { (top, second) } else { (second, top) };
                     let (d, _) = blend(op, kernel, q(param)[0], s.value[a].0, s.value[b].0);

@@ -154,6 +154,10 @@ impl Tape {
                     depth -= 1;
                     tape.instrs.push(instr);
                     if closes {
+                        #[expect(
+                            clippy::expect_used,
+                            reason = "`closes` is set only for a blend whose prune was pushed"
+                        )]
                         let at: usize = open_prunes.pop().expect("a prune was opened for this blend");
                         let len = tape.instrs.len();
                         if let Instr::Prune { skip, .. } = &mut tape.instrs[at] {

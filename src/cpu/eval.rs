@@ -86,6 +86,7 @@ fn run_over<T: Real, V: StackValue<T>>(
                 if !prune {
                     continue;
                 }
+                #[expect(clippy::expect_used, reason = "compile emits a prune after its blend's first operand")]
                 let top = stack.last().expect("a prune follows its first operand").dist();
                 if prune_fires(q, p, top) {
                     pc += skip as usize;
@@ -122,6 +123,7 @@ pub(super) fn primitive_at<T: Real>(
     }
 }
 
+#[expect(clippy::expect_used, reason = "a Tape is only what compile made, a balanced postorder program")]
 fn pop<V>(stack: &mut Vec<V>) -> V {
     stack.pop().expect("a compiled tape is balanced")
 }

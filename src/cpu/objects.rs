@@ -108,6 +108,7 @@ fn eval_objects<'a, T: Real, V: StackValue<T>>(
             best = Some((v, i));
         }
     }
+    #[expect(clippy::expect_used, reason = "n > 0, and the first object visited is never skipped")]
     let (v, i) = best.expect("an object list is not empty");
     (v, evals, i, reach)
 }

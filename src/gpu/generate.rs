@@ -65,6 +65,7 @@ pub(crate) fn generated_objects(tape: &Tape) -> Result<String> {
         let mut g = Emitter { tape, words, next: 0 };
         let mut stack = Vec::new();
         let body = g.block(o.start as usize, o.end as usize, &mut stack, 1, &HashMap::new());
+        #[expect(clippy::expect_used, reason = "an object's instructions are a balanced postorder program")]
         let top = stack.pop().expect("an object computes one value");
         let _ = write!(
             out,
@@ -135,6 +136,7 @@ impl Emitter<'_> {
                 }
                 Instr::Blend { op, kernel, swapped, .. } => {
                     nodes += 1;
+                    #[expect(clippy::expect_used, reason = "a blend follows its two operands in a compiled tape")]
                     let (top, second) = (stack.pop().expect("balanced"), stack.pop().expect("balanced"));
                     let (a, b) = if swapped { (top, second) } else { (second, top) };
                     let v = self.fresh();
@@ -145,11 +147,13 @@ impl Emitter<'_> {
                 }
                 Instr::Prune { skip, .. } => {
                     // The operand and its blend, unless the proxy proves them unchanged.
+                    #[expect(clippy::expect_used, reason = "compile emits a prune after its blend's first operand")]
                     let top = stack.last().expect("a prune follows its first operand").clone();
                     let v = self.fresh();
                     let skip = skip as usize;
                     let inner = self.block(pc, pc + skip, stack, depth + 1, &local);
                     // The blend consumed `top` and left its value.
+                    #[expect(clippy::expect_used, reason = "a prune's block ends with its blend, which pushes a value")]
                     let result = stack.pop().expect("the blend leaves its value");
                     let _ = writeln!(code, "{pad}var {v} = {top};");
                     let _ = writeln!(code, "{pad}if (culling) {{\n{pad}    n += 1u;\n{pad}}}");

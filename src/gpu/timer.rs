@@ -65,7 +65,7 @@ impl Timer {
     /// `None` if [`MAX_IN_FLIGHT`] are in flight.
     pub fn acquire(&mut self, device: &wgpu::Device) -> Option<usize> {
         self.collect();
-        let free = self.slots.iter().position(|s| *s.state.lock().unwrap() == State::Free);
+        let free = self.slots.iter().position(|s| *lock(&s.state) == State::Free);
         free.or_else(|| {
             (self.slots.len() < MAX_IN_FLIGHT).then(|| {
                 let usage = wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST;
@@ -91,12 +91,12 @@ impl Timer {
         self.issued += 1;
         let s = &mut self.slots[slot];
         s.number = self.issued;
-        *s.state.lock().unwrap() = State::Pending;
+        *lock(&s.state) = State::Pending;
         encoder.resolve_query_set(&self.queries, 0..2, &self.resolve, 0);
         encoder.copy_buffer_to_buffer(&self.resolve, 0, &s.buffer, 0, 16);
         let state = Arc::clone(&s.state);
         encoder.map_buffer_on_submit(&s.buffer, wgpu::MapMode::Read, .., move |r| {
-            *state.lock().unwrap() = State::Mapped(r.is_ok());
+            *lock(&state) = State::Mapped(r.is_ok());
         });
     }
 
@@ -109,7 +109,7 @@ impl Timer {
     /// reading every slot whose mapping has finished.
     pub fn collect(&mut self) -> Option<(u64, f64)> {
         for s in &mut self.slots {
-            let mut state = s.state.lock().unwrap();
+            let mut state = lock(&s.state);
             match *state {
                 State::Mapped(ok) => {
                     let view = if ok { s.buffer.slice(..).get_mapped_range().ok() } else { None };
@@ -135,4 +135,10 @@ impl Timer {
 
 fn buffer(device: &wgpu::Device, label: &str, usage: wgpu::BufferUsages) -> wgpu::Buffer {
     device.create_buffer(&wgpu::BufferDescriptor { label: Some(label), size: 16, usage, mapped_at_creation: false })
+}
+
+/// A slot's state: plain data, so a lock a panicking thread left poisoned still holds a
+/// state to read.
+fn lock(state: &Mutex<State>) -> std::sync::MutexGuard<'_, State> {
+    state.lock().unwrap_or_else(std::sync::PoisonError::into_inner)
 }

@@ -216,7 +216,9 @@ impl SceneFile {
             nodes,
             roots: self.scene.roots().iter().map(|r| r.0).collect(),
         };
-        serde_json::to_string_pretty(&raw).expect("a scene always serialises") + "\n"
+        #[expect(clippy::expect_used, reason = "plain data with string keys always serialises")]
+        let text = serde_json::to_string_pretty(&raw).expect("a scene always serialises");
+        text + "\n"
     }
 
     /// Writes the file.

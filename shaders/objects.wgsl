@@ -77,7 +77,7 @@ fn object_range(o: u32) -> vec2<u32> {
     return object_instructions(o);
 }
 
-// The primary ray's floor (`eval_listed` in objects.rs): where an object's cell bound at
+// The primary ray's floor (`eval_reach` in objects.rs): where an object's cell bound at
 // the point is above it, the bound stands for the object's value. The tracer sets it to
 // the hit tolerance for the steps of a march, and to NO_FLOOR for everything else.
 const NO_FLOOR: f32 = 3.4028235e38;

@@ -25,7 +25,7 @@ pub use eval::{distance, sample};
 #[doc(hidden)]
 pub use eval::{eval, eval_range};
 #[doc(hidden)]
-pub use objects::{eval_culled, eval_listed};
+pub use objects::eval_culled;
 pub use pick::{Pick, pick};
 pub use render::render;
 #[doc(hidden)]

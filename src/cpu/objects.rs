@@ -22,31 +22,19 @@ pub fn eval_culled<T: Real, V: StackValue<T>>(
     (v, evals, winner)
 }
 
-/// [`eval_culled`] over the objects of `list` alone (ascending indices, such as a tile's
-/// list): their minimum, which is the scene's value only where the others cannot be
-/// nearer. `first` and the winner are positions in `list`.
+/// [`eval_culled`] for a primary ray over the objects of `list` alone (ascending
+/// indices, a tile's list): their minimum, which is the scene's value only where the
+/// others cannot be nearer. `first` and the winner are positions in `list`.
 ///
 /// Where an object's cell bound at `p` (`Cell::Leaf::bound`) is above `floor`, that
 /// bound stands for the object's value, one evaluation: the result is then a lower
 /// bound of the minimum, exact wherever it is at most `floor`. A primary ray passes its
 /// hit tolerance, so that every step decides hit or miss as the exact value would.
-pub fn eval_listed<T: Real, V: StackValue<T>>(
-    tape: &Tape,
-    list: &[u32],
-    p: V3<T>,
-    stack: &mut Vec<V>,
-    first: usize,
-    floor: T,
-) -> (V, u64, usize) {
-    let (v, evals, winner, _) = eval_objects(tape, list.len(), |k| list[k] as usize, p, stack, first, floor, None);
-    (v, evals, winner)
-}
-
-/// [`eval_listed`] for a primary ray's point `p` heading along unit `dir`, whose pixel
-/// cone widens by `cone` per unit: also the reach of the step from `p`, as a distance
-/// (the march steps as far as a value this large would take it). That is the value
-/// itself, or beyond it where the value is a cell bound: a bound holds over a ball about
-/// its cell's centre, so the ray is clear up to where it leaves that ball.
+///
+/// Also the reach of the step from `p`, as a distance (the march steps as far as a value
+/// this large would take it), for the ray `ray` describes: the value itself, or beyond
+/// it where the value is a cell bound, since a bound holds over a ball about its cell's
+/// centre and the ray is clear up to where it leaves that ball.
 pub(crate) fn eval_reach<'a, T: Real>(
     tape: &'a Tape,
     list: &[u32],

@@ -90,9 +90,10 @@ impl<'a, T: Real> Tracer<'a, T> {
         }
     }
 
-    /// A primary ray's distance: over its tile's `list` when there is one (`hint` is then
-    /// a position in the list), and there a lower bound of it where that is above `floor`
-    /// ([`eval_listed`]); else [`Self::value`].
+    /// A primary ray's distance and the reach of its step: over its tile's `list` when
+    /// there is one (`hint` is then a position in the list), and there a lower bound of it
+    /// where that is above `floor` ([`eval_reach`]); else [`Self::value`], which is its
+    /// own reach.
     pub fn primary(
         &self,
         p: V3<T>,

@@ -1,7 +1,7 @@
 // The scene's value as the minimum over its objects, skipping each object whose bounds
 // prove it no nearer than the minimum so far: a translation of `src/cpu/objects.rs`.
 // The caller says whether to cull (`set_culling`) and which objects to visit
-// (`set_list`); nothing here reads the tracer's uniforms.
+// (`set_list`); nothing here reads the tracer's configuration.
 
 // Whether evaluation culls objects by their bounds and runs prunes.
 var<private> culling: bool;
@@ -12,12 +12,17 @@ fn set_culling(on: bool) {
 
 // Per-tile object lists (`TileLists` in `src/compile/tiles.rs`, with the layout of
 // `GpuTileHeader`): per tile, row-major, the first word of its list and its length, then
-// the lists' object indices. Word indices count from `words[0]`.
+// the lists' object indices, then per block, row-major, the span its primary rays run
+// over (`Spans` in `src/compile/beams.rs`), two `f32` as bits. Word indices count from
+// `words[0]`.
 struct TileBuffer {
     tiles_x: u32,
     tile_size: u32,
     ranges_base: u32,
     objects_base: u32,
+    blocks_x: u32,
+    block_size: u32,
+    spans_base: u32,
     words: array<u32>,
 }
 
@@ -27,6 +32,12 @@ struct TileBuffer {
 fn tile_list(px: vec2<u32>) -> vec2<u32> {
     let at = tiles.ranges_base + 2u * ((px.y / tiles.tile_size) * tiles.tiles_x + px.x / tiles.tile_size);
     return vec2<u32>(tiles.objects_base + tiles.words[at], tiles.words[at + 1u]);
+}
+
+// Where the primary ray of pixel `px` starts and ends: its block's span.
+fn block_span(px: vec2<u32>) -> vec2f {
+    let at = tiles.spans_base + 2u * ((px.y / tiles.block_size) * tiles.blocks_x + px.x / tiles.block_size);
+    return bitcast<vec2f>(vec2<u32>(tiles.words[at], tiles.words[at + 1u]));
 }
 
 // The list this invocation evaluates: `list_count` objects from word `list_start`, or

@@ -51,6 +51,8 @@ fn trace_pixel(px: vec2<u32>) -> Pixel {
         }
         set_list(list.x, list.y);
         span = clip_listed(ray.origin, ray.dir);
+        let block = block_span(px);
+        span = vec2f(max(span.x, block.x), min(span.y, block.y));
     }
     if (span.x > span.y) {
         return out;

@@ -34,10 +34,19 @@ pub struct RenderStats {
     pub height: u32,
     /// Pixels whose primary ray hit a surface.
     pub hits: u64,
-    /// Primary-ray sphere-tracing steps per pixel.
+    /// Primary-ray sphere-tracing steps per pixel, with the beams' share where culling
+    /// is on (`beam_steps_per_pixel`).
     pub steps_per_pixel: f64,
-    /// Tape instructions evaluated by primary rays, per pixel (both paths count them).
+    /// Tape instructions evaluated by primary rays, per pixel (both paths count them),
+    /// with the beams' share where culling is on.
     pub node_evals_per_pixel: Option<f64>,
+    /// With culling, the share of `steps_per_pixel` taken by the beams that find where
+    /// each block of pixels starts and ends its rays (`compile::Spans`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub beam_steps_per_pixel: Option<f64>,
+    /// With culling, the beams' share of `node_evals_per_pixel`.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub beam_evals_per_pixel: Option<f64>,
     /// For GPU renders, the kernel that ran: `specialised`, `generic` or `generated`
     /// (a generated kernel past its size limit runs as `specialised`).
     #[serde(skip_serializing_if = "Option::is_none")]
@@ -122,14 +131,17 @@ impl Frame {
     ) -> Frame {
         let pixels = planes.depth.len() as f64;
         let total = |i: usize| planes.counts.iter().map(|c| c[i] as u64).sum::<u64>() as f64;
+        let beams = tiles.map_or((0.0, 0.0), |t| (t.spans.steps as f64, t.spans.evals as f64));
         let stats = RenderStats {
             device: source.device,
             adapter: source.adapter,
             width,
             height,
             hits: planes.depth.iter().filter(|d| d.is_finite()).count() as u64,
-            steps_per_pixel: total(0) / pixels,
-            node_evals_per_pixel: Some(total(1) / pixels),
+            steps_per_pixel: (total(0) + beams.0) / pixels,
+            node_evals_per_pixel: Some((total(1) + beams.1) / pixels),
+            beam_steps_per_pixel: tiles.map(|_| beams.0 / pixels),
+            beam_evals_per_pixel: tiles.map(|_| beams.1 / pixels),
             kernel: source.kernel,
             tiles: tiles.map(|t| t.tiles() as u64),
             objects_per_tile: tiles.map(TileLists::objects_per_tile),

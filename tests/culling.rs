@@ -153,8 +153,13 @@ fn counters_add_up_and_heatmap_is_written() {
     assert_eq!(frame.counts.len(), 24 * 20);
     let steps: f64 = frame.counts.iter().map(|c| c[0] as f64).sum();
     let evals: f64 = frame.counts.iter().map(|c| c[1] as f64).sum();
-    assert_eq!(steps / n, frame.stats.steps_per_pixel);
-    assert_eq!(Some(evals / n), frame.stats.node_evals_per_pixel);
+    // With the beams' shares, which culling (on in this file) adds.
+    let (beam_steps, beam_evals) =
+        (frame.stats.beam_steps_per_pixel.unwrap(), frame.stats.beam_evals_per_pixel.unwrap());
+    assert!(beam_steps > 0.0 && beam_evals > 0.0);
+    let close = |a: f64, b: f64| (a - b).abs() <= 1e-12 * b;
+    assert!(close(steps / n + beam_steps, frame.stats.steps_per_pixel));
+    assert!(close(evals / n + beam_evals, frame.stats.node_evals_per_pixel.unwrap()));
     let path = std::env::temp_dir().join(format!("sdfmarch-heatmap-{}.png", std::process::id()));
     frame.save_heatmap(Counter::Evals, &path).unwrap();
     let img = image::open(&path).unwrap().to_rgba8();
@@ -252,7 +257,7 @@ fn visible_objects_are_the_distinct_listed_ones() {
     for (camera, size) in
         [(f.camera, 128), (Camera::perspective_degrees(Vec3::new(0.3, 0.2, 1.5), Vec3::new(2.0, 0.0, -1.0), 30.0), 64)]
     {
-        let lists = sdfmarch::compile::TileLists::build(&tape, &camera, size, size, (1e-3, 0.0));
+        let lists = sdfmarch::compile::TileLists::build(&tape, &camera, size, size, (1e-3, 0.0), 1e3);
         let mut seen = std::collections::BTreeSet::new();
         for j in 0..size {
             for i in 0..size {
@@ -266,5 +271,102 @@ fn visible_objects_are_the_distinct_listed_ones() {
             seen.len(),
             tape.objects().len()
         );
+    }
+}
+
+/// The first point of the ray `(o, d)` where the scene's exact f64 distance falls to the
+/// hit tolerance `cone t + flat`, before `far`: the oracle's sphere trace, whose plain
+/// steps cannot pass it since the distance is exact and changes by at most 1 per unit.
+fn first_contact(tape: &Tape, o: glam::DVec3, d: glam::DVec3, (cone, flat): (f64, f64), far: f64) -> Option<f64> {
+    let mut t = 0.0;
+    while t < far {
+        let g = common::tape_distance(tape, o + d * t) - (cone * t + flat);
+        if g < 1e-9 {
+            return Some(t);
+        }
+        t += g / (1.0 + cone);
+    }
+    None
+}
+
+/// Every block's span (`compile::Spans`) holds the first contact of each of its rays
+/// with the tolerance, found by an exact f64 sphere trace; and it is of use: hit rays
+/// start at least 90% of the way to their contact, and most blocks that no ray hits are
+/// marked as missing altogether. Smooth chains (celled objects), roots
+/// and an intersection, seen in perspective and orthographically.
+#[test]
+fn beam_spans_hold_every_contact() {
+    let mut rng = Rng::new(7);
+    let mut scene = Scene::new();
+    let m = scene.add_material(Material::new(Vec3::ONE)).unwrap();
+    let sphere = |scene: &mut Scene, rng: &mut Rng| {
+        let s = scene.add_primitive(Primitive::Sphere { radius: rng.range(0.1, 0.3) as f32 }, m).unwrap();
+        let at = Vec3::new(rng.range(-1.0, 1.0) as f32, rng.range(-1.0, 1.0) as f32, rng.range(-0.5, 0.5) as f32);
+        scene.set_transform(s, Transform::from_translation(at)).unwrap();
+        s
+    };
+    let mut chain = sphere(&mut scene, &mut rng);
+    for _ in 0..7 {
+        let next = sphere(&mut scene, &mut rng);
+        chain =
+            scene.add_blend(common::blend(BlendOp::SmoothUnion, 0.05, SmoothKernel::Quadratic), chain, next).unwrap();
+    }
+    scene.add_root(chain).unwrap();
+    for _ in 0..3 {
+        let s = sphere(&mut scene, &mut rng);
+        scene.add_root(s).unwrap();
+    }
+    let cube = scene.add_primitive(Primitive::Box { half_extents: Vec3::splat(0.25) }, m).unwrap();
+    scene.set_transform(cube, Transform::from_translation(Vec3::new(0.8, -0.8, 0.0))).unwrap();
+    let ball = scene.add_primitive(Primitive::Sphere { radius: 0.32 }, m).unwrap();
+    scene.set_transform(ball, Transform::from_translation(Vec3::new(0.8, -0.8, 0.0))).unwrap();
+    let rounded =
+        scene.add_blend(common::blend(BlendOp::Intersection, 0.0, SmoothKernel::Quadratic), cube, ball).unwrap();
+    scene.add_root(rounded).unwrap();
+    let tape = Tape::compile(&scene).unwrap();
+    let ortho = Camera {
+        projection: Projection::Orthographic { height: 3.0 },
+        ..Camera::perspective_degrees(Vec3::new(0.2, 0.1, 3.0), Vec3::ZERO, 40.0)
+    };
+    let far = 10.0;
+    for (camera, size) in [(Camera::perspective_degrees(Vec3::new(0.2, 0.1, 3.0), Vec3::ZERO, 60.0), 64), (ortho, 48)] {
+        let (cone, flat) = camera.pixel_footprint(size);
+        let eps = RenderSettings::default().epsilon as f64;
+        let tolerance = (cone * eps, flat * eps);
+        let lists = sdfmarch::compile::TileLists::build(&tape, &camera, size, size, tolerance, far);
+        let (mut hits, mut skipped, mut sky, mut sky_marked) = (0, 0.0, 0, 0);
+        for j in 0..size {
+            for i in 0..size {
+                let (o, d) = camera.ray(i, j, size, size);
+                let [start, end] = lists.spans.span(i, j);
+                match first_contact(&tape, o, d, tolerance, far) {
+                    Some(contact) => {
+                        assert!(
+                            start as f64 <= contact && contact <= end as f64,
+                            "pixel ({i}, {j}) runs over {start}..{end}, which misses its contact at {contact}"
+                        );
+                        hits += 1;
+                        skipped += start as f64 / contact;
+                    }
+                    None => {
+                        let block = sdfmarch::compile::BLOCK_SIZE;
+                        let (bi, bj) = (i - i % block, j - j % block);
+                        let block_misses = (bj..(bj + block).min(size))
+                            .flat_map(|y| (bi..(bi + block).min(size)).map(move |x| (x, y)))
+                            .all(|(x, y)| {
+                                let (o, d) = camera.ray(x, y, size, size);
+                                first_contact(&tape, o, d, tolerance, far).is_none()
+                            });
+                        if block_misses {
+                            sky += 1;
+                            sky_marked += (start == f32::MAX) as u32;
+                        }
+                    }
+                }
+            }
+        }
+        assert!(hits > 200 && sky > 200, "{hits} hits and {sky} sky pixels");
+        assert!(skipped / hits as f64 > 0.9, "hit rays start {:.3} of the way to their contact", skipped / hits as f64);
+        assert!(sky_marked as f64 > 0.8 * sky as f64, "{sky_marked} of {sky} pixels of blocks that miss are marked");
     }
 }

@@ -139,7 +139,7 @@ fn pays_to_split(cell: &Pruned, primitives: usize) -> bool {
 
 /// Scratch for one cell's pruning.
 #[derive(Default)]
-struct Scratch {
+pub(super) struct Scratch {
     /// Per position of the code: the node's value at the centre and Lipschitz constant.
     value: Vec<(f64, f64)>,
     /// Per position: where the node's subtree starts.
@@ -149,23 +149,25 @@ struct Scratch {
 }
 
 impl Tape {
-    /// Prunes `code` (indices into the instructions: a postorder program of one value)
-    /// for the sphere of `radius` around `center`.
-    fn prune_code(&self, code: &[u32], center: DVec3, radius: f64, m: f64, s: &mut Scratch) -> Pruned {
-        let n = code.len();
+    /// Evaluates `code` (indices into the instructions: a postorder program of one value,
+    /// whose prunes are not taken) at `p` in `f64`: per position, the node's value and
+    /// Lipschitz constant into `s.value`, and where its subtree starts into `s.start`.
+    /// Returns the program's value and the instructions run.
+    pub(super) fn node_values(&self, code: impl IntoIterator<Item = u32>, p: DVec3, s: &mut Scratch) -> (f64, u64) {
         s.value.clear();
         s.start.clear();
         s.stack.clear();
-        let p = v3(center.x, center.y, center.z);
-        for (pos, &ix) in code.iter().enumerate() {
+        let at = v3(p.x, p.y, p.z);
+        for ix in code {
+            let pos = s.value.len();
             let q = |param: u32| &self.params[param as usize..];
             match self.instrs[ix as usize] {
                 Instr::Primitive { kind, param, transform, .. } => {
                     let d = match transform {
-                        None => primitive(kind, p, q(param)),
+                        None => primitive(kind, at, q(param)),
                         Some(t) => {
                             let t = &self.transforms[t as usize];
-                            let l = t.matrix * center + t.offset;
+                            let l = t.matrix * p + t.offset;
                             primitive(kind, v3(l.x, l.y, l.z), q(param)) * t.scale
                         }
                     };
@@ -174,21 +176,51 @@ impl Tape {
                 }
                 Instr::Blend { op, kernel, param, swapped, .. } => {
                     let (top, second) = (s.stack.pop(), s.stack.pop());
-                    #[expect(
-                        clippy::expect_used,
-                        reason = "cell code is a postorder subsequence of a balanced program"
-                    )]
+                    #[expect(clippy::expect_used, reason = "the code is a balanced postorder program")]
                     let (top, second) = (top.expect("balanced code"), second.expect("balanced code"));
                     let (a, b) = if swapped { (top, second) } else { (second, top) };
                     let (d, _) = blend(op, kernel, q(param)[0], s.value[a].0, s.value[b].0);
                     s.value.push((d, s.value[a].1.max(s.value[b].1)));
                     s.start.push(s.start[second]);
                 }
-                // Cell code holds no prunes.
                 Instr::Prune { .. } => continue,
             }
             s.stack.push(pos);
         }
+        (s.value.last().map_or(f64::INFINITY, |v| v.0), s.value.len() as u64)
+    }
+
+    /// The stored code of object `k`'s leaf cell that holds `p`, or `None` where `p` is
+    /// evaluated by the object's own instructions: the object has no cells, `p` is outside
+    /// their cube, or the leaf stores no code.
+    pub(super) fn leaf_code(&self, k: usize, p: DVec3) -> Option<&[u32]> {
+        let o = &self.objects[k];
+        let mut node = o.cells?;
+        let q = (p - o.bounds.center) / o.bounds.radius;
+        if q.abs().max_element() > 1.0 {
+            return None;
+        }
+        let cells = (1u32 << CELL_DEPTH) as f64;
+        let at = q.to_array().map(|x| (((x + 1.0) * 0.5 * cells) as u32).min((1 << CELL_DEPTH) - 1));
+        for level in 0..=CELL_DEPTH {
+            match self.cells[node as usize] {
+                Cell::Leaf { start, end, .. } => {
+                    return (start < end).then(|| &self.cell_code[start as usize..end as usize]);
+                }
+                Cell::Split { first } => {
+                    let bit = CELL_DEPTH - 1 - level;
+                    node = first + (0..3).map(|a| ((at[a] >> bit) & 1) << a).sum::<u32>();
+                }
+            }
+        }
+        None
+    }
+
+    /// Prunes `code` (indices into the instructions: a postorder program of one value)
+    /// for the sphere of `radius` around `center`.
+    fn prune_code(&self, code: &[u32], center: DVec3, radius: f64, m: f64, s: &mut Scratch) -> Pruned {
+        let n = code.len();
+        self.node_values(code.iter().copied(), center, s);
         let interval = |pos: usize| {
             let (v, lip) = s.value[pos];
             let w = if lip.is_finite() { lip * radius } else { f64::INFINITY };
@@ -327,7 +359,7 @@ impl Tape {
 
 /// `f` over `items`, each call with scratch of its own thread: in parallel with rayon
 /// under feature `cpu`, in order without it.
-fn par_map<T: Sync, U: Send>(items: &[T], f: impl Fn(&mut Scratch, &T) -> U + Sync + Send) -> Vec<U> {
+pub(super) fn par_map<T: Sync, U: Send>(items: &[T], f: impl Fn(&mut Scratch, &T) -> U + Sync + Send) -> Vec<U> {
     #[cfg(feature = "cpu")]
     {
         use rayon::prelude::*;

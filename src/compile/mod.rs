@@ -2,6 +2,7 @@
 //! instructions and parameters, and packs the tape into the byte layout of the GPU storage
 //! buffer.
 
+mod beams;
 mod cells;
 mod emit;
 mod opcode;
@@ -12,6 +13,8 @@ mod rebase;
 mod tape;
 mod tiles;
 
+#[doc(hidden)]
+pub use beams::{BLOCK_SIZE, Spans};
 #[doc(hidden)]
 pub use cells::CELL_DEPTH;
 #[doc(hidden)]

@@ -11,6 +11,7 @@
 use glam::DVec3;
 
 use super::Tape;
+use super::beams::{BLOCK_SIZE, Spans};
 use crate::scene::{Camera, Projection};
 
 /// Pixels along each side of a tile.
@@ -19,6 +20,9 @@ pub const TILE_SIZE: u32 = 16;
 /// Angular (perspective) or relative (orthographic) slack added to every tile's volume, so
 /// that `f32` rays a few ulps outside the `f64` corner rays stay inside.
 const SLACK: f64 = 1e-5;
+
+/// The words of a [`GpuTileHeader`].
+const HEADER_WORDS: usize = size_of::<GpuTileHeader>() / 4;
 
 /// The head of the tile lists' buffer; word indices count from the word after it.
 #[repr(C)]
@@ -32,6 +36,12 @@ pub(crate) struct GpuTileHeader {
     pub ranges_base: u32,
     /// Word index of the first object index.
     pub objects_base: u32,
+    /// Blocks per row ([`Spans::blocks_x`]).
+    pub blocks_x: u32,
+    /// [`BLOCK_SIZE`].
+    pub block_size: u32,
+    /// Word index of the first block's span, two `f32`.
+    pub spans_base: u32,
 }
 
 /// The object list of every tile of one view.
@@ -45,15 +55,19 @@ pub struct TileLists {
     pub ranges: Vec<[u32; 2]>,
     /// Object indices, ascending within each tile.
     pub objects: Vec<u32>,
+    /// Where each block's primary rays start and end ([`Spans`]).
+    pub spans: Spans,
 }
 
 impl TileLists {
     /// Bins the tape's objects into the tiles of a `width` x `height` view. `tolerance`
     /// is the hit tolerance, per unit distance and constant (`Camera::pixel_footprint`
     /// times epsilon): a tile lists an object where its rays can come within that of the
-    /// object's bounds, since a ray hits where its pixel cone touches a surface.
-    pub fn build(tape: &Tape, camera: &Camera, width: u32, height: u32, tolerance: (f64, f64)) -> TileLists {
+    /// object's bounds, since a ray hits where its pixel cone touches a surface. Rays go
+    /// no further than `far`, where the blocks' beams stop.
+    pub fn build(tape: &Tape, camera: &Camera, width: u32, height: u32, tolerance: (f64, f64), far: f64) -> TileLists {
         let eye = camera.eye.as_dvec3();
+        let rays = camera.rays(width, height);
         let tiles_x = width.div_ceil(TILE_SIZE);
         let tiles_y = height.div_ceil(TILE_SIZE);
         let mut ranges = Vec::with_capacity((tiles_x * tiles_y) as usize);
@@ -62,7 +76,7 @@ impl TileLists {
             for tx in 0..tiles_x {
                 let (i0, j0) = (tx * TILE_SIZE, ty * TILE_SIZE);
                 let (i1, j1) = ((i0 + TILE_SIZE).min(width) - 1, (j0 + TILE_SIZE).min(height) - 1);
-                let corners = [(i0, j0), (i1, j0), (i0, j1), (i1, j1)].map(|(i, j)| camera.ray(i, j, width, height));
+                let corners = [(i0, j0), (i1, j0), (i0, j1), (i1, j1)].map(|(i, j)| rays.ray(i, j));
                 let volume = TileVolume::new(camera, &corners);
                 let start = objects.len() as u32;
                 for (k, o) in tape.objects.iter().enumerate() {
@@ -75,7 +89,9 @@ impl TileLists {
                 ranges.push([start, objects.len() as u32 - start]);
             }
         }
-        TileLists { tiles_x, tiles_y, ranges, objects }
+        let list = |k: usize| &objects[ranges[k][0] as usize..(ranges[k][0] + ranges[k][1]) as usize];
+        let spans = Spans::build(tape, &rays, [width, height], tolerance, far, list);
+        TileLists { tiles_x, tiles_y, ranges, objects, spans }
     }
 
     /// The objects that pixel `(i, j)`'s primary ray can reach.
@@ -103,25 +119,30 @@ impl TileLists {
         seen.into_iter().filter(|&s| s).count()
     }
 
-    /// The GPU layout, as `u32` words: a [`GpuTileHeader`], then the ranges and the
-    /// object indices (`TileBuffer` in `shaders/objects.wgsl`).
+    /// The GPU layout, as `u32` words: a [`GpuTileHeader`], then the ranges, the object
+    /// indices and the blocks' spans (`TileBuffer` in `shaders/objects.wgsl`).
     pub(crate) fn to_words(&self) -> Vec<u32> {
+        let objects_base = 2 * self.ranges.len() as u32;
         let header = GpuTileHeader {
             tiles_x: self.tiles_x,
             tile_size: TILE_SIZE,
             ranges_base: 0,
-            objects_base: 2 * self.ranges.len() as u32,
+            objects_base,
+            blocks_x: self.spans.blocks_x,
+            block_size: BLOCK_SIZE,
+            spans_base: objects_base + self.objects.len() as u32,
         };
-        let mut words = bytemuck::cast::<GpuTileHeader, [u32; 4]>(header).to_vec();
+        let mut words = bytemuck::cast::<GpuTileHeader, [u32; HEADER_WORDS]>(header).to_vec();
         words.extend(self.ranges.iter().flatten());
         words.extend(&self.objects);
+        words.extend(self.spans.spans.iter().flatten().map(|t| t.to_bits()));
         words
     }
 
     /// The words of an empty buffer, bound where culling is off: a header of zeros and
     /// one body word, the least a binding of `TileBuffer` may hold.
     pub(crate) fn empty_words() -> Vec<u32> {
-        vec![0; 5]
+        vec![0; HEADER_WORDS + 1]
     }
 }
 

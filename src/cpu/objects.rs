@@ -66,7 +66,8 @@ fn eval_objects<'a, T: Real, V: StackValue<T>>(
         return (v, 0, 0, v.dist());
     }
     let mut reach = T::INFINITY;
-    let p64 = glam::DVec3::new(p.x.f64(), p.y.f64(), p.z.f64());
+    // `p` in f64 for the bounds, made at the second object.
+    let mut p64 = None;
     let first = first.min(n - 1);
     let mut best: Option<(V, usize)> = None;
     let mut evals = 0;
@@ -79,7 +80,8 @@ fn eval_objects<'a, T: Real, V: StackValue<T>>(
         let at = object(i);
         let o = &tape.objects[at];
         if let Some((b, bi)) = best {
-            let lb = T::of(o.bounds.lower_bound(p64));
+            let at = *p64.get_or_insert_with(|| glam::DVec3::new(p.x.f64(), p.y.f64(), p.z.f64()));
+            let lb = T::of(o.bounds.lower_bound(at));
             if lb > b.dist() || (lb == b.dist() && i > bi) {
                 reach = reach.min(lb);
                 continue;
@@ -118,13 +120,15 @@ fn ball_reach<T: Real>(value: T, at_p: T, e: V3<T>, dir: V3<T>, cone: T, floor: 
 
 /// The leaf cell that a primary ray's last lookup found, which its next step reuses while
 /// the ray stays inside it, skipping the descent: the object (its index in the tape),
-/// the leaf's level and index at that level, its code and its bound at its centre.
+/// the leaf's level, index at that level and centre in the cube's units, its code and
+/// its bound at its centre.
 #[derive(Clone, Debug)]
 pub(crate) struct Leaf<'a, T> {
     object: usize,
     cube: Cube<T>,
     level: u32,
     index: [u32; 3],
+    centre: [T; 3],
     code: Code<'a>,
     value: T,
 }
@@ -185,11 +189,9 @@ pub(super) fn object_code<'a, T: Real>(
     let cells = T::of((1u32 << CELL_DEPTH) as f64);
     let half = T::of(0.5);
     let at = u.map(|x| (((x + T::ONE) * half * cells).f64() as u32).min((1 << CELL_DEPTH) - 1));
-    // The leaf's value at `p`: its centre in the cube's units from its index at its level.
+    // The leaf's value at `p`.
     let found = |l: &Leaf<'a, T>| {
-        let size = T::of((1u32 << l.level) as f64);
-        let e =
-            [0, 1, 2].map(|k| (u[k] - ((T::of(l.index[k] as f64) + half) / size * T::of(2.0) - T::ONE)) * cube.radius);
+        let e = [0, 1, 2].map(|k| (u[k] - l.centre[k]) * cube.radius);
         let e = V3 { x: e[0], y: e[1], z: e[2] };
         (l.code.clone(), l.value - e.length(), Some((l.value, e)))
     };
@@ -206,7 +208,10 @@ pub(super) fn object_code<'a, T: Real>(
                     false => Code::Cell(&tape.cell_code[start as usize..end as usize]),
                 };
                 let index = at.map(|x| x >> (CELL_DEPTH - level));
-                let l = Leaf { object: k, cube, level, index, code, value: T::of(bound) };
+                // Its centre in the cube's units, from its index at its level.
+                let size = T::of((1u32 << level) as f64);
+                let centre = index.map(|i| (T::of(i as f64) + half) / size * T::of(2.0) - T::ONE);
+                let l = Leaf { object: k, cube, level, index, centre, code, value: T::of(bound) };
                 let out = found(&l);
                 if let Some(slot) = leaf {
                     *slot = Some(l);

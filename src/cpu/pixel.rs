@@ -8,7 +8,7 @@ use super::value::{Sample, StackValue};
 use crate::compile::{Tape, TileLists};
 use crate::march::{FrameSetup, Lattice};
 use crate::real::{Real, V3, v3};
-use crate::scene::Lighting;
+use crate::scene::{Lighting, PixelRays};
 
 /// One pixel's result.
 #[derive(Clone, Copy, Debug)]
@@ -51,6 +51,8 @@ pub(super) struct Tracer<'a, T> {
     pub nodes: u64,
     /// The largest over-relaxation factor.
     pub omega: T,
+    /// The primary rays, in f64.
+    pub rays: PixelRays,
 }
 
 impl<'a, T: Real> Tracer<'a, T> {
@@ -75,6 +77,7 @@ impl<'a, T: Real> Tracer<'a, T> {
             tiles: setup.tiles(tape),
             nodes: tape.node_len() as u64,
             omega: T::of(s.omega as f64),
+            rays: setup.camera.rays(s.width, s.height),
         }
     }
 
@@ -120,7 +123,7 @@ impl<'a, T: Real> Tracer<'a, T> {
     /// Pixel `(i, j)`, counted from the top left.
     pub fn pixel(&self, i: u32, j: u32, stack: &mut Vec<T>, samples: &mut Vec<Sample<T>>) -> Pixel<T> {
         let s = &self.setup.settings;
-        let (o64, d64) = self.setup.camera.ray(i, j, s.width, s.height);
+        let (o64, d64) = self.rays.ray(i, j);
         let o = v3(T::of(o64.x), T::of(o64.y), T::of(o64.z));
         let dir = v3(T::of(d64.x), T::of(d64.y), T::of(d64.z));
         let mut out = Pixel {
@@ -137,6 +140,17 @@ impl<'a, T: Real> Tracer<'a, T> {
             None => self.clip(o, dir),
         };
         let Some((t0, t1)) = span else { return out };
+        // With culling, the ray runs over its block's span only.
+        let (t0, t1) = match &self.tiles {
+            Some(t) => {
+                let [start, end] = t.spans.span(i, j);
+                (t0.max(T::of(start as f64)), t1.min(T::of(end as f64)))
+            }
+            None => (t0, t1),
+        };
+        if t0 > t1 {
+            return out;
+        }
         let mut hint = 0;
         let hit = self.march(o, dir, t0, t1, list, stack, &mut hint, &mut out);
         // From here on every object counts: normals, materials and shadows leave the tile.

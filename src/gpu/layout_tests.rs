@@ -97,7 +97,8 @@ fn tape_header_matches_gpu_header() {
 #[test]
 fn tile_header_matches_gpu_tile_header() {
     let (members, _) = wgsl_struct(&module(), "TileBuffer");
-    let mut rust = fields!(GpuTileHeader { tiles_x, tile_size, ranges_base, objects_base });
+    let mut rust =
+        fields!(GpuTileHeader { tiles_x, tile_size, ranges_base, objects_base, blocks_x, block_size, spans_base });
     rust.push(("words".to_string(), size_of::<GpuTileHeader>() as u32));
     assert_eq!(members, rust);
 }

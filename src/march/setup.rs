@@ -1,6 +1,6 @@
 //! What a frame sets up before its first ray, the same for both backends: validated
 //! inputs, the origin the tape is drawn relative to, the hit tolerance, the normal taps'
-//! floor and the per-tile object lists. The GPU carries it in its uniform block
+//! floor and the per-tile object lists. The GPU carries it in its configuration block
 //! (`src/gpu/config.rs`, `shaders/config.wgsl`).
 
 use glam::DVec3;
@@ -62,6 +62,8 @@ impl FrameSetup {
     /// [`FrameSetup::origin`].
     pub fn tiles(&self, tape: &Tape) -> Option<TileLists> {
         let s = &self.settings;
-        s.cull.then(|| TileLists::build(tape, &self.camera, s.width, s.height, (self.cone, self.flat)))
+        s.cull.then(|| {
+            TileLists::build(tape, &self.camera, s.width, s.height, (self.cone, self.flat), s.max_distance as f64)
+        })
     }
 }

@@ -46,12 +46,14 @@ impl<T: Real> Lattice<T> {
     }
 
     /// The plain step from `t`, where `d` less the tolerance is `g`: to the end of the
-    /// point's cone, `t + g / (1 + cone)`, and at least to the next lattice point.
+    /// point's cone, `t + g / (1 + cone)`, or, where that is within two lattice spacings
+    /// of `t`, on to the first lattice point after it, the first point the cone leaves
+    /// unseen.
     pub fn plain_step(&self, t: T, g: T) -> T {
         let clear = t + g / (T::ONE + self.cone);
-        // The next lattice point is at most one spacing, `LATTICE` tolerances, after `t`:
-        // look it up only where the cone may end before it.
-        if clear - t > T::of(2.0 * LATTICE) * self.tolerance(t) { clear } else { clear.max(self.next(t)) }
+        // Lattice points are `LATTICE` tolerances apart: look the next one up only where
+        // the step is that short, near a surface, where it saves an evaluation at `clear`.
+        if clear - t > T::of(2.0 * LATTICE) * self.tolerance(t) { clear } else { self.next(clear) }
     }
 
     /// The first lattice point after `t`.

@@ -26,7 +26,7 @@ pub use material::Material;
 pub use node::{MaterialId, Node, NodeId, NodeKind};
 pub use primitive::{Primitive, PrimitiveKind};
 pub use transform::Transform;
-pub use view::{Camera, CameraBasis, DirectionalLight, Lighting, Projection, RenderSettings};
+pub use view::{Camera, CameraBasis, DirectionalLight, Lighting, PixelRays, Projection, RenderSettings};
 
 use crate::{Result, SceneError};
 

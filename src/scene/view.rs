@@ -69,6 +69,33 @@ pub struct CameraBasis {
     pub up: DVec3,
 }
 
+/// The primary rays of one camera and image size, in f64: [`Camera::rays`].
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PixelRays {
+    basis: CameraBasis,
+    eye: DVec3,
+    size: (f64, f64),
+    /// Half the image plane's height at unit distance (perspective) or in world units.
+    extent: f64,
+    perspective: bool,
+}
+
+impl PixelRays {
+    /// The ray through the centre of pixel `(i, j)`, counted from the top left: origin
+    /// and unit direction.
+    pub fn ray(&self, i: u32, j: u32) -> (DVec3, DVec3) {
+        let (b, (w, h), e) = (&self.basis, self.size, self.extent);
+        let aspect = w / h;
+        let sx = 2.0 * (i as f64 + 0.5) / w - 1.0;
+        let sy = 1.0 - 2.0 * (j as f64 + 0.5) / h;
+        if self.perspective {
+            (self.eye, (b.forward + b.right * (sx * e * aspect) + b.up * (sy * e)).normalize())
+        } else {
+            (self.eye + b.right * (sx * e * aspect) + b.up * (sy * e), b.forward)
+        }
+    }
+}
+
 impl Camera {
     /// A pinhole camera at `eye` looking at `target`, with a vertical field of view of
     /// `fov_y_degrees` degrees, in `(0, 180)`, and `+Y` up.
@@ -141,23 +168,24 @@ impl Camera {
     }
 
     /// The ray through the centre of pixel `(i, j)` (counted from the top left) of a
-    /// `width` x `height` image: origin and unit direction.
+    /// `width` x `height` image: origin and unit direction. [`Camera::rays`] gives the
+    /// same rays with the basis worked out once.
     pub fn ray(&self, i: u32, j: u32, width: u32, height: u32) -> (DVec3, DVec3) {
-        let b = self.basis();
-        let aspect = width as f64 / height as f64;
-        let sx = 2.0 * (i as f64 + 0.5) / width as f64 - 1.0;
-        let sy = 1.0 - 2.0 * (j as f64 + 0.5) / height as f64;
-        let eye = self.eye.as_dvec3();
-        match self.projection {
-            Projection::Perspective { fov_y_degrees } => {
-                let t = ((fov_y_degrees as f64).to_radians() * 0.5).tan();
-                let dir = (b.forward + b.right * (sx * t * aspect) + b.up * (sy * t)).normalize();
-                (eye, dir)
-            }
-            Projection::Orthographic { height: h } => {
-                let half = h as f64 * 0.5;
-                (eye + b.right * (sx * half * aspect) + b.up * (sy * half), b.forward)
-            }
+        self.rays(width, height).ray(i, j)
+    }
+
+    /// The rays of a `width` x `height` image, [`PixelRays::ray`] for each pixel.
+    pub fn rays(&self, width: u32, height: u32) -> PixelRays {
+        let extent = match self.projection {
+            Projection::Perspective { fov_y_degrees } => ((fov_y_degrees as f64).to_radians() * 0.5).tan(),
+            Projection::Orthographic { height: h } => h as f64 * 0.5,
+        };
+        PixelRays {
+            basis: self.basis(),
+            eye: self.eye.as_dvec3(),
+            size: (width as f64, height as f64),
+            extent,
+            perspective: matches!(self.projection, Projection::Perspective { .. }),
         }
     }
 

@@ -1,5 +1,5 @@
-//! The dispatch's uniform block: camera, tolerances, lights and settings (`struct Config`
-//! in `shaders/config.wgsl`, the WGSL twin).
+//! The dispatch's configuration block: camera, tolerances, lights and settings (`struct
+//! Config` in `shaders/config.wgsl`, the WGSL twin), read from a storage buffer.
 
 use bytemuck::{Pod, Zeroable};
 
@@ -20,7 +20,7 @@ pub(crate) struct GpuLight {
     pub _pad: u32,
 }
 
-/// The uniform block; each field is described in `shaders/config.wgsl`.
+/// The configuration block; each field is described in `shaders/config.wgsl`.
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
 pub(crate) struct GpuConfig {

@@ -14,8 +14,8 @@ pub(super) struct DispatchBuffers {
     sets: Vec<BufferSet>,
 }
 
-/// One dispatch's configuration (a uniform buffer) and tile lists (a storage buffer,
-/// kept while it is large enough).
+/// One dispatch's configuration and tile lists, each a storage buffer (the lists' kept
+/// while it is large enough).
 pub(super) struct BufferSet {
     pub config: wgpu::Buffer,
     pub tiles: wgpu::Buffer,
@@ -68,7 +68,7 @@ impl DispatchBuffers {
                 config: device.create_buffer(&wgpu::BufferDescriptor {
                     label: Some("sdfmarch config"),
                     size: size_of::<GpuConfig>() as u64,
-                    usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+                    usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST,
                     mapped_at_creation: false,
                 }),
                 tiles: tile_buffer(device, 0),

@@ -26,7 +26,8 @@ const MIN_STEP: f64 = 0.25;
 const MAX_STEPS: u32 = 32;
 
 /// Relative slack for the `f32` rays and values of the march, which differ from these
-/// `f64` ones by a few units in the last place of the distances involved.
+/// `f64` ones by a few units in the last place of the distances involved: of the
+/// distance along the ray, and of an object's size (`|centre| + radius`).
 const SLACK: f64 = 1e-5;
 
 /// The spans of every block of one view, with what it cost to find them.
@@ -142,16 +143,19 @@ impl View<'_> {
         } else {
             let [i1, j1] = [(corner[0] + side).min(w) - 1, (corner[1] + side).min(h) - 1];
             let beam = self.beam(corner, [i1, j1]);
+            // Clear up to `start` and, as the parent proved, past `span[1]`: where the two
+            // meet, clear all along.
             match self.march(&beam, list, span[0], span[1], s, out) {
-                f64::INFINITY => [f64::INFINITY; 2],
+                start if start >= span[1] => [f64::INFINITY; 2],
                 start => [start, self.march(&beam, list, span[1], start, s, out)],
             }
         };
         if side == BLOCK_SIZE {
-            // Rounded outwards, so that no ray skips a distance not proven clear.
+            // Rounded outwards, so that no ray skips a distance not proven clear; a block
+            // that misses keeps `f32::MAX` at both ends.
             let [start, end] = span.map(|t| (t as f32).min(f32::MAX));
             let start = if start as f64 > span[0] { start.next_down() } else { start };
-            let end = if (end as f64) < span[1] { end.next_up() } else { end };
+            let end = if (end as f64) < span[1] && end < f32::MAX { end.next_up() } else { end };
             out.blocks.push((corner, [start, end]));
             return;
         }
@@ -173,10 +177,10 @@ impl View<'_> {
         Beam { o, d, r0, beta }
     }
 
-    /// Marches `beam` over the objects of `list` from `t` towards `to`, forward or back:
-    /// returns where it stopped, up to which every one of its rays is clear of every
-    /// surface by more than its hit tolerance. Forward, `+inf` where it passes the far
-    /// end; back, at least `to`.
+    /// Marches `beam` over the objects of `list` from `t` towards `to`, forward where `to`
+    /// is beyond `t`, else back: returns where it stopped, up to which every one of its
+    /// rays is clear of every surface by more than its hit tolerance. Forward, `+inf`
+    /// where it passes the far end; back, at least `to`.
     ///
     /// At `t`, every ray's point lies within `r = r0 + beta t` of the central point `p`,
     /// and `s` further on or back within `r + s`, so where `v` bounds the scene's value
@@ -206,7 +210,11 @@ impl View<'_> {
             let step = (v - tol) / (1.0 + cone);
             t = if forward { t + step } else { t - step };
         }
-        t
+        match forward {
+            true if t >= self.far => f64::INFINITY,
+            true => t,
+            false => t.max(to),
+        }
     }
 
     /// A lower bound of the minimum over `list`'s objects of their values over the ball
@@ -229,7 +237,9 @@ impl View<'_> {
                     None => self.tape.node_values(o.start..o.end, p, s),
                 };
                 *evals += ran;
-                value - r
+                // Less the f32 rounding of values of the object's size.
+                let size = if b.is_infinite() { 0.0 } else { b.center.length() + b.radius };
+                value - r - SLACK * size
             } else {
                 sphere
             };

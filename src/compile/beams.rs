@@ -80,6 +80,12 @@ impl Spans {
         far: f64,
         list: impl Fn(usize) -> &'a [u32] + Sync,
     ) -> Spans {
+        let blocks_x = size[0].div_ceil(BLOCK_SIZE);
+        let mut spans = vec![[0.0, f32::MAX]; (blocks_x * size[1].div_ceil(BLOCK_SIZE)) as usize];
+        if tape.cells.is_empty() {
+            // No object has cells, so no tile gets beams.
+            return Spans { blocks_x, spans, steps: 0, evals: 0 };
+        }
         let exact = tape
             .objects
             .iter()
@@ -103,12 +109,10 @@ impl Spans {
             }
             out
         });
-        let blocks_x = size[0].div_ceil(BLOCK_SIZE);
-        let mut spans = vec![[0.0, f32::MAX]; (blocks_x * size[1].div_ceil(BLOCK_SIZE)) as usize];
         let (mut steps, mut evals) = (0, 0);
         for tile in per_tile {
             for ([i, j], t) in tile.blocks {
-                spans[((j / BLOCK_SIZE) * blocks_x + i / BLOCK_SIZE) as usize] = t;
+                spans[block_index(blocks_x, i, j)] = t;
             }
             (steps, evals) = (steps + tile.steps, evals + tile.evals);
         }
@@ -117,8 +121,13 @@ impl Spans {
 
     /// The span of pixel `(i, j)`'s block.
     pub fn span(&self, i: u32, j: u32) -> [f32; 2] {
-        self.spans[((j / BLOCK_SIZE) * self.blocks_x + i / BLOCK_SIZE) as usize]
+        self.spans[block_index(self.blocks_x, i, j)]
     }
+}
+
+/// The index of pixel `(i, j)`'s block, of `blocks_x` per row.
+fn block_index(blocks_x: u32, i: u32, j: u32) -> usize {
+    ((j / BLOCK_SIZE) * blocks_x + i / BLOCK_SIZE) as usize
 }
 
 /// One tile's blocks (their top-left pixels) and spans, and their cost.

@@ -1,8 +1,8 @@
 //! The sphere tracer's definition, shared by both backends: where a march looks for hits,
 //! how far each step goes, how a contact is settled, and what a frame sets up before its
 //! first ray. `cpu` runs it in `f32` and `f64`; `gpu` packs its constants and tolerances
-//! into the kernel's configuration block, and `shaders/step.wgsl` and `shaders/refine.wgsl` are its
-//! WGSL twins.
+//! into the kernel's configuration block, and `shaders/step.wgsl` and
+//! `shaders/refine.wgsl` are its WGSL twins.
 //!
 //! # The march
 //!

@@ -1,6 +1,6 @@
 //! Pruning per region, measured: the CPU path on the peers' scenes (Fidget's, written
-//! every way: roots, one balanced tree, one chain) at 512², and compiling a scene of
-//! 100 000 primitives, cells and all. `../shared/peers/side-by-side.sh` runs Fidget beside
+//! every way: roots, one balanced tree, one chain) at 512², and a scene of 100 000
+//! primitives compiled, cells and all, and rendered shaded at 512². `../shared/peers/side-by-side.sh` runs Fidget beside
 //! the render example on the same scenes; this is the in-crate half.
 //!
 //! `cargo bench --bench regions`. Each render's deterministic counters (steps and node
@@ -13,7 +13,7 @@ use criterion::{BenchmarkId, Criterion, criterion_group, criterion_main};
 use glam::Vec3;
 use peers::{WRITTEN, peers, peers_view};
 use sdfmarch::compile::Tape;
-use sdfmarch::scene::{Blend, Lighting, Material, Primitive, Scene, Transform};
+use sdfmarch::scene::{Blend, Camera, Lighting, Material, Primitive, Projection, RenderSettings, Scene, Transform};
 
 /// 25 000 blobs of four spheres, each a balanced quadratic smooth union, on a 250 x 100
 /// grid in the z = 0 plane: 100 000 primitives.
@@ -46,6 +46,25 @@ fn compile(c: &mut Criterion) {
     group.finish();
 }
 
+/// The blobs at 512², shaded with shadows, seen from above the grid's near edge.
+fn render_blobs(c: &mut Criterion) {
+    let tape = Tape::compile(&blobs()).expect("compiles");
+    let camera = Camera {
+        eye: Vec3::new(0.0, -14.0, 9.0),
+        target: Vec3::ZERO,
+        up: Vec3::Z,
+        projection: Projection::Perspective { fov_y_degrees: 50.0 },
+    };
+    let settings = RenderSettings { width: 512, height: 512, ..RenderSettings::default() };
+    let lighting = Lighting::default();
+    let mut group = c.benchmark_group("cpu f32, 512², shaded");
+    group.sample_size(10);
+    group.bench_function("100k primitives", |b| {
+        b.iter(|| sdfmarch::cpu::render::<f32>(&tape, &camera, &lighting, &settings).expect("renders"))
+    });
+    group.finish();
+}
+
 fn cpu_peers(c: &mut Criterion) {
     let (camera, settings) = peers_view(512);
     let lighting = Lighting::default();
@@ -67,5 +86,5 @@ fn cpu_peers(c: &mut Criterion) {
     group.finish();
 }
 
-criterion_group!(benches, compile, cpu_peers);
+criterion_group!(benches, compile, render_blobs, cpu_peers);
 criterion_main!(benches);

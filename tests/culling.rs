@@ -32,15 +32,17 @@ fn shipped_scenes_render_the_same() {
 
 /// Random scenes of several roots (bound and exact primitives, smooth blends of every
 /// kernel, transforms with scale): the culled value and material equal the unculled ones
-/// at random points, whichever object goes first, in f32 and f64.
+/// at random points, whichever object goes first, in f32 and f64. Every other scene has
+/// more roots than `eval_culled` scans in turn, so that it walks their hierarchy.
 #[test]
 fn random_scenes_evaluate_identically() {
     let mut rng = Rng::new(41);
-    for _ in 0..40 {
+    for n in 0..40 {
+        let roots = if n % 2 == 0 { 1 + rng.below(6) } else { 17 + rng.below(100) };
         let mut scene = Scene::new();
         let mats: Vec<_> =
             (0..3).map(|i| scene.add_material(Material::new(Vec3::splat(0.2 + 0.3 * i as f32))).unwrap()).collect();
-        for _ in 0..1 + rng.below(6) {
+        for _ in 0..roots {
             let mut prim = || {
                 let shape = match rng.below(4) {
                     0 => Primitive::Sphere { radius: rng.f32(0.1, 0.6) },

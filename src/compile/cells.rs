@@ -36,6 +36,11 @@ use crate::scene::{BlendOp, SmoothKernel};
 /// side.
 pub const CELL_DEPTH: u32 = 7;
 
+/// A leaf whose code is at most this many instructions is evaluated exactly wherever a
+/// primary ray steps in it, and its bound only lends the step its reach: the bound costs
+/// an evaluation too, and is looser than the value.
+pub const EXACT_LEAF_CODE: u32 = 3;
+
 /// Objects of fewer primitives get no cells: a blend of two is as short as it gets.
 const MIN_CELLED_PRIMITIVES: usize = 3;
 

@@ -5,7 +5,7 @@ use std::collections::{BTreeSet, HashMap};
 
 use glam::{DMat3, DQuat, DVec3};
 
-use super::{FeatureSet, Instr, InverseTransform, MIN_PRUNED_LEN, Object, Prune, Tape, primitive_params};
+use super::{Bvh, FeatureSet, Instr, InverseTransform, MIN_PRUNED_LEN, Object, Prune, Tape, primitive_params};
 use crate::scene::{Blend, BlendOp, Bounds, NodeId, NodeKind, Scene};
 use crate::{Result, SceneError};
 
@@ -123,6 +123,7 @@ impl Tape {
             features: FeatureSet::default(),
             cells: Vec::new(),
             cell_code: Vec::new(),
+            bvh: Bvh::default(),
         };
         for &(r, parent) in &flat {
             tape.objects.push(Object { start: 0, end: 0, bounds: parent.place(&node_bounds[r.index()]), cells: None });
@@ -283,6 +284,7 @@ impl Tape {
         }
         tape.features.materials_differ = materials.len() > 1;
         tape.build_cells();
+        tape.bvh = Bvh::build(&tape);
         Ok(tape)
     }
 }

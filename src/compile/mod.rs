@@ -3,6 +3,7 @@
 //! buffer.
 
 mod beams;
+mod bvh;
 mod cells;
 mod emit;
 mod opcode;
@@ -15,8 +16,9 @@ mod tiles;
 
 #[doc(hidden)]
 pub use beams::{BLOCK_SIZE, Spans};
+pub(crate) use bvh::Bvh;
 #[doc(hidden)]
-pub use cells::CELL_DEPTH;
+pub use cells::{CELL_DEPTH, EXACT_LEAF_CODE};
 #[doc(hidden)]
 pub use opcode::{BLEND_BASE, Opcode, PRUNE_CODE, kernel_code};
 pub(crate) use opcode::{CELL_SPLIT, NO_CELLS, NO_TRANSFORM, code_word, wgsl_constants};

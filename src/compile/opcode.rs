@@ -93,7 +93,7 @@ fn position<T: PartialEq>(all: &[T], x: T) -> u32 {
 /// Every constant of the encoding, by its WGSL name: the opcodes (`OP_SPHERE`, ...), the
 /// smooth kernels (`KERNEL_QUADRATIC`, ...) and the code word's fields (`OP_MASK`,
 /// `SWAPPED_BIT`, `KERNEL_SHIFT`, `NO_TRANSFORM`), and the cell trees' (`NO_CELLS`,
-/// `CELL_SPLIT`, `CELL_DEPTH`).
+/// `CELL_SPLIT`, `CELL_DEPTH`, `EXACT_LEAF_CODE`).
 pub fn wgsl_constants() -> Vec<(String, u32)> {
     let mut out: Vec<(String, u32)> = Opcode::all().map(|op| (op.wgsl_name(), op.code())).collect();
     for &k in SmoothKernel::ALL {
@@ -107,6 +107,7 @@ pub fn wgsl_constants() -> Vec<(String, u32)> {
         ("NO_CELLS", NO_CELLS),
         ("CELL_SPLIT", CELL_SPLIT),
         ("CELL_DEPTH", super::CELL_DEPTH),
+        ("EXACT_LEAF_CODE", super::EXACT_LEAF_CODE),
     ] {
         out.push((name.to_string(), v));
     }

@@ -76,6 +76,7 @@ impl Tape {
         for o in &mut tape.objects {
             o.bounds.center -= origin;
         }
+        tape.bvh.rebased(origin);
         tape
     }
 }

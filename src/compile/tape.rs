@@ -6,6 +6,7 @@ use std::collections::BTreeSet;
 use glam::{DMat3, DVec3};
 
 use super::Opcode;
+use super::bvh::Bvh;
 use crate::scene::{BlendOp, Bounds, Material, NodeId, PrimitiveKind, SmoothKernel};
 
 /// One tape instruction.
@@ -193,6 +194,8 @@ pub struct Tape {
     /// The cells' pruned instructions, as indices into `instrs`: each leaf's a postorder
     /// subsequence of its object's, without prunes.
     pub(crate) cell_code: Vec<u32>,
+    /// The objects' bounding spheres in a hierarchy.
+    pub(crate) bvh: Bvh,
 }
 
 impl Tape {

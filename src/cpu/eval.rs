@@ -34,6 +34,16 @@ pub(super) enum Code<'a> {
     Cell(&'a [u32]),
 }
 
+impl Code<'_> {
+    /// How many instructions it holds, prunes included.
+    pub fn len(&self) -> usize {
+        match self {
+            Code::Range(r) => r.len(),
+            Code::Cell(c) => c.len(),
+        }
+    }
+}
+
 /// Whether a prune of parameters `q` fires at `p` over the value `top`, computed in `T`
 /// from the packed parameters as the kernel does.
 fn prune_fires<T: Real>(q: &[f64], p: V3<T>, top: T) -> bool {
@@ -65,6 +75,13 @@ fn run_over<T: Real, V: StackValue<T>>(
     stack: &mut Vec<V>,
     prune: bool,
 ) -> (V, u64) {
+    // One primitive, the code of most cells: no stack.
+    if pcs.len() == 1
+        && let Instr::Primitive { kind, transform, material, param, .. } = tape.instrs[at(pcs.start)]
+    {
+        let q = &tape.params[param as usize..];
+        return (V::leaf(tape, material, primitive_at(tape, kind, transform, q, p)), 1);
+    }
     stack.clear();
     let mut ran = 0;
     let mut pc = pcs.start;

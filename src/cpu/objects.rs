@@ -3,7 +3,7 @@
 
 use super::eval::{Code, run};
 use super::value::StackValue;
-use crate::compile::{CELL_DEPTH, Cell, Tape};
+use crate::compile::{Bvh, CELL_DEPTH, Cell, EXACT_LEAF_CODE, Tape};
 use crate::real::{Real, V3, v3};
 
 /// The same value as [`eval`](super::eval()), computed as the minimum over the tape's
@@ -12,14 +12,80 @@ use crate::real::{Real, V3, v3};
 /// along a ray: it lowers the minimum early, so more objects are skipped); ties go to the
 /// lower index whatever the order, as in the union chain. Returns the value, the
 /// instructions it ran, and the winning object.
+///
+/// Over more than 16 objects it walks the tape's hierarchy of their bounding spheres,
+/// nearest subtree first, and skips each subtree that cannot be nearer: the same
+/// minimum, in time about logarithmic in the objects.
 pub fn eval_culled<T: Real, V: StackValue<T>>(
     tape: &Tape,
     p: V3<T>,
     stack: &mut Vec<V>,
     first: usize,
 ) -> (V, u64, usize) {
+    if tape.objects.len() > LINEAR_OBJECTS {
+        return eval_hierarchy(tape, p, stack, first);
+    }
     let (v, evals, winner, _) = eval_objects(tape, tape.objects.len(), |k| k, p, stack, first, T::INFINITY, None);
     (v, evals, winner)
+}
+
+/// Up to this many objects, [`eval_culled`] tests every object's bounds in turn.
+const LINEAR_OBJECTS: usize = 16;
+
+/// The deepest a hierarchy gets: its median splits halve the objects at each level.
+const MAX_HIERARCHY_DEPTH: usize = 64;
+
+/// [`eval_culled`] over the tape's [`Bvh`]: object `first`, the unbounded objects, then
+/// the hierarchy depth first, the nearer child first.
+fn eval_hierarchy<T: Real, V: StackValue<T>>(
+    tape: &Tape,
+    p: V3<T>,
+    stack: &mut Vec<V>,
+    first: usize,
+) -> (V, u64, usize) {
+    let Bvh { nodes, order, unbounded } = &tape.bvh;
+    let at = glam::DVec3::new(p.x.f64(), p.y.f64(), p.z.f64());
+    let first = first.min(tape.objects.len() - 1);
+    let (mut best, mut evals) = run(tape, object_code(tape, first, p, None).0, p, stack, true);
+    let mut best_i = first;
+    let mut visit = |i: usize, best: &mut V, best_i: &mut usize| {
+        let lb = T::of(tape.objects[i].bounds.lower_bound(at));
+        if i == first || lb > best.dist() || (lb == best.dist() && i > *best_i) {
+            return;
+        }
+        let (v, ran) = run(tape, object_code(tape, i, p, None).0, p, stack, true);
+        evals += ran;
+        if v.dist() < best.dist() || (v.dist() == best.dist() && i < *best_i) {
+            (*best, *best_i) = (v, i);
+        }
+    };
+    for &i in unbounded {
+        visit(i as usize, &mut best, &mut best_i);
+    }
+    let mut todo = [(0u32, f64::NEG_INFINITY); MAX_HIERARCHY_DEPTH];
+    let mut len = usize::from(!nodes.is_empty());
+    while len > 0 {
+        len -= 1;
+        let (k, lb) = todo[len];
+        if T::of(lb) > best.dist() {
+            continue;
+        }
+        let node = &nodes[k as usize];
+        if node.count > 0 {
+            for &i in &order[node.first as usize..(node.first + node.count) as usize] {
+                visit(i as usize, &mut best, &mut best_i);
+            }
+            continue;
+        }
+        let child = |c: u32| (c, nodes[c as usize].bounds.lower_bound(at));
+        let children = [child(node.first), child(node.first + 1)];
+        // The nearer child is taken first: it lowers the minimum sooner.
+        let [near, far] = if children[1].1 < children[0].1 { [children[1], children[0]] } else { children };
+        todo[len] = far;
+        todo[len + 1] = near;
+        len += 2;
+    }
+    (best, evals, best_i)
 }
 
 /// [`eval_culled`] for a primary ray over the objects of `list` alone (ascending
@@ -88,10 +154,14 @@ fn eval_objects<'a, T: Real, V: StackValue<T>>(
             }
         }
         let (code, bound, ball) = object_code(tape, at, p, ray.as_deref_mut().map(|r| &mut r.leaf));
-        let (v, ran) = if bound > floor { (V::leaf(tape, 0, bound), 1) } else { run(tape, code, p, stack, true) };
+        let use_bound = bound > floor && code.len() > EXACT_LEAF_CODE as usize;
+        let (v, ran) = if use_bound { (V::leaf(tape, 0, bound), 1) } else { run(tape, code, p, stack, true) };
         evals += ran;
+        // The ball's reach holds wherever the bound is above the floor, whatever the value.
         reach = reach.min(match (ray.as_deref(), ball) {
-            (Some(r), Some((value, e))) if bound > floor => ball_reach(value, bound, e, r.dir, r.cone, floor),
+            (Some(r), Some((value, e))) if bound > floor => {
+                ball_reach(value, bound, e, r.dir, r.cone, floor).max(v.dist())
+            }
             _ => v.dist(),
         });
         if best.is_none_or(|(b, bi)| v.dist() < b.dist() || (v.dist() == b.dist() && i < bi)) {
@@ -188,10 +258,10 @@ pub(super) fn object_code<'a, T: Real>(
     }
     let cells = T::of((1u32 << CELL_DEPTH) as f64);
     let half = T::of(0.5);
-    let at = u.map(|x| (((x + T::ONE) * half * cells).f64() as u32).min((1 << CELL_DEPTH) - 1));
+    let at = map3(u, |x| (((x + T::ONE) * half * cells).f64() as u32).min((1 << CELL_DEPTH) - 1));
     // The leaf's value at `p`.
     let found = |l: &Leaf<'a, T>| {
-        let e = [0, 1, 2].map(|k| (u[k] - l.centre[k]) * cube.radius);
+        let e = map3([0, 1, 2], |k| (u[k] - l.centre[k]) * cube.radius);
         let e = V3 { x: e[0], y: e[1], z: e[2] };
         (l.code.clone(), l.value - e.length(), Some((l.value, e)))
     };
@@ -207,10 +277,10 @@ pub(super) fn object_code<'a, T: Real>(
                     true => range.0,
                     false => Code::Cell(&tape.cell_code[start as usize..end as usize]),
                 };
-                let index = at.map(|x| x >> (CELL_DEPTH - level));
+                let index = map3(at, |x| x >> (CELL_DEPTH - level));
                 // Its centre in the cube's units, from its index at its level.
                 let size = T::of((1u32 << level) as f64);
-                let centre = index.map(|i| (T::of(i as f64) + half) / size * T::of(2.0) - T::ONE);
+                let centre = map3(index, |i| (T::of(i as f64) + half) / size * T::of(2.0) - T::ONE);
                 let l = Leaf { object: k, cube, level, index, centre, code, value: T::of(bound) };
                 let out = found(&l);
                 if let Some(slot) = leaf {
@@ -220,10 +290,17 @@ pub(super) fn object_code<'a, T: Real>(
             }
             Cell::Split { first } => {
                 let bit = CELL_DEPTH - 1 - level;
-                node = first + (0..3).map(|k| ((at[k] >> bit) & 1) << k).sum::<u32>();
+                node = first + ((at[0] >> bit) & 1) + (((at[1] >> bit) & 1) << 1) + (((at[2] >> bit) & 1) << 2);
             }
         }
     }
     // A tree is at most CELL_DEPTH deep, so this is not reached.
     range
+}
+
+/// `f` over the three entries of `a`: `[T; 3]::map`, which the compiler leaves out of
+/// line in this hot path.
+#[inline(always)]
+fn map3<A: Copy, B>(a: [A; 3], f: impl Fn(A) -> B) -> [B; 3] {
+    [f(a[0]), f(a[1]), f(a[2])]
 }

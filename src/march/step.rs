@@ -38,11 +38,14 @@ impl<T: Real> Lattice<T> {
 
     /// Lattice point `i`.
     fn at(&self, i: i64) -> T {
-        if self.cone > T::ZERO {
-            (T::of(i as f64) * self.step).exp2() - self.flat / self.cone
-        } else {
-            T::of(i as f64) * self.step
-        }
+        if self.cone > T::ZERO { self.geometric_at(i) } else { T::of(i as f64) * self.step }
+    }
+
+    /// Lattice point `i` of a perspective view. Kept out of line: inlined, the compiler
+    /// computes `exp2` on both sides of the branch, and an orthographic march pays for it.
+    #[inline(never)]
+    fn geometric_at(&self, i: i64) -> T {
+        (T::of(i as f64) * self.step).exp2() - self.flat / self.cone
     }
 
     /// The plain step from `t`, where `d` less the tolerance is `g`: to the end of the
@@ -56,16 +59,21 @@ impl<T: Real> Lattice<T> {
         if clear - t > T::of(2.0 * LATTICE) * self.tolerance(t) { clear } else { self.next(clear) }
     }
 
+    /// The index of `t` on a perspective view's lattice, out of line as
+    /// [`Self::geometric_at`] is.
+    #[inline(never)]
+    fn geometric_index(&self, t: T) -> T {
+        (t + self.flat / self.cone).max(T::of(1e-30)).log2() / self.step
+    }
+
     /// The first lattice point after `t`.
     fn next(&self, t: T) -> T {
-        let x = if self.cone > T::ZERO {
-            (t + self.flat / self.cone).max(T::of(1e-30)).log2() / self.step
-        } else {
-            t / self.step
-        };
+        let x = if self.cone > T::ZERO { self.geometric_index(t) } else { t / self.step };
         // Rounding leaves `x` within one of the index of the last point at or before `t`
-        // (points within 1e-30 of the eye share the first one).
-        let i = x.f64().floor() as i64;
+        // (points within 1e-30 of the eye share the first one). Its floor, without the
+        // library call that `floor` is on the baseline x86-64 target:
+        let (x, i) = (x.f64(), x.f64() as i64);
+        let i = if (i as f64) > x { i - 1 } else { i };
         let (before, after) = (self.at(i), self.at(i + 1));
         if after <= t {
             self.at(i + 2)

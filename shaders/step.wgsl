@@ -17,14 +17,9 @@ fn lattice_at(i: i32) -> f32 {
 }
 
 // The plain step from t, where d less the tolerance is g (`Lattice::plain_step`): to the
-// end of the point's cone, or, where that is within two lattice spacings of t, to the
-// first lattice point after it.
+// first lattice point after the end of the point's cone.
 fn lattice_plain_step(t: f32, g: f32) -> f32 {
-    let clear = t + g / (1.0 + config.cone);
-    if (clear - t > 2.0 * LATTICE * hit_tolerance(t)) {
-        return clear;
-    }
-    return lattice_next(clear);
+    return lattice_next(t + g / (1.0 + config.cone));
 }
 
 // The first lattice point after t (`Lattice::next`).

@@ -33,10 +33,10 @@ pub fn render<T: Real>(tape: &Tape, camera: &Camera, lighting: &Lighting, settin
     let wall_ms = start.elapsed().as_secs_f64() * 1e3;
     let (width, height) = (settings.width, settings.height);
     let mut color = image::RgbaImage::new(width, height);
-    for (px, r) in color.pixels_mut().zip(&pixels) {
+    color.par_chunks_exact_mut(4).zip(&pixels).for_each(|(px, r)| {
         let c = r.color;
-        *px = image::Rgba([encode_srgb(c.x.f64()), encode_srgb(c.y.f64()), encode_srgb(c.z.f64()), 255]);
-    }
+        px.copy_from_slice(&[encode_srgb(c.x.f64()), encode_srgb(c.y.f64()), encode_srgb(c.z.f64()), 255]);
+    });
     let normal = |p: &Pixel<T>| [p.normal.x.f64() as f32, p.normal.y.f64() as f32, p.normal.z.f64() as f32];
     let planes = Planes {
         color,

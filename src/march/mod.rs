@@ -20,8 +20,8 @@
 //!   `i * LATTICE * flat` for an orthographic one, whatever the march did before.
 //! - **The plain step.** `g` changes by at most `1 + cone` per unit along the ray, so a
 //!   point clears the ray up to `t + g / (1 + cone)`, its cone's end. The plain step goes
-//!   there, or, where that is within two lattice spacings, on to the first lattice point
-//!   after it, so it passes no lattice point unseen (`Lattice::plain_step`).
+//!   on to the first lattice point after that end, the first the cone leaves unseen
+//!   (`Lattice::plain_step`).
 //! - **Over-relaxation** (Keinert et al. 2014). A step is `w` times the plain one, with `w`
 //!   at most `omega` and chosen per step from the slope of `d` along the ray
 //!   (`relaxation`, after Bálint and Valasek 2018). The first step is plain. When the

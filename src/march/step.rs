@@ -48,15 +48,12 @@ impl<T: Real> Lattice<T> {
         (T::of(i as f64) * self.step).exp2() - self.flat / self.cone
     }
 
-    /// The plain step from `t`, where `d` less the tolerance is `g`: to the end of the
-    /// point's cone, `t + g / (1 + cone)`, or, where that is within two lattice spacings
-    /// of `t`, on to the first lattice point after it, the first point the cone leaves
-    /// unseen.
+    /// The plain step from `t`, where `d` less the tolerance is `g`: past the end of the
+    /// point's cone, `t + g / (1 + cone)`, to the first lattice point after it, the first
+    /// point the cone leaves unseen. Where the cone ends at a surface, that point is the
+    /// contact, one evaluation sooner than from the cone's end.
     pub fn plain_step(&self, t: T, g: T) -> T {
-        let clear = t + g / (T::ONE + self.cone);
-        // Lattice points are `LATTICE` tolerances apart: look the next one up only where
-        // the step is that short, near a surface, where it saves an evaluation at `clear`.
-        if clear - t > T::of(2.0 * LATTICE) * self.tolerance(t) { clear } else { self.next(clear) }
+        self.next(t + g / (T::ONE + self.cone))
     }
 
     /// The index of `t` on a perspective view's lattice, out of line as

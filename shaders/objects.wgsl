@@ -196,6 +196,103 @@ fn improves(k: u32, d: f32, i: u32, best: f32, best_i: u32) -> bool {
     return k == 0u || d < best || (d == best && i < best_i);
 }
 
+// Whether an evaluation over every object walks the objects' hierarchy (`Bvh::used`):
+// with culling, past 64 objects, in an interpreting kernel (a generated one has run every
+// object's code already). Kernels for tapes without a hierarchy compile no walk.
+fn walks_hierarchy() -> bool {
+    return HAS_HIERARCHY && culling && list_count == 0u && !GENERATED && tape.header.bvh_base != NO_BVH;
+}
+
+const WALK_END: u32 = 0xffffffffu;
+
+// A lower bound of every object's value under node `n` at `p` (`Bounds::lower_bound`).
+fn node_lower_bound(n: BvhNode, p: vec3f) -> f32 {
+    let outside = length(p - n.sphere.xyz) - n.sphere.w;
+    return select(CELL_NO_BOUND, outside * n.inv_stretch, outside > 0.0);
+}
+
+// The next object of the walk that the minimum `best` so far does not rule out, or
+// WALK_END.
+fn walk_next(w: ptr<function, Visit>, p: vec3f, best: f32) -> u32 {
+    var o = WALK_END;
+    loop {
+        if ((*w).next < (*w).end) {
+            o = bvh_object((*w).next);
+            (*w).next += 1u;
+            break;
+        }
+        if ((*w).len == 0u) {
+            break;
+        }
+        (*w).len -= 1u;
+        let n = bvh_node((*w).stack[(*w).len]);
+        if (node_lower_bound(n, p) > best) {
+            continue;
+        }
+        if (n.count > 0u) {
+            (*w).next = n.first;
+            (*w).end = n.first + n.count;
+            continue;
+        }
+        // The nearer child goes on top: it lowers the minimum sooner.
+        let a = n.first;
+        let b = n.first + 2u;
+        let b_nearer = node_lower_bound(bvh_node(b), p) < node_lower_bound(bvh_node(a), p);
+        (*w).stack[(*w).len] = select(b, a, b_nearer);
+        (*w).stack[(*w).len + 1u] = select(a, b, b_nearer);
+        (*w).len += 2u;
+    }
+    return o;
+}
+
+// The objects an evaluation visits, as positions in the current list: the hint first,
+// then the others in order, or, where it walks the objects' hierarchy (`eval_hierarchy`
+// in objects.rs), the unbounded objects and then the hierarchy depth first, the nearer
+// child first, each node skipped whose sphere is no nearer than the minimum so far. `k`
+// counts the visits so far; the walk's stack holds node words, and `next..end` are the
+// order list's entries still to visit, a leaf's or the unbounded objects'. Each
+// evaluation runs its object code at one place, inside one loop over `visit_next`:
+// llvmpipe inlines every call, and a second call site of the interpreter doubles the
+// kernel it compiles.
+struct Visit {
+    k: u32,
+    first: u32,
+    walking: bool,
+    stack: array<u32, MAX_BVH_DEPTH>,
+    len: u32,
+    next: u32,
+    end: u32,
+}
+
+fn visit_start() -> Visit {
+    var v: Visit;
+    v.k = 0u;
+    v.first = hint;
+    v.walking = walks_hierarchy();
+    v.stack[0] = tape.header.bvh_base;
+    v.len = 1u;
+    v.next = tape.header.unbounded_start;
+    v.end = tape.header.unbounded_start + tape.header.unbounded_count;
+    return v;
+}
+
+// The next position to visit, or WALK_END.
+fn visit_next(v: ptr<function, Visit>, p: vec3f, best: f32) -> u32 {
+    let k = (*v).k;
+    (*v).k = k + 1u;
+    if (k == 0u) {
+        return select(WALK_END, (*v).first, object_count() > 0u);
+    }
+    if (!(*v).walking) {
+        return select(WALK_END, object_index(k), k < object_count());
+    }
+    var i = walk_next(v, p, best);
+    if (i == (*v).first) {
+        i = walk_next(v, p, best);
+    }
+    return i;
+}
+
 // The signed distance at `p`: the inner loop of sphere tracing. With culling on, the
 // minimum over the objects of the current list, skipping those that cannot be nearer.
 // `object_distance` is the interpreter over the object's instructions or, in a
@@ -208,11 +305,14 @@ fn eval_distance(p: vec3f) -> f32 {
     var best = 0.0;
     var best_i = 0u;
     step_reach = NO_FLOOR;
-    let count = object_count();
-    for (var k = 0u; k < count; k++) {
-        let i = object_index(k);
+    var visit = visit_start();
+    loop {
+        let i = visit_next(&visit, p, best);
+        if (i == WALK_END) {
+            break;
+        }
         let o = listed_object(i);
-        if (k > 0u && culling) {
+        if (visit.k > 1u && culling) {
             let lb = object_lower_bound(o, p);
             if (object_skippable(lb, i, best, best_i)) {
                 step_reach = min(step_reach, lb);
@@ -222,14 +322,14 @@ fn eval_distance(p: vec3f) -> f32 {
         let value = object_distance(o, p);
         let d = value.x;
         step_reach = min(step_reach, value.y);
-        if (improves(k, d, i, best, best_i)) {
+        if (improves(visit.k - 1u, d, i, best, best_i)) {
             best = d;
             best_i = i;
         }
     }
     if (GENERATED && !culling) {
         // The union chain over the objects, as the unculled tape counts it.
-        node_evals += count - 1u;
+        node_evals += object_count() - 1u;
     }
     hint = best_i;
     return best;
@@ -241,15 +341,18 @@ fn eval_distance(p: vec3f) -> f32 {
 fn eval_sample_objects(p: vec3f) -> Sample {
     var best: Sample;
     var best_o = 0u;
-    let count = object_count();
-    for (var k = 0u; k < count; k++) {
-        let o = object_index(k);
-        if (k > 0u && culling && object_skippable(object_lower_bound(o, p), o, best.dist, best_o)) {
+    var visit = visit_start();
+    loop {
+        let o = visit_next(&visit, p, best.dist);
+        if (o == WALK_END) {
+            break;
+        }
+        if (visit.k > 1u && culling && object_skippable(object_lower_bound(o, p), o, best.dist, best_o)) {
             continue;
         }
         let range = object_code(o, p).range;
         let s = eval_sample_range(range.x, range.y, p);
-        if (improves(k, s.dist, o, best.dist, best_o)) {
+        if (improves(visit.k - 1u, s.dist, o, best.dist, best_o)) {
             best = s;
             best_o = o;
         }

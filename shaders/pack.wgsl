@@ -14,6 +14,12 @@ struct Header {
     objects_base: u32,
     object_count: u32,
     cells_base: u32,
+    // The objects' hierarchy's first node's word, or NO_BVH; the word of its object
+    // indices; where the unbounded objects' indices start among them, and how many.
+    @align(16) bvh_base: u32,
+    order_base: u32,
+    unbounded_start: u32,
+    unbounded_count: u32,
 }
 
 struct TapeBuffer {
@@ -116,6 +122,25 @@ struct Cell {
 fn cell(w: u32) -> Cell {
     let c = tape.words[w];
     return Cell(c.xy, bitcast<f32>(c.z));
+}
+
+// A node of the objects' hierarchy at word w (`GpuBvhNode`): its sphere; a split node's
+// first child's word, or a leaf's first object in the order list; the leaf's object count
+// (0 where split); and 1 / stretch.
+struct BvhNode {
+    sphere: vec4f,
+    first: u32,
+    count: u32,
+    inv_stretch: f32,
+}
+fn bvh_node(w: u32) -> BvhNode {
+    let n = tape.words[w + 1u];
+    return BvhNode(bitcast<vec4f>(tape.words[w]), n.x, n.y, bitcast<f32>(n.z));
+}
+
+// Entry k of the hierarchy's object indices.
+fn bvh_object(k: u32) -> u32 {
+    return tape.words[tape.header.order_base + k / 4u][k % 4u];
 }
 
 // The point p in the local frame of the transform at word t (or NO_TRANSFORM), and the

@@ -38,7 +38,7 @@ fn shipped_scenes_render_the_same() {
 fn random_scenes_evaluate_identically() {
     let mut rng = Rng::new(41);
     for n in 0..40 {
-        let roots = if n % 2 == 0 { 1 + rng.below(6) } else { 17 + rng.below(100) };
+        let roots = if n % 2 == 0 { 1 + rng.below(6) } else { 65 + rng.below(100) };
         let mut scene = Scene::new();
         let mats: Vec<_> =
             (0..3).map(|i| scene.add_material(Material::new(Vec3::splat(0.2 + 0.3 * i as f32))).unwrap()).collect();

@@ -11,6 +11,15 @@ use crate::scene::Bounds;
 /// A node's objects at most: a leaf of this many is cheaper to scan than to split.
 const LEAF_OBJECTS: usize = 4;
 
+/// Up to this many objects, an evaluation over all of them tests each one's bounds in
+/// turn, on the CPU and in the kernel alike: the hierarchy does not pay.
+const LINEAR_OBJECTS: usize = 64;
+
+/// The deepest a hierarchy gets: its median splits halve the objects at each level, and
+/// a tape holds at most [`Tape::MAX_INSTRUCTIONS`] (2^22) objects. A walk's stack needs
+/// one entry per level and one more.
+pub(crate) const MAX_BVH_DEPTH: usize = 24;
+
 /// A node of the hierarchy: a sphere around its objects' spheres, and either its
 /// children or its objects.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -68,6 +77,11 @@ impl Bvh {
         }
         bvh.order = order;
         bvh
+    }
+
+    /// Whether evaluations over all of the tape's `objects` walk the hierarchy.
+    pub fn used(&self, objects: usize) -> bool {
+        objects > LINEAR_OBJECTS && !self.nodes.is_empty()
     }
 
     /// The hierarchy in coordinates relative to `origin` ([`Tape::rebased`]).

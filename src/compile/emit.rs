@@ -285,6 +285,7 @@ impl Tape {
         tape.features.materials_differ = materials.len() > 1;
         tape.build_cells();
         tape.bvh = Bvh::build(&tape);
+        tape.features.hierarchy = tape.bvh.used(tape.objects.len());
         Ok(tape)
     }
 }

@@ -16,7 +16,7 @@ mod tiles;
 
 #[doc(hidden)]
 pub use beams::{BLOCK_SIZE, Spans};
-pub(crate) use bvh::Bvh;
+pub(crate) use bvh::{Bvh, MAX_BVH_DEPTH};
 #[doc(hidden)]
 pub use cells::{CELL_DEPTH, EXACT_LEAF_CODE};
 #[doc(hidden)]
@@ -24,7 +24,7 @@ pub use opcode::{BLEND_BASE, Opcode, PRUNE_CODE, kernel_code};
 pub(crate) use opcode::{CELL_SPLIT, NO_CELLS, NO_TRANSFORM, code_word, wgsl_constants};
 #[cfg(test)]
 pub(crate) use pack::GpuHeader;
-pub(crate) use pack::{GpuInstr, HEADER_WORDS, PackedTape};
+pub(crate) use pack::{GpuInstr, HEADER_WORDS, NO_BVH, PackedTape};
 #[doc(hidden)]
 pub use params::primitive_params;
 #[doc(hidden)]

@@ -93,7 +93,8 @@ fn position<T: PartialEq>(all: &[T], x: T) -> u32 {
 /// Every constant of the encoding, by its WGSL name: the opcodes (`OP_SPHERE`, ...), the
 /// smooth kernels (`KERNEL_QUADRATIC`, ...) and the code word's fields (`OP_MASK`,
 /// `SWAPPED_BIT`, `KERNEL_SHIFT`, `NO_TRANSFORM`), and the cell trees' (`NO_CELLS`,
-/// `CELL_SPLIT`, `CELL_DEPTH`, `EXACT_LEAF_CODE`).
+/// `CELL_SPLIT`, `CELL_DEPTH`, `EXACT_LEAF_CODE`), and the objects' hierarchy's (`NO_BVH`,
+/// `MAX_BVH_DEPTH`).
 pub fn wgsl_constants() -> Vec<(String, u32)> {
     let mut out: Vec<(String, u32)> = Opcode::all().map(|op| (op.wgsl_name(), op.code())).collect();
     for &k in SmoothKernel::ALL {
@@ -108,6 +109,8 @@ pub fn wgsl_constants() -> Vec<(String, u32)> {
         ("CELL_SPLIT", CELL_SPLIT),
         ("CELL_DEPTH", super::CELL_DEPTH),
         ("EXACT_LEAF_CODE", super::EXACT_LEAF_CODE),
+        ("NO_BVH", super::NO_BVH),
+        ("MAX_BVH_DEPTH", super::MAX_BVH_DEPTH as u32),
     ] {
         out.push((name.to_string(), v));
     }

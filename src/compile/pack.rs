@@ -14,6 +14,8 @@
 //! | `materials_base`.. | one [`GpuMaterial`] (2 words) per material |
 //! | `objects_base`.. | one [`GpuObject`] (3 words) per object |
 //! | `cells_base`.. | one word per cell: a leaf's first and end instruction words, its bound as `f32`; or a split cell's first child's word and [`CELL_SPLIT`] |
+//! | `bvh_base`.. | where the objects' hierarchy is used ([`Bvh::used`]): one [`GpuBvhNode`] (2 words) per node |
+//! | `order_base`.. | the hierarchy's object indices, then its unbounded objects', four `u32` per word |
 //!
 //! Instructions hold the word indices of their parameters, transform and material, and
 //! cells the word indices of their instructions and children, so the kernel adds nothing
@@ -48,6 +50,32 @@ pub struct GpuHeader {
     pub cells_base: u32,
     /// Padding.
     pub _pad: u32,
+    /// Word index of the first node of the objects' hierarchy, or [`NO_BVH`] where the
+    /// kernel visits every object in turn.
+    pub bvh_base: u32,
+    /// Word index of the hierarchy's object indices: a leaf's `first` counts `u32`s from
+    /// here, and its unbounded objects follow the leaves'.
+    pub order_base: u32,
+    /// Where the unbounded objects' indices start, counted in `u32`s from `order_base`.
+    pub unbounded_start: u32,
+    /// The number of unbounded objects.
+    pub unbounded_count: u32,
+}
+
+/// [`GpuHeader::bvh_base`] where the kernel visits every object in turn.
+pub const NO_BVH: u32 = u32::MAX;
+
+/// A node of the objects' hierarchy ([`BvhNode`](super::bvh::BvhNode)).
+#[repr(C)]
+#[derive(Clone, Copy, Debug, PartialEq, Pod, Zeroable)]
+pub struct GpuBvhNode {
+    /// Its sphere: centre xyz and radius, the radius grown by `1e-6` of `|centre| +
+    /// radius` so that the `f32` sphere holds its objects' `f32` spheres.
+    pub sphere: [f32; 4],
+    /// A split node's first child's word, or a leaf's first object (counted in `u32`s
+    /// from `order_base`); the leaf's object count (0 where split); `1 / stretch` as
+    /// `f32` bits; padding.
+    pub node: [u32; 4],
 }
 
 /// 16-byte words in the header.
@@ -125,7 +153,15 @@ impl PackedTape {
         let materials_base = transforms_base + 4 * tape.transforms.len();
         let objects_base = materials_base + 2 * tape.materials.len();
         let cells_base = objects_base + 3 * tape.objects.len();
-        let total = HEADER_WORDS + cells_base + tape.cells.len();
+        let bvh = &tape.bvh;
+        let bvh_base = cells_base + tape.cells.len();
+        let nodes = if bvh.used(tape.objects.len()) { bvh.nodes.len() } else { 0 };
+        let order_base = bvh_base + 2 * nodes;
+        let order: Vec<u32> = match nodes {
+            0 => Vec::new(),
+            _ => bvh.order.iter().chain(&bvh.unbounded).copied().collect(),
+        };
+        let total = HEADER_WORDS + order_base + order.len().div_ceil(4);
         words(total)?;
         let sphere = |b: &crate::scene::Bounds| {
             let r = if b.is_infinite() {
@@ -147,6 +183,10 @@ impl PackedTape {
             object_count: tape.objects.len() as u32,
             cells_base: cells_base as u32,
             _pad: 0,
+            bvh_base: if nodes > 0 { bvh_base as u32 } else { NO_BVH },
+            order_base: order_base as u32,
+            unbounded_start: bvh.order.len() as u32,
+            unbounded_count: bvh.unbounded.len() as u32,
         };
         let mut bytes = Vec::with_capacity(total * 16);
         bytes.extend_from_slice(bytemuck::bytes_of(&header));
@@ -205,6 +245,21 @@ impl PackedTape {
                 }
                 Cell::Split { first } => [(cells_base as u32) + first, CELL_SPLIT, 0, 0],
             };
+            bytes.extend_from_slice(bytemuck::bytes_of(&word));
+        }
+        for n in &bvh.nodes[..nodes] {
+            let b = &n.bounds;
+            let grown = b.radius + 1e-6 * (b.center.length() + b.radius);
+            let first = if n.count == 0 { (bvh_base + 2 * n.first as usize) as u32 } else { n.first };
+            let g = GpuBvhNode {
+                sphere: [b.center.x as f32, b.center.y as f32, b.center.z as f32, grown as f32],
+                node: [first, n.count, ((1.0 / b.stretch) as f32).to_bits(), 0],
+            };
+            bytes.extend_from_slice(bytemuck::bytes_of(&g));
+        }
+        for chunk in order.chunks(4) {
+            let mut word = [0u32; 4];
+            word[..chunk.len()].copy_from_slice(chunk);
             bytes.extend_from_slice(bytemuck::bytes_of(&word));
         }
         debug_assert_eq!(bytes.len(), total * 16);

@@ -143,6 +143,9 @@ pub struct FeatureSet {
     pub materials_differ: bool,
     /// Whether the tape holds prune instructions (`docs::architecture`, culling).
     pub prunes: bool,
+    /// Whether evaluations over every object walk the objects' hierarchy: more than 64
+    /// objects, some of them bounded (`docs::architecture`, the objects' hierarchy).
+    pub hierarchy: bool,
 }
 
 /// A compiled scene: the postorder instruction stream with its parameter, transform and

@@ -7,12 +7,16 @@
 //! only when its sphere misses that volume. A ray can therefore hit only listed objects,
 //! and marching on their minimum alone is a valid sphere trace of that ray. Shadow rays
 //! and normals leave the tile and use every object.
+//!
+//! Each tile walks the objects' hierarchy ([`Bvh`](super::Bvh)) and leaves out every
+//! subtree whose sphere misses its volume, so binning costs about the objects listed,
+//! not the tiles times the objects.
 
 use glam::DVec3;
 
 use super::Tape;
 use super::beams::{BLOCK_SIZE, Spans};
-use crate::scene::{Camera, Projection};
+use crate::scene::{Bounds, Camera, Projection};
 
 /// Pixels along each side of a tile.
 pub const TILE_SIZE: u32 = 16;
@@ -78,15 +82,33 @@ impl TileLists {
                 let (i1, j1) = ((i0 + TILE_SIZE).min(width) - 1, (j0 + TILE_SIZE).min(height) - 1);
                 let corners = [(i0, j0), (i1, j0), (i0, j1), (i1, j1)].map(|(i, j)| rays.ray(i, j));
                 let volume = TileVolume::new(camera, &corners);
-                let start = objects.len() as u32;
-                for (k, o) in tape.objects.iter().enumerate() {
-                    let b = &o.bounds;
-                    let reach = tolerance.0 * ((b.center - eye).length() + b.radius) + tolerance.1;
-                    if b.is_infinite() || (!b.is_empty() && volume.touches(b.center, b.radius + reach)) {
-                        objects.push(k as u32);
+                let start = objects.len();
+                let reach = |b: &Bounds| tolerance.0 * ((b.center - eye).length() + b.radius) + tolerance.1;
+                objects.extend(&tape.bvh.unbounded);
+                // The objects' hierarchy, a subtree left out where its sphere misses the
+                // volume. A node's sphere holds its objects', and its reach is at least
+                // theirs; the margin covers the slab's slack, which grows with the
+                // distance off its axis by up to `2 SLACK` of the node's radius.
+                let mut todo = Vec::from_iter((!tape.bvh.nodes.is_empty()).then_some(0));
+                while let Some(k) = todo.pop() {
+                    let node = &tape.bvh.nodes[k];
+                    let b = &node.bounds;
+                    if !volume.touches(b.center, (b.radius + reach(b)) * (1.0 + 2.0 * SLACK)) {
+                        continue;
+                    }
+                    if node.count == 0 {
+                        todo.extend([node.first as usize, node.first as usize + 1]);
+                        continue;
+                    }
+                    for &i in &tape.bvh.order[node.first as usize..(node.first + node.count) as usize] {
+                        let b = &tape.objects[i as usize].bounds;
+                        if !b.is_empty() && volume.touches(b.center, b.radius + reach(b)) {
+                            objects.push(i);
+                        }
                     }
                 }
-                ranges.push([start, objects.len() as u32 - start]);
+                objects[start..].sort_unstable();
+                ranges.push([start as u32, (objects.len() - start) as u32]);
             }
         }
         let list = |k: usize| &objects[ranges[k][0] as usize..(ranges[k][0] + ranges[k][1]) as usize];
@@ -194,6 +216,71 @@ impl TileVolume {
                 let dy = (min[1] - y).max(y - max[1]).max(0.0);
                 v.dot(forward) >= -r && (dx * dx + dy * dy).sqrt() <= r + slack
             }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use glam::Vec3;
+
+    use super::{TILE_SIZE, TileLists, TileVolume};
+    use crate::compile::Tape;
+    use crate::scene::{Camera, Material, Primitive, Projection, Scene, Transform};
+
+    /// A plane and 400 spheres of sizes from 1e-3 to 1, scattered over a slab 40 wide.
+    fn scattered() -> Tape {
+        let mut s = Scene::new();
+        let m = s.add_material(Material::new(Vec3::ONE)).unwrap();
+        let plane = s.add_primitive(Primitive::Plane { normal: Vec3::Y, offset: 3.0 }, m).unwrap();
+        s.add_root(plane).unwrap();
+        let mut x = 0.25f32;
+        let mut next = || {
+            x = (x * 5.3 + 0.17).fract();
+            x
+        };
+        for _ in 0..400 {
+            let id = s.add_primitive(Primitive::Sphere { radius: 10f32.powf(-3.0 * next()) }, m).unwrap();
+            let at = Vec3::new(next() * 40.0 - 20.0, next() * 6.0 - 3.0, next() * 30.0 - 35.0);
+            s.set_transform(id, Transform::from_translation(at)).unwrap();
+            s.add_root(id).unwrap();
+        }
+        Tape::compile(&s).unwrap()
+    }
+
+    /// The hierarchy's lists are those of testing every object against every tile.
+    #[test]
+    fn lists_from_the_hierarchy_are_those_of_every_object_tested() {
+        let tape = scattered();
+        for projection in [Projection::Perspective { fov_y_degrees: 70.0 }, Projection::Orthographic { height: 12.0 }] {
+            let camera =
+                Camera { eye: Vec3::new(0.5, 1.0, 4.0), target: Vec3::new(0.0, 0.0, -10.0), up: Vec3::Y, projection };
+            let (w, h) = (200, 120);
+            let tolerance = (0.002, if matches!(projection, Projection::Orthographic { .. }) { 0.01 } else { 0.0 });
+            let lists = TileLists::build(&tape, &camera, w, h, tolerance, 100.0);
+            let rays = camera.rays(w, h);
+            let eye = camera.eye.as_dvec3();
+            let mut listed = 0;
+            for ty in 0..h.div_ceil(TILE_SIZE) {
+                for tx in 0..w.div_ceil(TILE_SIZE) {
+                    let (i0, j0) = (tx * TILE_SIZE, ty * TILE_SIZE);
+                    let (i1, j1) = ((i0 + TILE_SIZE).min(w) - 1, (j0 + TILE_SIZE).min(h) - 1);
+                    let volume = TileVolume::new(
+                        &camera,
+                        &[(i0, j0), (i1, j0), (i0, j1), (i1, j1)].map(|(i, j)| rays.ray(i, j)),
+                    );
+                    let every: Vec<u32> = (0..tape.objects.len() as u32)
+                        .filter(|&k| {
+                            let b = &tape.objects[k as usize].bounds;
+                            let reach = tolerance.0 * ((b.center - eye).length() + b.radius) + tolerance.1;
+                            b.is_infinite() || (!b.is_empty() && volume.touches(b.center, b.radius + reach))
+                        })
+                        .collect();
+                    assert_eq!(lists.list(i0, j0), every.as_slice(), "tile ({tx}, {ty}), {projection:?}");
+                    listed += every.len();
+                }
+            }
+            assert!(listed > 2 * lists.tiles(), "{projection:?}: the tiles list few objects ({listed})");
         }
     }
 }

@@ -3,7 +3,7 @@
 
 use super::eval::{Code, run};
 use super::value::StackValue;
-use crate::compile::{Bvh, CELL_DEPTH, Cell, EXACT_LEAF_CODE, Tape};
+use crate::compile::{Bvh, CELL_DEPTH, Cell, EXACT_LEAF_CODE, MAX_BVH_DEPTH, Tape};
 use crate::real::{Real, V3, v3};
 
 /// The same value as [`eval`](super::eval()), computed as the minimum over the tape's
@@ -13,7 +13,7 @@ use crate::real::{Real, V3, v3};
 /// lower index whatever the order, as in the union chain. Returns the value, the
 /// instructions it ran, and the winning object.
 ///
-/// Over more than 16 objects it walks the tape's hierarchy of their bounding spheres,
+/// Over more than 64 objects it walks the tape's hierarchy of their bounding spheres,
 /// nearest subtree first, and skips each subtree that cannot be nearer: the same
 /// minimum, in time about logarithmic in the objects.
 pub fn eval_culled<T: Real, V: StackValue<T>>(
@@ -22,18 +22,12 @@ pub fn eval_culled<T: Real, V: StackValue<T>>(
     stack: &mut Vec<V>,
     first: usize,
 ) -> (V, u64, usize) {
-    if tape.objects.len() > LINEAR_OBJECTS {
+    if tape.bvh.used(tape.objects.len()) {
         return eval_hierarchy(tape, p, stack, first);
     }
     let (v, evals, winner, _) = eval_objects(tape, tape.objects.len(), |k| k, p, stack, first, T::INFINITY, None);
     (v, evals, winner)
 }
-
-/// Up to this many objects, [`eval_culled`] tests every object's bounds in turn.
-const LINEAR_OBJECTS: usize = 16;
-
-/// The deepest a hierarchy gets: its median splits halve the objects at each level.
-const MAX_HIERARCHY_DEPTH: usize = 64;
 
 /// [`eval_culled`] over the tape's [`Bvh`]: object `first`, the unbounded objects, then
 /// the hierarchy depth first, the nearer child first.
@@ -62,7 +56,7 @@ fn eval_hierarchy<T: Real, V: StackValue<T>>(
     for &i in unbounded {
         visit(i as usize, &mut best, &mut best_i);
     }
-    let mut todo = [(0u32, f64::NEG_INFINITY); MAX_HIERARCHY_DEPTH];
+    let mut todo = [(0u32, f64::NEG_INFINITY); MAX_BVH_DEPTH];
     let mut len = usize::from(!nodes.is_empty());
     while len > 0 {
         len -= 1;

@@ -54,6 +54,9 @@ pub struct KernelKey {
     /// Whether hits are shaded; without it, a depth-only kernel with no normals,
     /// materials, shadows or shading.
     pub shading: bool,
+    /// Whether the walk of the objects' hierarchy is compiled in
+    /// ([`FeatureSet::hierarchy`]).
+    pub hierarchy: bool,
     /// For a generated kernel, a hash of the tape's structure (its instruction words and
     /// object ranges, but no parameter value); 0 for the interpreters.
     pub structure: u64,
@@ -86,7 +89,17 @@ impl KernelKey {
     pub fn generic(stack_size: u32, unroll: u32) -> KernelKey {
         let primitives = mask(PrimitiveKind::ALL.iter().map(|&k| Opcode::Primitive(k)));
         let blends = mask(BlendOp::ALL.iter().map(|&b| Opcode::Blend(b)));
-        KernelKey { stack_size, unroll, primitives, blends, prunes: true, materials: true, shading: true, structure: 0 }
+        KernelKey {
+            stack_size,
+            unroll,
+            primitives,
+            blends,
+            prunes: true,
+            materials: true,
+            shading: true,
+            hierarchy: true,
+            structure: 0,
+        }
     }
 
     /// Only what `features` lists.
@@ -101,6 +114,7 @@ impl KernelKey {
             prunes: features.prunes,
             materials: features.materials_differ,
             shading: true,
+            hierarchy: features.hierarchy,
             structure: 0,
         }
     }

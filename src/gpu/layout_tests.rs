@@ -87,6 +87,10 @@ fn tape_header_matches_gpu_header() {
         object_count,
         cells_base,
         _pad,
+        bvh_base,
+        order_base,
+        unbounded_start,
+        unbounded_count,
     });
     assert_eq!(members, rust);
     assert_eq!(span as usize, size_of::<GpuHeader>());

@@ -386,5 +386,6 @@ fn kernel_key(
     });
     let iterations = llvmpipe::LoopIterations { primary, full };
     let unroll = llvmpipe::unroll(cpu_adapter, settings, lighting, iterations);
-    KernelKey { unroll, shading: settings.shading, ..scene.key }
+    // Only shading evaluates over every object, and walks the hierarchy.
+    KernelKey { unroll, shading: settings.shading, hierarchy: scene.key.hierarchy && settings.shading, ..scene.key }
 }

@@ -67,9 +67,10 @@ const SURFACE_DEPTH_ONLY: (&str, &str) = wgsl!("shaders/variants/surface_depth_o
 /// the compiled-in opcodes.
 fn prelude(key: KernelKey) -> String {
     let mut out = format!(
-        "const STACK_SIZE: u32 = {}u;\nconst HAS_PRUNES: bool = {};\nconst GENERATED: bool = {};\nconst UNROLL: u32 = {}u;\n",
+        "const STACK_SIZE: u32 = {}u;\nconst HAS_PRUNES: bool = {};\nconst HAS_HIERARCHY: bool = {};\nconst GENERATED: bool = {};\nconst UNROLL: u32 = {}u;\n",
         key.stack_size.max(1),
         key.prunes,
+        key.hierarchy,
         key.is_generated(),
         key.unroll,
     );

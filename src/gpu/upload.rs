@@ -48,7 +48,12 @@ impl Uploaded {
             .iter()
             .map(|o| 1 + (o.end - o.start) as u64 + if o.cells.is_some() { CELL_DEPTH as u64 + 1 } else { 0 })
             .collect();
-        let loop_iterations = (tape.len() as u64 + 1).max(object_iterations.iter().sum());
+        // A walk of the objects' hierarchy adds a turn of its loop per node and object.
+        let walk = match tape.bvh.used(tape.objects.len()) {
+            true => (tape.bvh.nodes.len() + tape.objects.len() + 1) as u64,
+            false => 0,
+        };
+        let loop_iterations = (tape.len() as u64 + 1).max(object_iterations.iter().sum::<u64>() + walk);
         Ok(Uploaded { tape, rebased, origin, buffer, kind, key, loop_iterations, object_iterations })
     }
 

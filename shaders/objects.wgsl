@@ -225,7 +225,7 @@ fn walk_next(w: ptr<function, Visit>, p: vec3f, best: f32) -> u32 {
             break;
         }
         (*w).len -= 1u;
-        let n = bvh_node((*w).stack[(*w).len]);
+        let n = bvh_node(walk_stack[(*w).len]);
         if (node_lower_bound(n, p) > best) {
             continue;
         }
@@ -238,8 +238,8 @@ fn walk_next(w: ptr<function, Visit>, p: vec3f, best: f32) -> u32 {
         let a = n.first;
         let b = n.first + 2u;
         let b_nearer = node_lower_bound(bvh_node(b), p) < node_lower_bound(bvh_node(a), p);
-        (*w).stack[(*w).len] = select(b, a, b_nearer);
-        (*w).stack[(*w).len + 1u] = select(a, b, b_nearer);
+        walk_stack[(*w).len] = select(b, a, b_nearer);
+        walk_stack[(*w).len + 1u] = select(a, b, b_nearer);
         (*w).len += 2u;
     }
     return o;
@@ -249,27 +249,32 @@ fn walk_next(w: ptr<function, Visit>, p: vec3f, best: f32) -> u32 {
 // then the others in order, or, where it walks the objects' hierarchy (`eval_hierarchy`
 // in objects.rs), the unbounded objects and then the hierarchy depth first, the nearer
 // child first, each node skipped whose sphere is no nearer than the minimum so far. `k`
-// counts the visits so far; the walk's stack holds node words, and `next..end` are the
-// order list's entries still to visit, a leaf's or the unbounded objects'. Each
-// evaluation runs its object code at one place, inside one loop over `visit_next`:
-// llvmpipe inlines every call, and a second call site of the interpreter doubles the
-// kernel it compiles.
+// counts the visits so far; the walk's stack (`walk_stack`) holds `len` node words, and
+// `next..end` are the order list's entries still to visit, a leaf's or the unbounded
+// objects'. Each evaluation runs its object code at one place, inside one loop over
+// `visit_next`: llvmpipe inlines every call, and a second call site of the interpreter
+// doubles the kernel it compiles.
 struct Visit {
     k: u32,
     first: u32,
     walking: bool,
-    stack: array<u32, MAX_BVH_DEPTH>,
     len: u32,
     next: u32,
     end: u32,
 }
+
+// The walk's stack, one per invocation rather than per evaluation: a walk does not
+// nest, and a primary ray's evaluations, which never walk, do not clear it.
+var<private> walk_stack: array<u32, MAX_BVH_DEPTH>;
 
 fn visit_start() -> Visit {
     var v: Visit;
     v.k = 0u;
     v.first = hint;
     v.walking = walks_hierarchy();
-    v.stack[0] = tape.header.bvh_base;
+    if (v.walking) {
+        walk_stack[0] = tape.header.bvh_base;
+    }
     v.len = 1u;
     v.next = tape.header.unbounded_start;
     v.end = tape.header.unbounded_start + tape.header.unbounded_count;

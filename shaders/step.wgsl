@@ -1,6 +1,6 @@
 // How far a step goes: the lattice of points where the march looks for hits, the plain
-// step to the end of a point's cone, and the over-relaxation factor of a long step. A
-// translation of `src/march/step.rs`.
+// step to the first lattice point past a point's cone, and the over-relaxation factor of
+// a long step. A translation of `src/march/step.rs`.
 
 // The hit tolerance at distance t (`Lattice::tolerance`).
 fn hit_tolerance(t: f32) -> f32 {
@@ -28,6 +28,11 @@ fn lattice_next(t: f32) -> f32 {
     var x = t / config.lattice_step;
     if (cone > 0.0) {
         x = log2(max(t + config.flat / cone, 1e-30)) / config.lattice_step;
+    }
+    // Past LATTICE_RANGE points, where the index after next would leave an i32, and where
+    // x is not a number, the point itself.
+    if (!(abs(x) < LATTICE_RANGE)) {
+        return t;
     }
     let i = i32(floor(x));
     let before = lattice_at(i);

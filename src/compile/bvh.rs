@@ -58,7 +58,10 @@ impl Bvh {
             let mut todo = vec![(0usize, 0usize, order.len())];
             while let Some((node, start, end)) = todo.pop() {
                 let items = &mut order[start..end];
-                let bounds = items.iter().fold(Bounds::EMPTY, |b, &i| b.union(&objects[i as usize].bounds));
+                let union = items.iter().fold(Bounds::EMPTY, |b, &i| b.union(&objects[i as usize].bounds));
+                // Grown past the union's rounding, so that a node's lower bound is never
+                // above one of its objects'.
+                let bounds = union.grown(1e-12 * (union.center.length() + union.radius));
                 if items.len() <= LEAF_OBJECTS {
                     bvh.nodes[node] = BvhNode { bounds, first: start as u32, count: items.len() as u32 };
                     continue;
@@ -147,7 +150,7 @@ mod tests {
             for i in below(bvh, k).0 {
                 let o = tape.objects[i as usize].bounds;
                 let gap = (o.center - node.bounds.center).length() + o.radius - node.bounds.radius;
-                assert!(gap <= 1e-12 * node.bounds.radius, "node {k} leaves out object {i} by {gap}");
+                assert!(gap < 0.0, "node {k} leaves out object {i} by {gap}");
                 assert!(node.bounds.stretch >= o.stretch);
             }
         }

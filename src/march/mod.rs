@@ -71,6 +71,13 @@ pub const TAP_FLOOR: f64 = 1e-6;
 #[doc(hidden)]
 pub const RELAX_SAFETY: f32 = 0.9;
 
+/// The lattice indices the march looks up, `2^30` (`Lattice`): the index of the point
+/// after next then stays inside an `i32`, which the kernel computes it in. An orthographic
+/// ray passes it a billion hit tolerances out, a perspective one never within `f64`'s
+/// range; past it, a plain step goes to its cone's end.
+#[doc(hidden)]
+pub const LATTICE_RANGE: f64 = (1u32 << 30) as f64;
+
 /// The spacing of the march's lattice (`Lattice`), as a fraction of the hit tolerance.
 ///
 /// 1 is the largest safe spacing: a step to the next lattice point is then at most the

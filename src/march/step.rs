@@ -1,11 +1,12 @@
 //! How far a step goes: the lattice of points where the march looks for hits, the plain
-//! step to the end of a point's cone, and the over-relaxation factor of a long step.
+//! step to the first lattice point past a point's cone, and the over-relaxation factor
+//! of a long step.
 //! `shaders/step.wgsl` is the WGSL twin.
 
 // Only the CPU reference runs the march in Rust; the GPU path reads its constants alone.
 #![cfg_attr(not(feature = "cpu"), allow(dead_code))]
 
-use super::{LATTICE, RELAX_SAFETY};
+use super::{LATTICE, LATTICE_RANGE, RELAX_SAFETY};
 use crate::real::Real;
 
 /// The points on a ray where the march looks for hits: spaced [`LATTICE`] times the hit
@@ -63,9 +64,13 @@ impl<T: Real> Lattice<T> {
         (t + self.flat / self.cone).max(T::of(1e-30)).log2() / self.step
     }
 
-    /// The first lattice point after `t`.
+    /// The first lattice point after `t`; `t` itself past [`LATTICE_RANGE`] points from
+    /// the first, or where it is not a number.
     fn next(&self, t: T) -> T {
         let x = if self.cone > T::ZERO { self.geometric_index(t) } else { t / self.step };
+        if !x.is_finite() || x.abs() >= T::of(LATTICE_RANGE) {
+            return t;
+        }
         // Rounding leaves `x` within one of the index of the last point at or before `t`
         // (points within 1e-30 of the eye share the first one). Its floor, without the
         // library call that `floor` is on the baseline x86-64 target:
@@ -94,4 +99,25 @@ impl<T: Real> Lattice<T> {
 pub(crate) fn relaxation<T: Real>(omega: T, slope: T) -> T {
     let planar = (T::ONE - slope) / (T::ONE + slope.max(T::of(-0.5)));
     (T::ONE + T::of(RELAX_SAFETY as f64) * planar).clamp(T::ONE, omega)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::{LATTICE_RANGE, Lattice};
+
+    /// Past the lattice's range, and from an infinite step, the plain step goes to its
+    /// cone's end: the index after next would overflow.
+    #[test]
+    fn steps_past_the_lattice_s_range_go_to_the_cone_s_end() {
+        for lattice in [Lattice::<f64>::new(0.0, 1e-3), Lattice::<f64>::new(1e-3, 0.0)] {
+            assert_eq!(lattice.plain_step(0.0, f64::INFINITY), f64::INFINITY);
+        }
+        let flat = Lattice::<f64>::new(0.0, 1e-3);
+        let far = 2.0 * LATTICE_RANGE * flat.step;
+        assert_eq!(flat.plain_step(far, 1.0), far + 1.0);
+        // Inside the range the step still lands on a lattice point, past the cone's end.
+        let t = flat.plain_step(0.5, 0.2505);
+        assert!(t > 0.7505 && t - 0.7505 <= flat.step, "{t}");
+        assert!(((t / flat.step).round() * flat.step - t).abs() < 1e-12, "{t} is no lattice point");
+    }
 }

@@ -44,12 +44,12 @@ fn eval_hierarchy<T: Real, V: StackValue<T>>(
     let mut best_i = first;
     let mut visit = |i: usize, best: &mut V, best_i: &mut usize| {
         let lb = T::of(tape.objects[i].bounds.lower_bound(at));
-        if i == first || lb > best.dist() || (lb == best.dist() && i > *best_i) {
+        if i == first || skippable(lb, i, best.dist(), *best_i) {
             return;
         }
         let (v, ran) = run(tape, object_code(tape, i, p, None).0, p, stack, true);
         evals += ran;
-        if v.dist() < best.dist() || (v.dist() == best.dist() && i < *best_i) {
+        if improves(v.dist(), i, best.dist(), *best_i) {
             (*best, *best_i) = (v, i);
         }
     };
@@ -142,7 +142,7 @@ fn eval_objects<'a, T: Real, V: StackValue<T>>(
         if let Some((b, bi)) = best {
             let at = *p64.get_or_insert_with(|| glam::DVec3::new(p.x.f64(), p.y.f64(), p.z.f64()));
             let lb = T::of(o.bounds.lower_bound(at));
-            if lb > b.dist() || (lb == b.dist() && i > bi) {
+            if skippable(lb, i, b.dist(), bi) {
                 reach = reach.min(lb);
                 continue;
             }
@@ -158,13 +158,26 @@ fn eval_objects<'a, T: Real, V: StackValue<T>>(
             }
             _ => v.dist(),
         });
-        if best.is_none_or(|(b, bi)| v.dist() < b.dist() || (v.dist() == b.dist() && i < bi)) {
+        if best.is_none_or(|(b, bi)| improves(v.dist(), i, b.dist(), bi)) {
             best = Some((v, i));
         }
     }
     #[expect(clippy::expect_used, reason = "n > 0, and the first object visited is never skipped")]
     let (v, i) = best.expect("an object list is not empty");
     (v, evals, i, reach)
+}
+
+/// Whether an object at position `i` whose bounds give `lb` cannot change the minimum
+/// `best` of position `best_i`, ties going to the lower position (`object_skippable` in
+/// `objects.wgsl`).
+fn skippable<T: Real>(lb: T, i: usize, best: T, best_i: usize) -> bool {
+    lb > best || (lb == best && i > best_i)
+}
+
+/// Whether the value `d` at position `i` replaces the minimum `best` of position
+/// `best_i`, under the same tie rule (`improves` in `objects.wgsl`).
+fn improves<T: Real>(d: T, i: usize, best: T, best_i: usize) -> bool {
+    d < best || (d == best && i < best_i)
 }
 
 /// The reach, as a distance, of a step from `p` inside a cell whose bound is `value` at

@@ -7,6 +7,7 @@
 //! evaluations per pixel) are printed once before it is timed.
 
 #[path = "../tests/common/peers.rs"]
+#[allow(dead_code)]
 mod peers;
 
 use criterion::{BenchmarkId, Criterion, criterion_group, criterion_main};

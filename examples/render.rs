@@ -3,7 +3,8 @@
 //! ```text
 //! cargo run --release --example render -- examples/scenes/showcase.json -o showcase.png \
 //!     [--depth depth.exr] [--width W --height H] [--device auto|gpu|cpu] [--stats-json stats.json]
-//!     [--kernel specialised|generic|generated] [--no-cull] [--repeat N] [--heatmap steps|evals FILE.png]
+//!     [--kernel specialised|generic|generated] [--no-cull] [--without STAGE,...] [--repeat N]
+//!     [--heatmap steps|evals FILE.png]
 //! ```
 
 use std::path::{Path, PathBuf};
@@ -14,6 +15,23 @@ use sdfmarch::compile::Tape;
 use sdfmarch::gpu::{KernelKind, Renderer};
 use sdfmarch::scene::SceneFile;
 use sdfmarch::{Counter, Error, FileError, GpuError, SceneError};
+
+/// A culling stage (`sdfmarch::scene::Stages`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+enum Stage {
+    /// Frustum culling and per-tile object lists (clip and beams need them).
+    Tiles,
+    /// Ray clipping to the listed objects' bounds.
+    Clip,
+    /// Object culling by bounding sphere, and the objects' hierarchy.
+    Objects,
+    /// Prune instructions.
+    Prunes,
+    /// Each object's tape pruned per region, and the regions' bounds.
+    Regions,
+    /// The blocks' beams.
+    Beams,
+}
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
 enum Device {
@@ -61,6 +79,9 @@ pub struct Args {
     /// tolerance).
     #[arg(long)]
     no_cull: bool,
+    /// Turn off these culling stages alone (comma-separated), to measure what each buys.
+    #[arg(long, value_enum, value_delimiter = ',')]
+    without: Vec<Stage>,
     /// Compute depth only: no normals, materials, shadows or shading (the PNG shows the
     /// background).
     #[arg(long)]
@@ -173,7 +194,14 @@ pub fn run(args: Args) -> sdfmarch::Result<()> {
     if let Some(h) = args.height {
         file.settings.height = h;
     }
-    file.settings.cull = !args.no_cull;
+    file.settings.cull &= !args.no_cull;
+    for stage in &args.without {
+        let name = stage.to_possible_value().map(|v| v.get_name().to_string()).unwrap_or_default();
+        file.settings.stages = file.settings.stages.with(&name, false).ok_or_else(|| SceneError::InvalidSetting {
+            field: "--without".into(),
+            reason: format!("{name} is no culling stage"),
+        })?;
+    }
     file.settings.shading &= !args.depth_only;
     file.settings.validate()?;
     let tape = Tape::compile(&file.scene)?;

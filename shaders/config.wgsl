@@ -43,7 +43,8 @@ struct Config {
     omega: f32,
     // The smallest normal tap (`TAP_FLOOR` times the scene's length scale).
     tap_floor: f32,
-    // 1 if evaluation culls objects by their bounds, else 0.
+    // The culling stages that run, a bit each (`Stages::bits`, the STAGE_* constants);
+    // 0 for none, the unculled evaluation.
     cull: u32,
     light_count: u32,
     width: u32,

@@ -1,5 +1,5 @@
 // The tape interpreter: a translation of `src/cpu/eval.rs`. It reads only the tape and
-// the culling switch (`objects.wgsl`), so any entry point that binds the tape can call it.
+// the culling stages (`objects.wgsl`), so any entry point that binds the tape can call it.
 // The part after the line `// Per value type.` is written once, over a value type
 // `VALUE`, and assembled once per type of `value.wgsl`: the assembler replaces `VALUE`
 // with `distance` and with `sample`. The loop over an instruction range,
@@ -42,7 +42,7 @@ fn exec_VALUE(pc: ptr<function, u32>, end: u32, p: vec3f, stack: ptr<function, V
         return sp + 1u;
     }
     if (HAS_PRUNES && op == OP_PRUNE) {
-        if (culling) {
+        if (stage_on(STAGE_PRUNES)) {
             node_evals++;
             if (prune_fires(ins.param, p, VALUE_top(stack, sp))) {
                 *pc += instr_skip(ins);

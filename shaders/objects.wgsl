@@ -1,13 +1,22 @@
 // The scene's value as the minimum over its objects, skipping each object whose bounds
 // prove it no nearer than the minimum so far: a translation of `src/cpu/objects.rs`.
-// The caller says whether to cull (`set_culling`) and which objects to visit
+// The caller says which culling stages run (`set_stages`) and which objects to visit
 // (`set_list`); nothing here reads the tracer's configuration.
 
-// Whether evaluation culls objects by their bounds and runs prunes.
-var<private> culling: bool;
+// The culling stages that run, a STAGE_* bit each; 0 for none, the unculled evaluation.
+var<private> stages: u32;
 
-fn set_culling(on: bool) {
-    culling = on;
+fn set_stages(bits: u32) {
+    stages = bits;
+}
+
+// Whether any stage runs: the culled evaluation, object by object.
+fn culling() -> bool {
+    return stages != 0u;
+}
+
+fn stage_on(bit: u32) -> bool {
+    return (stages & bit) != 0u;
 }
 
 // Per-tile object lists (`TileLists` in `src/compile/tiles.rs`, with the layout of
@@ -82,7 +91,7 @@ fn object_skippable(lb: f32, k: u32, best: f32, best_k: u32) -> bool {
 // object when culling is off; and the number of objects to visit. The generated kernel
 // has code per object only: without culling it visits every object, skipping none.
 fn object_range(o: u32) -> vec2<u32> {
-    if (!GENERATED && !culling) {
+    if (!GENERATED && !culling()) {
         return vec2<u32>(0u, tape.header.instr_count);
     }
     return object_instructions(o);
@@ -90,11 +99,13 @@ fn object_range(o: u32) -> vec2<u32> {
 
 // The primary ray's floor (`eval_reach` in objects.rs): where an object's cell bound at
 // the point is above it, the bound stands for the object's value. The tracer sets it to
-// the hit tolerance for the steps of a march, and to NO_FLOOR for everything else.
+// the hit tolerance for the steps of a march, and to NO_FLOOR for everything else; it
+// holds over a tile's list only (set it after `set_list`), as on the CPU, where an
+// evaluation over every object has no floor.
 const NO_FLOOR: f32 = 3.4028235e38;
 var<private> bound_floor: f32;
 fn set_floor(f: f32) {
-    bound_floor = f;
+    bound_floor = select(NO_FLOOR, f, list_count != 0u);
 }
 
 // The primary ray's unit direction and pixel cone, which a step's reach needs
@@ -143,7 +154,7 @@ const CELL_NO_BOUND: f32 = -3.4028235e38;
 fn object_code(o: u32, p: vec3f) -> ObjectCode {
     let range = ObjectCode(object_range(o), CELL_NO_BOUND, CELL_NO_BOUND, vec3f(0.0));
     let root = object_cells(o);
-    if (!culling || root == NO_CELLS) {
+    if (!stage_on(STAGE_REGIONS) || root == NO_CELLS) {
         return range;
     }
     let sphere = object_sphere(o);
@@ -172,7 +183,7 @@ fn object_code(o: u32, p: vec3f) -> ObjectCode {
 }
 
 fn object_count() -> u32 {
-    if (!culling) {
+    if (!culling()) {
         return select(1u, tape.header.object_count, GENERATED);
     }
     return select(tape.header.object_count, list_count, list_count != 0u);
@@ -200,7 +211,7 @@ fn improves(k: u32, d: f32, i: u32, best: f32, best_i: u32) -> bool {
 // with culling, past 64 objects, in an interpreting kernel (a generated one has run every
 // object's code already). Kernels for tapes without a hierarchy compile no walk.
 fn walks_hierarchy() -> bool {
-    return HAS_HIERARCHY && culling && list_count == 0u && !GENERATED && tape.header.bvh_base != NO_BVH;
+    return HAS_HIERARCHY && stage_on(STAGE_OBJECTS) && list_count == 0u && !GENERATED && tape.header.bvh_base != NO_BVH;
 }
 
 const WALK_END: u32 = 0xffffffffu;
@@ -317,7 +328,7 @@ fn eval_distance(p: vec3f) -> f32 {
             break;
         }
         let o = listed_object(i);
-        if (visit.k > 1u && culling) {
+        if (visit.k > 1u && stage_on(STAGE_OBJECTS)) {
             let lb = object_lower_bound(o, p);
             if (object_skippable(lb, i, best, best_i)) {
                 step_reach = min(step_reach, lb);
@@ -332,7 +343,7 @@ fn eval_distance(p: vec3f) -> f32 {
             best_i = i;
         }
     }
-    if (GENERATED && !culling) {
+    if (GENERATED && !culling()) {
         // The union chain over the objects, as the unculled tape counts it.
         node_evals += object_count() - 1u;
     }
@@ -352,7 +363,7 @@ fn eval_sample_objects(p: vec3f) -> Sample {
         if (o == WALK_END) {
             break;
         }
-        if (visit.k > 1u && culling && object_skippable(object_lower_bound(o, p), o, best.dist, best_o)) {
+        if (visit.k > 1u && stage_on(STAGE_OBJECTS) && object_skippable(object_lower_bound(o, p), o, best.dist, best_o)) {
             continue;
         }
         let range = object_code(o, p).range;

@@ -38,19 +38,21 @@ struct Pixel {
 fn trace_pixel(px: vec2<u32>) -> Pixel {
     let ray = camera_ray(px);
     var out = Pixel(config.background, config.miss_depth, vec3f(0.0), 0xffffffffu, 0u, 0u);
-    set_culling(config.cull != 0u);
+    set_stages(config.cull);
     set_floor(NO_FLOOR);
     var span = clip_ray(ray.origin, ray.dir);
-    if (config.cull == 0u) {
+    if (!stage_on(STAGE_TILES)) {
         set_list(0u, 0u);
     } else {
-        // With culling, the primary ray sees only its tile's objects.
+        // With the tile lists, the primary ray sees only its tile's objects.
         let list = tile_list(px);
         if (list.y == 0u) {
             return out;
         }
         set_list(list.x, list.y);
-        span = clip_listed(ray.origin, ray.dir);
+        if (stage_on(STAGE_CLIP)) {
+            span = clip_listed(ray.origin, ray.dir);
+        }
         let block = block_span(px);
         span = vec2f(max(span.x, block.x), min(span.y, block.y));
     }

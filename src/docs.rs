@@ -17,3 +17,6 @@ pub mod stability {}
 
 #[doc = include_str!("../docs/reliability.md")]
 pub mod reliability {}
+
+#[doc = include_str!("../docs/benchmarks.md")]
+pub mod benchmarks {}

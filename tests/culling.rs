@@ -10,7 +10,7 @@ use sdfmarch::Counter;
 use sdfmarch::compile::Tape;
 use sdfmarch::cpu::{eval, eval_culled, v3};
 use sdfmarch::scene::{
-    BlendOp, Camera, Lighting, Material, Primitive, Projection, RenderSettings, Scene, SceneFile, SmoothKernel,
+    BlendOp, Camera, Lighting, Material, Primitive, Projection, RenderSettings, Scene, SceneFile, SmoothKernel, Stages,
     Transform,
 };
 
@@ -27,6 +27,37 @@ fn shipped_scenes_render_the_same() {
             .unwrap();
         common::agree::assert_cull_agrees(name, &a, &b);
         assert!(a.stats.node_evals_per_pixel < b.stats.node_evals_per_pixel, "{name}: no instructions saved");
+    }
+}
+
+/// Each culling stage turned off alone draws the picture of all of them on (f32 CPU, to
+/// the tolerances of `assert_cull_agrees`), and changes some scene's counters: the
+/// switches change what each stage leaves out, not the picture. (Not every stage saves work on every
+/// scene: `docs/performance.md` measures each. Off alone, the tile lists also take
+/// clipping and the beams with them.)
+#[test]
+fn each_stage_alone_draws_the_same_picture() {
+    let mut changed = [false; 6];
+    let shipped = |name: &str| SceneFile::load(format!("examples/scenes/{name}.json")).unwrap();
+    // The peers' 1024 spheres as roots: no plane and no cells, where clipping pays.
+    let roots = common::peers::peers_file("d", common::peers::Written::Roots, 96);
+    for (name, f) in [("showcase", shipped("showcase")), ("spheres-1024", shipped("spheres-1024")), ("d", roots)] {
+        let tape = Tape::compile(&f.scene).unwrap();
+        let all = RenderSettings { width: 96, height: 96, ..f.settings };
+        let full = sdfmarch::cpu::render::<f32>(&tape, &f.camera, &f.lighting, &all).unwrap();
+        for (k, (stage, _)) in Stages::ALL.named().iter().enumerate() {
+            let stages = Stages::ALL.with(stage, false).unwrap();
+            let settings = RenderSettings { stages, ..all };
+            let frame = sdfmarch::cpu::render::<f32>(&tape, &f.camera, &f.lighting, &settings).unwrap();
+            let what = format!("{name} without {stage}");
+            common::agree::assert_cull_agrees(&what, &frame, &full);
+            let cost = |f: &sdfmarch::Frame| (f.stats.node_evals_per_pixel.unwrap(), f.stats.steps_per_pixel);
+            let ((evals, steps), (evals_all, steps_all)) = (cost(&frame), cost(&full));
+            changed[k] |= (evals, steps) != (evals_all, steps_all);
+        }
+    }
+    for ((stage, _), changed) in Stages::ALL.named().iter().zip(changed) {
+        assert!(changed, "turning {stage} off changed no scene's counters");
     }
 }
 

@@ -14,7 +14,7 @@ use sdfmarch::compile::Tape;
 use sdfmarch::gpu::{COLOR_FORMAT, KernelKind, RenderTargets, Renderer};
 use sdfmarch::scene::{
     Blend, BlendOp, Camera, Lighting, Material, Primitive, PrimitiveKind, RenderSettings, Scene, SceneFile,
-    SmoothKernel, Transform,
+    SmoothKernel, Stages, Transform,
 };
 use sdfmarch::{Error, Frame, GpuError};
 
@@ -34,6 +34,33 @@ fn shipped_scenes_match_cpu() {
         let s = RenderSettings { width: 128, height: 128, ..f.settings };
         let tape = Tape::compile(&f.scene).unwrap();
         compare(name, &mut r, &tape, &f.camera, &f.lighting, &s);
+    }
+}
+
+/// Each culling stage off alone, on the showcase (cells, beams, prunes, a plane) and the
+/// peers' 1024 spheres as roots (clipping): the kernel draws the f32 CPU's picture, and
+/// counts the same steps and instructions per pixel, so the stages switch alike on both
+/// paths. One kernel per scene: the stages are bits of the configuration, not of the key.
+#[test]
+fn each_stage_switches_as_on_the_cpu() {
+    let Some(mut r) = shared() else { return };
+    let showcase = SceneFile::load("examples/scenes/showcase.json").unwrap();
+    let roots = common::peers::peers_file("d", common::peers::Written::Roots, 64);
+    for (name, f) in [("showcase", showcase), ("d", roots)] {
+        let tape = Tape::compile(&f.scene).unwrap();
+        for (stage, _) in Stages::ALL.named() {
+            let stages = Stages::ALL.with(stage, false).unwrap();
+            let s = RenderSettings { width: 64, height: 64, stages, ..f.settings };
+            let what = format!("{name} without {stage}");
+            let gpu = gpu_frame(&mut r, &tape, &f.camera, &f.lighting, &s);
+            let cpu = sdfmarch::cpu::render::<f32>(&tape, &f.camera, &f.lighting, &s).unwrap();
+            assert_agree(&what, &gpu, &cpu, ROUNDING);
+            let close = |a: f64, b: f64| (a - b).abs() <= 1e-3 * b;
+            let (g, c) = (&gpu.stats, &cpu.stats);
+            assert!(close(g.steps_per_pixel, c.steps_per_pixel), "{what}: steps {g:?} against {c:?}");
+            let (ge, ce) = (g.node_evals_per_pixel.unwrap(), c.node_evals_per_pixel.unwrap());
+            assert!(close(ge, ce), "{what}: {ge} instructions per pixel on the GPU, {ce} on the CPU");
+        }
     }
 }
 

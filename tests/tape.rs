@@ -76,6 +76,31 @@ fn left_deep_chains_have_depth_two() {
     }
 }
 
+/// Compiled in the order written, a right-deep smooth chain of n blends needs a stack of
+/// n + 1 values, and computes the same distances as the naive recursion.
+#[test]
+fn as_written_keeps_the_written_order() {
+    let mut scene = Scene::new();
+    let m = material(&mut scene);
+    let mut chain = leaf(&mut scene, m, Vec3::ZERO);
+    for i in 1..40 {
+        let l = leaf(&mut scene, m, Vec3::new(0.0, i as f32 * 0.05, 0.0));
+        chain = scene.add_blend(common::blend(BlendOp::SmoothUnion, 0.1, SmoothKernel::Quadratic), l, chain).unwrap();
+    }
+    scene.add_root(chain).unwrap();
+    let (shallow, written) = (Tape::compile(&scene).unwrap(), Tape::compile_as_written(&scene).unwrap());
+    assert_eq!((shallow.max_depth(), written.max_depth()), (2, 40));
+    let mut rng = Rng::new(3);
+    for _ in 0..50 {
+        let p = rng.dvec(2.5);
+        let e = scene_ref(&scene, p);
+        for (what, tape) in [("shallow", &shallow), ("as written", &written)] {
+            let d = tape_distance(tape, p);
+            assert!((d - e).abs() <= 1e-9, "{what} at {p}: {d} vs {e}");
+        }
+    }
+}
+
 /// A balanced tree of 2^n leaves needs a stack of n + 1, and has 2^(n+1) - 1 nodes, with a
 /// prune in front of each second operand that is not a leaf: 2^(n-1) - 1 of them. (The
 /// blends are smooth unions: hard unions compile to separate objects, `tests/regions.rs`.)

@@ -116,6 +116,28 @@ fn validation_names_the_material_field() {
     assert!(scene.materials().is_empty());
 }
 
+/// `Scene::set_material` changes a primitive's material, refuses a blend naming the field,
+/// and refuses a material the scene does not have, keeping the node as it was.
+#[test]
+fn set_material_checks_its_node_and_material() {
+    let mut scene = Scene::new();
+    let red = scene.add_material(Material::new(Vec3::new(1.0, 0.0, 0.0))).unwrap();
+    let blue = scene.add_material(Material::new(Vec3::new(0.0, 0.0, 1.0))).unwrap();
+    let a = scene.add_primitive(Primitive::Sphere { radius: 1.0 }, red).unwrap();
+    let b = scene.add_primitive(Primitive::Sphere { radius: 1.0 }, red).unwrap();
+    let both = scene.add_blend(Blend::union(), a, b).unwrap();
+    scene.set_material(b, blue).unwrap();
+    assert!(matches!(scene.node(b).unwrap().kind, NodeKind::Primitive { material, .. } if material == blue));
+    assert_eq!(invalid_field(scene.set_material(both, blue).map(|_| both)), (both.index(), "material".into()));
+    let mut other = Scene::new();
+    for _ in 0..3 {
+        other.add_material(Material::new(Vec3::ONE)).unwrap();
+    }
+    let unknown = other.add_material(Material::new(Vec3::ONE)).unwrap();
+    assert!(matches!(scene.set_material(a, unknown), Err(Error::Scene(SceneError::UnknownHandle { .. }))));
+    assert!(matches!(scene.node(a).unwrap().kind, NodeKind::Primitive { material, .. } if material == red));
+}
+
 /// A field error on its own (from `validate`) says which field and why, and is an error
 /// that `?` can box.
 #[test]

@@ -71,19 +71,21 @@ struct View<'a> {
 
 impl Spans {
     /// Marches every block's beams over the objects of its tile: `list(tile)` for tile
-    /// `(x, y)` of `tiles_x` per row.
+    /// `(x, y)` of `tiles_x` per row. Without `beams`, every span is the whole ray.
+    #[allow(clippy::too_many_arguments)]
     pub(super) fn build<'a>(
         tape: &Tape,
         rays: &PixelRays,
         size: [u32; 2],
         tolerance: (f64, f64),
         far: f64,
+        beams: bool,
         list: impl Fn(usize) -> &'a [u32] + Sync,
     ) -> Spans {
         let blocks_x = size[0].div_ceil(BLOCK_SIZE);
         let mut spans = vec![[0.0, f32::MAX]; (blocks_x * size[1].div_ceil(BLOCK_SIZE)) as usize];
-        if tape.cells.is_empty() {
-            // No object has cells, so no tile gets beams.
+        if !beams || tape.cells.is_empty() {
+            // No beams asked for, or no object has cells, so no tile gets beams.
             return Spans { blocks_x, spans, steps: 0, evals: 0 };
         }
         let exact = tape

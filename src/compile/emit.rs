@@ -85,6 +85,20 @@ impl Tape {
     /// value). A scene whose roots are all empty compiles to a tape with no objects,
     /// which every ray misses.
     pub fn compile(scene: &Scene) -> Result<Tape> {
+        Tape::compile_ordered(scene, true)
+    }
+
+    /// Compiles a scene with every blend's operands in the order written (`a`, then
+    /// `b`), not reordered to keep the stack shallow: a right-leaning chain of `n` blends
+    /// then needs a stack of `n + 1` values where [`Tape::compile`] needs 2. The values
+    /// are the same; this is for measuring what the order saves in stack and registers
+    /// (`cargo bench --bench occupancy`).
+    pub fn compile_as_written(scene: &Scene) -> Result<Tape> {
+        Tape::compile_ordered(scene, false)
+    }
+
+    /// Compiles a scene, with each blend's deeper operand first where `shallow` is set.
+    fn compile_ordered(scene: &Scene, shallow: bool) -> Result<Tape> {
         if scene.roots().is_empty() {
             return Err(SceneError::NoRoots.into());
         }
@@ -255,7 +269,7 @@ impl Tape {
                 return Err(SceneError::InvalidNode { node: id, field: "k".into(), reason }.into());
             }
             tape.params.extend([k_world, 0.0, 0.0, 0.0]);
-            let swapped = label_of(b) > label_of(a);
+            let swapped = shallow && label_of(b) > label_of(a);
             // In the chain over the roots, `b` of link `j` is root `j` itself.
             let b_root = match item {
                 Item::Roots(j) => Some(j),

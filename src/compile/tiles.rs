@@ -70,6 +70,19 @@ impl TileLists {
     /// object's bounds, since a ray hits where its pixel cone touches a surface. Rays go
     /// no further than `far`, where the blocks' beams stop.
     pub fn build(tape: &Tape, camera: &Camera, width: u32, height: u32, tolerance: (f64, f64), far: f64) -> TileLists {
+        TileLists::build_with(tape, camera, [width, height], tolerance, far, true)
+    }
+
+    /// [`TileLists::build`], with the blocks' beams where `beams` is set; else every
+    /// block's span is the whole ray.
+    pub(crate) fn build_with(
+        tape: &Tape,
+        camera: &Camera,
+        [width, height]: [u32; 2],
+        tolerance: (f64, f64),
+        far: f64,
+        beams: bool,
+    ) -> TileLists {
         let eye = camera.eye.as_dvec3();
         let rays = camera.rays(width, height);
         let tiles_x = width.div_ceil(TILE_SIZE);
@@ -112,7 +125,7 @@ impl TileLists {
             }
         }
         let list = |k: usize| &objects[ranges[k][0] as usize..(ranges[k][0] + ranges[k][1]) as usize];
-        let spans = Spans::build(tape, &rays, [width, height], tolerance, far, list);
+        let spans = Spans::build(tape, &rays, [width, height], tolerance, far, beams, list);
         TileLists { tiles_x, tiles_y, ranges, objects, spans }
     }
 

@@ -5,6 +5,7 @@ use super::eval::{Code, run};
 use super::value::StackValue;
 use crate::compile::{Bvh, CELL_DEPTH, Cell, EXACT_LEAF_CODE, MAX_BVH_DEPTH, Tape};
 use crate::real::{Real, V3, v3};
+use crate::scene::Stages;
 
 /// The same value as [`eval`](super::eval()), computed as the minimum over the tape's
 /// objects, skipping each object whose bounds prove it no nearer than the minimum so far,
@@ -22,10 +23,23 @@ pub fn eval_culled<T: Real, V: StackValue<T>>(
     stack: &mut Vec<V>,
     first: usize,
 ) -> (V, u64, usize) {
-    if tape.bvh.used(tape.objects.len()) {
-        return eval_hierarchy(tape, p, stack, first);
+    eval_staged(tape, p, stack, first, Stages::ALL)
+}
+
+/// [`eval_culled`] with only the `stages` that skip objects, run prunes or use regions
+/// (`objects`, `prunes`, `regions`).
+pub(crate) fn eval_staged<T: Real, V: StackValue<T>>(
+    tape: &Tape,
+    p: V3<T>,
+    stack: &mut Vec<V>,
+    first: usize,
+    stages: Stages,
+) -> (V, u64, usize) {
+    if stages.objects && tape.bvh.used(tape.objects.len()) {
+        return eval_hierarchy(tape, p, stack, first, stages);
     }
-    let (v, evals, winner, _) = eval_objects(tape, tape.objects.len(), |k| k, p, stack, first, T::INFINITY, None);
+    let n = tape.objects.len();
+    let (v, evals, winner, _) = eval_objects(tape, n, |k| k, p, stack, first, T::INFINITY, None, stages);
     (v, evals, winner)
 }
 
@@ -36,18 +50,20 @@ fn eval_hierarchy<T: Real, V: StackValue<T>>(
     p: V3<T>,
     stack: &mut Vec<V>,
     first: usize,
+    stages: Stages,
 ) -> (V, u64, usize) {
     let Bvh { nodes, order, unbounded } = &tape.bvh;
     let at = glam::DVec3::new(p.x.f64(), p.y.f64(), p.z.f64());
     let first = first.min(tape.objects.len() - 1);
-    let (mut best, mut evals) = run(tape, object_code(tape, first, p, None).0, p, stack, true);
+    let code = |i: usize| staged_code(tape, i, p, None, stages).0;
+    let (mut best, mut evals) = run(tape, code(first), p, stack, stages.prunes);
     let mut best_i = first;
     let mut visit = |i: usize, best: &mut V, best_i: &mut usize| {
         let lb = T::of(tape.objects[i].bounds.lower_bound(at));
         if i == first || skippable(lb, i, best.dist(), *best_i) {
             return;
         }
-        let (v, ran) = run(tape, object_code(tape, i, p, None).0, p, stack, true);
+        let (v, ran) = run(tape, code(i), p, stack, stages.prunes);
         evals += ran;
         if improves(v.dist(), i, best.dist(), *best_i) {
             (*best, *best_i) = (v, i);
@@ -95,6 +111,7 @@ fn eval_hierarchy<T: Real, V: StackValue<T>>(
 /// this large would take it), for the ray `ray` describes: the value itself, or beyond
 /// it where the value is a cell bound, since a bound holds over a ball about its cell's
 /// centre and the ray is clear up to where it leaves that ball.
+#[allow(clippy::too_many_arguments)]
 pub(crate) fn eval_reach<'a, T: Real>(
     tape: &'a Tape,
     list: &[u32],
@@ -103,13 +120,15 @@ pub(crate) fn eval_reach<'a, T: Real>(
     stack: &mut Vec<T>,
     first: usize,
     floor: T,
+    stages: Stages,
 ) -> (T, u64, usize, T) {
-    eval_objects(tape, list.len(), |k| list[k] as usize, p, stack, first, floor, Some(ray))
+    eval_objects(tape, list.len(), |k| list[k] as usize, p, stack, first, floor, Some(ray), stages)
 }
 
 /// The culled minimum over objects `object(0..n)`, ascending; `first` and the winner are
 /// positions, and ties go to the lower position. With a `ray` (unit direction, cone), also
-/// the step's reach ([`eval_reach`]); else that is the value.
+/// the step's reach ([`eval_reach`]); else that is the value. Only the `stages` that
+/// skip objects, run prunes or use regions are taken.
 #[allow(clippy::too_many_arguments)]
 fn eval_objects<'a, T: Real, V: StackValue<T>>(
     tape: &'a Tape,
@@ -120,6 +139,7 @@ fn eval_objects<'a, T: Real, V: StackValue<T>>(
     first: usize,
     floor: T,
     mut ray: Option<&mut RayState<'a, T>>,
+    stages: Stages,
 ) -> (V, u64, usize, T) {
     if n == 0 {
         let v = V::nothing();
@@ -139,7 +159,7 @@ fn eval_objects<'a, T: Real, V: StackValue<T>>(
         };
         let at = object(i);
         let o = &tape.objects[at];
-        if let Some((b, bi)) = best {
+        if let Some((b, bi)) = best.filter(|_| stages.objects) {
             let at = *p64.get_or_insert_with(|| glam::DVec3::new(p.x.f64(), p.y.f64(), p.z.f64()));
             let lb = T::of(o.bounds.lower_bound(at));
             if skippable(lb, i, b.dist(), bi) {
@@ -147,9 +167,9 @@ fn eval_objects<'a, T: Real, V: StackValue<T>>(
                 continue;
             }
         }
-        let (code, bound, ball) = object_code(tape, at, p, ray.as_deref_mut().map(|r| &mut r.leaf));
+        let (code, bound, ball) = staged_code(tape, at, p, ray.as_deref_mut().map(|r| &mut r.leaf), stages);
         let use_bound = bound > floor && code.len() > EXACT_LEAF_CODE as usize;
-        let (v, ran) = if use_bound { (V::leaf(tape, 0, bound), 1) } else { run(tape, code, p, stack, true) };
+        let (v, ran) = if use_bound { (V::leaf(tape, 0, bound), 1) } else { run(tape, code, p, stack, stages.prunes) };
         evals += ran;
         // The ball's reach holds wherever the bound is above the floor, whatever the value.
         reach = reach.min(match (ray.as_deref(), ball) {
@@ -225,6 +245,21 @@ pub(crate) struct RayState<'a, T> {
     pub dir: V3<T>,
     pub cone: T,
     pub leaf: Option<Leaf<'a, T>>,
+}
+
+/// [`object_code`] where the regions run, else the object's instructions, with no bound.
+fn staged_code<'a, T: Real>(
+    tape: &'a Tape,
+    k: usize,
+    p: V3<T>,
+    leaf: Option<&mut Option<Leaf<'a, T>>>,
+    stages: Stages,
+) -> (Code<'a>, T, Option<(T, V3<T>)>) {
+    if stages.regions {
+        return object_code(tape, k, p, leaf);
+    }
+    let o = &tape.objects[k];
+    (Code::Range(o.start as usize..o.end as usize), -T::INFINITY, None)
 }
 
 /// The code that evaluates object `o`, index `k` of the tape, at `p`, and a lower bound

@@ -2,13 +2,13 @@
 //! per-frame state every pixel reads. `shaders/pixel.wgsl` is the WGSL twin.
 
 use super::eval::eval;
-use super::objects::{RayState, eval_culled, eval_reach};
+use super::objects::{RayState, eval_reach, eval_staged};
 use super::shade::lighting_vec;
 use super::value::{Sample, StackValue};
 use crate::compile::{Tape, TileLists};
 use crate::march::{FrameSetup, Lattice};
 use crate::real::{Real, V3, v3};
-use crate::scene::{Lighting, PixelRays};
+use crate::scene::{Lighting, PixelRays, Stages};
 
 /// One pixel's result.
 #[derive(Clone, Copy, Debug)]
@@ -45,7 +45,9 @@ pub(super) struct Tracer<'a, T> {
     pub bounds: Option<(V3<T>, T)>,
     /// The smallest normal tap ([`TAP_FLOOR`](crate::march::TAP_FLOOR)).
     pub tap_floor: T,
-    /// With culling, the objects each tile's primary rays can reach.
+    /// The culling stages that run ([`RenderSettings::culling`](crate::scene::RenderSettings::culling)).
+    pub stages: Stages,
+    /// With the tile lists among them, the objects each tile's primary rays can reach.
     pub tiles: Option<TileLists>,
     /// Instructions an unculled evaluation runs: the tape less its prunes.
     pub nodes: u64,
@@ -74,6 +76,7 @@ impl<'a, T: Real> Tracer<'a, T> {
             bounds: (!b.is_infinite())
                 .then(|| (v3(T::of(b.center.x), T::of(b.center.y), T::of(b.center.z)), T::of(b.radius))),
             tap_floor: T::of(setup.tap_floor(tape)),
+            stages: s.culling(),
             tiles: setup.tiles(tape),
             nodes: tape.node_len() as u64,
             omega: T::of(s.omega as f64),
@@ -84,8 +87,8 @@ impl<'a, T: Real> Tracer<'a, T> {
     /// The scene's value at `p`, culled or not, and the instructions that took. `hint`
     /// is the object that won the last evaluation along this ray.
     pub fn value<V: StackValue<T>>(&self, p: V3<T>, stack: &mut Vec<V>, hint: &mut usize) -> (V, u64) {
-        if self.setup.settings.cull {
-            let (v, evals, winner) = eval_culled(self.tape, p, stack, *hint);
+        if self.stages.any() {
+            let (v, evals, winner) = eval_staged(self.tape, p, stack, *hint, self.stages);
             *hint = winner;
             (v, evals)
         } else {
@@ -110,7 +113,7 @@ impl<'a, T: Real> Tracer<'a, T> {
             let (d, evals) = self.value(p, stack, hint);
             return (d, evals, d);
         };
-        let (v, evals, winner, reach) = eval_reach(self.tape, list, p, ray, stack, *hint, floor);
+        let (v, evals, winner, reach) = eval_reach(self.tape, list, p, ray, stack, *hint, floor, self.stages);
         *hint = winner;
         (v, evals, reach)
     }
@@ -135,12 +138,16 @@ impl<'a, T: Real> Tracer<'a, T> {
             node_evals: 0,
         };
         let list = self.tiles.as_ref().map(|t| t.list(i, j));
+        // A tile that lists no object misses.
+        if list.is_some_and(|l| l.is_empty()) {
+            return out;
+        }
         let span = match list {
-            Some(list) => self.clip_listed(o, dir, list),
-            None => self.clip(o, dir),
+            Some(list) if self.stages.clip => self.clip_listed(o, dir, list),
+            _ => self.clip(o, dir),
         };
         let Some((t0, t1)) = span else { return out };
-        // With culling, the ray runs over its block's span only.
+        // With the tile lists, the ray runs over its block's span only.
         let (t0, t1) = match &self.tiles {
             Some(t) => {
                 let [start, end] = t.spans.span(i, j);

@@ -85,7 +85,7 @@ impl GpuConfig {
             lattice_step: setup.lattice::<f32>().step,
             omega: settings.omega,
             tap_floor: setup.tap_floor(tape) as f32,
-            cull: settings.cull as u32,
+            cull: settings.culling().bits(),
             light_count: lighting.lights.len() as u32,
             width: settings.width,
             height: settings.height,

@@ -3,6 +3,7 @@
 //! shares.
 
 use super::config::GpuConfig;
+use super::kernel::Pass;
 use super::targets::{COLOR_FORMAT, COUNTS_FORMAT, DEPTH_FORMAT};
 use crate::{GpuError, Result};
 
@@ -48,11 +49,15 @@ pub(super) fn map_read(device: &wgpu::Device, buffer: &wgpu::Buffer, len: u64) -
     Ok(bytes)
 }
 
-/// The bindings of every kernel: the tape (0), the configuration (1), the colour, depth
-/// and counter targets (2 to 4) and the tile lists (5).
-pub(super) fn bind_group_layout(device: &wgpu::Device) -> wgpu::BindGroupLayout {
-    let entry =
-        |binding, ty| wgpu::BindGroupLayoutEntry { binding, visibility: wgpu::ShaderStages::COMPUTE, ty, count: None };
+/// The bindings of a kernel for `pass`: the tape (0), the configuration (1) and the tile
+/// lists (5), and for the compute pass the colour, depth and counter targets as storage
+/// textures (2 to 4), which the fragment pass writes as attachments instead.
+pub(super) fn bind_group_layout(device: &wgpu::Device, pass: Pass) -> wgpu::BindGroupLayout {
+    let visibility = match pass {
+        Pass::Compute => wgpu::ShaderStages::COMPUTE,
+        Pass::Fragment => wgpu::ShaderStages::FRAGMENT,
+    };
+    let entry = |binding, ty| wgpu::BindGroupLayoutEntry { binding, visibility, ty, count: None };
     let storage = wgpu::BindingType::Buffer {
         ty: wgpu::BufferBindingType::Storage { read_only: true },
         has_dynamic_offset: false,
@@ -63,22 +68,18 @@ pub(super) fn bind_group_layout(device: &wgpu::Device) -> wgpu::BindGroupLayout 
         format,
         view_dimension: wgpu::TextureViewDimension::D2,
     };
-    device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
-        label: Some("sdfmarch"),
-        entries: &[
-            entry(0, storage),
-            entry(
-                1,
-                wgpu::BindingType::Buffer {
-                    ty: wgpu::BufferBindingType::Storage { read_only: true },
-                    has_dynamic_offset: false,
-                    min_binding_size: wgpu::BufferSize::new(size_of::<GpuConfig>() as u64),
-                },
-            ),
+    let config = wgpu::BindingType::Buffer {
+        ty: wgpu::BufferBindingType::Storage { read_only: true },
+        has_dynamic_offset: false,
+        min_binding_size: wgpu::BufferSize::new(size_of::<GpuConfig>() as u64),
+    };
+    let mut entries = vec![entry(0, storage), entry(1, config), entry(5, storage)];
+    if pass == Pass::Compute {
+        entries.extend([
             entry(2, storage_texture(COLOR_FORMAT)),
             entry(3, storage_texture(DEPTH_FORMAT)),
             entry(4, storage_texture(COUNTS_FORMAT)),
-            entry(5, storage),
-        ],
-    })
+        ]);
+    }
+    device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor { label: Some("sdfmarch"), entries: &entries })
 }

@@ -156,9 +156,9 @@ impl Emitter<'_> {
                     #[expect(clippy::expect_used, reason = "a prune's block ends with its blend, which pushes a value")]
                     let result = stack.pop().expect("the blend leaves its value");
                     let _ = writeln!(code, "{pad}var {v} = {top};");
-                    let _ = writeln!(code, "{pad}if (culling) {{\n{pad}    n += 1u;\n{pad}}}");
+                    let _ = writeln!(code, "{pad}if (stage_on(STAGE_PRUNES)) {{\n{pad}    n += 1u;\n{pad}}}");
                     let fires = format!("prune_fires({}u, p, {top})", w.param);
-                    let _ = writeln!(code, "{pad}if (!culling || !{fires}) {{");
+                    let _ = writeln!(code, "{pad}if (!stage_on(STAGE_PRUNES) || !{fires}) {{");
                     code += &inner;
                     let _ = writeln!(code, "{pad}    {v} = {result};\n{pad}}}");
                     stack.push(v);

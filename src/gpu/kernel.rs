@@ -33,6 +33,34 @@ impl KernelKind {
     }
 }
 
+/// Which entry point runs the tracer: the same pixel function either way
+/// (`shaders/pixel.wgsl`), so the two differ only in how the GPU schedules it.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+#[non_exhaustive]
+pub enum Pass {
+    /// One compute dispatch, one invocation per pixel, writing storage textures in any
+    /// order (`shaders/compute.wgsl`). The default.
+    #[default]
+    Compute,
+    /// One full-screen triangle in a render pass, one fragment per pixel, writing colour,
+    /// depth and counters as three colour attachments (`shaders/fragment.wgsl`): for
+    /// comparison (`cargo bench --bench occupancy`). The targets need
+    /// `TextureUsages::RENDER_ATTACHMENT`, which those of [`RenderTargets::new`] have.
+    ///
+    /// [`RenderTargets::new`]: super::RenderTargets::new
+    Fragment,
+}
+
+impl Pass {
+    /// The name used in statistics and benchmark tables.
+    pub fn name(self) -> &'static str {
+        match self {
+            Pass::Compute => "compute",
+            Pass::Fragment => "fragment",
+        }
+    }
+}
+
 /// What a pipeline is specialised on: a different key is a different pipeline.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub struct KernelKey {
@@ -57,6 +85,8 @@ pub struct KernelKey {
     /// Whether the walk of the objects' hierarchy is compiled in
     /// ([`FeatureSet::hierarchy`]).
     pub hierarchy: bool,
+    /// The entry point.
+    pub pass: Pass,
     /// For a generated kernel, a hash of the tape's structure (its instruction words and
     /// object ranges, but no parameter value); 0 for the interpreters.
     pub structure: u64,
@@ -98,6 +128,7 @@ impl KernelKey {
             materials: true,
             shading: true,
             hierarchy: true,
+            pass: Pass::Compute,
             structure: 0,
         }
     }
@@ -115,6 +146,7 @@ impl KernelKey {
             materials: features.materials_differ,
             shading: true,
             hierarchy: features.hierarchy,
+            pass: Pass::Compute,
             structure: 0,
         }
     }

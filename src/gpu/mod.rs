@@ -22,7 +22,7 @@ mod layout_tests;
 pub use generate::GENERATED_MAX_INSTRUCTIONS;
 #[doc(hidden)]
 pub use kernel::KernelKey;
-pub use kernel::KernelKind;
+pub use kernel::{KernelKind, Pass};
 pub use renderer::Renderer;
 #[doc(hidden)]
 pub use shader::Kernel;

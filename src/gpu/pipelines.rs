@@ -1,18 +1,44 @@
-//! The compute pipelines, one per kernel key and built on first use, at the workgroup
-//! size the renderer was given.
+//! The pipelines, one per kernel key and built on first use: compute pipelines at the
+//! workgroup size the renderer was given, and render pipelines for the fragment pass.
 
 use std::collections::HashMap;
 
-use super::device::block_on_scope;
-use super::kernel::KernelKey;
+use super::device::{bind_group_layout, block_on_scope};
+use super::kernel::{KernelKey, Pass};
 use super::shader::Kernel;
+use super::targets::{COLOR_FORMAT, COUNTS_FORMAT, DEPTH_FORMAT};
 use crate::compile::Tape;
 use crate::{GpuError, Result, SceneError};
 
+/// A built pipeline, of the pass its key names.
+pub(super) enum Pipeline {
+    Compute(wgpu::ComputePipeline),
+    Render(wgpu::RenderPipeline),
+}
+
+/// The bind group layout and pipeline layout of one pass.
+pub(super) struct Layouts {
+    pub bind_group: wgpu::BindGroupLayout,
+    pipeline: wgpu::PipelineLayout,
+}
+
+impl Layouts {
+    fn new(device: &wgpu::Device, pass: Pass) -> Layouts {
+        let bind_group = bind_group_layout(device, pass);
+        let pipeline = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+            label: Some("sdfmarch"),
+            bind_group_layouts: &[Some(&bind_group)],
+            immediate_size: 0,
+        });
+        Layouts { bind_group, pipeline }
+    }
+}
+
 /// The cache.
 pub(super) struct Pipelines {
-    layout: wgpu::PipelineLayout,
-    cache: HashMap<KernelKey, wgpu::ComputePipeline>,
+    compute: Layouts,
+    fragment: Layouts,
+    cache: HashMap<KernelKey, Pipeline>,
     /// Pipelines built so far.
     pub builds: usize,
     /// The workgroup size (the overridable constants `WG_X` and `WG_Y`).
@@ -20,17 +46,26 @@ pub(super) struct Pipelines {
 }
 
 impl Pipelines {
-    pub fn new(device: &wgpu::Device, bind_group_layout: &wgpu::BindGroupLayout) -> Pipelines {
-        let layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
-            label: Some("sdfmarch"),
-            bind_group_layouts: &[Some(bind_group_layout)],
-            immediate_size: 0,
-        });
-        Pipelines { layout, cache: HashMap::new(), builds: 0, workgroup: super::Renderer::DEFAULT_WORKGROUP }
+    pub fn new(device: &wgpu::Device) -> Pipelines {
+        Pipelines {
+            compute: Layouts::new(device, Pass::Compute),
+            fragment: Layouts::new(device, Pass::Fragment),
+            cache: HashMap::new(),
+            builds: 0,
+            workgroup: super::Renderer::DEFAULT_WORKGROUP,
+        }
+    }
+
+    /// The layouts of `pass`.
+    pub fn layouts(&self, pass: Pass) -> &Layouts {
+        match pass {
+            Pass::Compute => &self.compute,
+            Pass::Fragment => &self.fragment,
+        }
     }
 
     /// Sets the workgroup size, checked against the device's limits; a new size drops
-    /// the pipelines built for the old one.
+    /// the compute pipelines built for the old one.
     pub fn set_workgroup(&mut self, device: &wgpu::Device, x: u32, y: u32) -> Result<()> {
         let l = device.limits();
         if x == 0 || y == 0 {
@@ -58,31 +93,59 @@ impl Pipelines {
         }
         if self.workgroup != [x, y] {
             self.workgroup = [x, y];
-            self.cache.clear();
+            self.cache.retain(|key, _| key.pass != Pass::Compute);
         }
         Ok(())
     }
 
     /// The pipeline of `key` for `tape` (rebased as the buffer holds it), built if it is
     /// not cached.
-    pub fn get(&mut self, device: &wgpu::Device, key: KernelKey, tape: &Tape) -> Result<&wgpu::ComputePipeline> {
+    pub fn get(&mut self, device: &wgpu::Device, key: KernelKey, tape: &Tape) -> Result<&Pipeline> {
         if !self.cache.contains_key(&key) {
             let module = Kernel::assemble_for(key, tape)?.specialised_module()?;
-            let [x, y] = self.workgroup;
-            let constants = [("WG_X", x as f64), ("WG_Y", y as f64)];
             let scope = device.push_error_scope(wgpu::ErrorFilter::Validation);
             let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
                 label: Some("sdfmarch kernel"),
                 source: wgpu::ShaderSource::Naga(std::borrow::Cow::Owned(module)),
             });
-            let pipeline = device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
-                label: Some("sdfmarch trace"),
-                layout: Some(&self.layout),
-                module: &module,
-                entry_point: Some("main"),
-                compilation_options: wgpu::PipelineCompilationOptions { constants: &constants, ..Default::default() },
-                cache: None,
-            });
+            let pipeline = match key.pass {
+                Pass::Compute => {
+                    let [x, y] = self.workgroup;
+                    let constants = [("WG_X", x as f64), ("WG_Y", y as f64)];
+                    Pipeline::Compute(device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+                        label: Some("sdfmarch trace"),
+                        layout: Some(&self.compute.pipeline),
+                        module: &module,
+                        entry_point: Some("main"),
+                        compilation_options: wgpu::PipelineCompilationOptions {
+                            constants: &constants,
+                            ..Default::default()
+                        },
+                        cache: None,
+                    }))
+                }
+                Pass::Fragment => Pipeline::Render(device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+                    label: Some("sdfmarch trace"),
+                    layout: Some(&self.fragment.pipeline),
+                    vertex: wgpu::VertexState {
+                        module: &module,
+                        entry_point: Some("vertex_main"),
+                        compilation_options: Default::default(),
+                        buffers: &[],
+                    },
+                    primitive: wgpu::PrimitiveState::default(),
+                    depth_stencil: None,
+                    multisample: wgpu::MultisampleState::default(),
+                    fragment: Some(wgpu::FragmentState {
+                        module: &module,
+                        entry_point: Some("fragment_main"),
+                        compilation_options: Default::default(),
+                        targets: &[Some(COLOR_FORMAT.into()), Some(DEPTH_FORMAT.into()), Some(COUNTS_FORMAT.into())],
+                    }),
+                    multiview_mask: None,
+                    cache: None,
+                })),
+            };
             block_on_scope(scope)?;
             self.builds += 1;
             self.cache.insert(key, pipeline);

@@ -8,9 +8,9 @@ use glam::DVec3;
 use super::config::GpuConfig;
 use super::device::{self, block_on_scope};
 use super::dispatch::DispatchBuffers;
-use super::kernel::{KernelKey, KernelKind};
+use super::kernel::{KernelKey, KernelKind, Pass};
 use super::llvmpipe;
-use super::pipelines::Pipelines;
+use super::pipelines::{Pipeline, Pipelines};
 use super::targets::{Readback, RenderTargets, check_size};
 use super::timer::Timer;
 use super::upload::Uploaded;
@@ -64,9 +64,9 @@ pub struct Renderer {
     queue: wgpu::Queue,
     adapter: String,
     cpu_adapter: bool,
-    layout: wgpu::BindGroupLayout,
     pipelines: Pipelines,
     kernel: KernelKind,
+    pass: Pass,
     buffers: DispatchBuffers,
     scene: Option<Uploaded>,
     timer: Option<Timer>,
@@ -85,8 +85,7 @@ impl Renderer {
     /// `Features::TIMESTAMP_QUERY`.
     pub fn new(device: &wgpu::Device, queue: &wgpu::Queue) -> Result<Renderer> {
         let scope = device.push_error_scope(wgpu::ErrorFilter::Validation);
-        let layout = device::bind_group_layout(device);
-        let pipelines = Pipelines::new(device, &layout);
+        let pipelines = Pipelines::new(device);
         let buffers = DispatchBuffers::new();
         let timer = Timer::new(device, queue);
         block_on_scope(scope)?;
@@ -96,9 +95,9 @@ impl Renderer {
             queue: queue.clone(),
             adapter: format!("{} ({:?})", info.name, info.backend),
             cpu_adapter: info.device_type == wgpu::DeviceType::Cpu,
-            layout,
             pipelines,
             kernel: KernelKind::default(),
+            pass: Pass::default(),
             buffers,
             scene: None,
             timer,
@@ -146,6 +145,12 @@ impl Renderer {
         self.pipelines.set_workgroup(&self.device, x, y)
     }
 
+    /// Chooses the entry point that runs the tracer from the next frame on: the compute
+    /// dispatch (the default) or a fragment pass, for comparison ([`Pass`]).
+    pub fn set_pass(&mut self, pass: Pass) {
+        self.pass = pass;
+    }
+
     /// Chooses the kernel built for scenes uploaded from now on.
     pub fn set_kernel(&mut self, kind: KernelKind) {
         self.kernel = kind;
@@ -184,7 +189,7 @@ impl Renderer {
         lighting.validate()?;
         settings.validate()?;
         let scene = self.scene.as_ref().ok_or(GpuError::NothingUploaded)?;
-        let key = kernel_key(self.cpu_adapter, scene, lighting, settings, None);
+        let key = kernel_key(self.cpu_adapter, scene, lighting, settings, None, self.pass);
         self.pipelines.get(&self.device, key, &scene.rebased)?;
         Ok(())
     }
@@ -241,7 +246,7 @@ impl Renderer {
         // Per-tile object lists, binned on the CPU (the kernel reads a header of zeros
         // when culling is off, and never looks further).
         let lists = setup.tiles(&scene.rebased);
-        let key = kernel_key(self.cpu_adapter, scene, lighting, settings, lists.as_ref());
+        let key = kernel_key(self.cpu_adapter, scene, lighting, settings, lists.as_ref(), self.pass);
         self.last_kernel = match scene.kind {
             KernelKind::Generated if !key.is_generated() => KernelKind::Specialised,
             kind => kind,
@@ -249,7 +254,7 @@ impl Renderer {
         let [wx, wy] = self.pipelines.workgroup;
         let groups = [settings.width.div_ceil(wx), settings.height.div_ceil(wy)];
         let max_groups = self.device.limits().max_compute_workgroups_per_dimension;
-        if groups[0].max(groups[1]) > max_groups {
+        if self.pass == Pass::Compute && groups[0].max(groups[1]) > max_groups {
             return Err(GpuError::DeviceLimit {
                 what: "workgroups per dimension",
                 value: groups[0].max(groups[1]) as u64,
@@ -257,6 +262,10 @@ impl Renderer {
             }
             .into());
         }
+        if self.pass == Pass::Fragment {
+            targets.check_attachments()?;
+        }
+        let bind_group_layout = &self.pipelines.layouts(self.pass).bind_group.clone();
         let pipeline = self.pipelines.get(&self.device, key, &scene.rebased)?;
         let words = lists.as_ref().map_or_else(TileLists::empty_words, TileLists::to_words);
         let config = GpuConfig::new(&setup, lighting, &scene.rebased);
@@ -264,28 +273,69 @@ impl Renderer {
         self.last_tiles = lists;
         let scope = self.device.push_error_scope(wgpu::ErrorFilter::Validation);
         let view = |t: &wgpu::Texture| t.create_view(&wgpu::TextureViewDescriptor::default());
-        let [color, depth, counts] = bound.map(view);
+        let views = bound.map(view);
+        let mut entries = vec![
+            wgpu::BindGroupEntry { binding: 0, resource: scene.buffer.as_entire_binding() },
+            wgpu::BindGroupEntry { binding: 1, resource: set.config.as_entire_binding() },
+            wgpu::BindGroupEntry { binding: 5, resource: set.tiles.as_entire_binding() },
+        ];
+        if self.pass == Pass::Compute {
+            for (binding, view) in (2..).zip(&views) {
+                entries.push(wgpu::BindGroupEntry { binding, resource: wgpu::BindingResource::TextureView(view) });
+            }
+        }
         let bind_group = self.device.create_bind_group(&wgpu::BindGroupDescriptor {
             label: Some("sdfmarch"),
-            layout: &self.layout,
-            entries: &[
-                wgpu::BindGroupEntry { binding: 0, resource: scene.buffer.as_entire_binding() },
-                wgpu::BindGroupEntry { binding: 1, resource: set.config.as_entire_binding() },
-                wgpu::BindGroupEntry { binding: 2, resource: wgpu::BindingResource::TextureView(&color) },
-                wgpu::BindGroupEntry { binding: 3, resource: wgpu::BindingResource::TextureView(&depth) },
-                wgpu::BindGroupEntry { binding: 4, resource: wgpu::BindingResource::TextureView(&counts) },
-                wgpu::BindGroupEntry { binding: 5, resource: set.tiles.as_entire_binding() },
-            ],
+            layout: bind_group_layout,
+            entries: &entries,
         });
         let slot = self.timer.as_mut().and_then(|t| t.acquire(&self.device).map(|slot| (t, slot)));
-        {
-            let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
-                label: Some("sdfmarch trace"),
-                timestamp_writes: slot.as_ref().map(|(t, _)| t.pass_writes()),
-            });
-            pass.set_pipeline(pipeline);
-            pass.set_bind_group(0, &bind_group, &[]);
-            pass.dispatch_workgroups(groups[0], groups[1], 1);
+        let (queries, writes) = match &slot {
+            Some((t, _)) => (Some(t.queries()), Timer::WRITES),
+            None => (None, [None, None]),
+        };
+        match pipeline {
+            Pipeline::Compute(pipeline) => {
+                let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
+                    label: Some("sdfmarch trace"),
+                    timestamp_writes: queries.map(|query_set| wgpu::ComputePassTimestampWrites {
+                        query_set,
+                        beginning_of_pass_write_index: writes[0],
+                        end_of_pass_write_index: writes[1],
+                    }),
+                });
+                pass.set_pipeline(pipeline);
+                pass.set_bind_group(0, &bind_group, &[]);
+                pass.dispatch_workgroups(groups[0], groups[1], 1);
+            }
+            Pipeline::Render(pipeline) => {
+                let attachment = |view| {
+                    Some(wgpu::RenderPassColorAttachment {
+                        view,
+                        depth_slice: None,
+                        resolve_target: None,
+                        ops: wgpu::Operations {
+                            load: wgpu::LoadOp::Clear(wgpu::Color::TRANSPARENT),
+                            store: wgpu::StoreOp::Store,
+                        },
+                    })
+                };
+                let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+                    label: Some("sdfmarch trace"),
+                    color_attachments: &views.iter().map(attachment).collect::<Vec<_>>(),
+                    depth_stencil_attachment: None,
+                    timestamp_writes: queries.map(|query_set| wgpu::RenderPassTimestampWrites {
+                        query_set,
+                        beginning_of_pass_write_index: writes[0],
+                        end_of_pass_write_index: writes[1],
+                    }),
+                    occlusion_query_set: None,
+                    multiview_mask: None,
+                });
+                pass.set_pipeline(pipeline);
+                pass.set_bind_group(0, &bind_group, &[]);
+                pass.draw(0..3, 0..1);
+            }
         }
         if let Some((t, slot)) = slot {
             t.resolve(encoder, slot);
@@ -361,6 +411,7 @@ impl std::fmt::Debug for Renderer {
         f.debug_struct("Renderer")
             .field("adapter", &self.adapter)
             .field("kernel", &self.kernel)
+            .field("pass", &self.pass)
             .field("workgroup", &self.pipelines.workgroup)
             .field("uploaded", &self.scene.as_ref().map(|s| s.kind))
             .field("pipeline_builds", &self.pipelines.builds)
@@ -377,6 +428,7 @@ fn kernel_key(
     lighting: &Lighting,
     settings: &RenderSettings,
     lists: Option<&TileLists>,
+    pass: Pass,
 ) -> KernelKey {
     let full = scene.loop_iterations;
     let primary = lists.map_or(full, |lists| {
@@ -386,6 +438,8 @@ fn kernel_key(
     });
     let iterations = llvmpipe::LoopIterations { primary, full };
     let unroll = llvmpipe::unroll(cpu_adapter, settings, lighting, iterations);
-    // Only shading evaluates over every object, and walks the hierarchy.
-    KernelKey { unroll, shading: settings.shading, hierarchy: scene.key.hierarchy && settings.shading, ..scene.key }
+    // Shading evaluates over every object, and walks the hierarchy; so do primary rays
+    // without the tile lists.
+    let every_object = settings.shading || !settings.culling().tiles;
+    KernelKey { unroll, shading: settings.shading, hierarchy: scene.key.hierarchy && every_object, pass, ..scene.key }
 }

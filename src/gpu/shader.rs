@@ -2,9 +2,10 @@
 //! uses, and validates it with naga.
 
 use super::generate::generated_objects;
-use super::kernel::KernelKey;
+use super::kernel::{KernelKey, Pass};
 use crate::compile::{Opcode, Tape, wgsl_constants};
 use crate::march::{Kept, LATTICE, LATTICE_RANGE, REFINE_STEPS, RELAX_SAFETY};
+use crate::scene::Stages;
 use crate::{Error, GpuError, Result};
 
 /// A WGSL file of the crate: its path, for error messages, and its text.
@@ -15,7 +16,8 @@ macro_rules! wgsl {
 }
 
 /// The WGSL sources every kernel holds, in assembly order, with their paths for error
-/// messages. `shaders/eval.wgsl` and `shaders/variants/` are assembled apart.
+/// messages. `shaders/eval.wgsl`, `shaders/variants/` and the entry points are assembled
+/// apart.
 const SOURCES: &[(&str, &str)] = &[
     wgsl!("shaders/pack.wgsl"),
     wgsl!("shaders/config.wgsl"),
@@ -29,7 +31,6 @@ const SOURCES: &[(&str, &str)] = &[
     wgsl!("shaders/march.wgsl"),
     wgsl!("shaders/shade.wgsl"),
     wgsl!("shaders/pixel.wgsl"),
-    wgsl!("shaders/compute.wgsl"),
 ];
 
 /// Assembled WGSL with a map back to the source files.
@@ -62,8 +63,13 @@ const SAMPLE_ONE_MATERIAL: (&str, &str) = wgsl!("shaders/variants/sample_one_mat
 const SURFACE_SHADED: (&str, &str) = wgsl!("shaders/variants/surface_shaded.wgsl");
 const SURFACE_DEPTH_ONLY: (&str, &str) = wgsl!("shaders/variants/surface_depth_only.wgsl");
 
+/// The entry points, one per [`Pass`].
+const COMPUTE: (&str, &str) = wgsl!("shaders/compute.wgsl");
+const FRAGMENT: (&str, &str) = wgsl!("shaders/fragment.wgsl");
+
 /// The generated prelude: the stack size, the switches, every constant the WGSL shares
-/// with Rust (the encoding's, the march's and the refinement's), and the dispatch over
+/// with Rust (the encoding's, the culling stages' bits, the march's and the
+/// refinement's), and the dispatch over
 /// the compiled-in opcodes.
 fn prelude(key: KernelKey) -> String {
     let mut out = format!(
@@ -76,6 +82,9 @@ fn prelude(key: KernelKey) -> String {
     );
     for (name, value) in wgsl_constants() {
         out += &format!("const {name}: u32 = {value}u;\n");
+    }
+    for (k, (stage, _)) in Stages::ALL.named().iter().enumerate() {
+        out += &format!("const STAGE_{}: u32 = {}u;\n", stage.to_uppercase(), 1u32 << k);
     }
     for (kept, name) in Kept::ALL {
         out += &format!("const {name}: u32 = {}u;\n", kept as u32);
@@ -137,6 +146,10 @@ impl Kernel {
             if key.materials { SAMPLE_MATERIALS } else { SAMPLE_ONE_MATERIAL },
             if key.shading { SURFACE_SHADED } else { SURFACE_DEPTH_ONLY },
             objects,
+            match key.pass {
+                Pass::Compute => COMPUTE,
+                Pass::Fragment => FRAGMENT,
+            },
         ] {
             kernel.push(path, 1, text);
         }

@@ -1,4 +1,5 @@
-//! The storage textures a dispatch writes, and reading them back.
+//! The textures a dispatch writes (as storage textures, or as attachments of the fragment
+//! pass), and reading them back.
 
 use super::device::{block_on_scope, map_read};
 use crate::{GpuError, Result, SceneError};
@@ -146,9 +147,28 @@ impl RenderTargets {
         }
         Ok([&self.color, &self.depth, &self.counts])
     }
+
+    /// Checks that the fragment pass can draw into the targets: a caller's colour texture
+    /// needs `RENDER_ATTACHMENT` as well, and depth and counters need their full planes,
+    /// since the attachments of a render pass all have one size.
+    pub(super) fn check_attachments(&self) -> Result<()> {
+        if !self.color.usage().contains(wgpu::TextureUsages::RENDER_ATTACHMENT) {
+            return Err(GpuError::Target(
+                "the fragment pass needs a colour target with TextureUsages::RENDER_ATTACHMENT".into(),
+            )
+            .into());
+        }
+        if !self.planes {
+            return Err(GpuError::Target(
+                "the fragment pass draws depth and counters at the colour's size: use RenderTargets::with_color".into(),
+            )
+            .into());
+        }
+        Ok(())
+    }
 }
 
-/// A storage texture the kernel writes and a readback can copy.
+/// A texture the kernel writes, by either pass, and a readback can copy.
 fn plane(device: &wgpu::Device, label: &str, format: wgpu::TextureFormat, width: u32, height: u32) -> wgpu::Texture {
     device.create_texture(&wgpu::TextureDescriptor {
         label: Some(label),
@@ -158,6 +178,7 @@ fn plane(device: &wgpu::Device, label: &str, format: wgpu::TextureFormat, width:
         dimension: wgpu::TextureDimension::D2,
         format,
         usage: wgpu::TextureUsages::STORAGE_BINDING
+            | wgpu::TextureUsages::RENDER_ATTACHMENT
             | wgpu::TextureUsages::COPY_SRC
             | wgpu::TextureUsages::COPY_DST
             | wgpu::TextureUsages::TEXTURE_BINDING,

@@ -8,7 +8,7 @@ use std::sync::{Arc, Mutex};
 /// is not timed.
 const MAX_IN_FLIGHT: usize = 4;
 
-/// Two timestamps around the compute pass, resolved into a small pool of readback buffers.
+/// Two timestamps around the trace pass (compute or render), resolved into a small pool of readback buffers.
 pub(super) struct Timer {
     queries: wgpu::QuerySet,
     resolve: wgpu::Buffer,
@@ -76,13 +76,13 @@ impl Timer {
         })
     }
 
-    /// The pass's timestamp writes: at its beginning and at its end.
-    pub fn pass_writes(&self) -> wgpu::ComputePassTimestampWrites<'_> {
-        wgpu::ComputePassTimestampWrites {
-            query_set: &self.queries,
-            beginning_of_pass_write_index: Some(0),
-            end_of_pass_write_index: Some(1),
-        }
+    /// Where a pass writes its timestamps in [`Timer::queries`]: at its beginning and at
+    /// its end.
+    pub const WRITES: [Option<u32>; 2] = [Some(0), Some(1)];
+
+    /// The query set a pass writes its timestamps into.
+    pub fn queries(&self) -> &wgpu::QuerySet {
+        &self.queries
     }
 
     /// Records the copy of the timestamps into `slot`, which wgpu maps once the encoder's

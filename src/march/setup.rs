@@ -58,12 +58,15 @@ impl FrameSetup {
         TAP_FLOOR * tape.length_scale(self.settings.max_distance)
     }
 
-    /// With culling, the objects each tile's primary rays can reach; `tape` is rebased to
+    /// With the tile lists among the stages that run, the objects each tile's primary
+    /// rays can reach, with the blocks' beams where they run too; `tape` is rebased to
     /// [`FrameSetup::origin`].
     pub fn tiles(&self, tape: &Tape) -> Option<TileLists> {
         let s = &self.settings;
-        s.cull.then(|| {
-            TileLists::build(tape, &self.camera, s.width, s.height, (self.cone, self.flat), s.max_distance as f64)
+        let culling = s.culling();
+        culling.tiles.then(|| {
+            let (size, tolerance) = ([s.width, s.height], (self.cone, self.flat));
+            TileLists::build_with(tape, &self.camera, size, tolerance, s.max_distance as f64, culling.beams)
         })
     }
 }

@@ -26,7 +26,7 @@ pub use material::Material;
 pub use node::{MaterialId, Node, NodeId, NodeKind};
 pub use primitive::{Primitive, PrimitiveKind};
 pub use transform::Transform;
-pub use view::{Camera, CameraBasis, DirectionalLight, Lighting, PixelRays, Projection, RenderSettings};
+pub use view::{Camera, CameraBasis, DirectionalLight, Lighting, PixelRays, Projection, RenderSettings, Stages};
 
 use crate::{Result, SceneError};
 
@@ -111,18 +111,36 @@ impl Scene {
 
     /// Replaces a primitive's shape (a parameter edit), keeping its material.
     pub fn set_shape(&mut self, node: NodeId, shape: Primitive) -> Result<()> {
-        match self.lookup(node, "`Scene::set_shape`")?.kind {
-            NodeKind::Primitive { .. } => self.replace(node, "`Scene::set_shape`", |n| {
-                if let NodeKind::Primitive { shape: s, .. } = &mut n.kind {
-                    *s = shape;
+        self.replace_primitive(node, "`Scene::set_shape`", "primitive", "is a blend, not a primitive", |s, _| {
+            *s = shape
+        })
+    }
+
+    /// Sets a primitive's material, keeping its shape.
+    pub fn set_material(&mut self, node: NodeId, material: MaterialId) -> Result<()> {
+        let reason = "is a blend, which has no material of its own";
+        self.replace_primitive(node, "`Scene::set_material`", "material", reason, |_, m| *m = material)
+    }
+
+    /// Edits a primitive's shape and material with `edit`; a blend is refused, the error
+    /// naming `field` with `reason`.
+    fn replace_primitive(
+        &mut self,
+        node: NodeId,
+        what: &str,
+        field: &str,
+        reason: &str,
+        edit: impl FnOnce(&mut Primitive, &mut MaterialId),
+    ) -> Result<()> {
+        match self.lookup(node, what)?.kind {
+            NodeKind::Primitive { .. } => self.replace(node, what, |n| {
+                if let NodeKind::Primitive { shape, material } = &mut n.kind {
+                    edit(shape, material);
                 }
             }),
-            NodeKind::Blend { .. } => Err(SceneError::InvalidNode {
-                node,
-                field: "primitive".into(),
-                reason: "is a blend, not a primitive".into(),
+            NodeKind::Blend { .. } => {
+                Err(SceneError::InvalidNode { node, field: field.into(), reason: reason.into() }.into())
             }
-            .into()),
         }
     }
 

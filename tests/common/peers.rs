@@ -2,7 +2,7 @@
 //! in Rust for the tests and for `benches/regions.rs`, which includes this file.
 
 use glam::Vec3;
-use sdfmarch::scene::{Blend, Camera, Material, Primitive, RenderSettings, Scene, Transform};
+use sdfmarch::scene::{Blend, Camera, Lighting, Material, Primitive, RenderSettings, Scene, SceneFile, Transform};
 
 /// How the peers' scene d is written: the same spheres each way.
 #[derive(Clone, Copy, Debug)]
@@ -62,4 +62,10 @@ pub fn peers_view(size: u32) -> (Camera, RenderSettings) {
     let settings =
         RenderSettings { width: size, height: size, shading: false, max_distance: 2.4, ..Default::default() };
     (camera, settings)
+}
+
+/// The peers' scene `name` written `how`, in their view at `size`², as a scene file.
+pub fn peers_file(name: &str, how: Written, size: u32) -> SceneFile {
+    let (camera, settings) = peers_view(size);
+    SceneFile { scene: peers(name, how), camera, lighting: Lighting::default(), settings }
 }

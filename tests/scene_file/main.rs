@@ -211,6 +211,20 @@ fn documented_example_loads() {
     assert_round_trips(&file, "the documented example");
 }
 
+/// `settings.stages` names the stages to turn off, the others staying on; it is written
+/// only where one is off, round-trips, and refuses a stage it does not know, by name.
+#[test]
+fn stages_name_what_is_off() {
+    let file = load_value(&with("/settings/stages", json!({"beams": false, "prunes": false}))).unwrap();
+    let stages = file.settings.stages;
+    assert_eq!(stages, sdfmarch::scene::Stages { beams: false, prunes: false, ..sdfmarch::scene::Stages::ALL });
+    assert!(file.to_json().contains("\"stages\""));
+    assert_round_trips(&file, "a scene without beams and prunes");
+    assert!(!load_value(&base()).unwrap().to_json().contains("stages"));
+    let v = with("/settings/stages", json!({"bvh": false}));
+    assert!(expect_syntax(&serde_json::to_string(&v).unwrap()).2.contains("unknown field `bvh`"));
+}
+
 /// Left-out `lighting`, `settings` and optional keys take their documented defaults and round-trip.
 #[test]
 fn defaults_fill_in_and_round_trip() {
@@ -220,6 +234,7 @@ fn defaults_fill_in_and_round_trip() {
     let s = file.settings;
     assert_eq!((s.width, s.height, s.max_steps, s.shadow_steps), (512, 512, 256, 48));
     assert_eq!((s.epsilon, s.max_distance), (0.125, 100.0));
+    assert!(s.cull && s.stages.is_all());
     assert_eq!(file.lighting.lights.len(), 1);
     assert_eq!(file.lighting.shadow_hardness, 16.0);
     assert!(file.lighting.lights[0].shadows);

@@ -196,11 +196,8 @@ pub fn run(args: Args) -> sdfmarch::Result<()> {
     }
     file.settings.cull &= !args.no_cull;
     for stage in &args.without {
-        let name = stage.to_possible_value().map(|v| v.get_name().to_string()).unwrap_or_default();
-        file.settings.stages = file.settings.stages.with(&name, false).ok_or_else(|| SceneError::InvalidSetting {
-            field: "--without".into(),
-            reason: format!("{name} is no culling stage"),
-        })?;
+        let name = format!("{stage:?}").to_lowercase();
+        file.settings.stages = file.settings.stages.with(&name, false).expect("each Stage is named as a stage");
     }
     file.settings.shading &= !args.depth_only;
     file.settings.validate()?;
@@ -269,6 +266,13 @@ pub fn run(args: Args) -> sdfmarch::Result<()> {
         s.wall_ms,
         s.gpu_ms.map(|g| format!(", {g:.2} ms GPU")).unwrap_or_default()
     );
+    if s.out_of_steps > 0 {
+        eprintln!(
+            "warning: {} pixels ran out of steps, and their hits are extrapolated from their last steps: \
+             raise settings.max_steps ({}) to march them",
+            s.out_of_steps, file.settings.max_steps
+        );
+    }
     if let Some(out) = &stats {
         let text = serde_json::to_string_pretty(s).expect("stats always serialise");
         std::fs::write(out.temp.path(), text + "\n")

@@ -15,7 +15,7 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
-if ! ldconfig -p | grep -q 'libvulkan\.so\.1'; then
+if ! ldconfig -p | grep 'libvulkan\.so\.1' >/dev/null; then
     debs=(.gl/*.deb)
     if [ ! -e "${debs[0]}" ]; then
         echo "gpu-bench: no Vulkan loader (libvulkan.so.1) on this machine, and no .gl/*.deb to unpack" >&2

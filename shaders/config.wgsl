@@ -45,7 +45,7 @@ struct Config {
     tap_floor: f32,
     // The culling stages that run, a bit each (`Stages::bits`, the STAGE_* constants);
     // 0 for none, the unculled evaluation.
-    cull: u32,
+    stages: u32,
     light_count: u32,
     width: u32,
     height: u32,

@@ -24,6 +24,9 @@ fn march(o: vec3f, d: vec3f, t0: f32, t1: f32) -> March {
     var relaxed = false;
     var plain = false;
     var r = Refine(vec2f(0.0), vec2f(0.0), vec2f(0.0), 0u, KEPT_NONE, 0.0);
+    // The point kept before t_prev, with its g, and how many points were kept.
+    var before = vec2f(t0, 0.0);
+    var kept = 0u;
     set_ray(d, config.cone);
     loop {
         if (steps >= config.max_steps) {
@@ -74,7 +77,7 @@ fn march(o: vec3f, d: vec3f, t0: f32, t1: f32) -> March {
         // step reaches past the point's cone, to where its ball ends.
         let plain_step = lattice_plain_step(t, max(g, step_reach - tol));
         if (plain_step >= t1) {
-            break;
+            return March(t, false, steps);
         }
         // The first step, and the one after a fallback, are plain.
         var w = 1.0;
@@ -87,10 +90,21 @@ fn march(o: vec3f, d: vec3f, t0: f32, t1: f32) -> March {
         }
         relaxed = to > plain_step;
         plain = false;
+        before = vec2f(t_prev, g_prev);
+        kept++;
         t_prev = t;
         d_prev = dist;
         t = to;
     }
     // Out of steps while settling: still a hit.
-    return March(refine_depth(r), refining, steps);
+    if (refining) {
+        return March(refine_depth(r), true, steps);
+    }
+    // Else where the line through the last two points' g crosses 0, within the span.
+    let gb = d_prev - hit_tolerance(t_prev);
+    if (kept < 2u || before.y <= gb) {
+        return March(t, false, steps);
+    }
+    let at = t_prev + gb * (t_prev - before.x) / (before.y - gb);
+    return March(at, at <= t1, steps);
 }

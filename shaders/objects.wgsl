@@ -208,7 +208,7 @@ fn improves(k: u32, d: f32, i: u32, best: f32, best_i: u32) -> bool {
 }
 
 // Whether an evaluation over every object walks the objects' hierarchy (`Bvh::used`):
-// with culling, past 64 objects, in an interpreting kernel (a generated one has run every
+// with object culling, past 64 objects, in an interpreting kernel (a generated one has run every
 // object's code already). Kernels for tapes without a hierarchy compile no walk.
 fn walks_hierarchy() -> bool {
     return HAS_HIERARCHY && stage_on(STAGE_OBJECTS) && list_count == 0u && !GENERATED && tape.header.bvh_base != NO_BVH;
@@ -275,7 +275,8 @@ struct Visit {
 }
 
 // The walk's stack, one per invocation rather than per evaluation: a walk does not
-// nest, and a primary ray's evaluations, which never walk, do not clear it.
+// nest, and a primary ray's evaluations over its tile's list, which never walk, do not
+// clear it.
 var<private> walk_stack: array<u32, MAX_BVH_DEPTH>;
 
 fn visit_start() -> Visit {
@@ -310,7 +311,8 @@ fn visit_next(v: ptr<function, Visit>, p: vec3f, best: f32) -> u32 {
 }
 
 // The signed distance at `p`: the inner loop of sphere tracing. With culling on, the
-// minimum over the objects of the current list, skipping those that cannot be nearer.
+// minimum over the objects of the current list, skipping, with object culling, those
+// that cannot be nearer.
 // `object_distance` is the interpreter over the object's instructions or, in a
 // generated kernel, the value of the straight-line code made for it, which
 // `generated_all` runs for every object first (both assembled by `src/gpu/shader.rs`).

@@ -38,7 +38,7 @@ struct Pixel {
 fn trace_pixel(px: vec2<u32>) -> Pixel {
     let ray = camera_ray(px);
     var out = Pixel(config.background, config.miss_depth, vec3f(0.0), 0xffffffffu, 0u, 0u);
-    set_stages(config.cull);
+    set_stages(config.stages);
     set_floor(NO_FLOOR);
     var span = clip_ray(ray.origin, ray.dir);
     if (!stage_on(STAGE_TILES)) {

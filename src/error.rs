@@ -184,6 +184,19 @@ pub enum GpuError {
         /// naga's message.
         message: String,
     },
+    /// On a software adapter (llvmpipe), a frame whose longest pixel could run more loop
+    /// iterations than the driver allows, even with the interpreter unrolled: it would
+    /// end that pixel's loops early and draw it wrong.
+    #[error(
+        "a pixel of this frame could run {worst} loop iterations, past the {limit} that llvmpipe allows even \
+         unrolled; render it with the CPU path (`cpu::render`, `render --device cpu`), or with fewer steps or objects"
+    )]
+    LoopLimit {
+        /// The worst case of one pixel, in interpreter instructions.
+        worst: u64,
+        /// What the most unrolled interpreter covers.
+        limit: u64,
+    },
     /// A render or prepare before any scene was uploaded.
     #[error("no scene is uploaded: call `Renderer::upload` first")]
     NothingUploaded,

@@ -34,30 +34,37 @@ pub struct RenderStats {
     pub height: u32,
     /// Pixels whose primary ray hit a surface.
     pub hits: u64,
-    /// Primary-ray sphere-tracing steps per pixel, with the beams' share where culling
-    /// is on (`beam_steps_per_pixel`).
+    /// Pixels whose primary ray took all of `max_steps`. A ray that runs out of steps
+    /// before a contact, as a ray grazing a large plane may, extrapolates it from its last
+    /// two steps ([`march`](crate::march), "The ends"): exact over a plane, short of a
+    /// convex surface. Where this is not 0, more steps give those pixels their marched
+    /// depth.
+    pub out_of_steps: u64,
+    /// Primary-ray sphere-tracing steps per pixel, with the beams' share where they
+    /// run (`beam_steps_per_pixel`).
     pub steps_per_pixel: f64,
     /// Tape instructions evaluated by primary rays, per pixel (both paths count them),
-    /// with the beams' share where culling is on.
+    /// with the beams' share where they run.
     pub node_evals_per_pixel: Option<f64>,
-    /// With culling, the share of `steps_per_pixel` taken by the beams that find where
+    /// With the tile lists, the share of `steps_per_pixel` taken by the beams that find where
     /// each block of pixels starts and ends its rays (`compile::Spans`).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub beam_steps_per_pixel: Option<f64>,
-    /// With culling, the beams' share of `node_evals_per_pixel`.
+    /// With the tile lists, the beams' share of `node_evals_per_pixel`.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub beam_evals_per_pixel: Option<f64>,
     /// For GPU renders, the kernel that ran: `specialised`, `generic` or `generated`
     /// (a generated kernel past its size limit runs as `specialised`).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub kernel: Option<String>,
-    /// With culling, the screen tiles of the per-tile object lists.
+    /// With the tile lists, the screen tiles they cover.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub tiles: Option<u64>,
-    /// With culling, the mean length of a tile's object list.
+    /// With the tile lists, the mean length of a tile's object list.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub objects_per_tile: Option<f64>,
-    /// With culling, the objects in at least one tile's list: those not frustum-culled.
+    /// With the tile lists, the objects in at least one tile's list: those not
+    /// frustum-culled.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub visible_objects: Option<u64>,
     /// Wall-clock time of the render, in milliseconds.
@@ -121,12 +128,13 @@ pub(crate) struct Provenance {
 
 impl Frame {
     /// A frame of `width` x `height` pixels from its planes, with its statistics counted
-    /// from them and from the tile lists the render used.
+    /// from them, from the tile lists the render used and from its step budget.
     pub(crate) fn assemble(
         width: u32,
         height: u32,
         planes: Planes,
         tiles: Option<&TileLists>,
+        max_steps: u32,
         source: Provenance,
     ) -> Frame {
         let pixels = planes.depth.len() as f64;
@@ -138,6 +146,7 @@ impl Frame {
             width,
             height,
             hits: planes.depth.iter().filter(|d| d.is_finite()).count() as u64,
+            out_of_steps: planes.counts.iter().filter(|c| c[0] >= max_steps).count() as u64,
             steps_per_pixel: (total(0) + beams.0) / pixels,
             node_evals_per_pixel: Some((total(1) + beams.1) / pixels),
             beam_steps_per_pixel: tiles.map(|_| beams.0 / pixels),

@@ -40,7 +40,9 @@ fn shipped_scenes_match_cpu() {
 /// Each culling stage off alone, on the showcase (cells, beams, prunes, a plane) and the
 /// peers' 1024 spheres as roots (clipping): the kernel draws the f32 CPU's picture, and
 /// counts the same steps and instructions per pixel, so the stages switch alike on both
-/// paths. One kernel per scene: the stages are bits of the configuration, not of the key.
+/// paths. The stages are bits of the configuration, not of the kernel key, so the showcase
+/// takes one kernel, and the spheres two (without the tile lists, depth only, they walk
+/// the objects' hierarchy).
 #[test]
 fn each_stage_switches_as_on_the_cpu() {
     let Some(mut r) = shared() else { return };
@@ -62,6 +64,40 @@ fn each_stage_switches_as_on_the_cpu() {
             assert!(close(ge, ce), "{what}: {ge} instructions per pixel on the GPU, {ce} on the CPU");
         }
     }
+}
+
+/// 102 400 roots, shaded (issue 17): on llvmpipe a pixel's worst case passes what even
+/// the unrolled interpreter covers, so the frame is refused with `LoopLimit` (it used to
+/// draw some pixels wrong, with `Ok`); depth only, over tile lists of a few hundred
+/// objects, it renders, as on the CPU. Other adapters have no such limit and render both.
+#[test]
+fn past_llvmpipes_loop_limit_a_frame_is_refused() {
+    let Some(mut r) = shared() else { return };
+    let mut scene = Scene::new();
+    let m = scene.add_material(Material::new(Vec3::splat(0.6))).unwrap();
+    for k in 0..320 * 320 {
+        let s = scene.add_primitive(Primitive::Sphere { radius: 0.004 }, m).unwrap();
+        let at = Vec3::new((k % 320) as f32 * 0.01 - 1.6, (k / 320) as f32 * 0.01 - 1.6, 0.0);
+        scene.set_transform(s, Transform::from_translation(at)).unwrap();
+        scene.add_root(s).unwrap();
+    }
+    let tape = Tape::compile(&scene).unwrap();
+    // Looking straight down from close up, so that each tile lists about a hundred.
+    let camera = Camera::perspective_degrees(Vec3::new(0.0, 0.0, 0.3), Vec3::ZERO, 40.0);
+    let shaded = settings(32);
+    r.upload(&tape).unwrap();
+    let result = r.render(&camera, &Lighting::default(), &shaded);
+    if r.is_software() {
+        match result {
+            Err(Error::Gpu(GpuError::LoopLimit { worst, limit })) => assert!(worst > limit, "{worst} against {limit}"),
+            other => panic!("expected a loop-limit error on llvmpipe, got {:?}", other.map(|f| f.stats)),
+        }
+    } else {
+        let cpu = sdfmarch::cpu::render::<f32>(&tape, &camera, &Lighting::default(), &shaded).unwrap();
+        assert_agree("102 400 roots, shaded", &result.unwrap(), &cpu, ROUNDING);
+    }
+    let depth_only = RenderSettings { shading: false, ..shaded };
+    compare("102 400 roots, depth only", &mut r, &tape, &camera, &Lighting::default(), &depth_only);
 }
 
 /// 400 roots, spheres and boxes of two materials above a ground plane, seen at a slant

@@ -1,6 +1,8 @@
 //! Every configuration that `cargo bench --bench occupancy` compares draws the baseline's
 //! picture, so that the benchmark compares equal work: each variant once at 64x64 on a
 //! shaded smooth chain, against the baseline, which is itself held to the f32 CPU path.
+//! The fragment pass is held to the rounding bounds, not bit for bit: a driver may
+//! compile the same code differently for another stage (lavapipe does not).
 //! Also the fragment pass's refusal of targets it cannot draw into.
 
 #[path = "../benches/occupancy/variants.rs"]
@@ -34,7 +36,7 @@ fn every_variant_draws_the_baseline_picture() {
         let frame = r.render(&case.camera, &case.lighting, &settings).unwrap();
         match variant {
             // The same kernel, scheduled otherwise: the same picture and counters, bit for bit.
-            Variant::Workgroup(_) | Variant::Fragment => {
+            Variant::Workgroup(_) => {
                 assert_eq!(frame.depth, baseline.depth, "{what}: depth");
                 assert_eq!(frame.counts, baseline.counts, "{what}: counters");
                 assert_eq!(frame.color, baseline.color, "{what}: colour");

@@ -7,7 +7,7 @@ mod common;
 use common::scenes::{blob, tree};
 use glam::Vec3;
 use sdfmarch::compile::{Opcode, Tape};
-use sdfmarch::gpu::{Kernel, KernelKey, KernelKind};
+use sdfmarch::gpu::{Kernel, KernelKey, KernelKind, Pass};
 use sdfmarch::naga;
 use sdfmarch::scene::{Blend, Material, Primitive, PrimitiveKind, Scene, SceneFile, Transform};
 
@@ -216,4 +216,37 @@ fn one_material_kernel_has_no_material_stack() {
             assert_eq!(has(&names, f), materials == 2, "{materials} materials: {f}");
         }
     }
+}
+
+/// The fragment pass's kernel validates and has the vertex and fragment entry points and
+/// no compute one, binds no storage texture, and keeps the tracer; the compute kernel has
+/// only its compute entry point.
+#[test]
+fn each_pass_has_its_entry_points() {
+    let entry_points = |m: &naga::Module| {
+        let mut e: Vec<_> = m.entry_points.iter().map(|e| (e.name.clone(), e.stage)).collect();
+        e.sort_by(|a, b| a.0.cmp(&b.0));
+        e
+    };
+    let storage_textures = |m: &naga::Module| {
+        m.global_variables
+            .iter()
+            .filter(|(_, g)| {
+                matches!(m.types[g.ty].inner, naga::TypeInner::Image { class: naga::ImageClass::Storage { .. }, .. })
+            })
+            .count()
+    };
+    let key = KernelKey::generic(4, 1);
+    let compute = Kernel::assemble(key).specialised_module().unwrap();
+    let fragment = Kernel::assemble(KernelKey { pass: Pass::Fragment, ..key }).specialised_module().unwrap();
+    assert_eq!(entry_points(&compute), [("main".to_string(), naga::ShaderStage::Compute)]);
+    assert_eq!(
+        entry_points(&fragment),
+        [
+            ("fragment_main".to_string(), naga::ShaderStage::Fragment),
+            ("vertex_main".to_string(), naga::ShaderStage::Vertex)
+        ]
+    );
+    assert_eq!((storage_textures(&compute), storage_textures(&fragment)), (3, 0));
+    assert!(has(&function_names(&fragment), "trace_pixel") && has(&function_names(&fragment), "march"));
 }

@@ -54,16 +54,25 @@ fn cases(quick: bool) -> Vec<(Case, Vec<[u32; 2]>)> {
 }
 
 /// Encodes, submits and waits for one frame into `targets`: its GPU time, where the
-/// adapter has timestamps, and its wall time, the CPU's share (tile binning, buffer
-/// writes) included.
-fn time_frame(renderer: &mut Renderer, targets: &RenderTargets, case: &Case, settings: &RenderSettings) -> Timing {
+/// adapter has timestamps (`timestamps`), and its wall time, the CPU's share (tile
+/// binning, buffer writes) included. One clock serves the whole run.
+fn time_frame(
+    renderer: &mut Renderer,
+    targets: &RenderTargets,
+    case: &Case,
+    settings: &RenderSettings,
+    timestamps: bool,
+) -> Timing {
     let start = Instant::now();
     let mut encoder = renderer.device().create_command_encoder(&Default::default());
     renderer.encode(&mut encoder, targets, &case.camera, &case.lighting, settings).expect("the frame encodes");
     renderer.queue().submit([encoder.finish()]);
     renderer.device().poll(wgpu::PollType::wait_indefinitely()).expect("the device finishes the frame");
     let wall_ms = start.elapsed().as_secs_f64() * 1e3;
-    Timing { gpu_ms: renderer.last_gpu_ms(), wall_ms }
+    // The wait has completed this frame's timestamp readback, the only one in flight, so
+    // the newest GPU time is this frame's.
+    let gpu_ms = timestamps.then(|| renderer.last_gpu_ms().expect("a timed frame's timestamps come back"));
+    Timing { gpu_ms, wall_ms }
 }
 
 fn main() {
@@ -109,7 +118,7 @@ fn main() {
                     b.iter_custom(|iters| {
                         let mut total = Duration::ZERO;
                         for _ in 0..iters {
-                            let t = time_frame(&mut renderer, &targets, &case, &prepared.settings);
+                            let t = time_frame(&mut renderer, &targets, &case, &prepared.settings, timestamps);
                             total += Duration::from_secs_f64(t.ms() / 1e3);
                             samples.push(t);
                         }

@@ -174,7 +174,7 @@ impl TileLists {
         words
     }
 
-    /// The words of an empty buffer, bound where culling is off: a header of zeros and
+    /// The words of an empty buffer, bound where the tile lists are off: a header of zeros and
     /// one body word, the least a binding of `TileBuffer` may hold.
     pub(crate) fn empty_words() -> Vec<u32> {
         vec![0; HEADER_WORDS + 1]

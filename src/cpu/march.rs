@@ -11,7 +11,8 @@ impl<T: Real> Tracer<'_, T> {
     /// Sphere-traces from `t0` to `t1` and returns the depth of the hit, if any, over
     /// the objects of `list` where there is one (a tile's). The algorithm is the one the
     /// [`march`](crate::march) module describes; `lip = 1 + cone` bounds how fast `g`,
-    /// `d` less the tolerance, changes along the ray.
+    /// `d` less the tolerance, changes along the ray. A march that runs out of steps
+    /// extrapolates its contact (`march`, "The ends").
     #[allow(clippy::too_many_arguments)]
     pub fn march(
         &self,
@@ -34,6 +35,8 @@ impl<T: Real> Tracer<'_, T> {
         // must be plain.
         let (mut relaxed, mut plain) = (false, false);
         let mut ray = RayState { dir, cone: lattice.cone, leaf: None };
+        // The point kept before `t_prev`, with its `g`, and how many points were kept.
+        let (mut before, mut kept) = ((t0, T::ZERO), 0u32);
         while out.steps < self.setup.settings.max_steps {
             let tol = lattice.tolerance(t);
             // A bound above the tolerance decides this step as the exact value would;
@@ -88,10 +91,21 @@ impl<T: Real> Tracer<'_, T> {
             let w = if plain || t <= t_prev { T::ONE } else { relaxation(omega, (d_prev - d) / (t - t_prev)) };
             let target = if w > T::ONE { plain_step.max((t + w * g / lip).min(t1)) } else { plain_step };
             (relaxed, plain) = (target > plain_step, false);
+            (before, kept) = ((t_prev, g_prev), kept + 1);
             (t_prev, d_prev) = (t, d);
             t = target;
         }
         // Out of steps while settling: still a hit.
-        refine.map(|r| r.depth())
+        if let Some(r) = refine {
+            return Some(r.depth());
+        }
+        // Else where the line through the last two points' `g` crosses 0, within the span.
+        let (ta, ga) = before;
+        let (tb, gb) = (t_prev, d_prev - lattice.tolerance(t_prev));
+        if kept < 2 || ga <= gb {
+            return None;
+        }
+        let at = tb + gb * (tb - ta) / (ga - gb);
+        (at <= t1).then_some(at)
     }
 }

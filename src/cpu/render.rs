@@ -52,5 +52,5 @@ pub fn render<T: Real>(tape: &Tape, camera: &Camera, lighting: &Lighting, settin
         wall_ms,
         gpu_ms: None,
     };
-    Ok(Frame::assemble(width, height, planes, tracer.tiles.as_ref(), source))
+    Ok(Frame::assemble(width, height, planes, tracer.tiles.as_ref(), settings.max_steps, source))
 }

@@ -45,9 +45,11 @@ pub enum Pass {
     /// One full-screen triangle in a render pass, one fragment per pixel, writing colour,
     /// depth and counters as three colour attachments (`shaders/fragment.wgsl`): for
     /// comparison (`cargo bench --bench occupancy`). The targets need
-    /// `TextureUsages::RENDER_ATTACHMENT`, which those of [`RenderTargets::new`] have.
+    /// `TextureUsages::RENDER_ATTACHMENT` and all three planes at full size, as those of
+    /// [`RenderTargets::new`] have; [`RenderTargets::color_only`] is refused.
     ///
     /// [`RenderTargets::new`]: super::RenderTargets::new
+    /// [`RenderTargets::color_only`]: super::RenderTargets::color_only
     Fragment,
 }
 

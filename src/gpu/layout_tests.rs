@@ -56,7 +56,7 @@ fn config_matches_gpu_config() {
         lattice_step,
         omega,
         tap_floor,
-        cull,
+        stages,
         light_count,
         width,
         height,

@@ -184,18 +184,24 @@ impl Renderer {
     /// On a software adapter the kernel also depends on the view, through llvmpipe's loop
     /// limit (`docs::architecture`): without a camera this builds the kernel for the
     /// longest evaluation any view can have, and a view whose tiles list fewer objects
-    /// may still build a lighter one.
+    /// may still build a lighter one. Where even that longest evaluation passes what the
+    /// unrolled kernel covers, it builds nothing, and each frame's view decides
+    /// ([`GpuError::LoopLimit`]).
     pub fn prepare(&mut self, lighting: &Lighting, settings: &RenderSettings) -> Result<()> {
         lighting.validate()?;
         settings.validate()?;
         let scene = self.scene.as_ref().ok_or(GpuError::NothingUploaded)?;
-        let key = kernel_key(self.cpu_adapter, scene, lighting, settings, None, self.pass);
+        let key = match kernel_key(self.cpu_adapter, scene, lighting, settings, None, self.pass) {
+            // The worst view passes llvmpipe's loop limit: the frame's own view decides.
+            Err(crate::Error::Gpu(GpuError::LoopLimit { .. })) => return Ok(()),
+            key => key?,
+        };
         self.pipelines.get(&self.device, key, &scene.rebased)?;
         Ok(())
     }
 
-    /// Records the dispatch that renders the uploaded scene into `targets`, into the
-    /// caller's encoder. The render's size is the targets': `settings.width` and `height`
+    /// Records the dispatch (or, for [`Pass::Fragment`], the render pass) that renders the
+    /// uploaded scene into `targets`, into the caller's encoder. The render's size is the targets': `settings.width` and `height`
     /// are not read.
     ///
     /// Each dispatch gets buffers of its own for the camera, settings and tile lists, so
@@ -244,9 +250,9 @@ impl Renderer {
         let scene = self.scene.as_mut().ok_or(GpuError::NothingUploaded)?;
         scene.rebase(&self.device, &self.queue, setup.origin)?;
         // Per-tile object lists, binned on the CPU (the kernel reads a header of zeros
-        // when culling is off, and never looks further).
+        // without the tile lists, and never looks further).
         let lists = setup.tiles(&scene.rebased);
-        let key = kernel_key(self.cpu_adapter, scene, lighting, settings, lists.as_ref(), self.pass);
+        let key = kernel_key(self.cpu_adapter, scene, lighting, settings, lists.as_ref(), self.pass)?;
         self.last_kernel = match scene.kind {
             KernelKind::Generated if !key.is_generated() => KernelKind::Specialised,
             kind => kind,
@@ -397,7 +403,7 @@ impl Renderer {
             wall_ms: start.elapsed().as_secs_f64() * 1e3,
             gpu_ms,
         };
-        Ok(Frame::assemble(width, height, planes, self.last_tiles.as_ref(), source))
+        Ok(Frame::assemble(width, height, planes, self.last_tiles.as_ref(), settings.max_steps, source))
     }
 
     /// Copies the three targets back, waiting for the device.
@@ -429,7 +435,7 @@ fn kernel_key(
     settings: &RenderSettings,
     lists: Option<&TileLists>,
     pass: Pass,
-) -> KernelKey {
+) -> Result<KernelKey> {
     let full = scene.loop_iterations;
     let primary = lists.map_or(full, |lists| {
         let list = |t: &[u32; 2]| &lists.objects[t[0] as usize..(t[0] + t[1]) as usize];
@@ -437,9 +443,15 @@ fn kernel_key(
         lists.ranges.iter().map(cost).max().unwrap_or(0)
     });
     let iterations = llvmpipe::LoopIterations { primary, full };
-    let unroll = llvmpipe::unroll(cpu_adapter, settings, lighting, iterations);
+    let unroll = llvmpipe::unroll(cpu_adapter, settings, lighting, iterations)?;
     // Shading evaluates over every object, and walks the hierarchy; so do primary rays
     // without the tile lists.
     let every_object = settings.shading || !settings.culling().tiles;
-    KernelKey { unroll, shading: settings.shading, hierarchy: scene.key.hierarchy && every_object, pass, ..scene.key }
+    Ok(KernelKey {
+        unroll,
+        shading: settings.shading,
+        hierarchy: scene.key.hierarchy && every_object,
+        pass,
+        ..scene.key
+    })
 }

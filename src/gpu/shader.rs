@@ -187,7 +187,7 @@ impl Kernel {
         })
     }
 
-    /// The validated module with everything the entry point cannot reach removed: the
+    /// The validated module with everything its entry points cannot reach removed: the
     /// functions of primitives and blends that are not compiled in are gone. The pipeline
     /// is built from this module directly.
     pub fn specialised_module(&self) -> Result<wgpu::naga::Module> {

@@ -13,7 +13,8 @@ pub const DEPTH_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::R32Float;
 /// ray.
 pub const COUNTS_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rg32Uint;
 
-/// The storage textures one dispatch writes: colour (sRGB-encoded values in an
+/// The textures one dispatch writes, as storage textures (or as attachments of the
+/// fragment pass, [`Pass::Fragment`](super::Pass::Fragment)): colour (sRGB-encoded values in an
 /// [`COLOR_FORMAT`] texture), depth ([`DEPTH_FORMAT`], distance along the unit ray, `+inf`
 /// on a miss) and counters ([`COUNTS_FORMAT`]: steps and tape instructions of the
 /// primary ray). The render's size is the colour target's.
@@ -83,7 +84,8 @@ impl RenderTargets {
     /// targets at its size, so that
     /// [`Renderer::read_targets`](super::Renderer::read_targets) can read all three. The
     /// texture must be [`COLOR_FORMAT`] with `STORAGE_BINDING` and, for the readback,
-    /// `COPY_SRC`.
+    /// `COPY_SRC`; for the fragment pass, also `RENDER_ATTACHMENT`, one mip level and
+    /// one layer.
     pub fn with_color(device: &wgpu::Device, color: wgpu::Texture) -> Result<RenderTargets> {
         check_color(&color)?;
         if !color.usage().contains(wgpu::TextureUsages::COPY_SRC) {
@@ -99,7 +101,8 @@ impl RenderTargets {
 
     /// Uses a caller's colour texture alone, made on `device`: depth and counters go to 1x1
     /// placeholders, so a view that is only drawn allocates nothing at its size. The
-    /// texture must be [`COLOR_FORMAT`] with `STORAGE_BINDING`.
+    /// texture must be [`COLOR_FORMAT`] with `STORAGE_BINDING`. The fragment pass, which
+    /// draws all three planes at one size, refuses these targets.
     pub fn color_only(device: &wgpu::Device, color: wgpu::Texture) -> Result<RenderTargets> {
         check_color(&color)?;
         check_size(device, color.width(), color.height())?;
@@ -152,6 +155,12 @@ impl RenderTargets {
     /// needs `RENDER_ATTACHMENT` as well, and depth and counters need their full planes,
     /// since the attachments of a render pass all have one size.
     pub(super) fn check_attachments(&self) -> Result<()> {
+        if self.color.mip_level_count() != 1 || self.color.depth_or_array_layers() != 1 {
+            return Err(GpuError::Target(
+                "the fragment pass needs a colour target of one mip level and one layer".into(),
+            )
+            .into());
+        }
         if !self.color.usage().contains(wgpu::TextureUsages::RENDER_ATTACHMENT) {
             return Err(GpuError::Target(
                 "the fragment pass needs a colour target with TextureUsages::RENDER_ATTACHMENT".into(),

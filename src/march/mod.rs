@@ -40,7 +40,13 @@
 //!   near it, within `1e-6 t`, or the contact itself where the ray passes the surface
 //!   within the cone.
 //! - **The ends.** The march also ends when the plain step clears the clipped interval, or
-//!   at `max_steps`. A ray that starts exactly on a surface (`d = 0` at `t = 0`, where the
+//!   at `max_steps`. A ray that runs out of steps while settling a contact hits there. One
+//!   that runs out before a contact, as a ray grazing a large plane does (its steps
+//!   shrink with its height over the plane), hits where the line through its last two
+//!   kept points' `g` crosses 0, if `g` was falling and that is within the interval, and
+//!   else misses: over a plane that is the contact itself, before a convex surface a
+//!   point short of it. `RenderStats::out_of_steps` counts such rays. A ray that starts
+//!   exactly on a surface (`d = 0` at `t = 0`, where the
 //!   perspective tolerance is 0 too) first steps off it by `1e-6 (1 + t)`, without
 //!   over-relaxation, and sees which side it is on.
 

@@ -307,3 +307,22 @@ fn telephoto_views_keep_their_hits() {
         }
     }
 }
+
+/// A far grazing view of a ground plane (issue 17): from a tenth of a unit above it,
+/// looking level, rays cross the plane at down to 1/1000 of a radian, and their steps
+/// shrink with their height, so hundreds run out of `max_steps` first. Those extrapolate
+/// their contact from their last two steps, which over a plane is the contact: the
+/// closed-form hits and misses on every path.
+#[test]
+fn grazing_views_of_a_plane_hit_where_it_is() {
+    let scene = scene_of(&[(Primitive::Plane { normal: Vec3::Y, offset: 0.0 }, Transform::IDENTITY)]);
+    let camera = Camera::perspective_degrees(Vec3::new(0.0, 0.1, 0.0), Vec3::new(0.0, 0.1, -1.0), 4.0);
+    let c = case("a grazing view of a plane", &scene, camera, settings(48));
+    let shapes = [Shape::Plane { n: DVec3::Y, offset: 0.0 }];
+    for (path, f) in render_views(&c).all() {
+        let what = format!("{} [{path}]", c.name);
+        assert!(f.stats.out_of_steps > 200, "{what}: only {} rays ran out of steps", f.stats.out_of_steps);
+        let slack = if path == "cpu-f64" { 1e-6 } else { 2e-5 };
+        assert_closed_form(&what, &c, f, &shapes, slack);
+    }
+}

@@ -2,11 +2,11 @@
 //! and completeness, held to the f64 reference and to closed-form ray hits.
 
 use glam::Vec3;
-use sdfmarch::Frame;
 use sdfmarch::compile::Tape;
 use sdfmarch::cpu::{encode_srgb, render};
 use sdfmarch::gpu::{RenderTargets, Renderer};
 use sdfmarch::scene::{Blend, Camera, Lighting, Material, Primitive, RenderSettings, Scene, Transform};
+use sdfmarch::{Error, Frame, GpuError};
 
 use crate::common::agree::{Bound, assert_agree};
 use crate::common::gpu::{poison, shared};
@@ -55,7 +55,7 @@ pub fn background(l: &Lighting) -> [u8; 3] {
 pub fn render_views(case: &Case) -> Views {
     let f64 = render::<f64>(&case.tape, &case.camera, &case.lighting, &case.settings).expect("f64 render");
     let f32 = render::<f32>(&case.tape, &case.camera, &case.lighting, &case.settings).expect("f32 render");
-    let gpu = shared().map(|mut r| gpu_render(&mut r, case));
+    let gpu = shared().and_then(|mut r| gpu_render(&mut r, case));
     let views = Views { f64, f32, gpu };
     let bg = background(&case.lighting);
     for (path, f) in views.all() {
@@ -64,17 +64,23 @@ pub fn render_views(case: &Case) -> Views {
     views
 }
 
-/// Renders on the GPU into poisoned targets, and checks that every texel was written.
-pub fn gpu_render(r: &mut Renderer, case: &Case) -> Frame {
+/// Renders on the GPU into poisoned targets, and checks that every texel was written;
+/// `None` where llvmpipe's loop limit refuses the frame (a software adapter, and a pixel
+/// whose worst case passes what the unrolled interpreter covers), the one refusal
+/// accepted.
+pub fn gpu_render(r: &mut Renderer, case: &Case) -> Option<Frame> {
     let s = &case.settings;
     r.upload(&case.tape).expect("upload");
     let targets = RenderTargets::new(r.device(), s.width, s.height).expect("targets");
     poison(r, &targets);
-    let frame = r.render_to(&targets, &case.camera, &case.lighting, s).expect("GPU render");
     let name = &case.name;
+    let frame = match r.render_to(&targets, &case.camera, &case.lighting, s) {
+        Err(Error::Gpu(GpuError::LoopLimit { .. })) if r.is_software() => return None,
+        frame => frame.expect("GPU render"),
+    };
     assert!(frame.color.pixels().all(|p| p.0[3] == 255), "{name} [gpu]: a colour texel kept its poison");
     assert!(frame.depth.iter().all(|d| !d.is_nan()), "{name} [gpu]: a depth texel kept its poison");
-    frame
+    Some(frame)
 }
 
 /// No NaN or -inf depth; unit normals on hits and zero ones on misses (where the path

@@ -5,7 +5,7 @@ use sdfmarch::scene::{Blend, Camera, Material, Primitive, RenderSettings, Scene,
 
 use crate::common::agree::{Bound, ROUNDING};
 use crate::common::settings;
-use crate::harness::{assert_match_f64, at, box_and_sphere, case, render_views, scene_of};
+use crate::harness::{Views, assert_match_f64, at, box_and_sphere, case, render_views, scene_of};
 
 /// Spheres along a helix, `leaves` of them, joined by `join`: as a left-deep chain or a
 /// balanced tree.
@@ -47,26 +47,35 @@ fn deep_and_wide_trees_are_stable() {
 }
 
 /// The chain of 4096 smooth blends and the balanced tree of 4096 leaves, as above. On
-/// llvmpipe the interpreter runs 16 instructions per iteration here: unrolled four ways,
-/// a pixel's march, normal taps and material pass over 8193 instructions added up past
-/// the driver's loop limit, and 2.9% of the chain's pixels had the wrong colour
-/// (`docs/stability.md`).
+/// llvmpipe a pixel's worst case, 256 steps over 8193 instructions, passes what even the
+/// interpreter unrolled 16 ways can prove within the driver's loop limit, so the GPU
+/// refuses the frame (`GpuError::LoopLimit`) and the f32 CPU path alone is held to f64;
+/// unrolled four ways, 2.9% of the chain's pixels once had the wrong colour
+/// (`docs/stability.md`). Other adapters render it.
 #[test]
 fn trees_of_4096_leaves_are_stable() {
-    trees(&[
+    let views = trees(&[
         ("chain of 4096 smooth blends", spheres(4097, 0.05, Blend::smooth_union(0.02), false)),
         ("balanced tree of 4096 leaves", spheres(4096, 0.05, Blend::smooth_union(0.02), true)),
     ]);
+    let software = crate::common::gpu::shared().map(|r| r.is_software());
+    for v in views {
+        assert_eq!(v.gpu.is_some(), software == Some(false), "the GPU renders exactly where it has no loop limit");
+    }
 }
 
-fn trees(scenes: &[(&str, Scene)]) {
+fn trees(scenes: &[(&str, Scene)]) -> Vec<Views> {
     let camera = Camera::perspective_degrees(Vec3::new(0.0, 1.5, 3.0), Vec3::ZERO, 45.0);
     let s = RenderSettings { shadow_steps: 0, ..settings(32) };
-    for (name, scene) in scenes {
-        let c = case(*name, scene, camera, s);
-        let v = render_views(&c);
-        assert_match_f64(&c, &v, ROUNDING);
-    }
+    scenes
+        .iter()
+        .map(|(name, scene)| {
+            let c = case(*name, scene, camera, s);
+            let v = render_views(&c);
+            assert_match_f64(&c, &v, ROUNDING);
+            v
+        })
+        .collect()
 }
 
 /// Ellipsoids of axis ratio 1000 (a bound, not a distance), and a smooth intersection:

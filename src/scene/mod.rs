@@ -12,6 +12,7 @@ mod file;
 mod material;
 mod node;
 mod primitive;
+mod settings;
 mod transform;
 mod view;
 
@@ -25,8 +26,9 @@ pub use file::SceneFile;
 pub use material::Material;
 pub use node::{MaterialId, Node, NodeId, NodeKind};
 pub use primitive::{Primitive, PrimitiveKind};
+pub use settings::{RenderSettings, Stages};
 pub use transform::Transform;
-pub use view::{Camera, CameraBasis, DirectionalLight, Lighting, PixelRays, Projection, RenderSettings, Stages};
+pub use view::{Camera, CameraBasis, DirectionalLight, Lighting, PixelRays, Projection};
 
 use crate::{Result, SceneError};
 

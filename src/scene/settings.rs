@@ -1,0 +1,254 @@
+//! Render settings: image size, sphere-tracing quality, and the culling stages that run.
+
+use serde::{Deserialize, Serialize};
+
+use super::view::yes;
+use crate::{Result, SceneError};
+
+/// Image size and sphere-tracing quality.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RenderSettings {
+    /// Image width in pixels.
+    pub width: u32,
+    /// Image height in pixels.
+    pub height: u32,
+    /// Most sphere-tracing steps per ray.
+    #[serde(default = "default_steps")]
+    pub max_steps: u32,
+    /// Hit tolerance as a fraction of the pixel footprint at the hit distance
+    /// (a pixel-cone epsilon): a ray stops when `d < epsilon * pixel_size(t)`.
+    #[serde(default = "default_epsilon")]
+    pub epsilon: f32,
+    /// Furthest distance a ray travels in an unbounded scene (one with a plane).
+    #[serde(default = "default_max_distance")]
+    pub max_distance: f32,
+    /// Most steps of each shadow ray; 0 turns shadows off.
+    #[serde(default = "default_shadow_steps")]
+    pub shadow_steps: u32,
+    /// Whether evaluation skips objects whose bounds prove them no nearer than what it
+    /// has (the picture is the same either way; `false` is for comparison).
+    #[serde(default = "yes", skip_serializing_if = "is_true")]
+    pub cull: bool,
+    /// With `cull`, which of its stages run; all of them by default. Each can be turned
+    /// off alone, to measure what it buys.
+    #[serde(default, skip_serializing_if = "Stages::is_all")]
+    pub stages: Stages,
+    /// Whether hits are shaded. With `false`, a depth-only render: no normals, materials,
+    /// shadows or shading are computed, and the colour is the background.
+    #[serde(default = "yes", skip_serializing_if = "is_true")]
+    pub shading: bool,
+    /// The largest over-relaxation factor of sphere tracing, in `[1, 2)`: steps are `w`
+    /// times the plain step, where `w` is at most `omega` and set per step from how fast
+    /// `d` falls, with a fallback to the plain step when a long one may have passed a
+    /// surface (Keinert et al.). `1` is plain sphere tracing.
+    #[serde(default = "default_omega")]
+    pub omega: f32,
+}
+
+/// The factor that takes the fewest steps (`docs/performance.md`, "Over-relaxation").
+fn default_omega() -> f32 {
+    1.8
+}
+
+fn is_true(v: &bool) -> bool {
+    *v
+}
+
+fn default_steps() -> u32 {
+    256
+}
+
+/// The quality sweep's recommendation (`docs/quality.md`, "The default").
+fn default_epsilon() -> f32 {
+    0.125
+}
+fn default_max_distance() -> f32 {
+    100.0
+}
+fn default_shadow_steps() -> u32 {
+    48
+}
+
+impl Default for RenderSettings {
+    fn default() -> Self {
+        RenderSettings {
+            width: 512,
+            height: 512,
+            max_steps: default_steps(),
+            epsilon: default_epsilon(),
+            max_distance: default_max_distance(),
+            shadow_steps: default_shadow_steps(),
+            cull: true,
+            stages: Stages::ALL,
+            shading: true,
+            omega: default_omega(),
+        }
+    }
+}
+
+/// The stages of culling and pruning (`docs/architecture.md`, "The kernel", explains
+/// each), each of which can be turned off alone where [`RenderSettings::cull`] is on. Every
+/// combination draws the same picture, to the march's tolerance: the stages only leave
+/// out what cannot change it. In a scene file, `settings.stages` lists the fields to
+/// change, as in `"stages": { "beams": false }`.
+///
+/// ```
+/// use sdfmarch::scene::{RenderSettings, Stages};
+///
+/// // Everything but the beams, to measure what they buy.
+/// let settings = RenderSettings { stages: Stages { beams: false, ..Stages::ALL }, ..RenderSettings::default() };
+/// assert!(settings.culling().tiles && !settings.culling().beams);
+/// // Without the tile lists there is nothing to clip to and no beam.
+/// let settings = RenderSettings { stages: Stages { tiles: false, ..Stages::ALL }, ..settings };
+/// assert!(!settings.culling().clip && !settings.culling().beams && settings.culling().objects);
+/// ```
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct Stages {
+    /// Frustum culling and per-tile object lists: a primary ray visits only the objects
+    /// its tile can see.
+    pub tiles: bool,
+    /// Ray clipping to the listed objects' bounds (needs `tiles`).
+    pub clip: bool,
+    /// Object culling: an object whose bounding sphere is no nearer than the minimum so
+    /// far is skipped, and past 64 objects the walk of their hierarchy.
+    pub objects: bool,
+    /// Prune instructions: a blend's operand that its bounds prove cannot change the
+    /// value is jumped over.
+    pub prunes: bool,
+    /// Regions: each object's tape pruned per cell of space, and over a tile's list
+    /// (with `tiles`) the cells' bounds, on which a primary ray steps.
+    pub regions: bool,
+    /// Beams: each block of pixels starts and ends its rays where its beams did (needs
+    /// `tiles`).
+    pub beams: bool,
+}
+
+impl Stages {
+    /// Every stage: the default.
+    pub const ALL: Stages = Stages { tiles: true, clip: true, objects: true, prunes: true, regions: true, beams: true };
+    /// No stage: what `cull: false` runs.
+    pub const NONE: Stages =
+        Stages { tiles: false, clip: false, objects: false, prunes: false, regions: false, beams: false };
+
+    /// Whether every stage is on.
+    pub fn is_all(&self) -> bool {
+        *self == Stages::ALL
+    }
+
+    /// Whether any stage is on.
+    pub fn any(&self) -> bool {
+        *self != Stages::NONE
+    }
+
+    /// Each stage with its name, in the order of [`Stages::bits`].
+    pub fn named(&self) -> [(&'static str, bool); 6] {
+        [
+            ("tiles", self.tiles),
+            ("clip", self.clip),
+            ("objects", self.objects),
+            ("prunes", self.prunes),
+            ("regions", self.regions),
+            ("beams", self.beams),
+        ]
+    }
+
+    /// These stages with the one called `stage` (a name of [`Stages::named`]) set to
+    /// `on`; `None` for a name that is no stage's.
+    ///
+    /// ```
+    /// use sdfmarch::scene::Stages;
+    ///
+    /// assert_eq!(Stages::ALL.with("beams", false), Some(Stages { beams: false, ..Stages::ALL }));
+    /// assert_eq!(Stages::ALL.with("bvh", false), None);
+    /// ```
+    pub fn with(mut self, stage: &str, on: bool) -> Option<Stages> {
+        let flag = match stage {
+            "tiles" => &mut self.tiles,
+            "clip" => &mut self.clip,
+            "objects" => &mut self.objects,
+            "prunes" => &mut self.prunes,
+            "regions" => &mut self.regions,
+            "beams" => &mut self.beams,
+            _ => return None,
+        };
+        *flag = on;
+        Some(self)
+    }
+
+    /// One bit per stage, bit `k` for the `k`-th of [`Stages::named`]: what the kernel
+    /// reads (`STAGE_*` in its generated prelude).
+    pub fn bits(&self) -> u32 {
+        self.named().iter().enumerate().map(|(k, &(_, on))| (on as u32) << k).sum()
+    }
+}
+
+impl Default for Stages {
+    fn default() -> Self {
+        Stages::ALL
+    }
+}
+
+impl RenderSettings {
+    /// The stages that run: none without [`RenderSettings::cull`], else
+    /// [`RenderSettings::stages`] less those whose stage they need is off (clipping and
+    /// beams need the tile lists).
+    pub fn culling(&self) -> Stages {
+        if !self.cull {
+            return Stages::NONE;
+        }
+        let s = self.stages;
+        Stages { clip: s.clip && s.tiles, beams: s.beams && s.tiles, ..s }
+    }
+
+    /// The largest width or height accepted.
+    pub const MAX_SIZE: u32 = 16384;
+    /// The most pixels accepted.
+    pub const MAX_PIXELS: u64 = 1 << 26;
+    /// The most steps accepted.
+    pub const MAX_STEPS: u32 = 1 << 16;
+    /// The largest `max_distance` accepted: the squares of coordinates up to it stay
+    /// finite in `f32`, with room for a scene's own extent.
+    pub const MAX_DISTANCE: f32 = 1e18;
+
+    /// Checks the settings, naming the first bad field.
+    pub fn validate(&self) -> Result<()> {
+        let bad = |field: &str, reason: String| {
+            Err(SceneError::InvalidSetting { field: format!("settings.{field}"), reason }.into())
+        };
+        for (field, v) in [("width", self.width), ("height", self.height)] {
+            if v == 0 || v > Self::MAX_SIZE {
+                return bad(field, format!("must be in 1..={}, not {v}", Self::MAX_SIZE));
+            }
+        }
+        let pixels = self.width as u64 * self.height as u64;
+        if pixels > Self::MAX_PIXELS {
+            return bad("width", format!("x height is {pixels} pixels, over the limit of {}", Self::MAX_PIXELS));
+        }
+        if self.max_steps == 0 || self.max_steps > Self::MAX_STEPS {
+            return bad("max_steps", format!("must be in 1..={}, not {}", Self::MAX_STEPS, self.max_steps));
+        }
+        if self.shadow_steps > Self::MAX_STEPS {
+            return bad("shadow_steps", format!("must be at most {}", Self::MAX_STEPS));
+        }
+        if !(self.epsilon > 0.0 && self.epsilon.is_finite()) {
+            return bad("epsilon", format!("must be positive and finite, not {}", self.epsilon));
+        }
+        if !(1.0..2.0).contains(&self.omega) {
+            return bad("omega", format!("must be in [1, 2), not {}", self.omega));
+        }
+        if !(self.max_distance > 0.0 && self.max_distance.is_finite()) {
+            return bad("max_distance", format!("must be positive and finite, not {}", self.max_distance));
+        }
+        if self.max_distance > Self::MAX_DISTANCE {
+            let reason = format!(
+                "must be at most {:e}, which keeps f32 squares of distances finite with room to spare, not {:e}",
+                Self::MAX_DISTANCE,
+                self.max_distance
+            );
+            return bad("max_distance", reason);
+        }
+        Ok(())
+    }
+}

@@ -244,8 +244,8 @@ impl View<'_> {
             }
             let v = if self.exact[k as usize] {
                 let (value, ran) = match self.tape.leaf_code(k as usize, p) {
-                    Some(code) => self.tape.node_values(code.iter().copied(), p, s),
-                    None => self.tape.node_values(o.start..o.end, p, s),
+                    Some(code) => self.tape.code_value(code.iter().copied(), p, s),
+                    None => self.tape.code_value(o.start..o.end, p, s),
                 };
                 *evals += ran;
                 // Less the f32 rounding of values of the object's size.

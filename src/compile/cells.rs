@@ -30,7 +30,7 @@ use glam::DVec3;
 use super::{Cell, Instr, Object, Tape};
 use crate::field::{blend, primitive};
 use crate::real::v3;
-use crate::scene::{BlendOp, SmoothKernel};
+use crate::scene::{BlendOp, PrimitiveKind, SmoothKernel};
 
 /// The deepest level of a cell tree: its smallest cells are `2^-CELL_DEPTH` of the cube's
 /// side.
@@ -134,12 +134,12 @@ struct Pruned {
 }
 
 /// Whether a cell gains from splitting: where the surface may pass through it (its bound
-/// reaches 0), while it holds more than two primitives (a blend of two is the shortest
-/// code a seam can have); where it cannot, while its code is longer than one primitive
+/// reaches 0), while it holds more than one primitive, since the march's last steps run
+/// its code exactly and a smaller cell may hold one side of a seam alone; where it cannot, while its code is longer than one primitive
 /// and its bound is loose ([`FAR_SPLIT`]), since the march steps on that bound there.
 fn pays_to_split(cell: &Pruned, primitives: usize) -> bool {
     let reach = cell.lip * cell.radius;
-    if cell.value - reach <= 0.0 { primitives > 2 } else { primitives > 1 && cell.value < FAR_SPLIT * reach }
+    if cell.value - reach <= 0.0 { primitives > 1 } else { primitives > 1 && cell.value < FAR_SPLIT * reach }
 }
 
 /// Scratch for one cell's pruning.
@@ -151,6 +151,8 @@ pub(super) struct Scratch {
     start: Vec<usize>,
     keep: Vec<bool>,
     stack: Vec<usize>,
+    /// The value stack of [`Tape::code_value`].
+    values: Vec<f64>,
 }
 
 impl Tape {
@@ -162,20 +164,11 @@ impl Tape {
         s.value.clear();
         s.start.clear();
         s.stack.clear();
-        let at = v3(p.x, p.y, p.z);
         for ix in code {
             let pos = s.value.len();
-            let q = |param: u32| &self.params[param as usize..];
             match self.instrs[ix as usize] {
                 Instr::Primitive { kind, param, transform, .. } => {
-                    let d = match transform {
-                        None => primitive(kind, at, q(param)),
-                        Some(t) => {
-                            let t = &self.transforms[t as usize];
-                            let l = t.matrix * p + t.offset;
-                            primitive(kind, v3(l.x, l.y, l.z), q(param)) * t.scale
-                        }
-                    };
+                    let d = self.primitive_value(kind, param, transform, p);
                     s.value.push((d, if kind.is_exact() { 1.0 } else { f64::INFINITY }));
                     s.start.push(pos);
                 }
@@ -184,7 +177,7 @@ impl Tape {
                     #[expect(clippy::expect_used, reason = "the code is a balanced postorder program")]
                     let (top, second) = (top.expect("balanced code"), second.expect("balanced code"));
                     let (a, b) = if swapped { (top, second) } else { (second, top) };
-                    let (d, _) = blend(op, kernel, q(param)[0], s.value[a].0, s.value[b].0);
+                    let (d, _) = blend(op, kernel, self.params[param as usize], s.value[a].0, s.value[b].0);
                     s.value.push((d, s.value[a].1.max(s.value[b].1)));
                     s.start.push(s.start[second]);
                 }
@@ -193,6 +186,43 @@ impl Tape {
             s.stack.push(pos);
         }
         (s.value.last().map_or(f64::INFINITY, |v| v.0), s.value.len() as u64)
+    }
+
+    /// The value of `code` at `p` in `f64`, as [`Tape::node_values`] computes it, with no
+    /// record per node: what a beam's step needs. Returns it and the instructions run.
+    pub(super) fn code_value(&self, code: impl IntoIterator<Item = u32>, p: DVec3, s: &mut Scratch) -> (f64, u64) {
+        let stack = &mut s.values;
+        stack.clear();
+        let mut ran = 0;
+        for ix in code {
+            let d = match self.instrs[ix as usize] {
+                Instr::Primitive { kind, param, transform, .. } => self.primitive_value(kind, param, transform, p),
+                Instr::Blend { op, kernel, param, swapped, .. } => {
+                    let (top, second) = (stack.pop(), stack.pop());
+                    #[expect(clippy::expect_used, reason = "the code is a balanced postorder program")]
+                    let (top, second) = (top.expect("balanced code"), second.expect("balanced code"));
+                    let (a, b) = if swapped { (top, second) } else { (second, top) };
+                    blend(op, kernel, self.params[param as usize], a, b).0
+                }
+                Instr::Prune { .. } => continue,
+            };
+            stack.push(d);
+            ran += 1;
+        }
+        (stack.last().copied().unwrap_or(f64::INFINITY), ran)
+    }
+
+    /// The value at `p` of a primitive instruction's parts, in `f64`.
+    fn primitive_value(&self, kind: PrimitiveKind, param: u32, transform: Option<u32>, p: DVec3) -> f64 {
+        let q = &self.params[param as usize..];
+        match transform {
+            None => primitive(kind, v3(p.x, p.y, p.z), q),
+            Some(t) => {
+                let t = &self.transforms[t as usize];
+                let l = t.matrix * p + t.offset;
+                primitive(kind, v3(l.x, l.y, l.z), q) * t.scale
+            }
+        }
     }
 
     /// The stored code of object `k`'s leaf cell that holds `p`, or `None` where `p` is

@@ -117,6 +117,7 @@ fn run_over<T: Real, V: StackValue<T>>(
 
 /// The distance of one primitive instruction (`kind`, its packed parameters `q` and its
 /// world-to-local `transform`) at the world point `p`.
+#[inline(always)]
 pub(super) fn primitive_at<T: Real>(
     tape: &Tape,
     kind: PrimitiveKind,

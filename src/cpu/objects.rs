@@ -145,6 +145,25 @@ fn eval_objects<'a, T: Real, V: StackValue<T>>(
         let v = V::nothing();
         return (v, 0, 0, v.dist());
     }
+    // Object `at`'s value, the instructions that took, and the reach of its step.
+    let mut visit = |at: usize, stack: &mut Vec<V>| {
+        let (code, bound, ball) = staged_code(tape, at, p, ray.as_deref_mut().map(|r| &mut r.leaf), stages);
+        let use_bound = bound > floor && code.len() > EXACT_LEAF_CODE as usize;
+        let (v, ran) = if use_bound { (V::leaf(tape, 0, bound), 1) } else { run(tape, code, p, stack, stages.prunes) };
+        // The ball's reach holds wherever the bound is above the floor, whatever the value.
+        let reach = match (ray.as_deref(), ball) {
+            (Some(r), Some((value, e))) if bound > floor => {
+                ball_reach(value, bound, e, r.dir, r.cone, floor).max(v.dist())
+            }
+            _ => v.dist(),
+        };
+        (v, ran, reach)
+    };
+    // One object, as most tiles of a scene of few objects list: nothing to order or skip.
+    if n == 1 {
+        let (v, ran, reach) = visit(object(0), stack);
+        return (v, ran, 0, T::INFINITY.min(reach));
+    }
     let mut reach = T::INFINITY;
     // `p` in f64 for the bounds, made at the second object.
     let mut p64 = None;
@@ -167,17 +186,9 @@ fn eval_objects<'a, T: Real, V: StackValue<T>>(
                 continue;
             }
         }
-        let (code, bound, ball) = staged_code(tape, at, p, ray.as_deref_mut().map(|r| &mut r.leaf), stages);
-        let use_bound = bound > floor && code.len() > EXACT_LEAF_CODE as usize;
-        let (v, ran) = if use_bound { (V::leaf(tape, 0, bound), 1) } else { run(tape, code, p, stack, stages.prunes) };
+        let (v, ran, r) = visit(at, stack);
         evals += ran;
-        // The ball's reach holds wherever the bound is above the floor, whatever the value.
-        reach = reach.min(match (ray.as_deref(), ball) {
-            (Some(r), Some((value, e))) if bound > floor => {
-                ball_reach(value, bound, e, r.dir, r.cone, floor).max(v.dist())
-            }
-            _ => v.dist(),
-        });
+        reach = reach.min(r);
         if best.is_none_or(|(b, bi)| improves(v.dist(), i, b.dist(), bi)) {
             best = Some((v, i));
         }
@@ -248,6 +259,7 @@ pub(crate) struct RayState<'a, T> {
 }
 
 /// [`object_code`] where the regions run, else the object's instructions, with no bound.
+#[inline(always)]
 fn staged_code<'a, T: Real>(
     tape: &'a Tape,
     k: usize,
@@ -272,6 +284,7 @@ fn staged_code<'a, T: Real>(
 /// The lookup runs in `T` on the packed values (`1 / radius` rounded once), as the kernel
 /// does (`object_code` in `objects.wgsl`): `p`'s cell at the deepest level, as integer
 /// coordinates, whose bits from the top pick the child at each level of the descent.
+#[inline(always)]
 pub(super) fn object_code<'a, T: Real>(
     tape: &'a Tape,
     k: usize,

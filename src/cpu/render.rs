@@ -21,15 +21,16 @@ pub fn render<T: Real>(tape: &Tape, camera: &Camera, lighting: &Lighting, settin
     let start = Instant::now();
     let tape = tape.rebased(setup.origin);
     let tracer = Tracer::<T>::new(&tape, &setup, lighting);
-    let rows: Vec<Vec<Pixel<T>>> = (0..settings.height)
+    let width = settings.width as usize;
+    // A thread takes a row's pixels or more at a time, and writes each in place.
+    let pixels: Vec<Pixel<T>> = (0..width * settings.height as usize)
         .into_par_iter()
-        .map(|j| {
-            let mut stack = Vec::with_capacity(tape.max_depth as usize);
-            let mut samples = Vec::with_capacity(tape.max_depth as usize);
-            (0..settings.width).map(|i| tracer.pixel(i, j, &mut stack, &mut samples)).collect()
-        })
+        .with_min_len(width)
+        .map_init(
+            || (Vec::with_capacity(tape.max_depth as usize), Vec::with_capacity(tape.max_depth as usize)),
+            |(stack, samples), k| tracer.pixel((k % width) as u32, (k / width) as u32, stack, samples),
+        )
         .collect();
-    let pixels: Vec<Pixel<T>> = rows.into_iter().flatten().collect();
     let wall_ms = start.elapsed().as_secs_f64() * 1e3;
     let (width, height) = (settings.width, settings.height);
     let mut color = image::RgbaImage::new(width, height);

@@ -91,8 +91,57 @@ pub(super) fn lighting_vec<T: Real>(v: glam::Vec3) -> V3<T> {
 }
 
 /// The sRGB transfer function, as `rgba8unorm` storage rounds it.
+///
+/// It looks the code up among the 255 linear values where the transfer function's
+/// rounded output steps up, found once from the function itself, so that a frame pays
+/// no power function per channel.
 pub fn encode_srgb(linear: f64) -> u8 {
+    static STEPS: std::sync::OnceLock<[f64; 255]> = std::sync::OnceLock::new();
+    let steps = STEPS.get_or_init(|| std::array::from_fn(|k| first_reaching(k as u8 + 1)));
+    steps.partition_point(|&s| s <= linear) as u8
+}
+
+/// [`encode_srgb`] by its formula.
+fn srgb_formula(linear: f64) -> u8 {
     let c = linear.clamp(0.0, 1.0);
     let s = if c <= 0.003_130_8 { 12.92 * c } else { 1.055 * c.powf(1.0 / 2.4) - 0.055 };
     (s * 255.0 + 0.5).floor() as u8
+}
+
+/// The smallest linear value in `[0, 1]` that the formula encodes as `code` or more,
+/// by bisection over the bit patterns of the non-negative `f64`s, which order as the
+/// values do.
+fn first_reaching(code: u8) -> f64 {
+    let (mut below, mut at) = (0u64, 1f64.to_bits());
+    while at - below > 1 {
+        let mid = below + (at - below) / 2;
+        if srgb_formula(f64::from_bits(mid)) >= code { at = mid } else { below = mid }
+    }
+    f64::from_bits(at)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::{encode_srgb, srgb_formula};
+
+    /// The table gives the formula's code everywhere: on both sides of every step, at
+    /// every 4096th `f32` in `[0, 1]` (the values a frame's colours take), and outside
+    /// the range.
+    #[test]
+    fn the_srgb_table_encodes_as_the_formula_does() {
+        let steps: Vec<f64> = (1..=255u8).map(super::first_reaching).collect();
+        for s in steps {
+            let (before, after) = (f64::from_bits(s.to_bits() - 1), f64::from_bits(s.to_bits() + 1));
+            for x in [before, s, after] {
+                assert_eq!(encode_srgb(x), srgb_formula(x), "at {x:e}");
+            }
+        }
+        for bits in (0..=1f32.to_bits()).step_by(4096) {
+            let x = f32::from_bits(bits) as f64;
+            assert_eq!(encode_srgb(x), srgb_formula(x), "at {x:e}");
+        }
+        for x in [-1.0, -0.0, 1.5, f64::INFINITY, f64::NEG_INFINITY, f64::NAN] {
+            assert_eq!(encode_srgb(x), srgb_formula(x), "at {x:e}");
+        }
+    }
 }

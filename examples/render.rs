@@ -86,6 +86,10 @@ pub struct Args {
     /// background).
     #[arg(long)]
     depth_only: bool,
+    /// Take each hit's contact, where the pixel cone first touches a surface, as its depth,
+    /// without settling it on the surface: fewer steps, depth within about a hit tolerance.
+    #[arg(long)]
+    no_refine: bool,
     /// Which GPU kernel: only what the scene uses, everything, or code generated from the
     /// tape.
     #[arg(long, value_enum, default_value_t = Kernel::Specialised)]
@@ -200,6 +204,7 @@ pub fn run(args: Args) -> sdfmarch::Result<()> {
         file.settings.stages = file.settings.stages.with(&name, false).expect("each Stage is named as a stage");
     }
     file.settings.shading &= !args.depth_only;
+    file.settings.refine &= !args.no_refine;
     file.settings.validate()?;
     let tape = Tape::compile(&file.scene)?;
     let gpu = match args.device {

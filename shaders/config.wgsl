@@ -51,6 +51,8 @@ struct Config {
     height: u32,
     max_steps: u32,
     shadow_steps: u32,
+    // 1 if each hit is settled on its surface, 0 if its depth is its contact.
+    refine: u32,
     lights: array<Light, 4>,
 }
 

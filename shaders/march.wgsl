@@ -64,8 +64,10 @@ fn march(o: vec3f, d: vec3f, t0: f32, t1: f32) -> March {
             continue;
         }
         if (g < 0.0) {
-            // Starting inside a solid, or already on the surface: the hit is here.
-            if ((dist <= 0.0 && (d_prev <= 0.0 || t <= t_prev)) || (dist >= 0.0 && dist <= tiny)) {
+            // Starting inside a solid, already on the surface, or asked for the contact
+            // alone: the hit is here.
+            let inside = dist <= 0.0 && (d_prev <= 0.0 || t <= t_prev);
+            if (inside || (dist >= 0.0 && dist <= tiny) || config.refine == 0u) {
                 return March(t, true, steps);
             }
             r = refine_start(vec2f(t_prev, d_prev), vec2f(t, dist));

@@ -125,6 +125,8 @@ conformance!(
     orthographic_spheres,
     orthographic_box,
     orthographic_plane,
+    perspective_box_unrefined,
+    orthographic_spheres_unrefined,
 );
 
 /// The camera of `docs/architecture.md`'s conventions, in f64.
@@ -219,9 +221,22 @@ impl Case {
     }
 }
 
-/// Renders `case` with `tracer` and checks every pixel against the analytic shapes.
+/// Renders `case` with `tracer` and checks every pixel against the analytic shapes. With
+/// `refine` off, the bounds are the same (a contact lies short of the surface by less
+/// than `tol / cos` too), and against the refined frame it hits the same pixels in no more
+/// steps, fewer where refining moved a depth; returns whether it moved one (`None` where
+/// the GPU is missing).
 #[allow(clippy::too_many_arguments)]
-fn check(tracer: Tracer, case: &Case, camera: Camera, w: u32, h: u32, epsilon: f32, max_distance: f32) {
+fn check(
+    tracer: Tracer,
+    case: &Case,
+    camera: Camera,
+    w: u32,
+    h: u32,
+    epsilon: f32,
+    max_distance: f32,
+    refine: bool,
+) -> Option<bool> {
     let settings = RenderSettings {
         width: w,
         height: h,
@@ -229,10 +244,25 @@ fn check(tracer: Tracer, case: &Case, camera: Camera, w: u32, h: u32, epsilon: f
         epsilon,
         max_distance,
         shadow_steps: 0,
+        refine,
         ..RenderSettings::default()
     };
     let tape = Tape::compile(&case.scene).unwrap();
-    let Some(frame) = tracer.render(&tape, &camera, &settings) else { return };
+    let frame = tracer.render(&tape, &camera, &settings)?;
+    let mut moved = false;
+    if !refine {
+        let refined = tracer.render(&tape, &camera, &RenderSettings { refine: true, ..settings })?;
+        let hit = |f: &Frame| f.depth.iter().map(|d| d.is_finite()).collect::<Vec<_>>();
+        assert_eq!(hit(&frame), hit(&refined), "refinement changed which pixels hit");
+        let steps = |f: &Frame| f.counts.iter().map(|c| c[0] as u64).sum::<u64>();
+        let (unrefined, refined_steps) = (steps(&frame), steps(&refined));
+        moved = frame.depth != refined.depth;
+        // A refinement may end where it began, having spent steps.
+        assert!(
+            unrefined <= refined_steps && (!moved || unrefined < refined_steps),
+            "{unrefined} steps unrefined, {refined_steps} refined"
+        );
+    }
     let rays = Rays::new(&camera, w, h);
     let (eps, max_d) = (epsilon as f64, max_distance as f64);
     let tol = |t: f64| rays.tol(eps, t);
@@ -324,6 +354,7 @@ fn check(tracer: Tracer, case: &Case, camera: Camera, w: u32, h: u32, epsilon: f
     }
     assert_eq!(frame.stats.hits, hits as u64);
     assert!(hits > 0 && hits < (w * h) as usize, "the view must show both hits and misses ({hits})");
+    Some(moved)
 }
 
 fn camera(eye: Vec3, target: Vec3, up: Vec3, projection: Projection) -> Camera {
@@ -360,13 +391,13 @@ fn perspective_spheres(tracer: Tracer) {
         Vec3::new(0.2, 1.0, 0.1),
         Projection::Perspective { fov_y_degrees: 45.0 },
     );
-    check(tracer, &two_spheres(), cam, 48, 32, 1e-4, 100.0);
+    check(tracer, &two_spheres(), cam, 48, 32, 1e-4, 100.0, true);
 }
 
 /// Perspective, a rotated box and a sphere: analytic slab and ray-sphere hits.
 fn perspective_box(tracer: Tracer) {
     let cam = camera(Vec3::new(2.5, 2.0, 4.0), Vec3::ZERO, Vec3::Y, Projection::Perspective { fov_y_degrees: 40.0 });
-    check(tracer, &rotated_box(), cam, 40, 40, 1e-4, 100.0);
+    check(tracer, &rotated_box(), cam, 40, 40, 1e-4, 100.0, true);
 }
 
 /// Perspective, a plane (unbounded scene, clipped at max_distance) and a sphere: analytic ray-plane and ray-sphere hits.
@@ -377,7 +408,7 @@ fn perspective_plane(tracer: Tracer) {
         Vec3::Y,
         Projection::Perspective { fov_y_degrees: 60.0 },
     );
-    check(tracer, &plane_and_sphere(), cam, 32, 32, 1e-4, 40.0);
+    check(tracer, &plane_and_sphere(), cam, 32, 32, 1e-4, 40.0, true);
 }
 
 /// Orthographic, two spheres: analytic hits of parallel rays from the view plane.
@@ -388,18 +419,37 @@ fn orthographic_spheres(tracer: Tracer) {
         Vec3::new(0.2, 1.0, 0.1),
         Projection::Orthographic { height: 3.5 },
     );
-    check(tracer, &two_spheres(), cam, 48, 32, 1e-5, 100.0);
+    check(tracer, &two_spheres(), cam, 48, 32, 1e-5, 100.0, true);
 }
 
 /// Orthographic, a rotated box and a sphere: analytic slab and ray-sphere hits.
 fn orthographic_box(tracer: Tracer) {
     let cam = camera(Vec3::new(2.5, 2.0, 4.0), Vec3::ZERO, Vec3::Y, Projection::Orthographic { height: 3.0 });
-    check(tracer, &rotated_box(), cam, 40, 40, 1e-5, 100.0);
+    check(tracer, &rotated_box(), cam, 40, 40, 1e-5, 100.0, true);
 }
 
 /// Orthographic, a plane and a sphere, looking slightly down: the upper rows reach the plane beyond max_distance and miss.
 fn orthographic_plane(tracer: Tracer) {
     let cam =
         camera(Vec3::new(0.0, 1.5, 5.0), Vec3::new(0.0, 1.3, 0.0), Vec3::Y, Projection::Orthographic { height: 4.0 });
-    check(tracer, &plane_and_sphere(), cam, 32, 32, 1e-5, 20.0);
+    check(tracer, &plane_and_sphere(), cam, 32, 32, 1e-5, 20.0, true);
+}
+
+/// `perspective_box` with each hit's contact as its depth (`RenderSettings::refine` off).
+fn perspective_box_unrefined(tracer: Tracer) {
+    let cam = camera(Vec3::new(2.5, 2.0, 4.0), Vec3::ZERO, Vec3::Y, Projection::Perspective { fov_y_degrees: 40.0 });
+    // At this tolerance refining moves depths; at `orthographic_spheres`' it need not.
+    let moved = check(tracer, &rotated_box(), cam, 40, 40, 1e-4, 100.0, false);
+    assert!(moved.is_none_or(|m| m), "refining moved no depth");
+}
+
+/// `orthographic_spheres` with each hit's contact as its depth.
+fn orthographic_spheres_unrefined(tracer: Tracer) {
+    let cam = camera(
+        Vec3::new(0.5, 1.0, 5.0),
+        Vec3::new(0.3, 0.1, 0.0),
+        Vec3::new(0.2, 1.0, 0.1),
+        Projection::Orthographic { height: 3.5 },
+    );
+    check(tracer, &two_spheres(), cam, 48, 32, 1e-5, 100.0, false);
 }

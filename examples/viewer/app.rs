@@ -621,9 +621,12 @@ impl Viewer {
             ui.label("Culling");
             ui.checkbox(&mut s.cull, "culling and pruning");
             ui.end_row();
+            ui.label("Refinement");
+            ui.checkbox(&mut s.refine, "settle hits on the surface");
+            ui.end_row();
         });
         ui.label(format!(
-            "Recommended (the quality example's default): {} steps, epsilon {}, omega {}, culling on",
+            "Recommended (the quality example's default): {} steps, epsilon {}, omega {}, culling and refinement on",
             defaults.max_steps, defaults.epsilon, defaults.omega
         ));
         if ui.button("Recommended").clicked() {

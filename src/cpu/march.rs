@@ -73,7 +73,8 @@ impl<T: Real> Tracer<'_, T> {
                 if d <= T::ZERO && (d_prev <= T::ZERO || t <= t_prev) {
                     return Some(t);
                 }
-                if d >= T::ZERO && d <= tiny {
+                // On the surface already, or asked for the contact alone.
+                if (d >= T::ZERO && d <= tiny) || !self.setup.settings.refine {
                     return Some(t);
                 }
                 let r = Refine::new((t_prev, d_prev), (t, d));

@@ -47,7 +47,7 @@ pub(crate) struct GpuConfig {
     pub height: u32,
     pub max_steps: u32,
     pub shadow_steps: u32,
-    pub _pad: u32,
+    pub refine: u32,
     pub lights: [GpuLight; Lighting::MAX_LIGHTS],
 }
 
@@ -91,7 +91,7 @@ impl GpuConfig {
             height: settings.height,
             max_steps: settings.max_steps,
             shadow_steps: settings.shadow_steps,
-            _pad: 0,
+            refine: settings.refine as u32,
             lights,
         }
     }

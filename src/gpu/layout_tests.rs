@@ -62,7 +62,7 @@ fn config_matches_gpu_config() {
         height,
         max_steps,
         shadow_steps,
-        _pad,
+        refine,
         lights,
     });
     assert_eq!(members, rust);

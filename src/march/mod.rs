@@ -38,7 +38,9 @@
 //! - **The contact.** So every march of a ray, culled or not, stops at the same lattice
 //!   point with `g < 0`, however its steps went before. `Refine` settles it: the surface
 //!   near it, within `1e-6 t`, or the contact itself where the ray passes the surface
-//!   within the cone.
+//!   within the cone. With `RenderSettings::refine` off, the contact is the depth: its `d`
+//!   is under the tolerance, so it lies within one tolerance of the surface in front of
+//!   it, or within one lattice spacing behind it where the step to it crossed the surface.
 //! - **The ends.** The march also ends when the plain step clears the clipped interval, or
 //!   at `max_steps`. A ray that runs out of steps while settling a contact hits there. One
 //!   that runs out before a contact, as a ray grazing a large plane does (its steps

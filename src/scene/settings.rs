@@ -44,6 +44,13 @@ pub struct RenderSettings {
     /// surface (Keinert et al.). `1` is plain sphere tracing.
     #[serde(default = "default_omega")]
     pub omega: f32,
+    /// Whether each hit is settled on its surface, to within `1e-6` of its distance. With
+    /// `false`, a hit's depth is its contact, the first point of the march's lattice where
+    /// the pixel cone touches a surface ([`march`](crate::march), "The contact"): within
+    /// about one hit tolerance of the surface, for two to four evaluations a hit fewer.
+    /// The same pixels hit either way.
+    #[serde(default = "yes", skip_serializing_if = "is_true")]
+    pub refine: bool,
 }
 
 /// The factor that takes the fewest steps (`docs/performance.md`, "Over-relaxation").
@@ -83,6 +90,7 @@ impl Default for RenderSettings {
             stages: Stages::ALL,
             shading: true,
             omega: default_omega(),
+            refine: true,
         }
     }
 }

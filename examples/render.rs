@@ -226,6 +226,10 @@ pub fn run(args: Args) -> sdfmarch::Result<()> {
                 eprintln!("device: the CPU path, since there is no adapter: {e}");
                 None
             }
+            Err(Error::Gpu(GpuError::Unsupported(what))) => {
+                eprintln!("device: the CPU path, since the adapter has no {what}");
+                None
+            }
             Err(e) => return Err(e),
         },
     };

@@ -162,6 +162,14 @@ pub enum GpuError {
     /// The adapter refused to create a device.
     #[error("could not create a GPU device: {0}")]
     RequestDevice(#[source] wgpu::RequestDeviceError),
+    /// The device lacks something the kernel needs, named here (an OpenGL adapter has no
+    /// write-only `rg32uint` storage textures); found by [`Renderer::new`](crate::gpu::Renderer::new)
+    /// before anything is built.
+    #[error(
+        "this device cannot run the kernel: it has no {0}; render on the CPU path instead \
+         (`cpu::render`, or `render --device cpu`)"
+    )]
+    Unsupported(String),
     /// A request exceeds a limit of the device.
     #[error("{what} is {value}, over the device limit of {limit}")]
     DeviceLimit {

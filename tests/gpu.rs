@@ -66,6 +66,20 @@ fn each_stage_switches_as_on_the_cpu() {
     }
 }
 
+/// An OpenGL adapter has no write-only `rg32uint` storage textures (issue 17): the
+/// renderer refuses it up front, naming the format and the CPU path, where it used to
+/// fail inside wgpu with a validation error about a bind group layout.
+#[test]
+fn a_device_without_the_target_formats_is_refused_by_name() {
+    let Some(adapter) = common::gpu::gl_adapter() else { return };
+    let (device, queue) = pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor::default())).unwrap();
+    match Renderer::new(&device, &queue) {
+        Err(Error::Gpu(GpuError::Unsupported(what))) => assert!(what.contains("Rg32Uint"), "{what}"),
+        Err(e) => panic!("the wrong error for {}: {e}", adapter.get_info().name),
+        Ok(_) => panic!("{} has write-only rg32uint storage textures after all", adapter.get_info().name),
+    }
+}
+
 /// 102 400 roots, shaded (issue 17): on llvmpipe a pixel's worst case passes what even
 /// the unrolled interpreter covers, so the frame is refused with `LoopLimit` (it used to
 /// draw some pixels wrong, with `Ok`); depth only, over tile lists of a few hundred

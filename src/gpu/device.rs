@@ -28,6 +28,36 @@ pub(super) fn headless() -> Result<(wgpu::Device, wgpu::Queue)> {
     .map_err(|e| GpuError::RequestDevice(e).into())
 }
 
+/// Whether `device` has what every kernel needs: write-only storage textures of the three
+/// target formats, each tried alone in an error scope, so that the error names the one
+/// missing (the device has no call that says so without its adapter).
+pub(super) fn check_support(device: &wgpu::Device) -> Result<()> {
+    let targets =
+        [(COLOR_FORMAT, "colour target"), (DEPTH_FORMAT, "depth target"), (COUNTS_FORMAT, "per-pixel counters")];
+    for (format, what) in targets {
+        let scope = device.push_error_scope(wgpu::ErrorFilter::Validation);
+        let _probe = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("sdfmarch support check"),
+            entries: &[wgpu::BindGroupLayoutEntry {
+                binding: 0,
+                visibility: wgpu::ShaderStages::COMPUTE,
+                ty: wgpu::BindingType::StorageTexture {
+                    access: wgpu::StorageTextureAccess::WriteOnly,
+                    format,
+                    view_dimension: wgpu::TextureViewDimension::D2,
+                },
+                count: None,
+            }],
+        });
+        if pollster::block_on(scope.pop()).is_some() {
+            return Err(
+                GpuError::Unsupported(format!("write-only storage textures of {format:?}, for the {what}")).into()
+            );
+        }
+    }
+    Ok(())
+}
+
 /// Waits for an error scope and returns its error, if any.
 pub(super) fn block_on_scope(scope: wgpu::ErrorScopeGuard) -> Result<()> {
     match pollster::block_on(scope.pop()) {

@@ -82,8 +82,10 @@ impl Renderer {
 
     /// A renderer on the caller's device and queue, so that it drops into an existing
     /// wgpu application. GPU timings are reported where the device has
-    /// `Features::TIMESTAMP_QUERY`.
+    /// `Features::TIMESTAMP_QUERY`. A device that lacks what the kernel needs is refused
+    /// first, with [`GpuError::Unsupported`] naming it.
     pub fn new(device: &wgpu::Device, queue: &wgpu::Queue) -> Result<Renderer> {
+        device::check_support(device)?;
         let scope = device.push_error_scope(wgpu::ErrorFilter::Validation);
         let pipelines = Pipelines::new(device);
         let buffers = DispatchBuffers::new();

@@ -26,6 +26,15 @@ pub fn adapter() -> Option<wgpu::Adapter> {
     pollster::block_on(instance.request_adapter(&wgpu::RequestAdapterOptions::default())).map_err(skip).ok()
 }
 
+/// The first OpenGL adapter (Mesa's llvmpipe through EGL, where `libegl-mesa0` is
+/// installed), or `None` after [`skip`].
+pub fn gl_adapter() -> Option<wgpu::Adapter> {
+    let mut descriptor = wgpu::InstanceDescriptor::new_without_display_handle_from_env();
+    descriptor.backends = wgpu::Backends::GL;
+    let instance = wgpu::Instance::new(descriptor);
+    pollster::block_on(instance.request_adapter(&wgpu::RequestAdapterOptions::default())).map_err(skip).ok()
+}
+
 /// A headless renderer, or `None` after [`skip`].
 pub fn renderer() -> Option<Renderer> {
     Renderer::headless().map_err(skip).ok()

@@ -294,11 +294,36 @@ pub fn run(args: Args) -> sdfmarch::Result<()> {
 }
 
 fn main() -> ExitCode {
-    match run(Args::parse()) {
+    let args = Args::parse();
+    let runtime = quiet_driver(&args);
+    let code = match run(args) {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
             eprintln!("error: {e}");
             ExitCode::FAILURE
         }
+    };
+    if let Some(dir) = runtime {
+        let _ = std::fs::remove_dir(dir);
     }
+    code
+}
+
+/// Mesa's Vulkan drivers print "error: XDG_RUNTIME_DIR is invalid or not set" twice
+/// where that variable is unset, as on a headless machine, which reads as this command's
+/// own error. Where a GPU may be used and it is unset, it is set to a private directory
+/// made for the run (returned, to be removed at the end), which the drivers accept.
+fn quiet_driver(args: &Args) -> Option<PathBuf> {
+    if matches!(args.device, Device::Cpu) || std::env::var_os("XDG_RUNTIME_DIR").is_some() {
+        return None;
+    }
+    let dir = std::env::temp_dir().join(format!("sdfmarch-runtime-{}", std::process::id()));
+    let mut builder = std::fs::DirBuilder::new();
+    #[cfg(unix)]
+    std::os::unix::fs::DirBuilderExt::mode(&mut builder, 0o700);
+    builder.create(&dir).ok()?;
+    // SAFETY: `main` calls this before anything else runs, so no other thread reads the
+    // environment while it changes.
+    unsafe { std::env::set_var("XDG_RUNTIME_DIR", &dir) };
+    Some(dir)
 }

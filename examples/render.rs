@@ -295,7 +295,8 @@ pub fn run(args: Args) -> sdfmarch::Result<()> {
 
 fn main() -> ExitCode {
     let args = Args::parse();
-    let runtime = quiet_driver(&args);
+    // SAFETY: no other thread has started yet.
+    let runtime = unsafe { quiet_driver(&args) };
     let code = match run(args) {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
@@ -304,7 +305,7 @@ fn main() -> ExitCode {
         }
     };
     if let Some(dir) = runtime {
-        let _ = std::fs::remove_dir(dir);
+        let _ = std::fs::remove_dir_all(dir);
     }
     code
 }
@@ -313,7 +314,11 @@ fn main() -> ExitCode {
 /// where that variable is unset, as on a headless machine, which reads as this command's
 /// own error. Where a GPU may be used and it is unset, it is set to a private directory
 /// made for the run (returned, to be removed at the end), which the drivers accept.
-fn quiet_driver(args: &Args) -> Option<PathBuf> {
+///
+/// # Safety
+///
+/// It changes the environment: no other thread may be running.
+unsafe fn quiet_driver(args: &Args) -> Option<PathBuf> {
     if matches!(args.device, Device::Cpu) || std::env::var_os("XDG_RUNTIME_DIR").is_some() {
         return None;
     }
@@ -322,8 +327,7 @@ fn quiet_driver(args: &Args) -> Option<PathBuf> {
     #[cfg(unix)]
     std::os::unix::fs::DirBuilderExt::mode(&mut builder, 0o700);
     builder.create(&dir).ok()?;
-    // SAFETY: `main` calls this before anything else runs, so no other thread reads the
-    // environment while it changes.
+    // SAFETY: the caller has no other thread, so none reads the environment meanwhile.
     unsafe { std::env::set_var("XDG_RUNTIME_DIR", &dir) };
     Some(dir)
 }

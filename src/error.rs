@@ -62,6 +62,14 @@ pub enum SceneError {
         /// The handle.
         target: String,
     },
+    /// A handle made by another scene (and not by a clone of this one).
+    #[error("{what} refers to {target} of another scene: a scene takes only its own handles")]
+    ForeignHandle {
+        /// Where the handle was used.
+        what: String,
+        /// The handle.
+        target: String,
+    },
     /// The scene has no roots, so nothing to draw.
     #[error("the scene has no roots")]
     NoRoots,

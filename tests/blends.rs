@@ -402,10 +402,11 @@ fn validation_names_k() {
             other => panic!("{blend:?}: expected InvalidNode, got {other:?}"),
         }
     }
-    let mut bigger = pair();
-    let mut later = bigger.a;
+    // A clone accepts the scene's handles, so its later nodes' handles reach the rule.
+    let mut bigger = p.scene.clone();
+    let mut later = p.a;
     for _ in 0..3 {
-        later = bigger.scene.add_blend(Blend::union(), bigger.a, later).unwrap();
+        later = bigger.add_blend(Blend::union(), p.a, later).unwrap();
     }
     assert!(matches!(
         p.scene.add_blend(Blend::union(), p.a, later),

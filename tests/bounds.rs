@@ -55,20 +55,21 @@ fn bounds_contain_the_surface() {
 }
 
 /// The same scene with only `id` as its root, so that its tape is that node's distance in its parent's frame.
+/// The copy's handles are its own: a scene refuses another's.
 fn rooted_at(scene: &Scene, id: NodeId) -> Scene {
     let mut out = Scene::new();
-    for m in scene.materials() {
-        out.add_material(*m).unwrap();
-    }
+    let materials: Vec<_> = scene.materials().iter().map(|m| out.add_material(*m).unwrap()).collect();
+    let mut nodes = Vec::new();
     for n in scene.nodes() {
         let copy = match n.kind {
-            NodeKind::Primitive { shape, material } => out.add_primitive(shape, material),
-            NodeKind::Blend { blend, a, b } => out.add_blend(blend, a, b),
+            NodeKind::Primitive { shape, material } => out.add_primitive(shape, materials[material.index()]),
+            NodeKind::Blend { blend, a, b } => out.add_blend(blend, nodes[a.index()], nodes[b.index()]),
             other => unimplemented!("cannot copy {other:?}"),
         };
-        out.set_transform(copy.unwrap(), n.transform).unwrap();
+        nodes.push(copy.unwrap());
+        out.set_transform(nodes[nodes.len() - 1], n.transform).unwrap();
     }
-    out.add_root(id).unwrap();
+    out.add_root(nodes[id.index()]).unwrap();
     out
 }
 

@@ -222,8 +222,8 @@ impl Case {
 }
 
 /// Renders `case` with `tracer` and checks every pixel against the analytic shapes. With
-/// `refine` off, the bounds are the same (a contact lies short of the surface by less
-/// than `tol / cos` too), and against the refined frame it hits the same pixels in no more
+/// `refine` off, the bounds are the same (these shapes are exact, so a contact is never
+/// past the surface either, and lies short of it by less than `tol / cos`), and against the refined frame it hits the same pixels in no more
 /// steps, fewer where refining moved a depth; returns whether it moved one (`None` where
 /// the GPU is missing).
 #[allow(clippy::too_many_arguments)]
@@ -361,6 +361,16 @@ fn camera(eye: Vec3, target: Vec3, up: Vec3, projection: Projection) -> Camera {
     Camera { eye, target, up, projection }
 }
 
+/// The two spheres' view: a tilted up vector, off the spheres' centre.
+fn tilted(projection: Projection) -> Camera {
+    camera(Vec3::new(0.5, 1.0, 5.0), Vec3::new(0.3, 0.1, 0.0), Vec3::new(0.2, 1.0, 0.1), projection)
+}
+
+/// The box's view, from above one corner, at the origin.
+fn corner(projection: Projection) -> Camera {
+    camera(Vec3::new(2.5, 2.0, 4.0), Vec3::ZERO, Vec3::Y, projection)
+}
+
 fn two_spheres() -> Case {
     let mut case = Case::new();
     case.sphere(Vec3::new(0.0, 0.0, 0.0), 1.0);
@@ -385,18 +395,13 @@ fn plane_and_sphere() -> Case {
 
 /// Perspective, two spheres (non-square image, tilted up vector): analytic ray-sphere hits.
 fn perspective_spheres(tracer: Tracer) {
-    let cam = camera(
-        Vec3::new(0.5, 1.0, 5.0),
-        Vec3::new(0.3, 0.1, 0.0),
-        Vec3::new(0.2, 1.0, 0.1),
-        Projection::Perspective { fov_y_degrees: 45.0 },
-    );
+    let cam = tilted(Projection::Perspective { fov_y_degrees: 45.0 });
     check(tracer, &two_spheres(), cam, 48, 32, 1e-4, 100.0, true);
 }
 
 /// Perspective, a rotated box and a sphere: analytic slab and ray-sphere hits.
 fn perspective_box(tracer: Tracer) {
-    let cam = camera(Vec3::new(2.5, 2.0, 4.0), Vec3::ZERO, Vec3::Y, Projection::Perspective { fov_y_degrees: 40.0 });
+    let cam = corner(Projection::Perspective { fov_y_degrees: 40.0 });
     check(tracer, &rotated_box(), cam, 40, 40, 1e-4, 100.0, true);
 }
 
@@ -413,18 +418,13 @@ fn perspective_plane(tracer: Tracer) {
 
 /// Orthographic, two spheres: analytic hits of parallel rays from the view plane.
 fn orthographic_spheres(tracer: Tracer) {
-    let cam = camera(
-        Vec3::new(0.5, 1.0, 5.0),
-        Vec3::new(0.3, 0.1, 0.0),
-        Vec3::new(0.2, 1.0, 0.1),
-        Projection::Orthographic { height: 3.5 },
-    );
+    let cam = tilted(Projection::Orthographic { height: 3.5 });
     check(tracer, &two_spheres(), cam, 48, 32, 1e-5, 100.0, true);
 }
 
 /// Orthographic, a rotated box and a sphere: analytic slab and ray-sphere hits.
 fn orthographic_box(tracer: Tracer) {
-    let cam = camera(Vec3::new(2.5, 2.0, 4.0), Vec3::ZERO, Vec3::Y, Projection::Orthographic { height: 3.0 });
+    let cam = corner(Projection::Orthographic { height: 3.0 });
     check(tracer, &rotated_box(), cam, 40, 40, 1e-5, 100.0, true);
 }
 
@@ -437,7 +437,7 @@ fn orthographic_plane(tracer: Tracer) {
 
 /// `perspective_box` with each hit's contact as its depth (`RenderSettings::refine` off).
 fn perspective_box_unrefined(tracer: Tracer) {
-    let cam = camera(Vec3::new(2.5, 2.0, 4.0), Vec3::ZERO, Vec3::Y, Projection::Perspective { fov_y_degrees: 40.0 });
+    let cam = corner(Projection::Perspective { fov_y_degrees: 40.0 });
     // At this tolerance refining moves depths; at `orthographic_spheres`' it need not.
     let moved = check(tracer, &rotated_box(), cam, 40, 40, 1e-4, 100.0, false);
     assert!(moved.is_none_or(|m| m), "refining moved no depth");
@@ -445,11 +445,6 @@ fn perspective_box_unrefined(tracer: Tracer) {
 
 /// `orthographic_spheres` with each hit's contact as its depth.
 fn orthographic_spheres_unrefined(tracer: Tracer) {
-    let cam = camera(
-        Vec3::new(0.5, 1.0, 5.0),
-        Vec3::new(0.3, 0.1, 0.0),
-        Vec3::new(0.2, 1.0, 0.1),
-        Projection::Orthographic { height: 3.5 },
-    );
+    let cam = tilted(Projection::Orthographic { height: 3.5 });
     check(tracer, &two_spheres(), cam, 48, 32, 1e-5, 100.0, false);
 }

@@ -129,10 +129,7 @@ fn set_material_checks_its_node_and_material() {
     scene.set_material(b, blue).unwrap();
     assert!(matches!(scene.node(b).unwrap().kind, NodeKind::Primitive { material, .. } if material == blue));
     assert_eq!(invalid_field(scene.set_material(both, blue).map(|_| both)), (both.index(), "material".into()));
-    let mut other = Scene::new();
-    for _ in 0..3 {
-        other.add_material(Material::new(Vec3::ONE)).unwrap();
-    }
+    let mut other = scene.clone();
     let unknown = other.add_material(Material::new(Vec3::ONE)).unwrap();
     assert!(matches!(scene.set_material(a, unknown), Err(Error::Scene(SceneError::UnknownHandle { .. }))));
     assert!(matches!(scene.node(a).unwrap().kind, NodeKind::Primitive { material, .. } if material == red));
@@ -167,20 +164,58 @@ fn messages_say_what_is_wrong() {
     let with_bom = format!("\u{feff}{text}");
     assert_eq!(SceneFile::from_json(&with_bom).unwrap(), SceneFile::from_json(&text).unwrap());
 
-    // A handle the scene does not have names the call it was passed to.
-    let mut other = Scene::new();
-    let m = other.add_material(Material::new(Vec3::ONE)).unwrap();
-    let ids: Vec<_> = (0..10).map(|_| other.add_primitive(Primitive::Sphere { radius: 1.0 }, m).unwrap()).collect();
+    // A handle the scene does not have names the call it was passed to: one of a clone
+    // that grew past it, and one of another scene.
     let mut small = Scene::new();
+    let mut grown = small.clone();
+    let m = grown.add_material(Material::new(Vec3::ONE)).unwrap();
+    let ids: Vec<_> = (0..10).map(|_| grown.add_primitive(Primitive::Sphere { radius: 1.0 }, m).unwrap()).collect();
     let e = small.add_root(ids[9]).unwrap_err().to_string();
     assert_eq!(e, "`Scene::add_root` refers to node 9, which is not in the scene");
     let e = small.set_transform(ids[9], Transform::IDENTITY).unwrap_err().to_string();
     assert!(e.starts_with("`Scene::set_transform` refers to node 9"), "{e}");
+    let e = Scene::new().add_root(ids[1]).unwrap_err().to_string();
+    assert_eq!(e, "`Scene::add_root` refers to node 1 of another scene: a scene takes only its own handles");
 
     if let Some(mut r) = common::gpu::shared() {
         let e = r.set_workgroup_size(0, 8).unwrap_err().to_string();
         assert!(e.contains("at least 1") && !e.contains("device limit"), "{e}");
     }
+}
+
+/// A handle is its scene's (issue 17): another scene refuses it, even where its index is
+/// in range there, naming it as another scene's; the scene's clones accept it.
+#[test]
+fn handles_of_another_scene_are_refused() {
+    let build = || {
+        let mut s = Scene::new();
+        let m = s.add_material(Material::new(Vec3::ONE)).unwrap();
+        let ids: Vec<_> = (0..3).map(|_| s.add_primitive(Primitive::Sphere { radius: 1.0 }, m).unwrap()).collect();
+        (s, m, ids)
+    };
+    let (mut a, ma, a_ids) = build();
+    let (mut b, mb, b_ids) = build();
+    assert_eq!(a, b, "built alike, the scenes are equal");
+    let refused = |r: sdfmarch::Result<()>, what: &str| {
+        let e = r.unwrap_err().to_string();
+        assert!(e.contains("of another scene: a scene takes only its own handles"), "{what}: {e}");
+    };
+    refused(b.add_root(a_ids[1]), "add_root");
+    refused(b.set_transform(a_ids[1], Transform::IDENTITY), "set_transform");
+    refused(b.set_shape(a_ids[1], Primitive::Sphere { radius: 2.0 }), "set_shape");
+    refused(b.set_material(b_ids[1], ma), "set_material with a material of another scene");
+    refused(b.add_primitive(Primitive::Sphere { radius: 1.0 }, ma).map(drop), "add_primitive");
+    refused(b.add_blend(Blend::union(), a_ids[0], b_ids[1]).map(drop), "add_blend");
+    assert!(b.node(a_ids[2]).is_err());
+    assert_eq!(b.nodes().len(), 3, "nothing refused was added");
+    // The scene's own handles, and its clone, still work.
+    b.add_root(b_ids[1]).unwrap();
+    b.add_blend(Blend::union(), b_ids[0], b_ids[2]).unwrap();
+    b.set_material(b_ids[0], mb).unwrap();
+    let mut copy = a.clone();
+    copy.add_root(a_ids[1]).unwrap();
+    a.add_root(a_ids[1]).unwrap();
+    assert_eq!(a, copy);
 }
 
 /// Values the `f32` path cannot represent are refused, naming the node and field, where

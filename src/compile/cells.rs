@@ -135,14 +135,15 @@ struct Pruned {
 
 /// Whether a cell gains from splitting: where the surface may pass through it (its bound
 /// reaches 0), while it holds more than one primitive, since the march's last steps run
-/// its code exactly and a smaller cell may hold one side of a seam alone; where it cannot, while its code is longer than one primitive
-/// and its bound is loose ([`FAR_SPLIT`]), since the march steps on that bound there.
+/// its code exactly and a smaller cell may hold one side of a seam alone; where it cannot,
+/// while its code is longer than one primitive and its bound is loose ([`FAR_SPLIT`]),
+/// since the march steps on that bound there.
 fn pays_to_split(cell: &Pruned, primitives: usize) -> bool {
     let reach = cell.lip * cell.radius;
     if cell.value - reach <= 0.0 { primitives > 1 } else { primitives > 1 && cell.value < FAR_SPLIT * reach }
 }
 
-/// Scratch for one cell's pruning.
+/// Scratch for one cell's pruning, and for a beam's evaluations.
 #[derive(Default)]
 pub(super) struct Scratch {
     /// Per position of the code: the node's value at the centre and Lipschitz constant.

@@ -8,9 +8,7 @@ use std::path::Path;
 
 use serde::{Deserialize, Serialize};
 
-use super::{
-    Blend, Camera, Lighting, Material, MaterialId, Node, NodeId, NodeKind, Primitive, RenderSettings, Scene, Transform,
-};
+use super::{Blend, Camera, Lighting, Material, Node, NodeId, NodeKind, Primitive, RenderSettings, Scene, Transform};
 use crate::{Error, FileError, Result, SceneError};
 
 /// A scene with everything needed to render it, as a JSON file holds it
@@ -133,7 +131,7 @@ impl SceneFile {
                             format!("refers to material {m}, but there are {}", raw.materials.len()),
                         ));
                     }
-                    NodeKind::Primitive { shape, material: MaterialId(m) }
+                    NodeKind::Primitive { shape, material: scene.material_id(m) }
                 }
                 (None, Some(blend)) => {
                     if n.material.is_some() {
@@ -150,7 +148,7 @@ impl SceneFile {
                                 format!("refers to node {c}, which is not listed before node {i}"),
                             ));
                         }
-                        Ok(NodeId(c))
+                        Ok(scene.node_id(c))
                     };
                     NodeKind::Blend { blend, a: child("a", n.a)?, b: child("b", n.b)? }
                 }
@@ -178,7 +176,7 @@ impl SceneFile {
                     format!("refers to node {r}, but there are {}", raw.nodes.len()),
                 ));
             }
-            scene.add_root(NodeId(r))?;
+            scene.add_root(scene.node_id(r))?;
         }
         Ok(SceneFile { scene, camera: raw.camera, lighting: raw.lighting, settings: raw.settings })
     }
@@ -192,7 +190,7 @@ impl SceneFile {
             .map(|n| match n.kind {
                 NodeKind::Primitive { shape, material } => RawNode {
                     primitive: Some(shape),
-                    material: Some(material.0),
+                    material: Some(material.index() as u32),
                     blend: None,
                     a: None,
                     b: None,
@@ -202,8 +200,8 @@ impl SceneFile {
                     primitive: None,
                     material: None,
                     blend: Some(blend),
-                    a: Some(a.0),
-                    b: Some(b.0),
+                    a: Some(a.index() as u32),
+                    b: Some(b.index() as u32),
                     transform: n.transform,
                 },
             })
@@ -214,7 +212,7 @@ impl SceneFile {
             settings: self.settings,
             materials: self.scene.materials().to_vec(),
             nodes,
-            roots: self.scene.roots().iter().map(|r| r.0).collect(),
+            roots: self.scene.roots().iter().map(|r| r.index() as u32).collect(),
         };
         #[expect(clippy::expect_used, reason = "plain data with string keys always serialises")]
         let text = serde_json::to_string_pretty(&raw).expect("a scene always serialises");

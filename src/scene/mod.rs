@@ -56,22 +56,50 @@ use crate::{Result, SceneError};
 /// # Ok(())
 /// # }
 /// ```
-#[derive(Clone, Debug, Default, PartialEq)]
+#[derive(Clone, Debug)]
 pub struct Scene {
+    /// Which scene this is, for its handles: another scene's are refused.
+    identity: u32,
     nodes: Vec<Node>,
     materials: Vec<Material>,
     roots: Vec<NodeId>,
 }
 
+impl Default for Scene {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+/// Scenes are equal when their nodes, materials and roots are, whichever scenes they are.
+impl PartialEq for Scene {
+    fn eq(&self, other: &Self) -> bool {
+        self.nodes == other.nodes && self.materials == other.materials && self.roots == other.roots
+    }
+}
+
 impl Scene {
-    /// An empty scene.
+    /// An empty scene, with an identity of its own that its handles carry. (Identities
+    /// are a 32-bit count: they repeat after 2^32 scenes.)
     pub fn new() -> Self {
-        Self::default()
+        static NEXT: std::sync::atomic::AtomicU32 = std::sync::atomic::AtomicU32::new(0);
+        let identity = NEXT.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+        Scene { identity, nodes: Vec::new(), materials: Vec::new(), roots: Vec::new() }
+    }
+
+    /// The handle of node `index` of this scene, in range or not.
+    pub(crate) fn node_id(&self, index: u32) -> NodeId {
+        NodeId::new(index, self.identity)
+    }
+
+    /// The handle of material `index` of this scene, in range or not.
+    pub(crate) fn material_id(&self, index: u32) -> MaterialId {
+        MaterialId::new(index, self.identity)
     }
 
     /// Adds a material.
     pub fn add_material(&mut self, material: Material) -> Result<MaterialId> {
-        let id = MaterialId(self.materials.len() as u32);
+        let id = self.material_id(self.materials.len() as u32);
         material.validate().map_err(|e| SceneError::InvalidMaterial {
             material: id,
             field: e.field,
@@ -93,7 +121,7 @@ impl Scene {
 
     /// Adds a node of any kind.
     pub(crate) fn push(&mut self, node: Node) -> Result<NodeId> {
-        let id = NodeId(self.nodes.len() as u32);
+        let id = self.node_id(self.nodes.len() as u32);
         self.check_node(id, &node)?;
         self.nodes.push(node);
         Ok(id)
@@ -178,9 +206,11 @@ impl Scene {
 
     /// The node behind a handle, or an error that names the call (`what`) it was passed to.
     fn lookup(&self, id: NodeId, what: &str) -> Result<&Node> {
-        self.nodes
-            .get(id.index())
-            .ok_or_else(|| SceneError::UnknownHandle { what: what.into(), target: format!("node {id}") }.into())
+        let target = format!("node {id}");
+        if id.scene() != self.identity {
+            return Err(SceneError::ForeignHandle { what: what.into(), target }.into());
+        }
+        self.nodes.get(id.index()).ok_or_else(|| SceneError::UnknownHandle { what: what.into(), target }.into())
     }
 
     /// Every node, in insertion order (children before parents).
@@ -190,7 +220,7 @@ impl Scene {
 
     /// The handles of every node, in insertion order.
     pub fn node_ids(&self) -> impl Iterator<Item = NodeId> + '_ {
-        (0..self.nodes.len() as u32).map(NodeId)
+        (0..self.nodes.len() as u32).map(|i| self.node_id(i))
     }
 
     /// Every material.
@@ -203,29 +233,35 @@ impl Scene {
         &self.roots
     }
 
+    /// The error for a handle `target` used at `what` that this scene does not have:
+    /// another scene's where `scene` is not this one's identity.
+    fn unknown(&self, scene: u32, what: String, target: String) -> crate::Error {
+        match scene == self.identity {
+            true => SceneError::UnknownHandle { what, target }.into(),
+            false => SceneError::ForeignHandle { what, target }.into(),
+        }
+    }
+
     fn check_node(&self, id: NodeId, node: &Node) -> Result<()> {
         let field_err = |e: FieldError| SceneError::InvalidNode { node: id, field: e.field, reason: e.reason };
         node.transform.validate().map_err(field_err)?;
         match node.kind {
             NodeKind::Primitive { shape, material } => {
                 shape.validate().map_err(field_err)?;
-                if material.index() >= self.materials.len() {
-                    return Err(SceneError::UnknownHandle {
-                        what: format!("node {id} `material`"),
-                        target: format!("material {material}"),
-                    }
-                    .into());
+                if material.scene() != self.identity || material.index() >= self.materials.len() {
+                    let (what, target) = (format!("node {id} `material`"), format!("material {material}"));
+                    return Err(self.unknown(material.scene(), what, target));
                 }
             }
             NodeKind::Blend { blend, a, b } => {
                 blend.validate().map_err(field_err)?;
                 for (field, child) in [("a", a), ("b", b)] {
-                    if child.index() >= id.index() {
-                        return Err(SceneError::UnknownHandle {
-                            what: format!("node {id} `{field}`"),
-                            target: format!("node {child}"),
-                        }
-                        .into());
+                    if child.scene() != self.identity || child.index() >= id.index() {
+                        return Err(self.unknown(
+                            child.scene(),
+                            format!("node {id} `{field}`"),
+                            format!("node {child}"),
+                        ));
                     }
                 }
             }

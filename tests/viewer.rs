@@ -64,6 +64,25 @@ fn picture(h: &Harness<'_, Viewer>) -> sdfmarch::image::RgbaImage {
     v.viewport.screenshot(&v.renderer).expect("a frame was rendered")
 }
 
+/// Framing fits the bounding sphere into the narrower field of view: a portrait viewport
+/// frames by its width, a landscape one by its height, with a margin (the sphere's angular
+/// radius from the eye against the half fields of view, in closed form).
+#[test]
+fn framing_fits_the_narrower_field_of_view() {
+    let bounds = sdfmarch::scene::Bounds { center: glam::DVec3::new(1.0, 2.0, 3.0), radius: 2.0, stretch: 1.0 };
+    let camera = Camera::perspective_degrees(Vec3::new(0.0, 0.0, 10.0), Vec3::ZERO, 45.0);
+    for aspect in [0.4f32, 1.0, 2.5] {
+        let mut orbit = orbit::Orbit::from_camera(&camera);
+        orbit.frame(&bounds, aspect);
+        let c = orbit.camera();
+        let seen = (bounds.radius / (c.eye.as_dvec3() - bounds.center).length()).asin();
+        let vertical = (45.0f64 / 2.0).to_radians();
+        let narrower = vertical.min((vertical.tan() * aspect as f64).atan());
+        assert!(seen < narrower && seen > 0.8 * narrower, "aspect {aspect}: {seen} rad against {narrower}");
+        assert!((c.target.as_dvec3() - bounds.center).length() < 1e-6, "aspect {aspect}: aimed at {}", c.target);
+    }
+}
+
 #[test]
 fn shows_what_the_library_renders() {
     let Some(h) = viewer(app::shipped("showcase")) else { return };

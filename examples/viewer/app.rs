@@ -265,8 +265,14 @@ impl Viewer {
 
     fn frame_all(&mut self) {
         let bounds = finite_bounds(&self.compiled.tape);
-        self.orbit.frame(&bounds);
+        self.orbit.frame(&bounds, self.aspect());
         self.changed();
+    }
+
+    /// The viewport's width over its height, 1 before its first frame.
+    fn aspect(&self) -> f32 {
+        let [w, h] = self.viewport.size;
+        if h > 0 { w as f32 / h as f32 } else { 1.0 }
     }
 
     fn frame_selected(&mut self) {
@@ -275,7 +281,7 @@ impl Viewer {
         let mut only = Document { roots: vec![item.clone()], ..self.doc.clone() };
         only.roots[0].transform = super::document::compose(&self.doc.parent_frame(&path), &item.transform);
         if let Ok(c) = only.compile() {
-            self.orbit.frame(&finite_bounds(&c.tape));
+            self.orbit.frame(&finite_bounds(&c.tape), self.aspect());
             self.changed();
         }
     }

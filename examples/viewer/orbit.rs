@@ -86,15 +86,19 @@ impl Orbit {
         }
     }
 
-    /// Frames `bounds`, keeping the direction of view; unbounded or empty bounds leave the
-    /// orbit as it is.
-    pub fn frame(&mut self, bounds: &Bounds) {
+    /// Frames `bounds` in a view `aspect` (width over height) wide, keeping the direction
+    /// of view: the bounding sphere fits the narrower of the two fields of view, with a
+    /// margin. Unbounded or empty bounds leave the orbit as it is.
+    pub fn frame(&mut self, bounds: &Bounds, aspect: f32) {
         if bounds.is_infinite() || bounds.is_empty() {
             return;
         }
         let radius = (bounds.radius as f32).max(1e-3);
+        let vertical = self.fov_degrees.to_radians() * 0.5;
+        let aspect = if aspect.is_finite() && aspect > 0.0 { aspect } else { 1.0 };
+        let horizontal = (vertical.tan() * aspect).atan();
         self.target = bounds.center.as_vec3();
-        self.distance = 1.15 * radius / (self.fov_degrees.to_radians() * 0.5).sin();
+        self.distance = 1.15 * radius / vertical.min(horizontal).sin();
     }
 }
 

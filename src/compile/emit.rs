@@ -63,7 +63,7 @@ impl Similarity {
 
     fn inverse(&self) -> InverseTransform {
         let matrix = DMat3::from_quat(self.rotation).transpose() * (1.0 / self.scale);
-        InverseTransform { matrix, offset: -(matrix * self.translation), scale: self.scale }
+        InverseTransform::new(matrix, -(matrix * self.translation), self.scale)
     }
 }
 

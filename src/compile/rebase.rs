@@ -63,8 +63,7 @@ impl Tape {
                 }
                 Instr::Primitive { transform: transform @ None, .. } => {
                     *transform = Some(*shift.get_or_insert_with(|| {
-                        let matrix = DMat3::IDENTITY;
-                        tape.transforms.push(InverseTransform { matrix, offset: origin, scale: 1.0 });
+                        tape.transforms.push(InverseTransform::new(DMat3::IDENTITY, origin, 1.0));
                         tape.transforms.len() as u32 - 1
                     }));
                 }

@@ -80,6 +80,16 @@ pub struct InverseTransform {
     pub offset: DVec3,
     /// Uniform world scale of the local frame.
     pub scale: f64,
+    /// Whether `matrix` is the identity and `scale` 1, so that `p + offset` is the local
+    /// point and its distance the world one: the CPU path then skips the product.
+    pub translation_only: bool,
+}
+
+impl InverseTransform {
+    /// The transform `p_local = matrix * p + offset` of world scale `scale`.
+    pub fn new(matrix: DMat3, offset: DVec3, scale: f64) -> Self {
+        InverseTransform { matrix, offset, scale, translation_only: matrix == DMat3::IDENTITY && scale == 1.0 }
+    }
 }
 
 /// One root of the scene: the instructions `start..end` of the tape compute its distance

@@ -75,12 +75,24 @@ fn run_over<T: Real, V: StackValue<T>>(
     stack: &mut Vec<V>,
     prune: bool,
 ) -> (V, u64) {
-    // One primitive, the code of most cells: no stack.
-    if pcs.len() == 1
-        && let Instr::Primitive { kind, transform, material, param, .. } = tape.instrs[at(pcs.start)]
-    {
-        let q = &tape.params[param as usize..];
-        return (V::leaf(tape, material, primitive_at(tape, kind, transform, q, p)), 1);
+    // One primitive, the code of most cells, and a blend of two, of most seams: no stack.
+    match pcs.len() {
+        1 => {
+            if let Some(v) = leaf(tape, tape.instrs[at(pcs.start)], p) {
+                return (v, 1);
+            }
+        }
+        3 => {
+            if let Instr::Blend { op, kernel, swapped, param, .. } = tape.instrs[at(pcs.start + 2)]
+                && let Some(first) = leaf::<T, V>(tape, tape.instrs[at(pcs.start)], p)
+                && let Some(second) = leaf(tape, tape.instrs[at(pcs.start + 1)], p)
+            {
+                let (a, b) = if swapped { (second, first) } else { (first, second) };
+                let (d, w) = blend(op, kernel, T::of(tape.params[param as usize]), a.dist(), b.dist());
+                return (V::blend(a, b, d, w), 3);
+            }
+        }
+        _ => {}
     }
     stack.clear();
     let mut ran = 0;
@@ -115,6 +127,17 @@ fn run_over<T: Real, V: StackValue<T>>(
     (pop(stack), ran)
 }
 
+/// The value that instruction `i` pushes at `p` where it is a primitive.
+#[inline(always)]
+fn leaf<T: Real, V: StackValue<T>>(tape: &Tape, i: Instr, p: V3<T>) -> Option<V> {
+    match i {
+        Instr::Primitive { kind, transform, material, param, .. } => {
+            Some(V::leaf(tape, material, primitive_at(tape, kind, transform, &tape.params[param as usize..], p)))
+        }
+        _ => None,
+    }
+}
+
 /// The distance of one primitive instruction (`kind`, its packed parameters `q` and its
 /// world-to-local `transform`) at the world point `p`.
 #[inline(always)]
@@ -129,6 +152,10 @@ pub(super) fn primitive_at<T: Real>(
         None => primitive(kind, p, q),
         Some(t) => {
             let t = &tape.transforms[t as usize];
+            if t.translation_only {
+                let local = v3(p.x + T::of(t.offset.x), p.y + T::of(t.offset.y), p.z + T::of(t.offset.z));
+                return primitive(kind, local, q);
+            }
             let m = t.matrix;
             let row = |r: usize| v3(T::of(m.col(0)[r]), T::of(m.col(1)[r]), T::of(m.col(2)[r]));
             let local = v3(

@@ -5,7 +5,7 @@ use super::eval::{Code, run};
 use super::value::StackValue;
 use crate::compile::{Bvh, CELL_DEPTH, Cell, EXACT_LEAF_CODE, MAX_BVH_DEPTH, Tape};
 use crate::real::{Real, V3, v3};
-use crate::scene::Stages;
+use crate::scene::{Bounds, Stages};
 
 /// The same value as [`eval`](super::eval()), computed as the minimum over the tape's
 /// objects, skipping each object whose bounds prove it no nearer than the minimum so far,
@@ -55,7 +55,7 @@ fn eval_hierarchy<T: Real, V: StackValue<T>>(
     let Bvh { nodes, order, unbounded } = &tape.bvh;
     let at = glam::DVec3::new(p.x.f64(), p.y.f64(), p.z.f64());
     let first = first.min(tape.objects.len() - 1);
-    let code = |i: usize| staged_code(tape, i, p, None, stages).0;
+    let code = |i: usize| staged_code(tape, i, p, None, T::INFINITY, stages).0;
     let (mut best, mut evals) = run(tape, code(first), p, stack, stages.prunes);
     let mut best_i = first;
     let mut visit = |i: usize, best: &mut V, best_i: &mut usize| {
@@ -122,6 +122,16 @@ pub(crate) fn eval_reach<'a, T: Real>(
     floor: T,
     stages: Stages,
 ) -> (T, u64, usize, T) {
+    // A tile of one object, and a point deep in the ray's last leaf: that leaf, straight
+    // away.
+    if let (&[k], Some(l)) = (list, &ray.leaf)
+        && l.object == k as usize
+        && l.holds(p)
+    {
+        let (code, bound, ball) = l.reused(p, floor);
+        let (v, ran, reach) = leaf_step(tape, code, bound, ball, p, Some(ray), floor, stack, stages);
+        return (v, ran, 0, T::INFINITY.min(reach));
+    }
     eval_objects(tape, list.len(), |k| list[k] as usize, p, stack, first, floor, Some(ray), stages)
 }
 
@@ -147,17 +157,8 @@ fn eval_objects<'a, T: Real, V: StackValue<T>>(
     }
     // Object `at`'s value, the instructions that took, and the reach of its step.
     let mut visit = |at: usize, stack: &mut Vec<V>| {
-        let (code, bound, ball) = staged_code(tape, at, p, ray.as_deref_mut().map(|r| &mut r.leaf), stages);
-        let use_bound = bound > floor && code.len() > EXACT_LEAF_CODE as usize;
-        let (v, ran) = if use_bound { (V::leaf(tape, 0, bound), 1) } else { run(tape, code, p, stack, stages.prunes) };
-        // The ball's reach holds wherever the bound is above the floor, whatever the value.
-        let reach = match (ray.as_deref(), ball) {
-            (Some(r), Some((value, e))) if bound > floor => {
-                ball_reach(value, bound, e, r.dir, r.cone, floor).max(v.dist())
-            }
-            _ => v.dist(),
-        };
-        (v, ran, reach)
+        let (code, bound, ball) = staged_code(tape, at, p, ray.as_deref_mut().map(|r| &mut r.leaf), floor, stages);
+        leaf_step(tape, code, bound, ball, p, ray.as_deref(), floor, stack, stages)
     };
     // One object, as most tiles of a scene of few objects list: nothing to order or skip.
     if n == 1 {
@@ -198,6 +199,34 @@ fn eval_objects<'a, T: Real, V: StackValue<T>>(
     (v, evals, i, reach)
 }
 
+/// One object's value at `p` from its `code` and its lower `bound` there (with its cell's
+/// bound at the centre and `p` less that centre, the `ball`, where it has one), the
+/// instructions that took, and the step's reach for the primary `ray`
+/// ([`eval_reach`]): the bound stands for the value where it is above `floor` and the
+/// code is longer than [`EXACT_LEAF_CODE`].
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+fn leaf_step<T: Real, V: StackValue<T>>(
+    tape: &Tape,
+    code: Code,
+    bound: T,
+    ball: Option<(T, V3<T>)>,
+    p: V3<T>,
+    ray: Option<&RayState<'_, T>>,
+    floor: T,
+    stack: &mut Vec<V>,
+    stages: Stages,
+) -> (V, u64, T) {
+    let use_bound = bound > floor && code.len() > EXACT_LEAF_CODE as usize;
+    let (v, ran) = if use_bound { (V::leaf(tape, 0, bound), 1) } else { run(tape, code, p, stack, stages.prunes) };
+    // The ball's reach holds wherever the bound is above the floor, whatever the value.
+    let reach = match (ray, ball) {
+        (Some(r), Some((value, e))) if bound > floor => ball_reach(value, bound, e, r.dir, r.cone, floor).max(v.dist()),
+        _ => v.dist(),
+    };
+    (v, ran, reach)
+}
+
 /// Whether an object at position `i` whose bounds give `lb` cannot change the minimum
 /// `best` of position `best_i`, ties going to the lower position (`object_skippable` in
 /// `objects.wgsl`).
@@ -228,8 +257,8 @@ fn ball_reach<T: Real>(value: T, at_p: T, e: V3<T>, dir: V3<T>, cone: T, floor: 
 
 /// The leaf cell that a primary ray's last lookup found, which its next step reuses while
 /// the ray stays inside it, skipping the descent: the object (its index in the tape),
-/// the leaf's level, index at that level and centre in the cube's units, its code and
-/// its bound at its centre.
+/// the leaf's level, index at that level and centre in the cube's units, its code, its
+/// bound at its centre, and its box in world space shrunk by [`INSIDE_MARGIN`].
 #[derive(Clone, Debug)]
 pub(crate) struct Leaf<'a, T> {
     object: usize,
@@ -239,6 +268,37 @@ pub(crate) struct Leaf<'a, T> {
     centre: [T; 3],
     code: Code<'a>,
     value: T,
+    inner: [V3<T>; 2],
+}
+
+/// How far inside a leaf's faces, relative to its cube's radius and centre's largest
+/// coordinate, a point is in that leaf by the lookup's `T` arithmetic as well, whose
+/// rounding moves a face by under `1e-6` of them.
+const INSIDE_MARGIN: f64 = 1e-5;
+
+impl<'a, T: Real> Leaf<'a, T> {
+    /// Whether `p` is inside the leaf's shrunk box, so inside the leaf.
+    fn holds(&self, p: V3<T>) -> bool {
+        let [lo, hi] = self.inner;
+        p.x > lo.x && p.x < hi.x && p.y > lo.y && p.y < hi.y && p.z > lo.z && p.z < hi.z
+    }
+
+    /// [`object_code`]'s answer at `p`, in the cube's units `u`, inside this leaf.
+    fn at(&self, u: [T; 3]) -> (Code<'a>, T, Option<(T, V3<T>)>) {
+        let e = map3([0, 1, 2], |k| (u[k] - self.centre[k]) * self.cube.radius);
+        let e = V3 { x: e[0], y: e[1], z: e[2] };
+        (self.code.clone(), self.value - e.length(), Some((self.value, e)))
+    }
+
+    /// [`object_code`]'s answer at `p`, which [`Self::holds`], for `floor`: without the
+    /// bound where the leaf's bound at its centre is not above `floor`.
+    fn reused(&self, p: V3<T>, floor: T) -> (Code<'a>, T, Option<(T, V3<T>)>) {
+        if self.value <= floor {
+            return (self.code.clone(), -T::INFINITY, None);
+        }
+        let q = (p - self.cube.centre) * self.cube.inv;
+        self.at([q.x, q.y, q.z])
+    }
 }
 
 /// An object's cell cube in `T`, as the kernel packs it: its centre, `1 / radius` rounded
@@ -265,10 +325,11 @@ fn staged_code<'a, T: Real>(
     k: usize,
     p: V3<T>,
     leaf: Option<&mut Option<Leaf<'a, T>>>,
+    floor: T,
     stages: Stages,
 ) -> (Code<'a>, T, Option<(T, V3<T>)>) {
     if stages.regions {
-        return object_code(tape, k, p, leaf);
+        return object_code(tape, k, p, leaf, floor);
     }
     let o = &tape.objects[k];
     (Code::Range(o.start as usize..o.end as usize), -T::INFINITY, None)
@@ -279,7 +340,8 @@ fn staged_code<'a, T: Real>(
 /// bound at `p`, where the object has cells and `p` is inside their cube; else its
 /// instructions and `-inf`. With a cell, also the cell's bound at its centre and `p` less
 /// that centre, for the step's reach. `leaf` is the ray's last leaf, reused where `p` is
-/// in it, and replaced by this one.
+/// in it, and replaced by this one. The bound is only needed above `floor`: where the
+/// reused leaf's bound at its centre is not, the bound at `p` is given as `-inf`.
 ///
 /// The lookup runs in `T` on the packed values (`1 / radius` rounded once), as the kernel
 /// does (`object_code` in `objects.wgsl`): `p`'s cell at the deepest level, as integer
@@ -290,11 +352,17 @@ pub(super) fn object_code<'a, T: Real>(
     k: usize,
     p: V3<T>,
     leaf: Option<&mut Option<Leaf<'a, T>>>,
+    floor: T,
 ) -> (Code<'a>, T, Option<(T, V3<T>)>) {
     let o = &tape.objects[k];
     let range = (Code::Range(o.start as usize..o.end as usize), -T::INFINITY, None);
     let Some(mut node) = o.cells else { return range };
     let last = leaf.as_deref().and_then(|l| l.as_ref()).filter(|l| l.object == k);
+    if let Some(l) = last
+        && l.holds(p)
+    {
+        return l.reused(p, floor);
+    }
     let cube = last.map_or_else(
         || {
             let (b, c) = (&o.bounds, |x: f64| T::of(x));
@@ -314,16 +382,10 @@ pub(super) fn object_code<'a, T: Real>(
     let cells = T::of((1u32 << CELL_DEPTH) as f64);
     let half = T::of(0.5);
     let at = map3(u, |x| (((x + T::ONE) * half * cells).f64() as u32).min((1 << CELL_DEPTH) - 1));
-    // The leaf's value at `p`.
-    let found = |l: &Leaf<'a, T>| {
-        let e = map3([0, 1, 2], |k| (u[k] - l.centre[k]) * cube.radius);
-        let e = V3 { x: e[0], y: e[1], z: e[2] };
-        (l.code.clone(), l.value - e.length(), Some((l.value, e)))
-    };
     if let Some(l) = last
         && (0..3).all(|i| at[i] >> (CELL_DEPTH - l.level) == l.index[i])
     {
-        return found(l);
+        return l.at(u);
     }
     for level in 0..=CELL_DEPTH {
         match tape.cells[node as usize] {
@@ -336,8 +398,9 @@ pub(super) fn object_code<'a, T: Real>(
                 // Its centre in the cube's units, from its index at its level.
                 let size = T::of((1u32 << level) as f64);
                 let centre = map3(index, |i| (T::of(i as f64) + half) / size * T::of(2.0) - T::ONE);
-                let l = Leaf { object: k, cube, level, index, centre, code, value: T::of(bound) };
-                let out = found(&l);
+                let inner = inner_box(&o.bounds, level, index);
+                let l = Leaf { object: k, cube, level, index, centre, code, value: T::of(bound), inner };
+                let out = l.at(u);
                 if let Some(slot) = leaf {
                     *slot = Some(l);
                 }
@@ -351,6 +414,20 @@ pub(super) fn object_code<'a, T: Real>(
     }
     // A tree is at most CELL_DEPTH deep, so this is not reached.
     range
+}
+
+/// The world box of the cell of `index` at `level` of the cube about `bounds`, shrunk by
+/// [`INSIDE_MARGIN`].
+fn inner_box<T: Real>(bounds: &Bounds, level: u32, index: [u32; 3]) -> [V3<T>; 2] {
+    let (c, r) = (bounds.center, bounds.radius);
+    let margin = INSIDE_MARGIN * (r + c.abs().max_element());
+    let size = (1u32 << level) as f64;
+    let side = |i: u32, a: usize, e: f64| T::of(c[a] + r * ((i as f64 + e) / size * 2.0 - 1.0));
+    let corner = |e: f64, m: f64| {
+        let x = map3([0, 1, 2], |a| side(index[a], a, e) + T::of(m * margin));
+        v3(x[0], x[1], x[2])
+    };
+    [corner(0.0, 1.0), corner(1.0, -1.0)]
 }
 
 /// `f` over the three entries of `a`: `[T; 3]::map`, which the compiler leaves out of

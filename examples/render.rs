@@ -9,6 +9,7 @@
 
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
+use std::time::Instant;
 
 use clap::{Parser, ValueEnum};
 use sdfmarch::compile::Tape;
@@ -102,7 +103,8 @@ pub struct Args {
     /// as lavapipe compile the kernel at its first dispatch).
     #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u32).range(1..=100))]
     repeat: u32,
-    /// Write render statistics as JSON.
+    /// Write render statistics as JSON, with the scene's compile time beside them
+    /// (`compile_ms`: the tape, its cells and all, which `wall_ms` does not include).
     #[arg(long)]
     stats_json: Option<PathBuf>,
 }
@@ -206,7 +208,9 @@ pub fn run(args: Args) -> sdfmarch::Result<()> {
     file.settings.shading &= !args.depth_only;
     file.settings.refine &= !args.no_refine;
     file.settings.validate()?;
+    let start = Instant::now();
     let tape = Tape::compile(&file.scene)?;
+    let compile_ms = start.elapsed().as_secs_f64() * 1e3;
     let gpu = match args.device {
         Device::Cpu => None,
         Device::Gpu => Some(Renderer::headless()?),
@@ -265,13 +269,14 @@ pub fn run(args: Args) -> sdfmarch::Result<()> {
     }
     let s = &frame.stats;
     eprintln!(
-        "{}: {}x{}, {} hits, {:.1} steps/pixel, {:.0} node evals/pixel, {:.1} ms wall{}",
+        "{}: {}x{}, {} hits, {:.1} steps/pixel, {:.0} node evals/pixel, {:.1} ms compile, {:.1} ms wall{}",
         s.device,
         s.width,
         s.height,
         s.hits,
         s.steps_per_pixel,
         s.node_evals_per_pixel.unwrap_or(f64::NAN),
+        compile_ms,
         s.wall_ms,
         s.gpu_ms.map(|g| format!(", {g:.2} ms GPU")).unwrap_or_default()
     );
@@ -283,7 +288,9 @@ pub fn run(args: Args) -> sdfmarch::Result<()> {
         );
     }
     if let Some(out) = &stats {
-        let text = serde_json::to_string_pretty(s).expect("stats always serialise");
+        let mut json = serde_json::to_value(s).expect("stats always serialise");
+        json["compile_ms"] = compile_ms.into();
+        let text = serde_json::to_string_pretty(&json).expect("a JSON value always serialises");
         std::fs::write(out.temp.path(), text + "\n")
             .map_err(|source| FileError::Io { path: out.path.display().to_string(), source })?;
     }

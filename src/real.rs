@@ -48,6 +48,11 @@ pub trait Real:
     fn powf(self, e: Self) -> Self;
     /// Whether the value is neither infinite nor NaN.
     fn is_finite(self) -> bool;
+    /// Rounds towards zero to an integer, saturating; as `self.f64() as i64`.
+    fn trunc_i64(self) -> i64;
+    /// Converts from an integer, rounding to nearest; as `Self::of(i as f64)` below
+    /// `2^53`.
+    fn of_i64(i: i64) -> Self;
     /// The smaller of two values (WGSL `min`).
     fn min(self, o: Self) -> Self {
         if o < self { o } else { self }
@@ -83,6 +88,12 @@ macro_rules! impl_real {
             }
             fn f64(self) -> f64 {
                 self as f64
+            }
+            fn trunc_i64(self) -> i64 {
+                self as i64
+            }
+            fn of_i64(i: i64) -> Self {
+                i as $t
             }
             fn abs(self) -> Self {
                 <$t>::abs(self)

@@ -7,6 +7,7 @@ use crate::scene::PrimitiveKind;
 
 /// The distance from `p` to a primitive of kind `kind`, whose packed parameters (see
 /// [`primitive_params`](crate::compile::primitive_params)) start at `q[0]`.
+#[inline(always)]
 pub fn primitive<T: Real>(kind: PrimitiveKind, p: V3<T>, q: &[f64]) -> T {
     let c = |i: usize| T::of(q[i]);
     match kind {

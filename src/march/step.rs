@@ -24,12 +24,15 @@ pub(crate) struct Lattice<T> {
     pub flat: T,
     /// `log2(1 + LATTICE * cone)` if `cone > 0`, else the spacing.
     pub step: T,
+    /// `1 / step`: an orthographic view's index of `t` is `t * inv_step`, within one of
+    /// `t / step`, which is all [`Self::next`] needs.
+    pub inv_step: T,
 }
 
 impl<T: Real> Lattice<T> {
     pub fn new(cone: T, flat: T) -> Self {
         let step = if cone > T::ZERO { (T::ONE + T::of(LATTICE) * cone).log2() } else { T::of(LATTICE) * flat };
-        Lattice { cone, flat, step }
+        Lattice { cone, flat, step, inv_step: T::ONE / step }
     }
 
     /// The hit tolerance at distance `t`.
@@ -39,14 +42,14 @@ impl<T: Real> Lattice<T> {
 
     /// Lattice point `i`.
     fn at(&self, i: i64) -> T {
-        if self.cone > T::ZERO { self.geometric_at(i) } else { T::of(i as f64) * self.step }
+        if self.cone > T::ZERO { self.geometric_at(i) } else { T::of_i64(i) * self.step }
     }
 
     /// Lattice point `i` of a perspective view. Kept out of line: inlined, the compiler
     /// computes `exp2` on both sides of the branch, and an orthographic march pays for it.
     #[inline(never)]
     fn geometric_at(&self, i: i64) -> T {
-        (T::of(i as f64) * self.step).exp2() - self.flat / self.cone
+        (T::of_i64(i) * self.step).exp2() - self.flat / self.cone
     }
 
     /// The plain step from `t`, where `d` less the tolerance is `g`: past the end of the
@@ -54,7 +57,10 @@ impl<T: Real> Lattice<T> {
     /// point the cone leaves unseen. Where the cone ends at a surface, that point is the
     /// contact, one evaluation sooner than from the cone's end.
     pub fn plain_step(&self, t: T, g: T) -> T {
-        self.next(t + g / (T::ONE + self.cone))
+        // An orthographic view's cone is 0, where the quotient is `g` itself: its march
+        // skips the division, whose latency is on the path from one step to the next.
+        let past = if self.cone == T::ZERO { g } else { g / (T::ONE + self.cone) };
+        self.next(t + past)
     }
 
     /// The index of `t` on a perspective view's lattice, out of line as
@@ -67,15 +73,15 @@ impl<T: Real> Lattice<T> {
     /// The first lattice point after `t`; `t` itself past [`LATTICE_RANGE`] points from
     /// the first, or where it is not a number.
     fn next(&self, t: T) -> T {
-        let x = if self.cone > T::ZERO { self.geometric_index(t) } else { t / self.step };
+        let x = if self.cone > T::ZERO { self.geometric_index(t) } else { t * self.inv_step };
         if !x.is_finite() || x.abs() >= T::of(LATTICE_RANGE) {
             return t;
         }
         // Rounding leaves `x` within one of the index of the last point at or before `t`
         // (points within 1e-30 of the eye share the first one). Its floor, without the
         // library call that `floor` is on the baseline x86-64 target:
-        let (x, i) = (x.f64(), x.f64() as i64);
-        let i = if (i as f64) > x { i - 1 } else { i };
+        let i = x.trunc_i64();
+        let i = if T::of_i64(i) > x { i - 1 } else { i };
         let (before, after) = (self.at(i), self.at(i + 1));
         if after <= t {
             self.at(i + 2)

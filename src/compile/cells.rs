@@ -23,7 +23,7 @@
 //! [`CELL_DEPTH`] levels and within budgets that keep the compile time and the buffer
 //! linear in the tape. Identical leaf tapes of an object are stored once.
 
-use std::collections::HashMap;
+use rustc_hash::FxHashMap;
 
 use glam::DVec3;
 
@@ -220,6 +220,11 @@ impl Tape {
             None => primitive(kind, v3(p.x, p.y, p.z), q),
             Some(t) => {
                 let t = &self.transforms[t as usize];
+                // The identity's product is `p` itself (for finite `p`), and the scale 1.
+                if t.translation_only {
+                    let l = p + t.offset;
+                    return primitive(kind, v3(l.x, l.y, l.z), q);
+                }
                 let l = t.matrix * p + t.offset;
                 primitive(kind, v3(l.x, l.y, l.z), q) * t.scale
             }
@@ -303,7 +308,7 @@ impl Tape {
         let mut code_left = (CODE_PER_INSTR * len).min((MAX_CELL_CODE as f64 * share) as usize);
         let mut cells = vec![Cell::Leaf { start: 0, end: 0, bound: f64::NEG_INFINITY }];
         let mut leaf_code: Vec<u32> = Vec::new();
-        let mut leaves: HashMap<Vec<u32>, (u32, u32)> = HashMap::new();
+        let mut leaves: FxHashMap<Vec<u32>, (u32, u32)> = FxHashMap::default();
         // This level's cells: node, centre, half side, and the code of their parent.
         let mut codes = vec![code];
         let mut level = vec![(0usize, b.center, b.radius, 0usize)];

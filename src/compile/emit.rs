@@ -1,9 +1,10 @@
 //! The compiler: a scene's blend hierarchy, flattened into a postorder tape with the
 //! shallowest stack, its transforms composed in f64 and its empty nodes left out.
 
-use std::collections::{BTreeSet, HashMap};
+use std::collections::BTreeSet;
 
 use glam::{DMat3, DQuat, DVec3};
+use rustc_hash::FxHashMap;
 
 use super::{Bvh, FeatureSet, Instr, InverseTransform, MIN_PRUNED_LEN, Object, Prune, Tape, primitive_params};
 use crate::scene::{Blend, BlendOp, Bounds, NodeId, NodeKind, Scene};
@@ -145,8 +146,8 @@ impl Tape {
         if roots.is_empty() {
             return Ok(tape);
         }
-        let mut transform_ids: HashMap<[u64; 13], u32> = HashMap::new();
-        let mut param_ids: HashMap<NodeId, u32> = HashMap::new();
+        let mut transform_ids: FxHashMap<[u64; 13], u32> = FxHashMap::default();
+        let mut param_ids: FxHashMap<NodeId, u32> = FxHashMap::default();
         let mut materials = BTreeSet::new();
 
         enum Work {

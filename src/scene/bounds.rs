@@ -1,6 +1,6 @@
 //! Conservative bounding spheres, of shapes and of every node of a scene.
 
-use std::collections::HashMap;
+use rustc_hash::FxHashMap;
 
 use glam::DVec3;
 
@@ -146,7 +146,7 @@ impl Scene {
             Primitive([u32; 8], String),
             Blend([u32; 8], BlendOp, u32, SmoothKernel, [u32; 2]),
         }
-        let mut ids: HashMap<Key, u32> = HashMap::new();
+        let mut ids: FxHashMap<Key, u32> = FxHashMap::default();
         let mut out = Vec::with_capacity(self.nodes.len());
         for node in &self.nodes {
             let t = &node.transform;

@@ -6,9 +6,9 @@
 mod common;
 
 use common::agree::{ROUNDING, assert_agree, assert_cull_agrees};
-use common::gpu::{POISON_COLOR, POISON_COUNT, adapter, gpu_frame, poison, shared};
+use common::gpu::{POISON_COLOR, POISON_COUNT, adapter, gpu_frame, poison, renderer, shared};
 use common::scenes::{blob, tree};
-use common::settings;
+use common::{Rng, settings};
 use glam::Vec3;
 use sdfmarch::compile::Tape;
 use sdfmarch::gpu::{COLOR_FORMAT, KernelKind, RenderTargets, Renderer};
@@ -310,6 +310,99 @@ fn parameter_edit_reuses_the_pipeline() {
         r.set_kernel(KernelKind::Specialised);
         assert_eq!(r.pipeline_builds(), builds, "a parameter edit rebuilt the {kind:?} pipeline");
     }
+}
+
+/// A scene of `n` spheres as roots on a grid in the plane `y = 0`, with a smooth union of
+/// four more (an object with cells) in its middle; the roots' sphere nodes, then the
+/// union's node.
+fn spheres_and_a_blob(n: usize) -> (Scene, Vec<sdfmarch::scene::NodeId>, sdfmarch::scene::NodeId) {
+    let mut scene = Scene::new();
+    let m = scene.add_material(Material::new(Vec3::new(0.6, 0.5, 0.4))).unwrap();
+    let side = (n as f32).sqrt().ceil() as usize;
+    let at = |i: usize| Vec3::new(i as f32 - (side as f32 - 1.0) / 2.0, 0.0, 0.0) * 0.6;
+    let mut spheres = Vec::new();
+    for i in 0..n {
+        let id = scene.add_primitive(Primitive::Sphere { radius: 0.2 }, m).unwrap();
+        let translation = at(i % side) + Vec3::new(0.0, 0.0, 0.6 * (i / side) as f32 - 0.3 * side as f32);
+        scene.set_transform(id, Transform { translation, ..Transform::default() }).unwrap();
+        scene.add_root(id).unwrap();
+        spheres.push(id);
+    }
+    let mut blob = None;
+    for k in 0..4 {
+        let id = scene.add_primitive(Primitive::Sphere { radius: 0.15 }, m).unwrap();
+        let translation = Vec3::new(0.15 * k as f32, 0.5, 0.0);
+        scene.set_transform(id, Transform { translation, ..Transform::default() }).unwrap();
+        blob = Some(match blob {
+            None => id,
+            Some(b) => scene.add_blend(Blend::smooth_union(0.1), b, id).unwrap(),
+        });
+    }
+    let blob = blob.unwrap();
+    scene.add_root(blob).unwrap();
+    (scene, spheres, blob)
+}
+
+/// Two frames of the same device are the same picture: colour and depth bit for bit.
+fn assert_same_picture(what: &str, a: &Frame, b: &Frame) {
+    assert!(a.color == b.color, "{what}: the colours differ");
+    let bits = |f: &Frame| f.depth.iter().map(|d| d.to_bits()).collect::<Vec<_>>();
+    assert!(bits(a) == bits(b), "{what}: the depths differ");
+}
+
+/// A parameter edit writes only the words it changes into the tape's buffer, a small part
+/// of the tape that a first upload writes whole, and its picture is a fresh upload's.
+#[test]
+fn a_parameter_edit_writes_only_the_words_it_changes() {
+    let Some(mut r) = renderer() else { return };
+    let (mut scene, spheres, _) = spheres_and_a_blob(64);
+    let camera = Camera::perspective_degrees(Vec3::new(0.0, 3.0, 6.0), Vec3::ZERO, 50.0);
+    let (lighting, s) = (Lighting::default(), settings(64));
+    r.upload(&Tape::compile(&scene).unwrap()).unwrap();
+    let whole = r.last_upload_bytes();
+    r.render(&camera, &lighting, &s).unwrap();
+    scene.set_shape(spheres[27], Primitive::Sphere { radius: 0.25 }).unwrap();
+    let tape = Tape::compile(&scene).unwrap();
+    r.upload(&tape).unwrap();
+    let edit = r.last_upload_bytes();
+    assert!(edit > 0 && edit * 16 <= whole, "a radius edit wrote {edit} bytes of the tape's {whole}");
+    let edited = r.render(&camera, &lighting, &s).unwrap();
+    let fresh = gpu_frame(&mut renderer().unwrap(), &tape, &camera, &lighting, &s);
+    assert_same_picture("after the edit", &edited, &fresh);
+}
+
+/// A thousand random edits in a row (radii, positions and a blend's `k`), each uploaded,
+/// with a render from a new camera every hundred, leave the picture that a fresh upload
+/// of the final scene gives.
+#[test]
+fn a_thousand_edits_leave_the_picture_of_a_fresh_upload() {
+    let Some(mut r) = shared() else { return };
+    let mut rng = Rng::new(1000);
+    let (mut scene, spheres, blob) = spheres_and_a_blob(16);
+    let (lighting, s) = (Lighting::default(), settings(48));
+    let mut camera = Camera::perspective_degrees(Vec3::new(0.0, 3.0, 5.0), Vec3::ZERO, 50.0);
+    let mut tape = Tape::compile(&scene).unwrap();
+    for i in 0..1000 {
+        let k = spheres[rng.below(spheres.len())];
+        match rng.below(3) {
+            0 => scene.set_shape(k, Primitive::Sphere { radius: rng.f32(0.05, 0.4) }).unwrap(),
+            1 => {
+                let translation = rng.dvec(1.5).as_vec3();
+                scene.set_transform(k, Transform { translation, ..Transform::default() }).unwrap();
+            }
+            _ => scene.set_blend(blob, Blend::smooth_union(rng.f32(0.01, 0.3))).unwrap(),
+        }
+        tape = Tape::compile(&scene).unwrap();
+        r.upload(&tape).unwrap();
+        if i % 100 == 99 {
+            let eye = rng.dvec(1.0).as_vec3() + Vec3::new(0.0, 3.0, 5.0);
+            camera = Camera::perspective_degrees(eye, Vec3::ZERO, 50.0);
+            r.render(&camera, &lighting, &s).unwrap();
+        }
+    }
+    let edited = r.render(&camera, &lighting, &s).unwrap();
+    let fresh = gpu_frame(&mut renderer().unwrap(), &tape, &camera, &lighting, &s);
+    assert_same_picture("after a thousand edits", &edited, &fresh);
 }
 
 /// Bring your own device: a renderer on a device made here renders through the public

@@ -699,6 +699,7 @@ impl Viewer {
             rows.push(("Hits", c.hits.to_string()));
         }
         rows.push(("Pipeline builds", self.renderer.pipeline_builds().to_string()));
+        rows.push(("Last upload", format!("{} bytes", self.renderer.last_upload_bytes())));
         egui::Grid::new("stats").num_columns(2).show(ui, |ui| {
             for (k, v) in rows {
                 ui.label(k);

@@ -159,7 +159,8 @@ impl Renderer {
     }
 
     /// Uploads a compiled scene. A tape with the same structure as the last one (a
-    /// parameter edit) rewrites the buffer in place and reuses the pipeline.
+    /// parameter edit) reuses the pipeline, and a tape that fits the last one's buffer
+    /// rewrites in place only the words that changed ([`Renderer::last_upload_bytes`]).
     ///
     /// The renderer keeps a copy of the tape: the buffer holds it rebased to an origin
     /// near the eye last rendered ([`docs::stability`](crate::docs::stability)), so that
@@ -170,10 +171,22 @@ impl Renderer {
     /// A tape that fails to upload (too large for the device, say) leaves the last one
     /// uploaded in place.
     pub fn upload(&mut self, tape: &Tape) -> Result<()> {
-        let reuse = self.scene.as_ref().map(|s| s.buffer.clone());
-        let scene = Uploaded::new(&self.device, &self.queue, tape.clone(), DVec3::ZERO, self.kernel, reuse)?;
+        // Rebased to the last origin, as the buffer holds it, so that an edit writes only
+        // the words it changes.
+        let last = self.scene.as_ref();
+        let origin = last.map_or(DVec3::ZERO, |s| s.origin);
+        let scene = Uploaded::new(&self.device, &self.queue, tape.clone(), origin, self.kernel, last)?;
         self.scene = Some(scene);
         Ok(())
+    }
+
+    /// Bytes the last [`Renderer::upload`], or the rebase of a render to a new origin,
+    /// wrote into the tape's buffer: where the buffer was reused, only the 4-byte words
+    /// that changed (runs of them, with short gaps between them merged in), so that a
+    /// parameter edit writes a few hundred bytes; else the whole packed tape. 0 before the
+    /// first upload.
+    pub fn last_upload_bytes(&self) -> u64 {
+        self.scene.as_ref().map_or(0, |s| s.written)
     }
 
     /// Builds the pipeline that rendering the uploaded scene with `lighting` and

@@ -17,6 +17,10 @@ pub(super) struct Uploaded {
     /// The origin of the buffer's copy.
     pub origin: DVec3,
     pub buffer: wgpu::Buffer,
+    /// The bytes the buffer holds from its start.
+    packed: Vec<u8>,
+    /// Bytes the last write wrote into the buffer.
+    pub written: u64,
     /// The kernel kind chosen when the tape was uploaded.
     pub kind: KernelKind,
     /// The kernel key, before the per-render choice of unrolling and shading.
@@ -28,19 +32,19 @@ pub(super) struct Uploaded {
 }
 
 impl Uploaded {
-    /// Uploads `tape` rebased to `origin`, for kernels of `kind`, into `reuse` where that
-    /// buffer is large enough, else into a new one.
+    /// Uploads `tape` rebased to `origin`, for kernels of `kind`, into the buffer of
+    /// `last` where that is large enough (writing only what changed), else into a new one.
     pub fn new(
         device: &wgpu::Device,
         queue: &wgpu::Queue,
         tape: Tape,
         origin: DVec3,
         kind: KernelKind,
-        reuse: Option<wgpu::Buffer>,
+        last: Option<&Uploaded>,
     ) -> Result<Uploaded> {
         let rebased = tape.rebased(origin);
         let key = KernelKey::for_tape(&rebased, kind, 1)?;
-        let buffer = write(device, queue, &rebased, reuse)?;
+        let (buffer, packed, written) = write(device, queue, &rebased, last.map(|l| (&l.buffer, &l.packed[..])))?;
         // An object's evaluation: its turn of the object loop, its instructions (no cell's
         // are more) and the descent to its cell.
         let object_iterations: Vec<u64> = tape
@@ -54,7 +58,7 @@ impl Uploaded {
             false => 0,
         };
         let loop_iterations = (tape.len() as u64 + 1).max(object_iterations.iter().sum::<u64>() + walk);
-        Ok(Uploaded { tape, rebased, origin, buffer, kind, key, loop_iterations, object_iterations })
+        Ok(Uploaded { tape, rebased, origin, buffer, packed, written, kind, key, loop_iterations, object_iterations })
     }
 
     /// Makes the buffer hold the tape rebased to `origin`; on an error it is unchanged.
@@ -64,18 +68,25 @@ impl Uploaded {
         }
         let rebased = self.tape.rebased(origin);
         let key = KernelKey::for_tape(&rebased, self.kind, 1)?;
-        let buffer = write(device, queue, &rebased, Some(self.buffer.clone()))?;
+        let (buffer, packed, written) = write(device, queue, &rebased, Some((&self.buffer, &self.packed)))?;
         (self.rebased, self.origin, self.key, self.buffer) = (rebased, origin, key, buffer);
+        (self.packed, self.written) = (packed, written);
         Ok(())
     }
 }
 
-/// Packs `tape` into `reuse` where it fits, else into a new buffer, after checking its
-/// size against the device's limits. Every check comes before the write, so a failure
-/// leaves `reuse` as it was.
-fn write(device: &wgpu::Device, queue: &wgpu::Queue, tape: &Tape, reuse: Option<wgpu::Buffer>) -> Result<wgpu::Buffer> {
-    let packed = PackedTape::pack(tape)?;
-    let size = packed.bytes.len() as u64;
+/// Packs `tape` into the buffer of `reuse`, which holds the bytes given beside it, where
+/// it fits, writing only the words that differ ([`changed_runs`]); else into a new buffer.
+/// Checks the size against the device's limits first, so a failure leaves `reuse` as it
+/// was. Returns the buffer, the bytes it now holds and how many were written.
+fn write(
+    device: &wgpu::Device,
+    queue: &wgpu::Queue,
+    tape: &Tape,
+    reuse: Option<(&wgpu::Buffer, &[u8])>,
+) -> Result<(wgpu::Buffer, Vec<u8>, u64)> {
+    let packed = PackedTape::pack(tape)?.bytes;
+    let size = packed.len() as u64;
     let limits = device.limits();
     for (what, limit) in [
         ("the tape's size in bytes", limits.max_storage_buffer_binding_size),
@@ -85,20 +96,96 @@ fn write(device: &wgpu::Device, queue: &wgpu::Queue, tape: &Tape, reuse: Option<
             return Err(GpuError::DeviceLimit { what, value: size, limit }.into());
         }
     }
-    let buffer = match reuse {
-        Some(b) if b.size() >= size => b,
-        _ => {
-            let scope = device.push_error_scope(wgpu::ErrorFilter::OutOfMemory);
-            let buffer = device.create_buffer(&wgpu::BufferDescriptor {
-                label: Some("sdfmarch tape"),
-                size,
-                usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST,
-                mapped_at_creation: false,
-            });
-            block_on_scope(scope)?;
-            buffer
+    if let Some((buffer, old)) = reuse
+        && buffer.size() >= size
+    {
+        let mut written = 0;
+        for run in changed_runs(old, &packed) {
+            let bytes = &packed[run.start * 4..run.end * 4];
+            queue.write_buffer(buffer, run.start as u64 * 4, bytes);
+            written += bytes.len() as u64;
         }
+        return Ok((buffer.clone(), packed, written));
+    }
+    let buffer = {
+        let scope = device.push_error_scope(wgpu::ErrorFilter::OutOfMemory);
+        let buffer = device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("sdfmarch tape"),
+            size,
+            usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
+        block_on_scope(scope)?;
+        buffer
     };
-    queue.write_buffer(&buffer, 0, &packed.bytes);
-    Ok(buffer)
+    queue.write_buffer(&buffer, 0, &packed);
+    Ok((buffer, packed, size))
+}
+
+/// Unchanged words between two changed ones up to which one write covers both: a write
+/// costs a call and a staging copy, so short gaps go with their neighbours.
+const MERGE_GAP: usize = 16;
+
+/// The runs of 4-byte words (as word ranges) where `new` differs from `old` or lies past
+/// its end, gaps under [`MERGE_GAP`] words merged into their runs. `new` is a whole
+/// number of words, as a packed tape is.
+fn changed_runs(old: &[u8], new: &[u8]) -> Vec<std::ops::Range<usize>> {
+    let differs = |w: usize| old.get(w * 4..w * 4 + 4) != Some(&new[w * 4..w * 4 + 4]);
+    let mut runs: Vec<std::ops::Range<usize>> = Vec::new();
+    for w in (0..new.len() / 4).filter(|&w| differs(w)) {
+        match runs.last_mut() {
+            Some(run) if w - run.end < MERGE_GAP => run.end = w + 1,
+            _ => runs.push(w..w + 1),
+        }
+    }
+    runs
+}
+
+#[cfg(test)]
+mod tests {
+    use super::{MERGE_GAP, changed_runs};
+
+    /// The runs cover every word that differs or is new, and leave out every stretch of
+    /// `MERGE_GAP` unchanged words: checked word by word against random edits.
+    #[test]
+    fn changed_runs_cover_the_changes_and_skip_long_stretches() {
+        let mut x = 0x2545_f491_4f6c_dd1du64;
+        let mut next = move || {
+            x ^= x << 13;
+            x ^= x >> 7;
+            x ^= x << 17;
+            x
+        };
+        for _ in 0..200 {
+            let old: Vec<u8> = (0..4 * (next() % 300) as usize).map(|_| next() as u8).collect();
+            let mut new = old.clone();
+            new.resize(old.len() + 4 * (next() % 40) as usize, 7);
+            new.truncate(4 * (next() as usize % (new.len() / 4 + 1)));
+            for _ in 0..next() % 6 {
+                if !new.is_empty() {
+                    let at = next() as usize % new.len();
+                    new[at] ^= 1 + (next() % 255) as u8;
+                }
+            }
+            let runs = changed_runs(&old, &new);
+            let covered = |w: usize| runs.iter().any(|r| r.contains(&w));
+            for w in 0..new.len() / 4 {
+                if old.get(w * 4..w * 4 + 4) != Some(&new[w * 4..w * 4 + 4]) {
+                    assert!(covered(w), "word {w} changed but is not written");
+                }
+            }
+            for pair in runs.windows(2) {
+                assert!(pair[1].start - pair[0].end >= MERGE_GAP, "{pair:?}: a short gap is not merged");
+            }
+            let same_old = |w: usize| old.get(w * 4..w * 4 + 4) == Some(&new[w * 4..w * 4 + 4]);
+            for r in &runs {
+                assert!(!same_old(r.start) && !same_old(r.end - 1), "{r:?} starts or ends on an unchanged word");
+                let mut stretch = 0;
+                for w in r.clone() {
+                    stretch = if same_old(w) { stretch + 1 } else { 0 };
+                    assert!(stretch < MERGE_GAP, "{r:?} writes {stretch} unchanged words in a row");
+                }
+            }
+        }
+    }
 }

@@ -81,8 +81,9 @@ pub struct InverseTransform {
     /// Uniform world scale of the local frame.
     pub scale: f64,
     /// Whether `matrix` is the identity and `scale` 1, so that `p + offset` is the local
-    /// point and its distance the world one: the CPU path then skips the product.
-    pub translation_only: bool,
+    /// point and its distance the world one: the CPU path then skips the product. Derived
+    /// from the other fields by [`InverseTransform::new`], the one way to make one.
+    pub(crate) translation_only: bool,
 }
 
 impl InverseTransform {

@@ -18,4 +18,7 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
     textureStore(out_color, id.xy, vec4f(encode_srgb(px.color), 1.0));
     textureStore(out_depth, id.xy, vec4f(px.depth, 0.0, 0.0, 0.0));
     textureStore(out_counts, id.xy, vec4<u32>(px.steps, px.evals, 0u, 0u));
+    // Normals and materials, where the targets have a surface plane
+    // (`shaders/variants/store_*surface.wgsl`).
+    store_surface(id.xy, px);
 }

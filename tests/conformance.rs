@@ -28,7 +28,7 @@
 //! on either side (measured on the CPU: at most 0.75 eps32 (|o| + t*) beyond the surface
 //! and 0.28 over the bound short of it). Their normals get `eps32 (|o| + t*) / h` more,
 //! the rounding of a tap over the tap spacing `h` (measured: at most 0.1 of it). The GPU
-//! returns no normals or material ids; its depths and hits are checked alike.
+//! returns its normals and material ids from the surface plane, and is checked alike.
 
 mod common;
 

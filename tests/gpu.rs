@@ -273,15 +273,65 @@ fn every_pixel_is_written() {
     let f = SceneFile::load("examples/scenes/showcase.json").unwrap();
     let (w, h) = (67, 45); // not multiples of the 8x8 workgroup
     let s = RenderSettings { width: w, height: h, ..f.settings };
-    let targets = RenderTargets::new(r.device(), w, h).unwrap();
+    let targets = RenderTargets::new(r.device(), w, h).unwrap().with_surface();
     poison(&r, &targets);
     r.upload(&Tape::compile(&f.scene).unwrap()).unwrap();
     r.render_to(&targets, &f.camera, &f.lighting, &s).unwrap();
-    let sdfmarch::gpu::Readback { color, depth, counts, .. } = r.read_targets(&targets).unwrap();
+    let sdfmarch::gpu::Readback { color, depth, counts, normals, material_ids, .. } = r.read_targets(&targets).unwrap();
     assert!(color.chunks(4).all(|c| c != POISON_COLOR), "a colour texel kept its poison");
     assert!(color.chunks(4).all(|c| c[3] == 255), "alpha not written");
     assert!(depth.iter().all(|d| !d.is_nan()), "a depth texel kept its poison");
     assert!(counts.iter().flatten().all(|&c| c != POISON_COUNT), "a counter texel kept its poison");
+    let (normals, materials) = (normals.unwrap(), material_ids.unwrap());
+    // The poison's bits are a NaN normal and a material past the scene's.
+    let count = f.scene.materials().len() as u32;
+    assert!(normals.iter().flatten().all(|n| !n.is_nan()), "a normal kept its poison");
+    assert!(materials.iter().zip(&depth).all(|(&m, d)| if d.is_finite() { m < count } else { m == u32::MAX }));
+}
+
+/// Targets with a surface plane in a caller's colour texture (the viewer's) get the f32
+/// CPU's normals and material ids (`tests/conformance.rs` holds them to the closed-form
+/// normals), and zero and `u32::MAX` on a miss. With the plane, shading off and the
+/// fragment pass are refused by name, rather than leaving it unwritten.
+#[test]
+fn the_surface_plane_holds_the_cpus_normals_and_materials() {
+    let Some(mut r) = shared() else { return };
+    let mut scene = Scene::new();
+    let red = scene.add_material(Material::new(Vec3::new(0.8, 0.1, 0.1))).unwrap();
+    let blue = scene.add_material(Material::new(Vec3::new(0.1, 0.1, 0.8))).unwrap();
+    let ball = scene.add_primitive(Primitive::Sphere { radius: 0.6 }, red).unwrap();
+    let cube = scene.add_primitive(Primitive::Box { half_extents: Vec3::splat(0.4) }, blue).unwrap();
+    scene.set_transform(cube, Transform::from_translation(Vec3::new(1.5, 0.0, 0.0))).unwrap();
+    let root = scene.add_blend(Blend::smooth_union(0.2), ball, cube).unwrap();
+    scene.add_root(root).unwrap();
+    let camera = Camera::perspective_degrees(Vec3::new(0.5, 0.4, 4.0), Vec3::new(0.5, 0.0, 0.0), 45.0);
+    let tape = Tape::compile(&scene).unwrap();
+    r.upload(&tape).unwrap();
+    let s = settings(96);
+    let usage = wgpu::TextureUsages::STORAGE_BINDING | wgpu::TextureUsages::COPY_SRC;
+    let color = color_texture(r.device(), 96, 96, usage);
+    let targets = RenderTargets::with_color(r.device(), color).unwrap().with_surface();
+    let gpu = r.render_to(&targets, &camera, &Lighting::default(), &s).unwrap();
+    let cpu = sdfmarch::cpu::render::<f32>(&tape, &camera, &Lighting::default(), &s).unwrap();
+    let g = assert_agree("the surface plane", &gpu, &cpu, ROUNDING);
+    let (normals, materials) = (gpu.normals.as_ref().unwrap(), gpu.material_ids.as_ref().unwrap());
+    for (px, d) in gpu.depth.iter().enumerate() {
+        if !d.is_finite() {
+            assert_eq!((normals[px], materials[px]), ([0.0; 3], u32::MAX), "pixel {px}: a miss");
+        }
+    }
+    let on = |m: sdfmarch::scene::MaterialId| materials.iter().filter(|&&x| x == m.index() as u32).count();
+    assert!(on(red) > 500 && on(blue) > 300, "{} and {} pixels of each material ({g:?})", on(red), on(blue));
+    let refused = |result: sdfmarch::Result<Frame>, needle: &str| match result {
+        Err(Error::Gpu(GpuError::Target(reason))) => assert!(reason.contains(needle), "{reason}"),
+        other => panic!("expected a target error naming {needle:?}, got {other:?}"),
+    };
+    let depth_only = RenderSettings { shading: false, ..s };
+    refused(r.render_to(&targets, &camera, &Lighting::default(), &depth_only), "depth-only");
+    let own = RenderTargets::new(r.device(), 96, 96).unwrap().with_surface();
+    r.set_pass(sdfmarch::gpu::Pass::Fragment);
+    refused(r.render_to(&own, &camera, &Lighting::default(), &s), "surface plane");
+    r.set_pass(sdfmarch::gpu::Pass::Compute);
 }
 
 /// A parameter edit rewrites the buffer and reuses the pipeline, interpreted or

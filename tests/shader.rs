@@ -247,6 +247,8 @@ fn each_pass_has_its_entry_points() {
             ("vertex_main".to_string(), naga::ShaderStage::Vertex)
         ]
     );
-    assert_eq!((storage_textures(&compute), storage_textures(&fragment)), (3, 0));
+    // The surface plane is bound only by the kernel for targets that have one.
+    let surfaced = Kernel::assemble(KernelKey { surface: true, ..key }).specialised_module().unwrap();
+    assert_eq!((storage_textures(&compute), storage_textures(&surfaced), storage_textures(&fragment)), (3, 4, 0));
     assert!(has(&function_names(&fragment), "trace_pixel") && has(&function_names(&fragment), "march"));
 }

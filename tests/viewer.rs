@@ -58,10 +58,10 @@ fn temp_file(name: &str, text: &str) -> PathBuf {
     path
 }
 
-/// The viewer's last frame, read back.
+/// What the viewer's viewport shows, read back.
 fn picture(h: &Harness<'_, Viewer>) -> sdfmarch::image::RgbaImage {
     let v = h.state();
-    v.viewport.screenshot(&v.renderer).expect("a frame was rendered")
+    v.viewport.screenshot(v.mode).expect("a frame was rendered")
 }
 
 /// Framing fits the bounding sphere into the narrower field of view: a portrait viewport
@@ -202,6 +202,71 @@ fn a_broken_file_shows_its_error_and_keeps_the_scene() {
     let shown = h.get_by_label_contains("error:").value().unwrap_or_default();
     assert!(shown.contains("nodes[0]") && shown.contains("radius"), "the error names the field: {shown}");
     assert!(h.state().doc == before, "the scene is kept");
+}
+
+/// Chooses `mode` from the View menu.
+fn view(h: &mut Harness<'_, Viewer>, mode: &str) {
+    h.get_by_label("View").click();
+    h.run();
+    h.get_by_label(mode).click();
+    h.run();
+}
+
+/// The normals and material-id views show the library's surface plane: on every pixel
+/// where the library's own frame of the view hits, `(n + 1) / 2` of its normal, and its
+/// material's palette colour (`tests/gpu.rs` holds those normals to the CPU's, and
+/// `tests/conformance.rs` to the closed form). One kernel more is built for the plane, and
+/// the tile-list overlay lists a sphere on the tiles over each and nothing between them.
+#[test]
+fn the_normal_and_material_views_show_the_surface_plane() {
+    let mut scene = Scene::new();
+    for (x, albedo) in [(-1.5, Vec3::X), (1.5, Vec3::Z)] {
+        let m = scene.add_material(Material::new(albedo)).expect("material");
+        let s = scene.add_primitive(Primitive::Sphere { radius: 1.0 }, m).expect("sphere");
+        scene.set_transform(s, Transform::from_translation(Vec3::new(x, 0.0, 0.0))).expect("transform");
+        scene.add_root(s).expect("root");
+    }
+    let camera = Camera::perspective_degrees(Vec3::new(0.0, 1.0, 8.0), Vec3::ZERO, 40.0);
+    let file = SceneFile { scene, camera, lighting: Default::default(), settings: RenderSettings::default() };
+    let Some(mut h) = viewer(temp_file("two-materials.json", &file.to_json())) else { return };
+    let builds = h.state().renderer.pipeline_builds();
+    view(&mut h, "Normals");
+    let normals = picture(&h);
+    assert_eq!(h.state().renderer.pipeline_builds(), builds + 1, "the kernel that writes the surface plane");
+    view(&mut h, "Material id");
+    let materials = picture(&h);
+    assert_eq!(h.state().renderer.pipeline_builds(), builds + 1, "the same kernel for both views");
+    let mut r = common::gpu::renderer().expect("a renderer");
+    r.upload(&sdfmarch::compile::Tape::compile(&file.scene).expect("compiles")).expect("upload");
+    let settings = RenderSettings { width: normals.width(), height: normals.height(), ..file.settings };
+    let frame = r.render(&h.state().orbit.camera(), &file.lighting, &settings).expect("renders");
+    let (n, m) = (frame.normals.as_ref().expect("normals"), frame.material_ids.as_ref().expect("materials"));
+    let (mut hits, mut differ) = (0, 0);
+    for (px, d) in frame.depth.iter().enumerate() {
+        let (x, y) = (px as u32 % normals.width(), px as u32 / normals.width());
+        let shown = (normals.get_pixel(x, y).0, materials.get_pixel(x, y).0);
+        if d.is_finite() {
+            hits += 1;
+            let expected = n[px].map(|c| ((c * 0.5 + 0.5) * 255.0).round());
+            let near = (0..3).all(|c| (shown.0[c] as f32 - expected[c]).abs() <= 1.0);
+            if !near || shown.1[..3] != colormap::palette(m[px] as usize).to_array()[..3] {
+                differ += 1;
+            }
+        } else if shown.0 != shown.1 {
+            differ += 1;
+        }
+    }
+    assert!(hits > 1000, "{hits} hits");
+    // The orbit's eye is the file's to a rounding, which may flip a pixel or two.
+    assert!(differ * 500 < frame.depth.len(), "{differ} pixels differ from the library's surface plane");
+    view(&mut h, "Tile-list overlay");
+    let tiles = h.state().tiles.clone().expect("the overlay's lists");
+    let row = tiles.tiles_y / 2 * sdfmarch::compile::TILE_SIZE;
+    let counts: Vec<usize> =
+        (0..tiles.tiles_x).map(|i| tiles.list(i * sdfmarch::compile::TILE_SIZE, row).len()).collect();
+    let first = counts.iter().position(|&n| n == 1).expect("a tile over the left sphere");
+    let last = counts.iter().rposition(|&n| n == 1).expect("a tile over the right sphere");
+    assert!(counts[first..last].contains(&0), "the middle row's lists: {counts:?}");
 }
 
 #[test]

@@ -1,10 +1,8 @@
 //! A frame's errors against the reference.
 
 use sdfmarch::Frame;
-use sdfmarch::compile::Tape;
-use sdfmarch::scene::{Camera, RenderSettings};
 
-use crate::reference::{Reference, hit_normals};
+use crate::reference::Reference;
 
 /// Errors of one frame against the reference.
 #[derive(Clone, Copy, Debug)]
@@ -64,18 +62,9 @@ pub fn measure(reference: &Reference, depth: &[f32], normals: &[[f32; 3]], rgba:
     }
 }
 
-/// A frame's errors against the reference; frames without normals (the GPU's) get them
-/// from their hit points.
-pub fn frame_errors(
-    tape: &Tape,
-    camera: &Camera,
-    settings: &RenderSettings,
-    reference: &Reference,
-    frame: &Frame,
-) -> Errors {
-    let normals = match &frame.normals {
-        Some(n) => n.clone(),
-        None => hit_normals(tape, camera, settings, &frame.depth),
-    };
+/// A frame's errors against the reference; a frame without normals (a depth-only one)
+/// has no normal errors (NaN).
+pub fn frame_errors(reference: &Reference, frame: &Frame) -> Errors {
+    let normals = frame.normals.clone().unwrap_or_else(|| vec![[f32::NAN; 3]; frame.depth.len()]);
     measure(reference, &frame.depth, &normals, frame.color.as_raw())
 }

@@ -213,7 +213,7 @@ fn run(args: Args) -> Result<(), Box<dyn Error>> {
             let settings = setting.apply(&base);
             let frame = warm_render(&mut tracer, &tape, &file, &settings, setting)?;
             if round == 0 {
-                measured.push(frame_errors(&tape, &file.camera, &settings, &reference, &frame));
+                measured.push(frame_errors(&reference, &frame));
             }
             samples[i].push(frame.stats);
             bar.inc(1);

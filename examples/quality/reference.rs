@@ -1,11 +1,9 @@
-//! The reference: the f64 CPU tracer with a tight epsilon, cached under `--out`, and the
-//! normals at a frame's hit points in f64.
+//! The reference: the f64 CPU tracer with a tight epsilon, cached under `--out`.
 
 use std::path::Path;
 
 use sdfmarch::compile::Tape;
-use sdfmarch::cpu::v3;
-use sdfmarch::scene::{Camera, RenderSettings, SceneFile};
+use sdfmarch::scene::{RenderSettings, SceneFile};
 
 use crate::{CACHE_MAGIC, io_error};
 
@@ -88,36 +86,4 @@ pub fn reference(
     std::fs::write(&tmp, reference.encode(w, h)).map_err(io_error(&tmp))?;
     std::fs::rename(&tmp, &path).map_err(io_error(&path))?;
     Ok(reference)
-}
-
-/// The normals at a frame's hit points, with the tracer's four-tap gradient and step, in
-/// f64: for frames that do not carry normals (the GPU's).
-pub fn hit_normals(tape: &Tape, camera: &Camera, settings: &RenderSettings, depth: &[f32]) -> Vec<[f32; 3]> {
-    let (cone, flat) = camera.pixel_footprint(settings.height);
-    let eps = settings.epsilon as f64;
-    let taps = [[1.0, -1.0, -1.0], [-1.0, -1.0, 1.0], [-1.0, 1.0, -1.0], [1.0, 1.0, 1.0]];
-    let mut stack = Vec::with_capacity(tape.max_depth() as usize);
-    let w = settings.width;
-    depth
-        .iter()
-        .enumerate()
-        .map(|(k, &t)| {
-            if !t.is_finite() {
-                return [0.0; 3];
-            }
-            let (o, dir) = camera.ray(k as u32 % w, k as u32 / w, w, settings.height);
-            let p = o + dir * t as f64;
-            let h = (eps * (cone * t as f64 + flat))
-                .max(1e-6 * p.length())
-                .max(sdfmarch::march::TAP_FLOOR * tape.length_scale(settings.max_distance));
-            let mut g = glam::DVec3::ZERO;
-            for tap in taps {
-                let tap = glam::DVec3::from_array(tap);
-                let q = p + tap * h;
-                g += tap * sdfmarch::cpu::eval::<f64, f64>(tape, v3(q.x, q.y, q.z), &mut stack);
-            }
-            let n = g.try_normalize().unwrap_or(-dir);
-            [n.x as f32, n.y as f32, n.z as f32]
-        })
-        .collect()
 }

@@ -4,11 +4,11 @@
 use std::path::{Path as FilePath, PathBuf};
 
 use eframe::{egui, egui_wgpu};
-use sdfmarch::compile::Tape;
+use sdfmarch::compile::{TILE_SIZE, Tape, TileLists};
 use sdfmarch::gpu::{KernelKind, Renderer};
 use sdfmarch::scene::{Blend, BlendOp, Primitive, PrimitiveKind, RenderSettings, SceneFile, SmoothKernel};
 
-use super::colormap::{Quantity, legend};
+use super::colormap::{Quantity, legend, material_legend, normal_legend, ramp};
 use super::document::{Compiled, Document, History, Item, ItemKind, Path, Snapshot, euler_degrees, from_euler_degrees};
 use super::orbit::Orbit;
 use super::viewport::{ViewMode, Viewport, scaled};
@@ -54,6 +54,10 @@ pub struct Viewer {
     pub mode: ViewMode,
     /// Where the viewport was last drawn, in points.
     pub viewport_rect: egui::Rect,
+    /// Whether the tile-list overlay is drawn, and the lists of the last full-resolution
+    /// frame's view.
+    pub tile_overlay: bool,
+    pub tiles: Option<TileLists>,
     /// The false-colour views' ends, per quantity.
     steps_max: f32,
     evals_max: f32,
@@ -107,6 +111,8 @@ impl Viewer {
             viewport: Viewport::new(state),
             mode: ViewMode::Shaded,
             viewport_rect: egui::Rect::NOTHING,
+            tile_overlay: false,
+            tiles: None,
             steps_max: 64.0,
             evals_max: 512.0,
             kernel: KernelKind::default(),
@@ -288,7 +294,7 @@ impl Viewer {
 
     fn screenshot(&mut self) {
         let path = PathBuf::from(&self.screenshot_field);
-        match self.viewport.screenshot(&self.renderer).and_then(|img| {
+        match self.viewport.screenshot(self.mode).and_then(|img| {
             img.save(&path).map_err(|e| sdfmarch::GpuError::Target(format!("{}: {e}", path.display())).into())
         }) {
             Ok(()) => {
@@ -313,7 +319,7 @@ impl Viewer {
             }
             ViewMode::Mapped(Quantity::Steps) => (0.0, self.steps_max),
             ViewMode::Mapped(Quantity::Evaluations) => (0.0, self.evals_max),
-            ViewMode::Shaded => (0.0, 1.0),
+            ViewMode::Mapped(Quantity::Normals | Quantity::Materials) | ViewMode::Shaded => (0.0, 1.0),
         }
     }
 
@@ -400,6 +406,9 @@ impl Viewer {
                         self.mode = *mode;
                         self.changed();
                     }
+                }
+                if ui.checkbox(&mut self.tile_overlay, "Tile-list overlay").changed() {
+                    self.changed();
                 }
                 ui.separator();
                 if ui.checkbox(&mut self.orbit.orthographic, "Orthographic").changed() {
@@ -655,6 +664,16 @@ impl Viewer {
                 Err(e) => self.error = Some(e.to_string()),
             }
         }
+        if let Some(tiles) = &self.tiles {
+            ui.separator();
+            let most = tiles.ranges.iter().map(|r| r[1]).max().unwrap_or(0);
+            ui.label(format!(
+                "Tile lists: {} tiles of {TILE_SIZE} px, {:.1} objects each",
+                tiles.tiles(),
+                tiles.objects_per_tile()
+            ));
+            legend(ui, 0.0, most.max(1) as f32, "objects");
+        }
         if let ViewMode::Mapped(q) = self.mode {
             ui.separator();
             let (low, high) = self.view_range();
@@ -675,6 +694,11 @@ impl Viewer {
                         self.changed();
                     }
                     legend(ui, low, high, "evals");
+                }
+                Quantity::Normals => normal_legend(ui),
+                Quantity::Materials => {
+                    let albedos: Vec<_> = self.doc.materials.iter().map(|m| m.albedo.to_array()).collect();
+                    material_legend(ui, &albedos);
                 }
             }
         }
@@ -748,6 +772,18 @@ impl Viewer {
             let camera = self.orbit.camera();
             let range = self.view_range();
             let (mode, lighting, settings) = (self.mode, self.doc.lighting.clone(), self.doc.settings);
+            self.tiles = self.tile_overlay.then(|| {
+                let (cone, flat) = camera.pixel_footprint(full[1]);
+                let eps = settings.epsilon as f64;
+                TileLists::build(
+                    &self.compiled.tape,
+                    &camera,
+                    full[0],
+                    full[1],
+                    (cone * eps, flat * eps),
+                    settings.max_distance as f64,
+                )
+            });
             match self.viewport.render(
                 &mut self.renderer,
                 full,
@@ -770,6 +806,42 @@ impl Viewer {
         if let Some(id) = self.viewport.texture(self.mode) {
             let uv = egui::Rect::from_min_max(egui::pos2(0.0, 0.0), egui::pos2(1.0, 1.0));
             ui.painter().image(id, rect, uv, egui::Color32::WHITE);
+        }
+        if let Some(tiles) = &self.tiles {
+            draw_tiles(ui, &response, tiles, rect, full);
+        }
+    }
+}
+
+/// The tile-list overlay: each tile of `TILE_SIZE` pixels tinted by how many objects its
+/// list holds, on the ramp from none to the most any tile lists (empty tiles are left
+/// clear), and the hovered tile's count beside the pointer.
+fn draw_tiles(ui: &egui::Ui, response: &egui::Response, tiles: &TileLists, rect: egui::Rect, full: [u32; 2]) {
+    let most = tiles.ranges.iter().map(|r| r[1]).max().unwrap_or(0).max(1);
+    let per_pixel = rect.size() / egui::vec2(full[0] as f32, full[1] as f32);
+    let tile = |i: u32, j: u32| {
+        let min = rect.min + egui::vec2(i as f32, j as f32) * TILE_SIZE as f32 * per_pixel;
+        egui::Rect::from_min_size(min, TILE_SIZE as f32 * per_pixel).intersect(rect)
+    };
+    let painter = ui.painter_at(rect);
+    let line = egui::Stroke::new(0.5, egui::Color32::from_white_alpha(40));
+    for j in 0..tiles.tiles_y {
+        for i in 0..tiles.tiles_x {
+            let n = tiles.list(i * TILE_SIZE, j * TILE_SIZE).len() as u32;
+            if n > 0 {
+                painter.rect_filled(tile(i, j), 0.0, ramp(n as f32 / most as f32).gamma_multiply(0.45));
+            }
+            painter.rect_stroke(tile(i, j), 0.0, line, egui::StrokeKind::Inside);
+        }
+    }
+    if let Some(pos) = response.hover_pos() {
+        let at = (pos - rect.min) / per_pixel;
+        let (x, y) = (at.x as u32, at.y as u32);
+        if x < full[0] && y < full[1] {
+            let (i, j) = (x / TILE_SIZE, y / TILE_SIZE);
+            let text = format!("tile ({i}, {j}): {} objects", tiles.list(x, y).len());
+            let font = egui::FontId::proportional(13.0);
+            painter.text(pos + egui::vec2(14.0, 14.0), egui::Align2::LEFT_TOP, text, font, egui::Color32::WHITE);
         }
     }
 }
@@ -811,7 +883,9 @@ impl Viewer {
 /// The view modes, with their menu names.
 const MODES: &[(ViewMode, &str)] = &[
     (ViewMode::Shaded, "Shaded"),
+    (ViewMode::Mapped(Quantity::Normals), "Normals"),
     (ViewMode::Mapped(Quantity::Depth), "Depth"),
+    (ViewMode::Mapped(Quantity::Materials), "Material id"),
     (ViewMode::Mapped(Quantity::Steps), "Steps heatmap"),
     (ViewMode::Mapped(Quantity::Evaluations), "Node evaluations heatmap"),
 ];

@@ -1,9 +1,10 @@
 // The viewer's false-colour views: depth, steps or node evaluations per pixel, looked up
-// in a colour ramp that the Rust side writes (`colormap.rs`), drawn as a full-screen
-// triangle into the texture egui shows.
+// in a colour ramp, and normals and material ids from the surface plane, the ids in a
+// palette; the Rust side writes both (`colormap.rs`). Drawn as a full-screen triangle
+// into the texture egui shows.
 
 struct Params {
-    // 0: depth, 1: steps, 2: node evaluations.
+    // 0: depth, 1: steps, 2: node evaluations, 3: normals, 4: material ids.
     mode: u32,
     // The values at the ends of the ramp.
     low: f32,
@@ -15,6 +16,11 @@ struct Params {
 @group(0) @binding(1) var counts: texture_2d<u32>;
 @group(0) @binding(2) var ramp: texture_2d<f32>;
 @group(0) @binding(3) var<uniform> params: Params;
+@group(0) @binding(4) var surface: texture_2d<u32>;
+@group(0) @binding(5) var palette: texture_2d<f32>;
+
+// A miss: the background, dark.
+const MISS: vec4f = vec4f(0.05, 0.05, 0.06, 1.0);
 
 @vertex
 fn vertex(@builtin(vertex_index) i: u32) -> @builtin(position) vec4f {
@@ -29,12 +35,26 @@ fn fragment(@builtin(position) at: vec4f) -> @location(0) vec4f {
     switch params.mode {
         case 0u: {
             value = textureLoad(depth, px, 0).x;
-            // A miss: the background, dark.
             if value > 3.0e38 {
-                return vec4f(0.05, 0.05, 0.06, 1.0);
+                return MISS;
             }
         }
         case 1u: { value = f32(textureLoad(counts, px, 0).x); }
+        case 3u: {
+            let s = textureLoad(surface, px, 0);
+            if s.w == 0xffffffffu {
+                return MISS;
+            }
+            // The unit normal's components from [-1, 1] to [0, 1], as the rows' RGB.
+            return vec4f(bitcast<vec3f>(s.xyz) * 0.5 + 0.5, 1.0);
+        }
+        case 4u: {
+            let m = textureLoad(surface, px, 0).w;
+            if m == 0xffffffffu {
+                return MISS;
+            }
+            return textureLoad(palette, vec2<i32>(i32(m % textureDimensions(palette).x), 0), 0);
+        }
         default: { value = f32(textureLoad(counts, px, 0).y); }
     }
     let x = clamp((value - params.low) / max(params.high - params.low, 1e-20), 0.0, 1.0);

@@ -34,6 +34,8 @@ pub enum ViewMode {
 /// One size of targets, with their textures registered with egui.
 struct Planes {
     targets: RenderTargets,
+    /// The same targets with a surface plane, made on the first view that reads it.
+    surfaced: Option<RenderTargets>,
     mapped: wgpu::Texture,
     color_id: egui::TextureId,
     mapped_id: egui::TextureId,
@@ -112,19 +114,25 @@ impl Viewport {
     ) -> sdfmarch::Result<()> {
         let size = scaled(full, scale);
         self.resize(size)?;
-        let planes = self.planes.as_ref().expect("resize made the planes");
+        let planes = self.planes.as_mut().expect("resize made the planes");
+        let surface = matches!(mode, ViewMode::Mapped(q) if q.needs_surface());
+        let targets = match &mut planes.surfaced {
+            Some(surfaced) if surface => &*surfaced,
+            slot @ None if surface => &*slot.insert(planes.targets.clone().with_surface()),
+            _ => &planes.targets,
+        };
         let start = Instant::now();
         let mut encoder = self.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("viewer") });
-        renderer.encode(&mut encoder, &planes.targets, camera, lighting, settings)?;
+        renderer.encode(&mut encoder, targets, camera, lighting, settings)?;
         if let ViewMode::Mapped(q) = mode {
-            let (depth, counts) = (planes.targets.depth(), planes.targets.counts());
-            let (Some(depth), Some(counts)) = (depth, counts) else { unreachable!("the targets have planes") };
+            let (Some(depth), Some(counts)) = (targets.depth(), targets.counts()) else {
+                unreachable!("the targets have planes")
+            };
             self.colormap.encode(
                 &self.device,
                 &self.queue,
                 &mut encoder,
-                depth,
-                counts,
+                (depth, counts, targets.surface()),
                 &planes.mapped,
                 (q, low, high),
             );
@@ -156,13 +164,35 @@ impl Viewport {
         })
     }
 
-    /// The shaded picture of the last frame, as an image.
-    pub fn screenshot(&self, renderer: &Renderer) -> sdfmarch::Result<sdfmarch::image::RgbaImage> {
+    /// What the viewport shows in `mode`, as an image: the last frame's shaded picture or
+    /// its false colours.
+    pub fn screenshot(&self, mode: ViewMode) -> sdfmarch::Result<sdfmarch::image::RgbaImage> {
         let planes = self.planes.as_ref().ok_or(sdfmarch::GpuError::Target("nothing rendered yet".into()))?;
-        let back = renderer.read_targets(&planes.targets)?;
-        let (w, h) = (planes.targets.width(), planes.targets.height());
-        sdfmarch::image::RgbaImage::from_raw(w, h, back.color)
-            .ok_or(sdfmarch::GpuError::Target("the colour readback has the wrong size".into()).into())
+        let texture = if mode == ViewMode::Shaded { planes.targets.color() } else { &planes.mapped };
+        let (w, h) = (texture.width(), texture.height());
+        let row = wgpu::util::align_to(4 * w, wgpu::COPY_BYTES_PER_ROW_ALIGNMENT);
+        let buffer = self.device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("viewer screenshot"),
+            size: row as u64 * h as u64,
+            usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
+        let mut encoder = self.device.create_command_encoder(&Default::default());
+        encoder.copy_texture_to_buffer(
+            texture.as_image_copy(),
+            wgpu::TexelCopyBufferInfo {
+                buffer: &buffer,
+                layout: wgpu::TexelCopyBufferLayout { offset: 0, bytes_per_row: Some(row), rows_per_image: None },
+            },
+            texture.size(),
+        );
+        self.queue.submit([encoder.finish()]);
+        let failed = |e: String| sdfmarch::GpuError::Target(format!("reading the picture back: {e}"));
+        buffer.slice(..).map_async(wgpu::MapMode::Read, |_| {});
+        self.device.poll(wgpu::PollType::wait_indefinitely()).map_err(|e| failed(e.to_string()))?;
+        let mapped = buffer.slice(..).get_mapped_range().map_err(|e| failed(e.to_string()))?;
+        let pixels = mapped.chunks(row as usize).flat_map(|r| &r[..4 * w as usize]).copied().collect();
+        sdfmarch::image::RgbaImage::from_raw(w, h, pixels).ok_or(failed("the wrong size".into()).into())
     }
 
     /// Makes the planes `size` pixels, registering them with egui.
@@ -184,7 +214,11 @@ impl Viewport {
         };
         let use_as = wgpu::TextureUsages::STORAGE_BINDING | wgpu::TextureUsages::COPY_SRC;
         let color = texture("viewer colour", COLOR_FORMAT, use_as);
-        let mapped = texture("viewer false colour", MAPPED_FORMAT, wgpu::TextureUsages::RENDER_ATTACHMENT);
+        let mapped = texture(
+            "viewer false colour",
+            MAPPED_FORMAT,
+            wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_SRC,
+        );
         let (color_view, mapped_view) =
             (color.create_view(&Default::default()), mapped.create_view(&Default::default()));
         let targets = RenderTargets::with_color(&self.device, color)?;
@@ -202,7 +236,7 @@ impl Viewport {
                 egui.register_native_texture(&self.device, &mapped_view, filter),
             ),
         };
-        self.planes = Some(Planes { targets, mapped, color_id, mapped_id });
+        self.planes = Some(Planes { targets, surfaced: None, mapped, color_id, mapped_id });
         Ok(())
     }
 }

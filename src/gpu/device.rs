@@ -4,7 +4,7 @@
 
 use super::config::GpuConfig;
 use super::kernel::Pass;
-use super::targets::{COLOR_FORMAT, COUNTS_FORMAT, DEPTH_FORMAT};
+use super::targets::{COLOR_FORMAT, COUNTS_FORMAT, DEPTH_FORMAT, SURFACE_FORMAT};
 use crate::{GpuError, Result};
 
 /// The first adapter wgpu finds on Vulkan, Metal or DirectX 12 (or on the backends that
@@ -28,12 +28,26 @@ pub(super) fn headless() -> Result<(wgpu::Device, wgpu::Queue)> {
     .map_err(|e| GpuError::RequestDevice(e).into())
 }
 
-/// Whether `device` has what every kernel needs: write-only storage textures of the three
-/// target formats, each tried alone in an error scope, so that the error names the one
-/// missing (the device has no call that says so without its adapter).
+/// Whether `device` has what every kernel needs: four storage textures in the compute
+/// stage, and write-only storage textures of the four target formats, each tried alone in
+/// an error scope, so that the error names the one missing (the device has no call that
+/// says so without its adapter).
 pub(super) fn check_support(device: &wgpu::Device) -> Result<()> {
-    let targets =
-        [(COLOR_FORMAT, "colour target"), (DEPTH_FORMAT, "depth target"), (COUNTS_FORMAT, "per-pixel counters")];
+    let limit = device.limits().max_storage_textures_per_shader_stage;
+    if limit < TARGETS {
+        return Err(GpuError::DeviceLimit {
+            what: "storage textures per shader stage",
+            value: TARGETS as u64,
+            limit: limit as u64,
+        }
+        .into());
+    }
+    let targets = [
+        (COLOR_FORMAT, "colour target"),
+        (DEPTH_FORMAT, "depth target"),
+        (COUNTS_FORMAT, "per-pixel counters"),
+        (SURFACE_FORMAT, "surface plane"),
+    ];
     for (format, what) in targets {
         let scope = device.push_error_scope(wgpu::ErrorFilter::Validation);
         let _probe = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
@@ -79,9 +93,13 @@ pub(super) fn map_read(device: &wgpu::Device, buffer: &wgpu::Buffer, len: u64) -
     Ok(bytes)
 }
 
+/// The storage textures the compute kernel binds: colour, depth, counters and surface.
+const TARGETS: u32 = 4;
+
 /// The bindings of a kernel for `pass`: the tape (0), the configuration (1) and the tile
-/// lists (5), and for the compute pass the colour, depth and counter targets as storage
-/// textures (2 to 4), which the fragment pass writes as attachments instead.
+/// lists (5), and for the compute pass the colour, depth, counter and surface targets as
+/// storage textures (2 to 4, and 6), which the fragment pass writes (all but the surface)
+/// as attachments instead.
 pub(super) fn bind_group_layout(device: &wgpu::Device, pass: Pass) -> wgpu::BindGroupLayout {
     let visibility = match pass {
         Pass::Compute => wgpu::ShaderStages::COMPUTE,
@@ -109,6 +127,7 @@ pub(super) fn bind_group_layout(device: &wgpu::Device, pass: Pass) -> wgpu::Bind
             entry(2, storage_texture(COLOR_FORMAT)),
             entry(3, storage_texture(DEPTH_FORMAT)),
             entry(4, storage_texture(COUNTS_FORMAT)),
+            entry(6, storage_texture(SURFACE_FORMAT)),
         ]);
     }
     device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor { label: Some("sdfmarch"), entries: &entries })

@@ -84,6 +84,9 @@ pub struct KernelKey {
     /// Whether hits are shaded; without it, a depth-only kernel with no normals,
     /// materials, shadows or shading.
     pub shading: bool,
+    /// Whether the compute kernel stores normals and material ids in the surface plane
+    /// (`RenderTargets::with_surface`); only with shading.
+    pub surface: bool,
     /// Whether the walk of the objects' hierarchy is compiled in
     /// ([`FeatureSet::hierarchy`]).
     pub hierarchy: bool,
@@ -129,6 +132,7 @@ impl KernelKey {
             prunes: true,
             materials: true,
             shading: true,
+            surface: false,
             hierarchy: true,
             pass: Pass::Compute,
             structure: 0,
@@ -147,6 +151,7 @@ impl KernelKey {
             prunes: features.prunes,
             materials: features.materials_differ,
             shading: true,
+            surface: false,
             hierarchy: features.hierarchy,
             pass: Pass::Compute,
             structure: 0,

@@ -26,4 +26,4 @@ pub use kernel::{KernelKind, Pass};
 pub use renderer::Renderer;
 #[doc(hidden)]
 pub use shader::Kernel;
-pub use targets::{COLOR_FORMAT, COUNTS_FORMAT, DEPTH_FORMAT, Readback, RenderTargets};
+pub use targets::{COLOR_FORMAT, COUNTS_FORMAT, DEPTH_FORMAT, Readback, RenderTargets, SURFACE_FORMAT};

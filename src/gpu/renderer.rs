@@ -286,6 +286,14 @@ impl Renderer {
         if self.pass == Pass::Fragment {
             targets.check_attachments()?;
         }
+        if targets.has_surface() && !settings.shading {
+            return Err(GpuError::Target(
+                "the surface plane holds normals and materials, which a depth-only render (shading off) does not find"
+                    .into(),
+            )
+            .into());
+        }
+        let key = KernelKey { surface: targets.has_surface(), ..key };
         let bind_group_layout = &self.pipelines.layouts(self.pass).bind_group.clone();
         let pipeline = self.pipelines.get(&self.device, key, &scene.rebased)?;
         let words = lists.as_ref().map_or_else(TileLists::empty_words, TileLists::to_words);
@@ -301,7 +309,7 @@ impl Renderer {
             wgpu::BindGroupEntry { binding: 5, resource: set.tiles.as_entire_binding() },
         ];
         if self.pass == Pass::Compute {
-            for (binding, view) in (2..).zip(&views) {
+            for (binding, view) in [2, 3, 4, 6].into_iter().zip(&views) {
                 entries.push(wgpu::BindGroupEntry { binding, resource: wgpu::BindingResource::TextureView(view) });
             }
         }
@@ -343,7 +351,7 @@ impl Renderer {
                 };
                 let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
                     label: Some("sdfmarch trace"),
-                    color_attachments: &views.iter().map(attachment).collect::<Vec<_>>(),
+                    color_attachments: &views[..3].iter().map(attachment).collect::<Vec<_>>(),
                     depth_stencil_attachment: None,
                     timestamp_writes: queries.map(|query_set| wgpu::RenderPassTimestampWrites {
                         query_set,
@@ -376,16 +384,21 @@ impl Renderer {
     }
 
     /// Renders the uploaded scene into new targets of `settings.width` x `settings.height`
-    /// and reads the result back.
+    /// and reads the result back: with shading, by the compute pass, normals and
+    /// material ids as well, as the CPU path gives them.
     pub fn render(&mut self, camera: &Camera, lighting: &Lighting, settings: &RenderSettings) -> Result<Frame> {
         settings.validate()?;
-        let targets = RenderTargets::new(&self.device, settings.width, settings.height)?;
+        let mut targets = RenderTargets::new(&self.device, settings.width, settings.height)?;
+        if settings.shading && self.pass == Pass::Compute {
+            targets = targets.with_surface();
+        }
         self.render_to(&targets, camera, lighting, settings)
     }
 
     /// Renders the uploaded scene into `targets` (at their size), waits, and reads them
     /// back; the targets need their depth and counter planes ([`RenderTargets::new`] or
-    /// [`RenderTargets::with_color`]).
+    /// [`RenderTargets::with_color`]). The frame has normals and material ids where the
+    /// targets have a surface plane ([`RenderTargets::with_surface`]).
     pub fn render_to(
         &mut self,
         targets: &RenderTargets,
@@ -399,7 +412,7 @@ impl Renderer {
             self.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("sdfmarch") });
         self.encode(&mut encoder, targets, camera, lighting, settings)?;
         self.queue.submit([encoder.finish()]);
-        let Readback { color, depth, counts } = self.read_targets(targets)?;
+        let Readback { color, depth, counts, normals, material_ids } = self.read_targets(targets)?;
         // The readback waited for the device, so this dispatch's timestamps, if it was
         // timed, are mapped by now.
         let gpu_ms = self
@@ -410,7 +423,7 @@ impl Renderer {
         let (width, height) = (targets.width(), targets.height());
         let color = image::RgbaImage::from_raw(width, height, color)
             .ok_or_else(|| GpuError::Target("the colour readback has the wrong size".into()))?;
-        let planes = Planes { color, depth, counts, normals: None, material_ids: None };
+        let planes = Planes { color, depth, counts, normals, material_ids };
         let source = Provenance {
             device: "gpu".into(),
             adapter: Some(self.adapter.clone()),
@@ -421,7 +434,8 @@ impl Renderer {
         Ok(Frame::assemble(width, height, planes, self.last_tiles.as_ref(), settings.max_steps, source))
     }
 
-    /// Copies the three targets back, waiting for the device.
+    /// Copies the targets back (with the surface plane where they have one), waiting for
+    /// the device.
     pub fn read_targets(&self, targets: &RenderTargets) -> Result<Readback> {
         Readback::read(&self.device, &self.queue, targets)
     }

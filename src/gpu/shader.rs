@@ -54,7 +54,7 @@ const VALUES: [&str; 2] = ["distance", "sample"];
 /// Each choice between two parts of the kernel, by what the kernel key says: the
 /// interpreter's loop, plain or unrolled; the interpreters' object distance, unless a
 /// generated kernel brings its own; the material evaluation of several materials or of
-/// one; shading, or depth only.
+/// one; shading, or depth only; the surface plane stored, or not.
 const RANGE_PLAIN: (&str, &str) = wgsl!("shaders/variants/range_plain.wgsl");
 const RANGE_UNROLLED: (&str, &str) = wgsl!("shaders/variants/range_unrolled.wgsl");
 const INTERPRETED_OBJECTS: (&str, &str) = wgsl!("shaders/variants/objects_interpreted.wgsl");
@@ -62,6 +62,8 @@ const SAMPLE_MATERIALS: (&str, &str) = wgsl!("shaders/variants/sample_materials.
 const SAMPLE_ONE_MATERIAL: (&str, &str) = wgsl!("shaders/variants/sample_one_material.wgsl");
 const SURFACE_SHADED: (&str, &str) = wgsl!("shaders/variants/surface_shaded.wgsl");
 const SURFACE_DEPTH_ONLY: (&str, &str) = wgsl!("shaders/variants/surface_depth_only.wgsl");
+const STORE_SURFACE: (&str, &str) = wgsl!("shaders/variants/store_surface.wgsl");
+const STORE_NO_SURFACE: (&str, &str) = wgsl!("shaders/variants/store_no_surface.wgsl");
 
 /// The entry points, one per [`Pass`].
 const COMPUTE: (&str, &str) = wgsl!("shaders/compute.wgsl");
@@ -145,6 +147,7 @@ impl Kernel {
         for (path, text) in [
             if key.materials { SAMPLE_MATERIALS } else { SAMPLE_ONE_MATERIAL },
             if key.shading { SURFACE_SHADED } else { SURFACE_DEPTH_ONLY },
+            if key.surface { STORE_SURFACE } else { STORE_NO_SURFACE },
             objects,
             match key.pass {
                 Pass::Compute => COMPUTE,

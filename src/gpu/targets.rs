@@ -12,12 +12,20 @@ pub const DEPTH_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::R32Float;
 /// The per-pixel counters' format, `Rg32Uint`: steps and tape instructions of the primary
 /// ray.
 pub const COUNTS_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rg32Uint;
+/// The surface plane's format, `Rgba32Uint`: the bits of the unit normal's three `f32`
+/// components (zero on a miss), then the material id (`u32::MAX` on a miss). Read it
+/// with [`Renderer::read_targets`](super::Renderer::read_targets), which decodes it into
+/// [`Readback::normals`] and [`Readback::material_ids`].
+pub const SURFACE_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba32Uint;
 
 /// The textures one dispatch writes, as storage textures (or as attachments of the
 /// fragment pass, [`Pass::Fragment`](super::Pass::Fragment)): colour (sRGB-encoded values in an
 /// [`COLOR_FORMAT`] texture), depth ([`DEPTH_FORMAT`], distance along the unit ray, `+inf`
 /// on a miss) and counters ([`COUNTS_FORMAT`]: steps and tape instructions of the
-/// primary ray). The render's size is the colour target's.
+/// primary ray). The render's size is the colour target's. A surface plane of normals
+/// and material ids ([`SURFACE_FORMAT`]) is written only where the targets have one
+/// ([`RenderTargets::with_surface`]): a kernel for targets without it stores nothing
+/// there.
 ///
 /// Targets belong to the renderer's device: `encode` and `read_targets` refuse targets made
 /// on another device of the same `wgpu::Instance`. (Devices of different instances look
@@ -53,6 +61,9 @@ pub const COUNTS_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rg32Uint;
 /// let view_only = RenderTargets::color_only(device, texture)?;
 /// assert_eq!((view_only.width(), view_only.height()), (all.width(), all.height()));
 /// assert!(view_only.depth().is_none());
+/// // A G-buffer: normals and material ids as well, for a deferred pass of the caller's.
+/// let gbuffer = RenderTargets::new(device, 640, 480)?.with_surface();
+/// assert!(gbuffer.surface().is_some() && all.surface().is_none());
 /// # Ok(())
 /// # }
 /// ```
@@ -63,8 +74,12 @@ pub struct RenderTargets {
     color: wgpu::Texture,
     depth: wgpu::Texture,
     counts: wgpu::Texture,
+    /// The normals and material ids: at the colour's size, or a placeholder.
+    surface: wgpu::Texture,
     /// Whether depth and counts are at the colour's size, rather than placeholders.
     planes: bool,
+    /// Whether the surface plane is at the colour's size, rather than a placeholder.
+    surface_plane: bool,
 }
 
 impl RenderTargets {
@@ -76,7 +91,9 @@ impl RenderTargets {
             color: plane(device, "sdfmarch color", COLOR_FORMAT, width, height),
             depth: plane(device, "sdfmarch depth", DEPTH_FORMAT, width, height),
             counts: plane(device, "sdfmarch counts", COUNTS_FORMAT, width, height),
+            surface: surface_placeholder(device),
             planes: true,
+            surface_plane: false,
         })
     }
 
@@ -110,9 +127,25 @@ impl RenderTargets {
             device: device.clone(),
             depth: plane(device, "sdfmarch depth placeholder", DEPTH_FORMAT, 1, 1),
             counts: plane(device, "sdfmarch counts placeholder", COUNTS_FORMAT, 1, 1),
+            surface: surface_placeholder(device),
             color,
             planes: false,
+            surface_plane: false,
         })
+    }
+
+    /// Adds a surface plane at the targets' size ([`SURFACE_FORMAT`]: normals and
+    /// material ids), which the kernel then writes and
+    /// [`Renderer::read_targets`](super::Renderer::read_targets) reads back. A render into
+    /// targets with a surface plane needs shading on (`RenderSettings::shading`), as a
+    /// depth-only kernel finds no normals; the fragment pass does not draw one.
+    pub fn with_surface(self) -> RenderTargets {
+        let (w, h) = (self.width(), self.height());
+        RenderTargets {
+            surface: plane(&self.device, "sdfmarch surface", SURFACE_FORMAT, w, h),
+            surface_plane: true,
+            ..self
+        }
     }
 
     /// Width in pixels: the render's.
@@ -141,14 +174,26 @@ impl RenderTargets {
         self.planes.then_some(&self.counts)
     }
 
-    /// The three textures the kernel binds, placeholders included, once the targets are
-    /// known to be on `device`. (wgpu tells devices apart only within one `Instance`: a
-    /// device of another instance can pass for this one, and then wgpu panics.)
-    pub(super) fn bound(&self, device: &wgpu::Device) -> Result<[&wgpu::Texture; 3]> {
+    /// The surface plane (normals, material ids); `None` unless
+    /// [`RenderTargets::with_surface`] added it.
+    pub fn surface(&self) -> Option<&wgpu::Texture> {
+        self.surface_plane.then_some(&self.surface)
+    }
+
+    /// Whether the kernel writes the surface plane.
+    pub(super) fn has_surface(&self) -> bool {
+        self.surface_plane
+    }
+
+    /// The four textures the compute kernel binds (colour, depth, counters, surface),
+    /// placeholders included, once the targets are known to be on `device`. (wgpu tells
+    /// devices apart only within one `Instance`: a device of another instance can pass for
+    /// this one, and then wgpu panics.)
+    pub(super) fn bound(&self, device: &wgpu::Device) -> Result<[&wgpu::Texture; 4]> {
         if self.device != *device {
             return Err(GpuError::Target("the targets were made on another device than the renderer's".into()).into());
         }
-        Ok([&self.color, &self.depth, &self.counts])
+        Ok([&self.color, &self.depth, &self.counts, &self.surface])
     }
 
     /// Checks that the fragment pass can draw into the targets: a caller's colour texture
@@ -173,8 +218,20 @@ impl RenderTargets {
             )
             .into());
         }
+        if self.surface_plane {
+            return Err(GpuError::Target(
+                "the fragment pass draws no surface plane: use targets without RenderTargets::with_surface".into(),
+            )
+            .into());
+        }
         Ok(())
     }
+}
+
+/// The 1x1 surface plane of targets that have none, which the kernel binds and does not
+/// write.
+fn surface_placeholder(device: &wgpu::Device) -> wgpu::Texture {
+    plane(device, "sdfmarch surface placeholder", SURFACE_FORMAT, 1, 1)
 }
 
 /// A texture the kernel writes, by either pass, and a readback can copy.
@@ -232,10 +289,15 @@ pub struct Readback {
     pub depth: Vec<f32>,
     /// Sphere-tracing steps and tape instructions of each pixel's primary ray.
     pub counts: Vec<[u32; 2]>,
+    /// Unit normals (zero on a miss), from the surface plane where the targets have one.
+    pub normals: Option<Vec<[f32; 3]>>,
+    /// Material ids (`u32::MAX` on a miss), from the surface plane where the targets have
+    /// one.
+    pub material_ids: Option<Vec<u32>>,
 }
 
 impl Readback {
-    /// Copies the three targets back, and waits for them.
+    /// Copies the targets back (three, or four with a surface plane), and waits for them.
     pub(super) fn read(device: &wgpu::Device, queue: &wgpu::Queue, targets: &RenderTargets) -> Result<Readback> {
         if !targets.planes {
             return Err(GpuError::Target(
@@ -244,6 +306,7 @@ impl Readback {
             .into());
         }
         let bound = targets.bound(device)?;
+        let bound = &bound[..if targets.surface_plane { 4 } else { 3 }];
         let (w, h) = (targets.width(), targets.height());
         let scope = device.push_error_scope(wgpu::ErrorFilter::Validation);
         let mut encoder =
@@ -276,7 +339,7 @@ impl Readback {
             .collect();
         queue.submit([encoder.finish()]);
         block_on_scope(scope)?;
-        let mut planes = Vec::with_capacity(3);
+        let mut planes = Vec::with_capacity(bound.len());
         for (buffer, row, texel) in &readbacks {
             let bytes = map_read(device, buffer, buffer.size())?;
             let tight_row = (w * texel) as usize;
@@ -286,9 +349,12 @@ impl Readback {
             }
             planes.push(tight);
         }
+        let surface: Option<Vec<[u32; 4]>> = planes.get(3).map(|p| bytemuck::pod_collect_to_vec(p));
+        let normals = surface.as_ref().map(|s| s.iter().map(|t| [0, 1, 2].map(|c| f32::from_bits(t[c]))).collect());
+        let material_ids = surface.as_ref().map(|s| s.iter().map(|t| t[3]).collect());
         let counts = bytemuck::pod_collect_to_vec(&planes[2]);
         let depth = bytemuck::pod_collect_to_vec(&planes[1]);
         let color = std::mem::take(&mut planes[0]);
-        Ok(Readback { color, depth, counts })
+        Ok(Readback { color, depth, counts, normals, material_ids })
     }
 }

@@ -13,7 +13,19 @@ pub struct Bound {
     pub color_tol: u8,
     /// ...and the largest fraction of pixels allowed over it.
     pub color_frac: f64,
+    /// Largest fraction of the pixels where both frames hit one point whose normals are
+    /// more than [`NORMAL_TOL`] apart or whose materials differ, where both frames carry
+    /// them.
+    pub surface_frac: f64,
 }
+
+/// The angle, in radians, past which two normals of one pixel count as different: ten
+/// times the f32 rounding of a four-tap gradient at the taps the tracer takes.
+pub const NORMAL_TOL: f64 = 1e-2;
+
+/// The relative depth difference under which two hits are one point, for comparing their
+/// normals: ten times the f32 rounding of a march's few hundred steps.
+pub const SAME_POINT: f32 = 1e-5;
 
 /// Differences of rounding alone, between two paths that run the same algorithm step for
 /// step: the GPU kernel and the f32 CPU reference, or either and the f64 one where the
@@ -25,8 +37,9 @@ pub struct Bound {
 /// a value sits on a rounding boundary (hence 2/255, not 0). Discrete decisions (does this
 /// step fall under the hit tolerance? does this shadow ray stop?) flip only where a value
 /// lies within rounding of its threshold, a vanishing set of pixels: hence 99.9% agreement
-/// on hit/miss masks and on colour.
-pub const ROUNDING: Bound = Bound { mask: 0.999, depth_rel: 1e-3, color_tol: 2, color_frac: 0.001 };
+/// on hit/miss masks, on colour and on normals and materials.
+pub const ROUNDING: Bound =
+    Bound { mask: 0.999, depth_rel: 1e-3, color_tol: 2, color_frac: 0.001, surface_frac: 0.001 };
 
 /// How closely two frames agree.
 #[derive(Debug)]
@@ -43,6 +56,10 @@ pub struct Agreement {
     pub color_max: u8,
     /// Fraction of pixels whose largest channel difference exceeds `color_tol`.
     pub color_over: f64,
+    /// Fraction of pixels, both hitting one point, whose normals are more than
+    /// [`NORMAL_TOL`] apart or whose materials differ; 0 unless both frames carry normals
+    /// and materials.
+    pub surface_over: f64,
 }
 
 /// Compares `a` against `b`; `color_tol` is the per-channel tolerance counted in
@@ -72,7 +89,29 @@ pub fn agreement(a: &Frame, b: &Frame, color_tol: u8) -> Agreement {
             over += 1;
         }
     }
-    Agreement { mask: mask as f64 / n as f64, depth_rel, color_max, color_over: over as f64 / n as f64 }
+    let surface_over = surface_disagreement(a, b) as f64 / n as f64;
+    Agreement { mask: mask as f64 / n as f64, depth_rel, color_max, color_over: over as f64 / n as f64, surface_over }
+}
+
+/// The pixels whose normals are more than [`NORMAL_TOL`] apart or whose materials
+/// differ, among those where both frames hit the same point: depths within
+/// [`SAME_POINT`] relative, and not at the eye (a ray that starts inside a solid has no
+/// surface there, and its gradient, of a distance far from zero, is rounding). Pixels
+/// whose depths differ more are the depth comparison's. 0 unless both frames carry
+/// normals and materials.
+fn surface_disagreement(a: &Frame, b: &Frame) -> usize {
+    let (Some(na), Some(nb), Some(ma), Some(mb)) = (&a.normals, &b.normals, &a.material_ids, &b.material_ids) else {
+        return 0;
+    };
+    let cos = NORMAL_TOL.cos();
+    let same_point = |x: f32, y: f32| x.is_finite() && x > 0.0 && (x - y).abs() <= SAME_POINT * y;
+    (0..a.depth.len())
+        .filter(|&i| same_point(a.depth[i], b.depth[i]))
+        .filter(|&i| {
+            let dot: f64 = (0..3).map(|c| na[i][c] as f64 * nb[i][c] as f64).sum();
+            dot < cos || ma[i] != mb[i]
+        })
+        .count()
 }
 
 /// Asserts that `a` agrees with `b` within `bound`, and returns how closely.
@@ -85,6 +124,11 @@ pub fn assert_agree(what: &str, a: &Frame, b: &Frame, bound: Bound) -> Agreement
         "{what}: {:.3}% of pixels differ by more than {}/255 in colour ({g:?})",
         g.color_over * 100.0,
         bound.color_tol
+    );
+    assert!(
+        g.surface_over <= bound.surface_frac,
+        "{what}: {:.3}% of pixels differ in normal or material ({g:?})",
+        g.surface_over * 100.0
     );
     assert!(a.depth.iter().all(|d| !d.is_nan()), "{what}: NaN depth");
     g

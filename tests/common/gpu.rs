@@ -60,7 +60,8 @@ pub fn gpu_frame(r: &mut Renderer, tape: &Tape, camera: &Camera, lighting: &Ligh
 pub const POISON_COLOR: [u8; 4] = [1, 2, 3, 4];
 pub const POISON_COUNT: u32 = 0xdead_beef;
 
-/// Fills every texel of the three targets with poison.
+/// Fills every texel of the targets, the surface plane too where they have one, with
+/// poison.
 pub fn poison(r: &Renderer, targets: &RenderTargets) {
     let (w, h) = (targets.width(), targets.height());
     let fill = |texture: &wgpu::Texture, texel: &[u8]| {
@@ -79,4 +80,7 @@ pub fn poison(r: &Renderer, targets: &RenderTargets) {
     fill(targets.color(), &POISON_COLOR);
     fill(targets.depth().expect("a depth target"), &f32::NAN.to_le_bytes());
     fill(targets.counts().expect("a counter target"), bytemuck::bytes_of(&[POISON_COUNT; 2]));
+    if let Some(surface) = targets.surface() {
+        fill(surface, bytemuck::bytes_of(&[POISON_COUNT; 4]));
+    }
 }

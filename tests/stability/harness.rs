@@ -71,7 +71,10 @@ pub fn render_views(case: &Case) -> Views {
 pub fn gpu_render(r: &mut Renderer, case: &Case) -> Option<Frame> {
     let s = &case.settings;
     r.upload(&case.tape).expect("upload");
-    let targets = RenderTargets::new(r.device(), s.width, s.height).expect("targets");
+    let mut targets = RenderTargets::new(r.device(), s.width, s.height).expect("targets");
+    if s.shading {
+        targets = targets.with_surface();
+    }
     poison(r, &targets);
     let name = &case.name;
     let frame = match r.render_to(&targets, &case.camera, &case.lighting, s) {
@@ -80,6 +83,8 @@ pub fn gpu_render(r: &mut Renderer, case: &Case) -> Option<Frame> {
     };
     assert!(frame.color.pixels().all(|p| p.0[3] == 255), "{name} [gpu]: a colour texel kept its poison");
     assert!(frame.depth.iter().all(|d| !d.is_nan()), "{name} [gpu]: a depth texel kept its poison");
+    let normals = frame.normals.iter().flatten().flatten();
+    assert!(normals.clone().all(|n| !n.is_nan()), "{name} [gpu]: a surface texel kept its poison");
     Some(frame)
 }
 

@@ -3,11 +3,11 @@
 //!
 //! Every render is checked for:
 //! - sanity: no NaN depth, depth finite and non-negative on a hit and `+inf` on a miss;
-//!   on the CPU, unit normals on hits and zero normals on misses; the exact background
-//!   colour on a miss (within one 8-bit step on the GPU, whose `pow` rounds differently);
-//! - completeness, on the GPU: the targets are filled with poison (alpha 4, NaN depth)
-//!   before the dispatch, and no poison may survive it. The GPU path returns no normals;
-//!   a NaN normal or colour shows there as a colour that disagrees with the references.
+//!   unit normals on hits and zero normals on misses; the exact background colour on a
+//!   miss (within one 8-bit step on the GPU, whose `pow` rounds differently);
+//! - completeness, on the GPU: the targets, the surface plane included, are filled with
+//!   poison (alpha 4, NaN depth and normals) before the dispatch, and no poison may
+//!   survive it.
 //!
 //! Agreement. `ROUNDING` is the bound of `tests/common/agree.rs`, justified there: the f32 and GPU
 //! paths run the f64 reference's algorithm step for step, so where the f64 field is well

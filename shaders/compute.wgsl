@@ -1,5 +1,6 @@
-// The compute entry point: one invocation per pixel, one dispatch for the whole scene.
-// `src/cpu/render.rs` is its CPU counterpart, in parallel over rows.
+// The compute entry point: one invocation per texel of the targets, which hold the image
+// from pixel `config.origin` on; one dispatch for the whole scene. `src/cpu/render.rs` is
+// its CPU counterpart, in parallel over rows.
 
 override WG_X: u32 = 8u;
 override WG_Y: u32 = 8u;
@@ -11,10 +12,10 @@ override WG_Y: u32 = 8u;
 
 @compute @workgroup_size(WG_X, WG_Y)
 fn main(@builtin(global_invocation_id) id: vec3<u32>) {
-    if (id.x >= config.width || id.y >= config.height) {
+    if (any(id.xy >= config.target_size)) {
         return;
     }
-    let px = trace_pixel(id.xy);
+    let px = trace_pixel(id.xy + config.origin);
     textureStore(out_color, id.xy, vec4f(encode_srgb(px.color), 1.0));
     textureStore(out_depth, id.xy, vec4f(px.depth, 0.0, 0.0, 0.0));
     textureStore(out_counts, id.xy, vec4<u32>(px.steps, px.evals, 0u, 0u));

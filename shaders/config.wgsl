@@ -53,6 +53,11 @@ struct Config {
     shadow_steps: u32,
     // 1 if each hit is settled on its surface, 0 if its depth is its contact.
     refine: u32,
+    // The image pixel of the targets' top-left texel: a region's targets hold a window of
+    // the `width` x `height` image (`Renderer::encode_region`).
+    origin: vec2<u32>,
+    // The targets' size: the window's.
+    target_size: vec2<u32>,
     lights: array<Light, 4>,
 }
 

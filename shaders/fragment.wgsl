@@ -17,8 +17,8 @@ fn vertex_main(@builtin(vertex_index) i: u32) -> @builtin(position) vec4f {
 
 @fragment
 fn fragment_main(@builtin(position) at: vec4f) -> Targets {
-    // A fragment's position is its pixel's centre, from the top left.
-    let px = trace_pixel(vec2<u32>(at.xy));
+    // A fragment's position is its texel's centre, from the top left.
+    let px = trace_pixel(vec2<u32>(at.xy) + config.origin);
     return Targets(
         vec4f(encode_srgb(px.color), 1.0),
         vec4f(px.depth, 0.0, 0.0, 0.0),

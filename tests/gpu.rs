@@ -492,6 +492,84 @@ fn oversized_target_is_refused() {
     }
 }
 
+/// Regions of odd sizes side by side, each into targets of its own, assemble the whole
+/// image's render bit for bit: colour, depth, counters, normals and materials. A region
+/// that passes the image's edge is refused.
+#[test]
+fn regions_assemble_the_whole_image() {
+    let Some(mut r) = shared() else { return };
+    let f = SceneFile::load("examples/scenes/showcase.json").unwrap();
+    let s = RenderSettings { width: 90, height: 61, ..f.settings };
+    r.upload(&Tape::compile(&f.scene).unwrap()).unwrap();
+    let whole = r.render(&f.camera, &f.lighting, &s).unwrap();
+    let (mut color, mut depth, mut normals) = (vec![0u8; 4 * 90 * 61], vec![0f32; 90 * 61], vec![[0f32; 3]; 90 * 61]);
+    let mut counts = vec![[0u32; 2]; 90 * 61];
+    for (x, y, w, h) in [(0, 0, 37, 29), (37, 0, 53, 29), (0, 29, 90, 32)] {
+        let targets = RenderTargets::new(r.device(), w, h).unwrap().with_surface();
+        let mut encoder = r.device().create_command_encoder(&wgpu::CommandEncoderDescriptor::default());
+        r.encode_region(&mut encoder, &targets, [x, y], &f.camera, &f.lighting, &s).unwrap();
+        r.queue().submit([encoder.finish()]);
+        let back = r.read_targets(&targets).unwrap();
+        for j in 0..h as usize {
+            for i in 0..w as usize {
+                let (to, from) = ((y as usize + j) * 90 + x as usize + i, j * w as usize + i);
+                color[4 * to..4 * to + 4].copy_from_slice(&back.color[4 * from..4 * from + 4]);
+                depth[to] = back.depth[from];
+                counts[to] = back.counts[from];
+                normals[to] = back.normals.as_ref().unwrap()[from];
+            }
+        }
+    }
+    assert!(color == whole.color.as_raw().as_slice(), "the regions' colours");
+    assert!(depth.iter().zip(&whole.depth).all(|(a, b)| a.to_bits() == b.to_bits()), "the regions' depths");
+    assert!(counts == whole.counts, "the regions' counters");
+    assert!(Some(&normals) == whole.normals.as_ref(), "the regions' normals");
+    let targets = RenderTargets::new(r.device(), 40, 40).unwrap();
+    let mut encoder = r.device().create_command_encoder(&wgpu::CommandEncoderDescriptor::default());
+    match r.encode_region(&mut encoder, &targets, [60, 30], &f.camera, &f.lighting, &s) {
+        Err(Error::Gpu(GpuError::Target(reason))) => assert!(reason.contains("passes the 90 x 61 image"), "{reason}"),
+        other => panic!("expected a target error, got {other:?}"),
+    }
+}
+
+/// On a device whose textures are at most 64 texels a side, `render` draws a 150 x 100
+/// image in six regions, and gets the picture, counters, normals and statistics that a
+/// device of the adapter's own limits draws at once.
+#[test]
+fn past_the_texture_limit_render_draws_regions() {
+    let Some(adapter) = adapter() else { return };
+    let limits = wgpu::Limits { max_texture_dimension_2d: 64, ..adapter.limits() };
+    let descriptor = wgpu::DeviceDescriptor { required_limits: limits, ..Default::default() };
+    let (device, queue) = pollster::block_on(adapter.request_device(&descriptor)).unwrap();
+    let mut small = Renderer::new(&device, &queue).unwrap();
+    let Some(mut r) = shared() else { return };
+    let f = SceneFile::load("examples/scenes/showcase.json").unwrap();
+    let s = RenderSettings { width: 150, height: 100, ..f.settings };
+    let tape = Tape::compile(&f.scene).unwrap();
+    let parts = gpu_frame(&mut small, &tape, &f.camera, &f.lighting, &s);
+    let whole = gpu_frame(&mut r, &tape, &f.camera, &f.lighting, &s);
+    assert!(parts.color == whole.color, "colour");
+    assert!(parts.depth.iter().zip(&whole.depth).all(|(a, b)| a.to_bits() == b.to_bits()), "depth");
+    assert!(parts.counts == whole.counts && parts.normals == whole.normals && parts.material_ids == whole.material_ids);
+    assert_eq!(parts.stats.steps_per_pixel, whole.stats.steps_per_pixel);
+    assert_eq!(parts.stats.hits, whole.stats.hits);
+}
+
+/// A 20000 x 48 panorama, wider than lavapipe's (and most GPUs') largest texture, renders
+/// in regions, as the f32 CPU does.
+#[test]
+fn a_render_wider_than_any_texture_matches_cpu() {
+    let Some(mut r) = shared() else { return };
+    let mut scene = Scene::new();
+    let m = scene.add_material(Material::new(Vec3::splat(0.7))).unwrap();
+    let ball = scene.add_primitive(Primitive::Sphere { radius: 1.0 }, m).unwrap();
+    scene.add_root(ball).unwrap();
+    let camera = Camera::perspective_degrees(Vec3::new(0.0, 0.0, 3.0), Vec3::ZERO, 60.0);
+    let s = RenderSettings { width: 20000, height: 48, ..RenderSettings::default() };
+    assert!(s.width > r.device().limits().max_texture_dimension_2d, "past the device's textures");
+    compare("20000 x 48", &mut r, &Tape::compile(&scene).unwrap(), &camera, &Lighting::default(), &s);
+}
+
 /// A tape larger than the device's storage-buffer binding limit is refused on upload,
 /// and the scene uploaded before it stays.
 #[test]

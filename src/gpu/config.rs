@@ -48,12 +48,21 @@ pub(crate) struct GpuConfig {
     pub max_steps: u32,
     pub shadow_steps: u32,
     pub refine: u32,
+    pub origin: [u32; 2],
+    pub target_size: [u32; 2],
     pub lights: [GpuLight; Lighting::MAX_LIGHTS],
 }
 
 impl GpuConfig {
-    /// The block for a frame set up by `setup`, drawing `tape` (rebased to its origin).
-    pub fn new(setup: &FrameSetup, lighting: &Lighting, tape: &Tape) -> GpuConfig {
+    /// The block for a frame set up by `setup`, drawing `tape` (rebased to its origin),
+    /// into targets of `target_size` that hold the image from pixel `origin` on.
+    pub fn new(
+        setup: &FrameSetup,
+        lighting: &Lighting,
+        tape: &Tape,
+        origin: [u32; 2],
+        target_size: [u32; 2],
+    ) -> GpuConfig {
         let (camera, settings) = (&setup.camera, &setup.settings);
         let b = camera.basis();
         let v3 = |v: glam::DVec3| [v.x as f32, v.y as f32, v.z as f32];
@@ -92,6 +101,8 @@ impl GpuConfig {
             max_steps: settings.max_steps,
             shadow_steps: settings.shadow_steps,
             refine: settings.refine as u32,
+            origin,
+            target_size,
             lights,
         }
     }

@@ -63,6 +63,8 @@ fn config_matches_gpu_config() {
         max_steps,
         shadow_steps,
         refine,
+        origin,
+        target_size,
         lights,
     });
     assert_eq!(members, rust);

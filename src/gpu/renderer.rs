@@ -258,10 +258,38 @@ impl Renderer {
         lighting: &Lighting,
         settings: &RenderSettings,
     ) -> Result<()> {
-        let bound = targets.bound(&self.device)?;
         let settings = &RenderSettings { width: targets.width(), height: targets.height(), ..*settings };
+        self.encode_region(encoder, targets, [0, 0], camera, lighting, settings)
+    }
+
+    /// Records the dispatch that renders a region of a `settings.width` x
+    /// `settings.height` image into `targets`: the region of the targets' size whose
+    /// top-left pixel is `origin`. Its pixels are those of the whole image's render (the
+    /// same rays, the same tile lists), so regions side by side assemble the image bit for
+    /// bit: the way to draw an image past the device's texture size, as
+    /// [`Renderer::render`] does, or a frame in parts over several submissions. Otherwise
+    /// as [`Renderer::encode`]; a region that passes the image's edge is an error.
+    pub fn encode_region(
+        &mut self,
+        encoder: &mut wgpu::CommandEncoder,
+        targets: &RenderTargets,
+        origin: [u32; 2],
+        camera: &Camera,
+        lighting: &Lighting,
+        settings: &RenderSettings,
+    ) -> Result<()> {
+        let bound = targets.bound(&self.device)?;
+        let size = [targets.width(), targets.height()];
+        check_size(&self.device, size[0], size[1])?;
         let setup = FrameSetup::new(camera, lighting, settings)?;
-        check_size(&self.device, settings.width, settings.height)?;
+        let image = [settings.width, settings.height];
+        if (0..2).any(|k| origin[k] as u64 + size[k] as u64 > image[k] as u64) {
+            return Err(GpuError::Target(format!(
+                "a region of {} x {} from pixel ({}, {}) passes the {} x {} image",
+                size[0], size[1], origin[0], origin[1], image[0], image[1]
+            ))
+            .into());
+        }
         let scene = self.scene.as_mut().ok_or(GpuError::NothingUploaded)?;
         scene.rebase(&self.device, &self.queue, setup.origin)?;
         // Per-tile object lists, binned on the CPU (the kernel reads a header of zeros
@@ -273,7 +301,7 @@ impl Renderer {
             kind => kind,
         };
         let [wx, wy] = self.pipelines.workgroup;
-        let groups = [settings.width.div_ceil(wx), settings.height.div_ceil(wy)];
+        let groups = [size[0].div_ceil(wx), size[1].div_ceil(wy)];
         let max_groups = self.device.limits().max_compute_workgroups_per_dimension;
         if self.pass == Pass::Compute && groups[0].max(groups[1]) > max_groups {
             return Err(GpuError::DeviceLimit {
@@ -297,7 +325,7 @@ impl Renderer {
         let bind_group_layout = &self.pipelines.layouts(self.pass).bind_group.clone();
         let pipeline = self.pipelines.get(&self.device, key, &scene.rebased)?;
         let words = lists.as_ref().map_or_else(TileLists::empty_words, TileLists::to_words);
-        let config = GpuConfig::new(&setup, lighting, &scene.rebased);
+        let config = GpuConfig::new(&setup, lighting, &scene.rebased, origin, size);
         let set = self.buffers.write(&self.device, &self.queue, encoder, &config, &words)?;
         self.last_tiles = lists;
         let scope = self.device.push_error_scope(wgpu::ErrorFilter::Validation);
@@ -385,14 +413,38 @@ impl Renderer {
 
     /// Renders the uploaded scene into new targets of `settings.width` x `settings.height`
     /// and reads the result back: with shading, by the compute pass, normals and
-    /// material ids as well, as the CPU path gives them.
+    /// material ids as well, as the CPU path gives them. An image past the device's
+    /// largest texture is rendered in regions of that size ([`Renderer::encode_region`]),
+    /// one submission each, and assembled.
     pub fn render(&mut self, camera: &Camera, lighting: &Lighting, settings: &RenderSettings) -> Result<Frame> {
         settings.validate()?;
-        let mut targets = RenderTargets::new(&self.device, settings.width, settings.height)?;
-        if settings.shading && self.pass == Pass::Compute {
-            targets = targets.with_surface();
+        let start = Instant::now();
+        let (w, h) = (settings.width, settings.height);
+        let side = self.device.limits().max_texture_dimension_2d;
+        let surface = settings.shading && self.pass == Pass::Compute;
+        let with_surface = |targets: RenderTargets| if surface { targets.with_surface() } else { targets };
+        if w <= side && h <= side {
+            let targets = with_surface(RenderTargets::new(&self.device, w, h)?);
+            return self.render_to(&targets, camera, lighting, settings);
         }
-        self.render_to(&targets, camera, lighting, settings)
+        let n = w as usize * h as usize;
+        let mut planes = Planes {
+            color: image::RgbaImage::new(w, h),
+            depth: vec![0.0; n],
+            counts: vec![[0; 2]; n],
+            normals: surface.then(|| vec![[0.0; 3]; n]),
+            material_ids: surface.then(|| vec![0; n]),
+        };
+        let mut gpu_ms = Some(0.0);
+        for y in (0..h).step_by(side as usize) {
+            for x in (0..w).step_by(side as usize) {
+                let targets = with_surface(RenderTargets::new(&self.device, side.min(w - x), side.min(h - y))?);
+                let (back, ms) = self.render_region(&targets, [x, y], camera, lighting, settings)?;
+                gpu_ms = gpu_ms.zip(ms).map(|(a, b)| a + b);
+                paste(&mut planes, back, [x, y], [targets.width(), targets.height()], w)?;
+            }
+        }
+        Ok(self.assemble(w, h, planes, settings, start, gpu_ms))
     }
 
     /// Renders the uploaded scene into `targets` (at their size), waits, and reads them
@@ -407,12 +459,32 @@ impl Renderer {
         settings: &RenderSettings,
     ) -> Result<Frame> {
         let start = Instant::now();
+        let (width, height) = (targets.width(), targets.height());
+        let settings = &RenderSettings { width, height, ..*settings };
+        let (back, gpu_ms) = self.render_region(targets, [0, 0], camera, lighting, settings)?;
+        let Readback { color, depth, counts, normals, material_ids } = back;
+        let color = image::RgbaImage::from_raw(width, height, color)
+            .ok_or_else(|| GpuError::Target("the colour readback has the wrong size".into()))?;
+        let planes = Planes { color, depth, counts, normals, material_ids };
+        Ok(self.assemble(width, height, planes, settings, start, gpu_ms))
+    }
+
+    /// Renders one region into `targets`, submits, waits, and reads them back, with the
+    /// dispatch's GPU time where it was timed.
+    fn render_region(
+        &mut self,
+        targets: &RenderTargets,
+        origin: [u32; 2],
+        camera: &Camera,
+        lighting: &Lighting,
+        settings: &RenderSettings,
+    ) -> Result<(Readback, Option<f64>)> {
         let issued = self.timer.as_ref().map(Timer::issued);
         let mut encoder =
             self.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("sdfmarch") });
-        self.encode(&mut encoder, targets, camera, lighting, settings)?;
+        self.encode_region(&mut encoder, targets, origin, camera, lighting, settings)?;
         self.queue.submit([encoder.finish()]);
-        let Readback { color, depth, counts, normals, material_ids } = self.read_targets(targets)?;
+        let back = self.read_targets(targets)?;
         // The readback waited for the device, so this dispatch's timestamps, if it was
         // timed, are mapped by now.
         let gpu_ms = self
@@ -420,10 +492,19 @@ impl Renderer {
             .as_mut()
             .zip(issued)
             .and_then(|(t, before)| t.collect().filter(|&(number, _)| number > before).map(|(_, ms)| ms));
-        let (width, height) = (targets.width(), targets.height());
-        let color = image::RgbaImage::from_raw(width, height, color)
-            .ok_or_else(|| GpuError::Target("the colour readback has the wrong size".into()))?;
-        let planes = Planes { color, depth, counts, normals, material_ids };
+        Ok((back, gpu_ms))
+    }
+
+    /// The frame of `planes`, with the statistics of the last dispatch's tile lists.
+    fn assemble(
+        &self,
+        width: u32,
+        height: u32,
+        planes: Planes,
+        settings: &RenderSettings,
+        start: Instant,
+        gpu_ms: Option<f64>,
+    ) -> Frame {
         let source = Provenance {
             device: "gpu".into(),
             adapter: Some(self.adapter.clone()),
@@ -431,7 +512,7 @@ impl Renderer {
             wall_ms: start.elapsed().as_secs_f64() * 1e3,
             gpu_ms,
         };
-        Ok(Frame::assemble(width, height, planes, self.last_tiles.as_ref(), settings.max_steps, source))
+        Frame::assemble(width, height, planes, self.last_tiles.as_ref(), settings.max_steps, source)
     }
 
     /// Copies the targets back (with the surface plane where they have one), waiting for
@@ -483,4 +564,28 @@ fn kernel_key(
         pass,
         ..scene.key
     })
+}
+
+/// Copies a region's readback, `size` pixels from pixel `origin`, into the planes of an
+/// image `width` pixels wide.
+fn paste(planes: &mut Planes, back: Readback, origin: [u32; 2], size: [u32; 2], width: u32) -> Result<()> {
+    let [w, h] = size.map(|v| v as usize);
+    let at = |row: usize| (origin[1] as usize + row) * width as usize + origin[0] as usize;
+    if back.depth.len() != w * h || back.color.len() != 4 * w * h {
+        return Err(GpuError::Target("a region's readback has the wrong size".into()).into());
+    }
+    let color: &mut [u8] = &mut planes.color;
+    for row in 0..h {
+        let (dst, src) = (at(row)..at(row) + w, row * w..(row + 1) * w);
+        color[4 * dst.start..4 * dst.end].copy_from_slice(&back.color[4 * src.start..4 * src.end]);
+        planes.depth[dst.clone()].copy_from_slice(&back.depth[src.clone()]);
+        planes.counts[dst.clone()].copy_from_slice(&back.counts[src.clone()]);
+        if let (Some(to), Some(from)) = (&mut planes.normals, &back.normals) {
+            to[dst.clone()].copy_from_slice(&from[src.clone()]);
+        }
+        if let (Some(to), Some(from)) = (&mut planes.material_ids, &back.material_ids) {
+            to[dst].copy_from_slice(&from[src]);
+        }
+    }
+    Ok(())
 }

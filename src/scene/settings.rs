@@ -210,8 +210,9 @@ impl RenderSettings {
         Stages { clip: s.clip && s.tiles, beams: s.beams && s.tiles, ..s }
     }
 
-    /// The largest width or height accepted.
-    pub const MAX_SIZE: u32 = 16384;
+    /// The largest width or height accepted; the GPU draws an image past the device's
+    /// texture size in regions (`gpu::Renderer::render`).
+    pub const MAX_SIZE: u32 = 1 << 16;
     /// The most pixels accepted.
     pub const MAX_PIXELS: u64 = 1 << 26;
     /// The most steps accepted.

@@ -257,7 +257,7 @@ fn empty_roots() {
 #[test]
 fn zero_and_absurd_width() {
     let reason = expect_path(&with("/settings/width", json!(0)), "settings.width");
-    assert_eq!(reason, "must be in 1..=16384, not 0");
+    assert_eq!(reason, "must be in 1..=65536, not 0");
     expect_path(&with("/settings/width", json!(100000)), "settings.width");
     expect_path(&with("/settings", json!({"width": 16384, "height": 16384})), "settings.width");
     expect_path(&with("/settings/height", json!(0)), "settings.height");

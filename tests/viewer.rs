@@ -39,7 +39,9 @@ fn viewer(path: PathBuf) -> Option<Harness<'static, Viewer>> {
     common::gpu::adapter()?;
     // egui's own test device, which the viewer renders on as it does on eframe's.
     let state = wgpu::create_render_state(wgpu::default_wgpu_setup(), egui_wgpu::RendererOptions::PREDICTABLE);
-    let viewer = Viewer::new(&state, Some(path)).expect("the viewer starts");
+    let mut viewer = Viewer::new(&state, Some(path)).expect("the viewer starts");
+    // The tests look at whole pictures: each refines in one frame.
+    viewer.viewport.refine_budget_ms = f64::INFINITY;
     let mut harness = Harness::builder()
         .with_size(WINDOW)
         .with_max_steps(8)
@@ -202,6 +204,39 @@ fn a_broken_file_shows_its_error_and_keeps_the_scene() {
     let shown = h.get_by_label_contains("error:").value().unwrap_or_default();
     assert!(shown.contains("nodes[0]") && shown.contains("radius"), "the error names the field: {shown}");
     assert!(h.state().doc == before, "the scene is kept");
+}
+
+/// With no time to spare, the refinement draws one band of rows a frame, each shown over
+/// the moving view's picture, and the bands assemble the picture the library renders at
+/// once, bit for bit, counters included.
+#[test]
+fn the_refinement_draws_band_by_band_what_the_library_renders() {
+    let Some(mut r) = common::gpu::renderer() else { return };
+    let state = wgpu::create_render_state(wgpu::default_wgpu_setup(), egui_wgpu::RendererOptions::PREDICTABLE);
+    let mut renderer = sdfmarch::gpu::Renderer::new(&state.device, &state.queue).expect("a renderer");
+    let file = SceneFile::load(app::shipped("primitives")).expect("primitives");
+    let tape = sdfmarch::compile::Tape::compile(&file.scene).expect("compiles");
+    renderer.upload(&tape).expect("upload");
+    let mut v = viewport::Viewport::new(&state);
+    v.refine_budget_ms = 0.0;
+    let (full, view) = ([72, 40], (viewport::ViewMode::Shaded, 0.0, 1.0));
+    let (camera, lighting, settings) = (&file.camera, &file.lighting, &file.settings);
+    v.render(&mut renderer, full, 0.25, camera, lighting, settings, view).expect("the moving view");
+    let mut frames = 0;
+    while !v.is_refined() {
+        v.refine(&mut renderer, full, camera, lighting, settings, view).expect("a band");
+        frames += 1;
+        if !v.is_refined() {
+            assert_eq!(v.progress(), Some(frames as f32 / 40.0), "one row a frame");
+            assert!(v.partial(view.0).is_some() && v.scale == 0.25, "the moving view's picture, under the rows so far");
+        }
+    }
+    assert_eq!((frames, v.scale, v.size), (40, 1.0, full));
+    r.upload(&tape).expect("upload");
+    let frame = r.render(camera, lighting, &RenderSettings { width: 72, height: 40, ..*settings }).expect("renders");
+    assert!(v.screenshot(view.0).expect("the picture") == frame.color, "the bands assemble the library's picture");
+    let c = v.counters.expect("the counters of the whole picture");
+    assert_eq!((c.hits, c.steps_per_pixel), (frame.stats.hits, frame.stats.steps_per_pixel));
 }
 
 /// Chooses `mode` from the View menu.

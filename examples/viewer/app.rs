@@ -712,6 +712,9 @@ impl Viewer {
             ("Adapter", self.renderer.adapter_name().to_string()),
             ("Resolution", format!("{} x {} (scale {:.2})", v.size[0], v.size[1], v.scale)),
         ];
+        if let Some(done) = v.progress() {
+            rows.push(("Refining", format!("{:.0}%", done * 100.0)));
+        }
         if let Some((ms, gpu)) = v.frame_ms {
             rows.push(if gpu { ("GPU", format!("{ms:.2} ms")) } else { ("Frame (wall)", format!("{ms:.1} ms")) });
         }
@@ -766,46 +769,59 @@ impl Viewer {
             self.pick(at, full);
         }
         let moving = self.now - self.last_change < SETTLE;
-        let scale = if moving { self.viewport.budget_scale(full) } else { 1.0 };
-        let size = scaled(full, scale);
-        if self.dirty || size != self.viewport.size || (!moving && self.viewport.scale < 1.0) {
-            let camera = self.orbit.camera();
-            let range = self.view_range();
-            let (mode, lighting, settings) = (self.mode, self.doc.lighting.clone(), self.doc.settings);
+        let size = scaled(full, self.viewport.budget_scale(full));
+        let camera = self.orbit.camera();
+        let range = self.view_range();
+        let (mode, lighting, settings) = (self.mode, self.doc.lighting.clone(), self.doc.settings);
+        let view = (mode, range.0, range.1);
+        if self.dirty || self.tiles.as_ref().is_some_and(|t| t.tiles_x != full[0].div_ceil(TILE_SIZE)) {
             self.tiles = self.tile_overlay.then(|| {
                 let (cone, flat) = camera.pixel_footprint(full[1]);
                 let eps = settings.epsilon as f64;
+                let tolerance = (cone * eps, flat * eps);
                 TileLists::build(
                     &self.compiled.tape,
                     &camera,
                     full[0],
                     full[1],
-                    (cone * eps, flat * eps),
+                    tolerance,
                     settings.max_distance as f64,
                 )
             });
-            match self.viewport.render(
-                &mut self.renderer,
-                full,
-                scale,
-                &camera,
-                &lighting,
-                &settings,
-                (mode, range.0, range.1),
-            ) {
-                Ok(()) => self.dirty = false,
-                Err(e) => {
-                    self.error = Some(e.to_string());
-                    self.dirty = false;
-                }
+        }
+        // A moving view renders at the budget's scale; a still one refines, a band at a
+        // time, the picture of the last change.
+        let drawn = if moving && (self.dirty || size != self.viewport.size) {
+            let scale = self.viewport.budget_scale(full);
+            Some(self.viewport.render(&mut self.renderer, full, scale, &camera, &lighting, &settings, view))
+        } else if !moving && (self.dirty || !self.viewport.is_refined() || self.viewport.size != full) {
+            if self.dirty {
+                self.viewport.restart();
+            }
+            Some(self.viewport.refine(&mut self.renderer, full, &camera, &lighting, &settings, view))
+        } else {
+            None
+        };
+        if let Some(drawn) = drawn {
+            self.dirty = false;
+            if let Err(e) = drawn {
+                self.error = Some(e.to_string());
             }
         }
-        if moving || self.viewport.scale < 1.0 {
+        if moving {
             ui.ctx().request_repaint_after_secs(SETTLE as f32);
+        } else if !self.viewport.is_refined() && self.error.is_none() {
+            ui.ctx().request_repaint();
         }
+        let uv = egui::Rect::from_min_max(egui::pos2(0.0, 0.0), egui::pos2(1.0, 1.0));
         if let Some(id) = self.viewport.texture(self.mode) {
-            let uv = egui::Rect::from_min_max(egui::pos2(0.0, 0.0), egui::pos2(1.0, 1.0));
             ui.painter().image(id, rect, uv, egui::Color32::WHITE);
+        }
+        // The refined rows so far, over the moving view's picture.
+        if let Some((id, done)) = self.viewport.partial(self.mode) {
+            let top = egui::Rect::from_min_size(rect.min, egui::vec2(rect.width(), rect.height() * done));
+            let uv = egui::Rect::from_min_max(egui::pos2(0.0, 0.0), egui::pos2(1.0, done));
+            ui.painter().image(id, top, uv, egui::Color32::WHITE);
         }
         if let Some(tiles) = &self.tiles {
             draw_tiles(ui, &response, tiles, rect, full);

@@ -1,6 +1,8 @@
-//! The viewer's picture: the renderer's targets at a resolution that fits the frame
-//! budget while the view moves and the panel's full resolution once it stops, registered
-//! with egui as native textures, and the false-colour views drawn from them.
+//! The viewer's picture: while the view moves, the renderer's targets at a resolution that
+//! fits the frame budget; once it stops, the panel's full resolution, drawn band by band
+//! (`Renderer::encode_region`) over as many frames as that takes, so that the window
+//! answers input throughout. Both are registered with egui as native textures, with the
+//! false-colour views drawn from them.
 
 use std::sync::Arc;
 use std::time::Instant;
@@ -13,7 +15,8 @@ use sdfmarch::wgpu;
 
 use super::colormap::{ColorMap, MAPPED_FORMAT, Quantity};
 
-/// How long a frame may take while the view moves, in milliseconds.
+/// How long a frame may take while the view moves, or a frame of the refinement, in
+/// milliseconds.
 pub const FRAME_BUDGET_MS: f64 = 50.0;
 /// The smallest scale a moving view renders at.
 const MIN_SCALE: f32 = 1.0 / 16.0;
@@ -31,6 +34,13 @@ pub enum ViewMode {
     Mapped(Quantity),
 }
 
+impl ViewMode {
+    /// Whether the view reads the surface plane.
+    fn needs_surface(self) -> bool {
+        matches!(self, ViewMode::Mapped(q) if q.needs_surface())
+    }
+}
+
 /// One size of targets, with their textures registered with egui.
 struct Planes {
     targets: RenderTargets,
@@ -39,6 +49,26 @@ struct Planes {
     mapped: wgpu::Texture,
     color_id: egui::TextureId,
     mapped_id: egui::TextureId,
+}
+
+impl Planes {
+    /// The targets, with the surface plane where `mode` reads it.
+    fn targets(&mut self, mode: ViewMode) -> &RenderTargets {
+        if !mode.needs_surface() {
+            return &self.targets;
+        }
+        let targets = &self.targets;
+        self.surfaced.get_or_insert_with(|| targets.clone().with_surface())
+    }
+
+    fn size(&self) -> [u32; 2] {
+        [self.targets.width(), self.targets.height()]
+    }
+
+    /// The texture egui draws for `mode`.
+    fn texture(&self, mode: ViewMode) -> egui::TextureId {
+        if mode == ViewMode::Shaded { self.color_id } else { self.mapped_id }
+    }
 }
 
 /// The per-pixel counters of the last full-resolution frame.
@@ -55,14 +85,23 @@ pub struct Viewport {
     queue: wgpu::Queue,
     egui: Arc<egui::mutex::RwLock<egui_wgpu::Renderer>>,
     colormap: ColorMap,
-    planes: Option<Planes>,
-    /// The scale of the last render, and its size in pixels.
+    /// The moving view's picture, at the budget's scale.
+    low: Option<Planes>,
+    /// The full-resolution picture, of which the first `rows` rows show the current view.
+    full: Option<Planes>,
+    rows: u32,
+    /// The GPU (or wall) milliseconds the refinement's bands have taken so far.
+    refine_ms: f64,
+    /// How long the refinement may take per frame, in milliseconds: the frame budget (the
+    /// tests, which wait for the whole picture, give it more).
+    pub refine_budget_ms: f64,
+    /// The scale of what is shown, and its size in pixels.
     pub scale: f32,
     pub size: [u32; 2],
     /// Milliseconds per million pixels, from the last frame.
     ms_per_megapixel: Option<f64>,
-    /// The last frame's time in milliseconds, and whether it is GPU time (timestamps) or
-    /// wall time around the submission.
+    /// The last picture's time in milliseconds, and whether it is GPU time (timestamps)
+    /// or wall time around the submissions.
     pub frame_ms: Option<(f64, bool)>,
     pub counters: Option<Counters>,
 }
@@ -74,7 +113,11 @@ impl Viewport {
             queue: state.queue.clone(),
             egui: Arc::clone(&state.renderer),
             colormap: ColorMap::new(&state.device, &state.queue),
-            planes: None,
+            low: None,
+            full: None,
+            rows: 0,
+            refine_ms: 0.0,
+            refine_budget_ms: FRAME_BUDGET_MS,
             scale: 1.0,
             size: [0, 0],
             ms_per_megapixel: None,
@@ -92,15 +135,39 @@ impl Viewport {
         (steps * 0.5).exp2().clamp(MIN_SCALE, 1.0)
     }
 
-    /// The texture to draw for `mode`, if anything has been rendered.
+    /// Whether the full-resolution picture is whole and shown.
+    pub fn is_refined(&self) -> bool {
+        self.full.as_ref().is_some_and(|p| self.rows == p.size()[1])
+    }
+
+    /// Starts the refinement over, for a view that changed without moving.
+    pub fn restart(&mut self) {
+        (self.rows, self.refine_ms) = (0, 0.0);
+    }
+
+    /// While the full-resolution picture is under way, the fraction of its rows drawn.
+    pub fn progress(&self) -> Option<f32> {
+        let full = self.full.as_ref().filter(|_| self.rows > 0 && !self.is_refined())?;
+        Some(self.rows as f32 / full.size()[1] as f32)
+    }
+
+    /// The picture to draw for `mode`, if anything has been rendered: the full one once
+    /// whole, else the moving view's.
     pub fn texture(&self, mode: ViewMode) -> Option<egui::TextureId> {
-        let p = self.planes.as_ref()?;
-        Some(if mode == ViewMode::Shaded { p.color_id } else { p.mapped_id })
+        let shown = if self.is_refined() { self.full.as_ref() } else { self.low.as_ref() };
+        shown.map(|p| p.texture(mode))
+    }
+
+    /// While the refinement is under way, its picture and the fraction of it, from the
+    /// top, that shows the current view.
+    pub fn partial(&self, mode: ViewMode) -> Option<(egui::TextureId, f32)> {
+        let full = self.full.as_ref().filter(|_| self.rows > 0 && !self.is_refined())?;
+        Some((full.texture(mode), self.rows as f32 / full.size()[1] as f32))
     }
 
     /// Renders at `scale` of `full` pixels, then the false colours of `mode`, and waits for
-    /// the device: the time it took sets the next moving frame's scale. At full scale it
-    /// reads the counters back.
+    /// the device: the time it took sets the next moving frame's scale. The refinement
+    /// starts over.
     #[allow(clippy::too_many_arguments)]
     pub fn render(
         &mut self,
@@ -110,50 +177,136 @@ impl Viewport {
         camera: &Camera,
         lighting: &Lighting,
         settings: &RenderSettings,
-        (mode, low, high): (ViewMode, f32, f32),
+        view: (ViewMode, f32, f32),
     ) -> sdfmarch::Result<()> {
         let size = scaled(full, scale);
-        self.resize(size)?;
-        let planes = self.planes.as_mut().expect("resize made the planes");
-        let surface = matches!(mode, ViewMode::Mapped(q) if q.needs_surface());
-        let targets = match &mut planes.surfaced {
-            Some(surfaced) if surface => &*surfaced,
-            slot @ None if surface => &*slot.insert(planes.targets.clone().with_surface()),
-            _ => &planes.targets,
-        };
+        let old = self.low.take();
+        let planes = self.planes(old, size)?;
+        let planes = self.low.insert(planes);
+        let (targets, mapped) = (planes.targets(view.0).clone(), planes.mapped.clone());
+        self.restart();
         let start = Instant::now();
         let mut encoder = self.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("viewer") });
-        renderer.encode(&mut encoder, targets, camera, lighting, settings)?;
-        if let ViewMode::Mapped(q) = mode {
-            let (Some(depth), Some(counts)) = (targets.depth(), targets.counts()) else {
-                unreachable!("the targets have planes")
-            };
-            self.colormap.encode(
-                &self.device,
-                &self.queue,
-                &mut encoder,
-                (depth, counts, targets.surface()),
-                &planes.mapped,
-                (q, low, high),
-            );
+        renderer.encode(&mut encoder, &targets, camera, lighting, settings)?;
+        if let ViewMode::Mapped(q) = view.0 {
+            self.colormap_pass(&mut encoder, &targets, &mapped, (q, view.1, view.2));
         }
         self.queue.submit([encoder.finish()]);
-        self.device
-            .poll(wgpu::PollType::wait_indefinitely())
-            .map_err(|e| sdfmarch::GpuError::Target(format!("waiting for the frame: {e}")))?;
+        wait(&self.device)?;
         let wall = start.elapsed().as_secs_f64() * 1e3;
-        let (ms, gpu) = renderer.last_gpu_ms().map_or((wall, false), |ms| (ms, true));
-        self.frame_ms = Some((ms, gpu));
-        let megapixels = size[0] as f64 * size[1] as f64 * 1e-6;
-        self.ms_per_megapixel = Some(wall / megapixels.max(1e-6));
-        (self.scale, self.size) = (scale, size);
-        self.counters = if scale == 1.0 { Some(self.count(renderer)?) } else { None };
+        self.frame_ms = Some(renderer.last_gpu_ms().map_or((wall, false), |ms| (ms, true)));
+        self.ms_per_megapixel = Some(wall / (size[0] as f64 * size[1] as f64 * 1e-6).max(1e-6));
+        (self.scale, self.size, self.counters) = (scale, size, None);
         Ok(())
     }
 
-    /// The counters of the targets, read back.
+    /// Draws the next bands of the full-resolution picture of `full` pixels, for as long
+    /// as the refinement's budget allows (one band at least), then its false colours;
+    /// once the last band is in, shows it and reads its counters back.
+    pub fn refine(
+        &mut self,
+        renderer: &mut Renderer,
+        full: [u32; 2],
+        camera: &Camera,
+        lighting: &Lighting,
+        settings: &RenderSettings,
+        view: (ViewMode, f32, f32),
+    ) -> sdfmarch::Result<()> {
+        if self.full.as_ref().is_none_or(|p| p.size() != full) {
+            let old = self.full.take();
+            self.full = Some(self.planes(old, full)?);
+            self.rows = 0;
+        }
+        let planes = self.full.as_mut().expect("the full planes were made");
+        let (targets, mapped) = (planes.targets(view.0).clone(), planes.mapped.clone());
+        self.bands(renderer, &targets, camera, lighting, settings, view.0)?;
+        if let ViewMode::Mapped(q) = view.0 {
+            let mut encoder = self.device.create_command_encoder(&Default::default());
+            self.colormap_pass(&mut encoder, &targets, &mapped, (q, view.1, view.2));
+            self.queue.submit([encoder.finish()]);
+            wait(&self.device)?;
+        }
+        if self.is_refined() {
+            self.frame_ms = Some((self.refine_ms, renderer.last_gpu_ms().is_some()));
+            (self.scale, self.size) = (1.0, full);
+            self.counters = Some(self.count(renderer)?);
+        }
+        Ok(())
+    }
+
+    /// The bands of one frame of the refinement, into `full`, the full-resolution
+    /// targets for `mode`.
+    fn bands(
+        &mut self,
+        renderer: &mut Renderer,
+        full: &RenderTargets,
+        camera: &Camera,
+        lighting: &Lighting,
+        settings: &RenderSettings,
+        mode: ViewMode,
+    ) -> sdfmarch::Result<()> {
+        let (w, h) = (full.width(), full.height());
+        let image = RenderSettings { width: w, height: h, ..*settings };
+        let (start, first) = (Instant::now(), self.rows);
+        while self.rows < h {
+            // One band a frame at least, however small the budget.
+            let left = self.refine_budget_ms - start.elapsed().as_secs_f64() * 1e3;
+            if left <= 0.0 && self.rows > first {
+                break;
+            }
+            let ms_per_row = self.ms_per_megapixel.unwrap_or(1e3) * w as f64 * 1e-6;
+            let rows = ((left / ms_per_row.max(1e-9)) as u32).clamp(1, h - self.rows);
+            let mut band = RenderTargets::new(&self.device, w, rows)?;
+            if mode.needs_surface() {
+                band = band.with_surface();
+            }
+            let band_start = Instant::now();
+            let mut encoder =
+                self.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("viewer") });
+            renderer.encode_region(&mut encoder, &band, [0, self.rows], camera, lighting, &image)?;
+            let planes = [
+                (Some(band.color()), Some(full.color())),
+                (band.depth(), full.depth()),
+                (band.counts(), full.counts()),
+                (band.surface(), full.surface()),
+            ];
+            for (from, to) in planes {
+                if let (Some(from), Some(to)) = (from, to) {
+                    let origin = wgpu::Origin3d { x: 0, y: self.rows, z: 0 };
+                    encoder.copy_texture_to_texture(
+                        from.as_image_copy(),
+                        wgpu::TexelCopyTextureInfo { origin, ..to.as_image_copy() },
+                        from.size(),
+                    );
+                }
+            }
+            self.queue.submit([encoder.finish()]);
+            wait(&self.device)?;
+            let wall = band_start.elapsed().as_secs_f64() * 1e3;
+            self.refine_ms += renderer.last_gpu_ms().unwrap_or(wall);
+            self.ms_per_megapixel = Some(wall / (w as f64 * rows as f64 * 1e-6).max(1e-6));
+            self.rows += rows;
+        }
+        Ok(())
+    }
+
+    /// Records the false colours of `targets` for `view` into `out`.
+    fn colormap_pass(
+        &self,
+        encoder: &mut wgpu::CommandEncoder,
+        targets: &RenderTargets,
+        out: &wgpu::Texture,
+        view: (Quantity, f32, f32),
+    ) {
+        let (Some(depth), Some(counts)) = (targets.depth(), targets.counts()) else {
+            unreachable!("the targets have planes")
+        };
+        self.colormap.encode(&self.device, &self.queue, encoder, (depth, counts, targets.surface()), out, view);
+    }
+
+    /// The counters of the full-resolution targets, read back.
     fn count(&self, renderer: &Renderer) -> sdfmarch::Result<Counters> {
-        let planes = self.planes.as_ref().expect("a frame was rendered");
+        let planes = self.full.as_ref().expect("a frame was refined");
         let back = renderer.read_targets(&planes.targets)?;
         let n = back.counts.len().max(1) as f64;
         let (steps, evals) = back.counts.iter().fold((0u64, 0u64), |(s, e), c| (s + c[0] as u64, e + c[1] as u64));
@@ -164,10 +317,11 @@ impl Viewport {
         })
     }
 
-    /// What the viewport shows in `mode`, as an image: the last frame's shaded picture or
-    /// its false colours.
+    /// What the viewport shows in `mode`, as an image: the last picture's shading or its
+    /// false colours.
     pub fn screenshot(&self, mode: ViewMode) -> sdfmarch::Result<sdfmarch::image::RgbaImage> {
-        let planes = self.planes.as_ref().ok_or(sdfmarch::GpuError::Target("nothing rendered yet".into()))?;
+        let shown = if self.is_refined() { self.full.as_ref() } else { self.low.as_ref() };
+        let planes = shown.ok_or(sdfmarch::GpuError::Target("nothing rendered yet".into()))?;
         let texture = if mode == ViewMode::Shaded { planes.targets.color() } else { &planes.mapped };
         let (w, h) = (texture.width(), texture.height());
         let row = wgpu::util::align_to(4 * w, wgpu::COPY_BYTES_PER_ROW_ALIGNMENT);
@@ -187,19 +341,21 @@ impl Viewport {
             texture.size(),
         );
         self.queue.submit([encoder.finish()]);
-        let failed = |e: String| sdfmarch::GpuError::Target(format!("reading the picture back: {e}"));
         buffer.slice(..).map_async(wgpu::MapMode::Read, |_| {});
-        self.device.poll(wgpu::PollType::wait_indefinitely()).map_err(|e| failed(e.to_string()))?;
+        wait(&self.device)?;
+        let failed = |e: String| sdfmarch::GpuError::Target(format!("reading the picture back: {e}"));
         let mapped = buffer.slice(..).get_mapped_range().map_err(|e| failed(e.to_string()))?;
         let pixels = mapped.chunks(row as usize).flat_map(|r| &r[..4 * w as usize]).copied().collect();
         sdfmarch::image::RgbaImage::from_raw(w, h, pixels).ok_or(failed("the wrong size".into()).into())
     }
 
-    /// Makes the planes `size` pixels, registering them with egui.
-    fn resize(&mut self, size: [u32; 2]) -> sdfmarch::Result<()> {
-        if self.planes.as_ref().is_some_and(|p| [p.targets.width(), p.targets.height()] == size) {
-            return Ok(());
-        }
+    /// Planes of `size` pixels, registered with egui: `old` itself if it has that size,
+    /// else new textures under `old`'s ids.
+    fn planes(&self, old: Option<Planes>, size: [u32; 2]) -> sdfmarch::Result<Planes> {
+        let ids = match old {
+            Some(old) if old.size() == size => return Ok(old),
+            old => old.map(|p| (p.color_id, p.mapped_id)),
+        };
         let texture = |label, format, usage| {
             self.device.create_texture(&wgpu::TextureDescriptor {
                 label: Some(label),
@@ -208,35 +364,42 @@ impl Viewport {
                 sample_count: 1,
                 dimension: wgpu::TextureDimension::D2,
                 format,
-                usage: usage | wgpu::TextureUsages::TEXTURE_BINDING,
+                usage: usage | wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_SRC,
                 view_formats: &[],
             })
         };
-        let use_as = wgpu::TextureUsages::STORAGE_BINDING | wgpu::TextureUsages::COPY_SRC;
-        let color = texture("viewer colour", COLOR_FORMAT, use_as);
-        let mapped = texture(
-            "viewer false colour",
-            MAPPED_FORMAT,
-            wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_SRC,
+        // The colour is written by the kernel, or copied in band by band.
+        let color = texture(
+            "viewer colour",
+            COLOR_FORMAT,
+            wgpu::TextureUsages::STORAGE_BINDING | wgpu::TextureUsages::COPY_DST,
         );
+        let mapped = texture("viewer false colour", MAPPED_FORMAT, wgpu::TextureUsages::RENDER_ATTACHMENT);
         let (color_view, mapped_view) =
             (color.create_view(&Default::default()), mapped.create_view(&Default::default()));
         let targets = RenderTargets::with_color(&self.device, color)?;
         let mut egui = self.egui.write();
         // A scaled-down frame is stretched smoothly; a full one maps texel to pixel.
         let filter = wgpu::FilterMode::Linear;
-        let (color_id, mapped_id) = match &self.planes {
-            Some(old) => {
-                egui.update_egui_texture_from_wgpu_texture(&self.device, &color_view, filter, old.color_id);
-                egui.update_egui_texture_from_wgpu_texture(&self.device, &mapped_view, filter, old.mapped_id);
-                (old.color_id, old.mapped_id)
+        let (color_id, mapped_id) = match ids {
+            Some((color_id, mapped_id)) => {
+                egui.update_egui_texture_from_wgpu_texture(&self.device, &color_view, filter, color_id);
+                egui.update_egui_texture_from_wgpu_texture(&self.device, &mapped_view, filter, mapped_id);
+                (color_id, mapped_id)
             }
             None => (
                 egui.register_native_texture(&self.device, &color_view, filter),
                 egui.register_native_texture(&self.device, &mapped_view, filter),
             ),
         };
-        self.planes = Some(Planes { targets, surfaced: None, mapped, color_id, mapped_id });
-        Ok(())
+        Ok(Planes { targets, surfaced: None, mapped, color_id, mapped_id })
     }
+}
+
+/// Waits for the device.
+fn wait(device: &wgpu::Device) -> sdfmarch::Result<()> {
+    device
+        .poll(wgpu::PollType::wait_indefinitely())
+        .map(|_| ())
+        .map_err(|e| sdfmarch::GpuError::Target(format!("waiting for the frame: {e}")).into())
 }

@@ -157,6 +157,36 @@ fn a_click_selects_the_primitive_the_projection_puts_there() {
     assert_eq!(h.state().selected, None);
 }
 
+/// Dragging `sphere #3` in the outline onto `plane #0` moves it into a union with the
+/// plane, selected, and the rest of its old intersection takes the intersection's place.
+#[test]
+fn dragging_a_node_onto_another_in_the_outline_unions_them() {
+    let Some(mut h) = viewer(app::shipped("showcase")) else { return };
+    let from = h.get_by_label("sphere #3").rect().center();
+    let onto = h.get_by_label("plane #0").rect().center();
+    let button = |pos, pressed| egui::Event::PointerButton {
+        pos,
+        button: egui::PointerButton::Primary,
+        pressed,
+        modifiers: egui::Modifiers::NONE,
+    };
+    h.event(egui::Event::PointerMoved(from));
+    h.run();
+    h.event(button(from, true));
+    h.run();
+    for k in 1..=6 {
+        h.event(egui::Event::PointerMoved(from + (onto - from) * (k as f32 / 6.0)));
+        h.run();
+    }
+    h.event(button(onto, false));
+    h.run();
+    let v = h.state();
+    let names = |p: &[usize]| v.doc.get(p).map(|i| i.name.clone());
+    assert_eq!((names(&[0, 0]), names(&[0, 1])), (Some("plane #0".into()), Some("sphere #3".into())));
+    assert_eq!(v.selected, Some(vec![0, 1]), "the dropped node is selected");
+    assert_eq!(names(&[1, 1, 0]), Some("round_box #2".into()), "the box takes the intersection's place");
+}
+
 /// A left click at `at`, in points.
 fn click(h: &Harness<'_, Viewer>, at: egui::Pos2) {
     h.event(egui::Event::PointerMoved(at));
@@ -360,10 +390,24 @@ fn structural_edits_keep_the_field_of_a_union() {
     );
     let at = at.expect("a root");
     // The new primitive sits at the wrapped item's own origin, where the user sees it.
-    let world = |d: &document::Document, p: &[usize]| {
-        document::compose(&d.parent_frame(p), &d.get(p).expect("an item").transform).translation
-    };
+    let world =
+        |d: &document::Document, p: &[usize]| (d.parent_frame(p) * d.get(p).expect("an item").transform).translation;
     assert!((world(&wrapped, &[at[0], 1]) - world(&doc, &[2])).length() < 1e-6, "placed at the item");
     wrapped.take(&[at[0], 1]).expect("the new operand");
     assert_same_field("wrap then take", &before, &field(&wrapped));
+    // Drag and drop: an operand of `union #11` onto another root, onto its own sibling
+    // (whose place is then the union's), and a root onto a later root, each in a union,
+    // stays where it was in the world. Onto itself or inside itself is refused.
+    for (from, onto, lands) in
+        [(vec![1, 1], vec![0], vec![0]), (vec![1, 1], vec![1, 0], vec![1]), (vec![0], vec![2], vec![1])]
+    {
+        let mut dropped = doc.clone();
+        let at = dropped.move_onto(&from, &onto, Blend::union()).expect("a drop");
+        assert_eq!(at, lands, "{from:?} onto {onto:?}");
+        let name = &doc.get(&from).expect("the dragged item").name;
+        assert_eq!(dropped.get(&[at.clone(), vec![1]].concat()).map(|i| &i.name), Some(name), "the dragged item is b");
+        assert_same_field(&format!("{from:?} onto {onto:?}"), &before, &field(&dropped));
+    }
+    assert_eq!(doc.clone().move_onto(&[1], &[1, 1, 0], Blend::union()), None, "inside itself");
+    assert_eq!(doc.clone().move_onto(&[1], &[1], Blend::union()), None, "onto itself");
 }

@@ -285,7 +285,7 @@ impl Viewer {
         let Some(path) = self.selected.clone() else { return };
         let Some(item) = self.doc.get(&path) else { return };
         let mut only = Document { roots: vec![item.clone()], ..self.doc.clone() };
-        only.roots[0].transform = super::document::compose(&self.doc.parent_frame(&path), &item.transform);
+        only.roots[0].transform = self.doc.parent_frame(&path) * item.transform;
         if let Ok(c) = only.compile() {
             self.orbit.frame(&finite_bounds(&c.tape), self.aspect());
             self.changed();
@@ -471,6 +471,19 @@ impl Viewer {
         };
         if response.clicked() {
             self.selected = Some(path.clone());
+        }
+        // Drag a node onto another to move it into a union with it.
+        let response = response.interact(egui::Sense::drag());
+        response.dnd_set_drag_payload(path.clone());
+        if response.dnd_hover_payload::<Path>().is_some_and(|from| !path.starts_with(&from)) {
+            let stroke = ui.visuals().selection.stroke;
+            ui.painter().rect_stroke(response.rect, 2.0, stroke, egui::StrokeKind::Inside);
+        }
+        if let Some(from) = response.dnd_release_payload::<Path>() {
+            let mut new = None;
+            if self.edit(|doc| new = doc.move_onto(&from, &path, Blend::union())) {
+                self.selected = new.map(|at| [at, vec![1]].concat());
+            }
         }
         response.context_menu(|ui| self.item_menu(ui, &path));
     }

@@ -90,9 +90,8 @@ impl Document {
 
     /// The frame `path`'s item sits in: the product of its ancestors' transforms.
     pub fn parent_frame(&self, path: &[usize]) -> Transform {
-        (1..path.len()).fold(Transform::IDENTITY, |frame, n| {
-            self.get(&path[..n]).map_or(frame, |item| compose(&frame, &item.transform))
-        })
+        (1..path.len())
+            .fold(Transform::IDENTITY, |frame, n| self.get(&path[..n]).map_or(frame, |item| frame * item.transform))
     }
 
     /// Removes the item at `path` and returns it with its world transform. A blend that
@@ -110,11 +109,11 @@ impl Document {
             let blend = std::mem::replace(slot, Item::primitive(String::new(), Primitive::Sphere { radius: 0.0 }, 0));
             let ItemKind::Blend { a, b, .. } = blend.kind else { unreachable!("checked above") };
             let (gone, mut kept) = if side == 0 { (*a, *b) } else { (*b, *a) };
-            kept.transform = compose(&blend.transform, &kept.transform);
+            kept.transform = blend.transform * kept.transform;
             *slot = kept;
             gone
         };
-        taken.transform = compose(&frame, &taken.transform);
+        taken.transform = frame * taken.transform;
         Some(taken)
     }
 
@@ -150,8 +149,33 @@ impl Document {
         let mut moved = self.roots.remove(from);
         let onto = if from < onto { onto - 1 } else { onto };
         // The blend takes the root's transform: the moved root goes into its frame.
-        moved.transform = compose(&inverse(&self.roots[onto].transform), &moved.transform);
+        moved.transform = self.roots[onto].transform.inverse() * moved.transform;
         self.wrap(&[onto], blend, moved)
+    }
+
+    /// Moves the item at `from` into a blend with the item at `onto`, where it stays in
+    /// the world (the outline's drag and drop); returns the blend's path. Refused (`None`)
+    /// onto the item itself or onto one inside it.
+    pub fn move_onto(&mut self, from: &[usize], onto: &[usize], blend: Blend) -> Option<Path> {
+        if onto.starts_with(from) || self.get(onto).is_none() {
+            return None;
+        }
+        let moved = self.take(from)?;
+        // Where `onto` is once `from` is gone: a root after it moves up one; under the
+        // blend that lost `from`, the other operand takes the blend's place.
+        let (&side, parent) = from.split_last()?;
+        let mut onto = onto.to_vec();
+        if parent.is_empty() {
+            if onto[0] > side {
+                onto[0] -= 1;
+            }
+        } else if onto.len() > parent.len() && onto.starts_with(parent) {
+            onto.remove(parent.len());
+        }
+        // The blend takes the item's place and transform, so `moved` goes into its frame.
+        let frame = self.parent_frame(&onto) * self.get(&onto)?.transform;
+        let moved = Item { transform: frame.inverse() * moved.transform, ..moved };
+        self.wrap(&onto, blend, moved)
     }
 
     /// A name for a new item that says what it is: `what` and a number.
@@ -198,23 +222,6 @@ impl Item {
     }
 }
 
-/// The inverse of a similarity transform.
-pub fn inverse(t: &Transform) -> Transform {
-    let rotation = t.rotation.inverse();
-    let scale = 1.0 / t.scale;
-    Transform { translation: rotation * (-t.translation * scale), rotation, scale }
-}
-
-/// `outer` after `inner`: the similarity transform of a child of frame `outer`.
-pub fn compose(outer: &Transform, inner: &Transform) -> Transform {
-    Transform {
-        translation: outer.translation + outer.rotation * (outer.scale * inner.translation),
-        rotation: (outer.rotation * inner.rotation).normalize(),
-        scale: outer.scale * inner.scale,
-    }
-}
-
-/// The item of arena node `id`, named after its kind and its index in the file.
 fn item(scene: &Scene, id: NodeId) -> Item {
     let node = scene.nodes()[id.index()];
     let kind = match node.kind {

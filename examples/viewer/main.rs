@@ -5,8 +5,8 @@
 //! ```
 //!
 //! Drag to orbit, right- or middle-drag (or shift-drag) to pan, scroll or pinch to zoom,
-//! click to select the primitive under the cursor. The outline edits the blend tree
-//! (right-click a node), the inspector its parameters; Ctrl+Z and Ctrl+Shift+Z undo and
+//! click to select the primitive under the cursor. The outline edits the blend tree (drag
+//! a node onto another, or right-click it), the inspector its parameters; Ctrl+Z and Ctrl+Shift+Z undo and
 //! redo, F frames the selection and Home the scene. While the view moves the picture
 //! renders at the resolution that fits a 50 ms frame; when it stops, the full resolution
 //! is drawn band by band, 50 ms a frame, so that the window answers input throughout.

@@ -89,4 +89,64 @@ impl Transform {
     pub fn drotation(&self) -> DQuat {
         self.rotation.as_dquat().normalize()
     }
+
+    /// The transform that undoes this one: `t.inverse() * t` is the identity, to `f32`
+    /// rounding (it is computed in f64, from the normalised rotation).
+    ///
+    /// ```
+    /// use sdfmarch::glam::{Quat, Vec3};
+    /// use sdfmarch::scene::Transform;
+    ///
+    /// let t = Transform { translation: Vec3::new(1.0, 2.0, 3.0), rotation: Quat::from_rotation_y(0.5), scale: 2.0 };
+    /// let back = t.inverse() * t;
+    /// assert!(back.translation.length() < 1e-6 && (back.scale - 1.0).abs() < 1e-6);
+    /// ```
+    pub fn inverse(&self) -> Transform {
+        let rotation = self.drotation().inverse();
+        let scale = 1.0 / self.scale as f64;
+        let translation = rotation * (-self.translation.as_dvec3() * scale);
+        Transform { translation: translation.as_vec3(), rotation: rotation.as_quat(), scale: scale as f32 }
+    }
+}
+
+/// `outer * inner` places a node by `inner` in a frame placed by `outer`: the transform
+/// of a child of `outer`'s node in `outer`'s parent frame (`inner` applies first, as in
+/// glam's affine products). Computed in f64, from the normalised rotations.
+impl std::ops::Mul for Transform {
+    type Output = Transform;
+
+    fn mul(self, inner: Transform) -> Transform {
+        let (outer_rotation, scale) = (self.drotation(), self.scale as f64);
+        let translation = self.translation.as_dvec3() + outer_rotation * (scale * inner.translation.as_dvec3());
+        Transform {
+            translation: translation.as_vec3(),
+            rotation: (outer_rotation * inner.drotation()).normalize().as_quat(),
+            scale: (scale * inner.scale as f64) as f32,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Products and inverses against the f64 affine maps they stand for, at a few points.
+    #[test]
+    fn products_and_inverses_are_the_affine_maps() {
+        let a = Transform { translation: Vec3::new(1.0, -2.0, 0.5), rotation: Quat::from_rotation_x(0.7), scale: 2.5 };
+        let b = Transform {
+            translation: Vec3::new(-0.3, 4.0, 1.0),
+            rotation: Quat::from_euler(glam::EulerRot::YXZ, 0.2, -1.1, 2.0) * 3.0,
+            scale: 0.4,
+        };
+        for p in [DVec3::ZERO, DVec3::new(1.0, 2.0, 3.0), DVec3::new(-5.0, 0.1, 7.0)] {
+            let product = (a * b).to_daffine().transform_point3(p);
+            let expected = a.to_daffine().transform_point3(b.to_daffine().transform_point3(p));
+            assert!((product - expected).length() < 1e-5 * (1.0 + expected.length()), "{product} against {expected}");
+            for t in [a, b, a * b] {
+                let back = t.inverse().to_daffine().transform_point3(t.to_daffine().transform_point3(p));
+                assert!((back - p).length() < 1e-5 * (1.0 + p.length()), "{back} against {p}");
+            }
+        }
+    }
 }

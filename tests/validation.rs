@@ -302,3 +302,26 @@ fn values_beyond_f32_are_refused() {
         other => panic!("k of 1e39 in world units: {:?}", other.map(|_| ())),
     }
 }
+
+/// A scene whose shared nodes expand past what a tape holds is refused with
+/// `TapeTooLarge`, before the expansion is made: 40 unions (or smooth unions) each of the
+/// one before taken twice stand for 2^40 spheres, and compile to an error without
+/// allocating for them (the unions' flattening used to run out of memory).
+#[test]
+fn shared_nodes_past_the_tape_are_refused_before_they_expand() {
+    for blend in [Blend::union(), Blend::smooth_union(0.1)] {
+        let mut scene = Scene::new();
+        let m = scene.add_material(Material::new(Vec3::ONE)).unwrap();
+        let mut top = scene.add_primitive(Primitive::Sphere { radius: 1.0 }, m).unwrap();
+        for _ in 0..40 {
+            top = scene.add_blend(blend, top, top).unwrap();
+        }
+        scene.add_root(top).unwrap();
+        match Tape::compile(&scene) {
+            Err(Error::Scene(SceneError::TapeTooLarge { what, limit, .. })) => {
+                assert_eq!((what, limit), ("instructions", Tape::MAX_INSTRUCTIONS as u64))
+            }
+            other => panic!("{blend:?}: expected TapeTooLarge, got {:?}", other.map(|t| t.len())),
+        }
+    }
+}

@@ -334,6 +334,38 @@ fn the_normal_and_material_views_show_the_surface_plane() {
     assert!(counts[first..last].contains(&0), "the middle row's lists: {counts:?}");
 }
 
+/// Files the outline cannot hold are refused with the figure, and the scene kept: 40 blends
+/// each of the one before taken twice (2^41 - 1 items once the shared nodes are copied),
+/// and a chain 600 blends deep, which the library compiles.
+#[test]
+fn a_file_too_large_for_the_outline_is_refused_and_the_scene_kept() {
+    let Some(mut h) = viewer(app::shipped("showcase")) else { return };
+    let before = h.state().doc.clone();
+    for (name, shared, needle) in
+        [("shared.json", true, "2199023255551 items"), ("deep.json", false, "601 levels deep")]
+    {
+        let mut scene = Scene::new();
+        let m = scene.add_material(Material::new(Vec3::ONE)).expect("material");
+        let mut top = scene.add_primitive(Primitive::Sphere { radius: 1.0 }, m).expect("sphere");
+        for _ in 0..if shared { 40 } else { 600 } {
+            let other =
+                if shared { top } else { scene.add_primitive(Primitive::Sphere { radius: 0.5 }, m).expect("sphere") };
+            top = scene.add_blend(Blend::union(), top, other).expect("blend");
+        }
+        scene.add_root(top).expect("root");
+        let camera = Camera::perspective_degrees(Vec3::new(0.0, 0.0, 5.0), Vec3::ZERO, 40.0);
+        if !shared {
+            sdfmarch::compile::Tape::compile(&scene).expect("the library takes it");
+        }
+        let file = SceneFile { scene, camera, lighting: Default::default(), settings: RenderSettings::default() };
+        h.state_mut().open(&temp_file(name, &file.to_json()));
+        h.run();
+        let shown = h.get_by_label_contains("error:").value().unwrap_or_default();
+        assert!(shown.contains(needle), "{name}: {shown}");
+        assert!(h.state().doc == before, "{name}: the scene is kept");
+    }
+}
+
 #[test]
 fn the_window_matches_its_snapshot() {
     let Some(mut h) = viewer(app::shipped("showcase")) else { return };
@@ -366,7 +398,7 @@ fn assert_same_field(what: &str, a: &[f64], b: &[f64]) {
 #[test]
 fn structural_edits_keep_the_field_of_a_union() {
     let file = SceneFile::load(app::shipped("showcase")).expect("showcase");
-    let doc = document::Document::from_file(&file);
+    let doc = document::Document::from_file(&file).expect("the showcase");
     let before = field(&doc);
     // `union #11` is union(rounded cylinder, a subtraction rotated and scaled inside it):
     // moving the subtraction to a root of its own leaves the union of everything alone.

@@ -84,17 +84,17 @@ impl Viewer {
     pub fn new(state: &egui_wgpu::RenderState, path: Option<PathBuf>) -> Result<Viewer, String> {
         let requested = path.unwrap_or_else(|| shipped("showcase"));
         let mut renderer = Renderer::new(&state.device, &state.queue).map_err(|e| e.to_string())?;
-        let mut start = |path: &FilePath| -> sdfmarch::Result<(Document, Compiled)> {
-            let doc = Document::from_file(&SceneFile::load(path)?);
-            let compiled = doc.compile()?;
-            renderer.upload(&compiled.tape)?;
+        let mut start = |path: &FilePath| -> Result<(Document, Compiled), String> {
+            let doc = Document::from_file(&SceneFile::load(path).map_err(|e| e.to_string())?)?;
+            let compiled = doc.compile().map_err(|e| e.to_string())?;
+            renderer.upload(&compiled.tape).map_err(|e| e.to_string())?;
             Ok((doc, compiled))
         };
         let (path, (doc, compiled), error) = match start(&requested) {
             Ok(started) => (requested, started, None),
             Err(e) => {
                 let showcase = shipped("showcase");
-                let started = start(&showcase).map_err(|e| e.to_string())?;
+                let started = start(&showcase)?;
                 (showcase, started, Some(format!("{}: {e}", requested.display())))
             }
         };
@@ -131,8 +131,8 @@ impl Viewer {
 
     /// Opens the scene file at `path`; a bad file leaves the current scene and says why.
     pub fn open(&mut self, path: &FilePath) {
-        let loaded = SceneFile::load(path).map(|file| Document::from_file(&file));
-        match loaded.and_then(|doc| self.upload(&doc).map(|c| (doc, c))) {
+        let loaded = SceneFile::load(path).map_err(|e| e.to_string()).and_then(|file| Document::from_file(&file));
+        match loaded.and_then(|doc| self.upload(&doc).map(|c| (doc, c)).map_err(|e| e.to_string())) {
             Ok((doc, compiled)) => {
                 self.orbit = Orbit::from_camera(&doc.camera);
                 (self.saved, self.doc, self.compiled) = (doc.clone(), doc, compiled);

@@ -37,6 +37,12 @@ pub struct Document {
     pub settings: RenderSettings,
 }
 
+/// The most items the outline holds, copies of shared nodes included.
+pub const MAX_ITEMS: u64 = 200_000;
+/// The deepest blend tree the outline holds: its items are drawn, copied and dropped
+/// recursively.
+pub const MAX_DEPTH: usize = 512;
+
 /// The compiled document: its tape, and the path of the item each arena node came from.
 pub struct Compiled {
     pub tape: Tape,
@@ -44,17 +50,41 @@ pub struct Compiled {
 }
 
 impl Document {
-    /// The document of a loaded file. Nodes shared by several parents become copies.
-    pub fn from_file(file: &SceneFile) -> Document {
+    /// The document of a loaded file. Nodes shared by several parents become copies; a
+    /// file whose copies would pass [`MAX_ITEMS`] items, or whose tree is deeper than
+    /// [`MAX_DEPTH`], is refused with the figure, before any is made.
+    pub fn from_file(file: &SceneFile) -> Result<Document, String> {
         let scene = &file.scene;
+        // Per arena node, the items and levels its copy has: operands come before the
+        // blends that use them, so one pass in arena order counts them all.
+        let mut counts: Vec<(u64, usize)> = Vec::with_capacity(scene.nodes().len());
+        for node in scene.nodes() {
+            counts.push(match node.kind {
+                NodeKind::Blend { a, b, .. } => {
+                    let (a, b) = (counts[a.index()], counts[b.index()]);
+                    (a.0.saturating_add(b.0).saturating_add(1), a.1.max(b.1) + 1)
+                }
+                _ => (1, 1),
+            });
+        }
+        let items = scene.roots().iter().fold(0u64, |n, r| n.saturating_add(counts[r.index()].0));
+        let depth = scene.roots().iter().map(|r| counts[r.index()].1).max().unwrap_or(0);
+        if items > MAX_ITEMS {
+            return Err(format!(
+                "the outline would hold {items} items (nodes shared by several parents are copied), over the viewer's {MAX_ITEMS}"
+            ));
+        }
+        if depth > MAX_DEPTH {
+            return Err(format!("the blend tree is {depth} levels deep, over the viewer's {MAX_DEPTH}"));
+        }
         let roots = scene.roots().iter().map(|&r| item(scene, r)).collect();
-        Document {
+        Ok(Document {
             roots,
             materials: scene.materials().to_vec(),
             camera: file.camera,
             lighting: file.lighting.clone(),
             settings: file.settings,
-        }
+        })
     }
 
     /// The document as a scene file, with the arena node of every item's path.

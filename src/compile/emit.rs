@@ -309,13 +309,23 @@ impl Tape {
 /// its operands, in order (`a` before `b`), each with the frame its unions place it in.
 /// Hard union is associative and commutative, and ties go to `a` as they go to the
 /// earlier object, so the minimum over these objects is the scene's distance, with its
-/// materials. Empty nodes are left out.
+/// materials. Empty nodes are left out. Each object takes an instruction at least, so
+/// more objects than a tape holds are refused as they come: unions of shared nodes would
+/// otherwise open into exponentially many.
 fn flatten_unions(scene: &Scene, node_bounds: &[Bounds]) -> Result<Vec<(NodeId, Similarity)>> {
     let mut out = Vec::with_capacity(scene.roots().len());
     let mut work: Vec<(NodeId, Similarity)> = Vec::new();
     for &root in scene.roots() {
         work.push((root, Similarity::IDENTITY));
         while let Some((id, parent)) = work.pop() {
+            if out.len() + work.len() >= Tape::MAX_INSTRUCTIONS {
+                return Err(SceneError::TapeTooLarge {
+                    what: "instructions",
+                    needed: (out.len() + work.len()) as u64,
+                    limit: Tape::MAX_INSTRUCTIONS as u64,
+                }
+                .into());
+            }
             if node_bounds[id.index()].is_empty() {
                 continue;
             }

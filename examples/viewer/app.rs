@@ -31,6 +31,10 @@ fn save_path(path: &FilePath) -> String {
     }
 }
 
+/// What the status bar says when the file dialog returns no file: cancelled, or no dialog
+/// on this system (Linux needs the XDG desktop portal).
+const NO_DIALOG: &str = "no file chosen (without a file dialog, the path field opens and saves by name)";
+
 /// How long after the last input the view counts as still moving, in seconds.
 const SETTLE: f64 = 0.25;
 /// The most recent files kept.
@@ -162,6 +166,15 @@ impl Viewer {
                 self.error = None;
             }
             Err(e) => self.error = Some(e.to_string()),
+        }
+    }
+
+    /// The system's file dialog for scene files, in the current file's directory.
+    fn dialog(&self) -> rfd::FileDialog {
+        let dialog = rfd::FileDialog::new().add_filter("scene", &["json"]);
+        match self.file.as_ref().and_then(|f| f.parent()) {
+            Some(dir) => dialog.set_directory(dir),
+            None => dialog,
         }
     }
 
@@ -355,6 +368,22 @@ impl Viewer {
     fn menu(&mut self, ui: &mut egui::Ui) {
         egui::MenuBar::new().ui(ui, |ui| {
             ui.menu_button("File", |ui| {
+                ui.horizontal(|ui| {
+                    if ui.button("Open…").clicked() {
+                        ui.close();
+                        match self.dialog().pick_file() {
+                            Some(path) => self.open(&path),
+                            None => self.status = NO_DIALOG.into(),
+                        }
+                    }
+                    if ui.button("Save as…").clicked() {
+                        ui.close();
+                        match self.dialog().save_file() {
+                            Some(path) => self.save(&path),
+                            None => self.status = NO_DIALOG.into(),
+                        }
+                    }
+                });
                 ui.horizontal(|ui| {
                     let label = ui.label("Path").id;
                     ui.text_edit_singleline(&mut self.path_field).labelled_by(label);

@@ -33,7 +33,12 @@ fn every_variant_draws_the_baseline_picture() {
         let what = format!("{variant:?}");
         let settings =
             apply(&mut r, &case, variant, SIZE).unwrap().unwrap_or_else(|| panic!("{what} applies")).settings;
-        let frame = r.render(&case.camera, &case.lighting, &settings).unwrap();
+        let mut frame = r.render(&case.camera, &case.lighting, &settings).unwrap();
+        if variant == Variant::Materials {
+            // Its second material is a copy of the first under another id: the ids
+            // differ by construction, the normals and the picture do not.
+            frame.material_ids = None;
+        }
         match variant {
             // The same kernel, scheduled otherwise: the same picture and counters, bit for bit.
             Variant::Workgroup(_) => {

@@ -57,8 +57,7 @@ pub struct Agreement {
     /// Fraction of pixels whose largest channel difference exceeds `color_tol`.
     pub color_over: f64,
     /// Fraction of pixels, both hitting one point, whose normals are more than
-    /// [`NORMAL_TOL`] apart or whose materials differ; 0 unless both frames carry normals
-    /// and materials.
+    /// [`NORMAL_TOL`] apart or whose materials differ, each where both frames carry them.
     pub surface_over: f64,
 }
 
@@ -97,19 +96,21 @@ pub fn agreement(a: &Frame, b: &Frame, color_tol: u8) -> Agreement {
 /// differ, among those where both frames hit the same point: depths within
 /// [`SAME_POINT`] relative, and not at the eye (a ray that starts inside a solid has no
 /// surface there, and its gradient, of a distance far from zero, is rounding). Pixels
-/// whose depths differ more are the depth comparison's. 0 unless both frames carry
-/// normals and materials.
+/// whose depths differ more are the depth comparison's. Normals count where both frames
+/// carry them, and materials likewise.
 fn surface_disagreement(a: &Frame, b: &Frame) -> usize {
-    let (Some(na), Some(nb), Some(ma), Some(mb)) = (&a.normals, &b.normals, &a.material_ids, &b.material_ids) else {
-        return 0;
-    };
+    let (no_normals, no_materials) = (Vec::new(), Vec::new());
+    let normals = a.normals.is_some() && b.normals.is_some();
+    let materials = a.material_ids.is_some() && b.material_ids.is_some();
+    let (na, nb) = (a.normals.as_ref().unwrap_or(&no_normals), b.normals.as_ref().unwrap_or(&no_normals));
+    let (ma, mb) = (a.material_ids.as_ref().unwrap_or(&no_materials), b.material_ids.as_ref().unwrap_or(&no_materials));
     let cos = NORMAL_TOL.cos();
     let same_point = |x: f32, y: f32| x.is_finite() && x > 0.0 && (x - y).abs() <= SAME_POINT * y;
     (0..a.depth.len())
         .filter(|&i| same_point(a.depth[i], b.depth[i]))
         .filter(|&i| {
-            let dot: f64 = (0..3).map(|c| na[i][c] as f64 * nb[i][c] as f64).sum();
-            dot < cos || ma[i] != mb[i]
+            let dot = || (0..3).map(|c| na[i][c] as f64 * nb[i][c] as f64).sum::<f64>();
+            (normals && dot() < cos) || (materials && ma[i] != mb[i])
         })
         .count()
 }

@@ -219,8 +219,10 @@ pub enum GpuError {
     /// A caller's texture that the renderer cannot use, or a read of a target it lacks.
     #[error("render target: {0}")]
     Target(String),
-    /// A wgpu validation or out-of-memory error, caught with an error scope.
-    #[error("wgpu: {0}")]
+    /// A wgpu validation or out-of-memory error, caught with an error scope. On a lost
+    /// device every call ends in one (its objects are invalid): a renderer made anew on a
+    /// new device, with the scene uploaded again, draws what it drew before.
+    #[error("wgpu: {}", describe(.0))]
     Wgpu(#[source] wgpu::Error),
     /// Waiting for the device failed.
     #[error("waiting for the device: {0}")]
@@ -235,3 +237,13 @@ pub enum GpuError {
 
 /// Shorthand for results with [`Error`].
 pub type Result<T, E = Error> = std::result::Result<T, E>;
+
+/// A wgpu error's own description, which its `Display` leaves out.
+fn describe(e: &wgpu::Error) -> String {
+    match e {
+        wgpu::Error::Validation { description, .. } | wgpu::Error::Internal { description, .. } => {
+            description.trim().to_string()
+        }
+        other => other.to_string(),
+    }
+}

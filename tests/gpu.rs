@@ -570,6 +570,35 @@ fn a_render_wider_than_any_texture_matches_cpu() {
     compare("20000 x 48", &mut r, &Tape::compile(&scene).unwrap(), &camera, &Lighting::default(), &s);
 }
 
+/// A lost device (`Device::destroy`, as a driver reset or a removed GPU leaves it) makes
+/// the renderer's next calls return errors, never a panic or a stale picture; a renderer
+/// rebuilt on a new device from the same scene draws the picture of before, bit for bit.
+#[test]
+fn a_lost_device_is_reported_and_a_new_renderer_draws_the_same_picture() {
+    let Some(adapter) = adapter() else { return };
+    let device = || pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor::default())).unwrap();
+    let f = SceneFile::load("examples/scenes/primitives.json").unwrap();
+    let s = RenderSettings { width: 64, height: 48, ..f.settings };
+    let tape = Tape::compile(&f.scene).unwrap();
+    let (lost, queue) = device();
+    let mut r = Renderer::new(&lost, &queue).unwrap();
+    let before = gpu_frame(&mut r, &tape, &f.camera, &f.lighting, &s);
+    lost.destroy();
+    for call in 0..2 {
+        match r.render(&f.camera, &f.lighting, &s).map(|_| ()) {
+            Err(Error::Gpu(e)) => eprintln!("render {call} on the lost device: {e}"),
+            other => panic!("render {call} on the lost device: expected a GPU error, got {other:?}"),
+        }
+        // An upload may queue its writes into nothing or refuse; it does not panic.
+        let _ = r.upload(&tape);
+    }
+    let (device, queue) = device();
+    let mut fresh = Renderer::new(&device, &queue).unwrap();
+    let after = gpu_frame(&mut fresh, &tape, &f.camera, &f.lighting, &s);
+    assert!(after.color == before.color && after.counts == before.counts, "the picture of before");
+    assert!(after.depth.iter().zip(&before.depth).all(|(a, b)| a.to_bits() == b.to_bits()));
+}
+
 /// A tape larger than the device's storage-buffer binding limit is refused on upload,
 /// and the scene uploaded before it stays.
 #[test]

@@ -83,9 +83,12 @@ pub(super) fn block_on_scope(scope: wgpu::ErrorScopeGuard) -> Result<()> {
 /// Maps the first `len` bytes of `buffer` (a `MAP_READ` buffer), waits, and copies them.
 pub(super) fn map_read(device: &wgpu::Device, buffer: &wgpu::Buffer, len: u64) -> Result<Vec<u8>> {
     let (send, recv) = std::sync::mpsc::channel();
+    // On a lost device the buffer is invalid, and mapping it is an error, not a panic.
+    let scope = device.push_error_scope(wgpu::ErrorFilter::Validation);
     buffer.slice(..len).map_async(wgpu::MapMode::Read, move |r| {
         let _ = send.send(r);
     });
+    block_on_scope(scope)?;
     device.poll(wgpu::PollType::wait_indefinitely()).map_err(GpuError::Poll)?;
     recv.recv().unwrap_or(Err(wgpu::BufferAsyncError)).map_err(GpuError::Map)?;
     let bytes = buffer.slice(..len).get_mapped_range().map_err(GpuError::MapRange)?.to_vec();

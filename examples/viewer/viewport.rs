@@ -341,9 +341,14 @@ impl Viewport {
             texture.size(),
         );
         self.queue.submit([encoder.finish()]);
-        buffer.slice(..).map_async(wgpu::MapMode::Read, |_| {});
-        wait(&self.device)?;
         let failed = |e: String| sdfmarch::GpuError::Target(format!("reading the picture back: {e}"));
+        // On a lost device the buffer is invalid: mapping it is an error, not a panic.
+        let scope = self.device.push_error_scope(wgpu::ErrorFilter::Validation);
+        buffer.slice(..).map_async(wgpu::MapMode::Read, |_| {});
+        if let Some(e) = pollster::block_on(scope.pop()) {
+            return Err(failed(e.to_string()).into());
+        }
+        wait(&self.device)?;
         let mapped = buffer.slice(..).get_mapped_range().map_err(|e| failed(e.to_string()))?;
         let pixels = mapped.chunks(row as usize).flat_map(|r| &r[..4 * w as usize]).copied().collect();
         sdfmarch::image::RgbaImage::from_raw(w, h, pixels).ok_or(failed("the wrong size".into()).into())

@@ -181,3 +181,28 @@ pub fn blob(materials: usize) -> Scene {
     scene.add_root(u).unwrap();
     scene
 }
+
+/// A shape of `kind` about a unit across, its parameters away from any degenerate case.
+pub fn sample_primitive(kind: PrimitiveKind) -> Primitive {
+    match kind {
+        PrimitiveKind::Sphere => Primitive::Sphere { radius: 0.8 },
+        PrimitiveKind::Box => Primitive::Box { half_extents: Vec3::new(0.7, 0.5, 0.6) },
+        PrimitiveKind::RoundBox => Primitive::RoundBox { half_extents: Vec3::new(0.7, 0.5, 0.6), radius: 0.15 },
+        PrimitiveKind::BoxFrame => Primitive::BoxFrame { half_extents: Vec3::splat(0.7), thickness: 0.08 },
+        PrimitiveKind::Torus => Primitive::Torus { major_radius: 0.7, minor_radius: 0.2 },
+        PrimitiveKind::CappedTorus => Primitive::CappedTorus { major_radius: 0.7, minor_radius: 0.15, half_angle: 2.0 },
+        PrimitiveKind::Capsule => {
+            Primitive::Capsule { a: Vec3::new(-0.6, -0.3, 0.0), b: Vec3::new(0.5, 0.4, 0.1), radius: 0.25 }
+        }
+        PrimitiveKind::VerticalCapsule => Primitive::VerticalCapsule { half_height: 0.5, radius: 0.3 },
+        PrimitiveKind::Cylinder => Primitive::Cylinder { half_height: 0.6, radius: 0.5 },
+        PrimitiveKind::RoundedCylinder => Primitive::RoundedCylinder { half_height: 0.6, radius: 0.5, rounding: 0.1 },
+        PrimitiveKind::Ellipsoid => Primitive::Ellipsoid { radii: Vec3::new(0.9, 0.5, 0.6) },
+        PrimitiveKind::HexPrism => Primitive::HexPrism { apothem: 0.6, half_length: 0.4 },
+        PrimitiveKind::TriPrism => Primitive::TriPrism { radius: 0.8, half_length: 0.4 },
+        PrimitiveKind::Cone => Primitive::Cone { radius: 0.5, height: 1.0 },
+        PrimitiveKind::CappedCone => Primitive::CappedCone { half_height: 0.5, bottom_radius: 0.6, top_radius: 0.25 },
+        PrimitiveKind::Plane => Primitive::Plane { normal: Vec3::new(0.1, 1.0, 0.2), offset: 0.3 },
+        other => unimplemented!("no sample for {other:?}"),
+    }
+}

@@ -1,0 +1,162 @@
+//! Random scene trees (proptest): every primitive, blend and smooth kernel, with
+//! translations, rotations and scales, as trees up to 8 levels deep and chains up to 64.
+//! Each compiles, and every kernel kind built for it validates in naga; the tape's
+//! ordering and union flattening leave the field as the tape as written has it (f64, at
+//! points around the scene); a saved scene loads back equal; and the GPU draws the f32
+//! CPU's picture within `common::agree::ROUNDING`.
+
+mod common;
+
+use common::agree::{ROUNDING, assert_agree};
+use common::scenes::sample_primitive;
+use common::{settings, tape_distance};
+use glam::{DVec3, Quat, Vec3};
+use proptest::prelude::*;
+use sdfmarch::compile::Tape;
+use sdfmarch::gpu::{Kernel, KernelKey, KernelKind};
+use sdfmarch::scene::{
+    BlendOp, Camera, Lighting, Material, NodeId, PrimitiveKind, RenderSettings, Scene, SceneFile, SmoothKernel,
+    Transform,
+};
+
+/// A node's place in its parent: translation, a rotation about an axis, uniform scale.
+#[derive(Clone, Debug)]
+struct Place {
+    translation: [f32; 3],
+    axis: [f32; 3],
+    angle: f32,
+    scale: f32,
+}
+
+/// A scene tree as proptest draws it.
+#[derive(Clone, Debug)]
+enum Tree {
+    Leaf { kind: usize, material: usize, place: Place },
+    Blend { op: usize, kernel: usize, k: f32, a: Box<Tree>, b: Box<Tree>, place: Place },
+}
+
+fn place() -> impl Strategy<Value = Place> {
+    (prop::array::uniform3(-1.0f32..1.0), prop::array::uniform3(-1.0f32..1.0), -3.2f32..3.2, 0.5f32..1.5)
+        .prop_map(|(translation, axis, angle, scale)| Place { translation, axis, angle, scale })
+}
+
+fn leaf() -> impl Strategy<Value = Tree> {
+    (0..PrimitiveKind::ALL.len(), 0..2usize, place()).prop_map(|(kind, material, place)| Tree::Leaf {
+        kind,
+        material,
+        place,
+    })
+}
+
+/// A blend of `a` and `b`, of any operation and kernel.
+fn blend_of(a: impl Strategy<Value = Tree>, b: impl Strategy<Value = Tree>) -> impl Strategy<Value = Tree> {
+    (0..BlendOp::ALL.len(), 0..SmoothKernel::ALL.len(), 0.01f32..0.3, a, b, place())
+        .prop_map(|(op, kernel, k, a, b, place)| Tree::Blend { op, kernel, k, a: Box::new(a), b: Box::new(b), place })
+}
+
+/// Trees up to 8 levels deep.
+fn tree() -> impl Strategy<Value = Tree> {
+    leaf().prop_recursive(8, 48, 2, |inner| blend_of(inner.clone(), inner))
+}
+
+/// Chains of 1 to 64 blends, each of the chain so far and a leaf, on either side: a chain
+/// that keeps to `b` needs a stack as deep as itself.
+fn chain() -> impl Strategy<Value = Tree> {
+    let link = (0..BlendOp::ALL.len(), 0..SmoothKernel::ALL.len(), 0.01f32..0.3, leaf(), place(), any::<bool>());
+    (leaf(), prop::collection::vec(link, 1..64)).prop_map(|(first, links)| {
+        links.into_iter().fold(first, |chain, (op, kernel, k, leaf, place, chain_as_b)| {
+            let (a, b) = if chain_as_b { (leaf, chain) } else { (chain, leaf) };
+            Tree::Blend { op, kernel, k, a: Box::new(a), b: Box::new(b), place }
+        })
+    })
+}
+
+impl Tree {
+    fn add(&self, scene: &mut Scene, materials: &[sdfmarch::scene::MaterialId]) -> NodeId {
+        let (id, place) = match self {
+            Tree::Leaf { kind, material, place } => {
+                (scene.add_primitive(sample_primitive(PrimitiveKind::ALL[*kind]), materials[*material]).unwrap(), place)
+            }
+            Tree::Blend { op, kernel, k, a, b, place } => {
+                let (a, b) = (a.add(scene, materials), b.add(scene, materials));
+                let blend = common::blend(BlendOp::ALL[*op], *k, SmoothKernel::ALL[*kernel]);
+                (scene.add_blend(blend, a, b).unwrap(), place)
+            }
+        };
+        let axis = Vec3::from_array(place.axis).try_normalize().unwrap_or(Vec3::Y);
+        let transform = Transform {
+            translation: Vec3::from_array(place.translation),
+            rotation: Quat::from_axis_angle(axis, place.angle),
+            scale: place.scale,
+        };
+        scene.set_transform(id, transform).unwrap();
+        id
+    }
+
+    /// The scene of this tree, as its one root, with two materials.
+    fn scene(&self) -> Scene {
+        let mut scene = Scene::new();
+        let materials = [Vec3::new(0.8, 0.3, 0.2), Vec3::new(0.2, 0.5, 0.8)]
+            .map(|albedo| scene.add_material(Material::new(albedo)).unwrap());
+        let root = self.add(&mut scene, &materials);
+        scene.add_root(root).unwrap();
+        scene
+    }
+}
+
+/// The view of every case: the scene's bounds are within a few units of the origin.
+fn camera() -> Camera {
+    Camera::perspective_degrees(Vec3::new(2.0, 1.5, 4.0), Vec3::ZERO, 55.0)
+}
+
+/// Compiles, validates each kernel kind, compares the field with the tape as written and
+/// round-trips the file.
+fn check_cpu(tree: &Tree) -> Tape {
+    let scene = tree.scene();
+    let tape = Tape::compile(&scene).expect("a random tree compiles");
+    for kind in [KernelKind::Specialised, KernelKind::Generic, KernelKind::Generated] {
+        let key = KernelKey::for_tape(&tape, kind, 1).unwrap();
+        Kernel::assemble_for(key, &tape).unwrap().validate().unwrap_or_else(|e| panic!("{kind:?}: {e}"));
+    }
+    let written = Tape::compile_as_written(&scene).unwrap();
+    let mut rng = common::Rng::new(tape.len() as u64);
+    for _ in 0..64 {
+        let p = DVec3::new(rng.range(-4.0, 4.0), rng.range(-4.0, 4.0), rng.range(-4.0, 4.0));
+        let (d, w) = (tape_distance(&tape, p), tape_distance(&written, p));
+        assert!((d - w).abs() <= 1e-9 * (1.0 + w.abs()), "at {p}: {d} against {w} as written");
+    }
+    let file =
+        SceneFile { scene, camera: camera(), lighting: Lighting::default(), settings: RenderSettings::default() };
+    assert_eq!(SceneFile::from_json(&file.to_json()).unwrap(), file, "a saved scene loads back equal");
+    tape
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 96, failure_persistence: None, ..ProptestConfig::default() })]
+
+    #[test]
+    fn random_trees_compile_validate_and_keep_their_field(tree in tree()) {
+        check_cpu(&tree);
+    }
+
+    #[test]
+    fn random_chains_compile_validate_and_keep_their_field(chain in chain()) {
+        check_cpu(&chain);
+    }
+}
+
+proptest! {
+    // A pipeline per kernel key: the generic kernel keeps them to one per stack depth.
+    #![proptest_config(ProptestConfig { cases: 16, failure_persistence: None, ..ProptestConfig::default() })]
+
+    #[test]
+    fn random_trees_render_on_the_gpu_as_on_the_cpu(tree in tree()) {
+        let tape = check_cpu(&tree);
+        let Some(mut r) = common::gpu::shared() else { return Ok(()) };
+        r.set_kernel(KernelKind::Generic);
+        let (camera, lighting, s) = (camera(), Lighting::default(), settings(32));
+        let gpu = common::gpu::gpu_frame(&mut r, &tape, &camera, &lighting, &s);
+        let cpu = sdfmarch::cpu::render::<f32>(&tape, &camera, &lighting, &s).unwrap();
+        assert_agree("a random tree", &gpu, &cpu, ROUNDING);
+    }
+}

@@ -6,6 +6,7 @@
 mod config;
 mod device;
 mod dispatch;
+mod frames;
 mod generate;
 mod kernel;
 mod llvmpipe;

@@ -811,12 +811,14 @@ impl Viewer {
             self.pick(at, full);
         }
         let moving = self.now - self.last_change < SETTLE;
-        let size = scaled(full, self.viewport.budget_scale(full));
+        let scale = self.viewport.budget_scale(full);
+        let size = scaled(full, scale);
         let camera = self.orbit.camera();
         let range = self.view_range();
         let (mode, lighting, settings) = (self.mode, self.doc.lighting.clone(), self.doc.settings);
         let view = (mode, range.0, range.1);
-        if self.dirty || self.tiles.as_ref().is_some_and(|t| t.tiles_x != full[0].div_ceil(TILE_SIZE)) {
+        let tiled = full.map(|n| n.div_ceil(TILE_SIZE));
+        if self.dirty || self.tiles.as_ref().is_some_and(|t| [t.tiles_x, t.tiles_y] != tiled) {
             self.tiles = self.tile_overlay.then(|| {
                 let (cone, flat) = camera.pixel_footprint(full[1]);
                 let eps = settings.epsilon as f64;
@@ -834,7 +836,6 @@ impl Viewer {
         // A moving view renders at the budget's scale; a still one refines, a band at a
         // time, the picture of the last change.
         let drawn = if moving && (self.dirty || size != self.viewport.size) {
-            let scale = self.viewport.budget_scale(full);
             Some(self.viewport.render(&mut self.renderer, full, scale, &camera, &lighting, &settings, view))
         } else if !moving && (self.dirty || !self.viewport.is_refined() || self.viewport.size != full) {
             if self.dirty {

@@ -311,14 +311,14 @@ impl Renderer {
         if self.pass == Pass::Fragment {
             targets.check_attachments()?;
         }
-        if targets.has_surface() && !settings.shading {
+        if targets.surface().is_some() && !settings.shading {
             return Err(GpuError::Target(
                 "the surface plane holds normals and materials, which a depth-only render (shading off) does not find"
                     .into(),
             )
             .into());
         }
-        let key = KernelKey { surface: targets.has_surface(), ..key };
+        let key = KernelKey { surface: targets.surface().is_some(), ..key };
         let bind_group_layout = &self.pipelines.layouts(self.pass).bind_group.clone();
         let pipeline = self.pipelines.get(&self.device, key, &scene.rebased)?;
         let words = lists.as_ref().map_or_else(TileLists::empty_words, TileLists::to_words);

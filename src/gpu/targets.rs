@@ -180,11 +180,6 @@ impl RenderTargets {
         self.surface_plane.then_some(&self.surface)
     }
 
-    /// Whether the kernel writes the surface plane.
-    pub(super) fn has_surface(&self) -> bool {
-        self.surface_plane
-    }
-
     /// The four textures the compute kernel binds (colour, depth, counters, surface),
     /// placeholders included, once the targets are known to be on `device`. (wgpu tells
     /// devices apart only within one `Instance`: a device of another instance can pass for

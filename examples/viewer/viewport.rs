@@ -212,12 +212,14 @@ impl Viewport {
         settings: &RenderSettings,
         view: (ViewMode, f32, f32),
     ) -> sdfmarch::Result<()> {
-        if self.full.as_ref().is_none_or(|p| p.size() != full) {
-            let old = self.full.take();
-            self.full = Some(self.planes(old, full)?);
-            self.rows = 0;
-        }
-        let planes = self.full.as_mut().expect("the full planes were made");
+        let planes = match self.full.take() {
+            Some(planes) if planes.size() == full => planes,
+            old => {
+                self.rows = 0;
+                self.planes(old, full)?
+            }
+        };
+        let planes = self.full.insert(planes);
         let (targets, mapped) = (planes.targets(view.0).clone(), planes.mapped.clone());
         self.bands(renderer, &targets, camera, lighting, settings, view.0)?;
         if let ViewMode::Mapped(q) = view.0 {

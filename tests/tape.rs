@@ -104,9 +104,10 @@ fn as_written_keeps_the_written_order() {
 /// A balanced tree of 2^n leaves needs a stack of n + 1, and has 2^(n+1) - 1 nodes, with a
 /// prune in front of each second operand that is not a leaf: 2^(n-1) - 1 of them. (The
 /// blends are smooth unions: hard unions compile to separate objects, `tests/regions.rs`.)
+/// Up to 2^17 leaves, a tree that used not to finish compiling in 600 s.
 #[test]
 fn balanced_tree_depth_is_n_plus_one() {
-    for n in 0..=10u32 {
+    for n in (0..=10u32).chain([17]) {
         let mut scene = Scene::new();
         let m = material(&mut scene);
         let mut level: Vec<NodeId> =

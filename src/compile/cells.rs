@@ -146,10 +146,12 @@ fn pays_to_split(cell: &Pruned, primitives: usize) -> bool {
 /// Scratch for one cell's pruning, and for a beam's evaluations.
 #[derive(Default)]
 pub(super) struct Scratch {
-    /// Per position of the code: the node's value at the centre and Lipschitz constant.
-    value: Vec<(f64, f64)>,
+    /// Per position of the code: the node's value at the centre.
+    value: Vec<f64>,
+    /// Per position: whether the node's Lipschitz constant is 1 (else it is infinite).
+    exact: Vec<bool>,
     /// Per position: where the node's subtree starts.
-    start: Vec<usize>,
+    start: Vec<u32>,
     keep: Vec<bool>,
     stack: Vec<usize>,
     /// The value stack of [`Tape::code_value`].
@@ -158,11 +160,13 @@ pub(super) struct Scratch {
 
 impl Tape {
     /// Evaluates `code` (indices into the instructions: a postorder program of one value,
-    /// whose prunes are not taken) at `p` in `f64`: per position, the node's value and
-    /// Lipschitz constant into `s.value`, and where its subtree starts into `s.start`.
+    /// whose prunes are not taken) at `p` in `f64`: per position, the node's value into
+    /// `s.value`, whether its Lipschitz constant is 1 into `s.exact`, and where its subtree
+    /// starts into `s.start`. Compact, since a large object's code leaves the caches.
     /// Returns the program's value and the instructions run.
     pub(super) fn node_values(&self, code: impl IntoIterator<Item = u32>, p: DVec3, s: &mut Scratch) -> (f64, u64) {
         s.value.clear();
+        s.exact.clear();
         s.start.clear();
         s.stack.clear();
         for ix in code {
@@ -170,23 +174,25 @@ impl Tape {
             match self.instrs[ix as usize] {
                 Instr::Primitive { kind, param, transform, .. } => {
                     let d = self.primitive_value(kind, param, transform, p);
-                    s.value.push((d, if kind.is_exact() { 1.0 } else { f64::INFINITY }));
-                    s.start.push(pos);
+                    s.value.push(d);
+                    s.exact.push(kind.is_exact());
+                    s.start.push(pos as u32);
                 }
                 Instr::Blend { op, kernel, param, swapped, .. } => {
                     let (top, second) = (s.stack.pop(), s.stack.pop());
                     #[expect(clippy::expect_used, reason = "the code is a balanced postorder program")]
                     let (top, second) = (top.expect("balanced code"), second.expect("balanced code"));
                     let (a, b) = if swapped { (top, second) } else { (second, top) };
-                    let (d, _) = blend(op, kernel, self.params[param as usize], s.value[a].0, s.value[b].0);
-                    s.value.push((d, s.value[a].1.max(s.value[b].1)));
+                    let (d, _) = blend(op, kernel, self.params[param as usize], s.value[a], s.value[b]);
+                    s.value.push(d);
+                    s.exact.push(s.exact[a] && s.exact[b]);
                     s.start.push(s.start[second]);
                 }
                 Instr::Prune { .. } => continue,
             }
             s.stack.push(pos);
         }
-        (s.value.last().map_or(f64::INFINITY, |v| v.0), s.value.len() as u64)
+        (s.value.last().copied().unwrap_or(f64::INFINITY), s.value.len() as u64)
     }
 
     /// The value of `code` at `p` in `f64`, as [`Tape::node_values`] computes it, with no
@@ -263,8 +269,7 @@ impl Tape {
         let n = code.len();
         self.node_values(code.iter().copied(), center, s);
         let interval = |pos: usize| {
-            let (v, lip) = s.value[pos];
-            let w = if lip.is_finite() { lip * radius } else { f64::INFINITY };
+            let (v, w) = (s.value[pos], if s.exact[pos] { radius } else { f64::INFINITY });
             Interval { lo: v - w, hi: v + w }
         };
         s.keep.clear();
@@ -276,7 +281,7 @@ impl Tape {
             }
             let Instr::Blend { op, kernel, param, swapped, .. } = self.instrs[code[pos] as usize] else { continue };
             let second = pos - 1;
-            let first = s.start[second] - 1;
+            let first = s.start[second] as usize - 1;
             let (a, b) = if swapped { (second, first) } else { (first, second) };
             let support = support(op, kernel, self.params[param as usize]);
             match keep(op, support, interval(a), interval(b), m) {
@@ -285,7 +290,7 @@ impl Tape {
                 Keep::B => (s.keep[pos], s.keep[b]) = (false, true),
             }
         }
-        let (value, lip) = s.value[n - 1];
+        let (value, lip) = (s.value[n - 1], if s.exact[n - 1] { 1.0 } else { f64::INFINITY });
         let code = code.iter().zip(&s.keep).filter(|(_, k)| **k).map(|(c, _)| *c).collect();
         Pruned { code, value, lip, radius }
     }

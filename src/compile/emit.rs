@@ -127,13 +127,14 @@ impl Tape {
             Item::Roots(j) => root_label[j],
         };
 
+        // A node is an instruction at most once, unless it is shared.
         let mut tape = Tape {
-            instrs: Vec::new(),
-            params: Vec::new(),
+            instrs: Vec::with_capacity(nodes.len() + roots.len()),
+            params: Vec::with_capacity(4 * (nodes.len() + roots.len())),
             transforms: Vec::new(),
             materials: scene.materials().to_vec(),
             max_depth: 0,
-            bounds: scene.bounds(),
+            bounds: scene.roots_bounds(&node_bounds),
             objects: Vec::with_capacity(roots.len()),
             features: FeatureSet::default(),
             cells: Vec::new(),
@@ -147,7 +148,7 @@ impl Tape {
             return Ok(tape);
         }
         let mut transform_ids: FxHashMap<[u64; 13], u32> = FxHashMap::default();
-        let mut param_ids: FxHashMap<NodeId, u32> = FxHashMap::default();
+        let mut param_ids: Vec<Option<u32>> = vec![None; nodes.len()];
         let mut materials = BTreeSet::new();
 
         enum Work {
@@ -202,10 +203,11 @@ impl Tape {
                     (item, parent)
                 }
             };
-            if tape.instrs.len() + work.len() >= Self::MAX_INSTRUCTIONS {
+            // A node visited adds an instruction at least.
+            if tape.instrs.len() >= Self::MAX_INSTRUCTIONS {
                 return Err(SceneError::TapeTooLarge {
                     what: "instructions",
-                    needed: (tape.instrs.len() + work.len()) as u64,
+                    needed: tape.instrs.len() as u64 + 1,
                     limit: Self::MAX_INSTRUCTIONS as u64,
                 }
                 .into());
@@ -221,7 +223,7 @@ impl Tape {
                     let world = parent.then_node(id, &n.transform)?;
                     match n.kind {
                         NodeKind::Primitive { shape, material } => {
-                            let param = *param_ids.entry(id).or_insert_with(|| {
+                            let param = *param_ids[id.index()].get_or_insert_with(|| {
                                 let at = tape.params.len() as u32;
                                 tape.params.extend(primitive_params(&shape));
                                 at
@@ -309,23 +311,15 @@ impl Tape {
 /// its operands, in order (`a` before `b`), each with the frame its unions place it in.
 /// Hard union is associative and commutative, and ties go to `a` as they go to the
 /// earlier object, so the minimum over these objects is the scene's distance, with its
-/// materials. Empty nodes are left out. Each object takes an instruction at least, so
-/// more objects than a tape holds are refused as they come: unions of shared nodes would
-/// otherwise open into exponentially many.
+/// materials. Empty nodes are left out. `n` objects take `2n - 1` instructions at least
+/// (one each, and the unions that join them), so more than a tape holds are refused as
+/// they come: unions of shared nodes would otherwise open into exponentially many.
 fn flatten_unions(scene: &Scene, node_bounds: &[Bounds]) -> Result<Vec<(NodeId, Similarity)>> {
     let mut out = Vec::with_capacity(scene.roots().len());
     let mut work: Vec<(NodeId, Similarity)> = Vec::new();
     for &root in scene.roots() {
         work.push((root, Similarity::IDENTITY));
         while let Some((id, parent)) = work.pop() {
-            if out.len() + work.len() >= Tape::MAX_INSTRUCTIONS {
-                return Err(SceneError::TapeTooLarge {
-                    what: "instructions",
-                    needed: (out.len() + work.len()) as u64,
-                    limit: Tape::MAX_INSTRUCTIONS as u64,
-                }
-                .into());
-            }
             if node_bounds[id.index()].is_empty() {
                 continue;
             }
@@ -336,7 +330,18 @@ fn flatten_unions(scene: &Scene, node_bounds: &[Bounds]) -> Result<Vec<(NodeId, 
                     work.push((b, world));
                     work.push((a, world));
                 }
-                _ => out.push((id, parent)),
+                _ => {
+                    let needed = 2 * out.len() + 1;
+                    if needed > Tape::MAX_INSTRUCTIONS {
+                        return Err(SceneError::TapeTooLarge {
+                            what: "instructions",
+                            needed: needed as u64,
+                            limit: Tape::MAX_INSTRUCTIONS as u64,
+                        }
+                        .into());
+                    }
+                    out.push((id, parent));
+                }
             }
         }
     }

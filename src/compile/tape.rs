@@ -185,6 +185,15 @@ pub struct FeatureSet {
 /// # Ok(())
 /// # }
 /// ```
+///
+/// Nothing outside the crate can change a tape, so every tape the renderers take is one
+/// that [`Tape::compile`] made of a validated scene:
+///
+/// ```compile_fail,E0616
+/// # fn edit(tape: &mut sdfmarch::compile::Tape) {
+/// tape.instrs.clear();
+/// # }
+/// ```
 #[derive(Clone, Debug, PartialEq)]
 pub struct Tape {
     /// Instructions in evaluation order.

@@ -111,7 +111,7 @@ impl Scene {
                     let (ba, bb) = (out[a.index()], out[b.index()]);
                     match blend.op {
                         BlendOp::Subtraction | BlendOp::SmoothSubtraction | BlendOp::Xor
-                            if geometry[a.index()] == geometry[b.index()] =>
+                            if geometry[a.index()].is_some() && geometry[a.index()] == geometry[b.index()] =>
                         {
                             Bounds::EMPTY
                         }
@@ -134,21 +134,39 @@ impl Scene {
         out
     }
 
-    /// An id per node, indexed like [`Scene::nodes`], equal for two nodes exactly when
-    /// they have the same geometry: the same primitives with the same parameters, blends
-    /// and transforms, whatever their materials.
-    fn geometry_ids(&self) -> Vec<u32> {
+    /// An id per node that a subtraction or xor compares, indexed like [`Scene::nodes`]:
+    /// equal for two nodes exactly when they have the same geometry (the same primitives
+    /// with the same parameters, blends and transforms, whatever their materials), and
+    /// `None` for the nodes under no subtraction or xor, which nothing compares. A scene
+    /// without either pays for one pass over its nodes.
+    fn geometry_ids(&self) -> Vec<Option<u32>> {
         /// A node's geometry: its transform's bits, then the shape, or the blend and the
         /// geometry ids of its operands. `Debug` prints every `f32` exactly (the shortest
         /// string that reads back as the same value), so equal strings are equal shapes.
         #[derive(PartialEq, Eq, Hash)]
         enum Key {
             Primitive([u32; 8], String),
-            Blend([u32; 8], BlendOp, u32, SmoothKernel, [u32; 2]),
+            Blend([u32; 8], BlendOp, u32, SmoothKernel, [Option<u32>; 2]),
+        }
+        // Children precede their parents, so one pass from the end marks every node under
+        // a subtraction or xor.
+        let mut compared = vec![false; self.nodes.len()];
+        for (i, node) in self.nodes.iter().enumerate().rev() {
+            if let NodeKind::Blend { blend, a, b } = node.kind {
+                let compares = matches!(blend.op, BlendOp::Subtraction | BlendOp::SmoothSubtraction | BlendOp::Xor);
+                if compares || compared[i] {
+                    compared[a.index()] = true;
+                    compared[b.index()] = true;
+                }
+            }
         }
         let mut ids: FxHashMap<Key, u32> = FxHashMap::default();
         let mut out = Vec::with_capacity(self.nodes.len());
-        for node in &self.nodes {
+        for (node, &compared) in self.nodes.iter().zip(&compared) {
+            if !compared {
+                out.push(None);
+                continue;
+            }
             let t = &node.transform;
             let mut bits = [0u32; 8];
             for (b, v) in
@@ -163,14 +181,19 @@ impl Scene {
                 }
             };
             let next = ids.len() as u32;
-            out.push(*ids.entry(key).or_insert(next));
+            out.push(Some(*ids.entry(key).or_insert(next)));
         }
         out
     }
 
     /// The bounding sphere of everything drawn, in world space.
     pub fn bounds(&self) -> Bounds {
-        let all = self.node_bounds();
-        self.roots.iter().map(|r| all[r.index()]).reduce(|a, b| a.union(&b)).unwrap_or(Bounds::EMPTY)
+        self.roots_bounds(&self.node_bounds())
+    }
+
+    /// The bounding sphere of the roots, from the bounds of every node
+    /// ([`Scene::node_bounds`]).
+    pub(crate) fn roots_bounds(&self, node_bounds: &[Bounds]) -> Bounds {
+        self.roots.iter().map(|r| node_bounds[r.index()]).reduce(|a, b| a.union(&b)).unwrap_or(Bounds::EMPTY)
     }
 }

@@ -82,11 +82,12 @@ pub enum SceneError {
         reason: String,
     },
     /// The compiled tape exceeds a size the crate can encode.
-    #[error("the tape needs {needed} {what}, more than the limit of {limit}")]
+    #[error("the tape needs at least {needed} {what}, more than the limit of {limit}")]
     TapeTooLarge {
         /// What overflowed.
         what: &'static str,
-        /// How many were needed.
+        /// How many were needed, or, where the compile stopped counting as it passed the
+        /// limit, how many it had reached: more than `limit` either way.
         needed: u64,
         /// The limit.
         limit: u64,

@@ -16,7 +16,8 @@ fn invalid_field(result: sdfmarch::Result<sdfmarch::scene::NodeId>) -> (usize, S
     }
 }
 
-/// Bad primitive parameters are rejected with `InvalidNode` naming the field (hand-written table).
+/// Bad primitive parameters are rejected with `InvalidNode` naming the field, a vector's
+/// component (hand-written table).
 #[test]
 fn validation_names_the_primitive_field() {
     let v = Vec3::new;
@@ -26,8 +27,8 @@ fn validation_names_the_primitive_field() {
         (Primitive::Sphere { radius: -1.0 }, "radius"),
         (Primitive::Sphere { radius: nan }, "radius"),
         (Primitive::Sphere { radius: inf }, "radius"),
-        (Primitive::Box { half_extents: v(1.0, -0.5, 1.0) }, "half_extents"),
-        (Primitive::Box { half_extents: v(1.0, nan, 1.0) }, "half_extents"),
+        (Primitive::Box { half_extents: v(1.0, -0.5, 1.0) }, "half_extents.y"),
+        (Primitive::Box { half_extents: v(1.0, nan, 1.0) }, "half_extents.y"),
         (Primitive::RoundBox { half_extents: v(1.0, 1.0, 1.0), radius: -0.1 }, "radius"),
         (Primitive::RoundBox { half_extents: v(1.0, 0.5, 1.0), radius: 0.6 }, "radius"),
         (Primitive::BoxFrame { half_extents: v(1.0, 0.5, 1.0), thickness: 0.6 }, "thickness"),
@@ -36,8 +37,8 @@ fn validation_names_the_primitive_field() {
         (Primitive::Torus { major_radius: 1.0, minor_radius: nan }, "minor_radius"),
         (Primitive::CappedTorus { major_radius: 1.0, minor_radius: 0.2, half_angle: 3.5 }, "half_angle"),
         (Primitive::CappedTorus { major_radius: 1.0, minor_radius: 0.2, half_angle: -0.1 }, "half_angle"),
-        (Primitive::Capsule { a: v(nan, 0.0, 0.0), b: Vec3::ONE, radius: 0.1 }, "a"),
-        (Primitive::Capsule { a: Vec3::ZERO, b: v(0.0, inf, 0.0), radius: 0.1 }, "b"),
+        (Primitive::Capsule { a: v(nan, 0.0, 0.0), b: Vec3::ONE, radius: 0.1 }, "a.x"),
+        (Primitive::Capsule { a: Vec3::ZERO, b: v(0.0, inf, 0.0), radius: 0.1 }, "b.y"),
         (Primitive::Capsule { a: Vec3::ZERO, b: Vec3::ONE, radius: -0.1 }, "radius"),
         (Primitive::VerticalCapsule { half_height: -1.0, radius: 0.1 }, "half_height"),
         (Primitive::Cylinder { half_height: 1.0, radius: -0.1 }, "radius"),
@@ -53,7 +54,7 @@ fn validation_names_the_primitive_field() {
         (Primitive::CappedCone { half_height: 1.0, bottom_radius: -1.0, top_radius: 0.5 }, "bottom_radius"),
         (Primitive::CappedCone { half_height: 1.0, bottom_radius: 1.0, top_radius: nan }, "top_radius"),
         (Primitive::Plane { normal: Vec3::ZERO, offset: 0.0 }, "normal"),
-        (Primitive::Plane { normal: v(0.0, nan, 0.0), offset: 0.0 }, "normal"),
+        (Primitive::Plane { normal: v(0.0, nan, 0.0), offset: 0.0 }, "normal.y"),
         (Primitive::Plane { normal: Vec3::Y, offset: inf }, "offset"),
     ];
     let mut scene = Scene::new();
@@ -76,12 +77,15 @@ fn validation_names_the_transform_field() {
     let shape = Primitive::Sphere { radius: 1.0 };
     let bad = [
         (Transform { rotation: Quat::from_xyzw(0.0, 0.0, 0.0, 0.0), ..Transform::IDENTITY }, "transform.rotation"),
-        (Transform { rotation: Quat::from_xyzw(f32::NAN, 0.0, 0.0, 1.0), ..Transform::IDENTITY }, "transform.rotation"),
+        (
+            Transform { rotation: Quat::from_xyzw(f32::NAN, 0.0, 0.0, 1.0), ..Transform::IDENTITY },
+            "transform.rotation.x",
+        ),
         (Transform::from_scale(0.0), "transform.scale"),
         (Transform::from_scale(-2.0), "transform.scale"),
         (Transform::from_scale(f32::NAN), "transform.scale"),
         (Transform::from_scale(f32::INFINITY), "transform.scale"),
-        (Transform::from_translation(Vec3::new(0.0, f32::INFINITY, 0.0)), "transform.translation"),
+        (Transform::from_translation(Vec3::new(0.0, f32::INFINITY, 0.0)), "transform.translation.y"),
     ];
     let ok = scene.add_primitive(shape, m).unwrap();
     for (t, field) in bad {
@@ -318,8 +322,9 @@ fn shared_nodes_past_the_tape_are_refused_before_they_expand() {
         }
         scene.add_root(top).unwrap();
         match Tape::compile(&scene) {
-            Err(Error::Scene(SceneError::TapeTooLarge { what, limit, .. })) => {
-                assert_eq!((what, limit), ("instructions", Tape::MAX_INSTRUCTIONS as u64))
+            Err(Error::Scene(SceneError::TapeTooLarge { what, needed, limit })) => {
+                assert_eq!((what, limit), ("instructions", Tape::MAX_INSTRUCTIONS as u64));
+                assert!(needed > limit, "{blend:?}: needs {needed}, within the limit of {limit}");
             }
             other => panic!("{blend:?}: expected TapeTooLarge, got {:?}", other.map(|t| t.len())),
         }

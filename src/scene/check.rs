@@ -18,11 +18,11 @@ impl FieldError {
     }
 }
 
-pub(crate) fn check_finite(field: &'static str, v: f32) -> Result<(), FieldError> {
+pub(crate) fn check_finite(field: &str, v: f32) -> Result<(), FieldError> {
     if v.is_finite() { Ok(()) } else { Err(FieldError::new(field, format!("must be finite, not {v}"))) }
 }
 
-pub(crate) fn check_non_negative(field: &'static str, v: f32) -> Result<(), FieldError> {
+pub(crate) fn check_non_negative(field: &str, v: f32) -> Result<(), FieldError> {
     check_finite(field, v)?;
     if v < 0.0 {
         return Err(FieldError::new(field, format!("must not be negative, not {v}")));
@@ -30,7 +30,7 @@ pub(crate) fn check_non_negative(field: &'static str, v: f32) -> Result<(), Fiel
     check_normal(field, v, "0 or at least")
 }
 
-pub(crate) fn check_positive(field: &'static str, v: f32) -> Result<(), FieldError> {
+pub(crate) fn check_positive(field: &str, v: f32) -> Result<(), FieldError> {
     check_finite(field, v)?;
     if v <= 0.0 {
         return Err(FieldError::new(field, format!("must be positive, not {v}")));
@@ -41,7 +41,7 @@ pub(crate) fn check_positive(field: &'static str, v: f32) -> Result<(), FieldErr
 /// A size of 0 (where the caller allows it) or at least the smallest normal `f32`: below
 /// it, `f32` arithmetic loses its precision (and flushes to 0 on many GPUs). `allowed`
 /// says what is, before the bound.
-fn check_normal(field: &'static str, v: f32, allowed: &str) -> Result<(), FieldError> {
+fn check_normal(field: &str, v: f32, allowed: &str) -> Result<(), FieldError> {
     if v == 0.0 || v >= f32::MIN_POSITIVE {
         return Ok(());
     }
@@ -51,7 +51,21 @@ fn check_normal(field: &'static str, v: f32, allowed: &str) -> Result<(), FieldE
     ))
 }
 
-pub(crate) fn check_unit(field: &'static str, v: f32) -> Result<(), FieldError> {
+pub(crate) fn check_unit(field: &str, v: f32) -> Result<(), FieldError> {
     check_finite(field, v)?;
     if (0.0..=1.0).contains(&v) { Ok(()) } else { Err(FieldError::new(field, format!("must be in [0, 1], not {v}"))) }
+}
+
+/// The names of a point's or a direction's components, and of a colour's.
+pub(crate) const AXES: [&str; 3] = ["x", "y", "z"];
+pub(crate) const CHANNELS: [&str; 3] = ["r", "g", "b"];
+
+/// `check` on each component of `v`, naming the one it rejects `field.x` (with `names`).
+pub(crate) fn check_each(
+    field: &str,
+    v: glam::Vec3,
+    names: [&str; 3],
+    check: impl Fn(&str, f32) -> Result<(), FieldError>,
+) -> Result<(), FieldError> {
+    names.into_iter().zip(v.to_array()).try_for_each(|(name, c)| check(&format!("{field}.{name}"), c))
 }

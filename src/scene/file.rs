@@ -45,7 +45,7 @@ pub struct SceneFile {
 }
 
 #[derive(Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(deny_unknown_fields, expecting = "a scene: an object with `camera`, `materials`, `nodes` and `roots`")]
 struct RawFile {
     camera: Camera,
     #[serde(default)]

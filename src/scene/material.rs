@@ -3,7 +3,7 @@
 use glam::Vec3;
 use serde::{Deserialize, Serialize};
 
-use super::check::{FieldError, check_unit};
+use super::check::{CHANNELS, FieldError, check_each, check_unit};
 
 /// A surface material, carried through blends: hard blends keep the nearer operand's,
 /// smooth blends mix both by the blend weight.
@@ -32,9 +32,7 @@ impl Material {
 
     /// Checks every field, naming the first bad one.
     pub fn validate(&self) -> Result<(), FieldError> {
-        for (field, v) in [("albedo.r", self.albedo.x), ("albedo.g", self.albedo.y), ("albedo.b", self.albedo.z)] {
-            check_unit(field, v)?;
-        }
+        check_each("albedo", self.albedo, CHANNELS, check_unit)?;
         check_unit("roughness", self.roughness)?;
         check_unit("metalness", self.metalness)
     }

@@ -20,7 +20,7 @@ pub(crate) use blend::MAX_K;
 pub use blend::{Blend, BlendOp, SmoothKernel};
 pub use bounds::Bounds;
 pub use check::FieldError;
-pub(crate) use check::{check_finite, check_non_negative, check_positive};
+pub(crate) use check::{AXES, check_each, check_finite, check_non_negative, check_positive};
 #[cfg(feature = "json")]
 pub use file::SceneFile;
 pub use material::Material;

@@ -3,7 +3,7 @@
 use glam::Vec3;
 use serde::{Deserialize, Serialize};
 
-use super::{FieldError, check_finite, check_non_negative, check_positive};
+use super::{AXES, FieldError, check_each, check_finite, check_non_negative, check_positive};
 
 /// A primitive shape in its own local frame, centred on the origin unless noted.
 ///
@@ -232,12 +232,7 @@ impl Primitive {
                 check_non_negative("rounding", rounding)?;
                 check_at_most("rounding", rounding, radius.min(half_height), "radius and half_height")
             }
-            Primitive::Ellipsoid { radii } => {
-                for (field, v) in [("radii.x", radii.x), ("radii.y", radii.y), ("radii.z", radii.z)] {
-                    check_positive(field, v)?;
-                }
-                Ok(())
-            }
+            Primitive::Ellipsoid { radii } => check_each("radii", radii, AXES, check_positive),
             Primitive::HexPrism { apothem, half_length } => {
                 check_non_negative("apothem", apothem)?;
                 check_non_negative("half_length", half_length)
@@ -371,13 +366,12 @@ impl PrimitiveKind {
     }
 }
 
-fn check_vec_finite(field: &'static str, v: Vec3) -> Result<(), FieldError> {
-    if v.is_finite() { Ok(()) } else { Err(FieldError::new(field, "must be finite")) }
+fn check_vec_finite(field: &str, v: Vec3) -> Result<(), FieldError> {
+    check_each(field, v, AXES, check_finite)
 }
 
-fn check_vec_non_negative(field: &'static str, v: Vec3) -> Result<(), FieldError> {
-    check_vec_finite(field, v)?;
-    if v.min_element() >= 0.0 { Ok(()) } else { Err(FieldError::new(field, "must not be negative")) }
+fn check_vec_non_negative(field: &str, v: Vec3) -> Result<(), FieldError> {
+    check_each(field, v, AXES, check_non_negative)
 }
 
 fn check_at_most(field: &'static str, v: f32, limit: f32, what: &str) -> Result<(), FieldError> {

@@ -233,13 +233,19 @@ impl RenderSettings {
         }
         let pixels = self.width as u64 * self.height as u64;
         if pixels > Self::MAX_PIXELS {
-            return bad("width", format!("x height is {pixels} pixels, over the limit of {}", Self::MAX_PIXELS));
+            let reason = format!(
+                "and height make {} x {} = {pixels} pixels, more than the {} a frame may have",
+                self.width,
+                self.height,
+                Self::MAX_PIXELS
+            );
+            return bad("width", reason);
         }
         if self.max_steps == 0 || self.max_steps > Self::MAX_STEPS {
             return bad("max_steps", format!("must be in 1..={}, not {}", Self::MAX_STEPS, self.max_steps));
         }
         if self.shadow_steps > Self::MAX_STEPS {
-            return bad("shadow_steps", format!("must be at most {}", Self::MAX_STEPS));
+            return bad("shadow_steps", format!("must be at most {}, not {}", Self::MAX_STEPS, self.shadow_steps));
         }
         if !(self.epsilon > 0.0 && self.epsilon.is_finite()) {
             return bad("epsilon", format!("must be positive and finite, not {}", self.epsilon));

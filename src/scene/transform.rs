@@ -3,7 +3,7 @@
 use glam::{DAffine3, DQuat, DVec3, Quat, Vec3};
 use serde::{Deserialize, Serialize};
 
-use super::check::{FieldError, check_positive};
+use super::check::{AXES, FieldError, check_each, check_finite, check_positive};
 
 /// Places a node in its parent's frame: `p_parent = translation + scale * rotation * p_local`.
 ///
@@ -67,11 +67,9 @@ impl Transform {
 
     /// Checks every field, naming the first bad one (prefixed `transform.`).
     pub fn validate(&self) -> Result<(), FieldError> {
-        if !self.translation.is_finite() {
-            return Err(FieldError::new("transform.translation", "must be finite"));
-        }
-        if !self.rotation.is_finite() {
-            return Err(FieldError::new("transform.rotation", "must be finite"));
+        check_each("transform.translation", self.translation, AXES, check_finite)?;
+        for (name, v) in ["x", "y", "z", "w"].into_iter().zip(self.rotation.to_array()) {
+            check_finite(&format!("transform.rotation.{name}"), v)?;
         }
         if self.rotation.length_squared() == 0.0 {
             return Err(FieldError::new("transform.rotation", "has zero length"));

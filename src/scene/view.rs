@@ -4,7 +4,21 @@
 use glam::{DVec3, Vec3};
 use serde::{Deserialize, Serialize};
 
+use super::check::{AXES, CHANNELS, FieldError, check_each, check_finite};
 use crate::{Result, SceneError};
+
+/// A field error of the camera or the lighting as a setting error, its field under `prefix`.
+fn setting(prefix: &str, e: FieldError) -> crate::Error {
+    SceneError::InvalidSetting { field: format!("{prefix}.{}", e.field), reason: e.reason }.into()
+}
+
+/// A colour's channel: finite and not negative (it may pass 1).
+fn check_color(field: &str, v: f32) -> Result<(), FieldError> {
+    if v.is_finite() && v >= 0.0 {
+        return Ok(());
+    }
+    Err(FieldError::new(field, format!("must be finite and not negative, not {v}")))
+}
 
 /// How the camera projects.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
@@ -123,29 +137,25 @@ impl Camera {
 
     /// Checks the camera, naming the first bad field.
     pub fn validate(&self) -> Result<()> {
-        let bad = |field: &str, reason: &str| {
-            Err(SceneError::InvalidSetting { field: format!("camera.{field}"), reason: reason.into() }.into())
-        };
+        let bad = |field: &str, reason: String| Err(setting("camera", FieldError::new(field, reason)));
         for (field, v) in [("eye", self.eye), ("target", self.target), ("up", self.up)] {
-            if !v.is_finite() {
-                return bad(field, "must be finite");
-            }
+            check_each(field, v, AXES, check_finite).map_err(|e| setting("camera", e))?;
         }
         let forward = (self.target - self.eye).as_dvec3();
         if forward.length_squared() == 0.0 {
-            return bad("target", "must differ from eye");
+            return bad("target", "must differ from eye".into());
         }
         // Any length will do for `up`, which is normalised in f64; only its direction counts.
-        let Some(up) = self.up.as_dvec3().try_normalize() else { return bad("up", "must not be zero") };
+        let Some(up) = self.up.as_dvec3().try_normalize() else { return bad("up", "must not be zero".into()) };
         if forward.normalize().cross(up).length_squared() < 1e-12 {
-            return bad("up", "must not be parallel to the view direction");
+            return bad("up", "must not be parallel to the view direction".into());
         }
         match self.projection {
             Projection::Perspective { fov_y_degrees } if !(fov_y_degrees > 0.0 && fov_y_degrees < 180.0) => {
-                bad("projection.fov_y_degrees", "must be in (0, 180) degrees")
+                bad("projection.fov_y_degrees", format!("must be in (0, 180) degrees, not {fov_y_degrees}"))
             }
             Projection::Orthographic { height } if !(height > 0.0 && height.is_finite()) => {
-                bad("projection.height", "must be positive and finite")
+                bad("projection.height", format!("must be positive and finite, not {height}"))
             }
             _ => Ok(()),
         }
@@ -260,25 +270,27 @@ impl Lighting {
 
     /// Checks the lighting, naming the first bad field.
     pub fn validate(&self) -> Result<()> {
-        let bad = |field: String, reason: &str| Err(SceneError::InvalidSetting { field, reason: reason.into() }.into());
+        let bad = |field: String, reason: String| Err(setting("lighting", FieldError::new(field, reason)));
         if self.lights.len() > Self::MAX_LIGHTS {
-            return bad("lighting.lights".into(), "has more than 4 lights");
+            let reason =
+                format!("has {} lights, more than the {} a scene may have", self.lights.len(), Self::MAX_LIGHTS);
+            return bad("lights".into(), reason);
         }
         for (i, l) in self.lights.iter().enumerate() {
-            if !l.direction.is_finite() || l.direction.length_squared() == 0.0 {
-                return bad(format!("lighting.lights[{i}].direction"), "must be finite and non-zero");
+            let field = format!("lights[{i}].direction");
+            check_each(&field, l.direction, AXES, check_finite).map_err(|e| setting("lighting", e))?;
+            if l.direction.length_squared() == 0.0 {
+                return bad(field, "must not be zero".into());
             }
-            if !l.color.is_finite() || l.color.min_element() < 0.0 {
-                return bad(format!("lighting.lights[{i}].color"), "must be finite and not negative");
-            }
+            check_each(&format!("lights[{i}].color"), l.color, CHANNELS, check_color)
+                .map_err(|e| setting("lighting", e))?;
         }
         for (field, v) in [("ambient", self.ambient), ("background", self.background)] {
-            if !v.is_finite() || v.min_element() < 0.0 {
-                return bad(format!("lighting.{field}"), "must be finite and not negative");
-            }
+            check_each(field, v, CHANNELS, check_color).map_err(|e| setting("lighting", e))?;
         }
-        if !(self.shadow_hardness > 0.0 && self.shadow_hardness.is_finite()) {
-            return bad("lighting.shadow_hardness".into(), "must be positive and finite");
+        let hardness = self.shadow_hardness;
+        if !(hardness > 0.0 && hardness.is_finite()) {
+            return bad("shadow_hardness".into(), format!("must be positive and finite, not {hardness}"));
         }
         Ok(())
     }

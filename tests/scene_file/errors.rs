@@ -1,5 +1,6 @@
-//! Bad scene files: syntax and shape errors at their line and column, and invalid values
-//! at their JSON path.
+//! Bad scene files beyond the corpus of `bad_scenes`: syntax errors at the line and
+//! column of the offending character, each part of the file refusing unknown keys, every
+//! primitive's fields named down to a vector's component, and the errors' sources.
 
 use sdfmarch::scene::SceneFile;
 use sdfmarch::{Error, FileError};
@@ -56,26 +57,6 @@ fn trailing_comma_is_a_syntax_error() {
     assert_eq!((line, column), (2, 43));
 }
 
-/// An unknown top-level key is rejected, naming the key and the allowed ones.
-#[test]
-fn unknown_top_level_field() {
-    let mut v = base();
-    v.as_object_mut().unwrap().insert("extra".into(), json!(1));
-    let (_, _, message) = expect_syntax(&serde_json::to_string(&v).unwrap());
-    assert_eq!(
-        message,
-        "unknown field `extra`, expected one of `camera`, `lighting`, `settings`, `materials`, `nodes`, `roots`"
-    );
-}
-
-/// An unknown key inside a primitive (a typo of a parameter) is rejected.
-#[test]
-fn unknown_primitive_field() {
-    let v = with("/nodes/0/primitive", json!({"type": "sphere", "radus": 1}));
-    let (_, _, message) = expect_syntax(&serde_json::to_string(&v).unwrap());
-    assert_eq!(message, "unknown field `radus`, expected `radius`");
-}
-
 /// Unknown keys on nodes, blends, transforms, materials, the camera and settings are all rejected.
 #[test]
 fn unknown_fields_everywhere() {
@@ -95,65 +76,29 @@ fn unknown_fields_everywhere() {
     }
 }
 
-/// An unknown primitive type, blend op or kernel is rejected by name.
-#[test]
-fn unknown_type_names() {
-    for (pointer, value, name) in [
-        ("/nodes/0/primitive/type", json!("spheroid"), "spheroid"),
-        ("/nodes/2/blend/op", json!("smooth_xor"), "smooth_xor"),
-        ("/camera/projection/type", json!("fisheye"), "fisheye"),
-    ] {
-        let (_, _, message) = expect_syntax(&serde_json::to_string(&with(pointer, value)).unwrap());
-        assert!(message.starts_with(&format!("unknown variant `{name}`")), "{message}");
-    }
-    let mut v = base();
-    v["nodes"][2]["blend"]["kernel"] = json!("quartic");
-    let (_, _, message) = expect_syntax(&serde_json::to_string(&v).unwrap());
-    assert!(message.starts_with("unknown variant `quartic`"), "{message}");
-}
-
-/// A missing required key, a vector of the wrong length and a negative index are syntax errors.
-#[test]
-fn missing_keys_and_wrong_shapes() {
-    let mut v = base();
-    v.as_object_mut().unwrap().remove("camera");
-    assert!(expect_syntax(&serde_json::to_string(&v).unwrap()).2.contains("missing field `camera`"));
-    let v = with("/nodes/0/primitive", json!({"type": "sphere"}));
-    assert!(expect_syntax(&serde_json::to_string(&v).unwrap()).2.contains("missing field `radius`"));
-    let v = with("/nodes/1/transform", json!({"rotation": [0, 0, 0]}));
-    assert!(expect_syntax(&serde_json::to_string(&v).unwrap()).2.contains("invalid length 3"));
-    let v = with("/nodes/0/material", json!(-1));
-    assert!(expect_syntax(&serde_json::to_string(&v).unwrap()).2.contains("expected u32"));
-}
-
 // ---------------------------------------------------------------------------------------
 // Value errors, each with its JSON path.
 
-/// A negative sphere radius is reported at `nodes[0].primitive.radius`.
-#[test]
-fn negative_radius() {
-    let reason = expect_path(&with("/nodes/0/primitive/radius", json!(-1)), "nodes[0].primitive.radius");
-    assert_eq!(reason, "must not be negative, not -1");
-}
-
-/// A number beyond the f32 range becomes infinite and is reported as not finite.
-#[test]
-fn out_of_range_number_is_not_finite() {
-    let reason = expect_path(&with("/nodes/0/primitive/radius", json!(1e39)), "nodes[0].primitive.radius");
-    assert!(reason.starts_with("must be finite"), "{reason}");
-}
-
-/// Other primitive parameters name their own field, down to a vector component.
+/// Every primitive's parameters name their own field, a vector's down to its component,
+/// and a vector's components are sizes as a scalar is: a subnormal half extent is refused
+/// as a subnormal radius is.
 #[test]
 fn primitive_parameter_paths() {
     for (prim, path) in [
-        (json!({"type": "box", "half_extents": [1, -1, 1]}), "nodes[0].primitive.half_extents"),
+        (json!({"type": "box", "half_extents": [1, -1, 1]}), "nodes[0].primitive.half_extents.y"),
+        (json!({"type": "box", "half_extents": [1, 1, 1e-40]}), "nodes[0].primitive.half_extents.z"),
+        (json!({"type": "box_frame", "half_extents": [1, 1, 1], "thickness": 2}), "nodes[0].primitive.thickness"),
         (json!({"type": "round_box", "half_extents": [1, 0.5, 1], "radius": 0.6}), "nodes[0].primitive.radius"),
         (json!({"type": "ellipsoid", "radii": [1, 0, 1]}), "nodes[0].primitive.radii.y"),
+        (json!({"type": "capsule", "a": [0, 0, 1e39], "b": [0, 1, 0], "radius": 0.5}), "nodes[0].primitive.a.z"),
         (json!({"type": "cone", "radius": 1, "height": 0}), "nodes[0].primitive.height"),
         (
             json!({"type": "capped_torus", "major_radius": 1, "minor_radius": 0.1, "half_angle": 4}),
             "nodes[0].primitive.half_angle",
+        ),
+        (
+            json!({"type": "rounded_cylinder", "half_height": 1, "radius": 0.5, "rounding": 0.6}),
+            "nodes[0].primitive.rounding",
         ),
         (json!({"type": "plane", "normal": [0, 0, 0], "offset": 0}), "nodes[0].primitive.normal"),
     ] {
@@ -161,138 +106,27 @@ fn primitive_parameter_paths() {
     }
 }
 
-/// A negative blend radius is reported at `nodes[2].blend.k`.
+/// A hard operation's thickness and kernel, written out at their defaults, are accepted
+/// (any other value is refused: `bad_scenes`).
 #[test]
-fn negative_k() {
-    let reason = expect_path(&with("/nodes/2/blend/k", json!(-0.1)), "nodes[2].blend.k");
-    assert!(reason.starts_with("must not be negative"), "{reason}");
+fn hard_blend_with_default_k_and_kernel_loads() {
+    load_value(&with("/nodes/2/blend", json!({"op": "union", "k": 0, "kernel": "quadratic"}))).unwrap();
 }
 
-/// A hard operation has no thickness and no kernel: either is reported at its path, not
-/// ignored.
+/// As many lights as a scene may have load; a colour's channel is named.
 #[test]
-fn hard_blend_with_k_or_kernel() {
-    let hard = |blend: Value| with("/nodes/2/blend", blend);
-    let reason = expect_path(&hard(json!({"op": "union", "k": 0.2})), "nodes[2].blend.k");
-    assert_eq!(reason, "is only for smooth operations, not `union`");
-    let reason = expect_path(&hard(json!({"op": "xor", "kernel": "cubic"})), "nodes[2].blend.kernel");
-    assert_eq!(reason, "is only for smooth operations, not `xor`");
-    load_value(&hard(json!({"op": "union", "k": 0, "kernel": "quadratic"}))).unwrap();
-}
-
-/// A zero-length quaternion is reported at `nodes[1].transform.rotation`.
-#[test]
-fn zero_quaternion() {
-    let reason = expect_path(&with("/nodes/1/transform/rotation", json!([0, 0, 0, 0])), "nodes[1].transform.rotation");
-    assert_eq!(reason, "has zero length");
-}
-
-/// A non-positive scale is reported at `nodes[i].transform.scale`, on a blend too.
-#[test]
-fn bad_scale() {
-    expect_path(&with("/nodes/1/transform/scale", json!(0)), "nodes[1].transform.scale");
-    let mut v = base();
-    v["nodes"][2]["transform"] = json!({"scale": -2});
-    expect_path(&v, "nodes[2].transform.scale");
-}
-
-/// A blend that names a later node is a forward reference at `nodes[i].a` (or `.b`).
-#[test]
-fn forward_reference() {
-    let reason = expect_path(&with("/nodes/2/a", json!(3)), "nodes[2].a");
-    assert_eq!(reason, "refers to node 3, which is not listed before node 2");
-    expect_path(&with("/nodes/2/b", json!(2)), "nodes[2].b");
-}
-
-/// A primitive naming a material that does not exist is reported at `nodes[i].material`.
-#[test]
-fn bad_material_index() {
-    let reason = expect_path(&with("/nodes/3/material", json!(2)), "nodes[3].material");
-    assert_eq!(reason, "refers to material 2, but there are 2");
-}
-
-/// A material value out of `[0, 1]` is reported at its component.
-#[test]
-fn bad_material_value() {
-    expect_path(&with("/materials/1/albedo", json!([0.5, 1.5, 0.5])), "materials[1].albedo.g");
-    expect_path(&with("/materials/0/roughness", json!(-0.1)), "materials[0].roughness");
-}
-
-/// A node needs exactly one of `primitive` and `blend`, and what each kind requires.
-#[test]
-fn node_kind_errors() {
-    let r = expect_path(&with("/nodes/0", json!({"material": 0})), "nodes[0]");
-    assert!(r.contains("exactly one of `primitive` and `blend`"), "{r}");
-    let r = expect_path(&with("/nodes/0", json!({"primitive": {"type": "sphere", "radius": 1}})), "nodes[0]");
-    assert!(r.contains("needs a `material`"), "{r}");
-    let r = expect_path(&with("/nodes/2", json!({"blend": {"op": "union"}, "a": 0})), "nodes[2]");
-    assert!(r.contains("needs `b`"), "{r}");
-}
-
-/// Keys of the other node kind are rejected rather than silently dropped.
-#[test]
-fn stray_node_keys() {
-    let mut v = base();
-    v["nodes"][0]["b"] = json!(0);
-    expect_path(&v, "nodes[0].b");
-    let mut v = base();
-    v["nodes"][2]["material"] = json!(0);
-    expect_path(&v, "nodes[2].material");
-}
-
-/// A root that names no node is reported at `roots[j]`.
-#[test]
-fn bad_root() {
-    let reason = expect_path(&with("/roots/1", json!(4)), "roots[1]");
-    assert_eq!(reason, "refers to node 4, but there are 4");
-}
-
-/// An empty root list is reported at `roots`.
-#[test]
-fn empty_roots() {
-    expect_path(&with("/roots", json!([])), "roots");
-}
-
-/// A zero width is reported at `settings.width`, as is an absurd one.
-#[test]
-fn zero_and_absurd_width() {
-    let reason = expect_path(&with("/settings/width", json!(0)), "settings.width");
-    assert_eq!(reason, "must be in 1..=65536, not 0");
-    expect_path(&with("/settings/width", json!(100000)), "settings.width");
-    expect_path(&with("/settings", json!({"width": 16384, "height": 16384})), "settings.width");
-    expect_path(&with("/settings/height", json!(0)), "settings.height");
-    expect_path(&with("/settings", json!({"width": 8, "height": 8, "max_steps": 0})), "settings.max_steps");
-}
-
-/// Bad cameras: eye on the target, up along the view, and out-of-range projections.
-#[test]
-fn bad_camera() {
-    let reason = expect_path(&with("/camera/target", json!([3, 2.5, 4])), "camera.target");
-    assert_eq!(reason, "must differ from eye");
-    expect_path(&with("/camera/up", json!([3, 2.5, 4])), "camera.up");
-    expect_path(&with("/camera/projection/fov_y_degrees", json!(180)), "camera.projection.fov_y_degrees");
-    expect_path(&with("/camera/projection/fov_y_degrees", json!(0)), "camera.projection.fov_y_degrees");
-    expect_path(&with("/camera/projection", json!({"type": "orthographic", "height": 0})), "camera.projection.height");
-}
-
-/// Bad lighting: too many lights, a zero direction, a negative colour, a bad hardness.
-#[test]
-fn bad_lighting() {
+fn lighting_limits() {
     let light = json!({"direction": [0, 1, 0], "color": [1, 1, 1]});
-    let lighting = |lights: Value, hardness: f64| {
+    let lighting = |lights: Value| {
         let mut v = base();
         v["lighting"] =
-            json!({"lights": lights, "ambient": [0.3, 0.3, 0.3], "background": [0, 0, 0], "shadow_hardness": hardness});
+            json!({"lights": lights, "ambient": [0.3, 0.3, 0.3], "background": [0, 0, 0], "shadow_hardness": 16});
         v
     };
-    assert!(load_value(&lighting(Value::Array(vec![light.clone(); 4]), 16.0)).is_ok());
-    expect_path(&lighting(Value::Array(vec![light.clone(); 5]), 16.0), "lighting.lights");
-    expect_path(&lighting(json!([{"direction": [0, 0, 0], "color": [1, 1, 1]}]), 16.0), "lighting.lights[0].direction");
-    expect_path(
-        &lighting(json!([light, {"direction": [0, 1, 0], "color": [1, -1, 1]}]), 16.0),
-        "lighting.lights[1].color",
-    );
-    expect_path(&lighting(json!([]), 0.0), "lighting.shadow_hardness");
+    assert!(load_value(&lighting(Value::Array(vec![light.clone(); 4]))).is_ok());
+    let reason =
+        expect_path(&lighting(json!([{"direction": [0, 1, 0], "color": [1, 1, -2]}])), "lighting.lights[0].color.b");
+    assert_eq!(reason, "must be finite and not negative, not -2");
 }
 
 /// A file that does not exist gives `FileError::Io` naming the path.

@@ -1,7 +1,9 @@
 //! The JSON scene-file format: the shipped scenes and the documented example round-trip,
-//! each kind of bad input is rejected with its own error and JSON path, and arbitrary
-//! and mutated input never makes the loader panic (`fuzz`).
+//! each kind of bad input is rejected with its own error and JSON path (`errors`, and the
+//! corpus of bad files in `bad_scenes`), and arbitrary and mutated input never makes the
+//! loader panic (`fuzz`).
 
+mod bad_scenes;
 mod errors;
 mod fuzz;
 

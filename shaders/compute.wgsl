@@ -7,8 +7,6 @@ override WG_Y: u32 = 8u;
 
 @group(0) @binding(2) var out_color: texture_storage_2d<rgba8unorm, write>;
 @group(0) @binding(3) var out_depth: texture_storage_2d<r32float, write>;
-// x: sphere-tracing steps, y: tape instructions run, both for the primary ray.
-@group(0) @binding(4) var out_counts: texture_storage_2d<rg32uint, write>;
 
 @compute @workgroup_size(WG_X, WG_Y)
 fn main(@builtin(global_invocation_id) id: vec3<u32>) {
@@ -18,8 +16,9 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
     let px = trace_pixel(id.xy + config.origin);
     textureStore(out_color, id.xy, vec4f(encode_srgb(px.color), 1.0));
     textureStore(out_depth, id.xy, vec4f(px.depth, 0.0, 0.0, 0.0));
-    textureStore(out_counts, id.xy, vec4<u32>(px.steps, px.evals, 0u, 0u));
-    // Normals and materials, where the targets have a surface plane
+    // The counters in the targets' format (`shaders/variants/store_*counts.wgsl`), and
+    // normals and materials where the targets have a surface plane
     // (`shaders/variants/store_*surface.wgsl`).
+    store_counts(id.xy, px);
     store_surface(id.xy, px);
 }

@@ -171,8 +171,8 @@ pub enum GpuError {
     /// The adapter refused to create a device.
     #[error("could not create a GPU device: {0}")]
     RequestDevice(#[source] wgpu::RequestDeviceError),
-    /// The device lacks something the kernel needs, named here (an OpenGL adapter has no
-    /// write-only `rg32uint` storage textures); found by [`Renderer::new`](crate::gpu::Renderer::new)
+    /// The device lacks something the kernel needs, named here (write-only storage
+    /// textures of a target's format); found by [`Renderer::new`](crate::gpu::Renderer::new)
     /// before anything is built.
     #[error(
         "this device cannot run the kernel: it has no {0}; render on the CPU path instead \

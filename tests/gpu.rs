@@ -11,7 +11,7 @@ use common::scenes::{blob, sample_primitive, tree};
 use common::{Rng, settings};
 use glam::Vec3;
 use sdfmarch::compile::Tape;
-use sdfmarch::gpu::{COLOR_FORMAT, KernelKind, RenderTargets, Renderer};
+use sdfmarch::gpu::{COLOR_FORMAT, KernelKind, Pass, RenderTargets, Renderer, WIDE_COUNTS_FORMAT};
 use sdfmarch::scene::{
     Blend, BlendOp, Camera, Lighting, Material, Primitive, PrimitiveKind, RenderSettings, Scene, SceneFile,
     SmoothKernel, Stages, Transform,
@@ -66,17 +66,31 @@ fn each_stage_switches_as_on_the_cpu() {
     }
 }
 
-/// An OpenGL adapter has no write-only `rg32uint` storage textures (issue 17): the
-/// renderer refuses it up front, naming the format and the CPU path, where it used to
-/// fail inside wgpu with a validation error about a bind group layout.
+/// An OpenGL device (Mesa's, through EGL) has no write-only `rg32uint` storage textures
+/// and renders to no `R32Float` attachment (issue 17: it used to fail inside wgpu on a bind
+/// group layout, and then to be refused). The compute kernel stores its counters as
+/// `WIDE_COUNTS_FORMAT` there and draws what the f32 CPU draws, shaded (with the normals
+/// and materials of the surface plane) and depth only; the fragment pass, which draws
+/// into attachments, is refused by name.
 #[test]
-fn a_device_without_the_target_formats_is_refused_by_name() {
+fn an_opengl_device_draws_what_the_cpu_draws() {
     let Some(adapter) = common::gpu::gl_adapter() else { return };
-    let (device, queue) = pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor::default())).unwrap();
-    match Renderer::new(&device, &queue) {
-        Err(Error::Gpu(GpuError::Unsupported(what))) => assert!(what.contains("Rg32Uint"), "{what}"),
-        Err(e) => panic!("the wrong error for {}: {e}", adapter.get_info().name),
-        Ok(_) => panic!("{} has write-only rg32uint storage textures after all", adapter.get_info().name),
+    let descriptor = wgpu::DeviceDescriptor { required_limits: adapter.limits(), ..Default::default() };
+    let (device, queue) = pollster::block_on(adapter.request_device(&descriptor)).unwrap();
+    let mut r = Renderer::new(&device, &queue).unwrap();
+    let counts = RenderTargets::new(&device, 8, 8).unwrap().counts().map(|t| t.format());
+    assert_eq!(counts, Some(WIDE_COUNTS_FORMAT), "{}", adapter.get_info().name);
+    let f = SceneFile::load("examples/scenes/showcase.json").unwrap();
+    let tape = Tape::compile(&f.scene).unwrap();
+    for shading in [true, false] {
+        let s = RenderSettings { width: 48, height: 48, shading, ..f.settings };
+        compare(&format!("OpenGL, shading {shading}"), &mut r, &tape, &f.camera, &f.lighting, &s);
+    }
+    r.set_pass(Pass::Fragment);
+    let s = RenderSettings { width: 48, height: 48, ..f.settings };
+    match r.render(&f.camera, &f.lighting, &s) {
+        Err(Error::Gpu(GpuError::Target(what))) => assert!(what.contains("R32Float"), "{what}"),
+        other => panic!("the fragment pass on OpenGL: {:?}", other.map(|f| f.stats)),
     }
 }
 

@@ -4,20 +4,25 @@
 
 use super::config::GpuConfig;
 use super::kernel::Pass;
-use super::targets::{COLOR_FORMAT, COUNTS_FORMAT, DEPTH_FORMAT, SURFACE_FORMAT};
+use super::targets::{COLOR_FORMAT, COUNTS_FORMAT, DEPTH_FORMAT, SURFACE_FORMAT, WIDE_COUNTS_FORMAT};
 use crate::{GpuError, Result};
 
-/// The first adapter wgpu finds on Vulkan, Metal or DirectX 12 (or on the backends that
-/// `WGPU_BACKEND` names), and a device on it with timestamp queries where the adapter
-/// has them. OpenGL is left out: it has no write-only `rg32uint` storage textures.
+/// The first adapter wgpu finds on Vulkan, Metal or DirectX 12, else on OpenGL (or on
+/// the backends that `WGPU_BACKEND` names), and a device on it with timestamp queries
+/// where the adapter has them.
 pub(super) fn headless() -> Result<(wgpu::Device, wgpu::Queue)> {
-    let mut descriptor = wgpu::InstanceDescriptor::new_without_display_handle_from_env();
-    descriptor.backends = wgpu::Backends::from_env().unwrap_or(wgpu::Backends::PRIMARY);
-    let instance = wgpu::Instance::new(descriptor);
-    let adapter = pollster::block_on(instance.request_adapter(&wgpu::RequestAdapterOptions {
-        power_preference: wgpu::PowerPreference::HighPerformance,
-        ..Default::default()
-    }))
+    let adapter = |backends| {
+        let mut descriptor = wgpu::InstanceDescriptor::new_without_display_handle_from_env();
+        descriptor.backends = backends;
+        pollster::block_on(wgpu::Instance::new(descriptor).request_adapter(&wgpu::RequestAdapterOptions {
+            power_preference: wgpu::PowerPreference::HighPerformance,
+            ..Default::default()
+        }))
+    };
+    let adapter = match wgpu::Backends::from_env() {
+        Some(backends) => adapter(backends),
+        None => adapter(wgpu::Backends::PRIMARY).or_else(|_| adapter(wgpu::Backends::GL)),
+    }
     .map_err(GpuError::NoAdapter)?;
     pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor {
         label: Some("sdfmarch"),
@@ -28,10 +33,60 @@ pub(super) fn headless() -> Result<(wgpu::Device, wgpu::Queue)> {
     .map_err(|e| GpuError::RequestDevice(e).into())
 }
 
+/// What a device does with the targets' formats, each tried alone in an error scope (the
+/// device has no call that says so without its adapter).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(super) struct TargetFormats {
+    /// The counters' format: [`COUNTS_FORMAT`], or [`WIDE_COUNTS_FORMAT`] where the device
+    /// has no write-only storage textures of the first (OpenGL).
+    pub counts: wgpu::TextureFormat,
+    /// Whether the targets' planes can be attachments, as the fragment pass draws them:
+    /// OpenGL renders to no `R32Float` texture.
+    pub attachments: bool,
+}
+
+impl TargetFormats {
+    /// Tries the formats on `device`.
+    pub fn of(device: &wgpu::Device) -> TargetFormats {
+        let counts = if has_storage(device, COUNTS_FORMAT) { COUNTS_FORMAT } else { WIDE_COUNTS_FORMAT };
+        let scope = device.push_error_scope(wgpu::ErrorFilter::Validation);
+        let _probe = device.create_texture(&wgpu::TextureDescriptor {
+            label: Some("sdfmarch attachment check"),
+            size: wgpu::Extent3d { width: 1, height: 1, depth_or_array_layers: 1 },
+            mip_level_count: 1,
+            sample_count: 1,
+            dimension: wgpu::TextureDimension::D2,
+            format: DEPTH_FORMAT,
+            usage: wgpu::TextureUsages::STORAGE_BINDING | wgpu::TextureUsages::RENDER_ATTACHMENT,
+            view_formats: &[],
+        });
+        let attachments = pollster::block_on(scope.pop()).is_none();
+        TargetFormats { counts, attachments }
+    }
+}
+
+/// Whether `device` has write-only storage textures of `format` in the compute stage.
+fn has_storage(device: &wgpu::Device, format: wgpu::TextureFormat) -> bool {
+    let scope = device.push_error_scope(wgpu::ErrorFilter::Validation);
+    let _probe = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+        label: Some("sdfmarch support check"),
+        entries: &[wgpu::BindGroupLayoutEntry {
+            binding: 0,
+            visibility: wgpu::ShaderStages::COMPUTE,
+            ty: wgpu::BindingType::StorageTexture {
+                access: wgpu::StorageTextureAccess::WriteOnly,
+                format,
+                view_dimension: wgpu::TextureViewDimension::D2,
+            },
+            count: None,
+        }],
+    });
+    pollster::block_on(scope.pop()).is_none()
+}
+
 /// Whether `device` has what every kernel needs: four storage textures in the compute
-/// stage, and write-only storage textures of the four target formats, each tried alone in
-/// an error scope, so that the error names the one missing (the device has no call that
-/// says so without its adapter).
+/// stage, and write-only storage textures of the target formats (the counters' in one of
+/// its two), each tried alone, so that the error names the one missing.
 pub(super) fn check_support(device: &wgpu::Device) -> Result<()> {
     let limit = device.limits().max_storage_textures_per_shader_stage;
     if limit < TARGETS {
@@ -42,32 +97,18 @@ pub(super) fn check_support(device: &wgpu::Device) -> Result<()> {
         }
         .into());
     }
-    let targets = [
-        (COLOR_FORMAT, "colour target"),
-        (DEPTH_FORMAT, "depth target"),
-        (COUNTS_FORMAT, "per-pixel counters"),
-        (SURFACE_FORMAT, "surface plane"),
-    ];
+    let targets = [(COLOR_FORMAT, "colour target"), (DEPTH_FORMAT, "depth target"), (SURFACE_FORMAT, "surface plane")];
     for (format, what) in targets {
-        let scope = device.push_error_scope(wgpu::ErrorFilter::Validation);
-        let _probe = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
-            label: Some("sdfmarch support check"),
-            entries: &[wgpu::BindGroupLayoutEntry {
-                binding: 0,
-                visibility: wgpu::ShaderStages::COMPUTE,
-                ty: wgpu::BindingType::StorageTexture {
-                    access: wgpu::StorageTextureAccess::WriteOnly,
-                    format,
-                    view_dimension: wgpu::TextureViewDimension::D2,
-                },
-                count: None,
-            }],
-        });
-        if pollster::block_on(scope.pop()).is_some() {
+        if !has_storage(device, format) {
             return Err(
                 GpuError::Unsupported(format!("write-only storage textures of {format:?}, for the {what}")).into()
             );
         }
+    }
+    if !has_storage(device, COUNTS_FORMAT) && !has_storage(device, WIDE_COUNTS_FORMAT) {
+        let what =
+            format!("write-only storage textures of {COUNTS_FORMAT:?} or {WIDE_COUNTS_FORMAT:?}, for the counters");
+        return Err(GpuError::Unsupported(what).into());
     }
     Ok(())
 }
@@ -103,7 +144,11 @@ const TARGETS: u32 = 4;
 /// lists (5), and for the compute pass the colour, depth, counter and surface targets as
 /// storage textures (2 to 4, and 6), which the fragment pass writes (all but the surface)
 /// as attachments instead.
-pub(super) fn bind_group_layout(device: &wgpu::Device, pass: Pass) -> wgpu::BindGroupLayout {
+pub(super) fn bind_group_layout(
+    device: &wgpu::Device,
+    pass: Pass,
+    counts: wgpu::TextureFormat,
+) -> wgpu::BindGroupLayout {
     let visibility = match pass {
         Pass::Compute => wgpu::ShaderStages::COMPUTE,
         Pass::Fragment => wgpu::ShaderStages::FRAGMENT,
@@ -129,7 +174,7 @@ pub(super) fn bind_group_layout(device: &wgpu::Device, pass: Pass) -> wgpu::Bind
         entries.extend([
             entry(2, storage_texture(COLOR_FORMAT)),
             entry(3, storage_texture(DEPTH_FORMAT)),
-            entry(4, storage_texture(COUNTS_FORMAT)),
+            entry(4, storage_texture(counts)),
             entry(6, storage_texture(SURFACE_FORMAT)),
         ]);
     }

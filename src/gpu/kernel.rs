@@ -90,6 +90,10 @@ pub struct KernelKey {
     /// Whether the walk of the objects' hierarchy is compiled in
     /// ([`FeatureSet::hierarchy`]).
     pub hierarchy: bool,
+    /// Whether the compute kernel stores the counters as
+    /// [`WIDE_COUNTS_FORMAT`](super::WIDE_COUNTS_FORMAT), for a device without
+    /// [`COUNTS_FORMAT`](super::COUNTS_FORMAT) storage textures (OpenGL).
+    pub wide_counts: bool,
     /// The entry point.
     pub pass: Pass,
     /// For a generated kernel, a hash of the tape's structure (its instruction words and
@@ -134,6 +138,7 @@ impl KernelKey {
             shading: true,
             surface: false,
             hierarchy: true,
+            wide_counts: false,
             pass: Pass::Compute,
             structure: 0,
         }
@@ -153,6 +158,7 @@ impl KernelKey {
             shading: true,
             surface: false,
             hierarchy: features.hierarchy,
+            wide_counts: false,
             pass: Pass::Compute,
             structure: 0,
         }

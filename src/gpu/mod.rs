@@ -27,4 +27,6 @@ pub use kernel::{KernelKind, Pass};
 pub use renderer::Renderer;
 #[doc(hidden)]
 pub use shader::Kernel;
-pub use targets::{COLOR_FORMAT, COUNTS_FORMAT, DEPTH_FORMAT, Readback, RenderTargets, SURFACE_FORMAT};
+pub use targets::{
+    COLOR_FORMAT, COUNTS_FORMAT, DEPTH_FORMAT, Readback, RenderTargets, SURFACE_FORMAT, WIDE_COUNTS_FORMAT,
+};

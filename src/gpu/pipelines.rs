@@ -3,10 +3,10 @@
 
 use std::collections::HashMap;
 
-use super::device::{bind_group_layout, block_on_scope};
+use super::device::{TargetFormats, bind_group_layout, block_on_scope};
 use super::kernel::{KernelKey, Pass};
 use super::shader::Kernel;
-use super::targets::{COLOR_FORMAT, COUNTS_FORMAT, DEPTH_FORMAT};
+use super::targets::{COLOR_FORMAT, DEPTH_FORMAT};
 use crate::compile::Tape;
 use crate::{GpuError, Result, SceneError};
 
@@ -23,8 +23,8 @@ pub(super) struct Layouts {
 }
 
 impl Layouts {
-    fn new(device: &wgpu::Device, pass: Pass) -> Layouts {
-        let bind_group = bind_group_layout(device, pass);
+    fn new(device: &wgpu::Device, pass: Pass, counts: wgpu::TextureFormat) -> Layouts {
+        let bind_group = bind_group_layout(device, pass, counts);
         let pipeline = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
             label: Some("sdfmarch"),
             bind_group_layouts: &[Some(&bind_group)],
@@ -39,6 +39,8 @@ pub(super) struct Pipelines {
     compute: Layouts,
     fragment: Layouts,
     cache: HashMap<KernelKey, Pipeline>,
+    /// What the device does with the targets' formats.
+    pub formats: TargetFormats,
     /// Pipelines built so far.
     pub builds: usize,
     /// The workgroup size (the overridable constants `WG_X` and `WG_Y`).
@@ -47,10 +49,12 @@ pub(super) struct Pipelines {
 
 impl Pipelines {
     pub fn new(device: &wgpu::Device) -> Pipelines {
+        let formats = TargetFormats::of(device);
         Pipelines {
-            compute: Layouts::new(device, Pass::Compute),
-            fragment: Layouts::new(device, Pass::Fragment),
+            compute: Layouts::new(device, Pass::Compute, formats.counts),
+            fragment: Layouts::new(device, Pass::Fragment, formats.counts),
             cache: HashMap::new(),
+            formats,
             builds: 0,
             workgroup: super::Renderer::DEFAULT_WORKGROUP,
         }
@@ -140,7 +144,11 @@ impl Pipelines {
                         module: &module,
                         entry_point: Some("fragment_main"),
                         compilation_options: Default::default(),
-                        targets: &[Some(COLOR_FORMAT.into()), Some(DEPTH_FORMAT.into()), Some(COUNTS_FORMAT.into())],
+                        targets: &[
+                            Some(COLOR_FORMAT.into()),
+                            Some(DEPTH_FORMAT.into()),
+                            Some(self.formats.counts.into()),
+                        ],
                     }),
                     multiview_mask: None,
                     cache: None,

@@ -9,7 +9,7 @@ use super::dispatch::DispatchBuffers;
 use super::kernel::{KernelKey, KernelKind, Pass};
 use super::llvmpipe;
 use super::pipelines::{Pipeline, Pipelines};
-use super::targets::{RenderTargets, check_size};
+use super::targets::{RenderTargets, WIDE_COUNTS_FORMAT, check_size};
 use super::timer::Timer;
 use super::upload::Uploaded;
 use crate::compile::{Tape, TileLists};
@@ -318,7 +318,8 @@ impl Renderer {
             )
             .into());
         }
-        let key = KernelKey { surface: targets.surface().is_some(), ..key };
+        let wide_counts = self.pipelines.formats.counts == WIDE_COUNTS_FORMAT;
+        let key = KernelKey { surface: targets.surface().is_some(), wide_counts, ..key };
         let bind_group_layout = &self.pipelines.layouts(self.pass).bind_group.clone();
         let pipeline = self.pipelines.get(&self.device, key, &scene.rebased)?;
         let words = lists.as_ref().map_or_else(TileLists::empty_words, TileLists::to_words);

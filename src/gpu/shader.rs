@@ -54,7 +54,8 @@ const VALUES: [&str; 2] = ["distance", "sample"];
 /// Each choice between two parts of the kernel, by what the kernel key says: the
 /// interpreter's loop, plain or unrolled; the interpreters' object distance, unless a
 /// generated kernel brings its own; the material evaluation of several materials or of
-/// one; shading, or depth only; the surface plane stored, or not.
+/// one; shading, or depth only; the surface plane stored, or not; the counters stored
+/// narrow or wide.
 const RANGE_PLAIN: (&str, &str) = wgsl!("shaders/variants/range_plain.wgsl");
 const RANGE_UNROLLED: (&str, &str) = wgsl!("shaders/variants/range_unrolled.wgsl");
 const INTERPRETED_OBJECTS: (&str, &str) = wgsl!("shaders/variants/objects_interpreted.wgsl");
@@ -64,6 +65,8 @@ const SURFACE_SHADED: (&str, &str) = wgsl!("shaders/variants/surface_shaded.wgsl
 const SURFACE_DEPTH_ONLY: (&str, &str) = wgsl!("shaders/variants/surface_depth_only.wgsl");
 const STORE_SURFACE: (&str, &str) = wgsl!("shaders/variants/store_surface.wgsl");
 const STORE_NO_SURFACE: (&str, &str) = wgsl!("shaders/variants/store_no_surface.wgsl");
+const STORE_COUNTS: (&str, &str) = wgsl!("shaders/variants/store_counts.wgsl");
+const STORE_WIDE_COUNTS: (&str, &str) = wgsl!("shaders/variants/store_wide_counts.wgsl");
 
 /// The entry points, one per [`Pass`].
 const COMPUTE: (&str, &str) = wgsl!("shaders/compute.wgsl");
@@ -149,11 +152,15 @@ impl Kernel {
             if key.shading { SURFACE_SHADED } else { SURFACE_DEPTH_ONLY },
             if key.surface { STORE_SURFACE } else { STORE_NO_SURFACE },
             objects,
-            match key.pass {
-                Pass::Compute => COMPUTE,
-                Pass::Fragment => FRAGMENT,
-            },
         ] {
+            kernel.push(path, 1, text);
+        }
+        // The fragment pass writes its counters as an attachment.
+        let entry: &[_] = match key.pass {
+            Pass::Compute => &[if key.wide_counts { STORE_WIDE_COUNTS } else { STORE_COUNTS }, COMPUTE],
+            Pass::Fragment => &[FRAGMENT],
+        };
+        for &(path, text) in entry {
             kernel.push(path, 1, text);
         }
         kernel

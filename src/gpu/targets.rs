@@ -1,7 +1,7 @@
 //! The textures a dispatch writes (as storage textures, or as attachments of the fragment
 //! pass), and reading them back.
 
-use super::device::{block_on_scope, map_read};
+use super::device::{TargetFormats, block_on_scope, map_read};
 use crate::{GpuError, Result, SceneError};
 
 /// The colour target's format, `Rgba8Unorm`: sRGB-encoded values, as storage textures
@@ -12,6 +12,9 @@ pub const DEPTH_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::R32Float;
 /// The per-pixel counters' format, `Rg32Uint`: steps and tape instructions of the primary
 /// ray.
 pub const COUNTS_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rg32Uint;
+/// The counters' format on a device without write-only `Rg32Uint` storage textures
+/// (OpenGL), `Rgba32Uint`: the steps and the instructions, then two zeros.
+pub const WIDE_COUNTS_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba32Uint;
 /// The surface plane's format, `Rgba32Uint`: the bits of the unit normal's three `f32`
 /// components (zero on a miss), then the material id (`u32::MAX` on a miss). Read it
 /// with [`Renderer::read_targets`](super::Renderer::read_targets), which decodes it into
@@ -21,8 +24,8 @@ pub const SURFACE_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba32Uint;
 /// The textures one dispatch writes, as storage textures (or as attachments of the
 /// fragment pass, [`Pass::Fragment`](super::Pass::Fragment)): colour (sRGB-encoded values in an
 /// [`COLOR_FORMAT`] texture), depth ([`DEPTH_FORMAT`], distance along the unit ray, `+inf`
-/// on a miss) and counters ([`COUNTS_FORMAT`]: steps and tape instructions of the
-/// primary ray). The render's size is the colour target's. A surface plane of normals
+/// on a miss) and counters ([`COUNTS_FORMAT`], or [`WIDE_COUNTS_FORMAT`] on OpenGL: steps
+/// and tape instructions of the primary ray). The render's size is the colour target's. A surface plane of normals
 /// and material ids ([`SURFACE_FORMAT`]) is written only where the targets have one
 /// ([`RenderTargets::with_surface`]): a kernel for targets without it stores nothing
 /// there.
@@ -86,11 +89,13 @@ impl RenderTargets {
     /// Creates all three targets, checking the size against the device's limits.
     pub fn new(device: &wgpu::Device, width: u32, height: u32) -> Result<RenderTargets> {
         check_size(device, width, height)?;
+        let formats = TargetFormats::of(device);
+        let plane = |label, format| plane(device, label, format, width, height, formats.attachments);
         Ok(RenderTargets {
             device: device.clone(),
-            color: plane(device, "sdfmarch color", COLOR_FORMAT, width, height),
-            depth: plane(device, "sdfmarch depth", DEPTH_FORMAT, width, height),
-            counts: plane(device, "sdfmarch counts", COUNTS_FORMAT, width, height),
+            color: plane("sdfmarch color", COLOR_FORMAT),
+            depth: plane("sdfmarch depth", DEPTH_FORMAT),
+            counts: plane("sdfmarch counts", formats.counts),
             surface: surface_placeholder(device),
             planes: true,
             surface_plane: false,
@@ -123,10 +128,11 @@ impl RenderTargets {
     pub fn color_only(device: &wgpu::Device, color: wgpu::Texture) -> Result<RenderTargets> {
         check_color(&color)?;
         check_size(device, color.width(), color.height())?;
+        let formats = TargetFormats::of(device);
         Ok(RenderTargets {
             device: device.clone(),
-            depth: plane(device, "sdfmarch depth placeholder", DEPTH_FORMAT, 1, 1),
-            counts: plane(device, "sdfmarch counts placeholder", COUNTS_FORMAT, 1, 1),
+            depth: plane(device, "sdfmarch depth placeholder", DEPTH_FORMAT, 1, 1, false),
+            counts: plane(device, "sdfmarch counts placeholder", formats.counts, 1, 1, false),
             surface: surface_placeholder(device),
             color,
             planes: false,
@@ -142,7 +148,7 @@ impl RenderTargets {
     pub fn with_surface(self) -> RenderTargets {
         let (w, h) = (self.width(), self.height());
         RenderTargets {
-            surface: plane(&self.device, "sdfmarch surface", SURFACE_FORMAT, w, h),
+            surface: plane(&self.device, "sdfmarch surface", SURFACE_FORMAT, w, h, false),
             surface_plane: true,
             ..self
         }
@@ -201,15 +207,23 @@ impl RenderTargets {
             )
             .into());
         }
-        if !self.color.usage().contains(wgpu::TextureUsages::RENDER_ATTACHMENT) {
-            return Err(GpuError::Target(
-                "the fragment pass needs a colour target with TextureUsages::RENDER_ATTACHMENT".into(),
-            )
-            .into());
-        }
         if !self.planes {
             return Err(GpuError::Target(
                 "the fragment pass draws depth and counters at the colour's size: use RenderTargets::with_color".into(),
+            )
+            .into());
+        }
+        // The planes are attachments where the device has them (`TargetFormats`).
+        if !self.depth.usage().contains(wgpu::TextureUsages::RENDER_ATTACHMENT) {
+            return Err(GpuError::Target(format!(
+                "this device renders to no {DEPTH_FORMAT:?} attachment, which the fragment pass draws depth into: \
+                 use the compute pass (Pass::Compute), which needs none"
+            ))
+            .into());
+        }
+        if !self.color.usage().contains(wgpu::TextureUsages::RENDER_ATTACHMENT) {
+            return Err(GpuError::Target(
+                "the fragment pass needs a colour target with TextureUsages::RENDER_ATTACHMENT".into(),
             )
             .into());
         }
@@ -226,11 +240,20 @@ impl RenderTargets {
 /// The 1x1 surface plane of targets that have none, which the kernel binds and does not
 /// write.
 fn surface_placeholder(device: &wgpu::Device) -> wgpu::Texture {
-    plane(device, "sdfmarch surface placeholder", SURFACE_FORMAT, 1, 1)
+    plane(device, "sdfmarch surface placeholder", SURFACE_FORMAT, 1, 1, false)
 }
 
-/// A texture the kernel writes, by either pass, and a readback can copy.
-fn plane(device: &wgpu::Device, label: &str, format: wgpu::TextureFormat, width: u32, height: u32) -> wgpu::Texture {
+/// A texture the kernel writes and a readback can copy; the fragment pass draws it as an
+/// attachment where `attachment` is set.
+fn plane(
+    device: &wgpu::Device,
+    label: &str,
+    format: wgpu::TextureFormat,
+    width: u32,
+    height: u32,
+    attachment: bool,
+) -> wgpu::Texture {
+    let attachment = if attachment { wgpu::TextureUsages::RENDER_ATTACHMENT } else { wgpu::TextureUsages::empty() };
     device.create_texture(&wgpu::TextureDescriptor {
         label: Some(label),
         size: wgpu::Extent3d { width, height, depth_or_array_layers: 1 },
@@ -238,8 +261,8 @@ fn plane(device: &wgpu::Device, label: &str, format: wgpu::TextureFormat, width:
         sample_count: 1,
         dimension: wgpu::TextureDimension::D2,
         format,
-        usage: wgpu::TextureUsages::STORAGE_BINDING
-            | wgpu::TextureUsages::RENDER_ATTACHMENT
+        usage: attachment
+            | wgpu::TextureUsages::STORAGE_BINDING
             | wgpu::TextureUsages::COPY_SRC
             | wgpu::TextureUsages::COPY_DST
             | wgpu::TextureUsages::TEXTURE_BINDING,
@@ -347,7 +370,12 @@ impl Readback {
         let surface: Option<Vec<[u32; 4]>> = planes.get(3).map(|p| bytemuck::pod_collect_to_vec(p));
         let normals = surface.as_ref().map(|s| s.iter().map(|t| [0, 1, 2].map(|c| f32::from_bits(t[c]))).collect());
         let material_ids = surface.as_ref().map(|s| s.iter().map(|t| t[3]).collect());
-        let counts = bytemuck::pod_collect_to_vec(&planes[2]);
+        let counts = match bound[2].format() {
+            WIDE_COUNTS_FORMAT => {
+                bytemuck::pod_collect_to_vec::<u8, [u32; 4]>(&planes[2]).iter().map(|c| [c[0], c[1]]).collect()
+            }
+            _ => bytemuck::pod_collect_to_vec(&planes[2]),
+        };
         let depth = bytemuck::pod_collect_to_vec(&planes[1]);
         let color = std::mem::take(&mut planes[0]);
         Ok(Readback { color, depth, counts, normals, material_ids })

@@ -81,6 +81,18 @@ pub enum SceneError {
         /// What is wrong with it.
         reason: String,
     },
+    /// The tile lists of a view hold more entries than
+    /// [`TileLists::MAX_ENTRIES`](crate::compile::TileLists::MAX_ENTRIES).
+    #[error(
+        "the tile lists of this view need at least {needed} entries, more than the limit of {limit}: \
+         a smaller image, or fewer objects overlapping on the screen, needs fewer"
+    )]
+    TileListsTooLarge {
+        /// How many the lists had reached when they were refused.
+        needed: u64,
+        /// The limit.
+        limit: u64,
+    },
     /// The compiled tape exceeds a size the crate can encode.
     #[error("the tape needs at least {needed} {what}, more than the limit of {limit}")]
     TapeTooLarge {

@@ -290,7 +290,7 @@ fn visible_objects_are_the_distinct_listed_ones() {
     for (camera, size) in
         [(f.camera, 128), (Camera::perspective_degrees(Vec3::new(0.3, 0.2, 1.5), Vec3::new(2.0, 0.0, -1.0), 30.0), 64)]
     {
-        let lists = sdfmarch::compile::TileLists::build(&tape, &camera, size, size, (1e-3, 0.0), 1e3);
+        let lists = sdfmarch::compile::TileLists::build(&tape, &camera, size, size, (1e-3, 0.0), 1e3).unwrap();
         let mut seen = std::collections::BTreeSet::new();
         for j in 0..size {
             for i in 0..size {
@@ -366,7 +366,7 @@ fn beam_spans_hold_every_contact() {
         let (cone, flat) = camera.pixel_footprint(size);
         let eps = RenderSettings::default().epsilon as f64;
         let tolerance = (cone * eps, flat * eps);
-        let lists = sdfmarch::compile::TileLists::build(&tape, &camera, size, size, tolerance, far);
+        let lists = sdfmarch::compile::TileLists::build(&tape, &camera, size, size, tolerance, far).unwrap();
         let (mut hits, mut skipped, mut sky, mut sky_marked) = (0, 0.0, 0, 0);
         for j in 0..size {
             for i in 0..size {

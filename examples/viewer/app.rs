@@ -819,7 +819,7 @@ impl Viewer {
         let view = (mode, range.0, range.1);
         let tiled = full.map(|n| n.div_ceil(TILE_SIZE));
         if self.dirty || self.tiles.as_ref().is_some_and(|t| [t.tiles_x, t.tiles_y] != tiled) {
-            self.tiles = self.tile_overlay.then(|| {
+            let lists = self.tile_overlay.then(|| {
                 let (cone, flat) = camera.pixel_footprint(full[1]);
                 let eps = settings.epsilon as f64;
                 let tolerance = (cone * eps, flat * eps);
@@ -832,6 +832,13 @@ impl Viewer {
                     settings.max_distance as f64,
                 )
             });
+            self.tiles = match lists.transpose() {
+                Ok(lists) => lists,
+                Err(e) => {
+                    self.status = format!("no tile overlay: {e}");
+                    None
+                }
+            };
         }
         // A moving view renders at the budget's scale; a still one refines, a band at a
         // time, the picture of the last change.

@@ -17,6 +17,7 @@ use glam::DVec3;
 use super::Tape;
 use super::beams::{BLOCK_SIZE, Spans};
 use crate::scene::{Bounds, Camera, Projection};
+use crate::{Result, SceneError};
 
 /// Pixels along each side of a tile.
 pub const TILE_SIZE: u32 = 16;
@@ -64,12 +65,25 @@ pub struct TileLists {
 }
 
 impl TileLists {
+    /// The most entries all the lists of a view may hold together: the GPU's buffer indexes
+    /// them, with the tiles' ranges and the blocks' spans, in `u32` words.
+    pub const MAX_ENTRIES: usize = 1 << 31;
+
     /// Bins the tape's objects into the tiles of a `width` x `height` view. `tolerance`
     /// is the hit tolerance, per unit distance and constant (`Camera::pixel_footprint`
     /// times epsilon): a tile lists an object where its rays can come within that of the
     /// object's bounds, since a ray hits where its pixel cone touches a surface. Rays go
-    /// no further than `far`, where the blocks' beams stop.
-    pub fn build(tape: &Tape, camera: &Camera, width: u32, height: u32, tolerance: (f64, f64), far: f64) -> TileLists {
+    /// no further than `far`, where the blocks' beams stop. Lists past
+    /// [`TileLists::MAX_ENTRIES`] are refused with [`SceneError::TileListsTooLarge`] as
+    /// they pass it.
+    pub fn build(
+        tape: &Tape,
+        camera: &Camera,
+        width: u32,
+        height: u32,
+        tolerance: (f64, f64),
+        far: f64,
+    ) -> Result<TileLists> {
         TileLists::build_with(tape, camera, [width, height], tolerance, far, true)
     }
 
@@ -82,7 +96,20 @@ impl TileLists {
         tolerance: (f64, f64),
         far: f64,
         beams: bool,
-    ) -> TileLists {
+    ) -> Result<TileLists> {
+        TileLists::bin(tape, camera, [width, height], tolerance, far, beams, TileLists::MAX_ENTRIES)
+    }
+
+    /// [`TileLists::build_with`], refusing lists of more than `max_entries`.
+    fn bin(
+        tape: &Tape,
+        camera: &Camera,
+        [width, height]: [u32; 2],
+        tolerance: (f64, f64),
+        far: f64,
+        beams: bool,
+        max_entries: usize,
+    ) -> Result<TileLists> {
         let eye = camera.eye.as_dvec3();
         let rays = camera.rays(width, height);
         let tiles_x = width.div_ceil(TILE_SIZE);
@@ -120,13 +147,20 @@ impl TileLists {
                         }
                     }
                 }
+                if objects.len() > max_entries {
+                    return Err(SceneError::TileListsTooLarge {
+                        needed: objects.len() as u64,
+                        limit: max_entries as u64,
+                    }
+                    .into());
+                }
                 objects[start..].sort_unstable();
                 ranges.push([start as u32, (objects.len() - start) as u32]);
             }
         }
         let list = |k: usize| &objects[ranges[k][0] as usize..(ranges[k][0] + ranges[k][1]) as usize];
         let spans = Spans::build(tape, &rays, [width, height], tolerance, far, beams, list);
-        TileLists { tiles_x, tiles_y, ranges, objects, spans }
+        Ok(TileLists { tiles_x, tiles_y, ranges, objects, spans })
     }
 
     /// The objects that pixel `(i, j)`'s primary ray can reach.
@@ -270,7 +304,7 @@ mod tests {
                 Camera { eye: Vec3::new(0.5, 1.0, 4.0), target: Vec3::new(0.0, 0.0, -10.0), up: Vec3::Y, projection };
             let (w, h) = (200, 120);
             let tolerance = (0.002, if matches!(projection, Projection::Orthographic { .. }) { 0.01 } else { 0.0 });
-            let lists = TileLists::build(&tape, &camera, w, h, tolerance, 100.0);
+            let lists = TileLists::build(&tape, &camera, w, h, tolerance, 100.0).unwrap();
             let rays = camera.rays(w, h);
             let eye = camera.eye.as_dvec3();
             let mut listed = 0;
@@ -295,5 +329,24 @@ mod tests {
             }
             assert!(listed > 2 * lists.tiles(), "{projection:?}: the tiles list few objects ({listed})");
         }
+    }
+
+    /// Lists past their budget are refused as they pass it, with the count reached: a
+    /// view of the scattered tape lists more than 100 objects in all.
+    #[test]
+    fn lists_past_their_budget_are_refused() {
+        let tape = scattered();
+        let camera = Camera::perspective_degrees(Vec3::new(0.5, 1.0, 4.0), Vec3::new(0.0, 0.0, -10.0), 70.0);
+        let build = |max| TileLists::bin(&tape, &camera, [200, 120], (0.002, 0.0), 100.0, true, max);
+        let all = build(TileLists::MAX_ENTRIES).unwrap().objects.len();
+        assert!(all > 100, "{all} entries");
+        match build(100) {
+            Err(crate::Error::Scene(crate::SceneError::TileListsTooLarge { needed, limit })) => {
+                assert_eq!(limit, 100);
+                assert!(needed > 100 && needed <= all as u64, "{needed} of {all}");
+            }
+            other => panic!("expected TileListsTooLarge, got {:?}", other.map(|l| l.objects.len())),
+        }
+        assert_eq!(build(all).unwrap().objects.len(), all);
     }
 }

@@ -5,6 +5,7 @@ use super::eval::eval;
 use super::objects::{RayState, eval_reach, eval_staged};
 use super::shade::lighting_vec;
 use super::value::{Sample, StackValue};
+use crate::Result;
 use crate::compile::{Tape, TileLists};
 use crate::march::{FrameSetup, Lattice};
 use crate::real::{Real, V3, v3};
@@ -59,10 +60,10 @@ pub(super) struct Tracer<'a, T> {
 
 impl<'a, T: Real> Tracer<'a, T> {
     /// The tracer of `tape`, rebased to `setup`'s origin.
-    pub fn new(tape: &'a Tape, setup: &'a FrameSetup, lighting: &'a Lighting) -> Self {
+    pub fn new(tape: &'a Tape, setup: &'a FrameSetup, lighting: &'a Lighting) -> Result<Self> {
         let b = tape.bounds;
         let s = &setup.settings;
-        Tracer {
+        Ok(Tracer {
             tape,
             setup,
             lighting,
@@ -77,11 +78,11 @@ impl<'a, T: Real> Tracer<'a, T> {
                 .then(|| (v3(T::of(b.center.x), T::of(b.center.y), T::of(b.center.z)), T::of(b.radius))),
             tap_floor: T::of(setup.tap_floor(tape)),
             stages: s.culling(),
-            tiles: setup.tiles(tape),
+            tiles: setup.tiles(tape)?,
             nodes: tape.node_len() as u64,
             omega: T::of(s.omega as f64),
             rays: setup.camera.rays(s.width, s.height),
-        }
+        })
     }
 
     /// The scene's value at `p`, culled or not, and the instructions that took. `hint`

@@ -20,7 +20,7 @@ pub fn render<T: Real>(tape: &Tape, camera: &Camera, lighting: &Lighting, settin
     let setup = FrameSetup::new(camera, lighting, settings)?;
     let start = Instant::now();
     let tape = tape.rebased(setup.origin);
-    let tracer = Tracer::<T>::new(&tape, &setup, lighting);
+    let tracer = Tracer::<T>::new(&tape, &setup, lighting)?;
     let width = settings.width as usize;
     // A thread takes a row's pixels or more at a time, and writes each in place.
     let pixels: Vec<Pixel<T>> = (0..width * settings.height as usize)

@@ -291,7 +291,7 @@ impl Renderer {
         scene.rebase(&self.device, &self.queue, setup.origin)?;
         // Per-tile object lists, binned on the CPU (the kernel reads a header of zeros
         // without the tile lists, and never looks further).
-        let lists = setup.tiles(&scene.rebased);
+        let lists = setup.tiles(&scene.rebased)?;
         let key = kernel_key(self.cpu_adapter, scene, lighting, settings, lists.as_ref(), self.pass)?;
         self.last_kernel = match scene.kind {
             KernelKind::Generated if !key.is_generated() => KernelKind::Specialised,

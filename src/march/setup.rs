@@ -61,12 +61,15 @@ impl FrameSetup {
     /// With the tile lists among the stages that run, the objects each tile's primary
     /// rays can reach, with the blocks' beams where they run too; `tape` is rebased to
     /// [`FrameSetup::origin`].
-    pub fn tiles(&self, tape: &Tape) -> Option<TileLists> {
+    pub fn tiles(&self, tape: &Tape) -> Result<Option<TileLists>> {
         let s = &self.settings;
         let culling = s.culling();
-        culling.tiles.then(|| {
-            let (size, tolerance) = ([s.width, s.height], (self.cone, self.flat));
-            TileLists::build_with(tape, &self.camera, size, tolerance, s.max_distance as f64, culling.beams)
-        })
+        culling
+            .tiles
+            .then(|| {
+                let (size, tolerance) = ([s.width, s.height], (self.cone, self.flat));
+                TileLists::build_with(tape, &self.camera, size, tolerance, s.max_distance as f64, culling.beams)
+            })
+            .transpose()
     }
 }

@@ -70,8 +70,9 @@ fn each_stage_switches_as_on_the_cpu() {
 /// and renders to no `R32Float` attachment (issue 17: it used to fail inside wgpu on a bind
 /// group layout, and then to be refused). The compute kernel stores its counters as
 /// `WIDE_COUNTS_FORMAT` there and draws what the f32 CPU draws, shaded (with the normals
-/// and materials of the surface plane) and depth only; the fragment pass, which draws
-/// into attachments, is refused by name.
+/// and materials of the surface plane) and depth only, with its kernel built ahead by
+/// `prepare` or on first use; the fragment pass, which draws into attachments, is
+/// refused by name.
 #[test]
 fn an_opengl_device_draws_what_the_cpu_draws() {
     let Some(adapter) = common::gpu::gl_adapter() else { return };
@@ -82,8 +83,12 @@ fn an_opengl_device_draws_what_the_cpu_draws() {
     assert_eq!(counts, Some(WIDE_COUNTS_FORMAT), "{}", adapter.get_info().name);
     let f = SceneFile::load("examples/scenes/showcase.json").unwrap();
     let tape = Tape::compile(&f.scene).unwrap();
+    r.upload(&tape).unwrap();
     for shading in [true, false] {
         let s = RenderSettings { width: 48, height: 48, shading, ..f.settings };
+        if shading {
+            r.prepare(&f.lighting, &s).unwrap();
+        }
         compare(&format!("OpenGL, shading {shading}"), &mut r, &tape, &f.camera, &f.lighting, &s);
     }
     r.set_pass(Pass::Fragment);

@@ -86,7 +86,7 @@ impl Tape {
     /// value). A scene whose roots are all empty compiles to a tape with no objects,
     /// which every ray misses.
     pub fn compile(scene: &Scene) -> Result<Tape> {
-        Tape::compile_ordered(scene, true)
+        Tape::compile_ordered(scene, true, Tape::MAX_INSTRUCTIONS)
     }
 
     /// Compiles a scene with every blend's operands in the order written (`a`, then
@@ -95,18 +95,19 @@ impl Tape {
     /// are the same; this is for measuring what the order saves in stack and registers
     /// (`cargo bench --bench occupancy`).
     pub fn compile_as_written(scene: &Scene) -> Result<Tape> {
-        Tape::compile_ordered(scene, false)
+        Tape::compile_ordered(scene, false, Tape::MAX_INSTRUCTIONS)
     }
 
-    /// Compiles a scene, with each blend's deeper operand first where `shallow` is set.
-    fn compile_ordered(scene: &Scene, shallow: bool) -> Result<Tape> {
+    /// Compiles a scene, with each blend's deeper operand first where `shallow` is set,
+    /// into a tape of at most `max_instructions`.
+    fn compile_ordered(scene: &Scene, shallow: bool, max_instructions: usize) -> Result<Tape> {
         if scene.roots().is_empty() {
             return Err(SceneError::NoRoots.into());
         }
         let node_bounds = scene.node_bounds();
         let empty = |id: NodeId| node_bounds[id.index()].is_empty();
         let nodes = scene.nodes();
-        let flat = flatten_unions(scene, &node_bounds)?;
+        let flat = flatten_unions(scene, &node_bounds, max_instructions)?;
         let roots: Vec<NodeId> = flat.iter().map(|&(id, _)| id).collect();
         // Sethi-Ullman labels and subtree sizes; children always precede parents in the arena.
         let mut label = vec![1u32; nodes.len()];
@@ -163,10 +164,13 @@ impl Tape {
         }
         let mut work = vec![Work::Visit(Item::Roots(roots.len() - 1), Similarity::IDENTITY, None)];
         let mut depth = 0u32;
+        // The blends and prunes on the work stack, each an instruction to come.
+        let mut pending = 0usize;
         let mut open_prunes = Vec::new();
         while let Some(w) = work.pop() {
             let (item, parent) = match w {
                 Work::Emit(instr, closes) => {
+                    pending -= 1;
                     // A blend pops two operands and pushes one.
                     depth -= 1;
                     tape.instrs.push(instr);
@@ -184,6 +188,7 @@ impl Tape {
                     continue;
                 }
                 Work::Prune(prune) => {
+                    pending -= 1;
                     open_prunes.push(tape.instrs.len());
                     tape.features.prunes = true;
                     let param = tape.params.len() as u32;
@@ -203,12 +208,13 @@ impl Tape {
                     (item, parent)
                 }
             };
-            // A node visited adds an instruction at least.
-            if tape.instrs.len() >= Self::MAX_INSTRUCTIONS {
+            // A node visited adds an instruction at least, to those made and to come.
+            let needed = tape.instrs.len() + pending + 1;
+            if needed > max_instructions {
                 return Err(SceneError::TapeTooLarge {
                     what: "instructions",
-                    needed: tape.instrs.len() as u64 + 1,
-                    limit: Self::MAX_INSTRUCTIONS as u64,
+                    needed: needed as u64,
+                    limit: max_instructions as u64,
                 }
                 .into());
             }
@@ -287,6 +293,7 @@ impl Tape {
                 }
                 _ => None,
             };
+            pending += 1 + usize::from(prune.is_some());
             work.push(Work::Emit(
                 Instr::Blend { op: blend.op, kernel: blend.kernel, param, swapped, node },
                 prune.is_some(),
@@ -314,7 +321,7 @@ impl Tape {
 /// materials. Empty nodes are left out. `n` objects take `2n - 1` instructions at least
 /// (one each, and the unions that join them), so more than a tape holds are refused as
 /// they come: unions of shared nodes would otherwise open into exponentially many.
-fn flatten_unions(scene: &Scene, node_bounds: &[Bounds]) -> Result<Vec<(NodeId, Similarity)>> {
+fn flatten_unions(scene: &Scene, node_bounds: &[Bounds], max_instructions: usize) -> Result<Vec<(NodeId, Similarity)>> {
     let mut out = Vec::with_capacity(scene.roots().len());
     let mut work: Vec<(NodeId, Similarity)> = Vec::new();
     for &root in scene.roots() {
@@ -332,11 +339,11 @@ fn flatten_unions(scene: &Scene, node_bounds: &[Bounds]) -> Result<Vec<(NodeId, 
                 }
                 _ => {
                     let needed = 2 * out.len() + 1;
-                    if needed > Tape::MAX_INSTRUCTIONS {
+                    if needed > max_instructions {
                         return Err(SceneError::TapeTooLarge {
                             what: "instructions",
                             needed: needed as u64,
-                            limit: Tape::MAX_INSTRUCTIONS as u64,
+                            limit: max_instructions as u64,
                         }
                         .into());
                     }
@@ -359,4 +366,54 @@ fn transform_key(t: &InverseTransform) -> [u64; 13] {
         *slot = v.to_bits();
     }
     k
+}
+
+#[cfg(test)]
+mod tests {
+    use glam::Vec3;
+
+    use super::*;
+    use crate::scene::{Material, Primitive};
+
+    /// A chain of `n` spheres blended by `blend`, each new one as operand `a` (so that, as
+    /// written, the blends wait on the stack until the last sphere), and `roots` spheres
+    /// more as roots of their own.
+    fn chain(n: usize, blend: Blend, roots: usize) -> Scene {
+        let mut scene = Scene::new();
+        let m = scene.add_material(Material::new(Vec3::ONE)).unwrap();
+        let sphere = |scene: &mut Scene| scene.add_primitive(Primitive::Sphere { radius: 1.0 }, m).unwrap();
+        let mut top = sphere(&mut scene);
+        for _ in 1..n {
+            let s = sphere(&mut scene);
+            top = scene.add_blend(blend, s, top).unwrap();
+        }
+        scene.add_root(top).unwrap();
+        for _ in 0..roots {
+            let s = sphere(&mut scene);
+            scene.add_root(s).unwrap();
+        }
+        scene
+    }
+
+    /// The instruction budget is exact, in either order and for objects as well as blends
+    /// (as written, the chain's blends wait on the stack, with a prune each): a tape of
+    /// the budget compiles, and with one instruction less it is refused, needing more than
+    /// the limit and no more than the tape's length.
+    #[test]
+    fn the_instruction_budget_is_exact() {
+        for (blend, roots) in [(Blend::smooth_union(0.1), 0), (Blend::union(), 0), (Blend::smooth_union(0.1), 7)] {
+            for shallow in [true, false] {
+                let scene = chain(30, blend, roots);
+                let len = Tape::compile_ordered(&scene, shallow, Tape::MAX_INSTRUCTIONS).unwrap().len();
+                assert!(len >= 2 * (30 + roots) - 1, "{blend:?}, shallow {shallow}: {len}");
+                assert_eq!(Tape::compile_ordered(&scene, shallow, len).unwrap().len(), len);
+                match Tape::compile_ordered(&scene, shallow, len - 1) {
+                    Err(crate::Error::Scene(SceneError::TapeTooLarge { needed, limit, .. })) => {
+                        assert!(needed > limit && needed <= len as u64, "{blend:?}, shallow {shallow}: {needed}")
+                    }
+                    other => panic!("{blend:?}, shallow {shallow}: {:?}", other.map(|t| t.len())),
+                }
+            }
+        }
+    }
 }

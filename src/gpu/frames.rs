@@ -25,7 +25,7 @@ impl Renderer {
         let surface = settings.shading && self.pass == Pass::Compute;
         let with_surface = |targets: RenderTargets| if surface { targets.with_surface() } else { targets };
         if w <= side && h <= side {
-            let targets = with_surface(RenderTargets::new(&self.device, w, h)?);
+            let targets = with_surface(RenderTargets::in_formats(&self.device, w, h, self.pipelines.formats)?);
             return self.render_to(&targets, camera, lighting, settings);
         }
         let n = w as usize * h as usize;
@@ -39,7 +39,12 @@ impl Renderer {
         let mut gpu_ms = Some(0.0);
         for y in (0..h).step_by(side as usize) {
             for x in (0..w).step_by(side as usize) {
-                let targets = with_surface(RenderTargets::new(&self.device, side.min(w - x), side.min(h - y))?);
+                let targets = with_surface(RenderTargets::in_formats(
+                    &self.device,
+                    side.min(w - x),
+                    side.min(h - y),
+                    self.pipelines.formats,
+                )?);
                 let (back, ms) = self.render_region(&targets, [x, y], camera, lighting, settings)?;
                 gpu_ms = gpu_ms.zip(ms).map(|(a, b)| a + b);
                 paste(&mut planes, back, [x, y], [targets.width(), targets.height()], w)?;

@@ -6,7 +6,7 @@ use std::collections::HashMap;
 use super::device::{TargetFormats, bind_group_layout, block_on_scope};
 use super::kernel::{KernelKey, Pass};
 use super::shader::Kernel;
-use super::targets::{COLOR_FORMAT, DEPTH_FORMAT};
+use super::targets::{COLOR_FORMAT, DEPTH_FORMAT, WIDE_COUNTS_FORMAT};
 use crate::compile::Tape;
 use crate::{GpuError, Result, SceneError};
 
@@ -105,6 +105,9 @@ impl Pipelines {
     /// The pipeline of `key` for `tape` (rebased as the buffer holds it), built if it is
     /// not cached.
     pub fn get(&mut self, device: &wgpu::Device, key: KernelKey, tape: &Tape) -> Result<&Pipeline> {
+        // The compute kernel stores the counters in the device's format.
+        let wide_counts = key.pass == Pass::Compute && self.formats.counts == WIDE_COUNTS_FORMAT;
+        let key = KernelKey { wide_counts, ..key };
         if !self.cache.contains_key(&key) {
             let module = Kernel::assemble_for(key, tape)?.specialised_module()?;
             let scope = device.push_error_scope(wgpu::ErrorFilter::Validation);

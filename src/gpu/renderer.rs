@@ -9,7 +9,7 @@ use super::dispatch::DispatchBuffers;
 use super::kernel::{KernelKey, KernelKind, Pass};
 use super::llvmpipe;
 use super::pipelines::{Pipeline, Pipelines};
-use super::targets::{RenderTargets, WIDE_COUNTS_FORMAT, check_size};
+use super::targets::{RenderTargets, check_size};
 use super::timer::Timer;
 use super::upload::Uploaded;
 use crate::compile::{Tape, TileLists};
@@ -61,7 +61,7 @@ pub struct Renderer {
     pub(super) queue: wgpu::Queue,
     pub(super) adapter: String,
     cpu_adapter: bool,
-    pipelines: Pipelines,
+    pub(super) pipelines: Pipelines,
     kernel: KernelKind,
     pub(super) pass: Pass,
     buffers: DispatchBuffers,
@@ -318,8 +318,7 @@ impl Renderer {
             )
             .into());
         }
-        let wide_counts = self.pipelines.formats.counts == WIDE_COUNTS_FORMAT;
-        let key = KernelKey { surface: targets.surface().is_some(), wide_counts, ..key };
+        let key = KernelKey { surface: targets.surface().is_some(), ..key };
         let bind_group_layout = &self.pipelines.layouts(self.pass).bind_group.clone();
         let pipeline = self.pipelines.get(&self.device, key, &scene.rebased)?;
         let words = lists.as_ref().map_or_else(TileLists::empty_words, TileLists::to_words);

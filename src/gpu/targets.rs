@@ -88,8 +88,17 @@ pub struct RenderTargets {
 impl RenderTargets {
     /// Creates all three targets, checking the size against the device's limits.
     pub fn new(device: &wgpu::Device, width: u32, height: u32) -> Result<RenderTargets> {
+        RenderTargets::in_formats(device, width, height, TargetFormats::of(device))
+    }
+
+    /// [`RenderTargets::new`] in `formats`, the device's.
+    pub(super) fn in_formats(
+        device: &wgpu::Device,
+        width: u32,
+        height: u32,
+        formats: TargetFormats,
+    ) -> Result<RenderTargets> {
         check_size(device, width, height)?;
-        let formats = TargetFormats::of(device);
         let plane = |label, format| plane(device, label, format, width, height, formats.attachments);
         Ok(RenderTargets {
             device: device.clone(),

@@ -19,7 +19,10 @@ impl FieldError {
 }
 
 pub(crate) fn check_finite(field: &str, v: f32) -> Result<(), FieldError> {
-    if v.is_finite() { Ok(()) } else { Err(FieldError::new(field, format!("must be finite, not {v}"))) }
+    if v.is_finite() {
+        return Ok(());
+    }
+    Err(FieldError::new(field, format!("must be finite, within f32's range of ±{:e}, not {v}", f32::MAX)))
 }
 
 pub(crate) fn check_non_negative(field: &str, v: f32) -> Result<(), FieldError> {

@@ -32,7 +32,7 @@ const CASES: &[(&str, Stage, &str)] = &[
     (
         "composed-scale-out-of-range",
         Compile,
-        "node 12: `transform.scale` composes with its ancestors' scales to 1.0000000031710769e-30, outside the 1.0842021724855044e-19 to 9.223372036854776e18 that the f32 path represents",
+        "node 11: `transform.scale` composes with its ancestors' scales to 1.0000000267028641e-20, outside the 1.0842021724855044e-19 to 9.223372036854776e18 that the f32 path represents",
     ),
     ("duplicate-key", Load, "line 45, column 7, at `nodes[0].primitive`: duplicate field `radius`"),
     ("eye-on-target", Load, "camera.target: must differ from eye"),
@@ -41,10 +41,22 @@ const CASES: &[(&str, Stage, &str)] = &[
     ("hard-blend-with-k", Load, "nodes[2].blend.k: is only for smooth operations, not `union`"),
     ("hard-blend-with-kernel", Load, "nodes[2].blend.kernel: is only for smooth operations, not `xor`"),
     ("huge-blend-k", Load, "nodes[2].blend.k: must be at most 4.2535293e37, where the f32 kernels overflow, not 1e38"),
-    ("infinite-eye", Load, "camera.eye.x: must be finite, not inf"),
-    ("infinite-size", Load, "nodes[0].primitive.radius: must be finite, not inf"),
-    ("infinite-translation", Load, "nodes[1].transform.translation.x: must be finite, not inf"),
-    ("infinite-vector-component", Load, "nodes[3].primitive.normal.y: must be finite, not inf"),
+    ("eye-beyond-f32", Load, "camera.eye.x: must be finite, within f32's range of ±3.4028235e38, not inf"),
+    (
+        "size-beyond-f32",
+        Load,
+        "nodes[0].primitive.radius: must be finite, within f32's range of ±3.4028235e38, not inf",
+    ),
+    (
+        "translation-beyond-f32",
+        Load,
+        "nodes[1].transform.translation.x: must be finite, within f32's range of ±3.4028235e38, not inf",
+    ),
+    (
+        "vector-component-beyond-f32",
+        Load,
+        "nodes[3].primitive.normal.y: must be finite, within f32's range of ±3.4028235e38, not inf",
+    ),
     ("material-on-blend", Load, "nodes[2].material: is only for primitives, but this node is a blend"),
     ("material-out-of-range", Load, "nodes[3].material: refers to material 2, but there are 2"),
     (
@@ -65,7 +77,7 @@ const CASES: &[(&str, Stage, &str)] = &[
     (
         "not-an-object",
         Load,
-        "line 1, column 2: invalid length 0, expected a scene: an object with `camera`, `materials`, `nodes` and `roots`",
+        "line 1, column 31: invalid type: string \"examples/scenes/showcase.json\", expected a scene: an object with `camera`, `materials`, `nodes` and `roots`",
     ),
     ("not-utf8", Load, "{path}: stream did not contain valid UTF-8"),
     ("number-beyond-f64", Load, "line 43, column 23, at `nodes[0].primitive.radius`: number out of range"),

@@ -105,8 +105,9 @@ impl Renderer {
         })
     }
 
-    /// A renderer on a device of its own: the first adapter wgpu finds, with timestamp
-    /// queries where the adapter has them.
+    /// A renderer on a device of its own: the first adapter wgpu finds on Vulkan, Metal
+    /// or DirectX 12, else on OpenGL (or on the backends `WGPU_BACKEND` names), with
+    /// timestamp queries where the adapter has them.
     pub fn headless() -> Result<Renderer> {
         let (device, queue) = device::headless()?;
         Renderer::new(&device, &queue)

@@ -1,6 +1,7 @@
 //! Compile time and memory of one large scene: a chain, a balanced tree or a list of roots
 //! of `--nodes` spheres joined by smooth unions, built, compiled and (with `--gpu`)
-//! uploaded, with the time of each and the bytes per node.
+//! uploaded, with the time of each and the bytes per node; with `--file`, through a scene
+//! file saved and loaded back.
 //!
 //! ```sh
 //! for shape in chain tree roots; do
@@ -18,7 +19,9 @@ use clap::{Parser, ValueEnum};
 use sdfmarch::compile::Tape;
 use sdfmarch::glam::Vec3;
 use sdfmarch::gpu::Renderer;
-use sdfmarch::scene::{Blend, Material, NodeId, Primitive, Scene, Transform};
+use sdfmarch::scene::{
+    Blend, Camera, Lighting, Material, NodeId, Primitive, RenderSettings, Scene, SceneFile, Transform,
+};
 
 /// How the spheres are joined.
 #[derive(Clone, Copy, Debug, ValueEnum)]
@@ -41,6 +44,9 @@ struct Args {
     /// Upload the tape to the GPU as well.
     #[arg(long)]
     gpu: bool,
+    /// Save the scene to this scene file, load it back and compile what was loaded.
+    #[arg(long)]
+    file: Option<std::path::PathBuf>,
 }
 
 /// A line of `/proc/self/status`, in bytes; `None` off Linux.
@@ -92,15 +98,27 @@ fn main() -> sdfmarch::Result<()> {
     let args = Args::parse();
     let before = status_bytes("VmRSS:");
     let start = Instant::now();
-    let scene = scene(args.shape, args.nodes)?;
+    let mut scene = scene(args.shape, args.nodes)?;
     let built = start.elapsed();
+    let mut through_file = String::new();
+    if let Some(path) = &args.file {
+        let camera = Camera::perspective_degrees(Vec3::new(0.0, 50.0, -50.0), Vec3::ZERO, 45.0);
+        let file = SceneFile { scene, camera, lighting: Lighting::default(), settings: RenderSettings::default() };
+        file.save(path)?;
+        drop(file);
+        let start = Instant::now();
+        scene = SceneFile::load(path)?.scene;
+        let bytes = std::fs::metadata(path).map_or(0, |m| m.len());
+        through_file =
+            format!(", saved ({:.1} MB) and loaded in {:.2} s", bytes as f64 * 1e-6, start.elapsed().as_secs_f64());
+    }
     let start = Instant::now();
     let tape = Tape::compile(&scene)?;
     let compiled = start.elapsed();
     let nodes = scene.nodes().len() as f64;
     let cpu = before.zip(status_bytes("VmHWM:")).map(|(b, peak)| peak.saturating_sub(b) as f64 / nodes);
     print!(
-        "{:?}: {} nodes, built in {:.2} s, compiled in {:.2} s to {} instructions; CPU peak {} bytes/node",
+        "{:?}: {} nodes, built in {:.2} s{through_file}, compiled in {:.2} s to {} instructions; CPU peak {} bytes/node",
         args.shape,
         scene.nodes().len(),
         built.as_secs_f64(),

@@ -63,12 +63,15 @@ pub(crate) fn check_unit(field: &str, v: f32) -> Result<(), FieldError> {
 pub(crate) const AXES: [&str; 3] = ["x", "y", "z"];
 pub(crate) const CHANNELS: [&str; 3] = ["r", "g", "b"];
 
-/// `check` on each component of `v`, naming the one it rejects `field.x` (with `names`).
-pub(crate) fn check_each(
+/// `check` on each component of `v`, naming the one it rejects `field.x` (with `names`):
+/// the name is made only for an error, as every node's transform is checked.
+pub(crate) fn check_each<const N: usize>(
     field: &str,
-    v: glam::Vec3,
-    names: [&str; 3],
+    v: [f32; N],
+    names: [&str; N],
     check: impl Fn(&str, f32) -> Result<(), FieldError>,
 ) -> Result<(), FieldError> {
-    names.into_iter().zip(v.to_array()).try_for_each(|(name, c)| check(&format!("{field}.{name}"), c))
+    names.into_iter().zip(v).try_for_each(|(name, c)| {
+        check(field, c).map_err(|e| FieldError { field: format!("{field}.{name}"), ..e })
+    })
 }

@@ -32,7 +32,7 @@ impl Material {
 
     /// Checks every field, naming the first bad one.
     pub fn validate(&self) -> Result<(), FieldError> {
-        check_each("albedo", self.albedo, CHANNELS, check_unit)?;
+        check_each("albedo", self.albedo.to_array(), CHANNELS, check_unit)?;
         check_unit("roughness", self.roughness)?;
         check_unit("metalness", self.metalness)
     }

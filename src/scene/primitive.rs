@@ -232,7 +232,7 @@ impl Primitive {
                 check_non_negative("rounding", rounding)?;
                 check_at_most("rounding", rounding, radius.min(half_height), "radius and half_height")
             }
-            Primitive::Ellipsoid { radii } => check_each("radii", radii, AXES, check_positive),
+            Primitive::Ellipsoid { radii } => check_each("radii", radii.to_array(), AXES, check_positive),
             Primitive::HexPrism { apothem, half_length } => {
                 check_non_negative("apothem", apothem)?;
                 check_non_negative("half_length", half_length)
@@ -367,11 +367,11 @@ impl PrimitiveKind {
 }
 
 fn check_vec_finite(field: &str, v: Vec3) -> Result<(), FieldError> {
-    check_each(field, v, AXES, check_finite)
+    check_each(field, v.to_array(), AXES, check_finite)
 }
 
 fn check_vec_non_negative(field: &str, v: Vec3) -> Result<(), FieldError> {
-    check_each(field, v, AXES, check_non_negative)
+    check_each(field, v.to_array(), AXES, check_non_negative)
 }
 
 fn check_at_most(field: &'static str, v: f32, limit: f32, what: &str) -> Result<(), FieldError> {

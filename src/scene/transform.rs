@@ -67,10 +67,8 @@ impl Transform {
 
     /// Checks every field, naming the first bad one (prefixed `transform.`).
     pub fn validate(&self) -> Result<(), FieldError> {
-        check_each("transform.translation", self.translation, AXES, check_finite)?;
-        for (name, v) in ["x", "y", "z", "w"].into_iter().zip(self.rotation.to_array()) {
-            check_finite(&format!("transform.rotation.{name}"), v)?;
-        }
+        check_each("transform.translation", self.translation.to_array(), AXES, check_finite)?;
+        check_each("transform.rotation", self.rotation.to_array(), ["x", "y", "z", "w"], check_finite)?;
         if self.rotation.length_squared() == 0.0 {
             return Err(FieldError::new("transform.rotation", "has zero length"));
         }

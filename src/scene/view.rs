@@ -139,7 +139,7 @@ impl Camera {
     pub fn validate(&self) -> Result<()> {
         let bad = |field: &str, reason: String| Err(setting("camera", FieldError::new(field, reason)));
         for (field, v) in [("eye", self.eye), ("target", self.target), ("up", self.up)] {
-            check_each(field, v, AXES, check_finite).map_err(|e| setting("camera", e))?;
+            check_each(field, v.to_array(), AXES, check_finite).map_err(|e| setting("camera", e))?;
         }
         let forward = (self.target - self.eye).as_dvec3();
         if forward.length_squared() == 0.0 {
@@ -278,15 +278,15 @@ impl Lighting {
         }
         for (i, l) in self.lights.iter().enumerate() {
             let field = format!("lights[{i}].direction");
-            check_each(&field, l.direction, AXES, check_finite).map_err(|e| setting("lighting", e))?;
+            check_each(&field, l.direction.to_array(), AXES, check_finite).map_err(|e| setting("lighting", e))?;
             if l.direction.length_squared() == 0.0 {
                 return bad(field, "must not be zero".into());
             }
-            check_each(&format!("lights[{i}].color"), l.color, CHANNELS, check_color)
+            check_each(&format!("lights[{i}].color"), l.color.to_array(), CHANNELS, check_color)
                 .map_err(|e| setting("lighting", e))?;
         }
         for (field, v) in [("ambient", self.ambient), ("background", self.background)] {
-            check_each(field, v, CHANNELS, check_color).map_err(|e| setting("lighting", e))?;
+            check_each(field, v.to_array(), CHANNELS, check_color).map_err(|e| setting("lighting", e))?;
         }
         let hardness = self.shadow_hardness;
         if !(hardness > 0.0 && hardness.is_finite()) {

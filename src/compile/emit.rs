@@ -2,6 +2,7 @@
 //! shallowest stack, its transforms composed in f64 and its empty nodes left out.
 
 use std::collections::BTreeSet;
+use std::hash::BuildHasher;
 
 use glam::{DMat3, DQuat, DVec3};
 use rustc_hash::FxHashMap;
@@ -148,7 +149,10 @@ impl Tape {
         if roots.is_empty() {
             return Ok(tape);
         }
-        let mut transform_ids: FxHashMap<[u64; 13], u32> = FxHashMap::default();
+        // Equal transforms are stored once: by the hash of their bits, checked against the
+        // transform stored (a rare collision stores the second one as well), which keeps
+        // the table at 12 bytes a transform rather than the 108 of its bits.
+        let mut transform_ids: FxHashMap<u64, u32> = FxHashMap::default();
         let mut param_ids: Vec<Option<u32>> = vec![None; nodes.len()];
         let mut materials = BTreeSet::new();
 
@@ -238,10 +242,16 @@ impl Tape {
                                 tape.features.transforms = true;
                                 let inv = world.inverse();
                                 let key = transform_key(&inv);
-                                *transform_ids.entry(key).or_insert_with(|| {
-                                    tape.transforms.push(inv);
-                                    tape.transforms.len() as u32 - 1
-                                })
+                                let hash = rustc_hash::FxBuildHasher.hash_one(key);
+                                match transform_ids.get(&hash) {
+                                    Some(&at) if transform_key(&tape.transforms[at as usize]) == key => at,
+                                    _ => {
+                                        tape.transforms.push(inv);
+                                        let at = tape.transforms.len() as u32 - 1;
+                                        transform_ids.insert(hash, at);
+                                        at
+                                    }
+                                }
                             });
                             tape.features.primitives.insert(shape.kind());
                             materials.insert(material.index());
@@ -415,5 +425,25 @@ mod tests {
                 }
             }
         }
+    }
+
+    /// Equal world transforms are stored once, and different ones each: three spheres
+    /// at one place and a fourth elsewhere, each a root, keep two transforms.
+    #[test]
+    fn equal_transforms_are_stored_once() {
+        let mut scene = Scene::new();
+        let m = scene.add_material(Material::new(Vec3::ONE)).unwrap();
+        for x in [1.0, 1.0, 1.0, 2.0] {
+            let s = scene.add_primitive(Primitive::Sphere { radius: 0.5 }, m).unwrap();
+            scene.set_transform(s, crate::scene::Transform::from_translation(Vec3::new(x, 0.0, 0.0))).unwrap();
+            scene.add_root(s).unwrap();
+        }
+        let tape = Tape::compile(&scene).unwrap();
+        assert_eq!(tape.transforms.len(), 2);
+        let of = |k: usize| match tape.instrs[tape.objects[k].start as usize] {
+            Instr::Primitive { transform, .. } => transform,
+            other => panic!("{other:?}"),
+        };
+        assert_eq!([of(0), of(1), of(2), of(3)], [Some(0), Some(0), Some(0), Some(1)]);
     }
 }

@@ -71,7 +71,8 @@ pub(crate) fn check_each<const N: usize>(
     names: [&str; N],
     check: impl Fn(&str, f32) -> Result<(), FieldError>,
 ) -> Result<(), FieldError> {
-    names.into_iter().zip(v).try_for_each(|(name, c)| {
-        check(field, c).map_err(|e| FieldError { field: format!("{field}.{name}"), ..e })
-    })
+    names
+        .into_iter()
+        .zip(v)
+        .try_for_each(|(name, c)| check(field, c).map_err(|e| FieldError { field: format!("{field}.{name}"), ..e }))
 }

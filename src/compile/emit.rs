@@ -213,15 +213,7 @@ impl Tape {
                 }
             };
             // A node visited adds an instruction at least, to those made and to come.
-            let needed = tape.instrs.len() + pending + 1;
-            if needed > max_instructions {
-                return Err(SceneError::TapeTooLarge {
-                    what: "instructions",
-                    needed: needed as u64,
-                    limit: max_instructions as u64,
-                }
-                .into());
-            }
+            check_instructions(tape.instrs.len() + pending + 1, max_instructions)?;
             let (blend, a, b, world, node) = match item {
                 Item::Roots(0) => {
                     work.push(Work::Visit(Item::Node(roots[0]), flat[0].1, Some(0)));
@@ -348,21 +340,21 @@ fn flatten_unions(scene: &Scene, node_bounds: &[Bounds], max_instructions: usize
                     work.push((a, world));
                 }
                 _ => {
-                    let needed = 2 * out.len() + 1;
-                    if needed > max_instructions {
-                        return Err(SceneError::TapeTooLarge {
-                            what: "instructions",
-                            needed: needed as u64,
-                            limit: max_instructions as u64,
-                        }
-                        .into());
-                    }
+                    check_instructions(2 * out.len() + 1, max_instructions)?;
                     out.push((id, parent));
                 }
             }
         }
     }
     Ok(out)
+}
+
+/// `TapeTooLarge` where a tape needs more than `max` instructions.
+fn check_instructions(needed: usize, max: usize) -> Result<()> {
+    if needed <= max {
+        return Ok(());
+    }
+    Err(SceneError::TapeTooLarge { what: "instructions", needed: needed as u64, limit: max as u64 }.into())
 }
 
 fn join_labels(a: u32, b: u32) -> u32 {

@@ -84,24 +84,12 @@ impl TileLists {
         tolerance: (f64, f64),
         far: f64,
     ) -> Result<TileLists> {
-        TileLists::build_with(tape, camera, [width, height], tolerance, far, true)
+        TileLists::build_with(tape, camera, [width, height], tolerance, far, true, TileLists::MAX_ENTRIES)
     }
 
-    /// [`TileLists::build`], with the blocks' beams where `beams` is set; else every
-    /// block's span is the whole ray.
+    /// [`TileLists::build`], with the blocks' beams where `beams` is set (else every
+    /// block's span is the whole ray), refusing lists of more than `max_entries`.
     pub(crate) fn build_with(
-        tape: &Tape,
-        camera: &Camera,
-        [width, height]: [u32; 2],
-        tolerance: (f64, f64),
-        far: f64,
-        beams: bool,
-    ) -> Result<TileLists> {
-        TileLists::bin(tape, camera, [width, height], tolerance, far, beams, TileLists::MAX_ENTRIES)
-    }
-
-    /// [`TileLists::build_with`], refusing lists of more than `max_entries`.
-    fn bin(
         tape: &Tape,
         camera: &Camera,
         [width, height]: [u32; 2],
@@ -337,7 +325,7 @@ mod tests {
     fn lists_past_their_budget_are_refused() {
         let tape = scattered();
         let camera = Camera::perspective_degrees(Vec3::new(0.5, 1.0, 4.0), Vec3::new(0.0, 0.0, -10.0), 70.0);
-        let build = |max| TileLists::bin(&tape, &camera, [200, 120], (0.002, 0.0), 100.0, true, max);
+        let build = |max| TileLists::build_with(&tape, &camera, [200, 120], (0.002, 0.0), 100.0, true, max);
         let all = build(TileLists::MAX_ENTRIES).unwrap().objects.len();
         assert!(all > 100, "{all} entries");
         match build(100) {

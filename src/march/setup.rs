@@ -68,7 +68,8 @@ impl FrameSetup {
             .tiles
             .then(|| {
                 let (size, tolerance) = ([s.width, s.height], (self.cone, self.flat));
-                TileLists::build_with(tape, &self.camera, size, tolerance, s.max_distance as f64, culling.beams)
+                let far = s.max_distance as f64;
+                TileLists::build_with(tape, &self.camera, size, tolerance, far, culling.beams, TileLists::MAX_ENTRIES)
             })
             .transpose()
     }

@@ -20,15 +20,15 @@ use sdfmarch::gpu::{COLOR_FORMAT, RenderTargets, Renderer};
 use sdfmarch::scene::{Blend, Camera, Lighting, Material, NodeId, Primitive, RenderSettings, Scene, Transform};
 use sdfmarch::wgpu;
 
-#[path = "viewer/timestamps.rs"]
-mod timestamps;
+#[path = "viewer/wgpu_setup.rs"]
+mod wgpu_setup;
 
 fn main() -> eframe::Result {
     let options = eframe::NativeOptions {
         viewport: egui::ViewportBuilder::default().with_inner_size([800.0, 520.0]),
         // The scene's texels reach the window unchanged.
         dithering: false,
-        wgpu_options: egui_wgpu::WgpuConfiguration { wgpu_setup: timestamps::with_timestamps(), ..Default::default() },
+        wgpu_options: egui_wgpu::WgpuConfiguration { wgpu_setup: wgpu_setup::wgpu_setup(), ..Default::default() },
         ..Default::default()
     };
     eframe::run_native("sdfmarch in egui", options, Box::new(|cc| Ok(Box::new(SceneView::new(cc)?))))

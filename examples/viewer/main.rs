@@ -15,7 +15,7 @@ mod app;
 mod colormap;
 mod document;
 mod orbit;
-mod timestamps;
+mod wgpu_setup;
 mod viewport;
 
 use eframe::egui;
@@ -27,7 +27,7 @@ fn main() -> eframe::Result {
         viewport: egui::ViewportBuilder::default().with_inner_size([1280.0, 800.0]).with_title("sdfmarch viewer"),
         // The scene's texels reach the window unchanged.
         dithering: false,
-        wgpu_options: egui_wgpu::WgpuConfiguration { wgpu_setup: timestamps::with_timestamps(), ..Default::default() },
+        wgpu_options: egui_wgpu::WgpuConfiguration { wgpu_setup: wgpu_setup::wgpu_setup(), ..Default::default() },
         ..Default::default()
     };
     eframe::run_native(

@@ -15,8 +15,8 @@ mod app;
 mod colormap;
 mod document;
 mod orbit;
-mod wgpu_setup;
 mod viewport;
+mod wgpu_setup;
 
 use eframe::egui;
 use eframe::egui_wgpu;

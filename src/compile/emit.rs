@@ -129,7 +129,8 @@ impl Tape {
             Item::Roots(j) => root_label[j],
         };
 
-        // A node is an instruction at most once, unless it is shared.
+        // About an instruction a node, a capacity rather than a bound: prunes and shared
+        // nodes add more.
         let mut tape = Tape {
             instrs: Vec::with_capacity(nodes.len() + roots.len()),
             params: Vec::with_capacity(4 * (nodes.len() + roots.len())),

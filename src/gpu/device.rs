@@ -86,8 +86,9 @@ fn has_storage(device: &wgpu::Device, format: wgpu::TextureFormat) -> bool {
 
 /// Whether `device` has what every kernel needs: four storage textures in the compute
 /// stage, and write-only storage textures of the target formats (the counters' in one of
-/// its two), each tried alone, so that the error names the one missing.
-pub(super) fn check_support(device: &wgpu::Device) -> Result<()> {
+/// its two), each tried alone, so that the error names the one missing; and the formats
+/// the targets take there.
+pub(super) fn check_support(device: &wgpu::Device) -> Result<TargetFormats> {
     let limit = device.limits().max_storage_textures_per_shader_stage;
     if limit < TARGETS {
         return Err(GpuError::DeviceLimit {
@@ -105,12 +106,13 @@ pub(super) fn check_support(device: &wgpu::Device) -> Result<()> {
             );
         }
     }
-    if !has_storage(device, COUNTS_FORMAT) && !has_storage(device, WIDE_COUNTS_FORMAT) {
+    let formats = TargetFormats::of(device);
+    if formats.counts == WIDE_COUNTS_FORMAT && !has_storage(device, WIDE_COUNTS_FORMAT) {
         let what =
             format!("write-only storage textures of {COUNTS_FORMAT:?} or {WIDE_COUNTS_FORMAT:?}, for the counters");
         return Err(GpuError::Unsupported(what).into());
     }
-    Ok(())
+    Ok(formats)
 }
 
 /// Waits for an error scope and returns its error, if any.

@@ -48,8 +48,8 @@ pub(super) struct Pipelines {
 }
 
 impl Pipelines {
-    pub fn new(device: &wgpu::Device) -> Pipelines {
-        let formats = TargetFormats::of(device);
+    /// The cache for `device`, whose targets take `formats`.
+    pub fn new(device: &wgpu::Device, formats: TargetFormats) -> Pipelines {
         Pipelines {
             compute: Layouts::new(device, Pass::Compute, formats.counts),
             fragment: Layouts::new(device, Pass::Fragment, formats.counts),

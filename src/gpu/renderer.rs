@@ -82,9 +82,9 @@ impl Renderer {
     /// `Features::TIMESTAMP_QUERY`. A device that lacks what the kernel needs is refused
     /// first, with [`GpuError::Unsupported`] naming it.
     pub fn new(device: &wgpu::Device, queue: &wgpu::Queue) -> Result<Renderer> {
-        device::check_support(device)?;
+        let formats = device::check_support(device)?;
         let scope = device.push_error_scope(wgpu::ErrorFilter::Validation);
-        let pipelines = Pipelines::new(device);
+        let pipelines = Pipelines::new(device, formats);
         let buffers = DispatchBuffers::new();
         let timer = Timer::new(device, queue);
         block_on_scope(scope)?;

@@ -111,7 +111,7 @@ impl Scene {
                     let (ba, bb) = (out[a.index()], out[b.index()]);
                     match blend.op {
                         BlendOp::Subtraction | BlendOp::SmoothSubtraction | BlendOp::Xor
-                            if geometry[a.index()].is_some() && geometry[a.index()] == geometry[b.index()] =>
+                            if geometry[a.index()] == geometry[b.index()] =>
                         {
                             Bounds::EMPTY
                         }

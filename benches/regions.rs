@@ -1,17 +1,24 @@
 //! Pruning per region, measured: the CPU path on the peers' scenes (Fidget's, written
-//! every way: roots, one balanced tree, one chain) at 512², and a scene of 100 000
-//! primitives compiled, cells and all, and rendered shaded at 512². `../shared/peers/side-by-side.sh` runs Fidget beside
-//! the render example on the same scenes; this is the in-crate half.
+//! every way: roots, one balanced tree, one chain) at 512², on molecule-like and
+//! forest-like models (`tests/common/models.rs`) written each way, compiled and rendered
+//! depth only at 512², and a scene of 100 000 primitives compiled, cells and all, and
+//! rendered shaded at 512². `../shared/peers/side-by-side.sh` runs Fidget beside the
+//! render example on the same scenes; this is the in-crate half.
 //!
 //! `cargo bench --bench regions`. Each render's deterministic counters (steps and node
-//! evaluations per pixel) are printed once before it is timed.
+//! evaluations per pixel, the floor of primitives that can change the field at a step,
+//! and the cells the compile's budgets capped) are printed once before it is timed.
 
+#[path = "../tests/common/models.rs"]
+#[allow(dead_code)]
+mod models;
 #[path = "../tests/common/peers.rs"]
 #[allow(dead_code)]
 mod peers;
 
 use criterion::{BenchmarkId, Criterion, criterion_group, criterion_main};
 use glam::Vec3;
+use models::{Joined, forest, forest_view, molecule, molecule_view};
 use peers::{WRITTEN, peers, peers_view};
 use sdfmarch::compile::Tape;
 use sdfmarch::scene::{Blend, Camera, Lighting, Material, Primitive, Projection, RenderSettings, Scene, Transform};
@@ -87,5 +94,43 @@ fn cpu_peers(c: &mut Criterion) {
     group.finish();
 }
 
-criterion_group!(benches, compile, render_blobs, cpu_peers);
+/// The models, each way they are written: their compile, then their render at 512²,
+/// depth only, with the counters printed first.
+fn cpu_models(c: &mut Criterion) {
+    let lighting = Lighting::default();
+    let models: Vec<(String, Scene, (Camera, RenderSettings))> = Joined::ALL
+        .into_iter()
+        .flat_map(|how| {
+            [
+                (format!("molecule 1k {how:?}"), molecule(1001, 1, how), molecule_view(512)),
+                (format!("forest 300 {how:?}"), forest(300, 1, how), forest_view(512)),
+            ]
+        })
+        .collect();
+    let mut group = c.benchmark_group("models, cpu f32, 512², depth only");
+    group.sample_size(10);
+    for (name, scene, (camera, settings)) in &models {
+        let tape = Tape::compile(scene).expect("compiles");
+        let frame = sdfmarch::cpu::render::<f32>(&tape, camera, &lighting, settings).expect("renders");
+        let floor = sdfmarch::cpu::floor_per_step(&tape, camera, &lighting, settings).expect("renders");
+        let s = &frame.stats;
+        eprintln!(
+            "{name}: {} instructions, {:.2} steps/px, {:.2} node evals/px ({:.2} a step), a floor of {floor:.2} \
+             primitives a step, {} capped cells, {} pixels out of steps",
+            tape.len(),
+            s.steps_per_pixel,
+            s.node_evals_per_pixel.unwrap_or(0.0),
+            s.node_evals_per_pixel.unwrap_or(0.0) / s.steps_per_pixel,
+            tape.capped_cells(),
+            s.out_of_steps,
+        );
+        group.bench_function(BenchmarkId::new("compile", name), |b| b.iter(|| Tape::compile(scene).expect("compiles")));
+        group.bench_function(BenchmarkId::new("render", name), |b| {
+            b.iter(|| sdfmarch::cpu::render::<f32>(&tape, camera, &lighting, settings).expect("renders"))
+        });
+    }
+    group.finish();
+}
+
+criterion_group!(benches, compile, render_blobs, cpu_peers, cpu_models);
 criterion_main!(benches);

@@ -1,17 +1,25 @@
 //! Compile time and memory of one large scene: a chain, a balanced tree or a list of roots
-//! of `--nodes` spheres joined by smooth unions, built, compiled and (with `--gpu`)
+//! of `--nodes` parts joined by smooth unions, built, compiled and (with `--gpu`)
 //! uploaded, with the time of each and the bytes per node; with `--file`, through a scene
-//! file saved and loaded back.
+//! file saved and loaded back, which the render example then draws. The parts are spheres
+//! on a grid, or a model (`--model molecule|forest`, `tests/common/models.rs`, seeded by
+//! `--seed`); `--fidget FILE` writes a molecule's spheres for Fidget's harness
+//! (`../shared/peers/`, scene f).
 //!
 //! ```sh
 //! for shape in chain tree roots; do
 //!     cargo run --release --example large -- --shape $shape --nodes 1000000 --gpu
 //! done
+//! cargo run --release --example large -- --model molecule --nodes 1001 --file molecule.json
 //! ```
 //!
 //! The CPU figure is the process's peak resident memory (Linux's `VmHWM`) above what it
 //! held before the scene was built, over the scene's nodes; the GPU figure is the tape's
 //! buffer, as `Renderer::last_upload_bytes` reports the first upload.
+
+#[path = "../tests/common/models.rs"]
+#[allow(dead_code)]
+mod models;
 
 use std::time::Instant;
 
@@ -19,9 +27,7 @@ use clap::{Parser, ValueEnum};
 use sdfmarch::compile::Tape;
 use sdfmarch::glam::Vec3;
 use sdfmarch::gpu::Renderer;
-use sdfmarch::scene::{
-    Blend, Camera, Lighting, Material, NodeId, Primitive, RenderSettings, Scene, SceneFile, Transform,
-};
+use sdfmarch::scene::{Blend, Camera, Lighting, Material, Primitive, RenderSettings, Scene, SceneFile, Transform};
 
 /// How the spheres are joined.
 #[derive(Clone, Copy, Debug, ValueEnum)]
@@ -34,13 +40,34 @@ enum Shape {
     Roots,
 }
 
+/// What the parts are.
+#[derive(Clone, Copy, Debug, PartialEq, ValueEnum)]
+enum Model {
+    /// Spheres of radius 0.4 on a square grid of unit spacing, smooth unions of k = 0.1.
+    Grid,
+    /// Molecule-like random walks of blended spheres.
+    Molecule,
+    /// Forest-like trees of rounded boxes, cylinders and blobs.
+    Forest,
+}
+
 #[derive(Parser)]
 struct Args {
     #[arg(long, value_enum, default_value = "chain")]
     shape: Shape,
-    /// Spheres (the scene has about twice as many nodes for a chain or a tree).
+    /// Spheres, or a model's parts (the scene has about twice as many nodes for a chain or a
+    /// tree); a forest's parts are trees, of about nine primitives each.
     #[arg(long, default_value_t = 100_000)]
     nodes: usize,
+    /// The parts: spheres on a grid, or a model.
+    #[arg(long, value_enum, default_value = "grid")]
+    model: Model,
+    /// The model's seed.
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
+    /// Write a molecule's spheres to this file, as Fidget's harness reads them.
+    #[arg(long)]
+    fidget: Option<std::path::PathBuf>,
     /// Upload the tape to the GPU as well.
     #[arg(long)]
     gpu: bool,
@@ -56,9 +83,19 @@ fn status_bytes(field: &str) -> Option<u64> {
     line.split_whitespace().nth(1)?.parse::<u64>().ok().map(|kb| kb * 1024)
 }
 
-/// The scene: `n` spheres of radius 0.4 on a square grid of unit spacing, joined as
-/// `shape` says with smooth unions of k = 0.1.
-fn scene(shape: Shape, n: usize) -> sdfmarch::Result<Scene> {
+/// The scene: `n` parts of `model`, joined as `shape` says (the grid's spheres of radius
+/// 0.4 at unit spacing by smooth unions of k = 0.1).
+fn scene(model: Model, shape: Shape, n: usize, seed: u64) -> sdfmarch::Result<Scene> {
+    let how = match shape {
+        Shape::Chain => models::Joined::Chain,
+        Shape::Tree => models::Joined::Tree,
+        Shape::Roots => models::Joined::Roots,
+    };
+    match model {
+        Model::Molecule => return Ok(models::molecule(n, seed, how)),
+        Model::Forest => return Ok(models::forest(n, seed, how)),
+        Model::Grid => {}
+    }
     let mut scene = Scene::new();
     let m = scene.add_material(Material::new(Vec3::splat(0.7)))?;
     let side = (n as f64).sqrt().ceil() as usize;
@@ -69,41 +106,29 @@ fn scene(shape: Shape, n: usize) -> sdfmarch::Result<Scene> {
         scene.set_transform(id, Transform::from_translation(at))?;
         spheres.push(id);
     }
-    let blend = Blend::smooth_union(0.1);
-    match shape {
-        Shape::Roots => spheres.into_iter().try_for_each(|s| scene.add_root(s))?,
-        Shape::Chain => {
-            let mut chain = spheres[0];
-            for &s in &spheres[1..] {
-                chain = scene.add_blend(blend, chain, s)?;
-            }
-            scene.add_root(chain)?;
-        }
-        Shape::Tree => {
-            let mut level: Vec<NodeId> = spheres;
-            while level.len() > 1 {
-                let mut next = Vec::with_capacity(level.len().div_ceil(2));
-                for pair in level.chunks(2) {
-                    next.push(if let [a, b] = pair { scene.add_blend(blend, *a, *b)? } else { pair[0] });
-                }
-                level = next;
-            }
-            scene.add_root(level[0])?;
-        }
-    }
+    models::join(&mut scene, spheres, |_| Blend::smooth_union(0.1), how);
     Ok(scene)
 }
 
-fn main() -> sdfmarch::Result<()> {
+fn main() -> Result<(), Box<dyn std::error::Error>> {
     let args = Args::parse();
     let before = status_bytes("VmRSS:");
     let start = Instant::now();
-    let mut scene = scene(args.shape, args.nodes)?;
+    let mut scene = scene(args.model, args.shape, args.nodes, args.seed)?;
     let built = start.elapsed();
+    if let Some(path) = &args.fidget {
+        std::fs::write(path, models::molecule_fidget_file(args.nodes, args.seed))?;
+    }
     let mut through_file = String::new();
     if let Some(path) = &args.file {
-        let camera = Camera::perspective_degrees(Vec3::new(0.0, 50.0, -50.0), Vec3::ZERO, 45.0);
-        let file = SceneFile { scene, camera, lighting: Lighting::default(), settings: RenderSettings::default() };
+        let (camera, settings) = match args.model {
+            Model::Grid => {
+                (Camera::perspective_degrees(Vec3::new(0.0, 50.0, -50.0), Vec3::ZERO, 45.0), RenderSettings::default())
+            }
+            Model::Molecule => models::molecule_view(512),
+            Model::Forest => models::forest_view(512),
+        };
+        let file = SceneFile { scene, camera, lighting: Lighting::default(), settings };
         file.save(path)?;
         drop(file);
         let start = Instant::now();
@@ -118,12 +143,16 @@ fn main() -> sdfmarch::Result<()> {
     let nodes = scene.nodes().len() as f64;
     let cpu = before.zip(status_bytes("VmHWM:")).map(|(b, peak)| peak.saturating_sub(b) as f64 / nodes);
     print!(
-        "{:?}: {} nodes, built in {:.2} s{through_file}, compiled in {:.2} s to {} instructions; CPU peak {} bytes/node",
+        "{:?} {:?}: {} nodes, built in {:.2} s{through_file}, compiled in {:.2} s to {} instructions ({} cells, {} \
+         capped); CPU peak {} bytes/node",
+        args.model,
         args.shape,
         scene.nodes().len(),
         built.as_secs_f64(),
         compiled.as_secs_f64(),
         tape.len(),
+        tape.cells().len(),
+        tape.capped_cells(),
         cpu.map_or("n/a".into(), |b| format!("{b:.0}")),
     );
     if args.gpu {

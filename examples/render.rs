@@ -103,8 +103,14 @@ pub struct Args {
     /// as lavapipe compile the kernel at its first dispatch).
     #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u32).range(1..=100))]
     repeat: u32,
+    /// Also count, on the CPU path, the primitives that can change the field at each
+    /// primary step, averaged (`floor_per_step`: what a perfect pruning would evaluate),
+    /// in the printed line and the JSON statistics. It renders once more to count them.
+    #[arg(long)]
+    floor: bool,
     /// Write render statistics as JSON, with the scene's compile time beside them
-    /// (`compile_ms`: the tape, its cells and all, which `wall_ms` does not include).
+    /// (`compile_ms`: the tape, its cells and all, which `wall_ms` does not include) and the
+    /// cells that its budgets stopped splitting (`capped_cells`).
     #[arg(long)]
     stats_json: Option<PathBuf>,
 }
@@ -268,18 +274,30 @@ pub fn run(args: Args) -> sdfmarch::Result<()> {
         frame.save_heatmap(*counter, out.temp.path())?;
     }
     let s = &frame.stats;
+    let floor = match args.floor {
+        true => Some(sdfmarch::cpu::floor_per_step(&tape, &file.camera, &file.lighting, &file.settings)?),
+        false => None,
+    };
     eprintln!(
-        "{}: {}x{}, {} hits, {:.1} steps/pixel, {:.0} node evals/pixel, {:.1} ms compile, {:.1} ms wall{}",
+        "{}: {}x{}, {} hits, {:.1} steps/pixel, {:.0} node evals/pixel{}, {:.1} ms compile, {:.1} ms wall{}",
         s.device,
         s.width,
         s.height,
         s.hits,
         s.steps_per_pixel,
         s.node_evals_per_pixel.unwrap_or(f64::NAN),
+        floor.map(|f| format!(" (a floor of {f:.2} primitives a step)")).unwrap_or_default(),
         compile_ms,
         s.wall_ms,
         s.gpu_ms.map(|g| format!(", {g:.2} ms GPU")).unwrap_or_default()
     );
+    if tape.capped_cells() > 0 {
+        eprintln!(
+            "warning: {} cells of the scene's regions stopped splitting at the compile's budgets, so steps there \
+             run longer code than the scene needs (the picture is the same)",
+            tape.capped_cells()
+        );
+    }
     if s.out_of_steps > 0 {
         eprintln!(
             "warning: {} pixels ran out of steps, and their hits are extrapolated from their last steps: \
@@ -290,6 +308,10 @@ pub fn run(args: Args) -> sdfmarch::Result<()> {
     if let Some(out) = &stats {
         let mut json = serde_json::to_value(s).expect("stats always serialise");
         json["compile_ms"] = compile_ms.into();
+        json["capped_cells"] = tape.capped_cells().into();
+        if let Some(f) = floor {
+            json["floor_per_step"] = f.into();
+        }
         let text = serde_json::to_string_pretty(&json).expect("a JSON value always serialises");
         std::fs::write(out.temp.path(), text + "\n")
             .map_err(|source| FileError::Io { path: out.path.display().to_string(), source })?;

@@ -127,3 +127,66 @@ fn bounds_contain_smooth_blends_of_bound_primitives() {
         }
     }
 }
+
+/// Outside a node's bounding sphere its field is at least the distance to the sphere over
+/// its `stretch`, which culling relies on: on chains of up to 300 smooth unions of
+/// coincident and of clustered spheres (coincident operands sag the most) and on balanced
+/// trees of them, for every kernel. A polynomial chain sags by at most its kernel's support
+/// however long it is (`Scene::node_bounds`), and a chain of 300 coincident spheres sags
+/// by nearly all of it, so its sphere is the spheres' own grown by the support: tight.
+#[test]
+fn smooth_chains_sag_by_at_most_their_support() {
+    let mut rng = Rng::new(17);
+    let (r, k) = (0.5, 0.05);
+    for &kernel in SmoothKernel::ALL {
+        for n in [2, 10, 300] {
+            for clustered in [false, true] {
+                for chain in [true, false] {
+                    let mut scene = Scene::new();
+                    let m = material(&mut scene);
+                    let mut parts: Vec<NodeId> = (0..n)
+                        .map(|_| {
+                            let id = scene.add_primitive(Primitive::Sphere { radius: r as f32 }, m).unwrap();
+                            let at = if clustered { rng.dvec(0.3).as_vec3() } else { Vec3::ZERO };
+                            scene.set_transform(id, Transform::from_translation(at)).unwrap();
+                            id
+                        })
+                        .collect();
+                    let blend = Blend { op: BlendOp::SmoothUnion, k: k as f32, kernel };
+                    while parts.len() > 1 {
+                        parts = match chain {
+                            true => {
+                                let head = scene.add_blend(blend, parts[0], parts[1]).unwrap();
+                                std::iter::once(head).chain(parts[2..].iter().copied()).collect()
+                            }
+                            false => parts
+                                .chunks(2)
+                                .map(|c| if let [a, b] = c { scene.add_blend(blend, *a, *b).unwrap() } else { c[0] })
+                                .collect(),
+                        };
+                    }
+                    scene.add_root(parts[0]).unwrap();
+                    let what = format!("{kernel:?}, {n} spheres, clustered {clustered}, chain {chain}");
+                    let b = scene.node_bounds()[parts[0].index()];
+                    for _ in 0..400 {
+                        let p = b.center + rng.dvec(3.0 * b.radius);
+                        let d = node_ref(&scene, parts[0], p);
+                        assert!(d >= b.lower_bound(p) - 1e-12, "{what}: {d} at {p}, under the bound of {b:?}");
+                    }
+                    let support = match kernel {
+                        SmoothKernel::Quadratic => 4.0 * k,
+                        SmoothKernel::Cubic => 6.0 * k,
+                        _ => continue,
+                    };
+                    if chain && !clustered {
+                        assert!(b.radius <= r + support + 1e-9, "{what}: {b:?}");
+                        let sag = -r - node_ref(&scene, parts[0], DVec3::ZERO);
+                        if n == 300 {
+                            assert!(sag > 0.9 * support && sag <= support, "{what}: sags by {sag}");
+                        }
+                    }
+                }
+            }
+        }
+    }
+}

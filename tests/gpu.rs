@@ -37,6 +37,34 @@ fn shipped_scenes_match_cpu() {
     }
 }
 
+/// Molecule-like and forest-like models, each way they are written, at the resolution
+/// that their deep cells need: the kernel runs the same cells, draws the f32 CPU's picture
+/// and counts the same steps and instructions per pixel, depth only and shaded.
+#[test]
+fn models_match_cpu_with_equal_counters() {
+    use common::models::{Joined, forest, forest_view, molecule, molecule_view};
+    let Some(mut r) = shared() else { return };
+    for how in Joined::ALL {
+        for (name, scene, (camera, settings)) in
+            [("molecule", molecule(300, 2, how), molecule_view(64)), ("forest", forest(12, 2, how), forest_view(64))]
+        {
+            let tape = Tape::compile(&scene).unwrap();
+            for shading in [false, true] {
+                let s = RenderSettings { shading, ..settings };
+                let what = format!("{name} as {how:?}, shading {shading}");
+                let gpu = gpu_frame(&mut r, &tape, &camera, &Lighting::default(), &s);
+                let cpu = sdfmarch::cpu::render::<f32>(&tape, &camera, &Lighting::default(), &s).unwrap();
+                assert_agree(&what, &gpu, &cpu, ROUNDING);
+                let (g, c) = (&gpu.stats, &cpu.stats);
+                let close = |a: f64, b: f64| (a - b).abs() <= 1e-3 * b;
+                assert!(close(g.steps_per_pixel, c.steps_per_pixel), "{what}: steps {g:?} against {c:?}");
+                let (ge, ce) = (g.node_evals_per_pixel.unwrap(), c.node_evals_per_pixel.unwrap());
+                assert!(close(ge, ce), "{what}: {ge} instructions per pixel on the GPU, {ce} on the CPU");
+            }
+        }
+    }
+}
+
 /// Each culling stage off alone, on the showcase (cells, beams, prunes, a plane) and the
 /// peers' 1024 spheres as roots (clipping): the kernel draws the f32 CPU's picture, and
 /// counts the same steps and instructions per pixel, so the stages switch alike on both

@@ -5,12 +5,14 @@
 mod common;
 
 use common::Rng;
+use common::models::{Joined, forest, molecule};
+use common::naive::blend_ref;
 use common::peers::{WRITTEN, Written, peers, peers_view};
 use common::scenes::random_scene;
 use glam::{DVec3, Quat, Vec3};
 use sdfmarch::compile::Tape;
 use sdfmarch::cpu::{Sample, eval, eval_culled, v3};
-use sdfmarch::scene::{Blend, Material, Primitive, Scene, Transform};
+use sdfmarch::scene::{Blend, Material, NodeId, NodeKind, Primitive, Scene, Transform};
 
 /// Scene d as 1024 roots, as one balanced tree of unions and as one chain compiles to
 /// the same tape, whose distance is the closed-form minimum over the spheres.
@@ -146,4 +148,62 @@ fn peers_scenes_agree_and_cost_the_same_however_written() {
     let d = &evals[2..];
     let (lo, hi) = (d.iter().copied().fold(f64::INFINITY, f64::min), d.iter().copied().fold(0.0, f64::max));
     assert!(hi <= 1.25 * lo, "scene d costs {d:?} node evaluations per pixel as roots, tree and chain");
+}
+
+/// The scene's field at `p` by the naive recursion, with primitive `removed` (if any) taken
+/// out: its distance `+inf`, which a union or a smooth union passes over and an
+/// intersection takes.
+fn field_without(scene: &Scene, p: DVec3, removed: Option<NodeId>) -> f64 {
+    fn node(scene: &Scene, id: NodeId, p: DVec3, removed: Option<NodeId>) -> f64 {
+        let n = &scene.nodes()[id.index()];
+        match n.kind {
+            NodeKind::Primitive { .. } if Some(id) == removed => f64::INFINITY,
+            NodeKind::Primitive { .. } => common::naive::node_ref(scene, id, p),
+            NodeKind::Blend { blend, a, b } => {
+                let local = n.transform.to_daffine().inverse().transform_point3(p);
+                let d = blend_ref(&blend, node(scene, a, local, removed), node(scene, b, local, removed));
+                d * n.transform.scale as f64
+            }
+            other => unimplemented!("{other:?}"),
+        }
+    }
+    scene.roots().iter().map(|&r| node(scene, r, p, removed)).fold(f64::INFINITY, f64::min)
+}
+
+/// `cpu::active_primitives` names exactly the primitives whose removal from the scene
+/// changes its field at the point (the naive recursion's, with that primitive's distance
+/// made infinite), on molecule-like and forest-like scenes written each way, at points
+/// near their surfaces, where several blend; and the floor of a render of them lies
+/// between one primitive a step and what the pruned code runs.
+#[test]
+fn active_primitives_are_those_whose_removal_changes_the_field() {
+    let scenes = Joined::ALL.into_iter().flat_map(|how| {
+        [(format!("molecule {how:?}"), molecule(48, 3, how)), (format!("forest {how:?}"), forest(3, 5, how))]
+    });
+    let mut rng = Rng::new(41);
+    for (what, scene) in scenes {
+        let tape = Tape::compile(&scene).unwrap();
+        let primitives: Vec<NodeId> = scene
+            .node_ids()
+            .filter(|&id| matches!(scene.nodes()[id.index()].kind, NodeKind::Primitive { .. }))
+            .collect();
+        let (mut points, mut blended) = (0, 0);
+        while points < 150 {
+            let b = tape.bounds();
+            let p = b.center + rng.dvec(b.radius);
+            let full = field_without(&scene, p, None);
+            // Near the surface, where the blends are.
+            if full.abs() > 0.05 * b.radius {
+                continue;
+            }
+            points += 1;
+            let expected: Vec<NodeId> =
+                primitives.iter().copied().filter(|&id| field_without(&scene, p, Some(id)) != full).collect();
+            let active = sdfmarch::cpu::active_primitives(&tape, p);
+            assert_eq!(active, expected, "{what} at {p}: the field is {full}");
+            blended += usize::from(active.len() > 1);
+        }
+        // Hard unions of separate parts (the molecule's roots) meet, but do not blend.
+        assert!(blended > 10 || what == "molecule Roots", "{what}: {blended} of {points} points blend");
+    }
 }

@@ -229,8 +229,9 @@ impl View<'_> {
     }
 
     /// A lower bound of the minimum over `list`'s objects of their values over the ball
-    /// of radius `r` about `p`: an object's value at `p` less `r` where its field is
-    /// 1-Lipschitz, else from its bounding sphere alone; or, as soon as the minimum so far
+    /// of radius `r` about `p`: where an object's field is 1-Lipschitz, its leaf cell's
+    /// bound at `p` less `r` where that is at least `least`, else its value at `p` less
+    /// `r`; else from its bounding sphere alone; or, as soon as the minimum so far
     /// is under `least`, that minimum, which is under `least` too.
     fn ball_bound(&self, list: &[u32], p: DVec3, r: f64, least: f64, s: &mut Scratch, evals: &mut u64) -> f64 {
         let mut best = f64::INFINITY;
@@ -243,14 +244,24 @@ impl View<'_> {
                 continue;
             }
             let v = if self.exact[k as usize] {
-                let (value, ran) = match self.tape.leaf_code(k as usize, p) {
-                    Some(code) => self.tape.code_value(code.iter().copied(), p, s),
-                    None => self.tape.code_value(o.start..o.end, p, s),
-                };
-                *evals += ran;
                 // Less the f32 rounding of values of the object's size.
                 let size = if b.is_infinite() { 0.0 } else { b.center.length() + b.radius };
-                value - r - SLACK * size
+                let leaf = self.tape.leaf_at(k as usize, p);
+                // The leaf's bound, one evaluation, where it clears `least` alone.
+                match leaf.map(|(_, bound)| bound - r - SLACK * size) {
+                    Some(bound) if bound >= least => {
+                        *evals += 1;
+                        bound
+                    }
+                    _ => {
+                        let (value, ran) = match leaf.and_then(|(code, _)| code) {
+                            Some(code) => self.tape.code_value(code.iter().copied(), p, s),
+                            None => self.tape.code_value(o.start..o.end, p, s),
+                        };
+                        *evals += ran;
+                        value - r - SLACK * size
+                    }
+                }
             } else {
                 sphere
             };

@@ -27,14 +27,28 @@ use rustc_hash::FxHashMap;
 
 use glam::DVec3;
 
-use super::{Cell, Instr, Object, Tape};
+use super::{Cell, Instr, Tape};
 use crate::field::{blend, primitive};
 use crate::real::v3;
 use crate::scene::{BlendOp, PrimitiveKind, SmoothKernel};
 
 /// The deepest level of a cell tree: its smallest cells are `2^-CELL_DEPTH` of the cube's
 /// side.
-pub const CELL_DEPTH: u32 = 7;
+pub const CELL_DEPTH: u32 = 10;
+
+/// A cell splits while its code is longer than this many times its floor, what a pruning
+/// for its centre alone keeps (at least one primitive, so a code of one never splits)...
+const FLOOR_SLACK: f64 = 1.5;
+/// ...and while it is longer than this many times its floor, or a pruning for half its
+/// radius keeps under [`GAIN`] of its code, or it is at most [`SMALL_CODE`] long: while its
+/// children would gain (a cell of a few primitives gains two evaluations a step from each
+/// one its children leave out).
+const FAR_FROM_FLOOR: usize = 4;
+const GAIN: f64 = 0.8;
+const SMALL_CODE: usize = 7;
+/// The levels above this one always gain: a pruning at the centre of so large a cell says
+/// little of its children's.
+const JUDGED_DEPTH: u32 = 3;
 
 /// A leaf whose code is at most this many instructions is evaluated exactly wherever a
 /// primary ray steps in it, and its bound only lends the step its reach: the bound costs
@@ -53,28 +67,35 @@ const PAD: f64 = 1.0 / 16.0;
 /// of its radii: where its bound, on which the march steps, is loose.
 const FAR_SPLIT: f64 = 1.5;
 
-/// A leaf keeps its pruned code only where that is at most this fraction of the
-/// object's, near the surface...
+/// A leaf keeps its pruned code only where that is at most this fraction of the object's,
+/// near the surface...
 const NEAR_CODE_SHARE: usize = 2;
-/// ...and away from it; else it runs the object's own instructions.
+/// ...and away from it, where only settling a contact, shadows and normals run it; else
+/// it runs the object's own instructions.
 const FAR_CODE_SHARE: usize = 4;
 
-/// The budgets. Nodes of an object's tree (16 bytes each on the GPU): this many per
-/// instruction of the object, at least [`MIN_BUDGET`], at most its share (by
-/// instructions) of [`MAX_CELLS`] over the tape.
-const BUDGET_PER_INSTR: usize = 1024;
-const MIN_BUDGET: usize = 1 << 8;
-const MAX_CELLS: usize = 1 << 19;
-/// The leaves' stored code (16 bytes an instruction on the GPU): this many instructions
-/// per instruction of the object, at most its share of [`MAX_CELL_CODE`].
-const CODE_PER_INSTR: usize = 2048;
-const MAX_CELL_CODE: usize = 1 << 20;
-/// The instructions that pruning an object's cells may run, the compile time: this many
-/// per instruction of the object, or its share of [`MAX_WORK`] up to [`MIN_WORK`] where
-/// that is more.
-const WORK_PER_INSTR: usize = 64;
-const MAX_WORK: usize = 1 << 24;
-const MIN_WORK: usize = 1 << 20;
+/// The budgets over a whole tape's cells, which keep its compile time and buffer bounded
+/// whatever the scene.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct Budgets {
+    /// Cells (16 bytes each on the GPU).
+    pub cells: usize,
+    /// The leaves' stored code (16 bytes an instruction on the GPU).
+    pub code: usize,
+    /// The instructions that pruning may run (about 30 ns each on one core here).
+    pub work: usize,
+}
+
+/// At most this many cells a primitive of the celled objects, or [`MIN_CELLS`] where that
+/// is more, within [`Budgets::cells`].
+const CELLS_PER_PRIMITIVE: usize = 512;
+const MIN_CELLS: usize = 1 << 15;
+
+impl Budgets {
+    /// What `Tape::compile` builds within: 32 MB of cells, 64 MB of code and about 4 s of
+    /// one core's pruning.
+    pub const DEFAULT: Budgets = Budgets { cells: 1 << 21, code: 1 << 22, work: 1 << 25 };
+}
 
 /// What a blend keeps over a cell.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -131,16 +152,29 @@ struct Pruned {
     value: f64,
     lip: f64,
     radius: f64,
+    /// The instructions that a pruning for the centre alone keeps: what a perfect
+    /// pruning would run there.
+    floor: usize,
+    /// The instructions that a pruning for the sphere of half the radius about the centre
+    /// keeps: about what the cell's children would.
+    half: usize,
 }
 
-/// Whether a cell gains from splitting: where the surface may pass through it (its bound
-/// reaches 0), while it holds more than one primitive, since the march's last steps run
-/// its code exactly and a smaller cell may hold one side of a seam alone; where it cannot,
-/// while its code is longer than one primitive and its bound is loose ([`FAR_SPLIT`]),
-/// since the march steps on that bound there.
-fn pays_to_split(cell: &Pruned, primitives: usize) -> bool {
+/// Whether a cell gains from splitting: while its code is longer than [`FLOOR_SLACK`]
+/// times what a pruning for its centre alone keeps (where several primitives blend, every
+/// cell keeps them, and a smaller cell comes no closer) and its children would gain
+/// ([`FAR_FROM_FLOOR`], [`GAIN`], [`SMALL_CODE`], [`JUDGED_DEPTH`]); where the surface may pass through it (its bound
+/// reaches 0), since the march's last steps run its code exactly; away from it, while its
+/// bound is loose ([`FAR_SPLIT`]), since the march steps on that bound there.
+fn pays_to_split(cell: &Pruned, depth: u32) -> bool {
     let reach = cell.lip * cell.radius;
-    if cell.value - reach <= 0.0 { primitives > 1 } else { primitives > 1 && cell.value < FAR_SPLIT * reach }
+    let len = cell.code.len();
+    let long = len as f64 > FLOOR_SLACK * cell.floor as f64;
+    let gains = depth < JUDGED_DEPTH
+        || len <= SMALL_CODE
+        || len > FAR_FROM_FLOOR * cell.floor
+        || (cell.half as f64) < GAIN * len as f64;
+    long && gains && cell.value < FAR_SPLIT * reach
 }
 
 /// Scratch for one cell's pruning, and for a beam's evaluations.
@@ -237,10 +271,10 @@ impl Tape {
         }
     }
 
-    /// The stored code of object `k`'s leaf cell that holds `p`, or `None` where `p` is
-    /// evaluated by the object's own instructions: the object has no cells, `p` is outside
-    /// their cube, or the leaf stores no code.
-    pub(super) fn leaf_code(&self, k: usize, p: DVec3) -> Option<&[u32]> {
+    /// Object `k`'s leaf cell that holds `p`, where the object has cells and `p` is inside
+    /// their cube: its stored code, if any, and its lower bound of the object's value at
+    /// `p` (`Cell::Leaf::bound` less the distance from the cell's centre).
+    pub(super) fn leaf_at(&self, k: usize, p: DVec3) -> Option<(Option<&[u32]>, f64)> {
         let o = &self.objects[k];
         let mut node = o.cells?;
         let q = (p - o.bounds.center) / o.bounds.radius;
@@ -251,8 +285,12 @@ impl Tape {
         let at = q.to_array().map(|x| (((x + 1.0) * 0.5 * cells) as u32).min((1 << CELL_DEPTH) - 1));
         for level in 0..=CELL_DEPTH {
             match self.cells[node as usize] {
-                Cell::Leaf { start, end, .. } => {
-                    return (start < end).then(|| &self.cell_code[start as usize..end as usize]);
+                Cell::Leaf { start, end, bound } => {
+                    let code = (start < end).then(|| &self.cell_code[start as usize..end as usize]);
+                    let size = (1u32 << level) as f64;
+                    let centre =
+                        DVec3::from_array(at.map(|i| ((i >> (CELL_DEPTH - level)) as f64 + 0.5) / size * 2.0 - 1.0));
+                    return Some((code, bound - (q - centre).length() * o.bounds.radius));
                 }
                 Cell::Split { first } => {
                     let bit = CELL_DEPTH - 1 - level;
@@ -263,14 +301,53 @@ impl Tape {
         None
     }
 
+    /// The primitive instructions of object `k` that can change its value at `p`: those
+    /// that its code, pruned for the point `p` alone with no margin, keeps. Each kept
+    /// primitive's blends all keep both operands at `p`, where every blend is strictly
+    /// increasing in each (a smooth one within its kernel's support); so removing a kept
+    /// primitive changes the value, and removing any other does not.
+    #[cfg(feature = "cpu")]
+    pub(crate) fn active_primitives(&self, k: usize, p: DVec3) -> Vec<u32> {
+        let leaf = self.leaf_at(k, p).and_then(|(code, _)| code);
+        let code = leaf.map_or_else(|| self.unpruned(k), <[u32]>::to_vec);
+        if code.is_empty() {
+            return code;
+        }
+        let mut kept = self.prune_code(&code, p, 0.0, 0.0, false, &mut Scratch::default()).code;
+        kept.retain(|&i| matches!(self.instrs[i as usize], Instr::Primitive { .. }));
+        kept
+    }
+
     /// Prunes `code` (indices into the instructions: a postorder program of one value)
-    /// for the sphere of `radius` around `center`.
-    fn prune_code(&self, code: &[u32], center: DVec3, radius: f64, m: f64, s: &mut Scratch) -> Pruned {
+    /// for the sphere of `radius` around `center` (the point alone where `radius` is 0:
+    /// its values are exact there, bound primitives' too). With `floor`, also counts the
+    /// instructions that a pruning for the centre alone keeps.
+    fn prune_code(&self, code: &[u32], center: DVec3, radius: f64, m: f64, floor: bool, s: &mut Scratch) -> Pruned {
         let n = code.len();
         self.node_values(code.iter().copied(), center, s);
+        let kept = |radius: f64, m: f64, s: &mut Scratch| {
+            self.mark_kept(code, radius, m, s);
+            s.keep.iter().filter(|k| **k).count()
+        };
+        let (floor, half) = match floor {
+            true => (kept(0.0, 0.0, s), kept(radius * 0.5, m, s)),
+            false => (0, 0),
+        };
+        self.mark_kept(code, radius, m, s);
+        let (value, lip) = (s.value[n - 1], if s.exact[n - 1] { 1.0 } else { f64::INFINITY });
+        let code = code.iter().zip(&s.keep).filter(|(_, k)| **k).map(|(c, _)| *c).collect();
+        Pruned { code, value, lip, radius, floor, half }
+    }
+
+    /// Marks in `s.keep` the positions of `code` that its pruning for the sphere of
+    /// `radius` keeps, from the node values that [`Tape::node_values`] left in `s`: walking
+    /// back from the root, each kept blend keeps what [`keep`] says of its operands.
+    fn mark_kept(&self, code: &[u32], radius: f64, m: f64, s: &mut Scratch) {
+        let n = code.len();
+        let (value, exact) = (&s.value, &s.exact);
         let interval = |pos: usize| {
-            let (v, w) = (s.value[pos], if s.exact[pos] { radius } else { f64::INFINITY });
-            Interval { lo: v - w, hi: v + w }
+            let w = if radius == 0.0 || exact[pos] { radius } else { f64::INFINITY };
+            Interval { lo: value[pos] - w, hi: value[pos] + w }
         };
         s.keep.clear();
         s.keep.resize(n, false);
@@ -290,116 +367,222 @@ impl Tape {
                 Keep::B => (s.keep[pos], s.keep[b]) = (false, true),
             }
         }
-        let (value, lip) = (s.value[n - 1], if s.exact[n - 1] { 1.0 } else { f64::INFINITY });
-        let code = code.iter().zip(&s.keep).filter(|(_, k)| **k).map(|(c, _)| *c).collect();
-        Pruned { code, value, lip, radius }
     }
 
-    /// The cell tree of `object`, its nodes numbered from 0 and its leaves' code from 0,
-    /// or `None` where it gets none.
-    fn object_cells(&self, object: &Object, share: f64) -> Option<(Vec<Cell>, Vec<u32>)> {
-        let b = &object.bounds;
-        let code: Vec<u32> =
-            (object.start..object.end).filter(|&i| !matches!(self.instrs[i as usize], Instr::Prune { .. })).collect();
-        let primitives =
-            |c: &[u32]| c.iter().filter(|&&i| matches!(self.instrs[i as usize], Instr::Primitive { .. })).count();
-        if primitives(&code) < MIN_CELLED_PRIMITIVES || b.is_infinite() || b.is_empty() {
-            return None;
+    /// Builds every celled object's tree (`compile::cells`, Refinement), all objects' level
+    /// by level, coarse to fine, so that the tape-wide budgets go to the coarse levels of
+    /// every object before the fine levels of any: each level's cells are pruned in
+    /// parallel, then the ones that [`pays_to_split`] split, near the surface first and
+    /// longest code first, while the budgets last. Returns the splits the budgets refused.
+    ///
+    /// A split cell below the roots reserves room for its own code in the leaves' store:
+    /// each of its children stores its code where there is room, and else runs its
+    /// parent's, stored once. So no leaf ever falls back to its whole object's code.
+    pub(crate) fn build_cells(&mut self, budgets: Budgets) -> u64 {
+        // The cells follow the primitives: a cell tree's size grows with the surface, which
+        // grows with them.
+        let primitives: usize =
+            (0..self.objects.len()).filter_map(|k| self.celled_code(k)).map(|c| self.primitives(&c)).sum();
+        let budgets = Budgets { cells: budgets.cells.min(MIN_CELLS.max(CELLS_PER_PRIMITIVE * primitives)), ..budgets };
+        let mut build = Build::new(budgets);
+        let mut level = Vec::new();
+        // The code that each cell of the level prunes, its parent's (an object's own code
+        // for the roots), with where that is stored, once a child needed it.
+        let mut parents: Vec<Parent> = Vec::new();
+        for k in 0..self.objects.len() {
+            if let Some(code) = self.celled_code(k) {
+                let b = self.objects[k].bounds;
+                let node = build.cells.len();
+                level.push(Pending { object: k, node, centre: b.center, half: b.radius, parent: parents.len() });
+                self.objects[k].cells = Some(node as u32);
+                build.cells.push(Cell::Leaf { start: 0, end: 0, bound: f64::NEG_INFINITY });
+                // A root's parent code is its object's: a root runs that where it stores
+                // none.
+                parents.push((code, Some((0, 0))));
+            }
         }
-        let m = margin(b.center, b.radius);
-        let len = code.len();
-        let budget = MIN_BUDGET.max(BUDGET_PER_INSTR * len).min((MAX_CELLS as f64 * share) as usize);
-        let mut work_left = (WORK_PER_INSTR * len).max(MIN_WORK.min((MAX_WORK as f64 * share) as usize));
-        let mut code_left = (CODE_PER_INSTR * len).min((MAX_CELL_CODE as f64 * share) as usize);
-        let mut cells = vec![Cell::Leaf { start: 0, end: 0, bound: f64::NEG_INFINITY }];
-        let mut leaf_code: Vec<u32> = Vec::new();
-        let mut leaves: FxHashMap<Vec<u32>, (u32, u32)> = FxHashMap::default();
-        // This level's cells: node, centre, half side, and the code of their parent.
-        let mut codes = vec![code];
-        let mut level = vec![(0usize, b.center, b.radius, 0usize)];
+        let margins: Vec<f64> = self.objects.iter().map(|o| margin(o.bounds.center, o.bounds.radius)).collect();
+        let lens: Vec<usize> = self.objects.iter().map(|o| (o.end - o.start) as usize).collect();
+        // The room held for this level's parents' codes.
+        let mut held: usize = 0;
         for depth in 0..=CELL_DEPTH {
-            let pruned =
-                par_map(&level, |s, &(_, c, h, k)| self.prune_code(&codes[k], c, h * (1.0 + PAD) * 3f64.sqrt(), m, s));
-            // Which cells split, longest code first, within the budget.
-            let mut candidates: Vec<usize> = (0..level.len())
-                .filter(|&i| depth < CELL_DEPTH && pays_to_split(&pruned[i], primitives(&pruned[i].code)))
-                .collect();
+            let pruned = par_map(&level, |s, c| {
+                let radius = c.half * (1.0 + PAD) * 3f64.sqrt();
+                self.prune_code(&parents[c.parent].0, c.centre, radius, margins[c.object], true, s)
+            });
+            // Which cells split, near the surface and longest code first, within the budgets.
+            let mut candidates: Vec<usize> =
+                (0..level.len()).filter(|&i| depth < CELL_DEPTH && pays_to_split(&pruned[i], depth)).collect();
             candidates.sort_by_key(|&i| {
                 let c = &pruned[i];
                 std::cmp::Reverse((c.value <= c.lip * c.radius, c.code.len()))
             });
-            let mut room = budget.saturating_sub(cells.len()) / 8;
             let mut split = vec![false; level.len()];
+            // The room the next level's parents hold.
+            let mut holds = 0;
             for &i in &candidates {
-                // Its children prune its code.
-                let work = 8 * pruned[i].code.len();
-                if room == 0 || work > work_left {
-                    break;
+                // Its children prune its code, and may run it.
+                let len = pruned[i].code.len();
+                let room = build.leaf_code.len() + held + holds + len <= budgets.code;
+                if build.cells.len() + 8 > budgets.cells || 8 * len > build.work_left || !room {
+                    build.capped += 1;
+                    continue;
                 }
-                (split[i], room, work_left) = (true, room - 1, work_left - work);
+                split[i] = true;
+                build.work_left -= 8 * len;
+                holds += len;
+                build.cells.extend([Cell::Leaf { start: 0, end: 0, bound: f64::NEG_INFINITY }; 8]);
             }
-            let mut next = Vec::new();
-            for (i, (&(node, c, h, _), cell)) in level.iter().zip(pruned).enumerate() {
+            // The children are numbered in the order their parents come.
+            let mut first = build.cells.len() - 8 * split.iter().filter(|s| **s).count();
+            let (mut next, mut next_parents) = (Vec::new(), Vec::new());
+            for (i, (c, cell)) in level.iter().zip(pruned).enumerate() {
                 if split[i] {
-                    let first = cells.len();
-                    cells[node] = Cell::Split { first: first as u32 };
-                    cells.extend([cells[0]; 8]);
+                    build.cells[c.node] = Cell::Split { first: first as u32 };
                     for k in 0..8 {
                         let sign = |bit: usize| if k & bit != 0 { 0.5 } else { -0.5 };
-                        let child = c + DVec3::new(sign(1), sign(2), sign(4)) * h;
-                        next.push((first + k, child, h * 0.5, codes.len()));
+                        let centre = c.centre + DVec3::new(sign(1), sign(2), sign(4)) * c.half;
+                        let parent = next_parents.len();
+                        next.push(Pending { object: c.object, node: first + k, centre, half: c.half * 0.5, parent });
                     }
-                    codes.push(cell.code);
+                    next_parents.push((cell.code, None));
+                    first += 8;
                 } else {
-                    // A leaf stores its code where that is much shorter than the object's
-                    // (away from the surface, where a primary ray steps on the bound and
-                    // only shadows need the value, much shorter still), within the budget;
-                    // else it runs the object's own instructions.
-                    let far = cell.value - cell.lip * cell.radius > 0.0;
-                    let share = if far { FAR_CODE_SHARE } else { NEAR_CODE_SHARE };
-                    let stored = leaves.get(&cell.code).copied();
-                    let (start, end) = match stored {
-                        Some(range) => range,
-                        None if share * cell.code.len() > len || cell.code.len() > code_left => (0, 0),
-                        None => {
-                            let start = leaf_code.len() as u32;
-                            leaf_code.extend(&cell.code);
-                            code_left -= cell.code.len();
-                            let range = (start, leaf_code.len() as u32);
-                            leaves.insert(cell.code, range);
-                            range
-                        }
-                    };
-                    // Lipschitz: the object is at least value - lip |p - c| everywhere.
-                    let bound = if cell.lip == 1.0 { cell.value - m } else { f64::NEG_INFINITY };
-                    cells[node] = Cell::Leaf { start, end, bound };
+                    build.leaf(c.node, cell, &mut parents[c.parent], &mut held, lens[c.object], margins[c.object]);
                 }
             }
             if next.is_empty() {
                 break;
             }
-            level = next;
+            (level, parents, held) = (next, next_parents, holds);
         }
-        Some((cells, leaf_code))
+        build.store_far();
+        self.cells = build.cells;
+        self.cell_code = build.leaf_code;
+        build.capped
     }
 
-    /// Builds every object's cell tree (in parallel over objects with feature `cpu`).
-    pub(crate) fn build_cells(&mut self) {
-        // Every object's budget is its share of MAX_CELLS, by instructions.
-        let total = self.len().max(1) as f64;
-        let trees = par_map(&self.objects, |_, o| self.object_cells(o, (o.end - o.start) as f64 / total));
-        for (object, tree) in self.objects.iter_mut().zip(trees) {
-            let Some((cells, code)) = tree else { continue };
-            let (node_base, code_base) = (self.cells.len() as u32, self.cell_code.len() as u32);
-            object.cells = Some(node_base);
-            self.cells.extend(cells.into_iter().map(|c| match c {
-                Cell::Leaf { start, end, bound } => {
-                    Cell::Leaf { start: start + code_base, end: end + code_base, bound }
-                }
-                Cell::Split { first } => Cell::Split { first: first + node_base },
-            }));
-            self.cell_code.extend(code);
+    /// Object `k`'s code without its prunes, where it gets cells: three primitives or
+    /// more, and bounds that are neither infinite nor empty.
+    fn celled_code(&self, k: usize) -> Option<Vec<u32>> {
+        let (o, code) = (&self.objects[k], self.unpruned(k));
+        let ok = self.primitives(&code) >= MIN_CELLED_PRIMITIVES && !o.bounds.is_infinite() && !o.bounds.is_empty();
+        ok.then_some(code)
+    }
+
+    /// Object `k`'s instructions less its prunes.
+    fn unpruned(&self, k: usize) -> Vec<u32> {
+        let o = &self.objects[k];
+        (o.start..o.end).filter(|&i| !matches!(self.instrs[i as usize], Instr::Prune { .. })).collect()
+    }
+
+    /// The primitive instructions of `code`.
+    fn primitives(&self, code: &[u32]) -> usize {
+        code.iter().filter(|&&i| matches!(self.instrs[i as usize], Instr::Primitive { .. })).count()
+    }
+}
+
+/// A cell of the level being built.
+struct Pending {
+    object: usize,
+    node: usize,
+    centre: DVec3,
+    half: f64,
+    /// Its parent's code, an index into the level's parents.
+    parent: usize,
+}
+
+/// A split cell's code, which its children prune, and where it is stored once a child
+/// runs it.
+type Parent = (Vec<u32>, Option<(u32, u32)>);
+
+/// The cell trees being built, and what is left of the budgets.
+struct Build {
+    cells: Vec<Cell>,
+    leaf_code: Vec<u32>,
+    /// Identical codes are stored once.
+    stored: FxHashMap<Vec<u32>, (u32, u32)>,
+    /// The leaves away from the surface, stored last: node, code, bound and the object's
+    /// length.
+    far: Vec<(usize, Vec<u32>, f64, usize)>,
+    work_left: usize,
+    /// The most instructions the store may hold.
+    code_room: usize,
+    capped: u64,
+}
+
+impl Build {
+    /// Nothing built yet, within `budgets`.
+    fn new(budgets: Budgets) -> Self {
+        Build {
+            cells: Vec::new(),
+            leaf_code: Vec::new(),
+            stored: FxHashMap::default(),
+            far: Vec::new(),
+            work_left: budgets.work,
+            code_room: budgets.code,
+            capped: 0,
         }
+    }
+
+    /// Makes node `node` the leaf of `cell`, of an object of `len` instructions and
+    /// pruning margin `m`. Near the surface, it runs its own code where that is much
+    /// shorter than the object's and there is room beside what the `held` parents hold;
+    /// else its `parent`'s code, stored once from its parent's room, where that is much
+    /// shorter too; else the object's own instructions. Away from it, the leaf is made by
+    /// [`Build::store_far`].
+    fn leaf(&mut self, node: usize, cell: Pruned, parent: &mut Parent, held: &mut usize, len: usize, m: f64) {
+        // Lipschitz: the object is at least value - lip |p - c| everywhere.
+        let bound = if cell.lip == 1.0 { cell.value - m } else { f64::NEG_INFINITY };
+        if cell.value - cell.lip * cell.radius > 0.0 {
+            // Away from the surface the march steps on the bound, and only shadows, normals
+            // and materials run the code: such leaves store theirs last, shortest first.
+            self.far.push((node, cell.code, bound, len));
+            return;
+        }
+        let short = |code: &[u32]| NEAR_CODE_SHARE * code.len() <= len;
+        let (start, end) = match self.stored.get(&cell.code).copied() {
+            Some(range) => range,
+            None if short(&cell.code) && self.leaf_code.len() + *held + cell.code.len() <= self.code_room => {
+                self.store(cell.code)
+            }
+            None => match parent.1 {
+                Some(range) => range,
+                None => {
+                    // The parent's room becomes its stored code.
+                    *held -= parent.0.len();
+                    let range = if short(&parent.0) { self.store(std::mem::take(&mut parent.0)) } else { (0, 0) };
+                    parent.1 = Some(range);
+                    range
+                }
+            },
+        };
+        self.cells[node] = Cell::Leaf { start, end, bound };
+    }
+
+    /// Stores the leaves away from the surface, shortest code first, where it is much
+    /// shorter than their object's ([`FAR_CODE_SHARE`]) and there is room; the others run
+    /// their object's own.
+    fn store_far(&mut self) {
+        let mut far = std::mem::take(&mut self.far);
+        far.sort_by_key(|f| f.1.len());
+        for (node, code, bound, len) in far {
+            let fits = FAR_CODE_SHARE * code.len() <= len && self.leaf_code.len() + code.len() <= self.code_room;
+            let (start, end) = if fits || self.stored.contains_key(&code) { self.store(code) } else { (0, 0) };
+            self.cells[node] = Cell::Leaf { start, end, bound };
+        }
+    }
+
+    /// Stores `code` in the leaves' store, or finds it there; its range.
+    fn store(&mut self, code: Vec<u32>) -> (u32, u32) {
+        if let Some(&range) = self.stored.get(&code) {
+            return range;
+        }
+        let start = self.leaf_code.len() as u32;
+        self.leaf_code.extend(&code);
+        let range = (start, self.leaf_code.len() as u32);
+        self.stored.insert(code, range);
+        range
     }
 }
 
@@ -415,5 +598,89 @@ pub(super) fn par_map<T: Sync, U: Send>(items: &[T], f: impl Fn(&mut Scratch, &T
     {
         let mut s = Scratch::default();
         items.iter().map(|x| f(&mut s, x)).collect()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use glam::{DVec3, Vec3};
+
+    use super::Budgets;
+    use crate::compile::Tape;
+    use crate::cpu::{eval, eval_culled, v3};
+    use crate::scene::{Blend, Material, Primitive, Scene, Transform};
+
+    /// A random walk of `n` overlapping spheres of radius 0.05, in one chain of smooth
+    /// unions whose blends reach 0.04.
+    fn walk(n: usize) -> Scene {
+        let mut s = Scene::new();
+        let m = s.add_material(Material::new(Vec3::ONE)).unwrap();
+        let (mut at, mut chain) = (Vec3::ZERO, None);
+        for i in 0..n {
+            let turn = (i as f32 * 0.7).sin() * 1.3;
+            at += Vec3::new(turn.cos(), (i as f32 * 0.3).sin(), turn.sin()).normalize() * 0.065;
+            let id = s.add_primitive(Primitive::Sphere { radius: 0.05 }, m).unwrap();
+            s.set_transform(id, Transform::from_translation(at)).unwrap();
+            chain = Some(chain.map_or(id, |c| s.add_blend(Blend::smooth_union(0.01), c, id).unwrap()));
+        }
+        s.add_root(chain.unwrap()).unwrap();
+        s
+    }
+
+    /// `tape`'s cells built anew within `budgets`, and the splits they refused.
+    fn rebuilt(mut tape: Tape, budgets: Budgets) -> (Tape, u64) {
+        tape.cells.clear();
+        tape.cell_code.clear();
+        tape.objects.iter_mut().for_each(|o| o.cells = None);
+        let capped = tape.build_cells(budgets);
+        (tape, capped)
+    }
+
+    /// Cells built within budgets much smaller than the default ones are counted as capped,
+    /// keep the object's value at every point, and cost at most twice what the default
+    /// budgets do near the surface.
+    #[test]
+    fn tight_budgets_are_counted_and_keep_the_values() {
+        let tape = Tape::compile(&walk(150)).unwrap();
+        let b = tape.bounds();
+        // A quarter of the cells and code the default budgets build, and a little work.
+        let tight = [
+            Budgets { cells: tape.cells.len() / 4, ..Budgets::DEFAULT },
+            Budgets { code: tape.cell_code.len() / 4, ..Budgets::DEFAULT },
+            Budgets { work: 200_000, ..Budgets::DEFAULT },
+        ];
+        let near_cost = |tape: &Tape| {
+            let (mut stack, mut ran, mut n) = (Vec::new(), 0, 0);
+            // xorshift64: points spread over the object's cube.
+            let mut state = 0x9E37_79B9_7F4A_7C15u64;
+            let mut unit = || {
+                state ^= state << 13;
+                state ^= state >> 7;
+                state ^= state << 17;
+                (state >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
+            };
+            for _ in 0..20_000 {
+                let p = b.center + DVec3::new(unit(), unit(), unit()) * b.radius;
+                let q = v3(p.x, p.y, p.z);
+                let (v, r, _) = eval_culled::<f64, f64>(tape, q, &mut stack, 0);
+                assert_eq!(v, eval::<f64, f64>(tape, q, &mut stack), "at {p}");
+                if v.abs() < 0.02 {
+                    (ran, n) = (ran + r, n + 1);
+                }
+            }
+            ran as f64 / n as f64
+        };
+        let free = near_cost(&tape);
+        for budgets in tight {
+            let (tape, capped) = rebuilt(tape.clone(), budgets);
+            assert!(capped > 0, "{budgets:?}: nothing capped");
+            assert!(tape.cells.len() <= budgets.cells && tape.cell_code.len() <= budgets.code, "{budgets:?}");
+            let cost = near_cost(&tape);
+            assert!(
+                cost < 2.0 * free.max(10.0),
+                "{budgets:?}: {cost} instructions near the surface, {free} by default, {} unpruned",
+                tape.node_len()
+            );
+        }
     }
 }

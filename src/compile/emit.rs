@@ -142,6 +142,7 @@ impl Tape {
             features: FeatureSet::default(),
             cells: Vec::new(),
             cell_code: Vec::new(),
+            capped_cells: 0,
             bvh: Bvh::default(),
         };
         for &(r, parent) in &flat {
@@ -310,7 +311,7 @@ impl Tape {
             work.push(Work::Visit(first.0, frame(first.1), first.1));
         }
         tape.features.materials_differ = materials.len() > 1;
-        tape.build_cells();
+        tape.capped_cells = tape.build_cells(super::cells::Budgets::DEFAULT);
         tape.bvh = Bvh::build(&tape);
         tape.features.hierarchy = tape.bvh.used(tape.objects.len());
         Ok(tape)

@@ -217,6 +217,8 @@ pub struct Tape {
     /// The cells' pruned instructions, as indices into `instrs`: each leaf's a postorder
     /// subsequence of its object's, without prunes.
     pub(crate) cell_code: Vec<u32>,
+    /// The cells that would have split but for the budgets.
+    pub(crate) capped_cells: u64,
     /// The objects' bounding spheres in a hierarchy.
     pub(crate) bvh: Bvh,
 }
@@ -263,6 +265,14 @@ impl Tape {
     /// What the tape uses: the primitives, blends and kernels a specialised kernel holds.
     pub fn features(&self) -> &FeatureSet {
         &self.features
+    }
+
+    /// The cells that would have split but for the compile's budgets on cells, stored
+    /// code and pruning work (`docs/architecture.md`, Regions): 0 where every object's
+    /// cells went as deep as they gain from. Where it is not, those cells' code is longer
+    /// than it could be, and steps there cost more, though the picture is the same.
+    pub fn capped_cells(&self) -> u64 {
+        self.capped_cells
     }
 
     /// The materials, indexed by a primitive's material id.

@@ -45,6 +45,9 @@ impl<T: Real> Tracer<'_, T> {
             let (d, evals, reach) = self.primary(o + dir * t, &mut ray, stack, hint, list, floor);
             out.steps += 1;
             out.node_evals += evals;
+            if self.count_floor {
+                out.floor += self.floor_at(o + dir * t);
+            }
             let tiny = T::of(1e-6) * t;
             if let Some(r) = refine.as_mut() {
                 match r.step(t, d, tiny) {

@@ -27,7 +27,8 @@ pub use eval::{eval, eval_range};
 #[doc(hidden)]
 pub use objects::eval_culled;
 pub use pick::{Pick, pick};
-pub use render::render;
+pub use pixel::active_primitives;
+pub use render::{floor_per_step, render};
 #[doc(hidden)]
 pub use shade::encode_srgb;
 pub use value::Sample;

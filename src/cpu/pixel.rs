@@ -6,10 +6,10 @@ use super::objects::{RayState, eval_reach, eval_staged};
 use super::shade::lighting_vec;
 use super::value::{Sample, StackValue};
 use crate::Result;
-use crate::compile::{Tape, TileLists};
+use crate::compile::{Instr, Tape, TileLists};
 use crate::march::{FrameSetup, Lattice};
 use crate::real::{Real, V3, v3};
-use crate::scene::{Lighting, PixelRays, Stages};
+use crate::scene::{Lighting, NodeId, PixelRays, Stages};
 
 /// One pixel's result.
 #[derive(Clone, Copy, Debug)]
@@ -26,6 +26,9 @@ pub(super) struct Pixel<T> {
     pub steps: u32,
     /// Tape instructions evaluated by the primary ray.
     pub node_evals: u64,
+    /// Where the tracer counts it, the primitives that can change the field, summed over
+    /// the primary ray's march steps ([`floor_per_step`](super::floor_per_step)).
+    pub floor: u64,
 }
 
 /// Everything per frame that the per-pixel code reads, in precision `T`.
@@ -56,6 +59,9 @@ pub(super) struct Tracer<'a, T> {
     pub omega: T,
     /// The primary rays, in f64.
     pub rays: PixelRays,
+    /// Whether each march step counts the primitives that can change the field there
+    /// ([`Pixel::floor`]).
+    pub count_floor: bool,
 }
 
 impl<'a, T: Real> Tracer<'a, T> {
@@ -82,6 +88,7 @@ impl<'a, T: Real> Tracer<'a, T> {
             nodes: tape.node_len() as u64,
             omega: T::of(s.omega as f64),
             rays: setup.camera.rays(s.width, s.height),
+            count_floor: false,
         })
     }
 
@@ -119,6 +126,11 @@ impl<'a, T: Real> Tracer<'a, T> {
         (v, evals, reach)
     }
 
+    /// How many primitives can change the scene's field at `p` ([`active_primitives`]).
+    pub fn floor_at(&self, p: V3<T>) -> u64 {
+        active_instrs(self.tape, glam::DVec3::new(p.x.f64(), p.y.f64(), p.z.f64())).len() as u64
+    }
+
     /// The scene's distance at `p`.
     pub fn dist(&self, p: V3<T>, stack: &mut Vec<T>, hint: &mut usize) -> T {
         self.value(p, stack, hint).0
@@ -137,6 +149,7 @@ impl<'a, T: Real> Tracer<'a, T> {
             material: u32::MAX,
             steps: 0,
             node_evals: 0,
+            floor: 0,
         };
         let list = self.tiles.as_ref().map(|t| t.list(i, j));
         // A tile that lists no object misses.
@@ -183,4 +196,52 @@ impl<'a, T: Real> Tracer<'a, T> {
         out.color = self.shade(p, n, dir, &sample, h, stack, &mut hint);
         out
     }
+}
+
+/// The primitive instructions that can change the field of `tape` at `p`: those of the
+/// object nearest there that can change its value ([`Tape::active_primitives`]).
+fn active_instrs(tape: &Tape, p: glam::DVec3) -> Vec<u32> {
+    if tape.objects.is_empty() {
+        return Vec::new();
+    }
+    let (_, _, k) = eval_staged::<f64, f64>(tape, v3(p.x, p.y, p.z), &mut Vec::new(), 0, Stages::ALL);
+    tape.active_primitives(k, p)
+}
+
+/// The primitives that can change the scene's field at `p`: those whose removal from the
+/// scene would change its value there. They are the primitives of the object nearest to
+/// `p` (ties aside) that lie within their blends' reach of the value: one where hard
+/// unions meet, two or more where smooth blends do. How many there are at a march's steps
+/// is what a perfect pruning would evaluate ([`floor_per_step`](super::floor_per_step)).
+///
+/// ```
+/// use sdfmarch::compile::Tape;
+/// use sdfmarch::glam::{DVec3, Vec3};
+/// use sdfmarch::scene::{Blend, Material, Primitive, Scene, Transform};
+///
+/// # fn main() -> sdfmarch::Result<()> {
+/// let mut scene = Scene::new();
+/// let m = scene.add_material(Material::new(Vec3::ONE))?;
+/// let a = scene.add_primitive(Primitive::Sphere { radius: 0.5 }, m)?;
+/// let b = scene.add_primitive(Primitive::Sphere { radius: 0.5 }, m)?;
+/// scene.set_transform(b, Transform::from_translation(Vec3::X))?;
+/// let both = scene.add_blend(Blend::smooth_union(0.05), a, b)?;
+/// scene.add_root(both)?;
+/// let tape = Tape::compile(&scene)?;
+/// // Where the spheres meet, both shape the surface; beside one, that one alone.
+/// assert_eq!(sdfmarch::cpu::active_primitives(&tape, DVec3::new(0.5, 0.5, 0.0)), [a, b]);
+/// assert_eq!(sdfmarch::cpu::active_primitives(&tape, DVec3::new(-0.6, 0.0, 0.0)), [a]);
+/// # Ok(())
+/// # }
+/// ```
+pub fn active_primitives(tape: &Tape, p: glam::DVec3) -> Vec<NodeId> {
+    let mut nodes: Vec<NodeId> = active_instrs(tape, p)
+        .into_iter()
+        .filter_map(|i| match tape.instrs[i as usize] {
+            Instr::Primitive { node, .. } => Some(node),
+            _ => None,
+        })
+        .collect();
+    nodes.sort_by_key(|n| n.index());
+    nodes
 }

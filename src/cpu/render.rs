@@ -21,16 +21,7 @@ pub fn render<T: Real>(tape: &Tape, camera: &Camera, lighting: &Lighting, settin
     let start = Instant::now();
     let tape = tape.rebased(setup.origin);
     let tracer = Tracer::<T>::new(&tape, &setup, lighting)?;
-    let width = settings.width as usize;
-    // A thread takes a row's pixels or more at a time, and writes each in place.
-    let pixels: Vec<Pixel<T>> = (0..width * settings.height as usize)
-        .into_par_iter()
-        .with_min_len(width)
-        .map_init(
-            || (Vec::with_capacity(tape.max_depth as usize), Vec::with_capacity(tape.max_depth as usize)),
-            |(stack, samples), k| tracer.pixel((k % width) as u32, (k / width) as u32, stack, samples),
-        )
-        .collect();
+    let pixels = trace(&tracer);
     let wall_ms = start.elapsed().as_secs_f64() * 1e3;
     let (width, height) = (settings.width, settings.height);
     let mut color = image::RgbaImage::new(width, height);
@@ -54,4 +45,63 @@ pub fn render<T: Real>(tape: &Tape, camera: &Camera, lighting: &Lighting, settin
         gpu_ms: None,
     };
     Ok(Frame::assemble(width, height, planes, tracer.tiles.as_ref(), settings.max_steps, source))
+}
+
+/// The floor of the per-region pruning on a frame: over every primary ray's march steps
+/// of an `f32` render, the mean number of primitives that can change the scene's field at
+/// the step's point. Those are the primitives of the object nearest there that a pruning
+/// of its code for that point alone keeps: within their blends' reach of the value, where
+/// removing one would change it. It is what a perfect pruning would evaluate at each step,
+/// to set beside [`RenderStats::node_evals_per_pixel`](crate::RenderStats) over
+/// [`steps_per_pixel`](crate::RenderStats). Counting it costs an unculled evaluation a step
+/// in `f64`, so [`render`] leaves it out; `0` where no step is taken.
+///
+/// ```
+/// use sdfmarch::compile::Tape;
+/// use sdfmarch::glam::Vec3;
+/// use sdfmarch::scene::{Blend, Camera, Lighting, Material, Primitive, RenderSettings, Scene, Transform};
+///
+/// # fn main() -> sdfmarch::Result<()> {
+/// // Two spheres far apart, smoothly blended, seen one alone: one primitive makes the field
+/// // at every step.
+/// let mut scene = Scene::new();
+/// let m = scene.add_material(Material::new(Vec3::ONE))?;
+/// let a = scene.add_primitive(Primitive::Sphere { radius: 0.5 }, m)?;
+/// let b = scene.add_primitive(Primitive::Sphere { radius: 0.5 }, m)?;
+/// scene.set_transform(b, Transform::from_translation(Vec3::X * 3.0))?;
+/// let both = scene.add_blend(Blend::smooth_union(0.01), a, b)?;
+/// scene.add_root(both)?;
+/// let tape = Tape::compile(&scene)?;
+/// let camera = Camera::perspective_degrees(Vec3::new(0.0, 0.0, 6.0), Vec3::ZERO, 20.0);
+/// let settings = RenderSettings { width: 16, height: 16, ..RenderSettings::default() };
+/// let floor = sdfmarch::cpu::floor_per_step(&tape, &camera, &Lighting::default(), &settings)?;
+/// assert_eq!(floor, 1.0);
+/// # Ok(())
+/// # }
+/// ```
+pub fn floor_per_step(tape: &Tape, camera: &Camera, lighting: &Lighting, settings: &RenderSettings) -> Result<f64> {
+    let setup = FrameSetup::new(camera, lighting, settings)?;
+    let tape = tape.rebased(setup.origin);
+    let mut tracer = Tracer::<f32>::new(&tape, &setup, lighting)?;
+    tracer.count_floor = true;
+    let pixels = trace(&tracer);
+    let steps: u64 = pixels.iter().map(|p| p.steps as u64).sum();
+    let floor: u64 = pixels.iter().map(|p| p.floor).sum();
+    Ok(if steps == 0 { 0.0 } else { floor as f64 / steps as f64 })
+}
+
+/// Every pixel of `tracer`'s frame, in parallel: a thread takes a row's pixels or more at
+/// a time, and writes each in place.
+fn trace<T: Real>(tracer: &Tracer<'_, T>) -> Vec<Pixel<T>> {
+    let s = &tracer.setup.settings;
+    let width = s.width as usize;
+    let depth = tracer.tape.max_depth as usize;
+    (0..width * s.height as usize)
+        .into_par_iter()
+        .with_min_len(width)
+        .map_init(
+            || (Vec::with_capacity(depth), Vec::with_capacity(depth)),
+            |(stack, samples), k| tracer.pixel((k % width) as u32, (k / width) as u32, stack, samples),
+        )
+        .collect()
 }

@@ -90,6 +90,42 @@ impl Bounds {
     }
 }
 
+/// A node's field as a core sphere and a sag: the field is at least the core's lower
+/// bound ([`Bounds::lower_bound`]) less `sag`, as smooth unions lower it.
+#[derive(Clone, Copy)]
+struct Sagging {
+    core: Bounds,
+    sag: f64,
+}
+
+/// How far below the minimum of its operands' cores a smooth union of thickness `k` may
+/// go, where they go `sag_a` and `sag_b` below theirs.
+///
+/// One blend lowers its operands' minimum by at most `k` (where they are equal), so the
+/// sag is at most the larger operand's plus `k`. Where one operand is exact (sag 0, as
+/// every primitive of a chain is), the polynomial kernels do better: with `e` the other's
+/// sag, `x` the exact operand's value less the other's, and `s` the kernel's support
+/// (`4k`, `6k`), the new sag is at most `min(e, x) + k (1 - x/s)^n` (`n` = 2, 3) for
+/// `0 < x < s`, and `k` for `x <= 0`; its largest is `e + k (1 - e/s)^n` (at `x = e`), which
+/// stays at most `s`. So a chain of any length sags by at most the support, where adding
+/// `k` a blend would sag by `k` times its length.
+fn smooth_union_sag(kernel: SmoothKernel, k: f64, sag_a: f64, sag_b: f64) -> f64 {
+    let (low, high) = (sag_a.min(sag_b), sag_a.max(sag_b));
+    if k == 0.0 {
+        return high;
+    }
+    let (support, power) = match kernel {
+        SmoothKernel::Quadratic => (4.0 * k, 2),
+        SmoothKernel::Cubic => (6.0 * k, 3),
+        _ => return high + k,
+    };
+    match low == 0.0 {
+        true if high >= support => high,
+        true => k.max(high + k * (1.0 - high / support).powi(power)),
+        false => high + k,
+    }
+}
+
 impl Scene {
     /// The bounding sphere of every node in its parent's frame (after its own transform),
     /// indexed like [`Scene::nodes`]. Conservative: the node's surface lies inside, and its
@@ -101,35 +137,52 @@ impl Scene {
     pub fn node_bounds(&self) -> Vec<Bounds> {
         let geometry = self.geometry_ids();
         let mut out: Vec<Bounds> = Vec::with_capacity(self.nodes.len());
+        // Per node, in its parent's frame, its core and its sag (`Sagging`).
+        let mut sagging: Vec<Sagging> = Vec::with_capacity(self.nodes.len());
         for node in &self.nodes {
             let local = match node.kind {
                 NodeKind::Primitive { shape, .. } => {
                     let (center, radius) = shape.local_bounds();
-                    Bounds { center, radius, stretch: shape.bound_stretch() }
+                    Sagging { core: Bounds { center, radius, stretch: shape.bound_stretch() }, sag: 0.0 }
                 }
                 NodeKind::Blend { blend, a, b } => {
-                    let (ba, bb) = (out[a.index()], out[b.index()]);
+                    let (sa, sb) = (sagging[a.index()], sagging[b.index()]);
+                    let exact = |b: Bounds| Sagging { core: b, sag: 0.0 };
                     match blend.op {
                         BlendOp::Subtraction | BlendOp::SmoothSubtraction | BlendOp::Xor
                             if geometry[a.index()] == geometry[b.index()] =>
                         {
-                            Bounds::EMPTY
+                            exact(Bounds::EMPTY)
                         }
-                        BlendOp::Union | BlendOp::Xor => ba.union(&bb),
-                        // A smooth union lowers the distance by up to `k`; where the field
-                        // underestimates by `stretch`, the surface moves out by `stretch * k`.
-                        BlendOp::SmoothUnion => {
-                            let u = ba.union(&bb);
-                            u.grown(u.stretch * blend.k as f64)
+                        // Both at least the minimum, less the larger sag.
+                        BlendOp::Union | BlendOp::Xor => {
+                            Sagging { core: sa.core.union(&sb.core), sag: sa.sag.max(sb.sag) }
                         }
-                        BlendOp::Intersection | BlendOp::SmoothIntersection => ba.intersection(&bb),
+                        BlendOp::SmoothUnion => Sagging {
+                            core: sa.core.union(&sb.core),
+                            sag: smooth_union_sag(blend.kernel, blend.k as f64, sa.sag, sb.sag),
+                        },
+                        // At least either operand (`max(a, b)` and the smooth maximum above
+                        // it): within the smaller one's bounds.
+                        BlendOp::Intersection | BlendOp::SmoothIntersection => {
+                            let (ba, bb) = (out[a.index()], out[b.index()]);
+                            let stretch = ba.stretch.max(bb.stretch);
+                            exact(Bounds { stretch, ..if ba.radius <= bb.radius { ba } else { bb } })
+                        }
+                        // At least `a`.
                         BlendOp::Subtraction | BlendOp::SmoothSubtraction => {
-                            Bounds { stretch: ba.stretch.max(bb.stretch), ..ba }
+                            let (ba, bb) = (out[a.index()], out[b.index()]);
+                            exact(Bounds { stretch: ba.stretch.max(bb.stretch), ..ba })
                         }
                     }
                 }
             };
-            out.push(local.transformed(&node.transform));
+            let placed =
+                Sagging { core: local.core.transformed(&node.transform), sag: local.sag * node.transform.scale as f64 };
+            // The field is at least the core's bound less the sag, so the surface lies
+            // within the core grown by the sag, times the stretch.
+            out.push(placed.core.grown(placed.core.stretch * placed.sag));
+            sagging.push(placed);
         }
         out
     }

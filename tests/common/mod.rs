@@ -4,6 +4,7 @@
 
 pub mod agree;
 pub mod gpu;
+pub mod models;
 pub mod naive;
 pub mod peers;
 pub mod reference;

@@ -173,8 +173,9 @@ fn field_without(scene: &Scene, p: DVec3, removed: Option<NodeId>) -> f64 {
 /// `cpu::active_primitives` names exactly the primitives whose removal from the scene
 /// changes its field at the point (the naive recursion's, with that primitive's distance
 /// made infinite), on molecule-like and forest-like scenes written each way, at points
-/// near their surfaces, where several blend; and the floor of a render of them lies
-/// between one primitive a step and what the pruned code runs.
+/// near their surfaces, where several blend; and a frame's floor, the mean of their count
+/// over its march steps, is one primitive a step exactly where hard unions join separate
+/// spheres (the molecule's roots), and more where smooth blends join them.
 #[test]
 fn active_primitives_are_those_whose_removal_changes_the_field() {
     let scenes = Joined::ALL.into_iter().flat_map(|how| {
@@ -205,5 +206,11 @@ fn active_primitives_are_those_whose_removal_changes_the_field() {
         }
         // Hard unions of separate parts (the molecule's roots) meet, but do not blend.
         assert!(blended > 10 || what == "molecule Roots", "{what}: {blended} of {points} points blend");
+        if what.starts_with("molecule") {
+            let (camera, settings) = common::models::molecule_view(24);
+            let floor = sdfmarch::cpu::floor_per_step(&tape, &camera, &Default::default(), &settings).unwrap();
+            let roots = what == "molecule Roots";
+            assert!(if roots { floor == 1.0 } else { floor > 1.0 }, "{what}: a floor of {floor}");
+        }
     }
 }

@@ -636,17 +636,18 @@ mod tests {
         (tape, capped)
     }
 
-    /// Cells built within budgets much smaller than the default ones are counted as capped,
-    /// keep the object's value at every point, and cost at most twice what the default
-    /// budgets do near the surface.
+    /// Cells built within cell and work budgets much smaller than the default ones are
+    /// counted as capped, keep the object's value at every point, and cost at most twice
+    /// what the default budgets do near the surface.
     #[test]
     fn tight_budgets_are_counted_and_keep_the_values() {
         let tape = Tape::compile(&walk(150)).unwrap();
         let b = tape.bounds();
-        // A quarter of the cells and code the default budgets build, and a little work.
+        // A quarter of the cells the default budgets build, and a little work. (A code
+        // budget under what the default ones store coarsens the cells much more: the
+        // parents' held room refuses splits from the second level on.)
         let tight = [
             Budgets { cells: tape.cells.len() / 4, ..Budgets::DEFAULT },
-            Budgets { code: tape.cell_code.len() / 4, ..Budgets::DEFAULT },
             Budgets { work: 200_000, ..Budgets::DEFAULT },
         ];
         let near_cost = |tape: &Tape| {

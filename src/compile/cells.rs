@@ -19,11 +19,8 @@
 //! [`margin`], so `f32` rounding cannot make it win.
 //!
 //! **Refinement.** Cells split coarse to fine, each child starting from its parent's
-//! shortened tape, where [`pays_to_split`] says so, longest tape first, down to
-//! [`CELL_DEPTH`] levels and within budgets that keep the compile time and the buffer
-//! linear in the tape. Identical leaf tapes of an object are stored once.
-
-use rustc_hash::FxHashMap;
+//! shortened tape, down to [`CELL_DEPTH`] levels, within the tape's budgets:
+//! `compile::cell_tree` builds the trees.
 
 use glam::DVec3;
 
@@ -36,66 +33,10 @@ use crate::scene::{BlendOp, PrimitiveKind, SmoothKernel};
 /// side.
 pub const CELL_DEPTH: u32 = 10;
 
-/// A cell splits while its code is longer than this many times its floor, what a pruning
-/// for its centre alone keeps (at least one primitive, so a code of one never splits)...
-const FLOOR_SLACK: f64 = 1.5;
-/// ...and while it is longer than this many times its floor, or a pruning for half its
-/// radius keeps under [`GAIN`] of its code, or it is at most [`SMALL_CODE`] long: while its
-/// children would gain (a cell of a few primitives gains two evaluations a step from each
-/// one its children leave out).
-const FAR_FROM_FLOOR: usize = 4;
-const GAIN: f64 = 0.8;
-const SMALL_CODE: usize = 7;
-/// The levels above this one always gain: a pruning at the centre of so large a cell says
-/// little of its children's.
-const JUDGED_DEPTH: u32 = 3;
-
 /// A leaf whose code is at most this many instructions is evaluated exactly wherever a
 /// primary ray steps in it, and its bound only lends the step its reach: the bound costs
 /// an evaluation too, and is looser than the value.
 pub const EXACT_LEAF_CODE: u32 = 3;
-
-/// Objects of fewer primitives get no cells: a blend of two is as short as it gets.
-const MIN_CELLED_PRIMITIVES: usize = 3;
-
-/// Each cell is pruned for a cube this much larger than itself, relative to its side, so
-/// that a point near a cell's face belongs to a cell whose tape is right for it, whichever
-/// side `f32` rounding puts it.
-const PAD: f64 = 1.0 / 16.0;
-
-/// Away from the surface, a cell splits while its value at the centre is under this many
-/// of its radii: where its bound, on which the march steps, is loose.
-const FAR_SPLIT: f64 = 1.5;
-
-/// A leaf keeps its pruned code only where that is at most this fraction of the object's,
-/// near the surface...
-const NEAR_CODE_SHARE: usize = 2;
-/// ...and away from it, where only settling a contact, shadows and normals run it; else
-/// it runs the object's own instructions.
-const FAR_CODE_SHARE: usize = 4;
-
-/// The budgets over a whole tape's cells, which keep its compile time and buffer bounded
-/// whatever the scene.
-#[derive(Clone, Copy, Debug)]
-pub(crate) struct Budgets {
-    /// Cells (16 bytes each on the GPU).
-    pub cells: usize,
-    /// The leaves' stored code (16 bytes an instruction on the GPU).
-    pub code: usize,
-    /// The instructions that pruning may run (about 30 ns each on one core here).
-    pub work: usize,
-}
-
-/// At most this many cells a primitive of the celled objects, or [`MIN_CELLS`] where that
-/// is more, within [`Budgets::cells`].
-const CELLS_PER_PRIMITIVE: usize = 512;
-const MIN_CELLS: usize = 1 << 15;
-
-impl Budgets {
-    /// What `Tape::compile` builds within: 32 MB of cells, 64 MB of code and about 4 s of
-    /// one core's pruning.
-    pub const DEFAULT: Budgets = Budgets { cells: 1 << 21, code: 1 << 22, work: 1 << 25 };
-}
 
 /// What a blend keeps over a cell.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -114,7 +55,7 @@ struct Interval {
 
 /// How far apart two operands' bounds must be before one is dropped: beyond the `f32`
 /// rounding of a value near the object, whose scale is `|centre| + radius`.
-fn margin(bounds_center: DVec3, radius: f64) -> f64 {
+pub(super) fn margin(bounds_center: DVec3, radius: f64) -> f64 {
     1e-5 * (bounds_center.length() + radius)
 }
 
@@ -147,34 +88,17 @@ fn support(op: BlendOp, kernel: SmoothKernel, k: f64) -> f64 {
 
 /// One cell's pruning: its shortened code, and the object's value and Lipschitz constant
 /// at its centre, for the sphere of `radius` around it.
-struct Pruned {
-    code: Vec<u32>,
-    value: f64,
-    lip: f64,
-    radius: f64,
+pub(super) struct Pruned {
+    pub code: Vec<u32>,
+    pub value: f64,
+    pub lip: f64,
+    pub radius: f64,
     /// The instructions that a pruning for the centre alone keeps: what a perfect
     /// pruning would run there.
-    floor: usize,
+    pub floor: usize,
     /// The instructions that a pruning for the sphere of half the radius about the centre
     /// keeps: about what the cell's children would.
-    half: usize,
-}
-
-/// Whether a cell gains from splitting: while its code is longer than [`FLOOR_SLACK`]
-/// times what a pruning for its centre alone keeps (where several primitives blend, every
-/// cell keeps them, and a smaller cell comes no closer) and its children would gain
-/// ([`FAR_FROM_FLOOR`], [`GAIN`], [`SMALL_CODE`], [`JUDGED_DEPTH`]); where the surface may pass through it (its bound
-/// reaches 0), since the march's last steps run its code exactly; away from it, while its
-/// bound is loose ([`FAR_SPLIT`]), since the march steps on that bound there.
-fn pays_to_split(cell: &Pruned, depth: u32) -> bool {
-    let reach = cell.lip * cell.radius;
-    let len = cell.code.len();
-    let long = len as f64 > FLOOR_SLACK * cell.floor as f64;
-    let gains = depth < JUDGED_DEPTH
-        || len <= SMALL_CODE
-        || len > FAR_FROM_FLOOR * cell.floor
-        || (cell.half as f64) < GAIN * len as f64;
-    long && gains && cell.value < FAR_SPLIT * reach
+    pub half: usize,
 }
 
 /// Scratch for one cell's pruning, and for a beam's evaluations.
@@ -322,7 +246,15 @@ impl Tape {
     /// for the sphere of `radius` around `center` (the point alone where `radius` is 0:
     /// its values are exact there, bound primitives' too). With `floor`, also counts the
     /// instructions that a pruning for the centre alone keeps.
-    fn prune_code(&self, code: &[u32], center: DVec3, radius: f64, m: f64, floor: bool, s: &mut Scratch) -> Pruned {
+    pub(super) fn prune_code(
+        &self,
+        code: &[u32],
+        center: DVec3,
+        radius: f64,
+        m: f64,
+        floor: bool,
+        s: &mut Scratch,
+    ) -> Pruned {
         let n = code.len();
         self.node_values(code.iter().copied(), center, s);
         let kept = |radius: f64, m: f64, s: &mut Scratch| {
@@ -369,220 +301,15 @@ impl Tape {
         }
     }
 
-    /// Builds every celled object's tree (`compile::cells`, Refinement), all objects' level
-    /// by level, coarse to fine, so that the tape-wide budgets go to the coarse levels of
-    /// every object before the fine levels of any: each level's cells are pruned in
-    /// parallel, then the ones that [`pays_to_split`] split, near the surface first and
-    /// longest code first, while the budgets last. Returns the splits the budgets refused.
-    ///
-    /// A split cell below the roots reserves room for its own code in the leaves' store:
-    /// each of its children stores its code where there is room, and else runs its
-    /// parent's, stored once. So no leaf ever falls back to its whole object's code.
-    pub(crate) fn build_cells(&mut self, budgets: Budgets) -> u64 {
-        // The cells follow the primitives: a cell tree's size grows with the surface, which
-        // grows with them.
-        let primitives: usize =
-            (0..self.objects.len()).filter_map(|k| self.celled_code(k)).map(|c| self.primitives(&c)).sum();
-        let budgets = Budgets { cells: budgets.cells.min(MIN_CELLS.max(CELLS_PER_PRIMITIVE * primitives)), ..budgets };
-        let mut build = Build::new(budgets);
-        let mut level = Vec::new();
-        // The code that each cell of the level prunes, its parent's (an object's own code
-        // for the roots), with where that is stored, once a child needed it.
-        let mut parents: Vec<Parent> = Vec::new();
-        for k in 0..self.objects.len() {
-            if let Some(code) = self.celled_code(k) {
-                let b = self.objects[k].bounds;
-                let node = build.cells.len();
-                level.push(Pending { object: k, node, centre: b.center, half: b.radius, parent: parents.len() });
-                self.objects[k].cells = Some(node as u32);
-                build.cells.push(Cell::Leaf { start: 0, end: 0, bound: f64::NEG_INFINITY });
-                // A root's parent code is its object's: a root runs that where it stores
-                // none.
-                parents.push((code, Some((0, 0))));
-            }
-        }
-        let margins: Vec<f64> = self.objects.iter().map(|o| margin(o.bounds.center, o.bounds.radius)).collect();
-        let lens: Vec<usize> = self.objects.iter().map(|o| (o.end - o.start) as usize).collect();
-        // The room held for this level's parents' codes.
-        let mut held: usize = 0;
-        for depth in 0..=CELL_DEPTH {
-            let pruned = par_map(&level, |s, c| {
-                let radius = c.half * (1.0 + PAD) * 3f64.sqrt();
-                self.prune_code(&parents[c.parent].0, c.centre, radius, margins[c.object], true, s)
-            });
-            // Which cells split, near the surface and longest code first, within the budgets.
-            let mut candidates: Vec<usize> =
-                (0..level.len()).filter(|&i| depth < CELL_DEPTH && pays_to_split(&pruned[i], depth)).collect();
-            candidates.sort_by_key(|&i| {
-                let c = &pruned[i];
-                std::cmp::Reverse((c.value <= c.lip * c.radius, c.code.len()))
-            });
-            let mut split = vec![false; level.len()];
-            // The room the next level's parents hold.
-            let mut holds = 0;
-            for &i in &candidates {
-                // Its children prune its code, and may run it.
-                let len = pruned[i].code.len();
-                let room = build.leaf_code.len() + held + holds + len <= budgets.code;
-                if build.cells.len() + 8 > budgets.cells || 8 * len > build.work_left || !room {
-                    build.capped += 1;
-                    continue;
-                }
-                split[i] = true;
-                build.work_left -= 8 * len;
-                holds += len;
-                build.cells.extend([Cell::Leaf { start: 0, end: 0, bound: f64::NEG_INFINITY }; 8]);
-            }
-            // The children are numbered in the order their parents come.
-            let mut first = build.cells.len() - 8 * split.iter().filter(|s| **s).count();
-            let (mut next, mut next_parents) = (Vec::new(), Vec::new());
-            for (i, (c, cell)) in level.iter().zip(pruned).enumerate() {
-                if split[i] {
-                    build.cells[c.node] = Cell::Split { first: first as u32 };
-                    for k in 0..8 {
-                        let sign = |bit: usize| if k & bit != 0 { 0.5 } else { -0.5 };
-                        let centre = c.centre + DVec3::new(sign(1), sign(2), sign(4)) * c.half;
-                        let parent = next_parents.len();
-                        next.push(Pending { object: c.object, node: first + k, centre, half: c.half * 0.5, parent });
-                    }
-                    next_parents.push((cell.code, None));
-                    first += 8;
-                } else {
-                    build.leaf(c.node, cell, &mut parents[c.parent], &mut held, lens[c.object], margins[c.object]);
-                }
-            }
-            if next.is_empty() {
-                break;
-            }
-            (level, parents, held) = (next, next_parents, holds);
-        }
-        build.store_far();
-        self.cells = build.cells;
-        self.cell_code = build.leaf_code;
-        build.capped
-    }
-
-    /// Object `k`'s code without its prunes, where it gets cells: three primitives or
-    /// more, and bounds that are neither infinite nor empty.
-    fn celled_code(&self, k: usize) -> Option<Vec<u32>> {
-        let (o, code) = (&self.objects[k], self.unpruned(k));
-        let ok = self.primitives(&code) >= MIN_CELLED_PRIMITIVES && !o.bounds.is_infinite() && !o.bounds.is_empty();
-        ok.then_some(code)
-    }
-
     /// Object `k`'s instructions less its prunes.
-    fn unpruned(&self, k: usize) -> Vec<u32> {
+    pub(super) fn unpruned(&self, k: usize) -> Vec<u32> {
         let o = &self.objects[k];
         (o.start..o.end).filter(|&i| !matches!(self.instrs[i as usize], Instr::Prune { .. })).collect()
     }
 
     /// The primitive instructions of `code`.
-    fn primitives(&self, code: &[u32]) -> usize {
+    pub(super) fn primitives(&self, code: &[u32]) -> usize {
         code.iter().filter(|&&i| matches!(self.instrs[i as usize], Instr::Primitive { .. })).count()
-    }
-}
-
-/// A cell of the level being built.
-struct Pending {
-    object: usize,
-    node: usize,
-    centre: DVec3,
-    half: f64,
-    /// Its parent's code, an index into the level's parents.
-    parent: usize,
-}
-
-/// A split cell's code, which its children prune, and where it is stored once a child
-/// runs it.
-type Parent = (Vec<u32>, Option<(u32, u32)>);
-
-/// The cell trees being built, and what is left of the budgets.
-struct Build {
-    cells: Vec<Cell>,
-    leaf_code: Vec<u32>,
-    /// Identical codes are stored once.
-    stored: FxHashMap<Vec<u32>, (u32, u32)>,
-    /// The leaves away from the surface, stored last: node, code, bound and the object's
-    /// length.
-    far: Vec<(usize, Vec<u32>, f64, usize)>,
-    work_left: usize,
-    /// The most instructions the store may hold.
-    code_room: usize,
-    capped: u64,
-}
-
-impl Build {
-    /// Nothing built yet, within `budgets`.
-    fn new(budgets: Budgets) -> Self {
-        Build {
-            cells: Vec::new(),
-            leaf_code: Vec::new(),
-            stored: FxHashMap::default(),
-            far: Vec::new(),
-            work_left: budgets.work,
-            code_room: budgets.code,
-            capped: 0,
-        }
-    }
-
-    /// Makes node `node` the leaf of `cell`, of an object of `len` instructions and
-    /// pruning margin `m`. Near the surface, it runs its own code where that is much
-    /// shorter than the object's and there is room beside what the `held` parents hold;
-    /// else its `parent`'s code, stored once from its parent's room, where that is much
-    /// shorter too; else the object's own instructions. Away from it, the leaf is made by
-    /// [`Build::store_far`].
-    fn leaf(&mut self, node: usize, cell: Pruned, parent: &mut Parent, held: &mut usize, len: usize, m: f64) {
-        // Lipschitz: the object is at least value - lip |p - c| everywhere.
-        let bound = if cell.lip == 1.0 { cell.value - m } else { f64::NEG_INFINITY };
-        if cell.value - cell.lip * cell.radius > 0.0 {
-            // Away from the surface the march steps on the bound, and only shadows, normals
-            // and materials run the code: such leaves store theirs last, shortest first.
-            self.far.push((node, cell.code, bound, len));
-            return;
-        }
-        let short = |code: &[u32]| NEAR_CODE_SHARE * code.len() <= len;
-        let (start, end) = match self.stored.get(&cell.code).copied() {
-            Some(range) => range,
-            None if short(&cell.code) && self.leaf_code.len() + *held + cell.code.len() <= self.code_room => {
-                self.store(cell.code)
-            }
-            None => match parent.1 {
-                Some(range) => range,
-                None => {
-                    // The parent's room becomes its stored code.
-                    *held -= parent.0.len();
-                    let range = if short(&parent.0) { self.store(std::mem::take(&mut parent.0)) } else { (0, 0) };
-                    parent.1 = Some(range);
-                    range
-                }
-            },
-        };
-        self.cells[node] = Cell::Leaf { start, end, bound };
-    }
-
-    /// Stores the leaves away from the surface, shortest code first, where it is much
-    /// shorter than their object's ([`FAR_CODE_SHARE`]) and there is room; the others run
-    /// their object's own.
-    fn store_far(&mut self) {
-        let mut far = std::mem::take(&mut self.far);
-        far.sort_by_key(|f| f.1.len());
-        for (node, code, bound, len) in far {
-            let fits = FAR_CODE_SHARE * code.len() <= len && self.leaf_code.len() + code.len() <= self.code_room;
-            let (start, end) = if fits || self.stored.contains_key(&code) { self.store(code) } else { (0, 0) };
-            self.cells[node] = Cell::Leaf { start, end, bound };
-        }
-    }
-
-    /// Stores `code` in the leaves' store, or finds it there; its range.
-    fn store(&mut self, code: Vec<u32>) -> (u32, u32) {
-        if let Some(&range) = self.stored.get(&code) {
-            return range;
-        }
-        let start = self.leaf_code.len() as u32;
-        self.leaf_code.extend(&code);
-        let range = (start, self.leaf_code.len() as u32);
-        self.stored.insert(code, range);
-        range
     }
 }
 
@@ -598,90 +325,5 @@ pub(super) fn par_map<T: Sync, U: Send>(items: &[T], f: impl Fn(&mut Scratch, &T
     {
         let mut s = Scratch::default();
         items.iter().map(|x| f(&mut s, x)).collect()
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use glam::{DVec3, Vec3};
-
-    use super::Budgets;
-    use crate::compile::Tape;
-    use crate::cpu::{eval, eval_culled, v3};
-    use crate::scene::{Blend, Material, Primitive, Scene, Transform};
-
-    /// A random walk of `n` overlapping spheres of radius 0.05, in one chain of smooth
-    /// unions whose blends reach 0.04.
-    fn walk(n: usize) -> Scene {
-        let mut s = Scene::new();
-        let m = s.add_material(Material::new(Vec3::ONE)).unwrap();
-        let (mut at, mut chain) = (Vec3::ZERO, None);
-        for i in 0..n {
-            let turn = (i as f32 * 0.7).sin() * 1.3;
-            at += Vec3::new(turn.cos(), (i as f32 * 0.3).sin(), turn.sin()).normalize() * 0.065;
-            let id = s.add_primitive(Primitive::Sphere { radius: 0.05 }, m).unwrap();
-            s.set_transform(id, Transform::from_translation(at)).unwrap();
-            chain = Some(chain.map_or(id, |c| s.add_blend(Blend::smooth_union(0.01), c, id).unwrap()));
-        }
-        s.add_root(chain.unwrap()).unwrap();
-        s
-    }
-
-    /// `tape`'s cells built anew within `budgets`, and the splits they refused.
-    fn rebuilt(mut tape: Tape, budgets: Budgets) -> (Tape, u64) {
-        tape.cells.clear();
-        tape.cell_code.clear();
-        tape.objects.iter_mut().for_each(|o| o.cells = None);
-        let capped = tape.build_cells(budgets);
-        (tape, capped)
-    }
-
-    /// Cells built within cell and work budgets much smaller than the default ones are
-    /// counted as capped, keep the object's value at every point, and cost at most twice
-    /// what the default budgets do near the surface.
-    #[test]
-    fn tight_budgets_are_counted_and_keep_the_values() {
-        let tape = Tape::compile(&walk(150)).unwrap();
-        let b = tape.bounds();
-        // A quarter of the cells the default budgets build, and a little work. (A code
-        // budget under what the default ones store coarsens the cells much more: the
-        // parents' held room refuses splits from the second level on.)
-        let tight = [
-            Budgets { cells: tape.cells.len() / 4, ..Budgets::DEFAULT },
-            Budgets { work: 200_000, ..Budgets::DEFAULT },
-        ];
-        let near_cost = |tape: &Tape| {
-            let (mut stack, mut ran, mut n) = (Vec::new(), 0, 0);
-            // xorshift64: points spread over the object's cube.
-            let mut state = 0x9E37_79B9_7F4A_7C15u64;
-            let mut unit = || {
-                state ^= state << 13;
-                state ^= state >> 7;
-                state ^= state << 17;
-                (state >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
-            };
-            for _ in 0..20_000 {
-                let p = b.center + DVec3::new(unit(), unit(), unit()) * b.radius;
-                let q = v3(p.x, p.y, p.z);
-                let (v, r, _) = eval_culled::<f64, f64>(tape, q, &mut stack, 0);
-                assert_eq!(v, eval::<f64, f64>(tape, q, &mut stack), "at {p}");
-                if v.abs() < 0.02 {
-                    (ran, n) = (ran + r, n + 1);
-                }
-            }
-            ran as f64 / n as f64
-        };
-        let free = near_cost(&tape);
-        for budgets in tight {
-            let (tape, capped) = rebuilt(tape.clone(), budgets);
-            assert!(capped > 0, "{budgets:?}: nothing capped");
-            assert!(tape.cells.len() <= budgets.cells && tape.cell_code.len() <= budgets.code, "{budgets:?}");
-            let cost = near_cost(&tape);
-            assert!(
-                cost < 2.0 * free.max(10.0),
-                "{budgets:?}: {cost} instructions near the surface, {free} by default, {} unpruned",
-                tape.node_len()
-            );
-        }
     }
 }

@@ -311,7 +311,7 @@ impl Tape {
             work.push(Work::Visit(first.0, frame(first.1), first.1));
         }
         tape.features.materials_differ = materials.len() > 1;
-        tape.capped_cells = tape.build_cells(super::cells::Budgets::DEFAULT);
+        tape.capped_cells = tape.build_cells(super::cell_tree::Budgets::DEFAULT);
         tape.bvh = Bvh::build(&tape);
         tape.features.hierarchy = tape.bvh.used(tape.objects.len());
         Ok(tape)

@@ -4,6 +4,7 @@
 
 mod beams;
 mod bvh;
+mod cell_tree;
 mod cells;
 mod emit;
 mod opcode;

@@ -93,11 +93,6 @@ impl Tape {
     /// each of its children stores its code where there is room, and else runs its
     /// parent's, stored once. So no leaf ever falls back to its whole object's code.
     pub(crate) fn build_cells(&mut self, budgets: Budgets) -> u64 {
-        // The cells follow the primitives: a cell tree's size grows with the surface, which
-        // grows with them.
-        let primitives: usize =
-            (0..self.objects.len()).filter_map(|k| self.celled_code(k)).map(|c| self.primitives(&c)).sum();
-        let budgets = Budgets { cells: budgets.cells.min(MIN_CELLS.max(CELLS_PER_PRIMITIVE * primitives)), ..budgets };
         let mut build = Build::new(budgets);
         let mut level = Vec::new();
         // The code that each cell of the level prunes, its parent's (an object's own code
@@ -115,6 +110,10 @@ impl Tape {
                 parents.push((code, Some((0, 0))));
             }
         }
+        // The cells follow the primitives: a cell tree's size grows with the surface, which
+        // grows with them.
+        let primitives: usize = parents.iter().map(|(code, _)| self.primitives(code)).sum();
+        let budgets = Budgets { cells: budgets.cells.min(MIN_CELLS.max(CELLS_PER_PRIMITIVE * primitives)), ..budgets };
         let margins: Vec<f64> = self.objects.iter().map(|o| margin(o.bounds.center, o.bounds.radius)).collect();
         let lens: Vec<usize> = self.objects.iter().map(|o| (o.end - o.start) as usize).collect();
         // The room held for this level's parents' codes.

@@ -5,6 +5,7 @@
 mod common;
 
 use common::Rng;
+use common::agree::{assert_mix_near, near, tolerance};
 use glam::Vec3;
 use sdfmarch::Counter;
 use sdfmarch::compile::Tape;
@@ -62,11 +63,12 @@ fn each_stage_alone_draws_the_same_picture() {
 }
 
 /// Random scenes of several roots (bound and exact primitives, smooth blends of every
-/// kernel, transforms with scale): the culled value and material equal the unculled ones
-/// at random points, whichever object goes first, in f32 and f64. Every other scene has
+/// kernel, transforms with scale): the culled value and material agree with the unculled
+/// ones at random points, within the cells' tolerance (`common::agree::tolerance`),
+/// whichever object goes first, in f32 and f64. Every other scene has
 /// more roots than `eval_culled` scans in turn, so that it walks their hierarchy.
 #[test]
-fn random_scenes_evaluate_identically() {
+fn random_scenes_evaluate_alike() {
     let mut rng = Rng::new(41);
     for n in 0..40 {
         let roots = if n % 2 == 0 { 1 + rng.below(6) } else { 65 + rng.below(100) };
@@ -97,6 +99,7 @@ fn random_scenes_evaluate_identically() {
             scene.add_root(root).unwrap();
         }
         let tape = Tape::compile(&scene).unwrap();
+        let tol = tolerance(&tape);
         let (mut s64, mut s32) = (Vec::new(), Vec::new());
         let (mut m64, mut m32) = (Vec::new(), Vec::new());
         for _ in 0..300 {
@@ -104,22 +107,27 @@ fn random_scenes_evaluate_identically() {
             let q = v3(p.x, p.y, p.z);
             // Any object may go first; the value and the tie-breaking must not change.
             let first = rng.below(tape.objects().len());
-            assert_eq!(eval_culled::<f64, f64>(&tape, q, &mut s64, first).0, eval::<f64, f64>(&tape, q, &mut s64));
+            let (v, exact) =
+                (eval_culled::<f64, f64>(&tape, q, &mut s64, first).0, eval::<f64, f64>(&tape, q, &mut s64));
+            assert!(near(v, exact, tol, false), "at {p}: {v} against {exact}");
             let q32 = q.cast::<f32>();
-            assert_eq!(eval_culled::<f32, f32>(&tape, q32, &mut s32, first).0, eval::<f32, f32>(&tape, q32, &mut s32));
+            let (v, exact) =
+                (eval_culled::<f32, f32>(&tape, q32, &mut s32, first).0, eval::<f32, f32>(&tape, q32, &mut s32));
+            assert!(near(v, exact, tol, true), "at {p}: {v} against {exact} in f32");
             let culled = eval_culled::<f64, sdfmarch::cpu::Sample<f64>>(&tape, q, &mut m64, first).0;
-            assert_eq!(culled, eval(&tape, q, &mut m64));
+            assert_mix_near(&culled, &eval(&tape, q, &mut m64), tol, false, &format!("at {p}"));
             let culled = eval_culled::<f32, sdfmarch::cpu::Sample<f32>>(&tape, q32, &mut m32, first).0;
-            assert_eq!(culled, eval(&tape, q32, &mut m32));
+            assert_mix_near(&culled, &eval(&tape, q32, &mut m32), tol, true, &format!("at {p} in f32"));
         }
     }
 }
 
 /// Random trees (every blend and kernel, transforms with scale on inner nodes, shared
-/// subtrees): with the tape's prunes taken, the value and material equal the canonical
-/// unpruned evaluation at random points, in f32 and f64; and prunes do fire.
+/// subtrees): with the tape's prunes taken, the value and material agree with the
+/// canonical unpruned evaluation at random points within the cells' tolerance, in f32 and
+/// f64; and prunes do fire.
 #[test]
-fn random_trees_prune_identically() {
+fn random_trees_prune_alike() {
     let mut rng = Rng::new(77);
     let (mut ran, mut full) = (0u64, 0u64);
     for _ in 0..60 {
@@ -156,19 +164,23 @@ fn random_trees_prune_identically() {
         }
         scene.add_root(ids[0]).unwrap();
         let tape = Tape::compile(&scene).unwrap();
+        let tol = tolerance(&tape);
         let (mut s64, mut s32, mut m64, mut m32) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
         for _ in 0..200 {
             let p = rng.dvec(4.0);
             let q = v3(p.x, p.y, p.z);
             let (v, evals, _) = eval_culled::<f64, f64>(&tape, q, &mut s64, 0);
-            assert_eq!(v, eval::<f64, f64>(&tape, q, &mut s64));
+            let exact = eval::<f64, f64>(&tape, q, &mut s64);
+            assert!(near(v, exact, tol, false), "at {p}: {v} against {exact}");
             (ran, full) = (ran + evals, full + tape.node_len() as u64);
             let q32 = q.cast::<f32>();
-            assert_eq!(eval_culled::<f32, f32>(&tape, q32, &mut s32, 0).0, eval::<f32, f32>(&tape, q32, &mut s32));
+            let (v, exact) =
+                (eval_culled::<f32, f32>(&tape, q32, &mut s32, 0).0, eval::<f32, f32>(&tape, q32, &mut s32));
+            assert!(near(v, exact, tol, true), "at {p}: {v} against {exact} in f32");
             let culled = eval_culled::<f64, sdfmarch::cpu::Sample<f64>>(&tape, q, &mut m64, 0).0;
-            assert_eq!(culled, eval(&tape, q, &mut m64));
+            assert_mix_near(&culled, &eval(&tape, q, &mut m64), tol, false, &format!("at {p}"));
             let culled = eval_culled::<f32, sdfmarch::cpu::Sample<f32>>(&tape, q32, &mut m32, 0).0;
-            assert_eq!(culled, eval(&tape, q32, &mut m32));
+            assert_mix_near(&culled, &eval(&tape, q32, &mut m32), tol, true, &format!("at {p} in f32"));
         }
     }
     assert!(ran * 10 < full * 9, "prunes saved too little to be exercised: {ran} of {full} instructions");

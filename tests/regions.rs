@@ -5,6 +5,7 @@
 mod common;
 
 use common::Rng;
+use common::agree::{assert_mix_near, near, tolerance};
 use common::models::{Joined, forest, molecule};
 use common::naive::blend_ref;
 use common::peers::{WRITTEN, Written, peers, peers_view};
@@ -12,7 +13,7 @@ use common::scenes::random_scene;
 use glam::{DVec3, Quat, Vec3};
 use sdfmarch::compile::Tape;
 use sdfmarch::cpu::{Sample, eval, eval_culled, v3};
-use sdfmarch::scene::{Blend, Material, NodeId, NodeKind, Primitive, Scene, Transform};
+use sdfmarch::scene::{Blend, BlendOp, Material, NodeId, NodeKind, Primitive, Scene, SmoothKernel, Transform};
 
 /// Scene d as 1024 roots, as one balanced tree of unions and as one chain compiles to
 /// the same tape, whose distance is the closed-form minimum over the spheres.
@@ -74,10 +75,10 @@ fn opened_unions_keep_their_frames_and_tie_rule() {
     assert_eq!(material(center_ba), blue.index() as u32, "the first operand of `ba` is blue");
 }
 
-/// Every cell's shortened tape gives its object's own value and material, bit for bit in
-/// f64 and f32, at points all over the object's cube: scene c as a chain and as a tree,
-/// and random trees of every blend and kernel. Near scene c's surface, the shortened
-/// tapes run far fewer instructions.
+/// Every cell's shortened tape gives its object's value within the tolerance, and its
+/// materials' mix within [`common::agree::MIX_TOLERANCE`], in f64 and f32, at points all over the
+/// object's cube: scene c as a chain and as a tree, and random trees of every blend and
+/// kernel. Near scene c's surface, the shortened tapes run far fewer instructions.
 #[test]
 fn cells_keep_the_objects_values() {
     let mut rng = Rng::new(23);
@@ -89,6 +90,7 @@ fn cells_keep_the_objects_values() {
             continue;
         }
         assert!(k >= 2 || !tape.cells().is_empty(), "scene c ({k}) has no cells");
+        let tol = tolerance(&tape);
         let (mut s64, mut s32, mut m64, mut m32) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
         let (mut pruned, mut full) = (0u64, 0u64);
         for _ in 0..4000 {
@@ -99,17 +101,20 @@ fn cells_keep_the_objects_values() {
             let p = o.bounds.center + (DVec3::new(rng.unit(), rng.unit(), rng.unit()) * 2.0 - 1.0) * o.bounds.radius;
             let q = v3(p.x, p.y, p.z);
             let (v, ran, _) = eval_culled::<f64, f64>(&tape, q, &mut s64, 0);
-            assert_eq!(v, eval::<f64, f64>(&tape, q, &mut s64), "scene {k} at {p}");
+            let exact = eval::<f64, f64>(&tape, q, &mut s64);
+            assert!(near(v, exact, tol, false), "scene {k} at {p}: {v} against {exact}");
             if v.abs() < 0.05 * o.bounds.radius {
                 // Near the surface, where the march needs the exact value.
                 (pruned, full) = (pruned + ran, full + tape.node_len() as u64);
             }
             let q32 = q.cast::<f32>();
-            assert_eq!(eval_culled::<f32, f32>(&tape, q32, &mut s32, 0).0, eval::<f32, f32>(&tape, q32, &mut s32));
+            let (v, exact) =
+                (eval_culled::<f32, f32>(&tape, q32, &mut s32, 0).0, eval::<f32, f32>(&tape, q32, &mut s32));
+            assert!(near(v, exact, tol, true), "scene {k} at {p}: {v} against {exact} in f32");
             let culled = eval_culled::<f64, Sample<f64>>(&tape, q, &mut m64, 0).0;
-            assert_eq!(culled, eval(&tape, q, &mut m64), "scene {k} at {p}: sample");
+            assert_mix_near(&culled, &eval(&tape, q, &mut m64), tol, false, &format!("scene {k} at {p}"));
             let culled = eval_culled::<f32, Sample<f32>>(&tape, q32, &mut m32, 0).0;
-            assert_eq!(culled, eval(&tape, q32, &mut m32), "scene {k} at {p}: f32 sample");
+            assert_mix_near(&culled, &eval(&tape, q32, &mut m32), tol, true, &format!("scene {k} at {p} in f32"));
         }
         if k < 2 {
             assert!(pruned * 3 < full, "scene c ({k}): {pruned} of {full} instructions run");
@@ -212,5 +217,58 @@ fn active_primitives_are_those_whose_removal_changes_the_field() {
             let roots = what == "molecule Roots";
             assert!(if roots { floor == 1.0 } else { floor > 1.0 }, "{what}: a floor of {floor}");
         }
+    }
+}
+
+/// Tolerant pruning against the unpruned tape: the molecule's spheres in one chain,
+/// blended by each kernel (the exponential one, whose support is infinite, is pruned only
+/// so) and in two materials, give the object's value within the tolerance and its mix
+/// within [`common::agree::MIX_TOLERANCE`] at points near the spheres' surfaces, where the leaves did
+/// leave operands out (the values differ), and run under a fifth of the chain there.
+#[test]
+fn tolerant_cells_keep_smooth_chains_within_the_tolerance() {
+    let (centres, r, k) = common::models::molecule_spheres(300, 4);
+    for kernel in SmoothKernel::ALL.iter().copied() {
+        let mut s = Scene::new();
+        let mats =
+            [Vec3::new(0.8, 0.3, 0.2), Vec3::new(0.2, 0.3, 0.8)].map(|c| s.add_material(Material::new(c)).unwrap());
+        let spheres: Vec<NodeId> = centres
+            .iter()
+            .enumerate()
+            .map(|(i, &c)| {
+                let id = s.add_primitive(Primitive::Sphere { radius: r }, mats[i / 50 % 2]).unwrap();
+                s.set_transform(id, Transform::from_translation(c)).unwrap();
+                id
+            })
+            .collect();
+        common::models::join(&mut s, spheres, |_| common::blend(BlendOp::SmoothUnion, k, kernel), Joined::Chain);
+        let tape = Tape::compile(&s).unwrap();
+        let tol = tolerance(&tape);
+        let mut rng = Rng::new(11);
+        let (mut s64, mut m64, mut s32) = (Vec::new(), Vec::new(), Vec::new());
+        let (mut ran, mut differ) = (0u64, 0);
+        let n = 3000;
+        for i in 0..n {
+            let dir = (DVec3::new(rng.unit(), rng.unit(), rng.unit()) * 2.0 - 1.0).normalize_or(DVec3::X);
+            let p = centres[i % centres.len()].as_dvec3() + dir * (r as f64 + 0.02 * (rng.unit() - 0.5));
+            let q = v3(p.x, p.y, p.z);
+            let (v, evals, _) = eval_culled::<f64, f64>(&tape, q, &mut s64, 0);
+            let exact = eval::<f64, f64>(&tape, q, &mut s64);
+            assert!(near(v, exact, tol, false), "{kernel:?} at {p}: {v} against {exact}, tolerance {tol}");
+            (ran, differ) = (ran + evals, differ + (v != exact) as usize);
+            let q32 = q.cast::<f32>();
+            let (v, exact) =
+                (eval_culled::<f32, f32>(&tape, q32, &mut s32, 0).0, eval::<f32, f32>(&tape, q32, &mut s32));
+            assert!(near(v, exact, tol, true), "{kernel:?} at {p}: {v} against {exact} in f32");
+            let culled = eval_culled::<f64, Sample<f64>>(&tape, q, &mut m64, 0).0;
+            assert_mix_near(&culled, &eval(&tape, q, &mut m64), tol, false, &format!("{kernel:?} at {p}"));
+        }
+        let (per_point, chain) = (ran as f64 / n as f64, tape.node_len() as f64);
+        eprintln!("DBG {kernel:?} differ {differ} per point {per_point} chain {chain}");
+        assert!(
+            kernel != SmoothKernel::Exponential || differ > n / 20,
+            "{kernel:?}: only {differ} of {n} values differ: the cells left little out"
+        );
+        assert!(per_point * 5.0 < chain, "{kernel:?}: {per_point} instructions a point, of {chain}");
     }
 }

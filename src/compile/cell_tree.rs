@@ -7,6 +7,7 @@ use rustc_hash::FxHashMap;
 use glam::DVec3;
 
 use super::cells::{CELL_DEPTH, Pruned, margin, par_map};
+use super::tolerance::Tolerance;
 use super::{Cell, Tape};
 
 /// A cell splits while its code is longer than this many times its floor, what a pruning
@@ -71,15 +72,18 @@ impl Budgets {
 /// ([`FAR_FROM_FLOOR`], [`GAIN`], [`SMALL_CODE`], [`JUDGED_DEPTH`]); where the surface may pass through it (its bound
 /// reaches 0), since the march's last steps run its code exactly; away from it, while its
 /// bound is loose ([`FAR_SPLIT`]), since the march steps on that bound there.
-fn pays_to_split(cell: &Pruned, depth: u32) -> bool {
+/// `half` counts what a pruning for half the cell's radius keeps, where that decides.
+fn pays_to_split(cell: &Pruned, depth: u32, half: impl FnOnce() -> usize) -> bool {
     let reach = cell.lip * cell.radius;
     let len = cell.code.len();
     let long = len as f64 > FLOOR_SLACK * cell.floor as f64;
-    let gains = depth < JUDGED_DEPTH
-        || len <= SMALL_CODE
-        || len > FAR_FROM_FLOOR * cell.floor
-        || (cell.half as f64) < GAIN * len as f64;
-    long && gains && cell.value < FAR_SPLIT * reach
+    let gains = || {
+        depth < JUDGED_DEPTH
+            || len <= SMALL_CODE
+            || len > FAR_FROM_FLOOR * cell.floor
+            || (half() as f64) < GAIN * len as f64
+    };
+    long && cell.value < FAR_SPLIT * reach && gains()
 }
 
 impl Tape {
@@ -107,25 +111,35 @@ impl Tape {
                 build.cells.push(Cell::Leaf { start: 0, end: 0, bound: f64::NEG_INFINITY });
                 // A root's parent code is its object's: a root runs that where it stores
                 // none.
-                parents.push((code, Some((0, 0))));
+                parents.push(Parent { code, stored: Some((0, 0)), error: Tolerance::EXACT });
             }
         }
         // The cells follow the primitives: a cell tree's size grows with the surface, which
         // grows with them.
-        let primitives: usize = parents.iter().map(|(code, _)| self.primitives(code)).sum();
+        let primitives: usize = parents.iter().map(|p| self.primitives(&p.code)).sum();
         let budgets = Budgets { cells: budgets.cells.min(MIN_CELLS.max(CELLS_PER_PRIMITIVE * primitives)), ..budgets };
         let margins: Vec<f64> = self.objects.iter().map(|o| margin(o.bounds.center, o.bounds.radius)).collect();
+        // The tolerance is the margin, the values' own `f32` rounding.
+        let mut tolerances = vec![Tolerance::EXACT; self.objects.len()];
+        for (c, p) in level.iter().zip(&parents) {
+            tolerances[c.object] = Tolerance::new(margins[c.object], self.material_spread(&p.code));
+        }
         let lens: Vec<usize> = self.objects.iter().map(|o| (o.end - o.start) as usize).collect();
         // The room held for this level's parents' codes.
         let mut held: usize = 0;
         for depth in 0..=CELL_DEPTH {
             let pruned = par_map(&level, |s, c| {
                 let radius = c.half * (1.0 + PAD) * 3f64.sqrt();
-                self.prune_code(&parents[c.parent].0, c.centre, radius, margins[c.object], true, s)
+                // What the cell's ancestors left of the tolerance.
+                let (m, parent) = (margins[c.object], &parents[c.parent]);
+                let (eps, last) = (tolerances[c.object].less(parent.error), depth == CELL_DEPTH);
+                let mut cell = self.prune_code(&parent.code, c.centre, radius, m, eps, !last, s);
+                cell.split =
+                    !last && pays_to_split(&cell, depth, || self.count_kept(&parent.code, radius * 0.5, m, eps, s));
+                cell
             });
             // Which cells split, near the surface and longest code first, within the budgets.
-            let mut candidates: Vec<usize> =
-                (0..level.len()).filter(|&i| depth < CELL_DEPTH && pays_to_split(&pruned[i], depth)).collect();
+            let mut candidates: Vec<usize> = (0..level.len()).filter(|&i| pruned[i].split).collect();
             candidates.sort_by_key(|&i| {
                 let c = &pruned[i];
                 std::cmp::Reverse((c.value <= c.lip * c.radius, c.code.len()))
@@ -158,7 +172,8 @@ impl Tape {
                         let parent = next_parents.len();
                         next.push(Pending { object: c.object, node: first + k, centre, half: c.half * 0.5, parent });
                     }
-                    next_parents.push((cell.code, None));
+                    let error = parents[c.parent].error.plus(cell.error);
+                    next_parents.push(Parent { code: cell.code, stored: None, error });
                     first += 8;
                 } else {
                     build.leaf(c.node, cell, &mut parents[c.parent], &mut held, lens[c.object], margins[c.object]);
@@ -194,9 +209,13 @@ struct Pending {
     parent: usize,
 }
 
-/// A split cell's code, which its children prune, and where it is stored once a child
-/// runs it.
-type Parent = (Vec<u32>, Option<(u32, u32)>);
+/// A split cell's code, which its children prune, where it is stored once a child runs
+/// it, and how far it may lie from its object's value.
+struct Parent {
+    code: Vec<u32>,
+    stored: Option<(u32, u32)>,
+    error: Tolerance,
+}
 
 /// The cell trees being built, and what is left of the budgets.
 struct Build {
@@ -234,8 +253,9 @@ impl Build {
     /// shorter too; else the object's own instructions. Away from it, the leaf is made by
     /// [`Build::store_far`].
     fn leaf(&mut self, node: usize, cell: Pruned, parent: &mut Parent, held: &mut usize, len: usize, m: f64) {
-        // Lipschitz: the object is at least value - lip |p - c| everywhere.
-        let bound = if cell.lip == 1.0 { cell.value - m } else { f64::NEG_INFINITY };
+        // Lipschitz: the code the cell pruned is at least value - lip |p - c| everywhere,
+        // and the leaf's code (or that code itself) within the leaf's error of it.
+        let bound = if cell.lip == 1.0 { cell.value - m - cell.error.value } else { f64::NEG_INFINITY };
         if cell.value - cell.lip * cell.radius > 0.0 {
             // Away from the surface the march steps on the bound, and only shadows, normals
             // and materials run the code: such leaves store theirs last, shortest first.
@@ -248,13 +268,13 @@ impl Build {
             None if short(&cell.code) && self.leaf_code.len() + *held + cell.code.len() <= self.code_room => {
                 self.store(cell.code)
             }
-            None => match parent.1 {
+            None => match parent.stored {
                 Some(range) => range,
                 None => {
                     // The parent's room becomes its stored code.
-                    *held -= parent.0.len();
-                    let range = if short(&parent.0) { self.store(std::mem::take(&mut parent.0)) } else { (0, 0) };
-                    parent.1 = Some(range);
+                    *held -= parent.code.len();
+                    let range = if short(&parent.code) { self.store(std::mem::take(&mut parent.code)) } else { (0, 0) };
+                    parent.stored = Some(range);
                     range
                 }
             },
@@ -294,6 +314,7 @@ mod tests {
 
     use super::Budgets;
     use crate::compile::Tape;
+    use crate::compile::cells::margin;
     use crate::cpu::{eval, eval_culled, v3};
     use crate::scene::{Blend, Material, Primitive, Scene, Transform};
 
@@ -324,12 +345,16 @@ mod tests {
     }
 
     /// Cells built within cell and work budgets much smaller than the default ones are
-    /// counted as capped, keep the object's value at every point, and cost at most twice
-    /// what the default budgets do near the surface.
+    /// counted as capped and keep the object's value within the tolerance (the margin) at
+    /// every point. Near the surface the default cells run under a tenth of the object's
+    /// code; the tight ones stop a level or more above the cells of the spheres' spacing,
+    /// where the walk's spheres start to drop out, and run more, but under three quarters.
     #[test]
     fn tight_budgets_are_counted_and_keep_the_values() {
         let tape = Tape::compile(&walk(150)).unwrap();
         let b = tape.bounds();
+        let o = tape.objects[0].bounds;
+        let tolerance = margin(o.center, o.radius);
         // A quarter of the cells the default budgets build, and a little work. (A code
         // budget under what the default ones store coarsens the cells much more: the
         // parents' held room refuses splits from the second level on.)
@@ -351,24 +376,22 @@ mod tests {
                 let p = b.center + DVec3::new(unit(), unit(), unit()) * b.radius;
                 let q = v3(p.x, p.y, p.z);
                 let (v, r, _) = eval_culled::<f64, f64>(tape, q, &mut stack, 0);
-                assert_eq!(v, eval::<f64, f64>(tape, q, &mut stack), "at {p}");
+                let exact = eval::<f64, f64>(tape, q, &mut stack);
+                assert!((v - exact).abs() <= tolerance, "at {p}: {v} against {exact}");
                 if v.abs() < 0.02 {
                     (ran, n) = (ran + r, n + 1);
                 }
             }
             ran as f64 / n as f64
         };
-        let free = near_cost(&tape);
+        let (free, unpruned) = (near_cost(&tape), tape.node_len() as f64);
+        assert!(free * 10.0 < unpruned, "{free} instructions near the surface, of {unpruned}");
         for budgets in tight {
             let (tape, capped) = rebuilt(tape.clone(), budgets);
             assert!(capped > 0, "{budgets:?}: nothing capped");
             assert!(tape.cells.len() <= budgets.cells && tape.cell_code.len() <= budgets.code, "{budgets:?}");
             let cost = near_cost(&tape);
-            assert!(
-                cost < 2.0 * free.max(10.0),
-                "{budgets:?}: {cost} instructions near the surface, {free} by default, {} unpruned",
-                tape.node_len()
-            );
+            assert!(cost < 0.75 * unpruned, "{budgets:?}: {cost} instructions near the surface, of {unpruned}");
         }
     }
 }

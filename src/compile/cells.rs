@@ -16,7 +16,9 @@
 //! operand's whole subtree is left out. What is kept is a postorder subsequence of the
 //! object's instructions, run by the same interpreter, and its value inside the cell is
 //! the object's own: the left-out operand differs from the winner there by more than
-//! [`margin`], so `f32` rounding cannot make it win.
+//! [`margin`], so `f32` rounding cannot make it win. The same walk within a tolerance
+//! also leaves out far operands whose effect is under it (`compile::tolerance`): that is
+//! what a leaf runs.
 //!
 //! **Refinement.** Cells split coarse to fine, each child starting from its parent's
 //! shortened tape, down to [`CELL_DEPTH`] levels, within the tape's budgets:
@@ -24,6 +26,7 @@
 
 use glam::DVec3;
 
+use super::tolerance::{Tolerance, choose};
 use super::{Cell, Instr, Tape};
 use crate::field::{blend, primitive};
 use crate::real::v3;
@@ -40,7 +43,7 @@ pub const EXACT_LEAF_CODE: u32 = 3;
 
 /// What a blend keeps over a cell.
 #[derive(Clone, Copy, Debug, PartialEq)]
-enum Keep {
+pub(super) enum Keep {
     Both,
     A,
     B,
@@ -48,13 +51,14 @@ enum Keep {
 
 /// A node's value over a cell: at least `lo`, at most `hi`.
 #[derive(Clone, Copy, Debug)]
-struct Interval {
-    lo: f64,
-    hi: f64,
+pub(super) struct Interval {
+    pub lo: f64,
+    pub hi: f64,
 }
 
 /// How far apart two operands' bounds must be before one is dropped: beyond the `f32`
-/// rounding of a value near the object, whose scale is `|centre| + radius`.
+/// rounding of a value near the object, whose scale is `|centre| + radius`. It is also
+/// the tolerance of a leaf's code (`compile::tolerance`).
 pub(super) fn margin(bounds_center: DVec3, radius: f64) -> f64 {
     1e-5 * (bounds_center.length() + radius)
 }
@@ -86,20 +90,26 @@ fn support(op: BlendOp, kernel: SmoothKernel, k: f64) -> f64 {
     }
 }
 
-/// One cell's pruning: its shortened code, and the object's value and Lipschitz constant
-/// at its centre, for the sphere of `radius` around it.
+/// One cell's pruning: its shortened code, and the value and Lipschitz constant at its
+/// centre of the code it pruned, for the sphere of `radius` around it.
 pub(super) struct Pruned {
+    /// What the cell runs as a leaf, and its children prune where it splits: within
+    /// `error` of the code it pruned.
     pub code: Vec<u32>,
+    pub error: Tolerance,
     pub value: f64,
     pub lip: f64,
     pub radius: f64,
-    /// The instructions that a pruning for the centre alone keeps: what a perfect
-    /// pruning would run there.
+    /// The instructions that a tolerant pruning for the centre alone keeps: about what
+    /// a perfect pruning would run there.
     pub floor: usize,
-    /// The instructions that a pruning for the sphere of half the radius about the centre
-    /// keeps: about what the cell's children would.
-    pub half: usize,
+    /// Whether the cell gains from splitting (`compile::cell_tree`).
+    pub split: bool,
 }
+
+/// The share of the tolerance that a pruning tries again with, where the walk's proof
+/// fails for the whole of it.
+const RETRY_SHARE: f64 = 1.0 / 8.0;
 
 /// Scratch for one cell's pruning, and for a beam's evaluations.
 #[derive(Default)]
@@ -109,11 +119,26 @@ pub(super) struct Scratch {
     /// Per position: whether the node's Lipschitz constant is 1 (else it is infinite).
     exact: Vec<bool>,
     /// Per position: where the node's subtree starts.
-    start: Vec<u32>,
-    keep: Vec<bool>,
+    pub start: Vec<u32>,
+    pub keep: Vec<bool>,
     stack: Vec<usize>,
     /// The value stack of [`Tape::code_value`].
     values: Vec<f64>,
+    /// Per position, for a tolerant pruning: the node's gain, the deviation its blend
+    /// leaves where it left an operand out, and its bound of change
+    /// (`compile::tolerance`).
+    gain: Vec<f64>,
+    pub dev: Vec<f64>,
+    pub delta: Vec<Interval>,
+}
+
+impl Scratch {
+    /// The bound of the node at `pos` over the sphere of `radius` about the centre that
+    /// [`Tape::node_values`] evaluated: exact at the centre, Lipschitz about it.
+    pub(super) fn interval(&self, pos: usize, radius: f64) -> Interval {
+        let w = if radius == 0.0 || self.exact[pos] { radius } else { f64::INFINITY };
+        Interval { lo: self.value[pos] - w, hi: self.value[pos] + w }
+    }
 }
 
 impl Tape {
@@ -229,61 +254,86 @@ impl Tape {
     /// that its code, pruned for the point `p` alone with no margin, keeps. Each kept
     /// primitive's blends all keep both operands at `p`, where every blend is strictly
     /// increasing in each (a smooth one within its kernel's support); so removing a kept
-    /// primitive changes the value, and removing any other does not.
+    /// primitive changes the value, and removing any other does not. It prunes the whole
+    /// object's code, not the leaf's: a leaf's may have left out operands that change the
+    /// value within its tolerance.
     #[cfg(feature = "cpu")]
     pub(crate) fn active_primitives(&self, k: usize, p: DVec3) -> Vec<u32> {
-        let leaf = self.leaf_at(k, p).and_then(|(code, _)| code);
-        let code = leaf.map_or_else(|| self.unpruned(k), <[u32]>::to_vec);
+        let code = self.unpruned(k);
         if code.is_empty() {
             return code;
         }
-        let mut kept = self.prune_code(&code, p, 0.0, 0.0, false, &mut Scratch::default()).code;
+        let mut kept = self.prune_code(&code, p, 0.0, 0.0, Tolerance::EXACT, false, &mut Scratch::default()).code;
         kept.retain(|&i| matches!(self.instrs[i as usize], Instr::Primitive { .. }));
         kept
     }
 
     /// Prunes `code` (indices into the instructions: a postorder program of one value)
     /// for the sphere of `radius` around `center` (the point alone where `radius` is 0:
-    /// its values are exact there, bound primitives' too). With `floor`, also counts the
-    /// instructions that a pruning for the centre alone keeps.
+    /// its values are exact there, bound primitives' too), within the tolerance `eps`
+    /// (exactly where it is 0). With `floor`, also counts the instructions that a tolerant
+    /// pruning for the centre alone keeps.
+    #[expect(clippy::too_many_arguments, reason = "one cell's pruning, each argument a different part of it")]
     pub(super) fn prune_code(
         &self,
         code: &[u32],
         center: DVec3,
         radius: f64,
         m: f64,
+        eps: Tolerance,
         floor: bool,
         s: &mut Scratch,
     ) -> Pruned {
         let n = code.len();
         self.node_values(code.iter().copied(), center, s);
-        let kept = |radius: f64, m: f64, s: &mut Scratch| {
-            self.mark_kept(code, radius, m, s);
-            s.keep.iter().filter(|k| **k).count()
-        };
-        let (floor, half) = match floor {
-            true => (kept(0.0, 0.0, s), kept(radius * 0.5, m, s)),
-            false => (0, 0),
-        };
-        self.mark_kept(code, radius, m, s);
+        let floor = if floor { self.count_kept(code, 0.0, 0.0, eps, s) } else { 0 };
         let (value, lip) = (s.value[n - 1], if s.exact[n - 1] { 1.0 } else { f64::INFINITY });
-        let code = code.iter().zip(&s.keep).filter(|(_, k)| **k).map(|(c, _)| *c).collect();
-        Pruned { code, value, lip, radius, floor, half }
+        let (code, error) = self.tolerant(code, radius, m, eps, s);
+        Pruned { code, error, value, lip, radius, floor, split: false }
+    }
+
+    /// The instructions of `code` that a tolerant pruning within `eps` for the sphere of
+    /// `radius` keeps, from the values that [`Tape::node_values`] left in `s`.
+    pub(super) fn count_kept(&self, code: &[u32], radius: f64, m: f64, eps: Tolerance, s: &mut Scratch) -> usize {
+        let _ = self.mark_kept(code, radius, m, eps, s);
+        s.keep.iter().filter(|k| **k).count()
+    }
+
+    /// `code` pruned within `eps` for the sphere of `radius`, from the values that
+    /// [`Tape::node_values`] left in `s`, and what it spent of `eps` (the value proven):
+    /// where the tolerant walk's proof fails, within [`RETRY_SHARE`] of `eps`, and where
+    /// that fails too, exactly.
+    fn tolerant(&self, code: &[u32], radius: f64, m: f64, eps: Tolerance, s: &mut Scratch) -> (Vec<u32>, Tolerance) {
+        let kept = |s: &Scratch| code.iter().zip(&s.keep).filter(|(_, k)| **k).map(|(c, _)| *c).collect();
+        for eps in [eps, eps.times(RETRY_SHARE)] {
+            if eps.value > 0.0 {
+                let Some(weight) = self.mark_kept(code, radius, m, eps, s) else { return (kept(s), Tolerance::EXACT) };
+                let value = self.tolerant_error(code, radius, s);
+                if value <= eps.value {
+                    return (kept(s), Tolerance { value, weight });
+                }
+            }
+        }
+        let _ = self.mark_kept(code, radius, m, Tolerance::EXACT, s);
+        (kept(s), Tolerance::EXACT)
     }
 
     /// Marks in `s.keep` the positions of `code` that its pruning for the sphere of
     /// `radius` keeps, from the node values that [`Tape::node_values`] left in `s`: walking
-    /// back from the root, each kept blend keeps what [`keep`] says of its operands.
-    fn mark_kept(&self, code: &[u32], radius: f64, m: f64, s: &mut Scratch) {
+    /// back from the root, each kept blend keeps what [`keep`] says of its operands, and
+    /// where `eps` is not 0 and it keeps both, what the tolerant walk chooses within what
+    /// is left of `eps` (`compile::tolerance`), leaving each blend's deviation in `s.dev`.
+    /// Returns the share of the mix it spent, where that walk left any operand out.
+    fn mark_kept(&self, code: &[u32], radius: f64, m: f64, eps: Tolerance, s: &mut Scratch) -> Option<f64> {
         let n = code.len();
-        let (value, exact) = (&s.value, &s.exact);
-        let interval = |pos: usize| {
-            let w = if radius == 0.0 || exact[pos] { radius } else { f64::INFINITY };
-            Interval { lo: value[pos] - w, hi: value[pos] + w }
-        };
         s.keep.clear();
         s.keep.resize(n, false);
         s.keep[n - 1] = true;
+        s.gain.clear();
+        s.gain.resize(n, 1.0);
+        s.dev.clear();
+        s.dev.resize(n, 0.0);
+        let (mut left, mut spent) = (eps, None);
         for pos in (0..n).rev() {
             if !s.keep[pos] {
                 continue;
@@ -292,13 +342,27 @@ impl Tape {
             let second = pos - 1;
             let first = s.start[second] as usize - 1;
             let (a, b) = if swapped { (second, first) } else { (first, second) };
-            let support = support(op, kernel, self.params[param as usize]);
-            match keep(op, support, interval(a), interval(b), m) {
+            let k = self.params[param as usize];
+            let (ia, ib, gain) = (s.interval(a, radius), s.interval(b, radius), s.gain[pos]);
+            let (what, gains) = match keep(op, support(op, kernel, k), ia, ib, m) {
+                Keep::Both if eps.value > 0.0 => {
+                    let c = choose(op, kernel, k, ia, ib, gain, &mut left);
+                    s.dev[pos] = c.dev;
+                    if c.keep != Keep::Both {
+                        spent = Some(spent.unwrap_or(0.0) + c.share);
+                    }
+                    (c.keep, c.gains)
+                }
+                other => (other, (gain, gain)),
+            };
+            (s.gain[a], s.gain[b]) = gains;
+            match what {
                 Keep::Both => (s.keep[a], s.keep[b]) = (true, true),
                 Keep::A => (s.keep[pos], s.keep[a]) = (false, true),
                 Keep::B => (s.keep[pos], s.keep[b]) = (false, true),
             }
         }
+        spent
     }
 
     /// Object `k`'s instructions less its prunes.

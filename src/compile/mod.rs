@@ -14,6 +14,7 @@ mod prune;
 mod rebase;
 mod tape;
 mod tiles;
+mod tolerance;
 
 #[doc(hidden)]
 pub use beams::{BLOCK_SIZE, Spans};

@@ -1,6 +1,8 @@
 //! How closely two frames agree, and the bounds the tests hold them to.
 
 use sdfmarch::Frame;
+use sdfmarch::compile::Tape;
+use sdfmarch::cpu::Sample;
 
 /// How closely a frame must agree with another.
 #[derive(Clone, Copy, Debug)]
@@ -137,7 +139,7 @@ pub fn assert_agree(what: &str, a: &Frame, b: &Frame, bound: Bound) -> Agreement
 
 /// Asserts that a culled frame agrees with the unculled one: hit/miss on 99.99% of
 /// pixels, and depth within 1e-4 relative on every pixel that both hit. Prunes and object
-/// culling are exact, but tile lists and ray clipping change the step sequence (a ray
+/// culling are exact and cells within their tolerance ([`tolerance`]), but tile lists and ray clipping change the step sequence (a ray
 /// marches on the minimum over the objects it can reach); the march's lattice makes both
 /// find the same contact anyway.
 pub fn assert_cull_agrees(name: &str, culled: &Frame, unculled: &Frame) {
@@ -147,4 +149,53 @@ pub fn assert_cull_agrees(name: &str, culled: &Frame, unculled: &Frame) {
     assert!(mismatched as f64 <= 1e-4 * n as f64, "{name}: {mismatched} of {n} pixels differ in hit/miss");
     let apart = pairs().filter(|(x, y)| x.is_finite() && y.is_finite() && ((*x - *y) / *y).abs() > 1e-4).count();
     assert_eq!(apart, 0, "{name}: {apart} of {n} pixels differ in depth by more than 1e-4");
+}
+
+/// How far a culled value may lie from the unculled one (`docs/architecture.md`,
+/// Regions, Tolerance): each object's cells keep its value within its margin, `1e-5`
+/// of `|centre| + radius` of its bounding sphere, so the minimum over the objects within
+/// the largest; in `f32`, the rounding of a few operations more or less besides.
+pub fn tolerance(tape: &Tape) -> f64 {
+    tape.objects()
+        .iter()
+        .filter(|o| !o.bounds.is_infinite())
+        .map(|o| 1e-5 * (o.bounds.center.length() + o.bounds.radius))
+        .fold(0.0, f64::max)
+}
+
+/// Whether `culled` is within `tol` of `full`, and in `f32` within four of its units in
+/// the last place more.
+pub fn near<T: Into<f64> + Copy>(culled: T, full: T, tol: f64, f32_rounding: bool) -> bool {
+    let (a, b) = (culled.into(), full.into());
+    let ulps = if f32_rounding { 4.0 * f32::EPSILON as f64 * a.abs().max(b.abs()) } else { 0.0 };
+    (a - b).abs() <= tol + ulps
+}
+
+/// How far a culled sample's materials' mix (albedo, roughness, metalness) may lie from
+/// the unculled one's: the tolerant pruning's share of the mix, `2^-10` (to first order,
+/// `docs/architecture.md`, Regions, Tolerance), with room for the second order.
+pub const MIX_TOLERANCE: f64 = 1.5 / 1024.0;
+
+/// `culled`'s distance is within `tol` of `full`'s, its mix within [`MIX_TOLERANCE`], and
+/// its dominant material the same.
+pub fn assert_mix_near<T: Copy + Into<f64> + std::fmt::Debug>(
+    culled: &Sample<T>,
+    full: &Sample<T>,
+    tol: f64,
+    f32_rounding: bool,
+    what: &str,
+) {
+    assert!(near(culled.dist, full.dist, tol, f32_rounding), "{what}: {culled:?} against {full:?}");
+    let (a, b) = (culled, full);
+    let channels = [
+        (a.albedo.x, b.albedo.x),
+        (a.albedo.y, b.albedo.y),
+        (a.albedo.z, b.albedo.z),
+        (a.roughness, b.roughness),
+        (a.metalness, b.metalness),
+    ];
+    for (x, y) in channels {
+        assert!(near(x, y, MIX_TOLERANCE, f32_rounding), "{what}: {culled:?} against {full:?}");
+    }
+    assert_eq!(a.material, b.material, "{what}: {culled:?} against {full:?}");
 }

@@ -157,6 +157,42 @@ fn a_click_selects_the_primitive_the_projection_puts_there() {
     assert_eq!(h.state().selected, None);
 }
 
+/// The stats' floor, counted when asked on a small CPU frame: exactly one primitive a step
+/// over two separate spheres (each step's nearest sphere alone can change the field),
+/// and between one and two over two spheres 0.2 apart in one smooth union (its support
+/// 0.4), both of which can near where they blend, and only one elsewhere.
+#[test]
+fn the_floor_is_counted_when_asked() {
+    let Some(mut h) = viewer(two_spheres()) else { return };
+    assert_eq!(h.state().floor, None, "not counted before it is asked");
+    count_floor(&mut h);
+    assert_eq!(h.state().floor, Some(1.0));
+    assert!(h.query_by_label_contains("1.00 primitives").is_some(), "the stats show the floor");
+    let mut scene = Scene::new();
+    let m = scene.add_material(Material::new(Vec3::ONE)).expect("material");
+    let spheres = [-1.1, 1.1].map(|x| {
+        let s = scene.add_primitive(Primitive::Sphere { radius: 1.0 }, m).expect("sphere");
+        scene.set_transform(s, Transform::from_translation(Vec3::new(x, 0.0, 0.0))).expect("transform");
+        s
+    });
+    let blend = scene.add_blend(Blend::smooth_union(0.1), spheres[0], spheres[1]).expect("blend");
+    scene.add_root(blend).expect("root");
+    let camera = Camera::perspective_degrees(Vec3::new(0.0, 0.0, 8.0), Vec3::ZERO, 40.0);
+    let file = SceneFile { scene, camera, lighting: Default::default(), settings: RenderSettings::default() };
+    let Some(mut h) = viewer(temp_file("smooth-pair.json", &file.to_json())) else { return };
+    count_floor(&mut h);
+    let floor = h.state().floor.expect("counted");
+    assert!(floor > 1.0 && floor < 2.0, "a floor of {floor}");
+}
+
+/// Scrolls the inspector to the stats' "Count the floor" button and clicks it.
+fn count_floor(h: &mut Harness<'_, Viewer>) {
+    h.get_by_label("Count the floor").scroll_to_me();
+    h.run();
+    h.get_by_label("Count the floor").click();
+    h.run();
+}
+
 /// Dragging `sphere #3` in the outline onto `plane #0` moves it into a union with the
 /// plane, selected, and the rest of its old intersection takes the intersection's place.
 #[test]

@@ -79,7 +79,13 @@ pub struct Viewer {
     dirty: bool,
     last_change: f64,
     now: f64,
+    /// The floor of the current view, once counted ([`FLOOR_WIDTH`]).
+    pub floor: Option<f64>,
 }
+
+/// The width in pixels of the CPU frame whose steps the floor is averaged over: it prunes
+/// each object's whole code at every step, so it is counted when asked, on a small frame.
+const FLOOR_WIDTH: u32 = 64;
 
 impl Viewer {
     /// The viewer on egui's device (eframe's own, in the app), with the scene file at
@@ -127,6 +133,7 @@ impl Viewer {
             error,
             status: String::new(),
             dirty: true,
+            floor: None,
             // The first frame renders at the budget's scale, then refines.
             last_change: 0.0,
             now: 0.0,
@@ -256,6 +263,19 @@ impl Viewer {
     fn changed(&mut self) {
         self.dirty = true;
         self.last_change = self.now;
+        self.floor = None;
+    }
+
+    /// Counts the floor of the current view (`cpu::floor_per_step`) on a CPU frame
+    /// [`FLOOR_WIDTH`] pixels wide, of the viewport's shape.
+    pub fn count_floor(&mut self) {
+        let [w, h] = self.viewport.size;
+        let height = (FLOOR_WIDTH as f64 * h as f64 / w.max(1) as f64).round().max(1.0) as u32;
+        let settings = RenderSettings { width: FLOOR_WIDTH, height, ..self.doc.settings };
+        match sdfmarch::cpu::floor_per_step(&self.compiled.tape, &self.orbit.camera(), &self.doc.lighting, &settings) {
+            Ok(floor) => self.floor = Some(floor),
+            Err(e) => self.error = Some(e.to_string()),
+        }
     }
 
     /// Selects the primitive under `at`, in `[0, 1]` across the viewport of `full`
@@ -765,7 +785,11 @@ impl Viewer {
         if let Some(c) = v.counters {
             rows.push(("Steps / px", format!("{:.2}", c.steps_per_pixel)));
             rows.push(("Evaluations / px", format!("{:.1}", c.evals_per_pixel)));
+            rows.push(("Evaluations / step", format!("{:.1}", c.evals_per_pixel / c.steps_per_pixel.max(1e-9))));
             rows.push(("Hits", c.hits.to_string()));
+        }
+        if let Some(floor) = self.floor {
+            rows.push(("Floor / step", format!("{floor:.2} primitives ({FLOOR_WIDTH} px wide)")));
         }
         rows.push(("Pipeline builds", self.renderer.pipeline_builds().to_string()));
         rows.push(("Last upload", format!("{} bytes", self.renderer.last_upload_bytes())));
@@ -776,6 +800,11 @@ impl Viewer {
                 ui.end_row();
             }
         });
+        let hint = "The primitives that can change the field at a march step's point, averaged over a small CPU \
+                    frame's steps: what a perfect pruning would evaluate";
+        if self.floor.is_none() && ui.button("Count the floor").on_hover_text(hint).clicked() {
+            self.count_floor();
+        }
         if let Some(p) = &self.picked {
             ui.label(format!("Picked: {p}"));
         }

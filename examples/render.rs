@@ -166,6 +166,22 @@ impl Output {
     }
 }
 
+/// The file `path` names: its canonical path where it exists, else its directory's
+/// canonical path and its name, else `path` itself.
+fn identity(path: &Path) -> PathBuf {
+    if let Ok(p) = path.canonicalize() {
+        return p;
+    }
+    let dir = match path.parent() {
+        Some(d) if !d.as_os_str().is_empty() => d,
+        _ => Path::new("."),
+    };
+    match (dir.canonicalize(), path.file_name()) {
+        (Ok(d), Some(name)) => d.join(name),
+        _ => path.to_path_buf(),
+    }
+}
+
 /// Checks every output, then renders and writes them.
 pub fn run(args: Args) -> sdfmarch::Result<()> {
     let heatmap = match args.heatmap.as_deref() {
@@ -186,16 +202,32 @@ pub fn run(args: Args) -> sdfmarch::Result<()> {
     let depth = args.depth.as_deref().map(|p| Output::new("--depth", p, "exr", true)).transpose()?;
     let heat = heatmap.as_ref().map(|(_, p)| Output::new("--heatmap", Path::new(p), "png", true)).transpose()?;
     let stats = args.stats_json.as_deref().map(|p| Output::new("--stats-json", p, "json", false)).transpose()?;
-    let mut paths: Vec<&Path> = [Some(&png), depth.as_ref(), heat.as_ref(), stats.as_ref()]
+    // The files themselves, not their spellings: `./b.png` and `b.png` are one file, and
+    // so are a link and its target.
+    let mut paths: Vec<(PathBuf, &Path)> = [Some(&png), depth.as_ref(), heat.as_ref(), stats.as_ref()]
         .into_iter()
         .flatten()
-        .map(|o| o.path.as_path())
+        .map(|o| (identity(&o.path), o.path.as_path()))
         .collect();
     paths.sort();
-    if let Some(twice) = paths.windows(2).find(|w| w[0] == w[1]) {
+    if let Some(twice) = paths.windows(2).find(|w| w[0].0 == w[1].0) {
+        let (a, b) = (twice[0].1.display(), twice[1].1.display());
+        let reason = if a.to_string() == b.to_string() {
+            format!("{a} is named twice")
+        } else {
+            format!("{a} and {b} are one file")
+        };
+        return Err(SceneError::InvalidSetting { field: "outputs".into(), reason }.into());
+    }
+    let scene = identity(&args.scene);
+    if let Some((_, out)) = paths.iter().find(|(id, _)| *id == scene) {
         return Err(SceneError::InvalidSetting {
             field: "outputs".into(),
-            reason: format!("{} is named twice", twice[0].display()),
+            reason: format!(
+                "{} is the scene file {}: writing it would overwrite the scene",
+                out.display(),
+                args.scene.display()
+            ),
         }
         .into());
     }

@@ -69,6 +69,39 @@ fn a_bad_output_is_refused_before_the_scene_is_read() {
     assert!(files(&d).is_empty(), "nothing is written: {:?}", files(&d));
 }
 
+/// Two spellings of one file are one output, and an output that is the scene file is
+/// refused before anything is written: the scene stays as it was.
+#[test]
+fn an_output_that_is_another_output_or_the_scene_is_refused() {
+    let d = dir("same-file");
+    let b = d.join("b.png");
+    let dotted = d.join(".").join("b.png");
+    let e = render(&["/no/such/scene.json", "-o", dotted.to_str().unwrap(), "--heatmap", "steps", b.to_str().unwrap()])
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("are one file") && !e.contains("scene.json"), "{e}");
+    let scene = d.join("scene.json");
+    let text = std::fs::read_to_string(showcase()).unwrap();
+    std::fs::write(&scene, &text).unwrap();
+    let link = d.join("link.json");
+    #[cfg(unix)]
+    std::os::unix::fs::symlink(&scene, &link).unwrap();
+    #[cfg(not(unix))]
+    std::fs::copy(&scene, &link).unwrap();
+    let out = d.join("a.png");
+    let mut stats = vec![scene.clone()];
+    if cfg!(unix) {
+        stats.push(link.clone());
+    }
+    for stats in stats {
+        let args = [scene.to_str().unwrap(), "-o", out.to_str().unwrap(), "--stats-json", stats.to_str().unwrap()];
+        let e = render(&args).unwrap_err().to_string();
+        assert!(e.contains("overwrite the scene"), "{stats:?}: {e}");
+    }
+    assert_eq!(std::fs::read_to_string(&scene).unwrap(), text, "the scene is unchanged");
+    assert!(!out.exists(), "nothing is written");
+}
+
 #[test]
 fn outputs_are_written_all_or_none() {
     let d = dir("atomic");

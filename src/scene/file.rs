@@ -79,11 +79,37 @@ fn at(path: String, reason: impl Into<String>) -> Error {
 }
 
 impl SceneFile {
-    /// Reads and validates a scene file.
+    /// The largest scene file [`SceneFile::load`] reads: 512 bytes a node for a scene of
+    /// [`Tape::MAX_INSTRUCTIONS`](crate::compile::Tape::MAX_INSTRUCTIONS) nodes, the
+    /// most the compiler takes, which is twice what [`SceneFile::to_json`] writes a node
+    /// (a sphere with its transform under a blend).
+    pub const MAX_BYTES: u64 = 1 << 31;
+
+    /// Reads and validates a scene file: a regular file (not a device, a pipe or a
+    /// directory) of at most [`SceneFile::MAX_BYTES`].
     pub fn load(path: impl AsRef<Path>) -> Result<Self> {
+        use std::io::Read;
         let path = path.as_ref();
-        let text = std::fs::read_to_string(path)
-            .map_err(|source| FileError::Io { path: path.display().to_string(), source })?;
+        let io = |source| FileError::Io { path: path.display().to_string(), source };
+        let refuse = |what: String| io(std::io::Error::new(std::io::ErrorKind::InvalidInput, what));
+        let file = std::fs::File::open(path).map_err(io)?;
+        let meta = file.metadata().map_err(io)?;
+        if !meta.is_file() {
+            return Err(refuse(
+                "is not a regular file (a device, a pipe or a directory), which a scene file is".into(),
+            )
+            .into());
+        }
+        if meta.len() > Self::MAX_BYTES {
+            let reason = format!("is {} bytes, over the {} bytes a scene file may have", meta.len(), Self::MAX_BYTES);
+            return Err(refuse(reason).into());
+        }
+        let mut text = String::new();
+        // A file that grows while it is read stops at the limit, and is refused.
+        file.take(Self::MAX_BYTES + 1).read_to_string(&mut text).map_err(io)?;
+        if text.len() as u64 > Self::MAX_BYTES {
+            return Err(refuse(format!("grew past the {} bytes a scene file may have", Self::MAX_BYTES)).into());
+        }
         Self::from_json(&text)
     }
 
@@ -91,16 +117,18 @@ impl SceneFile {
     pub fn from_json(text: &str) -> Result<Self> {
         // Editors on some systems start UTF-8 files with a byte-order mark, which is not JSON.
         let text = text.strip_prefix('\u{feff}').unwrap_or(text);
+        let syntax = |json_path: String, source: serde_json::Error| {
+            // serde_json's text ends with its own " at line L column C"; the error carries those.
+            let full = source.to_string();
+            let suffix = format!(" at line {} column {}", source.line(), source.column());
+            let message = full.strip_suffix(&suffix).unwrap_or(&full).to_string();
+            FileError::Syntax { json_path, line: source.line(), column: source.column(), message, source }
+        };
+        let mut de = serde_json::Deserializer::from_str(text);
         let raw: RawFile =
-            serde_path_to_error::deserialize(&mut serde_json::Deserializer::from_str(text)).map_err(|e| {
-                let path = json_path(e.path());
-                let source = e.into_inner();
-                // serde_json's text ends with its own " at line L column C"; the error carries those.
-                let full = source.to_string();
-                let suffix = format!(" at line {} column {}", source.line(), source.column());
-                let message = full.strip_suffix(&suffix).unwrap_or(&full).to_string();
-                FileError::Syntax { json_path: path, line: source.line(), column: source.column(), message, source }
-            })?;
+            serde_path_to_error::deserialize(&mut de).map_err(|e| syntax(json_path(e.path()), e.into_inner()))?;
+        // One scene and nothing after it but white space.
+        de.end().map_err(|source| syntax(String::new(), source))?;
         raw.camera.validate().map_err(rephrase)?;
         raw.lighting.validate().map_err(rephrase)?;
         raw.settings.validate().map_err(rephrase)?;

@@ -101,6 +101,7 @@ const CASES: &[(&str, Stage, &str)] = &[
     ("syntax-empty", Load, "line 1, column 0: EOF while parsing a value"),
     ("syntax-missing-comma", Load, "line 13, column 5, at `camera`: expected `,` or `}`"),
     ("syntax-trailing-comma", Load, "line 89, column 3, at `roots`: trailing comma"),
+    ("trailing-content", Load, "line 90, column 3: trailing characters"),
     ("syntax-truncated", Load, "line 48, column 6, at `nodes[1]`: EOF while parsing an object"),
     ("too-many-lights", Load, "lighting.lights: has 5 lights, more than the 4 a scene may have"),
     (

@@ -139,6 +139,58 @@ fn missing_file_is_an_io_error() {
     }
 }
 
+/// What is not a regular file is refused before a byte of it is read: a device that
+/// never ends (`/dev/urandom`, `/dev/zero`) and a directory; and so is a file past
+/// `SceneFile::MAX_BYTES`, by its size (a sparse file, which takes no disk). Each is an
+/// `Io` error that names the path and says why, in well under a second.
+#[test]
+fn what_is_not_a_scene_file_is_refused_unread() {
+    let dir = std::env::temp_dir().join(format!("sdfmarch-not-a-scene-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let big = dir.join("big.json");
+    std::fs::File::create(&big).unwrap().set_len(SceneFile::MAX_BYTES + 1).unwrap();
+    let mut cases = vec![(dir.clone(), "not a regular file"), (big.clone(), "over the")];
+    if cfg!(unix) {
+        cases.extend([("/dev/urandom".into(), "not a regular file"), ("/dev/zero".into(), "not a regular file")]);
+    }
+    for (path, why) in cases {
+        let started = std::time::Instant::now();
+        match SceneFile::load(&path) {
+            Err(e @ Error::File(FileError::Io { .. })) => {
+                let text = e.to_string();
+                assert!(text.contains(&*path.to_string_lossy()) && text.contains(why), "{}: {text}", path.display());
+            }
+            other => panic!("{}: expected an Io error, got {other:?}", path.display()),
+        }
+        assert!(started.elapsed().as_secs_f64() < 1.0, "{}: {:?}", path.display(), started.elapsed());
+    }
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+/// The largest scene file that loads holds the largest scene the compiler takes, at 512
+/// bytes a node: twice what the writer makes of a sphere with its transform under a blend.
+#[test]
+fn the_size_limit_holds_the_largest_tape() {
+    use sdfmarch::scene::{Blend, Material, Primitive, Scene, Transform};
+    let mut scene = Scene::new();
+    let m = scene.add_material(Material::new(glam::Vec3::ONE)).unwrap();
+    let mut chain = None;
+    for i in 0..1000 {
+        let s = scene.add_primitive(Primitive::Sphere { radius: 0.123_456_79 }, m).unwrap();
+        let t = Transform {
+            translation: glam::Vec3::new(i as f32 * 0.123_456_79, -1.234_567_9, 2.345_678_9),
+            ..Transform::IDENTITY
+        };
+        scene.set_transform(s, t).unwrap();
+        chain = Some(chain.map_or(s, |c| scene.add_blend(Blend::smooth_union(0.012_345_679), c, s).unwrap()));
+    }
+    scene.add_root(chain.unwrap()).unwrap();
+    let file = SceneFile { scene, ..SceneFile::load(repo_path("examples/scenes/showcase.json")).unwrap() };
+    let per_node = file.to_json().len() as f64 / 1999.0;
+    assert!(per_node * 2.0 <= 512.0, "{per_node} bytes a node");
+    assert_eq!(SceneFile::MAX_BYTES, 512 * sdfmarch::compile::Tape::MAX_INSTRUCTIONS as u64);
+}
+
 /// A value of the wrong type is a syntax error that names its JSON path, keeps the
 /// parser's error as its source, and shows both.
 #[test]

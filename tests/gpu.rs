@@ -890,7 +890,7 @@ fn gpu_time_is_reported_on_the_encode_path() {
 /// Targets made on another device of the same adapter, and a colour texture that cannot
 /// be read back, are refused with target errors rather than a panic inside wgpu.
 #[test]
-fn foreign_or_unreadable_targets_are_refused() {
+fn foreign_unreadable_or_layered_targets_are_refused() {
     let Some(adapter) = adapter() else { return };
     let device = || pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor::default())).unwrap();
     let ((mine, queue), (other, _)) = (device(), device());
@@ -909,6 +909,22 @@ fn foreign_or_unreadable_targets_are_refused() {
     let unreadable = color_texture(r.device(), 16, 16, wgpu::TextureUsages::empty());
     expect(RenderTargets::with_color(r.device(), unreadable.clone()).map(|_| ()), "COPY_SRC");
     RenderTargets::color_only(r.device(), unreadable).unwrap();
+    // An array or a mipmapped texture is refused when the targets are made, not at encode
+    // by wgpu's validation.
+    for (layers, mips) in [(2, 1), (1, 2)] {
+        let texture = r.device().create_texture(&wgpu::TextureDescriptor {
+            label: None,
+            size: wgpu::Extent3d { width: 16, height: 16, depth_or_array_layers: layers },
+            mip_level_count: mips,
+            sample_count: 1,
+            dimension: wgpu::TextureDimension::D2,
+            format: sdfmarch::gpu::COLOR_FORMAT,
+            usage: wgpu::TextureUsages::STORAGE_BINDING | wgpu::TextureUsages::COPY_SRC,
+            view_formats: &[],
+        });
+        expect(RenderTargets::with_color(r.device(), texture.clone()).map(|_| ()), "one mip level and one layer");
+        expect(RenderTargets::color_only(r.device(), texture).map(|_| ()), "one mip level and one layer");
+    }
 }
 
 /// Two and eight views encoded into one encoder, each into targets of its own before a
@@ -939,5 +955,32 @@ fn views_encoded_before_one_submission_keep_their_cameras() {
             assert_eq!(encoded.color, alone.color.as_raw().as_slice(), "view {i} of {views}: colour");
             assert_eq!(encoded.depth, alone.depth, "view {i} of {views}: depth");
         }
+    }
+}
+
+/// A light's direction may have any non-zero length within f32's range (issue 31):
+/// `(1, 2, 0.5)` times 1e19, whose squared length overflows f32, and times 1e-30, whose
+/// squared length underflows it, light the scene as `(1, 2, 0.5)` does, byte for byte,
+/// on the GPU and the f32 CPU.
+#[test]
+fn lights_of_any_length_light_alike() {
+    let Some(mut r) = shared() else { return };
+    let f = SceneFile::load("examples/scenes/primitives.json").unwrap();
+    r.upload(&Tape::compile(&f.scene).unwrap()).unwrap();
+    let s = RenderSettings { width: 48, height: 36, ..f.settings };
+    let mut lit = |scale: f32| {
+        let base = Vec3::new(1.0, 2.0, 0.5);
+        let light = sdfmarch::scene::DirectionalLight { direction: base * scale, color: Vec3::ONE, shadows: true };
+        let lighting = Lighting { lights: vec![light], ..f.lighting.clone() };
+        lighting.validate().unwrap();
+        let tape = Tape::compile(&f.scene).unwrap();
+        let cpu = sdfmarch::cpu::render::<f32>(&tape, &f.camera, &lighting, &s).unwrap();
+        (r.render(&f.camera, &lighting, &s).unwrap().color, cpu.color)
+    };
+    let (gpu, cpu) = lit(1.0);
+    for scale in [1e19, 1e-30] {
+        let (g, c) = lit(scale);
+        assert!(g == gpu, "GPU, direction times {scale}");
+        assert!(c == cpu, "CPU, direction times {scale}");
     }
 }

@@ -121,7 +121,8 @@ fn validation_names_the_material_field() {
 }
 
 /// `Scene::set_material` changes a primitive's material, refuses a blend naming the field,
-/// and refuses a material the scene does not have, keeping the node as it was.
+/// and refuses a material the scene does not have (its clone's), keeping the node as it
+/// was.
 #[test]
 fn set_material_checks_its_node_and_material() {
     let mut scene = Scene::new();
@@ -135,7 +136,7 @@ fn set_material_checks_its_node_and_material() {
     assert_eq!(invalid_field(scene.set_material(both, blue).map(|_| both)), (both.index(), "material".into()));
     let mut other = scene.clone();
     let unknown = other.add_material(Material::new(Vec3::ONE)).unwrap();
-    assert!(matches!(scene.set_material(a, unknown), Err(Error::Scene(SceneError::UnknownHandle { .. }))));
+    assert!(matches!(scene.set_material(a, unknown), Err(Error::Scene(SceneError::ForeignHandle { .. }))));
     assert!(matches!(scene.node(a).unwrap().kind, NodeKind::Primitive { material, .. } if material == red));
 }
 
@@ -169,13 +170,13 @@ fn messages_say_what_is_wrong() {
     assert_eq!(SceneFile::from_json(&with_bom).unwrap(), SceneFile::from_json(&text).unwrap());
 
     // A handle the scene does not have names the call it was passed to: one of a clone
-    // that grew past it, and one of another scene.
+    // that grew past it (a scene of its own), and one of another scene.
     let mut small = Scene::new();
     let mut grown = small.clone();
     let m = grown.add_material(Material::new(Vec3::ONE)).unwrap();
     let ids: Vec<_> = (0..10).map(|_| grown.add_primitive(Primitive::Sphere { radius: 1.0 }, m).unwrap()).collect();
     let e = small.add_root(ids[9]).unwrap_err().to_string();
-    assert_eq!(e, "`Scene::add_root` refers to node 9, which is not in the scene");
+    assert_eq!(e, "`Scene::add_root` refers to node 9 of another scene: a scene takes only its own handles");
     let e = small.set_transform(ids[9], Transform::IDENTITY).unwrap_err().to_string();
     assert!(e.starts_with("`Scene::set_transform` refers to node 9"), "{e}");
     let e = Scene::new().add_root(ids[1]).unwrap_err().to_string();
@@ -220,6 +221,39 @@ fn handles_of_another_scene_are_refused() {
     copy.add_root(a_ids[1]).unwrap();
     a.add_root(a_ids[1]).unwrap();
     assert_eq!(a, copy);
+}
+
+/// A clone shares its original's nodes and materials as they were when it was cloned,
+/// and takes the original's handles to them, as its own clones do; what either adds
+/// after is its own, since there the same index names different nodes: each refuses
+/// the other's, as another scene's (issue 31).
+#[test]
+fn clones_take_only_the_handles_they_share() {
+    let mut original = Scene::new();
+    let m = original.add_material(Material::new(Vec3::ONE)).unwrap();
+    let shared = original.add_primitive(Primitive::Sphere { radius: 1.0 }, m).unwrap();
+    let mut clone = original.clone();
+    let theirs = clone.add_primitive(Primitive::Sphere { radius: 2.0 }, m).unwrap();
+    let mine = original.add_primitive(Primitive::Box { half_extents: Vec3::ONE }, m).unwrap();
+    assert_eq!((theirs.index(), mine.index()), (1, 1), "one index, two nodes");
+    let refused = |r: sdfmarch::Result<()>, what: &str| {
+        let e = r.unwrap_err().to_string();
+        assert!(e.contains("of another scene: a scene takes only its own handles"), "{what}: {e}");
+    };
+    refused(original.add_root(theirs), "the clone's new node in the original");
+    refused(clone.add_root(mine), "the original's new node in the clone");
+    refused(original.add_blend(Blend::union(), shared, theirs).map(drop), "a blend of the clone's node");
+    let clone_material = clone.add_material(Material::new(Vec3::ZERO)).unwrap();
+    refused(original.set_material(shared, clone_material), "the clone's new material");
+    // What they share, by the original's handles, in the clone and the clone's clone.
+    clone.set_transform(shared, Transform::from_translation(Vec3::X)).unwrap();
+    clone.add_blend(Blend::union(), shared, theirs).unwrap();
+    let mut grandchild = clone.clone();
+    grandchild.add_root(shared).unwrap();
+    grandchild.add_root(theirs).unwrap();
+    refused(grandchild.add_root(mine), "the original's new node in the clone's clone");
+    assert_eq!(grandchild.node(shared).unwrap().transform, Transform::from_translation(Vec3::X));
+    original.add_root(shared).unwrap();
 }
 
 /// Values the `f32` path cannot represent are refused, naming the node and field, where

@@ -76,7 +76,10 @@ impl<'a, T: Real> Tracer<'a, T> {
             lights: lighting
                 .lights
                 .iter()
-                .map(|l| (lighting_vec(l.direction).normalize_or_zero(), lighting_vec(l.color), l.shadows))
+                .map(|l| {
+                    let d = l.unit_direction();
+                    (v3(T::of(d.x), T::of(d.y), T::of(d.z)), lighting_vec(l.color), l.shadows)
+                })
                 .collect(),
             max_distance: T::of(s.max_distance as f64),
             lattice: setup.lattice(),

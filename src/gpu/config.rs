@@ -72,7 +72,7 @@ impl GpuConfig {
         };
         let mut lights = [GpuLight::default(); Lighting::MAX_LIGHTS];
         for (g, l) in lights.iter_mut().zip(&lighting.lights) {
-            g.direction = l.direction.normalize().to_array();
+            g.direction = l.unit_direction().as_vec3().to_array();
             g.shadows = l.shadows as u32;
             g.color = l.color.to_array();
         }

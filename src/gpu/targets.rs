@@ -115,8 +115,8 @@ impl RenderTargets {
     /// targets at its size, so that
     /// [`Renderer::read_targets`](super::Renderer::read_targets) can read all three. The
     /// texture must be [`COLOR_FORMAT`] with `STORAGE_BINDING` and, for the readback,
-    /// `COPY_SRC`; for the fragment pass, also `RENDER_ATTACHMENT`, one mip level and
-    /// one layer.
+    /// `COPY_SRC`, one 2D image of one mip level and one layer; for the fragment pass,
+    /// also `RENDER_ATTACHMENT`.
     pub fn with_color(device: &wgpu::Device, color: wgpu::Texture) -> Result<RenderTargets> {
         check_color(&color)?;
         if !color.usage().contains(wgpu::TextureUsages::COPY_SRC) {
@@ -132,7 +132,8 @@ impl RenderTargets {
 
     /// Uses a caller's colour texture alone, made on `device`: depth and counters go to 1x1
     /// placeholders, so a view that is only drawn allocates nothing at its size. The
-    /// texture must be [`COLOR_FORMAT`] with `STORAGE_BINDING`. The fragment pass, which
+    /// texture must be [`COLOR_FORMAT`] with `STORAGE_BINDING`, one 2D image of one mip
+    /// level and one layer. The fragment pass, which
     /// draws all three planes at one size, refuses these targets.
     pub fn color_only(device: &wgpu::Device, color: wgpu::Texture) -> Result<RenderTargets> {
         check_color(&color)?;
@@ -210,12 +211,6 @@ impl RenderTargets {
     /// needs `RENDER_ATTACHMENT` as well, and depth and counters need their full planes,
     /// since the attachments of a render pass all have one size.
     pub(super) fn check_attachments(&self) -> Result<()> {
-        if self.color.mip_level_count() != 1 || self.color.depth_or_array_layers() != 1 {
-            return Err(GpuError::Target(
-                "the fragment pass needs a colour target of one mip level and one layer".into(),
-            )
-            .into());
-        }
         if !self.planes {
             return Err(GpuError::Target(
                 "the fragment pass draws depth and counters at the colour's size: use RenderTargets::with_color".into(),
@@ -288,6 +283,16 @@ fn check_color(color: &wgpu::Texture) -> Result<()> {
     }
     if !color.usage().contains(wgpu::TextureUsages::STORAGE_BINDING) {
         return Err(GpuError::Target("the colour target needs TextureUsages::STORAGE_BINDING".into()).into());
+    }
+    // The kernel writes one 2D image, through a view of the whole texture.
+    let (dimension, layers, mips, samples) =
+        (color.dimension(), color.depth_or_array_layers(), color.mip_level_count(), color.sample_count());
+    if dimension != wgpu::TextureDimension::D2 || layers != 1 || mips != 1 || samples != 1 {
+        return Err(GpuError::Target(format!(
+            "the colour target must be one 2D image of one mip level and one layer, not {dimension:?} with {layers} \
+             layers, {mips} mip levels and {samples} samples"
+        ))
+        .into());
     }
     Ok(())
 }

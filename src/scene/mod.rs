@@ -56,13 +56,48 @@ use crate::{Result, SceneError};
 /// # Ok(())
 /// # }
 /// ```
-#[derive(Clone, Debug)]
+#[derive(Debug)]
 pub struct Scene {
     /// Which scene this is, for its handles: another scene's are refused.
-    identity: u32,
+    identity: u64,
+    /// The scenes this one was cloned from, each with the nodes and materials it had
+    /// then: their handles to those name the same nodes here.
+    ancestors: Vec<Ancestor>,
     nodes: Vec<Node>,
     materials: Vec<Material>,
     roots: Vec<NodeId>,
+}
+
+/// A scene a clone came from: its identity, and its nodes' and materials' counts when it
+/// was cloned.
+#[derive(Clone, Copy, Debug)]
+struct Ancestor {
+    identity: u64,
+    nodes: usize,
+    materials: usize,
+}
+
+/// A clone is a scene of its own: the handles it makes are refused by the scene it came
+/// from, where they may name other nodes; it takes that scene's handles to the nodes and
+/// materials it had when cloned, which it shares.
+impl Clone for Scene {
+    fn clone(&self) -> Self {
+        let mut ancestors = self.ancestors.clone();
+        ancestors.push(Ancestor { identity: self.identity, nodes: self.nodes.len(), materials: self.materials.len() });
+        Scene {
+            identity: next_identity(),
+            ancestors,
+            nodes: self.nodes.clone(),
+            materials: self.materials.clone(),
+            roots: self.roots.clone(),
+        }
+    }
+}
+
+/// A scene identity no scene has had: a 64-bit count, which does not wrap.
+fn next_identity() -> u64 {
+    static NEXT: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(0);
+    NEXT.fetch_add(1, std::sync::atomic::Ordering::Relaxed)
 }
 
 impl Default for Scene {
@@ -79,12 +114,22 @@ impl PartialEq for Scene {
 }
 
 impl Scene {
-    /// An empty scene, with an identity of its own that its handles carry. (Identities
-    /// are a 32-bit count: they repeat after 2^32 scenes.)
+    /// An empty scene, with an identity of its own that its handles carry.
     pub fn new() -> Self {
-        static NEXT: std::sync::atomic::AtomicU32 = std::sync::atomic::AtomicU32::new(0);
-        let identity = NEXT.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
-        Scene { identity, nodes: Vec::new(), materials: Vec::new(), roots: Vec::new() }
+        Scene {
+            identity: next_identity(),
+            ancestors: Vec::new(),
+            nodes: Vec::new(),
+            materials: Vec::new(),
+            roots: Vec::new(),
+        }
+    }
+
+    /// Whether a handle to entry `index` that scene `scene` made is this scene's: its
+    /// own, or an ancestor's to an entry it had when cloned (`nodes` or materials).
+    fn takes(&self, scene: u64, index: usize, nodes: bool) -> bool {
+        scene == self.identity
+            || self.ancestors.iter().any(|a| a.identity == scene && index < if nodes { a.nodes } else { a.materials })
     }
 
     /// The handle of node `index` of this scene, in range or not.
@@ -207,8 +252,8 @@ impl Scene {
     /// The node behind a handle, or an error that names the call (`what`) it was passed to.
     fn lookup(&self, id: NodeId, what: &str) -> Result<&Node> {
         let target = format!("node {id}");
-        if id.scene() != self.identity {
-            return Err(SceneError::ForeignHandle { what: what.into(), target }.into());
+        if !self.takes(id.scene(), id.index(), true) {
+            return Err(self.unknown(id.scene(), what.into(), target));
         }
         self.nodes.get(id.index()).ok_or_else(|| SceneError::UnknownHandle { what: what.into(), target }.into())
     }
@@ -235,7 +280,7 @@ impl Scene {
 
     /// The error for a handle `target` used at `what` that this scene does not have:
     /// another scene's where `scene` is not this one's identity.
-    fn unknown(&self, scene: u32, what: String, target: String) -> crate::Error {
+    fn unknown(&self, scene: u64, what: String, target: String) -> crate::Error {
         match scene == self.identity {
             true => SceneError::UnknownHandle { what, target }.into(),
             false => SceneError::ForeignHandle { what, target }.into(),
@@ -248,7 +293,7 @@ impl Scene {
         match node.kind {
             NodeKind::Primitive { shape, material } => {
                 shape.validate().map_err(field_err)?;
-                if material.scene() != self.identity || material.index() >= self.materials.len() {
+                if !self.takes(material.scene(), material.index(), false) || material.index() >= self.materials.len() {
                     let (what, target) = (format!("node {id} `material`"), format!("material {material}"));
                     return Err(self.unknown(material.scene(), what, target));
                 }
@@ -256,7 +301,7 @@ impl Scene {
             NodeKind::Blend { blend, a, b } => {
                 blend.validate().map_err(field_err)?;
                 for (field, child) in [("a", a), ("b", b)] {
-                    if child.scene() != self.identity || child.index() >= id.index() {
+                    if !self.takes(child.scene(), child.index(), true) || child.index() >= id.index() {
                         return Err(self.unknown(
                             child.scene(),
                             format!("node {id} `{field}`"),

@@ -11,12 +11,12 @@ macro_rules! handle {
         #[derive(Clone, Copy)]
         pub struct $name {
             index: u32,
-            scene: u32,
+            scene: u64,
         }
 
         impl $name {
             /// Position `index` of the scene whose identity is `scene`.
-            pub(super) fn new(index: u32, scene: u32) -> Self {
+            pub(super) fn new(index: u32, scene: u64) -> Self {
                 $name { index, scene }
             }
 
@@ -26,7 +26,7 @@ macro_rules! handle {
             }
 
             /// The identity of the scene that made it.
-            pub(super) fn scene(self) -> u32 {
+            pub(super) fn scene(self) -> u64 {
                 self.scene
             }
         }

@@ -225,6 +225,14 @@ pub struct DirectionalLight {
     pub shadows: bool,
 }
 
+impl DirectionalLight {
+    /// The unit direction towards the light, normalised in `f64`, where no `f32` length
+    /// overflows or underflows.
+    pub fn unit_direction(&self) -> glam::DVec3 {
+        self.direction.as_dvec3().normalize()
+    }
+}
+
 /// `true`, for serde's defaults (`settings.rs` uses it too).
 pub(super) fn yes() -> bool {
     true
@@ -279,7 +287,7 @@ impl Lighting {
         for (i, l) in self.lights.iter().enumerate() {
             let field = format!("lights[{i}].direction");
             check_each(&field, l.direction.to_array(), AXES, check_finite).map_err(|e| setting("lighting", e))?;
-            if l.direction.length_squared() == 0.0 {
+            if l.direction.as_dvec3().length_squared() == 0.0 {
                 return bad(field, "must not be zero".into());
             }
             check_each(&format!("lights[{i}].color"), l.color.to_array(), CHANNELS, check_color)

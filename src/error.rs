@@ -62,7 +62,8 @@ pub enum SceneError {
         /// The handle.
         target: String,
     },
-    /// A handle made by another scene (and not by a clone of this one).
+    /// A handle made by another scene: not this one, nor one it was cloned from before
+    /// the node or material existed (a clone's own handles are refused by its original).
     #[error("{what} refers to {target} of another scene: a scene takes only its own handles")]
     ForeignHandle {
         /// Where the handle was used.

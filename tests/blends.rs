@@ -402,7 +402,8 @@ fn validation_names_k() {
             other => panic!("{blend:?}: expected InvalidNode, got {other:?}"),
         }
     }
-    // A clone accepts the scene's handles, so its later nodes' handles reach the rule.
+    // A clone accepts the scene's handles, and its later nodes' handles are its own: the
+    // scene refuses them as another scene's.
     let mut bigger = p.scene.clone();
     let mut later = p.a;
     for _ in 0..3 {
@@ -410,6 +411,6 @@ fn validation_names_k() {
     }
     assert!(matches!(
         p.scene.add_blend(Blend::union(), p.a, later),
-        Err(Error::Scene(SceneError::UnknownHandle { .. }))
+        Err(Error::Scene(SceneError::ForeignHandle { .. }))
     ));
 }

@@ -622,6 +622,43 @@ fn a_lost_device_is_reported_and_a_new_renderer_draws_the_same_picture() {
     assert!(after.depth.iter().zip(&before.depth).all(|(a, b)| a.to_bits() == b.to_bits()));
 }
 
+/// A lost device is an error, not a panic, in each way a renderer writes its buffers
+/// after the loss (issue 31): upload then render; a render that must rebase the tape for
+/// a far eye; a larger render, which needs larger buffers; and an encode after an encode
+/// was submitted.
+#[test]
+fn every_write_after_a_lost_device_is_an_error() {
+    let Some(adapter) = adapter() else { return };
+    let f = SceneFile::load("examples/scenes/primitives.json").unwrap();
+    let s = RenderSettings { width: 32, height: 24, ..f.settings };
+    let tape = Tape::compile(&f.scene).unwrap();
+    let far =
+        Camera { eye: f.camera.eye + Vec3::new(3000.0, 0.0, 0.0), target: Vec3::new(3000.0, 0.0, 0.0), ..f.camera };
+    let larger = RenderSettings { width: 96, height: 72, ..s };
+    for case in ["upload, render", "rebasing render", "larger render", "encode"] {
+        let (device, queue) = pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor::default())).unwrap();
+        let mut r = Renderer::new(&device, &queue).unwrap();
+        r.upload(&tape).unwrap();
+        let targets = RenderTargets::new(&device, 32, 24).unwrap();
+        if case != "upload, render" {
+            let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor::default());
+            r.encode(&mut encoder, &targets, &f.camera, &f.lighting, &s).unwrap();
+            queue.submit([encoder.finish()]);
+        }
+        device.destroy();
+        let result = match case {
+            "upload, render" => r.render(&f.camera, &f.lighting, &s).map(drop),
+            "rebasing render" => r.render(&far, &f.lighting, &s).map(drop),
+            "larger render" => r.render(&f.camera, &f.lighting, &larger).map(drop),
+            _ => {
+                let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor::default());
+                r.encode(&mut encoder, &targets, &f.camera, &f.lighting, &s)
+            }
+        };
+        assert!(matches!(result, Err(Error::Gpu(_))), "{case}: expected a GPU error, got {result:?}");
+    }
+}
+
 /// A tape larger than the device's storage-buffer binding limit is refused on upload,
 /// and the scene uploaded before it stays.
 #[test]

@@ -7,6 +7,7 @@ use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 
 use super::config::GpuConfig;
+use super::device::block_on_scope;
 use crate::{GpuError, Result};
 
 /// The sets of buffers, each in flight or free.
@@ -80,8 +81,12 @@ impl DispatchBuffers {
         if set.tiles.size() < bytes.len() as u64 {
             set.tiles = tile_buffer(device, bytes.len() as u64);
         }
+        // On a lost device the buffers are invalid, and writing them is an error, not a
+        // panic in wgpu's handler.
+        let scope = device.push_error_scope(wgpu::ErrorFilter::Validation);
         queue.write_buffer(&set.config, 0, bytemuck::bytes_of(config));
         queue.write_buffer(&set.tiles, 0, bytes);
+        block_on_scope(scope)?;
         set.busy.store(true, Ordering::Release);
         let busy = Arc::clone(&set.busy);
         encoder.on_submitted_work_done(move || busy.store(false, Ordering::Release));

@@ -100,11 +100,15 @@ fn write(
         && buffer.size() >= size
     {
         let mut written = 0;
+        // On a lost device the buffer is invalid, and writing it is an error, not a panic
+        // in wgpu's handler.
+        let scope = device.push_error_scope(wgpu::ErrorFilter::Validation);
         for run in changed_runs(old, &packed) {
             let bytes = &packed[run.start * 4..run.end * 4];
             queue.write_buffer(buffer, run.start as u64 * 4, bytes);
             written += bytes.len() as u64;
         }
+        block_on_scope(scope)?;
         return Ok((buffer.clone(), packed, written));
     }
     let buffer = {
@@ -118,7 +122,9 @@ fn write(
         block_on_scope(scope)?;
         buffer
     };
+    let scope = device.push_error_scope(wgpu::ErrorFilter::Validation);
     queue.write_buffer(&buffer, 0, &packed);
+    block_on_scope(scope)?;
     Ok((buffer, packed, size))
 }
 

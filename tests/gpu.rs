@@ -966,33 +966,66 @@ fn foreign_unreadable_or_layered_targets_are_refused() {
 
 /// Two and eight views encoded into one encoder, each into targets of its own before a
 /// single submission, each show their own camera: byte for byte what a separate `render`
-/// of that view gives.
+/// of that view gives. Near the world origin the views share the tape's buffer; far from
+/// it (a scene at x = 1100 seen by two eyes 6.4 cm apart, and one at x = 3000 seen by
+/// eight eyes around it), where each eye rebases the tape, each view still reads its own
+/// (issue 31).
 #[test]
 fn views_encoded_before_one_submission_keep_their_cameras() {
     let Some(mut r) = shared() else { return };
     let f = SceneFile::load("examples/scenes/primitives.json").unwrap();
-    r.upload(&Tape::compile(&f.scene).unwrap()).unwrap();
     let s = RenderSettings { width: 40, height: 30, ..f.settings };
-    for views in [2, 8] {
-        let cameras: Vec<Camera> = (0..views)
+    let ring = |centre: Vec3, views: usize| -> Vec<Camera> {
+        (0..views)
             .map(|i| {
                 let a = i as f32 * std::f32::consts::TAU / views as f32;
-                Camera { eye: Vec3::new(6.0 * a.sin(), 3.0, 6.0 * a.cos()), ..f.camera }
+                Camera { eye: centre + Vec3::new(6.0 * a.sin(), 3.0, 6.0 * a.cos()), target: centre, ..f.camera }
             })
-            .collect();
+            .collect()
+    };
+    let at = |x: f32| Vec3::new(x, 0.0, 0.0);
+    let eyes = |x: f32| -> Vec<Camera> {
+        [-0.032, 0.032].map(|dx| Camera { eye: at(x) + Vec3::new(dx, 1.0, 6.0), target: at(x), ..f.camera }).to_vec()
+    };
+    let cases =
+        [(0.0, ring(Vec3::ZERO, 2)), (0.0, ring(Vec3::ZERO, 8)), (1100.0, eyes(1100.0)), (3000.0, ring(at(3000.0), 8))];
+    for (x, cameras) in cases {
+        r.upload(&Tape::compile(&far_shapes(x)).unwrap()).unwrap();
+        let views = cameras.len();
         let targets: Vec<RenderTargets> = (0..views).map(|_| RenderTargets::new(r.device(), 40, 30).unwrap()).collect();
         let mut encoder = r.device().create_command_encoder(&wgpu::CommandEncoderDescriptor::default());
         for (camera, t) in cameras.iter().zip(&targets) {
             r.encode(&mut encoder, t, camera, &f.lighting, &s).unwrap();
         }
         r.queue().submit([encoder.finish()]);
+        let mut shown = 0;
         for (i, (camera, t)) in cameras.iter().zip(&targets).enumerate() {
             let encoded = r.read_targets(t).unwrap();
             let alone = r.render(camera, &f.lighting, &s).unwrap();
-            assert_eq!(encoded.color, alone.color.as_raw().as_slice(), "view {i} of {views}: colour");
-            assert_eq!(encoded.depth, alone.depth, "view {i} of {views}: depth");
+            assert_eq!(encoded.color, alone.color.as_raw().as_slice(), "x = {x}, view {i} of {views}: colour");
+            assert_eq!(encoded.depth, alone.depth, "x = {x}, view {i} of {views}: depth");
+            shown += usize::from(alone.depth.iter().any(|d| d.is_finite()));
         }
+        assert_eq!(shown, views, "x = {x}: every view shows the shapes");
     }
+}
+
+/// A sphere, a box, a torus and a capsule around `(x, 0, 0)`.
+fn far_shapes(x: f32) -> Scene {
+    let mut s = Scene::new();
+    let m = s.add_material(Material::new(Vec3::new(0.8, 0.4, 0.2))).unwrap();
+    let shapes = [
+        (Primitive::Sphere { radius: 0.6 }, Vec3::new(-1.2, 0.0, 0.0)),
+        (Primitive::Box { half_extents: Vec3::splat(0.4) }, Vec3::new(1.2, 0.0, 0.0)),
+        (Primitive::Torus { major_radius: 0.5, minor_radius: 0.15 }, Vec3::new(0.0, 0.0, -1.2)),
+        (Primitive::VerticalCapsule { half_height: 0.4, radius: 0.2 }, Vec3::new(0.0, 0.0, 1.2)),
+    ];
+    for (shape, offset) in shapes {
+        let id = s.add_primitive(shape, m).unwrap();
+        s.set_transform(id, Transform::from_translation(Vec3::new(x, 0.0, 0.0) + offset)).unwrap();
+        s.add_root(id).unwrap();
+    }
+    s
 }
 
 /// A light's direction may have any non-zero length within f32's range (issue 31):

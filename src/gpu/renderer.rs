@@ -163,8 +163,10 @@ impl Renderer {
     /// The renderer keeps a copy of the tape: the buffer holds it rebased to an origin
     /// near the eye last rendered ([`docs::stability`](crate::docs::stability)), so that
     /// coordinates near the camera keep their f32 precision far from the world origin. A
-    /// render that needs another origin rewrites the buffer; so two dispatches encoded
-    /// with different origins before one submission both see the last one's buffer.
+    /// render that needs another origin rewrites the buffer, or writes a new one where
+    /// encoded work still reads it ([`Renderer::encode`]). An upload writes into the
+    /// buffer as it is: a view encoded before an edit and submitted after it draws the
+    /// edit.
     ///
     /// A tape that fails to upload (too large for the device, say) leaves the last one
     /// uploaded in place.
@@ -219,9 +221,10 @@ impl Renderer {
     ///
     /// Each dispatch gets buffers of its own for the camera, settings and tile lists, so
     /// several views can be encoded before one submission. They share the tape's buffer,
-    /// which holds the tape rebased near the last eye ([`Renderer::upload`]): views whose
-    /// eyes are far from the world origin and far apart need a submission each. The
-    /// first `encode` of a kernel builds its pipeline;
+    /// which holds the tape rebased near the eye ([`Renderer::upload`]), where they can:
+    /// a view whose eye needs another origin while encoded work still reads the buffer
+    /// gets a new one, so each view reads the tape it was encoded with. The first
+    /// `encode` of a kernel builds its pipeline;
     /// [`Renderer::prepare`] builds it beforehand. Once the submission has completed,
     /// [`Renderer::last_gpu_ms`] has its GPU time.
     ///
@@ -395,7 +398,9 @@ impl Renderer {
         if let Some((t, slot)) = slot {
             t.resolve(encoder, slot);
         }
-        block_on_scope(scope)
+        block_on_scope(scope)?;
+        scene.read_by(encoder);
+        Ok(())
     }
 
     /// The GPU time, in milliseconds, of the newest dispatch whose timestamps have come

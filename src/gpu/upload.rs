@@ -1,6 +1,9 @@
 //! A scene on the device: the uploaded tape, the copy in the storage buffer rebased to an
 //! origin near the eye, and what its pipeline is keyed on.
 
+use std::sync::Arc;
+use std::sync::atomic::{AtomicUsize, Ordering};
+
 use glam::DVec3;
 
 use super::device::block_on_scope;
@@ -29,6 +32,11 @@ pub(super) struct Uploaded {
     pub loop_iterations: u64,
     /// Per object, the loop iterations of its evaluation at most.
     pub object_iterations: Vec<u64>,
+    /// The encodes whose work reads `buffer` and has not completed: a rebase while there
+    /// are any writes a new buffer, so that each of them reads the tape it was encoded
+    /// with (an encode that is never submitted keeps the count up, and rebases then write
+    /// new buffers).
+    pub readers: Arc<AtomicUsize>,
 }
 
 impl Uploaded {
@@ -58,17 +66,50 @@ impl Uploaded {
             false => 0,
         };
         let loop_iterations = (tape.len() as u64 + 1).max(object_iterations.iter().sum::<u64>() + walk);
-        Ok(Uploaded { tape, rebased, origin, buffer, packed, written, kind, key, loop_iterations, object_iterations })
+        // A new buffer has no readers yet; the last one's keeps its own.
+        let readers = match last {
+            Some(l) if l.buffer == buffer => Arc::clone(&l.readers),
+            _ => Arc::default(),
+        };
+        Ok(Uploaded {
+            tape,
+            rebased,
+            origin,
+            buffer,
+            packed,
+            written,
+            kind,
+            key,
+            loop_iterations,
+            object_iterations,
+            readers,
+        })
     }
 
-    /// Makes the buffer hold the tape rebased to `origin`; on an error it is unchanged.
+    /// Records that the work of `encoder` reads the buffer, until it completes.
+    pub fn read_by(&self, encoder: &mut wgpu::CommandEncoder) {
+        self.readers.fetch_add(1, Ordering::AcqRel);
+        let readers = Arc::clone(&self.readers);
+        encoder.on_submitted_work_done(move || {
+            readers.fetch_sub(1, Ordering::AcqRel);
+        });
+    }
+
+    /// Makes the buffer hold the tape rebased to `origin`, a new buffer where encoded work
+    /// still reads this one; on an error it is unchanged.
     pub fn rebase(&mut self, device: &wgpu::Device, queue: &wgpu::Queue, origin: DVec3) -> Result<()> {
         if self.origin == origin {
             return Ok(());
         }
         let rebased = self.tape.rebased(origin);
         let key = KernelKey::for_tape(&rebased, self.kind, 1)?;
-        let (buffer, packed, written) = write(device, queue, &rebased, Some((&self.buffer, &self.packed)))?;
+        // Work encoded with the buffer as it is keeps it: the rebase goes to a new one.
+        let free = self.readers.load(Ordering::Acquire) == 0;
+        let (buffer, packed, written) =
+            write(device, queue, &rebased, free.then_some((&self.buffer, &self.packed[..])))?;
+        if buffer != self.buffer {
+            self.readers = Arc::default();
+        }
         (self.rebased, self.origin, self.key, self.buffer) = (rebased, origin, key, buffer);
         (self.packed, self.written) = (packed, written);
         Ok(())

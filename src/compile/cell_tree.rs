@@ -253,9 +253,11 @@ impl Build {
     /// shorter too; else the object's own instructions. Away from it, the leaf is made by
     /// [`Build::store_far`].
     fn leaf(&mut self, node: usize, cell: Pruned, parent: &mut Parent, held: &mut usize, len: usize, m: f64) {
-        // Lipschitz: the code the cell pruned is at least value - lip |p - c| everywhere,
-        // and the leaf's code (or that code itself) within the leaf's error of it.
-        let bound = if cell.lip == 1.0 { cell.value - m - cell.error.value } else { f64::NEG_INFINITY };
+        // Lipschitz: the code the cell pruned is at least value - lip |p - c| everywhere;
+        // the leaf's code lies within the leaf's error of it, and the object's own code
+        // (which a leaf may fall back to) within the ancestors' error.
+        let slack = m + cell.error.value + parent.error.value;
+        let bound = if cell.lip == 1.0 { cell.value - slack } else { f64::NEG_INFINITY };
         if cell.value - cell.lip * cell.radius > 0.0 {
             // Away from the surface the march steps on the bound, and only shadows, normals
             // and materials run the code: such leaves store theirs last, shortest first.

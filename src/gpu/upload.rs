@@ -2,7 +2,6 @@
 //! origin near the eye, and what its pipeline is keyed on.
 
 use std::sync::Arc;
-use std::sync::atomic::{AtomicUsize, Ordering};
 
 use glam::DVec3;
 
@@ -32,11 +31,10 @@ pub(super) struct Uploaded {
     pub loop_iterations: u64,
     /// Per object, the loop iterations of its evaluation at most.
     pub object_iterations: Vec<u64>,
-    /// The encodes whose work reads `buffer` and has not completed: a rebase while there
-    /// are any writes a new buffer, so that each of them reads the tape it was encoded
-    /// with (an encode that is never submitted keeps the count up, and rebases then write
-    /// new buffers).
-    pub readers: Arc<AtomicUsize>,
+    /// A token that each encode reading `buffer` holds until its work completes (or its
+    /// encoder is dropped): a rebase while any holds it writes a new buffer, so that each
+    /// reads the tape it was encoded with.
+    pub readers: Arc<()>,
 }
 
 impl Uploaded {
@@ -88,11 +86,8 @@ impl Uploaded {
 
     /// Records that the work of `encoder` reads the buffer, until it completes.
     pub fn read_by(&self, encoder: &mut wgpu::CommandEncoder) {
-        self.readers.fetch_add(1, Ordering::AcqRel);
-        let readers = Arc::clone(&self.readers);
-        encoder.on_submitted_work_done(move || {
-            readers.fetch_sub(1, Ordering::AcqRel);
-        });
+        let token = Arc::clone(&self.readers);
+        encoder.on_submitted_work_done(move || drop(token));
     }
 
     /// Makes the buffer hold the tape rebased to `origin`, a new buffer where encoded work
@@ -104,7 +99,7 @@ impl Uploaded {
         let rebased = self.tape.rebased(origin);
         let key = KernelKey::for_tape(&rebased, self.kind, 1)?;
         // Work encoded with the buffer as it is keeps it: the rebase goes to a new one.
-        let free = self.readers.load(Ordering::Acquire) == 0;
+        let free = Arc::strong_count(&self.readers) == 1;
         let (buffer, packed, written) =
             write(device, queue, &rebased, free.then_some((&self.buffer, &self.packed[..])))?;
         if buffer != self.buffer {

@@ -179,11 +179,12 @@ pub(super) fn choose(
     let (over_q, over_p) = (q.lo - p.hi, p.lo - q.hi);
     for (x, keep, ok) in [(over_q, Keep::A, true), (over_p, Keep::B, f.drop_first)] {
         if ok && x >= 0.0 {
-            let (cost, share) = (gain * kern.dev(x), gain * kern.far_weight(x));
+            let dev = kern.dev(x);
+            let (cost, share) = (gain * dev, gain * kern.far_weight(x));
             if cost <= left.value && share <= left.weight {
                 left.value -= cost;
                 left.weight -= share;
-                return Choice { keep, gains: (gain, gain), dev: kern.dev(x), share };
+                return Choice { keep, gains: (gain, gain), dev, share };
             }
         }
     }

@@ -62,13 +62,7 @@ fn sd_capsule(p: vec3f, w: u32) -> f32 {
     let c0 = param(w);
     let c1 = param(w + 1u);
     let pa = p - c0.xyz;
-    let ba = c1.xyz - c0.xyz;
-    let bb = dot(ba, ba);
-    var h = 0.0;
-    if (bb > 0.0) {
-        h = clamp(dot(pa, ba) / bb, 0.0, 1.0);
-    }
-    return length(pa - ba * h) - c0.w;
+    return length(pa - c1.xyz * clamp(dot(pa, c1.xyz), 0.0, c1.w)) - c0.w;
 }
 
 fn sd_vertical_capsule(p: vec3f, w: u32) -> f32 {
@@ -87,13 +81,18 @@ fn sd_rounded_cylinder(p: vec3f, w: u32) -> f32 {
 }
 
 fn sd_ellipsoid(p: vec3f, w: u32) -> f32 {
-    let r = param(w).xyz;
-    let k0 = length(p / r);
-    let k1 = length(p / (r * r));
-    if (k1 > 0.0) {
-        return k0 * (k0 - 1.0) / k1;
+    let c = param(w);
+    let a = max(abs(p.x), max(abs(p.y), abs(p.z)));
+    if (a == 0.0) {
+        return -c.w;
     }
-    return -min(r.x, min(r.y, r.z));
+    let u = p / a * c.xyz;
+    let su = max(abs(u.x), max(abs(u.y), abs(u.z)));
+    let uh = u / su;
+    let wv = uh * c.xyz;
+    let sw = max(abs(wv.x), max(abs(wv.y), abs(wv.z)));
+    let lu = length(uh);
+    return lu * (a * su * lu - c.w) / (sw * length(wv / sw));
 }
 
 // (-cos 30°, sin 30°, tan 30°). A module-scope constant: a function-scope `let` of a

@@ -268,6 +268,12 @@ fn values_beyond_f32_are_refused() {
     let one = scene.add_primitive(Primitive::Sphere { radius: 1.0 }, m).unwrap();
     let tiny = Primitive::Ellipsoid { radii: Vec3::new(1e-40, 1.0, 1.0) };
     assert_eq!(invalid_field(scene.add_primitive(tiny, m)), (1, "radii.x".into()));
+    // Radii 2^126 apart are the most the f32 path scales by: 1.2e-38 (just over f32's
+    // smallest normal) beside 2 is over it, beside 1 within it.
+    let flat = Primitive::Ellipsoid { radii: Vec3::new(1.2e-38, 2.0, 1.0) };
+    assert_eq!(invalid_field(scene.add_primitive(flat, m)), (1, "radii".into()));
+    let within = Primitive::Ellipsoid { radii: Vec3::new(1.2e-38, 1.0, 1.0) };
+    assert!(scene.clone().add_primitive(within, m).is_ok());
     assert_eq!(invalid_field(scene.add_primitive(Primitive::Sphere { radius: 1e-40 }, m)), (1, "radius".into()));
     let e = scene.set_transform(one, Transform::from_scale(1e-40)).unwrap_err().to_string();
     assert!(e.contains("transform.scale") && e.contains("smallest normal"), "{e}");

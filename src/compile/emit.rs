@@ -8,7 +8,7 @@ use glam::{DMat3, DQuat, DVec3};
 use rustc_hash::FxHashMap;
 
 use super::{Bvh, FeatureSet, Instr, InverseTransform, MIN_PRUNED_LEN, Object, Prune, Tape, primitive_params};
-use crate::scene::{Blend, BlendOp, Bounds, NodeId, NodeKind, Scene};
+use crate::scene::{Blend, BlendOp, Bounds, NodeId, NodeKind, Primitive, Scene};
 use crate::{Result, SceneError};
 
 /// The composed scales the `f32` path represents, 2^-63 to 2^63: the squares of a scale
@@ -227,12 +227,23 @@ impl Tape {
                     let world = parent.then_node(id, &n.transform)?;
                     match n.kind {
                         NodeKind::Primitive { shape, material } => {
-                            let param = *param_ids[id.index()].get_or_insert_with(|| {
-                                let at = tape.params.len() as u32;
-                                tape.params.extend(primitive_params(&shape));
-                                at
-                            });
-                            let transform = (!world.is_identity()).then(|| {
+                            // A plane is unbounded, so it can pass near the camera while
+                            // its frame's origin is far away: its frame is folded into a
+                            // world plane here, in f64.
+                            let plane = matches!(shape, Primitive::Plane { .. }) && !world.is_identity();
+                            let param = if plane {
+                                let q = primitive_params(&shape);
+                                let (n, c) = world.inverse().world_plane(DVec3::new(q[0], q[1], q[2]), q[3]);
+                                tape.params.extend([n.x, n.y, n.z, c]);
+                                tape.params.len() as u32 - 4
+                            } else {
+                                *param_ids[id.index()].get_or_insert_with(|| {
+                                    let at = tape.params.len() as u32;
+                                    tape.params.extend(primitive_params(&shape));
+                                    at
+                                })
+                            };
+                            let transform = (!plane && !world.is_identity()).then(|| {
                                 tape.features.transforms = true;
                                 let inv = world.inverse();
                                 let key = transform_key(&inv);

@@ -20,7 +20,10 @@ pub fn primitive_params(shape: &Primitive) -> Vec<f64> {
             vec![f(major_radius), f(minor_radius), a.sin(), a.cos()]
         }
         Primitive::Capsule { a, b, radius } => {
-            vec![f(a.x), f(a.y), f(a.z), f(radius), f(b.x), f(b.y), f(b.z)]
+            let (a, ba) = (a.as_dvec3(), b.as_dvec3() - a.as_dvec3());
+            let len = ba.length();
+            let u = if len > 0.0 { ba / len } else { ba };
+            vec![a.x, a.y, a.z, f(radius), u.x, u.y, u.z, len]
         }
         Primitive::VerticalCapsule { half_height, radius } | Primitive::Cylinder { half_height, radius } => {
             vec![f(half_height), f(radius)]
@@ -28,7 +31,10 @@ pub fn primitive_params(shape: &Primitive) -> Vec<f64> {
         Primitive::RoundedCylinder { half_height, radius, rounding } => {
             vec![f(half_height), f(radius), f(rounding)]
         }
-        Primitive::Ellipsoid { radii: r } => vec![f(r.x), f(r.y), f(r.z)],
+        Primitive::Ellipsoid { radii: r } => {
+            let m = f(r.min_element());
+            vec![m / f(r.x), m / f(r.y), m / f(r.z), m]
+        }
         Primitive::HexPrism { apothem, half_length } => vec![f(apothem), f(half_length)],
         Primitive::TriPrism { radius, half_length } => vec![f(radius), f(half_length)],
         Primitive::Cone { radius, height } => vec![f(radius), f(height)],

@@ -27,9 +27,9 @@ impl Tape {
     /// the scene is from the world origin.
     ///
     /// The offsets are folded in f64 here: each transform's offset gains `matrix * origin`,
-    /// untransformed primitives get a shared translation, prune spheres move, and every plane becomes a world
-    /// plane with its offset folded (a plane is unbounded, so it can pass near the camera
-    /// while its own frame's origin is far away). Bounds move by `-origin`. The
+    /// untransformed primitives get a shared translation, prune spheres move, and every
+    /// plane, a world plane since the compile, gets `dot(n, origin)` on its offset. Bounds
+    /// move by `-origin`. The
     /// instruction stream, its opcodes and the stack depth are unchanged.
     pub(crate) fn rebased(&self, origin: DVec3) -> Tape {
         let mut tape = self.clone();
@@ -43,15 +43,11 @@ impl Tape {
         for ins in &mut tape.instrs {
             match ins {
                 Instr::Primitive { kind: PrimitiveKind::Plane, param, transform, .. } => {
+                    // The compile folds every plane's frame into a world plane.
+                    debug_assert!(transform.is_none());
                     let q = &self.params[*param as usize..];
                     let (n, c) = (DVec3::new(q[0], q[1], q[2]), q[3]);
-                    // In world space the plane is `dot(s M^T n, p) + s (dot(n, offset) + c)`.
-                    let (n, c) = match transform.map(|t| &self.transforms[t as usize]) {
-                        Some(t) => ((t.matrix.transpose() * n) * t.scale, t.scale * (n.dot(t.offset) + c)),
-                        None => (n, c),
-                    };
                     *param = tape.params.len() as u32;
-                    *transform = None;
                     tape.params.extend([n.x, n.y, n.z, c + n.dot(origin)]);
                 }
                 Instr::Prune { param, .. } => {

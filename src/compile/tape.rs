@@ -91,6 +91,13 @@ impl InverseTransform {
     pub fn new(matrix: DMat3, offset: DVec3, scale: f64) -> Self {
         InverseTransform { matrix, offset, scale, translation_only: matrix == DMat3::IDENTITY && scale == 1.0 }
     }
+
+    /// The world plane `dot(n', p) + c'` of the local plane `dot(n, q) + c` in this frame:
+    /// `n' = scale M^T n` and `c' = scale (dot(n, offset) + c)`, in f64, so that a plane
+    /// whose frame is far away keeps its place (`T - T` cancels here, not in `f32`).
+    pub(crate) fn world_plane(&self, n: DVec3, c: f64) -> (DVec3, f64) {
+        ((self.matrix.transpose() * n) * self.scale, self.scale * (n.dot(self.offset) + c))
+    }
 }
 
 /// One root of the scene: the instructions `start..end` of the tape compute its distance

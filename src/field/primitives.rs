@@ -23,11 +23,11 @@ pub fn primitive<T: Real>(kind: PrimitiveKind, p: V3<T>, q: &[f64]) -> T {
             (p.dot(p) + ra * ra - T::of(2.0) * ra * k).max(T::ZERO).sqrt() - rb
         }
         PrimitiveKind::Capsule => {
-            let (a, r, b) = (v3(c(0), c(1), c(2)), c(3), v3(c(4), c(5), c(6)));
-            let (pa, ba) = (p - a, b - a);
-            let bb = ba.dot(ba);
-            let h = if bb > T::ZERO { (pa.dot(ba) / bb).clamp(T::ZERO, T::ONE) } else { T::ZERO };
-            (pa - ba * h).length() - r
+            // The segment from `a` along the unit `u` for `len`: no squared length, which
+            // would overflow for a segment longer than 1.8e19.
+            let (a, r, u, len) = (v3(c(0), c(1), c(2)), c(3), v3(c(4), c(5), c(6)), c(7));
+            let pa = p - a;
+            (pa - u * pa.dot(u).clamp(T::ZERO, len)).length() - r
         }
         PrimitiveKind::VerticalCapsule => {
             let h = c(0);
@@ -43,10 +43,21 @@ pub fn primitive<T: Real>(kind: PrimitiveKind, p: V3<T>, q: &[f64]) -> T {
             rect_outside(d) - rb
         }
         PrimitiveKind::Ellipsoid => {
-            let r = v3(c(0), c(1), c(2));
-            let k0 = p.div_v(r).length();
-            let k1 = p.div_v(r.mul_v(r)).length();
-            if k1 > T::ZERO { k0 * (k0 - T::ONE) / k1 } else { -r.min_elem() }
+            // The bound `k0 (k0 - 1) / k1`, `k0 = |p / r|`, `k1 = |p / r^2|`, in terms that
+            // stay in f32's range however thin the ellipsoid (`docs/stability.md`,
+            // Shapes past f32's range): `iota = m / r` for the smallest radius `m`.
+            let (iota, m) = (v3(c(0), c(1), c(2)), c(3));
+            let a = p.abs().max_elem();
+            if a == T::ZERO {
+                return -m;
+            }
+            let u = p.div_v(V3::splat(a)).mul_v(iota);
+            let su = u.abs().max_elem();
+            let uh = u.div_v(V3::splat(su));
+            let w = uh.mul_v(iota);
+            let sw = w.abs().max_elem();
+            let lu = uh.length();
+            lu * (a * su * lu - m) / (sw * w.div_v(V3::splat(sw)).length())
         }
         PrimitiveKind::HexPrism => {
             let (h, len) = (c(0), c(1));

@@ -5,6 +5,10 @@ use serde::{Deserialize, Serialize};
 
 use super::{AXES, FieldError, check_each, check_finite, check_non_negative, check_positive};
 
+/// The most an ellipsoid's largest radius may be of its smallest: 2^126, the range of
+/// normal `f32`s, in which `min / r` stays normal.
+const ELLIPSOID_MAX_RATIO: f64 = (1u128 << 126) as f64;
+
 /// A primitive shape in its own local frame, centred on the origin unless noted.
 ///
 /// Sizes are in local units. Every variant documents whether its distance is exact (a true
@@ -88,7 +92,8 @@ pub enum Primitive {
     },
     /// An axis-aligned ellipsoid. A bound, not exact.
     Ellipsoid {
-        /// Semi-axes; each must be positive.
+        /// Semi-axes; each must be positive, and the largest at most 2^126 times the
+        /// smallest.
         radii: Vec3,
     },
     /// A hexagonal prism along z. Exact.
@@ -232,7 +237,19 @@ impl Primitive {
                 check_non_negative("rounding", rounding)?;
                 check_at_most("rounding", rounding, radius.min(half_height), "radius and half_height")
             }
-            Primitive::Ellipsoid { radii } => check_each("radii", radii.to_array(), AXES, check_positive),
+            Primitive::Ellipsoid { radii } => {
+                check_each("radii", radii.to_array(), AXES, check_positive)?;
+                // The f32 path scales by `min / r` (`field::primitive`), a normal f32 within
+                // this ratio.
+                let ratio = radii.max_element() as f64 / radii.min_element() as f64;
+                if ratio > ELLIPSOID_MAX_RATIO {
+                    let reason = format!(
+                        "the largest may be at most 2^126 times the smallest (f32's normal range), not {ratio:e} times"
+                    );
+                    return Err(FieldError::new("radii", reason));
+                }
+                Ok(())
+            }
             Primitive::HexPrism { apothem, half_length } => {
                 check_non_negative("apothem", apothem)?;
                 check_non_negative("half_length", half_length)

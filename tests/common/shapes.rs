@@ -25,6 +25,13 @@ pub enum Shape {
         c: DVec3,
         r: f64,
     },
+    /// The points within `r` of the segment from `a` along the unit `u` for `len`.
+    Capsule {
+        a: DVec3,
+        u: DVec3,
+        len: f64,
+        r: f64,
+    },
 }
 
 impl Shape {
@@ -41,6 +48,10 @@ impl Shape {
                 let q = p - c;
                 let radial = (q.x.hypot(q.z) - r).max(0.0);
                 radial.hypot(q.y)
+            }
+            Shape::Capsule { a, u, len, r } => {
+                let q = p - a;
+                (q - u * q.dot(u).clamp(0.0, len)).length() - r
             }
         }
     }
@@ -98,6 +109,19 @@ impl Shape {
                 let q = o + d * t - c;
                 (d.y != 0.0 && t >= 0.0 && q.x.hypot(q.z) <= r).then(|| (t, DVec3::new(0.0, -d.y.signum(), 0.0)))
             }
+            Shape::Capsule { a, u, len, r } => {
+                // The infinite cylinder about the axis, where its hit projects inside the
+                // segment, and the spheres at both ends: the nearest of them.
+                let ends = [a, a + u * len].map(|c| Shape::Sphere { c, r }.hit(o, d));
+                let (oa, dp) = (o - a - u * (o - a).dot(u), d - u * d.dot(u));
+                let (qa, qb, qc) = (dp.length_squared(), oa.dot(dp), oa.length_squared() - r * r);
+                let disc = qb * qb - qa * qc;
+                let body = (qa > 0.0 && disc >= 0.0)
+                    .then(|| (-qb - disc.sqrt()) / qa)
+                    .filter(|&t| t >= 0.0 && (0.0..=len).contains(&(o + d * t - a).dot(u)))
+                    .map(|t| (t, (oa + dp * t) / r));
+                ends.into_iter().chain([body]).flatten().min_by(|x, y| x.0.total_cmp(&y.0))
+            }
         }
     }
 
@@ -132,6 +156,10 @@ impl Shape {
                 let radial = (q.x.hypot(q.z) - r).max(0.0);
                 let out = DVec3::new(q.x, 0.0, q.z).normalize_or_zero() * radial;
                 (out + DVec3::Y * q.y).normalize()
+            }
+            Shape::Capsule { a, u, len, .. } => {
+                let q = p - a;
+                (q - u * q.dot(u).clamp(0.0, len)).normalize()
             }
         }
     }

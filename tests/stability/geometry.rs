@@ -326,3 +326,55 @@ fn grazing_views_of_a_plane_hit_where_it_is() {
         assert_closed_form(&what, &c, f, &shapes, slack);
     }
 }
+
+/// A plane whose own frame is far away (issue 31): normal +y, offset `T`, under a
+/// translation `[0, T, 0]`, is the plane y = 0 for every `T`, and the eye at (0, 1, 6) is
+/// near the world origin, so no rebase folds it. The compile folds the plane's frame in
+/// f64: the closed-form hits on every path at T = 1e5, 1e7 and 1e9.
+#[test]
+fn planes_whose_frame_is_far_away_stay_put() {
+    for t in [0f32, 1e5, 1e7, 1e9] {
+        let plane = Primitive::Plane { normal: Vec3::Y, offset: t };
+        let scene = scene_of(&[(plane, at(Vec3::new(0.0, t, 0.0)))]);
+        let camera = Camera::perspective_degrees(Vec3::new(0.0, 1.0, 6.0), Vec3::ZERO, 50.0);
+        let c = case(format!("a plane framed {t:e} away"), &scene, camera, settings(64));
+        let shapes = [Shape::Plane { n: DVec3::Y, offset: 0.0 }];
+        for (path, f) in render_views(&c).all() {
+            let slack = if path == "cpu-f64" { 1e-6 } else { 2e-5 };
+            assert_closed_form(&format!("{} [{path}]", c.name), &c, f, &shapes, slack);
+        }
+    }
+}
+
+/// Shapes whose f32 formulas could leave f32's range (issue 31): ellipsoids 1e-20 and
+/// 2e-38 thick (`1 / r^2` overflows), seen face-on, and a capsule 2e19 long (its squared
+/// length overflows), seen from near one end. The closed-form hits on every path: a disc
+/// for the ellipsoids (their faces are within 1e-20 of it) and the capsule's own.
+#[test]
+fn thin_ellipsoids_and_long_capsules_keep_their_hits() {
+    let above = Camera::perspective_degrees(Vec3::new(0.3, 4.0, 0.2), Vec3::ZERO, 40.0);
+    let disc = Shape::Disc { c: DVec3::ZERO, r: 1.0 };
+    let mut cases = vec![];
+    for thickness in [1e-20f32, 2e-38] {
+        let shape = Primitive::Ellipsoid { radii: Vec3::new(1.0, thickness, 1.0) };
+        cases.push((format!("an ellipsoid {thickness:e} thick"), shape, above, disc));
+    }
+    let long = Primitive::Capsule { a: Vec3::ZERO, b: Vec3::new(2e19, 0.0, 0.0), radius: 1.0 };
+    let beside = Camera::perspective_degrees(Vec3::new(-2.0, 1.5, 6.0), Vec3::new(1.0, 0.0, 0.0), 50.0);
+    cases.push((
+        "a capsule 2e19 long".into(),
+        long,
+        beside,
+        Shape::Capsule { a: DVec3::ZERO, u: DVec3::X, len: 2e19, r: 1.0 },
+    ));
+    for (name, shape, camera, oracle) in cases {
+        let c = case(name, &scene_of(&[(shape, Transform::IDENTITY)]), camera, settings(64));
+        for (path, f) in render_views(&c).all() {
+            let what = format!("{} [{path}]", c.name);
+            // The shape fills more than an eighth of the view: hundreds of hits checked.
+            assert!(f.stats.hits > 64 * 64 / 8, "{what}: only {} hits", f.stats.hits);
+            let slack = if path == "cpu-f64" { 1e-6 } else { 2e-5 };
+            assert_closed_form(&what, &c, f, &[oracle], slack);
+        }
+    }
+}

@@ -151,6 +151,13 @@ pub(super) fn bind_group_layout(
     pass: Pass,
     counts: wgpu::TextureFormat,
 ) -> wgpu::BindGroupLayout {
+    let entries = layout_entries(pass, counts);
+    device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor { label: Some("sdfmarch"), entries: &entries })
+}
+
+/// The entries of [`bind_group_layout`], which `backend_tests.rs` turns into the binding
+/// maps of wgpu's Metal, DirectX 12 and OpenGL back ends.
+pub(super) fn layout_entries(pass: Pass, counts: wgpu::TextureFormat) -> Vec<wgpu::BindGroupLayoutEntry> {
     let visibility = match pass {
         Pass::Compute => wgpu::ShaderStages::COMPUTE,
         Pass::Fragment => wgpu::ShaderStages::FRAGMENT,
@@ -180,5 +187,5 @@ pub(super) fn bind_group_layout(
             entry(6, storage_texture(SURFACE_FORMAT)),
         ]);
     }
-    device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor { label: Some("sdfmarch"), entries: &entries })
+    entries
 }

@@ -18,6 +18,8 @@ mod timer;
 mod upload;
 
 #[cfg(test)]
+mod backend_tests;
+#[cfg(test)]
 mod layout_tests;
 
 pub use generate::GENERATED_MAX_INSTRUCTIONS;

@@ -13,7 +13,8 @@ struct March {
 // Sphere-traces from t0 until a hit, the ray leaves [t0, t1], or the step budget runs out.
 fn march(o: vec3f, d: vec3f, t0: f32, t1: f32) -> March {
     var omega = config.omega;
-    let lip = 1.0 + config.cone;
+    set_lattice(d);
+    let lip = 1.0 + ray_lattice_cone;
     var t = t0;
     var t_prev = t0;
     var d_prev = 0.0;
@@ -27,7 +28,7 @@ fn march(o: vec3f, d: vec3f, t0: f32, t1: f32) -> March {
     // The point kept before t_prev, with its g, and how many points were kept.
     var before = vec2f(t0, 0.0);
     var kept = 0u;
-    set_ray(d, config.cone);
+    set_ray(d, ray_lattice_cone);
     loop {
         if (steps >= config.max_steps) {
             break;
@@ -102,11 +103,12 @@ fn march(o: vec3f, d: vec3f, t0: f32, t1: f32) -> March {
     if (refining) {
         return March(refine_depth(r), true, steps);
     }
-    // Else where the line through the last two points' g crosses 0, within the span.
+    // Else a hit where the line through the last two points' g crosses 0 within the span,
+    // at the depth where the line through their d does.
     let gb = d_prev - hit_tolerance(t_prev);
-    if (kept < 2u || before.y <= gb) {
+    if (kept < 2u || before.y <= gb || t_prev + gb * (t_prev - before.x) / (before.y - gb) > t1) {
         return March(t, false, steps);
     }
-    let at = t_prev + gb * (t_prev - before.x) / (before.y - gb);
-    return March(at, at <= t1, steps);
+    let da = before.y + hit_tolerance(before.x);
+    return March(min(t_prev + d_prev * (t_prev - before.x) / (da - d_prev), t1), true, steps);
 }

@@ -35,10 +35,10 @@ pub struct RenderStats {
     /// Pixels whose primary ray hit a surface.
     pub hits: u64,
     /// Pixels whose primary ray took all of `max_steps`. A ray that runs out of steps
-    /// before a contact, as a ray grazing a large plane may, extrapolates it from its last
-    /// two steps ([`march`](crate::march), "The ends"): exact over a plane, short of a
-    /// convex surface. Where this is not 0, more steps give those pixels their marched
-    /// depth.
+    /// before a contact, as a ray grazing a large plane may, extrapolates its depth from
+    /// its last two steps ([`march`](crate::march), "The ends"): the surface over a plane,
+    /// short of a convex surface. Where this is not 0, more steps give those pixels their
+    /// marched depth.
     pub out_of_steps: u64,
     /// Primary-ray sphere-tracing steps per pixel, with the beams' share where they
     /// run (`beam_steps_per_pixel`).

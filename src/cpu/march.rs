@@ -4,12 +4,12 @@
 
 use super::objects::RayState;
 use super::pixel::{Pixel, Tracer};
-use crate::march::{Refine, Settled, relaxation};
+use crate::march::{Lattice, Refine, Settled, relaxation};
 use crate::real::{Real, V3};
 
 impl<T: Real> Tracer<'_, T> {
-    /// Sphere-traces from `t0` to `t1` and returns the depth of the hit, if any, over
-    /// the objects of `list` where there is one (a tile's). The algorithm is the one the
+    /// Sphere-traces from `t0` to `t1` on the ray's `lattice` and returns the depth of
+    /// the hit, if any, over the objects of `list` where there is one (a tile's). The algorithm is the one the
     /// [`march`](crate::march) module describes; `lip = 1 + cone` bounds how fast `g`,
     /// `d` less the tolerance, changes along the ray. A march that runs out of steps
     /// extrapolates its contact (`march`, "The ends").
@@ -20,13 +20,13 @@ impl<T: Real> Tracer<'_, T> {
         dir: V3<T>,
         t0: T,
         t1: T,
+        lattice: &Lattice<T>,
         list: Option<&[u32]>,
         stack: &mut Vec<T>,
         hint: &mut usize,
         out: &mut Pixel<T>,
     ) -> Option<T> {
         let mut omega = self.omega;
-        let lattice = &self.lattice;
         let lip = T::ONE + lattice.cone;
         let mut t = t0;
         let (mut t_prev, mut d_prev) = (t0, T::ZERO);
@@ -103,13 +103,14 @@ impl<T: Real> Tracer<'_, T> {
         if let Some(r) = refine {
             return Some(r.depth());
         }
-        // Else where the line through the last two points' `g` crosses 0, within the span.
+        // Else a hit where the line through the last two points' `g` crosses 0 within the
+        // span, at the depth where the line through their `d` does.
         let (ta, ga) = before;
         let (tb, gb) = (t_prev, d_prev - lattice.tolerance(t_prev));
-        if kept < 2 || ga <= gb {
+        if kept < 2 || ga <= gb || tb + gb * (tb - ta) / (ga - gb) > t1 {
             return None;
         }
-        let at = tb + gb * (tb - ta) / (ga - gb);
-        (at <= t1).then_some(at)
+        let da = ga + lattice.tolerance(ta);
+        Some((tb + d_prev * (tb - ta) / (da - d_prev)).min(t1))
     }
 }

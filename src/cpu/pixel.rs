@@ -43,7 +43,9 @@ pub(super) struct Tracer<'a, T> {
     pub lights: Vec<(V3<T>, V3<T>, bool)>,
     /// The farthest a ray travels.
     pub max_distance: T,
-    /// The hit tolerance, and the march's lattice that it spaces.
+    /// The frame's widest hit tolerance, which the clips widen bounds by
+    /// ([`FrameSetup::lattice`]); each ray marches on its own
+    /// ([`FrameSetup::ray_lattice`]).
     pub lattice: Lattice<T>,
     /// The scene's bounding sphere; `None` when unbounded.
     pub bounds: Option<(V3<T>, T)>,
@@ -176,7 +178,8 @@ impl<'a, T: Real> Tracer<'a, T> {
             return out;
         }
         let mut hint = 0;
-        let hit = self.march(o, dir, t0, t1, list, stack, &mut hint, &mut out);
+        let lattice = self.setup.ray_lattice(d64);
+        let hit = self.march(o, dir, t0, t1, &lattice, list, stack, &mut hint, &mut out);
         // From here on every object counts: normals, materials and shadows leave the tile.
         if let Some(list) = list {
             hint = list[hint] as usize;
@@ -187,7 +190,7 @@ impl<'a, T: Real> Tracer<'a, T> {
             return out;
         }
         let p = o + dir * t;
-        let tol = self.lattice.tolerance(t);
+        let tol = lattice.tolerance(t);
         let h = tol.max(T::of(1e-6) * p.length()).max(self.tap_floor);
         // The gradient is taken a tap's length back along the ray: a refined hit lies on
         // the surface, where the taps of a zero-thickness shape (a disc) would straddle it.

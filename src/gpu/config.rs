@@ -79,7 +79,7 @@ impl GpuConfig {
         GpuConfig {
             eye: v3(camera.eye.as_dvec3()),
             orthographic,
-            forward: v3(b.forward),
+            forward: v3(setup.forward),
             view_scale: view_scale as f32,
             right: v3(b.right),
             aspect: (settings.width as f64 / settings.height as f64) as f32,

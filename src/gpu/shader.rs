@@ -4,7 +4,7 @@
 use super::generate::generated_objects;
 use super::kernel::{KernelKey, Pass};
 use crate::compile::{Opcode, Tape, wgsl_constants};
-use crate::march::{Kept, LATTICE, LATTICE_RANGE, REFINE_STEPS, RELAX_SAFETY};
+use crate::march::{F32_RESOLUTION, Kept, LATTICE, LATTICE_RANGE, REFINE_STEPS, RELAX_SAFETY};
 use crate::scene::Stages;
 use crate::{Error, GpuError, Result};
 
@@ -95,8 +95,8 @@ fn prelude(key: KernelKey) -> String {
         out += &format!("const {name}: u32 = {}u;\n", kept as u32);
     }
     out += &format!(
-        "const REFINE_STEPS: u32 = {REFINE_STEPS}u;\nconst RELAX_SAFETY: f32 = {RELAX_SAFETY:?};\nconst LATTICE: f32 = {:?};\nconst LATTICE_RANGE: f32 = {:?};\n\n",
-        LATTICE as f32, LATTICE_RANGE as f32
+        "const REFINE_STEPS: u32 = {REFINE_STEPS}u;\nconst RELAX_SAFETY: f32 = {RELAX_SAFETY:?};\nconst LATTICE: f32 = {:?};\nconst LATTICE_RANGE: f32 = {:?};\nconst F32_RESOLUTION: f32 = {:?};\n\n",
+        LATTICE as f32, LATTICE_RANGE as f32, F32_RESOLUTION as f32
     );
     let mut prims = String::new();
     let mut blends = String::new();

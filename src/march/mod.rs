@@ -10,9 +10,12 @@
 //! `relaxation`) and `src/march/refine.rs` (`Refine`).
 //!
 //! A ray hits where its pixel cone touches a surface: where `g`, the distance `d` less the
-//! hit tolerance `epsilon * pixel_size(t)` (`Lattice::tolerance`), is negative. For a
-//! perspective view the tolerance is at least `16 * 2^-24 t` (8 to 16 `f32` units in the
-//! last place of `t`), so that a contact stays resolvable in `f32` (`FrameSetup::new`).
+//! hit tolerance `epsilon * pixel_size(t)` (`Lattice::tolerance`), is negative. A
+//! perspective pixel's size at `t` is `t` times its angle along the radius from the
+//! view's centre, `cos^2 theta` times the centre pixel's at `theta` off the axis
+//! (`FrameSetup::ray_lattice`), so that a wide view's edge keeps a tolerance of its own
+//! pixel's size. For a perspective view the tolerance is at least `16 * 2^-24 t` (8 to 16
+//! `f32` units in the last place of `t`), so that a contact stays resolvable in `f32`.
 //!
 //! - **The lattice.** The march looks for the first point of a fixed lattice on the ray
 //!   where `g < 0`. Its points are spaced `LATTICE` (1) tolerances apart, at
@@ -44,10 +47,12 @@
 //! - **The ends.** The march also ends when the plain step clears the clipped interval, or
 //!   at `max_steps`. A ray that runs out of steps while settling a contact hits there. One
 //!   that runs out before a contact, as a ray grazing a large plane does (its steps
-//!   shrink with its height over the plane), hits where the line through its last two
-//!   kept points' `g` crosses 0, if `g` was falling and that is within the interval, and
-//!   else misses: over a plane that is the contact itself, before a convex surface a
-//!   point short of it. `RenderStats::out_of_steps` counts such rays. A ray that starts
+//!   shrink with its height over the plane), hits if the line through its last two kept
+//!   points' `g` crosses 0 within the interval, `g` falling, and else misses. Its depth is
+//!   where the line through the same points' `d` crosses 0 (at most the interval's end):
+//!   over a plane that is the surface, to rounding, and before a convex surface, along
+//!   which `d` is convex, a point short of it. `RenderStats::out_of_steps` counts such
+//!   rays. A ray that starts
 //!   exactly on a surface (`d = 0` at `t = 0`, where the
 //!   perspective tolerance is 0 too) first steps off it by `1e-6 (1 + t)`, without
 //!   over-relaxation, and sees which side it is on.
@@ -63,6 +68,12 @@ pub(crate) use setup::FrameSetup;
 pub(crate) use step::Lattice;
 #[cfg(feature = "cpu")]
 pub(crate) use step::relaxation;
+
+/// The smallest hit tolerance of a perspective view per unit distance: `16 * 2^-24`, 8 to
+/// 16 units in the last place of an `f32` distance, so that a contact stays resolvable
+/// in `f32`, and the march's lattice keeps distinct points, however narrow the pixel cone
+/// or small `epsilon`.
+pub(crate) const F32_RESOLUTION: f64 = 16.0 / (1u64 << 24) as f64;
 
 /// Evaluations spent settling a contact (`Refine`), counted as steps.
 #[doc(hidden)]

@@ -5,17 +5,11 @@
 
 use glam::DVec3;
 
-use super::{Lattice, TAP_FLOOR};
+use super::{F32_RESOLUTION, Lattice, TAP_FLOOR};
 use crate::Result;
 use crate::compile::{Tape, TileLists};
 use crate::real::Real;
 use crate::scene::{Camera, Lighting, RenderSettings};
-
-/// The smallest hit tolerance of a perspective view per unit distance: `16 * 2^-24`, 8 to
-/// 16 units in the last place of an `f32` distance, so that a contact stays resolvable
-/// in `f32`, and the march's lattice keeps distinct points, however narrow the pixel cone
-/// or small `epsilon`.
-const F32_RESOLUTION: f64 = 16.0 / (1u64 << 24) as f64;
 
 /// One frame's view of the scene, in the coordinates its rays are traced in.
 #[derive(Clone, Debug)]
@@ -26,10 +20,13 @@ pub(crate) struct FrameSetup {
     pub camera: Camera,
     /// The settings, validated.
     pub settings: RenderSettings,
-    /// The hit tolerance per unit distance: `epsilon` times the pixel cone.
+    /// The hit tolerance per unit distance: `epsilon` times the pixel cone at the view's
+    /// centre, the widest of the frame's ([`FrameSetup::ray_lattice`]).
     pub cone: f64,
     /// The constant hit tolerance: `epsilon` times an orthographic pixel.
     pub flat: f64,
+    /// The view's axis, a unit vector: the rays' `forward` on both paths.
+    pub forward: DVec3,
 }
 
 impl FrameSetup {
@@ -45,12 +42,27 @@ impl FrameSetup {
         let eps = settings.epsilon as f64;
         // A perspective view's tolerance per unit distance stays above what f32 resolves.
         let cone = if cone > 0.0 { (cone * eps).max(F32_RESOLUTION) } else { 0.0 };
-        Ok(FrameSetup { origin, camera, settings: *settings, cone, flat: flat * eps })
+        let forward = camera.basis().forward;
+        Ok(FrameSetup { origin, camera, settings: *settings, cone, flat: flat * eps, forward })
     }
 
-    /// The march's lattice in precision `T`.
+    /// The frame's lattice in precision `T`: its tolerance is the widest of any ray's,
+    /// which the clips and the tile lists widen their bounds by.
     pub fn lattice<T: Real>(&self) -> Lattice<T> {
         Lattice::new(T::of(self.cone), T::of(self.flat))
+    }
+
+    /// The march's lattice for the ray of unit direction `dir`. A perspective pixel at
+    /// angle `theta` off the view's axis spans `cos^2 theta` of the centre's angle along
+    /// the radius from the centre (and `cos theta` across it), so its cone is
+    /// [`FrameSetup::cone`] times `cos^2 theta`, at least [`F32_RESOLUTION`]: at a field of
+    /// view near 180° the centre's pixels span tens of units per unit distance, and
+    /// the edge's a millionth of that. (`shaders/step.wgsl`, `set_lattice`, is its twin.)
+    #[cfg(feature = "cpu")]
+    pub fn ray_lattice<T: Real>(&self, dir: DVec3) -> Lattice<T> {
+        let c = dir.dot(self.forward);
+        let cone = if self.cone > 0.0 { (self.cone * c * c).max(F32_RESOLUTION) } else { 0.0 };
+        Lattice::new(T::of(cone), T::of(self.flat))
     }
 
     /// The smallest normal tap for `tape`: [`TAP_FLOOR`] of its length scale.

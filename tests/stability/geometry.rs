@@ -7,7 +7,9 @@ use sdfmarch::scene::{Blend, Camera, Material, Primitive, RenderSettings, Scene,
 use crate::common::agree::{Bound, ROUNDING, assert_agree};
 use crate::common::settings;
 use crate::common::shapes::Shape;
-use crate::harness::{Case, assert_closed_form, assert_match_f64, at, case, render_views, scene_of, unscaled};
+use crate::harness::{
+    Case, assert_closed_form, assert_match_f64, at, case, decided_only, expected, render_views, scene_of, unscaled,
+};
 
 /// A sphere, a box and a ground plane, scaled by `s`, as one union whose root is moved by
 /// `offset` (transforms compose in f64, so an f32 offset of 1e7 keeps sub-unit detail),
@@ -44,18 +46,24 @@ fn framed(s: f32, offset: Vec3) -> (Case, Vec<Shape>) {
 
 /// Objects of size 1e-4 and 1e4 give the size-1 picture (depths scaled): ROUNDING, since
 /// every tolerance of the tracer is relative to the pixel footprint, and the closed-form
-/// hits hold at every scale.
+/// hits hold at every scale. The comparison leaves out the pixels the closed form calls
+/// ambiguous (`harness::Expect`): the march's lattice points are powers of `1 + cone`,
+/// which the scales are not, so the two lattices are offset by a fraction of a spacing,
+/// and a ray that passes a surface within its cone settles its contact up to a spacing
+/// apart, or touches at one scale and passes at the other.
 #[test]
 fn extreme_scales_give_the_same_picture() {
     let (unit, shapes) = framed(1.0, Vec3::ZERO);
     let reference = render_views(&unit);
+    let unit_expect = expected(&unit, &shapes);
     assert_closed_form("scale 1 [cpu-f64]", &unit, &reference.f64, &shapes, 1e-6);
     for s in [1e-4f32, 1e4] {
         let (c, shapes) = framed(s, Vec3::ZERO);
         let v = render_views(&c);
         assert_match_f64(&c, &v, ROUNDING);
         for ((path, a), (_, b)) in v.all().into_iter().zip(reference.all()) {
-            assert_agree(&format!("{} [{path} vs scale 1]", c.name), &unscaled(a, s as f64), b, ROUNDING);
+            let decided = decided_only(&unscaled(a, s as f64), b, &unit_expect);
+            assert_agree(&format!("{} [{path} vs scale 1]", c.name), &decided, b, ROUNDING);
             // f32 arithmetic: about 1e-7 per operation over a few hundred steps.
             let slack = if path == "cpu-f64" { 1e-6 } else { 2e-5 };
             assert_closed_form(&format!("{} [{path}]", c.name), &c, a, &shapes, slack);
@@ -375,6 +383,62 @@ fn thin_ellipsoids_and_long_capsules_keep_their_hits() {
             assert!(f.stats.hits > 64 * 64 / 8, "{what}: only {} hits", f.stats.hits);
             let slack = if path == "cpu-f64" { 1e-6 } else { 2e-5 };
             assert_closed_form(&what, &c, f, &[oracle], slack);
+        }
+    }
+}
+
+/// Fields of view near 180° (issue 31): a unit sphere seen from (0, 1, 5) through 179.9°
+/// at 32x32 and 179.7° at 64x64, where a pixel at the view's centre spans tens of units
+/// per unit distance and one at its edge a millionth of that. Each ray's tolerance is
+/// its own pixel's size: the closed-form hits and misses on every path (no pixel's ray
+/// comes near the sphere, 11° wide in a view of 180°).
+#[test]
+fn fields_of_view_near_180_degrees_keep_to_the_closed_form() {
+    let scene = scene_of(&[(Primitive::Sphere { radius: 1.0 }, Transform::IDENTITY)]);
+    for (fov, size) in [(179.9f32, 32u32), (179.7, 64)] {
+        let camera = Camera::perspective_degrees(Vec3::new(0.0, 1.0, 5.0), Vec3::ZERO, fov);
+        let c = case(format!("fov {fov}° at {size}x{size}"), &scene, camera, settings(size));
+        let shapes = [Shape::Sphere { c: DVec3::ZERO, r: 1.0 }];
+        for (path, f) in render_views(&c).all() {
+            let slack = if path == "cpu-f64" { 1e-6 } else { 2e-5 };
+            assert_closed_form(&format!("{} [{path}]", c.name), &c, f, &shapes, slack);
+        }
+    }
+}
+
+/// A grazing view whose rays run out of steps (issue 31): the plane y = 0 from (0, 1, 0),
+/// looking at (0, 0, -1000) through 1°, so that the lower rows cross the plane 100 to 1e4
+/// away at slopes down to 1e-4, and the upper ones never. A ray out of steps extrapolates
+/// its depth from its last two steps, and over a plane that is the surface: the
+/// closed-form depth on every crossing pixel within the extrapolation's arithmetic, not
+/// within the tolerance over the incidence cosine that `assert_closed_form` allows a
+/// contact; the others miss. In f64, 1e-6. In f32 the line's slope comes from two
+/// distances rounded to 6e-8 of the eye's height and about 1e-3 apart at the last steps,
+/// good to 1e-4 of itself, which the line carries over up to a few times the span between
+/// them: 3e-4.
+#[test]
+fn rays_out_of_steps_over_a_plane_settle_on_it() {
+    let scene = scene_of(&[(Primitive::Plane { normal: Vec3::Y, offset: 0.0 }, Transform::IDENTITY)]);
+    let camera = Camera::perspective_degrees(Vec3::new(0.0, 1.0, 0.0), Vec3::new(0.0, 0.0, -1000.0), 1.0);
+    let s = RenderSettings { max_distance: 1e4, ..settings(32) };
+    let c = case("a plane grazed through 1°", &scene, camera, s);
+    let plane = Shape::Plane { n: DVec3::Y, offset: 0.0 };
+    for (path, f) in render_views(&c).all() {
+        let what = format!("{} [{path}]", c.name);
+        assert_eq!(f.stats.out_of_steps, 32 * 32, "{what}: every ray runs out of steps");
+        let slack = if path == "cpu-f64" { 1e-6 } else { 3e-4 };
+        for j in 0..32 {
+            for i in 0..32 {
+                let (o, d) = c.camera.ray(i, j, 32, 32);
+                let depth = f.depth[(j * 32 + i) as usize] as f64;
+                match plane.hit(o, d) {
+                    Some((t, _)) => {
+                        let what = format!("{what}: pixel ({i}, {j}) has depth {depth}, the plane is at {t}");
+                        assert!((depth - t).abs() <= slack * t, "{what}");
+                    }
+                    None => assert_eq!(depth, f64::INFINITY, "{what}: pixel ({i}, {j}) should miss"),
+                }
+            }
         }
     }
 }

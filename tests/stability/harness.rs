@@ -125,59 +125,107 @@ pub fn unscaled(frame: &Frame, s: f64) -> Frame {
     f
 }
 
-/// Holds `frame` to the closed-form hits of `shapes` (the scene drawn, as analytic
-/// shapes), as the module documentation explains; `slack` is the relative depth error of
-/// the path's arithmetic. Returns the worst `(t* - depth) / t*` over decided hits.
-pub fn assert_closed_form(what: &str, case: &Case, frame: &Frame, shapes: &[Shape], slack: f64) -> f64 {
+/// What the closed form says of one pixel's ray.
+#[derive(Clone, Copy, Debug)]
+pub enum Expect {
+    /// It passes within twice its hit tolerance of a silhouette it misses, or of another
+    /// surface before its hit, or hits past `max_distance` less that: either answer is
+    /// right, at a depth that depends on where the march's lattice points fall.
+    Ambiguous,
+    /// It misses.
+    Miss,
+    /// It hits first at `t`, where a depth may fall short by `short` (the tolerance over
+    /// the incidence cosine), before the path's arithmetic slack.
+    Hit { t: f64, short: f64 },
+}
+
+/// The closed form's verdict on each pixel of `case`, whose scene is `shapes`, as the
+/// module documentation explains.
+pub fn expected(case: &Case, shapes: &[Shape]) -> Vec<Expect> {
     let s = &case.settings;
-    let (cone, flat) = case.camera.pixel_footprint(s.height);
-    let eps = s.epsilon as f64;
-    // The hit tolerance; a perspective view's, per unit distance, is at least 16 * 2^-24,
-    // as `march` documents.
-    let (cone, flat) = if cone > 0.0 { ((eps * cone).max(16.0 / (1u64 << 24) as f64), 0.0) } else { (0.0, eps * flat) };
-    // Twice the hit tolerance marks a ray ambiguous.
-    let tol = |t: f64| 2.0 * (cone * t + flat);
+    let (centre, flat) = case.camera.pixel_footprint(s.height);
+    let (eps, forward) = (s.epsilon as f64, case.camera.basis().forward);
     let max_d = s.max_distance as f64;
-    let (mut decided, mut worst) = (0usize, 0f64);
+    let mut out = Vec::with_capacity((s.width * s.height) as usize);
     for j in 0..s.height {
         for i in 0..s.width {
-            let px = (j * s.width + i) as usize;
             let (o, d) = case.camera.ray(i, j, s.width, s.height);
-            let depth = frame.depth[px] as f64;
+            // The hit tolerance, as `march` documents it: a perspective pixel's cone is the
+            // centre's times cos^2 of its ray's angle to the axis, at least 16 * 2^-24.
+            let c = d.dot(forward);
+            let (cone, flat) = if centre > 0.0 {
+                ((eps * centre * c * c).max(16.0 / (1u64 << 24) as f64), 0.0)
+            } else {
+                (0.0, eps * flat)
+            };
+            // Twice the hit tolerance marks a ray ambiguous.
+            let tol = |t: f64| 2.0 * (cone * t + flat);
             let nearest = shapes
                 .iter()
                 .enumerate()
                 .filter_map(|(k, sh)| sh.hit(o, d).map(|(t, n)| (t, n, k)))
                 .min_by(|a, b| a.0.total_cmp(&b.0));
-            match nearest {
+            out.push(match nearest {
                 Some((t, n, k)) if t + tol(t) < max_d => {
-                    let clear =
-                        shapes.iter().enumerate().all(|(m, sh)| m == k || sh.min_clearance(o, d, t, &tol) > 0.0);
-                    if !clear {
-                        continue;
+                    if shapes.iter().enumerate().all(|(m, sh)| m == k || sh.min_clearance(o, d, t, &tol) > 0.0) {
+                        Expect::Hit { t, short: (cone * t + flat) / -n.dot(d) }
+                    } else {
+                        Expect::Ambiguous
                     }
-                    let cos = -n.dot(d);
-                    let bound = (cone * t + flat) / cos + slack * t;
-                    assert!(
-                        depth.is_finite() && depth <= t + slack * t && t - depth <= bound,
-                        "{what}: pixel ({i}, {j}) has depth {depth}, the surface is at {t} (allowed {bound} short)"
-                    );
-                    worst = worst.max((t - depth) / t);
                 }
-                Some(_) => continue,
-                None => {
-                    if shapes.iter().any(|sh| sh.min_clearance(o, d, max_d, &tol) <= 0.0) {
-                        continue;
-                    }
-                    assert_eq!(depth, f64::INFINITY, "{what}: pixel ({i}, {j}) should miss");
-                }
-            }
-            decided += 1;
+                Some(_) => Expect::Ambiguous,
+                None if shapes.iter().any(|sh| sh.min_clearance(o, d, max_d, &tol) <= 0.0) => Expect::Ambiguous,
+                None => Expect::Miss,
+            });
         }
     }
-    let total = (s.width * s.height) as usize;
+    out
+}
+
+/// Holds `frame` to the closed-form hits of `shapes` (the scene drawn, as analytic
+/// shapes), as the module documentation explains; `slack` is the relative depth error of
+/// the path's arithmetic. Returns the worst `(t* - depth) / t*` over decided hits.
+pub fn assert_closed_form(what: &str, case: &Case, frame: &Frame, shapes: &[Shape], slack: f64) -> f64 {
+    let (mut decided, mut worst) = (0usize, 0f64);
+    let expect = expected(case, shapes);
+    let width = case.settings.width as usize;
+    for (px, e) in expect.iter().enumerate() {
+        let (i, j, depth) = (px % width, px / width, frame.depth[px] as f64);
+        match *e {
+            Expect::Ambiguous => continue,
+            Expect::Hit { t, short } => {
+                let bound = short + slack * t;
+                assert!(
+                    depth.is_finite() && depth <= t + slack * t && t - depth <= bound,
+                    "{what}: pixel ({i}, {j}) has depth {depth}, the surface is at {t} (allowed {bound} short)"
+                );
+                worst = worst.max((t - depth) / t);
+            }
+            Expect::Miss => assert_eq!(depth, f64::INFINITY, "{what}: pixel ({i}, {j}) should miss"),
+        }
+        decided += 1;
+    }
+    let total = expect.len();
     assert!(decided * 10 >= total * 8, "{what}: only {decided} of {total} pixels decided; pick another view");
     worst
+}
+
+/// `frame` with the pixels that `expect` marks ambiguous taken from `other`: what two
+/// renders of one view can be compared on where their lattices differ.
+pub fn decided_only(frame: &Frame, other: &Frame, expect: &[Expect]) -> Frame {
+    let mut f = frame.clone();
+    for (px, _) in expect.iter().enumerate().filter(|(_, e)| matches!(e, Expect::Ambiguous)) {
+        f.depth[px] = other.depth[px];
+        let (x, y) = (px as u32 % f.width, px as u32 / f.width);
+        f.color.put_pixel(x, y, *other.color.get_pixel(x, y));
+        if let (Some(n), Some(m)) = (f.normals.as_mut(), other.normals.as_ref()) {
+            n[px] = m[px];
+        }
+        if let (Some(n), Some(m)) = (f.material_ids.as_mut(), other.material_ids.as_ref()) {
+            n[px] = m[px];
+        }
+    }
+    f
 }
 
 /// A scene of `shapes`, each a root with its own material.

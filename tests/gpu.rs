@@ -924,8 +924,10 @@ fn gpu_time_is_reported_on_the_encode_path() {
     assert_eq!(ms.is_some_and(|ms| ms > 0.0 && ms.is_finite()), timed, "{ms:?}");
 }
 
-/// Targets made on another device of the same adapter, and a colour texture that cannot
-/// be read back, are refused with target errors rather than a panic inside wgpu.
+/// Targets made on another device of the same adapter, or on a device of another
+/// instance that wgpu's comparison takes for the renderer's (issue 31), and a colour
+/// texture that cannot be read back, are refused with target errors rather than a panic
+/// inside wgpu; the renderer's own targets still draw.
 #[test]
 fn foreign_unreadable_or_layered_targets_are_refused() {
     let Some(adapter) = adapter() else { return };
@@ -943,6 +945,19 @@ fn foreign_unreadable_or_layered_targets_are_refused() {
     expect(r.encode(&mut encoder, &foreign, &f.camera, &f.lighting, &f.settings), "another device");
     expect(r.read_targets(&foreign).map(|_| ()), "another device");
     expect(r.render_to(&foreign, &f.camera, &f.lighting, &f.settings).map(|_| ()), "another device");
+    // A device of another instance, whose id can equal this one's: the first device of each.
+    let Some(elsewhere) = common::gpu::adapter() else { return };
+    let (theirs, _) = pollster::block_on(elsewhere.request_device(&wgpu::DeviceDescriptor::default())).unwrap();
+    let Some(first) = common::gpu::adapter() else { return };
+    let (first, first_queue) = pollster::block_on(first.request_device(&wgpu::DeviceDescriptor::default())).unwrap();
+    assert!(theirs == first, "the first devices of two instances compare equal in wgpu");
+    let mut lone = Renderer::new(&first, &first_queue).unwrap();
+    lone.upload(&Tape::compile(&f.scene).unwrap()).unwrap();
+    let alien = RenderTargets::new(&theirs, 16, 16).unwrap();
+    let mut encoder = first.create_command_encoder(&wgpu::CommandEncoderDescriptor::default());
+    expect(lone.encode(&mut encoder, &alien, &f.camera, &f.lighting, &f.settings), "another device");
+    expect(lone.read_targets(&alien).map(|_| ()), "another device");
+    lone.render_to(&RenderTargets::new(&first, 16, 16).unwrap(), &f.camera, &f.lighting, &f.settings).unwrap();
     let unreadable = color_texture(r.device(), 16, 16, wgpu::TextureUsages::empty());
     expect(RenderTargets::with_color(r.device(), unreadable.clone()).map(|_| ()), "COPY_SRC");
     RenderTargets::color_only(r.device(), unreadable).unwrap();

@@ -31,10 +31,9 @@ pub const SURFACE_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba32Uint;
 /// there.
 ///
 /// Targets belong to the renderer's device: `encode` and `read_targets` refuse targets made
-/// on another device of the same `wgpu::Instance`. (Devices of different instances look
-/// alike to wgpu, so a renderer from [`Renderer::headless`](super::Renderer::headless),
-/// which has an instance of its own, needs targets made on its
-/// [`device`](super::Renderer::device).)
+/// on another device, of the same `wgpu::Instance` or of another (a renderer from
+/// [`Renderer::headless`](super::Renderer::headless) has an instance of its own, and needs
+/// targets made on its [`device`](super::Renderer::device)).
 ///
 /// The colour holds sRGB-encoded values in a linear format, because storage textures
 /// cannot be sRGB: a caller that samples it should treat the values as sRGB (draw it
@@ -197,11 +196,10 @@ impl RenderTargets {
     }
 
     /// The four textures the compute kernel binds (colour, depth, counters, surface),
-    /// placeholders included, once the targets are known to be on `device`. (wgpu tells
-    /// devices apart only within one `Instance`: a device of another instance can pass for
-    /// this one, and then wgpu panics.)
+    /// placeholders included, once the targets are known to be on `device`
+    /// ([`same_device`]).
     pub(super) fn bound(&self, device: &wgpu::Device) -> Result<[&wgpu::Texture; 4]> {
-        if self.device != *device {
+        if !same_device(&self.device, device) {
             return Err(GpuError::Target("the targets were made on another device than the renderer's".into()).into());
         }
         Ok([&self.color, &self.depth, &self.counts, &self.surface])
@@ -326,6 +324,30 @@ pub struct Readback {
     /// Material ids (`u32::MAX` on a miss), from the surface plane where the targets have
     /// one.
     pub material_ids: Option<Vec<u32>>,
+}
+
+/// Whether `a` and `b` are one device. wgpu compares devices by their ids, which each
+/// `wgpu::Instance` counts on its own, so a device of another instance can compare equal
+/// (and wgpu-core then panics on the other's resources). Errors, though, go to the error
+/// scopes of the device that raised them: with a scope pushed on `a` and then one on `b`,
+/// an error raised on `a` lands in `b`'s scope only where `b`'s scopes are `a`'s. The
+/// error is a buffer with no usage, which every device refuses before it allocates
+/// anything.
+fn same_device(a: &wgpu::Device, b: &wgpu::Device) -> bool {
+    if a != b {
+        return false;
+    }
+    let outer = a.push_error_scope(wgpu::ErrorFilter::Validation);
+    let inner = b.push_error_scope(wgpu::ErrorFilter::Validation);
+    let _refused = a.create_buffer(&wgpu::BufferDescriptor {
+        label: Some("sdfmarch device identity"),
+        size: 4,
+        usage: wgpu::BufferUsages::empty(),
+        mapped_at_creation: false,
+    });
+    let on_b = pollster::block_on(inner.pop()).is_some();
+    pollster::block_on(outer.pop());
+    on_b
 }
 
 impl Readback {

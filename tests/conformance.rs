@@ -5,8 +5,9 @@
 //! each case on each tracer, as a test of its own.
 //!
 //! Tolerances. A ray stops at the first step where the distance is below
-//! `tol(t) = epsilon * footprint(t)`: `footprint(t) = 2 tan(fov_y / 2) / H * t` for a
-//! perspective camera, `view_height / H` for an orthographic one. Every shape here is exact
+//! `tol(t) = epsilon * footprint(t)`: `footprint(t) = 2 tan(fov_y / 2) / H * cos^2(a) * t`
+//! for a perspective camera, `a` the ray's angle to the view's axis, and `view_height / H`
+//! for an orthographic one (`common::rays`). Every shape here is exact
 //! and convex, so sphere tracing never passes the surface, and at a point `delta` before a
 //! hit whose incidence cosine is `c` the distance is at least `delta * c` (a plane or face:
 //! exactly; a sphere: `sqrt(r^2 + 2 delta r c + delta^2) >= r + delta c`). So
@@ -33,6 +34,7 @@
 mod common;
 
 use common::gpu::{gpu_frame, shared};
+use common::rays::Rays;
 use common::shapes::Shape;
 use glam::{DVec3, Quat, Vec3};
 use sdfmarch::Frame;
@@ -129,59 +131,6 @@ conformance!(
     orthographic_spheres_unrefined,
 );
 
-/// The camera of `docs/architecture.md`'s conventions, in f64.
-struct Rays {
-    eye: DVec3,
-    forward: DVec3,
-    right: DVec3,
-    up: DVec3,
-    projection: Projection,
-    w: u32,
-    h: u32,
-}
-
-impl Rays {
-    fn new(cam: &Camera, w: u32, h: u32) -> Self {
-        let v = |v: Vec3| DVec3::new(v.x as f64, v.y as f64, v.z as f64);
-        let eye = v(cam.eye);
-        let forward = (v(cam.target) - eye).normalize();
-        let right = forward.cross(v(cam.up)).normalize();
-        let up = right.cross(forward);
-        Rays { eye, forward, right, up, projection: cam.projection, w, h }
-    }
-
-    /// Pixel `(i, j)` from the top left: origin and unit direction through its centre.
-    fn ray(&self, i: u32, j: u32) -> (DVec3, DVec3) {
-        let (w, h) = (self.w as f64, self.h as f64);
-        let sx = 2.0 * (i as f64 + 0.5) / w - 1.0;
-        let sy = 1.0 - 2.0 * (j as f64 + 0.5) / h;
-        match self.projection {
-            Projection::Perspective { fov_y_degrees } => {
-                let tan = (fov_y_degrees as f64 / 2.0).to_radians().tan();
-                let (x, y) = (sx * tan * w / h, sy * tan);
-                (self.eye, (self.forward + self.right * x + self.up * y).normalize())
-            }
-            Projection::Orthographic { height } => {
-                let half = height as f64 / 2.0;
-                let (x, y) = (sx * half * w / h, sy * half);
-                (self.eye + self.right * x + self.up * y, self.forward)
-            }
-            other => unimplemented!("no reference rays for {other:?}"),
-        }
-    }
-
-    /// `epsilon` times the pixel footprint at distance `t`.
-    fn tol(&self, epsilon: f64, t: f64) -> f64 {
-        match self.projection {
-            Projection::Perspective { fov_y_degrees } => {
-                epsilon * 2.0 * (fov_y_degrees as f64 / 2.0).to_radians().tan() / self.h as f64 * t
-            }
-            Projection::Orthographic { height } => epsilon * height as f64 / self.h as f64,
-            other => unimplemented!("no reference footprint for {other:?}"),
-        }
-    }
-}
-
 /// A scene built twice: in the crate, and as analytic shapes with their material ids.
 struct Case {
     scene: Scene,
@@ -265,13 +214,13 @@ fn check(
     }
     let rays = Rays::new(&camera, w, h);
     let (eps, max_d) = (epsilon as f64, max_distance as f64);
-    let tol = |t: f64| rays.tol(eps, t);
     let floor = sdfmarch::march::TAP_FLOOR * tape.length_scale(max_distance);
     let mut hits = 0;
     for j in 0..h {
         for i in 0..w {
             let px = (j * w + i) as usize;
             let (o, d) = rays.ray(i, j);
+            let tol = |t: f64| rays.tol(eps, t, d);
             // The nearest analytic hit within max_distance.
             let nearest = case
                 .shapes

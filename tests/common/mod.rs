@@ -7,6 +7,7 @@ pub mod gpu;
 pub mod models;
 pub mod naive;
 pub mod peers;
+pub mod rays;
 pub mod reference;
 pub mod scenes;
 pub mod shapes;

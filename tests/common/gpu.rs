@@ -11,10 +11,12 @@ use sdfmarch::scene::{Camera, Lighting, RenderSettings};
 
 /// Says that a GPU test is skipped, on the test's output even when libtest captures it:
 /// a write to the stderr handle bypasses the capture of `eprintln!`. With
-/// `SDFMARCH_REQUIRE_GPU=1` (as in CI) it fails the test instead.
+/// `SDFMARCH_REQUIRE_GPU` set to anything but `0` (CI sets `1`) it fails the test instead.
 pub fn skip(reason: impl std::fmt::Display) {
-    if std::env::var("SDFMARCH_REQUIRE_GPU").is_ok_and(|v| v == "1") {
-        panic!("SDFMARCH_REQUIRE_GPU=1 but no GPU renderer: {reason}");
+    if let Ok(v) = std::env::var("SDFMARCH_REQUIRE_GPU")
+        && v != "0"
+    {
+        panic!("SDFMARCH_REQUIRE_GPU={v} but no GPU renderer: {reason}");
     }
     let test = std::thread::current().name().unwrap_or("a GPU test").to_string();
     let _ = writeln!(std::io::stderr(), "skipping {test}: no GPU renderer ({reason})");

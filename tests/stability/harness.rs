@@ -51,11 +51,27 @@ pub fn background(l: &Lighting) -> [u8; 3] {
     [encode_srgb(b.x as f64), encode_srgb(b.y as f64), encode_srgb(b.z as f64)]
 }
 
-/// Renders `case` three ways and checks each render's sanity and completeness.
+/// Renders `case` three ways and checks each render's sanity and completeness. The GPU
+/// must render it wherever a GPU renderer exists (without one, `common::gpu::skip` says
+/// so, and fails under `SDFMARCH_REQUIRE_GPU`).
 pub fn render_views(case: &Case) -> Views {
+    views(case, false)
+}
+
+/// [`render_views`] for a case whose frame llvmpipe's loop limit may refuse
+/// (`GpuError::LoopLimit`), where the GPU's view is then `None`.
+pub fn render_views_past_loop_limits(case: &Case) -> Views {
+    views(case, true)
+}
+
+fn views(case: &Case, loop_limit: bool) -> Views {
     let f64 = render::<f64>(&case.tape, &case.camera, &case.lighting, &case.settings).expect("f64 render");
     let f32 = render::<f32>(&case.tape, &case.camera, &case.lighting, &case.settings).expect("f32 render");
-    let gpu = shared().and_then(|mut r| gpu_render(&mut r, case));
+    let gpu = shared().and_then(|mut r| {
+        let frame = gpu_render(&mut r, case);
+        assert!(frame.is_some() || loop_limit, "{} [gpu]: refused by llvmpipe's loop limit", case.name);
+        frame
+    });
     let views = Views { f64, f32, gpu };
     let bg = background(&case.lighting);
     for (path, f) in views.all() {
@@ -68,7 +84,7 @@ pub fn render_views(case: &Case) -> Views {
 /// `None` where llvmpipe's loop limit refuses the frame (a software adapter, and a pixel
 /// whose worst case passes what the unrolled interpreter covers), the one refusal
 /// accepted.
-pub fn gpu_render(r: &mut Renderer, case: &Case) -> Option<Frame> {
+fn gpu_render(r: &mut Renderer, case: &Case) -> Option<Frame> {
     let s = &case.settings;
     r.upload(&case.tape).expect("upload");
     let mut targets = RenderTargets::new(r.device(), s.width, s.height).expect("targets");

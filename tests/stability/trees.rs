@@ -5,7 +5,9 @@ use sdfmarch::scene::{Blend, Camera, Material, Primitive, RenderSettings, Scene,
 
 use crate::common::agree::{Bound, ROUNDING};
 use crate::common::settings;
-use crate::harness::{Views, assert_match_f64, at, box_and_sphere, case, render_views, scene_of};
+use crate::harness::{
+    Views, assert_match_f64, at, box_and_sphere, case, render_views, render_views_past_loop_limits, scene_of,
+};
 
 /// Spheres along a helix, `leaves` of them, joined by `join`: as a left-deep chain or a
 /// balanced tree.
@@ -43,7 +45,7 @@ fn spheres(leaves: usize, radius: f32, join: Blend, balanced: bool) -> Scene {
 /// instructions pass that even unrolled (`docs/stability.md`).
 #[test]
 fn deep_and_wide_trees_are_stable() {
-    trees(&[("1024 overlapping smooth unions", spheres(1024, 0.06, Blend::smooth_union(0.05), true))]);
+    trees(&[("1024 overlapping smooth unions", spheres(1024, 0.06, Blend::smooth_union(0.05), true))], false);
 }
 
 /// The chain of 4096 smooth blends and the balanced tree of 4096 leaves, as above. On
@@ -54,24 +56,28 @@ fn deep_and_wide_trees_are_stable() {
 /// (`docs/stability.md`). Other adapters render it.
 #[test]
 fn trees_of_4096_leaves_are_stable() {
-    let views = trees(&[
-        ("chain of 4096 smooth blends", spheres(4097, 0.05, Blend::smooth_union(0.02), false)),
-        ("balanced tree of 4096 leaves", spheres(4096, 0.05, Blend::smooth_union(0.02), true)),
-    ]);
+    let views = trees(
+        &[
+            ("chain of 4096 smooth blends", spheres(4097, 0.05, Blend::smooth_union(0.02), false)),
+            ("balanced tree of 4096 leaves", spheres(4096, 0.05, Blend::smooth_union(0.02), true)),
+        ],
+        true,
+    );
     let software = crate::common::gpu::shared().map(|r| r.is_software());
     for v in views {
         assert_eq!(v.gpu.is_some(), software == Some(false), "the GPU renders exactly where it has no loop limit");
     }
 }
 
-fn trees(scenes: &[(&str, Scene)]) -> Vec<Views> {
+/// Each scene's views, held to f64; `loop_limit`: llvmpipe may refuse them.
+fn trees(scenes: &[(&str, Scene)], loop_limit: bool) -> Vec<Views> {
     let camera = Camera::perspective_degrees(Vec3::new(0.0, 1.5, 3.0), Vec3::ZERO, 45.0);
     let s = RenderSettings { shadow_steps: 0, ..settings(32) };
     scenes
         .iter()
         .map(|(name, scene)| {
             let c = case(*name, scene, camera, s);
-            let v = render_views(&c);
+            let v = if loop_limit { render_views_past_loop_limits(&c) } else { render_views(&c) };
             assert_match_f64(&c, &v, ROUNDING);
             v
         })

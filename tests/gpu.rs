@@ -494,12 +494,22 @@ fn renders_on_the_callers_device() {
     let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor::default());
     r.encode(&mut encoder, &targets, &f.camera, &f.lighting, &s).unwrap();
     queue.submit([encoder.finish()]);
-    let sdfmarch::gpu::Readback { color, depth, .. } = r.read_targets(&targets).unwrap();
+    let back = r.read_targets(&targets).unwrap();
+    assert!(back.normals.is_none() && back.material_ids.is_none(), "targets without a surface plane read none back");
     let cpu = sdfmarch::cpu::render::<f32>(&tape, &f.camera, &f.lighting, &s).unwrap();
+    // The GPU's planes in place of the CPU's, and no normals or materials: none of the
+    // CPU's is compared with itself.
     let mut gpu = cpu.clone();
-    gpu.color = image::RgbaImage::from_raw(s.width, s.height, color).unwrap();
-    gpu.depth = depth;
+    gpu.color = image::RgbaImage::from_raw(s.width, s.height, back.color).unwrap();
+    (gpu.depth, gpu.counts, gpu.normals, gpu.material_ids) = (back.depth, back.counts, None, None);
     assert_agree("own device", &gpu, &cpu, ROUNDING);
+    // The counters: each pixel's steps and instructions, summed, within 1e-3 of the CPU's
+    // (the paths run one march; rounding moves a step on a few pixels).
+    for (k, what) in [(0, "steps"), (1, "instructions")] {
+        let sum = |f: &Frame| f.counts.iter().map(|c| c[k] as f64).sum::<f64>();
+        let (g, c) = (sum(&gpu), sum(&cpu));
+        assert!(g > 0.0 && (g - c).abs() <= 1e-3 * c, "own device: {g} {what} on the GPU, {c} on the CPU");
+    }
 }
 
 /// A target larger than the device allows is refused with a device-limit error.

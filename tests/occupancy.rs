@@ -11,7 +11,7 @@ mod variants;
 
 mod common;
 
-use common::agree::{ROUNDING, agreement, assert_agree, assert_cull_agrees};
+use common::agree::{ROUNDING, assert_agree, assert_cull_agrees};
 use sdfmarch::gpu::{COLOR_FORMAT, Pass, RenderTargets};
 use sdfmarch::{Error, GpuError};
 use variants::{Case, Variant, apply};
@@ -47,10 +47,11 @@ fn every_variant_draws_the_baseline_picture() {
                 assert_eq!(frame.color, baseline.color, "{what}: colour");
             }
             Variant::Without(_) | Variant::NoCulling => assert_cull_agrees(&what, &baseline, &frame),
-            // No shading: the background's colour, the same hits and depths.
+            // No shading: the same depths as the shaded frame on every pixel, bit for bit.
             Variant::DepthOnly => {
-                let g = agreement(&frame, &baseline, 0);
-                assert!(g.mask == 1.0 && g.depth_rel == 0.0, "{what}: {g:?}");
+                let differ =
+                    frame.depth.iter().zip(&baseline.depth).filter(|(a, b)| a.to_bits() != b.to_bits()).count();
+                assert_eq!(differ, 0, "{what}: {differ} depths differ from the shaded frame's");
             }
             _ => {
                 assert_agree(&what, &frame, &baseline, ROUNDING);

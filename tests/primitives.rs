@@ -87,13 +87,14 @@ fn check_kind(kind: PrimitiveKind) {
                 }
                 // Inside a convex polytope the largest face-plane distance is exact.
                 PrimitiveKind::TriPrism => assert!((d - r).abs() <= TOL, "{}", at()),
-                // Inside the ellipsoid the estimate is negative, and no deeper than the
-                // surface point on the ray from the centre through p (at p / |p / radii|).
+                // Inside the ellipsoid the estimate is at least as deep as the surface's
+                // nearest point, and no deeper than the surface point on the ray from the
+                // centre through p (at p / |p / radii|).
                 PrimitiveKind::Ellipsoid => {
                     let Primitive::Ellipsoid { radii } = shape else { unreachable!() };
                     let k0 = len([p[0] / f(radii.x), p[1] / f(radii.y), p[2] / f(radii.z)]);
                     let radial = len(p) * (1.0 - 1.0 / k0).abs();
-                    assert!(d <= 0.0 && -d <= radial + TOL, "{} (radial {radial})", at());
+                    assert!(d <= r + TOL && -d <= radial + TOL, "{} (radial {radial})", at());
                 }
                 _ => {
                     assert!(kind.is_exact() && shape.bound_stretch() == 1.0);

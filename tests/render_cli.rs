@@ -111,7 +111,8 @@ fn outputs_are_written_all_or_none() {
     let mut args =
         vec![showcase(), "-o".into(), png.display().to_string(), "--depth".into(), "/nonexistent/d.exr".into()];
     args.extend(common.iter().map(|s| s.to_string()));
-    assert!(render(&args.iter().map(String::as_str).collect::<Vec<_>>()).is_err());
+    let e = render(&args.iter().map(String::as_str).collect::<Vec<_>>()).unwrap_err().to_string();
+    assert!(e.contains("/nonexistent"), "the error names the depth's directory: {e}");
     assert!(files(&d).is_empty(), "a failed render leaves {:?}", files(&d));
     let mut args =
         vec![showcase(), "-o".into(), png.display().to_string(), "--depth".into(), exr.display().to_string()];
@@ -119,6 +120,28 @@ fn outputs_are_written_all_or_none() {
     args.extend(common.iter().map(|s| s.to_string()));
     render(&args.iter().map(String::as_str).collect::<Vec<_>>()).expect("renders");
     assert_eq!(files(&d), ["a.png", "d.exr", "s.json"], "the three outputs and no temporary file");
+    // Each output read back holds the frame the CPU path draws of the scene at that size:
+    // the picture and the depth bit for bit, and the statistics of that frame.
+    let file = sdfmarch::scene::SceneFile::load(showcase()).unwrap();
+    let settings = sdfmarch::scene::RenderSettings { width: 32, height: 24, ..file.settings };
+    let tape = sdfmarch::compile::Tape::compile(&file.scene).unwrap();
+    let frame = sdfmarch::cpu::render::<f32>(&tape, &file.camera, &file.lighting, &settings).unwrap();
     let picture = sdfmarch::image::open(&png).expect("a PNG").to_rgba8();
-    assert_eq!(picture.dimensions(), (32, 24));
+    assert_eq!(picture, frame.color, "the PNG is the frame's colour");
+    let depth = exr::prelude::read_first_flat_layer_from_file(&exr).expect("an EXR");
+    let layer = &depth.layer_data;
+    assert_eq!((layer.size.0, layer.size.1), (32, 24));
+    let z = layer.channel_data.list.iter().find(|c| c.name.eq("Z")).expect("a Z channel");
+    match &z.sample_data {
+        exr::prelude::FlatSamples::F32(z) => {
+            let same = z.iter().zip(&frame.depth).all(|(a, b)| a.to_bits() == b.to_bits());
+            assert!(same && z.len() == frame.depth.len(), "the EXR's Z is the frame's depth");
+        }
+        other => panic!("Z holds {other:?}, not f32"),
+    }
+    let stats: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).expect("JSON");
+    assert_eq!((stats["width"].as_u64(), stats["height"].as_u64()), (Some(32), Some(24)));
+    assert_eq!(stats["hits"].as_u64(), Some(frame.stats.hits), "{stats}");
+    assert_eq!(stats["steps_per_pixel"].as_f64(), Some(frame.stats.steps_per_pixel), "{stats}");
+    assert_eq!(stats["device"].as_str(), Some("cpu-f32"), "{stats}");
 }

@@ -4,7 +4,7 @@
 use glam::{DQuat, DVec3, Vec3};
 use sdfmarch::scene::{Blend, Camera, Material, Primitive, RenderSettings, Scene, Transform};
 
-use crate::common::agree::{Bound, ROUNDING, assert_agree};
+use crate::common::agree::{ROUNDING, assert_agree};
 use crate::common::settings;
 use crate::common::shapes::Shape;
 use crate::harness::{
@@ -205,10 +205,7 @@ fn thin_slab_is_not_tunnelled() {
     for (name, eye) in [("thin slab", Vec3::new(0.5, 1.5, 3.0)), ("thin slab, oblique", Vec3::new(0.4, 0.25, 3.5))] {
         let c = case(name, &scene, Camera::perspective_degrees(eye, Vec3::ZERO, 45.0), settings(64));
         let v = render_views(&c);
-        // A flat face makes the stopping step flip between paths on many pixels (the
-        // distance falls under the tolerance at a different step), moving the depth by up to
-        // tol / cos: that bound is checked per pixel against the closed form below.
-        assert_match_f64(&c, &v, Bound { depth_rel: f64::INFINITY, ..ROUNDING });
+        assert_match_f64(&c, &v, ROUNDING);
         for (path, f) in v.all() {
             let slack = if path == "cpu-f64" { 1e-6 } else { 2e-5 };
             assert_closed_form(&format!("{name} [{path}]"), &c, f, &shapes, slack);

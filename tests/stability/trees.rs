@@ -3,7 +3,7 @@
 use glam::Vec3;
 use sdfmarch::scene::{Blend, Camera, Material, Primitive, RenderSettings, Scene, SmoothKernel, Transform};
 
-use crate::common::agree::{Bound, ROUNDING};
+use crate::common::agree::ROUNDING;
 use crate::common::settings;
 use crate::harness::{
     Views, assert_match_f64, at, box_and_sphere, case, render_views, render_views_past_loop_limits, scene_of,
@@ -86,9 +86,8 @@ fn trees(scenes: &[(&str, Scene)], loop_limit: bool) -> Vec<Views> {
 
 /// Ellipsoids of axis ratio 1000 (a bound, not a distance), and a smooth intersection:
 /// finite, never beyond the closed-form ellipsoid surface (a lower bound cannot pass it,
-/// though it may stop short of it),
-/// and ROUNDING against f64 for mask and colour. Depth: as for the thin slab, the stop
-/// step may flip, moving the depth within the pixel's tolerance.
+/// though it may stop short of it), a hit wherever the ray passes well inside the
+/// silhouette, and ROUNDING against f64 (each path settles its hits on the surface).
 #[test]
 fn non_exact_fields_are_stable() {
     let camera = Camera::perspective_degrees(Vec3::new(1.2, 1.6, 3.0), Vec3::ZERO, 45.0);
@@ -98,7 +97,7 @@ fn non_exact_fields_are_stable() {
         let scene = scene_of(&[(Primitive::Ellipsoid { radii }, Transform::IDENTITY)]);
         let c = case(name, &scene, camera, settings(64));
         let v = render_views(&c);
-        assert_match_f64(&c, &v, Bound { depth_rel: f64::INFINITY, ..ROUNDING });
+        assert_match_f64(&c, &v, ROUNDING);
         let r = radii.as_dvec3();
         let s = &c.settings;
         for (path, f) in v.all() {
@@ -116,6 +115,10 @@ fn non_exact_fields_are_stable() {
                             depth <= t * (1.0 + 2e-5) || depth.is_infinite(),
                             "{name} [{path}]: depth {depth} > {t}"
                         );
+                        // A ray that passes within 0.9 of the centre in the unit sphere's
+                        // coordinates crosses the surface well inside its silhouette: a hit.
+                        let closest = (cc + 1.0 - b * b / a).max(0.0).sqrt();
+                        assert!(closest > 0.9 || depth.is_finite(), "{name} [{path}]: pixel ({i}, {j}) misses");
                     }
                 }
             }
@@ -126,7 +129,7 @@ fn non_exact_fields_are_stable() {
         let scene = box_and_sphere(Blend::smooth_intersection(0.2).with_kernel(kernel));
         let c = case(&name, &scene, camera, settings(64));
         let v = render_views(&c);
-        assert_match_f64(&c, &v, Bound { depth_rel: f64::INFINITY, ..ROUNDING });
+        assert_match_f64(&c, &v, ROUNDING);
     }
 }
 
@@ -147,7 +150,7 @@ fn stiff_blend_has_continuous_normals() {
     let camera = Camera::perspective_degrees(Vec3::new(0.3, 0.8, 3.0), Vec3::new(0.3, 0.1, 0.0), 45.0);
     let c = case("stiff blend", &s, camera, settings(64));
     let v = render_views(&c);
-    assert_match_f64(&c, &v, Bound { depth_rel: f64::INFINITY, ..ROUNDING });
+    assert_match_f64(&c, &v, ROUNDING);
     let (n32, n64) = (v.f32.normals.as_ref().unwrap(), v.f64.normals.as_ref().unwrap());
     let mut errors: Vec<f64> = (0..n32.len())
         .filter(|&px| v.f32.depth[px].is_finite() && v.f64.depth[px].is_finite())

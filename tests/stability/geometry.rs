@@ -5,6 +5,7 @@ use glam::{DQuat, DVec3, Vec3};
 use sdfmarch::scene::{Blend, Camera, Material, Primitive, RenderSettings, Scene, Transform};
 
 use crate::common::agree::{ROUNDING, assert_agree};
+use crate::common::rays::Rays;
 use crate::common::settings;
 use crate::common::shapes::Shape;
 use crate::harness::{
@@ -167,13 +168,13 @@ fn camera_on_a_surface_sees_past_it() {
     assert_match_f64(&c, &v, ROUNDING);
     let sphere = Shape::Sphere { c: DVec3::new(0.0, 0.9, 0.0), r: 0.6 };
     let s = &c.settings;
-    let (cone, _) = c.camera.pixel_footprint(s.height);
-    let tol = |t: f64| s.epsilon as f64 * cone * t;
-    let ambiguous = |t: f64| 2.0 * tol(t);
+    let rays = Rays::new(&c.camera, s.width, s.height);
     for (path, f) in v.all() {
         for j in 0..s.height {
             for i in 0..s.width {
-                let (o, d) = c.camera.ray(i, j, s.width, s.height);
+                let (o, d) = rays.ray(i, j);
+                let tol = |t: f64| rays.tol(s.epsilon as f64, t, d);
+                let ambiguous = |t: f64| 2.0 * tol(t);
                 let depth = f.depth[(j * s.width + i) as usize] as f64;
                 let what = format!("on a surface [{path}]: pixel ({i}, {j})");
                 if d.y < -1e-3 {
@@ -420,13 +421,14 @@ fn rays_out_of_steps_over_a_plane_settle_on_it() {
     let s = RenderSettings { max_distance: 1e4, ..settings(32) };
     let c = case("a plane grazed through 1°", &scene, camera, s);
     let plane = Shape::Plane { n: DVec3::Y, offset: 0.0 };
+    let rays = Rays::new(&c.camera, 32, 32);
     for (path, f) in render_views(&c).all() {
         let what = format!("{} [{path}]", c.name);
         assert_eq!(f.stats.out_of_steps, 32 * 32, "{what}: every ray runs out of steps");
         let slack = if path == "cpu-f64" { 1e-6 } else { 3e-4 };
         for j in 0..32 {
             for i in 0..32 {
-                let (o, d) = c.camera.ray(i, j, 32, 32);
+                let (o, d) = rays.ray(i, j);
                 let depth = f.depth[(j * 32 + i) as usize] as f64;
                 match plane.hit(o, d) {
                     Some((t, _)) => {

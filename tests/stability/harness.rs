@@ -5,11 +5,12 @@ use glam::Vec3;
 use sdfmarch::compile::Tape;
 use sdfmarch::cpu::{encode_srgb, render};
 use sdfmarch::gpu::{RenderTargets, Renderer};
-use sdfmarch::scene::{Blend, Camera, Lighting, Material, Primitive, RenderSettings, Scene, Transform};
+use sdfmarch::scene::{Blend, Camera, Lighting, Material, Primitive, Projection, RenderSettings, Scene, Transform};
 use sdfmarch::{Error, Frame, GpuError};
 
 use crate::common::agree::{Bound, assert_agree};
 use crate::common::gpu::{poison, shared};
+use crate::common::rays::Rays;
 use crate::common::shapes::Shape;
 
 /// A scene with its view, ready to render.
@@ -159,23 +160,19 @@ pub enum Expect {
 /// module documentation explains.
 pub fn expected(case: &Case, shapes: &[Shape]) -> Vec<Expect> {
     let s = &case.settings;
-    let (centre, flat) = case.camera.pixel_footprint(s.height);
-    let (eps, forward) = (s.epsilon as f64, case.camera.basis().forward);
-    let max_d = s.max_distance as f64;
+    let rays = Rays::new(&case.camera, s.width, s.height);
+    let perspective = matches!(case.camera.projection, Projection::Perspective { .. });
+    let (eps, max_d) = (s.epsilon as f64, s.max_distance as f64);
     let mut out = Vec::with_capacity((s.width * s.height) as usize);
     for j in 0..s.height {
         for i in 0..s.width {
-            let (o, d) = case.camera.ray(i, j, s.width, s.height);
-            // The hit tolerance, as `march` documents it: a perspective pixel's cone is the
-            // centre's times cos^2 of its ray's angle to the axis, at least 16 * 2^-24.
-            let c = d.dot(forward);
-            let (cone, flat) = if centre > 0.0 {
-                ((eps * centre * c * c).max(16.0 / (1u64 << 24) as f64), 0.0)
-            } else {
-                (0.0, eps * flat)
-            };
+            // The rays and hit tolerances of the conventions (`common::rays`); a perspective
+            // one is at least 16 * 2^-24 of the distance, as `march` documents.
+            let (o, d) = rays.ray(i, j);
+            let floor = if perspective { 16.0 / (1u64 << 24) as f64 } else { 0.0 };
+            let hit_tol = |t: f64| rays.tol(eps, t, d).max(floor * t);
             // Twice the hit tolerance marks a ray ambiguous.
-            let tol = |t: f64| 2.0 * (cone * t + flat);
+            let tol = |t: f64| 2.0 * hit_tol(t);
             let nearest = shapes
                 .iter()
                 .enumerate()
@@ -184,7 +181,7 @@ pub fn expected(case: &Case, shapes: &[Shape]) -> Vec<Expect> {
             out.push(match nearest {
                 Some((t, n, k)) if t + tol(t) < max_d => {
                     if shapes.iter().enumerate().all(|(m, sh)| m == k || sh.min_clearance(o, d, t, &tol) > 0.0) {
-                        Expect::Hit { t, short: (cone * t + flat) / -n.dot(d) }
+                        Expect::Hit { t, short: hit_tol(t) / -n.dot(d) }
                     } else {
                         Expect::Ambiguous
                     }

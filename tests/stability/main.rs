@@ -15,8 +15,10 @@
 //! shadowed or not) flip only on a vanishing set of pixels. A case that breaks that bound
 //! has an f32 conditioning problem, which is what this suite is for.
 //!
-//! Independent oracles where the geometry allows: closed-form ray hits (`Shape`). A
-//! ray stops where the distance first falls under `tol(t) = epsilon * (cone * t + flat)`;
+//! Independent oracles where the geometry allows: closed-form ray hits (`Shape`) along
+//! rays built from the conventions (`common::rays`, not `Camera::ray`). A ray stops where
+//! the distance first falls under `tol(t) = epsilon * (cone * t + flat)`, a perspective
+//! ray's `cone` the centre pixel's times `cos^2` of its angle to the axis;
 //! for an exact convex shape sphere tracing never passes the surface, and a point `delta`
 //! before a hit of incidence cosine `c` is at least `delta * c` away, so
 //! `0 <= t* - depth <= tol(t*) / c` (`harness::assert_closed_form`). Pixels whose ray passes

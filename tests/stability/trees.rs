@@ -4,6 +4,7 @@ use glam::Vec3;
 use sdfmarch::scene::{Blend, Camera, Material, Primitive, RenderSettings, Scene, SmoothKernel, Transform};
 
 use crate::common::agree::ROUNDING;
+use crate::common::rays::Rays;
 use crate::common::settings;
 use crate::harness::{
     Views, assert_match_f64, at, box_and_sphere, case, render_views, render_views_past_loop_limits, scene_of,
@@ -100,11 +101,12 @@ fn non_exact_fields_are_stable() {
         assert_match_f64(&c, &v, ROUNDING);
         let r = radii.as_dvec3();
         let s = &c.settings;
+        let rays = Rays::new(&c.camera, s.width, s.height);
         for (path, f) in v.all() {
             for j in 0..s.height {
                 for i in 0..s.width {
                     // The ray in the ellipsoid's unit-sphere coordinates.
-                    let (o, d) = c.camera.ray(i, j, s.width, s.height);
+                    let (o, d) = rays.ray(i, j);
                     let (ou, du) = (o / r, d / r);
                     let (a, b, cc) = (du.length_squared(), ou.dot(du), ou.length_squared() - 1.0);
                     let disc = b * b - a * cc;

@@ -16,10 +16,12 @@ use sdfmarch::scene::{
 };
 
 /// Every shipped scene renders the same with and without culling (f32 CPU), to the
-/// tolerances of `common::agree::assert_cull_agrees`, with fewer tape instructions.
+/// tolerances of `common::agree::assert_cull_agrees`, with as many times fewer tape
+/// instructions as `docs/performance.md` gives at 128², to the percent (deterministic
+/// counters).
 #[test]
 fn shipped_scenes_render_the_same() {
-    for (name, size) in [("showcase", 128), ("primitives", 128), ("spheres-1024", 128)] {
+    for (name, size, saving) in [("showcase", 128, 39.57), ("primitives", 128, 22.94), ("spheres-1024", 128, 141.93)] {
         let f = SceneFile::load(format!("examples/scenes/{name}.json")).unwrap();
         let tape = Tape::compile(&f.scene).unwrap();
         let culled = RenderSettings { width: size, height: size, ..f.settings };
@@ -27,7 +29,8 @@ fn shipped_scenes_render_the_same() {
         let b = sdfmarch::cpu::render::<f32>(&tape, &f.camera, &f.lighting, &RenderSettings { cull: false, ..culled })
             .unwrap();
         common::agree::assert_cull_agrees(name, &a, &b);
-        assert!(a.stats.node_evals_per_pixel < b.stats.node_evals_per_pixel, "{name}: no instructions saved");
+        let ratio = b.stats.node_evals_per_pixel.unwrap() / a.stats.node_evals_per_pixel.unwrap();
+        assert!((ratio / saving - 1.0).abs() <= 0.01, "{name}: culling saves {ratio:.2}x, not {saving}x");
     }
 }
 

@@ -438,7 +438,8 @@ fn a_parameter_edit_writes_only_the_words_it_changes() {
     let tape = Tape::compile(&scene).unwrap();
     r.upload(&tape).unwrap();
     let edit = r.last_upload_bytes();
-    assert!(edit > 0 && edit * 16 <= whole, "a radius edit wrote {edit} bytes of the tape's {whole}");
+    // The numbers `docs/reliability.md` gives: what an edit writes changes both.
+    assert_eq!((edit, whole), (108, 13232), "a radius edit wrote {edit} bytes of the tape's {whole}");
     let edited = r.render(&camera, &lighting, &s).unwrap();
     let fresh = gpu_frame(&mut renderer().unwrap(), &tape, &camera, &lighting, &s);
     assert_same_picture("after the edit", &edited, &fresh);

@@ -150,9 +150,10 @@ fn peers_scenes_agree_and_cost_the_same_however_written() {
         }
         evals.push(ea);
     }
+    // How a scene is written does not change what it costs: scene d's three writings run
+    // the same instructions at every step.
     let d = &evals[2..];
-    let (lo, hi) = (d.iter().copied().fold(f64::INFINITY, f64::min), d.iter().copied().fold(0.0, f64::max));
-    assert!(hi <= 1.25 * lo, "scene d costs {d:?} node evaluations per pixel as roots, tree and chain");
+    assert!(d.iter().all(|&e| e == d[0]), "scene d costs {d:?} node evaluations per pixel as roots, tree and chain");
 }
 
 /// The scene's field at `p` by the naive recursion, with primitive `removed` (if any) taken

@@ -19,7 +19,7 @@ fn depth_errors(frame: &Frame, reference: &Frame) -> Vec<f64> {
     e
 }
 
-/// On the showcase, the default omega takes at least 20% fewer steps than omega = 1, with the same
+/// On the showcase at 96², the default omega takes 22.4% fewer steps than omega = 1, with the same
 /// hit mask and depth errors (median and 99th percentile, on the same surface) no larger
 /// against the tight f64 reference, above the floor of the hit refinement.
 #[test]
@@ -46,11 +46,14 @@ fn default_omega_saves_steps_without_losing_accuracy() {
         let (x, y) = (ea[(ea.len() as f64 * q) as usize], eb[(eb.len() as f64 * q) as usize]);
         assert!(x <= y.max(1e-5), "quantile {q}: relaxed {x:e} vs plain {y:e}");
     }
-    // Issue 4's target: at least 20% fewer steps.
+    // The saving `docs/performance.md` gives for this view: 22.4% (18.20 against 23.47
+    // steps per pixel), deterministic counters, to the percent.
+    let saving = 1.0 - a.stats.steps_per_pixel / b.stats.steps_per_pixel;
     assert!(
-        a.stats.steps_per_pixel <= 0.8 * b.stats.steps_per_pixel,
-        "{} vs {} steps per pixel",
+        (0.215..0.235).contains(&saving),
+        "{} vs {} steps per pixel: {:.1}% fewer",
         a.stats.steps_per_pixel,
-        b.stats.steps_per_pixel
+        b.stats.steps_per_pixel,
+        100.0 * saving
     );
 }

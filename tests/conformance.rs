@@ -129,6 +129,7 @@ conformance!(
     orthographic_plane,
     perspective_box_unrefined,
     orthographic_spheres_unrefined,
+    settled_at_the_defaults,
 );
 
 /// A scene built twice: in the crate, and as analytic shapes with their material ids.
@@ -396,4 +397,71 @@ fn perspective_box_unrefined(tracer: Tracer) {
 fn orthographic_spheres_unrefined(tracer: Tracer) {
     let cam = tilted(Projection::Orthographic { height: 3.5 });
     check(tracer, &two_spheres(), cam, 48, 32, 1e-5, 100.0, false);
+}
+
+/// At the default settings (epsilon 0.125, the default step budget), the refinement
+/// settles the hits on their surfaces, as `RenderSettings::refine` says: within
+/// `1e-6 t* / cos` of it, to the tracer's slack, on each pixel whose ray crosses a surface
+/// clear of other surfaces and silhouettes (twice the tolerance, as above). A ray that
+/// crosses at grazing incidence may not settle in `REFINE_STEPS` evaluations and keeps its
+/// contact, within `tol(t*) / cos` short; those are counted, and held to incidence
+/// cosines under 0.3 and to 2% of the hits (measured, on every path alike: 13 of 893 on
+/// the two spheres, 1 of 1039 on the box, 2 of 4082 on the plane and sphere). Two
+/// spheres, a rotated box, and a plane under a sphere, at 64x64.
+fn settled_at_the_defaults(tracer: Tracer) {
+    let views = [
+        (two_spheres(), tilted(Projection::Perspective { fov_y_degrees: 45.0 })),
+        (rotated_box(), corner(Projection::Perspective { fov_y_degrees: 40.0 })),
+        (
+            plane_and_sphere(),
+            camera(
+                Vec3::new(0.0, 1.5, 5.0),
+                Vec3::new(0.0, -0.5, 0.0),
+                Vec3::Y,
+                Projection::Perspective { fov_y_degrees: 50.0 },
+            ),
+        ),
+    ];
+    let settings = RenderSettings { width: 64, height: 64, shadow_steps: 0, ..RenderSettings::default() };
+    let (eps, max_d) = (settings.epsilon as f64, settings.max_distance as f64);
+    for (case, camera) in views {
+        let tape = Tape::compile(&case.scene).unwrap();
+        let Some(frame) = tracer.render(&tape, &camera, &settings) else { return };
+        let rays = Rays::new(&camera, 64, 64);
+        let (mut settled, mut unsettled) = (0, 0);
+        for j in 0..64 {
+            for i in 0..64 {
+                let (o, d) = rays.ray(i, j);
+                let ambiguous = |t: f64| 2.0 * rays.tol(eps, t, d);
+                let nearest = case
+                    .shapes
+                    .iter()
+                    .enumerate()
+                    .filter_map(|(k, (s, _))| s.hit(o, d).map(|(t, n)| (t, n, k)))
+                    .min_by(|a, b| a.0.total_cmp(&b.0));
+                let Some((t_star, n, k)) = nearest else { continue };
+                let clear = case
+                    .shapes
+                    .iter()
+                    .enumerate()
+                    .all(|(m, (s, _))| m == k || s.min_clearance(o, d, t_star, &ambiguous) > 0.0);
+                if !clear || t_star + ambiguous(t_star) >= max_d {
+                    continue;
+                }
+                let cos = -n.dot(d);
+                let depth = frame.depth[(j * 64 + i) as usize] as f64;
+                let (slack, _) = tracer.slack(o, t_star, cos, 1.0);
+                let what = format!("pixel ({i}, {j}): depth {depth}, the surface at {t_star}, incidence cosine {cos}");
+                assert!(depth <= t_star + slack, "{what}: beyond the surface");
+                if t_star - depth <= 1e-6 * t_star / cos + slack {
+                    settled += 1;
+                } else {
+                    assert!(t_star - depth <= rays.tol(eps, t_star, d) / cos + slack, "{what}: short of its contact");
+                    assert!(cos < 0.3, "{what}: unsettled");
+                    unsettled += 1;
+                }
+            }
+        }
+        assert!(settled >= 500 && unsettled * 50 <= settled, "{settled} hits settled, {unsettled} not");
+    }
 }

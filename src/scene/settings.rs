@@ -44,7 +44,10 @@ pub struct RenderSettings {
     /// surface (Keinert et al.). `1` is plain sphere tracing.
     #[serde(default = "default_omega")]
     pub omega: f32,
-    /// Whether each hit is settled on its surface, to within `1e-6` of its distance. With
+    /// Whether each hit is settled on its surface, to within `1e-6` of its distance over
+    /// the incidence cosine; a ray that crosses a surface at grazing incidence (cosines
+    /// under 0.3) may keep its contact instead, within one hit tolerance over the cosine
+    /// (1.5% of the hits of two spheres at 64², fewer on flat faces). With
     /// `false`, a hit's depth is its contact, the first point of the march's lattice where
     /// the pixel cone touches a surface ([`march`](crate::march), "The contact"): within
     /// about one hit tolerance of the surface, for two to four evaluations a hit fewer.

@@ -145,17 +145,23 @@ impl Blend {
         Blend::new(BlendOp::Xor, 0.0)
     }
 
-    /// Union with a fillet of thickness `k`, with the quadratic kernel.
+    /// Union with a fillet of thickness `k`, with the quadratic kernel: where the two
+    /// distances are equal the surface moves out by `k`, and the blend reaches as far as
+    /// the distances are `4k` apart (`6k` with [`SmoothKernel::Cubic`], everywhere with
+    /// [`SmoothKernel::Exponential`]; [`Blend::with_kernel`]). So `k` of a tenth of the
+    /// shapes' size draws a fillet where they meet, and `k` near their size one blob.
     pub fn smooth_union(k: f32) -> Self {
         Blend::new(BlendOp::SmoothUnion, k)
     }
 
-    /// Intersection with a fillet of thickness `k`, with the quadratic kernel.
+    /// Intersection with a fillet of thickness `k`, with the quadratic kernel: the reach
+    /// of [`Blend::smooth_union`]'s, `4k`.
     pub fn smooth_intersection(k: f32) -> Self {
         Blend::new(BlendOp::SmoothIntersection, k)
     }
 
-    /// `a` minus `b`, with a fillet of thickness `k`, with the quadratic kernel.
+    /// `a` minus `b`, with a fillet of thickness `k`, with the quadratic kernel: the reach
+    /// of [`Blend::smooth_union`]'s, `4k`.
     pub fn smooth_subtraction(k: f32) -> Self {
         Blend::new(BlendOp::SmoothSubtraction, k)
     }

@@ -155,6 +155,11 @@ pub fn v3<T>(x: T, y: T, z: T) -> V3<T> {
     V3 { x, y, z }
 }
 
+/// A `glam` vector (a colour or direction of the lighting) in precision `T`.
+pub(crate) fn from_vec3<T: Real>(v: glam::Vec3) -> V3<T> {
+    v3(T::of(v.x as f64), T::of(v.y as f64), T::of(v.z as f64))
+}
+
 macro_rules! vec_ops {
     ($v:ident { $($f:ident),+ }) => {
         impl<T: Real> Add for $v<T> {

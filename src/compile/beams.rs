@@ -8,15 +8,11 @@ use glam::DVec3;
 
 use super::Tape;
 use super::cells::{Scratch, par_map};
-use super::tiles::TILE_SIZE;
 use crate::compile::Instr;
 use crate::scene::PixelRays;
 
 /// Pixels along each side of the finest beams' blocks, whose spans are kept.
 pub const BLOCK_SIZE: u32 = 4;
-
-// A tile's beam halves its side down to a block's, each over its parent's span.
-const _: () = assert!(TILE_SIZE.is_multiple_of(BLOCK_SIZE) && (TILE_SIZE / BLOCK_SIZE).is_power_of_two());
 
 /// A beam stops where its next step would be under this fraction of its radius and
 /// tolerance there: close to a surface, where its rays part ways.
@@ -70,8 +66,9 @@ struct View<'a> {
 }
 
 impl Spans {
-    /// Marches every block's beams over the objects of its tile: `list(tile)` for tile
-    /// `(x, y)` of `tiles_x` per row. Without `beams`, every span is the whole ray.
+    /// Marches every block's beams over the objects of its tile: `list(k)` for tile
+    /// `(x, y)` of `tiles_x` per row, `k = y * tiles_x + x`, each `tile` pixels a side (a
+    /// power of two times [`BLOCK_SIZE`]). Without `beams`, every span is the whole ray.
     #[allow(clippy::too_many_arguments)]
     pub(super) fn build<'a>(
         tape: &Tape,
@@ -80,6 +77,7 @@ impl Spans {
         tolerance: (f64, f64),
         far: f64,
         beams: bool,
+        tile: u32,
         list: impl Fn(usize) -> &'a [u32] + Sync,
     ) -> Spans {
         let blocks_x = size[0].div_ceil(BLOCK_SIZE);
@@ -98,8 +96,8 @@ impl Spans {
             })
             .collect();
         let view = View { tape, rays, size, tolerance, far, exact };
-        let tiles_x = size[0].div_ceil(TILE_SIZE);
-        let tiles: Vec<u32> = (0..tiles_x * size[1].div_ceil(TILE_SIZE)).collect();
+        let tiles_x = size[0].div_ceil(tile);
+        let tiles: Vec<u32> = (0..tiles_x * size[1].div_ceil(tile)).collect();
         let per_tile = par_map(&tiles, |s, &k| {
             let (tx, ty) = (k % tiles_x, k / tiles_x);
             let mut out = TileSpans::default();
@@ -107,7 +105,7 @@ impl Spans {
             // objects alone reaches its contact in a step or two from anywhere.
             let list = list(k as usize);
             if list.iter().any(|&o| tape.objects[o as usize].cells.is_some()) {
-                view.descend(list, [tx * TILE_SIZE, ty * TILE_SIZE], TILE_SIZE, [0.0, far], s, &mut out);
+                view.descend(list, [tx * tile, ty * tile], tile, [0.0, far], s, &mut out);
             }
             out
         });

@@ -22,6 +22,9 @@ use crate::{Result, SceneError};
 /// Pixels along each side of a tile.
 pub const TILE_SIZE: u32 = 16;
 
+// A tile's beam halves its side down to a block's, each over its parent's span.
+const _: () = assert!(TILE_SIZE.is_multiple_of(BLOCK_SIZE) && (TILE_SIZE / BLOCK_SIZE).is_power_of_two());
+
 /// Angular (perspective) or relative (orthographic) slack added to every tile's volume, so
 /// that `f32` rays a few ulps outside the `f64` corner rays stay inside.
 const SLACK: f64 = 1e-5;
@@ -147,7 +150,7 @@ impl TileLists {
             }
         }
         let list = |k: usize| &objects[ranges[k][0] as usize..(ranges[k][0] + ranges[k][1]) as usize];
-        let spans = Spans::build(tape, &rays, [width, height], tolerance, far, beams, list);
+        let spans = Spans::build(tape, &rays, [width, height], tolerance, far, beams, TILE_SIZE, list);
         Ok(TileLists { tiles_x, tiles_y, ranges, objects, spans })
     }
 

@@ -3,12 +3,11 @@
 
 use super::eval::eval;
 use super::objects::{RayState, eval_reach, eval_staged};
-use super::shade::lighting_vec;
 use super::value::{Sample, StackValue};
 use crate::Result;
 use crate::compile::{Instr, Tape, TileLists};
 use crate::march::{FrameSetup, Lattice};
-use crate::real::{Real, V3, v3};
+use crate::real::{Real, V3, from_vec3, v3};
 use crate::scene::{Lighting, NodeId, PixelRays, Stages};
 
 /// One pixel's result.
@@ -80,7 +79,7 @@ impl<'a, T: Real> Tracer<'a, T> {
                 .iter()
                 .map(|l| {
                     let d = l.unit_direction();
-                    (v3(T::of(d.x), T::of(d.y), T::of(d.z)), lighting_vec(l.color), l.shadows)
+                    (v3(T::of(d.x), T::of(d.y), T::of(d.z)), from_vec3(l.color), l.shadows)
                 })
                 .collect(),
             max_distance: T::of(s.max_distance as f64),
@@ -148,7 +147,7 @@ impl<'a, T: Real> Tracer<'a, T> {
         let o = v3(T::of(o64.x), T::of(o64.y), T::of(o64.z));
         let dir = v3(T::of(d64.x), T::of(d64.y), T::of(d64.z));
         let mut out = Pixel {
-            color: lighting_vec(self.lighting.background),
+            color: from_vec3(self.lighting.background),
             depth: T::INFINITY,
             normal: V3::splat(T::ZERO),
             material: u32::MAX,

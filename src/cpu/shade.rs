@@ -3,7 +3,7 @@
 
 use super::pixel::Tracer;
 use super::value::Sample;
-use crate::real::{Real, V3, v3};
+use crate::real::{Real, V3, from_vec3, v3};
 
 impl<T: Real> Tracer<'_, T> {
     /// The tetrahedral four-tap gradient, normalised.
@@ -33,7 +33,7 @@ impl<T: Real> Tracer<'_, T> {
         let l = self.lighting;
         let half = T::of(0.5);
         let sky = half + half * n.y;
-        let mut c = lighting_vec(l.ambient).mul_v(s.albedo) * sky;
+        let mut c = from_vec3(l.ambient).mul_v(s.albedo) * sky;
         let v = -dir;
         let rough = s.roughness.max(T::of(0.02));
         let shininess = T::of(2.0) / (rough * rough * rough * rough) - T::of(2.0);
@@ -83,11 +83,6 @@ impl<T: Real> Tracer<'_, T> {
         let r = res.clamp(T::ZERO, T::ONE);
         r * r * (T::of(3.0) - T::of(2.0) * r)
     }
-}
-
-/// A colour or direction of the lighting, in precision `T`.
-pub(super) fn lighting_vec<T: Real>(v: glam::Vec3) -> V3<T> {
-    v3(T::of(v.x as f64), T::of(v.y as f64), T::of(v.z as f64))
 }
 
 /// The sRGB transfer function, as `rgba8unorm` storage rounds it.

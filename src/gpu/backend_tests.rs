@@ -10,10 +10,10 @@ use wgpu::naga::valid::{Capabilities, ModuleInfo, ValidationFlags, Validator};
 use wgpu::naga::{Module, ResourceBinding, ShaderStage};
 
 use super::device::layout_entries;
+use super::formats::{COUNTS_FORMAT, WIDE_COUNTS_FORMAT};
 use super::kernel::{KernelKey, KernelKind, Pass};
 use super::renderer::Renderer;
 use super::shader::Kernel;
-use super::targets::{COUNTS_FORMAT, WIDE_COUNTS_FORMAT};
 use crate::compile::Tape;
 use crate::scene::{Blend, BlendOp, Material, PrimitiveKind, Scene, SmoothKernel, Transform};
 

@@ -6,6 +6,7 @@
 mod config;
 mod device;
 mod dispatch;
+mod formats;
 mod frames;
 mod generate;
 mod kernel;
@@ -22,6 +23,7 @@ mod backend_tests;
 #[cfg(test)]
 mod layout_tests;
 
+pub use formats::{COLOR_FORMAT, COUNTS_FORMAT, DEPTH_FORMAT, SURFACE_FORMAT, WIDE_COUNTS_FORMAT};
 pub use generate::GENERATED_MAX_INSTRUCTIONS;
 #[doc(hidden)]
 pub use kernel::KernelKey;
@@ -29,6 +31,4 @@ pub use kernel::{KernelKind, Pass};
 pub use renderer::Renderer;
 #[doc(hidden)]
 pub use shader::Kernel;
-pub use targets::{
-    COLOR_FORMAT, COUNTS_FORMAT, DEPTH_FORMAT, Readback, RenderTargets, SURFACE_FORMAT, WIDE_COUNTS_FORMAT,
-};
+pub use targets::{Readback, RenderTargets};

@@ -3,10 +3,10 @@
 
 use std::collections::HashMap;
 
-use super::device::{TargetFormats, bind_group_layout, block_on_scope};
+use super::device::{bind_group_layout, block_on_scope};
+use super::formats::{COLOR_FORMAT, DEPTH_FORMAT, TargetFormats, WIDE_COUNTS_FORMAT};
 use super::kernel::{KernelKey, Pass};
 use super::shader::Kernel;
-use super::targets::{COLOR_FORMAT, DEPTH_FORMAT, WIDE_COUNTS_FORMAT};
 use crate::compile::Tape;
 use crate::{GpuError, Result, SceneError};
 

@@ -6,6 +6,7 @@ use glam::DVec3;
 use super::config::GpuConfig;
 use super::device::{self, block_on_scope};
 use super::dispatch::DispatchBuffers;
+use super::formats;
 use super::kernel::{KernelKey, KernelKind, Pass};
 use super::llvmpipe;
 use super::pipelines::{Pipeline, Pipelines};
@@ -82,7 +83,7 @@ impl Renderer {
     /// `Features::TIMESTAMP_QUERY`. A device that lacks what the kernel needs is refused
     /// first, with [`GpuError::Unsupported`] naming it.
     pub fn new(device: &wgpu::Device, queue: &wgpu::Queue) -> Result<Renderer> {
-        let formats = device::check_support(device)?;
+        let formats = formats::check_support(device)?;
         let scope = device.push_error_scope(wgpu::ErrorFilter::Validation);
         let pipelines = Pipelines::new(device, formats);
         let buffers = DispatchBuffers::new();

@@ -1,30 +1,14 @@
 //! The textures a dispatch writes (as storage textures, or as attachments of the fragment
 //! pass), and reading them back.
 
-use super::device::{TargetFormats, block_on_scope, map_read};
+use super::device::{block_on_scope, map_read};
+use super::formats::{COLOR_FORMAT, DEPTH_FORMAT, SURFACE_FORMAT, TargetFormats, WIDE_COUNTS_FORMAT};
 use crate::{GpuError, Result, SceneError};
-
-/// The colour target's format, `Rgba8Unorm`: sRGB-encoded values, as storage textures
-/// cannot be sRGB.
-pub const COLOR_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba8Unorm;
-/// The depth target's format, `R32Float`: distance along the unit ray, `+inf` on a miss.
-pub const DEPTH_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::R32Float;
-/// The per-pixel counters' format, `Rg32Uint`: steps and tape instructions of the primary
-/// ray.
-pub const COUNTS_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rg32Uint;
-/// The counters' format on a device without write-only `Rg32Uint` storage textures
-/// (OpenGL), `Rgba32Uint`: the steps and the instructions, then two zeros.
-pub const WIDE_COUNTS_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba32Uint;
-/// The surface plane's format, `Rgba32Uint`: the bits of the unit normal's three `f32`
-/// components (zero on a miss), then the material id (`u32::MAX` on a miss). Read it
-/// with [`Renderer::read_targets`](super::Renderer::read_targets), which decodes it into
-/// [`Readback::normals`] and [`Readback::material_ids`].
-pub const SURFACE_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba32Uint;
 
 /// The textures one dispatch writes, as storage textures (or as attachments of the
 /// fragment pass, [`Pass::Fragment`](super::Pass::Fragment)): colour (sRGB-encoded values in an
 /// [`COLOR_FORMAT`] texture), depth ([`DEPTH_FORMAT`], distance along the unit ray, `+inf`
-/// on a miss) and counters ([`COUNTS_FORMAT`], or [`WIDE_COUNTS_FORMAT`] on OpenGL: steps
+/// on a miss) and counters ([`COUNTS_FORMAT`](super::COUNTS_FORMAT), or [`WIDE_COUNTS_FORMAT`] on OpenGL: steps
 /// and tape instructions of the primary ray). The render's size is the colour target's. A surface plane of normals
 /// and material ids ([`SURFACE_FORMAT`]) is written only where the targets have one
 /// ([`RenderTargets::with_surface`]): a kernel for targets without it stores nothing

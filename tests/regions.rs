@@ -265,7 +265,6 @@ fn tolerant_cells_keep_smooth_chains_within_the_tolerance() {
             assert_mix_near(&culled, &eval(&tape, q, &mut m64), tol, false, &format!("{kernel:?} at {p}"));
         }
         let (per_point, chain) = (ran as f64 / n as f64, tape.node_len() as f64);
-        eprintln!("DBG {kernel:?} differ {differ} per point {per_point} chain {chain}");
         assert!(
             kernel != SmoothKernel::Exponential || differ > n / 20,
             "{kernel:?}: only {differ} of {n} values differ: the cells left little out"

@@ -57,7 +57,7 @@ fn extreme_scales_give_the_same_picture() {
     let (unit, shapes) = framed(1.0, Vec3::ZERO);
     let reference = render_views(&unit);
     let unit_expect = expected(&unit, &shapes);
-    assert_closed_form("scale 1 [cpu-f64]", &unit, &reference.f64, &shapes, 1e-6);
+    assert_closed_form(&unit, "cpu-f64", &reference.f64, &shapes);
     for s in [1e-4f32, 1e4] {
         let (c, shapes) = framed(s, Vec3::ZERO);
         let v = render_views(&c);
@@ -65,9 +65,7 @@ fn extreme_scales_give_the_same_picture() {
         for ((path, a), (_, b)) in v.all().into_iter().zip(reference.all()) {
             let decided = decided_only(&unscaled(a, s as f64), b, &unit_expect);
             assert_agree(&format!("{} [{path} vs scale 1]", c.name), &decided, b, ROUNDING);
-            // f32 arithmetic: about 1e-7 per operation over a few hundred steps.
-            let slack = if path == "cpu-f64" { 1e-6 } else { 2e-5 };
-            assert_closed_form(&format!("{} [{path}]", c.name), &c, a, &shapes, slack);
+            assert_closed_form(&c, path, a, &shapes);
         }
     }
 }
@@ -84,8 +82,7 @@ fn far_from_the_origin_gives_the_same_picture() {
         assert_match_f64(&c, &v, ROUNDING);
         for ((path, a), (_, b)) in v.all().into_iter().zip(reference.all()) {
             assert_agree(&format!("{} [{path} vs at the origin]", c.name), a, b, ROUNDING);
-            let slack = if path == "cpu-f64" { 1e-6 } else { 2e-5 };
-            assert_closed_form(&format!("{} [{path}]", c.name), &c, a, &shapes, slack);
+            assert_closed_form(&c, path, a, &shapes);
         }
     }
 }
@@ -102,8 +99,7 @@ fn distant_objects_keep_their_silhouettes() {
         let c = case(format!("r {radius} from {distance}"), &scene, camera, s);
         let shapes = [Shape::Sphere { c: DVec3::ZERO, r: radius as f64 }];
         for (path, f) in render_views(&c).all() {
-            let slack = if path == "cpu-f64" { 1e-6 } else { 2e-5 };
-            assert_closed_form(&format!("{} [{path}]", c.name), &c, f, &shapes, slack);
+            assert_closed_form(&c, path, f, &shapes);
         }
     }
 }
@@ -127,8 +123,7 @@ fn grazing_rays_are_stable() {
     let v = render_views(&c);
     assert_match_f64(&c, &v, ROUNDING);
     for (path, f) in v.all() {
-        let slack = if path == "cpu-f64" { 1e-6 } else { 2e-5 };
-        assert_closed_form(&format!("grazing [{path}]"), &c, f, &shapes, slack);
+        assert_closed_form(&c, path, f, &shapes);
     }
 }
 
@@ -208,8 +203,7 @@ fn thin_slab_is_not_tunnelled() {
         let v = render_views(&c);
         assert_match_f64(&c, &v, ROUNDING);
         for (path, f) in v.all() {
-            let slack = if path == "cpu-f64" { 1e-6 } else { 2e-5 };
-            assert_closed_form(&format!("{name} [{path}]"), &c, f, &shapes, slack);
+            assert_closed_form(&c, path, f, &shapes);
         }
     }
 }
@@ -241,8 +235,7 @@ fn degenerate_primitives_are_stable() {
     let v = render_views(&c);
     assert_match_f64(&c, &v, ROUNDING);
     for (path, f) in v.all() {
-        let slack = if path == "cpu-f64" { 1e-6 } else { 2e-5 };
-        assert_closed_form(&format!("degenerate [{path}]"), &c, f, &shapes, slack);
+        assert_closed_form(&c, path, f, &shapes);
     }
 }
 
@@ -308,8 +301,7 @@ fn telephoto_views_keep_their_hits() {
         let c = case(format!("telephoto from {distance}, epsilon {epsilon}"), &scene, camera, s);
         let shapes = [Shape::Sphere { c: DVec3::ZERO, r: 1.0 }];
         for (path, f) in render_views(&c).all() {
-            let slack = if path == "cpu-f64" { 1e-6 } else { 2e-5 };
-            assert_closed_form(&format!("{} [{path}]", c.name), &c, f, &shapes, slack);
+            assert_closed_form(&c, path, f, &shapes);
         }
     }
 }
@@ -328,8 +320,7 @@ fn grazing_views_of_a_plane_hit_where_it_is() {
     for (path, f) in render_views(&c).all() {
         let what = format!("{} [{path}]", c.name);
         assert!(f.stats.out_of_steps > 200, "{what}: only {} rays ran out of steps", f.stats.out_of_steps);
-        let slack = if path == "cpu-f64" { 1e-6 } else { 2e-5 };
-        assert_closed_form(&what, &c, f, &shapes, slack);
+        assert_closed_form(&c, path, f, &shapes);
     }
 }
 
@@ -346,8 +337,7 @@ fn planes_whose_frame_is_far_away_stay_put() {
         let c = case(format!("a plane framed {t:e} away"), &scene, camera, settings(64));
         let shapes = [Shape::Plane { n: DVec3::Y, offset: 0.0 }];
         for (path, f) in render_views(&c).all() {
-            let slack = if path == "cpu-f64" { 1e-6 } else { 2e-5 };
-            assert_closed_form(&format!("{} [{path}]", c.name), &c, f, &shapes, slack);
+            assert_closed_form(&c, path, f, &shapes);
         }
     }
 }
@@ -379,8 +369,7 @@ fn thin_ellipsoids_and_long_capsules_keep_their_hits() {
             let what = format!("{} [{path}]", c.name);
             // The shape fills more than an eighth of the view: hundreds of hits checked.
             assert!(f.stats.hits > 64 * 64 / 8, "{what}: only {} hits", f.stats.hits);
-            let slack = if path == "cpu-f64" { 1e-6 } else { 2e-5 };
-            assert_closed_form(&what, &c, f, &[oracle], slack);
+            assert_closed_form(&c, path, f, &[oracle]);
         }
     }
 }
@@ -398,8 +387,7 @@ fn fields_of_view_near_180_degrees_keep_to_the_closed_form() {
         let c = case(format!("fov {fov}° at {size}x{size}"), &scene, camera, settings(size));
         let shapes = [Shape::Sphere { c: DVec3::ZERO, r: 1.0 }];
         for (path, f) in render_views(&c).all() {
-            let slack = if path == "cpu-f64" { 1e-6 } else { 2e-5 };
-            assert_closed_form(&format!("{} [{path}]", c.name), &c, f, &shapes, slack);
+            assert_closed_form(&c, path, f, &shapes);
         }
     }
 }

@@ -195,10 +195,14 @@ pub fn expected(case: &Case, shapes: &[Shape]) -> Vec<Expect> {
     out
 }
 
-/// Holds `frame` to the closed-form hits of `shapes` (the scene drawn, as analytic
-/// shapes), as the module documentation explains; `slack` is the relative depth error of
-/// the path's arithmetic. Returns the worst `(t* - depth) / t*` over decided hits.
-pub fn assert_closed_form(what: &str, case: &Case, frame: &Frame, shapes: &[Shape], slack: f64) -> f64 {
+/// Holds `path`'s `frame` of `case` to the closed-form hits of `shapes` (the scene drawn,
+/// as analytic shapes), as the module documentation explains, with the relative depth
+/// error of the path's arithmetic as slack: 1e-6 in f64, 2e-5 in f32 (about 1e-7 per
+/// operation over a few hundred steps). Returns the worst `(t* - depth) / t*` over
+/// decided hits.
+pub fn assert_closed_form(case: &Case, path: &str, frame: &Frame, shapes: &[Shape]) -> f64 {
+    let what = format!("{} [{path}]", case.name);
+    let slack = if path == "cpu-f64" { 1e-6 } else { 2e-5 };
     let (mut decided, mut worst) = (0usize, 0f64);
     let expect = expected(case, shapes);
     let width = case.settings.width as usize;

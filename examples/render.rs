@@ -14,24 +14,14 @@ use std::time::Instant;
 use clap::{Parser, ValueEnum};
 use sdfmarch::compile::Tape;
 use sdfmarch::gpu::{KernelKind, Renderer};
-use sdfmarch::scene::SceneFile;
+use sdfmarch::scene::{SceneFile, Stage};
 use sdfmarch::{Counter, Error, FileError, GpuError, SceneError};
 
-/// A culling stage (`sdfmarch::scene::Stages`).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
-enum Stage {
-    /// Frustum culling and per-tile object lists (clip and beams need them).
-    Tiles,
-    /// Ray clipping to the listed objects' bounds.
-    Clip,
-    /// Object culling by bounding sphere, and the objects' hierarchy.
-    Objects,
-    /// Prune instructions.
-    Prunes,
-    /// Each object's tape pruned per region, and the regions' bounds.
-    Regions,
-    /// The blocks' beams.
-    Beams,
+/// The culling stages by name, for `--without`.
+fn stage_parser() -> impl clap::builder::TypedValueParser<Value = Stage> {
+    use clap::builder::TypedValueParser;
+    clap::builder::PossibleValuesParser::new(Stage::ALL.map(Stage::name))
+        .try_map(|name| Stage::from_name(&name).ok_or_else(|| format!("{name} is no stage")))
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
@@ -81,7 +71,7 @@ pub struct Args {
     #[arg(long)]
     no_cull: bool,
     /// Turn off these culling stages alone (comma-separated), to measure what each buys.
-    #[arg(long, value_enum, value_delimiter = ',')]
+    #[arg(long, value_parser = stage_parser(), value_delimiter = ',')]
     without: Vec<Stage>,
     /// Compute depth only: no normals, materials, shadows or shading (the PNG shows the
     /// background).
@@ -239,9 +229,8 @@ pub fn run(args: Args) -> sdfmarch::Result<()> {
         file.settings.height = h;
     }
     file.settings.cull &= !args.no_cull;
-    for stage in &args.without {
-        let name = format!("{stage:?}").to_lowercase();
-        file.settings.stages = file.settings.stages.with(&name, false).expect("each Stage is named as a stage");
+    for &stage in &args.without {
+        file.settings.stages = file.settings.stages.without(stage);
     }
     file.settings.shading &= !args.depth_only;
     file.settings.refine &= !args.no_refine;
@@ -268,8 +257,8 @@ pub fn run(args: Args) -> sdfmarch::Result<()> {
                 eprintln!("device: the CPU path, since there is no adapter: {e}");
                 None
             }
-            Err(Error::Gpu(GpuError::Unsupported(what))) => {
-                eprintln!("device: the CPU path, since the adapter has no {what}");
+            Err(Error::Gpu(e @ GpuError::Unsupported { .. })) => {
+                eprintln!("device: the CPU path, since {e}");
                 None
             }
             Err(e) => return Err(e),

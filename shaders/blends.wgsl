@@ -1,4 +1,4 @@
-// Blend kernels: a translation of `smooth_min` and `blend` in `src/cpu/blends.rs`.
+// Blend kernels: a translation of `smooth_min` and `blend` in `src/field/blends.rs`.
 // Each returns vec2f(distance, weight of a's material).
 
 fn smooth_min(a: f32, b: f32, k: f32, kernel: u32) -> vec2f {

@@ -5,8 +5,8 @@
 override WG_X: u32 = 8u;
 override WG_Y: u32 = 8u;
 
-@group(0) @binding(2) var out_color: texture_storage_2d<rgba8unorm, write>;
-@group(0) @binding(3) var out_depth: texture_storage_2d<r32float, write>;
+@group(0) @binding(BINDING_COLOR) var out_color: texture_storage_2d<rgba8unorm, write>;
+@group(0) @binding(BINDING_DEPTH) var out_depth: texture_storage_2d<r32float, write>;
 
 @compute @workgroup_size(WG_X, WG_Y)
 fn main(@builtin(global_invocation_id) id: vec3<u32>) {

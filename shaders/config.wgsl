@@ -64,4 +64,4 @@ struct Config {
 // A storage buffer, not a uniform one: lavapipe (Mesa 22.3) specialises a shader on the
 // uniforms it reads, at each dispatch, and keeps every variant, about 640 kB a dispatch
 // for this kernel (`tests/memory.rs`).
-@group(0) @binding(1) var<storage, read> config: Config;
+@group(0) @binding(BINDING_CONFIG) var<storage, read> config: Config;

@@ -19,10 +19,14 @@ fn leaf_distance(ins: Instr, p: vec3f) -> f32 {
 // stack (`Prune` in `src/compile/prune.rs`): the operand's bounding sphere proves that
 // the blend equals `top`.
 fn prune_fires(w: u32, p: vec3f, top: f32) -> bool {
-    let sphere = param(w);
-    let rest = param(w + 1u);
-    let outside = length(p - sphere.xyz) - sphere.w;
-    return outside > 0.0 && outside * rest.x > rest.z * top + rest.y;
+    let c = vec3f(prune_lane(w, PRUNE_CENTER), prune_lane(w, PRUNE_CENTER + 1u), prune_lane(w, PRUNE_CENTER + 2u));
+    let outside = length(p - c) - prune_lane(w, PRUNE_RADIUS);
+    return outside > 0.0 && outside * prune_lane(w, PRUNE_INV_STRETCH) > prune_lane(w, PRUNE_SIGN) * top + prune_lane(w, PRUNE_MARGIN);
+}
+
+// Lane `lane` of the prune's parameters at word `w` (`PruneLane`).
+fn prune_lane(w: u32, lane: u32) -> f32 {
+    return param(w + lane / 4u)[lane % 4u];
 }
 
 // Per value type.

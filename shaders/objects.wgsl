@@ -35,7 +35,7 @@ struct TileBuffer {
     words: array<u32>,
 }
 
-@group(0) @binding(5) var<storage, read> tiles: TileBuffer;
+@group(0) @binding(BINDING_TILES) var<storage, read> tiles: TileBuffer;
 
 // The list of the tile of pixel `px`: its first word and its length.
 fn tile_list(px: vec2<u32>) -> vec2<u32> {
@@ -247,7 +247,7 @@ fn walk_next(w: ptr<function, Visit>, p: vec3f, best: f32) -> u32 {
         }
         // The nearer child goes on top: it lowers the minimum sooner.
         let a = n.first;
-        let b = n.first + 2u;
+        let b = n.first + BVH_NODE_WORDS;
         let b_nearer = node_lower_bound(bvh_node(b), p) < node_lower_bound(bvh_node(a), p);
         walk_stack[(*w).len] = select(b, a, b_nearer);
         walk_stack[(*w).len + 1u] = select(a, b, b_nearer);

@@ -27,7 +27,7 @@ struct TapeBuffer {
     words: array<vec4<u32>>,
 }
 
-@group(0) @binding(0) var<storage, read> tape: TapeBuffer;
+@group(0) @binding(BINDING_TAPE) var<storage, read> tape: TapeBuffer;
 
 // One instruction (`GpuInstr`): its code word (opcode, swapped flag, kernel), the word of
 // its parameters, its operand lane and its material word.
@@ -81,36 +81,36 @@ struct Material {
 
 fn material(w: u32) -> Material {
     let a = param(w);
-    return Material(a.xyz, a.w, param(w + 1u).x);
+    return Material(a.xyz, a.w, param(w + MATERIAL_METALNESS_WORD).x);
 }
 
 // The index of the material at word w.
 fn material_id(w: u32) -> u32 {
-    return (w - tape.header.materials_base) / 2u;
+    return (w - tape.header.materials_base) / MATERIAL_WORDS;
 }
 
-// One object of the scene (`GpuObject`), three words: its instructions start..end, the
+// One object of the scene (`GpuObject`), OBJECT_WORDS words: its instructions start..end, the
 // factor 1 / stretch of its lower bound and the word of its cell tree's root (or
 // NO_CELLS); its bounding sphere (radius -1 when unbounded); 1 / radius. Each accessor
 // reads one word.
 fn object_instructions(o: u32) -> vec2<u32> {
-    return tape.words[tape.header.objects_base + 3u * o].xy;
+    return tape.words[tape.header.objects_base + OBJECT_WORDS * o].xy;
 }
 
 fn object_inv_stretch(o: u32) -> f32 {
-    return bitcast<f32>(tape.words[tape.header.objects_base + 3u * o].z);
+    return bitcast<f32>(tape.words[tape.header.objects_base + OBJECT_WORDS * o].z);
 }
 
 fn object_cells(o: u32) -> u32 {
-    return tape.words[tape.header.objects_base + 3u * o].w;
+    return tape.words[tape.header.objects_base + OBJECT_WORDS * o].w;
 }
 
 fn object_sphere(o: u32) -> vec4f {
-    return bitcast<vec4f>(tape.words[tape.header.objects_base + 3u * o + 1u]);
+    return bitcast<vec4f>(tape.words[tape.header.objects_base + OBJECT_WORDS * o + OBJECT_SPHERE_WORD]);
 }
 
 fn object_inv_radius(o: u32) -> f32 {
-    return bitcast<f32>(tape.words[tape.header.objects_base + 3u * o + 2u].x);
+    return bitcast<f32>(tape.words[tape.header.objects_base + OBJECT_WORDS * o + OBJECT_INV_RADIUS_WORD].x);
 }
 
 // A cell at word w: a leaf's first and end instruction words and its bound; or a split
@@ -134,7 +134,7 @@ struct BvhNode {
     inv_stretch: f32,
 }
 fn bvh_node(w: u32) -> BvhNode {
-    let n = tape.words[w + 1u];
+    let n = tape.words[w + BVH_NODE_REST_WORD];
     return BvhNode(bitcast<vec4f>(tape.words[w]), n.x, n.y, bitcast<f32>(n.z));
 }
 
@@ -151,5 +151,5 @@ fn to_local(p: vec3f, t: u32) -> vec4f {
     }
     let hp = vec4f(p, 1.0);
     let q = vec3f(dot(param(t), hp), dot(param(t + 1u), hp), dot(param(t + 2u), hp));
-    return vec4f(q, param(t + 3u).x);
+    return vec4f(q, param(t + TRANSFORM_SCALE_WORD).x);
 }

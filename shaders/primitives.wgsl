@@ -1,4 +1,4 @@
-// Primitive distance functions: a translation of `src/cpu/primitives.rs`, which is
+// Primitive distance functions: a translation of `src/field/primitives.rs`, which is
 // canonical. Each primitive is `fn sd_<name>(p: vec3f, w: u32) -> f32`, with `p` in its
 // local frame and `w` the word index of its packed parameters (`param` in pack.wgsl). The
 // assembler generates the dispatch over the kinds a scene uses (`primitive_distance`), so

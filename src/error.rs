@@ -82,8 +82,7 @@ pub enum SceneError {
         /// What is wrong with it.
         reason: String,
     },
-    /// The tile lists of a view hold more entries than
-    /// [`TileLists::MAX_ENTRIES`](crate::compile::TileLists::MAX_ENTRIES).
+    /// The tile lists of a view hold more entries than their limit, 2^31.
     #[error(
         "the tile lists of this view need at least {needed} entries, more than the limit of {limit}: \
          a smaller image, or fewer objects overlapping on the screen, needs fewer"
@@ -184,14 +183,23 @@ pub enum GpuError {
     /// The adapter refused to create a device.
     #[error("could not create a GPU device: {0}")]
     RequestDevice(#[source] wgpu::RequestDeviceError),
-    /// The device lacks something the kernel needs, named here (write-only storage
-    /// textures of a target's format); found by [`Renderer::new`](crate::gpu::Renderer::new)
-    /// before anything is built.
+    /// The device has no write-only storage textures of a format the kernel writes (nor
+    /// of `or`, where the target could take either); found by
+    /// [`Renderer::new`](crate::gpu::Renderer::new) before anything is built.
     #[error(
-        "this device cannot run the kernel: it has no {0}; render on the CPU path instead \
-         (`cpu::render`, or `render --device cpu`)"
+        "this device cannot run the kernel: it has no write-only storage textures of {format:?}{}, for the {target}; \
+         render on the CPU path instead (`cpu::render`, or `render --device cpu`)",
+        or.map_or(String::new(), |f| format!(" or {f:?}"))
     )]
-    Unsupported(String),
+    Unsupported {
+        /// The format.
+        format: wgpu::TextureFormat,
+        /// The other format the target could take, where there is one.
+        or: Option<wgpu::TextureFormat>,
+        /// The target that needs it: "colour target", "depth target", "surface plane" or
+        /// "counters".
+        target: &'static str,
+    },
     /// A request exceeds a limit of the device.
     #[error("{what} is {value}, over the device limit of {limit}")]
     DeviceLimit {
@@ -230,9 +238,9 @@ pub enum GpuError {
     /// A render or prepare before any scene was uploaded.
     #[error("no scene is uploaded: call `Renderer::upload` first")]
     NothingUploaded,
-    /// A caller's texture that the renderer cannot use, or a read of a target it lacks.
+    /// Targets, or a region of them, that the renderer cannot use as asked.
     #[error("render target: {0}")]
-    Target(String),
+    Target(#[from] TargetError),
     /// A wgpu validation or out-of-memory error, caught with an error scope. On a lost
     /// device every call ends in one (its objects are invalid): a renderer made anew on a
     /// new device, with the scene uploaded again, draws what it drew before.
@@ -260,4 +268,91 @@ fn describe(e: &wgpu::Error) -> String {
         }
         other => other.to_string(),
     }
+}
+
+/// Targets that a render cannot use as asked ([`GpuError::Target`]).
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+#[non_exhaustive]
+pub enum TargetError {
+    /// A caller's colour texture of another format than the kernel writes.
+    #[error("the colour target must be {expected:?}, not {found:?}")]
+    ColorFormat {
+        /// [`COLOR_FORMAT`](crate::gpu::COLOR_FORMAT).
+        expected: wgpu::TextureFormat,
+        /// The texture's.
+        found: wgpu::TextureFormat,
+    },
+    /// A caller's colour texture without a usage that the call needs.
+    #[error("the colour target needs {usage:?} {needed_for}")]
+    MissingUsage {
+        /// The usage.
+        usage: wgpu::TextureUsages,
+        /// What needs it.
+        needed_for: &'static str,
+    },
+    /// A caller's colour texture that is not one 2D image of one mip level, one layer and
+    /// one sample.
+    #[error(
+        "the colour target must be one 2D image of one mip level and one layer, not {dimension:?} with {layers} \
+         layers, {mips} mip levels and {samples} samples"
+    )]
+    NotOneImage {
+        /// Its dimension.
+        dimension: wgpu::TextureDimension,
+        /// Its array layers.
+        layers: u32,
+        /// Its mip levels.
+        mips: u32,
+        /// Its samples.
+        samples: u32,
+    },
+    /// Targets made on another device than the renderer's.
+    #[error("the targets were made on another device than the renderer's")]
+    OtherDevice,
+    /// Colour-only targets ([`RenderTargets::color_only`](crate::gpu::RenderTargets::color_only)),
+    /// where the call needs depth and counters.
+    #[error("colour-only targets have no depth or counters {needed_for}: use RenderTargets::with_color")]
+    ColorOnly {
+        /// What needs them.
+        needed_for: &'static str,
+    },
+    /// A device that renders to no attachment of the format the fragment pass draws into.
+    #[error(
+        "this device renders to no {format:?} attachment, which the fragment pass draws depth into: use the \
+         compute pass (Pass::Compute), which needs none"
+    )]
+    NoAttachment {
+        /// The format.
+        format: wgpu::TextureFormat,
+    },
+    /// A surface plane, which the fragment pass does not draw.
+    #[error("the fragment pass draws no surface plane: use targets without RenderTargets::with_surface")]
+    SurfaceInFragmentPass,
+    /// A surface plane in a depth-only render (shading off), which finds no normals or
+    /// materials.
+    #[error("the surface plane holds normals and materials, which a depth-only render (shading off) does not find")]
+    SurfaceWithoutShading,
+    /// A region that passes the image's edge.
+    #[error(
+        "a region of {} x {} from pixel ({}, {}) passes the {} x {} image",
+        size[0], size[1], origin[0], origin[1], image[0], image[1]
+    )]
+    RegionOutside {
+        /// The region's first pixel.
+        origin: [u32; 2],
+        /// Its width and height.
+        size: [u32; 2],
+        /// The image's width and height.
+        image: [u32; 2],
+    },
+    /// A readback whose size is not its targets' (wgpu returned another size).
+    #[error("the {plane} readback has {found} bytes, not {expected}")]
+    ReadbackSize {
+        /// The plane.
+        plane: &'static str,
+        /// The bytes expected.
+        expected: usize,
+        /// The bytes read.
+        found: usize,
+    },
 }

@@ -36,7 +36,7 @@ pub struct RenderStats {
     pub hits: u64,
     /// Pixels whose primary ray took all of `max_steps`. A ray that runs out of steps
     /// before a contact, as a ray grazing a large plane may, extrapolates its depth from
-    /// its last two steps ([`march`](crate::march), "The ends"): the surface over a plane,
+    /// its last two steps ([`march`](crate::docs::march), "The ends"): the surface over a plane,
     /// short of a convex surface. Where this is not 0, more steps give those pixels their
     /// marched depth.
     pub out_of_steps: u64,

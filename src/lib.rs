@@ -5,7 +5,7 @@
 //! storage buffer. One WGSL compute kernel sphere-traces every pixel with a stack-based
 //! evaluator over that tape ([`gpu`]). The same tape runs on the CPU reference in `f32`
 //! and `f64` ([`cpu`]): the oracle for the GPU, and the fallback where no adapter exists.
-//! Both run the sphere tracer that [`march`] defines.
+//! Both run one sphere tracer ([`docs::march`]).
 //!
 //! ```
 //! use sdfmarch::glam::Vec3;
@@ -50,12 +50,43 @@
 //! - `png`: [`Frame::save_png`] and [`Frame::save_heatmap`] (image's PNG codec, colorous).
 //! - `exr`: [`Frame::save_depth_exr`] (exr).
 //!
+//! Off by default, `internals` makes public what the crate's own tests, examples and
+//! benchmarks reach into: the tape's instructions, cells and objects, the interpreters,
+//! the kernel's assembly and the march's constants. It is unstable: no release promises
+//! anything of it.
+//!
 //! [`docs::architecture`] shows how a scene becomes pixels: read it first.
 
 // No panics on any public input: an `expect` only where an invariant proves it, with
 // its reason.
 #![cfg_attr(not(test), deny(clippy::unwrap_used, clippy::expect_used))]
 #![deny(missing_docs)]
+
+/// Re-exports items for the `internals` feature: public with it, and within the crate
+/// only without it.
+macro_rules! internal_use {
+    ($($tree:tt)*) => {
+        #[cfg(feature = "internals")]
+        pub use $($tree)*;
+        #[cfg(not(feature = "internals"))]
+        #[allow(unused_imports, reason = "re-exported for the internals feature; the crate may reach the items by another path")]
+        pub(crate) use $($tree)*;
+    };
+}
+
+/// A method for the `internals` feature: public with it, and within the crate only
+/// without it.
+macro_rules! internal_fn {
+    ($(#[$meta:meta])* fn $($rest:tt)*) => {
+        $(#[$meta])*
+        #[cfg(feature = "internals")]
+        pub fn $($rest)*
+        $(#[$meta])*
+        #[cfg(not(feature = "internals"))]
+        #[allow(dead_code, reason = "used by the crate's tests, through the internals feature")]
+        pub(crate) fn $($rest)*
+    };
+}
 
 pub mod compile;
 #[cfg(feature = "cpu")]
@@ -65,11 +96,14 @@ mod error;
 mod field;
 mod frame;
 pub mod gpu;
+#[cfg(feature = "internals")]
 pub mod march;
+#[cfg(not(feature = "internals"))]
+mod march;
 mod real;
 pub mod scene;
 
-pub use error::{Error, FileError, GpuError, Result, SceneError};
+pub use error::{Error, FileError, GpuError, Result, SceneError, TargetError};
 #[cfg(feature = "exr")]
 pub use exr;
 pub use frame::{Counter, Frame, RenderStats};

@@ -186,6 +186,7 @@ macro_rules! vec_ops {
                 $v { $($f: -self.$f),+ }
             }
         }
+        #[cfg_attr(not(feature = "internals"), allow(dead_code, reason = "`V2`'s, which the tests use through the internals feature"))]
         impl<T: Real> $v<T> {
             /// Every component set to `s`.
             pub fn splat(s: T) -> Self {

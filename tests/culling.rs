@@ -11,8 +11,8 @@ use sdfmarch::Counter;
 use sdfmarch::compile::Tape;
 use sdfmarch::cpu::{eval, eval_culled, v3};
 use sdfmarch::scene::{
-    BlendOp, Camera, Lighting, Material, Primitive, Projection, RenderSettings, Scene, SceneFile, SmoothKernel, Stages,
-    Transform,
+    BlendOp, Camera, Lighting, Material, Primitive, Projection, RenderSettings, Scene, SceneFile, SmoothKernel, Stage,
+    Stages, Transform,
 };
 
 /// Every shipped scene renders the same with and without culling (f32 CPU), to the
@@ -49,19 +49,18 @@ fn each_stage_alone_draws_the_same_picture() {
         let tape = Tape::compile(&f.scene).unwrap();
         let all = RenderSettings { width: 96, height: 96, ..f.settings };
         let full = sdfmarch::cpu::render::<f32>(&tape, &f.camera, &f.lighting, &all).unwrap();
-        for (k, (stage, _)) in Stages::ALL.named().iter().enumerate() {
-            let stages = Stages::ALL.with(stage, false).unwrap();
-            let settings = RenderSettings { stages, ..all };
+        for (k, stage) in Stage::ALL.into_iter().enumerate() {
+            let settings = RenderSettings { stages: Stages::ALL.without(stage), ..all };
             let frame = sdfmarch::cpu::render::<f32>(&tape, &f.camera, &f.lighting, &settings).unwrap();
-            let what = format!("{name} without {stage}");
+            let what = format!("{name} without {}", stage.name());
             common::agree::assert_cull_agrees(&what, &frame, &full);
             let cost = |f: &sdfmarch::Frame| (f.stats.node_evals_per_pixel.unwrap(), f.stats.steps_per_pixel);
             let ((evals, steps), (evals_all, steps_all)) = (cost(&frame), cost(&full));
             changed[k] |= (evals, steps) != (evals_all, steps_all);
         }
     }
-    for ((stage, _), changed) in Stages::ALL.named().iter().zip(changed) {
-        assert!(changed, "turning {stage} off changed no scene's counters");
+    for (stage, changed) in Stage::ALL.into_iter().zip(changed) {
+        assert!(changed, "turning {} off changed no scene's counters", stage.name());
     }
 }
 

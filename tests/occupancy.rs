@@ -91,7 +91,7 @@ fn the_fragment_pass_refuses_targets_it_cannot_draw_into() {
     for (targets, says) in cases {
         let mut encoder = r.device().create_command_encoder(&Default::default());
         match r.encode(&mut encoder, &targets.unwrap(), &case.camera, &case.lighting, &settings) {
-            Err(Error::Gpu(GpuError::Target(message))) => assert!(message.contains(says), "{message}"),
+            Err(Error::Gpu(GpuError::Target(message))) => assert!(message.to_string().contains(says), "{message}"),
             other => panic!("expected a target error naming {says}, got {other:?}"),
         }
     }

@@ -7,7 +7,7 @@ use glam::Vec3;
 use sdfmarch::compile::Tape;
 use sdfmarch::gpu::{KernelKind, Pass, Renderer};
 use sdfmarch::scene::{
-    Blend, Camera, Lighting, Material, NodeKind, Primitive, RenderSettings, Scene, SceneFile, Stages, Transform,
+    Blend, Camera, Lighting, Material, NodeKind, Primitive, RenderSettings, Scene, SceneFile, Stage, Stages, Transform,
 };
 
 /// One configuration, compared against [`Variant::Baseline`]: the default compute pass,
@@ -28,8 +28,8 @@ pub enum Variant {
     Materials,
     /// Depth only: no normals, materials, shadows or shading.
     DepthOnly,
-    /// One culling stage off, the `k`-th of [`Stages::named`].
-    Without(usize),
+    /// One culling stage off.
+    Without(Stage),
     /// Every culling and pruning stage off.
     NoCulling,
 }
@@ -50,7 +50,7 @@ impl Variant {
             Variant::Materials,
             Variant::DepthOnly,
         ]);
-        all.extend((0..Stages::ALL.named().len()).map(Variant::Without));
+        all.extend(Stage::ALL.into_iter().map(Variant::Without));
         all.push(Variant::NoCulling);
         all
     }
@@ -77,7 +77,7 @@ impl Variant {
             Variant::AsWritten => "tape as written".into(),
             Variant::Materials => "materials compiled in".into(),
             Variant::DepthOnly => "depth only".into(),
-            Variant::Without(k) => format!("without {}", Stages::ALL.named()[k].0),
+            Variant::Without(stage) => format!("without {}", stage.name()),
             Variant::NoCulling => "culling off".into(),
         }
     }
@@ -169,12 +169,6 @@ fn twin(scene: &Scene) -> Option<Scene> {
     Some(twin)
 }
 
-/// Every stage but the `k`-th of [`Stages::named`].
-pub fn without(k: usize) -> Stages {
-    let (stage, _) = Stages::ALL.named()[k];
-    Stages::ALL.with(stage, false).expect("a stage's own name")
-}
-
 /// What [`apply`] set up: the settings to render with, and the stack the tape needs.
 pub struct Prepared {
     pub settings: RenderSettings,
@@ -219,7 +213,7 @@ pub fn apply(
     match variant {
         Variant::DepthOnly if !settings.shading => return Ok(None),
         Variant::DepthOnly => settings.shading = false,
-        Variant::Without(k) => settings.stages = without(k),
+        Variant::Without(stage) => settings.stages = Stages::ALL.without(stage),
         Variant::NoCulling => settings.cull = false,
         _ => {}
     }

@@ -327,14 +327,16 @@ impl Viewer {
 
     fn screenshot(&mut self) {
         let path = PathBuf::from(&self.screenshot_field);
-        match self.viewport.screenshot(self.mode).and_then(|img| {
-            img.save(&path).map_err(|e| sdfmarch::GpuError::Target(format!("{}: {e}", path.display())).into())
-        }) {
+        match self
+            .viewport
+            .screenshot(self.mode)
+            .and_then(|img| img.save(&path).map_err(|e| format!("{}: {e}", path.display())))
+        {
             Ok(()) => {
                 self.status =
                     format!("screenshot {} ({}x{})", path.display(), self.viewport.size[0], self.viewport.size[1])
             }
-            Err(e) => self.error = Some(e.to_string()),
+            Err(e) => self.error = Some(e),
         }
     }
 

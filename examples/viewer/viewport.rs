@@ -321,9 +321,9 @@ impl Viewport {
 
     /// What the viewport shows in `mode`, as an image: the last picture's shading or its
     /// false colours.
-    pub fn screenshot(&self, mode: ViewMode) -> sdfmarch::Result<sdfmarch::image::RgbaImage> {
+    pub fn screenshot(&self, mode: ViewMode) -> Result<sdfmarch::image::RgbaImage, String> {
         let shown = if self.is_refined() { self.full.as_ref() } else { self.low.as_ref() };
-        let planes = shown.ok_or(sdfmarch::GpuError::Target("nothing rendered yet".into()))?;
+        let planes = shown.ok_or("nothing rendered yet")?;
         let texture = if mode == ViewMode::Shaded { planes.targets.color() } else { &planes.mapped };
         let (w, h) = (texture.width(), texture.height());
         let row = wgpu::util::align_to(4 * w, wgpu::COPY_BYTES_PER_ROW_ALIGNMENT);
@@ -343,17 +343,17 @@ impl Viewport {
             texture.size(),
         );
         self.queue.submit([encoder.finish()]);
-        let failed = |e: String| sdfmarch::GpuError::Target(format!("reading the picture back: {e}"));
+        let failed = |e: String| format!("reading the picture back: {e}");
         // On a lost device the buffer is invalid: mapping it is an error, not a panic.
         let scope = self.device.push_error_scope(wgpu::ErrorFilter::Validation);
         buffer.slice(..).map_async(wgpu::MapMode::Read, |_| {});
         if let Some(e) = pollster::block_on(scope.pop()) {
-            return Err(failed(e.to_string()).into());
+            return Err(failed(e.to_string()));
         }
-        wait(&self.device)?;
+        wait(&self.device).map_err(|e| failed(e.to_string()))?;
         let mapped = buffer.slice(..).get_mapped_range().map_err(|e| failed(e.to_string()))?;
         let pixels = mapped.chunks(row as usize).flat_map(|r| &r[..4 * w as usize]).copied().collect();
-        sdfmarch::image::RgbaImage::from_raw(w, h, pixels).ok_or(failed("the wrong size".into()).into())
+        sdfmarch::image::RgbaImage::from_raw(w, h, pixels).ok_or_else(|| failed("the wrong size".into()))
     }
 
     /// Planes of `size` pixels, registered with egui: `old` itself if it has that size,
@@ -405,8 +405,5 @@ impl Viewport {
 
 /// Waits for the device.
 fn wait(device: &wgpu::Device) -> sdfmarch::Result<()> {
-    device
-        .poll(wgpu::PollType::wait_indefinitely())
-        .map(|_| ())
-        .map_err(|e| sdfmarch::GpuError::Target(format!("waiting for the frame: {e}")).into())
+    device.poll(wgpu::PollType::wait_indefinitely()).map(|_| ()).map_err(|e| sdfmarch::GpuError::Poll(e).into())
 }

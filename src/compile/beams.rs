@@ -120,6 +120,7 @@ impl Spans {
     }
 
     /// The span of pixel `(i, j)`'s block.
+    #[cfg(any(feature = "cpu", feature = "internals"))]
     pub fn span(&self, i: u32, j: u32) -> [f32; 2] {
         self.spans[block_index(self.blocks_x, i, j)]
     }

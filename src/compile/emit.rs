@@ -106,10 +106,84 @@ impl Tape {
             return Err(SceneError::NoRoots.into());
         }
         let node_bounds = scene.node_bounds();
-        let empty = |id: NodeId| node_bounds[id.index()].is_empty();
-        let nodes = scene.nodes();
         let flat = flatten_unions(scene, &node_bounds, max_instructions)?;
-        let roots: Vec<NodeId> = flat.iter().map(|&(id, _)| id).collect();
+        let mut e = Emitter::new(scene, node_bounds, flat, shallow);
+        if e.flat.is_empty() {
+            return Ok(e.tape);
+        }
+        let mut work = vec![Work::Visit(Item::Roots(e.flat.len() - 1), Similarity::IDENTITY, None)];
+        while let Some(w) = work.pop() {
+            let (item, parent) = match w {
+                Work::Emit(instr, closes) => {
+                    e.emit_blend(instr, closes);
+                    continue;
+                }
+                Work::Prune(prune) => {
+                    e.open_prune(prune);
+                    continue;
+                }
+                Work::EndObject(j) => {
+                    e.tape.objects[j].end = e.tape.instrs.len() as u32;
+                    continue;
+                }
+                Work::Visit(item, parent, root) => {
+                    if let Some(j) = root {
+                        e.tape.objects[j].start = e.tape.instrs.len() as u32;
+                        work.push(Work::EndObject(j));
+                    }
+                    (item, parent)
+                }
+            };
+            // A node visited adds an instruction at least, to those made and to come.
+            check_instructions(e.tape.instrs.len() + e.pending + 1, max_instructions)?;
+            e.visit(item, parent, &mut work)?;
+        }
+        Ok(e.finish())
+    }
+}
+
+/// What is left to do, on the compile's work stack.
+enum Work {
+    /// Visit a node; the index is set for a root's top node.
+    Visit(Item, Similarity, Option<usize>),
+    /// Emit a blend; with `true`, it closes the last prune still open.
+    Emit(Instr, bool),
+    /// Open a prune in front of the next operand.
+    Prune(Prune),
+    /// Root `j`'s instructions end here.
+    EndObject(usize),
+}
+
+/// One compile's state: the scene's tables, and the tape as far as it is emitted.
+struct Emitter<'a> {
+    nodes: &'a [crate::scene::Node],
+    node_bounds: Vec<Bounds>,
+    /// The objects, each with the frame its unions place it in ([`flatten_unions`]).
+    flat: Vec<(NodeId, Similarity)>,
+    /// Each node's Sethi-Ullman label and subtree size, and the labels of the chain over
+    /// the roots, link by link.
+    label: Vec<u32>,
+    size: Vec<usize>,
+    root_label: Vec<u32>,
+    shallow: bool,
+    tape: Tape,
+    /// Equal transforms are stored once: by the hash of their bits, checked against the
+    /// transform stored (a rare collision stores the second one as well), which keeps
+    /// the table at 12 bytes a transform rather than the 108 of its bits.
+    transform_ids: FxHashMap<u64, u32>,
+    /// Each primitive node's parameters, once stored.
+    param_ids: Vec<Option<u32>>,
+    materials: BTreeSet<usize>,
+    /// The stack's depth after the instructions emitted.
+    depth: u32,
+    /// The blends and prunes on the work stack, each an instruction to come.
+    pending: usize,
+    open_prunes: Vec<usize>,
+}
+
+impl<'a> Emitter<'a> {
+    fn new(scene: &'a Scene, node_bounds: Vec<Bounds>, flat: Vec<(NodeId, Similarity)>, shallow: bool) -> Self {
+        let nodes = scene.nodes();
         // Sethi-Ullman labels and subtree sizes; children always precede parents in the arena.
         let mut label = vec![1u32; nodes.len()];
         let mut size = vec![1usize; nodes.len()];
@@ -119,26 +193,21 @@ impl Tape {
                 size[i] = size[a.index()].saturating_add(size[b.index()]).saturating_add(1);
             }
         }
-        let mut root_label: Vec<u32> = roots.first().map(|r| label[r.index()]).into_iter().collect();
-        for r in roots.iter().skip(1) {
+        let mut root_label: Vec<u32> = flat.first().map(|r| label[r.0.index()]).into_iter().collect();
+        for r in flat.iter().skip(1) {
             let prev = *root_label.last().unwrap_or(&1);
-            root_label.push(join_labels(prev, label[r.index()]));
+            root_label.push(join_labels(prev, label[r.0.index()]));
         }
-        let label_of = |item: Item| match item {
-            Item::Node(id) => label[id.index()],
-            Item::Roots(j) => root_label[j],
-        };
-
         // About an instruction a node, a capacity rather than a bound: prunes and shared
         // nodes add more.
         let mut tape = Tape {
-            instrs: Vec::with_capacity(nodes.len() + roots.len()),
-            params: Vec::with_capacity(4 * (nodes.len() + roots.len())),
+            instrs: Vec::with_capacity(nodes.len() + flat.len()),
+            params: Vec::with_capacity(4 * (nodes.len() + flat.len())),
             transforms: Vec::new(),
             materials: scene.materials().to_vec(),
             max_depth: 0,
             bounds: scene.roots_bounds(&node_bounds),
-            objects: Vec::with_capacity(roots.len()),
+            objects: Vec::with_capacity(flat.len()),
             features: FeatureSet::default(),
             cells: Vec::new(),
             cell_code: Vec::new(),
@@ -148,184 +217,186 @@ impl Tape {
         for &(r, parent) in &flat {
             tape.objects.push(Object { start: 0, end: 0, bounds: parent.place(&node_bounds[r.index()]), cells: None });
         }
-        if roots.is_empty() {
-            return Ok(tape);
+        Emitter {
+            nodes,
+            node_bounds,
+            flat,
+            label,
+            size,
+            root_label,
+            shallow,
+            tape,
+            transform_ids: FxHashMap::default(),
+            param_ids: vec![None; nodes.len()],
+            materials: BTreeSet::new(),
+            depth: 0,
+            pending: 0,
+            open_prunes: Vec::new(),
         }
-        // Equal transforms are stored once: by the hash of their bits, checked against the
-        // transform stored (a rare collision stores the second one as well), which keeps
-        // the table at 12 bytes a transform rather than the 108 of its bits.
-        let mut transform_ids: FxHashMap<u64, u32> = FxHashMap::default();
-        let mut param_ids: Vec<Option<u32>> = vec![None; nodes.len()];
-        let mut materials = BTreeSet::new();
+    }
 
-        enum Work {
-            /// Visit a node; the index is set for a root's top node.
-            Visit(Item, Similarity, Option<usize>),
-            /// Emit a blend; with `true`, it closes the last prune still open.
-            Emit(Instr, bool),
-            /// Open a prune in front of the next operand.
-            Prune(Prune),
-            /// Root `j`'s instructions end here.
-            EndObject(usize),
+    fn label_of(&self, item: Item) -> u32 {
+        match item {
+            Item::Node(id) => self.label[id.index()],
+            Item::Roots(j) => self.root_label[j],
         }
-        let mut work = vec![Work::Visit(Item::Roots(roots.len() - 1), Similarity::IDENTITY, None)];
-        let mut depth = 0u32;
-        // The blends and prunes on the work stack, each an instruction to come.
-        let mut pending = 0usize;
-        let mut open_prunes = Vec::new();
-        while let Some(w) = work.pop() {
-            let (item, parent) = match w {
-                Work::Emit(instr, closes) => {
-                    pending -= 1;
-                    // A blend pops two operands and pushes one.
-                    depth -= 1;
-                    tape.instrs.push(instr);
-                    if closes {
-                        #[expect(
-                            clippy::expect_used,
-                            reason = "`closes` is set only for a blend whose prune was pushed"
-                        )]
-                        let at: usize = open_prunes.pop().expect("a prune was opened for this blend");
-                        let len = tape.instrs.len();
-                        if let Instr::Prune { skip, .. } = &mut tape.instrs[at] {
-                            *skip = (len - at - 1) as u32;
-                        }
-                    }
-                    continue;
-                }
-                Work::Prune(prune) => {
-                    pending -= 1;
-                    open_prunes.push(tape.instrs.len());
-                    tape.features.prunes = true;
-                    let param = tape.params.len() as u32;
-                    tape.params.extend(prune.params());
-                    tape.instrs.push(Instr::Prune { param, skip: 0 });
-                    continue;
-                }
-                Work::EndObject(j) => {
-                    tape.objects[j].end = tape.instrs.len() as u32;
-                    continue;
-                }
-                Work::Visit(item, parent, root) => {
-                    if let Some(j) = root {
-                        tape.objects[j].start = tape.instrs.len() as u32;
-                        work.push(Work::EndObject(j));
-                    }
-                    (item, parent)
-                }
-            };
-            // A node visited adds an instruction at least, to those made and to come.
-            check_instructions(tape.instrs.len() + pending + 1, max_instructions)?;
-            let (blend, a, b, world, node) = match item {
-                Item::Roots(0) => {
-                    work.push(Work::Visit(Item::Node(roots[0]), flat[0].1, Some(0)));
-                    continue;
-                }
-                Item::Roots(j) => (Blend::union(), Item::Roots(j - 1), Item::Node(roots[j]), parent, None),
-                Item::Node(id) => {
-                    let n = &nodes[id.index()];
-                    let world = parent.then_node(id, &n.transform)?;
-                    match n.kind {
-                        NodeKind::Primitive { shape, material } => {
-                            // A plane is unbounded, so it can pass near the camera while
-                            // its frame's origin is far away: its frame is folded into a
-                            // world plane here, in f64.
-                            let plane = matches!(shape, Primitive::Plane { .. }) && !world.is_identity();
-                            let param = if plane {
-                                let q = primitive_params(&shape);
-                                let (n, c) = world.inverse().world_plane(DVec3::new(q[0], q[1], q[2]), q[3]);
-                                tape.params.extend([n.x, n.y, n.z, c]);
-                                tape.params.len() as u32 - 4
-                            } else {
-                                *param_ids[id.index()].get_or_insert_with(|| {
-                                    let at = tape.params.len() as u32;
-                                    tape.params.extend(primitive_params(&shape));
-                                    at
-                                })
-                            };
-                            let transform = (!plane && !world.is_identity()).then(|| {
-                                tape.features.transforms = true;
-                                let inv = world.inverse();
-                                let key = transform_key(&inv);
-                                let hash = rustc_hash::FxBuildHasher.hash_one(key);
-                                match transform_ids.get(&hash) {
-                                    Some(&at) if transform_key(&tape.transforms[at as usize]) == key => at,
-                                    _ => {
-                                        tape.transforms.push(inv);
-                                        let at = tape.transforms.len() as u32 - 1;
-                                        transform_ids.insert(hash, at);
-                                        at
-                                    }
-                                }
-                            });
-                            tape.features.primitives.insert(shape.kind());
-                            materials.insert(material.index());
-                            depth += 1;
-                            tape.max_depth = tape.max_depth.max(depth);
-                            tape.instrs.push(Instr::Primitive {
-                                kind: shape.kind(),
-                                param,
-                                transform,
-                                material: material.index() as u32,
-                                node: id,
-                            });
-                            continue;
-                        }
-                        NodeKind::Blend { a, b, .. } if empty(a) || empty(b) => {
-                            work.push(Work::Visit(Item::Node(if empty(a) { b } else { a }), world, None));
-                            continue;
-                        }
-                        NodeKind::Blend { blend, a, b } => (blend, Item::Node(a), Item::Node(b), world, Some(id)),
-                    }
-                }
-            };
-            tape.features.blends.insert(blend.op);
-            if blend.op.is_smooth() {
-                tape.features.kernels.insert(blend.kernel);
+    }
+
+    fn empty(&self, id: NodeId) -> bool {
+        self.node_bounds[id.index()].is_empty()
+    }
+
+    /// Emits a blend: it pops two operands and pushes one. With `closes`, it ends the
+    /// last prune still open, whose skip count is now known.
+    fn emit_blend(&mut self, instr: Instr, closes: bool) {
+        self.pending -= 1;
+        self.depth -= 1;
+        self.tape.instrs.push(instr);
+        if closes {
+            #[expect(clippy::expect_used, reason = "`closes` is set only for a blend whose prune was pushed")]
+            let at: usize = self.open_prunes.pop().expect("a prune was opened for this blend");
+            let len = self.tape.instrs.len();
+            if let Instr::Prune { skip, .. } = &mut self.tape.instrs[at] {
+                *skip = (len - at - 1) as u32;
             }
-            let param = tape.params.len() as u32;
-            let k_world = blend.k as f64 * world.scale;
-            if let (Some(id), true) = (node, k_world > crate::scene::MAX_K as f64) {
-                let reason = format!(
-                    "is {k_world:e} in world units under its ancestors' scales, above the {:e} that the f32 kernels allow",
-                    crate::scene::MAX_K
-                );
-                return Err(SceneError::InvalidNode { node: id, field: "k".into(), reason }.into());
-            }
-            tape.params.extend([k_world, 0.0, 0.0, 0.0]);
-            let swapped = shallow && label_of(b) > label_of(a);
-            // In the chain over the roots, `b` of link `j` is root `j` itself.
-            let b_root = match item {
-                Item::Roots(j) => Some(j),
-                Item::Node(_) => None,
-            };
-            let (first, second) = if swapped { ((b, b_root), (a, None)) } else { ((a, None), (b, b_root)) };
-            // Inside a root, a large second operand gets a bounding proxy; the chain over the
-            // roots has object culling instead.
-            let prune = match second {
-                (Item::Node(id), None) if size[id.index()] >= MIN_PRUNED_LEN => {
-                    Prune::for_blend(&blend, k_world, !swapped, world.place(&node_bounds[id.index()]))
-                }
-                _ => None,
-            };
-            pending += 1 + usize::from(prune.is_some());
-            work.push(Work::Emit(
-                Instr::Blend { op: blend.op, kernel: blend.kernel, param, swapped, node },
-                prune.is_some(),
-            ));
-            // An object of the chain over the roots sits in the frame its unions gave it.
-            let frame = |root: Option<usize>| root.map_or(world, |j| flat[j].1);
-            work.push(Work::Visit(second.0, frame(second.1), second.1));
-            if let Some(prune) = prune {
-                work.push(Work::Prune(prune));
-            }
-            work.push(Work::Visit(first.0, frame(first.1), first.1));
         }
-        tape.features.materials_differ = materials.len() > 1;
+    }
+
+    /// Emits a prune in front of the next operand, its skip count to come.
+    fn open_prune(&mut self, prune: Prune) {
+        self.pending -= 1;
+        self.open_prunes.push(self.tape.instrs.len());
+        self.tape.features.prunes = true;
+        let param = self.tape.params.len() as u32;
+        self.tape.params.extend(prune.params());
+        self.tape.instrs.push(Instr::Prune { param, skip: 0 });
+    }
+
+    /// Visits `item` in the frame `parent`: emits a primitive, or pushes a blend's work.
+    fn visit(&mut self, item: Item, parent: Similarity, work: &mut Vec<Work>) -> Result<()> {
+        let (blend, a, b, world, node) = match item {
+            Item::Roots(0) => {
+                work.push(Work::Visit(Item::Node(self.flat[0].0), self.flat[0].1, Some(0)));
+                return Ok(());
+            }
+            Item::Roots(j) => (Blend::union(), Item::Roots(j - 1), Item::Node(self.flat[j].0), parent, None),
+            Item::Node(id) => {
+                let n = &self.nodes[id.index()];
+                let world = parent.then_node(id, &n.transform)?;
+                match n.kind {
+                    NodeKind::Primitive { shape, material } => {
+                        self.emit_primitive(id, shape, material.index(), world);
+                        return Ok(());
+                    }
+                    NodeKind::Blend { a, b, .. } if self.empty(a) || self.empty(b) => {
+                        work.push(Work::Visit(Item::Node(if self.empty(a) { b } else { a }), world, None));
+                        return Ok(());
+                    }
+                    NodeKind::Blend { blend, a, b } => (blend, Item::Node(a), Item::Node(b), world, Some(id)),
+                }
+            }
+        };
+        self.tape.features.blends.insert(blend.op);
+        if blend.op.is_smooth() {
+            self.tape.features.kernels.insert(blend.kernel);
+        }
+        let param = self.tape.params.len() as u32;
+        let k_world = blend.k as f64 * world.scale;
+        if let (Some(id), true) = (node, k_world > crate::scene::MAX_K as f64) {
+            let reason = format!(
+                "is {k_world:e} in world units under its ancestors' scales, above the {:e} that the f32 kernels allow",
+                crate::scene::MAX_K
+            );
+            return Err(SceneError::InvalidNode { node: id, field: "k".into(), reason }.into());
+        }
+        self.tape.params.extend([k_world, 0.0, 0.0, 0.0]);
+        let swapped = self.shallow && self.label_of(b) > self.label_of(a);
+        // In the chain over the roots, `b` of link `j` is root `j` itself.
+        let b_root = match item {
+            Item::Roots(j) => Some(j),
+            Item::Node(_) => None,
+        };
+        let (first, second) = if swapped { ((b, b_root), (a, None)) } else { ((a, None), (b, b_root)) };
+        // Inside a root, a large second operand gets a bounding proxy; the chain over the
+        // roots has object culling instead.
+        let prune = match second {
+            (Item::Node(id), None) if self.size[id.index()] >= MIN_PRUNED_LEN => {
+                Prune::for_blend(&blend, k_world, !swapped, world.place(&self.node_bounds[id.index()]))
+            }
+            _ => None,
+        };
+        self.pending += 1 + usize::from(prune.is_some());
+        work.push(Work::Emit(
+            Instr::Blend { op: blend.op, kernel: blend.kernel, param, swapped, node },
+            prune.is_some(),
+        ));
+        // An object of the chain over the roots sits in the frame its unions gave it.
+        let frame = |root: Option<usize>| root.map_or(world, |j| self.flat[j].1);
+        work.push(Work::Visit(second.0, frame(second.1), second.1));
+        if let Some(prune) = prune {
+            work.push(Work::Prune(prune));
+        }
+        work.push(Work::Visit(first.0, frame(first.1), first.1));
+        Ok(())
+    }
+
+    /// Emits primitive node `id` in the frame `world`.
+    fn emit_primitive(&mut self, id: NodeId, shape: Primitive, material: usize, world: Similarity) {
+        // A plane is unbounded, so it can pass near the camera while its frame's origin
+        // is far away: its frame is folded into a world plane here, in f64.
+        let plane = matches!(shape, Primitive::Plane { .. }) && !world.is_identity();
+        let tape = &mut self.tape;
+        let param = if plane {
+            let q = primitive_params(&shape);
+            let (n, c) = world.inverse().world_plane(DVec3::new(q[0], q[1], q[2]), q[3]);
+            tape.params.extend([n.x, n.y, n.z, c]);
+            tape.params.len() as u32 - 4
+        } else {
+            *self.param_ids[id.index()].get_or_insert_with(|| {
+                let at = tape.params.len() as u32;
+                tape.params.extend(primitive_params(&shape));
+                at
+            })
+        };
+        let transform = (!plane && !world.is_identity()).then(|| self.transform_index(world.inverse()));
+        let tape = &mut self.tape;
+        tape.features.primitives.insert(shape.kind());
+        self.materials.insert(material);
+        self.depth += 1;
+        tape.max_depth = tape.max_depth.max(self.depth);
+        tape.instrs.push(Instr::Primitive {
+            kind: shape.kind(),
+            param,
+            transform,
+            material: material as u32,
+            node: id,
+        });
+    }
+
+    /// The index of `inv` among the tape's transforms, stored if it is new.
+    fn transform_index(&mut self, inv: InverseTransform) -> u32 {
+        self.tape.features.transforms = true;
+        let key = transform_key(&inv);
+        let hash = rustc_hash::FxBuildHasher.hash_one(key);
+        match self.transform_ids.get(&hash) {
+            Some(&at) if transform_key(&self.tape.transforms[at as usize]) == key => at,
+            _ => {
+                self.tape.transforms.push(inv);
+                let at = self.tape.transforms.len() as u32 - 1;
+                self.transform_ids.insert(hash, at);
+                at
+            }
+        }
+    }
+
+    /// The tape, with its cells and objects' hierarchy built.
+    fn finish(self) -> Tape {
+        let mut tape = self.tape;
+        tape.features.materials_differ = self.materials.len() > 1;
         tape.capped_cells = tape.build_cells(super::cell_tree::Budgets::DEFAULT);
         tape.bvh = Bvh::build(&tape);
         tape.features.hierarchy = tape.bvh.used(tape.objects.len());
-        Ok(tape)
+        tape
     }
 }
 

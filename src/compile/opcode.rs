@@ -94,7 +94,8 @@ fn position<T: PartialEq>(all: &[T], x: T) -> u32 {
 /// smooth kernels (`KERNEL_QUADRATIC`, ...) and the code word's fields (`OP_MASK`,
 /// `SWAPPED_BIT`, `KERNEL_SHIFT`, `NO_TRANSFORM`), and the cell trees' (`NO_CELLS`,
 /// `CELL_SPLIT`, `CELL_DEPTH`, `EXACT_LEAF_CODE`), and the objects' hierarchy's (`NO_BVH`,
-/// `MAX_BVH_DEPTH`).
+/// `MAX_BVH_DEPTH`); the buffer's strides and fields ([`LAYOUT`](super::pack::LAYOUT)) and
+/// the prune's lanes ([`PruneLane`](super::prune::PruneLane)).
 pub fn wgsl_constants() -> Vec<(String, u32)> {
     let mut out: Vec<(String, u32)> = Opcode::all().map(|op| (op.wgsl_name(), op.code())).collect();
     for &k in SmoothKernel::ALL {
@@ -113,6 +114,12 @@ pub fn wgsl_constants() -> Vec<(String, u32)> {
         ("MAX_BVH_DEPTH", super::MAX_BVH_DEPTH as u32),
     ] {
         out.push((name.to_string(), v));
+    }
+    for (name, words) in super::pack::LAYOUT {
+        out.push((name.to_string(), words as u32));
+    }
+    for (lane, name) in super::prune::PruneLane::ALL {
+        out.push((name.to_string(), lane.at() as u32));
     }
     out
 }

@@ -75,11 +75,30 @@ pub struct GpuBvhNode {
     /// A split node's first child's word, or a leaf's first object (counted in `u32`s
     /// from `order_base`); the leaf's object count (0 where split); `1 / stretch` as
     /// `f32` bits; padding.
-    pub node: [u32; 4],
+    pub rest: [u32; 4],
 }
 
 /// 16-byte words in the header.
 pub const HEADER_WORDS: usize = size_of::<GpuHeader>() / 16;
+
+/// The 16-byte words of a `T`.
+const fn words_of<T>() -> usize {
+    size_of::<T>() / 16
+}
+
+/// The body's strides and the words of the fields within each entry, by the name the
+/// generated prelude gives them (`wgsl_constants`), where `shaders/pack.wgsl` reads them.
+pub(crate) const LAYOUT: [(&str, usize); 9] = [
+    ("TRANSFORM_WORDS", words_of::<GpuTransform>()),
+    ("TRANSFORM_SCALE_WORD", std::mem::offset_of!(GpuTransform, scale) / 16),
+    ("MATERIAL_WORDS", words_of::<GpuMaterial>()),
+    ("MATERIAL_METALNESS_WORD", std::mem::offset_of!(GpuMaterial, metalness) / 16),
+    ("OBJECT_WORDS", words_of::<GpuObject>()),
+    ("OBJECT_SPHERE_WORD", std::mem::offset_of!(GpuObject, sphere) / 16),
+    ("OBJECT_INV_RADIUS_WORD", std::mem::offset_of!(GpuObject, inv_radius) / 16),
+    ("BVH_NODE_WORDS", words_of::<GpuBvhNode>()),
+    ("BVH_NODE_REST_WORD", std::mem::offset_of!(GpuBvhNode, rest) / 16),
+];
 
 /// One root of the scene (see [`Object`](super::Object)).
 #[repr(C)]
@@ -150,13 +169,13 @@ impl PackedTape {
         let code_base = tape.instrs.len();
         let params_base = code_base + tape.cell_code.len();
         let transforms_base = params_base + tape.params.len() / 4;
-        let materials_base = transforms_base + 4 * tape.transforms.len();
-        let objects_base = materials_base + 2 * tape.materials.len();
-        let cells_base = objects_base + 3 * tape.objects.len();
+        let materials_base = transforms_base + words_of::<GpuTransform>() * tape.transforms.len();
+        let objects_base = materials_base + words_of::<GpuMaterial>() * tape.materials.len();
+        let cells_base = objects_base + words_of::<GpuObject>() * tape.objects.len();
         let bvh = &tape.bvh;
         let bvh_base = cells_base + tape.cells.len();
         let nodes = if bvh.used(tape.objects.len()) { bvh.nodes.len() } else { 0 };
-        let order_base = bvh_base + 2 * nodes;
+        let order_base = bvh_base + words_of::<GpuBvhNode>() * nodes;
         let order: Vec<u32> = match nodes {
             0 => Vec::new(),
             _ => bvh.order.iter().chain(&bvh.unbounded).copied().collect(),
@@ -197,8 +216,9 @@ impl PackedTape {
                 Instr::Primitive { transform, material, .. } => GpuInstr {
                     code: code_word(i.opcode(), false, SmoothKernel::default()),
                     param,
-                    operand: transform.map_or(NO_TRANSFORM, |t| (transforms_base + 4 * t as usize) as u32),
-                    material: (materials_base + 2 * material as usize) as u32,
+                    operand: transform
+                        .map_or(NO_TRANSFORM, |t| (transforms_base + words_of::<GpuTransform>() * t as usize) as u32),
+                    material: (materials_base + words_of::<GpuMaterial>() * material as usize) as u32,
                 },
                 Instr::Blend { kernel, swapped, .. } => {
                     GpuInstr { code: code_word(i.opcode(), swapped, kernel), param, operand: 0, material: 0 }
@@ -250,10 +270,11 @@ impl PackedTape {
         for n in &bvh.nodes[..nodes] {
             let b = &n.bounds;
             let grown = b.radius + 1e-6 * (b.center.length() + b.radius);
-            let first = if n.count == 0 { (bvh_base + 2 * n.first as usize) as u32 } else { n.first };
+            let first =
+                if n.count == 0 { (bvh_base + words_of::<GpuBvhNode>() * n.first as usize) as u32 } else { n.first };
             let g = GpuBvhNode {
                 sphere: [b.center.x as f32, b.center.y as f32, b.center.z as f32, grown as f32],
-                node: [first, n.count, ((1.0 / b.stretch) as f32).to_bits(), 0],
+                rest: [first, n.count, ((1.0 / b.stretch) as f32).to_bits(), 0],
             };
             bytes.extend_from_slice(bytemuck::bytes_of(&g));
         }

@@ -8,8 +8,8 @@ use crate::scene::{Blend, BlendOp, Bounds, SmoothKernel};
 /// about as much as the subtree.
 pub const MIN_PRUNED_LEN: usize = 3;
 
-/// A bounding proxy. Its parameters are eight values at the prune instruction's `param`:
-/// `center.xyz, radius, 1 / stretch, margin, sign, 0`. With `top` the value on the stack
+/// A bounding proxy. Its parameters are eight values at the prune instruction's `param`,
+/// in the lanes of [`PruneLane`]. With `top` the value on the stack
 /// and `lb` the sphere's lower bound of the operand at `p`, the prune fires when
 /// `lb > sign * top + margin`: then the blend returns `top` exactly, with its material.
 ///
@@ -26,6 +26,40 @@ pub struct Prune {
     pub margin: f64,
     /// 1 for a union, -1 for a subtraction of the operand.
     pub sign: f64,
+}
+
+/// The lanes of a prune's eight parameters: `center.xyz` from [`PruneLane::Center`], then
+/// the sphere's radius, `1 / stretch`, `margin` and `sign`; the eighth is 0. The CPU reads
+/// them by these names, and the kernel by the constants the prelude generates from them
+/// (`PRUNE_CENTER`, ...).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) enum PruneLane {
+    /// The bounding sphere's centre, three lanes from here.
+    Center = 0,
+    /// The bounding sphere's radius.
+    Radius = 3,
+    /// `1 / stretch` of the operand's bound.
+    InvStretch = 4,
+    /// [`Prune::margin`].
+    Margin = 5,
+    /// [`Prune::sign`].
+    Sign = 6,
+}
+
+impl PruneLane {
+    /// Every lane, with the name of its WGSL constant.
+    pub(crate) const ALL: [(PruneLane, &'static str); 5] = [
+        (PruneLane::Center, "PRUNE_CENTER"),
+        (PruneLane::Radius, "PRUNE_RADIUS"),
+        (PruneLane::InvStretch, "PRUNE_INV_STRETCH"),
+        (PruneLane::Margin, "PRUNE_MARGIN"),
+        (PruneLane::Sign, "PRUNE_SIGN"),
+    ];
+
+    /// Its index among the eight.
+    pub(crate) const fn at(self) -> usize {
+        self as usize
+    }
 }
 
 impl Prune {
@@ -53,7 +87,13 @@ impl Prune {
 
     /// The packed parameters.
     pub fn params(&self) -> [f64; 8] {
+        let mut out = [0.0; 8];
         let c = self.bounds.center;
-        [c.x, c.y, c.z, self.bounds.radius, 1.0 / self.bounds.stretch, self.margin, self.sign, 0.0]
+        out[PruneLane::Center.at()..][..3].copy_from_slice(&[c.x, c.y, c.z]);
+        out[PruneLane::Radius.at()] = self.bounds.radius;
+        out[PruneLane::InvStretch.at()] = 1.0 / self.bounds.stretch;
+        out[PruneLane::Margin.at()] = self.margin;
+        out[PruneLane::Sign.at()] = self.sign;
+        out
     }
 }

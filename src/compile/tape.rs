@@ -10,7 +10,6 @@ use super::bvh::Bvh;
 use crate::scene::{BlendOp, Bounds, Material, NodeId, PrimitiveKind, SmoothKernel};
 
 /// One tape instruction.
-#[doc(hidden)]
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Instr {
     /// Push the distance of a primitive.
@@ -71,7 +70,6 @@ impl Instr {
 
 /// A world-to-local similarity: `p_local = matrix * p + offset`, and a local distance
 /// becomes a world distance when multiplied by `scale`.
-#[doc(hidden)]
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct InverseTransform {
     /// Rotation over scale, world to local.
@@ -104,7 +102,6 @@ impl InverseTransform {
 /// on their own, and `bounds` encloses it. The scene's distance is the minimum over the
 /// objects, which lets an evaluator skip an object whose bounds are farther than the
 /// distance it already has, with an identical result.
-#[doc(hidden)]
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Object {
     /// First instruction.
@@ -119,7 +116,6 @@ pub struct Object {
 }
 
 /// A node of an object's cell tree, an octree over the cube around its bounding sphere.
-#[doc(hidden)]
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Cell {
     /// A cell evaluated by the instructions at `cell_code[start..end]`, or by its
@@ -287,39 +283,45 @@ impl Tape {
         &self.materials
     }
 
-    /// The instructions, in evaluation order.
-    #[doc(hidden)]
-    pub fn instrs(&self) -> &[Instr] {
-        &self.instrs
+    internal_fn! {
+        /// The instructions, in evaluation order.
+        fn instrs(&self) -> &[Instr] {
+            &self.instrs
+        }
     }
 
-    /// The packed parameters.
-    #[doc(hidden)]
-    pub fn params(&self) -> &[f64] {
-        &self.params
+    internal_fn! {
+        /// The packed parameters.
+        fn params(&self) -> &[f64] {
+            &self.params
+        }
     }
 
-    /// The deduplicated world-to-local transforms.
-    #[doc(hidden)]
-    pub fn transforms(&self) -> &[InverseTransform] {
-        &self.transforms
+    internal_fn! {
+        /// The deduplicated world-to-local transforms.
+        fn transforms(&self) -> &[InverseTransform] {
+            &self.transforms
+        }
     }
 
-    /// The roots, in order, as ranges of the instructions.
-    #[doc(hidden)]
-    pub fn objects(&self) -> &[Object] {
-        &self.objects
+    internal_fn! {
+        /// The roots, in order, as ranges of the instructions.
+        fn objects(&self) -> &[Object] {
+            &self.objects
+        }
     }
 
-    /// The objects' cell trees.
-    #[doc(hidden)]
-    pub fn cells(&self) -> &[Cell] {
-        &self.cells
+    internal_fn! {
+        /// The objects' cell trees.
+        fn cells(&self) -> &[Cell] {
+            &self.cells
+        }
     }
 
-    /// The cells' pruned instructions, as indices into [`Tape::instrs`].
-    #[doc(hidden)]
-    pub fn cell_code(&self) -> &[u32] {
-        &self.cell_code
+    internal_fn! {
+        /// The cells' pruned instructions, as indices into [`Tape::instrs`].
+        fn cell_code(&self) -> &[u32] {
+            &self.cell_code
+        }
     }
 }

@@ -79,6 +79,7 @@ impl TileLists {
     /// no further than `far`, where the blocks' beams stop. Lists past
     /// [`TileLists::MAX_ENTRIES`] are refused with [`SceneError::TileListsTooLarge`] as
     /// they pass it.
+    #[cfg(feature = "internals")]
     pub fn build(
         tape: &Tape,
         camera: &Camera,
@@ -155,6 +156,7 @@ impl TileLists {
     }
 
     /// The objects that pixel `(i, j)`'s primary ray can reach.
+    #[cfg(any(feature = "cpu", feature = "internals"))]
     pub fn list(&self, i: u32, j: u32) -> &[u32] {
         let [start, count] = self.ranges[((j / TILE_SIZE) * self.tiles_x + i / TILE_SIZE) as usize];
         &self.objects[start as usize..(start + count) as usize]

@@ -2,7 +2,7 @@
 //! over what travels on the stack ([`StackValue`]). `shaders/eval.wgsl` is the WGSL twin.
 
 use super::value::{Sample, StackValue};
-use crate::compile::{Instr, Tape};
+use crate::compile::{Instr, PruneLane, Tape};
 use crate::field::{blend, primitive};
 use crate::real::{Real, V3, v3};
 use crate::scene::PrimitiveKind;
@@ -47,8 +47,10 @@ impl Code<'_> {
 /// Whether a prune of parameters `q` fires at `p` over the value `top`, computed in `T`
 /// from the packed parameters as the kernel does.
 fn prune_fires<T: Real>(q: &[f64], p: V3<T>, top: T) -> bool {
-    let outside = (p - v3(T::of(q[0]), T::of(q[1]), T::of(q[2]))).length() - T::of(q[3]);
-    outside > T::ZERO && outside * T::of(q[4]) > T::of(q[6]) * top + T::of(q[5])
+    let lane = |l: PruneLane| T::of(q[l.at()]);
+    let c = PruneLane::Center.at();
+    let outside = (p - v3(T::of(q[c]), T::of(q[c + 1]), T::of(q[c + 2]))).length() - lane(PruneLane::Radius);
+    outside > T::ZERO && outside * lane(PruneLane::InvStretch) > lane(PruneLane::Sign) * top + lane(PruneLane::Margin)
 }
 
 /// Runs `code`, taking prunes when `prune` is set; returns the value and the

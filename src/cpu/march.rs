@@ -1,5 +1,5 @@
 //! The reference sphere tracer's march: plain and over-relaxed steps over the lattice,
-//! and the contact settled, as [`march`](crate::march) defines them.
+//! and the contact settled, as [`march`](crate::docs::march) defines them.
 //! `shaders/march.wgsl` is the WGSL twin, step for step.
 
 use super::objects::RayState;
@@ -10,7 +10,7 @@ use crate::real::{Real, V3};
 impl<T: Real> Tracer<'_, T> {
     /// Sphere-traces from `t0` to `t1` on the ray's `lattice` and returns the depth of
     /// the hit, if any, over the objects of `list` where there is one (a tile's). The algorithm is the one the
-    /// [`march`](crate::march) module describes; `lip = 1 + cone` bounds how fast `g`,
+    /// [`march`](crate::docs::march) module describes; `lip = 1 + cone` bounds how fast `g`,
     /// `d` less the tolerance, changes along the ray. A march that runs out of steps
     /// extrapolates its contact (`march`, "The ends").
     #[allow(clippy::too_many_arguments)]

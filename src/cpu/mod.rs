@@ -14,23 +14,17 @@ mod render;
 mod shade;
 mod value;
 
-#[doc(hidden)]
-pub use crate::field::primitive;
-#[doc(hidden)]
-pub use crate::field::{blend, smooth_min};
+internal_use!(crate::field::primitive);
+internal_use!(crate::field::{blend, smooth_min});
 pub use crate::real::{Real, V3, v3};
-#[doc(hidden)]
-pub use crate::real::{V2, v2};
+internal_use!(crate::real::{V2, v2});
 pub use eval::{distance, sample};
-#[doc(hidden)]
-pub use eval::{eval, eval_range};
-#[doc(hidden)]
+internal_use!(eval::{eval, eval_range});
+#[cfg(feature = "internals")]
 pub use objects::eval_culled;
 pub use pick::{Pick, pick};
 pub use pixel::active_primitives;
 pub use render::{floor_per_step, render};
-#[doc(hidden)]
-pub use shade::encode_srgb;
+internal_use!(shade::encode_srgb);
 pub use value::Sample;
-#[doc(hidden)]
-pub use value::StackValue;
+internal_use!(value::StackValue);

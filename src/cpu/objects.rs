@@ -5,7 +5,7 @@ use super::eval::{Code, run};
 use super::value::StackValue;
 use crate::compile::{Bvh, CELL_DEPTH, Cell, EXACT_LEAF_CODE, MAX_BVH_DEPTH, Tape};
 use crate::real::{Real, V3, v3};
-use crate::scene::{Bounds, Stages};
+use crate::scene::{Bounds, Stage, Stages};
 
 /// The same value as [`eval`](super::eval()), computed as the minimum over the tape's
 /// objects, skipping each object whose bounds prove it no nearer than the minimum so far,
@@ -17,6 +17,7 @@ use crate::scene::{Bounds, Stages};
 /// Over more than 64 objects it walks the tape's hierarchy of their bounding spheres,
 /// nearest subtree first, and skips each subtree that cannot be nearer: the same
 /// minimum, in time about logarithmic in the objects.
+#[cfg(feature = "internals")]
 pub fn eval_culled<T: Real, V: StackValue<T>>(
     tape: &Tape,
     p: V3<T>,
@@ -35,7 +36,7 @@ pub(crate) fn eval_staged<T: Real, V: StackValue<T>>(
     first: usize,
     stages: Stages,
 ) -> (V, u64, usize) {
-    if stages.objects && tape.bvh.used(tape.objects.len()) {
+    if stages.has(Stage::Objects) && tape.bvh.used(tape.objects.len()) {
         return eval_hierarchy(tape, p, stack, first, stages);
     }
     let n = tape.objects.len();
@@ -56,14 +57,14 @@ fn eval_hierarchy<T: Real, V: StackValue<T>>(
     let at = glam::DVec3::new(p.x.f64(), p.y.f64(), p.z.f64());
     let first = first.min(tape.objects.len() - 1);
     let code = |i: usize| staged_code(tape, i, p, None, T::INFINITY, stages).0;
-    let (mut best, mut evals) = run(tape, code(first), p, stack, stages.prunes);
+    let (mut best, mut evals) = run(tape, code(first), p, stack, stages.has(Stage::Prunes));
     let mut best_i = first;
     let mut visit = |i: usize, best: &mut V, best_i: &mut usize| {
         let lb = T::of(tape.objects[i].bounds.lower_bound(at));
         if i == first || skippable(lb, i, best.dist(), *best_i) {
             return;
         }
-        let (v, ran) = run(tape, code(i), p, stack, stages.prunes);
+        let (v, ran) = run(tape, code(i), p, stack, stages.has(Stage::Prunes));
         evals += ran;
         if improves(v.dist(), i, best.dist(), *best_i) {
             (*best, *best_i) = (v, i);
@@ -179,7 +180,7 @@ fn eval_objects<'a, T: Real, V: StackValue<T>>(
         };
         let at = object(i);
         let o = &tape.objects[at];
-        if let Some((b, bi)) = best.filter(|_| stages.objects) {
+        if let Some((b, bi)) = best.filter(|_| stages.has(Stage::Objects)) {
             let at = *p64.get_or_insert_with(|| glam::DVec3::new(p.x.f64(), p.y.f64(), p.z.f64()));
             let lb = T::of(o.bounds.lower_bound(at));
             if skippable(lb, i, b.dist(), bi) {
@@ -218,7 +219,8 @@ fn leaf_step<T: Real, V: StackValue<T>>(
     stages: Stages,
 ) -> (V, u64, T) {
     let use_bound = bound > floor && code.len() > EXACT_LEAF_CODE as usize;
-    let (v, ran) = if use_bound { (V::leaf(tape, 0, bound), 1) } else { run(tape, code, p, stack, stages.prunes) };
+    let (v, ran) =
+        if use_bound { (V::leaf(tape, 0, bound), 1) } else { run(tape, code, p, stack, stages.has(Stage::Prunes)) };
     // The ball's reach holds wherever the bound is above the floor, whatever the value.
     let reach = match (ray, ball) {
         (Some(r), Some((value, e))) if bound > floor => ball_reach(value, bound, e, r.dir, r.cone, floor).max(v.dist()),
@@ -328,7 +330,7 @@ fn staged_code<'a, T: Real>(
     floor: T,
     stages: Stages,
 ) -> (Code<'a>, T, Option<(T, V3<T>)>) {
-    if stages.regions {
+    if stages.has(Stage::Regions) {
         return object_code(tape, k, p, leaf, floor);
     }
     let o = &tape.objects[k];

@@ -9,6 +9,7 @@ use crate::scene::NodeId;
 
 /// What a ray meets first ([`pick`]).
 #[derive(Clone, Copy, Debug, PartialEq)]
+#[non_exhaustive]
 pub struct Pick {
     /// Distance along the unit ray to the surface.
     pub depth: f64,

@@ -8,7 +8,7 @@ use crate::Result;
 use crate::compile::{Instr, Tape, TileLists};
 use crate::march::{FrameSetup, Lattice};
 use crate::real::{Real, V3, from_vec3, v3};
-use crate::scene::{Lighting, NodeId, PixelRays, Stages};
+use crate::scene::{Lighting, NodeId, PixelRays, Stage, Stages};
 
 /// One pixel's result.
 #[derive(Clone, Copy, Debug)]
@@ -48,7 +48,7 @@ pub(super) struct Tracer<'a, T> {
     pub lattice: Lattice<T>,
     /// The scene's bounding sphere; `None` when unbounded.
     pub bounds: Option<(V3<T>, T)>,
-    /// The smallest normal tap ([`TAP_FLOOR`](crate::march::TAP_FLOOR)).
+    /// The smallest normal tap (`march::TAP_FLOOR`).
     pub tap_floor: T,
     /// The culling stages that run ([`RenderSettings::culling`](crate::scene::RenderSettings::culling)).
     pub stages: Stages,
@@ -161,7 +161,7 @@ impl<'a, T: Real> Tracer<'a, T> {
             return out;
         }
         let span = match list {
-            Some(list) if self.stages.clip => self.clip_listed(o, dir, list),
+            Some(list) if self.stages.has(Stage::Clip) => self.clip_listed(o, dir, list),
             _ => self.clip(o, dir),
         };
         let Some((t0, t1)) = span else { return out };

@@ -9,7 +9,7 @@ use wgpu::naga::proc::{BoundsCheckPolicies, BoundsCheckPolicy};
 use wgpu::naga::valid::{Capabilities, ModuleInfo, ValidationFlags, Validator};
 use wgpu::naga::{Module, ResourceBinding, ShaderStage};
 
-use super::device::layout_entries;
+use super::bindings::layout_entries;
 use super::formats::{COUNTS_FORMAT, WIDE_COUNTS_FORMAT};
 use super::kernel::{KernelKey, KernelKind, Pass};
 use super::renderer::Renderer;

@@ -90,18 +90,15 @@ pub(super) fn check_support(device: &wgpu::Device) -> Result<TargetFormats> {
         .into());
     }
     let targets = [(COLOR_FORMAT, "colour target"), (DEPTH_FORMAT, "depth target"), (SURFACE_FORMAT, "surface plane")];
-    for (format, what) in targets {
+    for (format, target) in targets {
         if !has_storage(device, format) {
-            return Err(
-                GpuError::Unsupported(format!("write-only storage textures of {format:?}, for the {what}")).into()
-            );
+            return Err(GpuError::Unsupported { format, or: None, target }.into());
         }
     }
     let formats = TargetFormats::of(device);
     if formats.counts == WIDE_COUNTS_FORMAT && !has_storage(device, WIDE_COUNTS_FORMAT) {
-        let what =
-            format!("write-only storage textures of {COUNTS_FORMAT:?} or {WIDE_COUNTS_FORMAT:?}, for the counters");
-        return Err(GpuError::Unsupported(what).into());
+        let (format, or) = (COUNTS_FORMAT, Some(WIDE_COUNTS_FORMAT));
+        return Err(GpuError::Unsupported { format, or, target: "counters" }.into());
     }
     Ok(formats)
 }

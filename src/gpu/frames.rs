@@ -9,7 +9,7 @@ use super::targets::{Readback, RenderTargets};
 use super::timer::Timer;
 use crate::frame::{Frame, Planes, Provenance};
 use crate::scene::{Camera, Lighting, RenderSettings};
-use crate::{GpuError, Result};
+use crate::{GpuError, Result, TargetError};
 
 impl Renderer {
     /// Renders the uploaded scene into new targets of `settings.width` x `settings.height`
@@ -69,8 +69,9 @@ impl Renderer {
         let settings = &RenderSettings { width, height, ..*settings };
         let (back, gpu_ms) = self.render_region(targets, [0, 0], camera, lighting, settings)?;
         let Readback { color, depth, counts, normals, material_ids } = back;
+        let (expected, found) = (4 * width as usize * height as usize, color.len());
         let color = image::RgbaImage::from_raw(width, height, color)
-            .ok_or_else(|| GpuError::Target("the colour readback has the wrong size".into()))?;
+            .ok_or(GpuError::Target(TargetError::ReadbackSize { plane: "colour", expected, found }))?;
         let planes = Planes { color, depth, counts, normals, material_ids };
         Ok(self.assemble(width, height, planes, settings, start, gpu_ms))
     }
@@ -133,8 +134,10 @@ impl Renderer {
 fn paste(planes: &mut Planes, back: Readback, origin: [u32; 2], size: [u32; 2], width: u32) -> Result<()> {
     let [w, h] = size.map(|v| v as usize);
     let at = |row: usize| (origin[1] as usize + row) * width as usize + origin[0] as usize;
-    if back.depth.len() != w * h || back.color.len() != 4 * w * h {
-        return Err(GpuError::Target("a region's readback has the wrong size".into()).into());
+    for (plane, expected, found) in [("depth", w * h, back.depth.len()), ("colour", 4 * w * h, back.color.len())] {
+        if found != expected {
+            return Err(GpuError::Target(TargetError::ReadbackSize { plane, expected, found }).into());
+        }
     }
     let color: &mut [u8] = &mut planes.color;
     for row in 0..h {

@@ -3,6 +3,7 @@
 //! [`Renderer::new`] takes the caller's `wgpu::Device` and `wgpu::Queue`;
 //! [`Renderer::headless`] makes its own.
 
+mod bindings;
 mod config;
 mod device;
 mod dispatch;
@@ -25,10 +26,8 @@ mod layout_tests;
 
 pub use formats::{COLOR_FORMAT, COUNTS_FORMAT, DEPTH_FORMAT, SURFACE_FORMAT, WIDE_COUNTS_FORMAT};
 pub use generate::GENERATED_MAX_INSTRUCTIONS;
-#[doc(hidden)]
-pub use kernel::KernelKey;
+internal_use!(kernel::KernelKey);
 pub use kernel::{KernelKind, Pass};
 pub use renderer::Renderer;
-#[doc(hidden)]
-pub use shader::Kernel;
+internal_use!(shader::Kernel);
 pub use targets::{Readback, RenderTargets};

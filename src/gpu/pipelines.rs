@@ -3,10 +3,12 @@
 
 use std::collections::HashMap;
 
-use super::device::{bind_group_layout, block_on_scope};
+use super::bindings::bind_group_layout;
+use super::device::block_on_scope;
 use super::formats::{COLOR_FORMAT, DEPTH_FORMAT, TargetFormats, WIDE_COUNTS_FORMAT};
 use super::kernel::{KernelKey, Pass};
 use super::shader::Kernel;
+use super::timer::Timer;
 use crate::compile::Tape;
 use crate::{GpuError, Result, SceneError};
 
@@ -14,6 +16,65 @@ use crate::{GpuError, Result, SceneError};
 pub(super) enum Pipeline {
     Compute(wgpu::ComputePipeline),
     Render(wgpu::RenderPipeline),
+}
+
+impl Pipeline {
+    /// Records its pass into `encoder`: a dispatch of `groups` workgroups, or a draw into
+    /// the first three of `views` (colour, depth, counters) as attachments; timed into the
+    /// first two queries of `timestamps` where given.
+    pub(super) fn record(
+        &self,
+        encoder: &mut wgpu::CommandEncoder,
+        bind_group: &wgpu::BindGroup,
+        views: &[wgpu::TextureView; 4],
+        groups: [u32; 2],
+        timestamps: Option<&wgpu::QuerySet>,
+    ) {
+        let [begin, end] = Timer::WRITES;
+        match self {
+            Pipeline::Compute(pipeline) => {
+                let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
+                    label: Some("sdfmarch trace"),
+                    timestamp_writes: timestamps.map(|query_set| wgpu::ComputePassTimestampWrites {
+                        query_set,
+                        beginning_of_pass_write_index: begin,
+                        end_of_pass_write_index: end,
+                    }),
+                });
+                pass.set_pipeline(pipeline);
+                pass.set_bind_group(0, bind_group, &[]);
+                pass.dispatch_workgroups(groups[0], groups[1], 1);
+            }
+            Pipeline::Render(pipeline) => {
+                let attachment = |view| {
+                    Some(wgpu::RenderPassColorAttachment {
+                        view,
+                        depth_slice: None,
+                        resolve_target: None,
+                        ops: wgpu::Operations {
+                            load: wgpu::LoadOp::Clear(wgpu::Color::TRANSPARENT),
+                            store: wgpu::StoreOp::Store,
+                        },
+                    })
+                };
+                let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+                    label: Some("sdfmarch trace"),
+                    color_attachments: &views[..3].iter().map(attachment).collect::<Vec<_>>(),
+                    depth_stencil_attachment: None,
+                    timestamp_writes: timestamps.map(|query_set| wgpu::RenderPassTimestampWrites {
+                        query_set,
+                        beginning_of_pass_write_index: begin,
+                        end_of_pass_write_index: end,
+                    }),
+                    occlusion_query_set: None,
+                    multiview_mask: None,
+                });
+                pass.set_pipeline(pipeline);
+                pass.set_bind_group(0, bind_group, &[]);
+                pass.draw(0..3, 0..1);
+            }
+        }
+    }
 }
 
 /// The bind group layout and pipeline layout of one pass.

@@ -3,20 +3,21 @@
 
 use glam::DVec3;
 
+use super::bindings::bind_group;
 use super::config::GpuConfig;
 use super::device::{self, block_on_scope};
 use super::dispatch::DispatchBuffers;
 use super::formats;
 use super::kernel::{KernelKey, KernelKind, Pass};
 use super::llvmpipe;
-use super::pipelines::{Pipeline, Pipelines};
+use super::pipelines::Pipelines;
 use super::targets::{RenderTargets, check_size};
 use super::timer::Timer;
 use super::upload::Uploaded;
 use crate::compile::{Tape, TileLists};
 use crate::march::FrameSetup;
-use crate::scene::{Camera, Lighting, RenderSettings};
-use crate::{GpuError, Result};
+use crate::scene::{Camera, Lighting, RenderSettings, Stage};
+use crate::{GpuError, Result, TargetError};
 
 /// Renders compiled scenes on a wgpu device: the caller's, or its own.
 ///
@@ -286,11 +287,7 @@ impl Renderer {
         let setup = FrameSetup::new(camera, lighting, settings)?;
         let image = [settings.width, settings.height];
         if (0..2).any(|k| origin[k] as u64 + size[k] as u64 > image[k] as u64) {
-            return Err(GpuError::Target(format!(
-                "a region of {} x {} from pixel ({}, {}) passes the {} x {} image",
-                size[0], size[1], origin[0], origin[1], image[0], image[1]
-            ))
-            .into());
+            return Err(GpuError::Target(TargetError::RegionOutside { origin, size, image }).into());
         }
         let scene = self.scene.as_mut().ok_or(GpuError::NothingUploaded)?;
         scene.rebase(&self.device, &self.queue, setup.origin)?;
@@ -317,11 +314,7 @@ impl Renderer {
             targets.check_attachments()?;
         }
         if targets.surface().is_some() && !settings.shading {
-            return Err(GpuError::Target(
-                "the surface plane holds normals and materials, which a depth-only render (shading off) does not find"
-                    .into(),
-            )
-            .into());
+            return Err(GpuError::Target(TargetError::SurfaceWithoutShading).into());
         }
         let key = KernelKey { surface: targets.surface().is_some(), ..key };
         let bind_group_layout = &self.pipelines.layouts(self.pass).bind_group.clone();
@@ -331,71 +324,12 @@ impl Renderer {
         let set = self.buffers.write(&self.device, &self.queue, encoder, &config, &words)?;
         self.last_tiles = lists;
         let scope = self.device.push_error_scope(wgpu::ErrorFilter::Validation);
-        let view = |t: &wgpu::Texture| t.create_view(&wgpu::TextureViewDescriptor::default());
-        let views = bound.map(view);
-        let mut entries = vec![
-            wgpu::BindGroupEntry { binding: 0, resource: scene.buffer.as_entire_binding() },
-            wgpu::BindGroupEntry { binding: 1, resource: set.config.as_entire_binding() },
-            wgpu::BindGroupEntry { binding: 5, resource: set.tiles.as_entire_binding() },
-        ];
-        if self.pass == Pass::Compute {
-            for (binding, view) in [2, 3, 4, 6].into_iter().zip(&views) {
-                entries.push(wgpu::BindGroupEntry { binding, resource: wgpu::BindingResource::TextureView(view) });
-            }
-        }
-        let bind_group = self.device.create_bind_group(&wgpu::BindGroupDescriptor {
-            label: Some("sdfmarch"),
-            layout: bind_group_layout,
-            entries: &entries,
-        });
+        let views = bound.map(|t| t.create_view(&wgpu::TextureViewDescriptor::default()));
+        let buffers = [&scene.buffer, &set.config, &set.tiles];
+        let bind_group = bind_group(&self.device, bind_group_layout, self.pass, buffers, &views);
         let slot = self.timer.as_mut().and_then(|t| t.acquire(&self.device).map(|slot| (t, slot)));
-        let (queries, writes) = match &slot {
-            Some((t, _)) => (Some(t.queries()), Timer::WRITES),
-            None => (None, [None, None]),
-        };
-        match pipeline {
-            Pipeline::Compute(pipeline) => {
-                let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
-                    label: Some("sdfmarch trace"),
-                    timestamp_writes: queries.map(|query_set| wgpu::ComputePassTimestampWrites {
-                        query_set,
-                        beginning_of_pass_write_index: writes[0],
-                        end_of_pass_write_index: writes[1],
-                    }),
-                });
-                pass.set_pipeline(pipeline);
-                pass.set_bind_group(0, &bind_group, &[]);
-                pass.dispatch_workgroups(groups[0], groups[1], 1);
-            }
-            Pipeline::Render(pipeline) => {
-                let attachment = |view| {
-                    Some(wgpu::RenderPassColorAttachment {
-                        view,
-                        depth_slice: None,
-                        resolve_target: None,
-                        ops: wgpu::Operations {
-                            load: wgpu::LoadOp::Clear(wgpu::Color::TRANSPARENT),
-                            store: wgpu::StoreOp::Store,
-                        },
-                    })
-                };
-                let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
-                    label: Some("sdfmarch trace"),
-                    color_attachments: &views[..3].iter().map(attachment).collect::<Vec<_>>(),
-                    depth_stencil_attachment: None,
-                    timestamp_writes: queries.map(|query_set| wgpu::RenderPassTimestampWrites {
-                        query_set,
-                        beginning_of_pass_write_index: writes[0],
-                        end_of_pass_write_index: writes[1],
-                    }),
-                    occlusion_query_set: None,
-                    multiview_mask: None,
-                });
-                pass.set_pipeline(pipeline);
-                pass.set_bind_group(0, &bind_group, &[]);
-                pass.draw(0..3, 0..1);
-            }
-        }
+        let timestamps = slot.as_ref().map(|(t, _)| t.queries());
+        pipeline.record(encoder, &bind_group, &views, groups, timestamps);
         if let Some((t, slot)) = slot {
             t.resolve(encoder, slot);
         }
@@ -450,7 +384,7 @@ fn kernel_key(
     let unroll = llvmpipe::unroll(cpu_adapter, settings, lighting, iterations)?;
     // Shading evaluates over every object, and walks the hierarchy; so do primary rays
     // without the tile lists.
-    let every_object = settings.shading || !settings.culling().tiles;
+    let every_object = settings.shading || !settings.culling().has(Stage::Tiles);
     Ok(KernelKey {
         unroll,
         shading: settings.shading,

@@ -1,11 +1,12 @@
 //! Assembles the kernel's WGSL from the files in `shaders/`, specialised to what a scene
 //! uses, and validates it with naga.
 
+use super::bindings::Binding;
 use super::generate::generated_objects;
 use super::kernel::{KernelKey, Pass};
 use crate::compile::{Opcode, Tape, wgsl_constants};
 use crate::march::{F32_RESOLUTION, Kept, LATTICE, LATTICE_RANGE, REFINE_STEPS, RELAX_SAFETY};
-use crate::scene::Stages;
+use crate::scene::{Stage, Stages};
 use crate::{Error, GpuError, Result};
 
 /// A WGSL file of the crate: its path, for error messages, and its text.
@@ -88,8 +89,15 @@ fn prelude(key: KernelKey) -> String {
     for (name, value) in wgsl_constants() {
         out += &format!("const {name}: u32 = {value}u;\n");
     }
-    for (k, (stage, _)) in Stages::ALL.named().iter().enumerate() {
-        out += &format!("const STAGE_{}: u32 = {}u;\n", stage.to_uppercase(), 1u32 << k);
+    for stage in Stage::ALL {
+        out += &format!(
+            "const STAGE_{}: u32 = {}u;\n",
+            stage.name().to_uppercase(),
+            Stages::NONE.with(stage, true).bits()
+        );
+    }
+    for (binding, name) in Binding::ALL {
+        out += &format!("const BINDING_{name}: u32 = {}u;\n", binding.index());
     }
     for (kept, name) in Kept::ALL {
         out += &format!("const {name}: u32 = {}u;\n", kept as u32);

@@ -3,7 +3,7 @@
 
 use super::device::{block_on_scope, map_read};
 use super::formats::{COLOR_FORMAT, DEPTH_FORMAT, SURFACE_FORMAT, TargetFormats, WIDE_COUNTS_FORMAT};
-use crate::{GpuError, Result, SceneError};
+use crate::{GpuError, Result, SceneError, TargetError};
 
 /// The textures one dispatch writes, as storage textures (or as attachments of the
 /// fragment pass, [`Pass::Fragment`](super::Pass::Fragment)): colour (sRGB-encoded values in an
@@ -103,10 +103,11 @@ impl RenderTargets {
     pub fn with_color(device: &wgpu::Device, color: wgpu::Texture) -> Result<RenderTargets> {
         check_color(&color)?;
         if !color.usage().contains(wgpu::TextureUsages::COPY_SRC) {
-            return Err(GpuError::Target(
-                "the colour target needs TextureUsages::COPY_SRC to be read back (RenderTargets::color_only needs none)"
-                    .into(),
-            )
+            let needed_for = "to be read back (RenderTargets::color_only needs none)";
+            return Err(GpuError::Target(TargetError::MissingUsage {
+                usage: wgpu::TextureUsages::COPY_SRC,
+                needed_for,
+            })
             .into());
         }
         let own = RenderTargets::new(device, color.width(), color.height())?;
@@ -179,12 +180,13 @@ impl RenderTargets {
         self.surface_plane.then_some(&self.surface)
     }
 
-    /// The four textures the compute kernel binds (colour, depth, counters, surface),
+    /// The four textures the compute kernel binds, in the order of
+    /// [`Binding::TEXTURES`](super::bindings::Binding::TEXTURES) (colour, depth, counters, surface),
     /// placeholders included, once the targets are known to be on `device`
     /// ([`same_device`]).
     pub(super) fn bound(&self, device: &wgpu::Device) -> Result<[&wgpu::Texture; 4]> {
         if !same_device(&self.device, device) {
-            return Err(GpuError::Target("the targets were made on another device than the renderer's".into()).into());
+            return Err(GpuError::Target(TargetError::OtherDevice).into());
         }
         Ok([&self.color, &self.depth, &self.counts, &self.surface])
     }
@@ -194,30 +196,19 @@ impl RenderTargets {
     /// since the attachments of a render pass all have one size.
     pub(super) fn check_attachments(&self) -> Result<()> {
         if !self.planes {
-            return Err(GpuError::Target(
-                "the fragment pass draws depth and counters at the colour's size: use RenderTargets::with_color".into(),
-            )
-            .into());
+            let needed_for = "at the colour's size, which the fragment pass draws";
+            return Err(GpuError::Target(TargetError::ColorOnly { needed_for }).into());
         }
         // The planes are attachments where the device has them (`TargetFormats`).
         if !self.depth.usage().contains(wgpu::TextureUsages::RENDER_ATTACHMENT) {
-            return Err(GpuError::Target(format!(
-                "this device renders to no {DEPTH_FORMAT:?} attachment, which the fragment pass draws depth into: \
-                 use the compute pass (Pass::Compute), which needs none"
-            ))
-            .into());
+            return Err(GpuError::Target(TargetError::NoAttachment { format: DEPTH_FORMAT }).into());
         }
         if !self.color.usage().contains(wgpu::TextureUsages::RENDER_ATTACHMENT) {
-            return Err(GpuError::Target(
-                "the fragment pass needs a colour target with TextureUsages::RENDER_ATTACHMENT".into(),
-            )
-            .into());
+            let (usage, needed_for) = (wgpu::TextureUsages::RENDER_ATTACHMENT, "for the fragment pass");
+            return Err(GpuError::Target(TargetError::MissingUsage { usage, needed_for }).into());
         }
         if self.surface_plane {
-            return Err(GpuError::Target(
-                "the fragment pass draws no surface plane: use targets without RenderTargets::with_surface".into(),
-            )
-            .into());
+            return Err(GpuError::Target(TargetError::SurfaceInFragmentPass).into());
         }
         Ok(())
     }
@@ -259,22 +250,17 @@ fn plane(
 /// Checks that a caller's colour texture is one the kernel can write.
 fn check_color(color: &wgpu::Texture) -> Result<()> {
     if color.format() != COLOR_FORMAT {
-        return Err(
-            GpuError::Target(format!("the colour target must be {COLOR_FORMAT:?}, not {:?}", color.format())).into()
-        );
+        return Err(GpuError::Target(TargetError::ColorFormat { expected: COLOR_FORMAT, found: color.format() }).into());
     }
     if !color.usage().contains(wgpu::TextureUsages::STORAGE_BINDING) {
-        return Err(GpuError::Target("the colour target needs TextureUsages::STORAGE_BINDING".into()).into());
+        let (usage, needed_for) = (wgpu::TextureUsages::STORAGE_BINDING, "for the kernel to write it");
+        return Err(GpuError::Target(TargetError::MissingUsage { usage, needed_for }).into());
     }
     // The kernel writes one 2D image, through a view of the whole texture.
     let (dimension, layers, mips, samples) =
         (color.dimension(), color.depth_or_array_layers(), color.mip_level_count(), color.sample_count());
     if dimension != wgpu::TextureDimension::D2 || layers != 1 || mips != 1 || samples != 1 {
-        return Err(GpuError::Target(format!(
-            "the colour target must be one 2D image of one mip level and one layer, not {dimension:?} with {layers} \
-             layers, {mips} mip levels and {samples} samples"
-        ))
-        .into());
+        return Err(GpuError::Target(TargetError::NotOneImage { dimension, layers, mips, samples }).into());
     }
     Ok(())
 }
@@ -338,10 +324,7 @@ impl Readback {
     /// Copies the targets back (three, or four with a surface plane), and waits for them.
     pub(super) fn read(device: &wgpu::Device, queue: &wgpu::Queue, targets: &RenderTargets) -> Result<Readback> {
         if !targets.planes {
-            return Err(GpuError::Target(
-                "colour-only targets have no depth or counters to read back: use RenderTargets::with_color".into(),
-            )
-            .into());
+            return Err(GpuError::Target(TargetError::ColorOnly { needed_for: "to read back" }).into());
         }
         let bound = targets.bound(device)?;
         let bound = &bound[..if targets.surface_plane { 4 } else { 3 }];

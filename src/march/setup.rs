@@ -9,7 +9,7 @@ use super::{F32_RESOLUTION, Lattice, TAP_FLOOR};
 use crate::Result;
 use crate::compile::{Tape, TileLists};
 use crate::real::Real;
-use crate::scene::{Camera, Lighting, RenderSettings};
+use crate::scene::{Camera, Lighting, RenderSettings, Stage};
 
 /// One frame's view of the scene, in the coordinates its rays are traced in.
 #[derive(Clone, Debug)]
@@ -77,11 +77,19 @@ impl FrameSetup {
         let s = &self.settings;
         let culling = s.culling();
         culling
-            .tiles
+            .has(Stage::Tiles)
             .then(|| {
                 let (size, tolerance) = ([s.width, s.height], (self.cone, self.flat));
                 let far = s.max_distance as f64;
-                TileLists::build_with(tape, &self.camera, size, tolerance, far, culling.beams, TileLists::MAX_ENTRIES)
+                TileLists::build_with(
+                    tape,
+                    &self.camera,
+                    size,
+                    tolerance,
+                    far,
+                    culling.has(Stage::Beams),
+                    TileLists::MAX_ENTRIES,
+                )
             })
             .transpose()
     }

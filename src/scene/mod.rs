@@ -13,6 +13,7 @@ mod material;
 mod node;
 mod primitive;
 mod settings;
+mod stages;
 mod transform;
 mod view;
 
@@ -26,7 +27,8 @@ pub use file::SceneFile;
 pub use material::Material;
 pub use node::{MaterialId, Node, NodeId, NodeKind};
 pub use primitive::{Primitive, PrimitiveKind};
-pub use settings::{RenderSettings, Stages};
+pub use settings::RenderSettings;
+pub use stages::{Stage, Stages};
 pub use transform::Transform;
 pub use view::{Camera, CameraBasis, DirectionalLight, Lighting, PixelRays, Projection};
 

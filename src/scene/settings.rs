@@ -1,7 +1,8 @@
-//! Render settings: image size, sphere-tracing quality, and the culling stages that run.
+//! Render settings: image size, sphere-tracing quality, and which culling stages run.
 
 use serde::{Deserialize, Serialize};
 
+use super::stages::{Stage, Stages};
 use super::view::yes;
 use crate::{Result, SceneError};
 
@@ -49,7 +50,7 @@ pub struct RenderSettings {
     /// under 0.3) may keep its contact instead, within one hit tolerance over the cosine
     /// (1.5% of the hits of two spheres at 64², fewer on flat faces). With
     /// `false`, a hit's depth is its contact, the first point of the march's lattice where
-    /// the pixel cone touches a surface ([`march`](crate::march), "The contact"): within
+    /// the pixel cone touches a surface ([`march`](crate::docs::march), "The contact"): within
     /// about one hit tolerance of the surface, for two to four evaluations a hit fewer.
     /// The same pixels hit either way.
     #[serde(default = "yes", skip_serializing_if = "is_true")]
@@ -98,109 +99,6 @@ impl Default for RenderSettings {
     }
 }
 
-/// The stages of culling and pruning (`docs/architecture.md`, "The kernel", explains
-/// each), each of which can be turned off alone where [`RenderSettings::cull`] is on. Every
-/// combination draws the same picture, to the march's tolerance: the stages only leave
-/// out what cannot change it. In a scene file, `settings.stages` lists the fields to
-/// change, as in `"stages": { "beams": false }`.
-///
-/// ```
-/// use sdfmarch::scene::{RenderSettings, Stages};
-///
-/// // Everything but the beams, to measure what they buy.
-/// let settings = RenderSettings { stages: Stages { beams: false, ..Stages::ALL }, ..RenderSettings::default() };
-/// assert!(settings.culling().tiles && !settings.culling().beams);
-/// // Without the tile lists there is nothing to clip to and no beam.
-/// let settings = RenderSettings { stages: Stages { tiles: false, ..Stages::ALL }, ..settings };
-/// assert!(!settings.culling().clip && !settings.culling().beams && settings.culling().objects);
-/// ```
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(default, deny_unknown_fields)]
-pub struct Stages {
-    /// Frustum culling and per-tile object lists: a primary ray visits only the objects
-    /// its tile can see.
-    pub tiles: bool,
-    /// Ray clipping to the listed objects' bounds (needs `tiles`).
-    pub clip: bool,
-    /// Object culling: an object whose bounding sphere is no nearer than the minimum so
-    /// far is skipped, and past 64 objects the walk of their hierarchy.
-    pub objects: bool,
-    /// Prune instructions: a blend's operand that its bounds prove cannot change the
-    /// value is jumped over.
-    pub prunes: bool,
-    /// Regions: each object's tape pruned per cell of space, and over a tile's list
-    /// (with `tiles`) the cells' bounds, on which a primary ray steps.
-    pub regions: bool,
-    /// Beams: each block of pixels starts and ends its rays where its beams did (needs
-    /// `tiles`).
-    pub beams: bool,
-}
-
-impl Stages {
-    /// Every stage: the default.
-    pub const ALL: Stages = Stages { tiles: true, clip: true, objects: true, prunes: true, regions: true, beams: true };
-    /// No stage: what `cull: false` runs.
-    pub const NONE: Stages =
-        Stages { tiles: false, clip: false, objects: false, prunes: false, regions: false, beams: false };
-
-    /// Whether every stage is on.
-    pub fn is_all(&self) -> bool {
-        *self == Stages::ALL
-    }
-
-    /// Whether any stage is on.
-    pub fn any(&self) -> bool {
-        *self != Stages::NONE
-    }
-
-    /// Each stage with its name, in the order of [`Stages::bits`].
-    pub fn named(&self) -> [(&'static str, bool); 6] {
-        [
-            ("tiles", self.tiles),
-            ("clip", self.clip),
-            ("objects", self.objects),
-            ("prunes", self.prunes),
-            ("regions", self.regions),
-            ("beams", self.beams),
-        ]
-    }
-
-    /// These stages with the one called `stage` (a name of [`Stages::named`]) set to
-    /// `on`; `None` for a name that is no stage's.
-    ///
-    /// ```
-    /// use sdfmarch::scene::Stages;
-    ///
-    /// assert_eq!(Stages::ALL.with("beams", false), Some(Stages { beams: false, ..Stages::ALL }));
-    /// assert_eq!(Stages::ALL.with("bvh", false), None);
-    /// ```
-    pub fn with(mut self, stage: &str, on: bool) -> Option<Stages> {
-        let flag = match stage {
-            "tiles" => &mut self.tiles,
-            "clip" => &mut self.clip,
-            "objects" => &mut self.objects,
-            "prunes" => &mut self.prunes,
-            "regions" => &mut self.regions,
-            "beams" => &mut self.beams,
-            _ => return None,
-        };
-        *flag = on;
-        Some(self)
-    }
-
-    /// One bit per stage, bit `k` for the `k`-th of [`Stages::named`]: what the kernel
-    /// reads (`STAGE_*` in its generated prelude).
-    pub fn bits(&self) -> u32 {
-        self.named().iter().enumerate().map(|(k, &(_, on))| (on as u32) << k).sum()
-    }
-}
-
-impl Default for Stages {
-    fn default() -> Self {
-        Stages::ALL
-    }
-}
-
 impl RenderSettings {
     /// The stages that run: none without [`RenderSettings::cull`], else
     /// [`RenderSettings::stages`] less those whose stage they need is off (clipping and
@@ -210,7 +108,8 @@ impl RenderSettings {
             return Stages::NONE;
         }
         let s = self.stages;
-        Stages { clip: s.clip && s.tiles, beams: s.beams && s.tiles, ..s }
+        let tiles = s.has(Stage::Tiles);
+        s.with(Stage::Clip, s.has(Stage::Clip) && tiles).with(Stage::Beams, s.has(Stage::Beams) && tiles)
     }
 
     /// The largest width or height accepted; the GPU draws an image past the device's

@@ -74,6 +74,7 @@ fn default_up() -> Vec3 {
 
 /// A camera's orthonormal basis, in f64.
 #[derive(Clone, Copy, Debug, PartialEq)]
+#[non_exhaustive]
 pub struct CameraBasis {
     /// Unit view direction.
     pub forward: DVec3,

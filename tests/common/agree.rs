@@ -33,26 +33,35 @@ pub const SAME_POINT: f32 = 1e-5;
 /// step: the GPU kernel and the f32 CPU reference, or either and the f64 one where the
 /// field is well conditioned.
 ///
+/// Depth: a hit settles where the field crosses zero. In f32 the field at a point is off
+/// by a few units of `2^-24 |p|` per operation, from the point's coordinates and from each
+/// operation after them: under `32 * 2^-24 * max(|p|, t)` for the deepest tapes here. The
+/// crossing moves by that over the incidence cosine `c`, so for `c >= 0.1` and the test
+/// views' `|p| / t <= 4` a depth moves by under `320 * 2^-24 * 4 = 7.6e-5` relative: hence
+/// `1e-4`. Where a ray grazes (`c < 0.1`) the paths may decide differently whether it
+/// crosses the surface or stops at its cone's contact, a discrete decision like hit/miss;
+/// those pixels, at most `1 - mask` of them, are not held to the bound
+/// ([`Agreement::depth_rel`]).
+///
 /// GPU `sqrt`, `pow`, `exp2` and fused multiply-adds round differently from Rust's by a
-/// few ulp. Continuous quantities (depth, normals, shading) then move by about 1e-6
-/// relative, far under the 1e-3 depth bound and under one 8-bit colour step, except where
-/// a value sits on a rounding boundary (hence 2/255, not 0). Discrete decisions (does this
-/// step fall under the hit tolerance? does this shadow ray stop?) flip only where a value
-/// lies within rounding of its threshold, a vanishing set of pixels: hence 99.9% agreement
-/// on hit/miss masks, on colour and on normals and materials.
+/// few ulp. Shading then moves by under one 8-bit colour step, except where a value sits
+/// on a rounding boundary (hence 2/255, not 0). Discrete decisions (does this step fall
+/// under the hit tolerance? does this shadow ray stop?) flip only where a value lies
+/// within rounding of its threshold, a vanishing set of pixels: hence 99.9% agreement on
+/// hit/miss masks, on colour and on normals and materials.
 pub const ROUNDING: Bound =
-    Bound { mask: 0.999, depth_rel: 1e-3, color_tol: 2, color_frac: 0.001, surface_frac: 0.001 };
+    Bound { mask: 0.999, depth_rel: 1e-4, color_tol: 2, color_frac: 0.001, surface_frac: 0.001 };
 
 /// How closely two frames agree.
 #[derive(Debug)]
 pub struct Agreement {
     /// Fraction of pixels on which hit/miss agree.
     pub mask: f64,
-    /// Largest relative depth difference where both hit, over all but the worst 0.1% of
-    /// the pixels: whether a ray crosses a surface it grazes or passes it within the pixel
-    /// cone is a discrete decision like hit/miss, and as for hit/miss, rounding may flip
-    /// it on pixels that lie within rounding of the boundary, moving the depth from the
-    /// crossing to the cone's contact.
+    /// Largest relative depth difference where both hit, over all but the worst `0.1%` of
+    /// the pixels (the `1 - mask` of [`ROUNDING`]): whether a ray crosses a surface it
+    /// grazes or passes it within the pixel cone is a discrete decision like hit/miss, and
+    /// as for hit/miss, rounding may flip it on pixels that lie within rounding of the
+    /// boundary, moving the depth from the crossing to the cone's contact.
     pub depth_rel: f64,
     /// Largest per-channel colour difference (0-255) over all pixels.
     pub color_max: u8,

@@ -219,7 +219,8 @@ fn documented_example_loads() {
 fn stages_name_what_is_off() {
     let file = load_value(&with("/settings/stages", json!({"beams": false, "prunes": false}))).unwrap();
     let stages = file.settings.stages;
-    assert_eq!(stages, sdfmarch::scene::Stages { beams: false, prunes: false, ..sdfmarch::scene::Stages::ALL });
+    use sdfmarch::scene::{Stage, Stages};
+    assert_eq!(stages, Stages::ALL.without(Stage::Beams).without(Stage::Prunes));
     assert!(file.to_json().contains("\"stages\""));
     assert_round_trips(&file, "a scene without beams and prunes");
     assert!(!load_value(&base()).unwrap().to_json().contains("stages"));

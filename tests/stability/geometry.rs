@@ -9,7 +9,8 @@ use crate::common::rays::Rays;
 use crate::common::settings;
 use crate::common::shapes::Shape;
 use crate::harness::{
-    Case, assert_closed_form, assert_match_f64, at, case, decided_only, expected, render_views, scene_of, unscaled,
+    Case, assert_closed_form, assert_match_f64, at, case, decided_only, expected, hit_band, render_views, scene_of,
+    unscaled,
 };
 
 /// A sphere, a box and a ground plane, scaled by `s`, as one union whose root is moved by
@@ -47,7 +48,10 @@ fn framed(s: f32, offset: Vec3) -> (Case, Vec<Shape>) {
 
 /// Objects of size 1e-4 and 1e4 give the size-1 picture (depths scaled): ROUNDING, since
 /// every tolerance of the tracer is relative to the pixel footprint, and the closed-form
-/// hits hold at every scale. The comparison leaves out the pixels the closed form calls
+/// hits hold at every scale. Against f64 at the same scale they agree to the hit band
+/// (`harness::hit_band`): there the f32 lattice points, powers of `1 + cone` in f32,
+/// round apart from the f64 ones, and a contact left unsettled (0.5% of the pixels, on
+/// grazing rays) takes its lattice point's depth. The comparison leaves out the pixels the closed form calls
 /// ambiguous (`harness::Expect`): the march's lattice points are powers of `1 + cone`,
 /// which the scales are not, so the two lattices are offset by a fraction of a spacing,
 /// and a ray that passes a surface within its cone settles its contact up to a spacing
@@ -61,7 +65,7 @@ fn extreme_scales_give_the_same_picture() {
     for s in [1e-4f32, 1e4] {
         let (c, shapes) = framed(s, Vec3::ZERO);
         let v = render_views(&c);
-        assert_match_f64(&c, &v, ROUNDING);
+        assert_match_f64(&c, &v, hit_band(&c));
         for ((path, a), (_, b)) in v.all().into_iter().zip(reference.all()) {
             let decided = decided_only(&unscaled(a, s as f64), b, &unit_expect);
             assert_agree(&format!("{} [{path} vs scale 1]", c.name), &decided, b, ROUNDING);

@@ -8,7 +8,7 @@ use sdfmarch::gpu::{RenderTargets, Renderer};
 use sdfmarch::scene::{Blend, Camera, Lighting, Material, Primitive, Projection, RenderSettings, Scene, Transform};
 use sdfmarch::{Error, Frame, GpuError};
 
-use crate::common::agree::{Bound, assert_agree};
+use crate::common::agree::{Bound, ROUNDING, assert_agree};
 use crate::common::gpu::{poison, shared};
 use crate::common::rays::Rays;
 use crate::common::shapes::Shape;
@@ -20,6 +20,16 @@ pub struct Case {
     pub camera: Camera,
     pub settings: RenderSettings,
     pub lighting: Lighting,
+}
+
+/// Agreement to the hit band, not to rounding: a march accepts a hit anywhere its pixel's
+/// cone touches the surface (`docs/march.md`), so where two paths settle a contact apart,
+/// or leave it unsettled, their depths differ by up to `epsilon` times the pixel's size,
+/// relative `epsilon * cone` in a perspective view (the centre pixel's cone, the widest).
+pub fn hit_band(case: &Case) -> Bound {
+    let (cone, _) = case.camera.pixel_footprint(case.settings.height);
+    assert!(cone > 0.0, "{}: a relative hit band needs a perspective view", case.name);
+    Bound { depth_rel: case.settings.epsilon as f64 * cone, ..ROUNDING }
 }
 
 /// The three renders of a case.

@@ -34,7 +34,7 @@ mod trees;
 use common::agree::{ROUNDING, assert_agree};
 use common::settings;
 use glam::Vec3;
-use harness::{assert_match_f64, box_and_sphere, case, render_views};
+use harness::{assert_match_f64, box_and_sphere, case, hit_band, render_views};
 use sdfmarch::scene::{Blend, BlendOp, Camera, RenderSettings, SmoothKernel};
 
 /// k = 0, 1e-12 and 1e-6 give the hard blend's picture, per path, for every smooth
@@ -65,7 +65,10 @@ fn tiny_blend_radius_is_the_hard_blend() {
 }
 
 /// k = 1e3 around objects of size 1: the blob is a sphere-like shape of radius about
-/// 1e3; every path stays finite and agrees with f64 to ROUNDING.
+/// 1e3; every path stays finite and agrees with f64 to the hit band (`harness::hit_band`):
+/// the blend's f32 terms are of size k, and on about 1% of the pixels, where the blob's
+/// field falls slowly towards its silhouette, the f32 and f64 refinements settle their
+/// contacts apart within it.
 #[test]
 fn huge_blend_radius_stays_finite() {
     for &kernel in SmoothKernel::ALL {
@@ -75,7 +78,7 @@ fn huge_blend_radius_stays_finite() {
             let s = RenderSettings { max_distance: 1e4, ..settings(48) };
             let c = case(&name, &box_and_sphere(Blend::new(op, 1e3).with_kernel(kernel)), camera, s);
             let v = render_views(&c);
-            assert_match_f64(&c, &v, ROUNDING);
+            assert_match_f64(&c, &v, hit_band(&c));
         }
     }
 }

@@ -7,7 +7,8 @@
 use glam::DVec3;
 
 use super::Tape;
-use super::cells::{Scratch, par_map};
+use super::cells::par_map;
+use super::walk::Scratch;
 use crate::compile::Instr;
 use crate::scene::PixelRays;
 

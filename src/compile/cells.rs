@@ -27,6 +27,7 @@
 use glam::DVec3;
 
 use super::tolerance::{Tolerance, choose};
+use super::walk::{Interval, Keep, Scratch};
 use super::{Cell, Instr, Tape};
 use crate::field::{blend, primitive};
 use crate::real::v3;
@@ -40,21 +41,6 @@ pub const CELL_DEPTH: u32 = 10;
 /// primary ray steps in it, and its bound only lends the step its reach: the bound costs
 /// an evaluation too, and is looser than the value.
 pub const EXACT_LEAF_CODE: u32 = 3;
-
-/// What a blend keeps over a cell.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub(super) enum Keep {
-    Both,
-    A,
-    B,
-}
-
-/// A node's value over a cell: at least `lo`, at most `hi`.
-#[derive(Clone, Copy, Debug)]
-pub(super) struct Interval {
-    pub lo: f64,
-    pub hi: f64,
-}
 
 /// How far apart two operands' bounds must be before one is dropped: beyond the `f32`
 /// rounding of a value near the object, whose scale is `|centre| + radius`. It is also
@@ -111,34 +97,12 @@ pub(super) struct Pruned {
 /// fails for the whole of it.
 const RETRY_SHARE: f64 = 1.0 / 8.0;
 
-/// Scratch for one cell's pruning, and for a beam's evaluations.
-#[derive(Default)]
-pub(super) struct Scratch {
-    /// Per position of the code: the node's value at the centre.
-    value: Vec<f64>,
-    /// Per position: whether the node's Lipschitz constant is 1 (else it is infinite).
-    exact: Vec<bool>,
-    /// Per position: where the node's subtree starts.
-    pub start: Vec<u32>,
-    pub keep: Vec<bool>,
-    stack: Vec<usize>,
-    /// The value stack of [`Tape::code_value`].
-    values: Vec<f64>,
-    /// Per position, for a tolerant pruning: the node's gain, the deviation its blend
-    /// leaves where it left an operand out, and its bound of change
-    /// (`compile::tolerance`).
-    gain: Vec<f64>,
-    pub dev: Vec<f64>,
-    pub delta: Vec<Interval>,
-}
-
-impl Scratch {
-    /// The bound of the node at `pos` over the sphere of `radius` about the centre that
-    /// [`Tape::node_values`] evaluated: exact at the centre, Lipschitz about it.
-    pub(super) fn interval(&self, pos: usize, radius: f64) -> Interval {
-        let w = if radius == 0.0 || self.exact[pos] { radius } else { f64::INFINITY };
-        Interval { lo: self.value[pos] - w, hi: self.value[pos] + w }
-    }
+/// A leaf found by [`Tape::leaf_of`]: its level, and its [`Cell::Leaf`]'s fields.
+pub(crate) struct FoundLeaf {
+    pub level: u32,
+    pub start: u32,
+    pub end: u32,
+    pub bound: f64,
 }
 
 impl Tape {
@@ -225,22 +189,29 @@ impl Tape {
     /// `p` (`Cell::Leaf::bound` less the distance from the cell's centre).
     pub(super) fn leaf_at(&self, k: usize, p: DVec3) -> Option<(Option<&[u32]>, f64)> {
         let o = &self.objects[k];
-        let mut node = o.cells?;
+        let node = o.cells?;
         let q = (p - o.bounds.center) / o.bounds.radius;
         if q.abs().max_element() > 1.0 {
             return None;
         }
         let cells = (1u32 << CELL_DEPTH) as f64;
         let at = q.to_array().map(|x| (((x + 1.0) * 0.5 * cells) as u32).min((1 << CELL_DEPTH) - 1));
+        let leaf = self.leaf_of(node, at)?;
+        let code = (leaf.start < leaf.end).then(|| &self.cell_code[leaf.start as usize..leaf.end as usize]);
+        let size = (1u32 << leaf.level) as f64;
+        let centre = DVec3::from_array(at.map(|i| ((i >> (CELL_DEPTH - leaf.level)) as f64 + 0.5) / size * 2.0 - 1.0));
+        Some((code, leaf.bound - (q - centre).length() * o.bounds.radius))
+    }
+
+    /// The leaf of the cell tree rooted at `node` that holds the deepest-level cell `at`
+    /// (its integer coordinates in the cube, `0..2^CELL_DEPTH` each): the one descent,
+    /// which the compile's lookups and the CPU path's take, and whose twin is the loop of
+    /// `object_code` in `shaders/objects.wgsl`. `None` only for a tree deeper than
+    /// [`CELL_DEPTH`], which the compile never builds.
+    pub(crate) fn leaf_of(&self, mut node: u32, at: [u32; 3]) -> Option<FoundLeaf> {
         for level in 0..=CELL_DEPTH {
             match self.cells[node as usize] {
-                Cell::Leaf { start, end, bound } => {
-                    let code = (start < end).then(|| &self.cell_code[start as usize..end as usize]);
-                    let size = (1u32 << level) as f64;
-                    let centre =
-                        DVec3::from_array(at.map(|i| ((i >> (CELL_DEPTH - level)) as f64 + 0.5) / size * 2.0 - 1.0));
-                    return Some((code, bound - (q - centre).length() * o.bounds.radius));
-                }
+                Cell::Leaf { start, end, bound } => return Some(FoundLeaf { level, start, end, bound }),
                 Cell::Split { first } => {
                     let bit = CELL_DEPTH - 1 - level;
                     node = first + (0..3).map(|a| ((at[a] >> bit) & 1) << a).sum::<u32>();

@@ -12,9 +12,11 @@ mod pack;
 mod params;
 mod prune;
 mod rebase;
+mod similarity;
 mod tape;
 mod tiles;
 mod tolerance;
+mod walk;
 
 internal_use!(beams::{BLOCK_SIZE, Spans});
 pub(crate) use bvh::{Bvh, MAX_BVH_DEPTH};

@@ -26,7 +26,7 @@
 //! by its kept operand's `Δ` and `[0, dev]` more. A code whose root's `Δ` is not within
 //! the tolerance is not used.
 
-use super::cells::{Interval, Keep, Scratch};
+use super::walk::{Interval, Keep, Scratch};
 use super::{Instr, Tape};
 use crate::scene::{BlendOp, SmoothKernel};
 

@@ -3,7 +3,7 @@
 
 use super::eval::{Code, run};
 use super::value::StackValue;
-use crate::compile::{Bvh, CELL_DEPTH, Cell, EXACT_LEAF_CODE, MAX_BVH_DEPTH, Tape};
+use crate::compile::{Bvh, CELL_DEPTH, EXACT_LEAF_CODE, MAX_BVH_DEPTH, Tape};
 use crate::real::{Real, V3, v3};
 use crate::scene::{Bounds, Stage, Stages};
 
@@ -358,7 +358,7 @@ pub(super) fn object_code<'a, T: Real>(
 ) -> (Code<'a>, T, Option<(T, V3<T>)>) {
     let o = &tape.objects[k];
     let range = (Code::Range(o.start as usize..o.end as usize), -T::INFINITY, None);
-    let Some(mut node) = o.cells else { return range };
+    let Some(node) = o.cells else { return range };
     let last = leaf.as_deref().and_then(|l| l.as_ref()).filter(|l| l.object == k);
     if let Some(l) = last
         && l.holds(p)
@@ -389,33 +389,23 @@ pub(super) fn object_code<'a, T: Real>(
     {
         return l.at(u);
     }
-    for level in 0..=CELL_DEPTH {
-        match tape.cells[node as usize] {
-            Cell::Leaf { start, end, bound } => {
-                let code = match start == end {
-                    true => range.0,
-                    false => Code::Cell(&tape.cell_code[start as usize..end as usize]),
-                };
-                let index = map3(at, |x| x >> (CELL_DEPTH - level));
-                // Its centre in the cube's units, from its index at its level.
-                let size = T::of((1u32 << level) as f64);
-                let centre = map3(index, |i| (T::of(i as f64) + half) / size * T::of(2.0) - T::ONE);
-                let inner = inner_box(&o.bounds, level, index);
-                let l = Leaf { object: k, cube, level, index, centre, code, value: T::of(bound), inner };
-                let out = l.at(u);
-                if let Some(slot) = leaf {
-                    *slot = Some(l);
-                }
-                return out;
-            }
-            Cell::Split { first } => {
-                let bit = CELL_DEPTH - 1 - level;
-                node = first + ((at[0] >> bit) & 1) + (((at[1] >> bit) & 1) << 1) + (((at[2] >> bit) & 1) << 2);
-            }
-        }
+    let Some(found) = tape.leaf_of(node, at) else { return range };
+    let level = found.level;
+    let code = match found.start == found.end {
+        true => range.0,
+        false => Code::Cell(&tape.cell_code[found.start as usize..found.end as usize]),
+    };
+    let index = map3(at, |x| x >> (CELL_DEPTH - level));
+    // Its centre in the cube's units, from its index at its level.
+    let size = T::of((1u32 << level) as f64);
+    let centre = map3(index, |i| (T::of(i as f64) + half) / size * T::of(2.0) - T::ONE);
+    let inner = inner_box(&o.bounds, level, index);
+    let l = Leaf { object: k, cube, level, index, centre, code, value: T::of(found.bound), inner };
+    let out = l.at(u);
+    if let Some(slot) = leaf {
+        *slot = Some(l);
     }
-    // A tree is at most CELL_DEPTH deep, so this is not reached.
-    range
+    out
 }
 
 /// The world box of the cell of `index` at `level` of the cube about `bounds`, shrunk by

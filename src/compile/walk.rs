@@ -1,0 +1,48 @@
+//! The pruning walk's state, which the exact pruning (`cells.rs`) and its tolerant proof
+//! (`tolerance.rs`) share: a node's interval over a cell, what a blend keeps, and the
+//! scratch of one cell's walk.
+
+/// What a blend keeps over a cell.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(super) enum Keep {
+    Both,
+    A,
+    B,
+}
+
+/// A node's value over a cell: at least `lo`, at most `hi`.
+#[derive(Clone, Copy, Debug)]
+pub(super) struct Interval {
+    pub lo: f64,
+    pub hi: f64,
+}
+
+/// Scratch for one cell's pruning, and for a beam's evaluations.
+#[derive(Default)]
+pub(super) struct Scratch {
+    /// Per position of the code: the node's value at the centre.
+    pub value: Vec<f64>,
+    /// Per position: whether the node's Lipschitz constant is 1 (else it is infinite).
+    pub exact: Vec<bool>,
+    /// Per position: where the node's subtree starts.
+    pub start: Vec<u32>,
+    pub keep: Vec<bool>,
+    pub stack: Vec<usize>,
+    /// The value stack of [`Tape::code_value`].
+    pub values: Vec<f64>,
+    /// Per position, for a tolerant pruning: the node's gain, the deviation its blend
+    /// leaves where it left an operand out, and its bound of change
+    /// (`compile::tolerance`).
+    pub gain: Vec<f64>,
+    pub dev: Vec<f64>,
+    pub delta: Vec<Interval>,
+}
+
+impl Scratch {
+    /// The bound of the node at `pos` over the sphere of `radius` about the centre that
+    /// [`Tape::node_values`] evaluated: exact at the centre, Lipschitz about it.
+    pub(super) fn interval(&self, pos: usize, radius: f64) -> Interval {
+        let w = if radius == 0.0 || self.exact[pos] { radius } else { f64::INFINITY };
+        Interval { lo: self.value[pos] - w, hi: self.value[pos] + w }
+    }
+}

@@ -43,10 +43,17 @@ fn spheres(leaves: usize, radius: f32, join: Blend, balanced: bool) -> Scene {
 /// apart): finite, and ROUNDING against f64 (the f32 error of a minimum does not grow
 /// with the number of operands, and each smooth step is Lipschitz). Shadows are off:
 /// llvmpipe ends a pixel's loops at 65535 iterations, and shadow rays over 8193
-/// instructions pass that even unrolled (`docs/stability.md`).
+/// instructions pass that even unrolled (`docs/stability.md`). At most 120 steps, which
+/// every ray finishes within: 120 steps over the 2047 instructions keep llvmpipe's
+/// interpreter unrolled four ways, not sixteen, whose compile takes minutes with a cold
+/// shader cache.
 #[test]
 fn deep_and_wide_trees_are_stable() {
-    trees(&[("1024 overlapping smooth unions", spheres(1024, 0.06, Blend::smooth_union(0.05), true))], false);
+    let scene = spheres(1024, 0.06, Blend::smooth_union(0.05), true);
+    let views = trees(&[("1024 overlapping smooth unions", scene)], false, 120);
+    for f in [&views[0].f64, &views[0].f32] {
+        assert_eq!(f.stats.out_of_steps, 0, "every ray finishes within 120 steps");
+    }
 }
 
 /// The chain of 4096 smooth blends and the balanced tree of 4096 leaves, as above. On
@@ -63,6 +70,7 @@ fn trees_of_4096_leaves_are_stable() {
             ("balanced tree of 4096 leaves", spheres(4096, 0.05, Blend::smooth_union(0.02), true)),
         ],
         true,
+        RenderSettings::default().max_steps,
     );
     let software = crate::common::gpu::shared().map(|r| r.is_software());
     for v in views {
@@ -70,10 +78,11 @@ fn trees_of_4096_leaves_are_stable() {
     }
 }
 
-/// Each scene's views, held to f64; `loop_limit`: llvmpipe may refuse them.
-fn trees(scenes: &[(&str, Scene)], loop_limit: bool) -> Vec<Views> {
+/// Each scene's views at most `max_steps` steps, held to f64; `loop_limit`: llvmpipe may
+/// refuse them.
+fn trees(scenes: &[(&str, Scene)], loop_limit: bool, max_steps: u32) -> Vec<Views> {
     let camera = Camera::perspective_degrees(Vec3::new(0.0, 1.5, 3.0), Vec3::ZERO, 45.0);
-    let s = RenderSettings { shadow_steps: 0, ..settings(32) };
+    let s = RenderSettings { shadow_steps: 0, max_steps, ..settings(32) };
     scenes
         .iter()
         .map(|(name, scene)| {

@@ -19,14 +19,13 @@ fn leaf_distance(ins: Instr, p: vec3f) -> f32 {
 // stack (`Prune` in `src/compile/prune.rs`): the operand's bounding sphere proves that
 // the blend equals `top`.
 fn prune_fires(w: u32, p: vec3f, top: f32) -> bool {
-    let c = vec3f(prune_lane(w, PRUNE_CENTER), prune_lane(w, PRUNE_CENTER + 1u), prune_lane(w, PRUNE_CENTER + 2u));
-    let outside = length(p - c) - prune_lane(w, PRUNE_RADIUS);
-    return outside > 0.0 && outside * prune_lane(w, PRUNE_INV_STRETCH) > prune_lane(w, PRUNE_SIGN) * top + prune_lane(w, PRUNE_MARGIN);
-}
-
-// Lane `lane` of the prune's parameters at word `w` (`PruneLane`).
-fn prune_lane(w: u32, lane: u32) -> f32 {
-    return param(w + lane / 4u)[lane % 4u];
+    let a = param(w);
+    let b = param(w + 1u);
+    // The eight lanes (`PruneLane`), read from the two words once.
+    let q = array<f32, 8>(a.x, a.y, a.z, a.w, b.x, b.y, b.z, b.w);
+    let c = vec3f(q[PRUNE_CENTER], q[PRUNE_CENTER + 1u], q[PRUNE_CENTER + 2u]);
+    let outside = length(p - c) - q[PRUNE_RADIUS];
+    return outside > 0.0 && outside * q[PRUNE_INV_STRETCH] > q[PRUNE_SIGN] * top + q[PRUNE_MARGIN];
 }
 
 // Per value type.

@@ -164,7 +164,7 @@ fn a_lost_device_is_reported_and_a_new_renderer_draws_the_same_picture() {
     lost.destroy();
     for call in 0..2 {
         match r.render(&f.camera, &f.lighting, &s).map(|_| ()) {
-            Err(Error::Gpu(e)) => eprintln!("render {call} on the lost device: {e}"),
+            Err(Error::Gpu(_)) => {}
             other => panic!("render {call} on the lost device: expected a GPU error, got {other:?}"),
         }
         // An upload may queue its writes into nothing or refuse; it does not panic.

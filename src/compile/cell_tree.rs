@@ -20,8 +20,10 @@ const FLOOR_SLACK: f64 = 1.5;
 const FAR_FROM_FLOOR: usize = 4;
 const GAIN: f64 = 0.8;
 const SMALL_CODE: usize = 7;
-/// The levels above this one always gain: a pruning at the centre of so large a cell says
-/// little of its children's.
+/// The levels above this one split whatever their centre's floor, where their code is
+/// longer than [`SMALL_CODE`]: a pruning at the centre of so large a cell says little of
+/// its children's, and an object of a few primitives, all of which its centre needs,
+/// would otherwise keep one cell.
 const JUDGED_DEPTH: u32 = 3;
 
 /// Objects of fewer primitives get no cells: a blend of two is as short as it gets.
@@ -66,24 +68,27 @@ impl Budgets {
     pub const DEFAULT: Budgets = Budgets { cells: 1 << 21, code: 1 << 22, work: 1 << 25 };
 }
 
-/// Whether a cell gains from splitting: while its code is longer than [`FLOOR_SLACK`]
-/// times what a pruning for its centre alone keeps (where several primitives blend, every
-/// cell keeps them, and a smaller cell comes no closer) and its children would gain
-/// ([`FAR_FROM_FLOOR`], [`GAIN`], [`SMALL_CODE`], [`JUDGED_DEPTH`]); where the surface may pass through it (its bound
-/// reaches 0), since the march's last steps run its code exactly; away from it, while its
-/// bound is loose ([`FAR_SPLIT`]), since the march steps on that bound there.
-/// `half` counts what a pruning for half the cell's radius keeps, where that decides.
+/// Whether a cell gains from splitting: above [`JUDGED_DEPTH`], while its code is longer
+/// than [`SMALL_CODE`] (a few primitives' centre may need them all where its children
+/// need few; a shorter code costs little as it is, and forcing its splits would spend the
+/// cells of scenes of many small objects on their coarse levels); else, and below it,
+/// while its code is longer than [`FLOOR_SLACK`] times
+/// what a pruning for its centre alone keeps (where several primitives blend, every cell
+/// keeps them, and a smaller cell comes no closer) and its children would gain
+/// ([`FAR_FROM_FLOOR`], [`GAIN`], [`SMALL_CODE`]); in both, where the surface may pass
+/// through it (its bound reaches 0), since the march's last steps run its code exactly,
+/// and away from it while its bound is loose ([`FAR_SPLIT`]), since the march steps on
+/// that bound there. `half` counts what a pruning for half the cell's radius keeps, where
+/// that decides.
 fn pays_to_split(cell: &Pruned, depth: u32, half: impl FnOnce() -> usize) -> bool {
     let reach = cell.lip * cell.radius;
     let len = cell.code.len();
-    let long = len as f64 > FLOOR_SLACK * cell.floor as f64;
-    let gains = || {
-        depth < JUDGED_DEPTH
-            || len <= SMALL_CODE
-            || len > FAR_FROM_FLOOR * cell.floor
-            || (half() as f64) < GAIN * len as f64
-    };
-    long && cell.value < FAR_SPLIT * reach && gains()
+    if len <= 1 || cell.value >= FAR_SPLIT * reach {
+        return false;
+    }
+    (depth < JUDGED_DEPTH && len > SMALL_CODE)
+        || (len as f64 > FLOOR_SLACK * cell.floor as f64
+            && (len <= SMALL_CODE || len > FAR_FROM_FLOOR * cell.floor || (half() as f64) < GAIN * len as f64))
 }
 
 impl Tape {
@@ -366,14 +371,8 @@ mod tests {
         ];
         let near_cost = |tape: &Tape| {
             let (mut stack, mut ran, mut n) = (Vec::new(), 0, 0);
-            // xorshift64: points spread over the object's cube.
-            let mut state = 0x9E37_79B9_7F4A_7C15u64;
-            let mut unit = || {
-                state ^= state << 13;
-                state ^= state >> 7;
-                state ^= state << 17;
-                (state >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
-            };
+            // Points spread over the object's cube.
+            let mut unit = crate::compile::unit_stream(0x9E37_79B9_7F4A_7C15);
             for _ in 0..20_000 {
                 let p = b.center + DVec3::new(unit(), unit(), unit()) * b.radius;
                 let q = v3(p.x, p.y, p.z);

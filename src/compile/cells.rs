@@ -13,9 +13,10 @@
 //! **Pruning.** Walking the tape back from the object's root, a blend whose one operand
 //! always wins over the cell (by more than a polynomial smooth kernel's support, where
 //! the smooth blend is exactly the hard one) is replaced by that operand, and the other
-//! operand's whole subtree is left out. What is kept is a postorder subsequence of the
-//! object's instructions, run by the same interpreter, and its value inside the cell is
-//! the object's own: the left-out operand differs from the winner there by more than
+//! operand's whole subtree is left out, as is a union's operand that lies beyond what
+//! the unions above it let matter (the threshold of [`keep`]). What is kept is a
+//! postorder subsequence of the object's instructions, run by the same interpreter, and
+//! its value inside the cell is the object's own: the left-out operand differs from the winner there by more than
 //! [`margin`], so `f32` rounding cannot make it win. The same walk within a tolerance
 //! also leaves out far operands whose effect is under it (`compile::tolerance`): that is
 //! what a leaf runs.
@@ -49,19 +50,45 @@ pub(super) fn margin(bounds_center: DVec3, radius: f64) -> f64 {
     1e-5 * (bounds_center.length() + radius)
 }
 
-/// What `op` keeps over a cell where its operands lie in `a` and `b`: for a smooth blend
-/// of support `support`, one operand wins alone where they are farther apart than that.
-fn keep(op: BlendOp, support: f64, a: Interval, b: Interval, m: f64) -> Keep {
-    let gap = support + m;
+/// What `op` keeps over a cell where its operands lie in `a` and `b`, inside a tape where
+/// its own value may change harmlessly wherever it lies above `ceil` (before and after):
+/// what it keeps, and that threshold for each operand it keeps.
+///
+/// A smooth blend of support `s` is the hard one where its operands lie farther apart
+/// than that. So a union's operand may be left out where it lies above the other by more
+/// than `s`, or above `ceil` by more than `s`: where it then changes the blend, the other
+/// lies above `ceil` too, within `h s` below it for some `h` in `(0, 1]`, and a
+/// polynomial kernel lowers the blend under the lower operand by at most `dip h^2`, where
+/// its dip (`k`) is under `s` (`4k` or `6k`); so the blend lies above `ceil` before and
+/// after. The same argument gives each kept operand's own threshold, the lower of the two
+/// bounds: where it changes only above that, the blend changes only above `ceil`. That
+/// threshold is what lets a union leave out an operand that is far from the cell beside
+/// a sibling far off in the tree, as a list of roots does (`docs/architecture.md`,
+/// Regions). An intersection and the first operand of a subtraction lie below the blend,
+/// so their threshold is the blend's; a subtraction's second may change wherever its
+/// negation lies below the first by more than `s`. Each threshold grows by `m`, the
+/// rounding margin, on the way down.
+fn keep(op: BlendOp, s: f64, a: Interval, b: Interval, ceil: f64, m: f64) -> (Keep, f64, f64) {
+    let gap = s + m;
     match op {
-        BlendOp::Union | BlendOp::SmoothUnion if b.lo - a.hi > gap => Keep::A,
-        BlendOp::Union | BlendOp::SmoothUnion if a.lo - b.hi > gap => Keep::B,
-        BlendOp::Intersection | BlendOp::SmoothIntersection if a.lo - b.hi > gap => Keep::A,
-        BlendOp::Intersection | BlendOp::SmoothIntersection if b.lo - a.hi > gap => Keep::B,
+        BlendOp::Union | BlendOp::SmoothUnion => {
+            let (ta, tb) = ((b.hi.min(ceil) + gap), (a.hi.min(ceil) + gap));
+            if b.lo > tb {
+                (Keep::A, ceil, ceil)
+            } else if a.lo > ta {
+                (Keep::B, ceil, ceil)
+            } else {
+                (Keep::Both, ta, tb)
+            }
+        }
+        BlendOp::Intersection | BlendOp::SmoothIntersection if a.lo - b.hi > gap => (Keep::A, ceil, ceil),
+        BlendOp::Intersection | BlendOp::SmoothIntersection if b.lo - a.hi > gap => (Keep::B, ceil, ceil),
+        BlendOp::Intersection | BlendOp::SmoothIntersection => (Keep::Both, ceil + m, ceil + m),
         // max(a, -b) is a where a + b stays positive; its other side, -b, is not an
         // operand of the tape.
-        BlendOp::Subtraction | BlendOp::SmoothSubtraction if a.lo + b.lo > gap => Keep::A,
-        _ => Keep::Both,
+        BlendOp::Subtraction | BlendOp::SmoothSubtraction if a.lo + b.lo > gap => (Keep::A, ceil, ceil),
+        BlendOp::Subtraction | BlendOp::SmoothSubtraction => (Keep::Both, ceil + m, gap - a.lo),
+        BlendOp::Xor => (Keep::Both, f64::INFINITY, f64::INFINITY),
     }
 }
 
@@ -203,6 +230,16 @@ impl Tape {
         Some((code, leaf.bound - (q - centre).length() * o.bounds.radius))
     }
 
+    /// A lower bound of object `k`'s value at `p`, which has cells, from the leaf that
+    /// holds the point of their cube nearest `p` (just inside it): that leaf's bound
+    /// there less the distance to `p`, since the object's field is 1-Lipschitz.
+    pub(super) fn bound_near(&self, k: usize, p: DVec3) -> f64 {
+        let b = self.objects[k].bounds;
+        let inside = 1.0 - 1e-9;
+        let q = b.center + ((p - b.center) / b.radius).clamp(DVec3::splat(-inside), DVec3::splat(inside)) * b.radius;
+        self.leaf_at(k, q).map_or(f64::NEG_INFINITY, |(_, bound)| bound - (p - q).length())
+    }
+
     /// The leaf of the cell tree rooted at `node` that holds the deepest-level cell `at`
     /// (its integer coordinates in the cube, `0..2^CELL_DEPTH` each): the one descent,
     /// which the compile's lookups and the CPU path's take, and whose twin is the loop of
@@ -304,6 +341,8 @@ impl Tape {
         s.gain.resize(n, 1.0);
         s.dev.clear();
         s.dev.resize(n, 0.0);
+        s.ceil.clear();
+        s.ceil.resize(n, f64::INFINITY);
         let (mut left, mut spent) = (eps, None);
         for pos in (0..n).rev() {
             if !s.keep[pos] {
@@ -314,19 +353,23 @@ impl Tape {
             let first = s.start[second] as usize - 1;
             let (a, b) = if swapped { (second, first) } else { (first, second) };
             let k = self.params[param as usize];
-            let (ia, ib, gain) = (s.interval(a, radius), s.interval(b, radius), s.gain[pos]);
-            let (what, gains) = match keep(op, support(op, kernel, k), ia, ib, m) {
-                Keep::Both if eps.value > 0.0 => {
+            let (ia, ib, gain, ceil) = (s.interval(a, radius), s.interval(b, radius), s.gain[pos], s.ceil[pos]);
+            let (what, ceils) = match keep(op, support(op, kernel, k), ia, ib, ceil, m) {
+                // What the tolerant walk leaves out takes the blend's place and threshold.
+                (Keep::Both, ca, cb) if eps.value > 0.0 => {
                     let c = choose(op, kernel, k, ia, ib, gain, &mut left);
                     s.dev[pos] = c.dev;
                     if c.keep != Keep::Both {
                         spent = Some(spent.unwrap_or(0.0) + c.share);
                     }
-                    (c.keep, c.gains)
+                    let ceils = if c.keep == Keep::Both { (ca, cb) } else { (ceil, ceil) };
+                    ((c.keep, c.gains), ceils)
                 }
-                other => (other, (gain, gain)),
+                (other, ca, cb) => ((other, (gain, gain)), (ca, cb)),
             };
+            let (what, gains) = what;
             (s.gain[a], s.gain[b]) = gains;
+            (s.ceil[a], s.ceil[b]) = ceils;
             match what {
                 Keep::Both => (s.keep[a], s.keep[b]) = (true, true),
                 Keep::A => (s.keep[pos], s.keep[a]) = (false, true),
@@ -360,5 +403,57 @@ pub(super) fn par_map<T: Sync, U: Send>(items: &[T], f: impl Fn(&mut Scratch, &T
     {
         let mut s = Scratch::default();
         items.iter().map(|x| f(&mut s, x)).collect()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use glam::{DVec3, Vec3};
+
+    use super::margin;
+    use crate::compile::Tape;
+    use crate::compile::tolerance::Tolerance;
+    use crate::compile::walk::Scratch;
+    use crate::scene::{Blend, Material, Primitive, Scene, Transform};
+
+    /// `smin(smin(x, y), r)` of spheres of radius 0.05, smooth unions of `k = 0.01`
+    /// (support 0.04), over the ball of radius 0.1 about the origin, where `r`
+    /// is 0 at the centre, `x` 0.15 and `y` 0.38. `y` lies within `x`'s support over the
+    /// ball (0.38 - 0.1 is under 0.15 + 0.1 + 0.04), so a pruning that compares operands
+    /// alone keeps it; but `smin(x, y)` only matters where it is under `r + 0.04`, at most
+    /// 0.14, and there `y` lies beyond `x`'s support, so leaving `y` out changes nothing:
+    /// the threshold from above leaves it out, and the pruned code's value is the whole
+    /// code's at every point of the ball.
+    #[test]
+    fn a_union_leaves_out_an_operand_beyond_what_a_sibling_above_lets_matter() {
+        let mut s = Scene::new();
+        let m = s.add_material(Material::new(Vec3::ONE)).unwrap();
+        let sphere = |s: &mut Scene, at: Vec3| {
+            let id = s.add_primitive(Primitive::Sphere { radius: 0.05 }, m).unwrap();
+            s.set_transform(id, Transform::from_translation(at)).unwrap();
+            id
+        };
+        let x = sphere(&mut s, Vec3::new(0.0, 0.2, 0.0));
+        let y = sphere(&mut s, Vec3::new(0.0, -0.43, 0.0));
+        let r = sphere(&mut s, Vec3::new(0.05, 0.0, 0.0));
+        let xy = s.add_blend(Blend::smooth_union(0.01), x, y).unwrap();
+        let root = s.add_blend(Blend::smooth_union(0.01), xy, r).unwrap();
+        s.add_root(root).unwrap();
+        let tape = Tape::compile(&s).unwrap();
+        let code = tape.unpruned(0);
+        assert_eq!(code.len(), 5);
+        let o = tape.objects[0].bounds;
+        let (m, mut scratch) = (margin(o.center, o.radius), Scratch::default());
+        let pruned = tape.prune_code(&code, DVec3::ZERO, 0.1, m, Tolerance::EXACT, false, &mut scratch).code;
+        assert_eq!((pruned.len(), tape.primitives(&pruned)), (3, 2), "{pruned:?} of {code:?}");
+        let mut unit = crate::compile::unit_stream(0x2545_F491_4F6C_DD1D);
+        for _ in 0..2000 {
+            let p = DVec3::new(unit(), unit(), unit()).clamp_length_max(1.0) * 0.1;
+            let (a, b) = (
+                tape.code_value(pruned.iter().copied(), p, &mut scratch).0,
+                tape.code_value(code.iter().copied(), p, &mut scratch).0,
+            );
+            assert_eq!(a, b, "at {p}");
+        }
     }
 }

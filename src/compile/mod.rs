@@ -35,3 +35,15 @@ pub use tape::{FeatureSet, Tape};
 #[cfg(test)]
 pub(crate) use tiles::GpuTileHeader;
 internal_use!(tiles::{TILE_SIZE, TileLists});
+
+/// A deterministic stream of numbers in `[-1, 1)` from `seed` (xorshift64), for the
+/// compile's unit tests to spread points over a cell or a cube.
+#[cfg(test)]
+pub(crate) fn unit_stream(mut state: u64) -> impl FnMut() -> f64 {
+    move || {
+        state ^= state << 13;
+        state ^= state >> 7;
+        state ^= state << 17;
+        (state >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
+    }
+}

@@ -35,6 +35,9 @@ pub(super) struct Scratch {
     /// (`compile::tolerance`).
     pub gain: Vec<f64>,
     pub dev: Vec<f64>,
+    /// Per position: above what value the node may change without changing the root
+    /// (`compile::cells`, `keep`).
+    pub ceil: Vec<f64>,
     pub delta: Vec<Interval>,
 }
 

@@ -337,7 +337,8 @@ fn eval_distance(p: vec3f) -> f32 {
                 continue;
             }
         }
-        let value = object_distance(o, p);
+        let rival = select(NO_FLOOR, best, visit.k > 1u && stage_on(STAGE_OBJECTS));
+        let value = object_distance(o, p, rival);
         let d = value.x;
         step_reach = min(step_reach, value.y);
         if (improves(visit.k - 1u, d, i, best, best_i)) {
@@ -365,11 +366,16 @@ fn eval_sample_objects(p: vec3f) -> Sample {
         if (o == WALK_END) {
             break;
         }
-        if (visit.k > 1u && stage_on(STAGE_OBJECTS) && object_skippable(object_lower_bound(o, p), o, best.dist, best_o)) {
+        let later = visit.k > 1u && stage_on(STAGE_OBJECTS);
+        if (later && object_skippable(object_lower_bound(o, p), o, best.dist, best_o)) {
             continue;
         }
-        let range = object_code(o, p).range;
-        let s = eval_sample_range(range.x, range.y, p);
+        // Where its cell's bound is above the minimum so far, it cannot lower it.
+        let code = object_code(o, p);
+        if (later && code.bound > best.dist) {
+            continue;
+        }
+        let s = eval_sample_range(code.range.x, code.range.y, p);
         if (improves(visit.k - 1u, s.dist, o, best.dist, best_o)) {
             best = s;
             best_o = o;

@@ -2,14 +2,17 @@
 // instructions for object `o`, and the generated kernel's hooks, doing nothing.
 
 // Object `o`'s value at `p`, or its cell's bound where that is above the floor and its
-// code longer than EXACT_LEAF_CODE, and the reach of a step from `p`, the cell's ball's
-// where its bound is above the floor (`eval_distance`; `eval_objects` in objects.rs).
-fn object_distance(o: u32, p: vec3f) -> vec2f {
+// code longer than EXACT_LEAF_CODE, or, with no instruction run, above `rival` (the
+// minimum of the objects visited before, which it then cannot lower); and the reach of a
+// step from `p`, the cell's ball's where its bound is above the floor (`eval_distance`;
+// `leaf_step` in objects.rs).
+fn object_distance(o: u32, p: vec3f, rival: f32) -> vec2f {
     let code = object_code(o, p);
     let bounded = code.bound > bound_floor;
-    if (bounded && code.range.y - code.range.x > EXACT_LEAF_CODE) {
-        node_evals += 1u;
-        return vec2f(code.bound, ball_reach(code.centre_bound, code.bound, code.offset));
+    let beaten = code.bound > rival;
+    if (beaten || (bounded && code.range.y - code.range.x > EXACT_LEAF_CODE)) {
+        node_evals += select(1u, 0u, beaten);
+        return vec2f(code.bound, select(code.bound, ball_reach(code.centre_bound, code.bound, code.offset), bounded));
     }
     let d = eval_distance_range(code.range.x, code.range.y, p);
     if (bounded) {

@@ -19,6 +19,13 @@ pub const BLOCK_SIZE: u32 = 4;
 /// tolerance there: close to a surface, where its rays part ways.
 const MIN_STEP: f64 = 0.25;
 
+/// A beam past an object's cells' cube runs its whole code only where that is at most
+/// this long, and else takes the bound at the cube's nearest point: the beams that reach
+/// past the cube are the wide, coarse ones, which stop within a step or two, and the
+/// block's `BLOCK_SIZE^2` rays stepping on from there, a few steps of a leaf's short
+/// code each, cost less than a long code's evaluation.
+const BEAM_CODE: usize = 128;
+
 /// The most steps a beam takes.
 const MAX_STEPS: u32 = 32;
 
@@ -230,7 +237,9 @@ impl View<'_> {
 
     /// A lower bound of the minimum over `list`'s objects of their values over the ball
     /// of radius `r` about `p`: where an object's field is 1-Lipschitz, its leaf cell's
-    /// bound at `p` less `r` where that is at least `least`, else its value at `p` less
+    /// bound at `p` less `r` where that is at least `least` or the minimum so far (past
+    /// the cells' cube of an object whose code is longer than [`BEAM_CODE`], the bound
+    /// at the cube's nearest point less the way there), else its value at `p` less
     /// `r`; else from its bounding sphere alone; or, as soon as the minimum so far
     /// is under `least`, that minimum, which is under `least` too.
     fn ball_bound(&self, list: &[u32], p: DVec3, r: f64, least: f64, s: &mut Scratch, evals: &mut u64) -> f64 {
@@ -246,10 +255,19 @@ impl View<'_> {
             let v = if self.exact[k as usize] {
                 // Less the f32 rounding of values of the object's size.
                 let size = if b.is_infinite() { 0.0 } else { b.center.length() + b.radius };
+                // Past its cells' cube, the bound at the cube's nearest point, less the
+                // way there, where the object's code is too long to pay.
+                let long = o.cells.is_some() && (o.end - o.start) as usize > BEAM_CODE;
                 let leaf = self.tape.leaf_at(k as usize, p);
-                // The leaf's bound, one evaluation, where it clears `least` alone.
-                match leaf.map(|(_, bound)| bound - r - SLACK * size) {
-                    Some(bound) if bound >= least => {
+                let bound = match leaf {
+                    Some((_, bound)) => Some(bound),
+                    None if long => Some(self.tape.bound_near(k as usize, p)),
+                    None => None,
+                };
+                // The bound, one evaluation, where it clears `least` alone or cannot
+                // lower the minimum so far, and past the cube.
+                match bound.map(|bound| bound - r - SLACK * size) {
+                    Some(bound) if bound >= least.min(best) || leaf.is_none() => {
                         *evals += 1;
                         bound
                     }

@@ -8,8 +8,8 @@ use crate::real::{Real, V3, v3};
 use crate::scene::{Bounds, Stage, Stages};
 
 /// The same value as [`eval`](super::eval()), computed as the minimum over the tape's
-/// objects, skipping each object whose bounds prove it no nearer than the minimum so far,
-/// and running the tape's prunes. Object `first` goes first (pass the last call's winner
+/// objects, skipping each object whose bounds, or whose leaf cell's bound at the point,
+/// prove it no nearer than the minimum so far, and running the tape's prunes. Object `first` goes first (pass the last call's winner
 /// along a ray: it lowers the minimum early, so more objects are skipped); ties go to the
 /// lower index whatever the order, as in the union chain. Returns the value, the
 /// instructions it ran, and the winning object.
@@ -56,15 +56,19 @@ fn eval_hierarchy<T: Real, V: StackValue<T>>(
     let Bvh { nodes, order, unbounded } = &tape.bvh;
     let at = glam::DVec3::new(p.x.f64(), p.y.f64(), p.z.f64());
     let first = first.min(tape.objects.len() - 1);
-    let code = |i: usize| staged_code(tape, i, p, None, T::INFINITY, stages).0;
-    let (mut best, mut evals) = run(tape, code(first), p, stack, stages.has(Stage::Prunes));
+    let code = |i: usize| staged_code(tape, i, p, None, stages);
+    let (mut best, mut evals) = run(tape, code(first).0, p, stack, stages.has(Stage::Prunes));
     let mut best_i = first;
     let mut visit = |i: usize, best: &mut V, best_i: &mut usize| {
         let lb = T::of(tape.objects[i].bounds.lower_bound(at));
         if i == first || skippable(lb, i, best.dist(), *best_i) {
             return;
         }
-        let (v, ran) = run(tape, code(i), p, stack, stages.has(Stage::Prunes));
+        let (code, bound, _) = code(i);
+        if bound > best.dist() {
+            return;
+        }
+        let (v, ran) = run(tape, code, p, stack, stages.has(Stage::Prunes));
         evals += ran;
         if improves(v.dist(), i, best.dist(), *best_i) {
             (*best, *best_i) = (v, i);
@@ -129,8 +133,8 @@ pub(crate) fn eval_reach<'a, T: Real>(
         && l.object == k as usize
         && l.holds(p)
     {
-        let (code, bound, ball) = l.reused(p, floor);
-        let (v, ran, reach) = leaf_step(tape, code, bound, ball, p, Some(ray), floor, stack, stages);
+        let (code, bound, ball) = l.reused(p);
+        let (v, ran, reach) = leaf_step(tape, code, bound, ball, p, Some(ray), floor, T::INFINITY, stack, stages);
         return (v, ran, 0, T::INFINITY.min(reach));
     }
     eval_objects(tape, list.len(), |k| list[k] as usize, p, stack, first, floor, Some(ray), stages)
@@ -157,13 +161,13 @@ fn eval_objects<'a, T: Real, V: StackValue<T>>(
         return (v, 0, 0, v.dist());
     }
     // Object `at`'s value, the instructions that took, and the reach of its step.
-    let mut visit = |at: usize, stack: &mut Vec<V>| {
-        let (code, bound, ball) = staged_code(tape, at, p, ray.as_deref_mut().map(|r| &mut r.leaf), floor, stages);
-        leaf_step(tape, code, bound, ball, p, ray.as_deref(), floor, stack, stages)
+    let mut visit = |at: usize, stack: &mut Vec<V>, rival: T| {
+        let (code, bound, ball) = staged_code(tape, at, p, ray.as_deref_mut().map(|r| &mut r.leaf), stages);
+        leaf_step(tape, code, bound, ball, p, ray.as_deref(), floor, rival, stack, stages)
     };
     // One object, as most tiles of a scene of few objects list: nothing to order or skip.
     if n == 1 {
-        let (v, ran, reach) = visit(object(0), stack);
+        let (v, ran, reach) = visit(object(0), stack, T::INFINITY);
         return (v, ran, 0, T::INFINITY.min(reach));
     }
     let mut reach = T::INFINITY;
@@ -180,6 +184,7 @@ fn eval_objects<'a, T: Real, V: StackValue<T>>(
         };
         let at = object(i);
         let o = &tape.objects[at];
+        let mut rival = T::INFINITY;
         if let Some((b, bi)) = best.filter(|_| stages.has(Stage::Objects)) {
             let at = *p64.get_or_insert_with(|| glam::DVec3::new(p.x.f64(), p.y.f64(), p.z.f64()));
             let lb = T::of(o.bounds.lower_bound(at));
@@ -187,8 +192,9 @@ fn eval_objects<'a, T: Real, V: StackValue<T>>(
                 reach = reach.min(lb);
                 continue;
             }
+            rival = b.dist();
         }
-        let (v, ran, r) = visit(at, stack);
+        let (v, ran, r) = visit(at, stack, rival);
         evals += ran;
         reach = reach.min(r);
         if best.is_none_or(|(b, bi)| improves(v.dist(), i, b.dist(), bi)) {
@@ -204,7 +210,8 @@ fn eval_objects<'a, T: Real, V: StackValue<T>>(
 /// bound at the centre and `p` less that centre, the `ball`, where it has one), the
 /// instructions that took, and the step's reach for the primary `ray`
 /// ([`eval_reach`]): the bound stands for the value where it is above `floor` and the
-/// code is longer than [`EXACT_LEAF_CODE`].
+/// code is longer than [`EXACT_LEAF_CODE`], and, with no instruction run, where it is
+/// above `rival`, the minimum of the objects visited before: the object then cannot win.
 #[allow(clippy::too_many_arguments)]
 #[inline(always)]
 fn leaf_step<T: Real, V: StackValue<T>>(
@@ -215,12 +222,18 @@ fn leaf_step<T: Real, V: StackValue<T>>(
     p: V3<T>,
     ray: Option<&RayState<'_, T>>,
     floor: T,
+    rival: T,
     stack: &mut Vec<V>,
     stages: Stages,
 ) -> (V, u64, T) {
     let use_bound = bound > floor && code.len() > EXACT_LEAF_CODE as usize;
-    let (v, ran) =
-        if use_bound { (V::leaf(tape, 0, bound), 1) } else { run(tape, code, p, stack, stages.has(Stage::Prunes)) };
+    let (v, ran) = if bound > rival {
+        (V::leaf(tape, 0, bound), 0)
+    } else if use_bound {
+        (V::leaf(tape, 0, bound), 1)
+    } else {
+        run(tape, code, p, stack, stages.has(Stage::Prunes))
+    };
     // The ball's reach holds wherever the bound is above the floor, whatever the value.
     let reach = match (ray, ball) {
         (Some(r), Some((value, e))) if bound > floor => ball_reach(value, bound, e, r.dir, r.cone, floor).max(v.dist()),
@@ -292,12 +305,8 @@ impl<'a, T: Real> Leaf<'a, T> {
         (self.code.clone(), self.value - e.length(), Some((self.value, e)))
     }
 
-    /// [`object_code`]'s answer at `p`, which [`Self::holds`], for `floor`: without the
-    /// bound where the leaf's bound at its centre is not above `floor`.
-    fn reused(&self, p: V3<T>, floor: T) -> (Code<'a>, T, Option<(T, V3<T>)>) {
-        if self.value <= floor {
-            return (self.code.clone(), -T::INFINITY, None);
-        }
+    /// [`object_code`]'s answer at `p`, which [`Self::holds`].
+    fn reused(&self, p: V3<T>) -> (Code<'a>, T, Option<(T, V3<T>)>) {
         let q = (p - self.cube.centre) * self.cube.inv;
         self.at([q.x, q.y, q.z])
     }
@@ -327,11 +336,10 @@ fn staged_code<'a, T: Real>(
     k: usize,
     p: V3<T>,
     leaf: Option<&mut Option<Leaf<'a, T>>>,
-    floor: T,
     stages: Stages,
 ) -> (Code<'a>, T, Option<(T, V3<T>)>) {
     if stages.has(Stage::Regions) {
-        return object_code(tape, k, p, leaf, floor);
+        return object_code(tape, k, p, leaf);
     }
     let o = &tape.objects[k];
     (Code::Range(o.start as usize..o.end as usize), -T::INFINITY, None)
@@ -342,8 +350,7 @@ fn staged_code<'a, T: Real>(
 /// bound at `p`, where the object has cells and `p` is inside their cube; else its
 /// instructions and `-inf`. With a cell, also the cell's bound at its centre and `p` less
 /// that centre, for the step's reach. `leaf` is the ray's last leaf, reused where `p` is
-/// in it, and replaced by this one. The bound is only needed above `floor`: where the
-/// reused leaf's bound at its centre is not, the bound at `p` is given as `-inf`.
+/// in it, and replaced by this one.
 ///
 /// The lookup runs in `T` on the packed values (`1 / radius` rounded once), as the kernel
 /// does (`object_code` in `objects.wgsl`): `p`'s cell at the deepest level, as integer
@@ -354,7 +361,6 @@ pub(super) fn object_code<'a, T: Real>(
     k: usize,
     p: V3<T>,
     leaf: Option<&mut Option<Leaf<'a, T>>>,
-    floor: T,
 ) -> (Code<'a>, T, Option<(T, V3<T>)>) {
     let o = &tape.objects[k];
     let range = (Code::Range(o.start as usize..o.end as usize), -T::INFINITY, None);
@@ -363,7 +369,7 @@ pub(super) fn object_code<'a, T: Real>(
     if let Some(l) = last
         && l.holds(p)
     {
-        return l.reused(p, floor);
+        return l.reused(p);
     }
     let cube = last.map_or_else(
         || {

@@ -37,7 +37,7 @@ fn instructions<'a>(packed: &'a PackedTape, tape: &Tape) -> &'a [GpuInstr] {
 
 /// The WGSL of the generated distance for `tape`: `generated_all(p)` runs the
 /// straight-line code of every object in the current list once and keeps each value and
-/// instruction count, and `object_distance(o, p)` returns object `o`'s, so that the
+/// instruction count, and `object_distance(o, p, rival)` returns object `o`'s, so that the
 /// object loop in `eval_distance` (its order, bounds skipping and counts) is the
 /// interpreters'. Running the objects at once, not dispatching by object, is the design
 /// `docs/architecture.md` explains. `generated_list` marks the objects of the list that
@@ -81,7 +81,7 @@ pub(crate) fn generated_objects(tape: &Tape) -> Result<String> {
     let _ = write!(
         out,
         "fn generated_all(p: vec3f) {{\n{all}}}\n\n\
-         fn object_distance(o: u32, p: vec3f) -> vec2f {{\n    node_evals += generated_counts[o];\n    return vec2f(generated_values[o]);\n}}\n"
+         fn object_distance(o: u32, p: vec3f, rival: f32) -> vec2f {{\n    node_evals += generated_counts[o];\n    return vec2f(generated_values[o]);\n}}\n"
     );
     Ok(out)
 }

@@ -21,7 +21,7 @@ use sdfmarch::scene::{
 /// counters).
 #[test]
 fn shipped_scenes_render_the_same() {
-    for (name, size, saving) in [("showcase", 128, 39.57), ("primitives", 128, 22.94), ("spheres-1024", 128, 141.93)] {
+    for (name, size, saving) in [("showcase", 128, 40.99), ("primitives", 128, 22.94), ("spheres-1024", 128, 360.60)] {
         let f = SceneFile::load(format!("examples/scenes/{name}.json")).unwrap();
         let tape = Tape::compile(&f.scene).unwrap();
         let culled = RenderSettings { width: size, height: size, ..f.settings };
@@ -31,6 +31,49 @@ fn shipped_scenes_render_the_same() {
         common::agree::assert_cull_agrees(name, &a, &b);
         let ratio = b.stats.node_evals_per_pixel.unwrap() / a.stats.node_evals_per_pixel.unwrap();
         assert!((ratio / saving - 1.0).abs() <= 0.01, "{name}: culling saves {ratio:.2}x, not {saving}x");
+    }
+}
+
+/// An object whose bounding sphere holds the point, but whose leaf cell there bounds it
+/// above the minimum of the objects before it, runs no instruction: a ring of three
+/// spheres of radius 2 about a blob of three at the origin costs, at points near the blob,
+/// what the blob alone costs, and the value is the unculled one.
+#[test]
+fn an_object_whose_cell_is_beyond_the_minimum_runs_nothing() {
+    let scene = |ring: bool| {
+        let mut s = Scene::new();
+        let m = s.add_material(Material::new(Vec3::ONE)).unwrap();
+        let group = |s: &mut Scene, at: [Vec3; 3]| {
+            let ids: Vec<_> = at
+                .iter()
+                .map(|&c| {
+                    let id = s.add_primitive(Primitive::Sphere { radius: 0.1 }, m).unwrap();
+                    s.set_transform(id, Transform::from_translation(c)).unwrap();
+                    id
+                })
+                .collect();
+            let ab = s.add_blend(sdfmarch::scene::Blend::smooth_union(0.02), ids[0], ids[1]).unwrap();
+            let abc = s.add_blend(sdfmarch::scene::Blend::smooth_union(0.02), ab, ids[2]).unwrap();
+            s.add_root(abc).unwrap();
+        };
+        group(&mut s, [Vec3::ZERO, Vec3::new(0.12, 0.0, 0.0), Vec3::new(0.0, 0.12, 0.0)]);
+        if ring {
+            let at = |a: f32| Vec3::new(2.0 * a.cos(), 0.0, 2.0 * a.sin());
+            group(&mut s, [at(0.0), at(2.1), at(4.2)]);
+        }
+        Tape::compile(&s).unwrap()
+    };
+    let (alone, both) = (scene(false), scene(true));
+    assert!(!both.cells().is_empty() && both.objects().len() == 2);
+    let mut rng = Rng::new(5);
+    let mut stack = Vec::new();
+    for _ in 0..200 {
+        let p = rng.dvec(0.25);
+        let q = v3(p.x, p.y, p.z);
+        let (v, ran, _) = eval_culled::<f64, f64>(&both, q, &mut stack, 0);
+        let (_, ran_alone, _) = eval_culled::<f64, f64>(&alone, q, &mut stack, 0);
+        assert_eq!(v, eval::<f64, f64>(&both, q, &mut stack), "at {p}");
+        assert_eq!(ran, ran_alone, "at {p}: {ran} instructions, {ran_alone} for the blob alone");
     }
 }
 

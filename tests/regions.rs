@@ -77,13 +77,16 @@ fn opened_unions_keep_their_frames_and_tie_rule() {
 
 /// Every cell's shortened tape gives its object's value within the tolerance, and its
 /// materials' mix within [`common::agree::MIX_TOLERANCE`], in f64 and f32, at points all over the
-/// object's cube: scene c as a chain and as a tree, and random trees of every blend and
-/// kernel. Near scene c's surface, the shortened tapes run far fewer instructions.
+/// object's cube: scene c as a chain and as a tree, random trees of every blend and
+/// kernel, and a forest and a molecule as balanced trees, deep enough that a union's
+/// threshold from above leaves operands out. Near scene c's surface, the shortened tapes
+/// run far fewer instructions.
 #[test]
 fn cells_keep_the_objects_values() {
     let mut rng = Rng::new(23);
     let mut scenes = vec![peers("c", Written::Chain), peers("c", Written::Tree)];
     scenes.extend((0..12).map(|_| random_scene(&mut rng, 12, 16, false)));
+    scenes.extend([forest(4, 9, Joined::Tree), molecule(120, 5, Joined::Tree)]);
     for (k, scene) in scenes.iter().enumerate() {
         let tape = Tape::compile(scene).unwrap();
         if tape.objects().is_empty() {
@@ -219,6 +222,32 @@ fn active_primitives_are_those_whose_removal_changes_the_field() {
             assert!(if roots { floor == 1.0 } else { floor > 1.0 }, "{what}: a floor of {floor}");
         }
     }
+}
+
+/// A forest-like model costs near its floor however it is written: as a chain, a tree
+/// and a list of roots, its primary rays' instructions per march step (the beams'
+/// included) stay within twice the `2 floor - 1` that a perfect pruning would run
+/// (`floor` primitives and the blends between them; `cpu::floor_per_step`), which is the
+/// target of `docs/performance.md`, and the three writings within 1.6x of each other.
+/// Deterministic counters, CPU f32, 40 trees at 128².
+#[test]
+fn forests_cost_near_their_floor_however_written() {
+    let (camera, settings) = common::models::forest_view(128);
+    let lighting = sdfmarch::scene::Lighting::default();
+    let per_step: Vec<f64> = Joined::ALL
+        .into_iter()
+        .map(|how| {
+            let tape = Tape::compile(&forest(40, 7, how)).unwrap();
+            let f = sdfmarch::cpu::render::<f32>(&tape, &camera, &lighting, &settings).unwrap();
+            let floor = sdfmarch::cpu::floor_per_step(&tape, &camera, &lighting, &settings).unwrap();
+            let per_step = f.stats.node_evals_per_pixel.unwrap() / f.stats.steps_per_pixel;
+            let perfect = 2.0 * floor - 1.0;
+            assert!(per_step <= 2.0 * perfect, "{how:?}: {per_step:.2} instructions a step, a floor of {perfect:.2}");
+            per_step
+        })
+        .collect();
+    let (lo, hi) = per_step.iter().fold((f64::INFINITY, 0.0f64), |(lo, hi), &x| (lo.min(x), hi.max(x)));
+    assert!(hi <= 1.6 * lo, "instructions a step as chain, tree and roots: {per_step:?}");
 }
 
 /// Tolerant pruning against the unpruned tape: the molecule's spheres in one chain,

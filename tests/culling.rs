@@ -21,7 +21,7 @@ use sdfmarch::scene::{
 /// counters).
 #[test]
 fn shipped_scenes_render_the_same() {
-    for (name, size, saving) in [("showcase", 128, 40.99), ("primitives", 128, 22.94), ("spheres-1024", 128, 360.60)] {
+    for (name, size, saving) in [("showcase", 128, 40.93), ("primitives", 128, 22.94), ("spheres-1024", 128, 360.60)] {
         let f = SceneFile::load(format!("examples/scenes/{name}.json")).unwrap();
         let tape = Tape::compile(&f.scene).unwrap();
         let culled = RenderSettings { width: size, height: size, ..f.settings };

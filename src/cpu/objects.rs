@@ -56,7 +56,7 @@ fn eval_hierarchy<T: Real, V: StackValue<T>>(
     let Bvh { nodes, order, unbounded } = &tape.bvh;
     let at = glam::DVec3::new(p.x.f64(), p.y.f64(), p.z.f64());
     let first = first.min(tape.objects.len() - 1);
-    let code = |i: usize| staged_code(tape, i, p, None, stages);
+    let code = |i: usize| staged_code(tape, i, p, None, T::INFINITY, stages);
     let (mut best, mut evals) = run(tape, code(first).0, p, stack, stages.has(Stage::Prunes));
     let mut best_i = first;
     let mut visit = |i: usize, best: &mut V, best_i: &mut usize| {
@@ -133,7 +133,7 @@ pub(crate) fn eval_reach<'a, T: Real>(
         && l.object == k as usize
         && l.holds(p)
     {
-        let (code, bound, ball) = l.reused(p);
+        let (code, bound, ball) = l.reused(p, floor);
         let (v, ran, reach) = leaf_step(tape, code, bound, ball, p, Some(ray), floor, T::INFINITY, stack, stages);
         return (v, ran, 0, T::INFINITY.min(reach));
     }
@@ -162,7 +162,8 @@ fn eval_objects<'a, T: Real, V: StackValue<T>>(
     }
     // Object `at`'s value, the instructions that took, and the reach of its step.
     let mut visit = |at: usize, stack: &mut Vec<V>, rival: T| {
-        let (code, bound, ball) = staged_code(tape, at, p, ray.as_deref_mut().map(|r| &mut r.leaf), stages);
+        let (code, bound, ball) =
+            staged_code(tape, at, p, ray.as_deref_mut().map(|r| &mut r.leaf), floor.min(rival), stages);
         leaf_step(tape, code, bound, ball, p, ray.as_deref(), floor, rival, stack, stages)
     };
     // One object, as most tiles of a scene of few objects list: nothing to order or skip.
@@ -305,8 +306,13 @@ impl<'a, T: Real> Leaf<'a, T> {
         (self.code.clone(), self.value - e.length(), Some((self.value, e)))
     }
 
-    /// [`object_code`]'s answer at `p`, which [`Self::holds`].
-    fn reused(&self, p: V3<T>) -> (Code<'a>, T, Option<(T, V3<T>)>) {
+    /// [`object_code`]'s answer at `p`, which [`Self::holds`], for `need`: without the
+    /// bound where the leaf's bound at its centre is not above `need`, since the bound at
+    /// `p` is no larger.
+    fn reused(&self, p: V3<T>, need: T) -> (Code<'a>, T, Option<(T, V3<T>)>) {
+        if self.value <= need {
+            return (self.code.clone(), -T::INFINITY, None);
+        }
         let q = (p - self.cube.centre) * self.cube.inv;
         self.at([q.x, q.y, q.z])
     }
@@ -336,10 +342,11 @@ fn staged_code<'a, T: Real>(
     k: usize,
     p: V3<T>,
     leaf: Option<&mut Option<Leaf<'a, T>>>,
+    need: T,
     stages: Stages,
 ) -> (Code<'a>, T, Option<(T, V3<T>)>) {
     if stages.has(Stage::Regions) {
-        return object_code(tape, k, p, leaf);
+        return object_code(tape, k, p, leaf, need);
     }
     let o = &tape.objects[k];
     (Code::Range(o.start as usize..o.end as usize), -T::INFINITY, None)
@@ -350,7 +357,9 @@ fn staged_code<'a, T: Real>(
 /// bound at `p`, where the object has cells and `p` is inside their cube; else its
 /// instructions and `-inf`. With a cell, also the cell's bound at its centre and `p` less
 /// that centre, for the step's reach. `leaf` is the ray's last leaf, reused where `p` is
-/// in it, and replaced by this one.
+/// in it, and replaced by this one. The bound is only needed above `need` (the lower of
+/// the floor and the minimum so far): where the reused leaf's bound at its centre is
+/// not, the bound at `p` is given as `-inf`.
 ///
 /// The lookup runs in `T` on the packed values (`1 / radius` rounded once), as the kernel
 /// does (`object_code` in `objects.wgsl`): `p`'s cell at the deepest level, as integer
@@ -361,6 +370,7 @@ pub(super) fn object_code<'a, T: Real>(
     k: usize,
     p: V3<T>,
     leaf: Option<&mut Option<Leaf<'a, T>>>,
+    need: T,
 ) -> (Code<'a>, T, Option<(T, V3<T>)>) {
     let o = &tape.objects[k];
     let range = (Code::Range(o.start as usize..o.end as usize), -T::INFINITY, None);
@@ -369,7 +379,7 @@ pub(super) fn object_code<'a, T: Real>(
     if let Some(l) = last
         && l.holds(p)
     {
-        return l.reused(p);
+        return l.reused(p, need);
     }
     let cube = last.map_or_else(
         || {

@@ -104,11 +104,16 @@ fn march(o: vec3f, d: vec3f, t0: f32, t1: f32) -> March {
         return March(refine_depth(r), true, steps);
     }
     // Else a hit where the line through the last two points' g crosses 0 within the span,
-    // at the depth where the line through their d does.
+    // at the depth where the line through their d does, where d falls too (else it
+    // crosses behind them), else where g's does.
     let gb = d_prev - hit_tolerance(t_prev);
-    if (kept < 2u || before.y <= gb || t_prev + gb * (t_prev - before.x) / (before.y - gb) > t1) {
+    let contact = t_prev + gb * (t_prev - before.x) / (before.y - gb);
+    if (kept < 2u || before.y <= gb || contact > t1) {
         return March(t, false, steps);
     }
     let da = before.y + hit_tolerance(before.x);
+    if (da <= d_prev) {
+        return March(contact, true, steps);
+    }
     return March(min(t_prev + d_prev * (t_prev - before.x) / (da - d_prev), t1), true, steps);
 }

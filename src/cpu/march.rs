@@ -104,13 +104,15 @@ impl<T: Real> Tracer<'_, T> {
             return Some(r.depth());
         }
         // Else a hit where the line through the last two points' `g` crosses 0 within the
-        // span, at the depth where the line through their `d` does.
+        // span, at the depth where the line through their `d` does, where `d` falls too
+        // (else it crosses behind them), else where `g`'s does.
         let (ta, ga) = before;
         let (tb, gb) = (t_prev, d_prev - lattice.tolerance(t_prev));
-        if kept < 2 || ga <= gb || tb + gb * (tb - ta) / (ga - gb) > t1 {
+        let contact = tb + gb * (tb - ta) / (ga - gb);
+        if kept < 2 || ga <= gb || contact > t1 {
             return None;
         }
         let da = ga + lattice.tolerance(ta);
-        Some((tb + d_prev * (tb - ta) / (da - d_prev)).min(t1))
+        Some(if da > d_prev { (tb + d_prev * (tb - ta) / (da - d_prev)).min(t1) } else { contact })
     }
 }

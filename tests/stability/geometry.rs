@@ -328,6 +328,27 @@ fn grazing_views_of_a_plane_hit_where_it_is() {
     }
 }
 
+/// A view a hundredth of a unit over a plane, tilted up so that every ray rises, with a
+/// hit tolerance of three pixels: the lowest rows rise more slowly than their cones
+/// widen, so each cone's edge reaches the plane at a contact that the ray's steps,
+/// shrinking towards it, run out of `max_steps` before. Such a ray's `d` rises while its
+/// `g` falls: extrapolating its depth along `d` put the surface behind the eye (at
+/// -2.5), where the line through `g` puts the contact in front. Every depth on every
+/// path lies ahead of the eye (`assert_sane`), and the closed form holds where it decides.
+#[test]
+fn rays_rising_from_a_plane_within_their_cones_end_in_front_of_the_eye() {
+    let scene = scene_of(&[(Primitive::Plane { normal: Vec3::Y, offset: 0.0 }, Transform::IDENTITY)]);
+    let up = 2.1f32.to_radians().tan();
+    let camera = Camera::perspective_degrees(Vec3::new(0.0, 0.01, 0.0), Vec3::new(0.0, 0.01 + up, -1.0), 4.0);
+    let c = case("a view rising over a plane", &scene, camera, RenderSettings { epsilon: 3.0, ..settings(48) });
+    let shapes = [Shape::Plane { n: DVec3::Y, offset: 0.0 }];
+    for (path, f) in render_views(&c).all() {
+        let what = format!("{} [{path}]", c.name);
+        assert!(f.stats.out_of_steps > 0, "{what}: no ray ran out of steps");
+        assert_closed_form(&c, path, f, &shapes);
+    }
+}
+
 /// A plane whose own frame is far away (issue 31): normal +y, offset `T`, under a
 /// translation `[0, T, 0]`, is the plane y = 0 for every `T`, and the eye at (0, 1, 6) is
 /// near the world origin, so no rebase folds it. The compile folds the plane's frame in

@@ -266,13 +266,14 @@ impl View<'_> {
                 };
                 // The bound, one evaluation, where it clears `least` alone or cannot
                 // lower the minimum so far, and past the cube.
+                let stored = leaf.and_then(|(code, _)| code);
                 match bound.map(|bound| bound - r - SLACK * size) {
-                    Some(bound) if bound >= least.min(best) || leaf.is_none() => {
+                    Some(bound) if bound >= least.min(best) || stored.is_none() && (leaf.is_none() || long) => {
                         *evals += 1;
                         bound
                     }
                     _ => {
-                        let (value, ran) = match leaf.and_then(|(code, _)| code) {
+                        let (value, ran) = match stored {
                             Some(code) => self.tape.code_value(code.iter().copied(), p, s),
                             None => self.tape.code_value(o.start..o.end, p, s),
                         };

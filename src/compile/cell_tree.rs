@@ -58,14 +58,20 @@ pub(crate) struct Budgets {
 }
 
 /// At most this many cells a primitive of the celled objects, or [`MIN_CELLS`] where that
-/// is more, within [`Budgets::cells`].
+/// is more, within [`Budgets::cells`]...
 const CELLS_PER_PRIMITIVE: usize = 512;
 const MIN_CELLS: usize = 1 << 15;
+/// ...and this much pruning work, or [`MIN_WORK`], within [`Budgets::work`]: a cell's
+/// code, and so its pruning, shrinks as the cells do, but the levels that reach a
+/// primitive's size grow with the primitives.
+const WORK_PER_PRIMITIVE: usize = 1 << 13;
+const MIN_WORK: usize = 1 << 25;
 
 impl Budgets {
-    /// What `Tape::compile` builds within: 32 MB of cells, 64 MB of code and about 4 s of
-    /// one core's pruning.
-    pub const DEFAULT: Budgets = Budgets { cells: 1 << 21, code: 1 << 22, work: 1 << 25 };
+    /// What `Tape::compile` builds within: 32 MB of cells, 64 MB of code and about 15 s
+    /// of one core's pruning (which a scene of some sixteen thousand primitives reaches:
+    /// [`WORK_PER_PRIMITIVE`]).
+    pub const DEFAULT: Budgets = Budgets { cells: 1 << 21, code: 1 << 22, work: 1 << 27 };
 }
 
 /// Whether a cell gains from splitting: above [`JUDGED_DEPTH`], while its code is longer
@@ -122,7 +128,12 @@ impl Tape {
         // The cells follow the primitives: a cell tree's size grows with the surface, which
         // grows with them.
         let primitives: usize = parents.iter().map(|p| self.primitives(&p.code)).sum();
-        let budgets = Budgets { cells: budgets.cells.min(MIN_CELLS.max(CELLS_PER_PRIMITIVE * primitives)), ..budgets };
+        let budgets = Budgets {
+            cells: budgets.cells.min(MIN_CELLS.max(CELLS_PER_PRIMITIVE * primitives)),
+            work: budgets.work.min(MIN_WORK.max(WORK_PER_PRIMITIVE * primitives)),
+            ..budgets
+        };
+        build.work_left = budgets.work;
         let margins: Vec<f64> = self.objects.iter().map(|o| margin(o.bounds.center, o.bounds.radius)).collect();
         // The tolerance is the margin, the values' own `f32` rounding.
         let mut tolerances = vec![Tolerance::EXACT; self.objects.len()];
@@ -130,8 +141,6 @@ impl Tape {
             tolerances[c.object] = Tolerance::new(margins[c.object], self.material_spread(&p.code));
         }
         let lens: Vec<usize> = self.objects.iter().map(|o| (o.end - o.start) as usize).collect();
-        // The room held for this level's parents' codes.
-        let mut held: usize = 0;
         for depth in 0..=CELL_DEPTH {
             let pruned = par_map(&level, |s, c| {
                 let radius = c.half * (1.0 + PAD) * 3f64.sqrt();
@@ -151,18 +160,16 @@ impl Tape {
             });
             let mut split = vec![false; level.len()];
             // The room the next level's parents hold.
-            let mut holds = 0;
             for &i in &candidates {
                 // Its children prune its code, and may run it.
                 let len = pruned[i].code.len();
-                let room = build.leaf_code.len() + held + holds + len <= budgets.code;
+                let room = build.leaf_code.len() + len <= budgets.code;
                 if build.cells.len() + 8 > budgets.cells || 8 * len > build.work_left || !room {
                     build.capped += 1;
                     continue;
                 }
                 split[i] = true;
                 build.work_left -= 8 * len;
-                holds += len;
                 build.cells.extend([Cell::Leaf { start: 0, end: 0, bound: f64::NEG_INFINITY }; 8]);
             }
             // The children are numbered in the order their parents come.
@@ -181,13 +188,13 @@ impl Tape {
                     next_parents.push(Parent { code: cell.code, stored: None, error });
                     first += 8;
                 } else {
-                    build.leaf(c.node, cell, &mut parents[c.parent], &mut held, lens[c.object], margins[c.object]);
+                    build.leaf(c.node, cell, &mut parents[c.parent], lens[c.object], margins[c.object]);
                 }
             }
             if next.is_empty() {
                 break;
             }
-            (level, parents, held) = (next, next_parents, holds);
+            (level, parents) = (next, next_parents);
         }
         build.store_far();
         self.cells = build.cells;
@@ -253,11 +260,11 @@ impl Build {
 
     /// Makes node `node` the leaf of `cell`, of an object of `len` instructions and
     /// pruning margin `m`. Near the surface, it runs its own code where that is much
-    /// shorter than the object's and there is room beside what the `held` parents hold;
-    /// else its `parent`'s code, stored once from its parent's room, where that is much
-    /// shorter too; else the object's own instructions. Away from it, the leaf is made by
-    /// [`Build::store_far`].
-    fn leaf(&mut self, node: usize, cell: Pruned, parent: &mut Parent, held: &mut usize, len: usize, m: f64) {
+    /// shorter than the object's and there is room; else its `parent`'s code, stored once,
+    /// where that is much shorter too and there is room; else the object's own
+    /// instructions. A leaf that the room kept from its own code counts as capped. Away
+    /// from the surface, the leaf is made by [`Build::store_far`].
+    fn leaf(&mut self, node: usize, cell: Pruned, parent: &mut Parent, len: usize, m: f64) {
         // Lipschitz: the code the cell pruned is at least value - lip |p - c| everywhere;
         // the leaf's code lies within the leaf's error of it, and the object's own code
         // (which a leaf may fall back to) within the ancestors' error.
@@ -270,34 +277,38 @@ impl Build {
             return;
         }
         let short = |code: &[u32]| NEAR_CODE_SHARE * code.len() <= len;
+        let fits = |b: &Build, code: &[u32]| b.leaf_code.len() + code.len() <= b.code_room;
         let (start, end) = match self.stored.get(&cell.code).copied() {
             Some(range) => range,
-            None if short(&cell.code) && self.leaf_code.len() + *held + cell.code.len() <= self.code_room => {
-                self.store(cell.code)
-            }
-            None => match parent.stored {
-                Some(range) => range,
-                None => {
-                    // The parent's room becomes its stored code.
-                    *held -= parent.code.len();
-                    let range = if short(&parent.code) { self.store(std::mem::take(&mut parent.code)) } else { (0, 0) };
-                    parent.stored = Some(range);
-                    range
+            None if short(&cell.code) && fits(self, &cell.code) => self.store(cell.code),
+            None => {
+                self.capped += u64::from(short(&cell.code));
+                match parent.stored {
+                    Some(range) => range,
+                    None => {
+                        let fit = short(&parent.code) && fits(self, &parent.code);
+                        let range = if fit { self.store(std::mem::take(&mut parent.code)) } else { (0, 0) };
+                        parent.stored = Some(range);
+                        range
+                    }
                 }
-            },
+            }
         };
         self.cells[node] = Cell::Leaf { start, end, bound };
     }
 
     /// Stores the leaves away from the surface, shortest code first, where it is much
     /// shorter than their object's ([`FAR_CODE_SHARE`]) and there is room; the others run
-    /// their object's own.
+    /// their object's own, and those that the room kept from theirs count as capped.
     fn store_far(&mut self) {
         let mut far = std::mem::take(&mut self.far);
         far.sort_by_key(|f| f.1.len());
         for (node, code, bound, len) in far {
-            let fits = FAR_CODE_SHARE * code.len() <= len && self.leaf_code.len() + code.len() <= self.code_room;
+            let short = FAR_CODE_SHARE * code.len() <= len;
+            let fits = short && self.leaf_code.len() + code.len() <= self.code_room;
             let (start, end) = if fits || self.stored.contains_key(&code) { self.store(code) } else { (0, 0) };
+            // One that the room kept from its code.
+            self.capped += u64::from(start == end && short);
             self.cells[node] = Cell::Leaf { start, end, bound };
         }
     }
@@ -351,24 +362,19 @@ mod tests {
         (tape, capped)
     }
 
-    /// Cells built within cell and work budgets much smaller than the default ones are
-    /// counted as capped and keep the object's value within the tolerance (the margin) at
-    /// every point. Near the surface the default cells run under a tenth of the object's
-    /// code; the tight ones stop a level or more above the cells of the spheres' spacing,
-    /// where the walk's spheres start to drop out, and run more, but under three quarters.
+    /// Cells built within cell, work and code budgets much smaller than the default ones
+    /// are counted as capped and keep the object's value within the tolerance (the
+    /// margin) at every point. Near the surface the default cells run under a tenth of the
+    /// object's code; the tight cells and work stop a level or more above the cells of the
+    /// spheres' spacing, where the walk's spheres start to drop out, and run more, but
+    /// under three quarters; half the code costs the leaves away from the surface their
+    /// codes, not the near ones.
     #[test]
     fn tight_budgets_are_counted_and_keep_the_values() {
         let tape = Tape::compile(&walk(150)).unwrap();
         let b = tape.bounds();
         let o = tape.objects[0].bounds;
         let tolerance = margin(o.center, o.radius);
-        // A quarter of the cells the default budgets build, and a little work. (A code
-        // budget under what the default ones store coarsens the cells much more: the
-        // parents' held room refuses splits from the second level on.)
-        let tight = [
-            Budgets { cells: tape.cells.len() / 4, ..Budgets::DEFAULT },
-            Budgets { work: 200_000, ..Budgets::DEFAULT },
-        ];
         let near_cost = |tape: &Tape| {
             let (mut stack, mut ran, mut n) = (Vec::new(), 0, 0);
             // Points spread over the object's cube.
@@ -385,14 +391,23 @@ mod tests {
             }
             ran as f64 / n as f64
         };
+        // A quarter of the cells the default budgets build and a little work, each
+        // within three quarters of the object's code; and half the code they store,
+        // within 1.5 times their cost, since the leaves away from the surface, stored
+        // last, give up their room first.
         let (free, unpruned) = (near_cost(&tape), tape.node_len() as f64);
         assert!(free * 10.0 < unpruned, "{free} instructions near the surface, of {unpruned}");
-        for budgets in tight {
+        let tight = [
+            (Budgets { cells: tape.cells.len() / 4, ..Budgets::DEFAULT }, 0.75 * unpruned),
+            (Budgets { work: 200_000, ..Budgets::DEFAULT }, 0.75 * unpruned),
+            (Budgets { code: tape.cell_code.len() / 2, ..Budgets::DEFAULT }, 1.5 * free),
+        ];
+        for (budgets, most) in tight {
             let (tape, capped) = rebuilt(tape.clone(), budgets);
             assert!(capped > 0, "{budgets:?}: nothing capped");
             assert!(tape.cells.len() <= budgets.cells && tape.cell_code.len() <= budgets.code, "{budgets:?}");
             let cost = near_cost(&tape);
-            assert!(cost < 0.75 * unpruned, "{budgets:?}: {cost} instructions near the surface, of {unpruned}");
+            assert!(cost < most, "{budgets:?}: {cost} instructions near the surface, of {unpruned}, {free} free");
         }
     }
 }

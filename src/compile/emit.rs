@@ -57,8 +57,8 @@ impl Tape {
         let mut work = vec![Work::Visit(Item::Roots(e.flat.len() - 1), Similarity::IDENTITY, None)];
         while let Some(w) = work.pop() {
             let (item, parent) = match w {
-                Work::Emit(instr, closes) => {
-                    e.emit_blend(instr, closes);
+                Work::Emit(instr, bounds, closes) => {
+                    e.emit_blend(instr, bounds, closes);
                     continue;
                 }
                 Work::Prune(prune) => {
@@ -89,8 +89,9 @@ impl Tape {
 enum Work {
     /// Visit a node; the index is set for a root's top node.
     Visit(Item, Similarity, Option<usize>),
-    /// Emit a blend; with `true`, it closes the last prune still open.
-    Emit(Instr, bool),
+    /// Emit a blend, whose node has these world bounds; with `true`, it closes the last
+    /// prune still open.
+    Emit(Instr, Bounds, bool),
     /// Open a prune in front of the next operand.
     Prune(Prune),
     /// Root `j`'s instructions end here.
@@ -154,6 +155,7 @@ impl<'a> Emitter<'a> {
             features: FeatureSet::default(),
             cells: Vec::new(),
             cell_code: Vec::new(),
+            instr_bounds: Vec::with_capacity(nodes.len() + flat.len()),
             capped_cells: 0,
             bvh: Bvh::default(),
         };
@@ -191,10 +193,11 @@ impl<'a> Emitter<'a> {
 
     /// Emits a blend: it pops two operands and pushes one. With `closes`, it ends the
     /// last prune still open, whose skip count is now known.
-    fn emit_blend(&mut self, instr: Instr, closes: bool) {
+    fn emit_blend(&mut self, instr: Instr, bounds: Bounds, closes: bool) {
         self.pending -= 1;
         self.depth -= 1;
         self.tape.instrs.push(instr);
+        self.tape.instr_bounds.push(bounds);
         if closes {
             #[expect(clippy::expect_used, reason = "`closes` is set only for a blend whose prune was pushed")]
             let at: usize = self.open_prunes.pop().expect("a prune was opened for this blend");
@@ -213,6 +216,7 @@ impl<'a> Emitter<'a> {
         let param = self.tape.params.len() as u32;
         self.tape.params.extend(prune.params());
         self.tape.instrs.push(Instr::Prune { param, skip: 0 });
+        self.tape.instr_bounds.push(Bounds::UNBOUNDED);
     }
 
     /// Visits `item` in the frame `parent`: emits a primitive, or pushes a blend's work.
@@ -228,7 +232,8 @@ impl<'a> Emitter<'a> {
                 let world = parent.then_node(id, &n.transform)?;
                 match n.kind {
                     NodeKind::Primitive { shape, material } => {
-                        self.emit_primitive(id, shape, material.index(), world);
+                        let bounds = parent.place(&self.node_bounds[id.index()]);
+                        self.emit_primitive(id, shape, material.index(), world, bounds);
                         return Ok(());
                     }
                     NodeKind::Blend { a, b, .. } if self.empty(a) || self.empty(b) => {
@@ -269,8 +274,10 @@ impl<'a> Emitter<'a> {
             _ => None,
         };
         self.pending += 1 + usize::from(prune.is_some());
+        let bounds = node.map_or(Bounds::UNBOUNDED, |id| parent.place(&self.node_bounds[id.index()]));
         work.push(Work::Emit(
             Instr::Blend { op: blend.op, kernel: blend.kernel, param, swapped, node },
+            bounds,
             prune.is_some(),
         ));
         // An object of the chain over the roots sits in the frame its unions gave it.
@@ -283,8 +290,8 @@ impl<'a> Emitter<'a> {
         Ok(())
     }
 
-    /// Emits primitive node `id` in the frame `world`.
-    fn emit_primitive(&mut self, id: NodeId, shape: Primitive, material: usize, world: Similarity) {
+    /// Emits primitive node `id` in the frame `world`, within world `bounds`.
+    fn emit_primitive(&mut self, id: NodeId, shape: Primitive, material: usize, world: Similarity, bounds: Bounds) {
         // A plane is unbounded, so it can pass near the camera while its frame's origin
         // is far away: its frame is folded into a world plane here, in f64.
         let plane = matches!(shape, Primitive::Plane { .. }) && !world.is_identity();
@@ -314,6 +321,7 @@ impl<'a> Emitter<'a> {
             material: material as u32,
             node: id,
         });
+        self.tape.instr_bounds.push(bounds);
     }
 
     /// The index of `inv` among the tape's transforms, stored if it is new.

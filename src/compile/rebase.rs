@@ -27,7 +27,7 @@ impl Tape {
     /// the scene is from the world origin.
     ///
     /// The offsets are folded in f64 here: each transform's offset gains `matrix * origin`,
-    /// untransformed primitives get a shared translation, prune spheres move, and every
+    /// untransformed primitives get a shared translation, prune spheres move (and the instructions' bounds), and every
     /// plane, a world plane since the compile, gets `dot(n, origin)` on its offset. Bounds
     /// move by `-origin`. The
     /// instruction stream, its opcodes and the stack depth are unchanged.
@@ -70,6 +70,9 @@ impl Tape {
         tape.bounds.center -= origin;
         for o in &mut tape.objects {
             o.bounds.center -= origin;
+        }
+        for b in &mut tape.instr_bounds {
+            b.center -= origin;
         }
         tape.bvh.rebased(origin);
         tape

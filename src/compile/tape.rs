@@ -220,6 +220,9 @@ pub struct Tape {
     /// The cells' pruned instructions, as indices into `instrs`: each leaf's a postorder
     /// subsequence of its object's, without prunes.
     pub(crate) cell_code: Vec<u32>,
+    /// Each instruction's node's world bounding sphere, which the cells' pruning walks
+    /// down with (`compile::cells`); a prune's is unbounded.
+    pub(crate) instr_bounds: Vec<Bounds>,
     /// The cells that would have split but for the budgets.
     pub(crate) capped_cells: u64,
     /// The objects' bounding spheres in a hierarchy.

@@ -17,6 +17,21 @@ pub(super) struct Interval {
     pub hi: f64,
 }
 
+/// A step of the evaluation of a cell's code, walking down from its root
+/// (`Tape::node_values`).
+#[derive(Clone, Copy, Debug)]
+pub(super) enum Task {
+    /// Evaluate the node at `pos`, which may change harmlessly wherever it lies above
+    /// `ceil`.
+    Visit { pos: usize, ceil: f64 },
+    /// With the blend's operand `first` evaluated, evaluate `second` unless its sphere
+    /// shows it out of reach: `gap` beyond what `keep` lets matter for a union's (whose
+    /// threshold is `ceil`), or a subtraction's `subtracted` operand.
+    Second { first: usize, second: usize, gap: f64, ceil: f64, subtracted: bool },
+    /// Blend operands `a` and `b` into the node at `pos`.
+    Join { pos: usize, a: usize, b: usize },
+}
+
 /// Scratch for one cell's pruning, and for a beam's evaluations.
 #[derive(Default)]
 pub(super) struct Scratch {
@@ -28,6 +43,7 @@ pub(super) struct Scratch {
     pub start: Vec<u32>,
     pub keep: Vec<bool>,
     pub stack: Vec<usize>,
+    pub tasks: Vec<Task>,
     /// The value stack of [`Tape::code_value`].
     pub values: Vec<f64>,
     /// Per position, for a tolerant pruning: the node's gain, the deviation its blend

@@ -24,6 +24,8 @@ pub struct Bounds {
 impl Bounds {
     /// Contains nothing.
     pub const EMPTY: Bounds = Bounds { center: DVec3::ZERO, radius: -1.0, stretch: 1.0 };
+    /// Contains everything: its lower bound is `-inf` everywhere.
+    pub const UNBOUNDED: Bounds = Bounds { center: DVec3::ZERO, radius: f64::INFINITY, stretch: 1.0 };
 
     /// A lower bound of the shape's distance at `p` from the sphere alone: the distance
     /// to the sphere over `stretch` outside it, and `-inf` inside or when unbounded.

@@ -58,10 +58,13 @@ pub struct Agreement {
     /// Fraction of pixels on which hit/miss agree.
     pub mask: f64,
     /// Largest relative depth difference where both hit, over all but the worst `0.1%` of
-    /// the pixels (the `1 - mask` of [`ROUNDING`]): whether a ray crosses a surface it
-    /// grazes or passes it within the pixel cone is a discrete decision like hit/miss, and
-    /// as for hit/miss, rounding may flip it on pixels that lie within rounding of the
-    /// boundary, moving the depth from the crossing to the cone's contact.
+    /// the pixels (the `1 - mask` of [`ROUNDING`]) and as many more as either frame has
+    /// rays that ran out of steps: whether a ray crosses a surface it grazes or passes it
+    /// within the pixel cone is a discrete decision like hit/miss, and as for hit/miss,
+    /// rounding may flip it on pixels that lie within rounding of the boundary, moving the
+    /// depth from the crossing to the cone's contact; and a ray out of steps extrapolates
+    /// its depth from its last two steps (`RenderStats::out_of_steps`), dividing their
+    /// values' rounding by their small difference.
     pub depth_rel: f64,
     /// Largest per-channel colour difference (0-255) over all pixels.
     pub color_max: u8,
@@ -89,7 +92,8 @@ pub fn agreement(a: &Frame, b: &Frame, color_tol: u8) -> Agreement {
         }
     }
     rel.sort_by(f64::total_cmp);
-    let depth_rel = rel.iter().rev().nth(n / 1000).copied().unwrap_or(0.0);
+    let spared = n / 1000 + a.stats.out_of_steps.max(b.stats.out_of_steps) as usize;
+    let depth_rel = rel.iter().rev().nth(spared).copied().unwrap_or(0.0);
     let mut color_max = 0u8;
     let mut over = 0usize;
     for (pa, pb) in a.color.pixels().zip(b.color.pixels()) {

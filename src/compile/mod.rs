@@ -16,6 +16,7 @@ mod similarity;
 mod tape;
 mod tiles;
 mod tolerance;
+mod values;
 mod walk;
 
 internal_use!(beams::{BLOCK_SIZE, Spans});

@@ -1,0 +1,259 @@
+//! Evaluating a code in `f64` for the compile: every node's value at a cell's centre,
+//! for its pruning (`compile::cells`), walking down by the instructions' bounding
+//! spheres where that spares work, and a code's value alone, for the beams.
+
+use glam::DVec3;
+
+use super::cells::support;
+use super::walk::{Scratch, Task};
+use super::{Instr, MIN_PRUNED_LEN, Tape};
+use crate::field::{blend, primitive};
+use crate::real::v3;
+use crate::scene::{BlendOp, PrimitiveKind};
+
+/// Codes and subtrees of fewer instructions are evaluated whole, in postorder, by
+/// [`Tape::node_values`]: what walking down them could leave out costs about what the
+/// walk does.
+const BOUNDED_CODE: usize = 64;
+
+impl Tape {
+    /// Evaluates `code` (indices into the instructions: a postorder program of one value,
+    /// whose prunes are not taken) at `c` in `f64`, for the pruning of the sphere of
+    /// `radius` about it with margin `m`: per position, the node's value into `s.value`,
+    /// whether its Lipschitz constant is 1 into `s.exact`, and where its subtree starts
+    /// into `s.start`.
+    ///
+    /// A code of [`BOUNDED_CODE`] instructions or more is walked down from its root, and
+    /// what [`Tape::mark_kept`] would leave out is left out from the instructions'
+    /// bounding spheres alone, unevaluated: each union's nearer operand (by its sphere)
+    /// goes first, and each operand gets the threshold that [`keep`] gives it, with
+    /// `+inf` for a sibling not yet evaluated (a higher threshold is still one). A
+    /// second operand whose sphere's bound over the cell lies beyond its threshold (a
+    /// union's), or beyond what its blend keeps (a subtraction's), is not evaluated: its
+    /// value is `+inf`, so that the blend is its other operand and the walk leaves it out.
+    /// Each such step keeps the root's value over the cell, as [`keep`] shows, so the
+    /// values are those of a program whose root is `code`'s there, and its pruning is one
+    /// of `code`'s. The positions inside what is left out keep `+inf`. So a cell of a
+    /// tree whose subtrees lie apart costs what it keeps, not its parent's whole code.
+    pub(super) fn node_values(&self, code: &[u32], c: DVec3, radius: f64, m: f64, s: &mut Scratch) {
+        let n = code.len();
+        s.value.clear();
+        s.value.resize(n, f64::INFINITY);
+        s.exact.clear();
+        s.exact.resize(n, true);
+        s.start.clear();
+        s.stack.clear();
+        for (pos, &ix) in code.iter().enumerate() {
+            let start = match self.instrs[ix as usize] {
+                Instr::Blend { .. } => {
+                    s.stack.pop();
+                    #[expect(clippy::expect_used, reason = "the code is a balanced postorder program")]
+                    let first = s.stack.pop().expect("balanced code");
+                    s.start[first] as usize
+                }
+                _ => pos,
+            };
+            s.start.push(start as u32);
+            s.stack.push(pos);
+        }
+        if n < BOUNDED_CODE {
+            return self.run_subtree(code, 0..n, c, s);
+        }
+        let bounds = &self.instr_bounds;
+        // A node's lower bound over the sphere of `radius`, from its own sphere, where its
+        // subtree is large enough for the bound to spare work.
+        let below = |s: &Scratch, pos: usize| {
+            let large = pos + 1 - s.start[pos] as usize >= MIN_PRUNED_LEN;
+            if large { bounds[code[pos] as usize].grown(radius).lower_bound(c) } else { f64::NEG_INFINITY }
+        };
+        let lo = |s: &Scratch, pos: usize| s.value[pos] - if s.exact[pos] { radius } else { f64::INFINITY };
+        let hi = |s: &Scratch, pos: usize| s.value[pos] + if s.exact[pos] { radius } else { f64::INFINITY };
+        s.tasks.clear();
+        s.tasks.push(Task::Visit { pos: n - 1, ceil: f64::INFINITY });
+        while let Some(task) = s.tasks.pop() {
+            let (pos, ceil) = match task {
+                Task::Visit { pos, ceil } => (pos, ceil),
+                Task::Second { first, second, gap, ceil, subtracted } => {
+                    // What `keep` gives the second operand, and whether it leaves it out.
+                    let ceil = if subtracted { gap - lo(s, first) } else { hi(s, first).min(ceil) + gap };
+                    if below(s, second) <= ceil {
+                        s.tasks.push(Task::Visit { pos: second, ceil });
+                    }
+                    continue;
+                }
+                Task::Join { pos, a, b } => {
+                    let Instr::Blend { op, kernel, param, .. } = self.instrs[code[pos] as usize] else { continue };
+                    s.value[pos] = blend(op, kernel, self.params[param as usize], s.value[a], s.value[b]).0;
+                    s.exact[pos] = s.exact[a] && s.exact[b];
+                    continue;
+                }
+            };
+            let start = s.start[pos] as usize;
+            let blend = match self.instrs[code[pos] as usize] {
+                Instr::Blend { op, kernel, param, swapped, .. } if pos - start >= BOUNDED_CODE => {
+                    (op, kernel, param, swapped)
+                }
+                _ => {
+                    self.run_subtree(code, start..pos + 1, c, s);
+                    continue;
+                }
+            };
+            let (op, kernel, param, swapped) = blend;
+            let (second, first) = (pos - 1, s.start[pos - 1] as usize - 1);
+            let (a, b) = if swapped { (second, first) } else { (first, second) };
+            let gap = support(op, kernel, self.params[param as usize]) + m;
+            s.tasks.push(Task::Join { pos, a, b });
+            match op {
+                BlendOp::Union | BlendOp::SmoothUnion => {
+                    let (near, far) = if below(s, b) < below(s, a) { (b, a) } else { (a, b) };
+                    s.tasks.push(Task::Second { first: near, second: far, gap, ceil, subtracted: false });
+                    s.tasks.push(Task::Visit { pos: near, ceil: ceil + gap });
+                }
+                BlendOp::Subtraction | BlendOp::SmoothSubtraction => {
+                    s.tasks.push(Task::Second { first: a, second: b, gap, ceil, subtracted: true });
+                    s.tasks.push(Task::Visit { pos: a, ceil: ceil + m });
+                }
+                BlendOp::Intersection | BlendOp::SmoothIntersection | BlendOp::Xor => {
+                    let ceil = if op == BlendOp::Xor { f64::INFINITY } else { ceil + m };
+                    s.tasks.push(Task::Visit { pos: b, ceil });
+                    s.tasks.push(Task::Visit { pos: a, ceil });
+                }
+            }
+        }
+    }
+
+    /// Evaluates positions `run` of `code` at `c`, a whole subtree in postorder, into
+    /// `s.value` and `s.exact` ([`Tape::node_values`], whose `s.start` it reads).
+    fn run_subtree(&self, code: &[u32], run: std::ops::Range<usize>, c: DVec3, s: &mut Scratch) {
+        for pos in run {
+            match self.instrs[code[pos] as usize] {
+                Instr::Primitive { kind, param, transform, .. } => {
+                    s.value[pos] = self.primitive_value(kind, param, transform, c);
+                    s.exact[pos] = kind.is_exact();
+                }
+                Instr::Blend { op, kernel, param, swapped, .. } => {
+                    let (second, first) = (pos - 1, s.start[pos - 1] as usize - 1);
+                    let (a, b) = if swapped { (second, first) } else { (first, second) };
+                    s.value[pos] = blend(op, kernel, self.params[param as usize], s.value[a], s.value[b]).0;
+                    s.exact[pos] = s.exact[a] && s.exact[b];
+                }
+                Instr::Prune { .. } => {}
+            }
+        }
+    }
+
+    /// The value of `code` at `p` in `f64`, as [`Tape::node_values`] computes it, with no
+    /// record per node: what a beam's step needs. Returns it and the instructions run.
+    pub(super) fn code_value(&self, code: impl IntoIterator<Item = u32>, p: DVec3, s: &mut Scratch) -> (f64, u64) {
+        let stack = &mut s.values;
+        stack.clear();
+        let mut ran = 0;
+        for ix in code {
+            let d = match self.instrs[ix as usize] {
+                Instr::Primitive { kind, param, transform, .. } => self.primitive_value(kind, param, transform, p),
+                Instr::Blend { op, kernel, param, swapped, .. } => {
+                    let (top, second) = (stack.pop(), stack.pop());
+                    #[expect(clippy::expect_used, reason = "the code is a balanced postorder program")]
+                    let (top, second) = (top.expect("balanced code"), second.expect("balanced code"));
+                    let (a, b) = if swapped { (top, second) } else { (second, top) };
+                    blend(op, kernel, self.params[param as usize], a, b).0
+                }
+                Instr::Prune { .. } => continue,
+            };
+            stack.push(d);
+            ran += 1;
+        }
+        (stack.last().copied().unwrap_or(f64::INFINITY), ran)
+    }
+
+    /// The value at `p` of a primitive instruction's parts, in `f64`.
+    fn primitive_value(&self, kind: PrimitiveKind, param: u32, transform: Option<u32>, p: DVec3) -> f64 {
+        let q = &self.params[param as usize..];
+        match transform {
+            None => primitive(kind, v3(p.x, p.y, p.z), q),
+            Some(t) => {
+                let t = &self.transforms[t as usize];
+                // The identity's product is `p` itself (for finite `p`), and the scale 1.
+                if t.translation_only {
+                    let l = p + t.offset;
+                    return primitive(kind, v3(l.x, l.y, l.z), q);
+                }
+                let l = t.matrix * p + t.offset;
+                primitive(kind, v3(l.x, l.y, l.z), q) * t.scale
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use glam::{DVec3, Vec3};
+
+    use crate::compile::Tape;
+    use crate::compile::cells::margin;
+    use crate::compile::tolerance::Tolerance;
+    use crate::compile::walk::Scratch;
+    use crate::scene::{Blend, Bounds, Material, NodeId, Primitive, Scene, Transform};
+
+    /// A balanced tree of smooth unions over `nodes`.
+    fn balanced(s: &mut Scene, nodes: &[NodeId], blend: Blend) -> NodeId {
+        match nodes {
+            [one] => *one,
+            _ => {
+                let (a, b) = nodes.split_at(nodes.len() / 2);
+                let (a, b) = (balanced(s, a, blend), balanced(s, b, blend));
+                s.add_blend(blend, a, b).unwrap()
+            }
+        }
+    }
+
+    /// Eight clusters of sixteen overlapping spheres each, clusters 0.7 apart on a line
+    /// (within the blend's reach of their neighbours),
+    /// in one balanced smooth tree (255 instructions), pruned for 1000 cells of random
+    /// centres over the clusters' line and radii from 0.02 to 1: walking down with the
+    /// instructions' bounding spheres keeps exactly the code that evaluating everything
+    /// keeps, and evaluates under half of it over the small cells (radius under 0.2)
+    /// within 0.14 of a cluster's centre, which need that cluster, its neighbours' near
+    /// spheres and the paths to them.
+    #[test]
+    fn walking_down_by_the_bounds_keeps_what_evaluating_everything_keeps() {
+        let mut s = Scene::new();
+        let m = s.add_material(Material::new(Vec3::ONE)).unwrap();
+        let mut unit = crate::compile::unit_stream(0x6A09_E667_F3BC_C908);
+        let mut spheres = Vec::new();
+        for c in 0..8 {
+            for _ in 0..16 {
+                let at =
+                    Vec3::new(c as f32 * 0.7, 0.0, 0.0) + Vec3::new(unit() as f32, unit() as f32, unit() as f32) * 0.2;
+                let id = s.add_primitive(Primitive::Sphere { radius: 0.1 }, m).unwrap();
+                s.set_transform(id, Transform::from_translation(at)).unwrap();
+                spheres.push(id);
+            }
+        }
+        let root = balanced(&mut s, &spheres, Blend::smooth_union(0.02));
+        s.add_root(root).unwrap();
+        let tape = Tape::compile(&s).unwrap();
+        let mut blind = tape.clone();
+        blind.instr_bounds.iter_mut().for_each(|b| *b = Bounds::UNBOUNDED);
+        let code = tape.unpruned(0);
+        assert_eq!(code.len(), 255);
+        let o = tape.objects[0].bounds;
+        let (m, mut scratch) = (margin(o.center, o.radius), Scratch::default());
+        let (mut ran, mut small) = (0, 0);
+        for _ in 0..1000 {
+            let centre = DVec3::new(2.45 + 3.0 * unit(), 0.3 * unit(), 0.3 * unit());
+            let radius = 0.02 + 0.49 * (unit() + 1.0);
+            let cell = tape.prune_code(&code, centre, radius, m, Tolerance::EXACT, false, &mut scratch);
+            let evaluated = scratch.value.iter().filter(|v| v.is_finite()).count();
+            let all = blind.prune_code(&code, centre, radius, m, Tolerance::EXACT, false, &mut scratch);
+            assert_eq!(cell.code, all.code, "the cell of radius {radius} about {centre}");
+            assert_eq!(cell.value, all.value, "the cell of radius {radius} about {centre}");
+            let in_cluster = (((centre.x + 0.35) / 0.7).fract() - 0.5).abs() < 0.2;
+            if radius < 0.2 && in_cluster {
+                (ran, small) = (ran + evaluated, small + 1);
+            }
+        }
+        assert!(small > 20, "only {small} small cells in clusters");
+        assert!(2 * ran < small * code.len(), "{ran} instructions evaluated over {small} cells of {} each", code.len());
+    }
+}

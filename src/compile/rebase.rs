@@ -27,10 +27,10 @@ impl Tape {
     /// the scene is from the world origin.
     ///
     /// The offsets are folded in f64 here: each transform's offset gains `matrix * origin`,
-    /// untransformed primitives get a shared translation, prune spheres move (and the instructions' bounds), and every
-    /// plane, a world plane since the compile, gets `dot(n, origin)` on its offset. Bounds
-    /// move by `-origin`. The
-    /// instruction stream, its opcodes and the stack depth are unchanged.
+    /// untransformed primitives get a shared translation, prune spheres move, and every
+    /// plane, a world plane since the compile, gets `dot(n, origin)` on its offset. Bounds,
+    /// the instructions' too, move by `-origin`. The instruction stream, its opcodes and
+    /// the stack depth are unchanged.
     pub(crate) fn rebased(&self, origin: DVec3) -> Tape {
         let mut tape = self.clone();
         if origin == DVec3::ZERO {

@@ -73,10 +73,10 @@ impl Tape {
         while let Some(task) = s.tasks.pop() {
             let (pos, ceil) = match task {
                 Task::Visit { pos, ceil } => (pos, ceil),
-                Task::Second { first, second, gap, ceil, subtracted } => {
+                Task::Second { first, second, below, gap, ceil, subtracted } => {
                     // What `keep` gives the second operand, and whether it leaves it out.
                     let ceil = if subtracted { gap - lo(s, first) } else { hi(s, first).min(ceil) + gap };
-                    if below(s, second) <= ceil {
+                    if below <= ceil {
                         s.tasks.push(Task::Visit { pos: second, ceil });
                     }
                     continue;
@@ -105,12 +105,14 @@ impl Tape {
             s.tasks.push(Task::Join { pos, a, b });
             match op {
                 BlendOp::Union | BlendOp::SmoothUnion => {
-                    let (near, far) = if below(s, b) < below(s, a) { (b, a) } else { (a, b) };
-                    s.tasks.push(Task::Second { first: near, second: far, gap, ceil, subtracted: false });
+                    let (ba, bb) = (below(s, a), below(s, b));
+                    let (near, far, below) = if bb < ba { (b, a, ba) } else { (a, b, bb) };
+                    s.tasks.push(Task::Second { first: near, second: far, below, gap, ceil, subtracted: false });
                     s.tasks.push(Task::Visit { pos: near, ceil: ceil + gap });
                 }
                 BlendOp::Subtraction | BlendOp::SmoothSubtraction => {
-                    s.tasks.push(Task::Second { first: a, second: b, gap, ceil, subtracted: true });
+                    let below = below(s, b);
+                    s.tasks.push(Task::Second { first: a, second: b, below, gap, ceil, subtracted: true });
                     s.tasks.push(Task::Visit { pos: a, ceil: ceil + m });
                 }
                 BlendOp::Intersection | BlendOp::SmoothIntersection | BlendOp::Xor => {

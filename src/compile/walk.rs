@@ -24,10 +24,11 @@ pub(super) enum Task {
     /// Evaluate the node at `pos`, which may change harmlessly wherever it lies above
     /// `ceil`.
     Visit { pos: usize, ceil: f64 },
-    /// With the blend's operand `first` evaluated, evaluate `second` unless its sphere
-    /// shows it out of reach: `gap` beyond what `keep` lets matter for a union's (whose
-    /// threshold is `ceil`), or a subtraction's `subtracted` operand.
-    Second { first: usize, second: usize, gap: f64, ceil: f64, subtracted: bool },
+    /// With the blend's operand `first` evaluated, evaluate `second` unless its sphere's
+    /// bound over the cell, `below`, shows it out of reach: `gap` beyond what `keep` lets
+    /// matter for a union's (whose threshold is `ceil`), or a subtraction's `subtracted`
+    /// operand.
+    Second { first: usize, second: usize, below: f64, gap: f64, ceil: f64, subtracted: bool },
     /// Blend operands `a` and `b` into the node at `pos`.
     Join { pos: usize, a: usize, b: usize },
 }

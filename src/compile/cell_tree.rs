@@ -84,17 +84,22 @@ impl Budgets {
 /// ([`FAR_FROM_FLOOR`], [`GAIN`], [`SMALL_CODE`]); in both, where the surface may pass
 /// through it (its bound reaches 0), since the march's last steps run its code exactly,
 /// and away from it while its bound is loose ([`FAR_SPLIT`]), since the march steps on
-/// that bound there. `half` counts what a pruning for half the cell's radius keeps, where
-/// that decides.
-fn pays_to_split(cell: &Pruned, depth: u32, half: impl FnOnce() -> usize) -> bool {
+/// that bound there. `kept(r)` counts what a pruning of the cell's parent code for the
+/// sphere of radius `r` about its centre keeps: the floor at 0, and at half the cell's
+/// radius what its children would keep; each only where it decides, since each costs a
+/// walk of that code.
+fn pays_to_split(cell: &Pruned, depth: u32, mut kept: impl FnMut(f64) -> usize) -> bool {
     let reach = cell.lip * cell.radius;
     let len = cell.code.len();
     if len <= 1 || cell.value >= FAR_SPLIT * reach {
         return false;
     }
-    (depth < JUDGED_DEPTH && len > SMALL_CODE)
-        || (len as f64 > FLOOR_SLACK * cell.floor as f64
-            && (len <= SMALL_CODE || len > FAR_FROM_FLOOR * cell.floor || (half() as f64) < GAIN * len as f64))
+    if depth < JUDGED_DEPTH && len > SMALL_CODE {
+        return true;
+    }
+    let floor = kept(0.0);
+    len as f64 > FLOOR_SLACK * floor as f64
+        && (len <= SMALL_CODE || len > FAR_FROM_FLOOR * floor || (kept(cell.radius * 0.5) as f64) < GAIN * len as f64)
 }
 
 impl Tape {
@@ -147,9 +152,12 @@ impl Tape {
                 // What the cell's ancestors left of the tolerance.
                 let (m, parent) = (margins[c.object], &parents[c.parent]);
                 let (eps, last) = (tolerances[c.object].less(parent.error), depth == CELL_DEPTH);
-                let mut cell = self.prune_code(&parent.code, c.centre, radius, m, eps, !last, s);
-                cell.split =
-                    !last && pays_to_split(&cell, depth, || self.count_kept(&parent.code, radius * 0.5, m, eps, s));
+                let mut cell = self.prune_code(&parent.code, c.centre, radius, m, eps, s);
+                cell.split = !last
+                    && pays_to_split(&cell, depth, |r| {
+                        // The floor, for the centre alone, needs no margin.
+                        self.count_kept(&parent.code, r, if r > 0.0 { m } else { 0.0 }, eps, s)
+                    });
                 cell
             });
             // Which cells split, near the surface and longest code first, within the budgets.

@@ -111,9 +111,6 @@ pub(super) struct Pruned {
     pub value: f64,
     pub lip: f64,
     pub radius: f64,
-    /// The instructions that a tolerant pruning for the centre alone keeps: about what
-    /// a perfect pruning would run there.
-    pub floor: usize,
     /// Whether the cell gains from splitting (`compile::cell_tree`).
     pub split: bool,
 }
@@ -191,7 +188,7 @@ impl Tape {
         if code.is_empty() {
             return code;
         }
-        let mut kept = self.prune_code(&code, p, 0.0, 0.0, Tolerance::EXACT, false, &mut Scratch::default()).code;
+        let mut kept = self.prune_code(&code, p, 0.0, 0.0, Tolerance::EXACT, &mut Scratch::default()).code;
         kept.retain(|&i| matches!(self.instrs[i as usize], Instr::Primitive { .. }));
         kept
     }
@@ -199,9 +196,7 @@ impl Tape {
     /// Prunes `code` (indices into the instructions: a postorder program of one value)
     /// for the sphere of `radius` around `center` (the point alone where `radius` is 0:
     /// its values are exact there, bound primitives' too), within the tolerance `eps`
-    /// (exactly where it is 0). With `floor`, also counts the instructions that a tolerant
-    /// pruning for the centre alone keeps.
-    #[expect(clippy::too_many_arguments, reason = "one cell's pruning, each argument a different part of it")]
+    /// (exactly where it is 0). Leaves in `s` the node values, for [`Tape::count_kept`].
     pub(super) fn prune_code(
         &self,
         code: &[u32],
@@ -209,19 +204,19 @@ impl Tape {
         radius: f64,
         m: f64,
         eps: Tolerance,
-        floor: bool,
         s: &mut Scratch,
     ) -> Pruned {
         let n = code.len();
         self.node_values(code, center, radius, m, s);
-        let floor = if floor { self.count_kept(code, 0.0, 0.0, eps, s) } else { 0 };
         let (value, lip) = (s.value[n - 1], if s.exact[n - 1] { 1.0 } else { f64::INFINITY });
         let (code, error) = self.tolerant(code, radius, m, eps, s);
-        Pruned { code, error, value, lip, radius, floor, split: false }
+        Pruned { code, error, value, lip, radius, split: false }
     }
 
     /// The instructions of `code` that a tolerant pruning within `eps` for the sphere of
-    /// `radius` keeps, from the values that [`Tape::node_values`] left in `s`.
+    /// `radius` keeps (the floor where `radius` is 0: about what a perfect pruning would
+    /// run at the centre), from the values that [`Tape::node_values`] left in `s` for a
+    /// sphere at least as large.
     pub(super) fn count_kept(&self, code: &[u32], radius: f64, m: f64, eps: Tolerance, s: &mut Scratch) -> usize {
         let _ = self.mark_kept(code, radius, m, eps, s);
         s.keep.iter().filter(|k| **k).count()
@@ -232,7 +227,11 @@ impl Tape {
     /// where the tolerant walk's proof fails, within [`RETRY_SHARE`] of `eps`, and where
     /// that fails too, exactly.
     fn tolerant(&self, code: &[u32], radius: f64, m: f64, eps: Tolerance, s: &mut Scratch) -> (Vec<u32>, Tolerance) {
-        let kept = |s: &Scratch| code.iter().zip(&s.keep).filter(|(_, k)| **k).map(|(c, _)| *c).collect();
+        let kept = |s: &Scratch| {
+            let mut kept = Vec::with_capacity(s.keep.iter().filter(|k| **k).count());
+            kept.extend(code.iter().zip(&s.keep).filter(|(_, k)| **k).map(|(c, _)| *c));
+            kept
+        };
         for eps in [eps, eps.times(RETRY_SHARE)] {
             if eps.value > 0.0 {
                 let Some(weight) = self.mark_kept(code, radius, m, eps, s) else { return (kept(s), Tolerance::EXACT) };
@@ -364,7 +363,7 @@ mod tests {
         assert_eq!(code.len(), 5);
         let o = tape.objects[0].bounds;
         let (m, mut scratch) = (margin(o.center, o.radius), Scratch::default());
-        let pruned = tape.prune_code(&code, DVec3::ZERO, 0.1, m, Tolerance::EXACT, false, &mut scratch).code;
+        let pruned = tape.prune_code(&code, DVec3::ZERO, 0.1, m, Tolerance::EXACT, &mut scratch).code;
         assert_eq!((pruned.len(), tape.primitives(&pruned)), (3, 2), "{pruned:?} of {code:?}");
         let mut unit = crate::compile::unit_stream(0x2545_F491_4F6C_DD1D);
         for _ in 0..2000 {

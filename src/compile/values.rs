@@ -42,19 +42,15 @@ impl Tape {
         s.exact.clear();
         s.exact.resize(n, true);
         s.start.clear();
-        s.stack.clear();
+        s.start.reserve(n);
         for (pos, &ix) in code.iter().enumerate() {
+            // A blend's subtree starts where its first operand's does, which ends just
+            // before its second operand's subtree.
             let start = match self.instrs[ix as usize] {
-                Instr::Blend { .. } => {
-                    s.stack.pop();
-                    #[expect(clippy::expect_used, reason = "the code is a balanced postorder program")]
-                    let first = s.stack.pop().expect("balanced code");
-                    s.start[first] as usize
-                }
-                _ => pos,
+                Instr::Blend { .. } => s.start[s.start[pos - 1] as usize - 1],
+                _ => pos as u32,
             };
-            s.start.push(start as u32);
-            s.stack.push(pos);
+            s.start.push(start);
         }
         if n < BOUNDED_CODE {
             return self.run_subtree(code, 0..n, c, s);
@@ -245,9 +241,9 @@ mod tests {
         for _ in 0..1000 {
             let centre = DVec3::new(2.45 + 3.0 * unit(), 0.3 * unit(), 0.3 * unit());
             let radius = 0.02 + 0.49 * (unit() + 1.0);
-            let cell = tape.prune_code(&code, centre, radius, m, Tolerance::EXACT, false, &mut scratch);
+            let cell = tape.prune_code(&code, centre, radius, m, Tolerance::EXACT, &mut scratch);
             let evaluated = scratch.value.iter().filter(|v| v.is_finite()).count();
-            let all = blind.prune_code(&code, centre, radius, m, Tolerance::EXACT, false, &mut scratch);
+            let all = blind.prune_code(&code, centre, radius, m, Tolerance::EXACT, &mut scratch);
             assert_eq!(cell.code, all.code, "the cell of radius {radius} about {centre}");
             assert_eq!(cell.value, all.value, "the cell of radius {radius} about {centre}");
             let in_cluster = (((centre.x + 0.35) / 0.7).fract() - 0.5).abs() < 0.2;

@@ -43,7 +43,6 @@ pub(super) struct Scratch {
     /// Per position: where the node's subtree starts.
     pub start: Vec<u32>,
     pub keep: Vec<bool>,
-    pub stack: Vec<usize>,
     pub tasks: Vec<Task>,
     /// The value stack of [`Tape::code_value`].
     pub values: Vec<f64>,

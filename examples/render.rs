@@ -4,7 +4,7 @@
 //! cargo run --release --example render -- examples/scenes/showcase.json -o showcase.png \
 //!     [--depth depth.exr] [--width W --height H] [--device auto|gpu|cpu] [--stats-json stats.json]
 //!     [--kernel specialised|generic|generated] [--no-cull] [--without STAGE,...] [--repeat N]
-//!     [--heatmap steps|evals FILE.png]
+//!     [--heatmap steps|evals FILE.png] [--region X,Y,W,H]
 //! ```
 
 use std::path::{Path, PathBuf};
@@ -14,8 +14,8 @@ use std::time::Instant;
 use clap::{Parser, ValueEnum};
 use sdfmarch::compile::Tape;
 use sdfmarch::gpu::{KernelKind, Renderer};
-use sdfmarch::scene::{SceneFile, Stage};
-use sdfmarch::{Counter, Error, FileError, GpuError, SceneError};
+use sdfmarch::scene::{Region, SceneFile, Stage};
+use sdfmarch::{AutoRenderer, Counter, FileError, SceneError};
 
 /// The culling stages by name, for `--without`.
 fn stage_parser() -> impl clap::builder::TypedValueParser<Value = Stage> {
@@ -89,13 +89,19 @@ pub struct Args {
     /// false-colour PNG: `--heatmap steps FILE.png`.
     #[arg(long, num_args = 2, value_names = ["steps|evals", "FILE"])]
     heatmap: Option<Vec<String>>,
+    /// Render only the window of W x H pixels from column X and row Y of the image, into
+    /// files of the window's size, whose pixels are the whole image's there, bit for bit:
+    /// windows rendered by separate processes or machines paste into the whole image.
+    #[arg(long, value_name = "X,Y,W,H")]
+    region: Option<Region>,
     /// Render this many times and report the last: later renders are warm (drivers such
     /// as lavapipe compile the kernel at its first dispatch).
     #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u32).range(1..=100))]
     repeat: u32,
     /// Also count, on the CPU path, the primitives that can change the field at each
     /// primary step, averaged (`floor_per_step`: what a perfect pruning would evaluate),
-    /// in the printed line and the JSON statistics. It renders once more to count them.
+    /// in the printed line and the JSON statistics. It renders the whole image once more
+    /// to count them.
     #[arg(long)]
     floor: bool,
     /// Write render statistics as JSON, with the scene's compile time beside them
@@ -235,58 +241,32 @@ pub fn run(args: Args) -> sdfmarch::Result<()> {
     file.settings.shading &= !args.depth_only;
     file.settings.refine &= !args.no_refine;
     file.settings.validate()?;
+    let region = args.region.unwrap_or(Region::whole(&file.settings));
+    region.check(&file.settings)?;
     let start = Instant::now();
     let tape = Tape::compile(&file.scene)?;
     let compile_ms = start.elapsed().as_secs_f64() * 1e3;
-    let gpu = match args.device {
-        Device::Cpu => None,
-        Device::Gpu => Some(Renderer::headless()?),
-        Device::Auto => match Renderer::headless() {
-            Ok(r) if r.is_software() => {
-                eprintln!(
-                    "device: the CPU path, since the only adapter, {}, is a software one (--device gpu uses it)",
-                    r.adapter_name()
-                );
-                None
-            }
-            Ok(r) => {
-                eprintln!("device: the hardware adapter");
-                Some(r)
-            }
-            Err(e @ Error::Gpu(GpuError::NoAdapter(_) | GpuError::RequestDevice(_))) => {
-                eprintln!("device: the CPU path, since there is no adapter: {e}");
-                None
-            }
-            Err(Error::Gpu(e @ GpuError::Unsupported { .. })) => {
-                eprintln!("device: the CPU path, since {e}");
-                None
-            }
-            Err(e) => return Err(e),
-        },
-    };
-    let frame = match gpu {
-        Some(mut renderer) => {
-            eprintln!("adapter: {}", renderer.adapter_name());
-            renderer.set_kernel(match args.kernel {
-                Kernel::Specialised => KernelKind::Specialised,
-                Kernel::Generic => KernelKind::Generic,
-                Kernel::Generated => KernelKind::Generated,
-            });
-            renderer.upload(&tape)?;
-            let mut frame = renderer.render(&file.camera, &file.lighting, &file.settings)?;
-            for _ in 1..args.repeat {
-                frame = renderer.render(&file.camera, &file.lighting, &file.settings)?;
-            }
-            frame
-        }
-        None => {
-            let mut frame = sdfmarch::cpu::render::<f32>(&tape, &file.camera, &file.lighting, &file.settings)?;
-            for _ in 1..args.repeat {
-                frame = sdfmarch::cpu::render::<f32>(&tape, &file.camera, &file.lighting, &file.settings)?;
-            }
-            frame
+    let mut renderer = match args.device {
+        Device::Cpu => AutoRenderer::cpu(),
+        Device::Gpu => AutoRenderer::from(Renderer::headless()?),
+        Device::Auto => {
+            let auto = AutoRenderer::new()?;
+            eprintln!("device: {}", auto.choice());
+            auto
         }
     };
+    if let Some(gpu) = renderer.gpu() {
+        gpu.set_kernel(match args.kernel {
+            Kernel::Specialised => KernelKind::Specialised,
+            Kernel::Generic => KernelKind::Generic,
+            Kernel::Generated => KernelKind::Generated,
+        });
+    }
+    renderer.upload(&tape)?;
+    let mut frame = renderer.render_region(&file.camera, &file.lighting, &file.settings, region)?;
+    for _ in 1..args.repeat {
+        frame = renderer.render_region(&file.camera, &file.lighting, &file.settings, region)?;
+    }
     frame.save_png(png.temp.path())?;
     if let Some(out) = &depth {
         frame.save_depth_exr(out.temp.path())?;
@@ -300,17 +280,8 @@ pub fn run(args: Args) -> sdfmarch::Result<()> {
         false => None,
     };
     eprintln!(
-        "{}: {}x{}, {} hits, {:.1} steps/pixel, {:.0} node evals/pixel{}, {:.1} ms compile, {:.1} ms wall{}",
-        s.device,
-        s.width,
-        s.height,
-        s.hits,
-        s.steps_per_pixel,
-        s.node_evals_per_pixel.unwrap_or(f64::NAN),
-        floor.map(|f| format!(" (a floor of {f:.2} primitives a step)")).unwrap_or_default(),
-        compile_ms,
-        s.wall_ms,
-        s.gpu_ms.map(|g| format!(", {g:.2} ms GPU")).unwrap_or_default()
+        "{s}; {compile_ms:.1} ms compile{}",
+        floor.map(|f| format!("; a floor of {f:.2} primitives a step")).unwrap_or_default()
     );
     if tape.capped_cells() > 0 {
         eprintln!(

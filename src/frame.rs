@@ -74,6 +74,48 @@ pub struct RenderStats {
     pub gpu_ms: Option<f64>,
 }
 
+/// One line: the path (and adapter), the size, the hits, the counters per pixel and the
+/// times, with the pixels out of steps where there are any.
+///
+/// ```
+/// # fn main() -> sdfmarch::Result<()> {
+/// # use sdfmarch::compile::Tape;
+/// # use sdfmarch::glam::Vec3;
+/// # use sdfmarch::scene::{Camera, Lighting, Material, Primitive, RenderSettings, Scene};
+/// # let mut scene = Scene::new();
+/// # let m = scene.add_material(Material::new(Vec3::ONE))?;
+/// # let ball = scene.add_primitive(Primitive::Sphere { radius: 1.0 }, m)?;
+/// # scene.add_root(ball)?;
+/// # let tape = Tape::compile(&scene)?;
+/// # let camera = Camera::perspective_degrees(Vec3::new(0.0, 0.0, 5.0), Vec3::ZERO, 45.0);
+/// # let settings = RenderSettings { width: 16, height: 16, ..RenderSettings::default() };
+/// let frame = sdfmarch::cpu::render::<f32>(&tape, &camera, &Lighting::default(), &settings)?;
+/// println!("{}", frame.stats); // cpu-f32: 16x16, ... hits, ... steps/pixel, ...
+/// assert!(frame.stats.to_string().starts_with("cpu-f32: 16x16, "));
+/// # Ok(())
+/// # }
+/// ```
+impl std::fmt::Display for RenderStats {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "{}", self.device)?;
+        if let Some(adapter) = &self.adapter {
+            write!(f, " ({adapter})")?;
+        }
+        write!(f, ": {}x{}, {} hits, {:.1} steps/pixel", self.width, self.height, self.hits, self.steps_per_pixel)?;
+        if let Some(evals) = self.node_evals_per_pixel {
+            write!(f, ", {evals:.1} node evals/pixel")?;
+        }
+        write!(f, ", {:.1} ms wall", self.wall_ms)?;
+        if let Some(gpu) = self.gpu_ms {
+            write!(f, ", {gpu:.2} ms GPU")?;
+        }
+        if self.out_of_steps > 0 {
+            write!(f, ", {} pixels out of steps", self.out_of_steps)?;
+        }
+        Ok(())
+    }
+}
+
 /// A rendered image with its depth and, where the path produces them, normals and
 /// material ids. Pixels are row-major from the top left.
 #[derive(Clone, Debug)]
@@ -208,4 +250,49 @@ impl Frame {
 #[cfg(feature = "png")]
 fn image_error(path: &Path, source: image::ImageError) -> crate::Error {
     crate::FileError::Image { path: path.display().to_string(), source }.into()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::RenderStats;
+
+    /// Stats of a GPU render with every optional count, written out by hand.
+    fn gpu_stats() -> RenderStats {
+        RenderStats {
+            device: "gpu".into(),
+            adapter: Some("llvmpipe (Vulkan)".into()),
+            width: 640,
+            height: 480,
+            hits: 123_456,
+            out_of_steps: 0,
+            steps_per_pixel: 12.345,
+            node_evals_per_pixel: Some(40.25),
+            beam_steps_per_pixel: Some(1.0),
+            beam_evals_per_pixel: Some(2.0),
+            kernel: Some("specialised".into()),
+            tiles: Some(300),
+            objects_per_tile: Some(1.5),
+            visible_objects: Some(7),
+            wall_ms: 81.26,
+            gpu_ms: Some(9.875),
+        }
+    }
+
+    /// The line names the path and adapter, the size, the hits, both counters, both
+    /// times, and the pixels out of steps only where there are some.
+    #[test]
+    fn stats_read_as_one_line() {
+        let mut s = gpu_stats();
+        assert_eq!(
+            s.to_string(),
+            "gpu (llvmpipe (Vulkan)): 640x480, 123456 hits, 12.3 steps/pixel, 40.2 node evals/pixel, 81.3 ms wall, \
+             9.88 ms GPU"
+        );
+        (s.adapter, s.gpu_ms, s.node_evals_per_pixel, s.out_of_steps) = (None, None, None, 17);
+        s.device = "cpu-f32".into();
+        assert_eq!(
+            s.to_string(),
+            "cpu-f32: 640x480, 123456 hits, 12.3 steps/pixel, 81.3 ms wall, 17 pixels out of steps"
+        );
+    }
 }

@@ -88,6 +88,8 @@ macro_rules! internal_fn {
     };
 }
 
+#[cfg(feature = "cpu")]
+pub mod auto;
 pub mod compile;
 #[cfg(feature = "cpu")]
 pub mod cpu;
@@ -103,6 +105,8 @@ mod march;
 mod real;
 pub mod scene;
 
+#[cfg(feature = "cpu")]
+pub use auto::AutoRenderer;
 pub use error::{Error, FileError, GpuError, Result, SceneError, TargetError};
 #[cfg(feature = "exr")]
 pub use exr;

@@ -155,6 +155,18 @@ pub fn v3<T>(x: T, y: T, z: T) -> V3<T> {
     V3 { x, y, z }
 }
 
+impl From<glam::Vec3> for V3<f32> {
+    fn from(v: glam::Vec3) -> Self {
+        v3(v.x, v.y, v.z)
+    }
+}
+
+impl From<glam::DVec3> for V3<f64> {
+    fn from(v: glam::DVec3) -> Self {
+        v3(v.x, v.y, v.z)
+    }
+}
+
 /// A `glam` vector (a colour or direction of the lighting) in precision `T`.
 pub(crate) fn from_vec3<T: Real>(v: glam::Vec3) -> V3<T> {
     v3(T::of(v.x as f64), T::of(v.y as f64), T::of(v.z as f64))

@@ -3,12 +3,13 @@
 //! inside.
 
 mod common;
+use common::Rng;
 use common::naive::node_ref;
 use common::scenes::{material, random_scene};
-use common::{Rng, tape_distance};
 
 use glam::{DVec3, Vec3};
 use sdfmarch::compile::Tape;
+use sdfmarch::cpu::distance;
 use sdfmarch::scene::{Blend, BlendOp, NodeId, NodeKind, Primitive, Scene, SmoothKernel, Transform};
 
 /// Every node's bounding sphere (and the scene's) contains every sampled point where the naive distance is <= 0.
@@ -31,7 +32,7 @@ fn bounds_contain_the_surface() {
         assert!(b.radius.is_finite() && b.radius > 0.0);
         for _ in 0..300 {
             let p = b.center + rng.dvec(1.2 * b.radius);
-            if tape_distance(&tape, p) <= 0.0 {
+            if distance(&tape, p) <= 0.0 {
                 inside_total += 1;
                 assert!((p - b.center).length() <= b.radius + 1e-9, "scene {s}: {p} inside, outside {b:?}");
             }
@@ -90,7 +91,7 @@ fn assert_every_node_contained(scene: &Scene, what: &str) {
                 for r in 0..n_r {
                     let rho = b.radius * (0.3 + 1.7 * r as f64 / (n_r - 1) as f64);
                     let p = b.center + u * rho;
-                    if tape_distance(&tape, p) <= 0.0 {
+                    if distance(&tape, p) <= 0.0 {
                         assert!(
                             rho <= b.radius + 1e-9,
                             "{what}: node {id} is inside at {p}, {rho} from the centre of {b:?}"

@@ -370,7 +370,7 @@ fn visible_objects_are_the_distinct_listed_ones() {
 fn first_contact(tape: &Tape, o: glam::DVec3, d: glam::DVec3, (cone, flat): (f64, f64), far: f64) -> Option<f64> {
     let mut t = 0.0;
     while t < far {
-        let g = common::tape_distance(tape, o + d * t) - (cone * t + flat);
+        let g = sdfmarch::cpu::distance(tape, o + d * t) - (cone * t + flat);
         if g < 1e-9 {
             return Some(t);
         }

@@ -9,10 +9,11 @@ mod common;
 
 use common::agree::{ROUNDING, assert_agree};
 use common::scenes::sample_primitive;
-use common::{settings, tape_distance};
+use common::settings;
 use glam::{DVec3, Quat, Vec3};
 use proptest::prelude::*;
 use sdfmarch::compile::Tape;
+use sdfmarch::cpu::distance;
 use sdfmarch::gpu::{Kernel, KernelKey, KernelKind};
 use sdfmarch::scene::{
     BlendOp, Camera, Lighting, Material, NodeId, PrimitiveKind, RenderSettings, Scene, SceneFile, SmoothKernel,
@@ -122,7 +123,7 @@ fn check_cpu(tree: &Tree) -> Tape {
     let mut rng = common::Rng::new(tape.len() as u64);
     for _ in 0..64 {
         let p = DVec3::new(rng.range(-4.0, 4.0), rng.range(-4.0, 4.0), rng.range(-4.0, 4.0));
-        let (d, w) = (tape_distance(&tape, p), tape_distance(&written, p));
+        let (d, w) = (distance(&tape, p), distance(&written, p));
         assert!((d - w).abs() <= 1e-9 * (1.0 + w.abs()), "at {p}: {d} against {w} as written");
     }
     let file =

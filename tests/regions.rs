@@ -33,7 +33,7 @@ fn unions_compile_to_the_same_objects_however_written() {
         let p = rng.dvec(1.5);
         let exact =
             (0..1024).map(|i| (p - DVec3::new(lin(i % 32), lin(i / 32), 0.0)).length()).fold(f64::INFINITY, f64::min);
-        let d = sdfmarch::cpu::distance::<f64>(&tapes[0], v3(p.x, p.y, p.z));
+        let d = sdfmarch::cpu::distance(&tapes[0], p);
         assert!((d - (exact - 0.05)).abs() < 1e-6, "at {p}: {d} vs {}", exact - 0.05);
     }
 }
@@ -66,11 +66,11 @@ fn opened_unions_keep_their_frames_and_tie_rule() {
     for _ in 0..200 {
         let p = rng.dvec(4.0);
         let exact = ((p - center_ab).length() - 1.0).min((p - center_ba).length() - 0.5);
-        let d = sdfmarch::cpu::distance::<f64>(&tape, v3(p.x, p.y, p.z));
+        let d = sdfmarch::cpu::distance(&tape, p);
         // The union's rotation is an f32 quaternion.
         assert!((d - exact).abs() < 1e-6, "at {p}: {d} vs {exact}");
     }
-    let material = |p: DVec3| sdfmarch::cpu::sample::<f64>(&tape, v3(p.x, p.y, p.z)).material;
+    let material = |p: DVec3| sdfmarch::cpu::sample(&tape, p).material;
     assert_eq!(material(center_ab), red.index() as u32, "the first operand of `ab` is red");
     assert_eq!(material(center_ba), blue.index() as u32, "the first operand of `ba` is blue");
 }

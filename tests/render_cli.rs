@@ -145,3 +145,63 @@ fn outputs_are_written_all_or_none() {
     assert_eq!(stats["steps_per_pixel"].as_f64(), Some(frame.stats.steps_per_pixel), "{stats}");
     assert_eq!(stats["device"].as_str(), Some("cpu-f32"), "{stats}");
 }
+
+/// Set in the child processes of `windows_rendered_by_separate_processes_paste_into_the_image`:
+/// the render command's arguments, one to a line.
+const CHILD_ARGS: &str = "SDFMARCH_RENDER_CHILD_ARGS";
+
+/// The depth plane of an EXR the render command wrote, with its size.
+fn read_depth(path: &Path) -> (usize, usize, Vec<f32>) {
+    let image = exr::prelude::read_first_flat_layer_from_file(path).expect("an EXR");
+    let layer = &image.layer_data;
+    let z = layer.channel_data.list.iter().find(|c| c.name.eq("Z")).expect("a Z channel");
+    match &z.sample_data {
+        exr::prelude::FlatSamples::F32(z) => (layer.size.0, layer.size.1, z.clone()),
+        other => panic!("Z holds {other:?}, not f32"),
+    }
+}
+
+/// Three windows of uneven sizes, each rendered by a process of its own with `--region`,
+/// paste into the whole 64 x 48 image that another process renders: colour and depth bit
+/// for bit. Each window's files have the window's size. The processes are this test
+/// binary run again on this test alone, which renders the arguments it is given.
+#[test]
+fn windows_rendered_by_separate_processes_paste_into_the_image() {
+    if let Ok(args) = std::env::var(CHILD_ARGS) {
+        return render(&args.lines().collect::<Vec<_>>()).expect("the child's render");
+    }
+    let d = dir("windows");
+    let me = std::env::current_exe().unwrap();
+    let run = |name: &str, region: Option<[u32; 4]>| {
+        let (png, exr) = (d.join(format!("{name}.png")), d.join(format!("{name}.exr")));
+        let mut args =
+            vec![showcase(), "-o".into(), png.display().to_string(), "--depth".into(), exr.display().to_string()];
+        args.extend(["--device", "cpu", "--width", "64", "--height", "48"].map(String::from));
+        if let Some([x, y, w, h]) = region {
+            args.extend(["--region".into(), format!("{x},{y},{w},{h}")]);
+        }
+        let status = std::process::Command::new(&me)
+            .args(["--exact", "windows_rendered_by_separate_processes_paste_into_the_image", "--test-threads", "1"])
+            .env(CHILD_ARGS, args.join("\n"))
+            .stdout(std::process::Stdio::null())
+            .status()
+            .unwrap();
+        assert!(status.success(), "the render of {name}");
+        (sdfmarch::image::open(&png).expect("a PNG").to_rgba8(), read_depth(&exr))
+    };
+    let (color, (w, h, depth)) = run("whole", None);
+    assert_eq!((w, h, color.dimensions()), (64, 48, (64, 48)));
+    let windows = [[0, 0, 23, 48], [23, 0, 41, 17], [23, 17, 41, 31]];
+    let (mut pasted, mut pasted_depth) = (sdfmarch::image::RgbaImage::new(64, 48), vec![f32::NAN; 64 * 48]);
+    for (k, [x, y, ww, wh]) in windows.into_iter().enumerate() {
+        let (c, (cw, ch, z)) = run(&format!("window{k}"), Some([x, y, ww, wh]));
+        assert_eq!((cw, ch, c.dimensions()), (ww as usize, wh as usize, (ww, wh)), "window {k}'s files");
+        for (px, py, p) in c.enumerate_pixels() {
+            pasted.put_pixel(x + px, y + py, *p);
+            pasted_depth[((y + py) * 64 + x + px) as usize] = z[(py * ww + px) as usize];
+        }
+    }
+    assert!(pasted == color, "the windows' colours paste into the image's");
+    let same = pasted_depth.iter().zip(&depth).all(|(a, b)| a.to_bits() == b.to_bits());
+    assert!(same, "the windows' depths paste into the image's");
+}

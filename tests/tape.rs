@@ -3,14 +3,14 @@
 //! and its reported features.
 
 mod common;
+use common::Rng;
 use common::naive::scene_ref;
 use common::reference::{box_ref, reference_at};
 use common::scenes::{material, random_scene, random_shape, random_transform};
-use common::{Rng, tape_distance};
 
 use glam::{DQuat, DVec3, Quat, Vec3};
 use sdfmarch::compile::{Instr, Tape};
-use sdfmarch::cpu::{sample, v3};
+use sdfmarch::cpu::{distance, sample};
 use sdfmarch::scene::{
     Blend, BlendOp, Material, MaterialId, NodeId, Primitive, PrimitiveKind, Scene, SmoothKernel, Transform,
 };
@@ -46,7 +46,7 @@ fn right_deep_chain_has_depth_two() {
         let expected = (0..1000)
             .map(|i| (p - DVec3::new((i as f32 * 0.01) as f64, 0.0, 0.0)).length() - 0.5)
             .fold(f64::INFINITY, f64::min);
-        assert!((tape_distance(&tape, p) - expected).abs() <= 1e-12, "{p}");
+        assert!((distance(&tape, p) - expected).abs() <= 1e-12, "{p}");
     }
 }
 
@@ -69,7 +69,7 @@ fn left_deep_chains_have_depth_two() {
             let mut rng = Rng::new(1);
             for _ in 0..20 {
                 let p = rng.dvec(2.0);
-                let (d, e) = (tape_distance(&tape, p), scene_ref(&scene, p));
+                let (d, e) = (distance(&tape, p), scene_ref(&scene, p));
                 assert!((d - e).abs() <= 1e-9, "{op:?} right_deep={right_deep} at {p}: {d} vs {e}");
             }
         }
@@ -95,7 +95,7 @@ fn as_written_keeps_the_written_order() {
         let p = rng.dvec(2.5);
         let e = scene_ref(&scene, p);
         for (what, tape) in [("shallow", &shallow), ("as written", &written)] {
-            let d = tape_distance(tape, p);
+            let d = distance(tape, p);
             assert!((d - e).abs() <= 1e-9, "{what} at {p}: {d} vs {e}");
         }
     }
@@ -151,7 +151,7 @@ fn order_follows_sethi_ullman_not_height() {
         let mut rng = Rng::new(11);
         for _ in 0..200 {
             let p = rng.dvec(3.0) + DVec3::new(2.0, 0.5, 0.0);
-            assert!((tape_distance(&tape, p) - scene_ref(&scene, p)).abs() <= 1e-12, "at {p}");
+            assert!((distance(&tape, p) - scene_ref(&scene, p)).abs() <= 1e-12, "at {p}");
         }
     }
 }
@@ -171,7 +171,7 @@ fn random_scenes_match_naive_recursion() {
         swapped_seen += tape.instrs().iter().filter(|i| matches!(i, Instr::Blend { swapped: true, .. })).count();
         for _ in 0..100 {
             let p = rng.dvec(3.0);
-            let (d, e) = (tape_distance(&tape, p), scene_ref(&scene, p));
+            let (d, e) = (distance(&tape, p), scene_ref(&scene, p));
             assert!(
                 d == e || (d - e).abs() <= 1e-9 * (1.0 + e.abs()),
                 "scene {s} at {p}: tape {d}, naive {e}\n{scene:#?}"
@@ -220,9 +220,9 @@ fn swapped_subtraction_is_still_a_minus_b() {
                 .fold(f64::INFINITY, f64::min);
             let expected = if subtrahend_deep { ds.max(-db) } else { db.max(-ds) };
             assert!(
-                (tape_distance(&tape, p) - expected).abs() <= 1e-12,
+                (distance(&tape, p) - expected).abs() <= 1e-12,
                 "deep={subtrahend_deep} at {p}: {} vs {expected} (sphere {ds}, boxes {db})",
-                tape_distance(&tape, p)
+                distance(&tape, p)
             );
         }
     }
@@ -256,7 +256,7 @@ fn transformed_primitive_is_rescaled_local_distance() {
         for _ in 0..200 {
             let p = rng.dvec(4.0);
             let expected = reference_at(&shape, undo(&t, p)) * t.scale as f64;
-            assert!((tape_distance(&tape, p) - expected).abs() <= 1e-9, "{shape:?} {t:?} at {p}");
+            assert!((distance(&tape, p) - expected).abs() <= 1e-9, "{shape:?} {t:?} at {p}");
         }
     }
 }
@@ -295,7 +295,7 @@ fn nested_transforms_compose() {
             let k = 0.3f32 as f64;
             let h = (4.0 * k - (da - db).abs()).max(0.0) / (4.0 * k);
             let expected = (da.min(db) - h * h * k) * tp.scale as f64 * tq.scale as f64;
-            assert!((tape_distance(&tape, p) - expected).abs() <= 1e-9 * (1.0 + expected.abs()), "at {p}");
+            assert!((distance(&tape, p) - expected).abs() <= 1e-9 * (1.0 + expected.abs()), "at {p}");
         }
     }
 }
@@ -320,8 +320,8 @@ fn multiple_roots_are_their_union() {
         let ds: Vec<f64> = centres.iter().map(|c| (p - c.as_dvec3()).length() - 0.5).collect();
         let (nearest, d) =
             ds.iter().enumerate().fold((0, f64::INFINITY), |b, (i, &d)| if d < b.1 { (i, d) } else { b });
-        assert_eq!(tape_distance(&tape, p), d);
-        assert_eq!(sample::<f64>(&tape, v3(p.x, p.y, p.z)).material, ms[nearest].index() as u32);
+        assert_eq!(distance(&tape, p), d);
+        assert_eq!(sample(&tape, p).material, ms[nearest].index() as u32);
     }
     // No roots is an error, not an empty tape.
     assert!(matches!(Tape::compile(&Scene::new()), Err(Error::Scene(SceneError::NoRoots))));
@@ -362,13 +362,13 @@ fn shape_minus_itself_is_left_out() {
                 assert_eq!(tb.len(), 1, "{what}");
                 for _ in 0..500 {
                     let p = rng.dvec(2.5);
-                    assert_eq!(tape_distance(&tb, p), (p - DVec3::new(1.5, 0.0, 0.0)).length() - 0.5, "{what} at {p}");
+                    assert_eq!(distance(&tb, p), (p - DVec3::new(1.5, 0.0, 0.0)).length() - 0.5, "{what} at {p}");
                 }
             } else {
                 assert_eq!((ta.len(), tb.len()), (3, 5), "{what}");
                 for _ in 0..500 {
                     let p = rng.dvec(2.5);
-                    assert!((tape_distance(&tb, p) - scene_ref(&beside, p)).abs() <= 1e-6, "{what} at {p}");
+                    assert!((distance(&tb, p) - scene_ref(&beside, p)).abs() <= 1e-6, "{what} at {p}");
                 }
             }
         }

@@ -176,29 +176,33 @@ fn pop<V>(stack: &mut Vec<V>) -> V {
 }
 
 /// The signed distance of the compiled scene at `p`, in precision `T`: what a collision
-/// or picking query needs, on the CPU.
+/// or picking query needs, on the CPU. `p` is a `glam::Vec3` for `f32`, a
+/// `glam::DVec3` for `f64`, or the crate's own [`V3`] of either.
 ///
 /// ```
 /// use sdfmarch::compile::Tape;
-/// use sdfmarch::cpu::{distance, v3};
-/// use sdfmarch::glam::Vec3;
-/// use sdfmarch::scene::{Material, Primitive, Scene};
+/// use sdfmarch::cpu::distance;
+/// use sdfmarch::glam::{DVec3, Vec3};
+/// use sdfmarch::scene::{Material, Primitive, Scene, Transform};
 ///
 /// # fn main() -> sdfmarch::Result<()> {
 /// let mut scene = Scene::new();
 /// let m = scene.add_material(Material::new(Vec3::ONE))?;
 /// let ball = scene.add_primitive(Primitive::Sphere { radius: 1.0 }, m)?;
+/// scene.set_transform(ball, Transform::from_translation(Vec3::Y))?;
 /// scene.add_root(ball)?;
 /// let tape = Tape::compile(&scene)?;
-/// assert_eq!(distance::<f64>(&tape, v3(0.0, 3.0, 0.0)), 2.0);
+/// assert_eq!(distance(&tape, DVec3::new(0.0, 4.0, 0.0)), 2.0);
+/// assert_eq!(distance(&tape, Vec3::new(0.0, 1.0, -0.25)), -0.75);
 /// # Ok(())
 /// # }
 /// ```
-pub fn distance<T: Real>(tape: &Tape, p: V3<T>) -> T {
-    eval::<T, T>(tape, p, &mut Vec::with_capacity(tape.max_depth as usize))
+pub fn distance<T: Real>(tape: &Tape, p: impl Into<V3<T>>) -> T {
+    eval::<T, T>(tape, p.into(), &mut Vec::with_capacity(tape.max_depth as usize))
 }
 
-/// The distance at `p` with the material and blend weights there, in precision `T`.
-pub fn sample<T: Real>(tape: &Tape, p: V3<T>) -> Sample<T> {
-    eval::<T, Sample<T>>(tape, p, &mut Vec::with_capacity(tape.max_depth as usize))
+/// The distance at `p` with the material and blend weights there, in precision `T`;
+/// `p` as for [`distance`].
+pub fn sample<T: Real>(tape: &Tape, p: impl Into<V3<T>>) -> Sample<T> {
+    eval::<T, Sample<T>>(tape, p.into(), &mut Vec::with_capacity(tape.max_depth as usize))
 }

@@ -12,18 +12,35 @@ use crate::compile::Tape;
 use crate::frame::{Frame, Planes, Provenance};
 use crate::march::FrameSetup;
 use crate::real::Real;
-use crate::scene::{Camera, Lighting, RenderSettings};
+use crate::scene::{Camera, Lighting, Region, RenderSettings};
 
 /// Renders a frame on the CPU in precision `T`: colour, depth, normals and material ids,
 /// with exact step and node-evaluation counts.
 pub fn render<T: Real>(tape: &Tape, camera: &Camera, lighting: &Lighting, settings: &RenderSettings) -> Result<Frame> {
+    render_region::<T>(tape, camera, lighting, settings, Region::whole(settings))
+}
+
+/// Renders `region` of the `settings.width` x `settings.height` image on the CPU in
+/// precision `T`, as a frame of the region's size whose pixels are the whole image's
+/// there, bit for bit ([`Region`]). Its statistics count the region's own pixels: the
+/// beams and the tile lists serve the whole image, so they stay out of them
+/// (`beam_steps_per_pixel` and the tile counts are `None`) unless the region is the whole
+/// image.
+pub fn render_region<T: Real>(
+    tape: &Tape,
+    camera: &Camera,
+    lighting: &Lighting,
+    settings: &RenderSettings,
+    region: Region,
+) -> Result<Frame> {
     let setup = FrameSetup::new(camera, lighting, settings)?;
+    region.check(settings)?;
     let start = Instant::now();
     let tape = tape.rebased(setup.origin);
     let tracer = Tracer::<T>::new(&tape, &setup, lighting)?;
-    let pixels = trace(&tracer);
+    let pixels = trace(&tracer, region);
     let wall_ms = start.elapsed().as_secs_f64() * 1e3;
-    let (width, height) = (settings.width, settings.height);
+    let (width, height) = (region.width, region.height);
     let mut color = image::RgbaImage::new(width, height);
     color.par_chunks_exact_mut(4).zip(&pixels).for_each(|(px, r)| {
         let c = r.color;
@@ -44,7 +61,8 @@ pub fn render<T: Real>(tape: &Tape, camera: &Camera, lighting: &Lighting, settin
         wall_ms,
         gpu_ms: None,
     };
-    Ok(Frame::assemble(width, height, planes, tracer.tiles.as_ref(), settings.max_steps, source))
+    let tiles = tracer.tiles.as_ref().filter(|_| region.is_whole(settings));
+    Ok(Frame::assemble(width, height, planes, tiles, settings.max_steps, source))
 }
 
 /// The floor of the per-region pruning on a frame: over every primary ray's march steps
@@ -84,24 +102,27 @@ pub fn floor_per_step(tape: &Tape, camera: &Camera, lighting: &Lighting, setting
     let tape = tape.rebased(setup.origin);
     let mut tracer = Tracer::<f32>::new(&tape, &setup, lighting)?;
     tracer.count_floor = true;
-    let pixels = trace(&tracer);
+    let pixels = trace(&tracer, Region::whole(settings));
     let steps: u64 = pixels.iter().map(|p| p.steps as u64).sum();
     let floor: u64 = pixels.iter().map(|p| p.floor).sum();
     Ok(if steps == 0 { 0.0 } else { floor as f64 / steps as f64 })
 }
 
-/// Every pixel of `tracer`'s frame, in parallel: a thread takes a row's pixels or more at
+/// Every pixel of `region` of `tracer`'s frame, in parallel: a thread takes a row's pixels or more at
 /// a time, and writes each in place.
-fn trace<T: Real>(tracer: &Tracer<'_, T>) -> Vec<Pixel<T>> {
-    let s = &tracer.setup.settings;
-    let width = s.width as usize;
+fn trace<T: Real>(tracer: &Tracer<'_, T>, region: Region) -> Vec<Pixel<T>> {
+    let width = region.width as usize;
     let depth = tracer.tape.max_depth as usize;
-    (0..width * s.height as usize)
+    let at = |k: usize| (region.x + (k % width) as u32, region.y + (k / width) as u32);
+    (0..region.pixels())
         .into_par_iter()
         .with_min_len(width)
         .map_init(
             || (Vec::with_capacity(depth), Vec::with_capacity(depth)),
-            |(stack, samples), k| tracer.pixel((k % width) as u32, (k / width) as u32, stack, samples),
+            |(stack, samples), k| {
+                let (x, y) = at(k);
+                tracer.pixel(x, y, stack, samples)
+            },
         )
         .collect()
 }

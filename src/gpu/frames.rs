@@ -1,5 +1,6 @@
-//! Renders into targets and reads them back as a `Frame`: into new targets, in windows of
-//! the device's texture size where the image is larger, or into the caller's.
+//! Renders into targets and reads them back as a `Frame`: the image or a window of it
+//! into new targets, in windows of the device's texture size where it is larger, or into
+//! the caller's.
 
 use std::time::Instant;
 
@@ -8,27 +9,39 @@ use super::kernel::Pass;
 use super::targets::{Readback, RenderTargets};
 use super::timer::Timer;
 use crate::frame::{Frame, Planes, Provenance};
-use crate::scene::{Camera, Lighting, RenderSettings};
+use crate::scene::{Camera, Lighting, Region, RenderSettings};
 use crate::{GpuError, Result, TargetError};
 
 impl Renderer {
     /// Renders the uploaded scene into new targets of `settings.width` x `settings.height`
     /// and reads the result back: with shading, by the compute pass, normals and
     /// material ids as well, as the CPU path gives them. An image past the device's
-    /// largest texture is rendered in regions of that size ([`Renderer::encode_region`]),
+    /// largest texture is rendered in windows of that size ([`Renderer::encode_region`]),
     /// one submission each, and assembled.
     pub fn render(&mut self, camera: &Camera, lighting: &Lighting, settings: &RenderSettings) -> Result<Frame> {
+        self.render_region(camera, lighting, settings, Region::whole(settings))
+    }
+
+    /// Renders `region` of the `settings.width` x `settings.height` image as
+    /// [`Renderer::render`] renders the whole: a frame of the region's size whose pixels
+    /// are the whole image's there, bit for bit ([`Region`]). Its statistics count the
+    /// region's own pixels: the beams and the tile lists serve the whole image, so they
+    /// stay out of them (`beam_steps_per_pixel` and the tile counts are `None`) unless the
+    /// region is the whole image.
+    pub fn render_region(
+        &mut self,
+        camera: &Camera,
+        lighting: &Lighting,
+        settings: &RenderSettings,
+        region: Region,
+    ) -> Result<Frame> {
         settings.validate()?;
+        region.check(settings)?;
         let start = Instant::now();
-        let (w, h) = (settings.width, settings.height);
+        let (w, h) = (region.width, region.height);
         let side = self.device.limits().max_texture_dimension_2d;
         let surface = settings.shading && self.pass == Pass::Compute;
-        let with_surface = |targets: RenderTargets| if surface { targets.with_surface() } else { targets };
-        if w <= side && h <= side {
-            let targets = with_surface(RenderTargets::in_formats(&self.device, w, h, self.pipelines.formats)?);
-            return self.render_to(&targets, camera, lighting, settings);
-        }
-        let n = w as usize * h as usize;
+        let n = region.pixels();
         let mut planes = Planes {
             color: image::RgbaImage::new(w, h),
             depth: vec![0.0; n],
@@ -39,18 +52,16 @@ impl Renderer {
         let mut gpu_ms = Some(0.0);
         for y in (0..h).step_by(side as usize) {
             for x in (0..w).step_by(side as usize) {
-                let targets = with_surface(RenderTargets::in_formats(
-                    &self.device,
-                    side.min(w - x),
-                    side.min(h - y),
-                    self.pipelines.formats,
-                )?);
-                let (back, ms) = self.render_region(&targets, [x, y], camera, lighting, settings)?;
+                let targets =
+                    RenderTargets::in_formats(&self.device, side.min(w - x), side.min(h - y), self.pipelines.formats)?;
+                let targets = if surface { targets.with_surface() } else { targets };
+                let origin = [region.x + x, region.y + y];
+                let (back, ms) = self.dispatch(&targets, origin, camera, lighting, settings)?;
                 gpu_ms = gpu_ms.zip(ms).map(|(a, b)| a + b);
                 paste(&mut planes, back, [x, y], [targets.width(), targets.height()], w)?;
             }
         }
-        Ok(self.assemble(w, h, planes, settings, start, gpu_ms))
+        Ok(self.assemble(w, h, planes, settings, start, gpu_ms, region.is_whole(settings)))
     }
 
     /// Renders the uploaded scene into `targets` (at their size), waits, and reads them
@@ -67,18 +78,18 @@ impl Renderer {
         let start = Instant::now();
         let (width, height) = (targets.width(), targets.height());
         let settings = &RenderSettings { width, height, ..*settings };
-        let (back, gpu_ms) = self.render_region(targets, [0, 0], camera, lighting, settings)?;
+        let (back, gpu_ms) = self.dispatch(targets, [0, 0], camera, lighting, settings)?;
         let Readback { color, depth, counts, normals, material_ids } = back;
         let (expected, found) = (4 * width as usize * height as usize, color.len());
         let color = image::RgbaImage::from_raw(width, height, color)
             .ok_or(GpuError::Target(TargetError::ReadbackSize { plane: "colour", expected, found }))?;
         let planes = Planes { color, depth, counts, normals, material_ids };
-        Ok(self.assemble(width, height, planes, settings, start, gpu_ms))
+        Ok(self.assemble(width, height, planes, settings, start, gpu_ms, true))
     }
 
     /// Renders one region into `targets`, submits, waits, and reads them back, with the
     /// dispatch's GPU time where it was timed.
-    fn render_region(
+    fn dispatch(
         &mut self,
         targets: &RenderTargets,
         origin: [u32; 2],
@@ -102,7 +113,9 @@ impl Renderer {
         Ok((back, gpu_ms))
     }
 
-    /// The frame of `planes`, with the statistics of the last dispatch's tile lists.
+    /// The frame of `planes`, with the statistics of the last dispatch's tile lists where
+    /// it is the `whole` image.
+    #[expect(clippy::too_many_arguments, reason = "a frame's planes and each part of its statistics")]
     fn assemble(
         &self,
         width: u32,
@@ -111,6 +124,7 @@ impl Renderer {
         settings: &RenderSettings,
         start: Instant,
         gpu_ms: Option<f64>,
+        whole: bool,
     ) -> Frame {
         let source = Provenance {
             device: "gpu".into(),
@@ -119,7 +133,8 @@ impl Renderer {
             wall_ms: start.elapsed().as_secs_f64() * 1e3,
             gpu_ms,
         };
-        Frame::assemble(width, height, planes, self.last_tiles.as_ref(), settings.max_steps, source)
+        let tiles = self.last_tiles.as_ref().filter(|_| whole);
+        Frame::assemble(width, height, planes, tiles, settings.max_steps, source)
     }
 
     /// Copies the targets back (with the surface plane where they have one), waiting for

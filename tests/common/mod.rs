@@ -12,8 +12,6 @@ pub mod reference;
 pub mod scenes;
 pub mod shapes;
 
-use sdfmarch::compile::Tape;
-use sdfmarch::cpu::{distance, v3};
 use sdfmarch::scene::{Blend, BlendOp, RenderSettings, SmoothKernel};
 
 /// The default settings at `size` x `size` pixels.
@@ -24,11 +22,6 @@ pub fn settings(size: u32) -> RenderSettings {
 /// `op` with thickness `k` and `kernel` where it is smooth; a hard `op` has neither.
 pub fn blend(op: BlendOp, k: f32, kernel: SmoothKernel) -> Blend {
     if op.is_smooth() { Blend::new(op, k).with_kernel(kernel) } else { Blend::new(op, 0.0) }
-}
-
-/// The tape's distance at `p`, in f64.
-pub fn tape_distance(tape: &Tape, p: glam::DVec3) -> f64 {
-    distance::<f64>(tape, v3(p.x, p.y, p.z))
 }
 
 /// xorshift64*: a deterministic, dependency-free source of test inputs.

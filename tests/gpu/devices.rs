@@ -213,3 +213,34 @@ fn every_write_after_a_lost_device_is_an_error() {
         assert!(matches!(result, Err(Error::Gpu(_))), "{case}: expected a GPU error, got {result:?}");
     }
 }
+
+/// `AutoRenderer` takes the adapter that `Renderer::headless` finds where it is a
+/// hardware one, and the CPU path, naming the adapter, where it is a software one (as
+/// lavapipe in CI); either way it draws a sphere's front where it lies: the centre
+/// pixel's ray, 1 degree off the axis, meets it 4.003 359 from the eye, and a settled hit
+/// lies within 1e-6 of its distance over the incidence cosine (`RenderSettings::refine`),
+/// with the f32 rounding of the eye's distance (3e-7) besides.
+#[test]
+fn the_auto_renderer_passes_a_software_adapter_over_for_the_cpu_path() {
+    let Some(found) = common::gpu::renderer() else { return };
+    let mut auto = sdfmarch::AutoRenderer::new().unwrap();
+    match auto.choice() {
+        sdfmarch::auto::Choice::Cpu { reason } if found.is_software() => {
+            assert!(reason.contains(found.adapter_name()) && reason.contains("software"), "{reason}");
+            assert!(auto.gpu().is_none());
+        }
+        sdfmarch::auto::Choice::Gpu { adapter } if !found.is_software() => assert_eq!(adapter, found.adapter_name()),
+        other => panic!("{other:?} where wgpu found {}", found.adapter_name()),
+    }
+    let mut scene = Scene::new();
+    let m = scene.add_material(Material::new(Vec3::ONE)).unwrap();
+    let ball = scene.add_primitive(Primitive::Sphere { radius: 1.0 }, m).unwrap();
+    scene.add_root(ball).unwrap();
+    let camera = Camera::perspective_degrees(Vec3::new(0.0, 0.0, 5.0), Vec3::ZERO, 45.0);
+    let s = settings(32);
+    assert!(matches!(auto.render(&camera, &Lighting::default(), &s), Err(Error::Gpu(GpuError::NothingUploaded))));
+    auto.upload(&Tape::compile(&scene).unwrap()).unwrap();
+    let frame = auto.render(&camera, &Lighting::default(), &s).unwrap();
+    let centre = frame.depth[16 * 32 + 16];
+    assert!((centre as f64 - 4.003_358_644).abs() <= 1e-5, "{centre}");
+}

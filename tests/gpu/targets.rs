@@ -9,7 +9,9 @@ use crate::{color_texture, compare};
 use glam::Vec3;
 use sdfmarch::compile::Tape;
 use sdfmarch::gpu::{RenderTargets, Renderer};
-use sdfmarch::scene::{Blend, Camera, Lighting, Material, Primitive, RenderSettings, Scene, SceneFile, Transform};
+use sdfmarch::scene::{
+    Blend, Camera, Lighting, Material, Primitive, Region, RenderSettings, Scene, SceneFile, Transform,
+};
 use sdfmarch::{Error, Frame, GpuError};
 
 /// Every pixel is written: targets poisoned beforehand hold no poison afterwards.
@@ -112,6 +114,21 @@ fn regions_assemble_the_whole_image() {
     assert!(depth.iter().zip(&whole.depth).all(|(a, b)| a.to_bits() == b.to_bits()), "the regions' depths");
     assert!(counts == whole.counts, "the regions' counters");
     assert!(Some(&normals) == whole.normals.as_ref(), "the regions' normals");
+    // `render_region` draws the second as a frame of its own size, whose statistics
+    // count its own pixels, without the whole image's beams.
+    let region = Region { x: 37, y: 0, width: 53, height: 29 };
+    let window = r.render_region(&f.camera, &f.lighting, &s, region).unwrap();
+    assert_eq!((window.width, window.height), (53, 29));
+    let crop = |j: usize, i: usize| (j * 90 + 37 + i, j * 53 + i);
+    let pixels = (0..29).flat_map(|j| (0..53).map(move |i| crop(j, i)));
+    assert!(pixels.clone().all(|(to, from)| whole.depth[to].to_bits() == window.depth[from].to_bits()), "its depth");
+    assert!(pixels.clone().all(|(to, from)| whole.counts[to] == window.counts[from]), "its counters");
+    let raw = |f: &sdfmarch::Frame, k: usize| f.color.as_raw()[4 * k..4 * k + 4].to_vec();
+    assert!(pixels.clone().all(|(to, from)| raw(&whole, to) == raw(&window, from)), "its colour");
+    let hits = pixels.clone().filter(|&(to, _)| whole.depth[to].is_finite()).count() as u64;
+    assert_eq!((window.stats.hits, window.stats.beam_steps_per_pixel, window.stats.tiles), (hits, None, None));
+    let steps: u64 = pixels.map(|(to, _)| whole.counts[to][0] as u64).sum();
+    assert_eq!(window.stats.steps_per_pixel, steps as f64 / (53.0 * 29.0));
     let targets = RenderTargets::new(r.device(), 40, 40).unwrap();
     let mut encoder = r.device().create_command_encoder(&wgpu::CommandEncoderDescriptor::default());
     match r.encode_region(&mut encoder, &targets, [60, 30], &f.camera, &f.lighting, &s) {

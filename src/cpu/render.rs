@@ -33,13 +33,91 @@ pub fn render_region<T: Real>(
     settings: &RenderSettings,
     region: Region,
 ) -> Result<Frame> {
+    let mut frame = None;
+    render_windows::<T>(tape, camera, lighting, settings, &[region], |_, f| {
+        frame = Some(f);
+        true
+    })?;
+    #[expect(clippy::expect_used, reason = "render_windows renders each window it is given, or fails")]
+    Ok(frame.expect("one window rendered"))
+}
+
+/// Renders the image on the CPU in precision `T` band by band, top to bottom, each band
+/// `rows` rows high (the last one what is left), and hands each band's region and frame
+/// ([`render_region`]'s) to `band` as it is done, until `band` returns `false`: a
+/// picture that fills in while it renders, as an interactive viewer wants, at the cost of
+/// one frame's set-up (its tile lists and beams), not one a band.
+///
+/// ```
+/// # fn main() -> sdfmarch::Result<()> {
+/// # use sdfmarch::compile::Tape;
+/// # use sdfmarch::glam::Vec3;
+/// # use sdfmarch::scene::{Camera, Lighting, Material, Primitive, RenderSettings, Scene};
+/// # let mut scene = Scene::new();
+/// # let m = scene.add_material(Material::new(Vec3::ONE))?;
+/// # let ball = scene.add_primitive(Primitive::Sphere { radius: 1.0 }, m)?;
+/// # scene.add_root(ball)?;
+/// # let tape = Tape::compile(&scene)?;
+/// # let camera = Camera::perspective_degrees(Vec3::new(0.0, 0.0, 5.0), Vec3::ZERO, 45.0);
+/// let settings = RenderSettings { width: 32, height: 20, ..RenderSettings::default() };
+/// let mut heights = Vec::new();
+/// sdfmarch::cpu::render_bands::<f32>(&tape, &camera, &Lighting::default(), &settings, 8, |region, _frame| {
+///     heights.push(region.height);
+///     true // false would stop here
+/// })?;
+/// assert_eq!(heights, [8, 8, 4]);
+/// # Ok(())
+/// # }
+/// ```
+pub fn render_bands<T: Real>(
+    tape: &Tape,
+    camera: &Camera,
+    lighting: &Lighting,
+    settings: &RenderSettings,
+    rows: u32,
+    band: impl FnMut(Region, Frame) -> bool,
+) -> Result<()> {
+    let rows = rows.max(1);
+    let bands: Vec<Region> = (0..settings.height)
+        .step_by(rows as usize)
+        .map(|y| Region { x: 0, y, width: settings.width, height: rows.min(settings.height - y) })
+        .collect();
+    render_windows::<T>(tape, camera, lighting, settings, &bands, band)
+}
+
+/// Renders `windows` of the image in order, with one set-up, handing each to `done`
+/// until it returns `false`.
+fn render_windows<T: Real>(
+    tape: &Tape,
+    camera: &Camera,
+    lighting: &Lighting,
+    settings: &RenderSettings,
+    windows: &[Region],
+    mut done: impl FnMut(Region, Frame) -> bool,
+) -> Result<()> {
     let setup = FrameSetup::new(camera, lighting, settings)?;
-    region.check(settings)?;
+    for region in windows {
+        region.check(settings)?;
+    }
     let start = Instant::now();
     let tape = tape.rebased(setup.origin);
     let tracer = Tracer::<T>::new(&tape, &setup, lighting)?;
-    let pixels = trace(&tracer, region);
-    let wall_ms = start.elapsed().as_secs_f64() * 1e3;
+    // The set-up's time goes to the first window.
+    let mut since = start;
+    for &region in windows {
+        let pixels = trace(&tracer, region);
+        let wall_ms = since.elapsed().as_secs_f64() * 1e3;
+        since = Instant::now();
+        if !done(region, window_frame(&tracer, region, pixels, wall_ms)) {
+            break;
+        }
+    }
+    Ok(())
+}
+
+/// The frame of `region`'s traced `pixels`, with its statistics.
+fn window_frame<T: Real>(tracer: &Tracer<'_, T>, region: Region, pixels: Vec<Pixel<T>>, wall_ms: f64) -> Frame {
+    let settings = &tracer.setup.settings;
     let (width, height) = (region.width, region.height);
     let mut color = image::RgbaImage::new(width, height);
     color.par_chunks_exact_mut(4).zip(&pixels).for_each(|(px, r)| {
@@ -62,7 +140,7 @@ pub fn render_region<T: Real>(
         gpu_ms: None,
     };
     let tiles = tracer.tiles.as_ref().filter(|_| region.is_whole(settings));
-    Ok(Frame::assemble(width, height, planes, tiles, settings.max_steps, source))
+    Frame::assemble(width, height, planes, tiles, settings.max_steps, source)
 }
 
 /// The floor of the per-region pruning on a frame: over every primary ray's march steps
@@ -125,4 +203,53 @@ fn trace<T: Real>(tracer: &Tracer<'_, T>, region: Region) -> Vec<Pixel<T>> {
             },
         )
         .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use glam::Vec3;
+
+    use super::{render, render_bands};
+    use crate::compile::Tape;
+    use crate::scene::{Blend, Camera, Lighting, Material, Primitive, RenderSettings, Scene, Transform};
+
+    /// Bands of 7 rows of a 40 x 30 frame of a blended sphere and box paste into the
+    /// whole frame's render bit for bit (colour, depth, counters, normals, materials),
+    /// and a `false` from the callback stops the render after that band.
+    #[test]
+    fn bands_paste_into_the_whole_frame_and_stop_when_asked() {
+        let mut scene = Scene::new();
+        let red = scene.add_material(Material::new(Vec3::new(0.8, 0.1, 0.1))).unwrap();
+        let blue = scene.add_material(Material::new(Vec3::new(0.1, 0.2, 0.9))).unwrap();
+        let ball = scene.add_primitive(Primitive::Sphere { radius: 0.8 }, red).unwrap();
+        let cube = scene.add_primitive(Primitive::Box { half_extents: Vec3::splat(0.5) }, blue).unwrap();
+        scene.set_transform(cube, Transform::from_translation(Vec3::new(0.9, 0.2, 0.0))).unwrap();
+        let root = scene.add_blend(Blend::smooth_union(0.05), ball, cube).unwrap();
+        scene.add_root(root).unwrap();
+        let tape = Tape::compile(&scene).unwrap();
+        let camera = Camera::perspective_degrees(Vec3::new(0.5, 1.0, 4.0), Vec3::ZERO, 45.0);
+        let s = RenderSettings { width: 40, height: 30, ..RenderSettings::default() };
+        let whole = render::<f32>(&tape, &camera, &Lighting::default(), &s).unwrap();
+        let (mut rows, mut bands) = (0, 0);
+        render_bands::<f32>(&tape, &camera, &Lighting::default(), &s, 7, |region, f| {
+            assert_eq!((region.x, region.y, region.width, f.width, f.height), (0, rows, 40, 40, region.height));
+            let at = (rows * 40) as usize..((rows + region.height) * 40) as usize;
+            assert!(f.depth.iter().zip(&whole.depth[at.clone()]).all(|(a, b)| a.to_bits() == b.to_bits()));
+            assert_eq!(f.color.as_raw()[..], whole.color.as_raw()[4 * at.start..4 * at.end], "band at row {rows}");
+            assert_eq!(f.counts[..], whole.counts[at.clone()]);
+            assert_eq!(f.normals.as_ref().unwrap()[..], whole.normals.as_ref().unwrap()[at.clone()]);
+            assert_eq!(f.material_ids.as_ref().unwrap()[..], whole.material_ids.as_ref().unwrap()[at]);
+            (rows, bands) = (rows + region.height, bands + 1);
+            true
+        })
+        .unwrap();
+        assert_eq!((rows, bands), (30, 5));
+        let mut seen = 0;
+        render_bands::<f32>(&tape, &camera, &Lighting::default(), &s, 7, |_, _| {
+            seen += 1;
+            seen < 2
+        })
+        .unwrap();
+        assert_eq!(seen, 2);
+    }
 }

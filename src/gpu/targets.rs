@@ -3,7 +3,7 @@
 
 use super::device::{block_on_scope, map_read};
 use super::formats::{COLOR_FORMAT, DEPTH_FORMAT, SURFACE_FORMAT, TargetFormats, WIDE_COUNTS_FORMAT};
-use crate::{GpuError, Result, SceneError, TargetError};
+use crate::{Frame, GpuError, Result, SceneError, TargetError};
 
 /// The textures one dispatch writes, as storage textures (or as attachments of the
 /// fragment pass, [`Pass::Fragment`](super::Pass::Fragment)): colour (sRGB-encoded values in an
@@ -178,6 +178,49 @@ impl RenderTargets {
     /// [`RenderTargets::with_surface`] added it.
     pub fn surface(&self) -> Option<&wgpu::Texture> {
         self.surface_plane.then_some(&self.surface)
+    }
+
+    /// Writes `frame` (the CPU path's, or a window of one) into the targets with its top
+    /// left at pixel `origin`, through `queue`, on the targets' device: its colour, and
+    /// its depth, counters and surface plane where the targets and the frame have them.
+    /// So a program that draws the GPU's targets draws the CPU path's frames with the
+    /// same code, as the example viewer does on a software adapter. A frame that passes
+    /// the targets' edge is refused.
+    pub fn write(&self, queue: &wgpu::Queue, frame: &Frame, origin: [u32; 2]) -> Result<()> {
+        let (w, h) = (frame.width, frame.height);
+        if origin[0] as u64 + w as u64 > self.width() as u64 || origin[1] as u64 + h as u64 > self.height() as u64 {
+            let (size, image) = ([w, h], [self.width(), self.height()]);
+            return Err(GpuError::Target(TargetError::RegionOutside { origin, size, image }).into());
+        }
+        let put = |texture: &wgpu::Texture, bytes: &[u8], texel: u32| {
+            let origin = wgpu::Origin3d { x: origin[0], y: origin[1], z: 0 };
+            queue.write_texture(
+                wgpu::TexelCopyTextureInfo { origin, ..texture.as_image_copy() },
+                bytes,
+                wgpu::TexelCopyBufferLayout { offset: 0, bytes_per_row: Some(texel * w), rows_per_image: None },
+                wgpu::Extent3d { width: w, height: h, depth_or_array_layers: 1 },
+            );
+        };
+        put(&self.color, frame.color.as_raw(), 4);
+        if self.planes {
+            put(&self.depth, bytemuck::cast_slice(&frame.depth), 4);
+            let wide = self.counts.format() == WIDE_COUNTS_FORMAT;
+            let counts: Vec<u32> = match wide {
+                true => frame.counts.iter().flat_map(|&[s, e]| [s, e, 0, 0]).collect(),
+                false => frame.counts.iter().flatten().copied().collect(),
+            };
+            put(&self.counts, bytemuck::cast_slice(&counts), if wide { 16 } else { 8 });
+        }
+        if let (true, Some(normals), Some(materials)) = (self.surface_plane, &frame.normals, &frame.material_ids) {
+            // The kernel's `store_surface`: the normal's bits, then the material id.
+            let texels: Vec<u32> = normals
+                .iter()
+                .zip(materials)
+                .flat_map(|(n, &m)| [n[0].to_bits(), n[1].to_bits(), n[2].to_bits(), m])
+                .collect();
+            put(&self.surface, bytemuck::cast_slice(&texels), 16);
+        }
+        Ok(())
     }
 
     /// The four textures the compute kernel binds, in the order of

@@ -262,3 +262,39 @@ fn foreign_unreadable_or_layered_targets_are_refused() {
         expect(RenderTargets::color_only(r.device(), texture).map(|_| ()), "one mip level and one layer");
     }
 }
+
+/// A CPU frame written into larger targets at an offset reads back as itself there, bit
+/// for bit, in every plane (colour, depth, counters, normals, materials); a frame that
+/// passes the targets' edge is refused.
+#[test]
+fn a_cpu_frame_written_into_targets_reads_back_as_itself() {
+    let Some(r) = shared() else { return };
+    let f = SceneFile::load("examples/scenes/showcase.json").unwrap();
+    let s = RenderSettings { width: 40, height: 30, ..f.settings };
+    let frame = sdfmarch::cpu::render::<f32>(&Tape::compile(&f.scene).unwrap(), &f.camera, &f.lighting, &s).unwrap();
+    assert!(frame.stats.hits > 100, "{}", frame.stats);
+    let targets = RenderTargets::new(r.device(), 50, 40).unwrap().with_surface();
+    targets.write(r.queue(), &frame, [5, 7]).unwrap();
+    let back = r.read_targets(&targets).unwrap();
+    let at = |j: usize, i: usize| (j + 7) * 50 + i + 5;
+    for j in 0..30 {
+        for i in 0..40 {
+            let (to, from) = (at(j, i), j * 40 + i);
+            assert_eq!(
+                back.color[4 * to..4 * to + 4],
+                frame.color.as_raw()[4 * from..4 * from + 4],
+                "colour at {i}, {j}"
+            );
+            assert_eq!(back.depth[to].to_bits(), frame.depth[from].to_bits(), "depth at {i}, {j}");
+            assert_eq!(back.counts[to], frame.counts[from], "counters at {i}, {j}");
+            assert_eq!(back.normals.as_ref().unwrap()[to], frame.normals.as_ref().unwrap()[from], "normal at {i}, {j}");
+            assert_eq!(back.material_ids.as_ref().unwrap()[to], frame.material_ids.as_ref().unwrap()[from]);
+        }
+    }
+    match targets.write(r.queue(), &frame, [11, 0]) {
+        Err(Error::Gpu(GpuError::Target(reason))) => {
+            assert!(reason.to_string().contains("passes the 50 x 40"), "{reason}")
+        }
+        other => panic!("expected a target error, got {other:?}"),
+    }
+}

@@ -11,6 +11,8 @@ mod app;
 #[path = "../examples/viewer/colormap.rs"]
 mod colormap;
 mod common;
+#[path = "../examples/viewer/cpu_path.rs"]
+mod cpu_path;
 #[path = "../examples/viewer/document.rs"]
 mod document;
 #[path = "../examples/viewer/orbit.rs"]
@@ -33,13 +35,14 @@ use document::ItemKind;
 /// The harness's window, in points.
 const WINDOW: [f32; 2] = [900.0, 520.0];
 
-/// The viewer with the scene file at `path`, settled at full resolution; `None` (after
-/// `common::gpu::skip`) without an adapter.
+/// The viewer with the scene file at `path`, rendering on the GPU whatever the adapter,
+/// settled at full resolution; `None` (after `common::gpu::skip`) without an adapter.
 fn viewer(path: PathBuf) -> Option<Harness<'static, Viewer>> {
     common::gpu::adapter()?;
     // egui's own test device, which the viewer renders on as it does on eframe's.
     let state = wgpu::create_render_state(wgpu::default_wgpu_setup(), egui_wgpu::RendererOptions::PREDICTABLE);
     let mut viewer = Viewer::new(&state, Some(path)).expect("the viewer starts");
+    viewer.set_cpu_path(false);
     // The tests look at whole pictures: each refines in one frame.
     viewer.viewport.refine_budget_ms = f64::INFINITY;
     let mut harness = Harness::builder()
@@ -281,16 +284,16 @@ fn the_refinement_draws_band_by_band_what_the_library_renders() {
     let state = wgpu::create_render_state(wgpu::default_wgpu_setup(), egui_wgpu::RendererOptions::PREDICTABLE);
     let mut renderer = sdfmarch::gpu::Renderer::new(&state.device, &state.queue).expect("a renderer");
     let file = SceneFile::load(app::shipped("primitives")).expect("primitives");
-    let tape = sdfmarch::compile::Tape::compile(&file.scene).expect("compiles");
+    let tape = std::sync::Arc::new(sdfmarch::compile::Tape::compile(&file.scene).expect("compiles"));
     renderer.upload(&tape).expect("upload");
     let mut v = viewport::Viewport::new(&state);
     v.refine_budget_ms = 0.0;
     let (full, view) = ([72, 40], (viewport::ViewMode::Shaded, 0.0, 1.0));
     let (camera, lighting, settings) = (&file.camera, &file.lighting, &file.settings);
-    v.render(&mut renderer, full, 0.25, camera, lighting, settings, view).expect("the moving view");
+    v.render(&mut renderer, &tape, full, 0.25, camera, lighting, settings, view).expect("the moving view");
     let mut frames = 0;
     while !v.is_refined() {
-        v.refine(&mut renderer, full, camera, lighting, settings, view).expect("a band");
+        v.refine(&mut renderer, &tape, full, camera, lighting, settings, view).expect("a band");
         frames += 1;
         if !v.is_refined() {
             assert_eq!(v.progress(), Some(frames as f32 / 40.0), "one row a frame");
@@ -303,6 +306,88 @@ fn the_refinement_draws_band_by_band_what_the_library_renders() {
     assert!(v.screenshot(view.0).expect("the picture") == frame.color, "the bands assemble the library's picture");
     let c = v.counters.expect("the counters of the whole picture");
     assert_eq!((c.hits, c.steps_per_pixel), (frame.stats.hits, frame.stats.steps_per_pixel));
+}
+
+/// The CPU path draws the moving view's picture and then the full one, band by band
+/// ([`cpu_path::BAND_ROWS`] rows each), on a thread of its own: each `refine` returns at
+/// once and shows what has come in, and the bands assemble, bit for bit, the picture and
+/// the counters that the library's CPU render of the view gives.
+#[test]
+fn the_cpu_path_draws_band_by_band_off_the_ui_thread_what_the_library_renders() {
+    if common::gpu::adapter().is_none() {
+        return;
+    }
+    let state = wgpu::create_render_state(wgpu::default_wgpu_setup(), egui_wgpu::RendererOptions::PREDICTABLE);
+    let mut renderer = sdfmarch::gpu::Renderer::new(&state.device, &state.queue).expect("a renderer");
+    let file = SceneFile::load(app::shipped("showcase")).expect("showcase");
+    let tape = std::sync::Arc::new(sdfmarch::compile::Tape::compile(&file.scene).expect("compiles"));
+    let mut v = viewport::Viewport::new(&state);
+    v.set_cpu_path(true);
+    let (full, view) = ([120, 70], (viewport::ViewMode::Shaded, 0.0, 1.0));
+    let (camera, lighting, settings) = (&file.camera, &file.lighting, &file.settings);
+    v.render(&mut renderer, &tape, full, 0.25, camera, lighting, settings, view).expect("the moving view");
+    assert!(v.busy() && v.texture(view.0).is_some(), "the moving view's picture is under way");
+    let (start, mut seen) = (std::time::Instant::now(), Vec::new());
+    while !v.is_refined() {
+        assert!(start.elapsed().as_secs() < 300, "the picture did not finish");
+        v.refine(&mut renderer, &tape, full, camera, lighting, settings, view).expect("the bands so far");
+        if let Some(done) = v.progress() {
+            seen.push((done * 70.0).round() as u32);
+        }
+        std::thread::sleep(std::time::Duration::from_millis(2));
+    }
+    assert!(!v.busy() && (v.scale, v.size) == (1.0, full));
+    assert!(seen.iter().all(|rows| rows % cpu_path::BAND_ROWS == 0), "whole bands at a time: {seen:?}");
+    let s = RenderSettings { width: 120, height: 70, ..*settings };
+    let frame = sdfmarch::cpu::render::<f32>(&tape, camera, lighting, &s).expect("renders");
+    assert!(frame.stats.hits > 1000, "{}", frame.stats);
+    assert!(v.screenshot(view.0).expect("the picture") == frame.color, "the bands assemble the library's picture");
+    let c = v.counters.expect("the counters of the whole picture");
+    let own_steps = frame.counts.iter().map(|c| c[0] as u64).sum::<u64>() as f64 / (120.0 * 70.0);
+    assert_eq!((c.hits, c.steps_per_pixel), (frame.stats.hits, own_steps));
+}
+
+/// On a software adapter the viewer renders on the CPU path (on a hardware one, on the
+/// GPU), and View > "Render on the CPU path" switches between the two. On the CPU path the
+/// window keeps stepping while the thread draws, and the showcase refines at the panel's
+/// full resolution to the library's CPU render of the view, bit for bit.
+#[test]
+fn the_viewer_renders_on_the_cpu_path_on_a_software_adapter() {
+    let Some(found) = common::gpu::renderer() else { return };
+    let state = wgpu::create_render_state(wgpu::default_wgpu_setup(), egui_wgpu::RendererOptions::PREDICTABLE);
+    let viewer = Viewer::new(&state, Some(app::shipped("showcase"))).expect("the viewer starts");
+    let mut h = Harness::builder()
+        .with_size(WINDOW)
+        .with_max_steps(8)
+        .renderer(wgpu::WgpuTestRenderer::from_render_state(state))
+        .build_ui_state(|ui, viewer: &mut Viewer| viewer.show(ui), viewer);
+    h.run();
+    assert_eq!(h.state().viewport.on_cpu_path(), found.is_software(), "{}", found.adapter_name());
+    for _ in 0..2 {
+        let before = h.state().viewport.on_cpu_path();
+        // Each path keeps repainting while it draws: a few frames, not until it settles.
+        h.get_by_label("View").click();
+        h.run_steps(2);
+        h.get_by_label("Render on the CPU path").click();
+        h.run_steps(2);
+        assert_eq!(h.state().viewport.on_cpu_path(), !before, "the menu switches the path");
+    }
+    if !h.state().viewport.on_cpu_path() {
+        h.state_mut().set_cpu_path(true);
+    }
+    let start = std::time::Instant::now();
+    while !h.state().viewport.is_refined() {
+        assert!(start.elapsed().as_secs() < 300, "the picture did not finish");
+        h.step();
+        std::thread::sleep(std::time::Duration::from_millis(5));
+    }
+    let v = h.state();
+    let shown = picture(&h);
+    let file = SceneFile::load(app::shipped("showcase")).expect("showcase");
+    let s = RenderSettings { width: shown.width(), height: shown.height(), ..file.settings };
+    let frame = sdfmarch::cpu::render::<f32>(&v.compiled.tape, &v.orbit.camera(), &file.lighting, &s).expect("renders");
+    assert_eq!((v.viewport.scale, v.viewport.size), (1.0, [shown.width(), shown.height()]));
+    assert!(shown == frame.color, "the CPU path's picture is the library's");
 }
 
 /// Chooses `mode` from the View menu.

@@ -108,6 +108,9 @@ impl Viewer {
                 (showcase, started, Some(format!("{}: {e}", requested.display())))
             }
         };
+        // A software adapter draws on the CPU path, which is faster on the same cores.
+        let mut viewport = Viewport::new(state);
+        viewport.set_cpu_path(renderer.is_software());
         Ok(Viewer {
             orbit: Orbit::from_camera(&doc.camera),
             saved: doc.clone(),
@@ -118,7 +121,7 @@ impl Viewer {
             selected: None,
             picked: None,
             renderer,
-            viewport: Viewport::new(state),
+            viewport,
             mode: ViewMode::Shaded,
             viewport_rect: egui::Rect::NOTHING,
             tile_overlay: false,
@@ -461,6 +464,12 @@ impl Viewer {
                 if ui.checkbox(&mut self.tile_overlay, "Tile-list overlay").changed() {
                     self.changed();
                 }
+                let mut cpu = self.viewport.on_cpu_path();
+                let hint = "Render with the CPU path (f32, every core) on a thread of its own, into the same \
+                            textures: faster than a software adapter such as lavapipe";
+                if ui.checkbox(&mut cpu, "Render on the CPU path").on_hover_text(hint).changed() {
+                    self.set_cpu_path(cpu);
+                }
                 ui.separator();
                 if ui.checkbox(&mut self.orbit.orthographic, "Orthographic").changed() {
                     self.changed();
@@ -772,10 +781,12 @@ impl Viewer {
         ui.heading("Stats");
         let v = &self.viewport;
         let tape = &self.compiled.tape;
-        let mut rows = vec![
-            ("Adapter", self.renderer.adapter_name().to_string()),
-            ("Resolution", format!("{} x {} (scale {:.2})", v.size[0], v.size[1], v.scale)),
-        ];
+        let path = match v.on_cpu_path() {
+            true => format!("the CPU path (the adapter: {})", self.renderer.adapter_name()),
+            false => self.renderer.adapter_name().to_string(),
+        };
+        let mut rows =
+            vec![("Renders on", path), ("Resolution", format!("{} x {} (scale {:.2})", v.size[0], v.size[1], v.scale))];
         if let Some(done) = v.progress() {
             rows.push(("Refining", format!("{:.0}%", done * 100.0)));
         }
@@ -812,7 +823,16 @@ impl Viewer {
         }
     }
 
+    /// Renders on the CPU path or on the GPU's, from the next picture on.
+    pub fn set_cpu_path(&mut self, on: bool) {
+        self.viewport.set_cpu_path(on);
+        self.changed();
+    }
+
     fn viewport_ui(&mut self, ui: &mut egui::Ui) {
+        if let Err(e) = self.viewport.poll() {
+            self.error = Some(e.to_string());
+        }
         let ppp = ui.pixels_per_point();
         let rect = ui.available_rect_before_wrap();
         self.viewport_rect = rect;
@@ -874,12 +894,21 @@ impl Viewer {
         // A moving view renders at the budget's scale; a still one refines, a band at a
         // time, the picture of the last change.
         let drawn = if moving && (self.dirty || size != self.viewport.size) {
-            Some(self.viewport.render(&mut self.renderer, full, scale, &camera, &lighting, &settings, view))
+            let tape = &self.compiled.tape;
+            Some(self.viewport.render(&mut self.renderer, tape, full, scale, &camera, &lighting, &settings, view))
         } else if !moving && (self.dirty || !self.viewport.is_refined() || self.viewport.size != full) {
             if self.dirty {
                 self.viewport.restart();
             }
-            Some(self.viewport.refine(&mut self.renderer, full, &camera, &lighting, &settings, view))
+            Some(self.viewport.refine(
+                &mut self.renderer,
+                &self.compiled.tape,
+                full,
+                &camera,
+                &lighting,
+                &settings,
+                view,
+            ))
         } else {
             None
         };
@@ -889,7 +918,10 @@ impl Viewer {
                 self.error = Some(e.to_string());
             }
         }
-        if moving {
+        if self.viewport.busy() {
+            // The CPU path's bands come in on its own thread.
+            ui.ctx().request_repaint_after_secs(0.01);
+        } else if moving {
             ui.ctx().request_repaint_after_secs(SETTLE as f32);
         } else if !self.viewport.is_refined() && self.error.is_none() {
             ui.ctx().request_repaint();

@@ -1,6 +1,8 @@
 //! The viewer's editable scene: the blend hierarchy as a tree of named items, with the
 //! structural edits the arena does not have (delete, reparent, wrap), and the undo history.
 
+use std::sync::Arc;
+
 use sdfmarch::compile::Tape;
 use sdfmarch::glam::Quat;
 use sdfmarch::scene::{
@@ -45,7 +47,8 @@ pub const MAX_DEPTH: usize = 512;
 
 /// The compiled document: its tape, and the path of the item each arena node came from.
 pub struct Compiled {
-    pub tape: Tape,
+    /// Shared with the CPU path's thread.
+    pub tape: Arc<Tape>,
     pub paths: Vec<Path>,
 }
 
@@ -103,7 +106,7 @@ impl Document {
     /// Compiles the document.
     pub fn compile(&self) -> sdfmarch::Result<Compiled> {
         let (file, paths) = self.to_file()?;
-        Ok(Compiled { tape: Tape::compile(&file.scene)?, paths })
+        Ok(Compiled { tape: Arc::new(Tape::compile(&file.scene)?), paths })
     }
 
     /// The item at `path`, if there is one.

@@ -9,10 +9,12 @@
 //! a node onto another, or right-click it), the inspector its parameters; Ctrl+Z and Ctrl+Shift+Z undo and
 //! redo, F frames the selection and Home the scene. While the view moves the picture
 //! renders at the resolution that fits a 50 ms frame; when it stops, the full resolution
-//! is drawn band by band, 50 ms a frame, so that the window answers input throughout.
+//! is drawn band by band, 50 ms a frame, so that the window answers input throughout. On
+//! a software adapter it renders on the CPU path, on a thread of its own (View menu).
 
 mod app;
 mod colormap;
+mod cpu_path;
 mod document;
 mod orbit;
 mod viewport;

@@ -1,11 +1,15 @@
 //! The viewer's picture: while the view moves, the renderer's targets at a resolution that
 //! fits the frame budget; once it stops, the panel's full resolution, drawn band by band
 //! (`Renderer::encode_region`) over as many frames as that takes, so that the window
-//! answers input throughout. Both are registered with egui as native textures, with the
-//! false-colour views drawn from them.
+//! answers input throughout. On the CPU path (`cpu_path`) a thread of its own draws
+//! both, band by band, and each band is written into the same targets as it comes. Both
+//! pictures are registered with egui as native textures, with the false-colour views
+//! drawn from them.
 
 use std::sync::Arc;
 use std::time::Instant;
+
+use sdfmarch::compile::Tape;
 
 use eframe::egui;
 use eframe::egui_wgpu;
@@ -14,12 +18,17 @@ use sdfmarch::scene::{Camera, Lighting, RenderSettings};
 use sdfmarch::wgpu;
 
 use super::colormap::{ColorMap, MAPPED_FORMAT, Quantity};
+use super::cpu_path::{CpuPath, Job, Picture};
 
 /// How long a frame may take while the view moves, or a frame of the refinement, in
 /// milliseconds.
 pub const FRAME_BUDGET_MS: f64 = 50.0;
 /// The smallest scale a moving view renders at.
 const MIN_SCALE: f32 = 1.0 / 16.0;
+/// On the CPU path the moving view's picture is drawn off the UI thread, so it may take
+/// this many frame budgets: the picture lags the view by that much at most, for twice the
+/// resolution.
+const CPU_BUDGETS: f64 = 4.0;
 
 /// `full` pixels at `scale`, at least one each way.
 pub fn scaled(full: [u32; 2], scale: f32) -> [u32; 2] {
@@ -79,6 +88,13 @@ pub struct Counters {
     pub evals_per_pixel: f64,
 }
 
+/// A picture the CPU path is drawing: its job's generation, and the view it is for.
+#[derive(Clone, Copy)]
+struct Pending {
+    generation: u64,
+    view: (ViewMode, f32, f32),
+}
+
 /// The picture and what it cost.
 pub struct Viewport {
     device: wgpu::Device,
@@ -104,6 +120,12 @@ pub struct Viewport {
     /// or wall time around the submissions.
     pub frame_ms: Option<(f64, bool)>,
     pub counters: Option<Counters>,
+    /// The CPU path, where the viewport draws on it, and the pictures it is drawing.
+    cpu: Option<CpuPath>,
+    low_pending: Option<Pending>,
+    full_pending: Option<Pending>,
+    /// The hits, steps and tape instructions of the full picture's bands so far.
+    band_counts: [u64; 3],
 }
 
 impl Viewport {
@@ -123,14 +145,38 @@ impl Viewport {
             ms_per_megapixel: None,
             frame_ms: None,
             counters: None,
+            cpu: None,
+            low_pending: None,
+            full_pending: None,
+            band_counts: [0; 3],
         }
+    }
+
+    /// Draws on the CPU path, or on the GPU's; either way the next picture starts anew.
+    pub fn set_cpu_path(&mut self, on: bool) {
+        if on != self.cpu.is_some() {
+            self.cpu = on.then(CpuPath::new);
+            (self.low_pending, self.ms_per_megapixel) = (None, None);
+            self.restart();
+        }
+    }
+
+    /// Whether it draws on the CPU path.
+    pub fn on_cpu_path(&self) -> bool {
+        self.cpu.is_some()
+    }
+
+    /// Whether the CPU path is drawing a picture, which [`Viewport::poll`] will show.
+    pub fn busy(&self) -> bool {
+        self.low_pending.is_some() || self.full_pending.is_some()
     }
 
     /// The scale that fits a frame of `full` pixels into the budget, a power of `sqrt 2`.
     pub fn budget_scale(&self, full: [u32; 2]) -> f32 {
         let Some(rate) = self.ms_per_megapixel else { return 0.25 };
         let ms = rate * full[0] as f64 * full[1] as f64 * 1e-6;
-        let fit = (FRAME_BUDGET_MS / ms).sqrt() as f32;
+        let budget = if self.cpu.is_some() { CPU_BUDGETS * FRAME_BUDGET_MS } else { FRAME_BUDGET_MS };
+        let fit = (budget / ms).sqrt() as f32;
         let steps = (fit.max(MIN_SCALE).log2() * 2.0).floor();
         (steps * 0.5).exp2().clamp(MIN_SCALE, 1.0)
     }
@@ -142,7 +188,7 @@ impl Viewport {
 
     /// Starts the refinement over, for a view that changed without moving.
     pub fn restart(&mut self) {
-        (self.rows, self.refine_ms) = (0, 0.0);
+        (self.rows, self.refine_ms, self.full_pending) = (0, 0.0, None);
     }
 
     /// While the full-resolution picture is under way, the fraction of its rows drawn.
@@ -172,6 +218,7 @@ impl Viewport {
     pub fn render(
         &mut self,
         renderer: &mut Renderer,
+        tape: &Arc<Tape>,
         full: [u32; 2],
         scale: f32,
         camera: &Camera,
@@ -185,6 +232,19 @@ impl Viewport {
         let planes = self.low.insert(planes);
         let (targets, mapped) = (planes.targets(view.0).clone(), planes.mapped.clone());
         self.restart();
+        if let Some(cpu) = &mut self.cpu {
+            let settings = RenderSettings { width: size[0], height: size[1], ..*settings };
+            let job = Job {
+                tape: Arc::clone(tape),
+                camera: *camera,
+                lighting: lighting.clone(),
+                settings,
+                picture: Picture::Low,
+            };
+            self.low_pending = Some(Pending { generation: cpu.submit(job), view });
+            (self.scale, self.size, self.counters) = (scale, size, None);
+            return Ok(());
+        }
         let start = Instant::now();
         let mut encoder = self.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("viewer") });
         renderer.encode(&mut encoder, &targets, camera, lighting, settings)?;
@@ -203,9 +263,11 @@ impl Viewport {
     /// Draws the next bands of the full-resolution picture of `full` pixels, for as long
     /// as the refinement's budget allows (one band at least), then its false colours;
     /// once the last band is in, shows it and reads its counters back.
+    #[allow(clippy::too_many_arguments)]
     pub fn refine(
         &mut self,
         renderer: &mut Renderer,
+        tape: &Arc<Tape>,
         full: [u32; 2],
         camera: &Camera,
         lighting: &Lighting,
@@ -215,12 +277,27 @@ impl Viewport {
         let planes = match self.full.take() {
             Some(planes) if planes.size() == full => planes,
             old => {
-                self.rows = 0;
+                self.restart();
                 self.planes(old, full)?
             }
         };
         let planes = self.full.insert(planes);
         let (targets, mapped) = (planes.targets(view.0).clone(), planes.mapped.clone());
+        let refined = self.is_refined();
+        if let Some(cpu) = &mut self.cpu {
+            if self.full_pending.is_none() && !refined {
+                let settings = RenderSettings { width: full[0], height: full[1], ..*settings };
+                let job = Job {
+                    tape: Arc::clone(tape),
+                    camera: *camera,
+                    lighting: lighting.clone(),
+                    settings,
+                    picture: Picture::Full,
+                };
+                self.full_pending = Some(Pending { generation: cpu.submit(job), view });
+            }
+            return self.poll();
+        }
         self.bands(renderer, &targets, camera, lighting, settings, view.0)?;
         if let ViewMode::Mapped(q) = view.0 {
             let mut encoder = self.device.create_command_encoder(&Default::default());
@@ -292,6 +369,65 @@ impl Viewport {
         Ok(())
     }
 
+    /// Writes the bands the CPU path has finished into their pictures' targets, with
+    /// their false colours: the moving view's picture at once, the full one band by band
+    /// until it is whole, when its counters are read. Bands of pictures since superseded
+    /// are dropped. Nothing on the GPU path.
+    pub fn poll(&mut self) -> sdfmarch::Result<()> {
+        let Some(cpu) = &self.cpu else { return Ok(()) };
+        for band in cpu.done() {
+            let is = |p: Option<Pending>| p.filter(|p| p.generation == band.generation);
+            let pending = match band.picture {
+                Picture::Low => is(self.low_pending),
+                Picture::Full => is(self.full_pending),
+            };
+            let Some(pending) = pending else { continue };
+            let (region, frame) = match band.result {
+                Ok(done) => done,
+                Err(e) => {
+                    (self.low_pending, self.full_pending) = (None, None);
+                    return Err(e);
+                }
+            };
+            let planes = match band.picture {
+                Picture::Low => self.low.as_mut(),
+                Picture::Full => self.full.as_mut(),
+            };
+            let Some(planes) = planes else { continue };
+            let (targets, mapped) = (planes.targets(pending.view.0).clone(), planes.mapped.clone());
+            targets.write(&self.queue, &frame, [region.x, region.y])?;
+            if let ViewMode::Mapped(q) = pending.view.0 {
+                let mut encoder = self.device.create_command_encoder(&Default::default());
+                self.colormap_pass(&mut encoder, &targets, &mapped, (q, pending.view.1, pending.view.2));
+                self.queue.submit([encoder.finish()]);
+            }
+            let ms = frame.stats.wall_ms;
+            self.ms_per_megapixel = Some(ms / (frame.width as f64 * frame.height as f64 * 1e-6).max(1e-6));
+            match band.picture {
+                Picture::Low => (self.frame_ms, self.low_pending) = (Some((ms, false)), None),
+                Picture::Full => {
+                    if region.y == 0 {
+                        self.band_counts = [0; 3];
+                    }
+                    let hits = frame.depth.iter().filter(|d| d.is_finite()).count() as u64;
+                    let (steps, evals) = sums(&frame.counts);
+                    let c = &mut self.band_counts;
+                    *c = [c[0] + hits, c[1] + steps, c[2] + evals];
+                    (self.rows, self.refine_ms) = (region.y + region.height, self.refine_ms + ms);
+                    if self.is_refined() {
+                        (self.frame_ms, self.full_pending) = (Some((self.refine_ms, false)), None);
+                        (self.scale, self.size) = (1.0, [targets.width(), targets.height()]);
+                        let n = (targets.width() as f64 * targets.height() as f64).max(1.0);
+                        let [hits, steps, evals] = self.band_counts;
+                        let (steps_per_pixel, evals_per_pixel) = (steps as f64 / n, evals as f64 / n);
+                        self.counters = Some(Counters { hits, steps_per_pixel, evals_per_pixel });
+                    }
+                }
+            }
+        }
+        Ok(())
+    }
+
     /// Records the false colours of `targets` for `view` into `out`.
     fn colormap_pass(
         &self,
@@ -311,7 +447,7 @@ impl Viewport {
         let planes = self.full.as_ref().expect("a frame was refined");
         let back = renderer.read_targets(&planes.targets)?;
         let n = back.counts.len().max(1) as f64;
-        let (steps, evals) = back.counts.iter().fold((0u64, 0u64), |(s, e), c| (s + c[0] as u64, e + c[1] as u64));
+        let (steps, evals) = sums(&back.counts);
         Ok(Counters {
             hits: back.depth.iter().filter(|d| d.is_finite()).count() as u64,
             steps_per_pixel: steps as f64 / n,
@@ -401,6 +537,11 @@ impl Viewport {
         };
         Ok(Planes { targets, surfaced: None, mapped, color_id, mapped_id })
     }
+}
+
+/// The steps and the tape instructions of `counts`, summed.
+fn sums(counts: &[[u32; 2]]) -> (u64, u64) {
+    counts.iter().fold((0, 0), |(s, e), c| (s + c[0] as u64, e + c[1] as u64))
 }
 
 /// Waits for the device.

@@ -388,6 +388,25 @@ fn the_viewer_renders_on_the_cpu_path_on_a_software_adapter() {
     let frame = sdfmarch::cpu::render::<f32>(&v.compiled.tape, &v.orbit.camera(), &file.lighting, &s).expect("renders");
     assert_eq!((v.viewport.scale, v.viewport.size), (1.0, [shown.width(), shown.height()]));
     assert!(shown == frame.color, "the CPU path's picture is the library's");
+    // A view switch shows the refined picture in the new view at once: the CPU path wrote
+    // every plane, so nothing renders again. The normals view shows the frame's normals,
+    // `(n + 1) / 2`, to the 8-bit rounding (1 of 255).
+    for mode in ["Depth", "Normals"] {
+        view(&mut h, mode);
+        let v = &h.state().viewport;
+        assert!(v.is_refined() && !v.busy(), "{mode}: the refined picture kept");
+    }
+    let (normals, n) = (picture(&h), frame.normals.as_ref().expect("normals"));
+    for (k, p) in normals.pixels().enumerate().filter(|(k, _)| frame.depth[*k].is_finite()) {
+        let expected = n[k].map(|c| ((c * 0.5 + 0.5) * 255.0).round());
+        assert!(
+            (0..3).all(|c| (p.0[c] as f32 - expected[c]).abs() <= 1.0),
+            "pixel {k}: {p:?} for the normal {:?}",
+            n[k]
+        );
+    }
+    view(&mut h, "Shaded");
+    assert!(h.state().viewport.is_refined() && picture(&h) == frame.color, "back to the shaded picture");
 }
 
 /// Chooses `mode` from the View menu.

@@ -457,8 +457,7 @@ impl Viewer {
             ui.menu_button("View", |ui| {
                 for (mode, name) in MODES {
                     if ui.radio(self.mode == *mode, *name).clicked() {
-                        self.mode = *mode;
-                        self.changed();
+                        self.set_mode(*mode);
                     }
                 }
                 if ui.checkbox(&mut self.tile_overlay, "Tile-list overlay").changed() {
@@ -757,14 +756,14 @@ impl Viewer {
                         .add(egui::DragValue::new(&mut self.steps_max).range(1.0..=4096.0).prefix("scale to "))
                         .changed()
                     {
-                        self.changed();
+                        self.set_mode(self.mode);
                     }
                     legend(ui, low, high, "steps");
                 }
                 Quantity::Evaluations => {
                     if ui.add(egui::DragValue::new(&mut self.evals_max).range(1.0..=1e6).prefix("scale to ")).changed()
                     {
-                        self.changed();
+                        self.set_mode(self.mode);
                     }
                     legend(ui, low, high, "evals");
                 }
@@ -820,6 +819,17 @@ impl Viewer {
         }
         if let Some(p) = &self.picked {
             ui.label(format!("Picked: {p}"));
+        }
+    }
+
+    /// Shows `mode`, with its false colours' current ends: from the pictures drawn so far
+    /// where they hold what it reads (the surface plane, which the CPU path always draws),
+    /// else from a new render.
+    pub fn set_mode(&mut self, mode: ViewMode) {
+        self.mode = mode;
+        let (lo, hi) = self.view_range();
+        if !self.viewport.recolor((mode, lo, hi)) {
+            self.changed();
         }
     }
 

@@ -58,6 +58,9 @@ struct Planes {
     mapped: wgpu::Texture,
     color_id: egui::TextureId,
     mapped_id: egui::TextureId,
+    /// Whether the picture under way was drawn with the surface plane, so that the normal
+    /// and material views can be shown from it.
+    surface_drawn: bool,
 }
 
 impl Planes {
@@ -66,6 +69,11 @@ impl Planes {
         if !mode.needs_surface() {
             return &self.targets;
         }
+        self.surfaced()
+    }
+
+    /// The targets with the surface plane.
+    fn surfaced(&mut self) -> &RenderTargets {
         let targets = &self.targets;
         self.surfaced.get_or_insert_with(|| targets.clone().with_surface())
     }
@@ -230,6 +238,8 @@ impl Viewport {
         let old = self.low.take();
         let planes = self.planes(old, size)?;
         let planes = self.low.insert(planes);
+        // The CPU path's frames always carry normals and materials.
+        planes.surface_drawn = self.cpu.is_some() || view.0.needs_surface();
         let (targets, mapped) = (planes.targets(view.0).clone(), planes.mapped.clone());
         self.restart();
         if let Some(cpu) = &mut self.cpu {
@@ -282,6 +292,9 @@ impl Viewport {
             }
         };
         let planes = self.full.insert(planes);
+        if self.rows == 0 {
+            planes.surface_drawn = self.cpu.is_some() || view.0.needs_surface();
+        }
         let (targets, mapped) = (planes.targets(view.0).clone(), planes.mapped.clone());
         let refined = self.is_refined();
         if let Some(cpu) = &mut self.cpu {
@@ -369,6 +382,33 @@ impl Viewport {
         Ok(())
     }
 
+    /// Shows `view` from the pictures drawn so far, where they hold what it reads (the
+    /// surface plane, for the normal and material views): their false colours again, and
+    /// no new render, so that a view switch keeps the refinement. Returns whether it
+    /// could; where not, the caller starts the picture again.
+    pub fn recolor(&mut self, view: (ViewMode, f32, f32)) -> bool {
+        let readable = |p: &Option<Planes>| p.as_ref().is_none_or(|p| !view.0.needs_surface() || p.surface_drawn);
+        if !readable(&self.low) || !readable(&self.full) {
+            return false;
+        }
+        if let ViewMode::Mapped(q) = view.0 {
+            let pictures: Vec<_> = [self.low.as_mut(), self.full.as_mut()]
+                .into_iter()
+                .flatten()
+                .map(|planes| (planes.targets(view.0).clone(), planes.mapped.clone()))
+                .collect();
+            let mut encoder = self.device.create_command_encoder(&Default::default());
+            for (targets, mapped) in &pictures {
+                self.colormap_pass(&mut encoder, targets, mapped, (q, view.1, view.2));
+            }
+            self.queue.submit([encoder.finish()]);
+        }
+        for pending in [&mut self.low_pending, &mut self.full_pending].into_iter().flatten() {
+            pending.view = view;
+        }
+        true
+    }
+
     /// Writes the bands the CPU path has finished into their pictures' targets, with
     /// their false colours: the moving view's picture at once, the full one band by band
     /// until it is whole, when its counters are read. Bands of pictures since superseded
@@ -394,7 +434,8 @@ impl Viewport {
                 Picture::Full => self.full.as_mut(),
             };
             let Some(planes) = planes else { continue };
-            let (targets, mapped) = (planes.targets(pending.view.0).clone(), planes.mapped.clone());
+            // Every plane, so that any view shows from it (`Viewport::recolor`).
+            let (targets, mapped) = (planes.surfaced().clone(), planes.mapped.clone());
             targets.write(&self.queue, &frame, [region.x, region.y])?;
             if let ViewMode::Mapped(q) = pending.view.0 {
                 let mut encoder = self.device.create_command_encoder(&Default::default());
@@ -415,7 +456,9 @@ impl Viewport {
                     *c = [c[0] + hits, c[1] + steps, c[2] + evals];
                     (self.rows, self.refine_ms) = (region.y + region.height, self.refine_ms + ms);
                     if self.is_refined() {
-                        (self.frame_ms, self.full_pending) = (Some((self.refine_ms, false)), None);
+                        // A moving view's picture not yet in was passed over for this one.
+                        (self.frame_ms, self.full_pending, self.low_pending) =
+                            (Some((self.refine_ms, false)), None, None);
                         (self.scale, self.size) = (1.0, [targets.width(), targets.height()]);
                         let n = (targets.width() as f64 * targets.height() as f64).max(1.0);
                         let [hits, steps, evals] = self.band_counts;
@@ -535,7 +578,7 @@ impl Viewport {
                 egui.register_native_texture(&self.device, &mapped_view, filter),
             ),
         };
-        Ok(Planes { targets, surfaced: None, mapped, color_id, mapped_id })
+        Ok(Planes { targets, surfaced: None, mapped, color_id, mapped_id, surface_drawn: false })
     }
 }
 

@@ -583,3 +583,98 @@ fn structural_edits_keep_the_field_of_a_union() {
     assert_eq!(doc.clone().move_onto(&[1], &[1, 1, 0], Blend::union()), None, "inside itself");
     assert_eq!(doc.clone().move_onto(&[1], &[1], Blend::union()), None, "onto itself");
 }
+
+/// The outline's "+ Add" menu adds a root of the primitive clicked, with its example
+/// parameters, and so does `add_root` for every kind; "Blend with a new" wraps an item in
+/// a blend of the operation chosen with a new primitive of the kind chosen.
+#[test]
+fn the_palette_adds_every_primitive_and_blends_with_any() {
+    let Some(mut h) = viewer(two_spheres()) else { return };
+    let roots = h.state().doc.roots.len();
+    h.get_by_label("+ Add").click();
+    h.run();
+    h.get_by_label("torus").click();
+    h.run();
+    let doc = &h.state().doc;
+    assert_eq!(doc.roots.len(), roots + 1);
+    let shape = |item: &document::Item| match &item.kind {
+        ItemKind::Primitive { shape, .. } => Some(*shape),
+        ItemKind::Blend { .. } => None,
+    };
+    let torus = sdfmarch::scene::PrimitiveKind::Torus.example();
+    assert_eq!(shape(&doc.roots[roots]), Some(torus), "the clicked kind, with its example parameters");
+    for &kind in sdfmarch::scene::PrimitiveKind::ALL {
+        h.state_mut().add_root(kind);
+        let doc = &h.state().doc;
+        assert_eq!(shape(doc.roots.last().unwrap()), Some(kind.example()), "{}", kind.name());
+        assert_eq!(h.state().selected, Some(vec![doc.roots.len() - 1]), "the new root is selected");
+    }
+    assert!(h.state().error.is_none(), "{:?}", h.state().error);
+    let op = sdfmarch::scene::BlendOp::SmoothSubtraction;
+    h.state_mut().blend_with(&[0], op, sdfmarch::scene::PrimitiveKind::Box);
+    let ItemKind::Blend { blend, b, .. } = &h.state().doc.roots[0].kind else { panic!("a blend at the first root") };
+    assert_eq!((blend.op, shape(b)), (op, Some(sdfmarch::scene::PrimitiveKind::Box.example())));
+}
+
+/// The keys 1, 3 and 7 look at the target from the front (+z), the right (+x) and above
+/// (as steep as the orbit goes), keeping the distance, and 5 toggles the orthographic
+/// projection; the eye's direction from the target is the axis' in closed form.
+#[test]
+fn the_number_keys_look_from_the_front_the_right_and_above() {
+    let Some(mut h) = viewer(two_spheres()) else { return };
+    let distance = h.state().orbit.distance;
+    let top = Vec3::new(0.0, orbit::MAX_PITCH.sin(), orbit::MAX_PITCH.cos());
+    for (key, axis) in [(egui::Key::Num1, Vec3::Z), (egui::Key::Num3, Vec3::X), (egui::Key::Num7, top)] {
+        h.key_press(key);
+        h.run();
+        let o = h.state().orbit;
+        let seen = (o.camera().eye - o.target).normalize();
+        assert!((seen - axis).length() < 1e-5 && (o.distance - distance).abs() < 1e-6, "{key:?}: from {seen}");
+    }
+    let ortho = h.state().orbit.orthographic;
+    h.key_press(egui::Key::Num5);
+    h.run();
+    assert_eq!(h.state().orbit.orthographic, !ortho);
+}
+
+/// A drag across the whole viewport's width turns the view half a turn, whatever its
+/// size, and a drag up its height tilts it by the same rate.
+#[test]
+fn orbiting_turns_by_angle_per_panel_width() {
+    let camera = Camera::perspective_degrees(Vec3::new(0.0, 0.0, 10.0), Vec3::ZERO, 45.0);
+    for width in [300.0, 1200.0] {
+        let mut o = orbit::Orbit::from_camera(&camera);
+        let (yaw, pitch) = (o.yaw, o.pitch);
+        o.rotate(width, 0.0, width);
+        assert!((o.yaw - (yaw - std::f32::consts::PI)).abs() < 1e-5, "width {width}: yaw {}", o.yaw);
+        o.rotate(0.0, width * 0.25, width);
+        assert!((o.pitch - (pitch + std::f32::consts::FRAC_PI_4)).abs() < 1e-5, "width {width}: pitch {}", o.pitch);
+    }
+}
+
+/// The inspector's angles of an unrotated node, or of one turned about y alone, hold no
+/// negative zero (which egui shows as "-0.0").
+#[test]
+fn unrotated_axes_show_zero_not_negative_zero() {
+    for q in [glam::Quat::IDENTITY, glam::Quat::from_rotation_y(0.5), glam::Quat::from_rotation_y(-0.5)] {
+        let angles = document::euler_degrees(q);
+        let zeros = [angles[0], angles[2]];
+        assert!(zeros.iter().all(|a| *a == 0.0 && a.is_sign_positive()), "{q}: {angles:?}");
+    }
+}
+
+/// File > New makes an untitled scene of one sphere, with nothing to undo, framed in the
+/// view, and shows it.
+#[test]
+fn file_new_starts_an_untitled_scene_of_one_sphere() {
+    let Some(mut h) = viewer(two_spheres()) else { return };
+    h.get_by_label("File").click();
+    h.run();
+    h.get_by_label("New").click();
+    h.run();
+    let v = h.state();
+    assert_eq!(v.doc.roots.len(), 1);
+    assert!(matches!(v.doc.roots[0].kind, ItemKind::Primitive { shape: Primitive::Sphere { .. }, .. }));
+    assert!(v.file.is_none() && !v.unsaved() && v.error.is_none(), "{:?}", v.error);
+    assert!(v.viewport.is_refined() && v.viewport.counters.is_some_and(|c| c.hits > 0), "the sphere is drawn");
+}

@@ -6,11 +6,11 @@ use std::path::{Path as FilePath, PathBuf};
 use eframe::{egui, egui_wgpu};
 use sdfmarch::compile::{TILE_SIZE, Tape, TileLists};
 use sdfmarch::gpu::{KernelKind, Renderer};
-use sdfmarch::scene::{Blend, BlendOp, Primitive, PrimitiveKind, RenderSettings, SceneFile, SmoothKernel};
+use sdfmarch::scene::{Blend, BlendOp, Material, Primitive, PrimitiveKind, RenderSettings, SceneFile, SmoothKernel};
 
 use super::colormap::{Quantity, legend, material_legend, normal_legend, ramp};
 use super::document::{Compiled, Document, History, Item, ItemKind, Path, Snapshot, euler_degrees, from_euler_degrees};
-use super::orbit::Orbit;
+use super::orbit::{MAX_PITCH, Orbit};
 use super::viewport::{ViewMode, Viewport, scaled};
 
 /// The scenes that ship with the crate, by name.
@@ -162,6 +162,27 @@ impl Viewer {
                 self.changed();
             }
             Err(e) => self.error = Some(format!("{}: {e}", path.display())),
+        }
+    }
+
+    /// A new document of one unit sphere, with the current lighting and settings, framed;
+    /// untitled until saved. Undo starts over.
+    pub fn new_document(&mut self) {
+        let item = Item::primitive("sphere".into(), PrimitiveKind::Sphere.example(), 0);
+        let doc = Document {
+            roots: vec![item],
+            materials: vec![Material::new(sdfmarch::glam::Vec3::splat(0.7))],
+            ..self.doc.clone()
+        };
+        match self.upload(&doc) {
+            Ok(compiled) => {
+                (self.saved, self.doc, self.compiled) = (doc.clone(), doc, compiled);
+                self.history = History::default();
+                (self.selected, self.file, self.error) = (None, None, None);
+                self.status = "a new scene".into();
+                self.frame_all();
+            }
+            Err(e) => self.error = Some(e.to_string()),
         }
     }
 
@@ -317,6 +338,12 @@ impl Viewer {
         if h > 0 { w as f32 / h as f32 } else { 1.0 }
     }
 
+    /// Looks at the target from `side`, keeping the distance.
+    pub fn look_from(&mut self, side: Side) {
+        (self.orbit.yaw, self.orbit.pitch) = side.angles();
+        self.changed();
+    }
+
     fn frame_selected(&mut self) {
         let Some(path) = self.selected.clone() else { return };
         let Some(item) = self.doc.get(&path) else { return };
@@ -367,16 +394,25 @@ impl Viewer {
         if ctx.egui_wants_keyboard_input() {
             return;
         }
-        let (redo, undo, frame_sel, frame_all) = ctx.input_mut(|i| {
-            let cmd = egui::Modifiers::COMMAND;
+        let (redo, undo, frame_sel, frame_all, ortho, side) = ctx.input_mut(|i| {
+            let (cmd, none) = (egui::Modifiers::COMMAND, egui::Modifiers::NONE);
             // Redo first: the plain shortcut also matches with Shift held.
             (
                 i.consume_key(cmd | egui::Modifiers::SHIFT, egui::Key::Z) || i.consume_key(cmd, egui::Key::Y),
                 i.consume_key(cmd, egui::Key::Z),
-                i.consume_key(egui::Modifiers::NONE, egui::Key::F),
-                i.consume_key(egui::Modifiers::NONE, egui::Key::Home),
+                i.consume_key(none, egui::Key::F),
+                i.consume_key(none, egui::Key::Home),
+                i.consume_key(none, egui::Key::Num5),
+                SIDES.iter().find(|(_, key)| i.consume_key(none, *key)).map(|(side, _)| *side),
             )
         });
+        if ortho {
+            self.orbit.orthographic ^= true;
+            self.changed();
+        }
+        if let Some(side) = side {
+            self.look_from(side);
+        }
         if redo {
             self.redo();
         } else if undo {
@@ -393,6 +429,10 @@ impl Viewer {
     fn menu(&mut self, ui: &mut egui::Ui) {
         egui::MenuBar::new().ui(ui, |ui| {
             ui.menu_button("File", |ui| {
+                if ui.button("New").clicked() {
+                    ui.close();
+                    self.new_document();
+                }
                 ui.horizontal(|ui| {
                     if ui.button("Open…").clicked() {
                         ui.close();
@@ -447,10 +487,11 @@ impl Viewer {
                 });
             });
             ui.menu_button("Edit", |ui| {
-                if ui.add_enabled(self.history.can_undo(), egui::Button::new("Undo")).clicked() {
+                let (undo, redo) = (shortcut("Undo", "Ctrl+Z"), shortcut("Redo", "Ctrl+Shift+Z"));
+                if ui.add_enabled(self.history.can_undo(), undo).clicked() {
                     self.undo();
                 }
-                if ui.add_enabled(self.history.can_redo(), egui::Button::new("Redo")).clicked() {
+                if ui.add_enabled(self.history.can_redo(), redo).clicked() {
                     self.redo();
                 }
             });
@@ -470,13 +511,18 @@ impl Viewer {
                     self.set_cpu_path(cpu);
                 }
                 ui.separator();
-                if ui.checkbox(&mut self.orbit.orthographic, "Orthographic").changed() {
+                if ui.checkbox(&mut self.orbit.orthographic, "Orthographic (5)").changed() {
                     self.changed();
                 }
-                if ui.button("Frame all (Home)").clicked() {
+                for (side, key) in SIDES {
+                    if ui.add(shortcut(side.name(), key.name())).clicked() {
+                        self.look_from(*side);
+                    }
+                }
+                if ui.add(shortcut("Frame all", "Home")).clicked() {
                     self.frame_all();
                 }
-                if ui.button("Frame selected (F)").clicked() {
+                if ui.add(shortcut("Frame selected", "F")).clicked() {
                     self.frame_selected();
                 }
                 if ui.button("Reset camera").clicked() {
@@ -493,13 +539,14 @@ impl Viewer {
     fn outline(&mut self, ui: &mut egui::Ui) {
         ui.heading("Scene");
         ui.horizontal(|ui| {
-            if ui.button("+ Sphere").clicked() {
-                let name = self.doc.new_name("sphere");
-                let item = Item::primitive(name, Primitive::Sphere { radius: 0.5 }, 0);
-                if self.edit(|doc| doc.roots.push(item)) {
-                    self.selected = Some(vec![self.doc.roots.len() - 1]);
+            ui.menu_button("+ Add", |ui| {
+                for &kind in PrimitiveKind::ALL {
+                    if ui.button(kind.name()).clicked() {
+                        self.add_root(kind);
+                        ui.close();
+                    }
                 }
-            }
+            });
             ui.label(format!("{} roots", self.doc.roots.len()));
         });
         egui::ScrollArea::vertical().show(ui, |ui| {
@@ -547,20 +594,39 @@ impl Viewer {
         response.context_menu(|ui| self.item_menu(ui, &path));
     }
 
+    /// Adds a primitive of `kind` as a root of its own, at the origin with its example
+    /// parameters, and selects it.
+    pub fn add_root(&mut self, kind: PrimitiveKind) {
+        let item = Item::primitive(self.doc.new_name(kind.name()), kind.example(), 0);
+        if self.edit(|doc| doc.roots.push(item)) {
+            self.selected = Some(vec![self.doc.roots.len() - 1]);
+        }
+    }
+
+    /// Blends the item at `path` by `op` with a new primitive of `kind` (its example),
+    /// and selects the blend.
+    pub fn blend_with(&mut self, path: &[usize], op: BlendOp, kind: PrimitiveKind) {
+        let other = Item::primitive(self.doc.new_name(kind.name()), kind.example(), 0);
+        let blend = Blend::new(op, if op.is_smooth() { 0.1 } else { 0.0 });
+        if self.edit(|doc| {
+            doc.wrap(path, blend, other);
+        }) {
+            self.selected = Some(path.to_vec());
+        }
+    }
+
     /// The structural edits of the item at `path`.
     fn item_menu(&mut self, ui: &mut egui::Ui, path: &[usize]) {
-        ui.menu_button("Blend with a new primitive", |ui| {
+        ui.menu_button("Blend with a new", |ui| {
             for &op in BlendOp::ALL {
-                if ui.button(op.name()).clicked() {
-                    let other = Item::primitive(self.doc.new_name("sphere"), Primitive::Sphere { radius: 0.4 }, 0);
-                    let blend = Blend::new(op, if op.is_smooth() { 0.1 } else { 0.0 });
-                    if self.edit(|doc| {
-                        doc.wrap(path, blend, other);
-                    }) {
-                        self.selected = Some(path.to_vec());
+                ui.menu_button(op.name(), |ui| {
+                    for &kind in PrimitiveKind::ALL {
+                        if ui.button(kind.name()).clicked() {
+                            self.blend_with(path, op, kind);
+                            ui.close();
+                        }
                     }
-                    ui.close();
-                }
+                });
             }
         });
         if path.len() > 1 && ui.button("Make root").clicked() {
@@ -857,7 +923,7 @@ impl Viewer {
             if pan {
                 self.orbit.pan(d.x, d.y, rect.height());
             } else {
-                self.orbit.rotate(d.x, d.y);
+                self.orbit.rotate(d.x, d.y, rect.width());
             }
             self.changed();
         }
@@ -1020,6 +1086,46 @@ impl Viewer {
 }
 
 /// The view modes, with their menu names.
+/// A button labelled `text`, with its keyboard shortcut shown beside it.
+fn shortcut(text: &str, keys: &str) -> egui::Button<'static> {
+    egui::Button::new(text.to_string()).shortcut_text(keys.to_string())
+}
+
+/// A side to look from, along an axis.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Side {
+    /// From +z, looking towards -z.
+    Front,
+    /// From +x.
+    Right,
+    /// From above: as steep as the orbit goes, short of the pole where its basis turns
+    /// over (88.8 degrees).
+    Top,
+}
+
+impl Side {
+    fn name(self) -> &'static str {
+        match self {
+            Side::Front => "Front",
+            Side::Right => "Right",
+            Side::Top => "Top",
+        }
+    }
+
+    /// The orbit's yaw and pitch from this side.
+    fn angles(self) -> (f32, f32) {
+        match self {
+            Side::Front => (0.0, 0.0),
+            Side::Right => (std::f32::consts::FRAC_PI_2, 0.0),
+            Side::Top => (0.0, MAX_PITCH),
+        }
+    }
+}
+
+/// The sides, and their keys (a numeric keypad's, as in Blender).
+const SIDES: &[(Side, egui::Key)] =
+    &[(Side::Front, egui::Key::Num1), (Side::Right, egui::Key::Num3), (Side::Top, egui::Key::Num7)];
+
 const MODES: &[(ViewMode, &str)] = &[
     (ViewMode::Shaded, "Shaded"),
     (ViewMode::Mapped(Quantity::Normals), "Normals"),

@@ -368,7 +368,8 @@ impl History {
 /// (applied yaw, then pitch, then roll; pitch within ±90°), as the inspector shows it.
 pub fn euler_degrees(q: Quat) -> [f32; 3] {
     let (y, x, z) = q.to_euler(sdfmarch::glam::EulerRot::YXZ);
-    [x.to_degrees(), y.to_degrees(), z.to_degrees()]
+    // Adding 0 turns -0 into 0, which the inspector would show as "-0.0".
+    [x, y, z].map(|a| a.to_degrees() + 0.0)
 }
 
 /// The rotation of Euler angles in degrees, [`euler_degrees`]'s inverse.

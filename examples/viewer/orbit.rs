@@ -20,7 +20,7 @@ pub struct Orbit {
 }
 
 /// The steepest pitch, short of the pole where the look-at basis turns over.
-const MAX_PITCH: f32 = 1.55;
+pub const MAX_PITCH: f32 = 1.55;
 
 impl Orbit {
     /// The orbit that sees what `camera` sees.
@@ -64,10 +64,12 @@ impl Orbit {
         Vec3::new(self.yaw.sin() * self.pitch.cos(), self.pitch.sin(), self.yaw.cos() * self.pitch.cos())
     }
 
-    /// Turns the view by a drag of `dx`, `dy` points.
-    pub fn rotate(&mut self, dx: f32, dy: f32) {
-        self.yaw -= dx * 0.008;
-        self.pitch = (self.pitch + dy * 0.008).clamp(-MAX_PITCH, MAX_PITCH);
+    /// Turns the view by a drag of `dx`, `dy` points in a view `width` points wide: a drag
+    /// across the whole width turns half a turn, whatever the panel's size.
+    pub fn rotate(&mut self, dx: f32, dy: f32, width: f32) {
+        let per_point = std::f32::consts::PI / width.max(1.0);
+        self.yaw -= dx * per_point;
+        self.pitch = (self.pitch + dy * per_point).clamp(-MAX_PITCH, MAX_PITCH);
     }
 
     /// Moves the target in the view plane by a drag of `dx`, `dy` points over a view

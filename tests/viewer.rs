@@ -15,8 +15,18 @@ mod common;
 mod cpu_path;
 #[path = "../examples/viewer/document.rs"]
 mod document;
+#[path = "../examples/viewer/input.rs"]
+mod input;
+#[path = "../examples/viewer/inspector.rs"]
+mod inspector;
+#[path = "../examples/viewer/menus.rs"]
+mod menus;
 #[path = "../examples/viewer/orbit.rs"]
 mod orbit;
+#[path = "../examples/viewer/outline.rs"]
+mod outline;
+#[path = "../examples/viewer/panels.rs"]
+mod panels;
 #[path = "../examples/viewer/viewport.rs"]
 mod viewport;
 

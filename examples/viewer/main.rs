@@ -16,7 +16,12 @@ mod app;
 mod colormap;
 mod cpu_path;
 mod document;
+mod input;
+mod inspector;
+mod menus;
 mod orbit;
+mod outline;
+mod panels;
 mod viewport;
 mod wgpu_setup;
 

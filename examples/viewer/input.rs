@@ -1,0 +1,156 @@
+//! The viewer's viewport: its input (orbit, pan, zoom, pick), which picture it draws
+//! and when, and the tile-list overlay.
+
+use eframe::egui;
+use sdfmarch::compile::{TILE_SIZE, TileLists};
+
+use super::app::{SETTLE, Viewer};
+use super::colormap::ramp;
+use super::viewport::scaled;
+
+impl Viewer {
+    pub(crate) fn viewport_ui(&mut self, ui: &mut egui::Ui) {
+        if let Err(e) = self.viewport.poll() {
+            self.error = Some(e.to_string());
+        }
+        let ppp = ui.pixels_per_point();
+        let rect = ui.available_rect_before_wrap();
+        self.viewport_rect = rect;
+        let full = [(rect.width() * ppp).round().max(1.0) as u32, (rect.height() * ppp).round().max(1.0) as u32];
+        let response = ui.allocate_rect(rect, egui::Sense::click_and_drag());
+        let (scroll, zoom, shift) = ui.input(|i| (i.smooth_scroll_delta.y, i.zoom_delta(), i.modifiers.shift));
+        if response.dragged() {
+            let d = response.drag_delta();
+            let pan = response.dragged_by(egui::PointerButton::Secondary)
+                || response.dragged_by(egui::PointerButton::Middle)
+                || shift;
+            if pan {
+                self.orbit.pan(d.x, d.y, rect.height());
+            } else {
+                self.orbit.rotate(d.x, d.y, rect.width());
+            }
+            self.changed();
+        }
+        if response.hovered() && (scroll != 0.0 || zoom != 1.0) {
+            self.orbit.zoom(zoom * (scroll * 0.002).exp());
+            self.changed();
+        }
+        if response.clicked()
+            && let Some(pos) = response.interact_pointer_pos()
+        {
+            let at = (pos - rect.min) / rect.size();
+            self.pick(at, full);
+        }
+        let moving = self.now - self.last_change < SETTLE;
+        let scale = self.viewport.budget_scale(full);
+        let size = scaled(full, scale);
+        let camera = self.orbit.camera();
+        let range = self.view_range();
+        let (mode, lighting, settings) = (self.mode, self.doc.lighting.clone(), self.doc.settings);
+        let view = (mode, range.0, range.1);
+        let tiled = full.map(|n| n.div_ceil(TILE_SIZE));
+        if self.dirty || self.tiles.as_ref().is_some_and(|t| [t.tiles_x, t.tiles_y] != tiled) {
+            let lists = self.tile_overlay.then(|| {
+                let (cone, flat) = camera.pixel_footprint(full[1]);
+                let eps = settings.epsilon as f64;
+                let tolerance = (cone * eps, flat * eps);
+                TileLists::build(
+                    &self.compiled.tape,
+                    &camera,
+                    full[0],
+                    full[1],
+                    tolerance,
+                    settings.max_distance as f64,
+                )
+            });
+            self.tiles = match lists.transpose() {
+                Ok(lists) => lists,
+                Err(e) => {
+                    self.status = format!("no tile overlay: {e}");
+                    None
+                }
+            };
+        }
+        // A moving view renders at the budget's scale; a still one refines, a band at a
+        // time, the picture of the last change.
+        let drawn = if moving && (self.dirty || size != self.viewport.size) {
+            let tape = &self.compiled.tape;
+            Some(self.viewport.render(&mut self.renderer, tape, full, scale, &camera, &lighting, &settings, view))
+        } else if !moving && (self.dirty || !self.viewport.is_refined() || self.viewport.size != full) {
+            if self.dirty {
+                self.viewport.restart();
+            }
+            Some(self.viewport.refine(
+                &mut self.renderer,
+                &self.compiled.tape,
+                full,
+                &camera,
+                &lighting,
+                &settings,
+                view,
+            ))
+        } else {
+            None
+        };
+        if let Some(drawn) = drawn {
+            self.dirty = false;
+            if let Err(e) = drawn {
+                self.error = Some(e.to_string());
+            }
+        }
+        if self.viewport.busy() {
+            // The CPU path's bands come in on its own thread.
+            ui.ctx().request_repaint_after_secs(0.01);
+        } else if moving {
+            ui.ctx().request_repaint_after_secs(SETTLE as f32);
+        } else if !self.viewport.is_refined() && self.error.is_none() {
+            ui.ctx().request_repaint();
+        }
+        let uv = egui::Rect::from_min_max(egui::pos2(0.0, 0.0), egui::pos2(1.0, 1.0));
+        if let Some(id) = self.viewport.texture(self.mode) {
+            ui.painter().image(id, rect, uv, egui::Color32::WHITE);
+        }
+        // The refined rows so far, over the moving view's picture.
+        if let Some((id, done)) = self.viewport.partial(self.mode) {
+            let top = egui::Rect::from_min_size(rect.min, egui::vec2(rect.width(), rect.height() * done));
+            let uv = egui::Rect::from_min_max(egui::pos2(0.0, 0.0), egui::pos2(1.0, done));
+            ui.painter().image(id, top, uv, egui::Color32::WHITE);
+        }
+        if let Some(tiles) = &self.tiles {
+            draw_tiles(ui, &response, tiles, rect, full);
+        }
+    }
+}
+
+/// The tile-list overlay: each tile of `TILE_SIZE` pixels tinted by how many objects its
+/// list holds, on the ramp from none to the most any tile lists (empty tiles are left
+/// clear), and the hovered tile's count beside the pointer.
+fn draw_tiles(ui: &egui::Ui, response: &egui::Response, tiles: &TileLists, rect: egui::Rect, full: [u32; 2]) {
+    let most = tiles.ranges.iter().map(|r| r[1]).max().unwrap_or(0).max(1);
+    let per_pixel = rect.size() / egui::vec2(full[0] as f32, full[1] as f32);
+    let tile = |i: u32, j: u32| {
+        let min = rect.min + egui::vec2(i as f32, j as f32) * TILE_SIZE as f32 * per_pixel;
+        egui::Rect::from_min_size(min, TILE_SIZE as f32 * per_pixel).intersect(rect)
+    };
+    let painter = ui.painter_at(rect);
+    let line = egui::Stroke::new(0.5, egui::Color32::from_white_alpha(40));
+    for j in 0..tiles.tiles_y {
+        for i in 0..tiles.tiles_x {
+            let n = tiles.list(i * TILE_SIZE, j * TILE_SIZE).len() as u32;
+            if n > 0 {
+                painter.rect_filled(tile(i, j), 0.0, ramp(n as f32 / most as f32).gamma_multiply(0.45));
+            }
+            painter.rect_stroke(tile(i, j), 0.0, line, egui::StrokeKind::Inside);
+        }
+    }
+    if let Some(pos) = response.hover_pos() {
+        let at = (pos - rect.min) / per_pixel;
+        let (x, y) = (at.x as u32, at.y as u32);
+        if x < full[0] && y < full[1] {
+            let (i, j) = (x / TILE_SIZE, y / TILE_SIZE);
+            let text = format!("tile ({i}, {j}): {} objects", tiles.list(x, y).len());
+            let font = egui::FontId::proportional(13.0);
+            painter.text(pos + egui::vec2(14.0, 14.0), egui::Align2::LEFT_TOP, text, font, egui::Color32::WHITE);
+        }
+    }
+}

@@ -1,0 +1,138 @@
+//! The viewer's outline: the blend tree, its drag and drop, the palette that adds
+//! primitives, and each item's menu of structural edits.
+
+use eframe::egui;
+use sdfmarch::scene::{Blend, BlendOp, PrimitiveKind};
+
+use super::app::Viewer;
+use super::document::{Item, ItemKind, Path};
+
+impl Viewer {
+    pub(crate) fn outline(&mut self, ui: &mut egui::Ui) {
+        ui.heading("Scene");
+        ui.horizontal(|ui| {
+            ui.menu_button("+ Add", |ui| {
+                for &kind in PrimitiveKind::ALL {
+                    if ui.button(kind.name()).clicked() {
+                        self.add_root(kind);
+                        ui.close();
+                    }
+                }
+            });
+            ui.label(format!("{} roots", self.doc.roots.len()));
+        });
+        egui::ScrollArea::vertical().show(ui, |ui| {
+            for i in 0..self.doc.roots.len() {
+                self.outline_item(ui, vec![i]);
+            }
+        });
+    }
+
+    pub(crate) fn outline_item(&mut self, ui: &mut egui::Ui, path: Path) {
+        let Some(item) = self.doc.get(&path) else { return };
+        let (name, blend) = (item.name.clone(), matches!(item.kind, ItemKind::Blend { .. }));
+        let selected = self.selected.as_ref() == Some(&path);
+        let response = if blend {
+            let id = ui.make_persistent_id(("outline", &path));
+            let (_, header, _) = egui::collapsing_header::CollapsingState::load_with_default_open(ui.ctx(), id, true)
+                .show_header(ui, |ui| ui.selectable_label(selected, &name))
+                .body(|ui| {
+                    for side in 0..2 {
+                        let mut child = path.clone();
+                        child.push(side);
+                        self.outline_item(ui, child);
+                    }
+                });
+            header.inner
+        } else {
+            ui.selectable_label(selected, &name)
+        };
+        if response.clicked() {
+            self.selected = Some(path.clone());
+        }
+        // Drag a node onto another to move it into a union with it.
+        let response = response.interact(egui::Sense::drag());
+        response.dnd_set_drag_payload(path.clone());
+        if response.dnd_hover_payload::<Path>().is_some_and(|from| !path.starts_with(&from)) {
+            let stroke = ui.visuals().selection.stroke;
+            ui.painter().rect_stroke(response.rect, 2.0, stroke, egui::StrokeKind::Inside);
+        }
+        if let Some(from) = response.dnd_release_payload::<Path>() {
+            let mut new = None;
+            if self.edit(|doc| new = doc.move_onto(&from, &path, Blend::union())) {
+                self.selected = new.map(|at| [at, vec![1]].concat());
+            }
+        }
+        response.context_menu(|ui| self.item_menu(ui, &path));
+    }
+
+    /// Adds a primitive of `kind` as a root of its own, at the origin with its example
+    /// parameters, and selects it.
+    pub fn add_root(&mut self, kind: PrimitiveKind) {
+        let item = Item::primitive(self.doc.new_name(kind.name()), kind.example(), 0);
+        if self.edit(|doc| doc.roots.push(item)) {
+            self.selected = Some(vec![self.doc.roots.len() - 1]);
+        }
+    }
+
+    /// Blends the item at `path` by `op` with a new primitive of `kind` (its example),
+    /// and selects the blend.
+    pub fn blend_with(&mut self, path: &[usize], op: BlendOp, kind: PrimitiveKind) {
+        let other = Item::primitive(self.doc.new_name(kind.name()), kind.example(), 0);
+        let blend = Blend::new(op, if op.is_smooth() { 0.1 } else { 0.0 });
+        if self.edit(|doc| {
+            doc.wrap(path, blend, other);
+        }) {
+            self.selected = Some(path.to_vec());
+        }
+    }
+
+    /// The structural edits of the item at `path`.
+    pub(crate) fn item_menu(&mut self, ui: &mut egui::Ui, path: &[usize]) {
+        ui.menu_button("Blend with a new", |ui| {
+            for &op in BlendOp::ALL {
+                ui.menu_button(op.name(), |ui| {
+                    for &kind in PrimitiveKind::ALL {
+                        if ui.button(kind.name()).clicked() {
+                            self.blend_with(path, op, kind);
+                            ui.close();
+                        }
+                    }
+                });
+            }
+        });
+        if path.len() > 1 && ui.button("Make root").clicked() {
+            let mut new = None;
+            if self.edit(|doc| new = doc.make_root(path)) {
+                self.selected = new;
+            }
+            ui.close();
+        }
+        if path.len() == 1 && self.doc.roots.len() > 1 {
+            let names: Vec<String> = self.doc.roots.iter().map(|r| r.name.clone()).collect();
+            let mut chosen = None;
+            ui.menu_button("Union into root", |ui| {
+                for (onto, name) in names.iter().enumerate() {
+                    if onto != path[0] && ui.button(name).clicked() {
+                        chosen = Some(onto);
+                        ui.close();
+                    }
+                }
+            });
+            if let Some(onto) = chosen {
+                let mut new = None;
+                if self.edit(|doc| new = doc.combine_roots(path[0], onto, Blend::union())) {
+                    self.selected = new;
+                }
+            }
+        }
+        if ui.button("Delete").clicked() {
+            if self.edit(|doc| {
+                doc.take(path);
+            }) {
+                self.selected = None;
+            }
+            ui.close();
+        }
+    }
+}

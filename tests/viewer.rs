@@ -27,6 +27,8 @@ mod orbit;
 mod outline;
 #[path = "../examples/viewer/panels.rs"]
 mod panels;
+#[path = "../examples/viewer/planes.rs"]
+mod planes;
 #[path = "../examples/viewer/viewport.rs"]
 mod viewport;
 

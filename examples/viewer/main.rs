@@ -22,6 +22,7 @@ mod menus;
 mod orbit;
 mod outline;
 mod panels;
+mod planes;
 mod viewport;
 mod wgpu_setup;
 

@@ -13,12 +13,13 @@ use sdfmarch::compile::Tape;
 
 use eframe::egui;
 use eframe::egui_wgpu;
-use sdfmarch::gpu::{COLOR_FORMAT, RenderTargets, Renderer};
+use sdfmarch::gpu::{RenderTargets, Renderer};
 use sdfmarch::scene::{Camera, Lighting, RenderSettings};
 use sdfmarch::wgpu;
 
-use super::colormap::{ColorMap, MAPPED_FORMAT, Quantity};
+use super::colormap::{ColorMap, Quantity};
 use super::cpu_path::{CpuPath, Job, Picture};
+use super::planes::Planes;
 
 /// How long a frame may take while the view moves, or a frame of the refinement, in
 /// milliseconds.
@@ -45,46 +46,8 @@ pub enum ViewMode {
 
 impl ViewMode {
     /// Whether the view reads the surface plane.
-    fn needs_surface(self) -> bool {
+    pub fn needs_surface(self) -> bool {
         matches!(self, ViewMode::Mapped(q) if q.needs_surface())
-    }
-}
-
-/// One size of targets, with their textures registered with egui.
-struct Planes {
-    targets: RenderTargets,
-    /// The same targets with a surface plane, made on the first view that reads it.
-    surfaced: Option<RenderTargets>,
-    mapped: wgpu::Texture,
-    color_id: egui::TextureId,
-    mapped_id: egui::TextureId,
-    /// Whether the picture under way was drawn with the surface plane, so that the normal
-    /// and material views can be shown from it.
-    surface_drawn: bool,
-}
-
-impl Planes {
-    /// The targets, with the surface plane where `mode` reads it.
-    fn targets(&mut self, mode: ViewMode) -> &RenderTargets {
-        if !mode.needs_surface() {
-            return &self.targets;
-        }
-        self.surfaced()
-    }
-
-    /// The targets with the surface plane.
-    fn surfaced(&mut self) -> &RenderTargets {
-        let targets = &self.targets;
-        self.surfaced.get_or_insert_with(|| targets.clone().with_surface())
-    }
-
-    fn size(&self) -> [u32; 2] {
-        [self.targets.width(), self.targets.height()]
-    }
-
-    /// The texture egui draws for `mode`.
-    fn texture(&self, mode: ViewMode) -> egui::TextureId {
-        if mode == ViewMode::Shaded { self.color_id } else { self.mapped_id }
     }
 }
 
@@ -502,83 +465,13 @@ impl Viewport {
     /// false colours.
     pub fn screenshot(&self, mode: ViewMode) -> Result<sdfmarch::image::RgbaImage, String> {
         let shown = if self.is_refined() { self.full.as_ref() } else { self.low.as_ref() };
-        let planes = shown.ok_or("nothing rendered yet")?;
-        let texture = if mode == ViewMode::Shaded { planes.targets.color() } else { &planes.mapped };
-        let (w, h) = (texture.width(), texture.height());
-        let row = wgpu::util::align_to(4 * w, wgpu::COPY_BYTES_PER_ROW_ALIGNMENT);
-        let buffer = self.device.create_buffer(&wgpu::BufferDescriptor {
-            label: Some("viewer screenshot"),
-            size: row as u64 * h as u64,
-            usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
-            mapped_at_creation: false,
-        });
-        let mut encoder = self.device.create_command_encoder(&Default::default());
-        encoder.copy_texture_to_buffer(
-            texture.as_image_copy(),
-            wgpu::TexelCopyBufferInfo {
-                buffer: &buffer,
-                layout: wgpu::TexelCopyBufferLayout { offset: 0, bytes_per_row: Some(row), rows_per_image: None },
-            },
-            texture.size(),
-        );
-        self.queue.submit([encoder.finish()]);
-        let failed = |e: String| format!("reading the picture back: {e}");
-        // On a lost device the buffer is invalid: mapping it is an error, not a panic.
-        let scope = self.device.push_error_scope(wgpu::ErrorFilter::Validation);
-        buffer.slice(..).map_async(wgpu::MapMode::Read, |_| {});
-        if let Some(e) = pollster::block_on(scope.pop()) {
-            return Err(failed(e.to_string()));
-        }
-        wait(&self.device).map_err(|e| failed(e.to_string()))?;
-        let mapped = buffer.slice(..).get_mapped_range().map_err(|e| failed(e.to_string()))?;
-        let pixels = mapped.chunks(row as usize).flat_map(|r| &r[..4 * w as usize]).copied().collect();
-        sdfmarch::image::RgbaImage::from_raw(w, h, pixels).ok_or_else(|| failed("the wrong size".into()))
+        shown.ok_or("nothing rendered yet")?.read(&self.device, &self.queue, mode)
     }
 
     /// Planes of `size` pixels, registered with egui: `old` itself if it has that size,
     /// else new textures under `old`'s ids.
     fn planes(&self, old: Option<Planes>, size: [u32; 2]) -> sdfmarch::Result<Planes> {
-        let ids = match old {
-            Some(old) if old.size() == size => return Ok(old),
-            old => old.map(|p| (p.color_id, p.mapped_id)),
-        };
-        let texture = |label, format, usage| {
-            self.device.create_texture(&wgpu::TextureDescriptor {
-                label: Some(label),
-                size: wgpu::Extent3d { width: size[0], height: size[1], depth_or_array_layers: 1 },
-                mip_level_count: 1,
-                sample_count: 1,
-                dimension: wgpu::TextureDimension::D2,
-                format,
-                usage: usage | wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_SRC,
-                view_formats: &[],
-            })
-        };
-        // The colour is written by the kernel, or copied in band by band.
-        let color = texture(
-            "viewer colour",
-            COLOR_FORMAT,
-            wgpu::TextureUsages::STORAGE_BINDING | wgpu::TextureUsages::COPY_DST,
-        );
-        let mapped = texture("viewer false colour", MAPPED_FORMAT, wgpu::TextureUsages::RENDER_ATTACHMENT);
-        let (color_view, mapped_view) =
-            (color.create_view(&Default::default()), mapped.create_view(&Default::default()));
-        let targets = RenderTargets::with_color(&self.device, color)?;
-        let mut egui = self.egui.write();
-        // A scaled-down frame is stretched smoothly; a full one maps texel to pixel.
-        let filter = wgpu::FilterMode::Linear;
-        let (color_id, mapped_id) = match ids {
-            Some((color_id, mapped_id)) => {
-                egui.update_egui_texture_from_wgpu_texture(&self.device, &color_view, filter, color_id);
-                egui.update_egui_texture_from_wgpu_texture(&self.device, &mapped_view, filter, mapped_id);
-                (color_id, mapped_id)
-            }
-            None => (
-                egui.register_native_texture(&self.device, &color_view, filter),
-                egui.register_native_texture(&self.device, &mapped_view, filter),
-            ),
-        };
-        Ok(Planes { targets, surfaced: None, mapped, color_id, mapped_id, surface_drawn: false })
+        Planes::new(&self.device, &self.egui, old, size)
     }
 }
 
@@ -588,6 +481,6 @@ fn sums(counts: &[[u32; 2]]) -> (u64, u64) {
 }
 
 /// Waits for the device.
-fn wait(device: &wgpu::Device) -> sdfmarch::Result<()> {
+pub fn wait(device: &wgpu::Device) -> sdfmarch::Result<()> {
     device.poll(wgpu::PollType::wait_indefinitely()).map(|_| ()).map_err(|e| sdfmarch::GpuError::Poll(e).into())
 }

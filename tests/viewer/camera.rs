@@ -1,0 +1,78 @@
+//! The camera and the pointer: framing, the views from the sides, orbiting by angle and
+//! picking.
+
+use super::*;
+
+/// Framing fits the bounding sphere into the narrower field of view: a portrait viewport
+/// frames by its width, a landscape one by its height, with a margin (the sphere's angular
+/// radius from the eye against the half fields of view, in closed form).
+#[test]
+fn framing_fits_the_narrower_field_of_view() {
+    let bounds = sdfmarch::scene::Bounds { center: glam::DVec3::new(1.0, 2.0, 3.0), radius: 2.0, stretch: 1.0 };
+    let camera = Camera::perspective_degrees(Vec3::new(0.0, 0.0, 10.0), Vec3::ZERO, 45.0);
+    for aspect in [0.4f32, 1.0, 2.5] {
+        let mut orbit = orbit::Orbit::from_camera(&camera);
+        orbit.frame(&bounds, aspect);
+        let c = orbit.camera();
+        let seen = (bounds.radius / (c.eye.as_dvec3() - bounds.center).length()).asin();
+        let vertical = (45.0f64 / 2.0).to_radians();
+        let narrower = vertical.min((vertical.tan() * aspect as f64).atan());
+        assert!(seen < narrower && seen > 0.8 * narrower, "aspect {aspect}: {seen} rad against {narrower}");
+        assert!((c.target.as_dvec3() - bounds.center).length() < 1e-6, "aspect {aspect}: aimed at {}", c.target);
+    }
+}
+
+#[test]
+fn a_click_selects_the_primitive_the_projection_puts_there() {
+    let Some(mut h) = viewer(two_spheres()) else { return };
+    let rect = h.state().viewport_rect;
+    // The centre of the sphere at x = +1.5, eight units away, through a 40° pinhole: the
+    // right half of the view spans tan(20°) * 8 units at that depth.
+    let aspect = rect.width() / rect.height();
+    let u = 0.5 + 1.5 / (8.0 * 20f32.to_radians().tan() * aspect) * 0.5;
+    let at = rect.min + egui::vec2(u * rect.width(), 0.5 * rect.height());
+    click(&h, at);
+    h.run();
+    assert_eq!(h.state().selected, Some(vec![1]), "the right sphere, root 1");
+    assert!(h.state().picked.as_deref().is_some_and(|p| p.starts_with("sphere #1")));
+    // Midway between them, at x = 0: nothing, 0.5 units from either.
+    click(&h, rect.center());
+    h.run();
+    assert_eq!(h.state().selected, None);
+}
+
+/// The keys 1, 3 and 7 look at the target from the front (+z), the right (+x) and above
+/// (as steep as the orbit goes), keeping the distance, and 5 toggles the orthographic
+/// projection; the eye's direction from the target is the axis' in closed form.
+#[test]
+fn the_number_keys_look_from_the_front_the_right_and_above() {
+    let Some(mut h) = viewer(two_spheres()) else { return };
+    let distance = h.state().orbit.distance;
+    let top = Vec3::new(0.0, orbit::MAX_PITCH.sin(), orbit::MAX_PITCH.cos());
+    for (key, axis) in [(egui::Key::Num1, Vec3::Z), (egui::Key::Num3, Vec3::X), (egui::Key::Num7, top)] {
+        h.key_press(key);
+        h.run();
+        let o = h.state().orbit;
+        let seen = (o.camera().eye - o.target).normalize();
+        assert!((seen - axis).length() < 1e-5 && (o.distance - distance).abs() < 1e-6, "{key:?}: from {seen}");
+    }
+    let ortho = h.state().orbit.orthographic;
+    h.key_press(egui::Key::Num5);
+    h.run();
+    assert_eq!(h.state().orbit.orthographic, !ortho);
+}
+
+/// A drag across the whole viewport's width turns the view half a turn, whatever its
+/// size, and a drag up its height tilts it by the same rate.
+#[test]
+fn orbiting_turns_by_angle_per_panel_width() {
+    let camera = Camera::perspective_degrees(Vec3::new(0.0, 0.0, 10.0), Vec3::ZERO, 45.0);
+    for width in [300.0, 1200.0] {
+        let mut o = orbit::Orbit::from_camera(&camera);
+        let (yaw, pitch) = (o.yaw, o.pitch);
+        o.rotate(width, 0.0, width);
+        assert!((o.yaw - (yaw - std::f32::consts::PI)).abs() < 1e-5, "width {width}: yaw {}", o.yaw);
+        o.rotate(0.0, width * 0.25, width);
+        assert!((o.pitch - (pitch + std::f32::consts::FRAC_PI_4)).abs() < 1e-5, "width {width}: pitch {}", o.pitch);
+    }
+}

@@ -55,6 +55,8 @@ pub struct Viewer {
     pub selected: Option<Path>,
     /// What the last click in the viewport hit.
     pub picked: Option<String>,
+    /// The selection's outline, and the selection and picture it was made for.
+    pub selection_outline: Option<((Path, u64), egui::TextureHandle)>,
     pub orbit: Orbit,
     pub renderer: Renderer,
     pub viewport: Viewport,
@@ -123,6 +125,7 @@ impl Viewer {
             in_gesture: false,
             selected: None,
             picked: None,
+            selection_outline: None,
             renderer,
             viewport,
             mode: ViewMode::Shaded,
@@ -348,14 +351,36 @@ impl Viewer {
     }
 
     pub(crate) fn frame_selected(&mut self) {
-        let Some(path) = self.selected.clone() else { return };
-        let Some(item) = self.doc.get(&path) else { return };
-        let mut only = Document { roots: vec![item.clone()], ..self.doc.clone() };
-        only.roots[0].transform = self.doc.parent_frame(&path) * item.transform;
-        if let Ok(c) = only.compile() {
-            self.orbit.frame(&finite_bounds(&c.tape), self.aspect());
+        if let Some(tape) = self.selected_tape() {
+            self.orbit.frame(&finite_bounds(&tape), self.aspect());
             self.changed();
         }
+    }
+
+    /// The selected node alone, in its place in the world, compiled.
+    pub fn selected_tape(&self) -> Option<Tape> {
+        let path = self.selected.as_ref()?;
+        let item = self.doc.get(path)?;
+        let mut only = Document { roots: vec![item.clone()], ..self.doc.clone() };
+        only.roots[0].transform = self.doc.parent_frame(path) * item.transform;
+        only.compile().ok().and_then(|c| std::sync::Arc::into_inner(c.tape))
+    }
+
+    /// The selection's outline over the refined picture, made anew for each selection and
+    /// each picture ([`selection`](super::selection)); `None` while the view moves or
+    /// nothing is selected.
+    pub fn selection_outline(&mut self, ctx: &egui::Context) -> Option<egui::TextureId> {
+        let key = (self.selected.clone()?, self.viewport.pictures);
+        if self.selection_outline.as_ref().is_none_or(|(k, _)| *k != key) {
+            let depth = self.viewport.depth()?;
+            let tape = self.selected_tape()?;
+            let mask = super::selection::mask(&tape, &self.orbit.camera(), self.viewport.size, depth);
+            let image = super::selection::edge(&mask, self.viewport.size);
+            let texture = ctx.load_texture("selection outline", image, egui::TextureOptions::NEAREST);
+            self.selection_outline = Some((key, texture));
+        }
+        self.viewport.depth()?;
+        self.selection_outline.as_ref().map(|(_, t)| t.id())
     }
 
     pub(crate) fn screenshot(&mut self) {

@@ -23,6 +23,7 @@ mod orbit;
 mod outline;
 mod panels;
 mod planes;
+mod selection;
 mod viewport;
 mod wgpu_setup;
 

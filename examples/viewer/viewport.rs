@@ -97,6 +97,10 @@ pub struct Viewport {
     full_pending: Option<Pending>,
     /// The hits, steps and tape instructions of the full picture's bands so far.
     band_counts: [u64; 3],
+    /// The full picture's depth, once read back (GPU) or as its bands come (CPU).
+    depth: Option<Vec<f32>>,
+    /// How many full pictures have been finished: a new number, a new picture.
+    pub pictures: u64,
 }
 
 impl Viewport {
@@ -120,6 +124,8 @@ impl Viewport {
             low_pending: None,
             full_pending: None,
             band_counts: [0; 3],
+            depth: None,
+            pictures: 0,
         }
     }
 
@@ -284,7 +290,8 @@ impl Viewport {
         if self.is_refined() {
             self.frame_ms = Some((self.refine_ms, renderer.last_gpu_ms().is_some()));
             (self.scale, self.size) = (1.0, full);
-            self.counters = Some(self.count(renderer)?);
+            let (counters, depth) = self.count(renderer)?;
+            (self.counters, self.depth, self.pictures) = (Some(counters), Some(depth), self.pictures + 1);
         }
         Ok(())
     }
@@ -410,8 +417,14 @@ impl Viewport {
             match band.picture {
                 Picture::Low => (self.frame_ms, self.low_pending) = (Some((ms, false)), None),
                 Picture::Full => {
+                    let width = frame.width as usize;
                     if region.y == 0 {
                         self.band_counts = [0; 3];
+                        self.depth = Some(vec![f32::INFINITY; width * planes_height(&self.full)]);
+                    }
+                    if let Some(depth) = &mut self.depth {
+                        let at = region.y as usize * width;
+                        depth[at..at + frame.depth.len()].copy_from_slice(&frame.depth);
                     }
                     let hits = frame.depth.iter().filter(|d| d.is_finite()).count() as u64;
                     let (steps, evals) = sums(&frame.counts);
@@ -427,6 +440,7 @@ impl Viewport {
                         let [hits, steps, evals] = self.band_counts;
                         let (steps_per_pixel, evals_per_pixel) = (steps as f64 / n, evals as f64 / n);
                         self.counters = Some(Counters { hits, steps_per_pixel, evals_per_pixel });
+                        self.pictures += 1;
                     }
                 }
             }
@@ -449,16 +463,23 @@ impl Viewport {
     }
 
     /// The counters of the full-resolution targets, read back.
-    fn count(&self, renderer: &Renderer) -> sdfmarch::Result<Counters> {
+    /// The counters and the depth of the full-resolution targets, read back.
+    fn count(&self, renderer: &Renderer) -> sdfmarch::Result<(Counters, Vec<f32>)> {
         let planes = self.full.as_ref().expect("a frame was refined");
         let back = renderer.read_targets(&planes.targets)?;
         let n = back.counts.len().max(1) as f64;
         let (steps, evals) = sums(&back.counts);
-        Ok(Counters {
+        let counters = Counters {
             hits: back.depth.iter().filter(|d| d.is_finite()).count() as u64,
             steps_per_pixel: steps as f64 / n,
             evals_per_pixel: evals as f64 / n,
-        })
+        };
+        Ok((counters, back.depth))
+    }
+
+    /// The depth of the full-resolution picture, row by row, once it is whole.
+    pub fn depth(&self) -> Option<&[f32]> {
+        self.depth.as_deref().filter(|_| self.is_refined())
     }
 
     /// What the viewport shows in `mode`, as an image: the last picture's shading or its
@@ -473,6 +494,11 @@ impl Viewport {
     fn planes(&self, old: Option<Planes>, size: [u32; 2]) -> sdfmarch::Result<Planes> {
         Planes::new(&self.device, &self.egui, old, size)
     }
+}
+
+/// The height of `planes`, 0 where there are none.
+fn planes_height(planes: &Option<Planes>) -> usize {
+    planes.as_ref().map_or(0, |p| p.size()[1] as usize)
 }
 
 /// The steps and the tape instructions of `counts`, summed.

@@ -76,3 +76,34 @@ fn orbiting_turns_by_angle_per_panel_width() {
         assert!((o.pitch - (pitch + std::f32::consts::FRAC_PI_4)).abs() < 1e-5, "width {width}: pitch {}", o.pitch);
     }
 }
+
+/// Selecting the right sphere of two outlines it over the refined picture: the pixels
+/// that the viewer counts as the selection's are those whose ray meets that sphere first
+/// in closed form, but for a rim of grazing rays (under 1% of them), and none of the left
+/// sphere's; the outline is drawn.
+#[test]
+fn the_selection_is_outlined_where_the_projection_puts_it() {
+    let Some(mut h) = viewer(two_spheres()) else { return };
+    h.state_mut().selected = Some(vec![1]);
+    h.run();
+    let v = h.state();
+    assert!(v.selection_outline.is_some(), "the outline is drawn");
+    let (size, camera) = (v.viewport.size, v.orbit.camera());
+    let depth = v.viewport.depth().expect("the refined picture's depth");
+    let mask = selection::mask(&v.selected_tape().expect("the selected sphere"), &camera, size, depth);
+    let rays = camera.rays(size[0], size[1]);
+    let meets = |o: glam::DVec3, d: glam::DVec3, x: f64| {
+        let oc = o - glam::DVec3::new(x, 0.0, 0.0);
+        let (b, c) = (oc.dot(d), oc.length_squared() - 1.0);
+        (b * b - c >= 0.0).then(|| -b - (b * b - c).sqrt())
+    };
+    let (mut expected, mut differ) = (0, 0);
+    for (k, &selected) in mask.iter().enumerate() {
+        let (o, d) = rays.ray((k % size[0] as usize) as u32, (k / size[0] as usize) as u32);
+        let right = meets(o, d, 1.5).is_some_and(|t| meets(o, d, -1.5).is_none_or(|l| t < l));
+        assert!(!(selected && meets(o, d, -1.5).is_some()), "pixel {k}: the left sphere counted as selected");
+        expected += right as usize;
+        differ += (selected != right) as usize;
+    }
+    assert!(expected > 1000 && differ * 100 < expected, "{differ} of {expected} pixels differ");
+}

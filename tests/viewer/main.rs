@@ -30,6 +30,8 @@ mod outline;
 mod panels;
 #[path = "../../examples/viewer/planes.rs"]
 mod planes;
+#[path = "../../examples/viewer/selection.rs"]
+mod selection;
 
 mod camera;
 mod pictures;

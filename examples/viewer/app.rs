@@ -55,6 +55,8 @@ pub struct Viewer {
     pub selected: Option<Path>,
     /// What the last click in the viewport hit.
     pub picked: Option<String>,
+    /// The gizmo's drag under way.
+    pub dragging: Option<super::gizmo::Drag>,
     /// The selection's outline, and the selection and picture it was made for.
     pub selection_outline: Option<((Path, u64), egui::TextureHandle)>,
     pub orbit: Orbit,
@@ -126,6 +128,7 @@ impl Viewer {
             selected: None,
             picked: None,
             selection_outline: None,
+            dragging: None,
             renderer,
             viewport,
             mode: ViewMode::Shaded,

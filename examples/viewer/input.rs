@@ -1,5 +1,6 @@
-//! The viewer's viewport: its input (orbit, pan, zoom, pick), which picture it draws
-//! and when, and the tile-list overlay.
+//! The viewer's viewport: its input (orbit, pan, zoom, pick, the gizmo's drags), which
+//! picture it draws and when, the selection's outline and gizmo, and the tile-list
+//! overlay.
 
 use eframe::egui;
 use sdfmarch::compile::{TILE_SIZE, TileLists};
@@ -18,8 +19,23 @@ impl Viewer {
         self.viewport_rect = rect;
         let full = [(rect.width() * ppp).round().max(1.0) as u32, (rect.height() * ppp).round().max(1.0) as u32];
         let response = ui.allocate_rect(rect, egui::Sense::click_and_drag());
-        let (scroll, zoom, shift) = ui.input(|i| (i.smooth_scroll_delta.y, i.zoom_delta(), i.modifiers.shift));
-        if response.dragged() {
+        let (scroll, zoom, shift, snap) =
+            ui.input(|i| (i.smooth_scroll_delta.y, i.zoom_delta(), i.modifiers.shift, i.modifiers.command));
+        // A drag that starts on a handle of the gizmo moves the selection; any other turns
+        // or pans the view.
+        if response.drag_started_by(egui::PointerButton::Primary)
+            && let Some(origin) = ui.input(|i| i.pointer.press_origin())
+        {
+            self.grab(rect, origin);
+        }
+        if response.drag_stopped() {
+            self.dragging = None;
+        }
+        if response.dragged() && self.dragging.is_some() {
+            if let Some(pos) = response.interact_pointer_pos() {
+                self.drag_to(rect, pos, snap);
+            }
+        } else if response.dragged() {
             let d = response.drag_delta();
             let pan = response.dragged_by(egui::PointerButton::Secondary)
                 || response.dragged_by(egui::PointerButton::Middle)
@@ -119,6 +135,7 @@ impl Viewer {
         if let Some(id) = self.selection_outline(ui.ctx()) {
             ui.painter().image(id, rect, uv, egui::Color32::WHITE);
         }
+        self.draw_handles(ui.painter(), rect, response.hover_pos());
         if let Some(tiles) = &self.tiles {
             draw_tiles(ui, &response, tiles, rect, full);
         }

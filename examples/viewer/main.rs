@@ -16,6 +16,7 @@ mod app;
 mod colormap;
 mod cpu_path;
 mod document;
+mod gizmo;
 mod input;
 mod inspector;
 mod menus;

@@ -16,6 +16,8 @@ mod common;
 mod cpu_path;
 #[path = "../../examples/viewer/document.rs"]
 mod document;
+#[path = "../../examples/viewer/gizmo.rs"]
+mod gizmo;
 #[path = "../../examples/viewer/input.rs"]
 mod input;
 #[path = "../../examples/viewer/inspector.rs"]
@@ -34,6 +36,7 @@ mod planes;
 mod selection;
 
 mod camera;
+mod moving;
 mod pictures;
 #[path = "../../examples/viewer/viewport.rs"]
 mod viewport;

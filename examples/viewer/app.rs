@@ -55,8 +55,11 @@ pub struct Viewer {
     pub selected: Option<Path>,
     /// What the last click in the viewport hit.
     pub picked: Option<String>,
-    /// The gizmo's drag under way.
+    /// The gizmo's drag under way, what a drag does, and whether its handles follow the
+    /// node's own axes.
     pub dragging: Option<super::gizmo::Drag>,
+    pub tool: super::gizmo::Tool,
+    pub local_axes: bool,
     /// The selection's outline, and the selection and picture it was made for.
     pub selection_outline: Option<((Path, u64), egui::TextureHandle)>,
     pub orbit: Orbit,
@@ -129,6 +132,8 @@ impl Viewer {
             picked: None,
             selection_outline: None,
             dragging: None,
+            tool: super::gizmo::Tool::Move,
+            local_axes: false,
             renderer,
             viewport,
             mode: ViewMode::Shaded,

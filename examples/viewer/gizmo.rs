@@ -1,11 +1,14 @@
-//! The move gizmo: three handles along the world axes at the selected node's origin,
-//! drawn with egui's painter from the camera's projection; a drag on one moves the node
-//! along that axis, by the world distance the pointer covers along the handle's screen
-//! direction, in steps of [`SNAP`] with Ctrl held, as one undoable edit.
+//! The transform gizmo: three handles along the world axes (or the node's own, "local")
+//! at the selected node's origin, drawn with egui's painter from the camera's
+//! projection. A drag on one, as one undoable edit, moves the node along that axis by the
+//! world distance the pointer covers along the handle's screen direction; or turns it
+//! about the axis, a radian for each handle's length the pointer covers across the
+//! handle, as a dial; or scales it by the distance along the handle over the handle's
+//! length. Ctrl snaps each to its step ([`SNAP`]).
 
 use eframe::egui;
-use sdfmarch::glam::Vec3;
-use sdfmarch::scene::{Camera, Projection};
+use sdfmarch::glam::{Quat, Vec3};
+use sdfmarch::scene::{Camera, Projection, Transform};
 
 use super::app::Viewer;
 
@@ -13,8 +16,28 @@ use super::app::Viewer;
 pub const HANDLE: f32 = 80.0;
 /// How near a handle the pointer must press to take it, in points.
 const REACH: f32 = 8.0;
-/// The step a move snaps to with Ctrl held, in world units.
+/// The steps that Ctrl snaps to: a move's in world units, a turn's in degrees, a
+/// scale's factor.
 pub const SNAP: f32 = 0.1;
+pub const SNAP_DEGREES: f32 = 15.0;
+pub const SNAP_SCALE: f32 = 0.1;
+
+/// What a drag on a handle does.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Tool {
+    Move,
+    Rotate,
+    Scale,
+}
+
+impl Tool {
+    /// Every tool, its name and its key.
+    pub const ALL: [(Tool, &'static str, egui::Key); 3] = [
+        (Tool::Move, "Move", egui::Key::W),
+        (Tool::Rotate, "Rotate", egui::Key::E),
+        (Tool::Scale, "Scale", egui::Key::R),
+    ];
+}
 
 /// The world axes and their colours.
 const AXES: [(Vec3, egui::Color32); 3] = [
@@ -24,12 +47,12 @@ const AXES: [(Vec3, egui::Color32); 3] = [
 ];
 
 /// A drag under way on the handle of axis `axis` (0, 1 or 2), which began at `start` with
-/// the node's translation `from` (in its parent's frame).
+/// the node's transform `from` (in its parent's frame).
 #[derive(Clone, Copy, Debug)]
 pub struct Drag {
     pub axis: usize,
     pub start: egui::Pos2,
-    pub from: Vec3,
+    pub from: Transform,
 }
 
 /// `p`'s depth along the view, and half the view's height at unit depth (perspective), or
@@ -79,8 +102,19 @@ impl Viewer {
         let camera = self.orbit.camera();
         let at = project(&camera, rect, origin)?;
         let length = HANDLE * world_per_point(&camera, rect, origin)?;
-        let tips = AXES.map(|(axis, _)| project(&camera, rect, origin + axis * length));
+        let tips = self.axes()?.map(|axis| project(&camera, rect, origin + axis * length));
         Some((origin, at, [tips[0]?, tips[1]?, tips[2]?]))
+    }
+
+    /// The handles' directions in the world: the world axes, or the selected node's own
+    /// where the gizmo is local.
+    fn axes(&self) -> Option<[Vec3; 3]> {
+        let path = self.selected.as_ref()?;
+        let turn = match self.local_axes {
+            true => (self.doc.parent_frame(path) * self.doc.get(path)?.transform).rotation.normalize(),
+            false => Quat::IDENTITY,
+        };
+        Some(AXES.map(|(axis, _)| turn * axis))
     }
 
     /// The axis of the handle within reach of `pos`, the nearest where several are.
@@ -97,28 +131,43 @@ impl Viewer {
     pub fn grab(&mut self, rect: egui::Rect, pos: egui::Pos2) -> bool {
         let Some(axis) = self.handle_at(rect, pos) else { return false };
         let Some(item) = self.selected.as_ref().and_then(|p| self.doc.get(p)) else { return false };
-        self.dragging = Some(Drag { axis, start: pos, from: item.transform.translation });
+        self.dragging = Some(Drag { axis, start: pos, from: item.transform });
         true
     }
 
-    /// Moves the node of the drag under way to where the pointer at `pos` puts it along
-    /// the handle's axis, snapped to [`SNAP`] where `snap`.
+    /// Moves, turns or scales the node of the drag under way (by [`Viewer::tool`]) as the
+    /// pointer at `pos` says, from where the drag began, snapped where `snap`.
     pub fn drag_to(&mut self, rect: egui::Rect, pos: egui::Pos2, snap: bool) {
-        let (Some(drag), Some((origin, at, tips))) = (self.dragging, self.handles(rect)) else { return };
+        let (Some(drag), Some((_, at, tips)), Some(axes)) = (self.dragging, self.handles(rect), self.axes()) else {
+            return;
+        };
         let Some(path) = self.selected.clone() else { return };
-        let screen = tips[drag.axis] - at;
-        let Some(per_point) = world_per_point(&self.orbit.camera(), rect, origin) else { return };
-        let length = HANDLE * per_point;
-        let mut along = (pos - drag.start).dot(screen) / screen.length_sq().max(1e-6) * length;
-        if snap {
-            along = (along / SNAP).round() * SNAP;
-        }
-        // The world axis in the node's parent's frame.
+        let (screen, d) = (tips[drag.axis] - at, pos - drag.start);
+        // The drag along the handle and across it, in handle lengths.
+        let along = d.dot(screen) / screen.length_sq().max(1e-6);
+        let across = (screen.x * d.y - screen.y * d.x) / (screen.length() * HANDLE).max(1e-6);
+        let step = |x: f32, unit: f32| if snap { (x / unit).round() * unit } else { x };
         let parent = self.doc.parent_frame(&path);
-        let local = parent.rotation.inverse() * AXES[drag.axis].0 * (along / parent.scale);
+        let axis = axes[drag.axis];
+        let mut to = drag.from;
+        match self.tool {
+            Tool::Move => {
+                let origin = (parent * drag.from).translation;
+                let Some(per_point) = world_per_point(&self.orbit.camera(), rect, origin) else { return };
+                let world = step(along * HANDLE * per_point, SNAP);
+                // The world axis in the node's parent's frame.
+                to.translation += parent.rotation.inverse() * axis * (world / parent.scale);
+            }
+            Tool::Rotate => {
+                let angle = step(across.to_degrees(), SNAP_DEGREES).to_radians();
+                let (p, turn) = (parent.rotation.normalize(), Quat::from_axis_angle(axis, angle));
+                to.rotation = (p.inverse() * turn * p * drag.from.rotation.normalize()).normalize();
+            }
+            Tool::Scale => to.scale = drag.from.scale * step(1.0 + along, SNAP_SCALE).max(SNAP_SCALE),
+        }
         self.edit(|doc| {
             if let Some(item) = doc.get_mut(&path) {
-                item.transform.translation = drag.from + local;
+                item.transform = to;
             }
         });
     }

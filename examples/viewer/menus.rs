@@ -7,6 +7,7 @@ use eframe::egui;
 
 use super::app::{NO_DIALOG, SHIPPED, Viewer, shipped};
 use super::colormap::Quantity;
+use super::gizmo::Tool;
 use super::orbit::{MAX_PITCH, Orbit};
 use super::viewport::ViewMode;
 
@@ -29,6 +30,15 @@ impl Viewer {
                 SIDES.iter().find(|(_, key)| i.consume_key(none, *key)).map(|(side, _)| *side),
             )
         });
+        let (tool, local) = ctx.input_mut(|i| {
+            let none = egui::Modifiers::NONE;
+            let tool = Tool::ALL.iter().find(|(_, _, key)| i.consume_key(none, *key)).map(|(tool, _, _)| *tool);
+            (tool, i.consume_key(none, egui::Key::L))
+        });
+        if let Some(tool) = tool {
+            self.tool = tool;
+        }
+        self.local_axes ^= local;
         if ortho {
             self.orbit.orthographic ^= true;
             self.changed();
@@ -142,6 +152,15 @@ impl Viewer {
                         self.look_from(*side);
                     }
                 }
+                ui.separator();
+                for (tool, name, key) in Tool::ALL {
+                    let label = format!("{name} ({})", key.name());
+                    if ui.radio(self.tool == tool, label).clicked() {
+                        self.tool = tool;
+                    }
+                }
+                ui.checkbox(&mut self.local_axes, "Local axes (L)");
+                ui.separator();
                 if ui.add(shortcut("Frame all", "Home")).clicked() {
                     self.frame_all();
                 }

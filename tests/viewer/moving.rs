@@ -62,3 +62,42 @@ fn the_gizmo_moves_the_selection_along_the_axis_dragged() {
     h.state_mut().undo();
     assert_eq!(translation(&h), Vec3::new(1.5, 0.0, 0.0), "one for the x drag");
 }
+
+/// E makes a drag on a handle a turn about its axis, as a dial: a radian for each
+/// handle's length the pointer covers across the handle (a drag of 40 points to the right
+/// of the upward y handle, 80 points long, turns half a radian about +y), in 15° steps
+/// with Ctrl held. L puts the handles on the node's own axes: turned a quarter turn about
+/// z, its x handle runs up the screen. R makes a drag a scale, by the distance along the
+/// handle over its length (40 points along the x handle: 1.5 times).
+#[test]
+fn the_gizmo_turns_and_scales_on_world_or_local_axes() {
+    let Some(mut h) = viewer(two_spheres()) else { return };
+    h.state_mut().selected = Some(vec![1]);
+    h.run();
+    let rect = h.state().viewport_rect;
+    let (_, at, _) = h.state().handles(rect).expect("the selection's handles");
+    let transform = |h: &Harness<'_, Viewer>| h.state().doc.roots[1].transform;
+    h.key_press(egui::Key::E);
+    h.run();
+    assert_eq!(h.state().tool, gizmo::Tool::Rotate);
+    drag(&mut h, at + egui::vec2(0.0, -60.0), egui::vec2(40.0, 0.0), egui::Modifiers::NONE);
+    let turned = transform(&h).rotation;
+    assert!(turned.angle_between(glam::Quat::from_rotation_y(0.5)) < 1e-4, "{turned}");
+    h.state_mut().undo();
+    drag(&mut h, at + egui::vec2(0.0, -60.0), egui::vec2(40.0, 0.0), egui::Modifiers::COMMAND);
+    let snapped = transform(&h).rotation;
+    assert!(snapped.angle_between(glam::Quat::from_rotation_y(30f32.to_radians())) < 1e-4, "{snapped}");
+    h.state_mut().undo();
+    let quarter = glam::Quat::from_rotation_z(std::f32::consts::FRAC_PI_2);
+    h.state_mut().edit(|doc| doc.roots[1].transform.rotation = quarter);
+    h.key_press(egui::Key::L);
+    h.run();
+    let (_, at, tips) = h.state().handles(rect).expect("the local handles");
+    assert!((tips[0] - (at - egui::vec2(0.0, gizmo::HANDLE))).length() < 0.01, "the local x handle: {:?}", tips[0]);
+    h.key_press(egui::Key::L);
+    h.key_press(egui::Key::R);
+    h.run();
+    assert!(!h.state().local_axes && h.state().tool == gizmo::Tool::Scale);
+    drag(&mut h, at + egui::vec2(60.0, 0.0), egui::vec2(40.0, 0.0), egui::Modifiers::NONE);
+    assert!((transform(&h).scale - 1.5).abs() < 1e-5, "{}", transform(&h).scale);
+}

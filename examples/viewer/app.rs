@@ -122,7 +122,7 @@ impl Viewer {
         let mut viewport = Viewport::new(state);
         viewport.set_cpu_path(renderer.is_software());
         Ok(Viewer {
-            orbit: Orbit::from_camera(&doc.camera),
+            orbit: Orbit::of_file(&doc.camera, &doc.settings),
             saved: doc.clone(),
             doc,
             compiled,
@@ -162,7 +162,7 @@ impl Viewer {
         let loaded = SceneFile::load(path).map_err(|e| e.to_string()).and_then(|file| Document::from_file(&file));
         match loaded.and_then(|doc| self.upload(&doc).map(|c| (doc, c)).map_err(|e| e.to_string())) {
             Ok((doc, compiled)) => {
-                self.orbit = Orbit::from_camera(&doc.camera);
+                self.orbit = Orbit::of_file(&doc.camera, &doc.settings);
                 (self.saved, self.doc, self.compiled) = (doc.clone(), doc, compiled);
                 self.history = History::default();
                 self.selected = None;
@@ -202,7 +202,7 @@ impl Viewer {
 
     /// Saves the document to `path`.
     pub fn save(&mut self, path: &FilePath) {
-        let doc = Document { camera: self.orbit.camera(), ..self.doc.clone() };
+        let doc = Document { camera: self.orbit.file_camera(), ..self.doc.clone() };
         match doc.to_file().and_then(|(file, _)| file.save(path)) {
             Ok(()) => {
                 self.saved = self.doc.clone();

@@ -19,6 +19,12 @@ impl Viewer {
         self.viewport_rect = rect;
         let full = [(rect.width() * ppp).round().max(1.0) as u32, (rect.height() * ppp).round().max(1.0) as u32];
         let response = ui.allocate_rect(rect, egui::Sense::click_and_drag());
+        // The file's camera was framed for its image: the panel shows its whole width.
+        let panel = rect.width() / rect.height().max(1.0);
+        if (panel - self.orbit.panel).abs() > 1e-4 {
+            self.orbit.panel = panel;
+            self.changed();
+        }
         let (scroll, zoom, shift, snap) =
             ui.input(|i| (i.smooth_scroll_delta.y, i.zoom_delta(), i.modifiers.shift, i.modifiers.command));
         // A drag that starts on a handle of the gizmo moves the selection; any other turns

@@ -168,7 +168,8 @@ impl Viewer {
                     self.frame_selected();
                 }
                 if ui.button("Reset camera").clicked() {
-                    self.orbit = Orbit::from_camera(&self.doc.camera);
+                    self.orbit =
+                        Orbit { panel: self.orbit.panel, ..Orbit::of_file(&self.doc.camera, &self.doc.settings) };
                     self.changed();
                 }
             });

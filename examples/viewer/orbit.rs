@@ -2,7 +2,7 @@
 //! orthographic projection.
 
 use sdfmarch::glam::Vec3;
-use sdfmarch::scene::{Bounds, Camera, Projection};
+use sdfmarch::scene::{Bounds, Camera, Projection, RenderSettings};
 
 /// An orbit: the eye at `distance` from `target`, at `yaw` about +y and `pitch` above the
 /// horizon.
@@ -17,6 +17,10 @@ pub struct Orbit {
     pub orthographic: bool,
     /// The camera's up direction, as the file has it.
     pub up: Vec3,
+    /// The width over the height of the image the camera was framed for, where known, and
+    /// of the panel that shows it ([`Orbit::fov`]).
+    pub image: Option<f32>,
+    pub panel: f32,
 }
 
 /// The steepest pitch, short of the pole where the look-at basis turns over.
@@ -40,23 +44,55 @@ impl Orbit {
             fov_degrees,
             orthographic,
             up: camera.up,
+            image: None,
+            panel: 1.0,
         }
     }
 
-    /// The camera of this orbit. An orthographic view shows the height a perspective one
-    /// shows at the target.
+    /// The vertical field of view the panel shows, in degrees: `fov_degrees`, widened
+    /// where the panel (`panel`, width over height) is narrower than the image the camera
+    /// was framed for (`image`), so that the panel shows that image's whole width, as a
+    /// camera whose sensor fits the wider of its sides does; a wider panel shows the
+    /// image's whole height.
+    pub fn fov(&self) -> f32 {
+        match self.image {
+            Some(image) if self.panel > 0.0 && self.panel < image => {
+                let half = (self.fov_degrees.to_radians() * 0.5).tan() * image / self.panel;
+                (2.0 * half.atan()).to_degrees().clamp(1.0, 170.0)
+            }
+            _ => self.fov_degrees,
+        }
+    }
+
+    /// The orbit that sees what `camera` sees in the image of `settings`' size, in any
+    /// panel ([`Orbit::fov`]).
+    pub fn of_file(camera: &Camera, settings: &RenderSettings) -> Orbit {
+        Orbit { image: Some(settings.width as f32 / settings.height as f32), ..Orbit::from_camera(camera) }
+    }
+
+    /// The camera of this orbit in its panel ([`Orbit::fov`]). An orthographic view shows
+    /// the height a perspective one shows at the target.
     pub fn camera(&self) -> Camera {
+        self.camera_of(self.fov())
+    }
+
+    /// The camera of this orbit for the image it was framed for, as a file keeps it.
+    pub fn file_camera(&self) -> Camera {
+        self.camera_of(self.fov_degrees)
+    }
+
+    fn camera_of(&self, fov: f32) -> Camera {
         let eye = self.target + self.distance * self.direction();
         if self.orthographic {
-            Camera::orthographic(eye, self.target, self.view_height()).with_up(self.up)
+            Camera::orthographic(eye, self.target, self.view_height(fov)).with_up(self.up)
         } else {
-            Camera::perspective_degrees(eye, self.target, self.fov_degrees).with_up(self.up)
+            Camera::perspective_degrees(eye, self.target, fov).with_up(self.up)
         }
     }
 
-    /// The height of the view at the target, in world units.
-    fn view_height(&self) -> f32 {
-        2.0 * self.distance * (self.fov_degrees.to_radians() * 0.5).tan()
+    /// The height of the view at the target, in world units, for the field of view `fov`.
+    fn view_height(&self, fov: f32) -> f32 {
+        2.0 * self.distance * (fov.to_radians() * 0.5).tan()
     }
 
     /// From the target towards the eye.
@@ -76,7 +112,7 @@ impl Orbit {
     /// `height` points high, so that the point under the cursor follows it.
     pub fn pan(&mut self, dx: f32, dy: f32, height: f32) {
         let basis = self.camera().basis();
-        let world_per_point = self.view_height() / height.max(1.0);
+        let world_per_point = self.view_height(self.fov()) / height.max(1.0);
         let (right, up) = (basis.right.as_vec3(), basis.up.as_vec3());
         self.target += (-dx * right + dy * up) * world_per_point;
     }
@@ -96,7 +132,7 @@ impl Orbit {
             return;
         }
         let radius = (bounds.radius as f32).max(1e-3);
-        let vertical = self.fov_degrees.to_radians() * 0.5;
+        let vertical = self.fov().to_radians() * 0.5;
         let aspect = if aspect.is_finite() && aspect > 0.0 { aspect } else { 1.0 };
         let horizontal = (vertical.tan() * aspect).atan();
         self.target = bounds.center.as_vec3();

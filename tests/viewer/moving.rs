@@ -24,10 +24,10 @@ fn drag(h: &mut Harness<'_, Viewer>, from: egui::Pos2, by: egui::Vec2, modifiers
 }
 
 /// With the right sphere of two selected (at x = 1.5, eight units in front of a 40°
-/// pinhole), its handles start where the projection puts its centre, and the x and y
+/// pinhole, widened to the panel: `tests/viewer/pictures.rs`), its handles start where the projection puts its centre, and the x and y
 /// handles run `HANDLE` points right and up from there, at that depth; a press near one
 /// takes it and nowhere else does. A drag of the x handle 50 points to the right moves
-/// the sphere 50 points' worth of world along x (`2 * 8 * tan 20° / height` a point); one
+/// the sphere 50 points' worth of world along x (`2 * 8 * tan(fov / 2) / height` a point); one
 /// of the y handle 33 points up with Ctrl held moves it that far along y in steps of
 /// `SNAP`; each is one undo step.
 #[test]
@@ -37,7 +37,10 @@ fn the_gizmo_moves_the_selection_along_the_axis_dragged() {
     h.run();
     let rect = h.state().viewport_rect;
     let (w, ht) = (rect.width(), rect.height());
-    let half = 20f32.to_radians().tan();
+    // The 40° pinhole framed for the file's image, widened to show its width in a
+    // narrower panel.
+    let image = RenderSettings::default();
+    let half = 20f32.to_radians().tan() * (image.width as f32 / image.height as f32 / (w / ht)).max(1.0);
     let at = rect.min + egui::vec2((0.5 + 1.5 / (8.0 * half * w / ht) * 0.5) * w, 0.5 * ht);
     let (_, shown, tips) = h.state().handles(rect).expect("the selection's handles");
     assert!((shown - at).length() < 0.01, "{shown:?} against {at:?}");

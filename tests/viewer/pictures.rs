@@ -3,6 +3,9 @@
 
 use super::*;
 
+/// The viewport shows what the library renders of the file's view, in a panel narrower
+/// than the file's image with its field of view widened to show the image's whole width:
+/// `tan(fov' / 2) = tan(fov / 2) * image aspect / panel aspect`.
 #[test]
 fn shows_what_the_library_renders() {
     let Some(h) = viewer(app::shipped("showcase")) else { return };
@@ -14,9 +17,24 @@ fn shows_what_the_library_renders() {
     let mut r = common::gpu::renderer().expect("a renderer");
     r.upload(&sdfmarch::compile::Tape::compile(&file.scene).expect("compiles")).expect("upload");
     let settings = RenderSettings { width: shown.width(), height: shown.height(), ..file.settings };
-    let frame = r.render(&file.camera, &file.lighting, &settings).expect("renders");
+    let (image, panel) =
+        (file.settings.width as f32 / file.settings.height as f32, shown.width() as f32 / shown.height() as f32);
+    assert!(panel < image, "a panel ({panel}) narrower than the file's image ({image})");
+    let sdfmarch::scene::Projection::Perspective { fov_y_degrees } = file.camera.projection else {
+        panic!("perspective")
+    };
+    let widened = (2.0 * ((fov_y_degrees.to_radians() * 0.5).tan() * image / panel).atan()).to_degrees();
+    let expected =
+        Camera { projection: sdfmarch::scene::Projection::Perspective { fov_y_degrees: widened }, ..file.camera };
+    let frame = r.render(&expected, &file.lighting, &settings).expect("renders");
     let camera = v.orbit.camera();
-    assert!(camera.up == file.camera.up && camera.projection == file.camera.projection, "the file's camera");
+    let sdfmarch::scene::Projection::Perspective { fov_y_degrees: fov } = camera.projection else {
+        panic!("perspective")
+    };
+    assert!(
+        camera.up == file.camera.up && (fov - widened).abs() < 1e-4,
+        "the file's camera, widened: {fov} against {widened}"
+    );
     assert!((camera.eye - file.camera.eye).length() < 1e-5 && camera.target == file.camera.target);
     // The orbit's eye is the file's to a rounding, which may flip a pixel or two.
     let differ = shown.pixels().zip(frame.color.pixels()).filter(|(a, b)| a != b).count();

@@ -341,8 +341,7 @@ impl Viewer {
     }
 
     pub(crate) fn frame_all(&mut self) {
-        let bounds = finite_bounds(&self.compiled.tape);
-        self.orbit.frame(&bounds, self.aspect());
+        self.orbit.frame(&object_bounds(&self.compiled.tape), self.aspect());
         self.changed();
     }
 
@@ -360,7 +359,7 @@ impl Viewer {
 
     pub(crate) fn frame_selected(&mut self) {
         if let Some(tape) = self.selected_tape() {
-            self.orbit.frame(&finite_bounds(&tape), self.aspect());
+            self.orbit.frame(&object_bounds(&tape), self.aspect());
             self.changed();
         }
     }
@@ -474,6 +473,11 @@ impl Viewer {
         });
         egui::CentralPanel::no_frame().show(ui, |ui| self.viewport_ui(ui));
     }
+}
+
+/// The bounding spheres of the tape's objects, for framing.
+pub(crate) fn object_bounds(tape: &Tape) -> Vec<sdfmarch::scene::Bounds> {
+    tape.objects().iter().map(|o| o.bounds).collect()
 }
 
 /// The bounds of the tape's bounded objects (a plane's are infinite).

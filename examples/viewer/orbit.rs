@@ -124,21 +124,56 @@ impl Orbit {
         }
     }
 
-    /// Frames `bounds` in a view `aspect` (width over height) wide, keeping the direction
-    /// of view: the bounding sphere fits the narrower of the two fields of view, with a
-    /// margin. Unbounded or empty bounds leave the orbit as it is.
-    pub fn frame(&mut self, bounds: &Bounds, aspect: f32) {
-        if bounds.is_infinite() || bounds.is_empty() {
+    /// Frames `spheres` (bounding spheres; unbounded and empty ones are left out) in a
+    /// view `aspect` (width over height) wide, keeping the direction of view: aimed at
+    /// the centre of their union, from the nearest distance at which every one of them
+    /// lies inside the view, with [`MARGIN`] to spare. Each side of the view gives each
+    /// sphere a least distance in closed form, since the sphere's distance from that side
+    /// grows linearly as the eye backs away; so the spheres of a wide row fill the view's
+    /// width, where their one bounding sphere would leave most of it empty. Nothing to
+    /// frame leaves the orbit as it is.
+    pub fn frame(&mut self, spheres: &[Bounds], aspect: f32) {
+        let spheres: Vec<&Bounds> = spheres.iter().filter(|b| !b.is_infinite() && !b.is_empty()).collect();
+        let all = spheres.iter().fold(Bounds::EMPTY, |acc, b| acc.union(b));
+        if all.is_empty() {
             return;
         }
-        let radius = (bounds.radius as f32).max(1e-3);
-        let vertical = self.fov().to_radians() * 0.5;
-        let aspect = if aspect.is_finite() && aspect > 0.0 { aspect } else { 1.0 };
-        let horizontal = (vertical.tan() * aspect).atan();
-        self.target = bounds.center.as_vec3();
-        self.distance = 1.15 * radius / vertical.min(horizontal).sin();
+        let aspect = if aspect.is_finite() && aspect > 0.0 { aspect as f64 } else { 1.0 };
+        let tv = (self.fov().to_radians() as f64 * 0.5).tan();
+        let th = tv * aspect;
+        let f = -self.direction().as_dvec3();
+        let basis = self.camera().basis();
+        let (r, u) = (basis.right, basis.up);
+        let target = all.center;
+        let least = spheres
+            .iter()
+            .map(|b| {
+                let (c, radius) = (b.center - target, b.radius.max(1e-3));
+                if self.orthographic {
+                    // The view's half sides at the target grow as `d tan`.
+                    ((c.dot(r).abs() + radius) / th).max((c.dot(u).abs() + radius) / tv)
+                } else {
+                    // Each side through the eye, by its inward normal: the sphere's centre
+                    // must lie `radius` inside it, and in front of the eye.
+                    let sides = [(th, r), (th, -r), (tv, u), (tv, -u)];
+                    sides
+                        .iter()
+                        .map(|&(t, side)| {
+                            let n = (f * t - side).normalize();
+                            (radius - n.dot(c)) / n.dot(f)
+                        })
+                        .fold(radius - c.dot(f), f64::max)
+                }
+            })
+            .fold(0.0, f64::max);
+        self.target = target.as_vec3();
+        self.distance = ((least * MARGIN) as f32).clamp(1e-3, 1e6);
     }
 }
+
+/// How much farther than the least distance a frame puts the eye: room around the
+/// spheres, whose own bounds are already loose about their surfaces.
+pub const MARGIN: f64 = 1.05;
 
 /// The field of view whose height at `distance` is `height`.
 fn fov_for(height: f32, distance: f32) -> f32 {

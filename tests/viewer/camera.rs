@@ -3,23 +3,43 @@
 
 use super::*;
 
-/// Framing fits the bounding sphere into the narrower field of view: a portrait viewport
-/// frames by its width, a landscape one by its height, with a margin (the sphere's angular
-/// radius from the eye against the half fields of view, in closed form).
+/// Framing fits a sphere into the narrower field of view: a portrait viewport frames by
+/// its width, a landscape one by its height, 5% farther than touching (the sphere's
+/// angular radius from the eye against the half fields of view, in closed form).
 #[test]
 fn framing_fits_the_narrower_field_of_view() {
     let bounds = sdfmarch::scene::Bounds { center: glam::DVec3::new(1.0, 2.0, 3.0), radius: 2.0, stretch: 1.0 };
     let camera = Camera::perspective_degrees(Vec3::new(0.0, 0.0, 10.0), Vec3::ZERO, 45.0);
     for aspect in [0.4f32, 1.0, 2.5] {
         let mut orbit = orbit::Orbit::from_camera(&camera);
-        orbit.frame(&bounds, aspect);
+        orbit.frame(&[bounds], aspect);
         let c = orbit.camera();
         let seen = (bounds.radius / (c.eye.as_dvec3() - bounds.center).length()).asin();
         let vertical = (45.0f64 / 2.0).to_radians();
         let narrower = vertical.min((vertical.tan() * aspect as f64).atan());
-        assert!(seen < narrower && seen > 0.8 * narrower, "aspect {aspect}: {seen} rad against {narrower}");
+        assert!(seen < narrower && seen > 0.9 * narrower, "aspect {aspect}: {seen} rad against {narrower}");
         assert!((c.target.as_dvec3() - bounds.center).length() < 1e-6, "aspect {aspect}: aimed at {}", c.target);
     }
+}
+
+/// A row of three unit spheres 4 apart, framed in a view twice as wide as high, fills its
+/// width: the outer spheres' far sides lie inside the half field of view across, and
+/// within 8% of it, where their one bounding sphere (radius 5) would leave the row a
+/// fifth of the view's width short on each side.
+#[test]
+fn framing_a_row_fills_the_view_s_width() {
+    let row: Vec<_> = [-4.0, 0.0, 4.0]
+        .map(|x| sdfmarch::scene::Bounds { center: glam::DVec3::new(x, 0.0, 0.0), radius: 1.0, stretch: 1.0 })
+        .to_vec();
+    let camera = Camera::perspective_degrees(Vec3::new(0.0, 0.0, 10.0), Vec3::ZERO, 45.0);
+    let mut orbit = orbit::Orbit::from_camera(&camera);
+    orbit.frame(&row, 2.0);
+    let eye = orbit.camera().eye.as_dvec3();
+    let across = ((45.0f64 / 2.0).to_radians().tan() * 2.0).atan();
+    let d = eye.z;
+    assert!(eye.x.abs() < 1e-6 && eye.y.abs() < 1e-6, "aimed at the row's middle from {eye}");
+    let reach = (4.0 / d).atan() + (1.0 / (16.0 + d * d).sqrt()).asin();
+    assert!(reach < across && reach > 0.92 * across, "{reach} rad against {across}");
 }
 
 #[test]

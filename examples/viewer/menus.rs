@@ -30,11 +30,14 @@ impl Viewer {
                 SIDES.iter().find(|(_, key)| i.consume_key(none, *key)).map(|(side, _)| *side),
             )
         });
-        let (tool, local) = ctx.input_mut(|i| {
+        let (tool, local, duplicate) = ctx.input_mut(|i| {
             let none = egui::Modifiers::NONE;
             let tool = Tool::ALL.iter().find(|(_, _, key)| i.consume_key(none, *key)).map(|(tool, _, _)| *tool);
-            (tool, i.consume_key(none, egui::Key::L))
+            (tool, i.consume_key(none, egui::Key::L), i.consume_key(egui::Modifiers::SHIFT, egui::Key::D))
         });
+        if let (true, Some(path)) = (duplicate, self.selected.clone()) {
+            self.duplicate(&path);
+        }
         if let Some(tool) = tool {
             self.tool = tool;
         }

@@ -126,6 +126,10 @@ impl Viewer {
                 }
             }
         }
+        if ui.add(egui::Button::new("Duplicate").shortcut_text("Shift+D")).clicked() {
+            self.duplicate(path);
+            ui.close();
+        }
         if ui.button("Delete").clicked() {
             if self.edit(|doc| {
                 doc.take(path);
@@ -133,6 +137,18 @@ impl Viewer {
                 self.selected = None;
             }
             ui.close();
+        }
+    }
+
+    /// Copies the item at `path`, its subtree and all, as a new root where it stands in
+    /// the world, and selects the copy, for the gizmo to move.
+    pub fn duplicate(&mut self, path: &[usize]) {
+        let Some(item) = self.doc.get(path) else { return };
+        let mut copy = item.clone();
+        copy.transform = self.doc.parent_frame(path) * item.transform;
+        copy.name = self.doc.new_name(&format!("{} copy", item.name.split(" #").next().unwrap_or("node")));
+        if self.edit(|doc| doc.roots.push(copy)) {
+            self.selected = Some(vec![self.doc.roots.len() - 1]);
         }
     }
 }

@@ -403,3 +403,24 @@ fn file_new_starts_an_untitled_scene_of_one_sphere() {
     assert!(v.file.is_none() && !v.unsaved() && v.error.is_none(), "{:?}", v.error);
     assert!(v.viewport.is_refined() && v.viewport.counters.is_some_and(|c| c.hits > 0), "the sphere is drawn");
 }
+
+/// Shift+D copies the selected node as a new root where it stands in the world, and
+/// selects the copy: a root's copy has its transform; a sphere inside a blend, its place
+/// in the world (x = 1.5, raised 2 with the blend), whatever frame the blend puts it in.
+#[test]
+fn duplicating_copies_the_selection_as_a_root_in_place() {
+    let Some(mut h) = viewer(two_spheres()) else { return };
+    h.state_mut().selected = Some(vec![1]);
+    h.key_press_modifiers(egui::Modifiers::SHIFT, egui::Key::D);
+    h.run();
+    let v = h.state();
+    assert_eq!(v.doc.roots.len(), 3);
+    let (original, copy) = (&v.doc.roots[1], &v.doc.roots[2]);
+    assert!(copy.kind == original.kind && copy.transform == original.transform, "{:?}", copy.transform);
+    assert_eq!(v.selected, Some(vec![2]), "the copy is selected");
+    h.state_mut().blend_with(&[1], sdfmarch::scene::BlendOp::Union, sdfmarch::scene::PrimitiveKind::Box);
+    h.state_mut().edit(|doc| doc.roots[1].transform.translation += Vec3::new(0.0, 2.0, 0.0));
+    h.state_mut().duplicate(&[1, 0]);
+    let copy = h.state().doc.roots.last().unwrap().transform;
+    assert!((copy.translation - Vec3::new(1.5, 2.0, 0.0)).length() < 1e-6, "at {}", copy.translation);
+}

@@ -32,6 +32,21 @@ pub struct Job {
     pub picture: Picture,
 }
 
+impl Job {
+    /// The picture of `size` pixels of the view, in the quality of `settings`.
+    pub fn new(
+        tape: &Arc<Tape>,
+        camera: &Camera,
+        lighting: &Lighting,
+        settings: &RenderSettings,
+        size: [u32; 2],
+        picture: Picture,
+    ) -> Job {
+        let settings = RenderSettings { width: size[0], height: size[1], ..*settings };
+        Job { tape: Arc::clone(tape), camera: *camera, lighting: lighting.clone(), settings, picture }
+    }
+}
+
 /// One band of a job's picture, or why the job failed.
 pub struct Band {
     pub generation: u64,

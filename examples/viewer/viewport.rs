@@ -212,14 +212,7 @@ impl Viewport {
         let (targets, mapped) = (planes.targets(view.0).clone(), planes.mapped.clone());
         self.restart();
         if let Some(cpu) = &mut self.cpu {
-            let settings = RenderSettings { width: size[0], height: size[1], ..*settings };
-            let job = Job {
-                tape: Arc::clone(tape),
-                camera: *camera,
-                lighting: lighting.clone(),
-                settings,
-                picture: Picture::Low,
-            };
+            let job = Job::new(tape, camera, lighting, settings, size, Picture::Low);
             self.low_pending = Some(Pending { generation: cpu.submit(job), view });
             (self.scale, self.size, self.counters) = (scale, size, None);
             return Ok(());
@@ -268,14 +261,7 @@ impl Viewport {
         let refined = self.is_refined();
         if let Some(cpu) = &mut self.cpu {
             if self.full_pending.is_none() && !refined {
-                let settings = RenderSettings { width: full[0], height: full[1], ..*settings };
-                let job = Job {
-                    tape: Arc::clone(tape),
-                    camera: *camera,
-                    lighting: lighting.clone(),
-                    settings,
-                    picture: Picture::Full,
-                };
+                let job = Job::new(tape, camera, lighting, settings, full, Picture::Full);
                 self.full_pending = Some(Pending { generation: cpu.submit(job), view });
             }
             return self.poll();

@@ -26,7 +26,8 @@
 //!
 //! let camera = Camera::perspective_degrees(Vec3::new(0.0, 1.0, 5.0), Vec3::ZERO, 45.0);
 //! let settings = RenderSettings { width: 32, height: 32, ..RenderSettings::default() };
-//! // On the GPU: `gpu::Renderer::headless()?` (or `Renderer::new(&device, &queue)`), then
+//! // Anywhere: `AutoRenderer::new()?` (a hardware adapter, else the CPU path); on a GPU:
+//! // `gpu::Renderer::headless()?` or `Renderer::new(&device, &queue)`; each then
 //! // `upload(&tape)` and `render(&camera, &lighting, &settings)`. Here, the CPU reference:
 //! let frame = sdfmarch::cpu::render::<f32>(&tape, &camera, &Lighting::default(), &settings)?;
 //! assert!(frame.depth[16 * 32 + 16].is_finite()); // the centre ray hits

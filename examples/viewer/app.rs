@@ -55,6 +55,10 @@ pub struct Viewer {
     pub selected: Option<Path>,
     /// What the last click in the viewport hit.
     pub picked: Option<String>,
+    /// Whether the ground grid and the axes are drawn, and their picture with the full
+    /// picture it was made for.
+    pub grid: bool,
+    pub grid_image: Option<(u64, egui::TextureHandle)>,
     /// The gizmo's drag under way, what a drag does, and whether its handles follow the
     /// node's own axes.
     pub dragging: Option<super::gizmo::Drag>,
@@ -133,6 +137,8 @@ impl Viewer {
             selection_outline: None,
             dragging: None,
             tool: super::gizmo::Tool::Move,
+            grid: true,
+            grid_image: None,
             local_axes: false,
             renderer,
             viewport,
@@ -371,6 +377,18 @@ impl Viewer {
         let mut only = Document { roots: vec![item.clone()], ..self.doc.clone() };
         only.roots[0].transform = self.doc.parent_frame(path) * item.transform;
         only.compile().ok().and_then(|c| std::sync::Arc::into_inner(c.tape))
+    }
+
+    /// The ground grid and axes over the refined picture ([`grid`](super::grid)), made
+    /// anew for each picture; `None` while the view moves or where they are off.
+    pub fn grid_overlay(&mut self, ctx: &egui::Context) -> Option<egui::TextureId> {
+        let depth = self.viewport.depth().filter(|_| self.grid)?;
+        let pictures = self.viewport.pictures;
+        if self.grid_image.as_ref().is_none_or(|(n, _)| *n != pictures) {
+            let image = super::grid::image(&self.orbit.camera(), self.viewport.size, depth);
+            self.grid_image = Some((pictures, ctx.load_texture("grid", image, egui::TextureOptions::NEAREST)));
+        }
+        self.grid_image.as_ref().map(|(_, t)| t.id())
     }
 
     /// The selection's outline over the refined picture, made anew for each selection and

@@ -138,6 +138,9 @@ impl Viewer {
             let uv = egui::Rect::from_min_max(egui::pos2(0.0, 0.0), egui::pos2(1.0, done));
             ui.painter().image(id, top, uv, egui::Color32::WHITE);
         }
+        if let Some(id) = self.grid_overlay(ui.ctx()) {
+            ui.painter().image(id, rect, uv, egui::Color32::WHITE);
+        }
         if let Some(id) = self.selection_outline(ui.ctx()) {
             ui.painter().image(id, rect, uv, egui::Color32::WHITE);
         }

@@ -17,6 +17,7 @@ mod colormap;
 mod cpu_path;
 mod document;
 mod gizmo;
+mod grid;
 mod input;
 mod inspector;
 mod menus;

@@ -35,6 +35,7 @@ impl Viewer {
             let tool = Tool::ALL.iter().find(|(_, _, key)| i.consume_key(none, *key)).map(|(tool, _, _)| *tool);
             (tool, i.consume_key(none, egui::Key::L), i.consume_key(egui::Modifiers::SHIFT, egui::Key::D))
         });
+        self.grid ^= ctx.input_mut(|i| i.consume_key(egui::Modifiers::NONE, egui::Key::G));
         if let (true, Some(path)) = (duplicate, self.selected.clone()) {
             self.duplicate(&path);
         }
@@ -163,6 +164,7 @@ impl Viewer {
                     }
                 }
                 ui.checkbox(&mut self.local_axes, "Local axes (L)");
+                ui.checkbox(&mut self.grid, "Grid and axes (G)");
                 ui.separator();
                 if ui.add(shortcut("Frame all", "Home")).clicked() {
                     self.frame_all();

@@ -127,3 +127,32 @@ fn the_selection_is_outlined_where_the_projection_puts_it() {
     }
     assert!(expected > 1000 && differ * 100 < expected, "{differ} of {expected} pixels differ");
 }
+
+/// The grid and axes, seen from above at 45°: about where the point (2.5, 0, 0) of the
+/// x axis falls (the 3 x 3 pixels there) is red, about (0, 0, 2.5) of the z axis blue,
+/// about (1, 0, 1.5) on the line x = 1 grey, and around (0.5, 0, 1.5), half a unit from
+/// every line, clear; a surface in front of the plane hides the line there.
+#[test]
+fn the_grid_and_axes_lie_on_the_ground_behind_surfaces() {
+    let camera = Camera::perspective_degrees(Vec3::new(0.0, 6.0, 6.0), Vec3::ZERO, 50.0);
+    let size = [320u32, 240];
+    let rect = egui::Rect::from_min_size(egui::Pos2::ZERO, egui::vec2(320.0, 240.0));
+    let around = |p: Vec3| {
+        let at = gizmo::project(&camera, rect, p).expect("in front");
+        let (x, y) = (at.x as usize, at.y as usize);
+        (y - 1..=y + 1).flat_map(move |j| (x - 1..=x + 1).map(move |i| j * 320 + i))
+    };
+    let mut depth = vec![f32::INFINITY; 320 * 240];
+    let image = grid::image(&camera, size, &depth);
+    let any =
+        |image: &egui::ColorImage, p: Vec3, f: &dyn Fn(egui::Color32) -> bool| around(p).any(|k| f(image.pixels[k]));
+    assert!(any(&image, Vec3::X * 2.5, &|c| c.r() > 2 * c.g() && c.r() > 2 * c.b()), "the x axis");
+    assert!(any(&image, Vec3::Z * 2.5, &|c| c.b() > 2 * c.r() && c.b() > 2 * c.g()), "the z axis");
+    let line = Vec3::new(1.0, 0.0, 1.5);
+    assert!(any(&image, line, &|c| c.a() > 0 && c.r() == c.g() && c.g() == c.b()), "a grid line");
+    assert!(!any(&image, Vec3::new(0.5, 0.0, 1.5), &|c| c != egui::Color32::TRANSPARENT), "between the lines");
+    for k in around(line) {
+        depth[k] = 3.0;
+    }
+    assert!(!any(&grid::image(&camera, size, &depth), line, &|c| c != egui::Color32::TRANSPARENT), "behind a surface");
+}

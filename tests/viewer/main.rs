@@ -18,6 +18,8 @@ mod cpu_path;
 mod document;
 #[path = "../../examples/viewer/gizmo.rs"]
 mod gizmo;
+#[path = "../../examples/viewer/grid.rs"]
+mod grid;
 #[path = "../../examples/viewer/input.rs"]
 mod input;
 #[path = "../../examples/viewer/inspector.rs"]

@@ -35,8 +35,9 @@ impl std::fmt::Display for Choice {
 }
 
 /// A renderer that runs wherever the program does: on a hardware GPU adapter where wgpu
-/// finds one ([`Renderer::headless`]), and else on the CPU path, with the same frames
-/// within the paths' agreement (`docs/testing.md`) and the same [`RenderStats`](crate::RenderStats).
+/// finds one ([`Renderer::headless`]), and else on the CPU path, whose frames the GPU's
+/// match within the rounding bounds the GPU tests hold them to (`docs/reliability.md`),
+/// with the same [`RenderStats`](crate::RenderStats).
 /// A software adapter is passed over, since the CPU path is faster on the same cores;
 /// [`Renderer::headless`] takes it where a GPU is wanted whatever it is.
 ///

@@ -396,15 +396,16 @@ impl Viewer {
     /// nothing is selected.
     pub fn selection_outline(&mut self, ctx: &egui::Context) -> Option<egui::TextureId> {
         let key = (self.selected.clone()?, self.viewport.pictures);
+        // Only over a refined picture, which alone has its depth.
+        self.viewport.depth()?;
         if self.selection_outline.as_ref().is_none_or(|(k, _)| *k != key) {
-            let depth = self.viewport.depth()?;
             let tape = self.selected_tape()?;
+            let depth = self.viewport.depth()?;
             let mask = super::selection::mask(&tape, &self.orbit.camera(), self.viewport.size, depth);
             let image = super::selection::edge(&mask, self.viewport.size);
             let texture = ctx.load_texture("selection outline", image, egui::TextureOptions::NEAREST);
             self.selection_outline = Some((key, texture));
         }
-        self.viewport.depth()?;
         self.selection_outline.as_ref().map(|(_, t)| t.id())
     }
 

@@ -229,9 +229,15 @@ impl Viewer {
         }
     }
 
-    /// Whether the document differs from the file.
+    /// Whether the document differs from the file (what is hidden aside, which the file
+    /// does not hold).
     pub fn unsaved(&self) -> bool {
-        self.doc != self.saved
+        !self.doc.same_file(&self.saved)
+    }
+
+    /// Selects the item at `path`, or nothing.
+    pub fn select(&mut self, path: Option<Path>) {
+        self.selected = path.filter(|p| self.doc.get(p).is_some());
     }
 
     /// Compiles `doc` and uploads it.

@@ -20,6 +20,9 @@ pub struct Item {
     /// Where the item sits in its parent's frame.
     pub transform: Transform,
     pub kind: ItemKind,
+    /// Whether the item, its subtree with it, is left out of the picture (and of
+    /// picking). The file format has no visibility: Save writes every item.
+    pub hidden: bool,
 }
 
 /// A primitive with its material, or a blend of two items.
@@ -90,23 +93,78 @@ impl Document {
         })
     }
 
-    /// The document as a scene file, with the arena node of every item's path.
+    /// The document as a scene file, every item in it, hidden or not, with the arena node
+    /// of every item's path.
     pub fn to_file(&self) -> sdfmarch::Result<(SceneFile, Vec<Path>)> {
+        self.build(false)
+    }
+
+    /// Compiles what is shown: the document less its hidden items.
+    pub fn compile(&self) -> sdfmarch::Result<Compiled> {
+        let (file, paths) = self.build(true)?;
+        Ok(Compiled { tape: Arc::new(Tape::compile(&file.scene)?), paths })
+    }
+
+    /// The scene file of every item, or (`shown_only`) of those not hidden: a blend with
+    /// one operand hidden is its other operand, in the blend's frame.
+    fn build(&self, shown_only: bool) -> sdfmarch::Result<(SceneFile, Vec<Path>)> {
         let mut scene = Scene::new();
         let materials = self.materials.iter().map(|m| scene.add_material(*m)).collect::<sdfmarch::Result<Vec<_>>>()?;
         let mut paths = Vec::new();
+        let mut builder = Builder { scene: &mut scene, materials: &materials, paths: &mut paths, shown_only };
         for (i, root) in self.roots.iter().enumerate() {
-            let id = push(&mut scene, &materials, root, &mut vec![i], &mut paths)?;
-            scene.add_root(id)?;
+            if let Some(id) = builder.push(root, &mut vec![i])? {
+                builder.scene.add_root(id)?;
+            }
         }
         let file = SceneFile { scene, camera: self.camera, lighting: self.lighting.clone(), settings: self.settings };
         Ok((file, paths))
     }
 
-    /// Compiles the document.
-    pub fn compile(&self) -> sdfmarch::Result<Compiled> {
-        let (file, paths) = self.to_file()?;
-        Ok(Compiled { tape: Arc::new(Tape::compile(&file.scene)?), paths })
+    /// Whether the document and `other` write the same file: equal but for what is hidden.
+    pub fn same_file(&self, other: &Document) -> bool {
+        (&self.materials, &self.camera, &self.lighting, &self.settings)
+            == (&other.materials, &other.camera, &other.lighting, &other.settings)
+            && self.roots.len() == other.roots.len()
+            && self.roots.iter().zip(&other.roots).all(|(a, b)| a.same_file(b))
+    }
+
+    /// Whether the item at `path` is drawn: it and every item above it are not hidden.
+    pub fn is_shown(&self, path: &[usize]) -> bool {
+        (1..=path.len()).all(|n| self.get(&path[..n]).is_some_and(|item| !item.hidden))
+    }
+
+    /// Hides every item but the one at `path` (solo): its siblings at every level above
+    /// it, and the other roots; shows it and the items above it.
+    pub fn hide_others(&mut self, path: &[usize]) {
+        if self.get(path).is_none() {
+            return;
+        }
+        for (i, root) in self.roots.iter_mut().enumerate() {
+            root.hidden = i != path[0];
+        }
+        for n in 1..=path.len() {
+            if let Some(item) = self.get_mut(&path[..n]) {
+                item.hidden = false;
+            }
+            if n < path.len()
+                && let Some(sibling) = self.get_mut(&[&path[..n], &[1 - path[n]]].concat())
+            {
+                sibling.hidden = true;
+            }
+        }
+    }
+
+    /// Whether any primitive is shown.
+    pub fn draws_anything(&self) -> bool {
+        self.roots.iter().any(Item::draws_anything)
+    }
+
+    /// Shows every item.
+    pub fn show_all(&mut self) {
+        for root in &mut self.roots {
+            root.visit_mut(&mut |item| item.hidden = false);
+        }
     }
 
     /// The item at `path`, if there is one.
@@ -170,7 +228,8 @@ impl Document {
         let mut inner = std::mem::replace(target, placeholder);
         let transform = std::mem::replace(&mut inner.transform, Transform::IDENTITY);
         let name = format!("{} {}", blend.op.name(), inner.name);
-        *target = Item { name, transform, kind: ItemKind::Blend { blend, a: Box::new(inner), b: Box::new(other) } };
+        let kind = ItemKind::Blend { blend, a: Box::new(inner), b: Box::new(other) };
+        *target = Item { name, transform, kind, hidden: false };
         Some(path.to_vec())
     }
 
@@ -227,7 +286,7 @@ impl Document {
 impl Item {
     /// A primitive item.
     pub fn primitive(name: String, shape: Primitive, material: usize) -> Item {
-        Item { name, transform: Transform::IDENTITY, kind: ItemKind::Primitive { shape, material } }
+        Item { name, transform: Transform::IDENTITY, kind: ItemKind::Primitive { shape, material }, hidden: false }
     }
 
     /// Operand `side` (0 for `a`, 1 for `b`) of a blend.
@@ -253,6 +312,33 @@ impl Item {
             b.visit(f);
         }
     }
+
+    fn draws_anything(&self) -> bool {
+        !self.hidden
+            && match &self.kind {
+                ItemKind::Primitive { .. } => true,
+                ItemKind::Blend { a, b, .. } => a.draws_anything() || b.draws_anything(),
+            }
+    }
+
+    fn visit_mut(&mut self, f: &mut impl FnMut(&mut Item)) {
+        f(self);
+        if let ItemKind::Blend { a, b, .. } = &mut self.kind {
+            a.visit_mut(f);
+            b.visit_mut(f);
+        }
+    }
+
+    /// Whether the item and `other` write the same nodes: equal but for what is hidden.
+    fn same_file(&self, other: &Item) -> bool {
+        (&self.name, &self.transform) == (&other.name, &other.transform)
+            && match (&self.kind, &other.kind) {
+                (ItemKind::Blend { blend, a, b }, ItemKind::Blend { blend: blend2, a: a2, b: b2 }) => {
+                    blend == blend2 && a.same_file(a2) && b.same_file(b2)
+                }
+                (kind, kind2) => kind == kind2,
+            }
+    }
 }
 
 fn item(scene: &Scene, id: NodeId) -> Item {
@@ -271,43 +357,59 @@ fn item(scene: &Scene, id: NodeId) -> Item {
     // Files may hold quaternions of any length (normalised on compile); the editor's
     // compositions and angles need unit ones.
     let transform = Transform { rotation: node.transform.rotation.normalize(), ..node.transform };
-    Item { name: format!("{what} #{id}"), transform, kind }
+    Item { name: format!("{what} #{id}"), transform, kind, hidden: false }
 }
 
-/// Adds `item` to the arena, children first, recording each node's path.
-fn push(
-    scene: &mut Scene,
-    materials: &[MaterialId],
-    item: &Item,
-    path: &mut Path,
-    paths: &mut Vec<Path>,
-) -> sdfmarch::Result<NodeId> {
-    let id = match &item.kind {
-        ItemKind::Primitive { shape, material } => {
-            let Some(&m) = materials.get(*material) else {
-                return Err(sdfmarch::SceneError::UnknownHandle {
-                    what: format!("`{}`'s material", item.name),
-                    target: format!("material {material}"),
-                }
-                .into());
-            };
-            scene.add_primitive(*shape, m)?
+/// Adds items to an arena, children first, recording each node's path.
+struct Builder<'a> {
+    scene: &'a mut Scene,
+    materials: &'a [MaterialId],
+    paths: &'a mut Vec<Path>,
+    /// Whether hidden items are left out.
+    shown_only: bool,
+}
+
+impl Builder<'_> {
+    /// Adds `item`, at `path`; `None` where it is left out, hidden with all it holds.
+    fn push(&mut self, item: &Item, path: &mut Path) -> sdfmarch::Result<Option<NodeId>> {
+        if self.shown_only && item.hidden {
+            return Ok(None);
         }
-        ItemKind::Blend { blend, a, b } => {
-            let mut ids = [0, 1].map(|_| None);
-            for (side, c) in [a, b].into_iter().enumerate() {
-                path.push(side);
-                ids[side] = Some(push(scene, materials, c, path, paths)?);
-                path.pop();
+        let id = match &item.kind {
+            ItemKind::Primitive { shape, material } => {
+                let Some(&m) = self.materials.get(*material) else {
+                    return Err(sdfmarch::SceneError::UnknownHandle {
+                        what: format!("`{}`'s material", item.name),
+                        target: format!("material {material}"),
+                    }
+                    .into());
+                };
+                self.scene.add_primitive(*shape, m)?
             }
-            let [Some(a), Some(b)] = ids else { unreachable!("both operands were pushed") };
-            scene.add_blend(*blend, a, b)?
-        }
-    };
-    scene.set_transform(id, item.transform)?;
-    debug_assert_eq!(paths.len(), id.index());
-    paths.push(path.clone());
-    Ok(id)
+            ItemKind::Blend { blend, a, b } => {
+                let mut ids = [None, None];
+                for (side, c) in [a, b].into_iter().enumerate() {
+                    path.push(side);
+                    ids[side] = self.push(c, path)?;
+                    path.pop();
+                }
+                match ids {
+                    [Some(a), Some(b)] => self.scene.add_blend(*blend, a, b)?,
+                    [None, None] => return Ok(None),
+                    // The shown operand takes the blend's place, in its frame.
+                    [Some(only), None] | [None, Some(only)] => {
+                        let own = self.scene.nodes()[only.index()].transform;
+                        self.scene.set_transform(only, item.transform * own)?;
+                        return Ok(Some(only));
+                    }
+                }
+            }
+        };
+        self.scene.set_transform(id, item.transform)?;
+        debug_assert_eq!(self.paths.len(), id.index());
+        self.paths.push(path.clone());
+        Ok(Some(id))
+    }
 }
 
 /// A document with the selection it had, as undo and redo restore it.

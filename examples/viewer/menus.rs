@@ -35,9 +35,28 @@ impl Viewer {
             let tool = Tool::ALL.iter().find(|(_, _, key)| i.consume_key(none, *key)).map(|(tool, _, _)| *tool);
             (tool, i.consume_key(none, egui::Key::L), i.consume_key(egui::Modifiers::SHIFT, egui::Key::D))
         });
+        // Shift+H and Alt+H first: the plain key also matches with them held.
+        let (others, show_all, hide, delete) = ctx.input_mut(|i| {
+            let none = egui::Modifiers::NONE;
+            (
+                i.consume_key(egui::Modifiers::SHIFT, egui::Key::H),
+                i.consume_key(egui::Modifiers::ALT, egui::Key::H),
+                i.consume_key(none, egui::Key::H),
+                i.consume_key(none, egui::Key::Delete) || i.consume_key(none, egui::Key::X),
+            )
+        });
         self.grid ^= ctx.input_mut(|i| i.consume_key(egui::Modifiers::NONE, egui::Key::G));
-        if let (true, Some(path)) = (duplicate, self.selected.clone()) {
-            self.duplicate(&path);
+        if show_all {
+            self.show_all();
+        }
+        if let Some(path) = self.selected.clone() {
+            match (duplicate, others, hide, delete) {
+                (true, ..) => self.duplicate(&path),
+                (_, true, ..) => self.hide_others(&path),
+                (_, _, true, _) => self.toggle_hidden(&path),
+                (.., true) => self.delete(&path),
+                _ => {}
+            }
         }
         if let Some(tool) = tool {
             self.tool = tool;
@@ -130,6 +149,15 @@ impl Viewer {
                 }
                 if ui.add_enabled(self.history.can_redo(), redo).clicked() {
                     self.redo();
+                }
+                ui.separator();
+                if let Some(path) = self.selected.clone() {
+                    self.item_menu(ui, &path);
+                } else {
+                    ui.weak("Select a node to edit it");
+                }
+                if ui.add(shortcut("Show all", "Alt+H")).clicked() {
+                    self.show_all();
                 }
             });
             ui.menu_button("View", |ui| {

@@ -5,7 +5,7 @@ use eframe::egui;
 use sdfmarch::scene::{Blend, BlendOp, PrimitiveKind};
 
 use super::app::Viewer;
-use super::document::{Item, ItemKind, Path};
+use super::document::{Document, Item, ItemKind, Path};
 
 impl Viewer {
     pub(crate) fn outline(&mut self, ui: &mut egui::Ui) {
@@ -30,12 +30,17 @@ impl Viewer {
 
     pub(crate) fn outline_item(&mut self, ui: &mut egui::Ui, path: Path) {
         let Some(item) = self.doc.get(&path) else { return };
-        let (name, blend) = (item.name.clone(), matches!(item.kind, ItemKind::Blend { .. }));
+        let blend = matches!(item.kind, ItemKind::Blend { .. });
+        // A hidden item, or one under a hidden blend, is named dimmed and in italics.
+        let name = match self.doc.is_shown(&path) {
+            true => egui::RichText::new(&item.name),
+            false => egui::RichText::new(&item.name).weak().italics(),
+        };
         let selected = self.selected.as_ref() == Some(&path);
         let response = if blend {
             let id = ui.make_persistent_id(("outline", &path));
             let (_, header, _) = egui::collapsing_header::CollapsingState::load_with_default_open(ui.ctx(), id, true)
-                .show_header(ui, |ui| ui.selectable_label(selected, &name))
+                .show_header(ui, |ui| ui.selectable_label(selected, name.clone()))
                 .body(|ui| {
                     for side in 0..2 {
                         let mut child = path.clone();
@@ -45,10 +50,10 @@ impl Viewer {
                 });
             header.inner
         } else {
-            ui.selectable_label(selected, &name)
+            ui.selectable_label(selected, name)
         };
         if response.clicked() {
-            self.selected = Some(path.clone());
+            self.select(Some(path.clone()));
         }
         // Drag a node onto another to move it into a union with it.
         let response = response.interact(egui::Sense::drag());
@@ -130,14 +135,52 @@ impl Viewer {
             self.duplicate(path);
             ui.close();
         }
-        if ui.button("Delete").clicked() {
-            if self.edit(|doc| {
-                doc.take(path);
-            }) {
-                self.selected = None;
-            }
+        let hidden = self.doc.get(path).is_some_and(|item| item.hidden);
+        if ui.add(egui::Button::new(if hidden { "Show" } else { "Hide" }).shortcut_text("H")).clicked() {
+            self.toggle_hidden(path);
             ui.close();
         }
+        if ui.add(egui::Button::new("Hide others").shortcut_text("Shift+H")).clicked() {
+            self.hide_others(path);
+            ui.close();
+        }
+        if ui.add(egui::Button::new("Delete").shortcut_text("Del")).clicked() {
+            self.delete(path);
+            ui.close();
+        }
+    }
+
+    /// Removes the item at `path`, its subtree with it; a blend that loses an operand
+    /// becomes the other (`Document::take`).
+    pub fn delete(&mut self, path: &[usize]) {
+        if self.edit(|doc| {
+            doc.take(path);
+        }) {
+            self.selected = None;
+        }
+    }
+
+    /// Hides the item at `path`, or shows it if hidden: an edit, which undo steps back.
+    /// Hiding what would leave nothing to draw is refused, and says so.
+    pub fn toggle_hidden(&mut self, path: &[usize]) {
+        let mut doc = self.doc.clone();
+        let Some(item) = doc.get_mut(path) else { return };
+        item.hidden ^= true;
+        if !doc.draws_anything() {
+            self.error = Some("hiding it would leave nothing to draw (Alt+H shows all)".into());
+            return;
+        }
+        self.edit(|d| *d = doc);
+    }
+
+    /// Hides every item but the one at `path` (solo).
+    pub fn hide_others(&mut self, path: &[usize]) {
+        self.edit(|doc| doc.hide_others(path));
+    }
+
+    /// Shows every hidden item.
+    pub fn show_all(&mut self) {
+        self.edit(Document::show_all);
     }
 
     /// Copies the item at `path`, its subtree and all, as a new root where it stands in

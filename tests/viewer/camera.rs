@@ -46,12 +46,7 @@ fn framing_a_row_fills_the_view_s_width() {
 fn a_click_selects_the_primitive_the_projection_puts_there() {
     let Some(mut h) = viewer(two_spheres()) else { return };
     let rect = h.state().viewport_rect;
-    // The centre of the sphere at x = +1.5, eight units away, through a 40° pinhole: the
-    // right half of the view spans tan(20°) * 8 units at that depth.
-    let aspect = rect.width() / rect.height();
-    let u = 0.5 + 1.5 / (8.0 * 20f32.to_radians().tan() * aspect) * 0.5;
-    let at = rect.min + egui::vec2(u * rect.width(), 0.5 * rect.height());
-    click(&h, at);
+    click(&h, sphere_centre(rect, 1.5));
     h.run();
     assert_eq!(h.state().selected, Some(vec![1]), "the right sphere, root 1");
     assert!(h.state().picked.as_deref().is_some_and(|p| p.starts_with("sphere #1")));
@@ -104,7 +99,7 @@ fn orbiting_turns_by_angle_per_panel_width() {
 #[test]
 fn the_selection_is_outlined_where_the_projection_puts_it() {
     let Some(mut h) = viewer(two_spheres()) else { return };
-    h.state_mut().selected = Some(vec![1]);
+    h.state_mut().select(Some(vec![1]));
     h.run();
     let v = h.state();
     assert!(v.selection_outline.is_some(), "the outline is drawn");

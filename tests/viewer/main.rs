@@ -38,6 +38,7 @@ mod planes;
 mod selection;
 
 mod camera;
+mod hiding;
 mod moving;
 mod pictures;
 #[path = "../../examples/viewer/viewport.rs"]
@@ -53,7 +54,7 @@ use glam::Vec3;
 use sdfmarch::scene::{Blend, Camera, Material, Primitive, RenderSettings, Scene, SceneFile, Transform};
 
 use app::Viewer;
-use document::ItemKind;
+use document::{Item, ItemKind};
 
 /// The harness's window, in points.
 const WINDOW: [f32; 2] = [900.0, 520.0];
@@ -77,9 +78,12 @@ fn viewer(path: PathBuf) -> Option<Harness<'static, Viewer>> {
     Some(harness)
 }
 
-/// A file of the test's own, in the system's temporary directory.
+/// A file of the test's own, in the system's temporary directory: a directory per call,
+/// since tests running side by side write files of the same name.
 fn temp_file(name: &str, text: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("sdfmarch-viewer-{}", std::process::id()));
+    static CALLS: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
+    let call = CALLS.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+    let dir = std::env::temp_dir().join(format!("sdfmarch-viewer-{}-{call}", std::process::id()));
     std::fs::create_dir_all(&dir).expect("temporary directory");
     let path = dir.join(name);
     std::fs::write(&path, text).expect("temporary file");
@@ -122,6 +126,15 @@ fn two_spheres() -> PathBuf {
     let camera = Camera::perspective_degrees(Vec3::new(0.0, 0.0, 8.0), Vec3::ZERO, 40.0);
     let file = SceneFile { scene, camera, lighting: Default::default(), settings: RenderSettings::default() };
     temp_file("two-spheres.json", &file.to_json())
+}
+
+/// Where [`two_spheres`]' sphere at `x` has its centre in the viewport `rect`: eight
+/// units away, through a 40° pinhole, the right half of the view spans tan(20°) * 8
+/// units across at that depth.
+fn sphere_centre(rect: egui::Rect, x: f32) -> egui::Pos2 {
+    let aspect = rect.width() / rect.height();
+    let u = 0.5 + x / (8.0 * 20f32.to_radians().tan() * aspect) * 0.5;
+    rect.min + egui::vec2(u * rect.width(), 0.5 * rect.height())
 }
 
 /// The stats' floor, counted when asked on a small CPU frame: exactly one primitive a step
@@ -412,7 +425,7 @@ fn file_new_starts_an_untitled_scene_of_one_sphere() {
 #[test]
 fn duplicating_copies_the_selection_as_a_root_in_place() {
     let Some(mut h) = viewer(two_spheres()) else { return };
-    h.state_mut().selected = Some(vec![1]);
+    h.state_mut().select(Some(vec![1]));
     h.key_press_modifiers(egui::Modifiers::SHIFT, egui::Key::D);
     h.run();
     let v = h.state();

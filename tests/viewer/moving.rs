@@ -33,7 +33,7 @@ fn drag(h: &mut Harness<'_, Viewer>, from: egui::Pos2, by: egui::Vec2, modifiers
 #[test]
 fn the_gizmo_moves_the_selection_along_the_axis_dragged() {
     let Some(mut h) = viewer(two_spheres()) else { return };
-    h.state_mut().selected = Some(vec![1]);
+    h.state_mut().select(Some(vec![1]));
     h.run();
     let rect = h.state().viewport_rect;
     let (w, ht) = (rect.width(), rect.height());
@@ -75,7 +75,7 @@ fn the_gizmo_moves_the_selection_along_the_axis_dragged() {
 #[test]
 fn the_gizmo_turns_and_scales_on_world_or_local_axes() {
     let Some(mut h) = viewer(two_spheres()) else { return };
-    h.state_mut().selected = Some(vec![1]);
+    h.state_mut().select(Some(vec![1]));
     h.run();
     let rect = h.state().viewport_rect;
     let (_, at, _) = h.state().handles(rect).expect("the selection's handles");

@@ -11,7 +11,7 @@ use super::viewport::scaled;
 
 impl Viewer {
     pub(crate) fn viewport_ui(&mut self, ui: &mut egui::Ui) {
-        if let Err(e) = self.viewport.poll() {
+        if let Err(e) = self.viewport.poll(&mut self.renderer) {
             self.error = Some(e.to_string());
         }
         let ppp = ui.pixels_per_point();
@@ -70,6 +70,12 @@ impl Viewer {
         let range = self.view_range();
         let (mode, lighting, settings) = (self.mode, self.doc.lighting.clone(), self.doc.settings);
         let view = (mode, range.0, range.1);
+        // The GPU path draws once the view's pipeline, built ahead off this thread, is in;
+        // where that build failed, the frame's own build says why.
+        let ready = self.viewport.prepare(&mut self.renderer, &lighting, &settings, mode).unwrap_or_else(|e| {
+            self.error = Some(e.to_string());
+            true
+        });
         let tiled = full.map(|n| n.div_ceil(TILE_SIZE));
         if self.dirty || self.tiles.as_ref().is_some_and(|t| [t.tiles_x, t.tiles_y] != tiled) {
             let lists = self.tile_overlay.then(|| {
@@ -93,35 +99,34 @@ impl Viewer {
                 }
             };
         }
-        // A moving view renders at the budget's scale; a still one refines, a band at a
-        // time, the picture of the last change.
-        let drawn = if moving && (self.dirty || size != self.viewport.size) {
+        // A moving view renders at the budget's scale (once no submission is in flight); a
+        // still one refines, a band at a time, the picture of the last change.
+        let drawn = if !ready {
+            None
+        } else if moving && (self.dirty || size != self.viewport.size) {
             let tape = &self.compiled.tape;
             Some(self.viewport.render(&mut self.renderer, tape, full, scale, &camera, &lighting, &settings, view))
         } else if !moving && (self.dirty || !self.viewport.is_refined() || self.viewport.size != full) {
             if self.dirty {
                 self.viewport.restart();
             }
-            Some(self.viewport.refine(
-                &mut self.renderer,
-                &self.compiled.tape,
-                full,
-                &camera,
-                &lighting,
-                &settings,
-                view,
-            ))
+            let tape = &self.compiled.tape;
+            Some(
+                self.viewport
+                    .refine(&mut self.renderer, tape, full, &camera, &lighting, &settings, view)
+                    .map(|()| true),
+            )
         } else {
             None
         };
-        if let Some(drawn) = drawn {
-            self.dirty = false;
-            if let Err(e) = drawn {
-                self.error = Some(e.to_string());
-            }
+        match drawn {
+            Some(Ok(taken)) => self.dirty &= !taken,
+            Some(Err(e)) => (self.dirty, self.error) = (false, Some(e.to_string())),
+            None => {}
         }
-        if self.viewport.busy() {
-            // The CPU path's bands come in on its own thread.
+        if self.viewport.busy() || !ready {
+            // The CPU path's bands come in on its own thread, the GPU's submission on the
+            // device's.
             ui.ctx().request_repaint_after_secs(0.01);
         } else if moving {
             ui.ctx().request_repaint_after_secs(SETTLE as f32);
@@ -143,6 +148,11 @@ impl Viewer {
         }
         if let Some(id) = self.selection_outline(ui.ctx()) {
             ui.painter().image(id, rect, uv, egui::Color32::WHITE);
+        }
+        if !ready && self.error.is_none() {
+            let font = egui::FontId::proportional(15.0);
+            let text = "building the GPU kernel for this view…";
+            ui.painter().text(rect.center(), egui::Align2::CENTER_CENTER, text, font, egui::Color32::WHITE);
         }
         self.draw_handles(ui.painter(), rect, response.hover_pos());
         if let Some(tiles) = &self.tiles {

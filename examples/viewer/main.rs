@@ -25,6 +25,7 @@ mod orbit;
 mod outline;
 mod panels;
 mod planes;
+mod prebuild;
 mod selection;
 mod viewport;
 mod wgpu_setup;

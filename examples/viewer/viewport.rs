@@ -1,12 +1,15 @@
 //! The viewer's picture: while the view moves, the renderer's targets at a resolution that
 //! fits the frame budget; once it stops, the panel's full resolution, drawn band by band
 //! (`Renderer::encode_region`) over as many frames as that takes, so that the window
-//! answers input throughout. On the CPU path (`cpu_path`) a thread of its own draws
-//! both, band by band, and each band is written into the same targets as it comes. Both
-//! pictures are registered with egui as native textures, with the false-colour views
-//! drawn from them.
+//! answers input throughout. The GPU path submits and goes on: one submission at a time
+//! is in flight, and the frame after it completes takes its rows and times it. On the
+//! CPU path (`cpu_path`) a thread of its own draws both, band by band, and each band is
+//! written into the same targets as it comes. Both pictures are registered with egui as
+//! native textures, with the false-colour views drawn from them; egui's own submission
+//! follows the viewer's on the one queue, so it draws a picture once it is done.
 
 use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Instant;
 
 use sdfmarch::compile::Tape;
@@ -20,6 +23,7 @@ use sdfmarch::wgpu;
 use super::colormap::{ColorMap, Quantity};
 use super::cpu_path::{CpuPath, Job, Picture};
 use super::planes::Planes;
+use super::prebuild::Prebuilds;
 
 /// How long a frame may take while the view moves, or a frame of the refinement, in
 /// milliseconds.
@@ -66,6 +70,18 @@ struct Pending {
     view: (ViewMode, f32, f32),
 }
 
+/// The GPU path's submission under way: what it draws, since when, and whether the
+/// queue has finished it.
+struct Flight {
+    done: Arc<AtomicBool>,
+    start: Instant,
+    pixels: u64,
+    /// The refinement's generation it was submitted in ([`Viewport::restart`]).
+    generation: u64,
+    /// The rows of the refinement's band it draws; none for the moving view's picture.
+    band_rows: Option<u32>,
+}
+
 /// The picture and what it cost.
 pub struct Viewport {
     device: wgpu::Device,
@@ -101,6 +117,15 @@ pub struct Viewport {
     depth: Option<Vec<f32>>,
     /// How many full pictures have been finished: a new number, a new picture.
     pub pictures: u64,
+    /// The GPU path's submission in flight, and the refinement's generation.
+    flight: Option<Flight>,
+    generation: u64,
+    /// The targets of the last band, which the next band of its size draws into.
+    band: Option<RenderTargets>,
+    /// Whether the GPU path waits for each submission, and builds its pipelines on this
+    /// thread (the tests, which look at whole pictures, do; the viewer never does).
+    pub wait_for_device: bool,
+    prebuilds: Prebuilds,
 }
 
 impl Viewport {
@@ -126,6 +151,11 @@ impl Viewport {
             band_counts: [0; 3],
             depth: None,
             pictures: 0,
+            flight: None,
+            generation: 0,
+            band: None,
+            wait_for_device: false,
+            prebuilds: Prebuilds::default(),
         }
     }
 
@@ -143,9 +173,10 @@ impl Viewport {
         self.cpu.is_some()
     }
 
-    /// Whether the CPU path is drawing a picture, which [`Viewport::poll`] will show.
+    /// Whether a picture is under way, which [`Viewport::poll`] will show: on the CPU
+    /// path's thread, or in flight on the GPU.
     pub fn busy(&self) -> bool {
-        self.low_pending.is_some() || self.full_pending.is_some()
+        self.low_pending.is_some() || self.full_pending.is_some() || self.flight.is_some()
     }
 
     /// The scale that fits a frame of `full` pixels into the budget, a power of `sqrt 2`.
@@ -158,14 +189,34 @@ impl Viewport {
         (steps * 0.5).exp2().clamp(MIN_SCALE, 1.0)
     }
 
+    /// Lands the pipelines built ahead, and on the GPU path starts those the views lack
+    /// for `lighting` and `settings` ([`prebuild`](super::prebuild)); returns whether the
+    /// one `mode`'s targets need is ready to draw with.
+    pub fn prepare(
+        &mut self,
+        renderer: &mut Renderer,
+        lighting: &Lighting,
+        settings: &RenderSettings,
+        mode: ViewMode,
+    ) -> sdfmarch::Result<bool> {
+        self.prebuilds.land(renderer)?;
+        if self.cpu.is_some() {
+            return Ok(true);
+        }
+        self.prebuilds.start(renderer, lighting, settings, self.wait_for_device)?;
+        Ok(!self.prebuilds.building(mode.needs_surface()))
+    }
+
     /// Whether the full-resolution picture is whole and shown.
     pub fn is_refined(&self) -> bool {
         self.full.as_ref().is_some_and(|p| self.rows == p.size()[1])
     }
 
-    /// Starts the refinement over, for a view that changed without moving.
+    /// Starts the refinement over, for a view that changed without moving: a band in
+    /// flight no longer counts.
     pub fn restart(&mut self) {
         (self.rows, self.refine_ms, self.full_pending) = (0, 0.0, None);
+        self.generation += 1;
     }
 
     /// While the full-resolution picture is under way, the fraction of its rows drawn.
@@ -188,8 +239,10 @@ impl Viewport {
         Some((full.texture(mode), self.rows as f32 / full.size()[1] as f32))
     }
 
-    /// Renders at `scale` of `full` pixels, then the false colours of `mode`, and waits for
-    /// the device: the time it took sets the next moving frame's scale. The refinement
+    /// Renders at `scale` of `full` pixels, then the false colours of `mode`, and returns
+    /// whether it took the picture: on the GPU path not while a submission is in flight,
+    /// so that submissions do not queue up behind a slow one (the caller asks again next
+    /// frame). The time it takes sets the next moving frame's scale. The refinement
     /// starts over.
     #[allow(clippy::too_many_arguments)]
     pub fn render(
@@ -202,7 +255,11 @@ impl Viewport {
         lighting: &Lighting,
         settings: &RenderSettings,
         view: (ViewMode, f32, f32),
-    ) -> sdfmarch::Result<()> {
+    ) -> sdfmarch::Result<bool> {
+        self.restart();
+        if self.cpu.is_none() && self.flight.is_some() {
+            return Ok(false);
+        }
         let size = scaled(full, scale);
         let old = self.low.take();
         let planes = self.planes(old, size)?;
@@ -210,31 +267,76 @@ impl Viewport {
         // The CPU path's frames always carry normals and materials.
         planes.surface_drawn = self.cpu.is_some() || view.0.needs_surface();
         let (targets, mapped) = (planes.targets(view.0).clone(), planes.mapped.clone());
-        self.restart();
+        (self.scale, self.size, self.counters) = (scale, size, None);
         if let Some(cpu) = &mut self.cpu {
             let job = Job::new(tape, camera, lighting, settings, size, Picture::Low);
             self.low_pending = Some(Pending { generation: cpu.submit(job), view });
-            (self.scale, self.size, self.counters) = (scale, size, None);
-            return Ok(());
+            return Ok(true);
         }
-        let start = Instant::now();
         let mut encoder = self.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("viewer") });
         renderer.encode(&mut encoder, &targets, camera, lighting, settings)?;
         if let ViewMode::Mapped(q) = view.0 {
             self.colormap_pass(&mut encoder, &targets, &mapped, (q, view.1, view.2));
         }
+        self.submit(renderer, encoder, size, None)?;
+        Ok(true)
+    }
+
+    /// Submits `encoder`, which draws `size` pixels (the refinement's band of `band_rows`
+    /// rows, or the moving view's picture), as the flight; waits for it only where
+    /// [`Viewport::wait_for_device`] says so.
+    fn submit(
+        &mut self,
+        renderer: &mut Renderer,
+        encoder: wgpu::CommandEncoder,
+        size: [u32; 2],
+        band_rows: Option<u32>,
+    ) -> sdfmarch::Result<()> {
+        let done = Arc::new(AtomicBool::new(false));
+        let flag = Arc::clone(&done);
         self.queue.submit([encoder.finish()]);
-        wait(&self.device)?;
-        let wall = start.elapsed().as_secs_f64() * 1e3;
-        self.frame_ms = Some(renderer.last_gpu_ms().map_or((wall, false), |ms| (ms, true)));
-        self.ms_per_megapixel = Some(wall / (size[0] as f64 * size[1] as f64 * 1e-6).max(1e-6));
-        (self.scale, self.size, self.counters) = (scale, size, None);
+        self.queue.on_submitted_work_done(move || flag.store(true, Ordering::Release));
+        let pixels = size[0] as u64 * size[1] as u64;
+        self.flight = Some(Flight { done, start: Instant::now(), pixels, generation: self.generation, band_rows });
+        if self.wait_for_device {
+            wait(&self.device)?;
+            self.poll(renderer)?;
+        }
         Ok(())
     }
 
-    /// Draws the next bands of the full-resolution picture of `full` pixels, for as long
-    /// as the refinement's budget allows (one band at least), then its false colours;
-    /// once the last band is in, shows it and reads its counters back.
+    /// Takes the GPU path's flight once the queue has finished it: times it, and adds its
+    /// band's rows to the refinement (unless it started over since), reading the whole
+    /// picture's counters and depth back once the last is in (the GPU is idle then, so
+    /// that waits for a copy alone).
+    fn land(&mut self, renderer: &mut Renderer) -> sdfmarch::Result<()> {
+        let Some(flight) = self.flight.take_if(|f| f.done.load(Ordering::Acquire)) else { return Ok(()) };
+        let wall = flight.start.elapsed().as_secs_f64() * 1e3;
+        let gpu = renderer.last_gpu_ms();
+        let ms = gpu.unwrap_or(wall);
+        self.ms_per_megapixel = Some(ms / (flight.pixels as f64 * 1e-6).max(1e-6));
+        let Some(rows) = flight.band_rows else {
+            self.frame_ms = Some((ms, gpu.is_some()));
+            return Ok(());
+        };
+        if flight.generation != self.generation {
+            return Ok(());
+        }
+        (self.rows, self.refine_ms) = (self.rows + rows, self.refine_ms + ms);
+        if self.is_refined() {
+            self.frame_ms = Some((self.refine_ms, gpu.is_some()));
+            self.scale = 1.0;
+            self.size = self.full.as_ref().map_or(self.size, Planes::size);
+            let (counters, depth) = self.count(renderer)?;
+            (self.counters, self.depth, self.pictures) = (Some(counters), Some(depth), self.pictures + 1);
+        }
+        Ok(())
+    }
+
+    /// Draws the next band of the full-resolution picture of `full` pixels, of as many
+    /// rows as the refinement's budget allows (one at least), with its false colours;
+    /// on the GPU path, once no submission is in flight. [`Viewport::poll`] takes the
+    /// band once it is done, and the whole picture once the last is in.
     #[allow(clippy::too_many_arguments)]
     pub fn refine(
         &mut self,
@@ -264,78 +366,63 @@ impl Viewport {
                 let job = Job::new(tape, camera, lighting, settings, full, Picture::Full);
                 self.full_pending = Some(Pending { generation: cpu.submit(job), view });
             }
-            return self.poll();
+            return self.poll(renderer);
         }
-        self.bands(renderer, &targets, camera, lighting, settings, view.0)?;
+        if self.flight.is_some() || refined {
+            return Ok(());
+        }
+        let mut encoder = self.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("viewer") });
+        let rows = self.band(renderer, &mut encoder, &targets, camera, lighting, settings)?;
         if let ViewMode::Mapped(q) = view.0 {
-            let mut encoder = self.device.create_command_encoder(&Default::default());
             self.colormap_pass(&mut encoder, &targets, &mapped, (q, view.1, view.2));
-            self.queue.submit([encoder.finish()]);
-            wait(&self.device)?;
         }
-        if self.is_refined() {
-            self.frame_ms = Some((self.refine_ms, renderer.last_gpu_ms().is_some()));
-            (self.scale, self.size) = (1.0, full);
-            let (counters, depth) = self.count(renderer)?;
-            (self.counters, self.depth, self.pictures) = (Some(counters), Some(depth), self.pictures + 1);
-        }
-        Ok(())
+        self.submit(renderer, encoder, [full[0], rows], Some(rows))
     }
 
-    /// The bands of one frame of the refinement, into `full`, the full-resolution
-    /// targets for `mode`.
-    fn bands(
+    /// Records the refinement's next band into `encoder`: as many rows as the budget
+    /// allows, rounded down to a power of two so that the next band of that size reuses
+    /// its targets (the last band takes what is left), drawn and copied into `full`, the
+    /// full-resolution targets. Returns the band's rows.
+    fn band(
         &mut self,
         renderer: &mut Renderer,
+        encoder: &mut wgpu::CommandEncoder,
         full: &RenderTargets,
         camera: &Camera,
         lighting: &Lighting,
         settings: &RenderSettings,
-        mode: ViewMode,
-    ) -> sdfmarch::Result<()> {
+    ) -> sdfmarch::Result<u32> {
         let (w, h) = (full.width(), full.height());
         let image = RenderSettings { width: w, height: h, ..*settings };
-        let (start, first) = (Instant::now(), self.rows);
-        while self.rows < h {
-            // One band a frame at least, however small the budget.
-            let left = self.refine_budget_ms - start.elapsed().as_secs_f64() * 1e3;
-            if left <= 0.0 && self.rows > first {
-                break;
+        let ms_per_row = self.ms_per_megapixel.unwrap_or(1e3) * w as f64 * 1e-6;
+        let fit = (self.refine_budget_ms / ms_per_row.max(1e-9)).clamp(1.0, h as f64) as u32;
+        let rows = (1 << fit.ilog2()).min(h - self.rows);
+        let surface = full.surface().is_some();
+        let fits = |b: &RenderTargets| [b.width(), b.height()] == [w, rows] && b.surface().is_some() == surface;
+        let band = match self.band.take().filter(fits) {
+            Some(band) => band,
+            None if surface => RenderTargets::new(&self.device, w, rows)?.with_surface(),
+            None => RenderTargets::new(&self.device, w, rows)?,
+        };
+        renderer.encode_region(encoder, &band, [0, self.rows], camera, lighting, &image)?;
+        let planes = [
+            (Some(band.color()), Some(full.color())),
+            (band.depth(), full.depth()),
+            (band.counts(), full.counts()),
+            (band.surface(), full.surface()),
+        ];
+        for (from, to) in planes {
+            if let (Some(from), Some(to)) = (from, to) {
+                let origin = wgpu::Origin3d { x: 0, y: self.rows, z: 0 };
+                encoder.copy_texture_to_texture(
+                    from.as_image_copy(),
+                    wgpu::TexelCopyTextureInfo { origin, ..to.as_image_copy() },
+                    from.size(),
+                );
             }
-            let ms_per_row = self.ms_per_megapixel.unwrap_or(1e3) * w as f64 * 1e-6;
-            let rows = ((left / ms_per_row.max(1e-9)) as u32).clamp(1, h - self.rows);
-            let mut band = RenderTargets::new(&self.device, w, rows)?;
-            if mode.needs_surface() {
-                band = band.with_surface();
-            }
-            let band_start = Instant::now();
-            let mut encoder =
-                self.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("viewer") });
-            renderer.encode_region(&mut encoder, &band, [0, self.rows], camera, lighting, &image)?;
-            let planes = [
-                (Some(band.color()), Some(full.color())),
-                (band.depth(), full.depth()),
-                (band.counts(), full.counts()),
-                (band.surface(), full.surface()),
-            ];
-            for (from, to) in planes {
-                if let (Some(from), Some(to)) = (from, to) {
-                    let origin = wgpu::Origin3d { x: 0, y: self.rows, z: 0 };
-                    encoder.copy_texture_to_texture(
-                        from.as_image_copy(),
-                        wgpu::TexelCopyTextureInfo { origin, ..to.as_image_copy() },
-                        from.size(),
-                    );
-                }
-            }
-            self.queue.submit([encoder.finish()]);
-            wait(&self.device)?;
-            let wall = band_start.elapsed().as_secs_f64() * 1e3;
-            self.refine_ms += renderer.last_gpu_ms().unwrap_or(wall);
-            self.ms_per_megapixel = Some(wall / (w as f64 * rows as f64 * 1e-6).max(1e-6));
-            self.rows += rows;
         }
-        Ok(())
+        self.band = Some(band);
+        Ok(rows)
     }
 
     /// Shows `view` from the pictures drawn so far, where they hold what it reads (the
@@ -365,11 +452,16 @@ impl Viewport {
         true
     }
 
-    /// Writes the bands the CPU path has finished into their pictures' targets, with
-    /// their false colours: the moving view's picture at once, the full one band by band
-    /// until it is whole, when its counters are read. Bands of pictures since superseded
-    /// are dropped. Nothing on the GPU path.
-    pub fn poll(&mut self) -> sdfmarch::Result<()> {
+    /// Takes what has finished: on the GPU path the submission in flight, once done
+    /// (polling the device without waiting); on the CPU path the bands its thread has
+    /// drawn, written into their pictures' targets with their false colours, the moving
+    /// view's picture at once, the full one band by band until it is whole, when its
+    /// counters are read. Bands of pictures since superseded are dropped.
+    pub fn poll(&mut self, renderer: &mut Renderer) -> sdfmarch::Result<()> {
+        if self.flight.is_some() {
+            self.device.poll(wgpu::PollType::Poll).map_err(sdfmarch::GpuError::Poll)?;
+            self.land(renderer)?;
+        }
         let Some(cpu) = &self.cpu else { return Ok(()) };
         for band in cpu.done() {
             let is = |p: Option<Pending>| p.filter(|p| p.generation == band.generation);
@@ -448,7 +540,6 @@ impl Viewport {
         self.colormap.encode(&self.device, &self.queue, encoder, (depth, counts, targets.surface()), out, view);
     }
 
-    /// The counters of the full-resolution targets, read back.
     /// The counters and the depth of the full-resolution targets, read back.
     fn count(&self, renderer: &Renderer) -> sdfmarch::Result<(Counters, Vec<f32>)> {
         let planes = self.full.as_ref().expect("a frame was refined");

@@ -28,6 +28,7 @@ pub use formats::{COLOR_FORMAT, COUNTS_FORMAT, DEPTH_FORMAT, SURFACE_FORMAT, WID
 pub use generate::GENERATED_MAX_INSTRUCTIONS;
 internal_use!(kernel::KernelKey);
 pub use kernel::{KernelKind, Pass};
+pub use pipelines::{BuiltPipeline, PipelineBuild};
 pub use renderer::Renderer;
 internal_use!(shader::Kernel);
 pub use targets::{Readback, RenderTargets};

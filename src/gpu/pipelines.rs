@@ -1,5 +1,6 @@
-//! The pipelines, one per kernel key and built on first use: compute pipelines at the
-//! workgroup size the renderer was given, and render pipelines for the fragment pass.
+//! The pipelines, one per kernel key and built on first use (or beforehand, on any
+//! thread): compute pipelines at the workgroup size the renderer was given, and render
+//! pipelines for the fragment pass.
 
 use std::collections::HashMap;
 
@@ -166,62 +167,113 @@ impl Pipelines {
     /// The pipeline of `key` for `tape` (rebased as the buffer holds it), built if it is
     /// not cached.
     pub fn get(&mut self, device: &wgpu::Device, key: KernelKey, tape: &Tape) -> Result<&Pipeline> {
-        // The compute kernel stores the counters in the device's format.
-        let wide_counts = key.pass == Pass::Compute && self.formats.counts == WIDE_COUNTS_FORMAT;
-        let key = KernelKey { wide_counts, ..key };
-        if !self.cache.contains_key(&key) {
-            let module = Kernel::assemble_for(key, tape)?.specialised_module()?;
-            let scope = device.push_error_scope(wgpu::ErrorFilter::Validation);
-            let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
-                label: Some("sdfmarch kernel"),
-                source: wgpu::ShaderSource::Naga(std::borrow::Cow::Owned(module)),
-            });
-            let pipeline = match key.pass {
-                Pass::Compute => {
-                    let [x, y] = self.workgroup;
-                    let constants = [("WG_X", x as f64), ("WG_Y", y as f64)];
-                    Pipeline::Compute(device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
-                        label: Some("sdfmarch trace"),
-                        layout: Some(&self.compute.pipeline),
-                        module: &module,
-                        entry_point: Some("main"),
-                        compilation_options: wgpu::PipelineCompilationOptions {
-                            constants: &constants,
-                            ..Default::default()
-                        },
-                        cache: None,
-                    }))
-                }
-                Pass::Fragment => Pipeline::Render(device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
-                    label: Some("sdfmarch trace"),
-                    layout: Some(&self.fragment.pipeline),
-                    vertex: wgpu::VertexState {
-                        module: &module,
-                        entry_point: Some("vertex_main"),
-                        compilation_options: Default::default(),
-                        buffers: &[],
-                    },
-                    primitive: wgpu::PrimitiveState::default(),
-                    depth_stencil: None,
-                    multisample: wgpu::MultisampleState::default(),
-                    fragment: Some(wgpu::FragmentState {
-                        module: &module,
-                        entry_point: Some("fragment_main"),
-                        compilation_options: Default::default(),
-                        targets: &[
-                            Some(COLOR_FORMAT.into()),
-                            Some(DEPTH_FORMAT.into()),
-                            Some(self.formats.counts.into()),
-                        ],
-                    }),
-                    multiview_mask: None,
-                    cache: None,
-                })),
-            };
-            block_on_scope(scope)?;
-            self.builds += 1;
-            self.cache.insert(key, pipeline);
+        let key = self.device_key(key);
+        if let Some(build) = self.build_for(device, key, tape)? {
+            self.insert(build.run()?);
         }
         Ok(&self.cache[&key])
+    }
+
+    /// `key` with what the device decides: the compute kernel stores the counters in the
+    /// device's format.
+    fn device_key(&self, key: KernelKey) -> KernelKey {
+        let wide_counts = key.pass == Pass::Compute && self.formats.counts == WIDE_COUNTS_FORMAT;
+        KernelKey { wide_counts, ..key }
+    }
+
+    /// The build of `key`'s pipeline for `tape`, with its shader assembled; `None` where
+    /// it is cached.
+    pub fn build_for(&self, device: &wgpu::Device, key: KernelKey, tape: &Tape) -> Result<Option<PipelineBuild>> {
+        let key = self.device_key(key);
+        if self.cache.contains_key(&key) {
+            return Ok(None);
+        }
+        Ok(Some(PipelineBuild {
+            device: device.clone(),
+            module: Kernel::assemble_for(key, tape)?.specialised_module()?,
+            layout: self.layouts(key.pass).pipeline.clone(),
+            key,
+            workgroup: self.workgroup,
+            counts: self.formats.counts,
+        }))
+    }
+
+    /// Caches a built pipeline; one built for a workgroup size since changed is dropped.
+    pub fn insert(&mut self, built: BuiltPipeline) {
+        if built.key.pass == Pass::Fragment || built.workgroup == self.workgroup {
+            self.builds += 1;
+            self.cache.entry(built.key).or_insert(built.pipeline);
+        }
+    }
+}
+
+/// A pipeline to build, its shader assembled: all it needs, so that it builds on any
+/// thread ([`Renderer::prepare_off_thread`](super::Renderer::prepare_off_thread)).
+pub struct PipelineBuild {
+    device: wgpu::Device,
+    module: wgpu::naga::Module,
+    layout: wgpu::PipelineLayout,
+    key: KernelKey,
+    workgroup: [u32; 2],
+    counts: wgpu::TextureFormat,
+}
+
+/// A pipeline built by [`PipelineBuild::run`], for
+/// [`Renderer::add_prepared`](super::Renderer::add_prepared).
+pub struct BuiltPipeline {
+    key: KernelKey,
+    workgroup: [u32; 2],
+    pipeline: Pipeline,
+}
+
+impl PipelineBuild {
+    /// Builds the pipeline, on the calling thread: on a software adapter that takes
+    /// seconds. The device's validation errors come back as [`GpuError::Wgpu`].
+    pub fn run(self) -> Result<BuiltPipeline> {
+        let PipelineBuild { device, module, layout, key, workgroup, counts } = self;
+        let scope = device.push_error_scope(wgpu::ErrorFilter::Validation);
+        let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+            label: Some("sdfmarch kernel"),
+            source: wgpu::ShaderSource::Naga(std::borrow::Cow::Owned(module)),
+        });
+        let pipeline = match key.pass {
+            Pass::Compute => {
+                let constants = [("WG_X", workgroup[0] as f64), ("WG_Y", workgroup[1] as f64)];
+                Pipeline::Compute(device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+                    label: Some("sdfmarch trace"),
+                    layout: Some(&layout),
+                    module: &module,
+                    entry_point: Some("main"),
+                    compilation_options: wgpu::PipelineCompilationOptions {
+                        constants: &constants,
+                        ..Default::default()
+                    },
+                    cache: None,
+                }))
+            }
+            Pass::Fragment => Pipeline::Render(device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+                label: Some("sdfmarch trace"),
+                layout: Some(&layout),
+                vertex: wgpu::VertexState {
+                    module: &module,
+                    entry_point: Some("vertex_main"),
+                    compilation_options: Default::default(),
+                    buffers: &[],
+                },
+                primitive: wgpu::PrimitiveState::default(),
+                depth_stencil: None,
+                multisample: wgpu::MultisampleState::default(),
+                fragment: Some(wgpu::FragmentState {
+                    module: &module,
+                    entry_point: Some("fragment_main"),
+                    compilation_options: Default::default(),
+                    targets: &[Some(COLOR_FORMAT.into()), Some(DEPTH_FORMAT.into()), Some(counts.into())],
+                }),
+                multiview_mask: None,
+                cache: None,
+            })),
+        };
+        block_on_scope(scope)?;
+        Ok(BuiltPipeline { key, workgroup, pipeline })
     }
 }

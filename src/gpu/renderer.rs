@@ -10,7 +10,7 @@ use super::dispatch::DispatchBuffers;
 use super::formats;
 use super::kernel::{KernelKey, KernelKind, Pass};
 use super::llvmpipe;
-use super::pipelines::Pipelines;
+use super::pipelines::{BuiltPipeline, PipelineBuild, Pipelines};
 use super::targets::{RenderTargets, check_size};
 use super::timer::Timer;
 use super::upload::Uploaded;
@@ -205,16 +205,54 @@ impl Renderer {
     /// unrolled kernel covers, it builds nothing, and each frame's view decides
     /// ([`GpuError::LoopLimit`]).
     pub fn prepare(&mut self, lighting: &Lighting, settings: &RenderSettings) -> Result<()> {
+        if let Some(build) = self.prepare_off_thread(lighting, settings, false)? {
+            self.add_prepared(build.run()?);
+        }
+        Ok(())
+    }
+
+    /// The build [`Renderer::prepare`] would run, for targets with the surface plane
+    /// ([`RenderTargets::with_surface`]) or without, taken out of the renderer so that it
+    /// runs on a thread of the caller's while frames go on: `PipelineBuild::run` there,
+    /// then [`Renderer::add_prepared`] here. `None` where that pipeline is built already
+    /// (or where, as for `prepare`, the frame's own view decides). The shader is
+    /// assembled here, which takes milliseconds; the device's build is what takes long.
+    ///
+    /// ```no_run
+    /// # fn main() -> sdfmarch::Result<()> {
+    /// # let mut renderer = sdfmarch::gpu::Renderer::headless()?;
+    /// # let (lighting, settings) = (sdfmarch::scene::Lighting::default(), sdfmarch::scene::RenderSettings::default());
+    /// if let Some(build) = renderer.prepare_off_thread(&lighting, &settings, true)? {
+    ///     let built = std::thread::spawn(move || build.run()).join().expect("the build's thread")?;
+    ///     renderer.add_prepared(built);
+    /// }
+    /// # Ok(())
+    /// # }
+    /// ```
+    pub fn prepare_off_thread(
+        &self,
+        lighting: &Lighting,
+        settings: &RenderSettings,
+        surface: bool,
+    ) -> Result<Option<PipelineBuild>> {
         lighting.validate()?;
         settings.validate()?;
+        if surface && !settings.shading {
+            return Err(GpuError::Target(TargetError::SurfaceWithoutShading).into());
+        }
         let scene = self.scene.as_ref().ok_or(GpuError::NothingUploaded)?;
         let key = match kernel_key(self.cpu_adapter, scene, lighting, settings, None, self.pass) {
             // The worst view passes llvmpipe's loop limit: the frame's own view decides.
-            Err(crate::Error::Gpu(GpuError::LoopLimit { .. })) => return Ok(()),
+            Err(crate::Error::Gpu(GpuError::LoopLimit { .. })) => return Ok(None),
             key => key?,
         };
-        self.pipelines.get(&self.device, key, &scene.rebased)?;
-        Ok(())
+        self.pipelines.build_for(&self.device, KernelKey { surface, ..key }, &scene.rebased)
+    }
+
+    /// Caches a pipeline built off the renderer's thread ([`Renderer::prepare_off_thread`]).
+    /// One built for a workgroup size set since is dropped, as the cache drops its own.
+    pub fn add_prepared(&mut self, built: BuiltPipeline) {
+        self.pipelines.insert(built);
     }
 
     /// Records the dispatch (or, for [`Pass::Fragment`], the render pass) that renders the

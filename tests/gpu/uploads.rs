@@ -206,6 +206,54 @@ fn prepare_builds_the_pipeline_before_the_frame() {
     assert_eq!(r.pipeline_builds(), 1, "the frame built a pipeline that prepare should have");
 }
 
+/// A pipeline built on another thread (`prepare_off_thread`, then `add_prepared`) is
+/// the one the frame uses: the frame of targets with the surface plane builds none, and
+/// reads back, every plane, what a renderer that built it on demand draws. A build made
+/// before the workgroup size changed is dropped, and the surface plane without shading
+/// is refused up front.
+#[test]
+fn a_pipeline_built_on_another_thread_serves_the_frame() {
+    let Some(adapter) = adapter() else { return };
+    let f = SceneFile::load("examples/scenes/primitives.json").unwrap();
+    let tape = Tape::compile(&f.scene).unwrap();
+    let (w, h) = (24, 16);
+    let frame = |prepared: bool| {
+        let (device, queue) = pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor::default())).unwrap();
+        let mut r = Renderer::new(&device, &queue).unwrap();
+        r.set_kernel(KernelKind::Specialised);
+        r.upload(&tape).unwrap();
+        if prepared {
+            let unshaded = RenderSettings { shading: false, ..f.settings };
+            let refused = r.prepare_off_thread(&f.lighting, &unshaded, true).map(|b| b.is_some());
+            assert!(matches!(refused, Err(Error::Gpu(GpuError::Target(_)))), "{refused:?}");
+            let stale = r.prepare_off_thread(&f.lighting, &f.settings, true).unwrap().expect("a build to run");
+            r.set_workgroup_size(4, 4).unwrap();
+            r.add_prepared(stale.run().unwrap());
+            assert_eq!(r.pipeline_builds(), 0, "a build for another workgroup size is dropped");
+            let build = r.prepare_off_thread(&f.lighting, &f.settings, true).unwrap().expect("a build to run");
+            let built = std::thread::spawn(move || build.run()).join().expect("the build's thread").unwrap();
+            r.add_prepared(built);
+            assert_eq!(r.pipeline_builds(), 1);
+            assert!(r.prepare_off_thread(&f.lighting, &f.settings, true).unwrap().is_none(), "built already");
+        } else {
+            r.set_workgroup_size(4, 4).unwrap();
+        }
+        let targets = RenderTargets::new(&device, w, h).unwrap().with_surface();
+        let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor::default());
+        r.encode(&mut encoder, &targets, &f.camera, &f.lighting, &f.settings).unwrap();
+        queue.submit([encoder.finish()]);
+        assert_eq!(r.pipeline_builds(), 1, "prepared: {prepared}");
+        r.read_targets(&targets).unwrap()
+    };
+    let (prepared, on_demand) = (frame(true), frame(false));
+    assert!(prepared.normals.is_some() && prepared.material_ids.is_some());
+    assert_eq!(
+        (&prepared.color, &prepared.counts, &prepared.normals, &prepared.material_ids),
+        (&on_demand.color, &on_demand.counts, &on_demand.normals, &on_demand.material_ids)
+    );
+    assert!(prepared.depth.iter().zip(&on_demand.depth).all(|(a, b)| a.to_bits() == b.to_bits()));
+}
+
 /// The encode path reports GPU time once the caller's submission has completed, and
 /// `render` reports it for its own dispatch, where the device has timestamp queries;
 /// without them, neither reports any.

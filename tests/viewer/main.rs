@@ -34,6 +34,8 @@ mod outline;
 mod panels;
 #[path = "../../examples/viewer/planes.rs"]
 mod planes;
+#[path = "../../examples/viewer/prebuild.rs"]
+mod prebuild;
 #[path = "../../examples/viewer/selection.rs"]
 mod selection;
 
@@ -67,8 +69,9 @@ fn viewer(path: PathBuf) -> Option<Harness<'static, Viewer>> {
     let state = wgpu::create_render_state(wgpu::default_wgpu_setup(), egui_wgpu::RendererOptions::PREDICTABLE);
     let mut viewer = Viewer::new(&state, Some(path)).expect("the viewer starts");
     viewer.set_cpu_path(false);
-    // The tests look at whole pictures: each refines in one frame.
+    // The tests look at whole pictures: each refines in one frame, which waits for it.
     viewer.viewport.refine_budget_ms = f64::INFINITY;
+    viewer.viewport.wait_for_device = true;
     let mut harness = Harness::builder()
         .with_size(WINDOW)
         .with_max_steps(8)

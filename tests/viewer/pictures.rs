@@ -44,7 +44,9 @@ fn shows_what_the_library_renders() {
 
 /// With no time to spare, the refinement draws one band of rows a frame, each shown over
 /// the moving view's picture, and the bands assemble the picture the library renders at
-/// once, bit for bit, counters included.
+/// once, bit for bit, counters included. The GPU path does not wait: each call submits
+/// and returns with the band in flight, and a second picture is refused until it lands;
+/// the next poll after the device finishes takes its row.
 #[test]
 fn the_refinement_draws_band_by_band_what_the_library_renders() {
     let Some(mut r) = common::gpu::renderer() else { return };
@@ -57,10 +59,22 @@ fn the_refinement_draws_band_by_band_what_the_library_renders() {
     v.refine_budget_ms = 0.0;
     let (full, view) = ([72, 40], (viewport::ViewMode::Shaded, 0.0, 1.0));
     let (camera, lighting, settings) = (&file.camera, &file.lighting, &file.settings);
-    v.render(&mut renderer, &tape, full, 0.25, camera, lighting, settings, view).expect("the moving view");
+    let moving = |v: &mut viewport::Viewport, renderer: &mut sdfmarch::gpu::Renderer| {
+        v.render(renderer, &tape, full, 0.25, camera, lighting, settings, view).expect("the moving view")
+    };
+    assert!(moving(&mut v, &mut renderer) && v.busy(), "the moving view's picture is in flight");
+    assert!(!moving(&mut v, &mut renderer), "a second picture waits for the first");
+    let settle = |v: &mut viewport::Viewport, renderer: &mut sdfmarch::gpu::Renderer| {
+        viewport::wait(&state.device).expect("the device");
+        v.poll(renderer).expect("lands");
+        assert!(!v.busy(), "the submission landed");
+    };
+    settle(&mut v, &mut renderer);
     let mut frames = 0;
     while !v.is_refined() {
         v.refine(&mut renderer, &tape, full, camera, lighting, settings, view).expect("a band");
+        assert!(v.busy() && v.progress().unwrap_or(0.0) == frames as f32 / 40.0, "the band is in flight");
+        settle(&mut v, &mut renderer);
         frames += 1;
         if !v.is_refined() {
             assert_eq!(v.progress(), Some(frames as f32 / 40.0), "one row a frame");
@@ -73,6 +87,41 @@ fn the_refinement_draws_band_by_band_what_the_library_renders() {
     assert!(v.screenshot(view.0).expect("the picture") == frame.color, "the bands assemble the library's picture");
     let c = v.counters.expect("the counters of the whole picture");
     assert_eq!((c.hits, c.steps_per_pixel), (frame.stats.hits, frame.stats.steps_per_pixel));
+}
+
+/// The GPU path builds the pipelines of every view ahead, off the UI thread: the first
+/// `prepare` returns with none built yet (they land on a later call), the view's
+/// picture waits until its own is in, and then neither the shaded nor the normal view
+/// builds one when it draws.
+#[test]
+fn the_gpu_path_builds_the_views_pipelines_ahead_off_the_ui_thread() {
+    if common::gpu::adapter().is_none() {
+        return;
+    }
+    let state = wgpu::create_render_state(wgpu::default_wgpu_setup(), egui_wgpu::RendererOptions::PREDICTABLE);
+    let mut renderer = sdfmarch::gpu::Renderer::new(&state.device, &state.queue).expect("a renderer");
+    let file = SceneFile::load(app::shipped("primitives")).expect("primitives");
+    let tape = std::sync::Arc::new(sdfmarch::compile::Tape::compile(&file.scene).expect("compiles"));
+    renderer.upload(&tape).expect("upload");
+    let mut v = viewport::Viewport::new(&state);
+    let (camera, lighting, settings) = (&file.camera, &file.lighting, &file.settings);
+    let normals = viewport::ViewMode::Mapped(colormap::Quantity::Normals);
+    let ready = v.prepare(&mut renderer, lighting, settings, normals).expect("the builds start");
+    assert!(!ready && renderer.pipeline_builds() == 0, "the first call returns before any build is in");
+    let start = std::time::Instant::now();
+    while !v.prepare(&mut renderer, lighting, settings, normals).expect("the builds land") {
+        assert!(start.elapsed().as_secs() < 300, "the builds did not finish");
+        std::thread::sleep(std::time::Duration::from_millis(5));
+    }
+    while !v.prepare(&mut renderer, lighting, settings, viewport::ViewMode::Shaded).expect("the builds land") {
+        std::thread::sleep(std::time::Duration::from_millis(5));
+    }
+    assert_eq!(renderer.pipeline_builds(), 2, "one for the shaded view's targets, one for the surface plane's");
+    v.wait_for_device = true;
+    for mode in [viewport::ViewMode::Shaded, normals] {
+        v.render(&mut renderer, &tape, [32, 24], 1.0, camera, lighting, settings, (mode, 0.0, 1.0)).expect("draws");
+    }
+    assert_eq!(renderer.pipeline_builds(), 2, "neither view built a pipeline of its own");
 }
 
 /// The CPU path draws the moving view's picture and then the full one, band by band
@@ -92,7 +141,7 @@ fn the_cpu_path_draws_band_by_band_off_the_ui_thread_what_the_library_renders() 
     v.set_cpu_path(true);
     let (full, view) = ([120, 70], (viewport::ViewMode::Shaded, 0.0, 1.0));
     let (camera, lighting, settings) = (&file.camera, &file.lighting, &file.settings);
-    v.render(&mut renderer, &tape, full, 0.25, camera, lighting, settings, view).expect("the moving view");
+    assert!(v.render(&mut renderer, &tape, full, 0.25, camera, lighting, settings, view).expect("the moving view"));
     assert!(v.busy() && v.texture(view.0).is_some(), "the moving view's picture is under way");
     let (start, mut seen) = (std::time::Instant::now(), Vec::new());
     while !v.is_refined() {
@@ -143,7 +192,9 @@ fn the_viewer_renders_on_the_cpu_path_on_a_software_adapter() {
         h.state_mut().set_cpu_path(true);
     }
     let start = std::time::Instant::now();
-    while !h.state().viewport.is_refined() {
+    // Until the picture is whole, and the GPU path's last band, which does not stop for
+    // the switch, has landed.
+    while !h.state().viewport.is_refined() || h.state().viewport.busy() {
         assert!(start.elapsed().as_secs() < 300, "the picture did not finish");
         h.step();
         std::thread::sleep(std::time::Duration::from_millis(5));
@@ -179,8 +230,9 @@ fn the_viewer_renders_on_the_cpu_path_on_a_software_adapter() {
 /// The normals and material-id views show the library's surface plane: on every pixel
 /// where the library's own frame of the view hits, `(n + 1) / 2` of its normal, and its
 /// material's palette colour (`tests/gpu.rs` holds those normals to the CPU's, and
-/// `tests/conformance.rs` to the closed form). One kernel more is built for the plane, and
-/// the tile-list overlay lists a sphere on the tiles over each and nothing between them.
+/// `tests/conformance.rs` to the closed form). The kernel that writes the plane was built
+/// ahead with the shaded view's (`prebuild`), so neither view builds one, and the tile-list
+/// overlay lists a sphere on the tiles over each and nothing between them.
 #[test]
 fn the_normal_and_material_views_show_the_surface_plane() {
     let mut scene = Scene::new();
@@ -196,10 +248,10 @@ fn the_normal_and_material_views_show_the_surface_plane() {
     let builds = h.state().renderer.pipeline_builds();
     view(&mut h, "Normals");
     let normals = picture(&h);
-    assert_eq!(h.state().renderer.pipeline_builds(), builds + 1, "the kernel that writes the surface plane");
+    assert_eq!(h.state().renderer.pipeline_builds(), builds, "the kernel that writes the plane was built ahead");
     view(&mut h, "Material id");
     let materials = picture(&h);
-    assert_eq!(h.state().renderer.pipeline_builds(), builds + 1, "the same kernel for both views");
+    assert_eq!(h.state().renderer.pipeline_builds(), builds, "the same kernel for both views");
     let mut r = common::gpu::renderer().expect("a renderer");
     r.upload(&sdfmarch::compile::Tape::compile(&file.scene).expect("compiles")).expect("upload");
     let settings = RenderSettings { width: normals.width(), height: normals.height(), ..file.settings };

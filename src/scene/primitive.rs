@@ -9,135 +9,34 @@ use super::{AXES, FieldError, check_each, check_finite, check_non_negative, chec
 /// normal `f32`s, in which `min / r` stays normal.
 const ELLIPSOID_MAX_RATIO: f64 = (1u128 << 126) as f64;
 
-/// A primitive shape in its own local frame, centred on the origin unless noted.
-///
-/// Sizes are in local units. Every variant documents whether its distance is exact (a true
-/// Euclidean distance) or a bound (never larger than the true distance).
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(tag = "type", rename_all = "snake_case", deny_unknown_fields)]
-#[non_exhaustive]
-pub enum Primitive {
-    /// A sphere. Exact.
-    Sphere {
-        /// Radius.
-        radius: f32,
-    },
-    /// An axis-aligned box. Exact.
-    Box {
-        /// Half the size along each axis.
-        half_extents: Vec3,
-    },
-    /// A box with rounded edges; `half_extents` is the outer size. Exact.
-    RoundBox {
-        /// Half the outer size along each axis.
-        half_extents: Vec3,
-        /// Edge radius, at most the smallest half extent.
-        radius: f32,
-    },
-    /// The edges of a box, as square bars. Exact.
-    BoxFrame {
-        /// Half the outer size along each axis.
-        half_extents: Vec3,
-        /// Bar thickness, at most the smallest half extent.
-        thickness: f32,
-    },
-    /// A torus around the y axis. Exact.
-    Torus {
-        /// Distance from the centre to the middle of the tube.
-        major_radius: f32,
-        /// Tube radius.
-        minor_radius: f32,
-    },
-    /// An arc of a torus whose tube circle lies in the xy plane (axis z), symmetric about
-    /// +y, spanning `half_angle` radians either side of +y. Exact.
-    CappedTorus {
-        /// Distance from the centre to the middle of the tube.
-        major_radius: f32,
-        /// Tube radius.
-        minor_radius: f32,
-        /// Half the arc's opening angle, in radians, in `[0, pi]`.
-        half_angle: f32,
-    },
-    /// A capsule between two points. Exact.
-    Capsule {
-        /// First end point.
-        a: Vec3,
-        /// Second end point.
-        b: Vec3,
-        /// Radius.
-        radius: f32,
-    },
-    /// A capsule along the y axis from `-half_height` to `+half_height`. Exact.
-    VerticalCapsule {
-        /// Half the length of the axis segment.
-        half_height: f32,
-        /// Radius.
-        radius: f32,
-    },
-    /// A capped cylinder along the y axis. Exact.
-    Cylinder {
-        /// Half the height.
-        half_height: f32,
-        /// Radius.
-        radius: f32,
-    },
-    /// A capped cylinder along y with rounded rims; sizes are outer sizes. Exact.
-    RoundedCylinder {
-        /// Half the outer height.
-        half_height: f32,
-        /// Outer radius.
-        radius: f32,
-        /// Rim radius, at most `radius` and `half_height`.
-        rounding: f32,
-    },
-    /// An axis-aligned ellipsoid. A bound, not exact.
-    Ellipsoid {
-        /// Semi-axes; each must be positive, and the largest at most 2^126 times the
-        /// smallest.
-        radii: Vec3,
-    },
-    /// A hexagonal prism along z. Exact.
-    HexPrism {
-        /// Distance from the axis to the middle of a side (the apothem).
-        apothem: f32,
-        /// Half the length along z.
-        half_length: f32,
-    },
-    /// An equilateral triangular prism along z, apex towards +y. A bound.
-    TriPrism {
-        /// Circumradius of the triangle (centre to a corner).
-        radius: f32,
-        /// Half the length along z.
-        half_length: f32,
-    },
-    /// A cone with its tip at the origin and its base `height` below it. Exact.
-    Cone {
-        /// Base radius; positive.
-        radius: f32,
-        /// Height; positive.
-        height: f32,
-    },
-    /// A truncated cone along y from `-half_height` (radius `bottom_radius`) to
-    /// `+half_height` (radius `top_radius`). Exact.
-    CappedCone {
-        /// Half the height; positive.
-        half_height: f32,
-        /// Radius at `y = -half_height`.
-        bottom_radius: f32,
-        /// Radius at `y = +half_height`.
-        top_radius: f32,
-    },
-    /// The half-space `dot(p, normal) + offset <= 0`. Exact, and unbounded.
-    Plane {
-        /// Outward normal; any non-zero length, normalised on compile.
-        normal: Vec3,
-        /// Signed offset along the normal.
-        offset: f32,
-    },
-}
+/// The primitives' one list: each entry is a variant of [`Primitive`] with its fields,
+/// its scene-file name and whether its distance is `exact` or a `bound`; the enum, its
+/// [`PrimitiveKind`] (whose order is the opcodes') and the names are generated from it.
+/// Each concern's table (the parameters' check, bounds and packing, the field function,
+/// the WGSL function `sd_<name>`, the example) is an exhaustive match over it, so a new
+/// entry is one line here and the compiler names each table that lacks it.
+macro_rules! primitives {
+    ($(
+        $(#[$doc:meta])*
+        $kind:ident $name:literal $exact:ident {
+            $( $(#[$field_doc:meta])* $field:ident : $ty:ty, )+
+        },
+    )+) => {
+        /// A primitive shape in its own local frame, centred on the origin unless noted.
+        ///
+        /// Sizes are in local units. Every variant documents whether its distance is exact (a true
+        /// Euclidean distance) or a bound (never larger than the true distance).
+        #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+        #[serde(tag = "type", deny_unknown_fields)]
+        #[non_exhaustive]
+        pub enum Primitive {
+            $(
+                $(#[$doc])*
+                #[serde(rename = $name)]
+                $kind { $( $(#[$field_doc])* $field: $ty, )+ },
+            )+
+        }
 
-macro_rules! primitive_kinds {
-    ($($kind:ident, $name:literal, $exact:literal;)+) => {
         /// The kind of a [`Primitive`], without its parameters.
         #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
         #[non_exhaustive]
@@ -159,7 +58,7 @@ macro_rules! primitive_kinds {
 
             /// Whether the distance is exact (true) or only a lower bound (false).
             pub fn is_exact(self) -> bool {
-                match self { $(PrimitiveKind::$kind => $exact),+ }
+                match self { $(PrimitiveKind::$kind => primitives!(@exact $exact)),+ }
             }
         }
 
@@ -170,25 +69,128 @@ macro_rules! primitive_kinds {
             }
         }
     };
+    (@exact exact) => { true };
+    (@exact bound) => { false };
 }
 
-primitive_kinds! {
-    Sphere, "sphere", true;
-    Box, "box", true;
-    RoundBox, "round_box", true;
-    BoxFrame, "box_frame", true;
-    Torus, "torus", true;
-    CappedTorus, "capped_torus", true;
-    Capsule, "capsule", true;
-    VerticalCapsule, "vertical_capsule", true;
-    Cylinder, "cylinder", true;
-    RoundedCylinder, "rounded_cylinder", true;
-    Ellipsoid, "ellipsoid", false;
-    HexPrism, "hex_prism", true;
-    TriPrism, "tri_prism", false;
-    Cone, "cone", true;
-    CappedCone, "capped_cone", true;
-    Plane, "plane", true;
+primitives! {
+    /// A sphere. Exact.
+    Sphere "sphere" exact {
+        /// Radius.
+        radius: f32,
+    },
+    /// An axis-aligned box. Exact.
+    Box "box" exact {
+        /// Half the size along each axis.
+        half_extents: Vec3,
+    },
+    /// A box with rounded edges; `half_extents` is the outer size. Exact.
+    RoundBox "round_box" exact {
+        /// Half the outer size along each axis.
+        half_extents: Vec3,
+        /// Edge radius, at most the smallest half extent.
+        radius: f32,
+    },
+    /// The edges of a box, as square bars. Exact.
+    BoxFrame "box_frame" exact {
+        /// Half the outer size along each axis.
+        half_extents: Vec3,
+        /// Bar thickness, at most the smallest half extent.
+        thickness: f32,
+    },
+    /// A torus around the y axis. Exact.
+    Torus "torus" exact {
+        /// Distance from the centre to the middle of the tube.
+        major_radius: f32,
+        /// Tube radius.
+        minor_radius: f32,
+    },
+    /// An arc of a torus whose tube circle lies in the xy plane (axis z), symmetric about
+    /// +y, spanning `half_angle` radians either side of +y. Exact.
+    CappedTorus "capped_torus" exact {
+        /// Distance from the centre to the middle of the tube.
+        major_radius: f32,
+        /// Tube radius.
+        minor_radius: f32,
+        /// Half the arc's opening angle, in radians, in `[0, pi]`.
+        half_angle: f32,
+    },
+    /// A capsule between two points. Exact.
+    Capsule "capsule" exact {
+        /// First end point.
+        a: Vec3,
+        /// Second end point.
+        b: Vec3,
+        /// Radius.
+        radius: f32,
+    },
+    /// A capsule along the y axis from `-half_height` to `+half_height`. Exact.
+    VerticalCapsule "vertical_capsule" exact {
+        /// Half the length of the axis segment.
+        half_height: f32,
+        /// Radius.
+        radius: f32,
+    },
+    /// A capped cylinder along the y axis. Exact.
+    Cylinder "cylinder" exact {
+        /// Half the height.
+        half_height: f32,
+        /// Radius.
+        radius: f32,
+    },
+    /// A capped cylinder along y with rounded rims; sizes are outer sizes. Exact.
+    RoundedCylinder "rounded_cylinder" exact {
+        /// Half the outer height.
+        half_height: f32,
+        /// Outer radius.
+        radius: f32,
+        /// Rim radius, at most `radius` and `half_height`.
+        rounding: f32,
+    },
+    /// An axis-aligned ellipsoid. A bound, not exact.
+    Ellipsoid "ellipsoid" bound {
+        /// Semi-axes; each must be positive, and the largest at most 2^126 times the
+        /// smallest.
+        radii: Vec3,
+    },
+    /// A hexagonal prism along z. Exact.
+    HexPrism "hex_prism" exact {
+        /// Distance from the axis to the middle of a side (the apothem).
+        apothem: f32,
+        /// Half the length along z.
+        half_length: f32,
+    },
+    /// An equilateral triangular prism along z, apex towards +y. A bound.
+    TriPrism "tri_prism" bound {
+        /// Circumradius of the triangle (centre to a corner).
+        radius: f32,
+        /// Half the length along z.
+        half_length: f32,
+    },
+    /// A cone with its tip at the origin and its base `height` below it. Exact.
+    Cone "cone" exact {
+        /// Base radius; positive.
+        radius: f32,
+        /// Height; positive.
+        height: f32,
+    },
+    /// A truncated cone along y from `-half_height` (radius `bottom_radius`) to
+    /// `+half_height` (radius `top_radius`). Exact.
+    CappedCone "capped_cone" exact {
+        /// Half the height; positive.
+        half_height: f32,
+        /// Radius at `y = -half_height`.
+        bottom_radius: f32,
+        /// Radius at `y = +half_height`.
+        top_radius: f32,
+    },
+    /// The half-space `dot(p, normal) + offset <= 0`. Exact, and unbounded.
+    Plane "plane" exact {
+        /// Outward normal; any non-zero length, normalised on compile.
+        normal: Vec3,
+        /// Signed offset along the normal.
+        offset: f32,
+    },
 }
 
 impl Primitive {

@@ -53,6 +53,11 @@ fn exec_VALUE(pc: ptr<function, u32>, end: u32, p: vec3f, stack: ptr<function, V
         }
         return sp;
     }
+    if (HAS_MODIFIERS && op >= OP_MODIFIERS) {
+        node_evals++;
+        VALUE_modify(stack, sp, ins);
+        return sp;
+    }
     node_evals++;
     VALUE_blend(stack, sp, ins);
     return sp - 1u;

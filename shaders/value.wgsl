@@ -1,7 +1,8 @@
 // What travels on the interpreter's stack (`StackValue` in `src/cpu/value.rs`): a bare
 // distance, or a `Sample` of the distance with its material. Each value type `V` has a
 // stack `V_stack`, a result `V_value`, and the stack operations that `eval.wgsl` is
-// assembled with: push a leaf, read the top distance, blend the top two, read the result.
+// assembled with: push a leaf, read the top distance, blend the top two, modify the top,
+// read the result.
 
 // A distance: the stack of the march, the normals and the shadows.
 alias distance_stack = array<f32, STACK_SIZE>;
@@ -23,6 +24,11 @@ fn distance_blend(st: ptr<function, distance_stack>, sp: u32, ins: Instr) {
     let a = select(second, top, swapped);
     let b = select(top, second, swapped);
     (*st)[sp - 2u] = blend(instr_op(ins), instr_kernel(ins), param(ins.param).x, a, b).x;
+}
+
+// Modifies the top of the `sp` entries by `ins`.
+fn distance_modify(st: ptr<function, distance_stack>, sp: u32, ins: Instr) {
+    (*st)[sp - 1u] = modify(instr_op(ins), (*st)[sp - 1u], ins.param);
 }
 
 fn distance_result(st: ptr<function, distance_stack>) -> f32 {
@@ -79,6 +85,11 @@ fn sample_blend(st: ptr<function, sample_stack>, sp_in: u32, ins: Instr) {
     let metal = (*st).metal_weight[ia].x * w + (*st).metal_weight[ib].x * (1.0 - w);
     (*st).metal_weight[sp - 1u] = vec2f(metal, max(max(wa, wb), 1e-30));
     (*st).material[sp - 1u] = select((*st).material[ib], (*st).material[ia], wa >= wb);
+}
+
+// Modifies the top distance of the `sp` entries by `ins`, keeping its material.
+fn sample_modify(st: ptr<function, sample_stack>, sp: u32, ins: Instr) {
+    (*st).dist[sp - 1u] = modify(instr_op(ins), (*st).dist[sp - 1u], ins.param);
 }
 
 fn sample_result(st: ptr<function, sample_stack>) -> Sample {

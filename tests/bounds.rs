@@ -5,21 +5,26 @@
 mod common;
 use common::Rng;
 use common::naive::node_ref;
-use common::scenes::{material, random_scene};
+use common::scenes::{material, random_modified_scene, random_scene};
 
 use glam::{DVec3, Vec3};
 use sdfmarch::compile::Tape;
 use sdfmarch::cpu::distance;
 use sdfmarch::scene::{Blend, BlendOp, NodeId, NodeKind, Primitive, Scene, SmoothKernel, Transform};
 
-/// Every node's bounding sphere (and the scene's) contains every sampled point where the naive distance is <= 0.
+/// Every node's bounding sphere (and the scene's) contains every sampled point where the
+/// naive distance is <= 0: on random scenes, and on random scenes with modifiers (whose
+/// surfaces lie out from their children's).
 #[test]
 fn bounds_contain_the_surface() {
     let mut rng = Rng::new(7);
     let mut inside_total = 0;
-    for s in 0..150 {
+    for s in 0..300 {
         let (leaves, blends) = (2 + rng.below(5), 1 + rng.below(8));
-        let scene = random_scene(&mut rng, leaves, blends, false);
+        let scene = match s < 150 {
+            true => random_scene(&mut rng, leaves, blends, false),
+            false => random_modified_scene(&mut rng, leaves, blends, false),
+        };
         let tape = Tape::compile(&scene).unwrap();
         assert_eq!(tape.bounds(), scene.bounds());
         let all = scene.node_bounds();

@@ -23,7 +23,9 @@
 //! another shape before its hit (it would rightly stop there).
 //!
 //! Precision. The f64 tracer is held to those bounds with the slack of the f32 its frame
-//! stores depth in (1e-7 t*). The f32 tracers compute each distance to within a few ulps
+//! stores depth in (1e-7 t*), and of the f32 camera every path's rays start from (its
+//! eye and target about the frame's origin, and its basis from their difference):
+//! `eps32 (|o| + t*) / cos`. The f32 tracers compute each distance to within a few ulps
 //! of the coordinates, `eps32 (|o| + t*)`, which moves the point where the march stops by
 //! that over the incidence cosine: their depths get a slack of `4 eps32 (|o| + t*) / cos`
 //! on either side (measured on the CPU: at most 0.75 eps32 (|o| + t*) beyond the surface
@@ -42,7 +44,7 @@ use sdfmarch::compile::Tape;
 use sdfmarch::cpu::render;
 use sdfmarch::gpu::KernelKind;
 use sdfmarch::scene::{
-    Camera, Lighting, Material, MaterialId, Primitive, Projection, RenderSettings, Scene, Transform,
+    Camera, Lighting, Material, MaterialId, Modifier, NodeId, Primitive, Projection, RenderSettings, Scene, Transform,
 };
 
 /// A tracer under test.
@@ -75,12 +77,14 @@ impl Tracer {
     /// module documentation).
     fn slack(self, o: DVec3, t_star: f64, cos: f64, h: f64) -> (f64, f64) {
         let storage = 1e-7 * t_star;
+        let coordinates = f32::EPSILON as f64 * (o.length() + t_star);
         match self {
-            Tracer::Cpu64 => (storage, 0.0),
-            _ => {
-                let coordinates = f32::EPSILON as f64 * (o.length() + t_star);
-                (storage + 4.0 * coordinates / cos, coordinates / h)
-            }
+            // The camera is f32 on every path: its eye and target, re-expressed about the
+            // frame's origin (`Camera::relative_to`), and their difference, which gives the
+            // view's basis, are rounded to it, which moves a ray by about one unit in the
+            // last place of the coordinates.
+            Tracer::Cpu64 => (storage + coordinates / cos, 0.0),
+            _ => (storage + 4.0 * coordinates / cos, coordinates / h),
         }
     }
 }
@@ -130,6 +134,8 @@ conformance!(
     perspective_box_unrefined,
     orthographic_spheres_unrefined,
     settled_at_the_defaults,
+    perspective_modifiers,
+    orthographic_modifiers,
 );
 
 /// A scene built twice: in the crate, and as analytic shapes with their material ids.
@@ -163,6 +169,12 @@ impl Case {
         let t = Transform { translation: c, rotation: q, scale: 1.0 };
         let analytic = Shape::Box { c: c.as_dvec3(), q: t.drotation(), h: h.as_dvec3() };
         self.add(Primitive::Box { half_extents: h }, t, analytic);
+    }
+
+    /// A root of node `id`, whose material is `m` and whose analytic shape is `analytic`.
+    fn add_root(&mut self, id: NodeId, analytic: Shape, m: MaterialId) {
+        self.scene.add_root(id).unwrap();
+        self.shapes.push((analytic, m));
     }
 
     fn plane(&mut self, n: Vec3, offset: f32) {
@@ -279,12 +291,12 @@ fn check(
             // Normal: the analytic gradient at the returned point. The four tetrahedral taps'
             // second-order error does not cancel, and is at most about 2.6 h |Hessian| per
             // unit gradient, the Hessian being zero on planes and box faces and 1 / r on a
-            // sphere. On top: f32 storage, and the f32 depth's offset along the ray (under
+            // sphere and a rounded box's edges. On top: f32 storage, and the f32 depth's offset along the ray (under
             // 1e-6 over radii of at least 0.5).
             let n = normals[px];
             let n = DVec3::new(n[0] as f64, n[1] as f64, n[2] as f64);
             let curvature = match case.shapes[k].0 {
-                Shape::Sphere { r, .. } => 1.0 / r,
+                Shape::Sphere { r, .. } | Shape::RoundedBox { r, .. } => 1.0 / r,
                 _ => 0.0,
             };
             let expected = case.shapes[k].0.gradient(p);
@@ -336,6 +348,37 @@ fn rotated_box() -> Case {
     case
 }
 
+/// The modifiers' view, from above and to the right, clear of grazing rays.
+fn modifiers_view(projection: Projection) -> Camera {
+    camera(Vec3::new(1.5, 2.5, 4.0), Vec3::new(-0.4, 0.1, 0.0), Vec3::Y, projection)
+}
+
+/// The modifiers, each under a transform of its own: a box rounded by `r` in a frame
+/// turned, moved and scaled by 1.5 (a box of `1.5 h` rounded by `1.5 r` in the world),
+/// and a sphere's onion of an onion, whose outer surface, `R + t1 + t2` from the centre,
+/// is the first a ray from outside meets.
+fn modified() -> Case {
+    let mut case = Case::new();
+    let m = case.scene.add_material(Material::new(Vec3::new(0.9, 0.4, 0.1))).unwrap();
+    let (h, r, s) = (Vec3::new(0.5, 0.3, 0.4), 0.15, 1.5);
+    let q = Quat::from_axis_angle(Vec3::new(0.3, 1.0, -0.4).normalize(), 0.6);
+    let c = Vec3::new(0.3, -0.2, 0.1);
+    let block = case.scene.add_primitive(Primitive::Box { half_extents: h }, m).unwrap();
+    let rounded = case.scene.add_modifier(Modifier::Round { radius: r }, block).unwrap();
+    case.scene.set_transform(rounded, Transform { translation: c, rotation: q, scale: s }).unwrap();
+    let (dq, s) = (Transform { translation: c, rotation: q, scale: s }.drotation(), s as f64);
+    case.add_root(rounded, Shape::RoundedBox { c: c.as_dvec3(), q: dq, h: h.as_dvec3() * s, r: r as f64 * s }, m);
+    let m = case.scene.add_material(Material::new(Vec3::new(0.1, 0.8, 0.3))).unwrap();
+    let (radius, t1, t2) = (0.35, 0.1, 0.05);
+    let ball = case.scene.add_primitive(Primitive::Sphere { radius }, m).unwrap();
+    let inner = case.scene.add_modifier(Modifier::Onion { thickness: t1 }, ball).unwrap();
+    let outer = case.scene.add_modifier(Modifier::Onion { thickness: t2 }, inner).unwrap();
+    let at = Vec3::new(-1.3, 0.6, 0.4);
+    case.scene.set_transform(inner, Transform::from_translation(at)).unwrap();
+    case.add_root(outer, Shape::Sphere { c: at.as_dvec3(), r: (radius + t1 + t2) as f64 }, m);
+    case
+}
+
 fn plane_and_sphere() -> Case {
     let mut case = Case::new();
     case.plane(Vec3::new(0.0, 1.0, 0.1), 1.0);
@@ -383,6 +426,19 @@ fn orthographic_plane(tracer: Tracer) {
     let cam =
         camera(Vec3::new(0.0, 1.5, 5.0), Vec3::new(0.0, 1.3, 0.0), Vec3::Y, Projection::Orthographic { height: 4.0 });
     check(tracer, &plane_and_sphere(), cam, 32, 32, 1e-5, 20.0, true);
+}
+
+/// Perspective, a rounded box and a sphere's onion of an onion: analytic hits of the box's
+/// parts (three grown boxes and twelve edge capsules) and of the onion's outer sphere.
+fn perspective_modifiers(tracer: Tracer) {
+    let cam = modifiers_view(Projection::Perspective { fov_y_degrees: 45.0 });
+    check(tracer, &modified(), cam, 40, 40, 1e-4, 100.0, true);
+}
+
+/// Orthographic, the same modifiers.
+fn orthographic_modifiers(tracer: Tracer) {
+    let cam = modifiers_view(Projection::Orthographic { height: 3.5 });
+    check(tracer, &modified(), cam, 40, 40, 1e-5, 100.0, true);
 }
 
 /// `perspective_box` with each hit's contact as its depth (`RenderSettings::refine` off).

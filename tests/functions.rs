@@ -1,11 +1,12 @@
-//! Every WGSL distance function and blend kernel against its Rust twin in f64, one function
-//! at a time, so that a drift in a hand translation names the function rather than a
+//! Every WGSL distance function, blend kernel and modifier against its Rust twin in f64,
+//! one function at a time, so that a drift in a hand translation names the function rather than a
 //! differing image.
 //!
 //! A small compute kernel, appended to the generic kernel's assembled source, calls the
 //! generated dispatch (`primitive_distance`, and so each `sd_<name>`; `blend`, and so each
-//! `blend_<name>`) on a jittered grid of points, and writes what it returns. Each value is
-//! held to `cpu::primitive` or `cpu::blend` in f64 at the same f32 inputs.
+//! `blend_<name>`; `modify`, and so each `modify_<name>`) on a jittered grid of points,
+//! and writes what it returns. Each value is held to `cpu::primitive`, `cpu::blend` or
+//! `cpu::modifier` in f64 at the same f32 inputs.
 //!
 //! The bound is the f32 rounding of the same formula: the Rust reference run in f32 at
 //! the same inputs (`cpu::primitive::<f32>`) errs by `e32` against f64, and the GPU may err
@@ -18,21 +19,21 @@ use common::Rng;
 use common::gpu::shared;
 use common::scenes::primitive_cases;
 use sdfmarch::compile::{Opcode, primitive_params};
-use sdfmarch::cpu::{V3, blend, primitive, v3};
+use sdfmarch::cpu::{V3, blend, modifier, primitive, v3};
 use sdfmarch::gpu::{Kernel, KernelKey, Renderer};
 use sdfmarch::naga;
-use sdfmarch::scene::{BlendOp, PrimitiveKind, SmoothKernel};
+use sdfmarch::scene::{BlendOp, ModifierKind, PrimitiveKind, SmoothKernel};
 use wgpu::util::DeviceExt;
 
 /// The conformance kernel: case `i` evaluates one function at one point.
 const ENTRY: &str = "
 struct FunctionCase {
     op: u32,
-    // A primitive's parameter word, or a smooth blend's kernel.
+    // A primitive's or a modifier's parameter word, or a smooth blend's kernel.
     word: u32,
     k: f32,
     pad: u32,
-    // A primitive's point, or a blend's operands in x and y.
+    // A primitive's point, a blend's operands in x and y, or a modifier's in x.
     p: vec4f,
 }
 
@@ -48,6 +49,8 @@ fn conformance(@builtin(global_invocation_id) id: vec3<u32>) {
     let c = function_cases[i];
     if (c.op < OP_UNION) {
         function_values[i] = vec2f(primitive_distance(c.op, c.p.xyz, c.word), 0.0);
+    } else if (c.op >= OP_MODIFIERS) {
+        function_values[i] = vec2f(modify(c.op, c.p.x, c.word), 0.0);
     } else {
         function_values[i] = blend(c.op, c.word, c.k, c.p.x, c.p.y);
     }
@@ -131,6 +134,29 @@ fn blend_cases(rng: &mut Rng) -> Vec<Case> {
                     let name = format!("blend_{} {} k={k}", op.name(), kernel.name());
                     out.push(Case { name, gpu: bits, reference: [d64, w64], e32: (d32 as f64 - d64).abs(), size });
                 }
+            }
+        }
+    }
+    out
+}
+
+/// Every modifier, with parameters from none to large, at child values on a grid from
+/// inside to outside; each parameter is a word of its own in `words`.
+fn modifier_cases(words: &mut Vec<f32>, rng: &mut Rng) -> Vec<Case> {
+    let mut out = Vec::new();
+    for &kind in ModifierKind::ALL {
+        for c in [0.0f32, 0.02, 0.3, 1e3] {
+            // The parameter's index among the tape's four-word parameter blocks.
+            let word = (words.len() / 4) as u32;
+            words.extend([c, 0.0, 0.0, 0.0]);
+            for p in grid(24, 1.5, rng).into_iter().step_by(24) {
+                let d = p[0];
+                let d64 = modifier::<f64>(kind, d as f64, &[c as f64]);
+                let d32 = modifier::<f32>(kind, d, &[c as f64]);
+                let bits = [Opcode::Modifier(kind).code(), word, 0, 0, d.to_bits(), 0, 0, 0];
+                let size = 1.0 + (d.abs() + c) as f64;
+                let name = format!("modify_{} c={c}", kind.name());
+                out.push(Case { name, gpu: bits, reference: [d64, 0.0], e32: (d32 as f64 - d64).abs(), size });
             }
         }
     }
@@ -246,6 +272,17 @@ fn primitives_match_rust() {
     let cases = primitive_cases_at(&mut words, &mut Rng::new(23));
     let kinds: std::collections::BTreeSet<&str> = cases.iter().map(|c| c.name.split(' ').next().unwrap()).collect();
     assert_eq!(kinds.len(), PrimitiveKind::ALL.len());
+    assert_conform(&cases, &run(&r, &words, &cases), false);
+}
+
+/// Every `modify_<name>` with parameters from none to large.
+#[test]
+fn modifiers_match_rust() {
+    let Some(r) = shared() else { return };
+    let mut words = Vec::new();
+    let cases = modifier_cases(&mut words, &mut Rng::new(31));
+    let kinds: std::collections::BTreeSet<&str> = cases.iter().map(|c| c.name.split(' ').next().unwrap()).collect();
+    assert_eq!(kinds.len(), ModifierKind::ALL.len());
     assert_conform(&cases, &run(&r, &words, &cases), false);
 }
 

@@ -9,11 +9,13 @@ use common::agree::{assert_mix_near, near, tolerance};
 use common::models::{Joined, forest, molecule};
 use common::naive::blend_ref;
 use common::peers::{WRITTEN, Written, peers, peers_view};
-use common::scenes::random_scene;
+use common::scenes::{random_modified_scene, random_scene};
 use glam::{DVec3, Quat, Vec3};
 use sdfmarch::compile::Tape;
 use sdfmarch::cpu::{Sample, eval, eval_culled, v3};
-use sdfmarch::scene::{Blend, BlendOp, Material, NodeId, NodeKind, Primitive, Scene, SmoothKernel, Transform};
+use sdfmarch::scene::{
+    Blend, BlendOp, Material, Modifier, NodeId, NodeKind, Primitive, Scene, SmoothKernel, Transform,
+};
 
 /// Scene d as 1024 roots, as one balanced tree of unions and as one chain compiles to
 /// the same tape, whose distance is the closed-form minimum over the spheres.
@@ -78,7 +80,8 @@ fn opened_unions_keep_their_frames_and_tie_rule() {
 /// Every cell's shortened tape gives its object's value within the tolerance, and its
 /// materials' mix within [`common::agree::MIX_TOLERANCE`], in f64 and f32, at points all over the
 /// object's cube: scene c as a chain and as a tree, random trees of every blend and
-/// kernel, and a forest and a molecule as balanced trees, deep enough that a union's
+/// kernel, without modifiers and with them, a forest and a molecule as balanced trees, and
+/// a molecule whose two halves are rounded and an onion's shell under one more rounding, deep enough that a union's
 /// threshold from above leaves operands out. Near scene c's surface, the shortened tapes
 /// run far fewer instructions.
 #[test]
@@ -86,7 +89,8 @@ fn cells_keep_the_objects_values() {
     let mut rng = Rng::new(23);
     let mut scenes = vec![peers("c", Written::Chain), peers("c", Written::Tree)];
     scenes.extend((0..12).map(|_| random_scene(&mut rng, 12, 16, false)));
-    scenes.extend([forest(4, 9, Joined::Tree), molecule(120, 5, Joined::Tree)]);
+    scenes.extend((0..12).map(|_| random_modified_scene(&mut rng, 12, 20, false)));
+    scenes.extend([forest(4, 9, Joined::Tree), molecule(120, 5, Joined::Tree), modified_molecule()]);
     for (k, scene) in scenes.iter().enumerate() {
         let tape = Tape::compile(scene).unwrap();
         if tape.objects().is_empty() {
@@ -123,6 +127,39 @@ fn cells_keep_the_objects_values() {
             assert!(pruned * 3 < full, "scene c ({k}): {pruned} of {full} instructions run");
         }
     }
+}
+
+/// A molecule of 200 spheres (`common::models::molecule_spheres`) in two balanced smooth
+/// trees of 100, each over 64 instructions so that the compile walks down them by their
+/// bounds: one rounded by 0.01, the other an onion's shell 0.005 to either side, their
+/// smooth union rounded by 0.004.
+fn modified_molecule() -> Scene {
+    let (centres, r, k) = common::models::molecule_spheres(200, 11);
+    let mut s = Scene::new();
+    let m = s.add_material(Material::new(Vec3::new(0.8, 0.3, 0.2))).unwrap();
+    let tree = |s: &mut Scene, centres: &[Vec3]| {
+        let mut level: Vec<NodeId> = centres
+            .iter()
+            .map(|&c| {
+                let id = s.add_primitive(Primitive::Sphere { radius: r }, m).unwrap();
+                s.set_transform(id, Transform::from_translation(c)).unwrap();
+                id
+            })
+            .collect();
+        while level.len() > 1 {
+            let pair =
+                |p: &[NodeId]| if let [a, b] = p { s.add_blend(Blend::smooth_union(k), *a, *b).unwrap() } else { p[0] };
+            level = level.chunks(2).map(pair).collect();
+        }
+        level[0]
+    };
+    let (a, b) = (tree(&mut s, &centres[..100]), tree(&mut s, &centres[100..]));
+    let a = s.add_modifier(Modifier::Round { radius: 0.01 }, a).unwrap();
+    let b = s.add_modifier(Modifier::Onion { thickness: 0.005 }, b).unwrap();
+    let both = s.add_blend(Blend::smooth_union(k), a, b).unwrap();
+    let root = s.add_modifier(Modifier::Round { radius: 0.004 }, both).unwrap();
+    s.add_root(root).unwrap();
+    s
 }
 
 /// The peers' scenes, each way they are written, render the same with and without

@@ -59,7 +59,7 @@ fn stack_is_sized_to_the_scene() {
 #[test]
 fn assembled_wgsl_validates() {
     let mut sizes = vec![];
-    for name in ["showcase", "primitives", "spheres-1024"] {
+    for name in ["showcase", "primitives", "spheres-1024", "modifiers"] {
         let f = SceneFile::load(format!("examples/scenes/{name}.json")).unwrap();
         sizes.push(Tape::compile(&f.scene).unwrap().max_depth());
     }
@@ -92,13 +92,16 @@ fn switch_cases(module: &naga::Module, function: &str) -> Vec<(u32, String)> {
     out
 }
 
-/// Every primitive and blend opcode has its case in the generic kernel's dispatch, on its
-/// Rust code, calling the WGSL function of its name (`sd_<name>`, `blend_<name>`); and the
-/// prelude defines each opcode's constant with its Rust code.
+/// Every primitive, blend and modifier opcode has its case in the generic kernel's
+/// dispatch, on its Rust code, calling the WGSL function of its name (`sd_<name>`,
+/// `blend_<name>`, `modify_<name>`); and the prelude defines each opcode's constant with
+/// its Rust code.
 #[test]
 fn every_opcode_has_a_shader_case() {
     let module = Kernel::assemble(KernelKey::generic(2, 1)).validate().unwrap();
-    let cases = [switch_cases(&module, "primitive_distance"), switch_cases(&module, "blend")].concat();
+    let cases =
+        [switch_cases(&module, "primitive_distance"), switch_cases(&module, "blend"), switch_cases(&module, "modify")]
+            .concat();
     for op in Opcode::all() {
         let constant = module.constants.iter().find(|(_, c)| c.name.as_deref() == Some(op.wgsl_name().as_str()));
         let (_, constant) = constant.unwrap_or_else(|| panic!("no WGSL constant {}", op.wgsl_name()));
@@ -111,6 +114,7 @@ fn every_opcode_has_a_shader_case() {
         let function = match op {
             Opcode::Primitive(_) => format!("sd_{}", op.name()),
             Opcode::Blend(_) => format!("blend_{}", op.name()),
+            Opcode::Modifier(_) => format!("modify_{}", op.name()),
             Opcode::Prune => continue,
         };
         assert!(cases.contains(&(op.code(), function.clone())), "no case {} calling {function}", op.code());
@@ -118,8 +122,8 @@ fn every_opcode_has_a_shader_case() {
     assert_eq!(cases.len(), Opcode::all().count() - 1, "cases for opcodes Rust does not have: {cases:?}");
 }
 
-/// The specialised kernel of a sphere-only scene holds no function of another primitive
-/// or of an unused blend, and fewer expressions than the generic kernel.
+/// The specialised kernel of a sphere-only scene holds no function of another primitive,
+/// of an unused blend or of any modifier, and fewer expressions than the generic kernel.
 #[test]
 fn specialised_kernel_drops_unused_code() {
     let mut scene = Scene::new();
@@ -137,6 +141,9 @@ fn specialised_kernel_drops_unused_code() {
     assert_eq!(sd, ["sd_sphere"], "primitive functions in a sphere-only kernel");
     let blends: Vec<_> = names.iter().filter(|n| n.starts_with("blend_")).collect();
     assert_eq!(blends, ["blend_union"], "blend functions in a union-only kernel");
+    // The dispatch `modify` stays, a switch of no case behind `HAS_MODIFIERS`, as false.
+    let modifiers: Vec<_> = names.iter().filter(|n| n.starts_with("modify_")).collect();
+    assert!(modifiers.is_empty(), "modifier functions in a kernel without modifiers: {modifiers:?}");
     let generic_sd = function_names(&generic).iter().filter(|n| n.starts_with("sd_")).count();
     assert_eq!(generic_sd, PrimitiveKind::ALL.len());
     // Everything the generic kernel holds beyond the specialised one is at least the

@@ -6,7 +6,7 @@ mod common;
 use common::Rng;
 use common::naive::scene_ref;
 use common::reference::{box_ref, reference_at};
-use common::scenes::{material, random_scene, random_shape, random_transform};
+use common::scenes::{material, random_modified_scene, random_scene, random_shape, random_transform};
 
 use glam::{DQuat, DVec3, Quat, Vec3};
 use sdfmarch::compile::{Instr, Tape};
@@ -179,6 +179,29 @@ fn random_scenes_match_naive_recursion() {
         }
     }
     assert!(swapped_seen > 50, "the scenes must exercise reordered operands ({swapped_seen})");
+}
+
+/// Random DAG scenes with modifiers (rounding and onions, nested and under transforms,
+/// inside every blend): the tape equals the naive recursion.
+#[test]
+fn random_modified_scenes_match_naive_recursion() {
+    let mut rng = Rng::new(2027);
+    let mut modifiers = 0;
+    for s in 0..300 {
+        let (leaves, inner) = (2 + rng.below(6), 1 + rng.below(12));
+        let scene = random_modified_scene(&mut rng, leaves, inner, s % 3 == 0);
+        let tape = Tape::compile(&scene).unwrap();
+        modifiers += tape.instrs().iter().filter(|i| matches!(i, Instr::Modifier { .. })).count();
+        for _ in 0..100 {
+            let p = rng.dvec(3.0);
+            let (d, e) = (distance(&tape, p), scene_ref(&scene, p));
+            assert!(
+                d == e || (d - e).abs() <= 1e-9 * (1.0 + e.abs()),
+                "scene {s} at {p}: tape {d}, naive {e}\n{scene:#?}"
+            );
+        }
+    }
+    assert!(modifiers > 300, "the scenes must exercise modifiers ({modifiers})");
 }
 
 /// Subtraction whose deeper subtrahend is evaluated first (swapped) is still `a` minus `b` (closed-form sphere and boxes).

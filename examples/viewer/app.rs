@@ -17,7 +17,7 @@ use super::orbit::Orbit;
 use super::viewport::{ViewMode, Viewport};
 
 /// The scenes that ship with the crate, by name.
-pub const SHIPPED: &[&str] = &["showcase", "primitives", "spheres-1024"];
+pub const SHIPPED: &[&str] = &["showcase", "primitives", "spheres-1024", "modifiers"];
 
 /// The shipped scene `name`'s path.
 pub fn shipped(name: &str) -> PathBuf {

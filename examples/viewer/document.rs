@@ -1,16 +1,18 @@
-//! The viewer's editable scene: the blend hierarchy as a tree of named items, with the
-//! structural edits the arena does not have (delete, reparent, wrap), and the undo history.
+//! The viewer's editable scene: the hierarchy of blends and modifiers as a tree of named
+//! items, with the structural edits the arena does not have (delete, reparent, wrap), and
+//! the undo history.
 
 use std::sync::Arc;
 
 use sdfmarch::compile::Tape;
 use sdfmarch::glam::Quat;
 use sdfmarch::scene::{
-    Blend, Camera, Lighting, Material, MaterialId, NodeId, NodeKind, Primitive, RenderSettings, Scene, SceneFile,
-    Transform,
+    Blend, Camera, Lighting, Material, MaterialId, Modifier, NodeId, NodeKind, Primitive, RenderSettings, Scene,
+    SceneFile, Transform,
 };
 
-/// Where an item sits: its root's index, then 0 (operand `a`) or 1 (`b`) per blend below.
+/// Where an item sits: its root's index, then 0 (operand `a`, or a modifier's child) or 1
+/// (`b`) per blend or modifier below.
 pub type Path = Vec<usize>;
 
 /// One node of the hierarchy.
@@ -25,11 +27,12 @@ pub struct Item {
     pub hidden: bool,
 }
 
-/// A primitive with its material, or a blend of two items.
+/// A primitive with its material, a blend of two items, or a modifier of one.
 #[derive(Clone, Debug, PartialEq)]
 pub enum ItemKind {
     Primitive { shape: Primitive, material: usize },
     Blend { blend: Blend, a: Box<Item>, b: Box<Item> },
+    Modifier { modifier: Modifier, child: Box<Item> },
 }
 
 /// A whole scene file, as the viewer edits it.
@@ -69,6 +72,10 @@ impl Document {
                 NodeKind::Blend { a, b, .. } => {
                     let (a, b) = (counts[a.index()], counts[b.index()]);
                     (a.0.saturating_add(b.0).saturating_add(1), a.1.max(b.1) + 1)
+                }
+                NodeKind::Modifier { child, .. } => {
+                    let c = counts[child.index()];
+                    (c.0.saturating_add(1), c.1 + 1)
                 }
                 _ => (1, 1),
             });
@@ -186,10 +193,19 @@ impl Document {
     }
 
     /// Removes the item at `path` and returns it with its world transform. A blend that
-    /// loses an operand is replaced by the other, which keeps its place in the world.
+    /// loses an operand is replaced by the other, which keeps its place in the world; a
+    /// modifier that loses its child goes with it.
     pub fn take(&mut self, path: &[usize]) -> Option<Item> {
-        let frame = self.parent_frame(path);
         let (&side, parent) = path.split_last()?;
+        if let Some(ItemKind::Modifier { .. }) = self.get(parent).filter(|_| !parent.is_empty()).map(|i| &i.kind) {
+            if side != 0 {
+                return None;
+            }
+            let modifier = self.take(parent)?;
+            let ItemKind::Modifier { child, .. } = modifier.kind else { unreachable!("checked above") };
+            return Some(Item { transform: modifier.transform * child.transform, ..*child });
+        }
+        let frame = self.parent_frame(path);
         let mut taken = if parent.is_empty() {
             (side < self.roots.len()).then(|| self.roots.remove(side))?
         } else {
@@ -229,6 +245,19 @@ impl Document {
         let transform = std::mem::replace(&mut inner.transform, Transform::IDENTITY);
         let name = format!("{} {}", blend.op.name(), inner.name);
         let kind = ItemKind::Blend { blend, a: Box::new(inner), b: Box::new(other) };
+        *target = Item { name, transform, kind, hidden: false };
+        Some(path.to_vec())
+    }
+
+    /// Replaces the item at `path` by `modifier` of it. The modifier takes the item's
+    /// place and transform; returns its path.
+    pub fn modify(&mut self, path: &[usize], modifier: Modifier) -> Option<Path> {
+        let target = self.get_mut(path)?;
+        let placeholder = Item::primitive(String::new(), Primitive::Sphere { radius: 0.0 }, 0);
+        let mut inner = std::mem::replace(target, placeholder);
+        let transform = std::mem::replace(&mut inner.transform, Transform::IDENTITY);
+        let name = format!("{} {}", modifier.kind().name(), inner.name);
+        let kind = ItemKind::Modifier { modifier, child: Box::new(inner) };
         *target = Item { name, transform, kind, hidden: false };
         Some(path.to_vec())
     }
@@ -289,11 +318,21 @@ impl Item {
         Item { name, transform: Transform::IDENTITY, kind: ItemKind::Primitive { shape, material }, hidden: false }
     }
 
-    /// Operand `side` (0 for `a`, 1 for `b`) of a blend.
+    /// Operand `side` (0 for `a`, 1 for `b`) of a blend, or a modifier's child (0).
     pub fn child(&self, side: usize) -> Option<&Item> {
         match &self.kind {
             ItemKind::Blend { a, b, .. } => [a, b].get(side).map(|c| &***c),
+            ItemKind::Modifier { child, .. } => (side == 0).then_some(&**child),
             ItemKind::Primitive { .. } => None,
+        }
+    }
+
+    /// How many children it has: two operands, one child, or none.
+    pub fn children(&self) -> usize {
+        match self.kind {
+            ItemKind::Blend { .. } => 2,
+            ItemKind::Modifier { .. } => 1,
+            ItemKind::Primitive { .. } => 0,
         }
     }
 
@@ -301,15 +340,17 @@ impl Item {
         match &mut self.kind {
             ItemKind::Blend { a, .. } if side == 0 => Some(a),
             ItemKind::Blend { b, .. } if side == 1 => Some(b),
+            ItemKind::Modifier { child, .. } if side == 0 => Some(child),
             _ => None,
         }
     }
 
     fn visit(&self, f: &mut impl FnMut(&Item)) {
         f(self);
-        if let ItemKind::Blend { a, b, .. } = &self.kind {
-            a.visit(f);
-            b.visit(f);
+        for side in 0..self.children() {
+            if let Some(c) = self.child(side) {
+                c.visit(f);
+            }
         }
     }
 
@@ -317,15 +358,16 @@ impl Item {
         !self.hidden
             && match &self.kind {
                 ItemKind::Primitive { .. } => true,
-                ItemKind::Blend { a, b, .. } => a.draws_anything() || b.draws_anything(),
+                _ => (0..self.children()).filter_map(|side| self.child(side)).any(Item::draws_anything),
             }
     }
 
     fn visit_mut(&mut self, f: &mut impl FnMut(&mut Item)) {
         f(self);
-        if let ItemKind::Blend { a, b, .. } = &mut self.kind {
-            a.visit_mut(f);
-            b.visit_mut(f);
+        for side in 0..self.children() {
+            if let Some(c) = self.child_mut(side) {
+                c.visit_mut(f);
+            }
         }
     }
 
@@ -335,6 +377,9 @@ impl Item {
             && match (&self.kind, &other.kind) {
                 (ItemKind::Blend { blend, a, b }, ItemKind::Blend { blend: blend2, a: a2, b: b2 }) => {
                     blend == blend2 && a.same_file(a2) && b.same_file(b2)
+                }
+                (ItemKind::Modifier { modifier, child }, ItemKind::Modifier { modifier: m2, child: c2 }) => {
+                    modifier == m2 && child.same_file(c2)
                 }
                 (kind, kind2) => kind == kind2,
             }
@@ -348,11 +393,13 @@ fn item(scene: &Scene, id: NodeId) -> Item {
         NodeKind::Blend { blend, a, b } => {
             ItemKind::Blend { blend, a: Box::new(item(scene, a)), b: Box::new(item(scene, b)) }
         }
-        _ => unreachable!("the file format has primitives and blends alone"),
+        NodeKind::Modifier { modifier, child } => ItemKind::Modifier { modifier, child: Box::new(item(scene, child)) },
+        _ => unreachable!("the file format has primitives, blends and modifiers alone"),
     };
     let what = match &kind {
         ItemKind::Primitive { shape, .. } => shape.kind().name(),
         ItemKind::Blend { blend, .. } => blend.op.name(),
+        ItemKind::Modifier { modifier, .. } => modifier.kind().name(),
     };
     // Files may hold quaternions of any length (normalised on compile); the editor's
     // compositions and angles need unit ones.
@@ -403,6 +450,14 @@ impl Builder<'_> {
                         return Ok(Some(only));
                     }
                 }
+            }
+            ItemKind::Modifier { modifier, child } => {
+                path.push(0);
+                let child = self.push(child, path)?;
+                path.pop();
+                // A modifier of nothing shown shows nothing.
+                let Some(child) = child else { return Ok(None) };
+                self.scene.add_modifier(*modifier, child)?
             }
         };
         self.scene.set_transform(id, item.transform)?;

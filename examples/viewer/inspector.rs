@@ -1,8 +1,8 @@
-//! The viewer's inspector: the selected node's name, transform, shape or blend, and its
-//! material.
+//! The viewer's inspector: the selected node's name, transform, shape, blend or modifier,
+//! and its material.
 
 use eframe::egui;
-use sdfmarch::scene::{Blend, BlendOp, Primitive, PrimitiveKind, SmoothKernel};
+use sdfmarch::scene::{Blend, BlendOp, Modifier, ModifierKind, Primitive, PrimitiveKind, SmoothKernel};
 
 use super::app::Viewer;
 use super::document::{ItemKind, euler_degrees, from_euler_degrees};
@@ -59,6 +59,7 @@ impl Viewer {
                 material_ui(ui, material, self.doc.materials.len());
             }
             ItemKind::Blend { blend, .. } => blend_ui(ui, blend),
+            ItemKind::Modifier { modifier, .. } => modifier_ui(ui, modifier),
         }
         if new != item {
             self.edit(|doc| {
@@ -97,8 +98,8 @@ impl Viewer {
     }
 }
 
-/// Drag values for every parameter of `shape`, through its file form: a number, or three.
-/// Changing the kind puts that kind's example in its place.
+/// Drag values for every parameter of `shape`; changing the kind puts that kind's
+/// example in its place.
 fn primitive_ui(ui: &mut egui::Ui, shape: &mut Primitive) {
     let mut kind = shape.kind();
     egui::ComboBox::from_label("Primitive").selected_text(kind.name()).show_ui(ui, |ui| {
@@ -110,8 +111,14 @@ fn primitive_ui(ui: &mut egui::Ui, shape: &mut Primitive) {
         *shape = kind.example();
         return;
     }
-    let Ok(sdfmarch::serde_json::Value::Object(mut fields)) = sdfmarch::serde_json::to_value(*shape) else { return };
-    egui::Grid::new("primitive").num_columns(2).show(ui, |ui| {
+    fields_ui(ui, "primitive", shape);
+}
+
+/// Drag values for every parameter of `value`, through its file form (each field a
+/// number, or three), which `id` names.
+fn fields_ui<T: serde::Serialize + serde::de::DeserializeOwned + Copy>(ui: &mut egui::Ui, id: &str, value: &mut T) {
+    let Ok(sdfmarch::serde_json::Value::Object(mut fields)) = sdfmarch::serde_json::to_value(*value) else { return };
+    egui::Grid::new(id).num_columns(2).show(ui, |ui| {
         for (name, value) in fields.iter_mut().filter(|(k, _)| k.as_str() != "type") {
             let label = ui.label(name.as_str()).id;
             let signed = matches!(name.as_str(), "offset" | "a" | "b" | "normal");
@@ -132,7 +139,7 @@ fn primitive_ui(ui: &mut egui::Ui, shape: &mut Primitive) {
         }
     });
     if let Ok(edited) = sdfmarch::serde_json::from_value(sdfmarch::serde_json::Value::Object(fields)) {
-        *shape = edited;
+        *value = edited;
     }
 }
 
@@ -169,4 +176,20 @@ fn blend_ui(ui: &mut egui::Ui, blend: &mut Blend) {
         });
         ui.add(egui::DragValue::new(&mut blend.k).speed(0.002).range(0.0..=10.0).prefix("k "));
     }
+}
+
+/// The modifier's kind and its parameter; changing the kind puts that kind's example in
+/// its place.
+fn modifier_ui(ui: &mut egui::Ui, modifier: &mut Modifier) {
+    let mut kind = modifier.kind();
+    egui::ComboBox::from_label("Modifier").selected_text(kind.name()).show_ui(ui, |ui| {
+        for &k in ModifierKind::ALL {
+            ui.selectable_value(&mut kind, k, k.name());
+        }
+    });
+    if kind != modifier.kind() {
+        *modifier = kind.example();
+        return;
+    }
+    fields_ui(ui, "modifier", modifier);
 }

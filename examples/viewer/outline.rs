@@ -1,11 +1,11 @@
-//! The viewer's outline: the blend tree, its drag and drop, the palette that adds
-//! primitives, and each item's menu of structural edits.
+//! The viewer's outline: the tree of blends and modifiers, its drag and drop, the palette
+//! that adds primitives, and each item's menu of structural edits.
 
 use eframe::egui;
-use sdfmarch::scene::{Blend, BlendOp, PrimitiveKind};
+use sdfmarch::scene::{Blend, BlendOp, ModifierKind, PrimitiveKind};
 
 use super::app::Viewer;
-use super::document::{Document, Item, ItemKind, Path};
+use super::document::{Document, Item, Path};
 
 impl Viewer {
     pub(crate) fn outline(&mut self, ui: &mut egui::Ui) {
@@ -30,19 +30,19 @@ impl Viewer {
 
     pub(crate) fn outline_item(&mut self, ui: &mut egui::Ui, path: Path) {
         let Some(item) = self.doc.get(&path) else { return };
-        let blend = matches!(item.kind, ItemKind::Blend { .. });
+        let children = item.children();
         // A hidden item, or one under a hidden blend, is named dimmed and in italics.
         let name = match self.doc.is_shown(&path) {
             true => egui::RichText::new(&item.name),
             false => egui::RichText::new(&item.name).weak().italics(),
         };
         let selected = self.selected.as_ref() == Some(&path);
-        let response = if blend {
+        let response = if children > 0 {
             let id = ui.make_persistent_id(("outline", &path));
             let (_, header, _) = egui::collapsing_header::CollapsingState::load_with_default_open(ui.ctx(), id, true)
                 .show_header(ui, |ui| ui.selectable_label(selected, name.clone()))
                 .body(|ui| {
-                    for side in 0..2 {
+                    for side in 0..children {
                         let mut child = path.clone();
                         child.push(side);
                         self.outline_item(ui, child);
@@ -92,6 +92,15 @@ impl Viewer {
         }
     }
 
+    /// Puts a modifier of `kind` (its example) over the item at `path`, and selects it.
+    pub fn modify_with(&mut self, path: &[usize], kind: ModifierKind) {
+        if self.edit(|doc| {
+            doc.modify(path, kind.example());
+        }) {
+            self.selected = Some(path.to_vec());
+        }
+    }
+
     /// The structural edits of the item at `path`.
     pub(crate) fn item_menu(&mut self, ui: &mut egui::Ui, path: &[usize]) {
         ui.menu_button("Blend with a new", |ui| {
@@ -104,6 +113,14 @@ impl Viewer {
                         }
                     }
                 });
+            }
+        });
+        ui.menu_button("Modify with", |ui| {
+            for &kind in ModifierKind::ALL {
+                if ui.button(kind.name()).clicked() {
+                    self.modify_with(path, kind);
+                    ui.close();
+                }
             }
         });
         if path.len() > 1 && ui.button("Make root").clicked() {

@@ -30,7 +30,7 @@ use glam::DVec3;
 use super::tolerance::{Tolerance, choose};
 use super::walk::{Interval, Keep, Scratch};
 use super::{Cell, Instr, Tape};
-use crate::scene::{BlendOp, SmoothKernel};
+use crate::scene::{BlendOp, ModifierKind, SmoothKernel};
 
 /// The deepest level of a cell tree: its smallest cells are `2^-CELL_DEPTH` of the cube's
 /// side.
@@ -87,6 +87,22 @@ fn keep(op: BlendOp, s: f64, a: Interval, b: Interval, ceil: f64, m: f64) -> (Ke
         BlendOp::Subtraction | BlendOp::SmoothSubtraction if a.lo + b.lo > gap => (Keep::A, ceil, ceil),
         BlendOp::Subtraction | BlendOp::SmoothSubtraction => (Keep::Both, ceil + m, gap - a.lo),
         BlendOp::Xor => (Keep::Both, f64::INFINITY, f64::INFINITY),
+    }
+}
+
+/// The threshold of a modifier's child, in a tape where the modifier's own value may
+/// change harmlessly wherever it lies above `ceil` ([`keep`]), for the modifier's
+/// world-space parameter `c`: where the child lies above it, before and after a change,
+/// so does the modifier above `ceil`. Rounding's `d - c` lies above `ceil` where `d`
+/// lies above `ceil + c`. The onion's `|d| - c` lies above `ceil` where `|d|` lies above
+/// `ceil + c`, so where `d` does once that is not negative, and everywhere where it is:
+/// the child may then change anywhere (`-inf`). Each grows by `m`, the rounding margin.
+pub(super) fn modifier_ceil(kind: ModifierKind, c: f64, ceil: f64, m: f64) -> f64 {
+    let lifted = ceil + c + m;
+    match kind {
+        ModifierKind::Round => lifted,
+        ModifierKind::Onion if lifted < 0.0 => f64::NEG_INFINITY,
+        ModifierKind::Onion => lifted,
     }
 }
 
@@ -267,7 +283,18 @@ impl Tape {
             if !s.keep[pos] {
                 continue;
             }
-            let Instr::Blend { op, kernel, param, swapped, .. } = self.instrs[code[pos] as usize] else { continue };
+            let (op, kernel, param, swapped) = match self.instrs[code[pos] as usize] {
+                Instr::Blend { op, kernel, param, swapped, .. } => (op, kernel, param, swapped),
+                // A modifier keeps its child, which changes the root as much as it does.
+                Instr::Modifier { kind, param, .. } => {
+                    let child = pos - 1;
+                    s.keep[child] = true;
+                    s.gain[child] = s.gain[pos];
+                    s.ceil[child] = modifier_ceil(kind, self.params[param as usize], s.ceil[pos], m);
+                    continue;
+                }
+                _ => continue,
+            };
             let second = pos - 1;
             let first = s.start[second] as usize - 1;
             let (a, b) = if swapped { (second, first) } else { (first, second) };
@@ -333,7 +360,7 @@ mod tests {
     use crate::compile::Tape;
     use crate::compile::tolerance::Tolerance;
     use crate::compile::walk::Scratch;
-    use crate::scene::{Blend, Material, Primitive, Scene, Transform};
+    use crate::scene::{Blend, Material, Modifier, Primitive, Scene, Transform};
 
     /// `smin(smin(x, y), r)` of spheres of radius 0.05, smooth unions of `k = 0.01`
     /// (support 0.04), over the ball of radius 0.1 about the origin, where `r`
@@ -368,6 +395,48 @@ mod tests {
         let mut unit = crate::compile::unit_stream(0x2545_F491_4F6C_DD1D);
         for _ in 0..2000 {
             let p = DVec3::new(unit(), unit(), unit()).clamp_length_max(1.0) * 0.1;
+            let (a, b) = (
+                tape.code_value(pruned.iter().copied(), p, &mut scratch).0,
+                tape.code_value(code.iter().copied(), p, &mut scratch).0,
+            );
+            assert_eq!(a, b, "at {p}");
+        }
+    }
+
+    /// `smin(round(min(x, y), 0.2), z)`, `k = 0.001` (support 0.004), over the ball of
+    /// radius 0.05 about the origin,
+    /// where `z` is 0 at the centre, `y` 0.15 and `x` 10: rounded by 0.2, `y` lies below
+    /// `z` and wins, so the union under the rounding must keep it, though it lies above
+    /// `z` by more than the ball's reach. The rounding lifts the threshold it passes down
+    /// by its radius; the pruned code drops `x` alone and keeps the object's value at
+    /// every point of the ball.
+    #[test]
+    fn a_modifier_lifts_the_threshold_it_passes_down() {
+        let mut s = Scene::new();
+        let m = s.add_material(Material::new(Vec3::ONE)).unwrap();
+        let sphere = |s: &mut Scene, at: Vec3| {
+            let id = s.add_primitive(Primitive::Sphere { radius: 0.05 }, m).unwrap();
+            s.set_transform(id, Transform::from_translation(at)).unwrap();
+            id
+        };
+        let x = sphere(&mut s, Vec3::new(0.0, 10.05, 0.0));
+        let y = sphere(&mut s, Vec3::new(0.0, -0.2, 0.0));
+        let z = sphere(&mut s, Vec3::new(0.05, 0.0, 0.0));
+        let xy = s.add_blend(Blend::union(), x, y).unwrap();
+        let rounded = s.add_modifier(Modifier::Round { radius: 0.2 }, xy).unwrap();
+        // Smooth, so that the root stays one object (a hard union opens into two).
+        let root = s.add_blend(Blend::smooth_union(0.001), rounded, z).unwrap();
+        s.add_root(root).unwrap();
+        let tape = Tape::compile(&s).unwrap();
+        let code = tape.unpruned(0);
+        assert_eq!(code.len(), 6);
+        let o = tape.objects[0].bounds;
+        let (m, mut scratch) = (margin(o.center, o.radius), Scratch::default());
+        let pruned = tape.prune_code(&code, DVec3::ZERO, 0.05, m, Tolerance::EXACT, &mut scratch).code;
+        assert_eq!((pruned.len(), tape.primitives(&pruned)), (4, 2), "{pruned:?} of {code:?}");
+        let mut unit = crate::compile::unit_stream(0x9E37_79B9_7F4A_7C15);
+        for _ in 0..2000 {
+            let p = DVec3::new(unit(), unit(), unit()).clamp_length_max(1.0) * 0.05;
             let (a, b) = (
                 tape.code_value(pruned.iter().copied(), p, &mut scratch).0,
                 tape.code_value(code.iter().copied(), p, &mut scratch).0,

@@ -9,7 +9,7 @@ use rustc_hash::FxHashMap;
 
 use super::similarity::Similarity;
 use super::{Bvh, FeatureSet, Instr, InverseTransform, MIN_PRUNED_LEN, Object, Prune, Tape, primitive_params};
-use crate::scene::{Blend, BlendOp, Bounds, NodeId, NodeKind, Primitive, Scene};
+use crate::scene::{Blend, BlendOp, Bounds, Modifier, NodeId, NodeKind, Primitive, Scene};
 use crate::{Result, SceneError};
 
 /// A node of the tree being emitted: a scene node, or the j-th link of the implicit
@@ -61,6 +61,10 @@ impl Tape {
                     e.emit_blend(instr, bounds, closes);
                     continue;
                 }
+                Work::Modify(instr, bounds) => {
+                    e.emit_modifier(instr, bounds);
+                    continue;
+                }
                 Work::Prune(prune) => {
                     e.open_prune(prune);
                     continue;
@@ -92,6 +96,8 @@ enum Work {
     /// Emit a blend, whose node has these world bounds; with `true`, it closes the last
     /// prune still open.
     Emit(Instr, Bounds, bool),
+    /// Emit a modifier, whose node has these world bounds.
+    Modify(Instr, Bounds),
     /// Open a prune in front of the next operand.
     Prune(Prune),
     /// Root `j`'s instructions end here.
@@ -132,9 +138,16 @@ impl<'a> Emitter<'a> {
         let mut label = vec![1u32; nodes.len()];
         let mut size = vec![1usize; nodes.len()];
         for (i, n) in nodes.iter().enumerate() {
-            if let NodeKind::Blend { a, b, .. } = n.kind {
-                label[i] = join_labels(label[a.index()], label[b.index()]);
-                size[i] = size[a.index()].saturating_add(size[b.index()]).saturating_add(1);
+            match n.kind {
+                NodeKind::Blend { a, b, .. } => {
+                    label[i] = join_labels(label[a.index()], label[b.index()]);
+                    size[i] = size[a.index()].saturating_add(size[b.index()]).saturating_add(1);
+                }
+                NodeKind::Modifier { child, .. } => {
+                    label[i] = label[child.index()];
+                    size[i] = size[child.index()].saturating_add(1);
+                }
+                NodeKind::Primitive { .. } => {}
             }
         }
         let mut root_label: Vec<u32> = flat.first().map(|r| label[r.0.index()]).into_iter().collect();
@@ -208,6 +221,13 @@ impl<'a> Emitter<'a> {
         }
     }
 
+    /// Emits a modifier: it pops one value and pushes one.
+    fn emit_modifier(&mut self, instr: Instr, bounds: Bounds) {
+        self.pending -= 1;
+        self.tape.instrs.push(instr);
+        self.tape.instr_bounds.push(bounds);
+    }
+
     /// Emits a prune in front of the next operand, its skip count to come.
     fn open_prune(&mut self, prune: Prune) {
         self.pending -= 1;
@@ -241,6 +261,10 @@ impl<'a> Emitter<'a> {
                         return Ok(());
                     }
                     NodeKind::Blend { blend, a, b } => (blend, Item::Node(a), Item::Node(b), world, Some(id)),
+                    NodeKind::Modifier { modifier, child } => {
+                        let bounds = parent.place(&self.node_bounds[id.index()]);
+                        return self.visit_modifier(id, modifier, child, world, bounds, work);
+                    }
                 }
             }
         };
@@ -287,6 +311,39 @@ impl<'a> Emitter<'a> {
             work.push(Work::Prune(prune));
         }
         work.push(Work::Visit(first.0, frame(first.1), first.1));
+        Ok(())
+    }
+
+    /// Pushes the work of modifier node `id` in the frame `world`, within world `bounds`:
+    /// its child, then itself, with its parameter in world units.
+    fn visit_modifier(
+        &mut self,
+        id: NodeId,
+        modifier: Modifier,
+        child: NodeId,
+        world: Similarity,
+        bounds: Bounds,
+        work: &mut Vec<Work>,
+    ) -> Result<()> {
+        let reach = modifier.reach() as f64 * world.scale;
+        if reach > crate::scene::MAX_K as f64 {
+            let field = match modifier {
+                Modifier::Round { .. } => "radius",
+                Modifier::Onion { .. } => "thickness",
+            };
+            let reason = format!(
+                "is {reach:e} in world units under its ancestors' scales, above the {:e} that the f32 kernels allow",
+                crate::scene::MAX_K
+            );
+            return Err(SceneError::InvalidNode { node: id, field: field.into(), reason }.into());
+        }
+        let kind = modifier.kind();
+        self.tape.features.modifiers.insert(kind);
+        let param = self.tape.params.len() as u32;
+        self.tape.params.extend([reach, 0.0, 0.0, 0.0]);
+        self.pending += 1;
+        work.push(Work::Modify(Instr::Modifier { kind, param, node: id }, bounds));
+        work.push(Work::Visit(Item::Node(child), world, None));
         Ok(())
     }
 

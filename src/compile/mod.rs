@@ -22,7 +22,7 @@ mod walk;
 internal_use!(beams::{BLOCK_SIZE, Spans});
 pub(crate) use bvh::{Bvh, MAX_BVH_DEPTH};
 internal_use!(cells::{CELL_DEPTH, EXACT_LEAF_CODE});
-internal_use!(opcode::{BLEND_BASE, Opcode, PRUNE_CODE, kernel_code});
+internal_use!(opcode::{BLEND_BASE, MODIFIER_BASE, Opcode, PRUNE_CODE, kernel_code});
 pub(crate) use opcode::{CELL_SPLIT, NO_CELLS, NO_TRANSFORM, code_word, wgsl_constants};
 #[cfg(test)]
 pub(crate) use pack::GpuHeader;

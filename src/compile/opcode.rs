@@ -3,7 +3,7 @@
 //! number the tape and the kernel share; the kernel's prelude is generated from
 //! [`wgsl_constants`].
 
-use crate::scene::{BlendOp, PrimitiveKind, SmoothKernel};
+use crate::scene::{BlendOp, ModifierKind, PrimitiveKind, SmoothKernel};
 
 /// What an instruction does.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
@@ -12,6 +12,8 @@ pub enum Opcode {
     Primitive(PrimitiveKind),
     /// Pop two distances and push their blend.
     Blend(BlendOp),
+    /// Pop a distance and push it modified.
+    Modifier(ModifierKind),
     /// A bounding proxy before the second operand of a blend: if the operand's bounding
     /// sphere proves that it cannot change the blend of the value on top of the stack,
     /// jump over the operand and the blend (see [`Prune`](super::Prune)).
@@ -23,6 +25,9 @@ pub const BLEND_BASE: u32 = 32;
 
 /// The code of [`Opcode::Prune`].
 pub const PRUNE_CODE: u32 = 40;
+
+/// The code of the first modifier opcode.
+pub const MODIFIER_BASE: u32 = 48;
 
 /// The opcode's bits in an instruction's code word.
 pub const OP_MASK: u32 = 0xff;
@@ -45,11 +50,13 @@ pub const CELL_SPLIT: u32 = u32::MAX;
 
 impl Opcode {
     /// The numeric code: a primitive's position in [`PrimitiveKind::ALL`], [`BLEND_BASE`]
-    /// plus a blend's position in [`BlendOp::ALL`], or [`PRUNE_CODE`].
+    /// plus a blend's position in [`BlendOp::ALL`], [`PRUNE_CODE`], or [`MODIFIER_BASE`]
+    /// plus a modifier's position in [`ModifierKind::ALL`].
     pub fn code(self) -> u32 {
         match self {
             Opcode::Primitive(k) => position(PrimitiveKind::ALL, k),
             Opcode::Blend(b) => BLEND_BASE + position(BlendOp::ALL, b),
+            Opcode::Modifier(m) => MODIFIER_BASE + position(ModifierKind::ALL, m),
             Opcode::Prune => PRUNE_CODE,
         }
     }
@@ -57,14 +64,18 @@ impl Opcode {
     /// Every opcode, in code order.
     pub fn all() -> impl Iterator<Item = Opcode> {
         let prims = PrimitiveKind::ALL.iter().map(|&k| Opcode::Primitive(k));
-        prims.chain(BlendOp::ALL.iter().map(|&b| Opcode::Blend(b))).chain([Opcode::Prune])
+        let blends = BlendOp::ALL.iter().map(|&b| Opcode::Blend(b));
+        let modifiers = ModifierKind::ALL.iter().map(|&m| Opcode::Modifier(m));
+        prims.chain(blends).chain([Opcode::Prune]).chain(modifiers)
     }
 
-    /// The snake-case name: the scene file's name of a primitive or blend, or `prune`.
+    /// The snake-case name: the scene file's name of a primitive, blend or modifier, or
+    /// `prune`.
     pub fn name(self) -> &'static str {
         match self {
             Opcode::Primitive(k) => k.name(),
             Opcode::Blend(b) => b.name(),
+            Opcode::Modifier(m) => m.name(),
             Opcode::Prune => "prune",
         }
     }
@@ -90,8 +101,9 @@ fn position<T: PartialEq>(all: &[T], x: T) -> u32 {
     all.iter().position(|y| *y == x).expect("every value is in its table") as u32
 }
 
-/// Every constant of the encoding, by its WGSL name: the opcodes (`OP_SPHERE`, ...), the
-/// smooth kernels (`KERNEL_QUADRATIC`, ...) and the code word's fields (`OP_MASK`,
+/// Every constant of the encoding, by its WGSL name: the opcodes (`OP_SPHERE`, ...) and
+/// the first modifier's (`OP_MODIFIERS`), the smooth kernels (`KERNEL_QUADRATIC`, ...)
+/// and the code word's fields (`OP_MASK`,
 /// `SWAPPED_BIT`, `KERNEL_SHIFT`, `NO_TRANSFORM`), and the cell trees' (`NO_CELLS`,
 /// `CELL_SPLIT`, `CELL_DEPTH`, `EXACT_LEAF_CODE`), and the objects' hierarchy's (`NO_BVH`,
 /// `MAX_BVH_DEPTH`); the buffer's strides and fields ([`LAYOUT`](super::pack::LAYOUT)) and
@@ -103,6 +115,7 @@ pub fn wgsl_constants() -> Vec<(String, u32)> {
     }
     for (name, v) in [
         ("OP_MASK", OP_MASK),
+        ("OP_MODIFIERS", MODIFIER_BASE),
         ("SWAPPED_BIT", SWAPPED_BIT),
         ("KERNEL_SHIFT", KERNEL_SHIFT),
         ("NO_TRANSFORM", NO_TRANSFORM),

@@ -120,10 +120,12 @@ pub struct GpuObject {
 pub struct GpuInstr {
     /// The [`code_word`]: opcode, swapped flag and smooth kernel.
     pub code: u32,
-    /// Word index of the parameters (a blend's `k` is the first lane).
+    /// Word index of the parameters (a blend's `k` and a modifier's parameter are the
+    /// first lane).
     pub param: u32,
     /// A primitive's transform word index, or [`NO_TRANSFORM`]; a prune's skip count
-    /// (WGSL reads the lane as `instr_transform` or `instr_skip`); 0 for a blend.
+    /// (WGSL reads the lane as `instr_transform` or `instr_skip`); 0 for a blend or a
+    /// modifier.
     pub operand: u32,
     /// A primitive's material word index; 0 otherwise.
     pub material: u32,
@@ -223,6 +225,12 @@ impl PackedTape {
                 Instr::Blend { kernel, swapped, .. } => {
                     GpuInstr { code: code_word(i.opcode(), swapped, kernel), param, operand: 0, material: 0 }
                 }
+                Instr::Modifier { .. } => GpuInstr {
+                    code: code_word(i.opcode(), false, SmoothKernel::default()),
+                    param,
+                    operand: 0,
+                    material: 0,
+                },
                 Instr::Prune { skip, .. } => GpuInstr {
                     code: code_word(i.opcode(), false, SmoothKernel::default()),
                     param,

@@ -7,7 +7,7 @@ use glam::{DMat3, DVec3};
 
 use super::Opcode;
 use super::bvh::Bvh;
-use crate::scene::{BlendOp, Bounds, Material, NodeId, PrimitiveKind, SmoothKernel};
+use crate::scene::{BlendOp, Bounds, Material, ModifierKind, NodeId, PrimitiveKind, SmoothKernel};
 
 /// One tape instruction.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -41,6 +41,15 @@ pub enum Instr {
         /// The scene node it came from; `None` for the implicit union of the roots.
         node: Option<NodeId>,
     },
+    /// Pop a distance and push it modified.
+    Modifier {
+        /// The modification.
+        kind: ModifierKind,
+        /// Offset into [`Tape::params`] of its world-space parameter.
+        param: u32,
+        /// The scene node it came from.
+        node: NodeId,
+    },
     /// A bounding proxy in front of a blend's second operand ([`Prune`](super::Prune)).
     Prune {
         /// Offset into [`Tape::params`] of its [`Prune::params`](super::Prune::params).
@@ -56,6 +65,7 @@ impl Instr {
         match *self {
             Instr::Primitive { kind, .. } => Opcode::Primitive(kind),
             Instr::Blend { op, .. } => Opcode::Blend(op),
+            Instr::Modifier { kind, .. } => Opcode::Modifier(kind),
             Instr::Prune { .. } => Opcode::Prune,
         }
     }
@@ -63,7 +73,10 @@ impl Instr {
     /// Offset into [`Tape::params`] of the instruction's parameters.
     pub fn param(&self) -> u32 {
         match *self {
-            Instr::Primitive { param, .. } | Instr::Blend { param, .. } | Instr::Prune { param, .. } => param,
+            Instr::Primitive { param, .. }
+            | Instr::Blend { param, .. }
+            | Instr::Modifier { param, .. }
+            | Instr::Prune { param, .. } => param,
         }
     }
 }
@@ -151,6 +164,8 @@ pub struct FeatureSet {
     pub blends: BTreeSet<BlendOp>,
     /// Smooth kernels used by smooth blends.
     pub kernels: BTreeSet<SmoothKernel>,
+    /// Modifiers present.
+    pub modifiers: BTreeSet<ModifierKind>,
     /// Whether any primitive has a non-identity world transform.
     pub transforms: bool,
     /// Whether more than one material is referenced.

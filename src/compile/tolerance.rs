@@ -28,7 +28,7 @@
 
 use super::walk::{Interval, Keep, Scratch};
 use super::{Instr, Tape};
-use crate::scene::{BlendOp, SmoothKernel};
+use crate::scene::{BlendOp, ModifierKind, SmoothKernel};
 
 /// The most that the materials' mix (albedo, roughness, metalness) may change where
 /// operands are left out (to first order): a thousandth, under half a step of an 8-bit
@@ -232,7 +232,25 @@ impl Tape {
         s.delta.clear();
         s.delta.resize(code.len(), zero);
         for (pos, &ix) in code.iter().enumerate() {
-            let Instr::Blend { op, kernel, param, swapped, .. } = self.instrs[ix as usize] else { continue };
+            let (op, kernel, param, swapped) = match self.instrs[ix as usize] {
+                Instr::Blend { op, kernel, param, swapped, .. } => (op, kernel, param, swapped),
+                // Rounding moves with its child; the onion's `|d|` too where the child
+                // keeps its sign over the sphere (with its change), and else by at most
+                // as much either way.
+                Instr::Modifier { kind, .. } => {
+                    let d = s.delta[pos - 1];
+                    let x = widened(s.interval(pos - 1, radius), d);
+                    let m = d.lo.abs().max(d.hi.abs());
+                    s.delta[pos] = match kind {
+                        ModifierKind::Round => d,
+                        ModifierKind::Onion if x.lo >= 0.0 => d,
+                        ModifierKind::Onion if x.hi <= 0.0 => signed(d, -1.0),
+                        ModifierKind::Onion => Interval { lo: -m, hi: m },
+                    };
+                    continue;
+                }
+                _ => continue,
+            };
             let second = pos - 1;
             let first = s.start[second] as usize - 1;
             let (a, b) = if swapped { (second, first) } else { (first, second) };

@@ -4,10 +4,10 @@
 
 use glam::DVec3;
 
-use super::cells::support;
+use super::cells::{modifier_ceil, support};
 use super::walk::{Scratch, Task};
 use super::{Instr, MIN_PRUNED_LEN, Tape};
-use crate::field::{blend, primitive};
+use crate::field::{blend, modifier, primitive};
 use crate::real::v3;
 use crate::scene::{BlendOp, PrimitiveKind};
 
@@ -48,6 +48,7 @@ impl Tape {
             // before its second operand's subtree.
             let start = match self.instrs[ix as usize] {
                 Instr::Blend { .. } => s.start[s.start[pos - 1] as usize - 1],
+                Instr::Modifier { .. } => s.start[pos - 1],
                 _ => pos as u32,
             };
             s.start.push(start);
@@ -83,11 +84,22 @@ impl Tape {
                     s.exact[pos] = s.exact[a] && s.exact[b];
                     continue;
                 }
+                Task::Modify { pos } => {
+                    self.run_subtree(code, pos..pos + 1, c, s);
+                    continue;
+                }
             };
             let start = s.start[pos] as usize;
             let blend = match self.instrs[code[pos] as usize] {
                 Instr::Blend { op, kernel, param, swapped, .. } if pos - start >= BOUNDED_CODE => {
                     (op, kernel, param, swapped)
+                }
+                // The child may change wherever the modifier's threshold lets it.
+                Instr::Modifier { kind, param, .. } if pos - start >= BOUNDED_CODE => {
+                    s.tasks.push(Task::Modify { pos });
+                    let ceil = modifier_ceil(kind, self.params[param as usize], ceil, m);
+                    s.tasks.push(Task::Visit { pos: pos - 1, ceil });
+                    continue;
                 }
                 _ => {
                     self.run_subtree(code, start..pos + 1, c, s);
@@ -135,6 +147,10 @@ impl Tape {
                     s.value[pos] = blend(op, kernel, self.params[param as usize], s.value[a], s.value[b]).0;
                     s.exact[pos] = s.exact[a] && s.exact[b];
                 }
+                Instr::Modifier { kind, param, .. } => {
+                    s.value[pos] = modifier(kind, s.value[pos - 1], &self.params[param as usize..]);
+                    s.exact[pos] = s.exact[pos - 1];
+                }
                 Instr::Prune { .. } => {}
             }
         }
@@ -155,6 +171,11 @@ impl Tape {
                     let (top, second) = (top.expect("balanced code"), second.expect("balanced code"));
                     let (a, b) = if swapped { (top, second) } else { (second, top) };
                     blend(op, kernel, self.params[param as usize], a, b).0
+                }
+                Instr::Modifier { kind, param, .. } => {
+                    #[expect(clippy::expect_used, reason = "the code is a balanced postorder program")]
+                    let d = stack.pop().expect("balanced code");
+                    modifier(kind, d, &self.params[param as usize..])
                 }
                 Instr::Prune { .. } => continue,
             };

@@ -31,6 +31,8 @@ pub(super) enum Task {
     Second { first: usize, second: usize, below: f64, gap: f64, ceil: f64, subtracted: bool },
     /// Blend operands `a` and `b` into the node at `pos`.
     Join { pos: usize, a: usize, b: usize },
+    /// Modify the value of its child into the node at `pos`.
+    Modify { pos: usize },
 }
 
 /// Scratch for one cell's pruning, and for a beam's evaluations.

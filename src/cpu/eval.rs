@@ -3,7 +3,7 @@
 
 use super::value::{Sample, StackValue};
 use crate::compile::{Instr, PruneLane, Tape};
-use crate::field::{blend, primitive};
+use crate::field::{blend, modifier, primitive};
 use crate::real::{Real, V3, v3};
 use crate::scene::PrimitiveKind;
 
@@ -112,6 +112,10 @@ fn run_over<T: Real, V: StackValue<T>>(
                 let (a, b) = if swapped { (top, second) } else { (second, top) };
                 let (d, w) = blend(op, kernel, T::of(q[0]), a.dist(), b.dist());
                 stack.push(V::blend(a, b, d, w));
+            }
+            Instr::Modifier { kind, .. } => {
+                let child = pop(stack);
+                stack.push(child.modified(modifier(kind, child.dist(), q)));
             }
             Instr::Prune { skip, .. } => {
                 if !prune {

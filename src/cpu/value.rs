@@ -10,6 +10,8 @@ pub trait StackValue<T: Real>: Copy {
     fn leaf(tape: &Tape, material: u32, dist: T) -> Self;
     /// The combination a blend pushes, given its distance and the weight of `a`.
     fn blend(a: Self, b: Self, dist: T, weight_a: T) -> Self;
+    /// The value a modifier pushes over `self`: its distance `dist`, and the rest as it is.
+    fn modified(self, dist: T) -> Self;
     /// The distance.
     fn dist(&self) -> T;
     /// The value of a tape with no objects, which draws nothing: distance `+inf`.
@@ -21,6 +23,9 @@ impl<T: Real> StackValue<T> for T {
         dist
     }
     fn blend(_: Self, _: Self, dist: T, _: T) -> Self {
+        dist
+    }
+    fn modified(self, dist: T) -> Self {
         dist
     }
     fn dist(&self) -> T {
@@ -73,6 +78,9 @@ impl<T: Real> StackValue<T> for Sample<T> {
             material,
             weight: weight.max(T::of(1e-30)),
         }
+    }
+    fn modified(self, dist: T) -> Self {
+        Sample { dist, ..self }
     }
     fn dist(&self) -> T {
         self.dist

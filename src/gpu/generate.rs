@@ -145,6 +145,14 @@ impl Emitter<'_> {
                     let _ = writeln!(code, "{pad}let {v} = blend_{}({a}, {b}, {k}, {kernel}u).x;", op.name());
                     stack.push(v);
                 }
+                Instr::Modifier { kind, .. } => {
+                    nodes += 1;
+                    #[expect(clippy::expect_used, reason = "a modifier follows its operand in a compiled tape")]
+                    let d = stack.pop().expect("balanced");
+                    let v = self.fresh();
+                    let _ = writeln!(code, "{pad}let {v} = modify_{}({d}, {}u);", kind.name(), w.param);
+                    stack.push(v);
+                }
                 Instr::Prune { skip, .. } => {
                     // The operand and its blend, unless the proxy proves them unchanged.
                     #[expect(clippy::expect_used, reason = "compile emits a prune after its blend's first operand")]

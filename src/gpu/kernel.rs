@@ -3,8 +3,8 @@
 
 use super::generate::{GENERATED_MAX_INSTRUCTIONS, structure_hash};
 use crate::Result;
-use crate::compile::{BLEND_BASE, FeatureSet, Opcode, Tape};
-use crate::scene::{BlendOp, PrimitiveKind};
+use crate::compile::{BLEND_BASE, FeatureSet, MODIFIER_BASE, Opcode, Tape};
+use crate::scene::{BlendOp, ModifierKind, PrimitiveKind};
 
 /// Which kernel to build for a scene.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
@@ -76,6 +76,8 @@ pub struct KernelKey {
     /// Bit `k` set: blend opcode [`BLEND_BASE`]` + k` is
     /// compiled in.
     pub blends: u32,
+    /// Bit `k` set: modifier opcode [`MODIFIER_BASE`]` + k` is compiled in.
+    pub modifiers: u32,
     /// Whether prune instructions are compiled in.
     pub prunes: bool,
     /// Whether the material evaluation is compiled in; without it, every hit has the
@@ -128,11 +130,13 @@ impl KernelKey {
     pub fn generic(stack_size: u32, unroll: u32) -> KernelKey {
         let primitives = mask(PrimitiveKind::ALL.iter().map(|&k| Opcode::Primitive(k)));
         let blends = mask(BlendOp::ALL.iter().map(|&b| Opcode::Blend(b)));
+        let modifiers = mask(ModifierKind::ALL.iter().map(|&m| Opcode::Modifier(m)));
         KernelKey {
             stack_size,
             unroll,
             primitives,
             blends,
+            modifiers,
             prunes: true,
             materials: true,
             shading: true,
@@ -148,11 +152,13 @@ impl KernelKey {
     pub fn specialised(features: &FeatureSet, stack_size: u32, unroll: u32) -> KernelKey {
         let primitives = mask(features.primitives.iter().map(|&k| Opcode::Primitive(k)));
         let blends = mask(features.blends.iter().map(|&b| Opcode::Blend(b)));
+        let modifiers = mask(features.modifiers.iter().map(|&m| Opcode::Modifier(m)));
         KernelKey {
             stack_size,
             unroll,
             primitives,
             blends,
+            modifiers,
             prunes: features.prunes,
             materials: features.materials_differ,
             shading: true,
@@ -164,21 +170,23 @@ impl KernelKey {
         }
     }
 
-    /// The primitive and blend opcodes compiled in.
+    /// The primitive, blend and modifier opcodes compiled in.
     pub(crate) fn opcodes(&self) -> impl Iterator<Item = Opcode> + '_ {
         Opcode::all().filter(|&op| match op {
             Opcode::Primitive(_) => self.primitives & bit(op) != 0,
             Opcode::Blend(_) => self.blends & bit(op) != 0,
+            Opcode::Modifier(_) => self.modifiers & bit(op) != 0,
             Opcode::Prune => false,
         })
     }
 }
 
-/// The bit of a primitive or blend opcode in [`KernelKey::primitives`] or
-/// [`KernelKey::blends`].
+/// The bit of a primitive, blend or modifier opcode in [`KernelKey::primitives`],
+/// [`KernelKey::blends`] or [`KernelKey::modifiers`].
 fn bit(op: Opcode) -> u32 {
     match op {
         Opcode::Blend(_) => 1 << (op.code() - BLEND_BASE),
+        Opcode::Modifier(_) => 1 << (op.code() - MODIFIER_BASE),
         _ => 1 << op.code(),
     }
 }

@@ -24,6 +24,7 @@ const SOURCES: &[(&str, &str)] = &[
     wgsl!("shaders/config.wgsl"),
     wgsl!("shaders/primitives.wgsl"),
     wgsl!("shaders/blends.wgsl"),
+    wgsl!("shaders/modifiers.wgsl"),
     wgsl!("shaders/value.wgsl"),
     wgsl!("shaders/objects.wgsl"),
     wgsl!("shaders/step.wgsl"),
@@ -79,9 +80,10 @@ const FRAGMENT: (&str, &str) = wgsl!("shaders/fragment.wgsl");
 /// the compiled-in opcodes.
 fn prelude(key: KernelKey) -> String {
     let mut out = format!(
-        "const STACK_SIZE: u32 = {}u;\nconst HAS_PRUNES: bool = {};\nconst HAS_HIERARCHY: bool = {};\nconst GENERATED: bool = {};\nconst UNROLL: u32 = {}u;\n",
+        "const STACK_SIZE: u32 = {}u;\nconst HAS_PRUNES: bool = {};\nconst HAS_MODIFIERS: bool = {};\nconst HAS_HIERARCHY: bool = {};\nconst GENERATED: bool = {};\nconst UNROLL: u32 = {}u;\n",
         key.stack_size.max(1),
         key.prunes,
+        key.modifiers != 0,
         key.hierarchy,
         key.is_generated(),
         key.unroll,
@@ -106,19 +108,19 @@ fn prelude(key: KernelKey) -> String {
         "const REFINE_STEPS: u32 = {REFINE_STEPS}u;\nconst RELAX_SAFETY: f32 = {RELAX_SAFETY:?};\nconst LATTICE: f32 = {:?};\nconst LATTICE_RANGE: f32 = {:?};\nconst F32_RESOLUTION: f32 = {:?};\n\n",
         LATTICE as f32, LATTICE_RANGE as f32, F32_RESOLUTION as f32
     );
-    let mut prims = String::new();
-    let mut blends = String::new();
+    let (mut prims, mut blends, mut modifiers) = (String::new(), String::new(), String::new());
     for op in key.opcodes() {
-        let case = match op {
-            Opcode::Primitive(_) => format!("sd_{}(p, w)", op.name()),
-            _ => format!("blend_{}(a, b, k, kernel)", op.name()),
+        let (case, arms) = match op {
+            Opcode::Primitive(_) => (format!("sd_{}(p, w)", op.name()), &mut prims),
+            Opcode::Modifier(_) => (format!("modify_{}(d, w)", op.name()), &mut modifiers),
+            _ => (format!("blend_{}(a, b, k, kernel)", op.name()), &mut blends),
         };
-        let arm = format!("        case {}: {{ return {case}; }}\n", op.wgsl_name());
-        if matches!(op, Opcode::Primitive(_)) { prims += &arm } else { blends += &arm }
+        *arms += &format!("        case {}: {{ return {case}; }}\n", op.wgsl_name());
     }
     out += &format!(
         "fn primitive_distance(op: u32, p: vec3f, w: u32) -> f32 {{\n    switch op {{\n{prims}        default: {{ return 0.0; }}\n    }}\n}}\n\n\
-         fn blend(op: u32, kernel: u32, k: f32, a: f32, b: f32) -> vec2f {{\n    switch op {{\n{blends}        default: {{ return vec2f(min(a, b), 1.0); }}\n    }}\n}}\n"
+         fn blend(op: u32, kernel: u32, k: f32, a: f32, b: f32) -> vec2f {{\n    switch op {{\n{blends}        default: {{ return vec2f(min(a, b), 1.0); }}\n    }}\n}}\n\n\
+         fn modify(op: u32, d: f32, w: u32) -> f32 {{\n    switch op {{\n{modifiers}        default: {{ return d; }}\n    }}\n}}\n"
     );
     out
 }

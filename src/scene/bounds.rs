@@ -147,6 +147,12 @@ impl Scene {
                     let (center, radius) = shape.local_bounds();
                     Sagging { core: Bounds { center, radius, stretch: shape.bound_stretch() }, sag: 0.0 }
                 }
+                // The child's field less at most the modifier's reach (`|d| - t` is at least
+                // `d - t`): its core, sagging that much more.
+                NodeKind::Modifier { modifier, child } => {
+                    let c = sagging[child.index()];
+                    Sagging { core: c.core, sag: c.sag + modifier.reach() as f64 }
+                }
                 NodeKind::Blend { blend, a, b } => {
                     let (sa, sb) = (sagging[a.index()], sagging[b.index()]);
                     let exact = |b: Bounds| Sagging { core: b, sag: 0.0 };
@@ -202,17 +208,22 @@ impl Scene {
         enum Key {
             Primitive([u32; 8], String),
             Blend([u32; 8], BlendOp, u32, SmoothKernel, [Option<u32>; 2]),
+            Modifier([u32; 8], String, Option<u32>),
         }
         // Children precede their parents, so one pass from the end marks every node under
         // a subtraction or xor.
         let mut compared = vec![false; self.nodes.len()];
         for (i, node) in self.nodes.iter().enumerate().rev() {
-            if let NodeKind::Blend { blend, a, b } = node.kind {
-                let compares = matches!(blend.op, BlendOp::Subtraction | BlendOp::SmoothSubtraction | BlendOp::Xor);
-                if compares || compared[i] {
-                    compared[a.index()] = true;
-                    compared[b.index()] = true;
+            match node.kind {
+                NodeKind::Blend { blend, a, b } => {
+                    let compares = matches!(blend.op, BlendOp::Subtraction | BlendOp::SmoothSubtraction | BlendOp::Xor);
+                    if compares || compared[i] {
+                        compared[a.index()] = true;
+                        compared[b.index()] = true;
+                    }
                 }
+                NodeKind::Modifier { child, .. } if compared[i] => compared[child.index()] = true,
+                _ => {}
             }
         }
         let mut ids: FxHashMap<Key, u32> = FxHashMap::default();
@@ -233,6 +244,9 @@ impl Scene {
                 NodeKind::Primitive { shape, .. } => Key::Primitive(bits, format!("{shape:?}")),
                 NodeKind::Blend { blend, a, b } => {
                     Key::Blend(bits, blend.op, blend.k.to_bits(), blend.kernel, [out[a.index()], out[b.index()]])
+                }
+                NodeKind::Modifier { modifier, child } => {
+                    Key::Modifier(bits, format!("{modifier:?}"), out[child.index()])
                 }
             };
             let next = ids.len() as u32;

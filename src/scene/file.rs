@@ -8,7 +8,9 @@ use std::path::Path;
 
 use serde::{Deserialize, Serialize};
 
-use super::{Blend, Camera, Lighting, Material, Node, NodeId, NodeKind, Primitive, RenderSettings, Scene, Transform};
+use super::{
+    Blend, Camera, Lighting, Material, Modifier, Node, NodeId, NodeKind, Primitive, RenderSettings, Scene, Transform,
+};
 use crate::{Error, FileError, Result, SceneError};
 
 /// A scene with everything needed to render it, as a JSON file holds it
@@ -70,6 +72,10 @@ struct RawNode {
     a: Option<u32>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     b: Option<u32>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    modifier: Option<Modifier>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    child: Option<u32>,
     #[serde(default, skip_serializing_if = "Transform::is_identity")]
     transform: Transform,
 }
@@ -142,16 +148,36 @@ impl SceneFile {
             })?;
         }
         for (i, n) in raw.nodes.iter().enumerate() {
-            let kind = match (n.primitive, n.blend) {
-                (Some(shape), None) => {
-                    for (field, v) in [("a", n.a), ("b", n.b)] {
-                        if v.is_some() {
-                            return Err(at(
-                                format!("nodes[{i}].{field}"),
-                                "is only for blends, but this node is a primitive",
-                            ));
-                        }
+            // Each key belongs to one kind of node; one of another kind's is an error.
+            let fields = [
+                ("material", n.material.is_some(), "primitives"),
+                ("a", n.a.is_some(), "blends"),
+                ("b", n.b.is_some(), "blends"),
+                ("child", n.child.is_some(), "modifiers"),
+            ];
+            let only = |kind: &str, this: &str| -> Result<()> {
+                match fields.iter().find(|(_, given, of)| *given && *of != kind) {
+                    Some((field, _, of)) => {
+                        Err(at(format!("nodes[{i}].{field}"), format!("is only for {of}, but this node is {this}")))
                     }
+                    None => Ok(()),
+                }
+            };
+            // A child listed before this node, which a blend's `a` and `b` and a
+            // modifier's `child` must be.
+            let child = |field: &str, what: &str, v: Option<u32>| -> Result<NodeId> {
+                let c = v.ok_or_else(|| at(format!("nodes[{i}]"), format!("{what} needs `{field}`")))?;
+                if c as usize >= i {
+                    return Err(at(
+                        format!("nodes[{i}].{field}"),
+                        format!("refers to node {c}, which is not listed before node {i}"),
+                    ));
+                }
+                Ok(scene.node_id(c))
+            };
+            let kind = match (n.primitive, n.blend, n.modifier) {
+                (Some(shape), None, None) => {
+                    only("primitives", "a primitive")?;
                     let m = n.material.ok_or_else(|| at(format!("nodes[{i}]"), "a primitive needs a `material`"))?;
                     if m as usize >= raw.materials.len() {
                         return Err(at(
@@ -161,26 +187,17 @@ impl SceneFile {
                     }
                     NodeKind::Primitive { shape, material: scene.material_id(m) }
                 }
-                (None, Some(blend)) => {
-                    if n.material.is_some() {
-                        return Err(at(
-                            format!("nodes[{i}].material"),
-                            "is only for primitives, but this node is a blend",
-                        ));
-                    }
-                    let child = |field: &str, v: Option<u32>| -> Result<NodeId> {
-                        let c = v.ok_or_else(|| at(format!("nodes[{i}]"), format!("a blend needs `{field}`")))?;
-                        if c as usize >= i {
-                            return Err(at(
-                                format!("nodes[{i}].{field}"),
-                                format!("refers to node {c}, which is not listed before node {i}"),
-                            ));
-                        }
-                        Ok(scene.node_id(c))
-                    };
-                    NodeKind::Blend { blend, a: child("a", n.a)?, b: child("b", n.b)? }
+                (None, Some(blend), None) => {
+                    only("blends", "a blend")?;
+                    NodeKind::Blend { blend, a: child("a", "a blend", n.a)?, b: child("b", "a blend", n.b)? }
                 }
-                _ => return Err(at(format!("nodes[{i}]"), "needs exactly one of `primitive` and `blend`")),
+                (None, None, Some(modifier)) => {
+                    only("modifiers", "a modifier")?;
+                    NodeKind::Modifier { modifier, child: child("child", "a modifier", n.child)? }
+                }
+                _ => {
+                    return Err(at(format!("nodes[{i}]"), "needs exactly one of `primitive`, `blend` and `modifier`"));
+                }
             };
             scene.push(Node { kind, transform: n.transform }).map_err(|e| match e {
                 Error::Scene(SceneError::InvalidNode { field, reason, .. }) => {
@@ -188,6 +205,7 @@ impl SceneFile {
                         _ if field.starts_with("transform.") => "",
                         NodeKind::Primitive { .. } => "primitive.",
                         NodeKind::Blend { .. } => "blend.",
+                        NodeKind::Modifier { .. } => "modifier.",
                     };
                     at(format!("nodes[{i}].{prefix}{field}"), reason)
                 }
@@ -215,23 +233,27 @@ impl SceneFile {
             .scene
             .nodes()
             .iter()
-            .map(|n| match n.kind {
-                NodeKind::Primitive { shape, material } => RawNode {
-                    primitive: Some(shape),
-                    material: Some(material.index() as u32),
+            .map(|n| {
+                let none = RawNode {
+                    primitive: None,
+                    material: None,
                     blend: None,
                     a: None,
                     b: None,
+                    modifier: None,
+                    child: None,
                     transform: n.transform,
-                },
-                NodeKind::Blend { blend, a, b } => RawNode {
-                    primitive: None,
-                    material: None,
-                    blend: Some(blend),
-                    a: Some(a.index() as u32),
-                    b: Some(b.index() as u32),
-                    transform: n.transform,
-                },
+                };
+                let index = |id: NodeId| Some(id.index() as u32);
+                match n.kind {
+                    NodeKind::Primitive { shape, material } => {
+                        RawNode { primitive: Some(shape), material: Some(material.index() as u32), ..none }
+                    }
+                    NodeKind::Blend { blend, a, b } => RawNode { blend: Some(blend), a: index(a), b: index(b), ..none },
+                    NodeKind::Modifier { modifier, child } => {
+                        RawNode { modifier: Some(modifier), child: index(child), ..none }
+                    }
+                }
             })
             .collect();
         let raw = RawFile {

@@ -1,4 +1,4 @@
-//! The scene: a typed arena of primitives and blends, with transforms, materials, bounds,
+//! The scene: a typed arena of primitives, blends and modifiers, with transforms, materials, bounds,
 //! and the camera, lighting and settings that a scene file carries.
 //!
 //! Nodes are appended; a blend can only name nodes that already exist, so the hierarchy
@@ -10,6 +10,7 @@ mod check;
 #[cfg(feature = "json")]
 mod file;
 mod material;
+mod modifier;
 mod node;
 mod primitive;
 mod region;
@@ -26,6 +27,7 @@ pub(crate) use check::{AXES, check_each, check_finite, check_non_negative, check
 #[cfg(feature = "json")]
 pub use file::SceneFile;
 pub use material::Material;
+pub use modifier::{Modifier, ModifierKind};
 pub use node::{MaterialId, Node, NodeId, NodeKind};
 pub use primitive::{Primitive, PrimitiveKind};
 pub use region::Region;
@@ -168,6 +170,32 @@ impl Scene {
         self.push(Node { kind: NodeKind::Blend { blend, a, b }, transform: Transform::IDENTITY })
     }
 
+    /// Adds a modifier of an existing node, with the identity transform: the node's field
+    /// reshaped ([`Modifier`]), in the modifier's frame.
+    ///
+    /// ```
+    /// use sdfmarch::compile::Tape;
+    /// use sdfmarch::cpu::distance;
+    /// use sdfmarch::glam::{DVec3, Vec3};
+    /// use sdfmarch::scene::{Material, Modifier, Primitive, Scene};
+    ///
+    /// # fn main() -> sdfmarch::Result<()> {
+    /// let mut scene = Scene::new();
+    /// let m = scene.add_material(Material::new(Vec3::ONE))?;
+    /// let ball = scene.add_primitive(Primitive::Sphere { radius: 1.0 }, m)?;
+    /// // A hollow ball: a shell 0.125 to either side of the sphere.
+    /// let shell = scene.add_modifier(Modifier::Onion { thickness: 0.125 }, ball)?;
+    /// scene.add_root(shell)?;
+    /// let tape = Tape::compile(&scene)?;
+    /// // At the centre, 1 inside the sphere: 0.875 from the shell.
+    /// assert_eq!(distance::<f64>(&tape, DVec3::ZERO), 0.875);
+    /// # Ok(())
+    /// # }
+    /// ```
+    pub fn add_modifier(&mut self, modifier: Modifier, child: NodeId) -> Result<NodeId> {
+        self.push(Node { kind: NodeKind::Modifier { modifier, child }, transform: Transform::IDENTITY })
+    }
+
     /// Adds a node of any kind.
     pub(crate) fn push(&mut self, node: Node) -> Result<NodeId> {
         let id = self.node_id(self.nodes.len() as u32);
@@ -190,19 +218,19 @@ impl Scene {
 
     /// Replaces a primitive's shape (a parameter edit), keeping its material.
     pub fn set_shape(&mut self, node: NodeId, shape: Primitive) -> Result<()> {
-        self.replace_primitive(node, "`Scene::set_shape`", "primitive", "is a blend, not a primitive", |s, _| {
+        self.replace_primitive(node, "`Scene::set_shape`", "primitive", "is a {kind}, not a primitive", |s, _| {
             *s = shape
         })
     }
 
     /// Sets a primitive's material, keeping its shape.
     pub fn set_material(&mut self, node: NodeId, material: MaterialId) -> Result<()> {
-        let reason = "is a blend, which has no material of its own";
+        let reason = "is a {kind}, which has no material of its own";
         self.replace_primitive(node, "`Scene::set_material`", "material", reason, |_, m| *m = material)
     }
 
-    /// Edits a primitive's shape and material with `edit`; a blend is refused, the error
-    /// naming `field` with `reason`.
+    /// Edits a primitive's shape and material with `edit`; another kind of node is
+    /// refused, the error naming `field` with `reason` (in which `{kind}` is the node's).
     fn replace_primitive(
         &mut self,
         node: NodeId,
@@ -211,33 +239,60 @@ impl Scene {
         reason: &str,
         edit: impl FnOnce(&mut Primitive, &mut MaterialId),
     ) -> Result<()> {
-        match self.lookup(node, what)?.kind {
-            NodeKind::Primitive { .. } => self.replace(node, what, |n| {
-                if let NodeKind::Primitive { shape, material } = &mut n.kind {
-                    edit(shape, material);
-                }
-            }),
-            NodeKind::Blend { .. } => {
-                Err(SceneError::InvalidNode { node, field: field.into(), reason: reason.into() }.into())
+        self.replace_kind(node, what, field, reason, |kind| match kind {
+            NodeKind::Primitive { shape, material } => {
+                edit(shape, material);
+                true
             }
-        }
+            _ => false,
+        })
     }
 
     /// Replaces a blend's operation and parameters, keeping its operands.
     pub fn set_blend(&mut self, node: NodeId, blend: Blend) -> Result<()> {
-        match self.lookup(node, "`Scene::set_blend`")?.kind {
-            NodeKind::Blend { .. } => self.replace(node, "`Scene::set_blend`", |n| {
-                if let NodeKind::Blend { blend: b, .. } = &mut n.kind {
-                    *b = blend;
-                }
-            }),
-            NodeKind::Primitive { .. } => Err(SceneError::InvalidNode {
-                node,
-                field: "blend".into(),
-                reason: "is a primitive, not a blend".into(),
+        self.replace_kind(node, "`Scene::set_blend`", "blend", "is a {kind}, not a blend", |kind| match kind {
+            NodeKind::Blend { blend: b, .. } => {
+                *b = blend;
+                true
             }
-            .into()),
+            _ => false,
+        })
+    }
+
+    /// Replaces a modifier's modification and parameters, keeping its child.
+    pub fn set_modifier(&mut self, node: NodeId, modifier: Modifier) -> Result<()> {
+        let reason = "is a {kind}, not a modifier";
+        self.replace_kind(node, "`Scene::set_modifier`", "modifier", reason, |kind| match kind {
+            NodeKind::Modifier { modifier: m, .. } => {
+                *m = modifier;
+                true
+            }
+            _ => false,
+        })
+    }
+
+    /// Edits a node's kind with `edit`, which returns whether the node is of the kind it
+    /// edits; where not, the error names `field` with `reason`, in which `{kind}` is the
+    /// node's kind.
+    fn replace_kind(
+        &mut self,
+        node: NodeId,
+        what: &str,
+        field: &str,
+        reason: &str,
+        edit: impl FnOnce(&mut NodeKind) -> bool,
+    ) -> Result<()> {
+        let mut kind = self.lookup(node, what)?.kind;
+        if !edit(&mut kind) {
+            let named = match kind {
+                NodeKind::Primitive { .. } => "primitive",
+                NodeKind::Blend { .. } => "blend",
+                NodeKind::Modifier { .. } => "modifier",
+            };
+            let reason = reason.replace("{kind}", named);
+            return Err(SceneError::InvalidNode { node, field: field.into(), reason }.into());
         }
+        self.replace(node, what, |n| n.kind = kind)
     }
 
     fn replace(&mut self, id: NodeId, what: &str, edit: impl FnOnce(&mut Node)) -> Result<()> {
@@ -304,15 +359,22 @@ impl Scene {
             }
             NodeKind::Blend { blend, a, b } => {
                 blend.validate().map_err(field_err)?;
-                for (field, child) in [("a", a), ("b", b)] {
-                    if !self.takes(child.scene(), child.index(), true) || child.index() >= id.index() {
-                        return Err(self.unknown(
-                            child.scene(),
-                            format!("node {id} `{field}`"),
-                            format!("node {child}"),
-                        ));
-                    }
-                }
+                self.check_children(id, &[("a", a), ("b", b)])?;
+            }
+            NodeKind::Modifier { modifier, child } => {
+                modifier.validate().map_err(field_err)?;
+                self.check_children(id, &[("child", child)])?;
+            }
+        }
+        Ok(())
+    }
+
+    /// That each of node `id`'s `children` (with its field's name) is a node of this
+    /// scene listed before it.
+    fn check_children(&self, id: NodeId, children: &[(&str, NodeId)]) -> Result<()> {
+        for &(field, child) in children {
+            if !self.takes(child.scene(), child.index(), true) || child.index() >= id.index() {
+                return Err(self.unknown(child.scene(), format!("node {id} `{field}`"), format!("node {child}")));
             }
         }
         Ok(())

@@ -1,6 +1,6 @@
 //! The arena's nodes and the handles that name nodes and materials.
 
-use super::{Blend, Primitive, Transform};
+use super::{Blend, Modifier, Primitive, Transform};
 
 /// A handle type: a position in one of a scene's tables, shown as the bare index. It also
 /// remembers which scene made it, so that another scene refuses it; handles compare,
@@ -105,12 +105,19 @@ pub enum NodeKind {
         /// Second operand (the subtrahend of a subtraction).
         b: NodeId,
     },
+    /// A modifier of an earlier node's field.
+    Modifier {
+        /// The modification.
+        modifier: Modifier,
+        /// The node it modifies.
+        child: NodeId,
+    },
 }
 
 /// One node of the arena.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Node {
-    /// Primitive or blend.
+    /// Primitive, blend or modifier.
     pub kind: NodeKind,
     /// Where the node sits in its parent's frame (the world frame for a root).
     pub transform: Transform,

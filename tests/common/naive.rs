@@ -1,9 +1,9 @@
 //! The naive oracle of a scene: its hierarchy evaluated recursively in f64, written here
 //! (transforms through `Transform::to_daffine().inverse()`, blends as min/max and Quilez's
-//! kernels, primitives by `reference`).
+//! kernels, modifiers by their formulas, primitives by `reference`).
 
 use glam::DVec3;
-use sdfmarch::scene::{Blend, BlendOp, NodeId, NodeKind, Scene};
+use sdfmarch::scene::{Blend, BlendOp, Modifier, NodeId, NodeKind, Scene};
 
 use super::quilez_smin;
 use super::reference::reference_at;
@@ -40,6 +40,14 @@ pub fn node_ref(scene: &Scene, id: NodeId, p: DVec3) -> f64 {
             f64::INFINITY
         }
         NodeKind::Blend { blend, a, b } => blend_ref(&blend, node_ref(scene, a, local), node_ref(scene, b, local)),
+        NodeKind::Modifier { modifier, child } => {
+            let d = node_ref(scene, child, local);
+            match modifier {
+                Modifier::Round { radius } => d - radius as f64,
+                Modifier::Onion { thickness } => d.abs() - thickness as f64,
+                other => unimplemented!("no reference modifier for {other:?}"),
+            }
+        }
         other => unimplemented!("no reference for {other:?}"),
     };
     d * node.transform.scale as f64
@@ -55,6 +63,9 @@ pub fn same_geometry(scene: &Scene, a: NodeId, b: NodeId) -> bool {
                 (NodeKind::Primitive { shape: x, .. }, NodeKind::Primitive { shape: y, .. }) => x == y,
                 (NodeKind::Blend { blend: x, a: xa, b: xb }, NodeKind::Blend { blend: y, a: ya, b: yb }) => {
                     x == y && same_geometry(scene, xa, ya) && same_geometry(scene, xb, yb)
+                }
+                (NodeKind::Modifier { modifier: x, child: xc }, NodeKind::Modifier { modifier: y, child: yc }) => {
+                    x == y && same_geometry(scene, xc, yc)
                 }
                 _ => false,
             }

@@ -1,7 +1,9 @@
 //! Scenes several test binaries build.
 
 use glam::{Quat, Vec3};
-use sdfmarch::scene::{Blend, BlendOp, Material, MaterialId, Primitive, PrimitiveKind, Scene, SmoothKernel, Transform};
+use sdfmarch::scene::{
+    Blend, BlendOp, Material, MaterialId, Modifier, Primitive, PrimitiveKind, Scene, SmoothKernel, Transform,
+};
 
 use super::Rng;
 
@@ -73,6 +75,24 @@ pub fn random_blend(rng: &mut Rng) -> Blend {
 /// A random DAG: leaves with random transforms, blends of random earlier nodes (so subtrees
 /// are shared, and deep on either side), and one to three roots.
 pub fn random_scene(rng: &mut Rng, leaves: usize, blends: usize, with_plane: bool) -> Scene {
+    random_dag(rng, leaves, blends, with_plane, false)
+}
+
+/// [`random_scene`] with modifiers: about one in three of its inner nodes a random
+/// modifier of a recent node (onions of onions among them), under a random transform.
+pub fn random_modified_scene(rng: &mut Rng, leaves: usize, inner: usize, with_plane: bool) -> Scene {
+    random_dag(rng, leaves, inner, with_plane, true)
+}
+
+/// A random modifier, its parameter up to about a leaf's size.
+pub fn random_modifier(rng: &mut Rng) -> Modifier {
+    match rng.below(2) {
+        0 => Modifier::Round { radius: rng.f32(0.0, 0.3) },
+        _ => Modifier::Onion { thickness: rng.f32(0.01, 0.2) },
+    }
+}
+
+fn random_dag(rng: &mut Rng, leaves: usize, inner: usize, with_plane: bool, modifiers: bool) -> Scene {
     let mut scene = Scene::new();
     let m = [material(&mut scene), material(&mut scene)];
     let mut ids = Vec::new();
@@ -81,11 +101,16 @@ pub fn random_scene(rng: &mut Rng, leaves: usize, blends: usize, with_plane: boo
         scene.set_transform(id, random_transform(rng)).unwrap();
         ids.push(id);
     }
-    for _ in 0..blends {
+    for _ in 0..inner {
         // Favour recent nodes, so chains grow deep.
         let pick = |rng: &mut Rng| ids[ids.len() - 1 - rng.below(ids.len().min(4))];
-        let (a, b) = (pick(rng), pick(rng));
-        let id = scene.add_blend(random_blend(rng), a, b).unwrap();
+        let id = if modifiers && rng.below(3) == 0 {
+            let child = pick(rng);
+            scene.add_modifier(random_modifier(rng), child).unwrap()
+        } else {
+            let (a, b) = (pick(rng), pick(rng));
+            scene.add_blend(random_blend(rng), a, b).unwrap()
+        };
         scene.set_transform(id, random_transform(rng)).unwrap();
         ids.push(id);
     }

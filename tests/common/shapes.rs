@@ -32,6 +32,15 @@ pub enum Shape {
         len: f64,
         r: f64,
     },
+    /// The points within `r` of the box of half extents `h`, rotated by `q` and then
+    /// moved to `c`: its union of three boxes, each grown by `r` along one axis, and a
+    /// capsule along each of its twelve edges.
+    RoundedBox {
+        c: DVec3,
+        q: DQuat,
+        h: DVec3,
+        r: f64,
+    },
 }
 
 impl Shape {
@@ -53,7 +62,29 @@ impl Shape {
                 let q = p - a;
                 (q - u * q.dot(u).clamp(0.0, len)).length() - r
             }
+            Shape::RoundedBox { c, q, h, r } => Shape::Box { c, q, h }.sd(p) - r,
         }
+    }
+
+    /// A rounded box's convex parts (see [`Shape::RoundedBox`]), whose union it is.
+    fn rounded_box_parts(c: DVec3, q: DQuat, h: DVec3, r: f64) -> Vec<Shape> {
+        let mut parts: Vec<Shape> = (0..3)
+            .map(|i| {
+                let mut grown = h;
+                grown[i] += r;
+                Shape::Box { c, q, h: grown }
+            })
+            .collect();
+        for axis in 0..3 {
+            let u = q * DVec3::AXES[axis];
+            let (j, k) = ((axis + 1) % 3, (axis + 2) % 3);
+            for (sj, sk) in [(-1.0, -1.0), (-1.0, 1.0), (1.0, -1.0), (1.0, 1.0)] {
+                let mut start = DVec3::ZERO;
+                (start[axis], start[j], start[k]) = (-h[axis], sj * h[j], sk * h[k]);
+                parts.push(Shape::Capsule { a: c + q * start, u, len: 2.0 * h[axis], r });
+            }
+        }
+        parts
     }
 
     /// The first intersection `t >= 0` of the ray `o + t d` (unit `d`, `o` outside), and the
@@ -122,6 +153,11 @@ impl Shape {
                     .map(|t| (t, (oa + dp * t) / r));
                 ends.into_iter().chain([body]).flatten().min_by(|x, y| x.0.total_cmp(&y.0))
             }
+            // The first hit of a union of convex parts is the nearest of theirs.
+            Shape::RoundedBox { c, q, h, r } => Shape::rounded_box_parts(c, q, h, r)
+                .iter()
+                .filter_map(|part| part.hit(o, d))
+                .min_by(|x, y| x.0.total_cmp(&y.0)),
         }
     }
 
@@ -161,6 +197,7 @@ impl Shape {
                 let q = p - a;
                 (q - u * q.dot(u).clamp(0.0, len)).normalize()
             }
+            Shape::RoundedBox { c, q, h, .. } => Shape::Box { c, q, h }.gradient(p),
         }
     }
 

@@ -20,11 +20,34 @@ use sdfmarch::scene::{
 #[test]
 fn shipped_scenes_match_cpu() {
     let Some(mut r) = shared() else { return };
-    for name in ["showcase", "primitives", "spheres-1024"] {
+    for name in ["showcase", "primitives", "spheres-1024", "modifiers"] {
         let f = SceneFile::load(format!("examples/scenes/{name}.json")).unwrap();
         let s = RenderSettings { width: 128, height: 128, ..f.settings };
         let tape = Tape::compile(&f.scene).unwrap();
         compare(name, &mut r, &tape, &f.camera, &f.lighting, &s);
+    }
+}
+
+/// Random trees with modifiers draw the f32 CPU's picture, shaded (normals, materials and
+/// shadows through the modifiers), and count the same steps and instructions per pixel,
+/// to the rounding that moves a step here and there (a thousandth, as on the models).
+#[test]
+fn modified_trees_match_cpu_with_equal_counters() {
+    let Some(mut r) = shared() else { return };
+    let mut rng = common::Rng::new(41);
+    for n in 0..6 {
+        let (tape, camera) = micro_scene(|s| random_tree(s, &mut rng, true));
+        assert!(tape.instrs().iter().any(|i| matches!(i, sdfmarch::compile::Instr::Modifier { .. })), "tree {n}");
+        let what = format!("random modified tree {n}");
+        let gpu = gpu_frame(&mut r, &tape, &camera, &Lighting::default(), &settings(48));
+        let cpu = sdfmarch::cpu::render::<f32>(&tape, &camera, &Lighting::default(), &settings(48)).unwrap();
+        assert_agree(&what, &gpu, &cpu, ROUNDING);
+        // Rounding moves a step here and there, as on the models below.
+        let (g, c) = (&gpu.stats, &cpu.stats);
+        let close = |a: f64, b: f64| (a - b).abs() <= 1e-3 * b;
+        assert!(close(g.steps_per_pixel, c.steps_per_pixel), "{what}: steps {g} against {c}");
+        let (ge, ce) = (g.node_evals_per_pixel.unwrap(), c.node_evals_per_pixel.unwrap());
+        assert!(close(ge, ce), "{what}: {ge} instructions per pixel on the GPU, {ce} on the CPU");
     }
 }
 
@@ -205,8 +228,8 @@ fn one_and_two_materials_match_cpu() {
 }
 
 /// Specialised, generic and generated kernels give the same pictures on the shipped
-/// scenes and on random trees (every blend and kernel, prunes, transforms), with the
-/// same counters.
+/// scenes and on random trees (every blend and kernel, prunes, transforms, and with
+/// modifiers), with the same counters.
 #[test]
 fn kernels_agree() {
     let Some(mut r) = shared() else { return };
@@ -220,8 +243,12 @@ fn kernels_agree() {
         .collect();
     let mut rng = common::Rng::new(19);
     for n in 0..3 {
-        let (tape, camera) = micro_scene(|s| random_tree(s, &mut rng));
+        let (tape, camera) = micro_scene(|s| random_tree(s, &mut rng, false));
         cases.push((format!("random tree {n}"), tape, camera, Lighting::default(), settings(64)));
+    }
+    for n in 0..3 {
+        let (tape, camera) = micro_scene(|s| random_tree(s, &mut rng, true));
+        cases.push((format!("random modified tree {n}"), tape, camera, Lighting::default(), settings(64)));
     }
     for (name, tape, camera, lighting, s) in &cases {
         let frames: Vec<Frame> = [KernelKind::Specialised, KernelKind::Generic, KernelKind::Generated]
@@ -248,11 +275,15 @@ fn kernels_agree() {
 }
 
 /// A random tree of 3 to 8 leaves under `micro_scene`, of every blend and kernel, with
-/// transformed inner nodes.
-fn random_tree(s: &mut Scene, rng: &mut common::Rng) -> sdfmarch::scene::NodeId {
+/// transformed inner nodes; `modified`, about half of them under a random modifier (one
+/// at least), over leaves of two materials.
+fn random_tree(s: &mut Scene, rng: &mut common::Rng, modified: bool) -> sdfmarch::scene::NodeId {
     let m = s.add_material(Material::new(Vec3::new(0.7, 0.4, 0.3))).unwrap();
+    // A modified tree mixes two materials, whose weights come from the modified values.
+    let other = if modified { s.add_material(Material::new(Vec3::new(0.1, 0.5, 0.9))).unwrap() } else { m };
     let mut ids: Vec<_> = (0..3 + rng.below(6))
-        .map(|_| {
+        .map(|k| {
+            let m = if k % 2 == 0 { m } else { other };
             let shape = match rng.below(3) {
                 0 => Primitive::Sphere { radius: rng.f32(0.15, 0.4) },
                 1 => Primitive::Box { half_extents: Vec3::new(rng.f32(0.1, 0.35), 0.2, rng.f32(0.1, 0.35)) },
@@ -268,13 +299,20 @@ fn random_tree(s: &mut Scene, rng: &mut common::Rng) -> sdfmarch::scene::NodeId 
         let b = ids.remove(rng.below(ids.len()));
         let op = BlendOp::ALL[rng.below(BlendOp::ALL.len())];
         let kernel = SmoothKernel::ALL[rng.below(SmoothKernel::ALL.len())];
-        let id = s.add_blend(common::blend(op, rng.f32(0.0, 0.1), kernel), a, b).unwrap();
+        let mut id = s.add_blend(common::blend(op, rng.f32(0.0, 0.1), kernel), a, b).unwrap();
         if rng.below(2) == 0 {
             s.set_transform(id, Transform::from_rotation(glam::Quat::from_rotation_y(rng.f32(0.0, 3.0)))).unwrap();
         }
+        if modified && rng.below(2) == 0 {
+            id = s.add_modifier(common::scenes::random_modifier(rng), id).unwrap();
+        }
         ids.push(id);
     }
-    ids[0]
+    let modifiers = s.nodes().iter().filter(|n| matches!(n.kind, sdfmarch::scene::NodeKind::Modifier { .. })).count();
+    match modified && modifiers == 0 {
+        true => s.add_modifier(common::scenes::random_modifier(rng), ids[0]).unwrap(),
+        false => ids[0],
+    }
 }
 
 /// With culling, the GPU draws the same picture as without (to the tolerances of

@@ -73,7 +73,21 @@ const CASES: &[(&str, Stage, &str)] = &[
     ("negative-size", Load, "nodes[0].primitive.radius: must not be negative, not -1"),
     ("negative-vector-component", Load, "nodes[1].primitive.half_extents.y: must not be negative, not -0.7"),
     ("no-roots", Load, "roots: must name at least one node"),
-    ("node-of-no-kind", Load, "nodes[0]: needs exactly one of `primitive` and `blend`"),
+    ("node-of-no-kind", Load, "nodes[0]: needs exactly one of `primitive`, `blend` and `modifier`"),
+    ("modifier-without-child", Load, "nodes[1]: a modifier needs `child`"),
+    ("negative-modifier-radius", Load, "nodes[1].modifier.radius: must not be negative, not -0.1"),
+    ("child-on-primitive", Load, "nodes[0].child: is only for modifiers, but this node is a primitive"),
+    (
+        "unknown-modifier",
+        Load,
+        "line 49, column 23, at `nodes[1].modifier.type`: unknown variant `twirl`, expected `round` or `onion`",
+    ),
+    (
+        "modifier-thickness-too-large-in-world-units",
+        Compile,
+        "node 1: `thickness` is 1.0000000043476265e38 in world units under its ancestors' scales, above the 4.2535293e37 that the f32 kernels allow",
+    ),
+    ("modifier-child-after-it", Load, "nodes[1].child: refers to node 2, which is not listed before node 1"),
     (
         "not-an-object",
         Load,

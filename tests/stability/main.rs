@@ -29,6 +29,7 @@
 mod common;
 mod geometry;
 mod harness;
+mod modifiers;
 mod trees;
 
 use common::agree::{ROUNDING, assert_agree};

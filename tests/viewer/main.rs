@@ -41,6 +41,7 @@ mod selection;
 
 mod camera;
 mod hiding;
+mod modifiers;
 mod moving;
 mod pictures;
 #[path = "../../examples/viewer/viewport.rs"]
@@ -378,7 +379,7 @@ fn the_palette_adds_every_primitive_and_blends_with_any() {
     assert_eq!(doc.roots.len(), roots + 1);
     let shape = |item: &document::Item| match &item.kind {
         ItemKind::Primitive { shape, .. } => Some(*shape),
-        ItemKind::Blend { .. } => None,
+        ItemKind::Blend { .. } | ItemKind::Modifier { .. } => None,
     };
     let torus = sdfmarch::scene::PrimitiveKind::Torus.example();
     assert_eq!(shape(&doc.roots[roots]), Some(torus), "the clicked kind, with its example parameters");

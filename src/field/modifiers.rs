@@ -1,0 +1,17 @@
+//! The canonical modifiers, generic over precision. `shaders/modifiers.wgsl` is a
+//! line-for-line translation, held to this file function by function by
+//! `tests/functions.rs`.
+
+use crate::real::Real;
+use crate::scene::ModifierKind;
+
+/// The value of the modifier of kind `kind` over its child's value `d`, whose packed
+/// parameter (the world-space radius or thickness) is `q[0]`.
+#[inline(always)]
+pub fn modifier<T: Real>(kind: ModifierKind, d: T, q: &[f64]) -> T {
+    let c = T::of(q[0]);
+    match kind {
+        ModifierKind::Round => d - c,
+        ModifierKind::Onion => d.abs() - c,
+    }
+}

@@ -1,0 +1,84 @@
+//! Modifiers at the edges of f32: shells of shells down to the f32 resolution of their
+//! coordinates, and roundings from none to past the child's size.
+
+use glam::{DQuat, DVec3, Vec3};
+use sdfmarch::scene::{Blend, Camera, Material, Modifier, Primitive, Scene, Transform};
+
+use crate::common::agree::ROUNDING;
+use crate::common::rays::Rays;
+use crate::common::settings;
+use crate::common::shapes::Shape;
+use crate::harness::{assert_closed_form, assert_match_f64, case, render_views};
+
+/// A unit sphere's onion of onions, nine deep, each shell a third as thick as the last,
+/// from 0.1 down to 1.5e-5 (a hundred units in the last place of an `f32` coordinate
+/// there), cut open by a box so that rays meet every shell's rim. No NaN, every texel
+/// written (the harness's sanity checks), no holes: every path hits where the f64
+/// reference does, to rounding's 0.1% of pixels; and every hit is a contact of its
+/// pixel's cone, the f64 field at its depth within the hit tolerance there. Where 512
+/// surfaces lie within 0.15 of the sphere, the paths settle a contact on different ones
+/// near the shells' rims (0.5% of the pixels here, up to 0.25 apart along the ray, as
+/// one refinement's forward secant finds a surface behind the one the cone touched),
+/// which the hit band does not bound.
+#[test]
+fn shells_of_shells_down_to_f32_resolution_have_no_holes() {
+    let mut scene = Scene::new();
+    let m = scene.add_material(Material::new(Vec3::new(0.8, 0.5, 0.2))).unwrap();
+    let mut top = scene.add_primitive(Primitive::Sphere { radius: 1.0 }, m).unwrap();
+    let mut thickness = 0.1;
+    for _ in 0..9 {
+        top = scene.add_modifier(Modifier::Onion { thickness }, top).unwrap();
+        thickness /= 3.0;
+    }
+    let cut = scene.add_primitive(Primitive::Box { half_extents: Vec3::splat(1.5) }, m).unwrap();
+    scene.set_transform(cut, Transform::from_translation(Vec3::new(1.5, 1.5, 1.5))).unwrap();
+    let open = scene.add_blend(Blend::subtraction(), top, cut).unwrap();
+    scene.add_root(open).unwrap();
+    let camera = Camera::perspective_degrees(Vec3::new(2.2, 1.9, 3.0), Vec3::ZERO, 45.0);
+    let c = case("shells of shells", &scene, camera, settings(64));
+    let v = render_views(&c);
+    let rays = Rays::new(&camera, 64, 64);
+    for (path, f) in v.approximations() {
+        let holes = f.depth.iter().zip(&v.f64.depth).filter(|(a, b)| a.is_finite() != b.is_finite()).count();
+        assert!(holes * 1000 <= f.depth.len(), "{path}: {holes} pixels hit where f64 misses, or miss where it hits");
+    }
+    for (path, f) in v.all() {
+        for (k, &depth) in f.depth.iter().enumerate().filter(|(_, d)| d.is_finite()) {
+            let (i, j) = (k as u32 % 64, k as u32 / 64);
+            let (o, d) = rays.ray(i, j);
+            let t = depth as f64;
+            let field: f64 = sdfmarch::cpu::distance(&c.tape, o + d * t);
+            // The hit tolerance, and the f32 storage of the depth along the ray.
+            let allowed = rays.tol(c.settings.epsilon as f64, t, d) + 1e-6 * t;
+            assert!(
+                field.abs() <= allowed,
+                "{path}: pixel ({i}, {j}) at {t}: the field is {field:e}, over {allowed:e}"
+            );
+        }
+    }
+}
+
+/// A box rounded by radii from none to ten times its size: each is the closed-form rounded
+/// box (three grown boxes and twelve edge capsules), on every path, and the f32 and GPU
+/// pictures are the f64 one's to rounding.
+#[test]
+fn roundings_from_none_to_past_the_size_are_exact() {
+    let h = Vec3::new(0.4, 0.25, 0.3);
+    for r in [0.0f32, 1e-6, 0.05, 4.0] {
+        let mut scene = Scene::new();
+        let m = scene.add_material(Material::new(Vec3::new(0.3, 0.6, 0.8))).unwrap();
+        let block = scene.add_primitive(Primitive::Box { half_extents: h }, m).unwrap();
+        let rounded = scene.add_modifier(Modifier::Round { radius: r }, block).unwrap();
+        scene.add_root(rounded).unwrap();
+        // Far enough back to see the largest whole.
+        let eye = Vec3::new(1.2, 1.0, 2.0) * (1.0 + 2.0 * r);
+        let camera = Camera::perspective_degrees(eye, Vec3::ZERO, 45.0);
+        let c = case(format!("box rounded by {r}"), &scene, camera, settings(64));
+        let v = render_views(&c);
+        assert_match_f64(&c, &v, ROUNDING);
+        let shape = Shape::RoundedBox { c: DVec3::ZERO, q: DQuat::IDENTITY, h: h.as_dvec3(), r: r as f64 };
+        for (path, f) in v.all() {
+            assert_closed_form(&c, path, f, &[shape]);
+        }
+    }
+}

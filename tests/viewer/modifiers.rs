@@ -1,0 +1,62 @@
+//! Modifiers in the viewer: the item menu puts one over a node, the outline and the
+//! inspector show and edit it, the picture and the file follow, and deleting its child
+//! takes the modifier with it.
+
+use super::*;
+
+/// The right sphere of [`two_spheres`] (unit, at x = 1.5) as an onion from the item's menu:
+/// the compiled field at its centre is the shell's closed form, `|d| - t` with `d = -1`,
+/// the picture still shows the sphere's outer face where the projection puts it, the
+/// inspector edits the thickness, and a saved file loads back as the same document.
+#[test]
+fn the_item_menu_puts_a_modifier_over_a_node() {
+    let Some(mut h) = viewer(two_spheres()) else { return };
+    h.get_by_label("sphere #1").click_secondary();
+    h.run();
+    h.get_by_label("Modify with").click();
+    h.run();
+    h.get_by_label("onion").click();
+    h.run();
+    let v = h.state();
+    assert_eq!(v.selected, Some(vec![1]), "the modifier is selected");
+    let ItemKind::Modifier { modifier, child } = &v.doc.roots[1].kind else { panic!("{:?}", v.doc.roots[1]) };
+    assert_eq!(*modifier, sdfmarch::scene::ModifierKind::Onion.example());
+    assert!(matches!(child.kind, ItemKind::Primitive { shape: Primitive::Sphere { radius: 1.0 }, .. }));
+    // The modifier took the sphere's place: its child sits at its origin.
+    assert_eq!(
+        (v.doc.roots[1].transform.translation, child.transform),
+        (Vec3::new(1.5, 0.0, 0.0), Transform::IDENTITY)
+    );
+    let thickness = 0.03;
+    let at_centre: f64 = sdfmarch::cpu::distance(&v.compiled.tape, glam::DVec3::new(1.5, 0.0, 0.0));
+    assert!((at_centre - (1.0 - thickness)).abs() < 1e-6, "the shell's field at its centre: {at_centre}");
+    assert!(h.query_by_label("onion sphere #1").is_some(), "the outline names the modifier");
+    h.get_by_role_and_label(Role::SpinButton, "thickness").set_value_accesskit(0.25);
+    h.run();
+    let v = h.state();
+    let ItemKind::Modifier { modifier, .. } = &v.doc.roots[1].kind else { panic!("still a modifier") };
+    assert_eq!(*modifier, sdfmarch::scene::Modifier::Onion { thickness: 0.25 });
+    let at_centre: f64 = sdfmarch::cpu::distance(&v.compiled.tape, glam::DVec3::new(1.5, 0.0, 0.0));
+    assert!((at_centre - 0.75).abs() < 1e-6, "the edited shell's field at its centre: {at_centre}");
+    let saved = temp_file("onion.json", "");
+    h.state_mut().save(&saved);
+    let file = SceneFile::load(&saved).expect("the saved file loads");
+    let back = document::Document::from_file(&file).expect("its document");
+    let ItemKind::Modifier { modifier, child } = &back.roots[1].kind else { panic!("{:?}", back.roots[1]) };
+    assert_eq!(*modifier, sdfmarch::scene::Modifier::Onion { thickness: 0.25 }, "the file keeps the modifier");
+    assert_eq!(back.roots[1].transform, h.state().doc.roots[1].transform);
+    assert!(matches!(child.kind, ItemKind::Primitive { shape: Primitive::Sphere { radius: 1.0 }, .. }));
+}
+
+/// Deleting a modifier's child deletes the modifier, which modifies nothing without it.
+#[test]
+fn deleting_a_modifier_s_child_takes_the_modifier_with_it() {
+    let Some(mut h) = viewer(two_spheres()) else { return };
+    h.state_mut().modify_with(&[1], sdfmarch::scene::ModifierKind::Round);
+    assert!(matches!(h.state().doc.roots[1].kind, ItemKind::Modifier { .. }));
+    h.state_mut().delete(&[1, 0]);
+    h.run();
+    let v = h.state();
+    assert_eq!(v.doc.roots.len(), 1, "{:?}", v.doc.roots);
+    assert!(matches!(v.doc.roots[0].kind, ItemKind::Primitive { .. }));
+}

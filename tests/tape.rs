@@ -162,36 +162,30 @@ fn order_follows_sethi_ullman_not_height() {
 /// Random DAG scenes (all ops, kernels, nested transforms, several roots): tape equals the naive recursion.
 #[test]
 fn random_scenes_match_naive_recursion() {
-    let mut rng = Rng::new(2024);
-    let mut swapped_seen = 0;
-    for s in 0..300 {
-        let (leaves, blends) = (2 + rng.below(6), 1 + rng.below(10));
-        let scene = random_scene(&mut rng, leaves, blends, s % 3 == 0);
-        let tape = Tape::compile(&scene).unwrap();
-        swapped_seen += tape.instrs().iter().filter(|i| matches!(i, Instr::Blend { swapped: true, .. })).count();
-        for _ in 0..100 {
-            let p = rng.dvec(3.0);
-            let (d, e) = (distance(&tape, p), scene_ref(&scene, p));
-            assert!(
-                d == e || (d - e).abs() <= 1e-9 * (1.0 + e.abs()),
-                "scene {s} at {p}: tape {d}, naive {e}\n{scene:#?}"
-            );
-        }
-    }
-    assert!(swapped_seen > 50, "the scenes must exercise reordered operands ({swapped_seen})");
+    let instrs = matches_naive(2024, random_scene);
+    let swapped = instrs.iter().filter(|i| matches!(i, Instr::Blend { swapped: true, .. })).count();
+    assert!(swapped > 50, "the scenes must exercise reordered operands ({swapped})");
 }
 
 /// Random DAG scenes with modifiers (rounding and onions, nested and under transforms,
 /// inside every blend): the tape equals the naive recursion.
 #[test]
 fn random_modified_scenes_match_naive_recursion() {
-    let mut rng = Rng::new(2027);
-    let mut modifiers = 0;
+    let instrs = matches_naive(2027, random_modified_scene);
+    let modifiers = instrs.iter().filter(|i| matches!(i, Instr::Modifier { .. })).count();
+    assert!(modifiers > 300, "the scenes must exercise modifiers ({modifiers})");
+}
+
+/// 300 scenes of `make` (a third of them with a plane), from the seed: each tape's
+/// distance against the naive recursion at 100 points; returns every tape's instructions.
+fn matches_naive(seed: u64, make: fn(&mut Rng, usize, usize, bool) -> Scene) -> Vec<Instr> {
+    let mut rng = Rng::new(seed);
+    let mut instrs = Vec::new();
     for s in 0..300 {
-        let (leaves, inner) = (2 + rng.below(6), 1 + rng.below(12));
-        let scene = random_modified_scene(&mut rng, leaves, inner, s % 3 == 0);
+        let (leaves, inner) = (2 + rng.below(6), 1 + rng.below(10));
+        let scene = make(&mut rng, leaves, inner, s % 3 == 0);
         let tape = Tape::compile(&scene).unwrap();
-        modifiers += tape.instrs().iter().filter(|i| matches!(i, Instr::Modifier { .. })).count();
+        instrs.extend_from_slice(tape.instrs());
         for _ in 0..100 {
             let p = rng.dvec(3.0);
             let (d, e) = (distance(&tape, p), scene_ref(&scene, p));
@@ -201,7 +195,7 @@ fn random_modified_scenes_match_naive_recursion() {
             );
         }
     }
-    assert!(modifiers > 300, "the scenes must exercise modifiers ({modifiers})");
+    instrs
 }
 
 /// Subtraction whose deeper subtrahend is evaluated first (swapped) is still `a` minus `b` (closed-form sphere and boxes).

@@ -54,12 +54,26 @@ impl Viewer {
         ui.separator();
         match &mut new.kind {
             ItemKind::Primitive { shape, material } => {
-                primitive_ui(ui, shape);
+                kind_ui(
+                    ui,
+                    "Primitive",
+                    PrimitiveKind::ALL,
+                    (Primitive::kind, PrimitiveKind::name, PrimitiveKind::example),
+                    shape,
+                );
                 ui.separator();
                 material_ui(ui, material, self.doc.materials.len());
             }
             ItemKind::Blend { blend, .. } => blend_ui(ui, blend),
-            ItemKind::Modifier { modifier, .. } => modifier_ui(ui, modifier),
+            ItemKind::Modifier { modifier, .. } => {
+                kind_ui(
+                    ui,
+                    "Modifier",
+                    ModifierKind::ALL,
+                    (Modifier::kind, ModifierKind::name, ModifierKind::example),
+                    modifier,
+                );
+            }
         }
         if new != item {
             self.edit(|doc| {
@@ -98,20 +112,30 @@ impl Viewer {
     }
 }
 
-/// Drag values for every parameter of `shape`; changing the kind puts that kind's
-/// example in its place.
-fn primitive_ui(ui: &mut egui::Ui, shape: &mut Primitive) {
-    let mut kind = shape.kind();
-    egui::ComboBox::from_label("Primitive").selected_text(kind.name()).show_ui(ui, |ui| {
-        for &k in PrimitiveKind::ALL {
-            ui.selectable_value(&mut kind, k, k.name());
+/// The kind of a value, a kind's name, and its example.
+type KindTable<K, T> = (fn(&T) -> K, fn(K) -> &'static str, fn(K) -> T);
+
+/// A shape's or a modifier's kind, from `kinds`, and drag values for every parameter of
+/// `value`; changing the kind puts that kind's `example` in its place. `label` names the
+/// kind's menu and the parameters' grid.
+fn kind_ui<K: Copy + PartialEq, T: serde::Serialize + serde::de::DeserializeOwned + Copy>(
+    ui: &mut egui::Ui,
+    label: &str,
+    kinds: &[K],
+    (kind_of, name, example): KindTable<K, T>,
+    value: &mut T,
+) {
+    let mut kind = kind_of(value);
+    egui::ComboBox::from_label(label).selected_text(name(kind)).show_ui(ui, |ui| {
+        for &k in kinds {
+            ui.selectable_value(&mut kind, k, name(k));
         }
     });
-    if kind != shape.kind() {
-        *shape = kind.example();
+    if kind != kind_of(value) {
+        *value = example(kind);
         return;
     }
-    fields_ui(ui, "primitive", shape);
+    fields_ui(ui, label, value);
 }
 
 /// Drag values for every parameter of `value`, through its file form (each field a
@@ -176,20 +200,4 @@ fn blend_ui(ui: &mut egui::Ui, blend: &mut Blend) {
         });
         ui.add(egui::DragValue::new(&mut blend.k).speed(0.002).range(0.0..=10.0).prefix("k "));
     }
-}
-
-/// The modifier's kind and its parameter; changing the kind puts that kind's example in
-/// its place.
-fn modifier_ui(ui: &mut egui::Ui, modifier: &mut Modifier) {
-    let mut kind = modifier.kind();
-    egui::ComboBox::from_label("Modifier").selected_text(kind.name()).show_ui(ui, |ui| {
-        for &k in ModifierKind::ALL {
-            ui.selectable_value(&mut kind, k, k.name());
-        }
-    });
-    if kind != modifier.kind() {
-        *modifier = kind.example();
-        return;
-    }
-    fields_ui(ui, "modifier", modifier);
 }

@@ -362,6 +362,42 @@ mod tests {
     use crate::compile::walk::Scratch;
     use crate::scene::{Blend, Material, Modifier, Primitive, Scene, Transform};
 
+    /// A scene of spheres of radius 0.05 at `centres`, of one material, and their nodes.
+    fn spheres(centres: &[Vec3]) -> (Scene, Vec<crate::scene::NodeId>) {
+        let mut s = Scene::new();
+        let m = s.add_material(Material::new(Vec3::ONE)).unwrap();
+        let ids = centres
+            .iter()
+            .map(|&at| {
+                let id = s.add_primitive(Primitive::Sphere { radius: 0.05 }, m).unwrap();
+                s.set_transform(id, Transform::from_translation(at)).unwrap();
+                id
+            })
+            .collect();
+        (s, ids)
+    }
+
+    /// Object 0's code of `tape`, of `len` instructions, pruned for the ball of `radius`
+    /// about the origin: `(len, primitives)` of what it keeps, and its value equal to the
+    /// whole code's at 2000 points of the ball.
+    fn pruned_at_origin(tape: &Tape, len: usize, radius: f64, seed: u64) -> (usize, usize) {
+        let code = tape.unpruned(0);
+        assert_eq!(code.len(), len);
+        let o = tape.objects[0].bounds;
+        let (m, mut scratch) = (margin(o.center, o.radius), Scratch::default());
+        let pruned = tape.prune_code(&code, DVec3::ZERO, radius, m, Tolerance::EXACT, &mut scratch).code;
+        let mut unit = crate::compile::unit_stream(seed);
+        for _ in 0..2000 {
+            let p = DVec3::new(unit(), unit(), unit()).clamp_length_max(1.0) * radius;
+            let (a, b) = (
+                tape.code_value(pruned.iter().copied(), p, &mut scratch).0,
+                tape.code_value(code.iter().copied(), p, &mut scratch).0,
+            );
+            assert_eq!(a, b, "at {p}: {pruned:?} of {code:?}");
+        }
+        (pruned.len(), tape.primitives(&pruned))
+    }
+
     /// `smin(smin(x, y), r)` of spheres of radius 0.05, smooth unions of `k = 0.01`
     /// (support 0.04), over the ball of radius 0.1 about the origin, where `r`
     /// is 0 at the centre, `x` 0.15 and `y` 0.38. `y` lies within `x`'s support over the
@@ -372,76 +408,27 @@ mod tests {
     /// code's at every point of the ball.
     #[test]
     fn a_union_leaves_out_an_operand_beyond_what_a_sibling_above_lets_matter() {
-        let mut s = Scene::new();
-        let m = s.add_material(Material::new(Vec3::ONE)).unwrap();
-        let sphere = |s: &mut Scene, at: Vec3| {
-            let id = s.add_primitive(Primitive::Sphere { radius: 0.05 }, m).unwrap();
-            s.set_transform(id, Transform::from_translation(at)).unwrap();
-            id
-        };
-        let x = sphere(&mut s, Vec3::new(0.0, 0.2, 0.0));
-        let y = sphere(&mut s, Vec3::new(0.0, -0.43, 0.0));
-        let r = sphere(&mut s, Vec3::new(0.05, 0.0, 0.0));
-        let xy = s.add_blend(Blend::smooth_union(0.01), x, y).unwrap();
-        let root = s.add_blend(Blend::smooth_union(0.01), xy, r).unwrap();
+        let (mut s, ids) = spheres(&[Vec3::new(0.0, 0.2, 0.0), Vec3::new(0.0, -0.43, 0.0), Vec3::new(0.05, 0.0, 0.0)]);
+        let xy = s.add_blend(Blend::smooth_union(0.01), ids[0], ids[1]).unwrap();
+        let root = s.add_blend(Blend::smooth_union(0.01), xy, ids[2]).unwrap();
         s.add_root(root).unwrap();
-        let tape = Tape::compile(&s).unwrap();
-        let code = tape.unpruned(0);
-        assert_eq!(code.len(), 5);
-        let o = tape.objects[0].bounds;
-        let (m, mut scratch) = (margin(o.center, o.radius), Scratch::default());
-        let pruned = tape.prune_code(&code, DVec3::ZERO, 0.1, m, Tolerance::EXACT, &mut scratch).code;
-        assert_eq!((pruned.len(), tape.primitives(&pruned)), (3, 2), "{pruned:?} of {code:?}");
-        let mut unit = crate::compile::unit_stream(0x2545_F491_4F6C_DD1D);
-        for _ in 0..2000 {
-            let p = DVec3::new(unit(), unit(), unit()).clamp_length_max(1.0) * 0.1;
-            let (a, b) = (
-                tape.code_value(pruned.iter().copied(), p, &mut scratch).0,
-                tape.code_value(code.iter().copied(), p, &mut scratch).0,
-            );
-            assert_eq!(a, b, "at {p}");
-        }
+        assert_eq!(pruned_at_origin(&Tape::compile(&s).unwrap(), 5, 0.1, 0x2545_F491_4F6C_DD1D), (3, 2));
     }
 
     /// `smin(round(min(x, y), 0.2), z)`, `k = 0.001` (support 0.004), over the ball of
-    /// radius 0.05 about the origin,
-    /// where `z` is 0 at the centre, `y` 0.15 and `x` 10: rounded by 0.2, `y` lies below
-    /// `z` and wins, so the union under the rounding must keep it, though it lies above
-    /// `z` by more than the ball's reach. The rounding lifts the threshold it passes down
-    /// by its radius; the pruned code drops `x` alone and keeps the object's value at
-    /// every point of the ball.
+    /// radius 0.05 about the origin, where `z` is 0 at the centre, `y` 0.15 and `x` 10:
+    /// rounded by 0.2, `y` lies below `z` and wins, so the union under the rounding must
+    /// keep it, though it lies above `z` by more than the ball's reach. The rounding lifts
+    /// the threshold it passes down by its radius; the pruned code drops `x` alone and
+    /// keeps the object's value at every point of the ball.
     #[test]
     fn a_modifier_lifts_the_threshold_it_passes_down() {
-        let mut s = Scene::new();
-        let m = s.add_material(Material::new(Vec3::ONE)).unwrap();
-        let sphere = |s: &mut Scene, at: Vec3| {
-            let id = s.add_primitive(Primitive::Sphere { radius: 0.05 }, m).unwrap();
-            s.set_transform(id, Transform::from_translation(at)).unwrap();
-            id
-        };
-        let x = sphere(&mut s, Vec3::new(0.0, 10.05, 0.0));
-        let y = sphere(&mut s, Vec3::new(0.0, -0.2, 0.0));
-        let z = sphere(&mut s, Vec3::new(0.05, 0.0, 0.0));
-        let xy = s.add_blend(Blend::union(), x, y).unwrap();
+        let (mut s, ids) = spheres(&[Vec3::new(0.0, 10.05, 0.0), Vec3::new(0.0, -0.2, 0.0), Vec3::new(0.05, 0.0, 0.0)]);
+        let xy = s.add_blend(Blend::union(), ids[0], ids[1]).unwrap();
         let rounded = s.add_modifier(Modifier::Round { radius: 0.2 }, xy).unwrap();
         // Smooth, so that the root stays one object (a hard union opens into two).
-        let root = s.add_blend(Blend::smooth_union(0.001), rounded, z).unwrap();
+        let root = s.add_blend(Blend::smooth_union(0.001), rounded, ids[2]).unwrap();
         s.add_root(root).unwrap();
-        let tape = Tape::compile(&s).unwrap();
-        let code = tape.unpruned(0);
-        assert_eq!(code.len(), 6);
-        let o = tape.objects[0].bounds;
-        let (m, mut scratch) = (margin(o.center, o.radius), Scratch::default());
-        let pruned = tape.prune_code(&code, DVec3::ZERO, 0.05, m, Tolerance::EXACT, &mut scratch).code;
-        assert_eq!((pruned.len(), tape.primitives(&pruned)), (4, 2), "{pruned:?} of {code:?}");
-        let mut unit = crate::compile::unit_stream(0x9E37_79B9_7F4A_7C15);
-        for _ in 0..2000 {
-            let p = DVec3::new(unit(), unit(), unit()).clamp_length_max(1.0) * 0.05;
-            let (a, b) = (
-                tape.code_value(pruned.iter().copied(), p, &mut scratch).0,
-                tape.code_value(code.iter().copied(), p, &mut scratch).0,
-            );
-            assert_eq!(a, b, "at {p}");
-        }
+        assert_eq!(pruned_at_origin(&Tape::compile(&s).unwrap(), 6, 0.05, 0x9E37_79B9_7F4A_7C15), (4, 2));
     }
 }

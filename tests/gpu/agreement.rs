@@ -42,13 +42,18 @@ fn modified_trees_match_cpu_with_equal_counters() {
         let gpu = gpu_frame(&mut r, &tape, &camera, &Lighting::default(), &settings(48));
         let cpu = sdfmarch::cpu::render::<f32>(&tape, &camera, &Lighting::default(), &settings(48)).unwrap();
         assert_agree(&what, &gpu, &cpu, ROUNDING);
-        // Rounding moves a step here and there, as on the models below.
-        let (g, c) = (&gpu.stats, &cpu.stats);
-        let close = |a: f64, b: f64| (a - b).abs() <= 1e-3 * b;
-        assert!(close(g.steps_per_pixel, c.steps_per_pixel), "{what}: steps {g} against {c}");
-        let (ge, ce) = (g.node_evals_per_pixel.unwrap(), c.node_evals_per_pixel.unwrap());
-        assert!(close(ge, ce), "{what}: {ge} instructions per pixel on the GPU, {ce} on the CPU");
+        assert_counters_close(&what, &gpu, &cpu);
     }
+}
+
+/// The GPU's steps and instructions per pixel within a thousandth of the CPU's: rounding
+/// moves a step here and there.
+fn assert_counters_close(what: &str, gpu: &Frame, cpu: &Frame) {
+    let (g, c) = (&gpu.stats, &cpu.stats);
+    let close = |a: f64, b: f64| (a - b).abs() <= 1e-3 * b;
+    assert!(close(g.steps_per_pixel, c.steps_per_pixel), "{what}: steps {g} against {c}");
+    let (ge, ce) = (g.node_evals_per_pixel.unwrap(), c.node_evals_per_pixel.unwrap());
+    assert!(close(ge, ce), "{what}: {ge} instructions per pixel on the GPU, {ce} on the CPU");
 }
 
 /// Molecule-like and forest-like models, each way they are written, at the resolution
@@ -69,11 +74,7 @@ fn models_match_cpu_with_equal_counters() {
                 let gpu = gpu_frame(&mut r, &tape, &camera, &Lighting::default(), &s);
                 let cpu = sdfmarch::cpu::render::<f32>(&tape, &camera, &Lighting::default(), &s).unwrap();
                 assert_agree(&what, &gpu, &cpu, ROUNDING);
-                let (g, c) = (&gpu.stats, &cpu.stats);
-                let close = |a: f64, b: f64| (a - b).abs() <= 1e-3 * b;
-                assert!(close(g.steps_per_pixel, c.steps_per_pixel), "{what}: steps {g:?} against {c:?}");
-                let (ge, ce) = (g.node_evals_per_pixel.unwrap(), c.node_evals_per_pixel.unwrap());
-                assert!(close(ge, ce), "{what}: {ge} instructions per pixel on the GPU, {ce} on the CPU");
+                assert_counters_close(&what, &gpu, &cpu);
             }
         }
     }

@@ -42,6 +42,20 @@ fn shows_what_the_library_renders() {
     assert!(v.viewport.counters.is_some_and(|c| c.hits > 0 && c.steps_per_pixel > 1.0));
 }
 
+/// egui's test device, a renderer on it with the shipped scene `name` uploaded, the
+/// scene's file and its tape; `None` (after `common::gpu::skip`) without an adapter.
+fn on_egui_device(
+    name: &str,
+) -> Option<(egui_wgpu::RenderState, sdfmarch::gpu::Renderer, SceneFile, std::sync::Arc<sdfmarch::compile::Tape>)> {
+    common::gpu::adapter()?;
+    let state = wgpu::create_render_state(wgpu::default_wgpu_setup(), egui_wgpu::RendererOptions::PREDICTABLE);
+    let mut renderer = sdfmarch::gpu::Renderer::new(&state.device, &state.queue).expect("a renderer");
+    let file = SceneFile::load(app::shipped(name)).expect("a shipped scene");
+    let tape = std::sync::Arc::new(sdfmarch::compile::Tape::compile(&file.scene).expect("compiles"));
+    renderer.upload(&tape).expect("upload");
+    Some((state, renderer, file, tape))
+}
+
 /// With no time to spare, the refinement draws one band of rows a frame, each shown over
 /// the moving view's picture, and the bands assemble the picture the library renders at
 /// once, bit for bit, counters included. The GPU path does not wait: each call submits
@@ -50,11 +64,7 @@ fn shows_what_the_library_renders() {
 #[test]
 fn the_refinement_draws_band_by_band_what_the_library_renders() {
     let Some(mut r) = common::gpu::renderer() else { return };
-    let state = wgpu::create_render_state(wgpu::default_wgpu_setup(), egui_wgpu::RendererOptions::PREDICTABLE);
-    let mut renderer = sdfmarch::gpu::Renderer::new(&state.device, &state.queue).expect("a renderer");
-    let file = SceneFile::load(app::shipped("primitives")).expect("primitives");
-    let tape = std::sync::Arc::new(sdfmarch::compile::Tape::compile(&file.scene).expect("compiles"));
-    renderer.upload(&tape).expect("upload");
+    let Some((state, mut renderer, file, tape)) = on_egui_device("primitives") else { return };
     let mut v = viewport::Viewport::new(&state);
     v.refine_budget_ms = 0.0;
     let (full, view) = ([72, 40], (viewport::ViewMode::Shaded, 0.0, 1.0));
@@ -95,14 +105,7 @@ fn the_refinement_draws_band_by_band_what_the_library_renders() {
 /// builds one when it draws.
 #[test]
 fn the_gpu_path_builds_the_views_pipelines_ahead_off_the_ui_thread() {
-    if common::gpu::adapter().is_none() {
-        return;
-    }
-    let state = wgpu::create_render_state(wgpu::default_wgpu_setup(), egui_wgpu::RendererOptions::PREDICTABLE);
-    let mut renderer = sdfmarch::gpu::Renderer::new(&state.device, &state.queue).expect("a renderer");
-    let file = SceneFile::load(app::shipped("primitives")).expect("primitives");
-    let tape = std::sync::Arc::new(sdfmarch::compile::Tape::compile(&file.scene).expect("compiles"));
-    renderer.upload(&tape).expect("upload");
+    let Some((state, mut renderer, file, tape)) = on_egui_device("primitives") else { return };
     let mut v = viewport::Viewport::new(&state);
     let (camera, lighting, settings) = (&file.camera, &file.lighting, &file.settings);
     let normals = viewport::ViewMode::Mapped(colormap::Quantity::Normals);
@@ -130,13 +133,7 @@ fn the_gpu_path_builds_the_views_pipelines_ahead_off_the_ui_thread() {
 /// the counters that the library's CPU render of the view gives.
 #[test]
 fn the_cpu_path_draws_band_by_band_off_the_ui_thread_what_the_library_renders() {
-    if common::gpu::adapter().is_none() {
-        return;
-    }
-    let state = wgpu::create_render_state(wgpu::default_wgpu_setup(), egui_wgpu::RendererOptions::PREDICTABLE);
-    let mut renderer = sdfmarch::gpu::Renderer::new(&state.device, &state.queue).expect("a renderer");
-    let file = SceneFile::load(app::shipped("showcase")).expect("showcase");
-    let tape = std::sync::Arc::new(sdfmarch::compile::Tape::compile(&file.scene).expect("compiles"));
+    let Some((state, mut renderer, file, tape)) = on_egui_device("showcase") else { return };
     let mut v = viewport::Viewport::new(&state);
     v.set_cpu_path(true);
     let (full, view) = ([120, 70], (viewport::ViewMode::Shaded, 0.0, 1.0));

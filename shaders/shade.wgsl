@@ -44,16 +44,28 @@ fn soft_shadow(o: vec3f, l: vec3f, tmin: f32) -> f32 {
     return r * r * (3.0 - 2.0 * r);
 }
 
+// `v` over its length, or zero (`V3::normalize_or_zero`).
+fn normalize_or_zero(v: vec3f) -> vec3f {
+    let l = length(v);
+    return select(vec3f(0.0), v * (1.0 / l), l > 0.0);
+}
+
 // The shaded colour of the hit at `p` with normal `n` and sample `s`, seen along `dir`;
 // `h` is the normal tap, and shadow rays start `2 h` off the surface.
 fn shade(p: vec3f, n: vec3f, dir: vec3f, s: Sample, h: f32) -> vec3f {
-    let sky = 0.5 + 0.5 * n.y;
-    var c = config.ambient * s.albedo * sky;
     let v = -dir;
     let rough = max(s.roughness, 0.02);
     let shininess = 2.0 / (rough * rough * rough * rough) - 2.0;
     let f0 = vec3f(0.04) + (s.albedo - vec3f(0.04)) * s.metalness;
     let diffuse = s.albedo * (1.0 - s.metalness);
+    // The sky's light: diffuse over the hemisphere about `n`, and specular from about the
+    // reflection, blurred towards `n` with the roughness (Schlick's Fresnel).
+    let r = dir - n * (2.0 * dot(dir, n));
+    let blurred = normalize_or_zero(r + (n - r) * rough);
+    let g = 1.0 - max(dot(n, v), 0.0);
+    let grazing = g * g * g * g * g;
+    let fresnel = f0 + (max(vec3f(1.0 - rough), f0) - f0) * grazing;
+    var c = config.ambient * (diffuse * (0.5 + 0.5 * n.y) + fresnel * (0.5 + 0.5 * blurred.y));
     let origin = p + n * (h * 2.0);
     for (var i = 0u; i < config.light_count; i++) {
         let light = config.lights[i];

@@ -147,7 +147,13 @@ fn shade(
     let shininess = 2.0 / rough.powi(4) - 2.0;
     let f0 = DVec3::splat(0.04) + (a - DVec3::splat(0.04)) * mu;
     let v = |c: Vec3| c.as_dvec3();
-    let mut c = v(lighting.ambient) * a * (0.5 + 0.5 * n.y);
+    // The sky: diffuse about `n`, and specular about the reflection blurred towards `n`,
+    // with Schlick's Fresnel at the roughness.
+    let r = d - n * (2.0 * d.dot(n));
+    let blurred = (r + (n - r) * rough).normalize_or_zero();
+    let grazing = (1.0 - n.dot(-d).max(0.0)).powi(5);
+    let fresnel = f0 + (DVec3::splat(1.0 - rough).max(f0) - f0) * grazing;
+    let mut c = v(lighting.ambient) * (a * (1.0 - mu) * (0.5 + 0.5 * n.y) + fresnel * (0.5 + 0.5 * blurred.y));
     let mut shadowed = false;
     for light in &lighting.lights {
         let l = light.direction.as_dvec3().normalize();

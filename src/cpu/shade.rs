@@ -32,13 +32,21 @@ impl<T: Real> Tracer<'_, T> {
     ) -> V3<T> {
         let l = self.lighting;
         let half = T::of(0.5);
-        let sky = half + half * n.y;
-        let mut c = from_vec3(l.ambient).mul_v(s.albedo) * sky;
+        let sky = |dir: V3<T>| half + half * dir.y;
         let v = -dir;
         let rough = s.roughness.max(T::of(0.02));
         let shininess = T::of(2.0) / (rough * rough * rough * rough) - T::of(2.0);
         let f0 = V3::splat(T::of(0.04)) + (s.albedo - V3::splat(T::of(0.04))) * s.metalness;
         let diffuse = s.albedo * (T::ONE - s.metalness);
+        // The sky's light: diffuse over the hemisphere about `n`, and specular from about
+        // the reflection, blurred towards `n` with the roughness (Schlick's Fresnel).
+        let r = dir - n * (T::of(2.0) * dir.dot(n));
+        let blurred = (r + (n - r) * rough).normalize_or_zero();
+        let g = T::ONE - n.dot(v).max(T::ZERO);
+        let grazing = g * g * g * g * g;
+        let schlick = |f: T| f + ((T::ONE - rough).max(f) - f) * grazing;
+        let fresnel = v3(schlick(f0.x), schlick(f0.y), schlick(f0.z));
+        let mut c = from_vec3(l.ambient).mul_v(diffuse * sky(n) + fresnel * sky(blurred));
         let origin = p + n * (h * T::of(2.0));
         for &(ld, color, shadows) in &self.lights {
             let ndl = n.dot(ld);

@@ -102,3 +102,47 @@ fn follows_rotations_and_scales_and_stops_where_told() {
     let inside = pick(&tape, DVec3::new(3.0, 0.0, 0.0), DVec3::NEG_Z, 100.0).expect("inside");
     assert_eq!(inside.depth, 0.0);
 }
+
+/// Through a modifier a hit lies off its child's own surface (0.5 out, for a sphere of
+/// 0.2 rounded by 0.5): the pick names the child that shapes the surface there, not a
+/// primitive whose own surface happens to lie nearer (a small sphere 0.45 from the hit,
+/// which the ray passes by), at the closed-form depth of the rounded sphere, radius 0.7.
+#[test]
+fn a_modified_node_picks_as_its_child() {
+    let mut scene = Scene::new();
+    let m = scene.add_material(Material::new(Vec3::ONE)).unwrap();
+    let core = scene.add_primitive(Primitive::Sphere { radius: 0.2 }, m).unwrap();
+    let rounded = scene.add_modifier(sdfmarch::scene::Modifier::Round { radius: 0.5 }, core).unwrap();
+    let beside = scene.add_primitive(Primitive::Sphere { radius: 0.05 }, m).unwrap();
+    scene.set_transform(beside, Transform::from_translation(Vec3::new(0.7, 0.3, 0.4))).unwrap();
+    let both = scene.add_blend(Blend::union(), rounded, beside).unwrap();
+    scene.add_root(both).unwrap();
+    let tape = Tape::compile(&scene).unwrap();
+    let hit = pick(&tape, DVec3::new(5.0, 0.0, 0.0), DVec3::NEG_X, 100.0).expect("the rounded sphere is ahead");
+    assert!((hit.depth - 4.3).abs() < 1e-5, "{hit:?}");
+    assert_eq!(hit.node, core, "{hit:?}");
+}
+
+/// A unit sphere's onion (a shell 0.1 to either side) cut open by a box above z = 0: a ray
+/// down the axis meets the shell's inner face, 0.9 from the centre, which has the
+/// sphere's material and picks as the sphere; one beside it, through the cut, meets the
+/// cut face inside the shell, which has the box's, as a carved face does.
+#[test]
+fn an_onion_s_inner_face_has_its_child_s_material() {
+    let mut scene = Scene::new();
+    let (m, n) =
+        (scene.add_material(Material::new(Vec3::ONE)).unwrap(), scene.add_material(Material::new(Vec3::X)).unwrap());
+    let ball = scene.add_primitive(Primitive::Sphere { radius: 1.0 }, m).unwrap();
+    let shell = scene.add_modifier(sdfmarch::scene::Modifier::Onion { thickness: 0.1 }, ball).unwrap();
+    let cut = scene.add_primitive(Primitive::Box { half_extents: Vec3::splat(2.0) }, n).unwrap();
+    scene.set_transform(cut, Transform::from_translation(Vec3::new(0.0, 0.0, 2.0))).unwrap();
+    let open = scene.add_blend(Blend::subtraction(), shell, cut).unwrap();
+    scene.add_root(open).unwrap();
+    let tape = Tape::compile(&scene).unwrap();
+    let inner = pick(&tape, DVec3::new(0.0, 0.0, 5.0), DVec3::NEG_Z, 100.0).expect("the inner face");
+    assert!((inner.depth - 5.9).abs() < 1e-5, "{inner:?}");
+    assert_eq!((inner.node, inner.material), (ball, m.index() as u32), "{inner:?}");
+    let rim = pick(&tape, DVec3::new(0.95, 0.0, 5.0), DVec3::NEG_Z, 100.0).expect("the cut face");
+    assert!((rim.depth - 5.0).abs() < 1e-5, "{rim:?}");
+    assert_eq!(rim.material, n.index() as u32, "{rim:?}");
+}

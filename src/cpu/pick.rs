@@ -3,6 +3,7 @@
 use glam::DVec3;
 
 use super::eval::{eval, primitive_at, sample};
+use super::pixel::active_instrs;
 use crate::compile::{Instr, Tape};
 use crate::real::{V3, v3};
 use crate::scene::NodeId;
@@ -15,8 +16,9 @@ pub struct Pick {
     pub depth: f64,
     /// The surface point.
     pub point: DVec3,
-    /// The primitive node whose own distance at the point is smallest in magnitude: the
-    /// one whose surface is there, or nearest to it inside a smooth blend.
+    /// Of the primitive nodes that shape the field at the point, the one whose own
+    /// distance there is smallest in magnitude: the one whose surface is there (under a
+    /// modifier, whose modified surface), or nearest to it inside a smooth blend.
     pub node: NodeId,
     /// The dominant material at the point (an index into the scene's materials), as the
     /// renderers shade it.
@@ -98,11 +100,19 @@ pub fn pick(tape: &Tape, origin: DVec3, direction: DVec3, max_distance: f64) -> 
     None
 }
 
-/// The primitive instruction whose own distance at `p` is smallest in magnitude.
+/// Of the primitive instructions that can change the field at `p`
+/// ([`active_primitives`](super::active_primitives)), the one whose own distance there is
+/// smallest in magnitude: the primitive whose surface it is, or, under a modifier, whose
+/// modified surface; of all of them where none can (a tie of equal values).
 fn nearest_primitive(tape: &Tape, p: V3<f64>) -> Option<NodeId> {
-    tape.instrs()
-        .iter()
-        .filter_map(|i| match *i {
+    let active = active_instrs(tape, DVec3::new(p.x, p.y, p.z));
+    let candidates: Vec<u32> = match active.is_empty() {
+        true => (0..tape.instrs().len() as u32).collect(),
+        false => active,
+    };
+    candidates
+        .into_iter()
+        .filter_map(|i| match tape.instrs()[i as usize] {
             Instr::Primitive { kind, param, transform, node, .. } => {
                 Some((primitive_at(tape, kind, transform, &tape.params()[param as usize..], p).abs(), node))
             }

@@ -205,7 +205,7 @@ impl<'a, T: Real> Tracer<'a, T> {
 
 /// The primitive instructions that can change the field of `tape` at `p`: those of the
 /// object nearest there that can change its value ([`Tape::active_primitives`]).
-fn active_instrs(tape: &Tape, p: glam::DVec3) -> Vec<u32> {
+pub(super) fn active_instrs(tape: &Tape, p: glam::DVec3) -> Vec<u32> {
     if tape.objects.is_empty() {
         return Vec::new();
     }

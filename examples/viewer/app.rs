@@ -340,7 +340,8 @@ impl Viewer {
         let max = self.doc.settings.max_distance as f64;
         match sdfmarch::cpu::pick(&self.compiled.tape, origin, dir, max) {
             Some(hit) => {
-                let path = self.compiled.paths[hit.node.index()].clone();
+                // The shape seen is the primitive's under the modifiers above it.
+                let path = self.doc.modified(&self.compiled.paths[hit.node.index()]);
                 let name = self.doc.get(&path).map_or_else(String::new, |item| item.name.clone());
                 self.picked = Some(format!("{name} at depth {:.3}", hit.depth));
                 self.selected = Some(path);

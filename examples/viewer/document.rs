@@ -186,6 +186,17 @@ impl Document {
         rest.iter().try_fold(self.roots.get_mut(*first)?, |item, &side| item.child_mut(side))
     }
 
+    /// The path of the outermost of the modifiers right above `path`'s item (each the
+    /// child of the next), or `path` itself under none: the shape a click there sees.
+    pub fn modified(&self, path: &[usize]) -> Path {
+        let mut at = path.to_vec();
+        while at.len() > 1 && matches!(self.get(&at[..at.len() - 1]).map(|i| &i.kind), Some(ItemKind::Modifier { .. }))
+        {
+            at.pop();
+        }
+        at
+    }
+
     /// The frame `path`'s item sits in: the product of its ancestors' transforms.
     pub fn parent_frame(&self, path: &[usize]) -> Transform {
         (1..path.len())

@@ -60,3 +60,18 @@ fn deleting_a_modifier_s_child_takes_the_modifier_with_it() {
     assert_eq!(v.doc.roots.len(), 1, "{:?}", v.doc.roots);
     assert!(matches!(v.doc.roots[0].kind, ItemKind::Primitive { .. }));
 }
+
+/// A click on a modified sphere selects the modifier, whose shape is the one seen: the
+/// outline and the gizmo then act on it.
+#[test]
+fn a_click_on_a_modified_node_selects_the_modifier() {
+    let Some(mut h) = viewer(two_spheres()) else { return };
+    h.state_mut().modify_with(&[1], sdfmarch::scene::ModifierKind::Round);
+    h.state_mut().modify_with(&[1], sdfmarch::scene::ModifierKind::Onion);
+    h.state_mut().select(None);
+    h.run();
+    let rect = h.state().viewport_rect;
+    click(&h, sphere_centre(rect, 1.5));
+    h.run();
+    assert_eq!(h.state().selected, Some(vec![1]), "the outer modifier, not the sphere at [1, 0, 0]");
+}

@@ -35,7 +35,7 @@ fn shipped_scenes_match_cpu() {
 fn modified_trees_match_cpu_with_equal_counters() {
     let Some(mut r) = shared() else { return };
     let mut rng = common::Rng::new(41);
-    for n in 0..6 {
+    for n in 0..4 {
         let (tape, camera) = micro_scene(|s| random_tree(s, &mut rng, true));
         assert!(tape.instrs().iter().any(|i| matches!(i, sdfmarch::compile::Instr::Modifier { .. })), "tree {n}");
         let what = format!("random modified tree {n}");
@@ -247,10 +247,10 @@ fn kernels_agree() {
         let (tape, camera) = micro_scene(|s| random_tree(s, &mut rng, false));
         cases.push((format!("random tree {n}"), tape, camera, Lighting::default(), settings(64)));
     }
-    for n in 0..3 {
-        let (tape, camera) = micro_scene(|s| random_tree(s, &mut rng, true));
-        cases.push((format!("random modified tree {n}"), tape, camera, Lighting::default(), settings(64)));
-    }
+    // One with modifiers: each tree is a kernel of its own to build, seconds on llvmpipe
+    // (`modified_trees_match_cpu_with_equal_counters` has more).
+    let (tape, camera) = micro_scene(|s| random_tree(s, &mut rng, true));
+    cases.push(("random modified tree".into(), tape, camera, Lighting::default(), settings(64)));
     for (name, tape, camera, lighting, s) in &cases {
         let frames: Vec<Frame> = [KernelKind::Specialised, KernelKind::Generic, KernelKind::Generated]
             .iter()

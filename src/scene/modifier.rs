@@ -3,7 +3,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use super::{FieldError, check_non_negative};
+use super::{FieldError, MAX_K, check_non_negative};
 
 /// The modifiers' one list, as `primitives!` is the primitives': each entry is a variant
 /// of [`Modifier`] with its fields and its scene-file name; the enum, [`ModifierKind`]
@@ -75,12 +75,19 @@ modifiers! {
 }
 
 impl Modifier {
-    /// Checks every parameter, naming the first bad field.
+    /// Checks every parameter, naming the first bad field: each is at least 0 and at most
+    /// a blend's largest `k`, where `d - c` stays finite in `f32` for any value the
+    /// kernels make.
     pub fn validate(&self) -> Result<(), FieldError> {
-        match *self {
-            Modifier::Round { radius } => check_non_negative("radius", radius),
-            Modifier::Onion { thickness } => check_non_negative("thickness", thickness),
+        let (field, c) = match *self {
+            Modifier::Round { radius } => ("radius", radius),
+            Modifier::Onion { thickness } => ("thickness", thickness),
+        };
+        check_non_negative(field, c)?;
+        if c > MAX_K {
+            return Err(FieldError::new(field, format!("must be at most {MAX_K:e}, where f32 overflows, not {c:e}")));
         }
+        Ok(())
     }
 
     /// Its one parameter, in the modifier's frame: how far the surface moves out.

@@ -76,6 +76,11 @@ const CASES: &[(&str, Stage, &str)] = &[
     ("node-of-no-kind", Load, "nodes[0]: needs exactly one of `primitive`, `blend` and `modifier`"),
     ("modifier-without-child", Load, "nodes[1]: a modifier needs `child`"),
     ("negative-modifier-radius", Load, "nodes[1].modifier.radius: must not be negative, not -0.1"),
+    (
+        "huge-modifier-radius",
+        Load,
+        "nodes[1].modifier.radius: must be at most 4.2535293e37, where f32 overflows, not 1e38",
+    ),
     ("child-on-primitive", Load, "nodes[0].child: is only for modifiers, but this node is a primitive"),
     (
         "unknown-modifier",

@@ -250,26 +250,25 @@ impl Document {
     /// item's place and transform, so `other` sits in the item's own frame; returns the
     /// path of the blend.
     pub fn wrap(&mut self, path: &[usize], blend: Blend, other: Item) -> Option<Path> {
-        let target = self.get_mut(path)?;
-        let placeholder = Item::primitive(String::new(), Primitive::Sphere { radius: 0.0 }, 0);
-        let mut inner = std::mem::replace(target, placeholder);
-        let transform = std::mem::replace(&mut inner.transform, Transform::IDENTITY);
-        let name = format!("{} {}", blend.op.name(), inner.name);
-        let kind = ItemKind::Blend { blend, a: Box::new(inner), b: Box::new(other) };
-        *target = Item { name, transform, kind, hidden: false };
-        Some(path.to_vec())
+        self.enclose(path, blend.op.name(), |inner| ItemKind::Blend { blend, a: inner, b: Box::new(other) })
     }
 
     /// Replaces the item at `path` by `modifier` of it. The modifier takes the item's
     /// place and transform; returns its path.
     pub fn modify(&mut self, path: &[usize], modifier: Modifier) -> Option<Path> {
+        self.enclose(path, modifier.kind().name(), |child| ItemKind::Modifier { modifier, child })
+    }
+
+    /// Replaces the item at `path` by a new one of the kind `around` makes of it, named
+    /// `what` and the item's name: the new item takes the item's place and transform,
+    /// and the item, in its frame, an identity of its own. Returns the path.
+    fn enclose(&mut self, path: &[usize], what: &str, around: impl FnOnce(Box<Item>) -> ItemKind) -> Option<Path> {
         let target = self.get_mut(path)?;
         let placeholder = Item::primitive(String::new(), Primitive::Sphere { radius: 0.0 }, 0);
         let mut inner = std::mem::replace(target, placeholder);
         let transform = std::mem::replace(&mut inner.transform, Transform::IDENTITY);
-        let name = format!("{} {}", modifier.kind().name(), inner.name);
-        let kind = ItemKind::Modifier { modifier, child: Box::new(inner) };
-        *target = Item { name, transform, kind, hidden: false };
+        let name = format!("{what} {}", inner.name);
+        *target = Item { name, transform, kind: around(Box::new(inner)), hidden: false };
         Some(path.to_vec())
     }
 

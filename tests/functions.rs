@@ -267,22 +267,23 @@ fn assert_conform(cases: &[Case], values: &[[f32; 2]], weight: bool) {
 /// Every `sd_<name>`, on every parameter case of `common::scenes::primitive_cases`.
 #[test]
 fn primitives_match_rust() {
-    let Some(r) = shared() else { return };
-    let mut words = Vec::new();
-    let cases = primitive_cases_at(&mut words, &mut Rng::new(23));
-    let kinds: std::collections::BTreeSet<&str> = cases.iter().map(|c| c.name.split(' ').next().unwrap()).collect();
-    assert_eq!(kinds.len(), PrimitiveKind::ALL.len());
-    assert_conform(&cases, &run(&r, &words, &cases), false);
+    conform_each(primitive_cases_at, 23, PrimitiveKind::ALL.len());
 }
 
 /// Every `modify_<name>` with parameters from none to large.
 #[test]
 fn modifiers_match_rust() {
+    conform_each(modifier_cases, 31, ModifierKind::ALL.len());
+}
+
+/// The cases `make` writes (their parameter words into its first argument), from the
+/// seed, cover `kinds` functions by name, and each conforms.
+fn conform_each(make: fn(&mut Vec<f32>, &mut Rng) -> Vec<Case>, seed: u64, kinds: usize) {
     let Some(r) = shared() else { return };
     let mut words = Vec::new();
-    let cases = modifier_cases(&mut words, &mut Rng::new(31));
-    let kinds: std::collections::BTreeSet<&str> = cases.iter().map(|c| c.name.split(' ').next().unwrap()).collect();
-    assert_eq!(kinds.len(), ModifierKind::ALL.len());
+    let cases = make(&mut words, &mut Rng::new(seed));
+    let named: std::collections::BTreeSet<&str> = cases.iter().map(|c| c.name.split(' ').next().unwrap()).collect();
+    assert_eq!(named.len(), kinds);
     assert_conform(&cases, &run(&r, &words, &cases), false);
 }
 

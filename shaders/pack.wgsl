@@ -144,12 +144,14 @@ fn bvh_object(k: u32) -> u32 {
 }
 
 // The point p in the local frame of the transform at word t (or NO_TRANSFORM), and the
-// factor back to world distance.
+// factor back to world distance; where the transform starts a chain of steps of the
+// modifiers that move points (`shaders/domains.wgsl`), after them.
 fn to_local(p: vec3f, t: u32) -> vec4f {
     if (t == NO_TRANSFORM) {
         return vec4f(p, 1.0);
     }
-    let hp = vec4f(p, 1.0);
+    let scale = param(t + TRANSFORM_SCALE_WORD);
+    let hp = vec4f(moved_point(p, bitcast<u32>(scale.y)), 1.0);
     let q = vec3f(dot(param(t), hp), dot(param(t + 1u), hp), dot(param(t + 2u), hp));
-    return vec4f(q, param(t + TRANSFORM_SCALE_WORD).x);
+    return vec4f(q, scale.x);
 }

@@ -40,6 +40,10 @@ pub trait Real:
     fn sin(self) -> Self;
     /// Cosine.
     fn cos(self) -> Self;
+    /// The largest integer at most `self` (WGSL `floor`).
+    fn floor(self) -> Self;
+    /// The angle of `(x, self)` from the x axis, in `(-pi, pi]` (WGSL `atan2(self, x)`).
+    fn atan2(self, x: Self) -> Self;
     /// Base-2 exponential.
     fn exp2(self) -> Self;
     /// Base-2 logarithm.
@@ -106,6 +110,12 @@ macro_rules! impl_real {
             }
             fn cos(self) -> Self {
                 <$t>::cos(self)
+            }
+            fn floor(self) -> Self {
+                <$t>::floor(self)
+            }
+            fn atan2(self, x: Self) -> Self {
+                <$t>::atan2(self, x)
             }
             fn exp2(self) -> Self {
                 <$t>::exp2(self)

@@ -42,7 +42,7 @@ use glam::{DVec3, Quat, Vec3};
 use sdfmarch::Frame;
 use sdfmarch::compile::Tape;
 use sdfmarch::cpu::render;
-use sdfmarch::gpu::KernelKind;
+use sdfmarch::gpu::{KernelKey, KernelKind};
 use sdfmarch::scene::{
     Camera, Lighting, Material, MaterialId, Modifier, NodeId, Primitive, Projection, RenderSettings, Scene, Transform,
 };
@@ -66,7 +66,11 @@ impl Tracer {
                 let mut r = shared()?;
                 r.set_kernel(kind);
                 let frame = gpu_frame(&mut r, tape, camera, &lighting, settings);
-                assert_eq!(frame.stats.kernel.as_deref(), Some(kind.name()));
+                // A tape with cells gets the specialised kernel where a generated one is
+                // asked for (`KernelKey::for_tape`).
+                let generated = KernelKey::for_tape(tape, kind, 1).unwrap().is_generated();
+                let expected = if kind == KernelKind::Generated && !generated { KernelKind::Specialised } else { kind };
+                assert_eq!(frame.stats.kernel.as_deref(), Some(expected.name()));
                 frame
             }
         })
@@ -136,6 +140,8 @@ conformance!(
     settled_at_the_defaults,
     perspective_modifiers,
     orthographic_modifiers,
+    perspective_copies,
+    orthographic_copies,
 );
 
 /// A scene built twice: in the crate, and as analytic shapes with their material ids.
@@ -173,8 +179,14 @@ impl Case {
 
     /// A root of node `id`, whose material is `m` and whose analytic shape is `analytic`.
     fn add_root(&mut self, id: NodeId, analytic: Shape, m: MaterialId) {
+        self.add_copies(id, vec![analytic], m);
+    }
+
+    /// A root of node `id`, whose material is `m` and whose analytic shape is the union of
+    /// `copies`.
+    fn add_copies(&mut self, id: NodeId, copies: Vec<Shape>, m: MaterialId) {
         self.scene.add_root(id).unwrap();
-        self.shapes.push((analytic, m));
+        self.shapes.extend(copies.into_iter().map(|s| (s, m)));
     }
 
     fn plane(&mut self, n: Vec3, offset: f32) {
@@ -379,6 +391,64 @@ fn modified() -> Case {
     case
 }
 
+/// The copies' view, from above and in front, clear of grazing rays.
+fn copies_view(projection: Projection) -> Camera {
+    camera(Vec3::new(0.8, 3.0, 4.5), Vec3::new(0.0, -0.1, 0.0), Vec3::Y, projection)
+}
+
+/// The modifiers that move points, each copy an analytic shape: a repeat, 3 by 2 copies
+/// 0.9 apart, of a turned box placed across its cell's edge (so that the copy beside a
+/// point's own can be nearest), under a turned frame; a mirror in x and z of a sphere, in
+/// a frame moved and scaled by 0.8; and a polar repeat of five spheres, the first on x,
+/// the others turned from x towards z.
+fn copies() -> Case {
+    let mut case = Case::new();
+    let m = case.scene.add_material(Material::new(Vec3::new(0.9, 0.4, 0.1))).unwrap();
+    let (h, spacing) = (Vec3::new(0.2, 0.25, 0.15), Vec3::new(0.9, 1.0, 0.9));
+    let turn = Quat::from_rotation_y(0.4);
+    let at = Vec3::new(0.35, 0.0, 0.1);
+    let block = case.scene.add_primitive(Primitive::Box { half_extents: h }, m).unwrap();
+    case.scene.set_transform(block, Transform { translation: at, rotation: turn, scale: 1.0 }).unwrap();
+    let grid = case.scene.add_modifier(Modifier::Repeat { spacing, counts: [3, 1, 2] }, block).unwrap();
+    let (frame_turn, frame_at) = (Quat::from_rotation_y(-0.3), Vec3::new(0.2, -0.6, -0.4));
+    case.scene.set_transform(grid, Transform { translation: frame_at, rotation: frame_turn, scale: 1.0 }).unwrap();
+    let boxes = (0..3)
+        .flat_map(|i| (0..2).map(move |k| Vec3::new(i as f32 - 1.0, 0.0, k as f32 - 0.5) * spacing))
+        .map(|cell| Shape::Box {
+            c: (frame_at + frame_turn * (cell + at)).as_dvec3(),
+            q: (frame_turn * turn).as_dquat(),
+            h: h.as_dvec3(),
+        })
+        .collect();
+    case.add_copies(grid, boxes, m);
+    let m = case.scene.add_material(Material::new(Vec3::new(0.1, 0.8, 0.3))).unwrap();
+    let ball = case.scene.add_primitive(Primitive::Sphere { radius: 0.25 }, m).unwrap();
+    let c = Vec3::new(0.45, 0.3, 0.35);
+    case.scene.set_transform(ball, Transform::from_translation(c)).unwrap();
+    let mirrored = case.scene.add_modifier(Modifier::Mirror { axes: [true, false, true] }, ball).unwrap();
+    let (place, scale) = (Vec3::new(-1.5, 0.6, 0.3), 0.8);
+    case.scene.set_transform(mirrored, Transform { translation: place, rotation: Quat::IDENTITY, scale }).unwrap();
+    let balls = [(1.0, 1.0), (-1.0, 1.0), (1.0, -1.0), (-1.0, -1.0)].map(|(x, z)| Shape::Sphere {
+        c: (place + c * Vec3::new(x, 1.0, z) * scale).as_dvec3(),
+        r: 0.25 * scale as f64,
+    });
+    case.add_copies(mirrored, balls.to_vec(), m);
+    let m = case.scene.add_material(Material::new(Vec3::new(0.2, 0.3, 0.9))).unwrap();
+    let ball = case.scene.add_primitive(Primitive::Sphere { radius: 0.18 }, m).unwrap();
+    case.scene.set_transform(ball, Transform::from_translation(Vec3::new(0.55, 0.0, 0.0))).unwrap();
+    let ring = case.scene.add_modifier(Modifier::Polar { count: 5 }, ball).unwrap();
+    let centre = Vec3::new(1.6, 0.7, 0.6);
+    case.scene.set_transform(ring, Transform::from_translation(centre)).unwrap();
+    let ring_balls = (0..5)
+        .map(|k| {
+            let a = std::f64::consts::TAU * k as f64 / 5.0;
+            Shape::Sphere { c: centre.as_dvec3() + DVec3::new(a.cos(), 0.0, a.sin()) * 0.55, r: 0.18 }
+        })
+        .collect();
+    case.add_copies(ring, ring_balls, m);
+    case
+}
+
 fn plane_and_sphere() -> Case {
     let mut case = Case::new();
     case.plane(Vec3::new(0.0, 1.0, 0.1), 1.0);
@@ -439,6 +509,18 @@ fn perspective_modifiers(tracer: Tracer) {
 fn orthographic_modifiers(tracer: Tracer) {
     let cam = modifiers_view(Projection::Orthographic { height: 3.5 });
     check(tracer, &modified(), cam, 40, 40, 1e-5, 100.0, true);
+}
+
+/// Perspective, a repeat, a mirror and a polar repeat: analytic hits of every copy.
+fn perspective_copies(tracer: Tracer) {
+    let cam = copies_view(Projection::Perspective { fov_y_degrees: 50.0 });
+    check(tracer, &copies(), cam, 48, 40, 1e-4, 100.0, true);
+}
+
+/// Orthographic, the same copies.
+fn orthographic_copies(tracer: Tracer) {
+    let cam = copies_view(Projection::Orthographic { height: 3.2 });
+    check(tracer, &copies(), cam, 48, 40, 1e-5, 100.0, true);
 }
 
 /// `perspective_box` with each hit's contact as its depth (`RenderSettings::refine` off).

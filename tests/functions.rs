@@ -1,12 +1,13 @@
-//! Every WGSL distance function, blend kernel and modifier against its Rust twin in f64,
-//! one function at a time, so that a drift in a hand translation names the function rather than a
-//! differing image.
+//! Every WGSL distance function, blend kernel, modifier and point move against its Rust
+//! twin in f64, one function at a time, so that a drift in a hand translation names the
+//! function rather than a differing image.
 //!
 //! A small compute kernel, appended to the generic kernel's assembled source, calls the
 //! generated dispatch (`primitive_distance`, and so each `sd_<name>`; `blend`, and so each
-//! `blend_<name>`; `modify`, and so each `modify_<name>`) on a jittered grid of points,
-//! and writes what it returns. Each value is held to `cpu::primitive`, `cpu::blend` or
-//! `cpu::modifier` in f64 at the same f32 inputs.
+//! `blend_<name>`; `modify`, and so each `modify_<name>`; `unfold_step`, and so each
+//! `unfold_<name>`) on a jittered grid of points, and writes what it returns. Each value
+//! (each component of a moved point) is held to `cpu::primitive`, `cpu::blend`,
+//! `cpu::modifier` or `cpu::unfold` in f64 at the same f32 inputs.
 //!
 //! The bound is the f32 rounding of the same formula: the Rust reference run in f32 at
 //! the same inputs (`cpu::primitive::<f32>`) errs by `e32` against f64, and the GPU may err
@@ -19,14 +20,19 @@ use common::Rng;
 use common::gpu::shared;
 use common::scenes::primitive_cases;
 use sdfmarch::compile::{Opcode, primitive_params};
-use sdfmarch::cpu::{V3, blend, modifier, primitive, v3};
+use sdfmarch::cpu::{DomainOp, V3, blend, modifier, primitive, unfold, v3};
 use sdfmarch::gpu::{Kernel, KernelKey, Renderer};
 use sdfmarch::naga;
 use sdfmarch::scene::{BlendOp, ModifierKind, PrimitiveKind, SmoothKernel};
 use wgpu::util::DeviceExt;
 
+/// A case's op at or past this is a point move's code plus it.
+const DOMAIN_CASE: u32 = 256;
+
 /// The conformance kernel: case `i` evaluates one function at one point.
 const ENTRY: &str = "
+const DOMAIN_CASE: u32 = 256u;
+
 struct FunctionCase {
     op: u32,
     // A primitive's or a modifier's parameter word, or a smooth blend's kernel.
@@ -38,7 +44,7 @@ struct FunctionCase {
 }
 
 @group(1) @binding(0) var<storage, read> function_cases: array<FunctionCase>;
-@group(1) @binding(1) var<storage, read_write> function_values: array<vec2f>;
+@group(1) @binding(1) var<storage, read_write> function_values: array<vec4f>;
 
 @compute @workgroup_size(64)
 fn conformance(@builtin(global_invocation_id) id: vec3<u32>) {
@@ -48,19 +54,23 @@ fn conformance(@builtin(global_invocation_id) id: vec3<u32>) {
     }
     let c = function_cases[i];
     if (c.op < OP_UNION) {
-        function_values[i] = vec2f(primitive_distance(c.op, c.p.xyz, c.word), 0.0);
+        function_values[i] = vec4f(primitive_distance(c.op, c.p.xyz, c.word), 0.0, 0.0, 0.0);
+    } else if (c.op >= DOMAIN_CASE) {
+        function_values[i] = vec4f(unfold_step(c.op - DOMAIN_CASE, c.p.xyz, c.word), 0.0);
     } else if (c.op >= OP_MODIFIERS) {
-        function_values[i] = vec2f(modify(c.op, c.p.x, c.word), 0.0);
+        function_values[i] = vec4f(modify(c.op, c.p.x, c.word), 0.0, 0.0, 0.0);
     } else {
-        function_values[i] = blend(c.op, c.word, c.k, c.p.x, c.p.y);
+        function_values[i] = vec4f(blend(c.op, c.word, c.k, c.p.x, c.p.y), 0.0, 0.0);
     }
 }
 ";
 
-/// One evaluation: the function, its inputs, and its f64 reference value and weight.
+/// One evaluation: the function, its inputs, the lane of its output held to the
+/// reference (a moved point's component), and its f64 reference value and weight.
 struct Case {
     name: String,
     gpu: [u32; 8],
+    lane: usize,
     reference: [f64; 2],
     /// The f32 reference's error against f64, and the size of the inputs.
     e32: f64,
@@ -106,6 +116,7 @@ fn primitive_cases_at(words: &mut Vec<f32>, rng: &mut Rng) -> Vec<Case> {
                 out.push(Case {
                     name: format!("sd_{} {shape:?}", kind.name()),
                     gpu: bits,
+                    lane: 0,
                     reference: [d64, 0.0],
                     e32: (d32 - d64).abs(),
                     size,
@@ -132,7 +143,14 @@ fn blend_cases(rng: &mut Rng) -> Vec<Case> {
                         [code, sdfmarch::compile::kernel_code(kernel), k.to_bits(), 0, a.to_bits(), b.to_bits(), 0, 0];
                     let size = 1.0 + (a.abs() + b.abs() + k) as f64;
                     let name = format!("blend_{} {} k={k}", op.name(), kernel.name());
-                    out.push(Case { name, gpu: bits, reference: [d64, w64], e32: (d32 as f64 - d64).abs(), size });
+                    out.push(Case {
+                        name,
+                        gpu: bits,
+                        lane: 0,
+                        reference: [d64, w64],
+                        e32: (d32 as f64 - d64).abs(),
+                        size,
+                    });
                 }
             }
         }
@@ -144,7 +162,7 @@ fn blend_cases(rng: &mut Rng) -> Vec<Case> {
 /// inside to outside; each parameter is a word of its own in `words`.
 fn modifier_cases(words: &mut Vec<f32>, rng: &mut Rng) -> Vec<Case> {
     let mut out = Vec::new();
-    for &kind in ModifierKind::ALL {
+    for &kind in ModifierKind::ALL.iter().filter(|k| !k.moves_points()) {
         for c in [0.0f32, 0.02, 0.3, 1e3] {
             // The parameter's index among the tape's four-word parameter blocks.
             let word = (words.len() / 4) as u32;
@@ -156,7 +174,50 @@ fn modifier_cases(words: &mut Vec<f32>, rng: &mut Rng) -> Vec<Case> {
                 let bits = [Opcode::Modifier(kind).code(), word, 0, 0, d.to_bits(), 0, 0, 0];
                 let size = 1.0 + (d.abs() + c) as f64;
                 let name = format!("modify_{} c={c}", kind.name());
-                out.push(Case { name, gpu: bits, reference: [d64, 0.0], e32: (d32 as f64 - d64).abs(), size });
+                out.push(Case { name, gpu: bits, lane: 0, reference: [d64, 0.0], e32: (d32 as f64 - d64).abs(), size });
+            }
+        }
+    }
+    out
+}
+
+/// Every point move, with parameters of each kind of copy (a repeat's candidates
+/// towards and away from the point's side, at the grid's ends and past them; a polar
+/// repeat's of two and six copies), at every point of a grid through and past the
+/// copies; each component of the moved point is a case, and each parameter set words of
+/// its own in `words`.
+fn domain_cases(words: &mut Vec<f32>, rng: &mut Rng) -> Vec<Case> {
+    let sector = |n: f64| std::f64::consts::TAU / n;
+    let params: Vec<(DomainOp, Vec<f64>)> = vec![
+        (DomainOp::Reflect, vec![-1.0, 1.0, -1.0, 0.0]),
+        (DomainOp::Reflect, vec![1.0, -1.0, 1.0, 0.0]),
+        (DomainOp::Repeat, vec![0.7, 1.0, 1.3, 0.0, 1.0, 0.0, 2.0, 0.0, 0.0, 0.0, 0.0, 0.0]),
+        (DomainOp::Repeat, vec![0.7, 1.0, 1.3, 0.0, 1.0, 0.0, 2.0, 0.0, 1.0, 0.0, -1.0, 0.0]),
+        (DomainOp::Repeat, vec![0.45, 0.9, 1.0, 0.0, 0.5, 1.5, 0.0, 0.0, 2.0, -1.0, 0.0, 0.0]),
+        (DomainOp::Polar, vec![6.0, sector(6.0), 0.0, 0.0]),
+        (DomainOp::Polar, vec![6.0, sector(6.0), -1.0, 0.0]),
+        (DomainOp::Polar, vec![2.0, sector(2.0), 1.0, 0.0]),
+    ];
+    let mut out = Vec::new();
+    for (op, q) in params {
+        let word = (words.len() / 4) as u32;
+        words.extend(q.iter().map(|&x| x as f32));
+        for p in grid(9, 3.0, rng) {
+            let moved64 = unfold::<f64>(op, v(p), &q);
+            let moved32 = unfold::<f32>(op, v(p), &q);
+            let bits = [DOMAIN_CASE + op.code(), word, 0, 0, p[0].to_bits(), p[1].to_bits(), p[2].to_bits(), 0];
+            let size = 1.0 + v::<f64>(p).length() + q.iter().fold(0f64, |m, x| m.max(x.abs()));
+            let lanes64 = [moved64.x, moved64.y, moved64.z];
+            let lanes32 = [moved32.x, moved32.y, moved32.z];
+            for lane in 0..3 {
+                out.push(Case {
+                    name: format!("unfold_{} {q:?}", op.name()),
+                    gpu: bits,
+                    lane,
+                    reference: [lanes64[lane], 0.0],
+                    e32: (lanes32[lane] as f64 - lanes64[lane]).abs(),
+                    size,
+                });
             }
         }
     }
@@ -164,7 +225,7 @@ fn modifier_cases(words: &mut Vec<f32>, rng: &mut Rng) -> Vec<Case> {
 }
 
 /// Runs the conformance kernel over `cases`, with the parameter words `words`.
-fn run(r: &Renderer, words: &[f32], cases: &[Case]) -> Vec<[f32; 2]> {
+fn run(r: &Renderer, words: &[f32], cases: &[Case]) -> Vec<[f32; 4]> {
     let mut kernel = Kernel::assemble(KernelKey::generic(2, 1));
     kernel.source.push_str(ENTRY);
     let module = kernel.validate().expect("the conformance kernel validates");
@@ -198,7 +259,7 @@ fn run(r: &Renderer, words: &[f32], cases: &[Case]) -> Vec<[f32; 2]> {
     let tape = storage("tape", &tape, wgpu::BufferUsages::STORAGE);
     let inputs: Vec<u32> = cases.iter().flat_map(|c| c.gpu).collect();
     let inputs = storage("cases", bytemuck::cast_slice(&inputs), wgpu::BufferUsages::STORAGE);
-    let size = (cases.len() * 8) as u64;
+    let size = (cases.len() * 16) as u64;
     let outputs = device.create_buffer(&wgpu::BufferDescriptor {
         label: Some("values"),
         size,
@@ -245,16 +306,16 @@ fn run(r: &Renderer, words: &[f32], cases: &[Case]) -> Vec<[f32; 2]> {
 
 /// Asserts each GPU value against the f64 reference, within the bound of the module
 /// documentation; `weight` says whether the second lane (a blend's weight) counts too.
-fn assert_conform(cases: &[Case], values: &[[f32; 2]], weight: bool) {
+fn assert_conform(cases: &[Case], values: &[[f32; 4]], weight: bool) {
     for (c, got) in cases.iter().zip(values) {
         let allowed = 4.0 * c.e32 + 16.0 * f32::EPSILON as f64 * c.size;
-        let err = (got[0] as f64 - c.reference[0]).abs();
+        let err = (got[c.lane] as f64 - c.reference[0]).abs();
         assert!(
             err <= allowed,
             "{}: at {:?} the GPU gives {}, Rust in f64 {} (error {err:e}, allowed {allowed:e})",
             c.name,
             &c.gpu[4..7].iter().map(|b| f32::from_bits(*b)).collect::<Vec<_>>(),
-            got[0],
+            got[c.lane],
             c.reference[0]
         );
         if weight {
@@ -273,7 +334,13 @@ fn primitives_match_rust() {
 /// Every `modify_<name>` with parameters from none to large.
 #[test]
 fn modifiers_match_rust() {
-    conform_each(modifier_cases, 31, ModifierKind::ALL.len());
+    conform_each(modifier_cases, 31, ModifierKind::ALL.iter().filter(|k| !k.moves_points()).count());
+}
+
+/// Every `unfold_<name>`, each component of the point it moves.
+#[test]
+fn point_moves_match_rust() {
+    conform_each(domain_cases, 37, DomainOp::ALL.len());
 }
 
 /// The cases `make` writes (their parameter words into its first argument), from the

@@ -123,7 +123,8 @@ fn every_opcode_has_a_shader_case() {
 }
 
 /// The specialised kernel of a sphere-only scene holds no function of another primitive,
-/// of an unused blend or of any modifier, and fewer expressions than the generic kernel.
+/// of an unused blend, of any modifier or of any point move, and fewer expressions than
+/// the generic kernel.
 #[test]
 fn specialised_kernel_drops_unused_code() {
     let mut scene = Scene::new();
@@ -144,6 +145,10 @@ fn specialised_kernel_drops_unused_code() {
     // The dispatch `modify` stays, a switch of no case behind `HAS_MODIFIERS`, as false.
     let modifiers: Vec<_> = names.iter().filter(|n| n.starts_with("modify_")).collect();
     assert!(modifiers.is_empty(), "modifier functions in a kernel without modifiers: {modifiers:?}");
+    // And no walk along a chain of steps: `moved_point` returns the point.
+    let moves: Vec<_> = names.iter().filter(|n| n.starts_with("unfold_")).collect();
+    assert!(moves.is_empty(), "point moves in a kernel without modifiers that move points: {moves:?}");
+    assert!(has(&function_names(&generic), "unfold_chain"), "the generic kernel walks chains of steps");
     let generic_sd = function_names(&generic).iter().filter(|n| n.starts_with("sd_")).count();
     assert_eq!(generic_sd, PrimitiveKind::ALL.len());
     // Everything the generic kernel holds beyond the specialised one is at least the

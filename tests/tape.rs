@@ -12,7 +12,8 @@ use glam::{DQuat, DVec3, Quat, Vec3};
 use sdfmarch::compile::{Instr, Tape};
 use sdfmarch::cpu::{distance, sample};
 use sdfmarch::scene::{
-    Blend, BlendOp, Material, MaterialId, NodeId, Primitive, PrimitiveKind, Scene, SmoothKernel, Transform,
+    Blend, BlendOp, Material, MaterialId, Modifier, NodeId, NodeKind, Primitive, PrimitiveKind, Scene, SmoothKernel,
+    Transform,
 };
 use sdfmarch::{Error, SceneError};
 
@@ -162,28 +163,41 @@ fn order_follows_sethi_ullman_not_height() {
 /// Random DAG scenes (all ops, kernels, nested transforms, several roots): tape equals the naive recursion.
 #[test]
 fn random_scenes_match_naive_recursion() {
-    let instrs = matches_naive(2024, random_scene);
+    let (instrs, _) = matches_naive(2024, random_scene);
     let swapped = instrs.iter().filter(|i| matches!(i, Instr::Blend { swapped: true, .. })).count();
     assert!(swapped > 50, "the scenes must exercise reordered operands ({swapped})");
 }
 
-/// Random DAG scenes with modifiers (rounding and onions, nested and under transforms,
-/// inside every blend): the tape equals the naive recursion.
+/// Random DAG scenes with modifiers (rounding, onions, mirrors, repeats and polar
+/// repeats whose child often reaches past its cell, nested and under transforms, inside
+/// every blend): the tape, which evaluates a repeat's candidate copies only, equals the
+/// naive recursion, which evaluates every copy.
 #[test]
 fn random_modified_scenes_match_naive_recursion() {
-    let instrs = matches_naive(2027, random_modified_scene);
+    let (instrs, moving) = matches_naive(2027, random_modified_scene);
     let modifiers = instrs.iter().filter(|i| matches!(i, Instr::Modifier { .. })).count();
     assert!(modifiers > 300, "the scenes must exercise modifiers ({modifiers})");
+    assert!(moving.iter().all(|&n| n > 25), "the scenes must exercise every modifier that moves points ({moving:?})");
 }
 
 /// 300 scenes of `make` (a third of them with a plane), from the seed: each tape's
-/// distance against the naive recursion at 100 points; returns every tape's instructions.
-fn matches_naive(seed: u64, make: fn(&mut Rng, usize, usize, bool) -> Scene) -> Vec<Instr> {
+/// distance against the naive recursion at 100 points; returns every tape's
+/// instructions, and how many mirrors, repeats and polar repeats the scenes hold.
+fn matches_naive(seed: u64, make: fn(&mut Rng, usize, usize, bool) -> Scene) -> (Vec<Instr>, [usize; 3]) {
     let mut rng = Rng::new(seed);
     let mut instrs = Vec::new();
+    let mut moving = [0; 3];
     for s in 0..300 {
         let (leaves, inner) = (2 + rng.below(6), 1 + rng.below(10));
         let scene = make(&mut rng, leaves, inner, s % 3 == 0);
+        for n in scene.nodes() {
+            match n.kind {
+                NodeKind::Modifier { modifier: Modifier::Mirror { .. }, .. } => moving[0] += 1,
+                NodeKind::Modifier { modifier: Modifier::Repeat { .. }, .. } => moving[1] += 1,
+                NodeKind::Modifier { modifier: Modifier::Polar { .. }, .. } => moving[2] += 1,
+                _ => {}
+            }
+        }
         let tape = Tape::compile(&scene).unwrap();
         instrs.extend_from_slice(tape.instrs());
         for _ in 0..100 {
@@ -195,7 +209,7 @@ fn matches_naive(seed: u64, make: fn(&mut Rng, usize, usize, bool) -> Scene) -> 
             );
         }
     }
-    instrs
+    (instrs, moving)
 }
 
 /// Subtraction whose deeper subtrahend is evaluated first (swapped) is still `a` minus `b` (closed-form sphere and boxes).

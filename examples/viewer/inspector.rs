@@ -139,7 +139,8 @@ fn kind_ui<K: Copy + PartialEq, T: serde::Serialize + serde::de::DeserializeOwne
 }
 
 /// Drag values for every parameter of `value`, through its file form (each field a
-/// number, or three), which `id` names.
+/// number, a count or a flag, or three), which `id` names: a count drags in whole steps
+/// from 1, a flag is a checkbox.
 fn fields_ui<T: serde::Serialize + serde::de::DeserializeOwned + Copy>(ui: &mut egui::Ui, id: &str, value: &mut T) {
     let Ok(sdfmarch::serde_json::Value::Object(mut fields)) = sdfmarch::serde_json::to_value(*value) else { return };
     egui::Grid::new(id).num_columns(2).show(ui, |ui| {
@@ -148,11 +149,22 @@ fn fields_ui<T: serde::Serialize + serde::de::DeserializeOwned + Copy>(ui: &mut 
             let signed = matches!(name.as_str(), "offset" | "a" | "b" | "normal");
             let range = if signed { -1e4..=1e4 } else { 0.0..=1e4 };
             let drag = |ui: &mut egui::Ui, v: &mut sdfmarch::serde_json::Value| {
-                let mut x = v.as_f64().unwrap_or(0.0) as f32;
-                let widget =
-                    egui::DragValue::new(&mut x).speed(0.005).range(range.clone()).clamp_existing_to_range(false);
-                if ui.add(widget).labelled_by(label).changed() {
-                    *v = x.into();
+                if let Some(mut flag) = v.as_bool() {
+                    if ui.checkbox(&mut flag, "").labelled_by(label).changed() {
+                        *v = flag.into();
+                    }
+                } else if let Some(mut n) = v.as_u64() {
+                    let widget = egui::DragValue::new(&mut n).speed(0.05).range(1..=sdfmarch::scene::MAX_COPIES as u64);
+                    if ui.add(widget).labelled_by(label).changed() {
+                        *v = n.into();
+                    }
+                } else {
+                    let mut x = v.as_f64().unwrap_or(0.0) as f32;
+                    let widget =
+                        egui::DragValue::new(&mut x).speed(0.005).range(range.clone()).clamp_existing_to_range(false);
+                    if ui.add(widget).labelled_by(label).changed() {
+                        *v = x.into();
+                    }
                 }
             };
             ui.horizontal(|ui| match value {

@@ -97,10 +97,11 @@ fn keep(op: BlendOp, s: f64, a: Interval, b: Interval, ceil: f64, m: f64) -> (Ke
 /// lies above `ceil + c`. The onion's `|d| - c` lies above `ceil` where `|d|` lies above
 /// `ceil + c`, so where `d` does once that is not negative, and everywhere where it is:
 /// the child may then change anywhere (`-inf`). Each grows by `m`, the rounding margin.
+/// A modifier that moves points changes no value (and is no instruction).
 pub(super) fn modifier_ceil(kind: ModifierKind, c: f64, ceil: f64, m: f64) -> f64 {
     let lifted = ceil + c + m;
     match kind {
-        ModifierKind::Round => lifted,
+        ModifierKind::Round | ModifierKind::Mirror | ModifierKind::Repeat | ModifierKind::Polar => lifted,
         ModifierKind::Onion if lifted < 0.0 => f64::NEG_INFINITY,
         ModifierKind::Onion => lifted,
     }

@@ -7,10 +7,55 @@ use std::hash::BuildHasher;
 use glam::DVec3;
 use rustc_hash::FxHashMap;
 
+use super::domain::{DomainStage, candidates, op_of};
 use super::similarity::Similarity;
 use super::{Bvh, FeatureSet, Instr, InverseTransform, MIN_PRUNED_LEN, Object, Prune, Tape, primitive_params};
 use crate::scene::{Blend, BlendOp, Bounds, Modifier, NodeId, NodeKind, Primitive, Scene};
 use crate::{Result, SceneError};
+
+/// The frame a node is emitted in: a similarity from the space of the modifiers that
+/// move points above it (the world's where there are none), after their chain of steps.
+#[derive(Clone, Copy)]
+struct Frame {
+    sim: Similarity,
+    chain: Option<Chain>,
+}
+
+/// The steps of the modifiers that move points above a node, stored in
+/// [`Tape::domains`] from `first`.
+#[derive(Clone, Copy)]
+struct Chain {
+    first: u32,
+    len: u32,
+    /// The product of the steps' scales: world distance over distance in the space after
+    /// the last step.
+    scale: f64,
+    /// The world bounds of the outermost modifier, which hold every node below it.
+    bounds: Bounds,
+}
+
+impl Frame {
+    const WORLD: Frame = Frame { sim: Similarity::IDENTITY, chain: None };
+
+    /// The frame of a node of transform `t` below this one.
+    fn then_node(&self, id: NodeId, t: &crate::scene::Transform) -> Result<Frame> {
+        Ok(Frame { sim: self.sim.then_node(id, t)?, chain: self.chain })
+    }
+
+    /// Bounds in this frame, in the world: placed by the similarity, or the outermost
+    /// modifier's under a chain.
+    fn place(&self, b: &Bounds) -> Bounds {
+        match self.chain {
+            Some(c) if !b.is_empty() => c.bounds,
+            _ => self.sim.place(b),
+        }
+    }
+
+    /// World distance over distance in this frame.
+    fn scale(&self) -> f64 {
+        self.sim.scale * self.chain.map_or(1.0, |c| c.scale)
+    }
+}
 
 /// A node of the tree being emitted: a scene node, or the j-th link of the implicit
 /// union chain over the roots.
@@ -54,7 +99,7 @@ impl Tape {
         if e.flat.is_empty() {
             return Ok(e.tape);
         }
-        let mut work = vec![Work::Visit(Item::Roots(e.flat.len() - 1), Similarity::IDENTITY, None)];
+        let mut work = vec![Work::Visit(Item::Roots(e.flat.len() - 1), Frame::WORLD, None)];
         while let Some(w) = work.pop() {
             let (item, parent) = match w {
                 Work::Emit(instr, bounds, closes) => {
@@ -92,7 +137,7 @@ impl Tape {
 /// What is left to do, on the compile's work stack.
 enum Work {
     /// Visit a node; the index is set for a root's top node.
-    Visit(Item, Similarity, Option<usize>),
+    Visit(Item, Frame, Option<usize>),
     /// Emit a blend, whose node has these world bounds; with `true`, it closes the last
     /// prune still open.
     Emit(Instr, Bounds, bool),
@@ -109,7 +154,7 @@ struct Emitter<'a> {
     nodes: &'a [crate::scene::Node],
     node_bounds: Vec<Bounds>,
     /// The objects, each with the frame its unions place it in ([`flatten_unions`]).
-    flat: Vec<(NodeId, Similarity)>,
+    flat: Vec<(NodeId, Frame)>,
     /// Each node's Sethi-Ullman label and subtree size, and the labels of the chain over
     /// the roots, link by link.
     label: Vec<u32>,
@@ -132,7 +177,7 @@ struct Emitter<'a> {
 }
 
 impl<'a> Emitter<'a> {
-    fn new(scene: &'a Scene, node_bounds: Vec<Bounds>, flat: Vec<(NodeId, Similarity)>, shallow: bool) -> Self {
+    fn new(scene: &'a Scene, node_bounds: Vec<Bounds>, flat: Vec<(NodeId, Frame)>, shallow: bool) -> Self {
         let nodes = scene.nodes();
         // Sethi-Ullman labels and subtree sizes; children always precede parents in the arena.
         let mut label = vec![1u32; nodes.len()];
@@ -143,8 +188,10 @@ impl<'a> Emitter<'a> {
                     label[i] = join_labels(label[a.index()], label[b.index()]);
                     size[i] = size[a.index()].saturating_add(size[b.index()]).saturating_add(1);
                 }
-                NodeKind::Modifier { child, .. } => {
-                    label[i] = label[child.index()];
+                // A modifier that moves points unions its candidate copies.
+                NodeKind::Modifier { modifier, child } => {
+                    let copies = usize::from(modifier.kind().moves_points());
+                    label[i] = label[child.index()] + copies as u32;
                     size[i] = size[child.index()].saturating_add(1);
                 }
                 NodeKind::Primitive { .. } => {}
@@ -161,6 +208,7 @@ impl<'a> Emitter<'a> {
             instrs: Vec::with_capacity(nodes.len() + flat.len()),
             params: Vec::with_capacity(4 * (nodes.len() + flat.len())),
             transforms: Vec::new(),
+            domains: Vec::new(),
             materials: scene.materials().to_vec(),
             max_depth: 0,
             bounds: scene.roots_bounds(&node_bounds),
@@ -240,7 +288,7 @@ impl<'a> Emitter<'a> {
     }
 
     /// Visits `item` in the frame `parent`: emits a primitive, or pushes a blend's work.
-    fn visit(&mut self, item: Item, parent: Similarity, work: &mut Vec<Work>) -> Result<()> {
+    fn visit(&mut self, item: Item, parent: Frame, work: &mut Vec<Work>) -> Result<()> {
         let (blend, a, b, world, node) = match item {
             Item::Roots(0) => {
                 work.push(Work::Visit(Item::Node(self.flat[0].0), self.flat[0].1, Some(0)));
@@ -261,6 +309,10 @@ impl<'a> Emitter<'a> {
                         return Ok(());
                     }
                     NodeKind::Blend { blend, a, b } => (blend, Item::Node(a), Item::Node(b), world, Some(id)),
+                    NodeKind::Modifier { modifier, child } if modifier.kind().moves_points() => {
+                        let bounds = parent.place(&self.node_bounds[id.index()]);
+                        return self.visit_domain(id, modifier, child, world, bounds, work);
+                    }
                     NodeKind::Modifier { modifier, child } => {
                         let bounds = parent.place(&self.node_bounds[id.index()]);
                         return self.visit_modifier(id, modifier, child, world, bounds, work);
@@ -273,7 +325,7 @@ impl<'a> Emitter<'a> {
             self.tape.features.kernels.insert(blend.kernel);
         }
         let param = self.tape.params.len() as u32;
-        let k_world = blend.k as f64 * world.scale;
+        let k_world = blend.k as f64 * world.scale();
         if let (Some(id), true) = (node, k_world > crate::scene::MAX_K as f64) {
             let reason = format!(
                 "is {k_world:e} in world units under its ancestors' scales, above the {:e} that the f32 kernels allow",
@@ -291,8 +343,9 @@ impl<'a> Emitter<'a> {
         let (first, second) = if swapped { ((b, b_root), (a, None)) } else { ((a, None), (b, b_root)) };
         // Inside a root, a large second operand gets a bounding proxy; the chain over the
         // roots has object culling instead.
+        // Under a modifier that moves points, every node's bounds are the modifier's.
         let prune = match second {
-            (Item::Node(id), None) if self.size[id.index()] >= MIN_PRUNED_LEN => {
+            (Item::Node(id), None) if self.size[id.index()] >= MIN_PRUNED_LEN && world.chain.is_none() => {
                 Prune::for_blend(&blend, k_world, !swapped, world.place(&self.node_bounds[id.index()]))
             }
             _ => None,
@@ -300,7 +353,7 @@ impl<'a> Emitter<'a> {
         self.pending += 1 + usize::from(prune.is_some());
         let bounds = node.map_or(Bounds::UNBOUNDED, |id| parent.place(&self.node_bounds[id.index()]));
         work.push(Work::Emit(
-            Instr::Blend { op: blend.op, kernel: blend.kernel, param, swapped, node },
+            Instr::Blend { op: blend.op, kernel: blend.kernel, param, swapped, closes_copies: false, node },
             bounds,
             prune.is_some(),
         ));
@@ -321,15 +374,15 @@ impl<'a> Emitter<'a> {
         id: NodeId,
         modifier: Modifier,
         child: NodeId,
-        world: Similarity,
+        world: Frame,
         bounds: Bounds,
         work: &mut Vec<Work>,
     ) -> Result<()> {
-        let reach = modifier.reach() as f64 * world.scale;
+        let reach = modifier.reach() as f64 * world.scale();
         if reach > crate::scene::MAX_K as f64 {
             let field = match modifier {
-                Modifier::Round { .. } => "radius",
                 Modifier::Onion { .. } => "thickness",
+                _ => "radius",
             };
             let reason = format!(
                 "is {reach:e} in world units under its ancestors' scales, above the {:e} that the f32 kernels allow",
@@ -347,15 +400,76 @@ impl<'a> Emitter<'a> {
         Ok(())
     }
 
+    /// Pushes the work of modifier node `id`, which moves points, in the frame `world`
+    /// (its own), within world `bounds`: its child once for each candidate copy
+    /// (`compile::domain`), each in a chain of steps one longer, joined by hard unions.
+    fn visit_domain(
+        &mut self,
+        id: NodeId,
+        modifier: Modifier,
+        child: NodeId,
+        world: Frame,
+        bounds: Bounds,
+        work: &mut Vec<Work>,
+    ) -> Result<()> {
+        let copies = candidates(&modifier, self.node_bounds[child.index()])
+            .map_err(|(field, reason)| SceneError::InvalidNode { node: id, field: field.into(), reason })?;
+        let kind = modifier.kind();
+        // One copy (a polar repeat of one, a repeat of one along each axis) is the child.
+        let Some(op) = op_of(kind).filter(|_| copies.len() > 1) else {
+            work.push(Work::Visit(Item::Node(child), world, None));
+            return Ok(());
+        };
+        self.tape.features.modifiers.insert(kind);
+        let outer = world.chain.map_or(0..0, |c| c.first as usize..(c.first + c.len) as usize);
+        let mut frames = Vec::with_capacity(copies.len());
+        for params in copies {
+            let param = self.tape.params.len() as u32;
+            self.tape.params.extend(params);
+            let first = self.tape.domains.len() as u32;
+            self.tape.domains.extend_from_within(outer.clone());
+            if let Some(last) = self.tape.domains.last_mut().filter(|_| !outer.is_empty()) {
+                last.last = false;
+            }
+            self.tape.domains.push(DomainStage { to_frame: world.sim.inverse(), op, param, last: true });
+            let chain = Chain {
+                first,
+                len: outer.len() as u32 + 1,
+                scale: world.scale(),
+                bounds: world.chain.map_or(bounds, |c| c.bounds),
+            };
+            frames.push(Frame { sim: Similarity::IDENTITY, chain: Some(chain) });
+        }
+        let k = self.tape.params.len() as u32;
+        self.tape.params.extend([0.0; 4]);
+        let union = |closes_copies| Instr::Blend {
+            op: BlendOp::Union,
+            kernel: Default::default(),
+            param: k,
+            swapped: false,
+            closes_copies,
+            node: Some(id),
+        };
+        self.tape.features.blends.insert(BlendOp::Union);
+        for (i, &frame) in frames.iter().enumerate().skip(1).rev() {
+            self.pending += 1;
+            work.push(Work::Emit(union(i == frames.len() - 1 && world.chain.is_none()), bounds, false));
+            work.push(Work::Visit(Item::Node(child), frame, None));
+        }
+        work.push(Work::Visit(Item::Node(child), frames[0], None));
+        Ok(())
+    }
+
     /// Emits primitive node `id` in the frame `world`, within world `bounds`.
-    fn emit_primitive(&mut self, id: NodeId, shape: Primitive, material: usize, world: Similarity, bounds: Bounds) {
+    fn emit_primitive(&mut self, id: NodeId, shape: Primitive, material: usize, world: Frame, bounds: Bounds) {
         // A plane is unbounded, so it can pass near the camera while its frame's origin
-        // is far away: its frame is folded into a world plane here, in f64.
-        let plane = matches!(shape, Primitive::Plane { .. }) && !world.is_identity();
+        // is far away: its frame is folded into a world plane here, in f64, where no
+        // modifier moves its points.
+        let plane = matches!(shape, Primitive::Plane { .. }) && world.chain.is_none() && !world.sim.is_identity();
         let tape = &mut self.tape;
         let param = if plane {
             let q = primitive_params(&shape);
-            let (n, c) = world.inverse().world_plane(DVec3::new(q[0], q[1], q[2]), q[3]);
+            let (n, c) = world.sim.inverse().world_plane(DVec3::new(q[0], q[1], q[2]), q[3]);
             tape.params.extend([n.x, n.y, n.z, c]);
             tape.params.len() as u32 - 4
         } else {
@@ -365,7 +479,15 @@ impl<'a> Emitter<'a> {
                 at
             })
         };
-        let transform = (!plane && !world.is_identity()).then(|| self.transform_index(world.inverse()));
+        let transform = match world.chain {
+            Some(c) => {
+                let relative = world.sim.inverse();
+                let mut inv = InverseTransform::new(relative.matrix, relative.offset, world.scale());
+                inv.domain = Some(c.first);
+                Some(self.transform_index(inv))
+            }
+            None => (!plane && !world.sim.is_identity()).then(|| self.transform_index(world.sim.inverse())),
+        };
         let tape = &mut self.tape;
         tape.features.primitives.insert(shape.kind());
         self.materials.insert(material);
@@ -415,11 +537,11 @@ impl<'a> Emitter<'a> {
 /// materials. Empty nodes are left out. `n` objects take `2n - 1` instructions at least
 /// (one each, and the unions that join them), so more than a tape holds are refused as
 /// they come: unions of shared nodes would otherwise open into exponentially many.
-fn flatten_unions(scene: &Scene, node_bounds: &[Bounds], max_instructions: usize) -> Result<Vec<(NodeId, Similarity)>> {
+fn flatten_unions(scene: &Scene, node_bounds: &[Bounds], max_instructions: usize) -> Result<Vec<(NodeId, Frame)>> {
     let mut out = Vec::with_capacity(scene.roots().len());
-    let mut work: Vec<(NodeId, Similarity)> = Vec::new();
+    let mut work: Vec<(NodeId, Frame)> = Vec::new();
     for &root in scene.roots() {
-        work.push((root, Similarity::IDENTITY));
+        work.push((root, Frame::WORLD));
         while let Some((id, parent)) = work.pop() {
             if node_bounds[id.index()].is_empty() {
                 continue;
@@ -453,12 +575,13 @@ fn join_labels(a: u32, b: u32) -> u32 {
     if a == b { a + 1 } else { a.max(b) }
 }
 
-fn transform_key(t: &InverseTransform) -> [u64; 13] {
+fn transform_key(t: &InverseTransform) -> [u64; 14] {
     let m = t.matrix.to_cols_array();
-    let mut k = [0u64; 13];
+    let mut k = [0u64; 14];
     for (slot, v) in k.iter_mut().zip(m.iter().chain(t.offset.to_array().iter()).chain([t.scale].iter())) {
         *slot = v.to_bits();
     }
+    k[13] = t.domain.map_or(u64::MAX, u64::from);
     k
 }
 

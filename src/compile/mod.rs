@@ -6,6 +6,7 @@ mod beams;
 mod bvh;
 mod cell_tree;
 mod cells;
+mod domain;
 mod emit;
 mod opcode;
 mod pack;
@@ -22,6 +23,7 @@ mod walk;
 internal_use!(beams::{BLOCK_SIZE, Spans});
 pub(crate) use bvh::{Bvh, MAX_BVH_DEPTH};
 internal_use!(cells::{CELL_DEPTH, EXACT_LEAF_CODE});
+pub(crate) use domain::{DomainOp, op_of};
 internal_use!(opcode::{BLEND_BASE, MODIFIER_BASE, Opcode, PRUNE_CODE, kernel_code});
 pub(crate) use opcode::{CELL_SPLIT, NO_CELLS, NO_TRANSFORM, code_word, wgsl_constants};
 #[cfg(test)]

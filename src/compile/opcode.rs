@@ -51,7 +51,8 @@ pub const CELL_SPLIT: u32 = u32::MAX;
 impl Opcode {
     /// The numeric code: a primitive's position in [`PrimitiveKind::ALL`], [`BLEND_BASE`]
     /// plus a blend's position in [`BlendOp::ALL`], [`PRUNE_CODE`], or [`MODIFIER_BASE`]
-    /// plus a modifier's position in [`ModifierKind::ALL`].
+    /// plus a modifier's position in [`ModifierKind::ALL`] (those that move points come
+    /// last, and are no instruction).
     pub fn code(self) -> u32 {
         match self {
             Opcode::Primitive(k) => position(PrimitiveKind::ALL, k),
@@ -65,7 +66,7 @@ impl Opcode {
     pub fn all() -> impl Iterator<Item = Opcode> {
         let prims = PrimitiveKind::ALL.iter().map(|&k| Opcode::Primitive(k));
         let blends = BlendOp::ALL.iter().map(|&b| Opcode::Blend(b));
-        let modifiers = ModifierKind::ALL.iter().map(|&m| Opcode::Modifier(m));
+        let modifiers = ModifierKind::ALL.iter().filter(|m| !m.moves_points()).map(|&m| Opcode::Modifier(m));
         prims.chain(blends).chain([Opcode::Prune]).chain(modifiers)
     }
 
@@ -110,6 +111,9 @@ fn position<T: PartialEq>(all: &[T], x: T) -> u32 {
 /// the prune's lanes ([`PruneLane`](super::prune::PruneLane)).
 pub fn wgsl_constants() -> Vec<(String, u32)> {
     let mut out: Vec<(String, u32)> = Opcode::all().map(|op| (op.wgsl_name(), op.code())).collect();
+    for &op in crate::field::DomainOp::ALL {
+        out.push((format!("DOMAIN_{}", op.name().to_uppercase()), op.code()));
+    }
     for &k in SmoothKernel::ALL {
         out.push((format!("KERNEL_{}", k.name().to_uppercase()), kernel_code(k)));
     }
@@ -119,6 +123,7 @@ pub fn wgsl_constants() -> Vec<(String, u32)> {
         ("SWAPPED_BIT", SWAPPED_BIT),
         ("KERNEL_SHIFT", KERNEL_SHIFT),
         ("NO_TRANSFORM", NO_TRANSFORM),
+        ("NO_DOMAIN", super::pack::NO_DOMAIN),
         ("NO_CELLS", NO_CELLS),
         ("CELL_SPLIT", CELL_SPLIT),
         ("CELL_DEPTH", super::CELL_DEPTH),

@@ -10,7 +10,7 @@
 //! | 0..n | one [`GpuInstr`] per instruction |
 //! | `instr_count`.. | the cells' pruned instructions, one [`GpuInstr`] each |
 //! | `params_base`.. | parameters, four `f32` per word |
-//! | `transforms_base`.. | one [`GpuTransform`] (4 words) per transform |
+//! | `transforms_base`.. | one [`GpuTransform`] (4 words) per transform, then one per step of a modifier that moves points |
 //! | `materials_base`.. | one [`GpuMaterial`] (2 words) per material |
 //! | `objects_base`.. | one [`GpuObject`] (3 words) per object |
 //! | `cells_base`.. | one word per cell: a leaf's first and end instruction words, its bound as `f32`; or a split cell's first child's word and [`CELL_SPLIT`] |
@@ -131,15 +131,24 @@ pub struct GpuInstr {
     pub material: u32,
 }
 
-/// A world-to-local transform: `p_local = rows * vec4(p, 1)`, distance times `scale.x`.
+/// A world-to-local transform: `p_local = rows * vec4(p, 1)`, distance times `scale.x`;
+/// where lane 1 of `scale` holds a step's word as `u32` bits, not [`NO_DOMAIN`], the
+/// point first goes along that chain of steps. A step of a chain
+/// ([`DomainStage`](super::domain::DomainStage)) takes the same four words: its map into
+/// the modifier's frame, then in `scale` the op's code, its parameters' word and whether
+/// it is the last, as `u32` bits.
 #[repr(C)]
 #[derive(Clone, Copy, Debug, PartialEq, Pod, Zeroable)]
 pub struct GpuTransform {
     /// The three rows of the affine map.
     pub rows: [[f32; 4]; 3],
-    /// Scale in lane 0; the rest is padding.
+    /// Scale in lane 0, and the chain's first step's word in lane 1; for a step, its op,
+    /// parameters and last flag.
     pub scale: [f32; 4],
 }
+
+/// Lane 1 of a transform's scale word where no chain of steps comes first.
+pub const NO_DOMAIN: u32 = u32::MAX;
 
 /// A material.
 #[repr(C)]
@@ -171,7 +180,8 @@ impl PackedTape {
         let code_base = tape.instrs.len();
         let params_base = code_base + tape.cell_code.len();
         let transforms_base = params_base + tape.params.len() / 4;
-        let materials_base = transforms_base + words_of::<GpuTransform>() * tape.transforms.len();
+        let materials_base =
+            transforms_base + words_of::<GpuTransform>() * (tape.transforms.len() + tape.domains.len());
         let objects_base = materials_base + words_of::<GpuMaterial>() * tape.materials.len();
         let cells_base = objects_base + words_of::<GpuObject>() * tape.objects.len();
         let bvh = &tape.bvh;
@@ -243,10 +253,22 @@ impl PackedTape {
         for p in &tape.params {
             bytes.extend_from_slice(&(*p as f32).to_le_bytes());
         }
-        for t in &tape.transforms {
+        // The domains' steps follow the transforms, each a transform's four words.
+        let stage_word =
+            |d: u32| (transforms_base + words_of::<GpuTransform>() * (tape.transforms.len() + d as usize)) as u32;
+        let rows = |t: &super::InverseTransform| {
             let m = t.matrix;
             let row = |r: usize| [m.col(0)[r] as f32, m.col(1)[r] as f32, m.col(2)[r] as f32, t.offset[r] as f32];
-            let g = GpuTransform { rows: [row(0), row(1), row(2)], scale: [t.scale as f32, 0.0, 0.0, 0.0] };
+            [row(0), row(1), row(2)]
+        };
+        for t in &tape.transforms {
+            let domain = f32::from_bits(t.domain.map_or(NO_DOMAIN, stage_word));
+            let g = GpuTransform { rows: rows(t), scale: [t.scale as f32, domain, 0.0, 0.0] };
+            bytes.extend_from_slice(bytemuck::bytes_of(&g));
+        }
+        for d in &tape.domains {
+            let lanes = [d.op.code(), (params_base + d.param as usize / 4) as u32, u32::from(d.last), 0];
+            let g = GpuTransform { rows: rows(&d.to_frame), scale: lanes.map(f32::from_bits) };
             bytes.extend_from_slice(bytemuck::bytes_of(&g));
         }
         for m in &tape.materials {

@@ -26,9 +26,11 @@ impl Tape {
     /// f32 points near the camera are small numbers and keep their precision however far
     /// the scene is from the world origin.
     ///
-    /// The offsets are folded in f64 here: each transform's offset gains `matrix * origin`,
-    /// untransformed primitives get a shared translation, prune spheres move, and every
-    /// plane, a world plane since the compile, gets `dot(n, origin)` on its offset. Bounds,
+    /// The offsets are folded in f64 here: each transform's offset gains `matrix * origin`
+    /// (for a transform after modifiers that move points, the first step of its chain
+    /// does instead), untransformed primitives get a shared translation, prune spheres
+    /// move, and every plane, a world plane since the compile unless such a modifier is
+    /// above it, gets `dot(n, origin)` on its offset. Bounds,
     /// the instructions' too, move by `-origin`. The instruction stream, its opcodes and
     /// the stack depth are unchanged.
     pub(crate) fn rebased(&self, origin: DVec3) -> Tape {
@@ -36,15 +38,23 @@ impl Tape {
         if origin == DVec3::ZERO {
             return tape;
         }
-        for t in &mut tape.transforms {
+        for t in tape.transforms.iter_mut().filter(|t| t.domain.is_none()) {
             t.offset += t.matrix * origin;
+        }
+        // Each chain is stored whole, its first step after another's last.
+        let mut first = true;
+        for stage in &mut tape.domains {
+            if first {
+                stage.to_frame.offset += stage.to_frame.matrix * origin;
+            }
+            first = stage.last;
         }
         let mut shift = None;
         for ins in &mut tape.instrs {
             match ins {
-                Instr::Primitive { kind: PrimitiveKind::Plane, param, transform, .. } => {
-                    // The compile folds every plane's frame into a world plane.
-                    debug_assert!(transform.is_none());
+                Instr::Primitive { kind: PrimitiveKind::Plane, param, transform: None, .. } => {
+                    // The compile folds the frame of every plane without a transform into
+                    // a world plane.
                     let q = &self.params[*param as usize..];
                     let (n, c) = (DVec3::new(q[0], q[1], q[2]), q[3]);
                     *param = tape.params.len() as u32;

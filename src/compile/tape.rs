@@ -7,6 +7,8 @@ use glam::{DMat3, DVec3};
 
 use super::Opcode;
 use super::bvh::Bvh;
+use super::domain::DomainStage;
+use crate::real::{Real, V3, v3};
 use crate::scene::{BlendOp, Bounds, Material, ModifierKind, NodeId, PrimitiveKind, SmoothKernel};
 
 /// One tape instruction.
@@ -38,6 +40,13 @@ pub enum Instr {
         /// Whether operand `b` was evaluated first, so that `a` is on top of the stack.
         /// Keeps non-commutative operations correct under reordering.
         swapped: bool,
+        /// Whether it is the last union of the candidate copies of a modifier with no
+        /// other modifier that moves points above it (`compile::domain`): its value, the
+        /// minimum over every copy, is as exact as the child's, where each candidate's
+        /// alone is not even continuous (the copy it stands for changes from cell to cell
+        /// of the copies), nor is a nested modifier's minimum (it lies inside one
+        /// candidate of the outer one).
+        closes_copies: bool,
         /// The scene node it came from; `None` for the implicit union of the roots.
         node: Option<NodeId>,
     },
@@ -95,12 +104,34 @@ pub struct InverseTransform {
     /// point and its distance the world one: the CPU path then skips the product. Derived
     /// from the other fields by [`InverseTransform::new`], the one way to make one.
     pub(crate) translation_only: bool,
+    /// The first of the [`DomainStage`]s that move a world point before `matrix` and
+    /// `offset` apply, where the primitive lies under modifiers that move points; `None`
+    /// where the product applies to the world point itself.
+    pub(crate) domain: Option<u32>,
 }
 
 impl InverseTransform {
     /// The transform `p_local = matrix * p + offset` of world scale `scale`.
     pub fn new(matrix: DMat3, offset: DVec3, scale: f64) -> Self {
-        InverseTransform { matrix, offset, scale, translation_only: matrix == DMat3::IDENTITY && scale == 1.0 }
+        InverseTransform {
+            matrix,
+            offset,
+            scale,
+            translation_only: matrix == DMat3::IDENTITY && scale == 1.0,
+            domain: None,
+        }
+    }
+
+    /// The affine part alone, `matrix * p + offset`, in precision `T`.
+    #[inline(always)]
+    pub(crate) fn apply<T: Real>(&self, p: V3<T>) -> V3<T> {
+        let o = v3(T::of(self.offset.x), T::of(self.offset.y), T::of(self.offset.z));
+        if self.translation_only {
+            return p + o;
+        }
+        let m = self.matrix;
+        let row = |r: usize| v3(T::of(m.col(0)[r]), T::of(m.col(1)[r]), T::of(m.col(2)[r]));
+        v3(row(0).dot(p), row(1).dot(p), row(2).dot(p)) + o
     }
 
     /// The world plane `dot(n', p) + c'` of the local plane `dot(n, q) + c` in this frame:
@@ -220,6 +251,9 @@ pub struct Tape {
     pub(crate) params: Vec<f64>,
     /// World-to-local transforms of the primitives, deduplicated.
     pub(crate) transforms: Vec<InverseTransform>,
+    /// The steps of the modifiers that move points, chains that transforms start
+    /// ([`InverseTransform::domain`]).
+    pub(crate) domains: Vec<DomainStage>,
     /// Materials, indexed by a primitive's `material`.
     pub(crate) materials: Vec<Material>,
     /// The deepest the evaluation stack gets.

@@ -79,9 +79,14 @@ impl Tape {
                     continue;
                 }
                 Task::Join { pos, a, b } => {
-                    let Instr::Blend { op, kernel, param, .. } = self.instrs[code[pos] as usize] else { continue };
+                    let Instr::Blend { op, kernel, param, closes_copies, .. } = self.instrs[code[pos] as usize] else {
+                        continue;
+                    };
                     s.value[pos] = blend(op, kernel, self.params[param as usize], s.value[a], s.value[b]).0;
-                    s.exact[pos] = s.exact[a] && s.exact[b];
+                    s.exact[pos] = match closes_copies {
+                        true => self.exact_kinds(code, s.start[pos] as usize..pos),
+                        false => s.exact[a] && s.exact[b],
+                    };
                     continue;
                 }
                 Task::Modify { pos } => {
@@ -139,13 +144,16 @@ impl Tape {
             match self.instrs[code[pos] as usize] {
                 Instr::Primitive { kind, param, transform, .. } => {
                     s.value[pos] = self.primitive_value(kind, param, transform, c);
-                    s.exact[pos] = kind.is_exact();
+                    s.exact[pos] = kind.is_exact() && !self.moved(transform);
                 }
-                Instr::Blend { op, kernel, param, swapped, .. } => {
+                Instr::Blend { op, kernel, param, swapped, closes_copies, .. } => {
                     let (second, first) = (pos - 1, s.start[pos - 1] as usize - 1);
                     let (a, b) = if swapped { (second, first) } else { (first, second) };
                     s.value[pos] = blend(op, kernel, self.params[param as usize], s.value[a], s.value[b]).0;
-                    s.exact[pos] = s.exact[a] && s.exact[b];
+                    s.exact[pos] = match closes_copies {
+                        true => self.exact_kinds(code, s.start[pos] as usize..pos),
+                        false => s.exact[a] && s.exact[b],
+                    };
                 }
                 Instr::Modifier { kind, param, .. } => {
                     s.value[pos] = modifier(kind, s.value[pos - 1], &self.params[param as usize..]);
@@ -185,20 +193,28 @@ impl Tape {
         (stack.last().copied().unwrap_or(f64::INFINITY), ran)
     }
 
+    /// Whether a primitive of this transform lies under a modifier that moves points: its
+    /// value alone is then one candidate copy's, which jumps where the candidate does.
+    fn moved(&self, transform: Option<u32>) -> bool {
+        transform.is_some_and(|t| self.transforms[t as usize].domain.is_some())
+    }
+
+    /// Whether every primitive at positions `run` of `code` is of an exact kind: the
+    /// minimum over a modifier's copies is then 1-Lipschitz, as its child is.
+    fn exact_kinds(&self, code: &[u32], run: std::ops::Range<usize>) -> bool {
+        code[run].iter().all(|&i| !matches!(self.instrs[i as usize], Instr::Primitive { kind, .. } if !kind.is_exact()))
+    }
+
     /// The value at `p` of a primitive instruction's parts, in `f64`.
     fn primitive_value(&self, kind: PrimitiveKind, param: u32, transform: Option<u32>, p: DVec3) -> f64 {
         let q = &self.params[param as usize..];
+        let p = v3(p.x, p.y, p.z);
         match transform {
-            None => primitive(kind, v3(p.x, p.y, p.z), q),
+            None => primitive(kind, p, q),
             Some(t) => {
                 let t = &self.transforms[t as usize];
-                // The identity's product is `p` itself (for finite `p`), and the scale 1.
-                if t.translation_only {
-                    let l = p + t.offset;
-                    return primitive(kind, v3(l.x, l.y, l.z), q);
-                }
-                let l = t.matrix * p + t.offset;
-                primitive(kind, v3(l.x, l.y, l.z), q) * t.scale
+                let p = t.domain.map_or(p, |d| self.unfold(d, p));
+                primitive(kind, t.apply(p), q) * t.scale
             }
         }
     }

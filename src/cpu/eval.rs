@@ -158,18 +158,8 @@ pub(super) fn primitive_at<T: Real>(
         None => primitive(kind, p, q),
         Some(t) => {
             let t = &tape.transforms[t as usize];
-            if t.translation_only {
-                let local = v3(p.x + T::of(t.offset.x), p.y + T::of(t.offset.y), p.z + T::of(t.offset.z));
-                return primitive(kind, local, q);
-            }
-            let m = t.matrix;
-            let row = |r: usize| v3(T::of(m.col(0)[r]), T::of(m.col(1)[r]), T::of(m.col(2)[r]));
-            let local = v3(
-                row(0).dot(p) + T::of(t.offset.x),
-                row(1).dot(p) + T::of(t.offset.y),
-                row(2).dot(p) + T::of(t.offset.z),
-            );
-            primitive(kind, local, q) * T::of(t.scale)
+            let p = t.domain.map_or(p, |d| tape.unfold(d, p));
+            primitive(kind, t.apply(p), q) * T::of(t.scale)
         }
     }
 }

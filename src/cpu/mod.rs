@@ -15,7 +15,7 @@ mod shade;
 mod value;
 
 internal_use!(crate::field::primitive);
-internal_use!(crate::field::{blend, modifier, smooth_min});
+internal_use!(crate::field::{DomainOp, blend, modifier, smooth_min, unfold});
 pub use crate::real::{Real, V3, v3};
 internal_use!(crate::real::{V2, v2});
 pub use eval::{distance, sample};

@@ -6,12 +6,13 @@ use crate::real::Real;
 use crate::scene::ModifierKind;
 
 /// The value of the modifier of kind `kind` over its child's value `d`, whose packed
-/// parameter (the world-space radius or thickness) is `q[0]`.
+/// parameter (the world-space radius or thickness) is `q[0]`. Those that move points
+/// leave the value as it is (their parameter is 0): they are no tape instruction.
 #[inline(always)]
 pub fn modifier<T: Real>(kind: ModifierKind, d: T, q: &[f64]) -> T {
     let c = T::of(q[0]);
     match kind {
-        ModifierKind::Round => d - c,
+        ModifierKind::Round | ModifierKind::Mirror | ModifierKind::Repeat | ModifierKind::Polar => d - c,
         ModifierKind::Onion => d.abs() - c,
     }
 }

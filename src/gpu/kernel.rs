@@ -3,7 +3,7 @@
 
 use super::generate::{GENERATED_MAX_INSTRUCTIONS, structure_hash};
 use crate::Result;
-use crate::compile::{BLEND_BASE, FeatureSet, MODIFIER_BASE, Opcode, Tape};
+use crate::compile::{BLEND_BASE, DomainOp, FeatureSet, MODIFIER_BASE, Opcode, Tape, op_of};
 use crate::scene::{BlendOp, ModifierKind, PrimitiveKind};
 
 /// Which kernel to build for a scene.
@@ -78,6 +78,9 @@ pub struct KernelKey {
     pub blends: u32,
     /// Bit `k` set: modifier opcode [`MODIFIER_BASE`]` + k` is compiled in.
     pub modifiers: u32,
+    /// Bit `k` set: the `k`-th point move of the modifiers that move points (mirror,
+    /// repeat, polar repeat: `DOMAIN_REFLECT` and on in the kernel) is compiled in.
+    pub domains: u32,
     /// Whether prune instructions are compiled in.
     pub prunes: bool,
     /// Whether the material evaluation is compiled in; without it, every hit has the
@@ -130,13 +133,14 @@ impl KernelKey {
     pub fn generic(stack_size: u32, unroll: u32) -> KernelKey {
         let primitives = mask(PrimitiveKind::ALL.iter().map(|&k| Opcode::Primitive(k)));
         let blends = mask(BlendOp::ALL.iter().map(|&b| Opcode::Blend(b)));
-        let modifiers = mask(ModifierKind::ALL.iter().map(|&m| Opcode::Modifier(m)));
+        let modifiers = mask(ModifierKind::ALL.iter().filter(|m| !m.moves_points()).map(|&m| Opcode::Modifier(m)));
         KernelKey {
             stack_size,
             unroll,
             primitives,
             blends,
             modifiers,
+            domains: domain_mask(ModifierKind::ALL),
             prunes: true,
             materials: true,
             shading: true,
@@ -152,13 +156,15 @@ impl KernelKey {
     pub fn specialised(features: &FeatureSet, stack_size: u32, unroll: u32) -> KernelKey {
         let primitives = mask(features.primitives.iter().map(|&k| Opcode::Primitive(k)));
         let blends = mask(features.blends.iter().map(|&b| Opcode::Blend(b)));
-        let modifiers = mask(features.modifiers.iter().map(|&m| Opcode::Modifier(m)));
+        let modifiers = mask(features.modifiers.iter().filter(|m| !m.moves_points()).map(|&m| Opcode::Modifier(m)));
+        let kinds: Vec<ModifierKind> = features.modifiers.iter().copied().collect();
         KernelKey {
             stack_size,
             unroll,
             primitives,
             blends,
             modifiers,
+            domains: domain_mask(&kinds),
             prunes: features.prunes,
             materials: features.materials_differ,
             shading: true,
@@ -170,6 +176,11 @@ impl KernelKey {
         }
     }
 
+    /// The point moves compiled in.
+    pub(crate) fn domain_ops(&self) -> impl Iterator<Item = DomainOp> + '_ {
+        DomainOp::ALL.iter().copied().filter(|&op| self.domains & 1 << op.code() != 0)
+    }
+
     /// The primitive, blend and modifier opcodes compiled in.
     pub(crate) fn opcodes(&self) -> impl Iterator<Item = Opcode> + '_ {
         Opcode::all().filter(|&op| match op {
@@ -179,6 +190,11 @@ impl KernelKey {
             Opcode::Prune => false,
         })
     }
+}
+
+/// The bits of the point moves of `kinds` in [`KernelKey::domains`].
+fn domain_mask(kinds: &[ModifierKind]) -> u32 {
+    kinds.iter().filter_map(|&k| op_of(k)).fold(0, |m, op| m | 1 << op.code())
 }
 
 /// The bit of a primitive, blend or modifier opcode in [`KernelKey::primitives`],

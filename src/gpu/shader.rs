@@ -25,6 +25,7 @@ const SOURCES: &[(&str, &str)] = &[
     wgsl!("shaders/primitives.wgsl"),
     wgsl!("shaders/blends.wgsl"),
     wgsl!("shaders/modifiers.wgsl"),
+    wgsl!("shaders/domains.wgsl"),
     wgsl!("shaders/value.wgsl"),
     wgsl!("shaders/objects.wgsl"),
     wgsl!("shaders/step.wgsl"),
@@ -109,6 +110,16 @@ fn prelude(key: KernelKey) -> String {
         LATTICE as f32, LATTICE_RANGE as f32, F32_RESOLUTION as f32
     );
     let (mut prims, mut blends, mut modifiers) = (String::new(), String::new(), String::new());
+    // A kernel without point moves calls no chain's walk, so that it drops it.
+    let moved = match key.domains {
+        0 => "    return p;\n",
+        _ => "    if (chain == NO_DOMAIN) {\n        return p;\n    }\n    return unfold_chain(p, chain);\n",
+    };
+    let mut domains = String::new();
+    for op in key.domain_ops() {
+        let name = op.name();
+        domains += &format!("        case DOMAIN_{}: {{ return unfold_{name}(p, w); }}\n", name.to_uppercase());
+    }
     for op in key.opcodes() {
         let (case, arms) = match op {
             Opcode::Primitive(_) => (format!("sd_{}(p, w)", op.name()), &mut prims),
@@ -120,7 +131,9 @@ fn prelude(key: KernelKey) -> String {
     out += &format!(
         "fn primitive_distance(op: u32, p: vec3f, w: u32) -> f32 {{\n    switch op {{\n{prims}        default: {{ return 0.0; }}\n    }}\n}}\n\n\
          fn blend(op: u32, kernel: u32, k: f32, a: f32, b: f32) -> vec2f {{\n    switch op {{\n{blends}        default: {{ return vec2f(min(a, b), 1.0); }}\n    }}\n}}\n\n\
-         fn modify(op: u32, d: f32, w: u32) -> f32 {{\n    switch op {{\n{modifiers}        default: {{ return d; }}\n    }}\n}}\n"
+         fn modify(op: u32, d: f32, w: u32) -> f32 {{\n    switch op {{\n{modifiers}        default: {{ return d; }}\n    }}\n}}\n\n\
+         fn unfold_step(op: u32, p: vec3f, w: u32) -> vec3f {{\n    switch op {{\n{domains}        default: {{ return p; }}\n    }}\n}}\n\n\
+         fn moved_point(p: vec3f, chain: u32) -> vec3f {{\n{moved}}}\n"
     );
     out
 }

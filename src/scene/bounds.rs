@@ -4,7 +4,7 @@ use rustc_hash::FxHashMap;
 
 use glam::DVec3;
 
-use super::{BlendOp, NodeKind, Scene, SmoothKernel, Transform};
+use super::{BlendOp, Modifier, NodeKind, Scene, SmoothKernel, Transform};
 
 /// A sphere that contains a shape. An infinite radius means "unbounded".
 ///
@@ -128,6 +128,29 @@ fn smooth_union_sag(kernel: SmoothKernel, k: f64, sag_a: f64, sag_b: f64) -> f64
     }
 }
 
+/// A sphere about every copy that `modifier` makes of a child within `b`, in the
+/// modifier's frame: the mirror images of its centre lie within its distance from the
+/// mirrors, a repeat's copies within the grid's half-diagonal of it, and a polar repeat's
+/// within its distance from the axis.
+fn copies_bounds(modifier: &Modifier, b: Bounds) -> Bounds {
+    if b.is_empty() || b.is_infinite() {
+        return b;
+    }
+    let (center, spread) = match *modifier {
+        Modifier::Round { .. } | Modifier::Onion { .. } => return b,
+        Modifier::Mirror { axes } => {
+            let kept = DVec3::from_array(axes.map(|a| if a { 0.0 } else { 1.0 }));
+            (b.center * kept, (b.center - b.center * kept).length())
+        }
+        Modifier::Repeat { spacing, counts } => {
+            let half = DVec3::from_array(counts.map(|n| (n as f64 - 1.0) / 2.0));
+            (b.center, (spacing.as_dvec3() * half).length())
+        }
+        Modifier::Polar { .. } => (DVec3::new(0.0, b.center.y, 0.0), b.center.x.hypot(b.center.z)),
+    };
+    Bounds { center, radius: b.radius + spread, stretch: b.stretch }
+}
+
 impl Scene {
     /// The bounding sphere of every node in its parent's frame (after its own transform),
     /// indexed like [`Scene::nodes`]. Conservative: the node's surface lies inside, and its
@@ -149,9 +172,11 @@ impl Scene {
                 }
                 // The child's field less at most the modifier's reach (`|d| - t` is at least
                 // `d - t`): its core, sagging that much more.
+                // A modifier that moves points is the minimum over copies of the child:
+                // each copy's core, within one sphere about them all.
                 NodeKind::Modifier { modifier, child } => {
                     let c = sagging[child.index()];
-                    Sagging { core: c.core, sag: c.sag + modifier.reach() as f64 }
+                    Sagging { core: copies_bounds(&modifier, c.core), sag: c.sag + modifier.reach() as f64 }
                 }
                 NodeKind::Blend { blend, a, b } => {
                     let (sa, sb) = (sagging[a.index()], sagging[b.index()]);

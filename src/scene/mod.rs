@@ -27,7 +27,7 @@ pub(crate) use check::{AXES, check_each, check_finite, check_non_negative, check
 #[cfg(feature = "json")]
 pub use file::SceneFile;
 pub use material::Material;
-pub use modifier::{Modifier, ModifierKind};
+pub use modifier::{MAX_COPIES, MAX_SPACING, Modifier, ModifierKind};
 pub use node::{MaterialId, Node, NodeId, NodeKind};
 pub use primitive::{Primitive, PrimitiveKind};
 pub use region::Region;

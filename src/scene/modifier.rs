@@ -1,13 +1,17 @@
 //! Modifiers: unary nodes that reshape the field of the node below them, after Inigo
-//! Quilez's catalogue.
+//! Quilez's catalogue: some change its value (round, onion), the others the point it is
+//! evaluated at (mirror, repeat, polar repeat).
 
+use glam::Vec3;
 use serde::{Deserialize, Serialize};
 
-use super::{FieldError, MAX_K, check_non_negative};
+use super::{AXES, FieldError, MAX_K, check_each, check_non_negative};
 
 /// The modifiers' one list, as `primitives!` is the primitives': each entry is a variant
 /// of [`Modifier`] with its fields and its scene-file name; the enum, [`ModifierKind`]
-/// (whose order is the opcodes') and the names are generated from it.
+/// (whose order is the opcodes') and the names are generated from it. Those that change
+/// the field's value come first: each is a tape instruction of its own. The others move
+/// the point ([`ModifierKind::moves_points`]) and are no instruction.
 macro_rules! modifiers {
     ($(
         $(#[$doc:meta])*
@@ -18,6 +22,28 @@ macro_rules! modifiers {
         /// A modifier of the field `d` of the node below it (its child), in the
         /// modifier's own frame. Each keeps the field 1-Lipschitz, so an exact child
         /// stays a distance bound (and exact where each variant says).
+        ///
+        /// ```
+        /// use sdfmarch::compile::Tape;
+        /// use sdfmarch::cpu::distance;
+        /// use sdfmarch::glam::{DVec3, Vec3};
+        /// use sdfmarch::scene::{Material, Modifier, Primitive, Scene, Transform};
+        ///
+        /// # fn main() -> sdfmarch::Result<()> {
+        /// let mut scene = Scene::new();
+        /// let m = scene.add_material(Material::new(Vec3::ONE))?;
+        /// let ball = scene.add_primitive(Primitive::Sphere { radius: 0.25 }, m)?;
+        /// // Three balls along x, one unit apart, and the row mirrored in z.
+        /// let row = scene.add_modifier(Modifier::Repeat { spacing: Vec3::ONE, counts: [3, 1, 1] }, ball)?;
+        /// scene.set_transform(ball, Transform::from_translation(Vec3::new(0.0, 0.0, 1.0)))?;
+        /// let rows = scene.add_modifier(Modifier::Mirror { axes: [false, false, true] }, row)?;
+        /// scene.add_root(rows)?;
+        /// let tape = Tape::compile(&scene)?;
+        /// // Beside the last ball of the row behind.
+        /// assert!((distance(&tape, DVec3::new(1.0, 0.0, -2.0)) - 0.75).abs() < 1e-12);
+        /// # Ok(())
+        /// # }
+        /// ```
         #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
         #[serde(tag = "type", deny_unknown_fields)]
         #[non_exhaustive]
@@ -72,16 +98,59 @@ modifiers! {
         /// Half the shell's thickness, in the modifier's frame.
         thickness: f32,
     },
+    /// The child and its mirror images in the planes through the frame's origin normal
+    /// to each axis set: up to eight copies. Exact where the child is: the distance to
+    /// the nearest copy (the union of the copies, not a fold that cuts the child at the
+    /// planes).
+    Mirror "mirror" {
+        /// The axes mirrored, x, y and z; at least one.
+        axes: [bool; 3],
+    },
+    /// Copies of the child on a grid centred on the frame's origin: `counts` along each
+    /// axis, `spacing` apart. Exact where the child is: at each point the copies that can
+    /// be nearest are evaluated, two along each repeated axis where the child fits its
+    /// cell, more where it reaches past it (`docs/architecture.md`, Domain modifiers).
+    Repeat "repeat" {
+        /// The distance between neighbouring copies along each axis, in the frame's units;
+        /// positive where that axis repeats.
+        spacing: Vec3,
+        /// How many copies along each axis, at least 1 (1: that axis does not repeat).
+        counts: [u32; 3],
+    },
+    /// `count` copies of the child about the frame's y axis, the first where the child
+    /// is and the others turned by multiples of `360 / count` degrees. Exact where the
+    /// child is, as `repeat` is.
+    Polar "polar" {
+        /// How many copies, at least 1.
+        count: u32,
+    },
 }
+
+/// The most copies of a repeat along one axis, and of a polar repeat: indices stay exact
+/// in `f32`, and a grid's corner (spacing times half the count) stays finite.
+pub const MAX_COPIES: u32 = 1 << 16;
+
+/// The largest spacing of a repeat, so that its grid's extent stays finite in `f32`.
+pub const MAX_SPACING: f32 = 1e30;
 
 impl Modifier {
     /// Checks every parameter, naming the first bad field: each is at least 0 and at most
     /// a blend's largest `k`, where `d - c` stays finite in `f32` for any value the
     /// kernels make.
+    ///
+    /// A mirror names at least one axis; a repeat's counts are 1 to [`MAX_COPIES`] and its
+    /// spacing is at most [`MAX_SPACING`], positive along each axis it repeats; a polar
+    /// repeat's count is 1 to [`MAX_COPIES`].
     pub fn validate(&self) -> Result<(), FieldError> {
         let (field, c) = match *self {
             Modifier::Round { radius } => ("radius", radius),
             Modifier::Onion { thickness } => ("thickness", thickness),
+            Modifier::Mirror { axes } if !axes.contains(&true) => {
+                return Err(FieldError::new("axes", "must set at least one axis"));
+            }
+            Modifier::Mirror { .. } => return Ok(()),
+            Modifier::Repeat { spacing, counts } => return check_repeat(spacing, counts),
+            Modifier::Polar { count } => return check_count("count", count),
         };
         check_non_negative(field, c)?;
         if c > MAX_K {
@@ -90,13 +159,41 @@ impl Modifier {
         Ok(())
     }
 
-    /// Its one parameter, in the modifier's frame: how far the surface moves out.
+    /// How far the surface moves out, in the modifier's frame: a rounding's radius, an
+    /// onion's thickness, and 0 for those that move points.
     pub fn reach(&self) -> f32 {
         match *self {
             Modifier::Round { radius } => radius,
             Modifier::Onion { thickness } => thickness,
+            Modifier::Mirror { .. } | Modifier::Repeat { .. } | Modifier::Polar { .. } => 0.0,
         }
     }
+}
+
+fn check_count(field: &str, n: u32) -> Result<(), FieldError> {
+    if (1..=MAX_COPIES).contains(&n) {
+        return Ok(());
+    }
+    Err(FieldError::new(field, format!("must be 1 to {MAX_COPIES}, not {n}")))
+}
+
+fn check_repeat(spacing: Vec3, counts: [u32; 3]) -> Result<(), FieldError> {
+    for (axis, &n) in AXES.iter().zip(&counts) {
+        check_count(&format!("counts.{axis}"), n)?;
+    }
+    check_each("spacing", spacing.to_array(), AXES, check_non_negative)?;
+    for ((axis, &n), s) in AXES.iter().zip(&counts).zip(spacing.to_array()) {
+        if n > 1 && s == 0.0 {
+            return Err(FieldError::new(format!("spacing.{axis}"), "must be positive where its count is above 1"));
+        }
+        if s > MAX_SPACING {
+            return Err(FieldError::new(
+                format!("spacing.{axis}"),
+                format!("must be at most {MAX_SPACING:e}, not {s:e}"),
+            ));
+        }
+    }
+    Ok(())
 }
 
 impl ModifierKind {
@@ -116,6 +213,16 @@ impl ModifierKind {
         match self {
             ModifierKind::Round => Modifier::Round { radius: 0.05 },
             ModifierKind::Onion => Modifier::Onion { thickness: 0.03 },
+            ModifierKind::Mirror => Modifier::Mirror { axes: [true, false, false] },
+            ModifierKind::Repeat => Modifier::Repeat { spacing: Vec3::splat(1.5), counts: [3, 1, 3] },
+            ModifierKind::Polar => Modifier::Polar { count: 6 },
         }
+    }
+
+    /// Whether the modifier moves the point its child is evaluated at (mirror, repeat,
+    /// polar), rather than changing the child's value: it is then no tape instruction,
+    /// but a step of each primitive's way from the world to its frame.
+    pub fn moves_points(self) -> bool {
+        matches!(self, ModifierKind::Mirror | ModifierKind::Repeat | ModifierKind::Polar)
     }
 }

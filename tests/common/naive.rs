@@ -1,6 +1,7 @@
 //! The naive oracle of a scene: its hierarchy evaluated recursively in f64, written here
 //! (transforms through `Transform::to_daffine().inverse()`, blends as min/max and Quilez's
-//! kernels, modifiers by their formulas, primitives by `reference`).
+//! kernels, modifiers by their formulas, those that move points as the minimum over every
+//! copy they make, primitives by `reference`).
 
 use glam::DVec3;
 use sdfmarch::scene::{Blend, BlendOp, Modifier, NodeId, NodeKind, Scene};
@@ -41,16 +42,49 @@ pub fn node_ref(scene: &Scene, id: NodeId, p: DVec3) -> f64 {
         }
         NodeKind::Blend { blend, a, b } => blend_ref(&blend, node_ref(scene, a, local), node_ref(scene, b, local)),
         NodeKind::Modifier { modifier, child } => {
-            let d = node_ref(scene, child, local);
+            let child_at = |q: DVec3| node_ref(scene, child, q);
             match modifier {
-                Modifier::Round { radius } => d - radius as f64,
-                Modifier::Onion { thickness } => d.abs() - thickness as f64,
-                other => unimplemented!("no reference modifier for {other:?}"),
+                Modifier::Round { radius } => child_at(local) - radius as f64,
+                Modifier::Onion { thickness } => child_at(local).abs() - thickness as f64,
+                _ => copies(&modifier, local).into_iter().map(child_at).fold(f64::INFINITY, f64::min),
             }
         }
         other => unimplemented!("no reference for {other:?}"),
     };
     d * node.transform.scale as f64
+}
+
+/// Every copy's point for `p` of a modifier that moves points, brute force: for each copy,
+/// where `p` lies in the child's frame placed as that copy.
+pub fn copies(modifier: &Modifier, p: DVec3) -> Vec<DVec3> {
+    match *modifier {
+        Modifier::Mirror { axes } => (0..8u32)
+            .filter(|m| (0..3).all(|a| axes[a] || m & (1 << a) == 0))
+            .map(|m| DVec3::from_array(std::array::from_fn(|a| if m & (1 << a) != 0 { -p[a] } else { p[a] })))
+            .collect(),
+        Modifier::Repeat { spacing, counts } => {
+            let mut out = Vec::new();
+            for k in 0..counts[2] {
+                for j in 0..counts[1] {
+                    for i in 0..counts[0] {
+                        let at = DVec3::new(i as f64, j as f64, k as f64)
+                            - DVec3::from_array(counts.map(|n| (n as f64 - 1.0) / 2.0));
+                        out.push(p - at * spacing.as_dvec3());
+                    }
+                }
+            }
+            out
+        }
+        Modifier::Polar { count } => (0..count)
+            .map(|k| {
+                // Copy k is the child turned by k / count of a turn about y, from x
+                // towards z: the point turned back.
+                let (s, c) = (std::f64::consts::TAU * k as f64 / count as f64).sin_cos();
+                DVec3::new(c * p.x + s * p.z, p.y, c * p.z - s * p.x)
+            })
+            .collect(),
+        other => unimplemented!("{other:?} moves no point"),
+    }
 }
 
 /// Whether two nodes are the same shape in their parent's frame: the same transforms and,

@@ -2,7 +2,7 @@
 
 use glam::{Quat, Vec3};
 use sdfmarch::scene::{
-    Blend, BlendOp, Material, MaterialId, Modifier, Primitive, PrimitiveKind, Scene, SmoothKernel, Transform,
+    Blend, BlendOp, Material, MaterialId, Modifier, NodeId, Primitive, PrimitiveKind, Scene, SmoothKernel, Transform,
 };
 
 use super::Rng;
@@ -84,11 +84,25 @@ pub fn random_modified_scene(rng: &mut Rng, leaves: usize, inner: usize, with_pl
     random_dag(rng, leaves, inner, with_plane, true)
 }
 
-/// A random modifier, its parameter up to about a leaf's size.
-pub fn random_modifier(rng: &mut Rng) -> Modifier {
-    match rng.below(2) {
-        0 => Modifier::Round { radius: rng.f32(0.0, 0.3) },
-        _ => Modifier::Onion { thickness: rng.f32(0.01, 0.2) },
+/// A random modifier of `child`, its parameter up to about a leaf's size; one in three
+/// moves points: a mirror, a repeat along one or two axes of two or three copies as far
+/// apart as 0.6 to 2.5 times the child's bounding radius (so that the child often reaches
+/// past its cell), or a polar repeat of two to seven.
+pub fn random_modifier(rng: &mut Rng, scene: &Scene, child: NodeId) -> Modifier {
+    let radius = scene.node_bounds()[child.index()].radius.clamp(0.1, 10.0);
+    match rng.below(6) {
+        0 | 1 => Modifier::Round { radius: rng.f32(0.0, 0.3) },
+        2 | 3 => Modifier::Onion { thickness: rng.f32(0.01, 0.2) },
+        4 if rng.below(2) == 0 => Modifier::Mirror { axes: std::array::from_fn(|a| a == 0 || rng.below(2) == 0) },
+        4 => Modifier::Polar { count: 2 + rng.below(6) as u32 },
+        _ => {
+            let mut counts = [1; 3];
+            for _ in 0..2 {
+                counts[rng.below(3)] = 2 + rng.below(2) as u32;
+            }
+            let spacing = std::array::from_fn(|_| rng.f32(0.6 * radius, 2.5 * radius));
+            Modifier::Repeat { spacing: Vec3::from_array(spacing), counts }
+        }
     }
 }
 
@@ -106,7 +120,8 @@ fn random_dag(rng: &mut Rng, leaves: usize, inner: usize, with_plane: bool, modi
         let pick = |rng: &mut Rng| ids[ids.len() - 1 - rng.below(ids.len().min(4))];
         let id = if modifiers && rng.below(3) == 0 {
             let child = pick(rng);
-            scene.add_modifier(random_modifier(rng), child).unwrap()
+            let modifier = random_modifier(rng, &scene, child);
+            scene.add_modifier(modifier, child).unwrap()
         } else {
             let (a, b) = (pick(rng), pick(rng));
             scene.add_blend(random_blend(rng), a, b).unwrap()

@@ -9,7 +9,7 @@ use crate::common::settings;
 use crate::{compare, micro_scene};
 use glam::Vec3;
 use sdfmarch::Frame;
-use sdfmarch::compile::Tape;
+use sdfmarch::compile::{Instr, Tape};
 use sdfmarch::gpu::KernelKind;
 use sdfmarch::scene::{
     BlendOp, Camera, Lighting, Material, Primitive, PrimitiveKind, RenderSettings, Scene, SceneFile, SmoothKernel,
@@ -28,22 +28,29 @@ fn shipped_scenes_match_cpu() {
     }
 }
 
-/// Random trees with modifiers draw the f32 CPU's picture, shaded (normals, materials and
-/// shadows through the modifiers), and count the same steps and instructions per pixel,
-/// to the rounding that moves a step here and there (a thousandth, as on the models).
+/// Random trees with modifiers (mirrors and repeats among them) draw the f32 CPU's
+/// picture, shaded (normals, materials and shadows through the modifiers), and count the
+/// same steps and instructions per pixel, to the rounding that moves a step here and there
+/// (a thousandth, as on the models).
 #[test]
 fn modified_trees_match_cpu_with_equal_counters() {
     let Some(mut r) = shared() else { return };
     let mut rng = common::Rng::new(41);
+    let mut moved = 0;
     for n in 0..4 {
         let (tape, camera) = micro_scene(|s| random_tree(s, &mut rng, true));
-        assert!(tape.instrs().iter().any(|i| matches!(i, sdfmarch::compile::Instr::Modifier { .. })), "tree {n}");
+        // A modifier of the value is an instruction; one that moves points closes its
+        // candidate copies with a union of its own.
+        let copies = |i: &Instr| matches!(i, Instr::Blend { closes_copies: true, .. });
+        moved += tape.instrs().iter().filter(|i| copies(i)).count();
+        assert!(tape.instrs().iter().any(|i| copies(i) || matches!(i, Instr::Modifier { .. })), "tree {n}");
         let what = format!("random modified tree {n}");
         let gpu = gpu_frame(&mut r, &tape, &camera, &Lighting::default(), &settings(48));
         let cpu = sdfmarch::cpu::render::<f32>(&tape, &camera, &Lighting::default(), &settings(48)).unwrap();
         assert_agree(&what, &gpu, &cpu, ROUNDING);
         assert_counters_close(&what, &gpu, &cpu);
     }
+    assert!(moved > 0, "the trees must hold a modifier that moves points");
 }
 
 /// The GPU's steps and instructions per pixel within a thousandth of the CPU's: rounding
@@ -305,13 +312,17 @@ fn random_tree(s: &mut Scene, rng: &mut common::Rng, modified: bool) -> sdfmarch
             s.set_transform(id, Transform::from_rotation(glam::Quat::from_rotation_y(rng.f32(0.0, 3.0)))).unwrap();
         }
         if modified && rng.below(2) == 0 {
-            id = s.add_modifier(common::scenes::random_modifier(rng), id).unwrap();
+            let modifier = common::scenes::random_modifier(rng, s, id);
+            id = s.add_modifier(modifier, id).unwrap();
         }
         ids.push(id);
     }
     let modifiers = s.nodes().iter().filter(|n| matches!(n.kind, sdfmarch::scene::NodeKind::Modifier { .. })).count();
     match modified && modifiers == 0 {
-        true => s.add_modifier(common::scenes::random_modifier(rng), ids[0]).unwrap(),
+        true => {
+            let modifier = common::scenes::random_modifier(rng, s, ids[0]);
+            s.add_modifier(modifier, ids[0]).unwrap()
+        }
         false => ids[0],
     }
 }

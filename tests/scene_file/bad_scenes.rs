@@ -85,12 +85,21 @@ const CASES: &[(&str, Stage, &str)] = &[
     (
         "unknown-modifier",
         Load,
-        "line 49, column 23, at `nodes[1].modifier.type`: unknown variant `twirl`, expected `round` or `onion`",
+        "line 49, column 23, at `nodes[1].modifier.type`: unknown variant `twirl`, expected one of `round`, `onion`, `mirror`, `repeat`, `polar`",
     ),
     (
         "modifier-thickness-too-large-in-world-units",
         Compile,
         "node 1: `thickness` is 1.0000000043476265e38 in world units under its ancestors' scales, above the 4.2535293e37 that the f32 kernels allow",
+    ),
+    ("mirror-without-axes", Load, "nodes[1].modifier.axes: must set at least one axis"),
+    ("repeat-zero-spacing", Load, "nodes[1].modifier.spacing.x: must be positive where its count is above 1"),
+    ("repeat-without-copies", Load, "nodes[1].modifier.counts.x: must be 1 to 65536, not 0"),
+    ("polar-without-copies", Load, "nodes[1].modifier.count: must be 1 to 65536, not 0"),
+    (
+        "repeat-spacing-below-child",
+        Compile,
+        "node 1: `spacing` is below the child's size: 1600 copies could be nearest at a point, above the 64 evaluated",
     ),
     ("modifier-child-after-it", Load, "nodes[1].child: refers to node 2, which is not listed before node 1"),
     (

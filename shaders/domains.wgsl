@@ -1,0 +1,59 @@
+// The point moves of the modifiers that move points: a translation of
+// `src/field/domains.rs`, held to it by `tests/functions.rs`, and the walk along a chain
+// of steps of `Tape::unfold` (`src/compile/domain.rs`). Each move takes the point and the
+// word index `w` of its parameters.
+
+// One mirror image: each component times the sign in `param(w)`.
+fn unfold_reflect(p: vec3f, w: u32) -> vec3f {
+    return p * param(w).xyz;
+}
+
+// The index of a candidate copy, where the point lies at `u` in units of the copies'
+// spacing: its own copy, the nearest whole number within `first..=last`, plus `delta`
+// towards the side of it that `u` lies on.
+fn candidate(u: vec3f, delta: vec3f, first: vec3f, last: vec3f) -> vec3f {
+    let own = clamp(floor(u + 0.5), first, last);
+    let side = select(vec3f(-1.0), vec3f(1.0), u >= own);
+    return own + delta * side;
+}
+
+// A point into the frame of one candidate copy of a grid: spacing, half the count less
+// one and the candidate's offset, in the words from `w`.
+fn unfold_repeat(p: vec3f, w: u32) -> vec3f {
+    let spacing = param(w).xyz;
+    let half = param(w + 1u).xyz;
+    let last = half + half;
+    let j = clamp(candidate(p / spacing + half, param(w + 2u).xyz, vec3f(0.0), last), vec3f(0.0), last);
+    return p - spacing * (j - half);
+}
+
+// A point into the frame of one candidate copy about the y axis: the copies' angle in
+// lane 1 and the candidate's offset in lane 2 of `param(w)`.
+fn unfold_polar(p: vec3f, w: u32) -> vec3f {
+    let q = param(w);
+    // Copies are periodic: the own copy needs no clamp (the largest f32 either way).
+    let big = vec3f(3.4028235e38);
+    let a = candidate(vec3f(atan2(p.z, p.x) / q.y), vec3f(q.z), -big, big).x * q.y;
+    let s = sin(a);
+    let c = cos(a);
+    return vec3f(c * p.x + s * p.z, p.y, c * p.z - s * p.x);
+}
+
+// The point `p` moved along the chain of steps from word `first`: each step's map into its
+// modifier's frame, then its move (`unfold_step`, generated over the ops compiled in).
+// The generated `moved_point` calls it where a kernel has point moves.
+fn unfold_chain(p: vec3f, first: u32) -> vec3f {
+    var x = p;
+    var w = first;
+    loop {
+        let hp = vec4f(x, 1.0);
+        let moved = vec3f(dot(param(w), hp), dot(param(w + 1u), hp), dot(param(w + 2u), hp));
+        let step = tape.words[w + TRANSFORM_SCALE_WORD];
+        x = unfold_step(step.x, moved, step.y);
+        if (step.z != 0u) {
+            break;
+        }
+        w += TRANSFORM_WORDS;
+    }
+    return x;
+}

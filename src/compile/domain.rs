@@ -1,0 +1,144 @@
+//! The modifiers that move points (mirror, repeat, polar repeat): for each copy of its
+//! child that the march must evaluate, one step of the way from the world to the frame of
+//! each primitive below it (`docs/architecture.md`, Domain modifiers).
+//!
+//! A repeat's field is the minimum over its copies. Along an axis where the child lies
+//! within `m` cells of its own beyond its own (`m = 0` where it fits its cell), a copy
+//! `j` cells from the point's own, on the far side of the point by more than `m`, or on
+//! the near side by more than `m + 1`, is never nearer than the copy one cell closer:
+//! each point of it is farther from the point, component by component, than the same
+//! point of that copy. So the candidates `-m..=m + 1` towards the point's side hold the
+//! nearest copy, and the tape evaluates each once, joined by hard unions; the cells
+//! leave out the candidates that cannot be nearest there. A polar repeat's copies are
+//! alike, in angle, where the child does not wrap around the axis (distances grow with
+//! the angle between two points up to half a turn). A mirror's copies are its images,
+//! each evaluated.
+
+use std::f64::consts::TAU;
+
+use super::{InverseTransform, Tape};
+pub(crate) use crate::field::DomainOp;
+use crate::field::unfold;
+use crate::real::{Real, V3};
+use crate::scene::{Bounds, Modifier, ModifierKind};
+
+/// The most candidate copies one modifier evaluates at a point; a repeat whose child
+/// reaches farther past its cell than that allows is refused.
+pub const MAX_CANDIDATES: usize = 64;
+
+/// One step of a point's way to a primitive's frame: into the modifier's frame, then
+/// moved by the op.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) struct DomainStage {
+    /// From the frame before (the world's, or the previous modifier's after its move) to
+    /// the modifier's; its scale is the modifier's relative to that frame.
+    pub to_frame: InverseTransform,
+    pub op: DomainOp,
+    /// Offset into [`Tape::params`] of the op's parameters (`field::unfold` reads them).
+    pub param: u32,
+    /// Whether it is the chain's last step.
+    pub last: bool,
+}
+
+/// The op that a modifier of kind `kind` moves points by, where it moves them.
+pub(crate) fn op_of(kind: ModifierKind) -> Option<DomainOp> {
+    match kind {
+        ModifierKind::Round | ModifierKind::Onion => None,
+        ModifierKind::Mirror => Some(DomainOp::Reflect),
+        ModifierKind::Repeat => Some(DomainOp::Repeat),
+        ModifierKind::Polar => Some(DomainOp::Polar),
+    }
+}
+
+/// The candidate copies of `modifier` over a child within `child` (in the modifier's
+/// frame), each its op's parameters; or why there would be too many, with the field.
+pub(super) fn candidates(modifier: &Modifier, child: Bounds) -> Result<Vec<Vec<f64>>, (&'static str, String)> {
+    // How many cells past its own a child reaching `extent` from the centre of its cell
+    // reaches, where the cells are `spacing` wide.
+    let cells_past = |extent: f64, spacing: f64| -> f64 { (extent / spacing - 0.5).max(0.0).ceil() };
+    let unbounded = child.is_infinite();
+    match *modifier {
+        Modifier::Round { .. } | Modifier::Onion { .. } => Ok(Vec::new()),
+        Modifier::Mirror { axes } => Ok((0..8u32)
+            .filter(|mask| (0..3).all(|a| axes[a] || mask & (1 << a) == 0))
+            .map(|mask| {
+                let sign = |a: u32| if mask & (1 << a) != 0 { -1.0 } else { 1.0 };
+                vec![sign(0), sign(1), sign(2), 0.0]
+            })
+            .collect()),
+        Modifier::Repeat { spacing, counts } => {
+            let spacing = spacing.as_dvec3().to_array();
+            let mut per_axis: Vec<Vec<f64>> = Vec::with_capacity(3);
+            for a in 0..3 {
+                if counts[a] == 1 {
+                    per_axis.push(vec![0.0]);
+                    continue;
+                }
+                // Past `counts - 1` cells the window holds every copy (some twice), as it
+                // must for a child without bounds.
+                let all = counts[a] as f64 - 1.0;
+                let m =
+                    if unbounded { all } else { cells_past(child.center[a].abs() + child.radius, spacing[a]).min(all) };
+                per_axis.push((-(m as i64)..=m as i64 + 1).map(|d| d as f64).collect());
+            }
+            let total: usize = per_axis.iter().map(Vec::len).product();
+            if total > MAX_CANDIDATES {
+                return Err((
+                    "spacing",
+                    format!(
+                        "is below the child's size: {total} copies could be nearest at a point, above the {MAX_CANDIDATES} evaluated"
+                    ),
+                ));
+            }
+            let step = |a: usize| if counts[a] == 1 { 1.0 } else { spacing[a] };
+            let half = |a: usize| (counts[a] as f64 - 1.0) / 2.0;
+            let mut out = Vec::with_capacity(total);
+            for &dz in &per_axis[2] {
+                for &dy in &per_axis[1] {
+                    for &dx in &per_axis[0] {
+                        out.push(vec![step(0), step(1), step(2), 0.0, half(0), half(1), half(2), 0.0, dx, dy, dz, 0.0]);
+                    }
+                }
+            }
+            Ok(out)
+        }
+        Modifier::Polar { count } => {
+            let sector = TAU / count as f64;
+            let axis_distance = child.center.x.hypot(child.center.z);
+            // How many sectors past its own the child reaches, where it does not wrap
+            // round the axis.
+            let m = (!unbounded && child.radius < axis_distance).then(|| {
+                let angle = child.center.z.atan2(child.center.x).abs() + (child.radius / axis_distance).asin();
+                cells_past(angle, sector) as i64
+            });
+            let deltas: Vec<f64> = match m {
+                Some(m) if 2 * m + 2 < count as i64 => (-m..=m + 1).map(|d| d as f64).collect(),
+                _ => (0..count).map(f64::from).collect(),
+            };
+            if deltas.len() > MAX_CANDIDATES {
+                return Err((
+                    "count",
+                    format!(
+                        "makes {} copies that could each be nearest at a point (the child wraps round the axis), above the {MAX_CANDIDATES} evaluated",
+                        deltas.len()
+                    ),
+                ));
+            }
+            Ok(deltas.into_iter().map(|d| vec![count as f64, sector, d, 0.0]).collect())
+        }
+    }
+}
+
+impl Tape {
+    /// The world point `p` moved along the chain of domain stages from `first`.
+    #[inline(always)]
+    pub(crate) fn unfold<T: Real>(&self, first: u32, mut p: V3<T>) -> V3<T> {
+        for stage in &self.domains[first as usize..] {
+            p = unfold(stage.op, stage.to_frame.apply(p), &self.params[stage.param as usize..]);
+            if stage.last {
+                break;
+            }
+        }
+        p
+    }
+}

@@ -1,0 +1,84 @@
+//! The canonical point moves of the modifiers that move points (mirror, repeat, polar
+//! repeat), generic over precision. `shaders/domains.wgsl` is a line-for-line
+//! translation, held to this file function by function by `tests/functions.rs`.
+
+use crate::real::{Real, V3, v3};
+
+/// The domains' one list: each step of a point's way to a primitive's frame that is not a
+/// similarity. Its order is the codes' that the kernel's prelude names `DOMAIN_REFLECT`
+/// and so on.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub enum DomainOp {
+    /// One mirror image: each component times `q[0..3]`, each 1 or -1.
+    Reflect,
+    /// A point into the frame of one candidate copy of a grid: along each axis, with the
+    /// spacing `q[0..3]` (1 where the axis does not repeat), half the count less one
+    /// `q[4..7]`, and the candidate's offset from the point's own copy `q[8..11]`, towards
+    /// the side of that copy the point lies on.
+    Repeat,
+    /// A point into the frame of one candidate copy about the y axis: with the copies'
+    /// angle `q[1]` (`2 pi / count`) and the candidate's offset `q[2]`, as for `Repeat`.
+    Polar,
+}
+
+impl DomainOp {
+    /// Every op, in the order of their codes.
+    pub const ALL: &[DomainOp] = &[DomainOp::Reflect, DomainOp::Repeat, DomainOp::Polar];
+
+    /// The code the kernel knows the op by: its position in [`DomainOp::ALL`].
+    pub fn code(self) -> u32 {
+        match self {
+            DomainOp::Reflect => 0,
+            DomainOp::Repeat => 1,
+            DomainOp::Polar => 2,
+        }
+    }
+
+    /// The snake-case name, for the kernel's constants and functions.
+    pub fn name(self) -> &'static str {
+        match self {
+            DomainOp::Reflect => "reflect",
+            DomainOp::Repeat => "repeat",
+            DomainOp::Polar => "polar",
+        }
+    }
+}
+
+/// The point `p` moved by the op `op` with its parameters `q`.
+#[inline(always)]
+pub fn unfold<T: Real>(op: DomainOp, p: V3<T>, q: &[f64]) -> V3<T> {
+    match op {
+        DomainOp::Reflect => v3(p.x * T::of(q[0]), p.y * T::of(q[1]), p.z * T::of(q[2])),
+        DomainOp::Repeat => v3(
+            repeat_axis(p.x, T::of(q[0]), T::of(q[4]), T::of(q[8])),
+            repeat_axis(p.y, T::of(q[1]), T::of(q[5]), T::of(q[9])),
+            repeat_axis(p.z, T::of(q[2]), T::of(q[6]), T::of(q[10])),
+        ),
+        DomainOp::Polar => {
+            let sector = T::of(q[1]);
+            // Copies are periodic: the own copy needs no clamp.
+            let a = candidate(p.z.atan2(p.x) / sector, T::of(q[2]), -T::INFINITY, T::INFINITY) * sector;
+            let (s, c) = (a.sin(), a.cos());
+            v3(c * p.x + s * p.z, p.y, c * p.z - s * p.x)
+        }
+    }
+}
+
+/// The index of a candidate copy, where the point lies at `u` in units of the copies'
+/// spacing: its own copy, the nearest whole number within `first..=last`, plus `delta`
+/// towards the side of it that `u` lies on.
+#[inline(always)]
+fn candidate<T: Real>(u: T, delta: T, first: T, last: T) -> T {
+    let own = (u + T::of(0.5)).floor().clamp(first, last);
+    let side = if u >= own { T::ONE } else { -T::ONE };
+    own + delta * side
+}
+
+/// One axis of a repeat: `x` less the place of the candidate copy, the copies `spacing`
+/// apart at `-half..=half` of it.
+#[inline(always)]
+fn repeat_axis<T: Real>(x: T, spacing: T, half: T, delta: T) -> T {
+    let last = half + half;
+    let j = candidate(x / spacing + half, delta, T::ZERO, last).clamp(T::ZERO, last);
+    x - spacing * (j - half)
+}

@@ -432,4 +432,20 @@ mod tests {
         s.add_root(root).unwrap();
         assert_eq!(pruned_at_origin(&Tape::compile(&s).unwrap(), 6, 0.05, 0x9E37_79B9_7F4A_7C15), (4, 2));
     }
+
+    /// A row of four spheres of radius 0.05, one apart, whose frame puts the origin a
+    /// quarter of the spacing from the nearest place where the candidates change (a copy
+    /// at -0.25, the next at 0.75): over the ball of radius 0.2 each candidate stands for
+    /// one copy, so the pruning keeps the nearest alone; over the ball of 0.3, which
+    /// reaches where the point's own copy changes, it keeps both candidates and their union.
+    #[test]
+    fn a_steady_repeat_keeps_the_nearest_copy() {
+        let (mut s, ids) = spheres(&[Vec3::ZERO]);
+        let row = s.add_modifier(Modifier::Repeat { spacing: Vec3::ONE, counts: [4, 1, 1] }, ids[0]).unwrap();
+        s.set_transform(row, Transform::from_translation(Vec3::new(0.25, 0.0, 0.0))).unwrap();
+        s.add_root(row).unwrap();
+        let tape = Tape::compile(&s).unwrap();
+        assert_eq!(pruned_at_origin(&tape, 3, 0.2, 5), (1, 1));
+        assert_eq!(pruned_at_origin(&tape, 3, 0.3, 6), (3, 2));
+    }
 }

@@ -16,10 +16,12 @@
 
 use std::f64::consts::TAU;
 
+use glam::DVec3;
+
 use super::{InverseTransform, Tape};
 pub(crate) use crate::field::DomainOp;
 use crate::field::unfold;
-use crate::real::{Real, V3};
+use crate::real::{Real, V3, v3};
 use crate::scene::{Bounds, Modifier, ModifierKind};
 
 /// The most candidate copies one modifier evaluates at a point; a repeat whose child
@@ -129,7 +131,55 @@ pub(super) fn candidates(modifier: &Modifier, child: Bounds) -> Result<Vec<Vec<f
     }
 }
 
+/// How far `f32` rounding may move a number of size `size`, with room to spare: a
+/// candidate chosen in `f32` near where the candidates change may be the neighbour of
+/// the one chosen in `f64`.
+fn rounding_slack(size: f64) -> f64 {
+    1e-5 * (size + 1.0)
+}
+
 impl Tape {
+    /// Whether every candidate along the chain of a primitive of `transform` stands for
+    /// one copy over the whole sphere of `radius` about `c`: its value there is then a
+    /// fixed copy's, as exact as the primitive. A repeat's candidate changes where the
+    /// point's own copy does (half way between copies) and where the point crosses its
+    /// copy (which changes the side it lies on), both at multiples of half the spacing
+    /// within the grid; a polar repeat's likewise in angle, and near the axis. A mirror's
+    /// images never change.
+    pub(super) fn steady(&self, transform: Option<u32>, c: DVec3, radius: f64) -> bool {
+        let Some(first) = transform.and_then(|t| self.transforms[t as usize].domain) else { return true };
+        let (mut p, mut r) = (v3(c.x, c.y, c.z), radius);
+        for stage in &self.domains[first as usize..] {
+            let q = &self.params[stage.param as usize..];
+            p = stage.to_frame.apply(p);
+            // The sphere in the modifier's frame, grown by the rounding of its place.
+            r = r / stage.to_frame.scale + rounding_slack(p.length());
+            let clear = match stage.op {
+                DomainOp::Reflect => true,
+                DomainOp::Repeat => (0..3).all(|a| {
+                    let (x, spacing, last) = ([p.x, p.y, p.z][a], q[a], 2.0 * q[4 + a]);
+                    let u = x / spacing + q[4 + a];
+                    let change = ((2.0 * u).round() / 2.0).clamp(0.0, last);
+                    last == 0.0 || (u - change).abs() > r / spacing + rounding_slack(u.abs() + last)
+                }),
+                DomainOp::Polar => {
+                    let axis = p.x.hypot(p.z);
+                    let u = p.z.atan2(p.x) / q[1];
+                    let change = (2.0 * u).round() / 2.0;
+                    axis > r && (u - change).abs() > (r / axis).asin() / q[1] + rounding_slack(q[0])
+                }
+            };
+            if !clear {
+                return false;
+            }
+            p = unfold(stage.op, p, q);
+            if stage.last {
+                break;
+            }
+        }
+        true
+    }
+
     /// The world point `p` moved along the chain of domain stages from `first`.
     #[inline(always)]
     pub(crate) fn unfold<T: Real>(&self, first: u32, mut p: V3<T>) -> V3<T> {

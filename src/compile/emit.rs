@@ -309,10 +309,6 @@ impl<'a> Emitter<'a> {
                         return Ok(());
                     }
                     NodeKind::Blend { blend, a, b } => (blend, Item::Node(a), Item::Node(b), world, Some(id)),
-                    NodeKind::Modifier { modifier, child } if modifier.kind().moves_points() => {
-                        let bounds = parent.place(&self.node_bounds[id.index()]);
-                        return self.visit_domain(id, modifier, child, world, bounds, work);
-                    }
                     NodeKind::Modifier { modifier, child } => {
                         let bounds = parent.place(&self.node_bounds[id.index()]);
                         return self.visit_modifier(id, modifier, child, world, bounds, work);
@@ -368,7 +364,8 @@ impl<'a> Emitter<'a> {
     }
 
     /// Pushes the work of modifier node `id` in the frame `world`, within world `bounds`:
-    /// its child, then itself, with its parameter in world units.
+    /// its child, then itself, with its parameter in world units; or, for one that moves
+    /// points, its copies ([`Emitter::visit_copies`]).
     fn visit_modifier(
         &mut self,
         id: NodeId,
@@ -378,6 +375,9 @@ impl<'a> Emitter<'a> {
         bounds: Bounds,
         work: &mut Vec<Work>,
     ) -> Result<()> {
+        if modifier.kind().moves_points() {
+            return self.visit_copies(id, &modifier, child, world, bounds, work);
+        }
         let reach = modifier.reach() as f64 * world.scale();
         if reach > crate::scene::MAX_K as f64 {
             let field = match modifier {
@@ -403,16 +403,16 @@ impl<'a> Emitter<'a> {
     /// Pushes the work of modifier node `id`, which moves points, in the frame `world`
     /// (its own), within world `bounds`: its child once for each candidate copy
     /// (`compile::domain`), each in a chain of steps one longer, joined by hard unions.
-    fn visit_domain(
+    fn visit_copies(
         &mut self,
         id: NodeId,
-        modifier: Modifier,
+        modifier: &Modifier,
         child: NodeId,
         world: Frame,
         bounds: Bounds,
         work: &mut Vec<Work>,
     ) -> Result<()> {
-        let copies = candidates(&modifier, self.node_bounds[child.index()])
+        let copies = candidates(modifier, self.node_bounds[child.index()])
             .map_err(|(field, reason)| SceneError::InvalidNode { node: id, field: field.into(), reason })?;
         let kind = modifier.kind();
         // One copy (a polar repeat of one, a repeat of one along each axis) is the child.

@@ -54,7 +54,7 @@ impl Tape {
             s.start.push(start);
         }
         if n < BOUNDED_CODE {
-            return self.run_subtree(code, 0..n, c, s);
+            return self.run_subtree(code, 0..n, c, radius, s);
         }
         let bounds = &self.instr_bounds;
         // A node's lower bound over the sphere of `radius`, from its own sphere, where its
@@ -83,14 +83,12 @@ impl Tape {
                         continue;
                     };
                     s.value[pos] = blend(op, kernel, self.params[param as usize], s.value[a], s.value[b]).0;
-                    s.exact[pos] = match closes_copies {
-                        true => self.exact_kinds(code, s.start[pos] as usize..pos),
-                        false => s.exact[a] && s.exact[b],
-                    };
+                    s.exact[pos] =
+                        s.exact[a] && s.exact[b] || closes_copies && self.exact_kinds(code, s.start[pos] as usize..pos);
                     continue;
                 }
                 Task::Modify { pos } => {
-                    self.run_subtree(code, pos..pos + 1, c, s);
+                    self.run_subtree(code, pos..pos + 1, c, radius, s);
                     continue;
                 }
             };
@@ -107,7 +105,7 @@ impl Tape {
                     continue;
                 }
                 _ => {
-                    self.run_subtree(code, start..pos + 1, c, s);
+                    self.run_subtree(code, start..pos + 1, c, radius, s);
                     continue;
                 }
             };
@@ -138,22 +136,21 @@ impl Tape {
     }
 
     /// Evaluates positions `run` of `code` at `c`, a whole subtree in postorder, into
-    /// `s.value` and `s.exact` ([`Tape::node_values`], whose `s.start` it reads).
-    fn run_subtree(&self, code: &[u32], run: std::ops::Range<usize>, c: DVec3, s: &mut Scratch) {
+    /// `s.value` and `s.exact` for the sphere of `radius` about `c` ([`Tape::node_values`],
+    /// whose `s.start` it reads).
+    fn run_subtree(&self, code: &[u32], run: std::ops::Range<usize>, c: DVec3, radius: f64, s: &mut Scratch) {
         for pos in run {
             match self.instrs[code[pos] as usize] {
                 Instr::Primitive { kind, param, transform, .. } => {
                     s.value[pos] = self.primitive_value(kind, param, transform, c);
-                    s.exact[pos] = kind.is_exact() && !self.moved(transform);
+                    s.exact[pos] = kind.is_exact() && self.steady(transform, c, radius);
                 }
                 Instr::Blend { op, kernel, param, swapped, closes_copies, .. } => {
                     let (second, first) = (pos - 1, s.start[pos - 1] as usize - 1);
                     let (a, b) = if swapped { (second, first) } else { (first, second) };
                     s.value[pos] = blend(op, kernel, self.params[param as usize], s.value[a], s.value[b]).0;
-                    s.exact[pos] = match closes_copies {
-                        true => self.exact_kinds(code, s.start[pos] as usize..pos),
-                        false => s.exact[a] && s.exact[b],
-                    };
+                    s.exact[pos] =
+                        s.exact[a] && s.exact[b] || closes_copies && self.exact_kinds(code, s.start[pos] as usize..pos);
                 }
                 Instr::Modifier { kind, param, .. } => {
                     s.value[pos] = modifier(kind, s.value[pos - 1], &self.params[param as usize..]);
@@ -191,12 +188,6 @@ impl Tape {
             ran += 1;
         }
         (stack.last().copied().unwrap_or(f64::INFINITY), ran)
-    }
-
-    /// Whether a primitive of this transform lies under a modifier that moves points: its
-    /// value alone is then one candidate copy's, which jumps where the candidate does.
-    fn moved(&self, transform: Option<u32>) -> bool {
-        transform.is_some_and(|t| self.transforms[t as usize].domain.is_some())
     }
 
     /// Whether every primitive at positions `run` of `code` is of an exact kind: the

@@ -1,5 +1,6 @@
 //! Modifiers at the edges of f32: shells of shells down to the f32 resolution of their
-//! coordinates, and roundings from none to past the child's size.
+//! coordinates, roundings from none to past the child's size, and copies closer than
+//! their size.
 
 use glam::{DQuat, DVec3, Vec3};
 use sdfmarch::scene::{Blend, Camera, Material, Modifier, Primitive, Scene, Transform};
@@ -80,5 +81,50 @@ fn roundings_from_none_to_past_the_size_are_exact() {
         for (path, f) in v.all() {
             assert_closed_form(&c, path, f, &[shape]);
         }
+    }
+}
+
+/// Copies closer than the child's size: a 7 x 7 repeat of spheres of radius 0.5, 0.6
+/// apart, each moved off its cell's centre by 0.35 and 0.2 (so that each overlaps its
+/// neighbours, and the nearest copy is often not the point's own nor the one on its
+/// side: four candidates an axis are evaluated), and a polar repeat of sixteen spheres
+/// overlapping their neighbours, above it. On every path: the closed-form hits of every copy (a
+/// union of spheres), the f32 and GPU pictures the f64 one's to rounding, and no pixel
+/// out of steps.
+#[test]
+fn copies_closer_than_their_size_are_exact() {
+    let mut scene = Scene::new();
+    let m = scene.add_material(Material::new(Vec3::new(0.7, 0.6, 0.3))).unwrap();
+    let ball = scene.add_primitive(Primitive::Sphere { radius: 0.5 }, m).unwrap();
+    let off = Vec3::new(0.35, 0.0, 0.2);
+    scene.set_transform(ball, Transform::from_translation(off)).unwrap();
+    let grid = scene.add_modifier(Modifier::Repeat { spacing: Vec3::splat(0.6), counts: [7, 1, 7] }, ball).unwrap();
+    scene.add_root(grid).unwrap();
+    let small = scene.add_primitive(Primitive::Sphere { radius: 0.3 }, m).unwrap();
+    scene.set_transform(small, Transform::from_translation(Vec3::new(0.6, 0.0, 0.0))).unwrap();
+    let ring = scene.add_modifier(Modifier::Polar { count: 16 }, small).unwrap();
+    scene.set_transform(ring, Transform::from_translation(Vec3::new(0.0, 1.2, 0.0))).unwrap();
+    scene.add_root(ring).unwrap();
+    let mut shapes = Vec::new();
+    for i in 0..7 {
+        for k in 0..7 {
+            let c = DVec3::new(i as f64 - 3.0, 0.0, k as f64 - 3.0) * 0.6f32 as f64 + off.as_dvec3();
+            shapes.push(Shape::Sphere { c, r: 0.5 });
+        }
+    }
+    for k in 0..16 {
+        let a = std::f64::consts::TAU * k as f64 / 16.0;
+        shapes.push(Shape::Sphere {
+            c: DVec3::new(a.cos() * 0.6f32 as f64, 1.2f32 as f64, a.sin() * 0.6f32 as f64),
+            r: 0.3f32 as f64,
+        });
+    }
+    let camera = Camera::perspective_degrees(Vec3::new(2.0, 4.5, 5.0), Vec3::new(0.0, 0.3, 0.0), 40.0);
+    let c = case("copies closer than their size", &scene, camera, settings(64));
+    let v = render_views(&c);
+    assert_match_f64(&c, &v, ROUNDING);
+    for (path, f) in v.all() {
+        assert_closed_form(&c, path, f, &shapes);
+        assert_eq!(f.stats.out_of_steps, 0, "{path}: pixels out of steps ({})", f.stats);
     }
 }

@@ -1,5 +1,6 @@
 //! `cpu::pick` against closed forms: the depth of a ray's first hit on spheres, and the
-//! primitive whose surface it is, through transforms and a subtraction's carved face.
+//! primitive whose surface it is, through transforms, a subtraction's carved face, modifiers
+//! and the copies of a repeat.
 
 mod common;
 
@@ -145,4 +146,36 @@ fn an_onion_s_inner_face_has_its_child_s_material() {
     let rim = pick(&tape, DVec3::new(0.95, 0.0, 5.0), DVec3::NEG_Z, 100.0).expect("the cut face");
     assert!((rim.depth - 5.0).abs() < 1e-5, "{rim:?}");
     assert_eq!(rim.material, n.index() as u32, "{rim:?}");
+}
+
+/// A 4 x 3 repeat of a sphere of radius 0.3, 1 apart, beside a box of another material:
+/// a ray down onto each copy picks the sphere, with its material, at the closed-form
+/// depth of that copy; one down between the copies meets the box below them, which picks
+/// as the box.
+#[test]
+fn a_repeated_copy_picks_as_its_child() {
+    let mut scene = Scene::new();
+    let (m, n) =
+        (scene.add_material(Material::new(Vec3::ONE)).unwrap(), scene.add_material(Material::new(Vec3::X)).unwrap());
+    let ball = scene.add_primitive(Primitive::Sphere { radius: 0.3 }, m).unwrap();
+    let spacing = Vec3::ONE;
+    let grid = scene.add_modifier(sdfmarch::scene::Modifier::Repeat { spacing, counts: [4, 1, 3] }, ball).unwrap();
+    let floor = scene.add_primitive(Primitive::Box { half_extents: Vec3::new(3.0, 0.1, 3.0) }, n).unwrap();
+    scene.set_transform(floor, Transform::from_translation(Vec3::new(0.0, -1.0, 0.0))).unwrap();
+    let both = scene.add_blend(Blend::union(), grid, floor).unwrap();
+    scene.add_root(both).unwrap();
+    let tape = Tape::compile(&scene).unwrap();
+    for i in 0..4 {
+        for k in 0..3 {
+            let c = DVec3::new(i as f64 - 1.5, 0.0, k as f64 - 1.0);
+            let o = c + DVec3::new(0.1, 5.0, -0.05);
+            let hit = pick(&tape, o, DVec3::NEG_Y, 100.0).expect("a copy is below");
+            let t = ray_sphere(o, DVec3::NEG_Y, c, 0.3).unwrap();
+            assert!((hit.depth - t).abs() < 1e-5, "copy ({i}, {k}): {hit:?}, the sphere at {t}");
+            assert_eq!((hit.node, hit.material), (ball, m.index() as u32), "copy ({i}, {k}): {hit:?}");
+        }
+    }
+    let between = pick(&tape, DVec3::new(-1.0, 5.0, -0.5), DVec3::NEG_Y, 100.0).expect("the box is below");
+    assert!((between.depth - 5.9).abs() < 1e-5, "{between:?}");
+    assert_eq!((between.node, between.material), (floor, n.index() as u32), "{between:?}");
 }

@@ -208,6 +208,14 @@ fn dragging_a_node_onto_another_in_the_outline_unions_them() {
 }
 
 /// A left click at `at`, in points.
+/// Clicks each label in turn, a frame after each: a path through the menus.
+fn click_through(h: &mut Harness<'_, Viewer>, labels: &[&str]) {
+    for label in labels {
+        h.get_by_label(label).click();
+        h.run();
+    }
+}
+
 fn click(h: &Harness<'_, Viewer>, at: egui::Pos2) {
     h.event(egui::Event::PointerMoved(at));
     for pressed in [true, false] {
@@ -412,10 +420,7 @@ fn unrotated_axes_show_zero_not_negative_zero() {
 #[test]
 fn file_new_starts_an_untitled_scene_of_one_sphere() {
     let Some(mut h) = viewer(two_spheres()) else { return };
-    h.get_by_label("File").click();
-    h.run();
-    h.get_by_label("New").click();
-    h.run();
+    click_through(&mut h, &["File", "New"]);
     let v = h.state();
     assert_eq!(v.doc.roots.len(), 1);
     assert!(matches!(v.doc.roots[0].kind, ItemKind::Primitive { shape: Primitive::Sphere { .. }, .. }));

@@ -13,10 +13,7 @@ fn the_item_menu_puts_a_modifier_over_a_node() {
     let Some(mut h) = viewer(two_spheres()) else { return };
     h.get_by_label("sphere #1").click_secondary();
     h.run();
-    h.get_by_label("Modify with").click();
-    h.run();
-    h.get_by_label("onion").click();
-    h.run();
+    click_through(&mut h, &["Modify with", "onion"]);
     let v = h.state();
     assert_eq!(v.selected, Some(vec![1]), "the modifier is selected");
     let ItemKind::Modifier { modifier, child } = &v.doc.roots[1].kind else { panic!("{:?}", v.doc.roots[1]) };
@@ -86,10 +83,7 @@ fn a_repeat_from_the_item_menu_copies_the_node() {
     let Some(mut h) = viewer(two_spheres()) else { return };
     h.get_by_label("sphere #1").click_secondary();
     h.run();
-    h.get_by_label("Modify with").click();
-    h.run();
-    h.get_by_label("repeat").click();
-    h.run();
+    click_through(&mut h, &["Modify with", "repeat"]);
     let field = |h: &Harness<'_, Viewer>, x: f64, z: f64| -> f64 {
         sdfmarch::cpu::distance(&h.state().compiled.tape, glam::DVec3::new(x, 0.0, z))
     };

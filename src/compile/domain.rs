@@ -18,7 +18,7 @@ use std::f64::consts::TAU;
 
 use glam::DVec3;
 
-use super::{InverseTransform, Tape};
+use super::{Instr, InverseTransform, Tape};
 pub(crate) use crate::field::DomainOp;
 use crate::field::unfold;
 use crate::real::{Real, V3, v3};
@@ -180,6 +180,24 @@ impl Tape {
         true
     }
 
+    /// The turns of the kernel's loops that running the instructions `range` takes at
+    /// most: one an instruction, and one a step of each primitive's chain of steps, which
+    /// `unfold_chain` (`shaders/domains.wgsl`) walks in a loop of its own. llvmpipe counts
+    /// both against its loop limit (`gpu::llvmpipe`).
+    pub(crate) fn loop_turns(&self, range: std::ops::Range<u32>) -> u64 {
+        let chain = |t: u32| {
+            let first = self.transforms[t as usize].domain?;
+            Some(self.domains[first as usize..].iter().position(|s| s.last).map_or(0, |i| i + 1) as u64)
+        };
+        self.instrs[range.start as usize..range.end as usize]
+            .iter()
+            .map(|i| match *i {
+                Instr::Primitive { transform: Some(t), .. } => 1 + chain(t).unwrap_or(0),
+                _ => 1,
+            })
+            .sum()
+    }
+
     /// The world point `p` moved along the chain of domain stages from `first`.
     #[inline(always)]
     pub(crate) fn unfold<T: Real>(&self, first: u32, mut p: V3<T>) -> V3<T> {
@@ -190,5 +208,37 @@ impl Tape {
             }
         }
         p
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use glam::Vec3;
+
+    use crate::compile::Tape;
+    use crate::scene::{Material, Modifier, Primitive, Scene};
+
+    /// A sphere mirrored in x and z is four primitives of one step each and three unions:
+    /// 11 turns; a sphere repeated twice along x (it fits its cell: two candidates) and
+    /// that mirrored in x is four primitives of two steps, the repeat's union in each of
+    /// the mirror's two copies and the mirror's: 15.
+    #[test]
+    fn each_step_of_a_chain_is_a_turn_of_the_kernel_s_loops() {
+        let turns = |nest: &dyn Fn(&mut Scene, crate::scene::NodeId) -> crate::scene::NodeId| {
+            let mut s = Scene::new();
+            let m = s.add_material(Material::new(Vec3::ONE)).unwrap();
+            let ball = s.add_primitive(Primitive::Sphere { radius: 0.2 }, m).unwrap();
+            let top = nest(&mut s, ball);
+            s.add_root(top).unwrap();
+            let tape = Tape::compile(&s).unwrap();
+            (tape.len(), tape.loop_turns(0..tape.len() as u32))
+        };
+        let mirrored = |s: &mut Scene, c| s.add_modifier(Modifier::Mirror { axes: [true, false, true] }, c).unwrap();
+        assert_eq!(turns(&mirrored), (7, 11));
+        let nested = |s: &mut Scene, c| {
+            let row = s.add_modifier(Modifier::Repeat { spacing: Vec3::ONE, counts: [2, 1, 1] }, c).unwrap();
+            s.add_modifier(Modifier::Mirror { axes: [true, false, false] }, row).unwrap()
+        };
+        assert_eq!(turns(&nested), (7, 15));
     }
 }

@@ -51,19 +51,20 @@ impl Uploaded {
         let rebased = tape.rebased(origin);
         let key = KernelKey::for_tape(&rebased, kind, 1)?;
         let (buffer, packed, written) = write(device, queue, &rebased, last.map(|l| (&l.buffer, &l.packed[..])))?;
-        // An object's evaluation: its turn of the object loop, its instructions (no cell's
-        // are more) and the descent to its cell.
+        // An object's evaluation: its turn of the object loop, its instructions and their
+        // chains' steps (no cell's are more) and the descent to its cell.
         let object_iterations: Vec<u64> = tape
             .objects
             .iter()
-            .map(|o| 1 + (o.end - o.start) as u64 + if o.cells.is_some() { CELL_DEPTH as u64 + 1 } else { 0 })
+            .map(|o| 1 + tape.loop_turns(o.start..o.end) + if o.cells.is_some() { CELL_DEPTH as u64 + 1 } else { 0 })
             .collect();
         // A walk of the objects' hierarchy adds a turn of its loop per node and object.
         let walk = match tape.bvh.used(tape.objects.len()) {
             true => (tape.bvh.nodes.len() + tape.objects.len() + 1) as u64,
             false => 0,
         };
-        let loop_iterations = (tape.len() as u64 + 1).max(object_iterations.iter().sum::<u64>() + walk);
+        let loop_iterations =
+            (tape.loop_turns(0..tape.len() as u32) + 1).max(object_iterations.iter().sum::<u64>() + walk);
         // A new buffer has no readers yet; the last one's keeps its own.
         let readers = match last {
             Some(l) if l.buffer == buffer => Arc::clone(&l.readers),

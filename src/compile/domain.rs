@@ -18,15 +18,61 @@ use std::f64::consts::TAU;
 
 use glam::DVec3;
 
+use super::similarity::Similarity;
 use super::{Instr, InverseTransform, Tape};
+use crate::Result;
 pub(crate) use crate::field::DomainOp;
 use crate::field::unfold;
 use crate::real::{Real, V3, v3};
-use crate::scene::{Bounds, Modifier, ModifierKind};
+use crate::scene::{Bounds, Modifier, ModifierKind, NodeId};
 
 /// The most candidate copies one modifier evaluates at a point; a repeat whose child
 /// reaches farther past its cell than that allows is refused.
 pub const MAX_CANDIDATES: usize = 64;
+
+/// The frame a node is emitted in: a similarity from the space of the modifiers that
+/// move points above it (the world's where there are none), after their chain of steps.
+#[derive(Clone, Copy)]
+pub(super) struct Frame {
+    pub sim: Similarity,
+    pub chain: Option<Chain>,
+}
+
+/// The steps of the modifiers that move points above a node, stored in
+/// [`Tape::domains`] from `first`.
+#[derive(Clone, Copy)]
+pub(super) struct Chain {
+    pub first: u32,
+    len: u32,
+    /// The product of the steps' scales: world distance over distance in the space after
+    /// the last step.
+    scale: f64,
+    /// The world bounds of the outermost modifier, which hold every node below it.
+    pub bounds: Bounds,
+}
+
+impl Frame {
+    pub(super) const WORLD: Frame = Frame { sim: Similarity::IDENTITY, chain: None };
+
+    /// The frame of a node of transform `t` below this one.
+    pub(super) fn then_node(&self, id: NodeId, t: &crate::scene::Transform) -> Result<Frame> {
+        Ok(Frame { sim: self.sim.then_node(id, t)?, chain: self.chain })
+    }
+
+    /// Bounds in this frame, in the world: placed by the similarity, or the outermost
+    /// modifier's under a chain.
+    pub(super) fn place(&self, b: &Bounds) -> Bounds {
+        match self.chain {
+            Some(c) if !b.is_empty() => c.bounds,
+            _ => self.sim.place(b),
+        }
+    }
+
+    /// World distance over distance in this frame.
+    pub(super) fn scale(&self) -> f64 {
+        self.sim.scale * self.chain.map_or(1.0, |c| c.scale)
+    }
+}
 
 /// One step of a point's way to a primitive's frame: into the modifier's frame, then
 /// moved by the op.
@@ -139,6 +185,39 @@ fn rounding_slack(size: f64) -> f64 {
 }
 
 impl Tape {
+    /// The frames of a modifier's candidate copies, each a chain of steps one longer than
+    /// `world`'s, with its op `op` and its parameters from `copies`: appends the chains
+    /// and the parameters to the tape. `world` is the modifier's own frame and `bounds`
+    /// its world bounds.
+    pub(super) fn copy_frames(
+        &mut self,
+        op: DomainOp,
+        copies: Vec<Vec<f64>>,
+        world: Frame,
+        bounds: Bounds,
+    ) -> Vec<Frame> {
+        let outer = world.chain.map_or(0..0, |c| c.first as usize..(c.first + c.len) as usize);
+        let mut frames = Vec::with_capacity(copies.len());
+        for params in copies {
+            let param = self.params.len() as u32;
+            self.params.extend(params);
+            let first = self.domains.len() as u32;
+            self.domains.extend_from_within(outer.clone());
+            if let Some(last) = self.domains.last_mut().filter(|_| !outer.is_empty()) {
+                last.last = false;
+            }
+            self.domains.push(DomainStage { to_frame: world.sim.inverse(), op, param, last: true });
+            let chain = Chain {
+                first,
+                len: outer.len() as u32 + 1,
+                scale: world.scale(),
+                bounds: world.chain.map_or(bounds, |c| c.bounds),
+            };
+            frames.push(Frame { sim: Similarity::IDENTITY, chain: Some(chain) });
+        }
+        frames
+    }
+
     /// Whether every candidate along the chain of a primitive of `transform` stands for
     /// one copy over the whole sphere of `radius` about `c`: its value there is then a
     /// fixed copy's, as exact as the primitive. A repeat's candidate changes where the

@@ -7,55 +7,10 @@ use std::hash::BuildHasher;
 use glam::DVec3;
 use rustc_hash::FxHashMap;
 
-use super::domain::{DomainStage, candidates, op_of};
-use super::similarity::Similarity;
+use super::domain::Frame;
 use super::{Bvh, FeatureSet, Instr, InverseTransform, MIN_PRUNED_LEN, Object, Prune, Tape, primitive_params};
-use crate::scene::{Blend, BlendOp, Bounds, Modifier, NodeId, NodeKind, Primitive, Scene};
+use crate::scene::{Blend, BlendOp, Bounds, NodeId, NodeKind, Primitive, Scene};
 use crate::{Result, SceneError};
-
-/// The frame a node is emitted in: a similarity from the space of the modifiers that
-/// move points above it (the world's where there are none), after their chain of steps.
-#[derive(Clone, Copy)]
-struct Frame {
-    sim: Similarity,
-    chain: Option<Chain>,
-}
-
-/// The steps of the modifiers that move points above a node, stored in
-/// [`Tape::domains`] from `first`.
-#[derive(Clone, Copy)]
-struct Chain {
-    first: u32,
-    len: u32,
-    /// The product of the steps' scales: world distance over distance in the space after
-    /// the last step.
-    scale: f64,
-    /// The world bounds of the outermost modifier, which hold every node below it.
-    bounds: Bounds,
-}
-
-impl Frame {
-    const WORLD: Frame = Frame { sim: Similarity::IDENTITY, chain: None };
-
-    /// The frame of a node of transform `t` below this one.
-    fn then_node(&self, id: NodeId, t: &crate::scene::Transform) -> Result<Frame> {
-        Ok(Frame { sim: self.sim.then_node(id, t)?, chain: self.chain })
-    }
-
-    /// Bounds in this frame, in the world: placed by the similarity, or the outermost
-    /// modifier's under a chain.
-    fn place(&self, b: &Bounds) -> Bounds {
-        match self.chain {
-            Some(c) if !b.is_empty() => c.bounds,
-            _ => self.sim.place(b),
-        }
-    }
-
-    /// World distance over distance in this frame.
-    fn scale(&self) -> f64 {
-        self.sim.scale * self.chain.map_or(1.0, |c| c.scale)
-    }
-}
 
 /// A node of the tree being emitted: a scene node, or the j-th link of the implicit
 /// union chain over the roots.
@@ -363,103 +318,6 @@ impl<'a> Emitter<'a> {
         Ok(())
     }
 
-    /// Pushes the work of modifier node `id` in the frame `world`, within world `bounds`:
-    /// its child, then itself, with its parameter in world units; or, for one that moves
-    /// points, its copies ([`Emitter::visit_copies`]).
-    fn visit_modifier(
-        &mut self,
-        id: NodeId,
-        modifier: Modifier,
-        child: NodeId,
-        world: Frame,
-        bounds: Bounds,
-        work: &mut Vec<Work>,
-    ) -> Result<()> {
-        if modifier.kind().moves_points() {
-            return self.visit_copies(id, &modifier, child, world, bounds, work);
-        }
-        let reach = modifier.reach() as f64 * world.scale();
-        if reach > crate::scene::MAX_K as f64 {
-            let field = match modifier {
-                Modifier::Onion { .. } => "thickness",
-                _ => "radius",
-            };
-            let reason = format!(
-                "is {reach:e} in world units under its ancestors' scales, above the {:e} that the f32 kernels allow",
-                crate::scene::MAX_K
-            );
-            return Err(SceneError::InvalidNode { node: id, field: field.into(), reason }.into());
-        }
-        let kind = modifier.kind();
-        self.tape.features.modifiers.insert(kind);
-        let param = self.tape.params.len() as u32;
-        self.tape.params.extend([reach, 0.0, 0.0, 0.0]);
-        self.pending += 1;
-        work.push(Work::Modify(Instr::Modifier { kind, param, node: id }, bounds));
-        work.push(Work::Visit(Item::Node(child), world, None));
-        Ok(())
-    }
-
-    /// Pushes the work of modifier node `id`, which moves points, in the frame `world`
-    /// (its own), within world `bounds`: its child once for each candidate copy
-    /// (`compile::domain`), each in a chain of steps one longer, joined by hard unions.
-    fn visit_copies(
-        &mut self,
-        id: NodeId,
-        modifier: &Modifier,
-        child: NodeId,
-        world: Frame,
-        bounds: Bounds,
-        work: &mut Vec<Work>,
-    ) -> Result<()> {
-        let copies = candidates(modifier, self.node_bounds[child.index()])
-            .map_err(|(field, reason)| SceneError::InvalidNode { node: id, field: field.into(), reason })?;
-        let kind = modifier.kind();
-        // One copy (a polar repeat of one, a repeat of one along each axis) is the child.
-        let Some(op) = op_of(kind).filter(|_| copies.len() > 1) else {
-            work.push(Work::Visit(Item::Node(child), world, None));
-            return Ok(());
-        };
-        self.tape.features.modifiers.insert(kind);
-        let outer = world.chain.map_or(0..0, |c| c.first as usize..(c.first + c.len) as usize);
-        let mut frames = Vec::with_capacity(copies.len());
-        for params in copies {
-            let param = self.tape.params.len() as u32;
-            self.tape.params.extend(params);
-            let first = self.tape.domains.len() as u32;
-            self.tape.domains.extend_from_within(outer.clone());
-            if let Some(last) = self.tape.domains.last_mut().filter(|_| !outer.is_empty()) {
-                last.last = false;
-            }
-            self.tape.domains.push(DomainStage { to_frame: world.sim.inverse(), op, param, last: true });
-            let chain = Chain {
-                first,
-                len: outer.len() as u32 + 1,
-                scale: world.scale(),
-                bounds: world.chain.map_or(bounds, |c| c.bounds),
-            };
-            frames.push(Frame { sim: Similarity::IDENTITY, chain: Some(chain) });
-        }
-        let k = self.tape.params.len() as u32;
-        self.tape.params.extend([0.0; 4]);
-        let union = |closes_copies| Instr::Blend {
-            op: BlendOp::Union,
-            kernel: Default::default(),
-            param: k,
-            swapped: false,
-            closes_copies,
-            node: Some(id),
-        };
-        self.tape.features.blends.insert(BlendOp::Union);
-        for (i, &frame) in frames.iter().enumerate().skip(1).rev() {
-            self.pending += 1;
-            work.push(Work::Emit(union(i == frames.len() - 1 && world.chain.is_none()), bounds, false));
-            work.push(Work::Visit(Item::Node(child), frame, None));
-        }
-        work.push(Work::Visit(Item::Node(child), frames[0], None));
-        Ok(())
-    }
-
     /// Emits primitive node `id` in the frame `world`, within world `bounds`.
     fn emit_primitive(&mut self, id: NodeId, shape: Primitive, material: usize, world: Frame, bounds: Bounds) {
         // A plane is unbounded, so it can pass near the camera while its frame's origin
@@ -584,6 +442,9 @@ fn transform_key(t: &InverseTransform) -> [u64; 14] {
     k[13] = t.domain.map_or(u64::MAX, u64::from);
     k
 }
+
+#[path = "emit_modifiers.rs"]
+mod modifiers;
 
 #[cfg(test)]
 #[path = "emit_tests.rs"]

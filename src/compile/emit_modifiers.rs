@@ -1,0 +1,90 @@
+//! The compiler's modifiers: one that changes its child's value is an instruction after
+//! the child's; one that moves points emits its child once per candidate copy
+//! (`compile::domain`), joined by hard unions.
+
+use super::{Emitter, Frame, Item, Work};
+use crate::compile::Instr;
+use crate::compile::domain::{candidates, op_of};
+use crate::scene::{BlendOp, Bounds, Modifier, NodeId};
+use crate::{Result, SceneError};
+
+impl Emitter<'_> {
+    /// Pushes the work of modifier node `id` in the frame `world`, within world `bounds`:
+    /// its child, then itself, with its parameter in world units; or, for one that moves
+    /// points, its copies ([`Emitter::visit_copies`]).
+    pub(super) fn visit_modifier(
+        &mut self,
+        id: NodeId,
+        modifier: Modifier,
+        child: NodeId,
+        world: Frame,
+        bounds: Bounds,
+        work: &mut Vec<Work>,
+    ) -> Result<()> {
+        if modifier.kind().moves_points() {
+            return self.visit_copies(id, &modifier, child, world, bounds, work);
+        }
+        let reach = modifier.reach() as f64 * world.scale();
+        if reach > crate::scene::MAX_K as f64 {
+            let field = match modifier {
+                Modifier::Onion { .. } => "thickness",
+                _ => "radius",
+            };
+            let reason = format!(
+                "is {reach:e} in world units under its ancestors' scales, above the {:e} that the f32 kernels allow",
+                crate::scene::MAX_K
+            );
+            return Err(SceneError::InvalidNode { node: id, field: field.into(), reason }.into());
+        }
+        let kind = modifier.kind();
+        self.tape.features.modifiers.insert(kind);
+        let param = self.tape.params.len() as u32;
+        self.tape.params.extend([reach, 0.0, 0.0, 0.0]);
+        self.pending += 1;
+        work.push(Work::Modify(Instr::Modifier { kind, param, node: id }, bounds));
+        work.push(Work::Visit(Item::Node(child), world, None));
+        Ok(())
+    }
+
+    /// Pushes the work of modifier node `id`, which moves points, in the frame `world`
+    /// (its own), within world `bounds`: its child once for each candidate copy
+    /// (`compile::domain`), each in a chain of steps one longer, joined by hard unions.
+    fn visit_copies(
+        &mut self,
+        id: NodeId,
+        modifier: &Modifier,
+        child: NodeId,
+        world: Frame,
+        bounds: Bounds,
+        work: &mut Vec<Work>,
+    ) -> Result<()> {
+        let copies = candidates(modifier, self.node_bounds[child.index()])
+            .map_err(|(field, reason)| SceneError::InvalidNode { node: id, field: field.into(), reason })?;
+        let kind = modifier.kind();
+        // One copy (a polar repeat of one, a repeat of one along each axis) is the child.
+        let Some(op) = op_of(kind).filter(|_| copies.len() > 1) else {
+            work.push(Work::Visit(Item::Node(child), world, None));
+            return Ok(());
+        };
+        self.tape.features.modifiers.insert(kind);
+        let frames = self.tape.copy_frames(op, copies, world, bounds);
+        let k = self.tape.params.len() as u32;
+        self.tape.params.extend([0.0; 4]);
+        let union = |closes_copies| Instr::Blend {
+            op: BlendOp::Union,
+            kernel: Default::default(),
+            param: k,
+            swapped: false,
+            closes_copies,
+            node: Some(id),
+        };
+        self.tape.features.blends.insert(BlendOp::Union);
+        for (i, &frame) in frames.iter().enumerate().skip(1).rev() {
+            self.pending += 1;
+            work.push(Work::Emit(union(i == frames.len() - 1 && world.chain.is_none()), bounds, false));
+            work.push(Work::Visit(Item::Node(child), frame, None));
+        }
+        work.push(Work::Visit(Item::Node(child), frames[0], None));
+        Ok(())
+    }
+}

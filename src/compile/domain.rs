@@ -131,11 +131,10 @@ pub(super) fn candidates(modifier: &Modifier, child: Bounds) -> Result<Vec<Vec<f
             }
             let total: usize = per_axis.iter().map(Vec::len).product();
             if total > MAX_CANDIDATES {
+                let why = if unbounded { "repeats a child without bounds" } else { "is below the child's size" };
                 return Err((
                     "spacing",
-                    format!(
-                        "is below the child's size: {total} copies could be nearest at a point, above the {MAX_CANDIDATES} evaluated"
-                    ),
+                    format!("{why}: {total} copies could be nearest at a point, above the {MAX_CANDIDATES} evaluated"),
                 ));
             }
             let step = |a: usize| if counts[a] == 1 { 1.0 } else { spacing[a] };

@@ -97,6 +97,11 @@ const CASES: &[(&str, Stage, &str)] = &[
     ("repeat-without-copies", Load, "nodes[1].modifier.counts.x: must be 1 to 65536, not 0"),
     ("polar-without-copies", Load, "nodes[1].modifier.count: must be 1 to 65536, not 0"),
     (
+        "repeat-without-bounds",
+        Compile,
+        "node 1: `spacing` repeats a child without bounds: 324 copies could be nearest at a point, above the 64 evaluated",
+    ),
+    (
         "repeat-spacing-below-child",
         Compile,
         "node 1: `spacing` is below the child's size: 1600 copies could be nearest at a point, above the 64 evaluated",

@@ -5,10 +5,10 @@
 use std::sync::Arc;
 
 use sdfmarch::compile::Tape;
-use sdfmarch::glam::Quat;
+use sdfmarch::glam::{Quat, Vec3};
 use sdfmarch::scene::{
-    Blend, Camera, Lighting, Material, MaterialId, Modifier, NodeId, NodeKind, Primitive, RenderSettings, Scene,
-    SceneFile, Transform,
+    Blend, Camera, Lighting, Material, MaterialId, Modifier, ModifierKind, NodeId, NodeKind, Primitive, RenderSettings,
+    Scene, SceneFile, Transform,
 };
 
 /// Where an item sits: its root's index, then 0 (operand `a`, or a modifier's child) or 1
@@ -257,6 +257,39 @@ impl Document {
     /// place and transform; returns its path.
     pub fn modify(&mut self, path: &[usize], modifier: Modifier) -> Option<Path> {
         self.enclose(path, modifier.kind().name(), |child| ItemKind::Modifier { modifier, child })
+    }
+
+    /// [`Document::modify`] with a modifier of `kind` sized to the item: a repeat's copies
+    /// 2.5 times the item's reach from its origin apart, so that each fits its cell, and
+    /// a polar repeat's item moved out along x by twice its reach, clear of the axis that
+    /// its copies turn about; the other kinds' examples as they are.
+    pub fn modify_sized(&mut self, path: &[usize], kind: ModifierKind) -> Option<Path> {
+        let reach = self.reach(path).unwrap_or(1.0);
+        let modifier = match kind {
+            ModifierKind::Repeat => {
+                let Modifier::Repeat { counts, .. } = kind.example() else { return None };
+                Modifier::Repeat { spacing: Vec3::splat(2.5 * reach), counts }
+            }
+            _ => kind.example(),
+        };
+        let at = self.modify(path, modifier)?;
+        if kind == ModifierKind::Polar {
+            let child = self.get_mut(&[at.as_slice(), &[0]].concat())?;
+            child.transform.translation = Vec3::new(2.0 * reach, 0.0, 0.0);
+        }
+        Some(at)
+    }
+
+    /// How far the item at `path` reaches from its own origin, in its own frame: its
+    /// bounding sphere's centre's distance and radius.
+    fn reach(&self, path: &[usize]) -> Option<f32> {
+        let (file, paths) = self.to_file().ok()?;
+        let node = paths.iter().position(|p| p.as_slice() == path)?;
+        let bounds = file.scene.node_bounds()[node];
+        let item = self.get(path)?;
+        let centre = item.transform.inverse().to_daffine().transform_point3(bounds.center);
+        let reach = centre.length() + bounds.radius / item.transform.scale as f64;
+        (reach.is_finite() && reach > 0.0).then_some(reach as f32)
     }
 
     /// Replaces the item at `path` by a new one of the kind `around` makes of it, named

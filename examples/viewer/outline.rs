@@ -92,10 +92,11 @@ impl Viewer {
         }
     }
 
-    /// Puts a modifier of `kind` (its example) over the item at `path`, and selects it.
+    /// Puts a modifier of `kind`, sized to the item (`Document::modify_sized`), over the
+    /// item at `path`, and selects it.
     pub fn modify_with(&mut self, path: &[usize], kind: ModifierKind) {
         if self.edit(|doc| {
-            doc.modify(path, kind.example());
+            doc.modify_sized(path, kind);
         }) {
             self.selected = Some(path.to_vec());
         }

@@ -73,11 +73,12 @@ fn a_click_on_a_modified_node_selects_the_modifier() {
     assert_eq!(h.state().selected, Some(vec![1]), "the outer modifier, not the sphere at [1, 0, 0]");
 }
 
-/// The right sphere of [`two_spheres`] (unit, at x = 1.5) repeated from the item's menu,
-/// 3 by 3 copies 1.5 apart: the compiled field is inside a copy at each copy's centre.
-/// The inspector drags a count in whole steps (5 copies along x: the centre of the copy
-/// 3 beyond the middle one's is inside), and a mirror's axes are checkboxes (a mirror put
-/// over the repeat, the grid symmetric about its frame, draws the same copies).
+/// The right sphere of [`two_spheres`] (unit, at x = 1.5) repeated from the item's menu:
+/// 3 by 3 copies, 2.5 apart (2.5 times the sphere's reach, so that each fits its cell):
+/// the compiled field is inside a copy at each copy's centre. The inspector drags a
+/// count in whole steps (5 copies along x: the centre of the copy 5 beyond the middle
+/// one's is inside), and a mirror's axes are checkboxes (a mirror put over the repeat,
+/// the grid symmetric about its frame, draws the same copies).
 #[test]
 fn a_repeat_from_the_item_menu_copies_the_node() {
     let Some(mut h) = viewer(two_spheres()) else { return };
@@ -87,21 +88,41 @@ fn a_repeat_from_the_item_menu_copies_the_node() {
     let field = |h: &Harness<'_, Viewer>, x: f64, z: f64| -> f64 {
         sdfmarch::cpu::distance(&h.state().compiled.tape, glam::DVec3::new(x, 0.0, z))
     };
-    for (x, z) in [(0.0, -1.5), (1.5, 0.0), (3.0, 1.5)] {
+    for (x, z) in [(-1.0, -2.5), (1.5, 0.0), (4.0, 2.5)] {
         assert!((field(&h, x, z) + 1.0).abs() < 1e-6, "inside the copy at ({x}, {z}): {}", field(&h, x, z));
     }
-    assert!(field(&h, 4.5, 0.0) > 0.0, "no copy past the third");
+    assert!(field(&h, 6.5, 0.0) > 0.0, "no copy past the third");
     let counts = h.get_all_by_role_and_label(Role::SpinButton, "counts").next().expect("the counts' drags");
     counts.set_value_accesskit(5.0);
     h.run();
     let ItemKind::Modifier { modifier, .. } = &h.state().doc.roots[1].kind else { panic!("still a modifier") };
-    assert_eq!(*modifier, sdfmarch::scene::Modifier::Repeat { spacing: Vec3::splat(1.5), counts: [5, 1, 3] });
-    assert!((field(&h, 4.5, 0.0) + 1.0).abs() < 1e-6, "a fifth copy along x: {}", field(&h, 4.5, 0.0));
+    assert_eq!(*modifier, sdfmarch::scene::Modifier::Repeat { spacing: Vec3::splat(2.5), counts: [5, 1, 3] });
+    assert!((field(&h, 6.5, 0.0) + 1.0).abs() < 1e-6, "a fifth copy along x: {}", field(&h, 6.5, 0.0));
     h.state_mut().modify_with(&[1], sdfmarch::scene::ModifierKind::Mirror);
     h.run();
     h.get_all_by_role_and_label(Role::CheckBox, "axes").nth(2).expect("the z axis's checkbox").click();
     h.run();
     let ItemKind::Modifier { modifier, .. } = &h.state().doc.roots[1].kind else { panic!("a mirror") };
     assert_eq!(*modifier, sdfmarch::scene::Modifier::Mirror { axes: [true, false, true] });
-    assert!((field(&h, 4.5, 1.5) + 1.0).abs() < 1e-6, "the mirrored grid's copy at (4.5, 1.5)");
+    assert!((field(&h, 4.0, 2.5) + 1.0).abs() < 1e-6, "the mirrored grid's copy at (4, 2.5)");
+}
+
+/// The left sphere of [`two_spheres`] (unit, at x = -1.5) as a polar repeat from the
+/// item's menu: the sphere moves out along x by twice its reach, so that its six copies
+/// lie on a circle of radius 2 about where it was, the compiled field inside each at its
+/// centre, and none where the sphere was.
+#[test]
+fn a_polar_repeat_from_the_item_menu_rings_the_node() {
+    let Some(mut h) = viewer(two_spheres()) else { return };
+    h.state_mut().modify_with(&[0], sdfmarch::scene::ModifierKind::Polar);
+    h.run();
+    let tape = &h.state().compiled.tape;
+    for k in 0..6 {
+        let a = std::f64::consts::TAU * k as f64 / 6.0;
+        let centre = glam::DVec3::new(-1.5 + 2.0 * a.cos(), 0.0, 2.0 * a.sin());
+        let d: f64 = sdfmarch::cpu::distance(tape, centre);
+        assert!((d + 1.0).abs() < 1e-6, "inside copy {k} at {centre}: {d}");
+    }
+    let d: f64 = sdfmarch::cpu::distance(tape, glam::DVec3::new(-1.5, 0.0, 0.0));
+    assert!((d - 1.0).abs() < 1e-6, "the ring's centre lies 1 from each copy: {d}");
 }

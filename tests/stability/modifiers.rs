@@ -88,39 +88,57 @@ fn roundings_from_none_to_past_the_size_are_exact() {
 /// apart, each moved off its cell's centre by 0.35 and 0.2 (so that each overlaps its
 /// neighbours, and the nearest copy is often not the point's own nor the one on its
 /// side: four candidates an axis are evaluated), and a polar repeat of sixteen spheres
-/// overlapping their neighbours, above it. On every path: the closed-form hits of every copy (a
-/// union of spheres), the f32 and GPU pictures the f64 one's to rounding, and no pixel
-/// out of steps.
+/// overlapping their neighbours, above it. On every path: the closed-form hits of every
+/// copy (a union of spheres), the f32 and GPU pictures the f64 one's to rounding, and no
+/// pixel out of steps.
 #[test]
 fn copies_closer_than_their_size_are_exact() {
+    assert_copies_exact(Vec3::ZERO);
+}
+
+/// The same copies moved 1e5 and 1e6 units from the origin, the camera following: the
+/// renderers draw the tape rebased to the eye, which moves the first step of each chain
+/// of steps (`Tape::rebased`), and the pictures are those at the origin.
+#[test]
+fn copies_far_from_the_origin_are_exact() {
+    for offset in [Vec3::new(1e5, 0.0, -1e5), Vec3::new(-1e6, 1e6, 0.0)] {
+        assert_copies_exact(offset);
+    }
+}
+
+/// [`copies_closer_than_their_size_are_exact`]'s scene and checks, every node and the
+/// camera moved by `offset`.
+fn assert_copies_exact(offset: Vec3) {
     let mut scene = Scene::new();
     let m = scene.add_material(Material::new(Vec3::new(0.7, 0.6, 0.3))).unwrap();
     let ball = scene.add_primitive(Primitive::Sphere { radius: 0.5 }, m).unwrap();
     let off = Vec3::new(0.35, 0.0, 0.2);
     scene.set_transform(ball, Transform::from_translation(off)).unwrap();
     let grid = scene.add_modifier(Modifier::Repeat { spacing: Vec3::splat(0.6), counts: [7, 1, 7] }, ball).unwrap();
+    scene.set_transform(grid, Transform::from_translation(offset)).unwrap();
     scene.add_root(grid).unwrap();
     let small = scene.add_primitive(Primitive::Sphere { radius: 0.3 }, m).unwrap();
     scene.set_transform(small, Transform::from_translation(Vec3::new(0.6, 0.0, 0.0))).unwrap();
     let ring = scene.add_modifier(Modifier::Polar { count: 16 }, small).unwrap();
-    scene.set_transform(ring, Transform::from_translation(Vec3::new(0.0, 1.2, 0.0))).unwrap();
+    scene.set_transform(ring, Transform::from_translation(offset + Vec3::new(0.0, 1.2, 0.0))).unwrap();
     scene.add_root(ring).unwrap();
+    let o = offset.as_dvec3();
     let mut shapes = Vec::new();
     for i in 0..7 {
         for k in 0..7 {
             let c = DVec3::new(i as f64 - 3.0, 0.0, k as f64 - 3.0) * 0.6f32 as f64 + off.as_dvec3();
-            shapes.push(Shape::Sphere { c, r: 0.5 });
+            shapes.push(Shape::Sphere { c: o + c, r: 0.5 });
         }
     }
+    let ring_at = (offset + Vec3::new(0.0, 1.2, 0.0)).as_dvec3();
     for k in 0..16 {
         let a = std::f64::consts::TAU * k as f64 / 16.0;
-        shapes.push(Shape::Sphere {
-            c: DVec3::new(a.cos() * 0.6f32 as f64, 1.2f32 as f64, a.sin() * 0.6f32 as f64),
-            r: 0.3f32 as f64,
-        });
+        let c = DVec3::new(a.cos(), 0.0, a.sin()) * 0.6f32 as f64;
+        shapes.push(Shape::Sphere { c: ring_at + c, r: 0.3f32 as f64 });
     }
-    let camera = Camera::perspective_degrees(Vec3::new(2.0, 4.5, 5.0), Vec3::new(0.0, 0.3, 0.0), 40.0);
-    let c = case("copies closer than their size", &scene, camera, settings(64));
+    let camera =
+        Camera::perspective_degrees(offset + Vec3::new(2.0, 4.5, 5.0), offset + Vec3::new(0.0, 0.3, 0.0), 40.0);
+    let c = case(format!("copies closer than their size, at {offset}"), &scene, camera, settings(64));
     let v = render_views(&c);
     assert_match_f64(&c, &v, ROUNDING);
     for (path, f) in v.all() {

@@ -100,7 +100,9 @@ fn cells_keep_the_objects_values() {
         let tol = tolerance(&tape);
         let (mut s64, mut s32, mut m64, mut m32) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
         let (mut pruned, mut full) = (0u64, 0u64);
-        for _ in 0..4000 {
+        // 4000 points, fewer on the few scenes whose DAG opens into a long tape (one of the
+        // random modified ones into 104 451 instructions): about the same work each.
+        for _ in 0..(10_000_000 / tape.node_len().max(1)).clamp(250, 4000) {
             let o = &tape.objects()[rng.below(tape.objects().len())];
             if o.bounds.is_infinite() {
                 continue;

@@ -54,7 +54,9 @@ pub struct RenderStats {
     #[serde(skip_serializing_if = "Option::is_none")]
     pub beam_evals_per_pixel: Option<f64>,
     /// For GPU renders, the kernel that ran: `specialised`, `generic` or `generated`
-    /// (a generated kernel past its size limit runs as `specialised`).
+    /// (a generated kernel past its size limit runs as `specialised`, and so does a
+    /// generic one on OpenGL), followed by `, unwalked (OpenGL)` where OpenGL kept it
+    /// from walking the objects' hierarchy (`gpu::KernelKind`).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub kernel: Option<String>,
     /// With the tile lists, the screen tiles they cover.

@@ -129,7 +129,10 @@ impl Renderer {
         let source = Provenance {
             device: "gpu".into(),
             adapter: Some(self.adapter.clone()),
-            kernel: Some(self.last_kernel.name().into()),
+            kernel: Some(match self.last_unwalked {
+                true => format!("{}, unwalked (OpenGL)", self.last_kernel.name()),
+                false => self.last_kernel.name().into(),
+            }),
             wall_ms: start.elapsed().as_secs_f64() * 1e3,
             gpu_ms,
         };

@@ -13,7 +13,9 @@ pub enum KernelKind {
     /// Only the primitives and blends the scene uses. The default.
     #[default]
     Specialised,
-    /// Every primitive and blend, whatever the scene: for comparison.
+    /// Every primitive and blend, whatever the scene: for comparison. On OpenGL, where
+    /// Mesa's driver shades some of its pixels wrong, the specialised kernel runs instead,
+    /// and the frame's `RenderStats::kernel` names it.
     Generic,
     /// Straight-line code generated from the tape, one function per object, with no
     /// interpreter loop and no stack (`docs/architecture.md`); parameters are still read

@@ -63,6 +63,9 @@ pub struct Renderer {
     pub(super) queue: wgpu::Queue,
     pub(super) adapter: String,
     cpu_adapter: bool,
+    /// Whether the device runs on OpenGL, whose kernels never walk the objects'
+    /// hierarchy ([`kernel_key`]).
+    opengl: bool,
     pub(super) pipelines: Pipelines,
     kernel: KernelKind,
     pub(super) pass: Pass,
@@ -71,8 +74,10 @@ pub struct Renderer {
     pub(super) timer: Option<Timer>,
     /// The tile lists of the last dispatch, for its statistics.
     pub(super) last_tiles: Option<TileLists>,
-    /// The kernel the last dispatch ran.
+    /// The kernel the last dispatch ran, and whether OpenGL kept it from walking the
+    /// objects' hierarchy.
     pub(super) last_kernel: KernelKind,
+    pub(super) last_unwalked: bool,
 }
 
 impl Renderer {
@@ -96,6 +101,7 @@ impl Renderer {
             queue: queue.clone(),
             adapter: format!("{} ({:?})", info.name, info.backend),
             cpu_adapter: info.device_type == wgpu::DeviceType::Cpu,
+            opengl: info.backend == wgpu::Backend::Gl,
             pipelines,
             kernel: KernelKind::default(),
             pass: Pass::default(),
@@ -104,6 +110,7 @@ impl Renderer {
             timer,
             last_tiles: None,
             last_kernel: KernelKind::default(),
+            last_unwalked: false,
         })
     }
 
@@ -177,7 +184,13 @@ impl Renderer {
         // the words it changes.
         let last = self.scene.as_ref();
         let origin = last.map_or(DVec3::ZERO, |s| s.origin);
-        let scene = Uploaded::new(&self.device, &self.queue, tape.clone(), origin, self.kernel, last)?;
+        // Mesa's OpenGL shades some pixels of the generic kernel wrong (`tests/gpu/devices.rs`):
+        // there it is the specialised one, which the frames' kernel names.
+        let kind = match self.kernel {
+            KernelKind::Generic if self.opengl => KernelKind::Specialised,
+            kind => kind,
+        };
+        let scene = Uploaded::new(&self.device, &self.queue, tape.clone(), origin, kind, last)?;
         self.scene = Some(scene);
         Ok(())
     }
@@ -241,7 +254,7 @@ impl Renderer {
             return Err(GpuError::Target(TargetError::SurfaceWithoutShading).into());
         }
         let scene = self.scene.as_ref().ok_or(GpuError::NothingUploaded)?;
-        let key = match kernel_key(self.cpu_adapter, scene, lighting, settings, None, self.pass) {
+        let key = match kernel_key(self.device_kind(), scene, lighting, settings, None, self.pass) {
             // The worst view passes llvmpipe's loop limit: the frame's own view decides.
             Err(crate::Error::Gpu(GpuError::LoopLimit { .. })) => return Ok(None),
             key => key?,
@@ -320,6 +333,7 @@ impl Renderer {
         settings: &RenderSettings,
     ) -> Result<()> {
         let bound = targets.bound(&self.device)?;
+        let device = self.device_kind();
         let size = [targets.width(), targets.height()];
         check_size(&self.device, size[0], size[1])?;
         let setup = FrameSetup::new(camera, lighting, settings)?;
@@ -332,11 +346,12 @@ impl Renderer {
         // Per-tile object lists, binned on the CPU (the kernel reads a header of zeros
         // without the tile lists, and never looks further).
         let lists = setup.tiles(&scene.rebased)?;
-        let key = kernel_key(self.cpu_adapter, scene, lighting, settings, lists.as_ref(), self.pass)?;
+        let key = kernel_key(device, scene, lighting, settings, lists.as_ref(), self.pass)?;
         self.last_kernel = match scene.kind {
             KernelKind::Generated if !key.is_generated() => KernelKind::Specialised,
             kind => kind,
         };
+        self.last_unwalked = self.opengl && scene.key.hierarchy && !key.hierarchy;
         let [wx, wy] = self.pipelines.workgroup;
         let groups = [size[0].div_ceil(wx), size[1].div_ceil(wy)];
         let max_groups = self.device.limits().max_compute_workgroups_per_dimension;
@@ -402,10 +417,29 @@ impl std::fmt::Debug for Renderer {
     }
 }
 
-/// The kernel that renders `scene` with `lighting` and `settings`: the uploaded key, with
-/// llvmpipe's unrolling and the shading the settings ask for.
-fn kernel_key(
+/// What the kernel key depends on of the device: whether it is a CPU adapter
+/// (llvmpipe's unrolling) and whether it runs on OpenGL.
+#[derive(Clone, Copy)]
+struct DeviceKind {
     cpu_adapter: bool,
+    opengl: bool,
+}
+
+impl Renderer {
+    /// What the kernel key depends on of this renderer's device.
+    fn device_kind(&self) -> DeviceKind {
+        DeviceKind { cpu_adapter: self.cpu_adapter, opengl: self.opengl }
+    }
+}
+
+/// The kernel that renders `scene` with `lighting` and `settings`: the uploaded key, with
+/// llvmpipe's unrolling and the shading the settings ask for. On OpenGL no kernel walks
+/// the objects' hierarchy: its evaluations over every object visit them in order, each
+/// skipped by its own bound. Mesa's OpenGL (llvmpipe, through naga's GLSL) draws wrong
+/// normals and materials, and counts every object, where the kernel walks it
+/// (`tests/gpu/devices.rs`); the walk only saves time, and never changes a value.
+fn kernel_key(
+    device: DeviceKind,
     scene: &Uploaded,
     lighting: &Lighting,
     settings: &RenderSettings,
@@ -419,14 +453,14 @@ fn kernel_key(
         lists.ranges.iter().map(cost).max().unwrap_or(0)
     });
     let iterations = llvmpipe::LoopIterations { primary, full };
-    let unroll = llvmpipe::unroll(cpu_adapter, settings, lighting, iterations)?;
+    let unroll = llvmpipe::unroll(device.cpu_adapter, settings, lighting, iterations)?;
     // Shading evaluates over every object, and walks the hierarchy; so do primary rays
     // without the tile lists.
     let every_object = settings.shading || !settings.culling().has(Stage::Tiles);
     Ok(KernelKey {
         unroll,
         shading: settings.shading,
-        hierarchy: scene.key.hierarchy && every_object,
+        hierarchy: scene.key.hierarchy && every_object && !device.opengl,
         pass,
         ..scene.key
     })

@@ -2,7 +2,8 @@
 
 use glam::{Quat, Vec3};
 use sdfmarch::scene::{
-    Blend, BlendOp, Material, MaterialId, Modifier, NodeId, Primitive, PrimitiveKind, Scene, SmoothKernel, Transform,
+    Blend, BlendOp, Camera, Material, MaterialId, Modifier, NodeId, Primitive, PrimitiveKind, Scene, SmoothKernel,
+    Transform,
 };
 
 use super::Rng;
@@ -245,4 +246,26 @@ pub fn sample_primitive(kind: PrimitiveKind) -> Primitive {
         PrimitiveKind::Plane => Primitive::Plane { normal: Vec3::new(0.1, 1.0, 0.2), offset: 0.3 },
         other => unimplemented!("no sample for {other:?}"),
     }
+}
+
+/// 400 roots, spheres and boxes of two materials on a grid above a ground plane, and a
+/// camera that sees them at a slant: enough objects that evaluations over every object
+/// walk the objects' hierarchy.
+pub fn many_roots() -> (Scene, Camera) {
+    let mut scene = Scene::new();
+    let mats =
+        [Vec3::new(0.8, 0.3, 0.2), Vec3::new(0.2, 0.5, 0.9)].map(|c| scene.add_material(Material::new(c)).unwrap());
+    let ground = scene.add_primitive(Primitive::Plane { normal: Vec3::Y, offset: 0.0 }, mats[0]).unwrap();
+    scene.add_root(ground).unwrap();
+    for i in 0..400 {
+        let (x, z) = ((i % 20) as f32 * 0.5 - 4.75, (i / 20) as f32 * 0.5 - 4.75);
+        let shape = match i % 3 {
+            0 => Primitive::Box { half_extents: Vec3::new(0.15, 0.1 + 0.05 * (i % 5) as f32, 0.15) },
+            _ => Primitive::Sphere { radius: 0.12 + 0.02 * (i % 4) as f32 },
+        };
+        let id = scene.add_primitive(shape, mats[i % 2]).unwrap();
+        scene.set_transform(id, Transform::from_translation(Vec3::new(x, 0.2, z))).unwrap();
+        scene.add_root(id).unwrap();
+    }
+    (scene, Camera::perspective_degrees(Vec3::new(3.0, 4.0, 7.0), Vec3::ZERO, 50.0))
 }

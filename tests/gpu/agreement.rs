@@ -4,7 +4,7 @@
 use crate::common;
 use crate::common::agree::{ROUNDING, assert_agree, assert_cull_agrees};
 use crate::common::gpu::{gpu_frame, shared};
-use crate::common::scenes::{blob, sample_primitive, tree};
+use crate::common::scenes::{blob, many_roots, sample_primitive, tree};
 use crate::common::settings;
 use crate::{compare, micro_scene};
 use glam::Vec3;
@@ -116,29 +116,14 @@ fn each_stage_switches_as_on_the_cpu() {
 }
 
 /// 400 roots, spheres and boxes of two materials above a ground plane, seen at a slant
-/// and lit with shadows: normals, materials and shadows walk the objects' hierarchy on
-/// the GPU as on the CPU, and both find the same minimum.
+/// and lit with shadows (`common::scenes::many_roots`): normals, materials and shadows
+/// walk the objects' hierarchy on the GPU as on the CPU, and both find the same minimum.
 #[test]
 fn many_roots_shade_as_on_the_cpu() {
     let Some(mut r) = shared() else { return };
-    let mut scene = Scene::new();
-    let mats =
-        [Vec3::new(0.8, 0.3, 0.2), Vec3::new(0.2, 0.5, 0.9)].map(|c| scene.add_material(Material::new(c)).unwrap());
-    let ground = scene.add_primitive(Primitive::Plane { normal: Vec3::Y, offset: 0.0 }, mats[0]).unwrap();
-    scene.add_root(ground).unwrap();
-    for i in 0..400 {
-        let (x, z) = ((i % 20) as f32 * 0.5 - 4.75, (i / 20) as f32 * 0.5 - 4.75);
-        let shape = match i % 3 {
-            0 => Primitive::Box { half_extents: Vec3::new(0.15, 0.1 + 0.05 * (i % 5) as f32, 0.15) },
-            _ => Primitive::Sphere { radius: 0.12 + 0.02 * (i % 4) as f32 },
-        };
-        let id = scene.add_primitive(shape, mats[i % 2]).unwrap();
-        scene.set_transform(id, Transform::from_translation(Vec3::new(x, 0.2, z))).unwrap();
-        scene.add_root(id).unwrap();
-    }
+    let (scene, camera) = many_roots();
     let tape = Tape::compile(&scene).unwrap();
     assert!(tape.features().hierarchy, "401 roots walk the hierarchy");
-    let camera = Camera::perspective_degrees(Vec3::new(3.0, 4.0, 7.0), Vec3::ZERO, 50.0);
     let s = RenderSettings { width: 48, height: 48, ..RenderSettings::default() };
     compare("400 roots", &mut r, &tape, &camera, &Lighting::default(), &s);
 }

@@ -4,12 +4,12 @@
 use crate::common;
 use crate::common::agree::{ROUNDING, assert_agree};
 use crate::common::gpu::{adapter, gpu_frame, shared};
-use crate::common::scenes::tree;
+use crate::common::scenes::{many_roots, tree};
 use crate::common::settings;
 use crate::{color_texture, compare};
 use glam::Vec3;
 use sdfmarch::compile::Tape;
-use sdfmarch::gpu::{Pass, RenderTargets, Renderer, WIDE_COUNTS_FORMAT};
+use sdfmarch::gpu::{KernelKind, Pass, RenderTargets, Renderer, WIDE_COUNTS_FORMAT};
 use sdfmarch::scene::{Camera, Lighting, Material, Primitive, RenderSettings, Scene, SceneFile, Transform};
 use sdfmarch::{Error, Frame, GpuError};
 
@@ -43,6 +43,31 @@ fn an_opengl_device_draws_what_the_cpu_draws() {
     match r.render(&f.camera, &f.lighting, &s) {
         Err(Error::Gpu(GpuError::Target(what))) => assert!(what.to_string().contains("R32Float"), "{what}"),
         other => panic!("the fragment pass on OpenGL: {:?}", other.map(|f| f.stats)),
+    }
+}
+
+/// 400 roots on an OpenGL device (`common::scenes::many_roots`), shaded: what the f32
+/// CPU draws, normals and materials included. Kernels there visit every object in order
+/// where they would walk the objects' hierarchy, since Mesa's OpenGL draws the walk's
+/// normals and materials wrong (98% of these pixels), and the frame's kernel says so. The
+/// generic kernel, asked for, is the specialised one there (it shaded 0.9% of these
+/// pixels up to 51/255 off), and the frame names that.
+#[test]
+fn an_opengl_device_shades_many_roots_without_the_walk() {
+    let Some(adapter) = common::gpu::gl_adapter() else { return };
+    let descriptor = wgpu::DeviceDescriptor { required_limits: adapter.limits(), ..Default::default() };
+    let (device, queue) = pollster::block_on(adapter.request_device(&descriptor)).unwrap();
+    let mut r = Renderer::new(&device, &queue).unwrap();
+    let (scene, camera) = many_roots();
+    let tape = Tape::compile(&scene).unwrap();
+    assert!(tape.features().hierarchy, "401 roots walk the hierarchy elsewhere");
+    let s = RenderSettings { width: 48, height: 48, ..RenderSettings::default() };
+    let cpu = sdfmarch::cpu::render::<f32>(&tape, &camera, &Lighting::default(), &s).unwrap();
+    for kind in [KernelKind::Specialised, KernelKind::Generic] {
+        r.set_kernel(kind);
+        let gpu = gpu_frame(&mut r, &tape, &camera, &Lighting::default(), &s);
+        assert_agree(&format!("400 roots on OpenGL, {} asked for", kind.name()), &gpu, &cpu, ROUNDING);
+        assert_eq!(gpu.stats.kernel.as_deref(), Some("specialised, unwalked (OpenGL)"), "{}", kind.name());
     }
 }
 

@@ -13,6 +13,16 @@ use sdfmarch::gpu::{KernelKind, Pass, RenderTargets, Renderer, WIDE_COUNTS_FORMA
 use sdfmarch::scene::{Camera, Lighting, Material, Primitive, RenderSettings, Scene, SceneFile, Transform};
 use sdfmarch::{Error, Frame, GpuError};
 
+/// A renderer on a device of its own on the first OpenGL adapter, with that adapter's
+/// limits, or `None` after `common::gpu::skip`.
+fn gl_renderer() -> Option<(wgpu::Adapter, Renderer)> {
+    let adapter = common::gpu::gl_adapter()?;
+    let descriptor = wgpu::DeviceDescriptor { required_limits: adapter.limits(), ..Default::default() };
+    let (device, queue) = pollster::block_on(adapter.request_device(&descriptor)).unwrap();
+    let r = Renderer::new(&device, &queue).unwrap();
+    Some((adapter, r))
+}
+
 /// An OpenGL device (Mesa's, through EGL) has no write-only `rg32uint` storage textures
 /// and renders to no `R32Float` attachment (issue 17: it used to fail inside wgpu on a bind
 /// group layout, and then to be refused). The compute kernel stores its counters as
@@ -22,11 +32,8 @@ use sdfmarch::{Error, Frame, GpuError};
 /// refused by name.
 #[test]
 fn an_opengl_device_draws_what_the_cpu_draws() {
-    let Some(adapter) = common::gpu::gl_adapter() else { return };
-    let descriptor = wgpu::DeviceDescriptor { required_limits: adapter.limits(), ..Default::default() };
-    let (device, queue) = pollster::block_on(adapter.request_device(&descriptor)).unwrap();
-    let mut r = Renderer::new(&device, &queue).unwrap();
-    let counts = RenderTargets::new(&device, 8, 8).unwrap().counts().map(|t| t.format());
+    let Some((adapter, mut r)) = gl_renderer() else { return };
+    let counts = RenderTargets::new(r.device(), 8, 8).unwrap().counts().map(|t| t.format());
     assert_eq!(counts, Some(WIDE_COUNTS_FORMAT), "{}", adapter.get_info().name);
     let f = SceneFile::load("examples/scenes/showcase.json").unwrap();
     let tape = Tape::compile(&f.scene).unwrap();
@@ -54,10 +61,7 @@ fn an_opengl_device_draws_what_the_cpu_draws() {
 /// pixels up to 51/255 off), and the frame names that.
 #[test]
 fn an_opengl_device_shades_many_roots_without_the_walk() {
-    let Some(adapter) = common::gpu::gl_adapter() else { return };
-    let descriptor = wgpu::DeviceDescriptor { required_limits: adapter.limits(), ..Default::default() };
-    let (device, queue) = pollster::block_on(adapter.request_device(&descriptor)).unwrap();
-    let mut r = Renderer::new(&device, &queue).unwrap();
+    let Some((_, mut r)) = gl_renderer() else { return };
     let (scene, camera) = many_roots();
     let tape = Tape::compile(&scene).unwrap();
     assert!(tape.features().hierarchy, "401 roots walk the hierarchy elsewhere");

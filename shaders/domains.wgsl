@@ -39,6 +39,13 @@ fn unfold_polar(p: vec3f, w: u32) -> vec3f {
     return vec3f(c * p.x + s * p.z, p.y, c * p.z - s * p.x);
 }
 
+// A point of an elongated child: each component less its clamp to the half-lengths in
+// `param(w)`.
+fn unfold_elongate(p: vec3f, w: u32) -> vec3f {
+    let h = param(w).xyz;
+    return p - clamp(p, -h, h);
+}
+
 // The point `p` moved along the chain of steps from word `first`: each step's map into its
 // modifier's frame, then its move (`unfold_step`, generated over the ops compiled in).
 // The generated `moved_point` calls it where a kernel has point moves.

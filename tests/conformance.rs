@@ -142,6 +142,8 @@ conformance!(
     orthographic_modifiers,
     perspective_copies,
     orthographic_copies,
+    perspective_elongated,
+    orthographic_elongated,
 );
 
 /// A scene built twice: in the crate, and as analytic shapes with their material ids.
@@ -303,12 +305,12 @@ fn check(
             // Normal: the analytic gradient at the returned point. The four tetrahedral taps'
             // second-order error does not cancel, and is at most about 2.6 h |Hessian| per
             // unit gradient, the Hessian being zero on planes and box faces and 1 / r on a
-            // sphere and a rounded box's edges. On top: f32 storage, and the f32 depth's offset along the ray (under
+            // sphere, a capsule and a rounded box's edges. On top: f32 storage, and the f32 depth's offset along the ray (under
             // 1e-6 over radii of at least 0.5).
             let n = normals[px];
             let n = DVec3::new(n[0] as f64, n[1] as f64, n[2] as f64);
             let curvature = match case.shapes[k].0 {
-                Shape::Sphere { r, .. } | Shape::RoundedBox { r, .. } => 1.0 / r,
+                Shape::Sphere { r, .. } | Shape::RoundedBox { r, .. } | Shape::Capsule { r, .. } => 1.0 / r,
                 _ => 0.0,
             };
             let expected = case.shapes[k].0.gradient(p);
@@ -449,6 +451,30 @@ fn copies() -> Case {
     case
 }
 
+/// The elongations, each an analytic shape: a sphere of radius 0.35 elongated by 0.6
+/// along its frame's x (a capsule 1.2 long), the frame turned about z and moved; and a
+/// box of half extents (0.2, 0.3, 0.2) elongated by (0.3, 0, 0.2) (the box of those half
+/// extents more), its frame turned about y.
+fn elongated() -> Case {
+    let mut case = Case::new();
+    let m = case.scene.add_material(Material::new(Vec3::new(0.9, 0.4, 0.1))).unwrap();
+    let ball = case.scene.add_primitive(Primitive::Sphere { radius: 0.35 }, m).unwrap();
+    let capsule = case.scene.add_modifier(Modifier::Elongate { extent: Vec3::new(0.6, 0.0, 0.0) }, ball).unwrap();
+    let (turn, at) = (Quat::from_rotation_z(0.5), Vec3::new(-0.5, 0.4, 0.2));
+    case.scene.set_transform(capsule, Transform { translation: at, rotation: turn, scale: 1.0 }).unwrap();
+    let u = (turn * Vec3::X).as_dvec3();
+    case.add_copies(capsule, vec![Shape::Capsule { a: at.as_dvec3() - u * 0.6, u, len: 1.2, r: 0.35 }], m);
+    let m = case.scene.add_material(Material::new(Vec3::new(0.2, 0.3, 0.9))).unwrap();
+    let (h, extent) = (Vec3::new(0.2, 0.3, 0.2), Vec3::new(0.3, 0.0, 0.2));
+    let block = case.scene.add_primitive(Primitive::Box { half_extents: h }, m).unwrap();
+    let long = case.scene.add_modifier(Modifier::Elongate { extent }, block).unwrap();
+    let (turn, at) = (Quat::from_rotation_y(0.4), Vec3::new(0.9, -0.6, -0.8));
+    case.scene.set_transform(long, Transform { translation: at, rotation: turn, scale: 1.0 }).unwrap();
+    let grown = Shape::Box { c: at.as_dvec3(), q: turn.as_dquat(), h: (h + extent).as_dvec3() };
+    case.add_copies(long, vec![grown], m);
+    case
+}
+
 fn plane_and_sphere() -> Case {
     let mut case = Case::new();
     case.plane(Vec3::new(0.0, 1.0, 0.1), 1.0);
@@ -521,6 +547,18 @@ fn perspective_copies(tracer: Tracer) {
 fn orthographic_copies(tracer: Tracer) {
     let cam = copies_view(Projection::Orthographic { height: 3.2 });
     check(tracer, &copies(), cam, 48, 40, 1e-5, 100.0, true);
+}
+
+/// Perspective, a capsule and a box made by elongation: analytic hits of each.
+fn perspective_elongated(tracer: Tracer) {
+    let cam = corner(Projection::Perspective { fov_y_degrees: 45.0 });
+    check(tracer, &elongated(), cam, 48, 40, 1e-4, 100.0, true);
+}
+
+/// Orthographic, the same elongations.
+fn orthographic_elongated(tracer: Tracer) {
+    let cam = corner(Projection::Orthographic { height: 3.2 });
+    check(tracer, &elongated(), cam, 48, 40, 1e-5, 100.0, true);
 }
 
 /// `perspective_box` with each hit's contact as its depth (`RenderSettings::refine` off).

@@ -260,9 +260,10 @@ impl Document {
     }
 
     /// [`Document::modify`] with a modifier of `kind` sized to the item: a repeat's copies
-    /// 2.5 times the item's reach from its origin apart, so that each fits its cell, and
-    /// a polar repeat's item moved out along x by twice its reach, clear of the axis that
-    /// its copies turn about; the other kinds' examples as they are.
+    /// 2.5 times the item's reach from its origin apart, so that each fits its cell, a
+    /// polar repeat's item moved out along x by twice its reach, clear of the axis that
+    /// its copies turn about, and an elongation's extent along x its reach (the item
+    /// about twice as long); the other kinds' examples as they are.
     pub fn modify_sized(&mut self, path: &[usize], kind: ModifierKind) -> Option<Path> {
         let reach = self.reach(path).unwrap_or(1.0);
         let modifier = match kind {
@@ -270,6 +271,7 @@ impl Document {
                 let Modifier::Repeat { counts, .. } = kind.example() else { return None };
                 Modifier::Repeat { spacing: Vec3::splat(2.5 * reach), counts }
             }
+            ModifierKind::Elongate => Modifier::Elongate { extent: Vec3::new(reach, 0.0, 0.0) },
             _ => kind.example(),
         };
         let at = self.modify(path, modifier)?;

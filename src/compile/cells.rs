@@ -101,7 +101,11 @@ fn keep(op: BlendOp, s: f64, a: Interval, b: Interval, ceil: f64, m: f64) -> (Ke
 pub(super) fn modifier_ceil(kind: ModifierKind, c: f64, ceil: f64, m: f64) -> f64 {
     let lifted = ceil + c + m;
     match kind {
-        ModifierKind::Round | ModifierKind::Mirror | ModifierKind::Repeat | ModifierKind::Polar => lifted,
+        ModifierKind::Round
+        | ModifierKind::Mirror
+        | ModifierKind::Repeat
+        | ModifierKind::Polar
+        | ModifierKind::Elongate => lifted,
         ModifierKind::Onion if lifted < 0.0 => f64::NEG_INFINITY,
         ModifierKind::Onion => lifted,
     }

@@ -1,4 +1,4 @@
-//! The modifiers that move points (mirror, repeat, polar repeat): for each copy of its
+//! The modifiers that move points (mirror, repeat, polar repeat, elongation): for each copy of its
 //! child that the march must evaluate, one step of the way from the world to the frame of
 //! each primitive below it (`docs/architecture.md`, Domain modifiers).
 //!
@@ -95,6 +95,7 @@ pub(crate) fn op_of(kind: ModifierKind) -> Option<DomainOp> {
         ModifierKind::Mirror => Some(DomainOp::Reflect),
         ModifierKind::Repeat => Some(DomainOp::Repeat),
         ModifierKind::Polar => Some(DomainOp::Polar),
+        ModifierKind::Elongate => Some(DomainOp::Elongate),
     }
 }
 
@@ -173,6 +174,8 @@ pub(super) fn candidates(modifier: &Modifier, child: Bounds) -> Result<Vec<Vec<f
             }
             Ok(deltas.into_iter().map(|d| vec![count as f64, sector, d, 0.0]).collect())
         }
+        // One copy, stretched.
+        Modifier::Elongate { extent } => Ok(vec![vec![extent.x as f64, extent.y as f64, extent.z as f64, 0.0]]),
     }
 }
 
@@ -223,7 +226,7 @@ impl Tape {
     /// point's own copy does (half way between copies) and where the point crosses its
     /// copy (which changes the side it lies on), both at multiples of half the spacing
     /// within the grid; a polar repeat's likewise in angle, and near the axis. A mirror's
-    /// images never change.
+    /// images and an elongation's one copy never change.
     pub(super) fn steady(&self, transform: Option<u32>, c: DVec3, radius: f64) -> bool {
         let Some(first) = transform.and_then(|t| self.transforms[t as usize].domain) else { return true };
         let (mut p, mut r) = (v3(c.x, c.y, c.z), radius);
@@ -233,7 +236,7 @@ impl Tape {
             // The sphere in the modifier's frame, grown by the rounding of its place.
             r = r / stage.to_frame.scale + rounding_slack(p.length());
             let clear = match stage.op {
-                DomainOp::Reflect => true,
+                DomainOp::Reflect | DomainOp::Elongate => true,
                 DomainOp::Repeat => (0..3).all(|a| {
                     let (x, spacing, last) = ([p.x, p.y, p.z][a], q[a], 2.0 * q[4 + a]);
                     let u = x / spacing + q[4 + a];

@@ -4,7 +4,7 @@
 
 use super::{Emitter, Frame, Item, Work};
 use crate::compile::Instr;
-use crate::compile::domain::{candidates, op_of};
+use crate::compile::domain::{DomainOp, candidates, op_of};
 use crate::scene::{BlendOp, Bounds, Modifier, NodeId};
 use crate::{Result, SceneError};
 
@@ -61,8 +61,9 @@ impl Emitter<'_> {
         let copies = candidates(modifier, self.node_bounds[child.index()])
             .map_err(|(field, reason)| SceneError::InvalidNode { node: id, field: field.into(), reason })?;
         let kind = modifier.kind();
-        // One copy (a polar repeat of one, a repeat of one along each axis) is the child.
-        let Some(op) = op_of(kind).filter(|_| copies.len() > 1) else {
+        // One copy (a polar repeat of one, a repeat of one along each axis) is the child,
+        // but an elongation's moves the point.
+        let Some(op) = op_of(kind).filter(|&op| copies.len() > 1 || op == DomainOp::Elongate) else {
             work.push(Work::Visit(Item::Node(child), world, None));
             return Ok(());
         };

@@ -242,7 +242,11 @@ impl Tape {
                     let x = widened(s.interval(pos - 1, radius), d);
                     let m = d.lo.abs().max(d.hi.abs());
                     s.delta[pos] = match kind {
-                        ModifierKind::Round | ModifierKind::Mirror | ModifierKind::Repeat | ModifierKind::Polar => d,
+                        ModifierKind::Round
+                        | ModifierKind::Mirror
+                        | ModifierKind::Repeat
+                        | ModifierKind::Polar
+                        | ModifierKind::Elongate => d,
                         ModifierKind::Onion if x.lo >= 0.0 => d,
                         ModifierKind::Onion if x.hi <= 0.0 => signed(d, -1.0),
                         ModifierKind::Onion => Interval { lo: -m, hi: m },

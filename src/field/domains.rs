@@ -1,5 +1,5 @@
 //! The canonical point moves of the modifiers that move points (mirror, repeat, polar
-//! repeat), generic over precision. `shaders/domains.wgsl` is a line-for-line
+//! repeat, elongation), generic over precision. `shaders/domains.wgsl` is a line-for-line
 //! translation, held to this file function by function by `tests/functions.rs`.
 
 use crate::real::{Real, V3, v3};
@@ -19,11 +19,15 @@ pub enum DomainOp {
     /// A point into the frame of one candidate copy about the y axis: with the copies'
     /// angle `q[1]` (`2 pi / count`) and the candidate's offset `q[2]`, as for `Repeat`.
     Polar,
+    /// A point of an elongated child: each component less its clamp to `-q[i]..=q[i]`
+    /// (`q[0..3]`, the half-lengths the child is stretched by), so that the child's
+    /// centre plane along each axis opens into a slab of that half-thickness.
+    Elongate,
 }
 
 impl DomainOp {
     /// Every op, in the order of their codes.
-    pub const ALL: &[DomainOp] = &[DomainOp::Reflect, DomainOp::Repeat, DomainOp::Polar];
+    pub const ALL: &[DomainOp] = &[DomainOp::Reflect, DomainOp::Repeat, DomainOp::Polar, DomainOp::Elongate];
 
     /// The code the kernel knows the op by: its position in [`DomainOp::ALL`].
     pub fn code(self) -> u32 {
@@ -31,6 +35,7 @@ impl DomainOp {
             DomainOp::Reflect => 0,
             DomainOp::Repeat => 1,
             DomainOp::Polar => 2,
+            DomainOp::Elongate => 3,
         }
     }
 
@@ -40,6 +45,7 @@ impl DomainOp {
             DomainOp::Reflect => "reflect",
             DomainOp::Repeat => "repeat",
             DomainOp::Polar => "polar",
+            DomainOp::Elongate => "elongate",
         }
     }
 }
@@ -60,6 +66,10 @@ pub fn unfold<T: Real>(op: DomainOp, p: V3<T>, q: &[f64]) -> V3<T> {
             let a = candidate(p.z.atan2(p.x) / sector, T::of(q[2]), -T::INFINITY, T::INFINITY) * sector;
             let (s, c) = (a.sin(), a.cos());
             v3(c * p.x + s * p.z, p.y, c * p.z - s * p.x)
+        }
+        DomainOp::Elongate => {
+            let (hx, hy, hz) = (T::of(q[0]), T::of(q[1]), T::of(q[2]));
+            v3(p.x - p.x.clamp(-hx, hx), p.y - p.y.clamp(-hy, hy), p.z - p.z.clamp(-hz, hz))
         }
     }
 }

@@ -12,7 +12,11 @@ use crate::scene::ModifierKind;
 pub fn modifier<T: Real>(kind: ModifierKind, d: T, q: &[f64]) -> T {
     let c = T::of(q[0]);
     match kind {
-        ModifierKind::Round | ModifierKind::Mirror | ModifierKind::Repeat | ModifierKind::Polar => d - c,
+        ModifierKind::Round
+        | ModifierKind::Mirror
+        | ModifierKind::Repeat
+        | ModifierKind::Polar
+        | ModifierKind::Elongate => d - c,
         ModifierKind::Onion => d.abs() - c,
     }
 }

@@ -130,8 +130,10 @@ fn smooth_union_sag(kernel: SmoothKernel, k: f64, sag_a: f64, sag_b: f64) -> f64
 
 /// A sphere about every copy that `modifier` makes of a child within `b`, in the
 /// modifier's frame: the mirror images of its centre lie within its distance from the
-/// mirrors, a repeat's copies within the grid's half-diagonal of it, and a polar repeat's
-/// within its distance from the axis.
+/// mirrors, a repeat's copies within the grid's half-diagonal of it, a polar repeat's
+/// within its distance from the axis, and an elongation's halves within its extent's
+/// length of it (the child's field at the moved point lies within that of its field
+/// at the point).
 fn copies_bounds(modifier: &Modifier, b: Bounds) -> Bounds {
     if b.is_empty() || b.is_infinite() {
         return b;
@@ -147,6 +149,7 @@ fn copies_bounds(modifier: &Modifier, b: Bounds) -> Bounds {
             (b.center, (spacing.as_dvec3() * half).length())
         }
         Modifier::Polar { .. } => (DVec3::new(0.0, b.center.y, 0.0), b.center.x.hypot(b.center.z)),
+        Modifier::Elongate { extent } => (b.center, extent.as_dvec3().length()),
     };
     Bounds { center, radius: b.radius + spread, stretch: b.stretch }
 }

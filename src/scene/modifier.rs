@@ -1,6 +1,6 @@
 //! Modifiers: unary nodes that reshape the field of the node below them, after Inigo
 //! Quilez's catalogue: some change its value (round, onion), the others the point it is
-//! evaluated at (mirror, repeat, polar repeat).
+//! evaluated at (mirror, repeat, polar repeat, elongation).
 
 use glam::Vec3;
 use serde::{Deserialize, Serialize};
@@ -124,6 +124,17 @@ modifiers! {
         /// How many copies, at least 1.
         count: u32,
     },
+    /// The child stretched along each axis: its half on each side of the plane through
+    /// the frame's origin normal to the axis moved out by `extent` along it, and the
+    /// slab between filled with the child's section there, the child evaluated at
+    /// `p - clamp(p, -extent, extent)` (a sphere elongated along one axis is a capsule).
+    /// Exact outside an exact child, and a bound inside it (the slab's points take the
+    /// value of the section's).
+    Elongate "elongate" {
+        /// How far each half moves out along x, y and z, in the modifier's frame: each at
+        /// least 0 and at most [`MAX_SPACING`].
+        extent: Vec3,
+    },
 }
 
 /// The most copies of a repeat along one axis, and of a polar repeat: indices stay exact
@@ -151,6 +162,7 @@ impl Modifier {
             Modifier::Mirror { .. } => return Ok(()),
             Modifier::Repeat { spacing, counts } => return check_repeat(spacing, counts),
             Modifier::Polar { count } => return check_count("count", count),
+            Modifier::Elongate { extent } => return check_extent(extent),
         };
         check_non_negative(field, c)?;
         if c > MAX_K {
@@ -165,7 +177,9 @@ impl Modifier {
         match *self {
             Modifier::Round { radius } => radius,
             Modifier::Onion { thickness } => thickness,
-            Modifier::Mirror { .. } | Modifier::Repeat { .. } | Modifier::Polar { .. } => 0.0,
+            Modifier::Mirror { .. } | Modifier::Repeat { .. } | Modifier::Polar { .. } | Modifier::Elongate { .. } => {
+                0.0
+            }
         }
     }
 }
@@ -175,6 +189,19 @@ fn check_count(field: &str, n: u32) -> Result<(), FieldError> {
         return Ok(());
     }
     Err(FieldError::new(field, format!("must be 1 to {MAX_COPIES}, not {n}")))
+}
+
+fn check_extent(extent: Vec3) -> Result<(), FieldError> {
+    check_each("extent", extent.to_array(), AXES, check_non_negative)?;
+    for (axis, e) in AXES.iter().zip(extent.to_array()) {
+        if e > MAX_SPACING {
+            return Err(FieldError::new(
+                format!("extent.{axis}"),
+                format!("must be at most {MAX_SPACING:e}, not {e:e}"),
+            ));
+        }
+    }
+    Ok(())
 }
 
 fn check_repeat(spacing: Vec3, counts: [u32; 3]) -> Result<(), FieldError> {
@@ -216,13 +243,14 @@ impl ModifierKind {
             ModifierKind::Mirror => Modifier::Mirror { axes: [true, false, false] },
             ModifierKind::Repeat => Modifier::Repeat { spacing: Vec3::splat(1.5), counts: [3, 1, 3] },
             ModifierKind::Polar => Modifier::Polar { count: 6 },
+            ModifierKind::Elongate => Modifier::Elongate { extent: Vec3::new(0.5, 0.0, 0.0) },
         }
     }
 
     /// Whether the modifier moves the point its child is evaluated at (mirror, repeat,
-    /// polar), rather than changing the child's value: it is then no tape instruction,
+    /// polar, elongate), rather than changing the child's value: it is then no tape instruction,
     /// but a step of each primitive's way from the world to its frame.
     pub fn moves_points(self) -> bool {
-        matches!(self, ModifierKind::Mirror | ModifierKind::Repeat | ModifierKind::Polar)
+        matches!(self, ModifierKind::Mirror | ModifierKind::Repeat | ModifierKind::Polar | ModifierKind::Elongate)
     }
 }

@@ -83,6 +83,7 @@ pub fn copies(modifier: &Modifier, p: DVec3) -> Vec<DVec3> {
                 DVec3::new(c * p.x + s * p.z, p.y, c * p.z - s * p.x)
             })
             .collect(),
+        Modifier::Elongate { extent } => vec![p - p.clamp(-extent.as_dvec3(), extent.as_dvec3())],
         other => unimplemented!("{other:?} moves no point"),
     }
 }

@@ -85,7 +85,7 @@ const CASES: &[(&str, Stage, &str)] = &[
     (
         "unknown-modifier",
         Load,
-        "line 49, column 23, at `nodes[1].modifier.type`: unknown variant `twirl`, expected one of `round`, `onion`, `mirror`, `repeat`, `polar`",
+        "line 49, column 23, at `nodes[1].modifier.type`: unknown variant `twirl`, expected one of `round`, `onion`, `mirror`, `repeat`, `polar`, `elongate`",
     ),
     (
         "modifier-thickness-too-large-in-world-units",
@@ -96,6 +96,7 @@ const CASES: &[(&str, Stage, &str)] = &[
     ("repeat-zero-spacing", Load, "nodes[1].modifier.spacing.x: must be positive where its count is above 1"),
     ("repeat-without-copies", Load, "nodes[1].modifier.counts.x: must be 1 to 65536, not 0"),
     ("polar-without-copies", Load, "nodes[1].modifier.count: must be 1 to 65536, not 0"),
+    ("elongate-negative-extent", Load, "nodes[1].modifier.extent.y: must not be negative, not -0.1"),
     (
         "repeat-without-bounds",
         Compile,

@@ -39,11 +39,10 @@ fn unfold_polar(p: vec3f, w: u32) -> vec3f {
     return vec3f(c * p.x + s * p.z, p.y, c * p.z - s * p.x);
 }
 
-// A point of an elongated child: each component less its clamp to the half-lengths in
-// `param(w)`.
+// A point of an elongated child: each component less its clamp to the bounds in
+// `param(w)` and `param(w + 1)`.
 fn unfold_elongate(p: vec3f, w: u32) -> vec3f {
-    let h = param(w).xyz;
-    return p - clamp(p, -h, h);
+    return p - clamp(p, param(w).xyz, param(w + 1u).xyz);
 }
 
 // The point `p` moved along the chain of steps from word `first`: each step's map into its

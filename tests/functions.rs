@@ -197,8 +197,8 @@ fn domain_cases(words: &mut Vec<f32>, rng: &mut Rng) -> Vec<Case> {
         (DomainOp::Polar, vec![6.0, sector(6.0), 0.0, 0.0]),
         (DomainOp::Polar, vec![6.0, sector(6.0), -1.0, 0.0]),
         (DomainOp::Polar, vec![2.0, sector(2.0), 1.0, 0.0]),
-        (DomainOp::Elongate, vec![0.5, 0.0, 1.2, 0.0]),
-        (DomainOp::Elongate, vec![0.0, 2.0, 0.3, 0.0]),
+        (DomainOp::Elongate, vec![-0.5, 0.0, -1.2, 0.0, 0.5, 0.0, 1.2, 0.0]),
+        (DomainOp::Elongate, vec![-2.5, -1.0, -0.3, 0.0, 1.5, 3.0, 0.3, 0.0]),
     ];
     let mut out = Vec::new();
     for (op, q) in params {

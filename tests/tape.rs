@@ -169,7 +169,7 @@ fn random_scenes_match_naive_recursion() {
 }
 
 /// Random DAG scenes with modifiers (rounding, onions, mirrors, repeats and polar
-/// repeats whose child often reaches past its cell, nested and under transforms, inside
+/// repeats whose child often reaches past its cell, elongations, nested and under transforms, inside
 /// every blend): the tape, which evaluates a repeat's candidate copies only, equals the
 /// naive recursion, which evaluates every copy.
 #[test]
@@ -182,11 +182,12 @@ fn random_modified_scenes_match_naive_recursion() {
 
 /// 300 scenes of `make` (a third of them with a plane), from the seed: each tape's
 /// distance against the naive recursion at 100 points; returns every tape's
-/// instructions, and how many mirrors, repeats and polar repeats the scenes hold.
-fn matches_naive(seed: u64, make: fn(&mut Rng, usize, usize, bool) -> Scene) -> (Vec<Instr>, [usize; 3]) {
+/// instructions, and how many mirrors, repeats, polar repeats and elongations the scenes
+/// hold.
+fn matches_naive(seed: u64, make: fn(&mut Rng, usize, usize, bool) -> Scene) -> (Vec<Instr>, [usize; 4]) {
     let mut rng = Rng::new(seed);
     let mut instrs = Vec::new();
-    let mut moving = [0; 3];
+    let mut moving = [0; 4];
     for s in 0..300 {
         let (leaves, inner) = (2 + rng.below(6), 1 + rng.below(10));
         let scene = make(&mut rng, leaves, inner, s % 3 == 0);
@@ -195,6 +196,7 @@ fn matches_naive(seed: u64, make: fn(&mut Rng, usize, usize, bool) -> Scene) -> 
                 NodeKind::Modifier { modifier: Modifier::Mirror { .. }, .. } => moving[0] += 1,
                 NodeKind::Modifier { modifier: Modifier::Repeat { .. }, .. } => moving[1] += 1,
                 NodeKind::Modifier { modifier: Modifier::Polar { .. }, .. } => moving[2] += 1,
+                NodeKind::Modifier { modifier: Modifier::Elongate { .. }, .. } => moving[3] += 1,
                 _ => {}
             }
         }

@@ -175,7 +175,10 @@ pub(super) fn candidates(modifier: &Modifier, child: Bounds) -> Result<Vec<Vec<f
             Ok(deltas.into_iter().map(|d| vec![count as f64, sector, d, 0.0]).collect())
         }
         // One copy, stretched.
-        Modifier::Elongate { extent } => Ok(vec![vec![extent.x as f64, extent.y as f64, extent.z as f64, 0.0]]),
+        Modifier::Elongate { extent } => {
+            let e = extent.as_dvec3();
+            Ok(vec![vec![-e.x, -e.y, -e.z, 0.0, e.x, e.y, e.z, 0.0]])
+        }
     }
 }
 

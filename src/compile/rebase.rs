@@ -3,6 +3,7 @@
 
 use glam::{DMat3, DVec3};
 
+use super::domain::DomainOp;
 use super::{Instr, InverseTransform, Tape};
 use crate::scene::PrimitiveKind;
 
@@ -28,7 +29,7 @@ impl Tape {
     ///
     /// The offsets are folded in f64 here: each transform's offset gains `matrix * origin`
     /// (for a transform after modifiers that move points, the first step of its chain
-    /// does instead), untransformed primitives get a shared translation, prune spheres
+    /// does instead, or, for an elongation, its slab's bounds), untransformed primitives get a shared translation, prune spheres
     /// move, and every plane, a world plane since the compile unless such a modifier is
     /// above it, gets `dot(n, origin)` on its offset. Bounds,
     /// the instructions' too, move by `-origin`. The instruction stream, its opcodes and
@@ -41,11 +42,20 @@ impl Tape {
         for t in tape.transforms.iter_mut().filter(|t| t.domain.is_none()) {
             t.offset += t.matrix * origin;
         }
-        // Each chain is stored whole, its first step after another's last.
+        // Each chain is stored whole, its first step after another's last. A first step
+        // that elongates moves its slab's bounds by the frame point of the origin instead
+        // of its own point, which stays small near the origin.
         let mut first = true;
         for stage in &mut tape.domains {
             if first {
                 stage.to_frame.offset += stage.to_frame.matrix * origin;
+                if stage.op == DomainOp::Elongate {
+                    let at = std::mem::take(&mut stage.to_frame.offset).to_array();
+                    let q = &self.params[stage.param as usize..];
+                    stage.param = tape.params.len() as u32;
+                    let (lo, hi) = ((0..3).map(|a| q[a] - at[a]), (0..3).map(|a| q[4 + a] - at[a]));
+                    tape.params.extend(lo.chain([0.0]).chain(hi).chain([0.0]));
+                }
             }
             first = stage.last;
         }

@@ -19,9 +19,11 @@ pub enum DomainOp {
     /// A point into the frame of one candidate copy about the y axis: with the copies'
     /// angle `q[1]` (`2 pi / count`) and the candidate's offset `q[2]`, as for `Repeat`.
     Polar,
-    /// A point of an elongated child: each component less its clamp to `-q[i]..=q[i]`
-    /// (`q[0..3]`, the half-lengths the child is stretched by), so that the child's
-    /// centre plane along each axis opens into a slab of that half-thickness.
+    /// A point of an elongated child: each component less its clamp to `q[i]..=q[4 + i]`
+    /// (`-e..=e` for an extent `e`, so that the child's centre plane along each axis opens
+    /// into a slab `2e` thick), both less the frame point of the origin the tape is
+    /// rebased to where the step is its chain's first (`Tape::rebased`): the point is
+    /// then small near that origin, and so is the bound it lies beyond.
     Elongate,
 }
 
@@ -68,8 +70,8 @@ pub fn unfold<T: Real>(op: DomainOp, p: V3<T>, q: &[f64]) -> V3<T> {
             v3(c * p.x + s * p.z, p.y, c * p.z - s * p.x)
         }
         DomainOp::Elongate => {
-            let (hx, hy, hz) = (T::of(q[0]), T::of(q[1]), T::of(q[2]));
-            v3(p.x - p.x.clamp(-hx, hx), p.y - p.y.clamp(-hy, hy), p.z - p.z.clamp(-hz, hz))
+            let slab = |x: T, a: usize| x - x.clamp(T::of(q[a]), T::of(q[4 + a]));
+            v3(slab(p.x, 0), slab(p.y, 1), slab(p.z, 2))
         }
     }
 }

@@ -85,17 +85,22 @@ pub fn random_modified_scene(rng: &mut Rng, leaves: usize, inner: usize, with_pl
     random_dag(rng, leaves, inner, with_plane, true)
 }
 
-/// A random modifier of `child`, its parameter up to about a leaf's size; one in three
-/// moves points: a mirror, a repeat along one or two axes of two or three copies as far
+/// A random modifier of `child`, its parameter up to about a leaf's size; three in seven
+/// move points: a mirror, a repeat along one or two axes of two or three copies as far
 /// apart as 0.6 to 2.5 times the child's bounding radius (so that the child often reaches
-/// past its cell), or a polar repeat of two to seven.
+/// past its cell), a polar repeat of two to seven, or an elongation along one to three
+/// axes by up to the child's bounding radius.
 pub fn random_modifier(rng: &mut Rng, scene: &Scene, child: NodeId) -> Modifier {
     let radius = scene.node_bounds()[child.index()].radius.clamp(0.1, 10.0);
-    match rng.below(6) {
+    match rng.below(7) {
         0 | 1 => Modifier::Round { radius: rng.f32(0.0, 0.3) },
         2 | 3 => Modifier::Onion { thickness: rng.f32(0.01, 0.2) },
         4 if rng.below(2) == 0 => Modifier::Mirror { axes: std::array::from_fn(|a| a == 0 || rng.below(2) == 0) },
         4 => Modifier::Polar { count: 2 + rng.below(6) as u32 },
+        6 => {
+            let extent = std::array::from_fn(|a| if a == 0 || rng.below(2) == 0 { rng.f32(0.0, radius) } else { 0.0 });
+            Modifier::Elongate { extent: Vec3::from_array(extent) }
+        }
         _ => {
             let mut counts = [1; 3];
             for _ in 0..2 {

@@ -1,6 +1,6 @@
 //! Modifiers at the edges of f32: shells of shells down to the f32 resolution of their
-//! coordinates, roundings from none to past the child's size, and copies closer than
-//! their size.
+//! coordinates, roundings from none to past the child's size, elongations from none to
+//! 1e4, and copies closer than their size.
 
 use glam::{DQuat, DVec3, Vec3};
 use sdfmarch::scene::{Blend, Camera, Material, Modifier, Primitive, Scene, Transform};
@@ -80,6 +80,34 @@ fn roundings_from_none_to_past_the_size_are_exact() {
         let shape = Shape::RoundedBox { c: DVec3::ZERO, q: DQuat::IDENTITY, h: h.as_dvec3(), r: r as f64 };
         for (path, f) in v.all() {
             assert_closed_form(&c, path, f, &[shape]);
+        }
+    }
+}
+
+/// A sphere of radius 0.5 elongated along x by none to 1e4, a capsule up to 2e4 long:
+/// the closed-form capsule on every path, and the f32 and GPU pictures the f64 one's to
+/// rounding, seen across its middle and, at 1e4, at its far cap, 1e4 units from the
+/// modifier's frame's origin, where the moved point is the difference of two numbers
+/// that large.
+#[test]
+fn elongations_from_none_to_1e4_are_exact() {
+    for e in [0.0f32, 1e-6, 0.5, 1e4] {
+        let mut scene = Scene::new();
+        let m = scene.add_material(Material::new(Vec3::new(0.5, 0.7, 0.3))).unwrap();
+        let ball = scene.add_primitive(Primitive::Sphere { radius: 0.5 }, m).unwrap();
+        let long = scene.add_modifier(Modifier::Elongate { extent: Vec3::new(e, 0.0, 0.0) }, ball).unwrap();
+        scene.add_root(long).unwrap();
+        let shape = Shape::Capsule { a: DVec3::new(-e as f64, 0.0, 0.0), u: DVec3::X, len: 2.0 * e as f64, r: 0.5 };
+        let ends = if e > 1.0 { vec![0.0, e] } else { vec![0.0] };
+        for at in ends {
+            let target = Vec3::new(at, 0.0, 0.0);
+            let camera = Camera::perspective_degrees(target + Vec3::new(1.0, 1.2, 2.5), target, 45.0);
+            let c = case(format!("sphere elongated by {e}, seen at x = {at}"), &scene, camera, settings(64));
+            let v = render_views(&c);
+            assert_match_f64(&c, &v, ROUNDING);
+            for (path, f) in v.all() {
+                assert_closed_form(&c, path, f, &[shape]);
+            }
         }
     }
 }

@@ -144,6 +144,11 @@ impl Renderer {
         self.cpu_adapter
     }
 
+    /// What the kernel key depends on of this renderer's device.
+    fn device_kind(&self) -> DeviceKind {
+        DeviceKind { cpu_adapter: self.cpu_adapter, opengl: self.opengl }
+    }
+
     /// How many compute pipelines have been built so far (each is cached by kernel key).
     pub fn pipeline_builds(&self) -> usize {
         self.pipelines.builds
@@ -423,13 +428,6 @@ impl std::fmt::Debug for Renderer {
 struct DeviceKind {
     cpu_adapter: bool,
     opengl: bool,
-}
-
-impl Renderer {
-    /// What the kernel key depends on of this renderer's device.
-    fn device_kind(&self) -> DeviceKind {
-        DeviceKind { cpu_adapter: self.cpu_adapter, opengl: self.opengl }
-    }
 }
 
 /// The kernel that renders `scene` with `lighting` and `settings`: the uploaded key, with

@@ -356,7 +356,7 @@ impl Renderer {
             KernelKind::Generated if !key.is_generated() => KernelKind::Specialised,
             kind => kind,
         };
-        self.last_unwalked = self.opengl && scene.key.hierarchy && !key.hierarchy;
+        self.last_unwalked = self.opengl && scene.key.hierarchy && evaluates_every_object(settings);
         let [wx, wy] = self.pipelines.workgroup;
         let groups = [size[0].div_ceil(wx), size[1].div_ceil(wy)];
         let max_groups = self.device.limits().max_compute_workgroups_per_dimension;
@@ -422,6 +422,12 @@ impl std::fmt::Debug for Renderer {
     }
 }
 
+/// Whether a frame of `settings` evaluates over every object, where a kernel walks the
+/// objects' hierarchy: shading does, and so do primary rays without the tile lists.
+fn evaluates_every_object(settings: &RenderSettings) -> bool {
+    settings.shading || !settings.culling().has(Stage::Tiles)
+}
+
 /// What the kernel key depends on of the device: whether it is a CPU adapter
 /// (llvmpipe's unrolling) and whether it runs on OpenGL.
 #[derive(Clone, Copy)]
@@ -452,13 +458,10 @@ fn kernel_key(
     });
     let iterations = llvmpipe::LoopIterations { primary, full };
     let unroll = llvmpipe::unroll(device.cpu_adapter, settings, lighting, iterations)?;
-    // Shading evaluates over every object, and walks the hierarchy; so do primary rays
-    // without the tile lists.
-    let every_object = settings.shading || !settings.culling().has(Stage::Tiles);
     Ok(KernelKey {
         unroll,
         shading: settings.shading,
-        hierarchy: scene.key.hierarchy && every_object && !device.opengl,
+        hierarchy: scene.key.hierarchy && evaluates_every_object(settings) && !device.opengl,
         pass,
         ..scene.key
     })

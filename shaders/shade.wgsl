@@ -18,8 +18,9 @@ fn surface_normal(p: vec3f, h: f32) -> vec3f {
     return vec3f(0.0);
 }
 
-// Quilez's soft shadow towards unit direction `l`: the smallest `hardness * d / t` along
-// the ray, with steps of at least `t * 0.01 / hardness` (`Tracer::soft_shadow`).
+// Quilez's soft shadow towards unit direction `l`, with his closest approach between
+// steps: the smallest `hardness * e / (t - y)` along the ray, with steps of at least
+// `t * 0.01 / hardness` (`Tracer::soft_shadow`).
 fn soft_shadow(o: vec3f, l: vec3f, tmin: f32) -> f32 {
     let span = clip_ray(o, l);
     if (span.x > span.y) {
@@ -29,19 +30,42 @@ fn soft_shadow(o: vec3f, l: vec3f, tmin: f32) -> f32 {
     let floor = 0.01 / hardness;
     var res = 1.0;
     var t = tmin;
+    // The last step's value and length; none before the first step.
+    var last = vec2f(0.0);
+    var has_last = false;
     for (var i = 0u; i < config.shadow_steps; i++) {
         let d = eval_distance(o + l * t);
-        res = min(res, hardness * d / t);
+        let ey = closest_approach(has_last, last, d);
+        res = min(res, hardness * ey.x / (t - ey.y));
         if (res < 0.0) {
             break;
         }
-        t = t + max(d, t * floor);
+        let step = max(d, t * floor);
+        last = vec2f(d, step);
+        has_last = true;
+        t = t + step;
         if (t > span.y) {
             break;
         }
     }
     let r = clamp(res, 0.0, 1.0);
     return r * r * (3.0 - 2.0 * r);
+}
+
+// The radius `e` and the place `y` back along the ray of the circle where the ball of this
+// step's value `d` meets the last step's, of value and length `last`; `(d, 0)` where
+// there was none or they do not meet (`closest_approach` in `src/cpu/shade.rs`).
+fn closest_approach(has_last: bool, last: vec2f, d: f32) -> vec2f {
+    let v = last.x;
+    let a = last.y;
+    if (!has_last || d <= 0.0 || a > v + d) {
+        return vec2f(d, 0.0);
+    }
+    let y = (d * d - v * v + a * a) / (a + a);
+    if (y < 0.0 || y > min(a, d)) {
+        return vec2f(d, 0.0);
+    }
+    return vec2f(sqrt(max(d * d - y * y, 0.0)), y);
 }
 
 // `v` over its length, or zero (`V3::normalize_or_zero`).

@@ -7,11 +7,13 @@
 //!
 //! Which pixels are decided. A pixel is left out where its ray passes within twice its hit
 //! tolerance of a silhouette or of a surface before its hit (the march may stop on either),
-//! and where a light's shadow there is a penumbra: the march samples the least
-//! `hardness * d / t` at its steps, at least the continuous least, so it agrees with it
-//! only where that is past 1 (lit: `S = 1` on every path) or where the shadow ray meets a
+//! and where a light's shadow there is a penumbra: the march estimates the least
+//! `hardness * d / t` from its steps, at least `sqrt(3) / 2` times the continuous least
+//! (`docs/architecture.md`, Soft shadows), so it agrees with it only where that is past
+//! `2 / sqrt(3)` (lit: `S = 1` on every path; [`LIT`]) or where the shadow ray meets a
 //! surface (shadowed: `S <= smoothstep(0.01)`, 3e-4). Each case asserts that most pixels
-//! are decided and that some are shadowed.
+//! are decided and that some are shadowed. A penumbra is held to the continuous one
+//! apart, on a scene made for it ([`penumbra`]).
 //!
 //! Tolerance: one 8-bit step in each channel. The tracers' arithmetic moves a colour by
 //! about 1e-6 (f32) and its normal by the taps' rounding, `eps32 |p| / h`, 1e-5 rad here,
@@ -113,6 +115,10 @@ fn least_ratio(bodies: &[Body], o: DVec3, l: DVec3, t0: f64, t1: f64, hardness: 
     f(0.5 * (a + b)).min(f(at(best)))
 }
 
+/// The continuous least ratio past which every path leaves a light unshadowed: `2 /
+/// sqrt(3)` (`docs/architecture.md`, Soft shadows), and 2% for the ratios' `f32` rounding.
+const LIT: f64 = 1.155 * 1.02;
+
 /// What the model says of a pixel: its sRGB colour where it is decided, and whether a
 /// light is shadowed there.
 enum Oracle {
@@ -121,7 +127,8 @@ enum Oracle {
 }
 
 /// The model's sRGB colour of a hit on `body` at `t` along the ray `(o, d)`, whose hit
-/// tolerance there is `tol`, and whether a light is shadowed there; `None` in a penumbra.
+/// tolerance there is `tol`, and whether a light is shadowed there; `None` in a penumbra,
+/// unless `continuous`, where a penumbra's light is the smoothstep of the least ratio.
 #[allow(clippy::too_many_arguments)]
 fn shade(
     bodies: &[Body],
@@ -132,6 +139,7 @@ fn shade(
     tol: f64,
     lighting: &Lighting,
     s: &RenderSettings,
+    continuous: bool,
 ) -> Option<([f64; 3], bool)> {
     let max_d = s.max_distance as f64;
     let p = o + d * t;
@@ -164,10 +172,15 @@ fn shade(
         let shadow = if bodies.iter().any(|b| b.shape.hit(origin, l).is_some_and(|(t, _)| t >= h)) {
             shadowed = true;
             0.0
-        } else if least_ratio(bodies, origin, l, h, max_d, lighting.shadow_hardness as f64) >= 1.02 {
-            1.0
         } else {
-            return None;
+            match least_ratio(bodies, origin, l, h, max_d, lighting.shadow_hardness as f64) {
+                least if least >= LIT => 1.0,
+                least if continuous => {
+                    let r = least.clamp(0.0, 1.0);
+                    r * r * (3.0 - 2.0 * r)
+                }
+                _ => return None,
+            }
         };
         let eta = (l - d).normalize();
         let spec = f0 * ((shininess + 8.0) / 8.0 * n.dot(eta).max(0.0).powf(shininess));
@@ -204,8 +217,8 @@ fn oracle(bodies: &[Body], lighting: &Lighting, settings: &RenderSettings) -> Ve
                 continue;
             }
             let short = t - rays.tol(eps, t, d) / -n.dot(d);
-            let far = shade(bodies, &bodies[k], o, d, t, rays.tol(eps, t, d), lighting, settings);
-            let near = shade(bodies, &bodies[k], o, d, short, rays.tol(eps, short, d), lighting, settings);
+            let far = shade(bodies, &bodies[k], o, d, t, rays.tol(eps, t, d), lighting, settings, false);
+            let near = shade(bodies, &bodies[k], o, d, short, rays.tol(eps, short, d), lighting, settings, false);
             out.push(match (far, near) {
                 (Some((a, dark)), Some((b, _))) if a == b => Oracle::Colour(a, dark),
                 _ => Oracle::Undecided,
@@ -273,4 +286,104 @@ fn the_gpu_shades_as_the_model_says() {
         }
         r.set_kernel(KernelKind::default());
     }
+}
+
+/// A cube of side 1 one unit before a wall (the plane `z = 0`), lit at 45 degrees along
+/// +x (hardness 16), seen head-on through an orthographic camera that frames the far edge
+/// of its shadow, cast by the cube's edge at `x = -0.5, z = 1.5`: the wall's pixels from
+/// `x = -2.3` (lit) to -1.9 (in the shadow, which starts at -2). The shadow ray from
+/// `(x, y, 0)` passes that edge at a distance that grows with `-x`, so the continuous soft
+/// shadow, and the wall's brightness, fall monotonically from left to right along each row.
+/// Past an edge, a field grows as the distance from a line does, about as fast as the
+/// steps that sample it, so sampling the least ratio at the steps alone misses it by a
+/// share that jumps wherever a step moves past the edge: bands.
+fn penumbra() -> (Scene, Vec<Body>, Camera, Lighting) {
+    let mut scene = Scene::new();
+    let albedo = Vec3::splat(0.6);
+    let grey = scene.add_material(Material::new(albedo)).unwrap();
+    let at = Vec3::new(0.0, 0.0, 1.0);
+    let cube = scene.add_primitive(sdfmarch::scene::Primitive::Box { half_extents: Vec3::splat(0.5) }, grey).unwrap();
+    scene.set_transform(cube, Transform::from_translation(at)).unwrap();
+    let wall = scene.add_primitive(sdfmarch::scene::Primitive::Plane { normal: Vec3::Z, offset: 0.0 }, grey).unwrap();
+    scene.add_root(cube).unwrap();
+    scene.add_root(wall).unwrap();
+    let body = |shape| Body { shape, albedo: albedo.as_dvec3(), roughness: 0.5, metalness: 0.0 };
+    let bodies = vec![
+        body(Shape::Box { c: at.as_dvec3(), q: glam::DQuat::IDENTITY, h: DVec3::splat(0.5) }),
+        body(Shape::Plane { n: DVec3::Z, offset: 0.0 }),
+    ];
+    let light = DirectionalLight { direction: Vec3::new(1.0, 0.0, 1.0), color: Vec3::ONE, shadows: true };
+    let lighting = Lighting { lights: vec![light], ..Lighting::default() };
+    let camera = Camera::orthographic(Vec3::new(-2.1, 0.0, 5.0), Vec3::new(-2.1, 0.0, 0.0), 0.4);
+    (scene, bodies, camera, lighting)
+}
+
+/// The penumbra frame's side in pixels: about 2.5 of them a code across the penumbra.
+const PENUMBRA_SIZE: u32 = 96;
+
+/// Holds the wall's brightness across the penumbra (the green channel's code) to the
+/// model's, the smoothstep of the continuous least ratio, within [`PENUMBRA_CODES`] on
+/// every pixel, and to never rise from the lit side (the left) to the shadowed one on any
+/// row: no bands. It falls by at least 100 codes across the frame (the penumbra is in it).
+fn assert_smooth_penumbra(what: &str, frame: &Frame, bodies: &[Body], camera: &Camera, lighting: &Lighting) {
+    let settings = RenderSettings { width: PENUMBRA_SIZE, height: PENUMBRA_SIZE, ..RenderSettings::default() };
+    let rays = Rays::new(camera, PENUMBRA_SIZE, PENUMBRA_SIZE);
+    let g = |i: u32, j: u32| frame.color.as_raw()[4 * (j * PENUMBRA_SIZE + i) as usize + 1];
+    let mut worst = 0.0f64;
+    for j in 0..PENUMBRA_SIZE {
+        for i in 0..PENUMBRA_SIZE {
+            let (o, d) = rays.ray(i, j);
+            let t = -o.z / d.z;
+            let tol = rays.tol(settings.epsilon as f64, t, d);
+            let Some((want, _)) = shade(bodies, &bodies[1], o, d, t, tol, lighting, &settings, true) else {
+                unreachable!("a continuous shade is always decided")
+            };
+            worst = worst.max((g(i, j) as f64 - want[1]).abs());
+            if i > 0 {
+                assert!(
+                    g(i, j) <= g(i - 1, j),
+                    "{what}: row {j} brightens from {} to {} at column {i}",
+                    g(i - 1, j),
+                    g(i, j)
+                );
+            }
+        }
+        let (lit, dark) = (g(0, j), g(PENUMBRA_SIZE - 1, j));
+        assert!(lit - dark >= 100, "{what}: row {j} falls from {lit} to {dark}");
+    }
+    assert!(worst <= PENUMBRA_CODES, "{what}: a pixel lies {worst} codes from the continuous penumbra");
+}
+
+/// How far, in codes, the penumbra may lie from the continuous one: the estimate's own
+/// error, which measures 1 code on this scene (the steps' samples alone miss it by 9,
+/// in bands), and a code either way for the rounding of each.
+const PENUMBRA_CODES: f64 = 3.0;
+
+/// The soft shadow across a penumbra, on the CPU paths: near the continuous one, without
+/// bands.
+#[test]
+fn a_penumbra_darkens_smoothly_on_the_cpu() {
+    let (scene, bodies, camera, lighting) = penumbra();
+    let tape = Tape::compile(&scene).unwrap();
+    let settings = RenderSettings { width: PENUMBRA_SIZE, height: PENUMBRA_SIZE, ..RenderSettings::default() };
+    let f32 = render::<f32>(&tape, &camera, &lighting, &settings).unwrap();
+    assert_smooth_penumbra("cpu-f32", &f32, &bodies, &camera, &lighting);
+    let f64 = render::<f64>(&tape, &camera, &lighting, &settings).unwrap();
+    assert_smooth_penumbra("cpu-f64", &f64, &bodies, &camera, &lighting);
+}
+
+/// The soft shadow across a penumbra, on each GPU kernel: near the continuous one,
+/// without bands.
+#[test]
+fn a_penumbra_darkens_smoothly_on_the_gpu() {
+    let Some(mut r) = shared() else { return };
+    let (scene, bodies, camera, lighting) = penumbra();
+    r.upload(&Tape::compile(&scene).unwrap()).unwrap();
+    let settings = RenderSettings { width: PENUMBRA_SIZE, height: PENUMBRA_SIZE, ..RenderSettings::default() };
+    for kind in [KernelKind::Specialised, KernelKind::Generated] {
+        r.set_kernel(kind);
+        let frame = r.render(&camera, &lighting, &settings).unwrap();
+        assert_smooth_penumbra(&format!("gpu {}", kind.name()), &frame, &bodies, &camera, &lighting);
+    }
+    r.set_kernel(KernelKind::default());
 }

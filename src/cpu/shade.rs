@@ -66,7 +66,11 @@ impl<T: Real> Tracer<'_, T> {
         c
     }
 
-    /// Quilez's soft shadow: the smallest `hardness * d / t` along the ray to the light.
+    /// Quilez's soft shadow, with his estimate of the closest approach between steps:
+    /// the smallest `hardness * e / (t - y)` along the ray to the light, where each step's
+    /// ball (of radius its value, empty of surface) and the last one's meet in a circle
+    /// of radius `e` about the ray, `y` back from the step (`docs/architecture.md`,
+    /// Soft shadows).
     ///
     /// Steps are at least `t * 0.01 / hardness`, so a step can only skip past a surface
     /// once `res` is below 0.01: the result cannot flip between lit and dark through
@@ -76,20 +80,42 @@ impl<T: Real> Tracer<'_, T> {
         let hardness = T::of(self.lighting.shadow_hardness as f64);
         let floor = T::of(0.01) / hardness;
         let mut res = T::ONE;
-        let mut t = tmin;
+        let (mut t, mut last) = (tmin, None);
         for _ in 0..self.setup.settings.shadow_steps {
             let d = self.dist(o + l * t, stack, hint);
-            res = res.min(hardness * d / t);
+            let (e, y) = closest_approach(last, d);
+            res = res.min(hardness * e / (t - y));
             if res < T::ZERO {
                 break;
             }
-            t = t + d.max(t * floor);
+            let step = d.max(t * floor);
+            last = Some((d, step));
+            t = t + step;
             if t > tmax {
                 break;
             }
         }
         let r = res.clamp(T::ZERO, T::ONE);
         r * r * (T::of(3.0) - T::of(2.0) * r)
+    }
+}
+
+/// Where a soft shadow's ray passes closest to the surface between its last step and
+/// this one, as far as their values show: the radius `e` of the circle where the ball
+/// of this step's value `d` meets the last one's (of value and step length `last`), and
+/// how far `y` it lies back along the ray. Both balls hold no surface, so the surface
+/// lies at least `e` from the ray there. Where there was no last step, or the balls do
+/// not meet (a step longer than both values, past the floor), it is this step's own: `(d, 0)`.
+fn closest_approach<T: Real>(last: Option<(T, T)>, d: T) -> (T, T) {
+    match last {
+        Some((v, a)) if d > T::ZERO && a <= v + d => {
+            let y = (d * d - v * v + a * a) / (a + a);
+            if y < T::ZERO || y > a.min(d) {
+                return (d, T::ZERO);
+            }
+            ((d * d - y * y).max(T::ZERO).sqrt(), y)
+        }
+        _ => (d, T::ZERO),
     }
 }
 

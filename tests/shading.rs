@@ -318,7 +318,7 @@ fn penumbra() -> (Scene, Vec<Body>, Camera, Lighting) {
     (scene, bodies, camera, lighting)
 }
 
-/// The penumbra frame's side in pixels: about 2.5 of them a code across the penumbra.
+/// The penumbra frame's side in pixels: the penumbra spans about 50 of them.
 const PENUMBRA_SIZE: u32 = 96;
 
 /// Holds the wall's brightness across the penumbra (the green channel's code) to the

@@ -30,6 +30,7 @@ use glam::DVec3;
 use super::tolerance::{Tolerance, choose};
 use super::walk::{Interval, Keep, Scratch};
 use super::{Cell, Instr, Tape};
+use crate::scene::ValueForm;
 use crate::scene::{BlendOp, ModifierKind, SmoothKernel};
 
 /// The deepest level of a cell tree: its smallest cells are `2^-CELL_DEPTH` of the cube's
@@ -100,14 +101,9 @@ fn keep(op: BlendOp, s: f64, a: Interval, b: Interval, ceil: f64, m: f64) -> (Ke
 /// A modifier that moves points changes no value (and is no instruction).
 pub(super) fn modifier_ceil(kind: ModifierKind, c: f64, ceil: f64, m: f64) -> f64 {
     let lifted = ceil + c + m;
-    match kind {
-        ModifierKind::Round
-        | ModifierKind::Mirror
-        | ModifierKind::Repeat
-        | ModifierKind::Polar
-        | ModifierKind::Elongate => lifted,
-        ModifierKind::Onion if lifted < 0.0 => f64::NEG_INFINITY,
-        ModifierKind::Onion => lifted,
+    match kind.value_form() {
+        Some(ValueForm::Shell) if lifted < 0.0 => f64::NEG_INFINITY,
+        Some(ValueForm::Shell | ValueForm::Offset) | None => lifted,
     }
 }
 

@@ -28,7 +28,7 @@
 
 use super::walk::{Interval, Keep, Scratch};
 use super::{Instr, Tape};
-use crate::scene::{BlendOp, ModifierKind, SmoothKernel};
+use crate::scene::{BlendOp, SmoothKernel, ValueForm};
 
 /// The most that the materials' mix (albedo, roughness, metalness) may change where
 /// operands are left out (to first order): a thousandth, under half a step of an 8-bit
@@ -241,15 +241,11 @@ impl Tape {
                     let d = s.delta[pos - 1];
                     let x = widened(s.interval(pos - 1, radius), d);
                     let m = d.lo.abs().max(d.hi.abs());
-                    s.delta[pos] = match kind {
-                        ModifierKind::Round
-                        | ModifierKind::Mirror
-                        | ModifierKind::Repeat
-                        | ModifierKind::Polar
-                        | ModifierKind::Elongate => d,
-                        ModifierKind::Onion if x.lo >= 0.0 => d,
-                        ModifierKind::Onion if x.hi <= 0.0 => signed(d, -1.0),
-                        ModifierKind::Onion => Interval { lo: -m, hi: m },
+                    s.delta[pos] = match kind.value_form() {
+                        Some(ValueForm::Offset) | None => d,
+                        Some(ValueForm::Shell) if x.lo >= 0.0 => d,
+                        Some(ValueForm::Shell) if x.hi <= 0.0 => signed(d, -1.0),
+                        Some(ValueForm::Shell) => Interval { lo: -m, hi: m },
                     };
                     continue;
                 }

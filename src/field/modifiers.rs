@@ -4,19 +4,17 @@
 
 use crate::real::Real;
 use crate::scene::ModifierKind;
+use crate::scene::ValueForm;
 
 /// The value of the modifier of kind `kind` over its child's value `d`, whose packed
-/// parameter (the world-space radius or thickness) is `q[0]`. Those that move points
-/// leave the value as it is (their parameter is 0): they are no tape instruction.
+/// parameter (the world-space radius or thickness) is `q[0]`: its [`ValueForm`]. Those
+/// that move points leave the value as it is (their parameter is 0, and they are no tape
+/// instruction).
 #[inline(always)]
 pub fn modifier<T: Real>(kind: ModifierKind, d: T, q: &[f64]) -> T {
     let c = T::of(q[0]);
-    match kind {
-        ModifierKind::Round
-        | ModifierKind::Mirror
-        | ModifierKind::Repeat
-        | ModifierKind::Polar
-        | ModifierKind::Elongate => d - c,
-        ModifierKind::Onion => d.abs() - c,
+    match kind.value_form() {
+        Some(ValueForm::Shell) => d.abs() - c,
+        Some(ValueForm::Offset) | None => d - c,
     }
 }

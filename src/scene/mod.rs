@@ -27,6 +27,7 @@ pub(crate) use check::{AXES, check_each, check_finite, check_non_negative, check
 #[cfg(feature = "json")]
 pub use file::SceneFile;
 pub use material::Material;
+pub(crate) use modifier::ValueForm;
 pub use modifier::{MAX_COPIES, MAX_SPACING, Modifier, ModifierKind};
 pub use node::{MaterialId, Node, NodeId, NodeKind};
 pub use primitive::{Primitive, PrimitiveKind};

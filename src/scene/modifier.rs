@@ -8,14 +8,16 @@ use serde::{Deserialize, Serialize};
 use super::{AXES, FieldError, MAX_K, check_each, check_non_negative};
 
 /// The modifiers' one list, as `primitives!` is the primitives': each entry is a variant
-/// of [`Modifier`] with its fields and its scene-file name; the enum, [`ModifierKind`]
-/// (whose order is the opcodes') and the names are generated from it. Those that change
-/// the field's value come first: each is a tape instruction of its own. The others move
-/// the point ([`ModifierKind::moves_points`]) and are no instruction.
+/// of [`Modifier`] with its fields, its scene-file name and how it changes its child's
+/// value ([`ValueForm`]: `offset`, `shell`, or `moves` for those that move the point
+/// instead); the enum, [`ModifierKind`] (whose order is the opcodes'), the names and the
+/// forms are generated from it. Those that change the field's value come first: each is a
+/// tape instruction of its own. The others ([`ModifierKind::moves_points`]) are no
+/// instruction.
 macro_rules! modifiers {
     ($(
         $(#[$doc:meta])*
-        $kind:ident $name:literal {
+        $kind:ident $name:literal $form:ident {
             $( $(#[$field_doc:meta])* $field:ident : $ty:ty, )+
         },
     )+) => {
@@ -73,6 +75,12 @@ macro_rules! modifiers {
             pub fn name(self) -> &'static str {
                 match self { $(ModifierKind::$kind => $name),+ }
             }
+
+            /// How the modifier changes its child's value `d`, where it does; `None` for
+            /// one that moves the point instead.
+            pub(crate) fn value_form(self) -> Option<ValueForm> {
+                match self { $(ModifierKind::$kind => value_form!($form)),+ }
+            }
         }
 
         impl Modifier {
@@ -84,17 +92,42 @@ macro_rules! modifiers {
     };
 }
 
+/// A [`ValueForm`] from its name in `modifiers!`.
+macro_rules! value_form {
+    (offset) => {
+        Some(ValueForm::Offset)
+    };
+    (shell) => {
+        Some(ValueForm::Shell)
+    };
+    (moves) => {
+        None
+    };
+}
+
+/// How a modifier changes its child's value `d` by its world-space parameter `c`, in
+/// every evaluator and in the compile's bounds of it (`field::modifier`,
+/// `compile::cells::modifier_ceil`, `compile::tolerance`): each form is written once
+/// there, each kind names its form in `modifiers!`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) enum ValueForm {
+    /// `d - c`: moved out by `c`, and moving with `d`.
+    Offset,
+    /// `|d| - c`: a shell of `d`'s surface.
+    Shell,
+}
+
 modifiers! {
     /// `d - radius`: the child's surface moved out by `radius`, its edges and corners
     /// rounded. Exact outside an exact child: the distance to the child, less `radius`.
-    Round "round" {
+    Round "round" offset {
         /// How far the surface moves out, in the modifier's frame.
         radius: f32,
     },
     /// `|d| - thickness`: a shell of the child's surface, `thickness` to either side
     /// (twice that thick), hollow inside; nested, shells of shells. Exact where the
     /// child is.
-    Onion "onion" {
+    Onion "onion" shell {
         /// Half the shell's thickness, in the modifier's frame.
         thickness: f32,
     },
@@ -102,7 +135,7 @@ modifiers! {
     /// to each axis set: up to eight copies. Exact where the child is: the distance to
     /// the nearest copy (the union of the copies, not a fold that cuts the child at the
     /// planes).
-    Mirror "mirror" {
+    Mirror "mirror" moves {
         /// The axes mirrored, x, y and z; at least one.
         axes: [bool; 3],
     },
@@ -110,7 +143,7 @@ modifiers! {
     /// axis, `spacing` apart. Exact where the child is: at each point the copies that can
     /// be nearest are evaluated, two along each repeated axis where the child fits its
     /// cell, more where it reaches past it (`docs/architecture.md`, Domain modifiers).
-    Repeat "repeat" {
+    Repeat "repeat" moves {
         /// The distance between neighbouring copies along each axis, in the frame's units;
         /// positive where that axis repeats.
         spacing: Vec3,
@@ -120,7 +153,7 @@ modifiers! {
     /// `count` copies of the child about the frame's y axis, the first where the child
     /// is and the others turned by multiples of `360 / count` degrees. Exact where the
     /// child is, as `repeat` is.
-    Polar "polar" {
+    Polar "polar" moves {
         /// How many copies, at least 1.
         count: u32,
     },
@@ -130,7 +163,7 @@ modifiers! {
     /// `p - clamp(p, -extent, extent)` (a sphere elongated along one axis is a capsule).
     /// Exact outside an exact child, and a bound inside it (the slab's points take the
     /// value of the section's).
-    Elongate "elongate" {
+    Elongate "elongate" moves {
         /// How far each half moves out along x, y and z, in the modifier's frame: each at
         /// least 0 and at most [`MAX_SPACING`].
         extent: Vec3,
@@ -251,6 +284,6 @@ impl ModifierKind {
     /// polar, elongate), rather than changing the child's value: it is then no tape instruction,
     /// but a step of each primitive's way from the world to its frame.
     pub fn moves_points(self) -> bool {
-        matches!(self, ModifierKind::Mirror | ModifierKind::Repeat | ModifierKind::Polar | ModifierKind::Elongate)
+        self.value_form().is_none()
     }
 }

@@ -38,8 +38,19 @@ struct Instr {
     material: u32,
 }
 
+// The instruction at position `i` of a code: word `i`, an object's instruction or a
+// copy in a leaf's code; where the leaves' codes are indices (`INDEXED_CODE`), past
+// `instr_count` the one named by entry `i - instr_count` of them, four a word
+// (`compile::pack`).
 fn instr(i: u32) -> Instr {
-    let w = tape.words[i];
+    var at = i;
+    let count = tape.header.instr_count;
+    if (INDEXED_CODE && i >= count) {
+        // A leaf cell's code: instruction indices after the instructions, four a word.
+        let k = i - count;
+        at = tape.words[count + k / 4u][k % 4u];
+    }
+    let w = tape.words[at];
     return Instr(w.x, w.y, w.z, w.w);
 }
 

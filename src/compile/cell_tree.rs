@@ -51,7 +51,7 @@ const FAR_CODE_SHARE: usize = 4;
 pub(crate) struct Budgets {
     /// Cells (16 bytes each on the GPU).
     pub cells: usize,
-    /// The leaves' stored code (16 bytes an instruction on the GPU).
+    /// The leaves' stored code (an instruction index each: 4 bytes, on the GPU too).
     pub code: usize,
     /// The instructions that pruning may run (about 30 ns each on one core here).
     pub work: usize,
@@ -71,7 +71,7 @@ impl Budgets {
     /// What `Tape::compile` builds within: 32 MB of cells, 64 MB of code and about 15 s
     /// of one core's pruning (which a scene of some sixteen thousand primitives reaches:
     /// [`WORK_PER_PRIMITIVE`]).
-    pub const DEFAULT: Budgets = Budgets { cells: 1 << 21, code: 1 << 22, work: 1 << 27 };
+    pub const DEFAULT: Budgets = Budgets { cells: 1 << 21, code: 1 << 24, work: 1 << 27 };
 }
 
 /// Whether a cell gains from splitting: above [`JUDGED_DEPTH`], while its code is longer

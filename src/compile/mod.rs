@@ -28,7 +28,7 @@ internal_use!(opcode::{BLEND_BASE, MODIFIER_BASE, Opcode, PRUNE_CODE, kernel_cod
 pub(crate) use opcode::{CELL_SPLIT, NO_CELLS, NO_TRANSFORM, code_word, wgsl_constants};
 #[cfg(test)]
 pub(crate) use pack::GpuHeader;
-pub(crate) use pack::{GpuInstr, HEADER_WORDS, NO_BVH, PackedTape};
+pub(crate) use pack::{GpuInstr, HEADER_WORDS, NO_BVH, PackedTape, indexes_cell_code};
 internal_use!(params::primitive_params);
 internal_use!(prune::{MIN_PRUNED_LEN, Prune});
 #[cfg(feature = "cpu")]

@@ -8,18 +8,21 @@
 //! | body words | contents |
 //! | --- | --- |
 //! | 0..n | one [`GpuInstr`] per instruction |
-//! | `instr_count`.. | the cells' pruned instructions, one [`GpuInstr`] each |
+//! | `instr_count`.. | the leaf cells' codes: copies of the instructions each keeps, one [`GpuInstr`] each; past [`COPIED_CELL_CODE`] of them, their indices, four `u32` per word |
 //! | `params_base`.. | parameters, four `f32` per word |
 //! | `transforms_base`.. | one [`GpuTransform`] (4 words) per transform, then one per step of a modifier that moves points |
 //! | `materials_base`.. | one [`GpuMaterial`] (2 words) per material |
 //! | `objects_base`.. | one [`GpuObject`] (3 words) per object |
-//! | `cells_base`.. | one word per cell: a leaf's first and end instruction words, its bound as `f32`; or a split cell's first child's word and [`CELL_SPLIT`] |
+//! | `cells_base`.. | one word per cell: a leaf's first and end positions, its bound as `f32`; or a split cell's first child's word and [`CELL_SPLIT`] |
 //! | `bvh_base`.. | where the objects' hierarchy is used ([`Bvh::used`]): one [`GpuBvhNode`] (2 words) per node |
 //! | `order_base`.. | the hierarchy's object indices, then its unbounded objects', four `u32` per word |
 //!
 //! Instructions hold the word indices of their parameters, transform and material, and
-//! cells the word indices of their instructions and children, so the kernel adds nothing
-//! per instruction.
+//! cells the positions of their instructions and the words of their children. A code
+//! runs over positions: an object's, under `instr_count`, are the words of its
+//! instructions; a leaf's, from `instr_count + k` for the leaf code's entry `k`, are the
+//! words of its copies, or, where the codes are indices, each names one by its index
+//! (the entry's lane of word `instr_count + k / 4`), 4 bytes an instruction, not 16.
 
 use bytemuck::{Pod, Zeroable};
 
@@ -160,6 +163,18 @@ pub struct GpuMaterial {
     pub metalness: [f32; 4],
 }
 
+/// The most leaf-cell code that the buffer holds as copies of the instructions (16 bytes
+/// each, 64 MB): a kernel reads those as it reads an object's own. Past it, the leaves'
+/// codes are instruction indices (4 bytes each), and the kernel that reads them
+/// ([`KernelKey::indexed_code`](crate::gpu::KernelKey::indexed_code)) pays a load an
+/// instruction more.
+pub(crate) const COPIED_CELL_CODE: usize = 1 << 22;
+
+/// Whether `tape`'s leaf codes are packed as instruction indices ([`COPIED_CELL_CODE`]).
+pub(crate) fn indexes_cell_code(tape: &Tape) -> bool {
+    tape.cell_code.len() > COPIED_CELL_CODE
+}
+
 /// A tape packed into the bytes of one storage buffer.
 #[derive(Clone, Debug, PartialEq)]
 pub struct PackedTape {
@@ -177,8 +192,10 @@ impl PackedTape {
                 SceneError::TapeTooLarge { what: "buffer words", needed: n as u64, limit: u32::MAX as u64 }.into()
             })
         };
+        let indexed = indexes_cell_code(tape);
         let code_base = tape.instrs.len();
-        let params_base = code_base + tape.cell_code.len();
+        let code_words = if indexed { tape.cell_code.len().div_ceil(4) } else { tape.cell_code.len() };
+        let params_base = code_base + code_words;
         let transforms_base = params_base + tape.params.len() / 4;
         let materials_base =
             transforms_base + words_of::<GpuTransform>() * (tape.transforms.len() + tape.domains.len());
@@ -221,8 +238,8 @@ impl PackedTape {
         };
         let mut bytes = Vec::with_capacity(total * 16);
         bytes.extend_from_slice(bytemuck::bytes_of(&header));
-        let cell_instrs = tape.cell_code.iter().map(|&i| &tape.instrs[i as usize]);
-        for i in tape.instrs.iter().chain(cell_instrs) {
+        let copies = tape.cell_code.iter().filter(|_| !indexed).map(|&i| &tape.instrs[i as usize]);
+        for i in tape.instrs.iter().chain(copies) {
             let param = (params_base + i.param() as usize / 4) as u32;
             let g = match *i {
                 Instr::Primitive { transform, material, .. } => GpuInstr {
@@ -249,6 +266,11 @@ impl PackedTape {
                 },
             };
             bytes.extend_from_slice(bytemuck::bytes_of(&g));
+        }
+        for chunk in tape.cell_code.chunks(4).filter(|_| indexed) {
+            let mut word = [0u32; 4];
+            word[..chunk.len()].copy_from_slice(chunk);
+            bytes.extend_from_slice(bytemuck::bytes_of(&word));
         }
         for p in &tape.params {
             bytes.extend_from_slice(&(*p as f32).to_le_bytes());

@@ -302,7 +302,8 @@ fn translate(kind: KernelKind, key: KernelKey, tape: &Tape) -> Vec<String> {
 
 /// The variants of `base` that the renderer builds: shaded, with and without the surface
 /// plane, with either counters' format; depth only, without the hierarchy's walk (primary
-/// rays over tile lists) and with it (without tile lists); and the fragment pass of each.
+/// rays over tile lists) and with it (without tile lists); the fragment pass of each; and
+/// a depth-only one that reads leaf codes of instruction indices.
 fn variants(base: KernelKey) -> Vec<KernelKey> {
     let shaded = KernelKey { shading: true, ..base };
     let depth = KernelKey { shading: false, surface: false, ..base };
@@ -317,6 +318,7 @@ fn variants(base: KernelKey) -> Vec<KernelKey> {
         KernelKey { hierarchy: false, wide_counts: false, pass: Pass::Compute, ..depth },
         KernelKey { wide_counts: true, pass: Pass::Compute, ..depth },
         KernelKey { pass: Pass::Fragment, ..depth },
+        KernelKey { indexed_code: true, pass: Pass::Compute, ..depth },
     ]);
     keys
 }

@@ -3,7 +3,7 @@
 
 use super::generate::{GENERATED_MAX_INSTRUCTIONS, structure_hash};
 use crate::Result;
-use crate::compile::{BLEND_BASE, DomainOp, FeatureSet, MODIFIER_BASE, Opcode, Tape, op_of};
+use crate::compile::{BLEND_BASE, DomainOp, FeatureSet, MODIFIER_BASE, Opcode, Tape, indexes_cell_code, op_of};
 use crate::scene::{BlendOp, ModifierKind, PrimitiveKind};
 
 /// Which kernel to build for a scene.
@@ -101,6 +101,10 @@ pub struct KernelKey {
     /// [`WIDE_COUNTS_FORMAT`](super::WIDE_COUNTS_FORMAT), for a device without
     /// [`COUNTS_FORMAT`](super::COUNTS_FORMAT) storage textures (OpenGL).
     pub wide_counts: bool,
+    /// Whether the tape's leaf codes are instruction indices rather than copies (a store
+    /// of more than 2^22 of them, `compile::pack`): each instruction of a leaf's code is
+    /// then read through its index.
+    pub indexed_code: bool,
     /// The entry point.
     pub pass: Pass,
     /// For a generated kernel, a hash of the tape's structure (its instruction words and
@@ -113,7 +117,7 @@ impl KernelKey {
     /// [`GENERATED_MAX_INSTRUCTIONS`], or with cells (its code is per object, not per
     /// cell), is the specialised one.
     pub fn for_tape(tape: &Tape, kind: KernelKind, unroll: u32) -> Result<KernelKey> {
-        Ok(match kind {
+        let key = match kind {
             KernelKind::Specialised => KernelKey::specialised(&tape.features, tape.max_depth, unroll),
             KernelKind::Generic => KernelKey::generic(tape.max_depth, unroll),
             KernelKind::Generated if tape.len() > GENERATED_MAX_INSTRUCTIONS || !tape.cells.is_empty() => {
@@ -123,7 +127,9 @@ impl KernelKey {
                 structure: structure_hash(tape)?,
                 ..KernelKey::specialised(&tape.features, tape.max_depth, unroll)
             },
-        })
+        };
+        // How the leaves' codes are packed is the tape's, whatever the kind.
+        Ok(KernelKey { indexed_code: indexes_cell_code(tape), ..key })
     }
 
     /// Whether this key builds a generated kernel.
@@ -149,6 +155,7 @@ impl KernelKey {
             surface: false,
             hierarchy: true,
             wide_counts: false,
+            indexed_code: false,
             pass: Pass::Compute,
             structure: 0,
         }
@@ -173,6 +180,7 @@ impl KernelKey {
             surface: false,
             hierarchy: features.hierarchy,
             wide_counts: false,
+            indexed_code: false,
             pass: Pass::Compute,
             structure: 0,
         }

@@ -81,13 +81,14 @@ const FRAGMENT: (&str, &str) = wgsl!("shaders/fragment.wgsl");
 /// the compiled-in opcodes.
 fn prelude(key: KernelKey) -> String {
     let mut out = format!(
-        "const STACK_SIZE: u32 = {}u;\nconst HAS_PRUNES: bool = {};\nconst HAS_MODIFIERS: bool = {};\nconst HAS_HIERARCHY: bool = {};\nconst GENERATED: bool = {};\nconst UNROLL: u32 = {}u;\n",
+        "const STACK_SIZE: u32 = {}u;\nconst HAS_PRUNES: bool = {};\nconst HAS_MODIFIERS: bool = {};\nconst HAS_HIERARCHY: bool = {};\nconst GENERATED: bool = {};\nconst UNROLL: u32 = {}u;\nconst INDEXED_CODE: bool = {};\n",
         key.stack_size.max(1),
         key.prunes,
         key.modifiers != 0,
         key.hierarchy,
         key.is_generated(),
         key.unroll,
+        key.indexed_code,
     );
     for (name, value) in wgsl_constants() {
         out += &format!("const {name}: u32 = {value}u;\n");

@@ -87,6 +87,30 @@ fn models_match_cpu_with_equal_counters() {
     }
 }
 
+/// A molecule-like chain of 10 000 spheres, whose leaf cells keep more code than the
+/// buffer holds as copies of the instructions (2^22): the buffer holds their indices,
+/// which the kernel reads through, and it draws the f32 CPU's picture with the same
+/// steps and instructions per pixel, depth only, at 32²: under 3 000 instructions a pixel
+/// (2 069), where the same cells within a store of 2^22 run 8 304.
+#[test]
+fn leaf_codes_past_the_copies_are_read_through_their_indices() {
+    use common::models::{Joined, molecule, molecule_view};
+    let Some(mut r) = shared() else { return };
+    let tape = Tape::compile(&molecule(10_000, 1, Joined::Chain)).unwrap();
+    let stored = tape.cell_code().len();
+    assert!(stored > 1 << 22, "{stored} instructions of leaf code: the copies would hold them");
+    // llvmpipe's loop limit takes a leaf of no code of its own as the object's 20 000
+    // instructions a step: 48 steps stay within sixteen times it.
+    let (camera, settings) = molecule_view(32);
+    let settings = RenderSettings { max_steps: 48, ..settings };
+    let gpu = gpu_frame(&mut r, &tape, &camera, &Lighting::default(), &settings);
+    let cpu = sdfmarch::cpu::render::<f32>(&tape, &camera, &Lighting::default(), &settings).unwrap();
+    assert_agree("10 000 spheres in a chain", &gpu, &cpu, ROUNDING);
+    assert_counters_close("10 000 spheres in a chain", &gpu, &cpu);
+    let evals = cpu.stats.node_evals_per_pixel.unwrap();
+    assert!(evals < 3000.0, "{evals} instructions a pixel");
+}
+
 /// Each culling stage off alone, on the showcase (cells, beams, prunes, a plane) and the
 /// peers' 1024 spheres as roots (clipping): the kernel draws the f32 CPU's picture, and
 /// counts the same steps and instructions per pixel, so the stages switch alike on both

@@ -4,7 +4,7 @@
 //! cargo run --release --example render -- examples/scenes/showcase.json -o showcase.png \
 //!     [--depth depth.exr] [--width W --height H] [--device auto|gpu|cpu] [--stats-json stats.json]
 //!     [--kernel specialised|generic|generated] [--no-cull] [--without STAGE,...] [--repeat N]
-//!     [--heatmap steps|evals FILE.png] [--region X,Y,W,H]
+//!     [--heatmap steps|evals|shadow-steps|shading-evals FILE.png] [--region X,Y,W,H]
 //! ```
 
 use std::path::{Path, PathBuf};
@@ -85,9 +85,10 @@ pub struct Args {
     /// tape.
     #[arg(long, value_enum, default_value_t = Kernel::Specialised)]
     kernel: Kernel,
-    /// Also write a per-pixel counter (steps or tape instructions of the primary ray) as a
-    /// false-colour PNG: `--heatmap steps FILE.png`.
-    #[arg(long, num_args = 2, value_names = ["steps|evals", "FILE"])]
+    /// Also write a per-pixel counter (steps or tape instructions of the primary ray, the
+    /// shadow rays' steps, or the shading's instructions) as a false-colour PNG:
+    /// `--heatmap steps FILE.png`.
+    #[arg(long, num_args = 2, value_names = ["steps|evals|shadow-steps|shading-evals", "FILE"])]
     heatmap: Option<Vec<String>>,
     /// Render only the window of W x H pixels from column X and row Y of the image, into
     /// files of the window's size, whose pixels are the whole image's there, bit for bit:
@@ -184,10 +185,12 @@ pub fn run(args: Args) -> sdfmarch::Result<()> {
         Some([which, path]) => match which.as_str() {
             "steps" => Some((Counter::Steps, path.clone())),
             "evals" => Some((Counter::Evals, path.clone())),
+            "shadow-steps" => Some((Counter::ShadowSteps, path.clone())),
+            "shading-evals" => Some((Counter::ShadingEvals, path.clone())),
             other => {
                 return Err(SceneError::InvalidSetting {
                     field: "--heatmap".into(),
-                    reason: format!("takes steps or evals, not {other}"),
+                    reason: format!("takes steps, evals, shadow-steps or shading-evals, not {other}"),
                 }
                 .into());
             }

@@ -53,6 +53,10 @@ struct Config {
     shadow_steps: u32,
     // 1 if each hit is settled on its surface, 0 if its depth is its contact.
     refine: u32,
+    // Samples of each hit's ambient occlusion (0: none), and how far along the normal
+    // they reach.
+    ao_samples: u32,
+    ao_reach: f32,
     // The image pixel of the targets' top-left texel: a region's targets hold a window of
     // the `width` x `height` image (`Renderer::encode_region`).
     origin: vec2<u32>,

@@ -22,6 +22,6 @@ fn fragment_main(@builtin(position) at: vec4f) -> Targets {
     return Targets(
         vec4f(encode_srgb(px.color), 1.0),
         vec4f(px.depth, 0.0, 0.0, 0.0),
-        vec4<u32>(px.steps, px.evals, 0u, 0u),
+        pixel_counts(px),
     );
 }

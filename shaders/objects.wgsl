@@ -97,15 +97,19 @@ fn object_range(o: u32) -> vec2<u32> {
     return object_instructions(o);
 }
 
-// The primary ray's floor (`eval_reach` in objects.rs): where an object's cell bound at
-// the point is above it, the bound stands for the object's value. The tracer sets it to
-// the hit tolerance for the steps of a march, and to NO_FLOOR for everything else; it
-// holds over a tile's list only (set it after `set_list`), as on the CPU, where an
-// evaluation over every object has no floor.
+// The floor (`eval_reach` and `eval_staged` in objects.rs): where an object's cell bound
+// at the point is above it, the bound stands for the object's value. The tracer sets it
+// to the hit tolerance for the steps of a march, where it holds over a tile's list only
+// (set it after `set_list`), as on the CPU, whose primary evaluation over every object
+// has none; to a shadow ray's clearance for its steps (`set_shadow_floor`); and to
+// NO_FLOOR for everything else.
 const NO_FLOOR: f32 = 3.4028235e38;
 var<private> bound_floor: f32;
 fn set_floor(f: f32) {
     bound_floor = select(NO_FLOOR, f, list_count != 0u);
+}
+fn set_shadow_floor(f: f32) {
+    bound_floor = f;
 }
 
 // The primary ray's unit direction and pixel cone, which a step's reach needs

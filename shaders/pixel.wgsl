@@ -31,13 +31,26 @@ struct Pixel {
     steps: u32,
     // Tape instructions run by the primary ray.
     evals: u32,
+    // Steps of the shadow rays.
+    shadow_steps: u32,
+    // Tape instructions run after the hit: the normal, the material, the ambient
+    // occlusion and the shadows.
+    shading_evals: u32,
 }
 
-// Everything about one pixel: its colour (linear), depth, normal and material, and the
-// primary ray's counters.
+// Shadow-ray steps taken by this invocation, for the statistics (`soft_shadow`).
+var<private> shadow_steps: u32;
+
+// The counters of `px` in the counters' target's order (`Counter` in `src/frame.rs`).
+fn pixel_counts(px: Pixel) -> vec4<u32> {
+    return vec4<u32>(px.steps, px.evals, px.shadow_steps, px.shading_evals);
+}
+
+// Everything about one pixel: its colour (linear), depth, normal and material, and its
+// counters.
 fn trace_pixel(px: vec2<u32>) -> Pixel {
     let ray = camera_ray(px);
-    var out = Pixel(config.background, config.miss_depth, vec3f(0.0), 0xffffffffu, 0u, 0u);
+    var out = Pixel(config.background, config.miss_depth, vec3f(0.0), 0xffffffffu, 0u, 0u, 0u, 0u);
     set_stages(config.stages);
     set_floor(NO_FLOOR);
     var span = clip_ray(ray.origin, ray.dir);
@@ -72,7 +85,11 @@ fn trace_pixel(px: vec2<u32>) -> Pixel {
         return out;
     }
     out.depth = m.t;
+    node_evals = 0u;
+    shadow_steps = 0u;
     let s = surface(ray, m.t);
+    out.shadow_steps = shadow_steps;
+    out.shading_evals = node_evals;
     out.normal = s.normal;
     out.material = s.material;
     out.color = s.color;

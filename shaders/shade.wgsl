@@ -18,9 +18,27 @@ fn surface_normal(p: vec3f, h: f32) -> vec3f {
     return vec3f(0.0);
 }
 
+// The share of the sky that reaches `p`, of normal `n`, by `ao_samples` samples along the
+// normal to `ao_reach` (`Tracer::ambient_occlusion`); 1 without samples.
+fn ambient_occlusion(p: vec3f, n: vec3f) -> f32 {
+    let samples = config.ao_samples;
+    if (samples == 0u) {
+        return 1.0;
+    }
+    let step = config.ao_reach / f32(samples);
+    var occluded = 0.0;
+    for (var i = 1u; i <= samples; i++) {
+        let h = step * f32(i);
+        let d = eval_distance(p + n * h);
+        occluded += clamp(1.0 - d / h, 0.0, 1.0);
+    }
+    return 1.0 - occluded / f32(samples);
+}
+
 // Quilez's soft shadow towards unit direction `l`, with his closest approach between
 // steps: the smallest `hardness * e / (t - y)` along the ray, with steps of at least
-// `t * 0.01 / hardness` (`Tracer::soft_shadow`).
+// `t * 0.01 / hardness`, on cell bounds where they are `SHADOW_CLEAR * t / hardness`
+// clear (`Tracer::soft_shadow`).
 fn soft_shadow(o: vec3f, l: vec3f, tmin: f32) -> f32 {
     let span = clip_ray(o, l);
     if (span.x > span.y) {
@@ -28,13 +46,16 @@ fn soft_shadow(o: vec3f, l: vec3f, tmin: f32) -> f32 {
     }
     let hardness = config.shadow_hardness;
     let floor = 0.01 / hardness;
+    let clear = SHADOW_CLEAR / hardness;
     var res = 1.0;
     var t = tmin;
     // The last step's value and length; none before the first step.
     var last = vec2f(0.0);
     var has_last = false;
     for (var i = 0u; i < config.shadow_steps; i++) {
+        set_shadow_floor(clear * t);
         let d = eval_distance(o + l * t);
+        shadow_steps++;
         let ey = closest_approach(has_last, last, d);
         res = min(res, hardness * ey.x / (t - ey.y));
         if (res < 0.0) {
@@ -48,6 +69,7 @@ fn soft_shadow(o: vec3f, l: vec3f, tmin: f32) -> f32 {
             break;
         }
     }
+    set_shadow_floor(NO_FLOOR);
     let r = clamp(res, 0.0, 1.0);
     return r * r * (3.0 - 2.0 * r);
 }
@@ -89,7 +111,8 @@ fn shade(p: vec3f, n: vec3f, dir: vec3f, s: Sample, h: f32) -> vec3f {
     let g = 1.0 - max(dot(n, v), 0.0);
     let grazing = g * g * g * g * g;
     let fresnel = f0 + (max(vec3f(1.0 - rough), f0) - f0) * grazing;
-    var c = config.ambient * (diffuse * (0.5 + 0.5 * n.y) + fresnel * (0.5 + 0.5 * blurred.y));
+    let ao = ambient_occlusion(p, n);
+    var c = config.ambient * (diffuse * (0.5 + 0.5 * n.y) + fresnel * (0.5 + 0.5 * blurred.y)) * ao;
     let origin = p + n * (h * 2.0);
     for (var i = 0u; i < config.light_count; i++) {
         let light = config.lights[i];

@@ -172,8 +172,7 @@ mod tests {
         assert!(matches!(AutoRenderer::choose(Err(none)), Err(Error::Gpu(GpuError::DeviceLimit { .. }))));
         let scene = Error::Scene(SceneError::TapeTooLarge { what: "instructions", needed: 2, limit: 1 });
         assert!(AutoRenderer::choose(Err(scene)).is_err());
-        let unsupported =
-            GpuError::Unsupported { format: wgpu::TextureFormat::Rgba8Unorm, or: None, target: "colour target" };
+        let unsupported = GpuError::Unsupported { format: wgpu::TextureFormat::Rgba8Unorm, target: "colour target" };
         let auto = AutoRenderer::choose(Err(unsupported.into())).unwrap();
         let Choice::Cpu { reason } = auto.choice() else { panic!("{:?}", auto.choice()) };
         assert!(reason.contains("colour target"), "{reason}");

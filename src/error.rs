@@ -183,19 +183,15 @@ pub enum GpuError {
     /// The adapter refused to create a device.
     #[error("could not create a GPU device: {0}")]
     RequestDevice(#[source] wgpu::RequestDeviceError),
-    /// The device has no write-only storage textures of a format the kernel writes (nor
-    /// of `or`, where the target could take either); found by
-    /// [`Renderer::new`](crate::gpu::Renderer::new) before anything is built.
+    /// The device has no write-only storage textures of a format the kernel writes; found
+    /// by [`Renderer::new`](crate::gpu::Renderer::new) before anything is built.
     #[error(
-        "this device cannot run the kernel: it has no write-only storage textures of {format:?}{}, for the {target}; \
-         render on the CPU path instead (`cpu::render`, or `render --device cpu`)",
-        or.map_or(String::new(), |f| format!(" or {f:?}"))
+        "this device cannot run the kernel: it has no write-only storage textures of {format:?}, for the {target}; \
+         render on the CPU path instead (`cpu::render`, or `render --device cpu`)"
     )]
     Unsupported {
         /// The format.
         format: wgpu::TextureFormat,
-        /// The other format the target could take, where there is one.
-        or: Option<wgpu::TextureFormat>,
         /// The target that needs it: "colour target", "depth target", "surface plane" or
         /// "counters".
         target: &'static str,

@@ -17,6 +17,11 @@ pub enum Counter {
     Steps = 0,
     /// Tape instructions the primary ray evaluated.
     Evals = 1,
+    /// Sphere-tracing steps of the shadow rays, over every light that casts shadows.
+    ShadowSteps = 2,
+    /// Tape instructions evaluated after the hit: the normal's taps, the material's
+    /// sample, the ambient occlusion's samples and the shadow rays.
+    ShadingEvals = 3,
 }
 
 /// Counters and timings of one render.
@@ -46,6 +51,13 @@ pub struct RenderStats {
     /// Tape instructions evaluated by primary rays, per pixel (both paths count them),
     /// with the beams' share where they run.
     pub node_evals_per_pixel: Option<f64>,
+    /// Shadow-ray sphere-tracing steps per pixel, over every light that casts shadows;
+    /// `0` for depth-only renders.
+    pub shadow_steps_per_pixel: f64,
+    /// Tape instructions evaluated per pixel after the primary ray's hit: the normal's
+    /// taps, the material's sample, the ambient occlusion's samples and the shadow rays;
+    /// `0` for depth-only renders.
+    pub shading_evals_per_pixel: f64,
     /// With the tile lists, the share of `steps_per_pixel` taken by the beams that find where
     /// each block of pixels starts and ends its rays (`compile::Spans`).
     #[serde(skip_serializing_if = "Option::is_none")]
@@ -107,6 +119,13 @@ impl std::fmt::Display for RenderStats {
         if let Some(evals) = self.node_evals_per_pixel {
             write!(f, ", {evals:.1} node evals/pixel")?;
         }
+        if self.shading_evals_per_pixel > 0.0 {
+            write!(
+                f,
+                ", shading {:.1} shadow steps and {:.1} node evals/pixel",
+                self.shadow_steps_per_pixel, self.shading_evals_per_pixel
+            )?;
+        }
         write!(f, ", {:.1} ms wall", self.wall_ms)?;
         if let Some(gpu) = self.gpu_ms {
             write!(f, ", {gpu:.2} ms GPU")?;
@@ -135,9 +154,10 @@ pub struct Frame {
     pub normals: Option<Vec<[f32; 3]>>,
     /// Dominant material per pixel (`u32::MAX` on a miss).
     pub material_ids: Option<Vec<u32>>,
-    /// Per pixel, the primary ray's sphere-tracing steps and tape instructions (each at
-    /// most `u32::MAX`), indexed by [`Counter`].
-    pub counts: Vec<[u32; 2]>,
+    /// Per pixel, the primary ray's sphere-tracing steps and tape instructions, then the
+    /// shadow rays' steps and the shading's instructions (each at most `u32::MAX`),
+    /// indexed by [`Counter`].
+    pub counts: Vec<[u32; 4]>,
     /// Counters and timings.
     pub stats: RenderStats,
 }
@@ -148,8 +168,8 @@ pub(crate) struct Planes {
     pub color: image::RgbaImage,
     /// Depth; `+inf` on a miss.
     pub depth: Vec<f32>,
-    /// Steps and tape instructions of each primary ray.
-    pub counts: Vec<[u32; 2]>,
+    /// Each pixel's [`Counter`]s.
+    pub counts: Vec<[u32; 4]>,
     /// Unit normals, where the path produces them.
     pub normals: Option<Vec<[f32; 3]>>,
     /// Dominant materials, where the path produces them.
@@ -193,6 +213,8 @@ impl Frame {
             out_of_steps: planes.counts.iter().filter(|c| c[0] >= max_steps).count() as u64,
             steps_per_pixel: (total(0) + beams.0) / pixels,
             node_evals_per_pixel: Some((total(1) + beams.1) / pixels),
+            shadow_steps_per_pixel: total(2) / pixels,
+            shading_evals_per_pixel: total(3) / pixels,
             beam_steps_per_pixel: tiles.map(|_| beams.0 / pixels),
             beam_evals_per_pixel: tiles.map(|_| beams.1 / pixels),
             kernel: source.kernel,
@@ -269,6 +291,8 @@ mod tests {
             out_of_steps: 0,
             steps_per_pixel: 12.345,
             node_evals_per_pixel: Some(40.25),
+            shadow_steps_per_pixel: 20.5,
+            shading_evals_per_pixel: 150.25,
             beam_steps_per_pixel: Some(1.0),
             beam_evals_per_pixel: Some(2.0),
             kernel: Some("specialised".into()),
@@ -280,17 +304,19 @@ mod tests {
         }
     }
 
-    /// The line names the path and adapter, the size, the hits, both counters, both
-    /// times, and the pixels out of steps only where there are some.
+    /// The line names the path and adapter, the size, the hits, the primary counters,
+    /// the shading's where there was shading, both times, and the pixels out of steps only
+    /// where there are some.
     #[test]
     fn stats_read_as_one_line() {
         let mut s = gpu_stats();
         assert_eq!(
             s.to_string(),
-            "gpu (llvmpipe (Vulkan)): 640x480, 123456 hits, 12.3 steps/pixel, 40.2 node evals/pixel, 81.3 ms wall, \
-             9.88 ms GPU"
+            "gpu (llvmpipe (Vulkan)): 640x480, 123456 hits, 12.3 steps/pixel, 40.2 node evals/pixel, shading 20.5 \
+             shadow steps and 150.2 node evals/pixel, 81.3 ms wall, 9.88 ms GPU"
         );
         (s.adapter, s.gpu_ms, s.node_evals_per_pixel, s.out_of_steps) = (None, None, None, 17);
+        (s.shadow_steps_per_pixel, s.shading_evals_per_pixel) = (0.0, 0.0);
         s.device = "cpu-f32".into();
         assert_eq!(
             s.to_string(),

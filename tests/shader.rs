@@ -262,7 +262,8 @@ fn each_pass_has_its_entry_points() {
     // The surface plane is bound only by the kernel for targets that have one.
     let surfaced = Kernel::assemble(KernelKey { surface: true, ..key }).specialised_module().unwrap();
     assert_eq!((storage_textures(&compute), storage_textures(&surfaced), storage_textures(&fragment)), (3, 4, 0));
-    // The counters (binding 4) are `rg32uint`, or `rgba32uint` for a device without those.
+    // The counters (binding 4) are in the format `RenderTargets` makes them in (naga and
+    // wgpu name the formats alike).
     let counts_format = |m: &naga::Module| {
         let (_, counts) =
             m.global_variables.iter().find(|(_, g)| g.binding.as_ref().is_some_and(|b| b.binding == 4)).unwrap();
@@ -271,9 +272,6 @@ fn each_pass_has_its_entry_points() {
             ref other => panic!("binding 4 is {other:?}"),
         }
     };
-    let wide = Kernel::assemble(KernelKey { wide_counts: true, ..key }).specialised_module().unwrap();
-    assert_eq!(counts_format(&compute), naga::StorageFormat::Rg32Uint);
-    assert_eq!(counts_format(&wide), naga::StorageFormat::Rgba32Uint);
-    assert_eq!(storage_textures(&wide), 3);
+    assert_eq!(format!("{:?}", counts_format(&compute)), format!("{:?}", sdfmarch::gpu::COUNTS_FORMAT));
     assert!(has(&function_names(&fragment), "trace_pixel") && has(&function_names(&fragment), "march"));
 }

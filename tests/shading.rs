@@ -2,8 +2,8 @@
 //! lighting model of `docs/architecture.md` ("Conventions", Shading), evaluated here in f64
 //! on analytic geometry: rays from the conventions (`common::rays`), hits and normals
 //! from ray-sphere and ray-plane intersections, the soft shadow from its definition,
-//! minimised along the shadow ray over the analytic distance, and the sRGB transfer from
-//! its formula. Nothing here calls the crate's shading, rays or normals.
+//! minimised along the shadow ray over the analytic distance, the ambient occlusion from
+//! its samples of the analytic distance, and the sRGB transfer from its formula. Nothing here calls the crate's shading, rays or normals.
 //!
 //! Which pixels are decided. A pixel is left out where its ray passes within twice its hit
 //! tolerance of a silhouette or of a surface before its hit (the march may stop on either),
@@ -35,6 +35,9 @@ use sdfmarch::scene::{Blend, Camera, DirectionalLight, Lighting, Material, Rende
 /// A shape of the scene with its material, in f64.
 struct Body {
     shape: Shape,
+    /// The `k` of the quadratic smooth union that joins it to the bodies before it; 0 for
+    /// the hard union of separate roots.
+    joined: f64,
     albedo: DVec3,
     roughness: f64,
     metalness: f64,
@@ -46,9 +49,11 @@ struct Body {
 fn scene() -> (Scene, Vec<Body>) {
     let mut scene = Scene::new();
     let mut bodies = Vec::new();
-    let mut material = |scene: &mut Scene, albedo: Vec3, roughness: f32, metalness: f32, shape: Shape| {
+    let k = 0.05;
+    let mut material = |scene: &mut Scene, albedo: Vec3, roughness: f32, metalness: f32, shape: Shape, joined| {
         bodies.push(Body {
             shape,
+            joined,
             albedo: albedo.as_dvec3(),
             roughness: roughness as f64,
             metalness: metalness as f64,
@@ -56,19 +61,27 @@ fn scene() -> (Scene, Vec<Body>) {
         scene.add_material(Material { albedo, roughness, metalness }).unwrap()
     };
     let (red_at, gold_at) = (Vec3::new(0.0, 1.0, 0.0), Vec3::new(1.7, 0.5, 0.6));
-    let red = material(&mut scene, Vec3::new(0.8, 0.3, 0.2), 0.35, 0.0, Shape::Sphere { c: red_at.as_dvec3(), r: 1.0 });
+    let red =
+        material(&mut scene, Vec3::new(0.8, 0.3, 0.2), 0.35, 0.0, Shape::Sphere { c: red_at.as_dvec3(), r: 1.0 }, 0.0);
     let gold =
-        material(&mut scene, Vec3::new(0.9, 0.75, 0.4), 0.3, 1.0, Shape::Sphere { c: gold_at.as_dvec3(), r: 0.5 });
-    let grey = material(&mut scene, Vec3::new(0.5, 0.5, 0.45), 0.9, 0.0, Shape::Plane { n: DVec3::Y, offset: 0.0 });
+        material(&mut scene, Vec3::new(0.9, 0.75, 0.4), 0.3, 1.0, Shape::Sphere { c: gold_at.as_dvec3(), r: 0.5 }, k);
+    let plane = Shape::Plane { n: DVec3::Y, offset: 0.0 };
+    let grey = material(&mut scene, Vec3::new(0.5, 0.5, 0.45), 0.9, 0.0, plane, 0.0);
     let a = scene.add_primitive(sdfmarch::scene::Primitive::Sphere { radius: 1.0 }, red).unwrap();
     scene.set_transform(a, Transform::from_translation(red_at)).unwrap();
     let b = scene.add_primitive(sdfmarch::scene::Primitive::Sphere { radius: 0.5 }, gold).unwrap();
     scene.set_transform(b, Transform::from_translation(gold_at)).unwrap();
-    let spheres = scene.add_blend(Blend::smooth_union(0.05), a, b).unwrap();
+    let spheres = scene.add_blend(Blend::smooth_union(k as f32), a, b).unwrap();
     let ground = scene.add_primitive(sdfmarch::scene::Primitive::Plane { normal: Vec3::Y, offset: 0.0 }, grey).unwrap();
     scene.add_root(spheres).unwrap();
     scene.add_root(ground).unwrap();
     (scene, bodies)
+}
+
+/// The settings of lighting `n` of [`lightings`] at `SIZE`: the second takes ambient
+/// occlusion, of eight samples to [`lightings`]' reach, half the red sphere's radius.
+fn settings(n: usize) -> RenderSettings {
+    RenderSettings { width: SIZE, height: SIZE, ao_samples: if n == 1 { 8 } else { 0 }, ..RenderSettings::default() }
 }
 
 /// One light, then a second from the other side, both casting shadows.
@@ -78,7 +91,7 @@ fn lightings() -> [Lighting; 2] {
     let fill =
         DirectionalLight { direction: Vec3::new(-0.7, 0.5, 0.3), color: Vec3::new(0.4, 0.45, 0.6), shadows: true };
     let one = Lighting { lights: vec![key], ..Lighting::default() };
-    [one.clone(), Lighting { lights: vec![key, fill], ..one }]
+    [one.clone(), Lighting { lights: vec![key, fill], ao_reach: 0.5, ..one }]
 }
 
 fn camera() -> Camera {
@@ -94,9 +107,15 @@ fn srgb(linear: f64) -> f64 {
     (s * 255.0 + 0.5).floor()
 }
 
-/// The signed distance of the scene at `p`.
+/// The signed distance of the scene at `p`: each body joined to those before it, by the
+/// quadratic smooth union of support `4k` where it is `joined` by `k` (Quilez:
+/// `min - k h^2`, `h = max(4k - |a - b|, 0) / 4k`), else by the hard one.
 fn dist(bodies: &[Body], p: DVec3) -> f64 {
-    bodies.iter().map(|b| b.shape.sd(p)).fold(f64::INFINITY, f64::min)
+    bodies.iter().fold(f64::INFINITY, |a, body| {
+        let (b, k) = (body.shape.sd(p), body.joined);
+        let h = if k > 0.0 { (4.0 * k - (a - b).abs()).max(0.0) / (4.0 * k) } else { 0.0 };
+        a.min(b) - k * h * h
+    })
 }
 
 /// The least `hardness * dist(o + l t) / t` over `t` in `[t0, t1]`: a dense geometric
@@ -161,7 +180,16 @@ fn shade(
     let blurred = (r + (n - r) * rough).normalize_or_zero();
     let grazing = (1.0 - n.dot(-d).max(0.0)).powi(5);
     let fresnel = f0 + (DVec3::splat(1.0 - rough).max(f0) - f0) * grazing;
-    let mut c = v(lighting.ambient) * (a * (1.0 - mu) * (0.5 + 0.5 * n.y) + fresnel * (0.5 + 0.5 * blurred.y));
+    // The sky's share that reaches `p`: one less the mean shortfall of the field's value
+    // at heights along the normal, relative to the height.
+    let samples = s.ao_samples as f64;
+    let occluded = (1..=s.ao_samples)
+        .map(|i| lighting.ao_reach as f64 * i as f64 / samples)
+        .map(|h| (1.0 - dist(bodies, p + n * h) / h).clamp(0.0, 1.0))
+        .sum::<f64>();
+    let ao = if s.ao_samples == 0 { 1.0 } else { 1.0 - occluded / samples };
+    let sky = a * (1.0 - mu) * (0.5 + 0.5 * n.y) + fresnel * (0.5 + 0.5 * blurred.y);
+    let mut c = v(lighting.ambient) * sky * ao;
     let mut shadowed = false;
     for light in &lighting.lights {
         let l = light.direction.as_dvec3().normalize();
@@ -247,13 +275,14 @@ fn assert_shaded(what: &str, frame: &Frame, expect: &[Oracle]) {
     assert!(shadowed * 20 >= total, "{what}: only {shadowed} decided pixels shadowed");
 }
 
-/// The CPU paths, f32 and f64, against the model, with one light and with two.
+/// The CPU paths, f32 and f64, against the model, with one light and with two (and
+/// ambient occlusion).
 #[test]
 fn the_cpu_shades_as_the_model_says() {
     let (scene, bodies) = scene();
     let tape = Tape::compile(&scene).unwrap();
-    let settings = RenderSettings { width: SIZE, height: SIZE, ..RenderSettings::default() };
     for (n, lighting) in lightings().iter().enumerate() {
+        let settings = settings(n);
         let expect = oracle(&bodies, lighting, &settings);
         let f32 = render::<f32>(&tape, &camera(), lighting, &settings).unwrap();
         assert_shaded(&format!("{} lights [cpu-f32]", n + 1), &f32, &expect);
@@ -262,22 +291,25 @@ fn the_cpu_shades_as_the_model_says() {
     }
 }
 
+/// Each GPU kernel on the compute pass, and the fragment pass.
+const GPU_PATHS: [(KernelKind, Pass); 4] = [
+    (KernelKind::Specialised, Pass::Compute),
+    (KernelKind::Generic, Pass::Compute),
+    (KernelKind::Generated, Pass::Compute),
+    (KernelKind::Specialised, Pass::Fragment),
+];
+
 /// Each GPU kernel, and the fragment pass, against the model, with one light and with
-/// two.
+/// two (and ambient occlusion).
 #[test]
 fn the_gpu_shades_as_the_model_says() {
     let Some(mut r) = shared() else { return };
     let (scene, bodies) = scene();
     r.upload(&Tape::compile(&scene).unwrap()).unwrap();
-    let settings = RenderSettings { width: SIZE, height: SIZE, ..RenderSettings::default() };
     for (n, lighting) in lightings().iter().enumerate() {
+        let settings = settings(n);
         let expect = oracle(&bodies, lighting, &settings);
-        for (kind, pass) in [
-            (KernelKind::Specialised, Pass::Compute),
-            (KernelKind::Generic, Pass::Compute),
-            (KernelKind::Generated, Pass::Compute),
-            (KernelKind::Specialised, Pass::Fragment),
-        ] {
+        for (kind, pass) in GPU_PATHS {
             r.set_kernel(kind);
             r.set_pass(pass);
             let frame = r.render(&camera(), lighting, &settings).unwrap();
@@ -307,7 +339,7 @@ fn penumbra() -> (Scene, Vec<Body>, Camera, Lighting) {
     let wall = scene.add_primitive(sdfmarch::scene::Primitive::Plane { normal: Vec3::Z, offset: 0.0 }, grey).unwrap();
     scene.add_root(cube).unwrap();
     scene.add_root(wall).unwrap();
-    let body = |shape| Body { shape, albedo: albedo.as_dvec3(), roughness: 0.5, metalness: 0.0 };
+    let body = |shape| Body { shape, joined: 0.0, albedo: albedo.as_dvec3(), roughness: 0.5, metalness: 0.0 };
     let bodies = vec![
         body(Shape::Box { c: at.as_dvec3(), q: glam::DQuat::IDENTITY, h: DVec3::splat(0.5) }),
         body(Shape::Plane { n: DVec3::Z, offset: 0.0 }),
@@ -386,4 +418,172 @@ fn a_penumbra_darkens_smoothly_on_the_gpu() {
         assert_smooth_penumbra(&format!("gpu {}", kind.name()), &frame, &bodies, &camera, &lighting);
     }
     r.set_kernel(KernelKind::default());
+}
+
+/// A ground plane, one instruction, seen from above, lit from above by a light that casts
+/// shadows, from above by one that does not, and from below by one that does: every
+/// evaluation runs that instruction once, so the shading's counters are known per pixel
+/// without the crate's shading.
+fn counted() -> (Tape, Camera, [Lighting; 2]) {
+    let mut scene = Scene::new();
+    let grey = scene.add_material(Material::new(Vec3::splat(0.5))).unwrap();
+    let ground = scene.add_primitive(sdfmarch::scene::Primitive::Plane { normal: Vec3::Y, offset: 0.0 }, grey).unwrap();
+    scene.add_root(ground).unwrap();
+    let light = |direction: Vec3, shadows| DirectionalLight { direction, color: Vec3::splat(0.5), shadows };
+    let above = light(Vec3::new(0.3, 1.0, 0.2), true);
+    let unshadowed = light(Vec3::new(-0.4, 0.8, 0.1), false);
+    let below = light(Vec3::new(0.2, -1.0, 0.3), true);
+    let shadowed = Lighting { lights: vec![above, unshadowed, below], ..Lighting::default() };
+    let shadowless = Lighting { lights: vec![unshadowed, below], ..shadowed.clone() };
+    let camera = Camera::perspective_degrees(Vec3::new(0.0, 3.0, 3.0), Vec3::ZERO, 40.0);
+    (Tape::compile(&scene).unwrap(), camera, [shadowed, shadowless])
+}
+
+const COUNTED_SIZE: u32 = 24;
+
+/// The ambient occlusion's samples in [`assert_counts_shading_work`].
+const COUNTED_AO: u32 = 3;
+
+/// The settings of [`assert_counts_shading_work`]'s frames.
+fn counted_settings(shading: bool) -> RenderSettings {
+    let size = COUNTED_SIZE;
+    RenderSettings { width: size, height: size, shading, ao_samples: COUNTED_AO, ..RenderSettings::default() }
+}
+
+/// The shading's counters against what the model says it runs: on each hit, the normal's
+/// four taps, the material's sample and [`COUNTED_AO`] ambient-occlusion samples, an
+/// instruction each, and one per shadow step; a shadow ray only for the light that casts shadows and faces the surface,
+/// of at least one step and at most `shadow_steps`; nothing on a miss, nothing without
+/// that light, nothing depth only. `render` gives the frame of the lighting and the
+/// shading.
+fn assert_counts_shading_work(what: &str, mut render: impl FnMut(&Lighting, bool) -> Frame) {
+    use sdfmarch::Counter::{ShadingEvals, ShadowSteps};
+    let (_, _, [shadowed, shadowless]) = counted();
+    let steps = RenderSettings::default().shadow_steps;
+    let depth_only = render(&shadowed, false);
+    assert!(depth_only.counts.iter().all(|c| c[ShadowSteps as usize] == 0 && c[ShadingEvals as usize] == 0), "{what}");
+    let (lit, dark) = (render(&shadowed, true), render(&shadowless, true));
+    let hits = lit.depth.iter().filter(|d| d.is_finite()).count();
+    assert!(hits * 2 > lit.depth.len(), "{what}: {hits} hits");
+    for (px, (l, d)) in lit.counts.iter().zip(&dark.counts).enumerate() {
+        let (shadow, evals) = (l[ShadowSteps as usize], l[ShadingEvals as usize]);
+        if !lit.depth[px].is_finite() {
+            assert_eq!((shadow, evals), (0, 0), "{what}: pixel {px} misses");
+            continue;
+        }
+        assert!((1..=steps).contains(&shadow), "{what}: pixel {px} takes {shadow} shadow steps");
+        assert_eq!(evals, 5 + COUNTED_AO + shadow, "{what}: pixel {px}, {shadow} shadow steps");
+        let without = (d[ShadowSteps as usize], d[ShadingEvals as usize]);
+        assert_eq!(without, (0, 5 + COUNTED_AO), "{what}: pixel {px} without shadows");
+    }
+    let n = lit.counts.len() as f64;
+    let sum = |k: sdfmarch::Counter| lit.counts.iter().map(|c| c[k as usize] as f64).sum::<f64>() / n;
+    assert_eq!(lit.stats.shadow_steps_per_pixel, sum(ShadowSteps), "{what}");
+    assert_eq!(lit.stats.shading_evals_per_pixel, sum(ShadingEvals), "{what}");
+}
+
+/// The CPU paths count the shading's work as the model runs it.
+#[test]
+fn the_cpu_counts_the_shading_work() {
+    let (tape, camera, _) = counted();
+    assert_counts_shading_work("cpu-f32", |l, shading| {
+        render::<f32>(&tape, &camera, l, &counted_settings(shading)).unwrap()
+    });
+    assert_counts_shading_work("cpu-f64", |l, shading| {
+        render::<f64>(&tape, &camera, l, &counted_settings(shading)).unwrap()
+    });
+}
+
+/// Each GPU kernel, and the fragment pass, count the shading's work as the model runs it.
+#[test]
+fn the_gpu_counts_the_shading_work() {
+    let Some(mut r) = shared() else { return };
+    let (tape, camera, _) = counted();
+    r.upload(&tape).unwrap();
+    for (kind, pass) in GPU_PATHS {
+        r.set_kernel(kind);
+        r.set_pass(pass);
+        let what = format!("gpu {} {}", kind.name(), pass.name());
+        assert_counts_shading_work(&what, |l, shading| r.render(&camera, l, &counted_settings(shading)).unwrap());
+    }
+    r.set_pass(Pass::Compute);
+    r.set_kernel(KernelKind::default());
+}
+
+/// Nine spheres of radius 0.3 in one smooth chain (k = 0.02, their gaps of at least 0.4
+/// past the blend's reach, 4k, so each keeps its own surface), over the ground plane of
+/// [`scene`], lit from behind so that their shadows fall towards the camera: an object of
+/// cells, whose far leaves' bounds stand for its value on the shadow rays that are clear
+/// of it (`march::SHADOW_CLEAR`).
+fn beads() -> (Scene, Vec<Body>, Lighting) {
+    let mut scene = Scene::new();
+    let (albedo, k) = (Vec3::new(0.7, 0.4, 0.3), 0.02);
+    let grey = Vec3::new(0.5, 0.5, 0.45);
+    let body =
+        |shape, joined, albedo: Vec3| Body { shape, joined, albedo: albedo.as_dvec3(), roughness: 0.5, metalness: 0.0 };
+    let red = scene.add_material(Material { albedo, roughness: 0.5, metalness: 0.0 }).unwrap();
+    let ground = scene.add_material(Material { albedo: grey, roughness: 0.5, metalness: 0.0 }).unwrap();
+    let (mut bodies, mut chain) = (Vec::new(), None);
+    for (i, x) in [-0.5f32, 0.5, 1.5].into_iter().enumerate() {
+        for (j, z) in [-1.0f32, 0.0, 1.0].into_iter().enumerate() {
+            let at = Vec3::new(x, 0.35 + 0.05 * (i + j) as f32, z);
+            let s = scene.add_primitive(sdfmarch::scene::Primitive::Sphere { radius: 0.3 }, red).unwrap();
+            scene.set_transform(s, Transform::from_translation(at)).unwrap();
+            let joined = if chain.is_some() { k } else { 0.0 };
+            bodies.push(body(Shape::Sphere { c: at.as_dvec3(), r: 0.3 }, joined, albedo));
+            chain = Some(match chain {
+                Some(c) => scene.add_blend(Blend::smooth_union(k as f32), c, s).unwrap(),
+                None => s,
+            });
+        }
+    }
+    scene.add_root(chain.unwrap()).unwrap();
+    let plane =
+        scene.add_primitive(sdfmarch::scene::Primitive::Plane { normal: Vec3::Y, offset: 0.0 }, ground).unwrap();
+    scene.add_root(plane).unwrap();
+    bodies.push(body(Shape::Plane { n: DVec3::Y, offset: 0.0 }, 0.0, grey));
+    let light =
+        DirectionalLight { direction: Vec3::new(0.4, 0.7, -0.6), color: Vec3::new(1.3, 1.25, 1.15), shadows: true };
+    (scene, bodies, Lighting { lights: vec![light], ..Lighting::default() })
+}
+
+/// Shadow rays over an object of cells, on every path, against the model: the steps that
+/// take a cell's bound for the scene's value leave every lit pixel lit and every
+/// shadowed one shadowed.
+#[test]
+fn shadow_rays_on_cell_bounds_shade_as_the_model_says() {
+    let (scene, bodies, lighting) = beads();
+    let tape = Tape::compile(&scene).unwrap();
+    let lighting = &lighting;
+    let settings = settings(0);
+    let expect = oracle(&bodies, lighting, &settings);
+    let f32 = render::<f32>(&tape, &camera(), lighting, &settings).unwrap();
+    assert_shaded("beads [cpu-f32]", &f32, &expect);
+    let f64 = render::<f64>(&tape, &camera(), lighting, &settings).unwrap();
+    assert_shaded("beads [cpu-f64]", &f64, &expect);
+    let Some(mut r) = shared() else { return };
+    r.upload(&tape).unwrap();
+    for kind in [KernelKind::Specialised, KernelKind::Generic] {
+        r.set_kernel(kind);
+        let frame = r.render(&camera(), lighting, &settings).unwrap();
+        assert_shaded(&format!("beads [gpu {}]", kind.name()), &frame, &expect);
+    }
+    r.set_kernel(KernelKind::default());
+}
+
+/// Shadow rays on the cells, as primary rays are: on a molecule-like chain of 1001
+/// spheres, one object of 2 001 instructions, shaded at 32², the shading runs at most
+/// twice the primary rays' instructions a pixel. Its far leaves store no code of their
+/// own, so a shadow step there would run the whole object; one that is clear of the
+/// model by `SHADOW_CLEAR * t / hardness` takes the leaf's bound, one instruction.
+#[test]
+fn shadow_rays_cost_what_primary_rays_do_on_a_model() {
+    use common::models::{Joined, molecule, molecule_view};
+    let tape = Tape::compile(&molecule(1001, 1, Joined::Chain)).unwrap();
+    let (camera, settings) = molecule_view(32);
+    let settings = RenderSettings { shading: true, ..settings };
+    let frame = render::<f32>(&tape, &camera, &Lighting::default(), &settings).unwrap();
+    let (primary, shading) = (frame.stats.node_evals_per_pixel.unwrap(), frame.stats.shading_evals_per_pixel);
+    assert!(frame.stats.shadow_steps_per_pixel > 1.0, "{} shadow steps a pixel", frame.stats.shadow_steps_per_pixel);
+    assert!(shading <= 2.0 * primary, "{shading} shading instructions a pixel, {primary} primary");
 }

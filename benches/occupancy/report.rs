@@ -43,6 +43,10 @@ pub struct Row {
     ratio: f64,
     steps: f64,
     evals: f64,
+    /// The shadow rays' steps per pixel.
+    shadow_steps: f64,
+    /// Tape instructions per pixel after the hit: normal, material, occlusion and shadows.
+    shading_evals: f64,
     /// Whether the picture agrees with the baseline's (hit mask and depth, within the
     /// GPU-against-CPU bounds).
     agrees: bool,
@@ -77,6 +81,8 @@ impl Row {
             ratio: f64::NAN,
             steps: frame.stats.steps_per_pixel,
             evals: frame.stats.node_evals_per_pixel.unwrap_or(f64::NAN),
+            shadow_steps: frame.stats.shadow_steps_per_pixel,
+            shading_evals: frame.stats.shading_evals_per_pixel,
             agrees,
             baseline: variant == Variant::Baseline,
         }
@@ -116,19 +122,21 @@ pub fn write(adapter: &str, clock: &str, quick: bool, rows: &mut [Row]) -> Resul
     let mut md = format!(
         "# Occupancy: {adapter}\n\n`cargo bench --bench occupancy`, {run}. Times are medians, by {clock}; the ratio is \
          the variant's time over the baseline's (compute 8x8 specialised) on the same scene and size, in this run. \
-         The spread is the samples' range over their median. Steps and node evaluations are per pixel, of the primary \
-         rays.\n\n\
-         | scene | size | comparison | variant | kernel ran | stack | GPU ms | wall ms | spread | ratio | steps/px | evals/px | same picture |\n\
-         |---|---|---|---|---|---|---|---|---|---|---|---|---|\n"
+         The spread is the samples' range over their median. Steps and node evaluations are per pixel: the primary \
+         rays', then the shading's (shadow-ray steps, and the instructions of the normal, the material, the \
+         ambient occlusion and the shadows).\n\n\
+         | scene | size | comparison | variant | kernel ran | stack | GPU ms | wall ms | spread | ratio | steps/px | \
+         evals/px | shadow steps/px | shading evals/px | same picture |\n\
+         |---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n"
     );
     let mut csv = String::from(
-        "adapter,scene,width,height,comparison,variant,kernel,stack,gpu_ms,wall_ms,spread,ratio,steps_per_pixel,evals_per_pixel,same_picture\n",
+        "adapter,scene,width,height,comparison,variant,kernel,stack,gpu_ms,wall_ms,spread,ratio,steps_per_pixel,evals_per_pixel,shadow_steps_per_pixel,shading_evals_per_pixel,same_picture\n",
     );
     for r in rows.iter() {
         let ratio = if r.baseline { "1".to_string() } else { format!("**{:.2}**", r.ratio) };
         writeln!(
             md,
-            "| {} | {} | {} | {} | {} | {} | {} | {:.3} | {:.0}% | {ratio} | {:.2} | {:.1} | {} |",
+            "| {} | {} | {} | {} | {} | {} | {} | {:.3} | {:.0}% | {ratio} | {:.2} | {:.1} | {:.2} | {:.1} | {} |",
             r.scene,
             r.size(),
             r.comparison,
@@ -140,11 +148,13 @@ pub fn write(adapter: &str, clock: &str, quick: bool, rows: &mut [Row]) -> Resul
             r.spread * 100.0,
             r.steps,
             r.evals,
+            r.shadow_steps,
+            r.shading_evals,
             if r.agrees { "yes" } else { "**no**" },
         )?;
         writeln!(
             csv,
-            "\"{adapter}\",\"{}\",{},{},{},\"{}\",{},{},{},{:.4},{:.4},{:.4},{:.3},{:.2},{}",
+            "\"{adapter}\",\"{}\",{},{},{},\"{}\",{},{},{},{:.4},{:.4},{:.4},{:.3},{:.2},{:.3},{:.2},{}",
             r.scene,
             r.size[0],
             r.size[1],
@@ -158,6 +168,8 @@ pub fn write(adapter: &str, clock: &str, quick: bool, rows: &mut [Row]) -> Resul
             r.ratio,
             r.steps,
             r.evals,
+            r.shadow_steps,
+            r.shading_evals,
             r.agrees,
         )?;
     }

@@ -29,6 +29,10 @@ impl Viewer {
             let label = ui.label("Shadow steps").id;
             ui.add(egui::DragValue::new(&mut s.shadow_steps).range(0..=RenderSettings::MAX_STEPS)).labelled_by(label);
             ui.end_row();
+            let label = ui.label("Occlusion samples").id;
+            ui.add(egui::DragValue::new(&mut s.ao_samples).range(0..=RenderSettings::MAX_AO_SAMPLES))
+                .labelled_by(label);
+            ui.end_row();
             ui.label("Culling");
             ui.checkbox(&mut s.cull, "culling and pruning");
             ui.end_row();
@@ -122,6 +126,8 @@ impl Viewer {
             rows.push(("Steps / px", format!("{:.2}", c.steps_per_pixel)));
             rows.push(("Evaluations / px", format!("{:.1}", c.evals_per_pixel)));
             rows.push(("Evaluations / step", format!("{:.1}", c.evals_per_pixel / c.steps_per_pixel.max(1e-9))));
+            rows.push(("Shadow steps / px", format!("{:.2}", c.shadow_steps_per_pixel)));
+            rows.push(("Shading evals / px", format!("{:.1}", c.shading_evals_per_pixel)));
             rows.push(("Hits", c.hits.to_string()));
         }
         if let Some(floor) = self.floor {

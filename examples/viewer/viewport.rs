@@ -61,6 +61,25 @@ pub struct Counters {
     pub hits: u64,
     pub steps_per_pixel: f64,
     pub evals_per_pixel: f64,
+    /// The shadow rays' steps per pixel.
+    pub shadow_steps_per_pixel: f64,
+    /// Tape instructions per pixel after the hit: normal, material, occlusion and shadows.
+    pub shading_evals_per_pixel: f64,
+}
+
+impl Counters {
+    /// The counters of `n` pixels, `hits` of them hits, whose [`sdfmarch::Counter`]s sum
+    /// to `sums`.
+    fn of(hits: u64, sums: [u64; 4], n: f64) -> Counters {
+        let [steps, evals, shadow_steps, shading_evals] = sums.map(|s| s as f64 / n.max(1.0));
+        Counters {
+            hits,
+            steps_per_pixel: steps,
+            evals_per_pixel: evals,
+            shadow_steps_per_pixel: shadow_steps,
+            shading_evals_per_pixel: shading_evals,
+        }
+    }
 }
 
 /// A picture the CPU path is drawing: its job's generation, and the view it is for.
@@ -111,8 +130,8 @@ pub struct Viewport {
     cpu: Option<CpuPath>,
     low_pending: Option<Pending>,
     full_pending: Option<Pending>,
-    /// The hits, steps and tape instructions of the full picture's bands so far.
-    band_counts: [u64; 3],
+    /// The hits and the summed counters of the full picture's bands so far.
+    band_counts: (u64, [u64; 4]),
     /// The full picture's depth, once read back (GPU) or as its bands come (CPU).
     depth: Option<Vec<f32>>,
     /// How many full pictures have been finished: a new number, a new picture.
@@ -148,7 +167,7 @@ impl Viewport {
             cpu: None,
             low_pending: None,
             full_pending: None,
-            band_counts: [0; 3],
+            band_counts: (0, [0; 4]),
             depth: None,
             pictures: 0,
             flight: None,
@@ -497,7 +516,7 @@ impl Viewport {
                 Picture::Full => {
                     let width = frame.width as usize;
                     if region.y == 0 {
-                        self.band_counts = [0; 3];
+                        self.band_counts = (0, [0; 4]);
                         self.depth = Some(vec![f32::INFINITY; width * planes_height(&self.full)]);
                     }
                     if let Some(depth) = &mut self.depth {
@@ -505,19 +524,19 @@ impl Viewport {
                         depth[at..at + frame.depth.len()].copy_from_slice(&frame.depth);
                     }
                     let hits = frame.depth.iter().filter(|d| d.is_finite()).count() as u64;
-                    let (steps, evals) = sums(&frame.counts);
-                    let c = &mut self.band_counts;
-                    *c = [c[0] + hits, c[1] + steps, c[2] + evals];
+                    let sums = sums(&frame.counts);
+                    let (h, c) = &mut self.band_counts;
+                    *h += hits;
+                    (0..4).for_each(|k| c[k] += sums[k]);
                     (self.rows, self.refine_ms) = (region.y + region.height, self.refine_ms + ms);
                     if self.is_refined() {
                         // A moving view's picture not yet in was passed over for this one.
                         (self.frame_ms, self.full_pending, self.low_pending) =
                             (Some((self.refine_ms, false)), None, None);
                         (self.scale, self.size) = (1.0, [targets.width(), targets.height()]);
-                        let n = (targets.width() as f64 * targets.height() as f64).max(1.0);
-                        let [hits, steps, evals] = self.band_counts;
-                        let (steps_per_pixel, evals_per_pixel) = (steps as f64 / n, evals as f64 / n);
-                        self.counters = Some(Counters { hits, steps_per_pixel, evals_per_pixel });
+                        let n = targets.width() as f64 * targets.height() as f64;
+                        let (hits, sums) = self.band_counts;
+                        self.counters = Some(Counters::of(hits, sums, n));
                         self.pictures += 1;
                     }
                 }
@@ -544,13 +563,8 @@ impl Viewport {
     fn count(&self, renderer: &Renderer) -> sdfmarch::Result<(Counters, Vec<f32>)> {
         let planes = self.full.as_ref().expect("a frame was refined");
         let back = renderer.read_targets(&planes.targets)?;
-        let n = back.counts.len().max(1) as f64;
-        let (steps, evals) = sums(&back.counts);
-        let counters = Counters {
-            hits: back.depth.iter().filter(|d| d.is_finite()).count() as u64,
-            steps_per_pixel: steps as f64 / n,
-            evals_per_pixel: evals as f64 / n,
-        };
+        let hits = back.depth.iter().filter(|d| d.is_finite()).count() as u64;
+        let counters = Counters::of(hits, sums(&back.counts), back.counts.len() as f64);
         Ok((counters, back.depth))
     }
 
@@ -578,9 +592,9 @@ fn planes_height(planes: &Option<Planes>) -> usize {
     planes.as_ref().map_or(0, |p| p.size()[1] as usize)
 }
 
-/// The steps and the tape instructions of `counts`, summed.
-fn sums(counts: &[[u32; 2]]) -> (u64, u64) {
-    counts.iter().fold((0, 0), |(s, e), c| (s + c[0] as u64, e + c[1] as u64))
+/// Each counter of `counts`, summed.
+fn sums(counts: &[[u32; 4]]) -> [u64; 4] {
+    counts.iter().fold([0; 4], |s, c| std::array::from_fn(|k| s[k] + c[k] as u64))
 }
 
 /// Waits for the device.

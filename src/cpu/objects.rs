@@ -24,51 +24,58 @@ pub fn eval_culled<T: Real, V: StackValue<T>>(
     stack: &mut Vec<V>,
     first: usize,
 ) -> (V, u64, usize) {
-    eval_staged(tape, p, stack, first, Stages::ALL)
+    eval_staged(tape, p, stack, first, Stages::ALL, T::INFINITY)
 }
 
 /// [`eval_culled`] with only the `stages` that skip objects, run prunes or use regions
-/// (`objects`, `prunes`, `regions`).
+/// (`objects`, `prunes`, `regions`). Where an object's cell bound at `p` is above `floor`
+/// and its leaf's code is longer than [`EXACT_LEAF_CODE`], that bound stands for its
+/// value, one instruction ([`leaf_step`]): the result is a lower bound of the minimum,
+/// exact wherever it is at most `floor` (a shadow ray's floor, `Tracer::soft_shadow`;
+/// `T::INFINITY` for the exact value).
 pub(crate) fn eval_staged<T: Real, V: StackValue<T>>(
     tape: &Tape,
     p: V3<T>,
     stack: &mut Vec<V>,
     first: usize,
     stages: Stages,
+    floor: T,
 ) -> (V, u64, usize) {
     if stages.has(Stage::Objects) && tape.bvh.used(tape.objects.len()) {
-        return eval_hierarchy(tape, p, stack, first, stages);
+        return eval_hierarchy(tape, p, stack, first, stages, floor);
     }
     let n = tape.objects.len();
-    let (v, evals, winner, _) = eval_objects(tape, n, |k| k, p, stack, first, T::INFINITY, None, stages);
+    let (v, evals, winner, _) = eval_objects(tape, n, |k| k, p, stack, first, floor, None, stages);
     (v, evals, winner)
 }
 
 /// [`eval_culled`] over the tape's [`Bvh`]: object `first`, the unbounded objects, then
-/// the hierarchy depth first, the nearer child first.
+/// the hierarchy depth first, the nearer child first; cell bounds above `floor` stand
+/// for values, as in [`eval_staged`].
 fn eval_hierarchy<T: Real, V: StackValue<T>>(
     tape: &Tape,
     p: V3<T>,
     stack: &mut Vec<V>,
     first: usize,
     stages: Stages,
+    floor: T,
 ) -> (V, u64, usize) {
     let Bvh { nodes, order, unbounded } = &tape.bvh;
     let at = glam::DVec3::new(p.x.f64(), p.y.f64(), p.z.f64());
     let first = first.min(tape.objects.len() - 1);
-    let code = |i: usize| staged_code(tape, i, p, None, T::INFINITY, stages);
-    let (mut best, mut evals) = run(tape, code(first).0, p, stack, stages.has(Stage::Prunes));
+    let value = |i: usize, stack: &mut Vec<V>, rival: T| {
+        let (code, bound, ball) = staged_code(tape, i, p, None, T::INFINITY, stages);
+        let (v, ran, _) = leaf_step(tape, code, bound, ball, p, None, floor, rival, stack, stages);
+        (v, ran)
+    };
+    let (mut best, mut evals) = value(first, stack, T::INFINITY);
     let mut best_i = first;
     let mut visit = |i: usize, best: &mut V, best_i: &mut usize| {
         let lb = T::of(tape.objects[i].bounds.lower_bound(at));
         if i == first || skippable(lb, i, best.dist(), *best_i) {
             return;
         }
-        let (code, bound, _) = code(i);
-        if bound > best.dist() {
-            return;
-        }
-        let (v, ran) = run(tape, code, p, stack, stages.has(Stage::Prunes));
+        let (v, ran) = value(i, stack, best.dist());
         evals += ran;
         if improves(v.dist(), i, best.dist(), *best_i) {
             (*best, *best_i) = (v, i);

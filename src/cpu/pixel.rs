@@ -25,9 +25,19 @@ pub(super) struct Pixel<T> {
     pub steps: u32,
     /// Tape instructions evaluated by the primary ray.
     pub node_evals: u64,
+    /// The work after the hit: shadow-ray steps, and instructions for the normal, the
+    /// material, the ambient occlusion and the shadows.
+    pub shading: Work,
     /// Where the tracer counts it, the primitives that can change the field, summed over
     /// the primary ray's march steps ([`floor_per_step`](super::floor_per_step)).
     pub floor: u64,
+}
+
+/// Work counted apart from the primary ray's: sphere-tracing steps and tape instructions.
+#[derive(Clone, Copy, Debug, Default)]
+pub(super) struct Work {
+    pub steps: u32,
+    pub evals: u64,
 }
 
 /// Everything per frame that the per-pixel code reads, in precision `T`.
@@ -97,10 +107,12 @@ impl<'a, T: Real> Tracer<'a, T> {
     }
 
     /// The scene's value at `p`, culled or not, and the instructions that took. `hint`
-    /// is the object that won the last evaluation along this ray.
-    pub fn value<V: StackValue<T>>(&self, p: V3<T>, stack: &mut Vec<V>, hint: &mut usize) -> (V, u64) {
+    /// is the object that won the last evaluation along this ray. With the regions, a
+    /// cell bound above `floor` stands for its object's value ([`eval_staged`]): the
+    /// value is exact wherever it is at most `floor`.
+    pub fn value<V: StackValue<T>>(&self, p: V3<T>, floor: T, stack: &mut Vec<V>, hint: &mut usize) -> (V, u64) {
         if self.stages.any() {
-            let (v, evals, winner) = eval_staged(self.tape, p, stack, *hint, self.stages);
+            let (v, evals, winner) = eval_staged(self.tape, p, stack, *hint, self.stages, floor);
             *hint = winner;
             (v, evals)
         } else {
@@ -122,7 +134,7 @@ impl<'a, T: Real> Tracer<'a, T> {
         floor: T,
     ) -> (T, u64, T) {
         let Some(list) = list else {
-            let (d, evals) = self.value(p, stack, hint);
+            let (d, evals) = self.value(p, T::INFINITY, stack, hint);
             return (d, evals, d);
         };
         let (v, evals, winner, reach) = eval_reach(self.tape, list, p, ray, stack, *hint, floor, self.stages);
@@ -135,9 +147,12 @@ impl<'a, T: Real> Tracer<'a, T> {
         active_instrs(self.tape, glam::DVec3::new(p.x.f64(), p.y.f64(), p.z.f64())).len() as u64
     }
 
-    /// The scene's distance at `p`.
-    pub fn dist(&self, p: V3<T>, stack: &mut Vec<T>, hint: &mut usize) -> T {
-        self.value(p, stack, hint).0
+    /// The scene's distance at `p`, exact wherever it is at most `floor` and a lower bound
+    /// of it elsewhere ([`Self::value`]), its instructions counted in `work`.
+    pub fn dist(&self, p: V3<T>, floor: T, stack: &mut Vec<T>, hint: &mut usize, work: &mut Work) -> T {
+        let (d, evals) = self.value(p, floor, stack, hint);
+        work.evals += evals;
+        d
     }
 
     /// Pixel `(i, j)`, counted from the top left.
@@ -153,6 +168,7 @@ impl<'a, T: Real> Tracer<'a, T> {
             material: u32::MAX,
             steps: 0,
             node_evals: 0,
+            shading: Work::default(),
             floor: 0,
         };
         let list = self.tiles.as_ref().map(|t| t.list(i, j));
@@ -193,12 +209,14 @@ impl<'a, T: Real> Tracer<'a, T> {
         let h = tol.max(T::of(1e-6) * p.length()).max(self.tap_floor);
         // The gradient is taken a tap's length back along the ray: a refined hit lies on
         // the surface, where the taps of a zero-thickness shape (a disc) would straddle it.
-        let n = self.normal(p - dir * h, h, stack, &mut hint);
+        let work = &mut out.shading;
+        let n = self.normal(p - dir * h, h, stack, &mut hint, work);
         let n = if n.dot(n) > T::ZERO { n } else { -dir };
-        let sample = self.value(p, samples, &mut hint).0;
+        let (sample, evals) = self.value(p, T::INFINITY, samples, &mut hint);
+        work.evals += evals;
+        out.color = self.shade(p, n, dir, &sample, h, stack, &mut hint, work);
         out.normal = n;
         out.material = sample.material;
-        out.color = self.shade(p, n, dir, &sample, h, stack, &mut hint);
         out
     }
 }
@@ -209,7 +227,7 @@ pub(super) fn active_instrs(tape: &Tape, p: glam::DVec3) -> Vec<u32> {
     if tape.objects.is_empty() {
         return Vec::new();
     }
-    let (_, _, k) = eval_staged::<f64, f64>(tape, v3(p.x, p.y, p.z), &mut Vec::new(), 0, Stages::ALL);
+    let (_, _, k) = eval_staged::<f64, f64>(tape, v3(p.x, p.y, p.z), &mut Vec::new(), 0, Stages::ALL, f64::INFINITY);
     tape.active_primitives(k, p)
 }
 

@@ -124,11 +124,15 @@ fn window_frame<T: Real>(tracer: &Tracer<'_, T>, region: Region, pixels: Vec<Pix
         let c = r.color;
         px.copy_from_slice(&[encode_srgb(c.x.f64()), encode_srgb(c.y.f64()), encode_srgb(c.z.f64()), 255]);
     });
+    let clamp = |n: u64| n.min(u32::MAX as u64) as u32;
     let normal = |p: &Pixel<T>| [p.normal.x.f64() as f32, p.normal.y.f64() as f32, p.normal.z.f64() as f32];
     let planes = Planes {
         color,
         depth: pixels.iter().map(|p| p.depth.f64() as f32).collect(),
-        counts: pixels.iter().map(|p| [p.steps, p.node_evals.min(u32::MAX as u64) as u32]).collect(),
+        counts: pixels
+            .iter()
+            .map(|p| [p.steps, clamp(p.node_evals), p.shading.steps, clamp(p.shading.evals)])
+            .collect(),
         normals: Some(pixels.iter().map(normal).collect()),
         material_ids: Some(pixels.iter().map(|p| p.material).collect()),
     };

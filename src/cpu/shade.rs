@@ -1,24 +1,26 @@
 //! Shading a hit: the normal from four taps, soft shadows, the lighting model and the sRGB
 //! transfer. `shaders/shade.wgsl` is the WGSL twin.
 
-use super::pixel::Tracer;
+use super::pixel::{Tracer, Work};
 use super::value::Sample;
+use crate::march::SHADOW_CLEAR;
 use crate::real::{Real, V3, from_vec3, v3};
 
 impl<T: Real> Tracer<'_, T> {
-    /// The tetrahedral four-tap gradient, normalised.
-    pub fn normal(&self, p: V3<T>, h: T, stack: &mut Vec<T>, hint: &mut usize) -> V3<T> {
+    /// The tetrahedral four-tap gradient, normalised, its instructions counted in `work`.
+    pub fn normal(&self, p: V3<T>, h: T, stack: &mut Vec<T>, hint: &mut usize, work: &mut Work) -> V3<T> {
         let (one, m) = (T::ONE, -T::ONE);
         let taps = [v3(one, m, m), v3(m, m, one), v3(m, one, m), v3(one, one, one)];
         let mut g = V3::splat(T::ZERO);
         for k in taps {
-            g = g + k * self.dist(p + k * h, stack, hint);
+            g = g + k * self.dist(p + k * h, T::INFINITY, stack, hint, work);
         }
         g.normalize_or_zero()
     }
 
     /// The shaded colour of the hit at `p` with normal `n` and sample `s`, seen along
-    /// `dir`; `h` is the normal tap, and shadow rays start `2 h` off the surface.
+    /// `dir`; `h` is the normal tap, and shadow rays start `2 h` off the surface. Their
+    /// steps and instructions are counted in `work`.
     #[allow(clippy::too_many_arguments)]
     pub fn shade(
         &self,
@@ -29,6 +31,7 @@ impl<T: Real> Tracer<'_, T> {
         h: T,
         stack: &mut Vec<T>,
         hint: &mut usize,
+        work: &mut Work,
     ) -> V3<T> {
         let l = self.lighting;
         let half = T::of(0.5);
@@ -46,7 +49,8 @@ impl<T: Real> Tracer<'_, T> {
         let grazing = g * g * g * g * g;
         let schlick = |f: T| f + ((T::ONE - rough).max(f) - f) * grazing;
         let fresnel = v3(schlick(f0.x), schlick(f0.y), schlick(f0.z));
-        let mut c = from_vec3(l.ambient).mul_v(diffuse * sky(n) + fresnel * sky(blurred));
+        let ao = self.ambient_occlusion(p, n, stack, hint, work);
+        let mut c = from_vec3(l.ambient).mul_v(diffuse * sky(n) + fresnel * sky(blurred)) * ao;
         let origin = p + n * (h * T::of(2.0));
         for &(ld, color, shadows) in &self.lights {
             let ndl = n.dot(ld);
@@ -54,7 +58,7 @@ impl<T: Real> Tracer<'_, T> {
                 continue;
             }
             let shadow = if shadows && self.setup.settings.shadow_steps > 0 {
-                self.soft_shadow(origin, ld, h, stack, hint)
+                self.soft_shadow(origin, ld, h, stack, hint, work)
             } else {
                 T::ONE
             };
@@ -66,6 +70,25 @@ impl<T: Real> Tracer<'_, T> {
         c
     }
 
+    /// The share of the sky that reaches `p`, of normal `n`, by `ao_samples` samples
+    /// along the normal to `ao_reach`: one less the mean over them of how far each
+    /// sample's value falls short of its height, relative to it (`docs/architecture.md`,
+    /// Ambient occlusion); 1 without samples.
+    fn ambient_occlusion(&self, p: V3<T>, n: V3<T>, stack: &mut Vec<T>, hint: &mut usize, work: &mut Work) -> T {
+        let samples = self.setup.settings.ao_samples;
+        if samples == 0 {
+            return T::ONE;
+        }
+        let step = T::of(self.lighting.ao_reach as f64) / T::of(samples as f64);
+        let mut occluded = T::ZERO;
+        for i in 1..=samples {
+            let h = step * T::of(i as f64);
+            let d = self.dist(p + n * h, T::INFINITY, stack, hint, work);
+            occluded = occluded + (T::ONE - d / h).clamp(T::ZERO, T::ONE);
+        }
+        T::ONE - occluded / T::of(samples as f64)
+    }
+
     /// Quilez's soft shadow, with his estimate of the closest approach between steps:
     /// the smallest `hardness * e / (t - y)` along the ray to the light, where each step's
     /// ball (of radius its value, empty of surface) and the last one's meet in a circle
@@ -74,15 +97,19 @@ impl<T: Real> Tracer<'_, T> {
     ///
     /// Steps are at least `t * 0.01 / hardness`, so a step can only skip past a surface
     /// once `res` is below 0.01: the result cannot flip between lit and dark through
-    /// tunnelling, whatever the rounding.
-    fn soft_shadow(&self, o: V3<T>, l: V3<T>, tmin: T, stack: &mut Vec<T>, hint: &mut usize) -> T {
+    /// tunnelling, whatever the rounding. A step takes a cell bound for the value where
+    /// that bound is [`SHADOW_CLEAR`]` * t / hardness` clear, one instruction an object.
+    #[allow(clippy::too_many_arguments)]
+    fn soft_shadow(&self, o: V3<T>, l: V3<T>, tmin: T, stack: &mut Vec<T>, hint: &mut usize, work: &mut Work) -> T {
         let Some((_, tmax)) = self.clip(o, l) else { return T::ONE };
         let hardness = T::of(self.lighting.shadow_hardness as f64);
         let floor = T::of(0.01) / hardness;
+        let clear = T::of(SHADOW_CLEAR) / hardness;
         let mut res = T::ONE;
         let (mut t, mut last) = (tmin, None);
         for _ in 0..self.setup.settings.shadow_steps {
-            let d = self.dist(o + l * t, stack, hint);
+            let d = self.dist(o + l * t, clear * t, stack, hint, work);
+            work.steps += 1;
             let (e, y) = closest_approach(last, d);
             res = res.min(hardness * e / (t - y));
             if res < T::ZERO {
@@ -151,7 +178,31 @@ fn first_reaching(code: u8) -> f64 {
 
 #[cfg(test)]
 mod tests {
-    use super::{encode_srgb, srgb_formula};
+    use super::{SHADOW_CLEAR, closest_approach, encode_srgb, srgb_formula};
+
+    /// A shadow step whose value, and the last step's, are at least
+    /// [`SHADOW_CLEAR`]` * t / hardness` (a cell bound that stands for the value, or the
+    /// exact value of a lit ray, at least `2 / sqrt(3) * 1.02` of it), rates the light at
+    /// 1 or more: the bound shadows nothing the exact value leaves lit. The last step is
+    /// its value long (the floor, `0.01 t / hardness`, is shorter). Over hardnesses,
+    /// distances and values from the least allowed (where the rating is least) up.
+    #[test]
+    fn a_clear_step_leaves_the_light_unshadowed() {
+        let shares = [1.0, 1.001, 1.01, 1.1, 1.5, 2.0, 4.0, 20.0];
+        for hardness in [1.0, 2.0, 4.0, 12.0, 16.0, 64.0, 1024.0] {
+            let clear = SHADOW_CLEAR / hardness;
+            for t_last in [1e-3, 0.1, 1.0, 10.0] {
+                for (v_share, d_share) in shares.iter().flat_map(|&v| shares.map(|d| (v, d))) {
+                    let v = clear * t_last * v_share;
+                    let t = t_last + v;
+                    let d = clear * t * d_share;
+                    let (e, y) = closest_approach(Some((v, v)), d);
+                    let rating = hardness * e / (t - y);
+                    assert!(rating >= 1.0, "rated {rating} at hardness {hardness}: v {v}, d {d}, t {t}");
+                }
+            }
+        }
+    }
 
     /// The table gives the formula's code everywhere: on both sides of every step, at
     /// every 4096th `f32` in `[0, 1]` (the values a frame's colours take), and outside

@@ -10,7 +10,6 @@ use wgpu::naga::valid::{Capabilities, ModuleInfo, ValidationFlags, Validator};
 use wgpu::naga::{Module, ResourceBinding, ShaderStage};
 
 use super::bindings::layout_entries;
-use super::formats::{COUNTS_FORMAT, WIDE_COUNTS_FORMAT};
 use super::kernel::{KernelKey, KernelKind, Pass};
 use super::renderer::Renderer;
 use super::shader::Kernel;
@@ -38,16 +37,14 @@ enum Target {
     Glsl(glsl::Version),
 }
 
-/// The targets of `key`. OpenGL has no write-only `Rg32Uint` storage textures in wgpu, so
-/// a compute kernel reaches it only with the wide counters (`Pipelines::get` picks them
-/// there).
-fn targets(key: &KernelKey) -> Vec<Target> {
-    let mut targets: Vec<Target> =
-        MSL_VERSIONS.map(Target::Msl).into_iter().chain(SHADER_MODELS.map(Target::Hlsl)).collect();
-    if key.pass == Pass::Fragment || key.wide_counts {
-        targets.extend(GLSL_VERSIONS.map(Target::Glsl));
-    }
-    targets
+/// The targets every kernel is translated for.
+fn targets() -> Vec<Target> {
+    MSL_VERSIONS
+        .map(Target::Msl)
+        .into_iter()
+        .chain(SHADER_MODELS.map(Target::Hlsl))
+        .chain(GLSL_VERSIONS.map(Target::Glsl))
+        .collect()
 }
 
 /// The entry points a pipeline of `key` is built from (`Pipelines::get`), with the
@@ -69,14 +66,12 @@ fn stages(key: &KernelKey) -> Vec<(ShaderStage, &'static str, back::PipelineCons
 /// The layout's entries that `stage` sees, in binding order, as wgpu-core hands them to
 /// its back ends.
 fn visible_entries(key: &KernelKey, stage: ShaderStage) -> Vec<wgpu::BindGroupLayoutEntry> {
-    let counts = if key.wide_counts { WIDE_COUNTS_FORMAT } else { COUNTS_FORMAT };
     let bit = match stage {
         ShaderStage::Vertex => wgpu::ShaderStages::VERTEX,
         ShaderStage::Fragment => wgpu::ShaderStages::FRAGMENT,
         _ => wgpu::ShaderStages::COMPUTE,
     };
-    let mut entries: Vec<_> =
-        layout_entries(key.pass, counts).into_iter().filter(|e| e.visibility.contains(bit)).collect();
+    let mut entries: Vec<_> = layout_entries(key.pass).into_iter().filter(|e| e.visibility.contains(bit)).collect();
     entries.sort_by_key(|e| e.binding);
     entries
 }
@@ -252,15 +247,15 @@ fn module(key: KernelKey, tape: &Tape) -> Result<(Module, ModuleInfo), String> {
 /// failed, each with the variant and target named.
 fn translate(kind: KernelKind, key: KernelKey, tape: &Tape) -> Vec<String> {
     let variant = format!(
-        "{} stack {} unroll {} materials {} shading {} surface {} wide counts {} hierarchy {} {}",
+        "{} stack {} unroll {} materials {} shading {} surface {} hierarchy {} indexed code {} {}",
         kind.name(),
         key.stack_size,
         key.unroll,
         key.materials,
         key.shading,
         key.surface,
-        key.wide_counts,
         key.hierarchy,
+        key.indexed_code,
         key.pass.name(),
     );
     let (module, info) = match module(key, tape) {
@@ -279,7 +274,7 @@ fn translate(kind: KernelKind, key: KernelKey, tape: &Tape) -> Vec<String> {
                 continue;
             }
         };
-        for target in targets(&key) {
+        for target in targets() {
             let written = match target {
                 Target::Msl(version) => to_msl(&module, &info, &key, stage, entry, version),
                 Target::Hlsl(model) => {
@@ -301,7 +296,7 @@ fn translate(kind: KernelKind, key: KernelKey, tape: &Tape) -> Vec<String> {
 }
 
 /// The variants of `base` that the renderer builds: shaded, with and without the surface
-/// plane, with either counters' format; depth only, without the hierarchy's walk (primary
+/// plane; depth only, without the hierarchy's walk (primary
 /// rays over tile lists) and with it (without tile lists); the fragment pass of each; and
 /// a depth-only one that reads leaf codes of instruction indices.
 fn variants(base: KernelKey) -> Vec<KernelKey> {
@@ -309,14 +304,12 @@ fn variants(base: KernelKey) -> Vec<KernelKey> {
     let depth = KernelKey { shading: false, surface: false, ..base };
     let mut keys = Vec::new();
     for surface in [false, true] {
-        for wide_counts in [false, true] {
-            keys.push(KernelKey { surface, wide_counts, pass: Pass::Compute, ..shaded });
-        }
+        keys.push(KernelKey { surface, pass: Pass::Compute, ..shaded });
     }
     keys.extend([
         KernelKey { pass: Pass::Fragment, ..shaded },
-        KernelKey { hierarchy: false, wide_counts: false, pass: Pass::Compute, ..depth },
-        KernelKey { wide_counts: true, pass: Pass::Compute, ..depth },
+        KernelKey { hierarchy: false, pass: Pass::Compute, ..depth },
+        KernelKey { pass: Pass::Compute, ..depth },
         KernelKey { pass: Pass::Fragment, ..depth },
         KernelKey { indexed_code: true, pass: Pass::Compute, ..depth },
     ]);
@@ -413,10 +406,8 @@ fn generated_kernels_translate() {
 #[test]
 fn layouts_fit_the_downlevel_limits() {
     let limits = wgpu::Limits::downlevel_defaults();
-    for (pass, counts) in
-        [(Pass::Compute, COUNTS_FORMAT), (Pass::Compute, WIDE_COUNTS_FORMAT), (Pass::Fragment, COUNTS_FORMAT)]
-    {
-        let entries = layout_entries(pass, counts);
+    for pass in [Pass::Compute, Pass::Fragment] {
+        let entries = layout_entries(pass);
         let count = |f: fn(&wgpu::BindingType) -> bool| entries.iter().filter(|e| f(&e.ty)).count() as u32;
         let buffers =
             count(|t| matches!(t, wgpu::BindingType::Buffer { ty: wgpu::BufferBindingType::Storage { .. }, .. }));

@@ -3,7 +3,7 @@
 //! and each dispatch's bind group.
 
 use super::config::GpuConfig;
-use super::formats::{COLOR_FORMAT, DEPTH_FORMAT, SURFACE_FORMAT};
+use super::formats::{COLOR_FORMAT, COUNTS_FORMAT, DEPTH_FORMAT, SURFACE_FORMAT};
 use super::kernel::Pass;
 
 /// A binding of group 0, numbered as its WGSL declaration is.
@@ -17,7 +17,7 @@ pub(crate) enum Binding {
     Color = 2,
     /// The depth target (`shaders/compute.wgsl`).
     Depth = 3,
-    /// The counters' target (`shaders/variants/store_counts.wgsl`, `store_wide_counts.wgsl`).
+    /// The counters' target (`shaders/compute.wgsl`).
     Counts = 4,
     /// The tile lists (`shaders/objects.wgsl`).
     Tiles = 5,
@@ -49,19 +49,15 @@ impl Binding {
 }
 
 /// The bind group layout of a kernel for `pass`: [`layout_entries`].
-pub(super) fn bind_group_layout(
-    device: &wgpu::Device,
-    pass: Pass,
-    counts: wgpu::TextureFormat,
-) -> wgpu::BindGroupLayout {
-    let entries = layout_entries(pass, counts);
+pub(super) fn bind_group_layout(device: &wgpu::Device, pass: Pass) -> wgpu::BindGroupLayout {
+    let entries = layout_entries(pass);
     device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor { label: Some("sdfmarch"), entries: &entries })
 }
 
 /// The bindings of a kernel for `pass`: the tape, the configuration and the tile lists,
 /// and for the compute pass the [`Binding::TEXTURES`] as storage textures. `backend_tests.rs`
 /// turns them into the binding maps of wgpu's Metal, DirectX 12 and OpenGL back ends.
-pub(super) fn layout_entries(pass: Pass, counts: wgpu::TextureFormat) -> Vec<wgpu::BindGroupLayoutEntry> {
+pub(super) fn layout_entries(pass: Pass) -> Vec<wgpu::BindGroupLayoutEntry> {
     let visibility = match pass {
         Pass::Compute => wgpu::ShaderStages::COMPUTE,
         Pass::Fragment => wgpu::ShaderStages::FRAGMENT,
@@ -86,7 +82,7 @@ pub(super) fn layout_entries(pass: Pass, counts: wgpu::TextureFormat) -> Vec<wgp
     let mut entries =
         vec![entry(Binding::Tape, storage), entry(Binding::Config, config), entry(Binding::Tiles, storage)];
     if pass == Pass::Compute {
-        let formats = [COLOR_FORMAT, DEPTH_FORMAT, counts, SURFACE_FORMAT];
+        let formats = [COLOR_FORMAT, DEPTH_FORMAT, COUNTS_FORMAT, SURFACE_FORMAT];
         entries.extend(Binding::TEXTURES.into_iter().zip(formats).map(|(b, f)| entry(b, storage_texture(f))));
     }
     entries

@@ -48,8 +48,12 @@ pub(crate) struct GpuConfig {
     pub max_steps: u32,
     pub shadow_steps: u32,
     pub refine: u32,
+    pub ao_samples: u32,
+    pub ao_reach: f32,
     pub origin: [u32; 2],
     pub target_size: [u32; 2],
+    /// WGSL aligns `lights` to 16 bytes.
+    pub _pad: [u32; 2],
     pub lights: [GpuLight; Lighting::MAX_LIGHTS],
 }
 
@@ -101,8 +105,11 @@ impl GpuConfig {
             max_steps: settings.max_steps,
             shadow_steps: settings.shadow_steps,
             refine: settings.refine as u32,
+            ao_samples: settings.ao_samples,
+            ao_reach: lighting.ao_reach,
             origin,
             target_size,
+            _pad: [0; 2],
             lights,
         }
     }

@@ -8,12 +8,11 @@ use crate::{GpuError, Result};
 pub const COLOR_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba8Unorm;
 /// The depth target's format, `R32Float`: distance along the unit ray, `+inf` on a miss.
 pub const DEPTH_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::R32Float;
-/// The per-pixel counters' format, `Rg32Uint`: steps and tape instructions of the primary
-/// ray.
-pub const COUNTS_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rg32Uint;
-/// The counters' format on a device without write-only `Rg32Uint` storage textures
-/// (OpenGL), `Rgba32Uint`: the steps and the instructions, then two zeros.
-pub const WIDE_COUNTS_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba32Uint;
+/// The per-pixel counters' format, `Rgba32Uint`: the primary ray's steps and tape
+/// instructions, then the shadow rays' steps and the shading's instructions, in the order
+/// of [`Counter`](crate::Counter). WebGPU has it as a storage texture everywhere, where it
+/// has `Rg32Uint` only as a feature (OpenGL lacks it).
+pub const COUNTS_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba32Uint;
 /// The surface plane's format, `Rgba32Uint`: the bits of the unit normal's three `f32`
 /// components (zero on a miss), then the material id (`u32::MAX` on a miss). Read it
 /// with [`Renderer::read_targets`](super::Renderer::read_targets), which decodes it into
@@ -28,9 +27,6 @@ const TARGETS: u32 = 4;
 /// device has no call that says so without its adapter).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub(super) struct TargetFormats {
-    /// The counters' format: [`COUNTS_FORMAT`], or [`WIDE_COUNTS_FORMAT`] where the device
-    /// has no write-only storage textures of the first (OpenGL).
-    pub counts: wgpu::TextureFormat,
     /// Whether the targets' planes can be attachments, as the fragment pass draws them:
     /// OpenGL renders to no `R32Float` texture.
     pub attachments: bool,
@@ -39,7 +35,6 @@ pub(super) struct TargetFormats {
 impl TargetFormats {
     /// Tries the formats on `device`.
     pub fn of(device: &wgpu::Device) -> TargetFormats {
-        let counts = if has_storage(device, COUNTS_FORMAT) { COUNTS_FORMAT } else { WIDE_COUNTS_FORMAT };
         let scope = device.push_error_scope(wgpu::ErrorFilter::Validation);
         let _probe = device.create_texture(&wgpu::TextureDescriptor {
             label: Some("sdfmarch attachment check"),
@@ -52,7 +47,7 @@ impl TargetFormats {
             view_formats: &[],
         });
         let attachments = pollster::block_on(scope.pop()).is_none();
-        TargetFormats { counts, attachments }
+        TargetFormats { attachments }
     }
 }
 
@@ -76,9 +71,8 @@ fn has_storage(device: &wgpu::Device, format: wgpu::TextureFormat) -> bool {
 }
 
 /// Whether `device` has what every kernel needs: four storage textures in the compute
-/// stage, and write-only storage textures of the target formats (the counters' in one of
-/// its two), each tried alone, so that the error names the one missing; and the formats
-/// the targets take there.
+/// stage, and write-only storage textures of the target formats, each tried alone, so that
+/// the error names the one missing; and what the device does with the formats.
 pub(super) fn check_support(device: &wgpu::Device) -> Result<TargetFormats> {
     let limit = device.limits().max_storage_textures_per_shader_stage;
     if limit < TARGETS {
@@ -89,16 +83,16 @@ pub(super) fn check_support(device: &wgpu::Device) -> Result<TargetFormats> {
         }
         .into());
     }
-    let targets = [(COLOR_FORMAT, "colour target"), (DEPTH_FORMAT, "depth target"), (SURFACE_FORMAT, "surface plane")];
+    let targets = [
+        (COLOR_FORMAT, "colour target"),
+        (DEPTH_FORMAT, "depth target"),
+        (COUNTS_FORMAT, "counters"),
+        (SURFACE_FORMAT, "surface plane"),
+    ];
     for (format, target) in targets {
         if !has_storage(device, format) {
-            return Err(GpuError::Unsupported { format, or: None, target }.into());
+            return Err(GpuError::Unsupported { format, target }.into());
         }
     }
-    let formats = TargetFormats::of(device);
-    if formats.counts == WIDE_COUNTS_FORMAT && !has_storage(device, WIDE_COUNTS_FORMAT) {
-        let (format, or) = (COUNTS_FORMAT, Some(WIDE_COUNTS_FORMAT));
-        return Err(GpuError::Unsupported { format, or, target: "counters" }.into());
-    }
-    Ok(formats)
+    Ok(TargetFormats::of(device))
 }

@@ -45,7 +45,7 @@ impl Renderer {
         let mut planes = Planes {
             color: image::RgbaImage::new(w, h),
             depth: vec![0.0; n],
-            counts: vec![[0; 2]; n],
+            counts: vec![[0; 4]; n],
             normals: surface.then(|| vec![[0.0; 3]; n]),
             material_ids: surface.then(|| vec![0; n]),
         };

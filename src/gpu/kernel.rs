@@ -97,10 +97,6 @@ pub struct KernelKey {
     /// Whether the walk of the objects' hierarchy is compiled in
     /// ([`FeatureSet::hierarchy`]).
     pub hierarchy: bool,
-    /// Whether the compute kernel stores the counters as
-    /// [`WIDE_COUNTS_FORMAT`](super::WIDE_COUNTS_FORMAT), for a device without
-    /// [`COUNTS_FORMAT`](super::COUNTS_FORMAT) storage textures (OpenGL).
-    pub wide_counts: bool,
     /// Whether the tape's leaf codes are instruction indices rather than copies (a store
     /// of more than 2^22 of them, `compile::pack`): each instruction of a leaf's code is
     /// then read through its index.
@@ -154,7 +150,6 @@ impl KernelKey {
             shading: true,
             surface: false,
             hierarchy: true,
-            wide_counts: false,
             indexed_code: false,
             pass: Pass::Compute,
             structure: 0,
@@ -179,7 +174,6 @@ impl KernelKey {
             shading: true,
             surface: false,
             hierarchy: features.hierarchy,
-            wide_counts: false,
             indexed_code: false,
             pass: Pass::Compute,
             structure: 0,

@@ -63,8 +63,11 @@ fn config_matches_gpu_config() {
         max_steps,
         shadow_steps,
         refine,
+        ao_samples,
+        ao_reach,
         origin,
         target_size,
+        _pad,
         lights,
     });
     assert_eq!(members, rust);

@@ -26,7 +26,8 @@ const MAX_UNROLL: u64 = 16;
 /// anyway, 4 under four times the limit, 16 under sixteen times, and past that
 /// [`GpuError::LoopLimit`]. The worst case is the primary steps times
 /// `iterations.primary`, plus, where the frame is shaded, four normal taps, the material
-/// sample and every shadow step of every shadowed light times `iterations.full`.
+/// sample, the ambient occlusion's samples and every shadow step of every shadowed light
+/// times `iterations.full`.
 /// Adapters that are not CPUs always get 1.
 pub(super) fn unroll(
     cpu_adapter: bool,
@@ -35,7 +36,10 @@ pub(super) fn unroll(
     iterations: LoopIterations,
 ) -> Result<u32> {
     let shadow_rays = lighting.lights.iter().filter(|l| l.shadows).count() as u64;
-    let surface = if settings.shading { 5 + settings.shadow_steps as u64 * shadow_rays } else { 0 };
+    let surface = match settings.shading {
+        true => 5 + settings.ao_samples as u64 + settings.shadow_steps as u64 * shadow_rays,
+        false => 0,
+    };
     let worst = (settings.max_steps as u64)
         .saturating_mul(iterations.primary)
         .saturating_add(surface.saturating_mul(iterations.full));

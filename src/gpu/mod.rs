@@ -24,7 +24,7 @@ mod backend_tests;
 #[cfg(test)]
 mod layout_tests;
 
-pub use formats::{COLOR_FORMAT, COUNTS_FORMAT, DEPTH_FORMAT, SURFACE_FORMAT, WIDE_COUNTS_FORMAT};
+pub use formats::{COLOR_FORMAT, COUNTS_FORMAT, DEPTH_FORMAT, SURFACE_FORMAT};
 pub use generate::GENERATED_MAX_INSTRUCTIONS;
 internal_use!(kernel::KernelKey);
 pub use kernel::{KernelKind, Pass};

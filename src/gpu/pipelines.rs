@@ -6,7 +6,7 @@ use std::collections::HashMap;
 
 use super::bindings::bind_group_layout;
 use super::device::block_on_scope;
-use super::formats::{COLOR_FORMAT, DEPTH_FORMAT, TargetFormats, WIDE_COUNTS_FORMAT};
+use super::formats::{COLOR_FORMAT, COUNTS_FORMAT, DEPTH_FORMAT, TargetFormats};
 use super::kernel::{KernelKey, Pass};
 use super::shader::Kernel;
 use super::timer::Timer;
@@ -85,8 +85,8 @@ pub(super) struct Layouts {
 }
 
 impl Layouts {
-    fn new(device: &wgpu::Device, pass: Pass, counts: wgpu::TextureFormat) -> Layouts {
-        let bind_group = bind_group_layout(device, pass, counts);
+    fn new(device: &wgpu::Device, pass: Pass) -> Layouts {
+        let bind_group = bind_group_layout(device, pass);
         let pipeline = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
             label: Some("sdfmarch"),
             bind_group_layouts: &[Some(&bind_group)],
@@ -113,8 +113,8 @@ impl Pipelines {
     /// The cache for `device`, whose targets take `formats`.
     pub fn new(device: &wgpu::Device, formats: TargetFormats) -> Pipelines {
         Pipelines {
-            compute: Layouts::new(device, Pass::Compute, formats.counts),
-            fragment: Layouts::new(device, Pass::Fragment, formats.counts),
+            compute: Layouts::new(device, Pass::Compute),
+            fragment: Layouts::new(device, Pass::Fragment),
             cache: HashMap::new(),
             formats,
             builds: 0,
@@ -167,24 +167,15 @@ impl Pipelines {
     /// The pipeline of `key` for `tape` (rebased as the buffer holds it), built if it is
     /// not cached.
     pub fn get(&mut self, device: &wgpu::Device, key: KernelKey, tape: &Tape) -> Result<&Pipeline> {
-        let key = self.device_key(key);
         if let Some(build) = self.build_for(device, key, tape)? {
             self.insert(build.run()?);
         }
         Ok(&self.cache[&key])
     }
 
-    /// `key` with what the device decides: the compute kernel stores the counters in the
-    /// device's format.
-    fn device_key(&self, key: KernelKey) -> KernelKey {
-        let wide_counts = key.pass == Pass::Compute && self.formats.counts == WIDE_COUNTS_FORMAT;
-        KernelKey { wide_counts, ..key }
-    }
-
     /// The build of `key`'s pipeline for `tape`, with its shader assembled; `None` where
     /// it is cached.
     pub fn build_for(&self, device: &wgpu::Device, key: KernelKey, tape: &Tape) -> Result<Option<PipelineBuild>> {
-        let key = self.device_key(key);
         if self.cache.contains_key(&key) {
             return Ok(None);
         }
@@ -194,7 +185,6 @@ impl Pipelines {
             layout: self.layouts(key.pass).pipeline.clone(),
             key,
             workgroup: self.workgroup,
-            counts: self.formats.counts,
         }))
     }
 
@@ -215,7 +205,6 @@ pub struct PipelineBuild {
     layout: wgpu::PipelineLayout,
     key: KernelKey,
     workgroup: [u32; 2],
-    counts: wgpu::TextureFormat,
 }
 
 /// A pipeline built by [`PipelineBuild::run`], for
@@ -230,7 +219,7 @@ impl PipelineBuild {
     /// Builds the pipeline, on the calling thread: on a software adapter that takes
     /// seconds. The device's validation errors come back as [`GpuError::Wgpu`].
     pub fn run(self) -> Result<BuiltPipeline> {
-        let PipelineBuild { device, module, layout, key, workgroup, counts } = self;
+        let PipelineBuild { device, module, layout, key, workgroup } = self;
         let scope = device.push_error_scope(wgpu::ErrorFilter::Validation);
         let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
             label: Some("sdfmarch kernel"),
@@ -267,7 +256,7 @@ impl PipelineBuild {
                     module: &module,
                     entry_point: Some("fragment_main"),
                     compilation_options: Default::default(),
-                    targets: &[Some(COLOR_FORMAT.into()), Some(DEPTH_FORMAT.into()), Some(counts.into())],
+                    targets: &[Some(COLOR_FORMAT.into()), Some(DEPTH_FORMAT.into()), Some(COUNTS_FORMAT.into())],
                 }),
                 multiview_mask: None,
                 cache: None,

@@ -5,7 +5,7 @@ use super::bindings::Binding;
 use super::generate::generated_objects;
 use super::kernel::{KernelKey, Pass};
 use crate::compile::{Opcode, Tape, wgsl_constants};
-use crate::march::{F32_RESOLUTION, Kept, LATTICE, LATTICE_RANGE, REFINE_STEPS, RELAX_SAFETY};
+use crate::march::{F32_RESOLUTION, Kept, LATTICE, LATTICE_RANGE, REFINE_STEPS, RELAX_SAFETY, SHADOW_CLEAR};
 use crate::scene::{Stage, Stages};
 use crate::{Error, GpuError, Result};
 
@@ -57,8 +57,7 @@ const VALUES: [&str; 2] = ["distance", "sample"];
 /// Each choice between two parts of the kernel, by what the kernel key says: the
 /// interpreter's loop, plain or unrolled; the interpreters' object distance, unless a
 /// generated kernel brings its own; the material evaluation of several materials or of
-/// one; shading, or depth only; the surface plane stored, or not; the counters stored
-/// narrow or wide.
+/// one; shading, or depth only; the surface plane stored, or not.
 const RANGE_PLAIN: (&str, &str) = wgsl!("shaders/variants/range_plain.wgsl");
 const RANGE_UNROLLED: (&str, &str) = wgsl!("shaders/variants/range_unrolled.wgsl");
 const INTERPRETED_OBJECTS: (&str, &str) = wgsl!("shaders/variants/objects_interpreted.wgsl");
@@ -68,8 +67,6 @@ const SURFACE_SHADED: (&str, &str) = wgsl!("shaders/variants/surface_shaded.wgsl
 const SURFACE_DEPTH_ONLY: (&str, &str) = wgsl!("shaders/variants/surface_depth_only.wgsl");
 const STORE_SURFACE: (&str, &str) = wgsl!("shaders/variants/store_surface.wgsl");
 const STORE_NO_SURFACE: (&str, &str) = wgsl!("shaders/variants/store_no_surface.wgsl");
-const STORE_COUNTS: (&str, &str) = wgsl!("shaders/variants/store_counts.wgsl");
-const STORE_WIDE_COUNTS: (&str, &str) = wgsl!("shaders/variants/store_wide_counts.wgsl");
 
 /// The entry points, one per [`Pass`].
 const COMPUTE: (&str, &str) = wgsl!("shaders/compute.wgsl");
@@ -107,8 +104,8 @@ fn prelude(key: KernelKey) -> String {
         out += &format!("const {name}: u32 = {}u;\n", kept as u32);
     }
     out += &format!(
-        "const REFINE_STEPS: u32 = {REFINE_STEPS}u;\nconst RELAX_SAFETY: f32 = {RELAX_SAFETY:?};\nconst LATTICE: f32 = {:?};\nconst LATTICE_RANGE: f32 = {:?};\nconst F32_RESOLUTION: f32 = {:?};\n\n",
-        LATTICE as f32, LATTICE_RANGE as f32, F32_RESOLUTION as f32
+        "const REFINE_STEPS: u32 = {REFINE_STEPS}u;\nconst RELAX_SAFETY: f32 = {RELAX_SAFETY:?};\nconst LATTICE: f32 = {:?};\nconst LATTICE_RANGE: f32 = {:?};\nconst F32_RESOLUTION: f32 = {:?};\nconst SHADOW_CLEAR: f32 = {:?};\n\n",
+        LATTICE as f32, LATTICE_RANGE as f32, F32_RESOLUTION as f32, SHADOW_CLEAR as f32
     );
     let (mut prims, mut blends, mut modifiers) = (String::new(), String::new(), String::new());
     // A kernel without point moves calls no chain's walk, so that it drops it.
@@ -179,14 +176,11 @@ impl Kernel {
         ] {
             kernel.push(path, 1, text);
         }
-        // The fragment pass writes its counters as an attachment.
-        let entry: &[_] = match key.pass {
-            Pass::Compute => &[if key.wide_counts { STORE_WIDE_COUNTS } else { STORE_COUNTS }, COMPUTE],
-            Pass::Fragment => &[FRAGMENT],
+        let (path, text) = match key.pass {
+            Pass::Compute => COMPUTE,
+            Pass::Fragment => FRAGMENT,
         };
-        for &(path, text) in entry {
-            kernel.push(path, 1, text);
-        }
+        kernel.push(path, 1, text);
         kernel
     }
 

@@ -2,14 +2,15 @@
 //! pass), and reading them back.
 
 use super::device::{block_on_scope, map_read};
-use super::formats::{COLOR_FORMAT, DEPTH_FORMAT, SURFACE_FORMAT, TargetFormats, WIDE_COUNTS_FORMAT};
+use super::formats::{COLOR_FORMAT, COUNTS_FORMAT, DEPTH_FORMAT, SURFACE_FORMAT, TargetFormats};
 use crate::{Frame, GpuError, Result, SceneError, TargetError};
 
 /// The textures one dispatch writes, as storage textures (or as attachments of the
 /// fragment pass, [`Pass::Fragment`](super::Pass::Fragment)): colour (sRGB-encoded values in an
 /// [`COLOR_FORMAT`] texture), depth ([`DEPTH_FORMAT`], distance along the unit ray, `+inf`
-/// on a miss) and counters ([`COUNTS_FORMAT`](super::COUNTS_FORMAT), or [`WIDE_COUNTS_FORMAT`] on OpenGL: steps
-/// and tape instructions of the primary ray). The render's size is the colour target's. A surface plane of normals
+/// on a miss) and counters ([`COUNTS_FORMAT`](super::COUNTS_FORMAT): the primary ray's
+/// steps and tape instructions, the shadow rays' steps and the shading's instructions).
+/// The render's size is the colour target's. A surface plane of normals
 /// and material ids ([`SURFACE_FORMAT`]) is written only where the targets have one
 /// ([`RenderTargets::with_surface`]): a kernel for targets without it stores nothing
 /// there.
@@ -87,7 +88,7 @@ impl RenderTargets {
             device: device.clone(),
             color: plane("sdfmarch color", COLOR_FORMAT),
             depth: plane("sdfmarch depth", DEPTH_FORMAT),
-            counts: plane("sdfmarch counts", formats.counts),
+            counts: plane("sdfmarch counts", COUNTS_FORMAT),
             surface: surface_placeholder(device),
             planes: true,
             surface_plane: false,
@@ -122,11 +123,10 @@ impl RenderTargets {
     pub fn color_only(device: &wgpu::Device, color: wgpu::Texture) -> Result<RenderTargets> {
         check_color(&color)?;
         check_size(device, color.width(), color.height())?;
-        let formats = TargetFormats::of(device);
         Ok(RenderTargets {
             device: device.clone(),
             depth: plane(device, "sdfmarch depth placeholder", DEPTH_FORMAT, 1, 1, false),
-            counts: plane(device, "sdfmarch counts placeholder", formats.counts, 1, 1, false),
+            counts: plane(device, "sdfmarch counts placeholder", COUNTS_FORMAT, 1, 1, false),
             surface: surface_placeholder(device),
             color,
             planes: false,
@@ -204,12 +204,7 @@ impl RenderTargets {
         put(&self.color, frame.color.as_raw(), 4);
         if self.planes {
             put(&self.depth, bytemuck::cast_slice(&frame.depth), 4);
-            let wide = self.counts.format() == WIDE_COUNTS_FORMAT;
-            let counts: Vec<u32> = match wide {
-                true => frame.counts.iter().flat_map(|&[s, e]| [s, e, 0, 0]).collect(),
-                false => frame.counts.iter().flatten().copied().collect(),
-            };
-            put(&self.counts, bytemuck::cast_slice(&counts), if wide { 16 } else { 8 });
+            put(&self.counts, bytemuck::cast_slice(&frame.counts), 16);
         }
         if let (true, Some(normals), Some(materials)) = (self.surface_plane, &frame.normals, &frame.material_ids) {
             // The kernel's `store_surface`: the normal's bits, then the material id.
@@ -330,8 +325,8 @@ pub struct Readback {
     pub color: Vec<u8>,
     /// Distance along the unit ray; `+inf` on a miss.
     pub depth: Vec<f32>,
-    /// Sphere-tracing steps and tape instructions of each pixel's primary ray.
-    pub counts: Vec<[u32; 2]>,
+    /// Each pixel's counters, indexed by [`Counter`](crate::Counter).
+    pub counts: Vec<[u32; 4]>,
     /// Unit normals (zero on a miss), from the surface plane where the targets have one.
     pub normals: Option<Vec<[f32; 3]>>,
     /// Material ids (`u32::MAX` on a miss), from the surface plane where the targets have
@@ -416,12 +411,7 @@ impl Readback {
         let surface: Option<Vec<[u32; 4]>> = planes.get(3).map(|p| bytemuck::pod_collect_to_vec(p));
         let normals = surface.as_ref().map(|s| s.iter().map(|t| [0, 1, 2].map(|c| f32::from_bits(t[c]))).collect());
         let material_ids = surface.as_ref().map(|s| s.iter().map(|t| t[3]).collect());
-        let counts = match bound[2].format() {
-            WIDE_COUNTS_FORMAT => {
-                bytemuck::pod_collect_to_vec::<u8, [u32; 4]>(&planes[2]).iter().map(|c| [c[0], c[1]]).collect()
-            }
-            _ => bytemuck::pod_collect_to_vec(&planes[2]),
-        };
+        let counts = bytemuck::pod_collect_to_vec(&planes[2]);
         let depth = bytemuck::pod_collect_to_vec(&planes[1]);
         let color = std::mem::take(&mut planes[0]);
         Ok(Readback { color, depth, counts, normals, material_ids })

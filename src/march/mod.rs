@@ -44,6 +44,16 @@ pub const RELAX_SAFETY: f32 = 0.9;
 /// range; past it, a plain step goes to its cone's end.
 pub const LATTICE_RANGE: f64 = (1u32 << 30) as f64;
 
+/// How clear of every surface a soft shadow's ray must be, as a share of the penumbra's
+/// width `t / hardness` at its distance `t`, for a cell bound to stand for the scene's
+/// value at a step (one instruction an object; `docs/architecture.md`, Soft shadows).
+///
+/// A step whose value is that bound then still rates the light at least
+/// `(sqrt(3) / 2) * 1.25 = 1.08`, past 1 by more than the ratios' `f32` rounding: it
+/// cannot shadow a light the exact value leaves lit. Where the bound is nearer than
+/// that, the step runs the cell's code, as the normal's taps do.
+pub const SHADOW_CLEAR: f64 = 1.25;
+
 /// The spacing of the march's lattice (`Lattice`), as a fraction of the hit tolerance.
 ///
 /// 1 is the largest safe spacing: a step to the next lattice point is then at most the

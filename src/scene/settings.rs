@@ -27,6 +27,11 @@ pub struct RenderSettings {
     /// Most steps of each shadow ray; 0 turns shadows off.
     #[serde(default = "default_shadow_steps")]
     pub shadow_steps: u32,
+    /// Samples of each hit's ambient occlusion, along its normal out to
+    /// [`Lighting::ao_reach`](super::Lighting::ao_reach); 0, the default, turns it off
+    /// (`docs/architecture.md`, Ambient occlusion).
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub ao_samples: u32,
     /// Whether evaluation skips objects whose bounds prove them no nearer than what it
     /// has (the picture is the same either way; `false` is for comparison).
     #[serde(default = "yes", skip_serializing_if = "is_true")]
@@ -66,6 +71,10 @@ fn is_true(v: &bool) -> bool {
     *v
 }
 
+fn is_zero(v: &u32) -> bool {
+    *v == 0
+}
+
 fn default_steps() -> u32 {
     256
 }
@@ -90,6 +99,7 @@ impl Default for RenderSettings {
             epsilon: default_epsilon(),
             max_distance: default_max_distance(),
             shadow_steps: default_shadow_steps(),
+            ao_samples: 0,
             cull: true,
             stages: Stages::ALL,
             shading: true,
@@ -119,6 +129,8 @@ impl RenderSettings {
     pub const MAX_PIXELS: u64 = 1 << 26;
     /// The most steps accepted.
     pub const MAX_STEPS: u32 = 1 << 16;
+    /// The most ambient-occlusion samples accepted.
+    pub const MAX_AO_SAMPLES: u32 = 64;
     /// The largest `max_distance` accepted: the squares of coordinates up to it stay
     /// finite in `f32`, with room for a scene's own extent.
     pub const MAX_DISTANCE: f32 = 1e18;
@@ -148,6 +160,10 @@ impl RenderSettings {
         }
         if self.shadow_steps > Self::MAX_STEPS {
             return bad("shadow_steps", format!("must be at most {}, not {}", Self::MAX_STEPS, self.shadow_steps));
+        }
+        if self.ao_samples > Self::MAX_AO_SAMPLES {
+            let reason = format!("must be at most {}, not {}", Self::MAX_AO_SAMPLES, self.ao_samples);
+            return bad("ao_samples", reason);
         }
         if !(self.epsilon > 0.0 && self.epsilon.is_finite()) {
             return bad("epsilon", format!("must be positive and finite, not {}", self.epsilon));

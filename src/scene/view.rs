@@ -252,6 +252,14 @@ pub struct Lighting {
     /// Penumbra sharpness of soft shadows: larger is harder.
     #[serde(default = "default_softness")]
     pub shadow_hardness: f32,
+    /// How far along a hit's normal its ambient occlusion looks, in world units, where
+    /// [`RenderSettings::ao_samples`](super::RenderSettings::ao_samples) turns it on.
+    #[serde(default = "default_ao_reach")]
+    pub ao_reach: f32,
+}
+
+fn default_ao_reach() -> f32 {
+    0.25
 }
 
 fn default_softness() -> f32 {
@@ -269,6 +277,7 @@ impl Default for Lighting {
             ambient: Vec3::new(0.3, 0.33, 0.4),
             background: Vec3::new(0.55, 0.65, 0.8),
             shadow_hardness: default_softness(),
+            ao_reach: default_ao_reach(),
         }
     }
 }
@@ -300,6 +309,10 @@ impl Lighting {
         let hardness = self.shadow_hardness;
         if !(hardness > 0.0 && hardness.is_finite()) {
             return bad("shadow_hardness".into(), format!("must be positive and finite, not {hardness}"));
+        }
+        let reach = self.ao_reach;
+        if !(reach > 0.0 && reach.is_finite()) {
+            return bad("ao_reach".into(), format!("must be positive and finite, not {reach}"));
         }
         Ok(())
     }

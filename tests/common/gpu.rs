@@ -81,7 +81,7 @@ pub fn poison(r: &Renderer, targets: &RenderTargets) {
     };
     fill(targets.color(), &POISON_COLOR);
     fill(targets.depth().expect("a depth target"), &f32::NAN.to_le_bytes());
-    fill(targets.counts().expect("a counter target"), bytemuck::bytes_of(&[POISON_COUNT; 2]));
+    fill(targets.counts().expect("a counter target"), bytemuck::bytes_of(&[POISON_COUNT; 4]));
     if let Some(surface) = targets.surface() {
         fill(surface, bytemuck::bytes_of(&[POISON_COUNT; 4]));
     }

@@ -53,14 +53,18 @@ fn modified_trees_match_cpu_with_equal_counters() {
     assert!(moved > 0, "the trees must hold a modifier that moves points");
 }
 
-/// The GPU's steps and instructions per pixel within a thousandth of the CPU's: rounding
-/// moves a step here and there.
+/// The GPU's steps and instructions per pixel within a thousandth of the CPU's, the
+/// primary rays' and the shading's: rounding moves a step here and there.
 fn assert_counters_close(what: &str, gpu: &Frame, cpu: &Frame) {
     let (g, c) = (&gpu.stats, &cpu.stats);
     let close = |a: f64, b: f64| (a - b).abs() <= 1e-3 * b;
     assert!(close(g.steps_per_pixel, c.steps_per_pixel), "{what}: steps {g} against {c}");
     let (ge, ce) = (g.node_evals_per_pixel.unwrap(), c.node_evals_per_pixel.unwrap());
     assert!(close(ge, ce), "{what}: {ge} instructions per pixel on the GPU, {ce} on the CPU");
+    let (gs, cs) = (g.shadow_steps_per_pixel, c.shadow_steps_per_pixel);
+    assert!(close(gs, cs), "{what}: {gs} shadow steps per pixel on the GPU, {cs} on the CPU");
+    let (ge, ce) = (g.shading_evals_per_pixel, c.shading_evals_per_pixel);
+    assert!(close(ge, ce), "{what}: {ge} shading instructions per pixel on the GPU, {ce} on the CPU");
 }
 
 /// Molecule-like and forest-like models, each way they are written, at the resolution
@@ -113,8 +117,8 @@ fn leaf_codes_past_the_copies_are_read_through_their_indices() {
 
 /// Each culling stage off alone, on the showcase (cells, beams, prunes, a plane) and the
 /// peers' 1024 spheres as roots (clipping): the kernel draws the f32 CPU's picture, and
-/// counts the same steps and instructions per pixel, so the stages switch alike on both
-/// paths. The stages are bits of the configuration, not of the kernel key, so the showcase
+/// counts the same steps and instructions per pixel, the primary rays' and the shading's, so
+/// the stages switch alike on both paths. The stages are bits of the configuration, not of the kernel key, so the showcase
 /// takes one kernel, and the spheres two (without the tile lists, depth only, they walk
 /// the objects' hierarchy).
 #[test]
@@ -130,11 +134,7 @@ fn each_stage_switches_as_on_the_cpu() {
             let gpu = gpu_frame(&mut r, &tape, &f.camera, &f.lighting, &s);
             let cpu = sdfmarch::cpu::render::<f32>(&tape, &f.camera, &f.lighting, &s).unwrap();
             assert_agree(&what, &gpu, &cpu, ROUNDING);
-            let close = |a: f64, b: f64| (a - b).abs() <= 1e-3 * b;
-            let (g, c) = (&gpu.stats, &cpu.stats);
-            assert!(close(g.steps_per_pixel, c.steps_per_pixel), "{what}: steps {g:?} against {c:?}");
-            let (ge, ce) = (g.node_evals_per_pixel.unwrap(), c.node_evals_per_pixel.unwrap());
-            assert!(close(ge, ce), "{what}: {ge} instructions per pixel on the GPU, {ce} on the CPU");
+            assert_counters_close(&what, &gpu, &cpu);
         }
     }
 }

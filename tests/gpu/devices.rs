@@ -9,7 +9,7 @@ use crate::common::settings;
 use crate::{color_texture, compare};
 use glam::Vec3;
 use sdfmarch::compile::Tape;
-use sdfmarch::gpu::{KernelKind, Pass, RenderTargets, Renderer, WIDE_COUNTS_FORMAT};
+use sdfmarch::gpu::{COUNTS_FORMAT, KernelKind, Pass, RenderTargets, Renderer};
 use sdfmarch::scene::{Camera, Lighting, Material, Primitive, RenderSettings, Scene, SceneFile, Transform};
 use sdfmarch::{Error, Frame, GpuError};
 
@@ -25,8 +25,8 @@ fn gl_renderer() -> Option<(wgpu::Adapter, Renderer)> {
 
 /// An OpenGL device (Mesa's, through EGL) has no write-only `rg32uint` storage textures
 /// and renders to no `R32Float` attachment (issue 17: it used to fail inside wgpu on a bind
-/// group layout, and then to be refused). The compute kernel stores its counters as
-/// `WIDE_COUNTS_FORMAT` there and draws what the f32 CPU draws, shaded (with the normals
+/// group layout, and then to be refused). Its counters take `COUNTS_FORMAT`, as every
+/// device's do, and it draws what the f32 CPU draws, shaded (with the normals
 /// and materials of the surface plane) and depth only, with its kernel built ahead by
 /// `prepare` or on first use; the fragment pass, which draws into attachments, is
 /// refused by name.
@@ -34,7 +34,7 @@ fn gl_renderer() -> Option<(wgpu::Adapter, Renderer)> {
 fn an_opengl_device_draws_what_the_cpu_draws() {
     let Some((adapter, mut r)) = gl_renderer() else { return };
     let counts = RenderTargets::new(r.device(), 8, 8).unwrap().counts().map(|t| t.format());
-    assert_eq!(counts, Some(WIDE_COUNTS_FORMAT), "{}", adapter.get_info().name);
+    assert_eq!(counts, Some(COUNTS_FORMAT), "{}", adapter.get_info().name);
     let f = SceneFile::load("examples/scenes/showcase.json").unwrap();
     let tape = Tape::compile(&f.scene).unwrap();
     r.upload(&tape).unwrap();

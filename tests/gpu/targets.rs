@@ -93,7 +93,7 @@ fn regions_assemble_the_whole_image() {
     r.upload(&Tape::compile(&f.scene).unwrap()).unwrap();
     let whole = r.render(&f.camera, &f.lighting, &s).unwrap();
     let (mut color, mut depth, mut normals) = (vec![0u8; 4 * 90 * 61], vec![0f32; 90 * 61], vec![[0f32; 3]; 90 * 61]);
-    let mut counts = vec![[0u32; 2]; 90 * 61];
+    let mut counts = vec![[0u32; 4]; 90 * 61];
     for (x, y, w, h) in [(0, 0, 37, 29), (37, 0, 53, 29), (0, 29, 90, 32)] {
         let targets = RenderTargets::new(r.device(), w, h).unwrap().with_surface();
         let mut encoder = r.device().create_command_encoder(&wgpu::CommandEncoderDescriptor::default());

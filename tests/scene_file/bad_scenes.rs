@@ -67,6 +67,7 @@ const CASES: &[(&str, Stage, &str)] = &[
     ("missing-camera", Load, "line 74, column 1: missing field `camera`"),
     ("missing-parameter", Load, "line 43, column 7, at `nodes[0].primitive`: missing field `radius`"),
     ("negative-ambient", Load, "lighting.ambient.g: must be finite and not negative, not -0.3"),
+    ("negative-ao-reach", Load, "lighting.ao_reach: must be positive and finite, not -0.5"),
     ("negative-blend-k", Load, "nodes[2].blend.k: must not be negative, not -0.1"),
     ("negative-index", Load, "line 45, column 20, at `nodes[0].material`: invalid value: integer `-1`, expected u32"),
     ("negative-light-color", Load, "lighting.lights[1].color.g: must be finite and not negative, not -1"),
@@ -137,6 +138,7 @@ const CASES: &[(&str, Stage, &str)] = &[
     ("syntax-trailing-comma", Load, "line 89, column 3, at `roots`: trailing comma"),
     ("trailing-content", Load, "line 90, column 3: trailing characters"),
     ("syntax-truncated", Load, "line 48, column 6, at `nodes[1]`: EOF while parsing an object"),
+    ("too-many-ao-samples", Load, "settings.ao_samples: must be at most 64, not 65"),
     ("too-many-lights", Load, "lighting.lights: has 5 lights, more than the 4 a scene may have"),
     (
         "too-many-pixels",

@@ -340,6 +340,15 @@ fn eval_distance(p: vec3f) -> f32 {
                 step_reach = min(step_reach, lb);
                 continue;
             }
+            // Over every object (a shadow ray's), bounds above the floor stand for the
+            // object's value, as in `eval_staged`.
+            if (list_count == 0u && lb > bound_floor) {
+                if (improves(visit.k - 1u, lb, i, best, best_i)) {
+                    best = lb;
+                    best_i = i;
+                }
+                continue;
+            }
         }
         let rival = select(NO_FLOOR, best, visit.k > 1u && stage_on(STAGE_OBJECTS));
         let value = object_distance(o, p, rival);

@@ -28,11 +28,12 @@ pub fn eval_culled<T: Real, V: StackValue<T>>(
 }
 
 /// [`eval_culled`] with only the `stages` that skip objects, run prunes or use regions
-/// (`objects`, `prunes`, `regions`). Where an object's cell bound at `p` is above `floor`
-/// and its leaf's code is longer than [`EXACT_LEAF_CODE`], that bound stands for its
-/// value, one instruction ([`leaf_step`]): the result is a lower bound of the minimum,
-/// exact wherever it is at most `floor` (a shadow ray's floor, `Tracer::soft_shadow`;
-/// `T::INFINITY` for the exact value).
+/// (`objects`, `prunes`, `regions`). Past the first object visited, one whose bounds at
+/// `p` are above `floor` takes them for its value, no instruction; where an object's cell
+/// bound at `p` is above `floor` and its leaf's code is longer than [`EXACT_LEAF_CODE`],
+/// that bound stands for its value, one instruction ([`leaf_step`]): the result is a
+/// lower bound of the minimum, exact wherever it is at most `floor` (a shadow ray's
+/// floor, `Tracer::soft_shadow`; `T::INFINITY` for the exact value).
 pub(crate) fn eval_staged<T: Real, V: StackValue<T>>(
     tape: &Tape,
     p: V3<T>,
@@ -73,6 +74,12 @@ fn eval_hierarchy<T: Real, V: StackValue<T>>(
     let mut visit = |i: usize, best: &mut V, best_i: &mut usize| {
         let lb = T::of(tape.objects[i].bounds.lower_bound(at));
         if i == first || skippable(lb, i, best.dist(), *best_i) {
+            return;
+        }
+        if lb > floor {
+            if improves(lb, i, best.dist(), *best_i) {
+                (*best, *best_i) = (V::leaf(tape, 0, lb), i);
+            }
             return;
         }
         let (v, ran) = value(i, stack, best.dist());
@@ -167,6 +174,8 @@ fn eval_objects<'a, T: Real, V: StackValue<T>>(
         let v = V::nothing();
         return (v, 0, 0, v.dist());
     }
+    // Without a ray (`eval_staged`), bounds above the floor stand for an object's value.
+    let bounds_stand_in = ray.is_none();
     // Object `at`'s value, the instructions that took, and the reach of its step.
     let mut visit = |at: usize, stack: &mut Vec<V>, rival: T| {
         let (code, bound, ball) =
@@ -198,6 +207,12 @@ fn eval_objects<'a, T: Real, V: StackValue<T>>(
             let lb = T::of(o.bounds.lower_bound(at));
             if skippable(lb, i, b.dist(), bi) {
                 reach = reach.min(lb);
+                continue;
+            }
+            if bounds_stand_in && lb > floor {
+                if improves(lb, i, b.dist(), bi) {
+                    best = Some((V::leaf(tape, 0, lb), i));
+                }
                 continue;
             }
             rival = b.dist();

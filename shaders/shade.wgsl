@@ -37,8 +37,8 @@ fn ambient_occlusion(p: vec3f, n: vec3f) -> f32 {
 
 // Quilez's soft shadow towards unit direction `l`, with his closest approach between
 // steps: the smallest `hardness * e / (t - y)` along the ray, with steps of at least
-// `t * 0.01 / hardness`, on cell bounds where they are `SHADOW_CLEAR * t / hardness`
-// clear (`Tracer::soft_shadow`).
+// `t * 0.01 / hardness`, on objects' and cells' bounds where they are
+// `SHADOW_CLEAR * t / hardness` clear (`Tracer::soft_shadow`).
 fn soft_shadow(o: vec3f, l: vec3f, tmin: f32) -> f32 {
     let span = clip_ray(o, l);
     if (span.x > span.y) {

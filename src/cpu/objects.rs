@@ -51,8 +51,8 @@ pub(crate) fn eval_staged<T: Real, V: StackValue<T>>(
 }
 
 /// [`eval_culled`] over the tape's [`Bvh`]: object `first`, the unbounded objects, then
-/// the hierarchy depth first, the nearer child first; cell bounds above `floor` stand
-/// for values, as in [`eval_staged`].
+/// the hierarchy depth first, the nearer child first; objects' and cells' bounds above
+/// `floor` stand for values, as in [`eval_staged`].
 fn eval_hierarchy<T: Real, V: StackValue<T>>(
     tape: &Tape,
     p: V3<T>,

@@ -97,8 +97,9 @@ impl<T: Real> Tracer<'_, T> {
     ///
     /// Steps are at least `t * 0.01 / hardness`, so a step can only skip past a surface
     /// once `res` is below 0.01: the result cannot flip between lit and dark through
-    /// tunnelling, whatever the rounding. A step takes a cell bound for the value where
-    /// that bound is [`SHADOW_CLEAR`]` * t / hardness` clear, one instruction an object.
+    /// tunnelling, whatever the rounding. A step takes an object's bounds, or its leaf
+    /// cell's bound, for its value where they are [`SHADOW_CLEAR`]` * t / hardness` clear
+    /// (`eval_staged`).
     #[allow(clippy::too_many_arguments)]
     fn soft_shadow(&self, o: V3<T>, l: V3<T>, tmin: T, stack: &mut Vec<T>, hint: &mut usize, work: &mut Work) -> T {
         let Some((_, tmax)) = self.clip(o, l) else { return T::ONE };

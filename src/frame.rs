@@ -202,7 +202,7 @@ impl Frame {
         source: Provenance,
     ) -> Frame {
         let pixels = planes.depth.len() as f64;
-        let total = |i: usize| planes.counts.iter().map(|c| c[i] as u64).sum::<u64>() as f64;
+        let total = |k: Counter| planes.counts.iter().map(|c| c[k as usize] as u64).sum::<u64>() as f64;
         let beams = tiles.map_or((0.0, 0.0), |t| (t.spans.steps as f64, t.spans.evals as f64));
         let stats = RenderStats {
             device: source.device,
@@ -210,11 +210,11 @@ impl Frame {
             width,
             height,
             hits: planes.depth.iter().filter(|d| d.is_finite()).count() as u64,
-            out_of_steps: planes.counts.iter().filter(|c| c[0] >= max_steps).count() as u64,
-            steps_per_pixel: (total(0) + beams.0) / pixels,
-            node_evals_per_pixel: Some((total(1) + beams.1) / pixels),
-            shadow_steps_per_pixel: total(2) / pixels,
-            shading_evals_per_pixel: total(3) / pixels,
+            out_of_steps: planes.counts.iter().filter(|c| c[Counter::Steps as usize] >= max_steps).count() as u64,
+            steps_per_pixel: (total(Counter::Steps) + beams.0) / pixels,
+            node_evals_per_pixel: Some((total(Counter::Evals) + beams.1) / pixels),
+            shadow_steps_per_pixel: total(Counter::ShadowSteps) / pixels,
+            shading_evals_per_pixel: total(Counter::ShadingEvals) / pixels,
             beam_steps_per_pixel: tiles.map(|_| beams.0 / pixels),
             beam_evals_per_pixel: tiles.map(|_| beams.1 / pixels),
             kernel: source.kernel,

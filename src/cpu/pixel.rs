@@ -107,9 +107,9 @@ impl<'a, T: Real> Tracer<'a, T> {
     }
 
     /// The scene's value at `p`, culled or not, and the instructions that took. `hint`
-    /// is the object that won the last evaluation along this ray. With the regions, a
-    /// cell bound above `floor` stands for its object's value ([`eval_staged`]): the
-    /// value is exact wherever it is at most `floor`.
+    /// is the object that won the last evaluation along this ray. With culling, an
+    /// object's bounds or its cell's bound above `floor` stand for its value
+    /// ([`eval_staged`]): the value is exact wherever it is at most `floor`.
     pub fn value<V: StackValue<T>>(&self, p: V3<T>, floor: T, stack: &mut Vec<V>, hint: &mut usize) -> (V, u64) {
         if self.stages.any() {
             let (v, evals, winner) = eval_staged(self.tape, p, stack, *hint, self.stages, floor);

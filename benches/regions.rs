@@ -1,6 +1,6 @@
 //! Pruning per region, measured: the CPU path on the peers' scenes (Fidget's, written
 //! every way: roots, one balanced tree, one chain) at 512², on molecule-like and
-//! forest-like models (`tests/common/models.rs`) written each way, compiled and rendered
+//! forest-like models (`tests/suite/common/models.rs`) written each way, compiled and rendered
 //! depth only at 512², and a scene of 100 000 primitives compiled, cells and all, and
 //! rendered shaded at 512². `../shared/peers/side-by-side.sh` runs Fidget beside the
 //! render example on the same scenes; this is the in-crate half.
@@ -9,10 +9,10 @@
 //! evaluations per pixel, the floor of primitives that can change the field at a step,
 //! and the cells the compile's budgets capped) are printed once before it is timed.
 
-#[path = "../tests/common/models.rs"]
+#[path = "../tests/suite/common/models.rs"]
 #[allow(dead_code)]
 mod models;
-#[path = "../tests/common/peers.rs"]
+#[path = "../tests/suite/common/peers.rs"]
 #[allow(dead_code)]
 mod peers;
 

@@ -2,7 +2,7 @@
 //! of `--nodes` parts joined by smooth unions, built, compiled and (with `--gpu`)
 //! uploaded, with the time of each and the bytes per node; with `--file`, through a scene
 //! file saved and loaded back, which the render example then draws. The parts are spheres
-//! on a grid, or a model (`--model molecule|forest`, `tests/common/models.rs`, seeded by
+//! on a grid, or a model (`--model molecule|forest`, `tests/suite/common/models.rs`, seeded by
 //! `--seed`); `--fidget FILE` writes a molecule's spheres for Fidget's harness
 //! (`../shared/peers/`, scene f).
 //!
@@ -17,7 +17,7 @@
 //! held before the scene was built, over the scene's nodes; the GPU figure is the tape's
 //! buffer, as `Renderer::last_upload_bytes` reports the first upload.
 
-#[path = "../tests/common/models.rs"]
+#[path = "../tests/suite/common/models.rs"]
 #[allow(dead_code)]
 mod models;
 
@@ -57,7 +57,7 @@ struct Args {
     shape: Shape,
     /// Spheres, or a model's parts (the scene has about twice as many nodes for a chain or a
     /// tree); a forest's parts are trees, of about nine primitives each.
-    #[arg(long, default_value_t = 100_000)]
+    #[arg(long, default_value_t = 100_000, value_parser = at_least_one)]
     nodes: usize,
     /// The parts: spheres on a grid, or a model.
     #[arg(long, value_enum, default_value = "grid")]
@@ -65,7 +65,8 @@ struct Args {
     /// The model's seed.
     #[arg(long, default_value_t = 1)]
     seed: u64,
-    /// Write a molecule's spheres to this file, as Fidget's harness reads them.
+    /// Write the molecule's spheres to this file, as Fidget's harness reads them (with
+    /// `--model molecule`).
     #[arg(long)]
     fidget: Option<std::path::PathBuf>,
     /// Upload the tape to the GPU as well.
@@ -110,8 +111,29 @@ fn scene(model: Model, shape: Shape, n: usize, seed: u64) -> sdfmarch::Result<Sc
     Ok(scene)
 }
 
-fn main() -> Result<(), Box<dyn std::error::Error>> {
-    let args = Args::parse();
+/// A count of parts: a scene needs one at least.
+fn at_least_one(s: &str) -> Result<usize, String> {
+    match s.parse::<usize>() {
+        Ok(0) => Err("a scene needs at least one part".into()),
+        Ok(n) => Ok(n),
+        Err(e) => Err(e.to_string()),
+    }
+}
+
+fn main() -> std::process::ExitCode {
+    match run(Args::parse()) {
+        Ok(()) => std::process::ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {e}");
+            std::process::ExitCode::FAILURE
+        }
+    }
+}
+
+fn run(args: Args) -> Result<(), Box<dyn std::error::Error>> {
+    if args.fidget.is_some() && args.model != Model::Molecule {
+        return Err("--fidget writes a molecule's spheres: it needs --model molecule".into());
+    }
     let before = status_bytes("VmRSS:");
     let start = Instant::now();
     let mut scene = scene(args.model, args.shape, args.nodes, args.seed)?;

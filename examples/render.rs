@@ -90,6 +90,11 @@ pub struct Args {
     /// `--heatmap steps FILE.png`.
     #[arg(long, num_args = 2, value_names = ["steps|evals|shadow-steps|shading-evals", "FILE"])]
     heatmap: Option<Vec<String>>,
+    /// The count at the top of the heatmap's ramp (counts above it draw as it does);
+    /// without it, the frame's largest count. A window's heatmap (`--region`) needs it,
+    /// so that windows drawn apart paste into one image.
+    #[arg(long, value_name = "COUNT", requires = "heatmap")]
+    heatmap_max: Option<u32>,
     /// Render only the window of W x H pixels from column X and row Y of the image, into
     /// files of the window's size, whose pixels are the whole image's there, bit for bit:
     /// windows rendered by separate processes or machines paste into the whole image.
@@ -101,8 +106,8 @@ pub struct Args {
     repeat: u32,
     /// Also count, on the CPU path, the primitives that can change the field at each
     /// primary step, averaged (`floor_per_step`: what a perfect pruning would evaluate),
-    /// in the printed line and the JSON statistics. It renders the whole image once more
-    /// to count them.
+    /// in the printed line and the JSON statistics. It renders the image (or the window
+    /// of `--region`) once more to count them.
     #[arg(long)]
     floor: bool,
     /// Write render statistics as JSON, with the scene's compile time beside them
@@ -144,6 +149,13 @@ impl Output {
             Some(d) if !d.as_os_str().is_empty() => d,
             _ => Path::new("."),
         };
+        if !dir.is_dir() {
+            return Err(SceneError::InvalidSetting {
+                field: flag.into(),
+                reason: format!("{} is in {}, which is not a directory", path.display(), dir.display()),
+            }
+            .into());
+        }
         let suffix = format!(".{extension}");
         let mut builder = tempfile::Builder::new();
         builder.prefix(".sdfmarch-").suffix(&suffix);
@@ -197,6 +209,15 @@ pub fn run(args: Args) -> sdfmarch::Result<()> {
         },
         _ => None,
     };
+    if heatmap.is_some() && args.region.is_some() && args.heatmap_max.is_none() {
+        return Err(SceneError::InvalidSetting {
+            field: "--heatmap".into(),
+            reason: "of a window (--region) needs --heatmap-max: else each window draws to its own largest count, \
+                     and windows do not paste into one image"
+                .into(),
+        }
+        .into());
+    }
     let png = Output::new("--output", &args.output, "png", true)?;
     let depth = args.depth.as_deref().map(|p| Output::new("--depth", p, "exr", true)).transpose()?;
     let heat = heatmap.as_ref().map(|(_, p)| Output::new("--heatmap", Path::new(p), "png", true)).transpose()?;
@@ -275,11 +296,14 @@ pub fn run(args: Args) -> sdfmarch::Result<()> {
         frame.save_depth_exr(out.temp.path())?;
     }
     if let (Some((counter, _)), Some(out)) = (&heatmap, &heat) {
-        frame.save_heatmap(*counter, out.temp.path())?;
+        match args.heatmap_max {
+            Some(top) => frame.save_heatmap_up_to(*counter, top, out.temp.path())?,
+            None => frame.save_heatmap(*counter, out.temp.path())?,
+        }
     }
     let s = &frame.stats;
     let floor = match args.floor {
-        true => Some(sdfmarch::cpu::floor_per_step(&tape, &file.camera, &file.lighting, &file.settings)?),
+        true => Some(sdfmarch::cpu::floor_per_step_in(&tape, &file.camera, &file.lighting, &file.settings, region)?),
         false => None,
     };
     eprintln!(

@@ -1,5 +1,5 @@
 // The point moves of the modifiers that move points: a translation of
-// `src/field/domains.rs`, held to it by `tests/functions.rs`, and the walk along a chain
+// `src/field/domains.rs`, held to it by `tests/suite/functions.rs`, and the walk along a chain
 // of steps of `Tape::unfold` (`src/compile/domain.rs`). Each move takes the point and the
 // word index `w` of its parameters.
 

@@ -1,5 +1,5 @@
 // The modifiers: a translation of `src/field/modifiers.rs`, held to it by
-// `tests/functions.rs`. Each takes its child's value `d` and the word index `w` of its
+// `tests/suite/functions.rs`. Each takes its child's value `d` and the word index `w` of its
 // parameter, the world-space radius or thickness.
 
 // `d - r`: the surface moved out by `r`, its edges rounded.

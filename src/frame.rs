@@ -239,11 +239,21 @@ impl Frame {
     /// from dark blue (none) through green to yellow (the frame's maximum).
     #[cfg(feature = "png")]
     pub fn save_heatmap(&self, counter: Counter, path: impl AsRef<Path>) -> Result<()> {
+        let top = self.counts.iter().map(|c| c[counter as usize]).max().unwrap_or(0);
+        self.save_heatmap_up_to(counter, top, path)
+    }
+
+    /// [`Frame::save_heatmap`] on a ramp whose yellow end is `top`, counts above it drawn
+    /// as it is: the windows of one image (`render_region`), each drawn to the same top,
+    /// paste into the image's heatmap of that top.
+    #[cfg(feature = "png")]
+    pub fn save_heatmap_up_to(&self, counter: Counter, top: u32, path: impl AsRef<Path>) -> Result<()> {
         let path = path.as_ref();
         let i = counter as usize;
-        let max = self.counts.iter().map(|c| c[i]).max().unwrap_or(0).max(1) as f64;
+        let max = top.max(1) as f64;
         let img = image::RgbaImage::from_fn(self.width, self.height, |x, y| {
-            let c = colorous::VIRIDIS.eval_continuous(self.counts[(y * self.width + x) as usize][i] as f64 / max);
+            let n = self.counts[(y * self.width + x) as usize][i] as f64;
+            let c = colorous::VIRIDIS.eval_continuous(n.min(max) / max);
             image::Rgba([c.r, c.g, c.b, 255])
         });
         img.save_with_format(path, image::ImageFormat::Png).map_err(|source| image_error(path, source))

@@ -2,6 +2,7 @@
 //! a camera of its own, add less than a few megabytes. Its own test binary, so that no
 //! other test's allocations share the process.
 
+#[path = "suite/common/mod.rs"]
 mod common;
 
 use glam::Vec3;

@@ -10,10 +10,10 @@
 //! (`report.rs`). Each frame is timed by the adapter's timestamp queries where it has
 //! them, else by the wall clock around submit and wait; the files say which.
 
-#[path = "../../tests/common/agree.rs"]
+#[path = "../../tests/suite/common/agree.rs"]
 #[allow(dead_code)]
 mod agree;
-#[path = "../../tests/common/peers.rs"]
+#[path = "../../tests/suite/common/peers.rs"]
 #[allow(dead_code)]
 mod peers;
 mod report;

@@ -1,6 +1,6 @@
 //! The kernel configurations that `cargo bench --bench occupancy` compares, the scenes it
 //! compares them on, and how each configuration is set up on a renderer.
-//! `tests/occupancy.rs` includes this file, to check that every configuration draws the
+//! `tests/suite/occupancy.rs` includes this file, to check that every configuration draws the
 //! baseline's picture.
 
 use glam::Vec3;

@@ -97,7 +97,7 @@ pub fn code_word(op: Opcode, swapped: bool, kernel: SmoothKernel) -> u32 {
     op.code() | if swapped { SWAPPED_BIT } else { 0 } | kernel_code(kernel) << KERNEL_SHIFT
 }
 
-#[expect(clippy::expect_used, reason = "each table lists every value of its enum (tests/shader.rs checks them)")]
+#[expect(clippy::expect_used, reason = "each table lists every value of its enum (tests/suite/shader.rs checks them)")]
 fn position<T: PartialEq>(all: &[T], x: T) -> u32 {
     all.iter().position(|y| *y == x).expect("every value is in its table") as u32
 }

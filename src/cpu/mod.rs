@@ -24,7 +24,7 @@ internal_use!(eval::{eval, eval_range});
 pub use objects::eval_culled;
 pub use pick::{Pick, pick};
 pub use pixel::active_primitives;
-pub use render::{floor_per_step, render, render_bands, render_region};
+pub use render::{floor_per_step, floor_per_step_in, render, render_bands, render_region};
 internal_use!(shade::encode_srgb);
 pub use value::Sample;
 internal_use!(value::StackValue);

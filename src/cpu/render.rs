@@ -95,7 +95,7 @@ fn render_windows<T: Real>(
     windows: &[Region],
     mut done: impl FnMut(Region, Frame) -> bool,
 ) -> Result<()> {
-    let setup = FrameSetup::new(camera, lighting, settings)?;
+    let setup = FrameSetup::new(tape, camera, lighting, settings)?;
     for region in windows {
         region.check(settings)?;
     }
@@ -180,11 +180,24 @@ fn window_frame<T: Real>(tracer: &Tracer<'_, T>, region: Region, pixels: Vec<Pix
 /// # }
 /// ```
 pub fn floor_per_step(tape: &Tape, camera: &Camera, lighting: &Lighting, settings: &RenderSettings) -> Result<f64> {
-    let setup = FrameSetup::new(camera, lighting, settings)?;
+    floor_per_step_in(tape, camera, lighting, settings, Region::whole(settings))
+}
+
+/// [`floor_per_step`] over the window `region` of the frame: its own pixels' steps, as
+/// [`render_region`]'s statistics count them.
+pub fn floor_per_step_in(
+    tape: &Tape,
+    camera: &Camera,
+    lighting: &Lighting,
+    settings: &RenderSettings,
+    region: Region,
+) -> Result<f64> {
+    region.check(settings)?;
+    let setup = FrameSetup::new(tape, camera, lighting, settings)?;
     let tape = tape.rebased(setup.origin);
     let mut tracer = Tracer::<f32>::new(&tape, &setup, lighting)?;
     tracer.count_floor = true;
-    let pixels = trace(&tracer, Region::whole(settings));
+    let pixels = trace(&tracer, region);
     let steps: u64 = pixels.iter().map(|p| p.steps as u64).sum();
     let floor: u64 = pixels.iter().map(|p| p.floor).sum();
     Ok(if steps == 0 { 0.0 } else { floor as f64 / steps as f64 })

@@ -1,6 +1,6 @@
 //! The canonical blend kernels, generic over precision. `shaders/blends.wgsl` is a
 //! line-for-line translation, held to this file function by function by
-//! `tests/functions.rs`.
+//! `tests/suite/functions.rs`.
 
 use crate::real::Real;
 use crate::scene::{BlendOp, SmoothKernel};

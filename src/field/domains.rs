@@ -1,6 +1,6 @@
 //! The canonical point moves of the modifiers that move points (mirror, repeat, polar
 //! repeat, elongation), generic over precision. `shaders/domains.wgsl` is a line-for-line
-//! translation, held to this file function by function by `tests/functions.rs`.
+//! translation, held to this file function by function by `tests/suite/functions.rs`.
 
 use crate::real::{Real, V3, v3};
 

@@ -1,6 +1,6 @@
 //! The canonical modifiers, generic over precision. `shaders/modifiers.wgsl` is a
 //! line-for-line translation, held to this file function by function by
-//! `tests/functions.rs`.
+//! `tests/suite/functions.rs`.
 
 use crate::real::Real;
 use crate::scene::ModifierKind;

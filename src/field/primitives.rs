@@ -1,6 +1,6 @@
 //! The canonical distance functions of the primitives, generic over precision.
 //! `shaders/primitives.wgsl` is a line-for-line translation, held to this file function by
-//! function by `tests/functions.rs`.
+//! function by `tests/suite/functions.rs`.
 
 use crate::real::{Real, V2, V3, v2, v3};
 use crate::scene::PrimitiveKind;

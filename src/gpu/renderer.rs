@@ -189,7 +189,7 @@ impl Renderer {
         // the words it changes.
         let last = self.scene.as_ref();
         let origin = last.map_or(DVec3::ZERO, |s| s.origin);
-        // Mesa's OpenGL shades some pixels of the generic kernel wrong (`tests/gpu/devices.rs`):
+        // Mesa's OpenGL shades some pixels of the generic kernel wrong (`tests/suite/gpu/devices.rs`):
         // there it is the specialised one, which the frames' kernel names.
         let kind = match self.kernel {
             KernelKind::Generic if self.opengl => KernelKind::Specialised,
@@ -341,12 +341,12 @@ impl Renderer {
         let device = self.device_kind();
         let size = [targets.width(), targets.height()];
         check_size(&self.device, size[0], size[1])?;
-        let setup = FrameSetup::new(camera, lighting, settings)?;
+        let scene = self.scene.as_mut().ok_or(GpuError::NothingUploaded)?;
+        let setup = FrameSetup::new(&scene.tape, camera, lighting, settings)?;
         let image = [settings.width, settings.height];
         if (0..2).any(|k| origin[k] as u64 + size[k] as u64 > image[k] as u64) {
             return Err(GpuError::Target(TargetError::RegionOutside { origin, size, image }).into());
         }
-        let scene = self.scene.as_mut().ok_or(GpuError::NothingUploaded)?;
         scene.rebase(&self.device, &self.queue, setup.origin)?;
         // Per-tile object lists, binned on the CPU (the kernel reads a header of zeros
         // without the tile lists, and never looks further).
@@ -441,7 +441,7 @@ struct DeviceKind {
 /// the objects' hierarchy: its evaluations over every object visit them in order, each
 /// skipped by its own bound. Mesa's OpenGL (llvmpipe, through naga's GLSL) draws wrong
 /// normals and materials, and counts every object, where the kernel walks it
-/// (`tests/gpu/devices.rs`); the walk only saves time, and never changes a value.
+/// (`tests/suite/gpu/devices.rs`); the walk only saves time, and never changes a value.
 fn kernel_key(
     device: DeviceKind,
     scene: &Uploaded,

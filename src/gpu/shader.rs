@@ -160,7 +160,10 @@ impl Kernel {
             kernel.push(path, 1, text);
         }
         let (eval_path, eval) = EVAL;
-        #[expect(clippy::expect_used, reason = "eval.wgsl is compiled in, and tests/shader.rs assembles every kernel")]
+        #[expect(
+            clippy::expect_used,
+            reason = "eval.wgsl is compiled in, and tests/suite/shader.rs assembles every kernel"
+        )]
         let (shared, per_value) = eval.split_once(PER_VALUE).expect("eval.wgsl marks its per-value part");
         kernel.push(eval_path, 1, shared);
         let (range_path, range) = if key.unroll > 1 { RANGE_UNROLLED } else { RANGE_PLAIN };

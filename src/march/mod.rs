@@ -22,9 +22,15 @@ pub(crate) use step::relaxation;
 /// or small `epsilon`.
 pub(crate) const F32_RESOLUTION: f64 = 16.0 / (1u64 << 24) as f64;
 
+/// The floor of an orthographic view's constant tolerance, relative to the farthest
+/// distance a contact can lie along its ray or from the origin: 2 to 4 units in the last
+/// place there, so that the evenly spaced lattice points (at most half a unit off in
+/// `f32`) stay distinct and in order, however small the pixels.
+pub(crate) const FLAT_RESOLUTION: f64 = 4.0 / (1u64 << 24) as f64;
+
 /// Evaluations spent settling a contact (`Refine`), counted as steps. A ray that crosses
 /// a surface at grazing incidence may need more, and then keeps its contact: 13 of 893
-/// hits of two spheres at 64² (`tests/conformance.rs`, `settled_at_the_defaults`). Eight
+/// hits of two spheres at 64² (`tests/suite/conformance.rs`, `settled_at_the_defaults`). Eight
 /// settle them all, but then the f32 CPU and the GPU settle different pixels of random
 /// trees (2 of 1120 at 32² failed `ROUNDING`'s one dropped pixel, against none with four).
 pub const REFINE_STEPS: u32 = 4;

@@ -5,7 +5,7 @@
 
 use glam::DVec3;
 
-use super::{F32_RESOLUTION, Lattice, TAP_FLOOR};
+use super::{F32_RESOLUTION, FLAT_RESOLUTION, Lattice, TAP_FLOOR};
 use crate::Result;
 use crate::compile::{Tape, TileLists};
 use crate::real::Real;
@@ -23,15 +23,17 @@ pub(crate) struct FrameSetup {
     /// The hit tolerance per unit distance: `epsilon` times the pixel cone at the view's
     /// centre, the widest of the frame's ([`FrameSetup::ray_lattice`]).
     pub cone: f64,
-    /// The constant hit tolerance: `epsilon` times an orthographic pixel.
+    /// The constant hit tolerance: `epsilon` times an orthographic pixel, at least
+    /// [`FLAT_RESOLUTION`] of the farthest a contact can lie along its ray or from the
+    /// origin.
     pub flat: f64,
     /// The view's axis, a unit vector: the rays' `forward` on both paths.
     pub forward: DVec3,
 }
 
 impl FrameSetup {
-    /// Validates the inputs and sets the frame up.
-    pub fn new(camera: &Camera, lighting: &Lighting, settings: &RenderSettings) -> Result<FrameSetup> {
+    /// Validates the inputs and sets the frame up for drawing `tape`.
+    pub fn new(tape: &Tape, camera: &Camera, lighting: &Lighting, settings: &RenderSettings) -> Result<FrameSetup> {
         camera.validate()?;
         lighting.validate()?;
         settings.validate()?;
@@ -40,10 +42,25 @@ impl FrameSetup {
         let camera = camera.relative_to(origin);
         let (cone, flat) = camera.pixel_footprint(settings.height);
         let eps = settings.epsilon as f64;
-        // A perspective view's tolerance per unit distance stays above what f32 resolves.
+        // A perspective view's tolerance per unit distance stays above what f32 resolves,
+        // and an orthographic view's above what it resolves where a contact can be: as far
+        // along the ray, or from the origin, as the far side of the scene's bounding
+        // sphere, or for an unbounded scene the farthest a ray reaches.
         let cone = if cone > 0.0 { (cone * eps).max(F32_RESOLUTION) } else { 0.0 };
+        let flat = match flat > 0.0 {
+            true => {
+                let eye = camera.eye.as_dvec3();
+                let diagonal = flat * (settings.width as f64).hypot(settings.height as f64);
+                let reach = eye.length() + diagonal / 2.0 + settings.max_distance as f64;
+                let b = tape.bounds();
+                let c = b.center - origin;
+                let far = if b.is_empty() { 0.0 } else { ((c - eye).length().max(c.length()) + b.radius).min(reach) };
+                (flat * eps).max(FLAT_RESOLUTION * far)
+            }
+            false => 0.0,
+        };
         let forward = camera.basis().forward;
-        Ok(FrameSetup { origin, camera, settings: *settings, cone, flat: flat * eps, forward })
+        Ok(FrameSetup { origin, camera, settings: *settings, cone, flat, forward })
     }
 
     /// The frame's lattice in precision `T`: its tolerance is the widest of any ray's,

@@ -272,7 +272,8 @@ impl Primitive {
             Primitive::Plane { normal, offset } => {
                 check_vec_finite("normal", normal)?;
                 check_finite("offset", offset)?;
-                if normal.length_squared() > 0.0 {
+                // In f64, as the normal is normalised: a tiny one's square underflows f32.
+                if normal.as_dvec3().length_squared() > 0.0 {
                     Ok(())
                 } else {
                     Err(FieldError::new("normal", "must have a non-zero length"))

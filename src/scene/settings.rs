@@ -131,6 +131,9 @@ impl RenderSettings {
     pub const MAX_STEPS: u32 = 1 << 16;
     /// The most ambient-occlusion samples accepted.
     pub const MAX_AO_SAMPLES: u32 = 64;
+    /// The largest `epsilon` accepted, in pixels: a tolerance wider than that draws hits
+    /// where no surface is near, not the scene's surfaces.
+    pub const MAX_EPSILON: f32 = 16.0;
     /// The largest `max_distance` accepted: the squares of coordinates up to it stay
     /// finite in `f32`, with room for a scene's own extent.
     pub const MAX_DISTANCE: f32 = 1e18;
@@ -165,8 +168,8 @@ impl RenderSettings {
             let reason = format!("must be at most {}, not {}", Self::MAX_AO_SAMPLES, self.ao_samples);
             return bad("ao_samples", reason);
         }
-        if !(self.epsilon > 0.0 && self.epsilon.is_finite()) {
-            return bad("epsilon", format!("must be positive and finite, not {}", self.epsilon));
+        if !(self.epsilon > 0.0 && self.epsilon <= Self::MAX_EPSILON) {
+            return bad("epsilon", format!("must be in (0, {}], not {}", Self::MAX_EPSILON, self.epsilon));
         }
         if !(1.0..2.0).contains(&self.omega) {
             return bad("omega", format!("must be in [1, 2), not {}", self.omega));

@@ -69,7 +69,8 @@ impl Transform {
     pub fn validate(&self) -> Result<(), FieldError> {
         check_each("transform.translation", self.translation.to_array(), AXES, check_finite)?;
         check_each("transform.rotation", self.rotation.to_array(), ["x", "y", "z", "w"], check_finite)?;
-        if self.rotation.length_squared() == 0.0 {
+        // In f64, as the rotation is normalised: a tiny quaternion's square underflows f32.
+        if self.rotation.as_dquat().length_squared() == 0.0 {
             return Err(FieldError::new("transform.rotation", "has zero length"));
         }
         check_positive("transform.scale", self.scale)

@@ -10,7 +10,7 @@
 mod app;
 #[path = "../../examples/viewer/colormap.rs"]
 mod colormap;
-#[path = "../common/mod.rs"]
+#[path = "../suite/common/mod.rs"]
 mod common;
 #[path = "../../examples/viewer/cpu_path.rs"]
 mod cpu_path;

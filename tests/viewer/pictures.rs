@@ -226,8 +226,8 @@ fn the_viewer_renders_on_the_cpu_path_on_a_software_adapter() {
 
 /// The normals and material-id views show the library's surface plane: on every pixel
 /// where the library's own frame of the view hits, `(n + 1) / 2` of its normal, and its
-/// material's palette colour (`tests/gpu.rs` holds those normals to the CPU's, and
-/// `tests/conformance.rs` to the closed form). The kernel that writes the plane was built
+/// material's palette colour (`tests/suite/gpu/targets.rs` holds those normals to the CPU's, and
+/// `tests/suite/conformance.rs` to the closed form). The kernel that writes the plane was built
 /// ahead with the shaded view's (`prebuild`), so neither view builds one, and the tile-list
 /// overlay lists a sphere on the tiles over each and nothing between them.
 #[test]

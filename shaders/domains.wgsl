@@ -18,12 +18,17 @@ fn candidate(u: vec3f, delta: vec3f, first: vec3f, last: vec3f) -> vec3f {
 }
 
 // A point into the frame of one candidate copy of a grid: spacing, half the count less
-// one and the candidate's offset, in the words from `w`.
+// one (-1 for copies without end) and the candidate's offset, in the words from `w`.
 fn unfold_repeat(p: vec3f, w: u32) -> vec3f {
     let spacing = param(w).xyz;
-    let half = param(w + 1u).xyz;
-    let last = half + half;
-    let j = clamp(candidate(p / spacing + half, param(w + 2u).xyz, vec3f(0.0), last), vec3f(0.0), last);
+    let given = param(w + 1u).xyz;
+    let endless = given < vec3f(0.0);
+    let half = max(given, vec3f(0.0));
+    // Without end the own copy is the nearest whole number (the largest f32 either way).
+    let big = vec3f(3.4028235e38);
+    let first = select(vec3f(0.0), -big, endless);
+    let last = select(half + half, big, endless);
+    let j = clamp(candidate(p / spacing + half, param(w + 2u).xyz, first, last), first, last);
     return p - spacing * (j - half);
 }
 
@@ -43,6 +48,23 @@ fn unfold_polar(p: vec3f, w: u32) -> vec3f {
 // `param(w)` and `param(w + 1)`.
 fn unfold_elongate(p: vec3f, w: u32) -> vec3f {
     return p - clamp(p, param(w).xyz, param(w + 1u).xyz);
+}
+
+// The sine and cosine of the angle `a`, taken to within half a turn of 0 first, where
+// `sin` and `cos` keep their accuracy.
+fn turn(a: f32) -> vec2f {
+    let tau = 6.283185307179586;
+    let b = a - tau * floor(a / tau + 0.5);
+    return vec2f(sin(b), cos(b));
+}
+
+// A point of a twisted or bent child: turned about the unit axis in `param(w + 2)`, by
+// the right hand, by `param(w).x` times its component along `param(w + 1)` radians.
+fn unfold_turn(p: vec3f, w: u32) -> vec3f {
+    let axis = param(w + 2u).xyz;
+    let t = turn(param(w).x * dot(param(w + 1u).xyz, p));
+    // Rodrigues: the part along the axis stays, the rest turns in its plane.
+    return p * t.y + cross(axis, p) * t.x + axis * (dot(axis, p) * (1.0 - t.y));
 }
 
 // The point `p` moved along the chain of steps from word `first`: each step's map into its

@@ -9,12 +9,6 @@
 // Tape instructions run by this invocation, for the statistics.
 var<private> node_evals: u32;
 
-// The distance of primitive instruction `ins` at `p`.
-fn leaf_distance(ins: Instr, p: vec3f) -> f32 {
-    let q = to_local(p, instr_transform(ins));
-    return primitive_distance(instr_op(ins), q.xyz, ins.param) * q.w;
-}
-
 // Whether a prune with parameters at word `w` fires at `p` over the value `top` on the
 // stack (`Prune` in `src/compile/prune.rs`): the operand's bounding sphere proves that
 // the blend equals `top`.
@@ -39,9 +33,20 @@ fn exec_VALUE(pc: ptr<function, u32>, end: u32, p: vec3f, stack: ptr<function, V
     let ins = instr(*pc);
     *pc += 1u;
     let op = instr_op(ins);
+    if (!HAS_WARPS && op < OP_UNION) {
+        node_evals++;
+        let q = to_local(p, instr_transform(ins));
+        VALUE_leaf(stack, sp, ins, primitive_distance(op, q.xyz, ins.param) * q.w);
+        return sp + 1u;
+    }
+    // A primitive and a warp read the point in their frame, the others none: one
+    // transform for all, chosen by data rather than by a branch, which the compiler would
+    // split into a copy of the transform for each (where no warp is compiled in, the
+    // primitives took theirs above, and this one is left unused).
+    let q = to_local(p, select(NO_TRANSFORM, instr_transform(ins), op < OP_UNION || is_warp(op)));
     if (op < OP_UNION) {
         node_evals++;
-        VALUE_leaf(stack, sp, ins, leaf_distance(ins, p));
+        VALUE_leaf(stack, sp, ins, primitive_distance(op, q.xyz, ins.param) * q.w);
         return sp + 1u;
     }
     if (HAS_PRUNES && op == OP_PRUNE) {
@@ -55,7 +60,7 @@ fn exec_VALUE(pc: ptr<function, u32>, end: u32, p: vec3f, stack: ptr<function, V
     }
     if (HAS_MODIFIERS && op >= OP_MODIFIERS) {
         node_evals++;
-        VALUE_modify(stack, sp, ins);
+        VALUE_modify(stack, sp, ins, q);
         return sp;
     }
     node_evals++;

@@ -68,7 +68,7 @@ fn instr_kernel(ins: Instr) -> u32 {
     return (ins.code >> KERNEL_SHIFT) & OP_MASK;
 }
 
-// A primitive's transform word, or NO_TRANSFORM.
+// A primitive's or a warp's transform word, or NO_TRANSFORM.
 fn instr_transform(ins: Instr) -> u32 {
     return ins.operand;
 }

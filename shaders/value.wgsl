@@ -26,9 +26,9 @@ fn distance_blend(st: ptr<function, distance_stack>, sp: u32, ins: Instr) {
     (*st)[sp - 2u] = blend(instr_op(ins), instr_kernel(ins), param(ins.param).x, a, b).x;
 }
 
-// Modifies the top of the `sp` entries by `ins`.
-fn distance_modify(st: ptr<function, distance_stack>, sp: u32, ins: Instr) {
-    (*st)[sp - 1u] = modify(instr_op(ins), (*st)[sp - 1u], ins.param);
+// Modifies the top of the `sp` entries by `ins`, a warp at `q`, the point in its frame.
+fn distance_modify(st: ptr<function, distance_stack>, sp: u32, ins: Instr, q: vec4f) {
+    (*st)[sp - 1u] = modify(instr_op(ins), (*st)[sp - 1u], ins.param, q);
 }
 
 fn distance_result(st: ptr<function, distance_stack>) -> f32 {
@@ -87,9 +87,10 @@ fn sample_blend(st: ptr<function, sample_stack>, sp_in: u32, ins: Instr) {
     (*st).material[sp - 1u] = select((*st).material[ib], (*st).material[ia], wa >= wb);
 }
 
-// Modifies the top distance of the `sp` entries by `ins`, keeping its material.
-fn sample_modify(st: ptr<function, sample_stack>, sp: u32, ins: Instr) {
-    (*st).dist[sp - 1u] = modify(instr_op(ins), (*st).dist[sp - 1u], ins.param);
+// Modifies the top distance of the `sp` entries by `ins`, a warp at `q`, the point in
+// its frame, keeping its material.
+fn sample_modify(st: ptr<function, sample_stack>, sp: u32, ins: Instr, q: vec4f) {
+    (*st).dist[sp - 1u] = modify(instr_op(ins), (*st).dist[sp - 1u], ins.param, q);
 }
 
 fn sample_result(st: ptr<function, sample_stack>) -> Sample {

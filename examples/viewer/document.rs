@@ -262,8 +262,10 @@ impl Document {
     /// [`Document::modify`] with a modifier of `kind` sized to the item: a repeat's copies
     /// 2.5 times the item's reach from its origin apart, so that each fits its cell, a
     /// polar repeat's item moved out along x by twice its reach, clear of the axis that
-    /// its copies turn about, and an elongation's extent along x its reach (the item
-    /// about twice as long); the other kinds' examples as they are.
+    /// its copies turn about, an elongation's extent along x its reach (the item about
+    /// twice as long), a twist's and a bend's rate the example's over the reach (the same
+    /// turn across the item whatever its size), a displacement's amplitude and waves the
+    /// example's in units of the reach; the other kinds' examples as they are.
     pub fn modify_sized(&mut self, path: &[usize], kind: ModifierKind) -> Option<Path> {
         let reach = self.reach(path).unwrap_or(1.0);
         let modifier = match kind {
@@ -272,6 +274,9 @@ impl Document {
                 Modifier::Repeat { spacing: Vec3::splat(2.5 * reach), counts }
             }
             ModifierKind::Elongate => Modifier::Elongate { extent: Vec3::new(reach, 0.0, 0.0) },
+            ModifierKind::Twist => Modifier::Twist { rate: 1.5 / reach },
+            ModifierKind::Bend => Modifier::Bend { rate: 0.5 / reach },
+            ModifierKind::Displace => Modifier::Displace { amplitude: 0.03 * reach, frequency: 12.0 / reach },
             _ => kind.example(),
         };
         let at = self.modify(path, modifier)?;

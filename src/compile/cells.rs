@@ -93,17 +93,24 @@ fn keep(op: BlendOp, s: f64, a: Interval, b: Interval, ceil: f64, m: f64) -> (Ke
 
 /// The threshold of a modifier's child, in a tape where the modifier's own value may
 /// change harmlessly wherever it lies above `ceil` ([`keep`]), for the modifier's
-/// world-space parameter `c`: where the child lies above it, before and after a change,
-/// so does the modifier above `ceil`. Rounding's `d - c` lies above `ceil` where `d`
-/// lies above `ceil + c`. The onion's `|d| - c` lies above `ceil` where `|d|` lies above
-/// `ceil + c`, so where `d` does once that is not negative, and everywhere where it is:
-/// the child may then change anywhere (`-inf`). Each grows by `m`, the rounding margin.
-/// A modifier that moves points changes no value (and is no instruction).
-pub(super) fn modifier_ceil(kind: ModifierKind, c: f64, ceil: f64, m: f64) -> f64 {
-    let lifted = ceil + c + m;
+/// parameters `q` (a rounding's or an onion's world-space `c` first): where the child
+/// lies above it, before and after a change, so does the modifier above `ceil`.
+/// Rounding's `d - c` lies above `ceil` where `d` lies above `ceil + c`. The onion's
+/// `|d| - c` lies above `ceil` where `|d|` lies above `ceil + c`, so where `d` does once
+/// that is not negative, and everywhere where it is: the child may then change anywhere
+/// (`-inf`). A displacement's bound lies above `ceil` where `d` lies above `L ceil + a`,
+/// `L` its stretch and `a` its world amplitude (`q[2]` is `1 / L`, `q[3]` is `a`); a
+/// twist's or a bend's threshold depends on the point's distance from its axis, and its
+/// child has no Lipschitz bound to prune by (`Tape::steady`): `+inf`, no threshold. Each
+/// grows by `m`, the rounding margin. A modifier that moves points alone changes no value
+/// (and is no instruction).
+pub(super) fn modifier_ceil(kind: ModifierKind, q: &[f64], ceil: f64, m: f64) -> f64 {
+    let lifted = ceil + q[0] + m;
     match kind.value_form() {
         Some(ValueForm::Shell) if lifted < 0.0 => f64::NEG_INFINITY,
         Some(ValueForm::Shell | ValueForm::Offset) | None => lifted,
+        Some(ValueForm::Warp) if kind == ModifierKind::Displace => ceil / q[2] + q[3] + m,
+        Some(ValueForm::Warp) => f64::INFINITY,
     }
 }
 
@@ -291,7 +298,7 @@ impl Tape {
                     let child = pos - 1;
                     s.keep[child] = true;
                     s.gain[child] = s.gain[pos];
-                    s.ceil[child] = modifier_ceil(kind, self.params[param as usize], s.ceil[pos], m);
+                    s.ceil[child] = modifier_ceil(kind, &self.params[param as usize..], s.ceil[pos], m);
                     continue;
                 }
                 _ => continue,

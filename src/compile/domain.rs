@@ -1,4 +1,4 @@
-//! The modifiers that move points (mirror, repeat, polar repeat, elongation): for each copy of its
+//! The modifiers that move points (mirror, repeat, polar repeat, elongation, twist, bend): for each copy of its
 //! child that the march must evaluate, one step of the way from the world to the frame of
 //! each primitive below it (`docs/architecture.md`, Domain modifiers).
 //!
@@ -91,7 +91,8 @@ pub(crate) struct DomainStage {
 /// The op that a modifier of kind `kind` moves points by, where it moves them.
 pub(crate) fn op_of(kind: ModifierKind) -> Option<DomainOp> {
     match kind {
-        ModifierKind::Round | ModifierKind::Onion => None,
+        ModifierKind::Round | ModifierKind::Onion | ModifierKind::Displace => None,
+        ModifierKind::Twist | ModifierKind::Bend => Some(DomainOp::Turn),
         ModifierKind::Mirror => Some(DomainOp::Reflect),
         ModifierKind::Repeat => Some(DomainOp::Repeat),
         ModifierKind::Polar => Some(DomainOp::Polar),
@@ -107,7 +108,11 @@ pub(super) fn candidates(modifier: &Modifier, child: Bounds) -> Result<Vec<Vec<f
     let cells_past = |extent: f64, spacing: f64| -> f64 { (extent / spacing - 0.5).max(0.0).ceil() };
     let unbounded = child.is_infinite();
     match *modifier {
-        Modifier::Round { .. } | Modifier::Onion { .. } => Ok(Vec::new()),
+        Modifier::Round { .. } | Modifier::Onion { .. } | Modifier::Displace { .. } => Ok(Vec::new()),
+        // One copy, turned: a twist about y by its rate times y, a bend about z by its rate
+        // times x.
+        Modifier::Twist { rate } => Ok(vec![vec![rate as f64, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0]]),
+        Modifier::Bend { rate } => Ok(vec![vec![rate as f64, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0]]),
         Modifier::Mirror { axes } => Ok((0..8u32)
             .filter(|mask| (0..3).all(|a| axes[a] || mask & (1 << a) == 0))
             .map(|mask| {
@@ -123,9 +128,13 @@ pub(super) fn candidates(modifier: &Modifier, child: Bounds) -> Result<Vec<Vec<f
                     per_axis.push(vec![0.0]);
                     continue;
                 }
+                if counts[a] == 0 && unbounded {
+                    let why = "repeats a child without bounds without end: every copy could be nearest at a point";
+                    return Err(("counts", why.to_string()));
+                }
                 // Past `counts - 1` cells the window holds every copy (some twice), as it
-                // must for a child without bounds.
-                let all = counts[a] as f64 - 1.0;
+                // must for a child without bounds; without end, there is no such count.
+                let all = if counts[a] == 0 { f64::INFINITY } else { counts[a] as f64 - 1.0 };
                 let m =
                     if unbounded { all } else { cells_past(child.center[a].abs() + child.radius, spacing[a]).min(all) };
                 per_axis.push((-(m as i64)..=m as i64 + 1).map(|d| d as f64).collect());
@@ -139,7 +148,8 @@ pub(super) fn candidates(modifier: &Modifier, child: Bounds) -> Result<Vec<Vec<f
                 ));
             }
             let step = |a: usize| if counts[a] == 1 { 1.0 } else { spacing[a] };
-            let half = |a: usize| (counts[a] as f64 - 1.0) / 2.0;
+            // Half the count less one, or -1 for copies without end (`field::unfold`).
+            let half = |a: usize| if counts[a] == 0 { -1.0 } else { (counts[a] as f64 - 1.0) / 2.0 };
             let mut out = Vec::with_capacity(total);
             for &dz in &per_axis[2] {
                 for &dy in &per_axis[1] {
@@ -229,7 +239,10 @@ impl Tape {
     /// point's own copy does (half way between copies) and where the point crosses its
     /// copy (which changes the side it lies on), both at multiples of half the spacing
     /// within the grid; a polar repeat's likewise in angle, and near the axis. A mirror's
-    /// images and an elongation's one copy never change.
+    /// images and an elongation's one copy never change. A twist's or a bend's one copy
+    /// never changes either, but its turn stretches space, so the primitive's value is not
+    /// 1-Lipschitz in the world's point: it is never steady, and the warp's own bound is
+    /// (`compile::values`).
     pub(super) fn steady(&self, transform: Option<u32>, c: DVec3, radius: f64) -> bool {
         let Some(first) = transform.and_then(|t| self.transforms[t as usize].domain) else { return true };
         let (mut p, mut r) = (v3(c.x, c.y, c.z), radius);
@@ -240,11 +253,16 @@ impl Tape {
             r = r / stage.to_frame.scale + rounding_slack(p.length());
             let clear = match stage.op {
                 DomainOp::Reflect | DomainOp::Elongate => true,
+                DomainOp::Turn => false,
                 DomainOp::Repeat => (0..3).all(|a| {
-                    let (x, spacing, last) = ([p.x, p.y, p.z][a], q[a], 2.0 * q[4 + a]);
-                    let u = x / spacing + q[4 + a];
-                    let change = ((2.0 * u).round() / 2.0).clamp(0.0, last);
-                    last == 0.0 || (u - change).abs() > r / spacing + rounding_slack(u.abs() + last)
+                    // Without end along the axis (`q[4 + a]` is -1), the copy changes at
+                    // every multiple of half the spacing.
+                    let (x, spacing, endless) = ([p.x, p.y, p.z][a], q[a], q[4 + a] < 0.0);
+                    let (half, last) = if endless { (0.0, f64::INFINITY) } else { (q[4 + a], 2.0 * q[4 + a]) };
+                    let u = x / spacing + half;
+                    let change = ((2.0 * u).round() / 2.0).clamp(if endless { f64::NEG_INFINITY } else { 0.0 }, last);
+                    let size = if endless { u.abs() } else { u.abs() + last };
+                    last == 0.0 || (u - change).abs() > r / spacing + rounding_slack(size)
                 }),
                 DomainOp::Polar => {
                     let axis = p.x.hypot(p.z);
@@ -265,7 +283,7 @@ impl Tape {
     }
 
     /// The turns of the kernel's loops that running the instructions `range` takes at
-    /// most: one an instruction, and one a step of each primitive's chain of steps, which
+    /// most: one an instruction, and one a step of each primitive's or warp's chain of steps, which
     /// `unfold_chain` (`shaders/domains.wgsl`) walks in a loop of its own. llvmpipe counts
     /// both against its loop limit (`gpu::llvmpipe`).
     pub(crate) fn loop_turns(&self, range: std::ops::Range<u32>) -> u64 {
@@ -276,10 +294,26 @@ impl Tape {
         self.instrs[range.start as usize..range.end as usize]
             .iter()
             .map(|i| match *i {
-                Instr::Primitive { transform: Some(t), .. } => 1 + chain(t).unwrap_or(0),
+                Instr::Primitive { transform: Some(t), .. } | Instr::Modifier { transform: Some(t), .. } => {
+                    1 + chain(t).unwrap_or(0)
+                }
                 _ => 1,
             })
             .sum()
+    }
+
+    /// The world point `p` in the frame of `transform` (after its chain of steps, where it
+    /// has one), and that frame's world scale: the world's own for `None`.
+    #[inline(always)]
+    pub(crate) fn frame_point<T: Real>(&self, transform: Option<u32>, p: V3<T>) -> (V3<T>, T) {
+        match transform {
+            None => (p, T::ONE),
+            Some(t) => {
+                let t = &self.transforms[t as usize];
+                let p = t.domain.map_or(p, |d| self.unfold(d, p));
+                (t.apply(p), T::of(t.scale))
+            }
+        }
     }
 
     /// The world point `p` moved along the chain of domain stages from `first`.

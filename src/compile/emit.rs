@@ -337,15 +337,7 @@ impl<'a> Emitter<'a> {
                 at
             })
         };
-        let transform = match world.chain {
-            Some(c) => {
-                let relative = world.sim.inverse();
-                let mut inv = InverseTransform::new(relative.matrix, relative.offset, world.scale());
-                inv.domain = Some(c.first);
-                Some(self.transform_index(inv))
-            }
-            None => (!plane && !world.sim.is_identity()).then(|| self.transform_index(world.sim.inverse())),
-        };
+        let transform = if plane { None } else { self.frame_transform(&world) };
         let tape = &mut self.tape;
         tape.features.primitives.insert(shape.kind());
         self.materials.insert(material);
@@ -359,6 +351,20 @@ impl<'a> Emitter<'a> {
             node: id,
         });
         self.tape.instr_bounds.push(bounds);
+    }
+
+    /// The transform from the world to the frame `world`, after its chain of steps where it
+    /// has one; `None` for the world's own frame.
+    pub(super) fn frame_transform(&mut self, world: &Frame) -> Option<u32> {
+        match world.chain {
+            Some(c) => {
+                let relative = world.sim.inverse();
+                let mut inv = InverseTransform::new(relative.matrix, relative.offset, world.scale());
+                inv.domain = Some(c.first);
+                Some(self.transform_index(inv))
+            }
+            None => (!world.sim.is_identity()).then(|| self.transform_index(world.sim.inverse())),
+        }
     }
 
     /// The index of `inv` among the tape's transforms, stored if it is new.

@@ -1,17 +1,20 @@
 //! The compiler's modifiers: one that changes its child's value is an instruction after
 //! the child's; one that moves points emits its child once per candidate copy
-//! (`compile::domain`), joined by hard unions.
+//! (`compile::domain`), joined by hard unions; a twist or a bend does both, its one copy
+//! turned.
 
 use super::{Emitter, Frame, Item, Work};
 use crate::compile::Instr;
 use crate::compile::domain::{DomainOp, candidates, op_of};
-use crate::scene::{BlendOp, Bounds, Modifier, NodeId};
+use crate::scene::{BlendOp, Bounds, Modifier, NodeId, ValueForm, warp_bounds};
 use crate::{Result, SceneError};
 
 impl Emitter<'_> {
-    /// Pushes the work of modifier node `id` in the frame `world`, within world `bounds`:
-    /// its child, then itself, with its parameter in world units; or, for one that moves
-    /// points, its copies ([`Emitter::visit_copies`]).
+    /// Pushes the work of modifier node `id` in the frame `world` (its own), within world
+    /// `bounds`: its child, then itself, with its parameters (a rounding's or an onion's in
+    /// world units, a warp's in its frame, with the frame's transform and its bounds there);
+    /// a twist's or a bend's child in a chain of steps one longer, turned; or, for one that
+    /// moves points alone, its copies ([`Emitter::visit_copies`]).
     pub(super) fn visit_modifier(
         &mut self,
         id: NodeId,
@@ -21,13 +24,15 @@ impl Emitter<'_> {
         bounds: Bounds,
         work: &mut Vec<Work>,
     ) -> Result<()> {
-        if modifier.kind().moves_points() {
+        let kind = modifier.kind();
+        if !kind.is_instruction() {
             return self.visit_copies(id, &modifier, child, world, bounds, work);
         }
         let reach = modifier.reach() as f64 * world.scale();
         if reach > crate::scene::MAX_K as f64 {
             let field = match modifier {
                 Modifier::Onion { .. } => "thickness",
+                Modifier::Displace { .. } => "amplitude",
                 _ => "radius",
             };
             let reason = format!(
@@ -36,13 +41,33 @@ impl Emitter<'_> {
             );
             return Err(SceneError::InvalidNode { node: id, field: field.into(), reason }.into());
         }
-        let kind = modifier.kind();
         self.tape.features.modifiers.insert(kind);
         let param = self.tape.params.len() as u32;
-        self.tape.params.extend([reach, 0.0, 0.0, 0.0]);
+        let b = warp_bounds(&modifier, self.node_bounds[child.index()]);
+        let (c, r) = (b.center, b.radius);
+        let (q, transform) = match modifier {
+            Modifier::Twist { rate } | Modifier::Bend { rate } => {
+                ([rate.abs() as f64, 0.0, 0.0, 0.0, c.x, c.y, c.z, r], self.frame_transform(&world))
+            }
+            Modifier::Displace { amplitude, frequency } => {
+                let (a, f) = (amplitude as f64, frequency as f64);
+                ([a, f, 1.0 / (1.0 + a * f), reach, c.x, c.y, c.z, r], self.frame_transform(&world))
+            }
+            _ => ([reach, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0], None),
+        };
+        let words = if kind.value_form() == Some(ValueForm::Warp) { 8 } else { 4 };
+        self.tape.params.extend(&q[..words]);
         self.pending += 1;
-        work.push(Work::Modify(Instr::Modifier { kind, param, node: id }, bounds));
-        work.push(Work::Visit(Item::Node(child), world, None));
+        work.push(Work::Modify(Instr::Modifier { kind, param, transform, node: id }, bounds));
+        let frame = match op_of(kind) {
+            Some(op) => {
+                let copies = candidates(&modifier, self.node_bounds[child.index()])
+                    .map_err(|(field, reason)| SceneError::InvalidNode { node: id, field: field.into(), reason })?;
+                self.tape.copy_frames(op, copies, world, bounds)[0]
+            }
+            None => world,
+        };
+        work.push(Work::Visit(Item::Node(child), frame, None));
         Ok(())
     }
 

@@ -51,8 +51,8 @@ pub const CELL_SPLIT: u32 = u32::MAX;
 impl Opcode {
     /// The numeric code: a primitive's position in [`PrimitiveKind::ALL`], [`BLEND_BASE`]
     /// plus a blend's position in [`BlendOp::ALL`], [`PRUNE_CODE`], or [`MODIFIER_BASE`]
-    /// plus a modifier's position in [`ModifierKind::ALL`] (those that move points come
-    /// last, and are no instruction).
+    /// plus a modifier's position in [`ModifierKind::ALL`] (those that move points alone
+    /// come last, and are no instruction).
     pub fn code(self) -> u32 {
         match self {
             Opcode::Primitive(k) => position(PrimitiveKind::ALL, k),
@@ -66,7 +66,7 @@ impl Opcode {
     pub fn all() -> impl Iterator<Item = Opcode> {
         let prims = PrimitiveKind::ALL.iter().map(|&k| Opcode::Primitive(k));
         let blends = BlendOp::ALL.iter().map(|&b| Opcode::Blend(b));
-        let modifiers = ModifierKind::ALL.iter().filter(|m| !m.moves_points()).map(|&m| Opcode::Modifier(m));
+        let modifiers = ModifierKind::ALL.iter().filter(|m| m.is_instruction()).map(|&m| Opcode::Modifier(m));
         prims.chain(blends).chain([Opcode::Prune]).chain(modifiers)
     }
 

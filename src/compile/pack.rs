@@ -238,6 +238,9 @@ impl PackedTape {
         };
         let mut bytes = Vec::with_capacity(total * 16);
         bytes.extend_from_slice(bytemuck::bytes_of(&header));
+        let transform_word = |t: Option<u32>| {
+            t.map_or(NO_TRANSFORM, |t| (transforms_base + words_of::<GpuTransform>() * t as usize) as u32)
+        };
         let copies = tape.cell_code.iter().filter(|_| !indexed).map(|&i| &tape.instrs[i as usize]);
         for i in tape.instrs.iter().chain(copies) {
             let param = (params_base + i.param() as usize / 4) as u32;
@@ -245,17 +248,16 @@ impl PackedTape {
                 Instr::Primitive { transform, material, .. } => GpuInstr {
                     code: code_word(i.opcode(), false, SmoothKernel::default()),
                     param,
-                    operand: transform
-                        .map_or(NO_TRANSFORM, |t| (transforms_base + words_of::<GpuTransform>() * t as usize) as u32),
+                    operand: transform_word(transform),
                     material: (materials_base + words_of::<GpuMaterial>() * material as usize) as u32,
                 },
                 Instr::Blend { kernel, swapped, .. } => {
                     GpuInstr { code: code_word(i.opcode(), swapped, kernel), param, operand: 0, material: 0 }
                 }
-                Instr::Modifier { .. } => GpuInstr {
+                Instr::Modifier { transform, .. } => GpuInstr {
                     code: code_word(i.opcode(), false, SmoothKernel::default()),
                     param,
-                    operand: 0,
+                    operand: transform_word(transform),
                     material: 0,
                 },
                 Instr::Prune { skip, .. } => GpuInstr {

@@ -5,7 +5,7 @@ use glam::{DMat3, DVec3};
 
 use super::domain::DomainOp;
 use super::{Instr, InverseTransform, Tape};
-use crate::scene::PrimitiveKind;
+use crate::scene::{ModifierKind, PrimitiveKind};
 
 impl Tape {
     /// Past this distance of the eye from the world origin, renderers draw the tape
@@ -29,7 +29,7 @@ impl Tape {
     ///
     /// The offsets are folded in f64 here: each transform's offset gains `matrix * origin`
     /// (for a transform after modifiers that move points, the first step of its chain
-    /// does instead, or, for an elongation, its slab's bounds), untransformed primitives get a shared translation, prune spheres
+    /// does instead, or, for an elongation, its slab's bounds), untransformed primitives and warps get a shared translation, prune spheres
     /// move, and every plane, a world plane since the compile unless such a modifier is
     /// above it, gets `dot(n, origin)` on its offset. Bounds,
     /// the instructions' too, move by `-origin`. The instruction stream, its opcodes and
@@ -77,7 +77,13 @@ impl Tape {
                         *c -= o;
                     }
                 }
-                Instr::Primitive { transform: transform @ None, .. } => {
+                // A warp reads the point in its frame, as a primitive does.
+                Instr::Primitive { transform: transform @ None, .. }
+                | Instr::Modifier {
+                    kind: ModifierKind::Twist | ModifierKind::Bend | ModifierKind::Displace,
+                    transform: transform @ None,
+                    ..
+                } => {
                     *transform = Some(*shift.get_or_insert_with(|| {
                         tape.transforms.push(InverseTransform::new(DMat3::IDENTITY, origin, 1.0));
                         tape.transforms.len() as u32 - 1
@@ -86,7 +92,9 @@ impl Tape {
                 _ => {}
             }
         }
-        tape.features.transforms = tape.instrs.iter().any(|i| matches!(i, Instr::Primitive { transform: Some(_), .. }));
+        tape.features.transforms = tape.instrs.iter().any(|i| {
+            matches!(i, Instr::Primitive { transform: Some(_), .. } | Instr::Modifier { transform: Some(_), .. })
+        });
         tape.bounds.center -= origin;
         for o in &mut tape.objects {
             o.bounds.center -= origin;

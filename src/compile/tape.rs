@@ -54,8 +54,14 @@ pub enum Instr {
     Modifier {
         /// The modification.
         kind: ModifierKind,
-        /// Offset into [`Tape::params`] of its world-space parameter.
+        /// Offset into [`Tape::params`] of its parameters: a rounding's or an onion's
+        /// world-space radius or thickness, a warp's in its frame
+        /// (`field::modifiers::warp`).
         param: u32,
+        /// A warp's world-to-frame transform, an index into [`Tape::transforms`] as a
+        /// primitive's is; `None` where it is the identity, and for the others, which
+        /// read no point.
+        transform: Option<u32>,
         /// The scene node it came from.
         node: NodeId,
     },

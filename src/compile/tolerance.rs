@@ -236,7 +236,8 @@ impl Tape {
                 Instr::Blend { op, kernel, param, swapped, .. } => (op, kernel, param, swapped),
                 // Rounding moves with its child; the onion's `|d|` too where the child
                 // keeps its sign over the sphere (with its change), and else by at most
-                // as much either way.
+                // as much either way; a warp's bound, which grows with its child's value
+                // at a slope of at most 1, the same way by at most as much.
                 Instr::Modifier { kind, .. } => {
                     let d = s.delta[pos - 1];
                     let x = widened(s.interval(pos - 1, radius), d);
@@ -246,6 +247,7 @@ impl Tape {
                         Some(ValueForm::Shell) if x.lo >= 0.0 => d,
                         Some(ValueForm::Shell) if x.hi <= 0.0 => signed(d, -1.0),
                         Some(ValueForm::Shell) => Interval { lo: -m, hi: m },
+                        Some(ValueForm::Warp) => Interval { lo: d.lo.min(0.0), hi: d.hi.max(0.0) },
                     };
                     continue;
                 }

@@ -9,7 +9,7 @@ use super::walk::{Scratch, Task};
 use super::{Instr, MIN_PRUNED_LEN, Tape};
 use crate::field::{blend, modifier, primitive};
 use crate::real::v3;
-use crate::scene::{BlendOp, PrimitiveKind};
+use crate::scene::{BlendOp, PrimitiveKind, ValueForm};
 
 /// Codes and subtrees of fewer instructions are evaluated whole, in postorder, by
 /// [`Tape::node_values`]: what walking down them could leave out costs about what the
@@ -100,7 +100,7 @@ impl Tape {
                 // The child may change wherever the modifier's threshold lets it.
                 Instr::Modifier { kind, param, .. } if pos - start >= BOUNDED_CODE => {
                     s.tasks.push(Task::Modify { pos });
-                    let ceil = modifier_ceil(kind, self.params[param as usize], ceil, m);
+                    let ceil = modifier_ceil(kind, &self.params[param as usize..], ceil, m);
                     s.tasks.push(Task::Visit { pos: pos - 1, ceil });
                     continue;
                 }
@@ -152,9 +152,17 @@ impl Tape {
                     s.exact[pos] =
                         s.exact[a] && s.exact[b] || closes_copies && self.exact_kinds(code, s.start[pos] as usize..pos);
                 }
-                Instr::Modifier { kind, param, .. } => {
-                    s.value[pos] = modifier(kind, s.value[pos - 1], &self.params[param as usize..]);
-                    s.exact[pos] = s.exact[pos - 1];
+                Instr::Modifier { kind, param, transform, .. } => {
+                    let at = || self.frame_point(transform, v3(c.x, c.y, c.z));
+                    s.value[pos] = modifier(kind, s.value[pos - 1], &self.params[param as usize..], at);
+                    s.exact[pos] = match kind.value_form() {
+                        // A warp's bound is 1-Lipschitz over a child of exact primitives,
+                        // where the modifiers above it keep it one copy's.
+                        Some(ValueForm::Warp) => {
+                            self.exact_kinds(code, s.start[pos] as usize..pos) && self.steady(transform, c, radius)
+                        }
+                        _ => s.exact[pos - 1],
+                    };
                 }
                 Instr::Prune { .. } => {}
             }
@@ -177,10 +185,10 @@ impl Tape {
                     let (a, b) = if swapped { (top, second) } else { (second, top) };
                     blend(op, kernel, self.params[param as usize], a, b).0
                 }
-                Instr::Modifier { kind, param, .. } => {
+                Instr::Modifier { kind, param, transform, .. } => {
                     #[expect(clippy::expect_used, reason = "the code is a balanced postorder program")]
                     let d = stack.pop().expect("balanced code");
-                    modifier(kind, d, &self.params[param as usize..])
+                    modifier(kind, d, &self.params[param as usize..], || self.frame_point(transform, v3(p.x, p.y, p.z)))
                 }
                 Instr::Prune { .. } => continue,
             };
@@ -190,10 +198,16 @@ impl Tape {
         (stack.last().copied().unwrap_or(f64::INFINITY), ran)
     }
 
-    /// Whether every primitive at positions `run` of `code` is of an exact kind: the
-    /// minimum over a modifier's copies is then 1-Lipschitz, as its child is.
+    /// Whether every primitive at positions `run` of `code` is of an exact kind, and no
+    /// warp lies among them: the minimum over a modifier's copies is then 1-Lipschitz, as
+    /// its child is, and so is a warp's bound over it (a warp's own value is a bound, not
+    /// a distance, and a copy that the candidates leave out may lie below it).
     fn exact_kinds(&self, code: &[u32], run: std::ops::Range<usize>) -> bool {
-        code[run].iter().all(|&i| !matches!(self.instrs[i as usize], Instr::Primitive { kind, .. } if !kind.is_exact()))
+        code[run].iter().all(|&i| match self.instrs[i as usize] {
+            Instr::Primitive { kind, .. } => kind.is_exact(),
+            Instr::Modifier { kind, .. } => kind.value_form() != Some(ValueForm::Warp),
+            _ => true,
+        })
     }
 
     /// The value at `p` of a primitive instruction's parts, in `f64`.

@@ -113,9 +113,9 @@ fn run_over<T: Real, V: StackValue<T>>(
                 let (d, w) = blend(op, kernel, T::of(q[0]), a.dist(), b.dist());
                 stack.push(V::blend(a, b, d, w));
             }
-            Instr::Modifier { kind, .. } => {
+            Instr::Modifier { kind, transform, .. } => {
                 let child = pop(stack);
-                stack.push(child.modified(modifier(kind, child.dist(), q)));
+                stack.push(child.modified(modifier(kind, child.dist(), q, || tape.frame_point(transform, p))));
             }
             Instr::Prune { skip, .. } => {
                 if !prune {

@@ -1,5 +1,5 @@
 //! The canonical point moves of the modifiers that move points (mirror, repeat, polar
-//! repeat, elongation), generic over precision. `shaders/domains.wgsl` is a line-for-line
+//! repeat, elongation, and the turn of a twist or a bend), generic over precision. `shaders/domains.wgsl` is a line-for-line
 //! translation, held to this file function by function by `tests/suite/functions.rs`.
 
 use crate::real::{Real, V3, v3};
@@ -13,8 +13,8 @@ pub enum DomainOp {
     Reflect,
     /// A point into the frame of one candidate copy of a grid: along each axis, with the
     /// spacing `q[0..3]` (1 where the axis does not repeat), half the count less one
-    /// `q[4..7]`, and the candidate's offset from the point's own copy `q[8..11]`, towards
-    /// the side of that copy the point lies on.
+    /// `q[4..7]` (-1 for copies without end), and the candidate's offset from the point's
+    /// own copy `q[8..11]`, towards the side of that copy the point lies on.
     Repeat,
     /// A point into the frame of one candidate copy about the y axis: with the copies'
     /// angle `q[1]` (`2 pi / count`) and the candidate's offset `q[2]`, as for `Repeat`.
@@ -25,11 +25,16 @@ pub enum DomainOp {
     /// rebased to where the step is its chain's first (`Tape::rebased`): the point is
     /// then small near that origin, and so is the bound it lies beyond.
     Elongate,
+    /// A point of a twisted or bent child: turned about the unit axis `q[8..11]`, by the
+    /// right hand, by `q[0]` times its component along `q[4..7]` radians (a twist's about
+    /// y by `rate * y`, a bend's about z by `rate * x`).
+    Turn,
 }
 
 impl DomainOp {
     /// Every op, in the order of their codes.
-    pub const ALL: &[DomainOp] = &[DomainOp::Reflect, DomainOp::Repeat, DomainOp::Polar, DomainOp::Elongate];
+    pub const ALL: &[DomainOp] =
+        &[DomainOp::Reflect, DomainOp::Repeat, DomainOp::Polar, DomainOp::Elongate, DomainOp::Turn];
 
     /// The code the kernel knows the op by: its position in [`DomainOp::ALL`].
     pub fn code(self) -> u32 {
@@ -38,6 +43,7 @@ impl DomainOp {
             DomainOp::Repeat => 1,
             DomainOp::Polar => 2,
             DomainOp::Elongate => 3,
+            DomainOp::Turn => 4,
         }
     }
 
@@ -48,6 +54,7 @@ impl DomainOp {
             DomainOp::Repeat => "repeat",
             DomainOp::Polar => "polar",
             DomainOp::Elongate => "elongate",
+            DomainOp::Turn => "turn",
         }
     }
 }
@@ -73,7 +80,23 @@ pub fn unfold<T: Real>(op: DomainOp, p: V3<T>, q: &[f64]) -> V3<T> {
             let slab = |x: T, a: usize| x - x.clamp(T::of(q[a]), T::of(q[4 + a]));
             v3(slab(p.x, 0), slab(p.y, 1), slab(p.z, 2))
         }
+        DomainOp::Turn => {
+            let along = v3(T::of(q[4]), T::of(q[5]), T::of(q[6]));
+            let axis = v3(T::of(q[8]), T::of(q[9]), T::of(q[10]));
+            let (s, c) = turn(T::of(q[0]) * along.dot(p));
+            // Rodrigues: the part along the axis stays, the rest turns in its plane.
+            p * c + axis.cross(p) * s + axis * (axis.dot(p) * (T::ONE - c))
+        }
     }
+}
+
+/// The sine and cosine of the angle `a`, taken to within half a turn of 0 first, where
+/// the kernels' `sin` and `cos` keep their accuracy.
+#[inline(always)]
+pub(crate) fn turn<T: Real>(a: T) -> (T, T) {
+    let tau = T::of(std::f64::consts::TAU);
+    let a = a - tau * (a / tau + T::of(0.5)).floor();
+    (a.sin(), a.cos())
 }
 
 /// The index of a candidate copy, where the point lies at `u` in units of the copies'
@@ -87,10 +110,14 @@ fn candidate<T: Real>(u: T, delta: T, first: T, last: T) -> T {
 }
 
 /// One axis of a repeat: `x` less the place of the candidate copy, the copies `spacing`
-/// apart at `-half..=half` of it.
+/// apart at `-half..=half` of it, or without end where `given`, the half, is -1.
 #[inline(always)]
-fn repeat_axis<T: Real>(x: T, spacing: T, half: T, delta: T) -> T {
-    let last = half + half;
-    let j = candidate(x / spacing + half, delta, T::ZERO, last).clamp(T::ZERO, last);
+fn repeat_axis<T: Real>(x: T, spacing: T, given: T, delta: T) -> T {
+    let endless = given < T::ZERO;
+    let half = given.max(T::ZERO);
+    // Without end the own copy is the nearest whole number (the largest `f32` either way).
+    let big = T::of(f32::MAX as f64);
+    let (first, last) = if endless { (-big, big) } else { (T::ZERO, half + half) };
+    let j = candidate(x / spacing + half, delta, first, last).clamp(first, last);
     x - spacing * (j - half)
 }

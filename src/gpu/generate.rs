@@ -11,6 +11,7 @@ use std::hash::{Hash, Hasher};
 
 use crate::Result;
 use crate::compile::{GpuInstr, HEADER_WORDS, Instr, NO_TRANSFORM, PackedTape, Tape, kernel_code};
+use crate::scene::ValueForm;
 
 /// Past this many instructions the generated kernel falls back to the specialised
 /// interpreter, because its compile time grows faster than the tape
@@ -150,7 +151,17 @@ impl Emitter<'_> {
                     #[expect(clippy::expect_used, reason = "a modifier follows its operand in a compiled tape")]
                     let d = stack.pop().expect("balanced");
                     let v = self.fresh();
-                    let _ = writeln!(code, "{pad}let {v} = modify_{}({d}, {}u);", kind.name(), w.param);
+                    let at = match kind.value_form() {
+                        Some(ValueForm::Warp) => {
+                            let q = local.entry(w.operand).or_insert_with(|| {
+                                let _ = writeln!(code, "{pad}let q{v} = to_local(p, {}u);", w.operand);
+                                format!("q{v}")
+                            });
+                            format!(", {q}")
+                        }
+                        _ => String::new(),
+                    };
+                    let _ = writeln!(code, "{pad}let {v} = modify_{}({d}, {}u{at});", kind.name(), w.param);
                     stack.push(v);
                 }
                 Instr::Prune { skip, .. } => {

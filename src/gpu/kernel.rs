@@ -4,7 +4,7 @@
 use super::generate::{GENERATED_MAX_INSTRUCTIONS, structure_hash};
 use crate::Result;
 use crate::compile::{BLEND_BASE, DomainOp, FeatureSet, MODIFIER_BASE, Opcode, Tape, indexes_cell_code, op_of};
-use crate::scene::{BlendOp, ModifierKind, PrimitiveKind};
+use crate::scene::{BlendOp, ModifierKind, PrimitiveKind, ValueForm};
 
 /// Which kernel to build for a scene.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
@@ -137,7 +137,7 @@ impl KernelKey {
     pub fn generic(stack_size: u32, unroll: u32) -> KernelKey {
         let primitives = mask(PrimitiveKind::ALL.iter().map(|&k| Opcode::Primitive(k)));
         let blends = mask(BlendOp::ALL.iter().map(|&b| Opcode::Blend(b)));
-        let modifiers = mask(ModifierKind::ALL.iter().filter(|m| !m.moves_points()).map(|&m| Opcode::Modifier(m)));
+        let modifiers = mask(ModifierKind::ALL.iter().filter(|m| m.is_instruction()).map(|&m| Opcode::Modifier(m)));
         KernelKey {
             stack_size,
             unroll,
@@ -160,7 +160,7 @@ impl KernelKey {
     pub fn specialised(features: &FeatureSet, stack_size: u32, unroll: u32) -> KernelKey {
         let primitives = mask(features.primitives.iter().map(|&k| Opcode::Primitive(k)));
         let blends = mask(features.blends.iter().map(|&b| Opcode::Blend(b)));
-        let modifiers = mask(features.modifiers.iter().filter(|m| !m.moves_points()).map(|&m| Opcode::Modifier(m)));
+        let modifiers = mask(features.modifiers.iter().filter(|m| m.is_instruction()).map(|&m| Opcode::Modifier(m)));
         let kinds: Vec<ModifierKind> = features.modifiers.iter().copied().collect();
         KernelKey {
             stack_size,
@@ -178,6 +178,11 @@ impl KernelKey {
             pass: Pass::Compute,
             structure: 0,
         }
+    }
+
+    /// Whether a warp (a modifier that reads the point in its frame) is compiled in.
+    pub(crate) fn has_warps(&self) -> bool {
+        self.opcodes().any(|op| matches!(op, Opcode::Modifier(m) if m.value_form() == Some(ValueForm::Warp)))
     }
 
     /// The point moves compiled in.

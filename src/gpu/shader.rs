@@ -6,7 +6,7 @@ use super::generate::generated_objects;
 use super::kernel::{KernelKey, Pass};
 use crate::compile::{Opcode, Tape, wgsl_constants};
 use crate::march::{F32_RESOLUTION, Kept, LATTICE, LATTICE_RANGE, REFINE_STEPS, RELAX_SAFETY, SHADOW_CLEAR};
-use crate::scene::{Stage, Stages};
+use crate::scene::{Stage, Stages, ValueForm};
 use crate::{Error, GpuError, Result};
 
 /// A WGSL file of the crate: its path, for error messages, and its text.
@@ -78,10 +78,11 @@ const FRAGMENT: (&str, &str) = wgsl!("shaders/fragment.wgsl");
 /// the compiled-in opcodes.
 fn prelude(key: KernelKey) -> String {
     let mut out = format!(
-        "const STACK_SIZE: u32 = {}u;\nconst HAS_PRUNES: bool = {};\nconst HAS_MODIFIERS: bool = {};\nconst HAS_HIERARCHY: bool = {};\nconst GENERATED: bool = {};\nconst UNROLL: u32 = {}u;\nconst INDEXED_CODE: bool = {};\n",
+        "const STACK_SIZE: u32 = {}u;\nconst HAS_PRUNES: bool = {};\nconst HAS_MODIFIERS: bool = {};\nconst HAS_WARPS: bool = {};\nconst HAS_HIERARCHY: bool = {};\nconst GENERATED: bool = {};\nconst UNROLL: u32 = {}u;\nconst INDEXED_CODE: bool = {};\n",
         key.stack_size.max(1),
         key.prunes,
         key.modifiers != 0,
+        key.has_warps(),
         key.hierarchy,
         key.is_generated(),
         key.unroll,
@@ -107,7 +108,8 @@ fn prelude(key: KernelKey) -> String {
         "const REFINE_STEPS: u32 = {REFINE_STEPS}u;\nconst RELAX_SAFETY: f32 = {RELAX_SAFETY:?};\nconst LATTICE: f32 = {:?};\nconst LATTICE_RANGE: f32 = {:?};\nconst F32_RESOLUTION: f32 = {:?};\nconst SHADOW_CLEAR: f32 = {:?};\n\n",
         LATTICE as f32, LATTICE_RANGE as f32, F32_RESOLUTION as f32, SHADOW_CLEAR as f32
     );
-    let (mut prims, mut blends, mut modifiers) = (String::new(), String::new(), String::new());
+    let (mut prims, mut blends, mut modifiers, mut warps) =
+        (String::new(), String::new(), String::new(), String::new());
     // A kernel without point moves calls no chain's walk, so that it drops it.
     let moved = match key.domains {
         0 => "    return p;\n",
@@ -121,6 +123,10 @@ fn prelude(key: KernelKey) -> String {
     for op in key.opcodes() {
         let (case, arms) = match op {
             Opcode::Primitive(_) => (format!("sd_{}(p, w)", op.name()), &mut prims),
+            Opcode::Modifier(kind) if kind.value_form() == Some(ValueForm::Warp) => {
+                warps += &format!(" || op == {}", op.wgsl_name());
+                (format!("modify_{}(d, w, q)", op.name()), &mut modifiers)
+            }
             Opcode::Modifier(_) => (format!("modify_{}(d, w)", op.name()), &mut modifiers),
             _ => (format!("blend_{}(a, b, k, kernel)", op.name()), &mut blends),
         };
@@ -129,7 +135,8 @@ fn prelude(key: KernelKey) -> String {
     out += &format!(
         "fn primitive_distance(op: u32, p: vec3f, w: u32) -> f32 {{\n    switch op {{\n{prims}        default: {{ return 0.0; }}\n    }}\n}}\n\n\
          fn blend(op: u32, kernel: u32, k: f32, a: f32, b: f32) -> vec2f {{\n    switch op {{\n{blends}        default: {{ return vec2f(min(a, b), 1.0); }}\n    }}\n}}\n\n\
-         fn modify(op: u32, d: f32, w: u32) -> f32 {{\n    switch op {{\n{modifiers}        default: {{ return d; }}\n    }}\n}}\n\n\
+         fn modify(op: u32, d: f32, w: u32, q: vec4f) -> f32 {{\n    switch op {{\n{modifiers}        default: {{ return d; }}\n    }}\n}}\n\n\
+         fn is_warp(op: u32) -> bool {{\n    return false{warps};\n}}\n\n\
          fn unfold_step(op: u32, p: vec3f, w: u32) -> vec3f {{\n    switch op {{\n{domains}        default: {{ return p; }}\n    }}\n}}\n\n\
          fn moved_point(p: vec3f, chain: u32) -> vec3f {{\n{moved}}}\n"
     );

@@ -4,7 +4,7 @@ use rustc_hash::FxHashMap;
 
 use glam::DVec3;
 
-use super::{BlendOp, Modifier, NodeKind, Scene, SmoothKernel, Transform};
+use super::{BlendOp, Modifier, NodeKind, Scene, SmoothKernel, Transform, ValueForm};
 
 /// A sphere that contains a shape. An infinite radius means "unbounded".
 ///
@@ -139,11 +139,17 @@ fn copies_bounds(modifier: &Modifier, b: Bounds) -> Bounds {
         return b;
     }
     let (center, spread) = match *modifier {
-        Modifier::Round { .. } | Modifier::Onion { .. } => return b,
+        Modifier::Round { .. }
+        | Modifier::Onion { .. }
+        | Modifier::Twist { .. }
+        | Modifier::Bend { .. }
+        | Modifier::Displace { .. } => return b,
         Modifier::Mirror { axes } => {
             let kept = DVec3::from_array(axes.map(|a| if a { 0.0 } else { 1.0 }));
             (b.center * kept, (b.center - b.center * kept).length())
         }
+        // Copies without end have no bounds.
+        Modifier::Repeat { counts, .. } if counts.contains(&0) => return Bounds::UNBOUNDED,
         Modifier::Repeat { spacing, counts } => {
             let half = DVec3::from_array(counts.map(|n| (n as f64 - 1.0) / 2.0));
             (b.center, (spacing.as_dvec3() * half).length())
@@ -152,6 +158,34 @@ fn copies_bounds(modifier: &Modifier, b: Bounds) -> Bounds {
         Modifier::Elongate { extent } => (b.center, extent.as_dvec3().length()),
     };
     Bounds { center, radius: b.radius + spread, stretch: b.stretch }
+}
+
+/// The bounding sphere of a warp over a child within `b` (its surface's, in the warp's
+/// frame), of stretch 1: the warp's value is at least the distance to it
+/// (`field::modifiers::warp`). A twist turns each point about the y axis, keeping its
+/// distance `r` from the axis and its `y`, and a point of the child's sphere lies within
+/// `|c_xz| + radius` of the axis's point at the centre's `y` (`(a + u)^2 + w^2` is at most
+/// `(a + radius)^2` where `u^2 + w^2` is at most `radius^2`); a bend likewise about z. A
+/// displacement's surface lies where the child's field is within its amplitude of 0,
+/// within the child's sphere grown by the amplitude times the stretch. Other modifiers
+/// keep `b`.
+pub(crate) fn warp_bounds(modifier: &Modifier, b: Bounds) -> Bounds {
+    if b.is_empty() || b.is_infinite() {
+        return b;
+    }
+    let c = b.center;
+    match *modifier {
+        Modifier::Twist { .. } => {
+            Bounds { center: DVec3::new(0.0, c.y, 0.0), radius: c.x.hypot(c.z) + b.radius, stretch: 1.0 }
+        }
+        Modifier::Bend { .. } => {
+            Bounds { center: DVec3::new(0.0, 0.0, c.z), radius: c.x.hypot(c.y) + b.radius, stretch: 1.0 }
+        }
+        Modifier::Displace { amplitude, .. } => {
+            Bounds { center: c, radius: b.radius + amplitude as f64 * b.stretch, stretch: 1.0 }
+        }
+        _ => b,
+    }
 }
 
 impl Scene {
@@ -177,6 +211,10 @@ impl Scene {
                 // `d - t`): its core, sagging that much more.
                 // A modifier that moves points is the minimum over copies of the child:
                 // each copy's core, within one sphere about them all.
+                // A warp is at least the distance to its bounds.
+                NodeKind::Modifier { modifier, child } if modifier.kind().value_form() == Some(ValueForm::Warp) => {
+                    Sagging { core: warp_bounds(&modifier, out[child.index()]), sag: 0.0 }
+                }
                 NodeKind::Modifier { modifier, child } => {
                     let c = sagging[child.index()];
                     Sagging { core: copies_bounds(&modifier, c.core), sag: c.sag + modifier.reach() as f64 }

@@ -22,13 +22,14 @@ mod view;
 pub(crate) use blend::MAX_K;
 pub use blend::{Blend, BlendOp, SmoothKernel};
 pub use bounds::Bounds;
+pub(crate) use bounds::warp_bounds;
 pub use check::FieldError;
 pub(crate) use check::{AXES, check_each, check_finite, check_non_negative, check_positive};
 #[cfg(feature = "json")]
 pub use file::SceneFile;
 pub use material::Material;
 pub(crate) use modifier::ValueForm;
-pub use modifier::{MAX_COPIES, MAX_SPACING, Modifier, ModifierKind};
+pub use modifier::{MAX_COPIES, MAX_RATE, MAX_SPACING, Modifier, ModifierKind};
 pub use node::{MaterialId, Node, NodeId, NodeKind};
 pub use primitive::{Primitive, PrimitiveKind};
 pub use region::Region;

@@ -1,6 +1,7 @@
 //! Modifiers: unary nodes that reshape the field of the node below them, after Inigo
-//! Quilez's catalogue: some change its value (round, onion), the others the point it is
-//! evaluated at (mirror, repeat, polar repeat, elongation).
+//! Quilez's catalogue: some change its value (round, onion), some the point it is
+//! evaluated at (mirror, repeat, polar repeat, elongation), and the warps (twist, bend,
+//! displace) both, with the bound that keeps their value a distance bound.
 
 use glam::Vec3;
 use serde::{Deserialize, Serialize};
@@ -9,11 +10,11 @@ use super::{AXES, FieldError, MAX_K, check_each, check_non_negative};
 
 /// The modifiers' one list, as `primitives!` is the primitives': each entry is a variant
 /// of [`Modifier`] with its fields, its scene-file name and how it changes its child's
-/// value ([`ValueForm`]: `offset`, `shell`, or `moves` for those that move the point
-/// instead); the enum, [`ModifierKind`] (whose order is the opcodes'), the names and the
-/// forms are generated from it. Those that change the field's value come first: each is a
-/// tape instruction of its own. The others ([`ModifierKind::moves_points`]) are no
-/// instruction.
+/// value ([`ValueForm`]: `offset`, `shell`, `warp`, or `moves` for those that move the
+/// point alone); the enum, [`ModifierKind`] (whose order is the opcodes'), the names and
+/// the forms are generated from it. Those that change the field's value come first: each
+/// is a tape instruction of its own ([`ModifierKind::is_instruction`]). The others are
+/// no instruction.
 macro_rules! modifiers {
     ($(
         $(#[$doc:meta])*
@@ -23,7 +24,9 @@ macro_rules! modifiers {
     )+) => {
         /// A modifier of the field `d` of the node below it (its child), in the
         /// modifier's own frame. Each keeps the field 1-Lipschitz, so an exact child
-        /// stays a distance bound (and exact where each variant says).
+        /// stays a distance bound (and exact where each variant says): the warps, whose
+        /// point moves stretch space, divide by their stretch where the point is
+        /// (`docs/architecture.md`, Warps).
         ///
         /// ```
         /// use sdfmarch::compile::Tape;
@@ -100,6 +103,9 @@ macro_rules! value_form {
     (shell) => {
         Some(ValueForm::Shell)
     };
+    (warp) => {
+        Some(ValueForm::Warp)
+    };
     (moves) => {
         None
     };
@@ -115,6 +121,10 @@ pub(crate) enum ValueForm {
     Offset,
     /// `|d| - c`: a shell of `d`'s surface.
     Shell,
+    /// A warp's bound (`field::modifiers`): `d` at a moved or displaced point, divided by
+    /// the warp's stretch there, and at least the distance to the warp's bounds. It reads
+    /// the point in the modifier's frame, and moves with `d` by at most as much.
+    Warp,
 }
 
 modifiers! {
@@ -131,6 +141,34 @@ modifiers! {
         /// Half the shell's thickness, in the modifier's frame.
         thickness: f32,
     },
+    /// The child twisted about the frame's y axis: each section normal to y turned by
+    /// `rate * y` radians, the child evaluated at `p` turned by that angle about y (by the
+    /// right hand, so the sections turn the other way). The
+    /// turn stretches space by at most `1 + |rate| r` at the distance `r` from the axis,
+    /// so the value is the child's divided by that stretch along the way to the surface
+    /// (`docs/architecture.md`, Warps): a bound, exact on the surface's place and where
+    /// the child is a sphere about the axis.
+    Twist "twist" warp {
+        /// Radians of turn per unit along y, in the modifier's frame; either sign.
+        rate: f32,
+    },
+    /// The child bent about the frame's z axis: the child evaluated at `p` turned about
+    /// z by `rate * x` radians by the right hand (Quilez's cheap bend), which bends the x
+    /// axis into a curve. A bound as `twist` is, `r` the distance from the z axis.
+    Bend "bend" warp {
+        /// Radians of turn per unit along x, in the modifier's frame; either sign.
+        rate: f32,
+    },
+    /// The child's surface displaced by a periodic term: `d + amplitude sin(f x) sin(f y)
+    /// sin(f z)` in the modifier's frame, `f` the frequency, divided by `1 + amplitude f`,
+    /// the largest the term's slope adds to the child's. A bound.
+    Displace "displace" warp {
+        /// How far the surface moves either way, in the modifier's frame: at least 0.
+        amplitude: f32,
+        /// Radians per unit of the term along each axis, in the modifier's frame: at
+        /// least 0.
+        frequency: f32,
+    },
     /// The child and its mirror images in the planes through the frame's origin normal
     /// to each axis set: up to eight copies. Exact where the child is: the distance to
     /// the nearest copy (the union of the copies, not a fold that cuts the child at the
@@ -140,14 +178,18 @@ modifiers! {
         axes: [bool; 3],
     },
     /// Copies of the child on a grid centred on the frame's origin: `counts` along each
-    /// axis, `spacing` apart. Exact where the child is: at each point the copies that can
-    /// be nearest are evaluated, two along each repeated axis where the child fits its
-    /// cell, more where it reaches past it (`docs/architecture.md`, Domain modifiers).
+    /// axis, `spacing` apart, or without end along an axis whose count is 0. Exact where
+    /// the child is: at each point the copies that can be nearest are evaluated, two along
+    /// each repeated axis where the child fits its cell, more where it reaches past it
+    /// (`docs/architecture.md`, Domain modifiers). A repeat without end has no bounds, as
+    /// a plane has none: every ray evaluates it, up to the view's `max_distance`, unless
+    /// a shape it is intersected with bounds it.
     Repeat "repeat" moves {
         /// The distance between neighbouring copies along each axis, in the frame's units;
         /// positive where that axis repeats.
         spacing: Vec3,
-        /// How many copies along each axis, at least 1 (1: that axis does not repeat).
+        /// How many copies along each axis: 0 for copies without end, 1 where that axis
+        /// does not repeat, at most [`MAX_COPIES`].
         counts: [u32; 3],
     },
     /// `count` copies of the child about the frame's y axis, the first where the child
@@ -177,14 +219,21 @@ pub const MAX_COPIES: u32 = 1 << 16;
 /// The largest spacing of a repeat, so that its grid's extent stays finite in `f32`.
 pub const MAX_SPACING: f32 = 1e30;
 
+/// The largest rate of a twist or a bend and frequency of a displacement, in radians per
+/// unit of the modifier's frame: the stretch it makes stays finite in `f32` over any
+/// distance a scene spans.
+pub const MAX_RATE: f32 = 1e6;
+
 impl Modifier {
     /// Checks every parameter, naming the first bad field: each is at least 0 and at most
     /// a blend's largest `k`, where `d - c` stays finite in `f32` for any value the
     /// kernels make.
     ///
-    /// A mirror names at least one axis; a repeat's counts are 1 to [`MAX_COPIES`] and its
-    /// spacing is at most [`MAX_SPACING`], positive along each axis it repeats; a polar
-    /// repeat's count is 1 to [`MAX_COPIES`].
+    /// A mirror names at least one axis; a repeat's counts are 0 (without end) to
+    /// [`MAX_COPIES`] and its spacing is at most [`MAX_SPACING`], positive along each axis
+    /// it repeats; a polar
+    /// repeat's count is 1 to [`MAX_COPIES`]; a twist's and a bend's rate and a
+    /// displacement's frequency are finite and at most [`MAX_RATE`] in size.
     pub fn validate(&self) -> Result<(), FieldError> {
         let (field, c) = match *self {
             Modifier::Round { radius } => ("radius", radius),
@@ -196,6 +245,12 @@ impl Modifier {
             Modifier::Repeat { spacing, counts } => return check_repeat(spacing, counts),
             Modifier::Polar { count } => return check_count("count", count),
             Modifier::Elongate { extent } => return check_extent(extent),
+            Modifier::Twist { rate } | Modifier::Bend { rate } => return check_rate("rate", rate.abs()),
+            Modifier::Displace { amplitude, frequency } => {
+                check_non_negative("frequency", frequency)?;
+                check_rate("frequency", frequency)?;
+                ("amplitude", amplitude)
+            }
         };
         check_non_negative(field, c)?;
         if c > MAX_K {
@@ -205,16 +260,27 @@ impl Modifier {
     }
 
     /// How far the surface moves out, in the modifier's frame: a rounding's radius, an
-    /// onion's thickness, and 0 for those that move points.
+    /// onion's thickness, a displacement's amplitude, and 0 for those that move points.
     pub fn reach(&self) -> f32 {
         match *self {
             Modifier::Round { radius } => radius,
             Modifier::Onion { thickness } => thickness,
-            Modifier::Mirror { .. } | Modifier::Repeat { .. } | Modifier::Polar { .. } | Modifier::Elongate { .. } => {
-                0.0
-            }
+            Modifier::Displace { amplitude, .. } => amplitude,
+            Modifier::Mirror { .. }
+            | Modifier::Repeat { .. }
+            | Modifier::Polar { .. }
+            | Modifier::Elongate { .. }
+            | Modifier::Twist { .. }
+            | Modifier::Bend { .. } => 0.0,
         }
     }
+}
+
+fn check_rate(field: &str, size: f32) -> Result<(), FieldError> {
+    if size.is_finite() && size <= MAX_RATE {
+        return Ok(());
+    }
+    Err(FieldError::new(field, format!("must be finite and at most {MAX_RATE:e} in size, not {size:e}")))
 }
 
 fn check_count(field: &str, n: u32) -> Result<(), FieldError> {
@@ -239,12 +305,20 @@ fn check_extent(extent: Vec3) -> Result<(), FieldError> {
 
 fn check_repeat(spacing: Vec3, counts: [u32; 3]) -> Result<(), FieldError> {
     for (axis, &n) in AXES.iter().zip(&counts) {
-        check_count(&format!("counts.{axis}"), n)?;
+        if n > MAX_COPIES {
+            return Err(FieldError::new(
+                format!("counts.{axis}"),
+                format!("must be 0 (without end) to {MAX_COPIES}, not {n}"),
+            ));
+        }
     }
     check_each("spacing", spacing.to_array(), AXES, check_non_negative)?;
     for ((axis, &n), s) in AXES.iter().zip(&counts).zip(spacing.to_array()) {
-        if n > 1 && s == 0.0 {
-            return Err(FieldError::new(format!("spacing.{axis}"), "must be positive where its count is above 1"));
+        if n != 1 && s == 0.0 {
+            return Err(FieldError::new(
+                format!("spacing.{axis}"),
+                "must be positive where its count is not 1 (where the axis repeats)",
+            ));
         }
         if s > MAX_SPACING {
             return Err(FieldError::new(
@@ -277,13 +351,22 @@ impl ModifierKind {
             ModifierKind::Repeat => Modifier::Repeat { spacing: Vec3::splat(1.5), counts: [3, 1, 3] },
             ModifierKind::Polar => Modifier::Polar { count: 6 },
             ModifierKind::Elongate => Modifier::Elongate { extent: Vec3::new(0.5, 0.0, 0.0) },
+            ModifierKind::Twist => Modifier::Twist { rate: 1.5 },
+            ModifierKind::Bend => Modifier::Bend { rate: 0.5 },
+            ModifierKind::Displace => Modifier::Displace { amplitude: 0.03, frequency: 12.0 },
         }
     }
 
     /// Whether the modifier moves the point its child is evaluated at (mirror, repeat,
-    /// polar, elongate), rather than changing the child's value: it is then no tape instruction,
-    /// but a step of each primitive's way from the world to its frame.
+    /// polar, elongate, twist, bend): a step of each primitive's way from the world to its
+    /// frame.
     pub fn moves_points(self) -> bool {
-        self.value_form().is_none()
+        !matches!(self, ModifierKind::Round | ModifierKind::Onion | ModifierKind::Displace)
+    }
+
+    /// Whether the modifier changes its child's value (round, onion and the warps): a tape
+    /// instruction of its own, after its child's.
+    pub fn is_instruction(self) -> bool {
+        self.value_form().is_some()
     }
 }

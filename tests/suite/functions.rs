@@ -37,9 +37,10 @@ struct FunctionCase {
     op: u32,
     // A primitive's or a modifier's parameter word, or a smooth blend's kernel.
     word: u32,
+    // A blend's k, or a modifier's operand.
     k: f32,
     pad: u32,
-    // A primitive's point, a blend's operands in x and y, or a modifier's in x.
+    // A primitive's point, a blend's operands in x and y, or a warp's point in its frame.
     p: vec4f,
 }
 
@@ -58,7 +59,7 @@ fn conformance(@builtin(global_invocation_id) id: vec3<u32>) {
     } else if (c.op >= DOMAIN_CASE) {
         function_values[i] = vec4f(unfold_step(c.op - DOMAIN_CASE, c.p.xyz, c.word), 0.0);
     } else if (c.op >= OP_MODIFIERS) {
-        function_values[i] = vec4f(modify(c.op, c.p.x, c.word), 0.0, 0.0, 0.0);
+        function_values[i] = vec4f(modify(c.op, c.k, c.word, vec4f(c.p.xyz, 1.0)), 0.0, 0.0, 0.0);
     } else {
         function_values[i] = vec4f(blend(c.op, c.word, c.k, c.p.x, c.p.y), 0.0, 0.0);
     }
@@ -159,22 +160,46 @@ fn blend_cases(rng: &mut Rng) -> Vec<Case> {
 }
 
 /// Every modifier, with parameters from none to large, at child values on a grid from
-/// inside to outside; each parameter is a word of its own in `words`.
+/// inside to outside; each parameter set is words of its own in `words`. A warp's cases
+/// also put the point in its frame (at the scale 1 of no transform) on a grid through
+/// and past its sphere, with rates and frequencies from none to large.
 fn modifier_cases(words: &mut Vec<f32>, rng: &mut Rng) -> Vec<Case> {
     let mut out = Vec::new();
-    for &kind in ModifierKind::ALL.iter().filter(|k| !k.moves_points()) {
-        for c in [0.0f32, 0.02, 0.3, 1e3] {
-            // The parameter's index among the tape's four-word parameter blocks.
+    for &kind in ModifierKind::ALL.iter().filter(|k| k.is_instruction()) {
+        let sets: Vec<[f32; 8]> = match kind {
+            ModifierKind::Round | ModifierKind::Onion => {
+                [0.0f32, 0.02, 0.3, 1e3].iter().map(|&c| [c, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0]).collect()
+            }
+            ModifierKind::Displace => [(0.0, 0.0), (0.05, 12.0), (0.3, 2.5), (1e-3, 300.0)]
+                .iter()
+                .map(|&(a, f): &(f32, f32)| [a, f, 1.0 / (1.0 + a * f), a, 0.1, -0.2, 0.3, 0.9])
+                .collect(),
+            _ => [0.0f32, 1.5, 7.0, 300.0].iter().map(|&k| [k, 0.0, 0.0, 0.0, 0.0, 0.2, 0.0, 1.1]).collect(),
+        };
+        for q in sets {
             let word = (words.len() / 4) as u32;
-            words.extend([c, 0.0, 0.0, 0.0]);
-            for p in grid(24, 1.5, rng).into_iter().step_by(24) {
-                let d = p[0];
-                let d64 = modifier::<f64>(kind, d as f64, &[c as f64]);
-                let d32 = modifier::<f32>(kind, d, &[c as f64]);
-                let bits = [Opcode::Modifier(kind).code(), word, 0, 0, d.to_bits(), 0, 0, 0];
-                let size = 1.0 + (d.abs() + c) as f64;
-                let name = format!("modify_{} c={c}", kind.name());
-                out.push(Case { name, gpu: bits, lane: 0, reference: [d64, 0.0], e32: (d32 as f64 - d64).abs(), size });
+            words.extend(q);
+            let q64 = q.map(|x| x as f64);
+            let warp = matches!(kind, ModifierKind::Twist | ModifierKind::Bend | ModifierKind::Displace);
+            let (points, every) = if warp { (grid(5, 1.5, rng), 24 * 24 * 4) } else { (vec![[0.0; 3]], 24) };
+            for p in points {
+                for d in grid(24, 1.5, rng).into_iter().step_by(every).map(|g| g[0]) {
+                    let d64 = modifier::<f64>(kind, d as f64, &q64, || (v(p), 1.0));
+                    let d32 = modifier::<f32>(kind, d, &q64, || (v(p), 1.0));
+                    let at = p.map(f32::to_bits);
+                    let bits = [Opcode::Modifier(kind).code(), word, d.to_bits(), 0, at[0], at[1], at[2], 0];
+                    let size =
+                        1.0 + d.abs() as f64 + v::<f64>(p).length() + q64.iter().fold(0f64, |m, x| m.max(x.abs()));
+                    let name = format!("modify_{} {q:?}", kind.name());
+                    out.push(Case {
+                        name,
+                        gpu: bits,
+                        lane: 0,
+                        reference: [d64, 0.0],
+                        e32: (d32 as f64 - d64).abs(),
+                        size,
+                    });
+                }
             }
         }
     }
@@ -182,7 +207,8 @@ fn modifier_cases(words: &mut Vec<f32>, rng: &mut Rng) -> Vec<Case> {
 }
 
 /// Every point move, with parameters of each kind of copy (a repeat's candidates
-/// towards and away from the point's side, at the grid's ends and past them; a polar
+/// towards and away from the point's side, at the grid's ends and past them, and without
+/// end; a polar
 /// repeat's of two and six copies), at every point of a grid through and past the
 /// copies; each component of the moved point is a case, and each parameter set words of
 /// its own in `words`.
@@ -194,11 +220,17 @@ fn domain_cases(words: &mut Vec<f32>, rng: &mut Rng) -> Vec<Case> {
         (DomainOp::Repeat, vec![0.7, 1.0, 1.3, 0.0, 1.0, 0.0, 2.0, 0.0, 0.0, 0.0, 0.0, 0.0]),
         (DomainOp::Repeat, vec![0.7, 1.0, 1.3, 0.0, 1.0, 0.0, 2.0, 0.0, 1.0, 0.0, -1.0, 0.0]),
         (DomainOp::Repeat, vec![0.45, 0.9, 1.0, 0.0, 0.5, 1.5, 0.0, 0.0, 2.0, -1.0, 0.0, 0.0]),
+        // Without end along x and z.
+        (DomainOp::Repeat, vec![0.7, 1.0, 0.4, 0.0, -1.0, 0.0, -1.0, 0.0, 1.0, 0.0, -2.0, 0.0]),
         (DomainOp::Polar, vec![6.0, sector(6.0), 0.0, 0.0]),
         (DomainOp::Polar, vec![6.0, sector(6.0), -1.0, 0.0]),
         (DomainOp::Polar, vec![2.0, sector(2.0), 1.0, 0.0]),
         (DomainOp::Elongate, vec![-0.5, 0.0, -1.2, 0.0, 0.5, 0.0, 1.2, 0.0]),
         (DomainOp::Elongate, vec![-2.5, -1.0, -0.3, 0.0, 1.5, 3.0, 0.3, 0.0]),
+        (DomainOp::Turn, vec![1.5, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0]),
+        (DomainOp::Turn, vec![-40.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0]),
+        (DomainOp::Turn, vec![0.7, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0]),
+        (DomainOp::Turn, vec![-3.0, 0.0, 0.0, 0.0, 0.6, 0.0, 0.8, 0.0, 0.0, 0.6, -0.8, 0.0]),
     ];
     let mut out = Vec::new();
     for (op, q) in params {
@@ -336,7 +368,7 @@ fn primitives_match_rust() {
 /// Every `modify_<name>` with parameters from none to large.
 #[test]
 fn modifiers_match_rust() {
-    conform_each(modifier_cases, 31, ModifierKind::ALL.iter().filter(|k| !k.moves_points()).count());
+    conform_each(modifier_cases, 31, ModifierKind::ALL.iter().filter(|k| k.is_instruction()).count());
 }
 
 /// Every `unfold_<name>`, each component of the point it moves.

@@ -24,3 +24,4 @@ mod shading;
 mod stability;
 mod tape;
 mod validation;
+mod warps;

@@ -124,6 +124,30 @@ fn a_modified_node_picks_as_its_child() {
     assert_eq!(hit.node, core, "{hit:?}");
 }
 
+/// A box of half extents (0.3, 1, 0.3) twisted by 2 radians a unit beside a sphere of
+/// another material: a ray down onto its top, near the axis, meets the top face (turned,
+/// but still holding the ray) at `y = 1`, and one along -x at `y = 0`, where the section is
+/// not turned, meets the face at `x = 0.3`; both pick as the box, with its material.
+#[test]
+fn a_warped_node_picks_as_its_child() {
+    let mut scene = Scene::new();
+    let (m, n) =
+        (scene.add_material(Material::new(Vec3::ONE)).unwrap(), scene.add_material(Material::new(Vec3::X)).unwrap());
+    let column = scene.add_primitive(Primitive::Box { half_extents: Vec3::new(0.3, 1.0, 0.3) }, m).unwrap();
+    let twisted = scene.add_modifier(sdfmarch::scene::Modifier::Twist { rate: 2.0 }, column).unwrap();
+    let beside = scene.add_primitive(Primitive::Sphere { radius: 0.4 }, n).unwrap();
+    scene.set_transform(beside, Transform::from_translation(Vec3::new(0.0, 0.0, 1.5))).unwrap();
+    let both = scene.add_blend(Blend::union(), twisted, beside).unwrap();
+    scene.add_root(both).unwrap();
+    let tape = Tape::compile(&scene).unwrap();
+    let top = pick(&tape, DVec3::new(0.1, 5.0, 0.05), DVec3::NEG_Y, 100.0).expect("the top face is below");
+    assert!((top.depth - 4.0).abs() < 1e-5, "{top:?}");
+    assert_eq!((top.node, top.material), (column, m.index() as u32), "{top:?}");
+    let side = pick(&tape, DVec3::new(5.0, 0.0, 0.0), DVec3::NEG_X, 100.0).expect("the side is ahead");
+    assert!((side.depth - 4.7).abs() < 1e-5, "{side:?}");
+    assert_eq!((side.node, side.material), (column, m.index() as u32), "{side:?}");
+}
+
 /// A unit sphere's onion (a shell 0.1 to either side) cut open by a box above z = 0: a ray
 /// down the axis meets the shell's inner face, 0.9 from the centre, which has the
 /// sphere's material and picks as the sphere; one beside it, through the cut, meets the

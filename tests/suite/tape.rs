@@ -169,25 +169,81 @@ fn random_scenes_match_naive_recursion() {
 }
 
 /// Random DAG scenes with modifiers (rounding, onions, mirrors, repeats and polar
-/// repeats whose child often reaches past its cell, elongations, nested and under transforms, inside
-/// every blend): the tape, which evaluates a repeat's candidate copies only, equals the
-/// naive recursion, which evaluates every copy.
+/// repeats whose child often reaches past its cell, elongations, twists, bends and
+/// displacements, nested and under transforms, inside every blend): the tape, which
+/// evaluates a repeat's candidate copies only, equals the naive recursion, which
+/// evaluates every copy.
 #[test]
 fn random_modified_scenes_match_naive_recursion() {
     let (instrs, moving) = matches_naive(2027, random_modified_scene);
     let modifiers = instrs.iter().filter(|i| matches!(i, Instr::Modifier { .. })).count();
     assert!(modifiers > 300, "the scenes must exercise modifiers ({modifiers})");
-    assert!(moving.iter().all(|&n| n > 25), "the scenes must exercise every modifier that moves points ({moving:?})");
+    assert!(
+        moving.iter().all(|&n| n > 20),
+        "the scenes must exercise every modifier that moves points or warps ({moving:?})"
+    );
+}
+
+/// Repeats without end: a sphere of radius 0.3 on an endless square grid 1 apart in x and
+/// z (a floor of spheres), under a turned and moved frame, is at every point the distance
+/// to its nearest copy in closed form, out to a hundred copies away; a box that reaches
+/// past its cell (half extents 0.7 along x, copies 1 apart), endless along x alone and
+/// three copies along z, equals the naive recursion, which evaluates every copy within
+/// its reach; its scene has no bounds, as a plane has none. An endless repeat of a child
+/// without bounds is refused, naming `counts`.
+#[test]
+fn an_endless_repeat_is_its_nearest_copy() {
+    let mut scene = Scene::new();
+    let m = scene.add_material(Material::new(Vec3::ONE)).unwrap();
+    let ball = scene.add_primitive(Primitive::Sphere { radius: 0.3 }, m).unwrap();
+    let floor = scene.add_modifier(Modifier::Repeat { spacing: Vec3::ONE, counts: [0, 1, 0] }, ball).unwrap();
+    let place =
+        Transform { translation: Vec3::new(0.25, -0.5, 0.125), rotation: Quat::from_rotation_y(0.5), scale: 1.0 };
+    scene.set_transform(floor, place).unwrap();
+    scene.add_root(floor).unwrap();
+    let tape = Tape::compile(&scene).unwrap();
+    assert!(tape.bounds().is_infinite(), "{:?}", tape.bounds());
+    let to_local = place.to_daffine().inverse();
+    let mut rng = Rng::new(2031);
+    for _ in 0..2000 {
+        let p = rng.dvec(100.0) * DVec3::new(1.0, 0.02, 1.0);
+        let local = to_local.transform_point3(p);
+        let nearest = DVec3::new(local.x - local.x.round(), local.y, local.z - local.z.round());
+        // The radius as the scene holds it, in f32.
+        let exact = nearest.length() - 0.3f32 as f64;
+        let d = distance(&tape, p);
+        assert!((d - exact).abs() <= 1e-12 * (1.0 + p.length()), "at {p}: {d} against {exact}");
+    }
+    let mut scene = Scene::new();
+    let m = scene.add_material(Material::new(Vec3::ONE)).unwrap();
+    let bar = scene.add_primitive(Primitive::Box { half_extents: Vec3::new(0.7, 0.2, 0.2) }, m).unwrap();
+    scene.set_transform(bar, Transform::from_translation(Vec3::new(0.2, 0.0, 0.1))).unwrap();
+    let row =
+        scene.add_modifier(Modifier::Repeat { spacing: Vec3::new(1.0, 1.0, 0.6), counts: [0, 1, 3] }, bar).unwrap();
+    scene.add_root(row).unwrap();
+    let tape = Tape::compile(&scene).unwrap();
+    for _ in 0..2000 {
+        let p = rng.dvec(20.0) * DVec3::new(1.0, 0.1, 0.1);
+        let (d, e) = (distance(&tape, p), scene_ref(&scene, p));
+        assert!((d - e).abs() <= 1e-12 * (1.0 + p.length()), "at {p}: tape {d}, naive {e}");
+    }
+    let mut scene = Scene::new();
+    let m = scene.add_material(Material::new(Vec3::ONE)).unwrap();
+    let ground = scene.add_primitive(Primitive::Plane { normal: Vec3::Y, offset: 0.0 }, m).unwrap();
+    let endless = scene.add_modifier(Modifier::Repeat { spacing: Vec3::ONE, counts: [0, 1, 1] }, ground).unwrap();
+    scene.add_root(endless).unwrap();
+    let err = Tape::compile(&scene).unwrap_err().to_string();
+    assert!(err.contains("counts") && err.contains("without end"), "{err}");
 }
 
 /// 300 scenes of `make` (a third of them with a plane), from the seed: each tape's
 /// distance against the naive recursion at 100 points; returns every tape's
-/// instructions, and how many mirrors, repeats, polar repeats and elongations the scenes
-/// hold.
-fn matches_naive(seed: u64, make: fn(&mut Rng, usize, usize, bool) -> Scene) -> (Vec<Instr>, [usize; 4]) {
+/// instructions, and how many mirrors, repeats, polar repeats, elongations, twists, bends
+/// and displacements the scenes hold.
+fn matches_naive(seed: u64, make: fn(&mut Rng, usize, usize, bool) -> Scene) -> (Vec<Instr>, [usize; 7]) {
     let mut rng = Rng::new(seed);
     let mut instrs = Vec::new();
-    let mut moving = [0; 4];
+    let mut moving = [0; 7];
     for s in 0..300 {
         let (leaves, inner) = (2 + rng.below(6), 1 + rng.below(10));
         let scene = make(&mut rng, leaves, inner, s % 3 == 0);
@@ -197,6 +253,9 @@ fn matches_naive(seed: u64, make: fn(&mut Rng, usize, usize, bool) -> Scene) -> 
                 NodeKind::Modifier { modifier: Modifier::Repeat { .. }, .. } => moving[1] += 1,
                 NodeKind::Modifier { modifier: Modifier::Polar { .. }, .. } => moving[2] += 1,
                 NodeKind::Modifier { modifier: Modifier::Elongate { .. }, .. } => moving[3] += 1,
+                NodeKind::Modifier { modifier: Modifier::Twist { .. }, .. } => moving[4] += 1,
+                NodeKind::Modifier { modifier: Modifier::Bend { .. }, .. } => moving[5] += 1,
+                NodeKind::Modifier { modifier: Modifier::Displace { .. }, .. } => moving[6] += 1,
                 _ => {}
             }
         }

@@ -126,3 +126,23 @@ fn a_polar_repeat_from_the_item_menu_rings_the_node() {
     let d: f64 = sdfmarch::cpu::distance(tape, glam::DVec3::new(-1.5, 0.0, 0.0));
     assert!((d - 1.0).abs() < 1e-6, "the ring's centre lies 1 from each copy: {d}");
 }
+
+/// The right sphere of [`two_spheres`] twisted from the item's menu: the rate is the
+/// example's over the sphere's reach (1.5 for the unit sphere), and the inspector's drag
+/// of it sets it. The twist takes the sphere's place, so the sphere lies about its axis
+/// and turns into itself: the compiled field 2 from its centre is 1.
+#[test]
+fn a_twist_from_the_item_menu_warps_the_node() {
+    let Some(mut h) = viewer(two_spheres()) else { return };
+    h.state_mut().modify_with(&[1], sdfmarch::scene::ModifierKind::Twist);
+    h.run();
+    let ItemKind::Modifier { modifier, .. } = &h.state().doc.roots[1].kind else { panic!("a twist") };
+    assert_eq!(*modifier, sdfmarch::scene::Modifier::Twist { rate: 1.5 });
+    let rate = h.get_all_by_role_and_label(Role::SpinButton, "rate").next().expect("the rate's drag");
+    rate.set_value_accesskit(3.0);
+    h.run();
+    let ItemKind::Modifier { modifier, .. } = &h.state().doc.roots[1].kind else { panic!("still a twist") };
+    assert_eq!(*modifier, sdfmarch::scene::Modifier::Twist { rate: 3.0 });
+    let d: f64 = sdfmarch::cpu::distance(&h.state().compiled.tape, glam::DVec3::new(1.5, 0.0, 2.0));
+    assert!((d - 1.0).abs() < 1e-6, "the sphere about the twist's axis: {d}");
+}

@@ -20,12 +20,39 @@ use sdfmarch::scene::{
 #[test]
 fn shipped_scenes_match_cpu() {
     let Some(mut r) = shared() else { return };
-    for name in ["showcase", "primitives", "spheres-1024", "modifiers"] {
+    for name in ["showcase", "primitives", "spheres-1024", "modifiers", "warps"] {
         let f = SceneFile::load(format!("examples/scenes/{name}.json")).unwrap();
         let s = RenderSettings { width: 128, height: 128, ..f.settings };
         let tape = Tape::compile(&f.scene).unwrap();
         compare(name, &mut r, &tape, &f.camera, &f.lighting, &s);
     }
+}
+
+/// A floor of spheres without end (a repeat of counts 0 along x and z), seen in
+/// perspective from above out to 25 away: the kernel takes the same candidate copies as the CPU, and
+/// draws its picture with the same counters.
+#[test]
+fn an_endless_repeat_matches_cpu() {
+    let Some(mut r) = shared() else { return };
+    let mut scene = Scene::new();
+    let m = scene.add_material(Material::new(Vec3::new(0.8, 0.6, 0.3))).unwrap();
+    let ball = scene.add_primitive(Primitive::Sphere { radius: 0.3 }, m).unwrap();
+    let repeat = sdfmarch::scene::Modifier::Repeat { spacing: Vec3::new(1.0, 1.0, 0.8), counts: [0, 1, 0] };
+    let floor = scene.add_modifier(repeat, ball).unwrap();
+    scene.add_root(floor).unwrap();
+    let tape = Tape::compile(&scene).unwrap();
+    let camera = Camera {
+        eye: Vec3::new(0.3, 3.0, 0.2),
+        target: Vec3::new(2.0, -0.5, 4.0),
+        up: Vec3::Y,
+        projection: sdfmarch::scene::Projection::Perspective { fov_y_degrees: 50.0 },
+    };
+    let s = RenderSettings { max_distance: 25.0, ..settings(48) };
+    let gpu = gpu_frame(&mut r, &tape, &camera, &Lighting::default(), &s);
+    let cpu = sdfmarch::cpu::render::<f32>(&tape, &camera, &Lighting::default(), &s).unwrap();
+    assert_agree("an endless floor", &gpu, &cpu, ROUNDING);
+    assert_counters_close("an endless floor", &gpu, &cpu);
+    assert!(cpu.stats.hits > 1000, "{}", cpu.stats);
 }
 
 /// Random trees with modifiers (mirrors and repeats among them) draw the f32 CPU's
@@ -54,10 +81,14 @@ fn modified_trees_match_cpu_with_equal_counters() {
 }
 
 /// The GPU's steps and instructions per pixel within a thousandth of the CPU's, the
-/// primary rays' and the shading's: rounding moves a step here and there.
+/// primary rays' and the shading's, or within four steps (or instructions) in the whole
+/// frame where that is more: rounding moves a step here and there, a contact settled one
+/// step sooner or later (a frame of under one step a pixel has a thousandth of a few
+/// steps).
 fn assert_counters_close(what: &str, gpu: &Frame, cpu: &Frame) {
     let (g, c) = (&gpu.stats, &cpu.stats);
-    let close = |a: f64, b: f64| (a - b).abs() <= 1e-3 * b;
+    let pixels = (gpu.width * gpu.height) as f64;
+    let close = |a: f64, b: f64| (a - b).abs() <= (1e-3 * b).max(4.0 / pixels);
     assert!(close(g.steps_per_pixel, c.steps_per_pixel), "{what}: steps {g} against {c}");
     let (ge, ce) = (g.node_evals_per_pixel.unwrap(), c.node_evals_per_pixel.unwrap());
     assert!(close(ge, ce), "{what}: {ge} instructions per pixel on the GPU, {ce} on the CPU");

@@ -86,7 +86,7 @@ const CASES: &[(&str, Stage, &str)] = &[
     (
         "unknown-modifier",
         Load,
-        "line 49, column 23, at `nodes[1].modifier.type`: unknown variant `twirl`, expected one of `round`, `onion`, `mirror`, `repeat`, `polar`, `elongate`",
+        "line 49, column 23, at `nodes[1].modifier.type`: unknown variant `twirl`, expected one of `round`, `onion`, `twist`, `bend`, `displace`, `mirror`, `repeat`, `polar`, `elongate`",
     ),
     (
         "modifier-thickness-too-large-in-world-units",
@@ -94,8 +94,12 @@ const CASES: &[(&str, Stage, &str)] = &[
         "node 1: `thickness` is 1.0000000043476265e38 in world units under its ancestors' scales, above the 4.2535293e37 that the f32 kernels allow",
     ),
     ("mirror-without-axes", Load, "nodes[1].modifier.axes: must set at least one axis"),
-    ("repeat-zero-spacing", Load, "nodes[1].modifier.spacing.x: must be positive where its count is above 1"),
-    ("repeat-without-copies", Load, "nodes[1].modifier.counts.x: must be 1 to 65536, not 0"),
+    (
+        "repeat-zero-spacing",
+        Load,
+        "nodes[1].modifier.spacing.x: must be positive where its count is not 1 (where the axis repeats)",
+    ),
+    ("repeat-too-many-copies", Load, "nodes[1].modifier.counts.x: must be 0 (without end) to 65536, not 70000"),
     ("polar-without-copies", Load, "nodes[1].modifier.count: must be 1 to 65536, not 0"),
     ("elongate-negative-extent", Load, "nodes[1].modifier.extent.y: must not be negative, not -0.1"),
     ("epsilon-too-large", Load, "settings.epsilon: must be in (0, 16], not 17"),
@@ -103,6 +107,11 @@ const CASES: &[(&str, Stage, &str)] = &[
         "repeat-without-bounds",
         Compile,
         "node 1: `spacing` repeats a child without bounds: 324 copies could be nearest at a point, above the 64 evaluated",
+    ),
+    (
+        "repeat-endless-without-bounds",
+        Compile,
+        "node 1: `counts` repeats a child without bounds without end: every copy could be nearest at a point",
     ),
     (
         "repeat-spacing-below-child",

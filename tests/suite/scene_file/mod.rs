@@ -21,7 +21,7 @@ fn repo_path(rel: &str) -> PathBuf {
 }
 
 /// The scenes shipped in `examples/scenes/`, by file name.
-const SHIPPED: &[&str] = &["showcase.json", "primitives.json", "spheres-1024.json", "modifiers.json"];
+const SHIPPED: &[&str] = &["showcase.json", "primitives.json", "spheres-1024.json", "modifiers.json", "warps.json"];
 
 fn load_shipped(name: &str) -> SceneFile {
     let path = repo_path(&format!("examples/scenes/{name}"));

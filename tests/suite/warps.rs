@@ -15,7 +15,7 @@ use sdfmarch::Frame;
 use sdfmarch::compile::Tape;
 use sdfmarch::cpu::distance;
 use sdfmarch::gpu::KernelKind;
-use sdfmarch::scene::{Camera, Lighting, Material, Modifier, Primitive, Projection, Scene, Transform};
+use sdfmarch::scene::{Camera, Lighting, Material, Modifier, Primitive, Projection, RenderSettings, Scene, Transform};
 
 /// One warped shape: its scene (the warp its one root, under a transform of its own), its
 /// field from the definition, the sphere that holds its surface, and the largest its
@@ -223,19 +223,31 @@ fn view(w: &Warped) -> Camera {
     }
 }
 
-/// Holds `frame` of `w` to the oracle: every pixel whose ray the oracle finds a contact on
-/// hits, no hit lies past the oracle's contact by more than the pixel's tolerance, and
-/// each hit stops where the field is at most three times the shape's slope times that
-/// tolerance (a contact of the pixel's cone, through the bound: where the bound is the
-/// tolerance, the field is at most about twice the stretch times it). No ray runs out of
-/// steps.
-fn assert_holds_to_the_oracle(w: &Warped, frame: &Frame, camera: &Camera, path: &str) {
-    let s = settings(frame.width);
-    assert_eq!(frame.stats.out_of_steps, 0, "{} on {path}: rays out of steps", w.name);
+/// Holds `frame` of `w`, rendered with settings `s`, to the oracle: every pixel whose ray
+/// the oracle finds a contact on hits, no hit lies past the oracle's contact by more than
+/// the pixel's tolerance, and each hit stops where the field is at most three times the
+/// shape's slope times that tolerance (a contact of the pixel's cone, through the bound:
+/// where the bound is the tolerance, the field is at most about twice the stretch times
+/// it). A ray that runs out of steps is counted as such (`RenderStats::out_of_steps`, which
+/// the CLI warns of) and not held; at most `out_of_steps` of them.
+fn assert_holds_to_the_oracle(
+    w: &Warped,
+    frame: &Frame,
+    camera: &Camera,
+    path: &str,
+    s: &RenderSettings,
+    out_of_steps: u64,
+) {
+    let counted = frame.counts.iter().filter(|c| c[0] >= s.max_steps).count() as u64;
+    assert_eq!(frame.stats.out_of_steps, counted, "{} on {path}: rays out of steps, counted", w.name);
+    assert!(counted <= out_of_steps, "{} on {path}: {counted} rays out of steps", w.name);
     let rays = Rays::new(camera, frame.width, frame.height);
     let mut hits = 0;
     for j in 0..frame.height {
         for i in 0..frame.width {
+            if frame.counts[(j * frame.width + i) as usize][0] >= s.max_steps {
+                continue;
+            }
             let (o, u) = rays.ray(i, j);
             let t = frame.depth[(j * frame.width + i) as usize] as f64;
             let want = oracle_hit(w, o, u, s.max_distance as f64);
@@ -276,14 +288,58 @@ fn warped_renders_stop_at_the_surface() {
         let tape = Tape::compile(&w.scene).unwrap();
         let (camera, s) = (view(&w), settings(40));
         let frame = sdfmarch::cpu::render::<f32>(&tape, &camera, &Lighting::default(), &s).unwrap();
-        assert_holds_to_the_oracle(&w, &frame, &camera, "the CPU");
+        assert_holds_to_the_oracle(&w, &frame, &camera, "the CPU", &s, 0);
         if let Some(r) = gpu.as_deref_mut() {
             r.set_kernel(kind);
             let frame = gpu_frame(r, &tape, &camera, &Lighting::default(), &s);
             r.set_kernel(KernelKind::Specialised);
             assert_eq!(frame.stats.kernel.as_deref(), Some(kind.name()), "{}", w.name);
-            assert_holds_to_the_oracle(&w, &frame, &camera, &format!("the GPU's {} kernel", kind.name()));
+            assert_holds_to_the_oracle(&w, &frame, &camera, &format!("the GPU's {} kernel", kind.name()), &s, 0);
         }
+    }
+}
+
+/// Stiff warps: a box twisted by 30 radians a unit (a stretch of up to 11.6 at its
+/// corners) and a sphere displaced by 0.05 at frequency 300 (a stretch of 16), at 32 x 32
+/// on the CPU in f32, each contact unrefined: every pixel holds to the oracle, or runs out
+/// of steps and is counted, a few at most; none is a silent hole or a hit past the
+/// surface. (Refined, the twisted box has a pixel whose contact's forward secant steps
+/// over a sliver 0.02 thick and settles 0.12 past the oracle's surface: `docs/reliability.md`.)
+#[test]
+fn stiff_warps_hold_or_say_they_ran_out() {
+    let h = DVec3::new(0.25, 0.8, 0.2);
+    let twisted = Warped {
+        name: "a box twisted by 30",
+        scene: warped_scene(
+            Primitive::Box { half_extents: h.as_vec3() },
+            Modifier::Twist { rate: 30.0 },
+            Transform::IDENTITY,
+        ),
+        field: Box::new(move |p| box_sd(about_y(p, 30.0 * p.y), h)),
+        stretch: Box::new(move |p| 1.0 + 30.0 * p.x.hypot(p.z)),
+        centre: DVec3::ZERO,
+        radius: h.length(),
+        slope: 1.0 + 30.0 * h.length(),
+    };
+    let (a, f) = (0.05, 300.0);
+    let displaced = Warped {
+        name: "a sphere displaced at 300",
+        scene: warped_scene(
+            Primitive::Sphere { radius: 0.5 },
+            Modifier::Displace { amplitude: a as f32, frequency: f as f32 },
+            Transform::IDENTITY,
+        ),
+        field: Box::new(move |p| p.length() - 0.5 + a * (f * p.x).sin() * (f * p.y).sin() * (f * p.z).sin()),
+        stretch: Box::new(move |_| 1.0 + a * f),
+        centre: DVec3::ZERO,
+        radius: 0.5 + a,
+        slope: 1.0 + a * f,
+    };
+    for w in [twisted, displaced] {
+        let tape = Tape::compile(&w.scene).unwrap();
+        let (camera, s) = (view(&w), RenderSettings { refine: false, ..settings(32) });
+        let frame = sdfmarch::cpu::render::<f32>(&tape, &camera, &Lighting::default(), &s).unwrap();
+        assert_holds_to_the_oracle(&w, &frame, &camera, "the CPU", &s, 16);
     }
 }
 

@@ -6,7 +6,7 @@
 use super::{Emitter, Frame, Item, Work};
 use crate::compile::Instr;
 use crate::compile::domain::{DomainOp, candidates, op_of};
-use crate::scene::{BlendOp, Bounds, Modifier, NodeId, ValueForm, warp_bounds};
+use crate::scene::{BlendOp, Bounds, MAX_STRETCH, Modifier, NodeId, ValueForm, warp_bounds};
 use crate::{Result, SceneError};
 
 impl Emitter<'_> {
@@ -45,6 +45,24 @@ impl Emitter<'_> {
         let param = self.tape.params.len() as u32;
         let b = warp_bounds(&modifier, self.node_bounds[child.index()]);
         let (c, r) = (b.center, b.radius);
+        let stretch = match modifier {
+            Modifier::Twist { rate } | Modifier::Bend { rate } => Some(("rate", 1.0 + rate.abs() as f64 * r)),
+            Modifier::Displace { amplitude, frequency } => {
+                Some(("frequency", 1.0 + amplitude as f64 * frequency as f64))
+            }
+            _ => None,
+        };
+        // A turn of a child without bounds stretches space without bound, unless it turns
+        // not at all (`1 + 0 * inf` is NaN, which passes).
+        if let Some((field, stretch)) = stretch.filter(|s| s.1 > MAX_STRETCH) {
+            let reason = match stretch.is_finite() {
+                true => format!(
+                    "stretches its child's field by up to {stretch:.1} over its bounds, above the {MAX_STRETCH} within which a pixel's cone finds its surface"
+                ),
+                false => "stretches its child's field without bound: its child has no bounds".to_string(),
+            };
+            return Err(SceneError::InvalidNode { node: id, field: field.into(), reason }.into());
+        }
         let (q, transform) = match modifier {
             Modifier::Twist { rate } | Modifier::Bend { rate } => {
                 ([rate.abs() as f64, 0.0, 0.0, 0.0, c.x, c.y, c.z, r], self.frame_transform(&world))

@@ -29,7 +29,7 @@ pub(crate) use check::{AXES, check_each, check_finite, check_non_negative, check
 pub use file::SceneFile;
 pub use material::Material;
 pub(crate) use modifier::ValueForm;
-pub use modifier::{MAX_COPIES, MAX_RATE, MAX_SPACING, Modifier, ModifierKind};
+pub use modifier::{MAX_COPIES, MAX_RATE, MAX_SPACING, MAX_STRETCH, Modifier, ModifierKind};
 pub use node::{MaterialId, Node, NodeId, NodeKind};
 pub use primitive::{Primitive, PrimitiveKind};
 pub use region::Region;

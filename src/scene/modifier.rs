@@ -143,7 +143,8 @@ modifiers! {
     },
     /// The child twisted about the frame's y axis: each section normal to y turned by
     /// `rate * y` radians, the child evaluated at `p` turned by that angle about y (by the
-    /// right hand, so the sections turn the other way). The
+    /// right hand, so that for a positive rate the sections turn from +x towards +z as y
+    /// grows, as `polar` turns its copies). The
     /// turn stretches space by at most `1 + |rate| r` at the distance `r` from the axis,
     /// so the value is the child's divided by that stretch along the way to the surface
     /// (`docs/architecture.md`, Warps): a bound, exact on the surface's place and where
@@ -154,7 +155,7 @@ modifiers! {
     },
     /// The child bent about the frame's z axis: the child evaluated at `p` turned about
     /// z by `rate * x` radians by the right hand (Quilez's cheap bend), which bends the x
-    /// axis into a curve. A bound as `twist` is, `r` the distance from the z axis.
+    /// axis into an arch whose ends curve towards -y for a positive rate. A bound as `twist` is, `r` the distance from the z axis.
     Bend "bend" warp {
         /// Radians of turn per unit along x, in the modifier's frame; either sign.
         rate: f32,
@@ -219,6 +220,13 @@ pub const MAX_COPIES: u32 = 1 << 16;
 /// The largest spacing of a repeat, so that its grid's extent stays finite in `f32`.
 pub const MAX_SPACING: f32 = 1e30;
 
+/// The largest stretch a warp may make over its bounding sphere: `1 + |rate| R` for a
+/// twist or a bend (`R` the sphere's radius), `1 + amplitude frequency` for a
+/// displacement. Past it the warp's bound lies so far below the distance that a pixel's
+/// cone reads a contact across the shape; `Tape::compile` refuses such a warp, naming its
+/// `rate` or `frequency`.
+pub const MAX_STRETCH: f64 = 16.0;
+
 /// The largest rate of a twist or a bend and frequency of a displacement, in radians per
 /// unit of the modifier's frame: the stretch it makes stays finite in `f32` over any
 /// distance a scene spans.
@@ -245,7 +253,7 @@ impl Modifier {
             Modifier::Repeat { spacing, counts } => return check_repeat(spacing, counts),
             Modifier::Polar { count } => return check_count("count", count),
             Modifier::Elongate { extent } => return check_extent(extent),
-            Modifier::Twist { rate } | Modifier::Bend { rate } => return check_rate("rate", rate.abs()),
+            Modifier::Twist { rate } | Modifier::Bend { rate } => return check_rate("rate", rate),
             Modifier::Displace { amplitude, frequency } => {
                 check_non_negative("frequency", frequency)?;
                 check_rate("frequency", frequency)?;
@@ -276,11 +284,11 @@ impl Modifier {
     }
 }
 
-fn check_rate(field: &str, size: f32) -> Result<(), FieldError> {
-    if size.is_finite() && size <= MAX_RATE {
+fn check_rate(field: &str, rate: f32) -> Result<(), FieldError> {
+    if rate.is_finite() && rate.abs() <= MAX_RATE {
         return Ok(());
     }
-    Err(FieldError::new(field, format!("must be finite and at most {MAX_RATE:e} in size, not {size:e}")))
+    Err(FieldError::new(field, format!("must be finite and at most {MAX_RATE:e} in size, not {rate:e}")))
 }
 
 fn check_count(field: &str, n: u32) -> Result<(), FieldError> {

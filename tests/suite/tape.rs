@@ -179,7 +179,7 @@ fn random_modified_scenes_match_naive_recursion() {
     let modifiers = instrs.iter().filter(|i| matches!(i, Instr::Modifier { .. })).count();
     assert!(modifiers > 300, "the scenes must exercise modifiers ({modifiers})");
     assert!(
-        moving.iter().all(|&n| n > 20),
+        moving.iter().all(|&n| n > 15),
         "the scenes must exercise every modifier that moves points or warps ({moving:?})"
     );
 }

@@ -299,31 +299,32 @@ fn warped_renders_stop_at_the_surface() {
     }
 }
 
-/// Stiff warps: a box twisted by 30 radians a unit (a stretch of up to 11.6 at its
-/// corners) and a sphere displaced by 0.05 at frequency 300 (a stretch of 16), at 32 x 32
+/// Stiff warps: a box twisted by 17 radians a unit (a stretch of up to 15.6 over its
+/// bounds) and a sphere displaced by 0.05 at frequency 290 (a stretch of 15.5), at 32 x 32
 /// on the CPU in f32, each contact unrefined: every pixel holds to the oracle, or runs out
 /// of steps and is counted, a few at most; none is a silent hole or a hit past the
-/// surface. (Refined, the twisted box has a pixel whose contact's forward secant steps
-/// over a sliver 0.02 thick and settles 0.12 past the oracle's surface: `docs/reliability.md`.)
+/// surface. (Refined, a box twisted by 30 had a pixel whose contact's forward secant
+/// steps over a sliver 0.02 thick and settles 0.12 past the oracle's surface:
+/// `docs/reliability.md`.)
 #[test]
 fn stiff_warps_hold_or_say_they_ran_out() {
     let h = DVec3::new(0.25, 0.8, 0.2);
     let twisted = Warped {
-        name: "a box twisted by 30",
+        name: "a box twisted by 17",
         scene: warped_scene(
             Primitive::Box { half_extents: h.as_vec3() },
-            Modifier::Twist { rate: 30.0 },
+            Modifier::Twist { rate: 17.0 },
             Transform::IDENTITY,
         ),
-        field: Box::new(move |p| box_sd(about_y(p, 30.0 * p.y), h)),
-        stretch: Box::new(move |p| 1.0 + 30.0 * p.x.hypot(p.z)),
+        field: Box::new(move |p| box_sd(about_y(p, 17.0 * p.y), h)),
+        stretch: Box::new(move |p| 1.0 + 17.0 * p.x.hypot(p.z)),
         centre: DVec3::ZERO,
         radius: h.length(),
-        slope: 1.0 + 30.0 * h.length(),
+        slope: 1.0 + 17.0 * h.length(),
     };
-    let (a, f) = (0.05, 300.0);
+    let (a, f) = (0.05, 290.0);
     let displaced = Warped {
-        name: "a sphere displaced at 300",
+        name: "a sphere displaced at 290",
         scene: warped_scene(
             Primitive::Sphere { radius: 0.5 },
             Modifier::Displace { amplitude: a as f32, frequency: f as f32 },
@@ -340,6 +341,30 @@ fn stiff_warps_hold_or_say_they_ran_out() {
         let (camera, s) = (view(&w), RenderSettings { refine: false, ..settings(32) });
         let frame = sdfmarch::cpu::render::<f32>(&tape, &camera, &Lighting::default(), &s).unwrap();
         assert_holds_to_the_oracle(&w, &frame, &camera, "the CPU", &s, 16);
+    }
+}
+
+/// A warp that stretches its child's field by more than `MAX_STRETCH` over its bounds is
+/// refused when the scene compiles, naming its field: a twist of 20 over a box whose
+/// bounding sphere is 0.86 wide (a stretch of 18.2), a displacement of 0.1 at 200 (21);
+/// the twist of 17 (15.6) compiles.
+#[test]
+fn too_stiff_warps_are_refused() {
+    for (modifier, field) in [
+        (Modifier::Twist { rate: -20.0 }, Some("rate")),
+        (Modifier::Displace { amplitude: 0.1, frequency: 200.0 }, Some("frequency")),
+        (Modifier::Twist { rate: 17.0 }, None),
+    ] {
+        let scene =
+            warped_scene(Primitive::Box { half_extents: Vec3::new(0.25, 0.8, 0.2) }, modifier, Transform::IDENTITY);
+        match (Tape::compile(&scene), field) {
+            (Ok(_), None) => {}
+            (Err(e), Some(field)) => {
+                let e = e.to_string();
+                assert!(e.contains(field) && e.contains("stretches"), "{modifier:?}: {e}");
+            }
+            (other, _) => panic!("{modifier:?}: {:?}", other.map(|_| ())),
+        }
     }
 }
 

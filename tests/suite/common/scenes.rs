@@ -90,13 +90,19 @@ pub fn random_modified_scene(rng: &mut Rng, leaves: usize, inner: usize, with_pl
 /// far apart as 0.6 to 2.5 times the child's bounding radius (so that the child often
 /// reaches past its cell), a polar repeat of two to seven, or an elongation along one to
 /// three axes by up to the child's bounding radius; two in nine are warps: a twist, a
-/// bend (up to four radians of turn over the child's radius, either way) or a
-/// displacement (up to a fifth of the child's radius, up to 20 waves across it).
+/// bend (up to four radians of turn over how far the child reaches from the frame's
+/// origin, either way) or a displacement (up to a fifth of the child's radius, up to 20
+/// waves across it).
 pub fn random_modifier(rng: &mut Rng, scene: &Scene, child: NodeId) -> Modifier {
-    let radius = scene.node_bounds()[child.index()].radius.clamp(0.1, 10.0);
+    let bounds = scene.node_bounds()[child.index()];
+    let radius = bounds.radius.clamp(0.1, 10.0);
+    // A turn's rate over how far the child reaches from the frame's origin: its stretch
+    // stays under 5, within `MAX_STRETCH`; a child without bounds is not turned.
+    let reach = bounds.center.length() + bounds.radius;
     match rng.below(9) {
-        7 if rng.below(2) == 0 => Modifier::Twist { rate: rng.f32(-4.0 / radius, 4.0 / radius) },
-        7 => Modifier::Bend { rate: rng.f32(-4.0 / radius, 4.0 / radius) },
+        7 if !reach.is_finite() => Modifier::Round { radius: rng.f32(0.0, 0.3) },
+        7 if rng.below(2) == 0 => Modifier::Twist { rate: rng.f32(-4.0 / reach, 4.0 / reach) },
+        7 => Modifier::Bend { rate: rng.f32(-4.0 / reach, 4.0 / reach) },
         8 => Modifier::Displace { amplitude: rng.f32(0.0, 0.2 * radius), frequency: rng.f32(0.0, 20.0 / radius) },
         0 | 1 => Modifier::Round { radius: rng.f32(0.0, 0.3) },
         2 | 3 => Modifier::Onion { thickness: rng.f32(0.01, 0.2) },

@@ -114,6 +114,11 @@ const CASES: &[(&str, Stage, &str)] = &[
         "node 1: `counts` repeats a child without bounds without end: every copy could be nearest at a point",
     ),
     (
+        "twist-too-stiff",
+        Compile,
+        "node 1: `rate` stretches its child's field by up to 35.5 over its bounds, above the 16 within which a pixel's cone finds its surface",
+    ),
+    (
         "repeat-spacing-below-child",
         Compile,
         "node 1: `spacing` is below the child's size: 1600 copies could be nearest at a point, above the 64 evaluated",

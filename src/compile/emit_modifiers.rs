@@ -6,7 +6,7 @@
 use super::{Emitter, Frame, Item, Work};
 use crate::compile::Instr;
 use crate::compile::domain::{DomainOp, candidates, op_of};
-use crate::scene::{BlendOp, Bounds, MAX_STRETCH, Modifier, NodeId, ValueForm, warp_bounds};
+use crate::scene::{BlendOp, Bounds, MAX_STRETCH, Modifier, NodeId, warp_bounds};
 use crate::{Result, SceneError};
 
 impl Emitter<'_> {
@@ -73,7 +73,7 @@ impl Emitter<'_> {
             }
             _ => ([reach, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0], None),
         };
-        let words = if kind.value_form() == Some(ValueForm::Warp) { 8 } else { 4 };
+        let words = if kind.is_warp() { 8 } else { 4 };
         self.tape.params.extend(&q[..words]);
         self.pending += 1;
         work.push(Work::Modify(Instr::Modifier { kind, param, transform, node: id }, bounds));

@@ -5,7 +5,7 @@ use glam::{DMat3, DVec3};
 
 use super::domain::DomainOp;
 use super::{Instr, InverseTransform, Tape};
-use crate::scene::{ModifierKind, PrimitiveKind};
+use crate::scene::PrimitiveKind;
 
 impl Tape {
     /// Past this distance of the eye from the world origin, renderers draw the tape
@@ -61,6 +61,12 @@ impl Tape {
         }
         let mut shift = None;
         for ins in &mut tape.instrs {
+            // A primitive and a warp read the point in their frame.
+            let reads_point = match ins {
+                Instr::Primitive { .. } => true,
+                Instr::Modifier { kind, .. } => kind.is_warp(),
+                _ => false,
+            };
             match ins {
                 Instr::Primitive { kind: PrimitiveKind::Plane, param, transform: None, .. } => {
                     // The compile folds the frame of every plane without a transform into
@@ -77,13 +83,10 @@ impl Tape {
                         *c -= o;
                     }
                 }
-                // A warp reads the point in its frame, as a primitive does.
                 Instr::Primitive { transform: transform @ None, .. }
-                | Instr::Modifier {
-                    kind: ModifierKind::Twist | ModifierKind::Bend | ModifierKind::Displace,
-                    transform: transform @ None,
-                    ..
-                } => {
+                | Instr::Modifier { transform: transform @ None, .. }
+                    if reads_point =>
+                {
                     *transform = Some(*shift.get_or_insert_with(|| {
                         tape.transforms.push(InverseTransform::new(DMat3::IDENTITY, origin, 1.0));
                         tape.transforms.len() as u32 - 1

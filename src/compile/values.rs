@@ -205,7 +205,7 @@ impl Tape {
     fn exact_kinds(&self, code: &[u32], run: std::ops::Range<usize>) -> bool {
         code[run].iter().all(|&i| match self.instrs[i as usize] {
             Instr::Primitive { kind, .. } => kind.is_exact(),
-            Instr::Modifier { kind, .. } => kind.value_form() != Some(ValueForm::Warp),
+            Instr::Modifier { kind, .. } => !kind.is_warp(),
             _ => true,
         })
     }

@@ -4,7 +4,7 @@
 use super::generate::{GENERATED_MAX_INSTRUCTIONS, structure_hash};
 use crate::Result;
 use crate::compile::{BLEND_BASE, DomainOp, FeatureSet, MODIFIER_BASE, Opcode, Tape, indexes_cell_code, op_of};
-use crate::scene::{BlendOp, ModifierKind, PrimitiveKind, ValueForm};
+use crate::scene::{BlendOp, ModifierKind, PrimitiveKind};
 
 /// Which kernel to build for a scene.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
@@ -182,7 +182,7 @@ impl KernelKey {
 
     /// Whether a warp (a modifier that reads the point in its frame) is compiled in.
     pub(crate) fn has_warps(&self) -> bool {
-        self.opcodes().any(|op| matches!(op, Opcode::Modifier(m) if m.value_form() == Some(ValueForm::Warp)))
+        self.opcodes().any(|op| matches!(op, Opcode::Modifier(m) if m.is_warp()))
     }
 
     /// The point moves compiled in.

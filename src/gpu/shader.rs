@@ -6,7 +6,7 @@ use super::generate::generated_objects;
 use super::kernel::{KernelKey, Pass};
 use crate::compile::{Opcode, Tape, wgsl_constants};
 use crate::march::{F32_RESOLUTION, Kept, LATTICE, LATTICE_RANGE, REFINE_STEPS, RELAX_SAFETY, SHADOW_CLEAR};
-use crate::scene::{Stage, Stages, ValueForm};
+use crate::scene::{Stage, Stages};
 use crate::{Error, GpuError, Result};
 
 /// A WGSL file of the crate: its path, for error messages, and its text.
@@ -123,7 +123,7 @@ fn prelude(key: KernelKey) -> String {
     for op in key.opcodes() {
         let (case, arms) = match op {
             Opcode::Primitive(_) => (format!("sd_{}(p, w)", op.name()), &mut prims),
-            Opcode::Modifier(kind) if kind.value_form() == Some(ValueForm::Warp) => {
+            Opcode::Modifier(kind) if kind.is_warp() => {
                 warps += &format!(" || op == {}", op.wgsl_name());
                 (format!("modify_{}(d, w, q)", op.name()), &mut modifiers)
             }

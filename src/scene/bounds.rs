@@ -4,7 +4,7 @@ use rustc_hash::FxHashMap;
 
 use glam::DVec3;
 
-use super::{BlendOp, Modifier, NodeKind, Scene, SmoothKernel, Transform, ValueForm};
+use super::{BlendOp, Modifier, NodeKind, Scene, SmoothKernel, Transform};
 
 /// A sphere that contains a shape. An infinite radius means "unbounded".
 ///
@@ -212,7 +212,7 @@ impl Scene {
                 // A modifier that moves points is the minimum over copies of the child:
                 // each copy's core, within one sphere about them all.
                 // A warp is at least the distance to its bounds.
-                NodeKind::Modifier { modifier, child } if modifier.kind().value_form() == Some(ValueForm::Warp) => {
+                NodeKind::Modifier { modifier, child } if modifier.kind().is_warp() => {
                     Sagging { core: warp_bounds(&modifier, out[child.index()]), sag: 0.0 }
                 }
                 NodeKind::Modifier { modifier, child } => {

@@ -372,6 +372,12 @@ impl ModifierKind {
         !matches!(self, ModifierKind::Round | ModifierKind::Onion | ModifierKind::Displace)
     }
 
+    /// Whether the modifier is a warp (twist, bend, displace): an instruction that reads
+    /// the point in its frame and bounds its child's value by its stretch there.
+    pub fn is_warp(self) -> bool {
+        self.value_form() == Some(ValueForm::Warp)
+    }
+
     /// Whether the modifier changes its child's value (round, onion and the warps): a tape
     /// instruction of its own, after its child's.
     pub fn is_instruction(self) -> bool {

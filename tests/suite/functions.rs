@@ -180,7 +180,7 @@ fn modifier_cases(words: &mut Vec<f32>, rng: &mut Rng) -> Vec<Case> {
             let word = (words.len() / 4) as u32;
             words.extend(q);
             let q64 = q.map(|x| x as f64);
-            let warp = matches!(kind, ModifierKind::Twist | ModifierKind::Bend | ModifierKind::Displace);
+            let warp = kind.is_warp();
             let (points, every) = if warp { (grid(5, 1.5, rng), 24 * 24 * 4) } else { (vec![[0.0; 3]], 24) };
             for p in points {
                 for d in grid(24, 1.5, rng).into_iter().step_by(every).map(|g| g[0]) {

@@ -1,8 +1,10 @@
 //! Pruning per region, measured: the CPU path on the peers' scenes (Fidget's, written
 //! every way: roots, one balanced tree, one chain) at 512², on molecule-like and
 //! forest-like models (`tests/suite/common/models.rs`) written each way, compiled and rendered
-//! depth only at 512², and a scene of 100 000 primitives compiled, cells and all, and
-//! rendered shaded at 512². `../shared/peers/side-by-side.sh` runs Fidget beside the
+//! depth only at 512², a scene of 100 000 primitives compiled, cells and all, and
+//! rendered shaded at 512², and grids of copies of a sphere (a repeat, whose copies share
+//! their cells, against the same spheres as roots) compiled and rendered depth only at
+//! 512². `../shared/peers/side-by-side.sh` runs Fidget beside the
 //! render example on the same scenes; this is the in-crate half.
 //!
 //! `cargo bench --bench regions`. Each render's deterministic counters (steps and node
@@ -132,5 +134,68 @@ fn cpu_models(c: &mut Criterion) {
     group.finish();
 }
 
-criterion_group!(benches, compile, render_blobs, cpu_peers, cpu_models);
+/// A sphere of radius 0.3 repeated 1 apart `n` x `n` times along x and z, or the same
+/// spheres as `n * n` roots.
+fn grid(n: u32, roots: bool) -> Scene {
+    let mut s = Scene::new();
+    let m = s.add_material(Material::new(Vec3::splat(0.5))).expect("material");
+    if !roots {
+        let ball = s.add_primitive(Primitive::Sphere { radius: 0.3 }, m).expect("sphere");
+        let repeat = sdfmarch::scene::Modifier::Repeat { spacing: Vec3::ONE, counts: [n, 1, n] };
+        let grid = s.add_modifier(repeat, ball).expect("repeat");
+        s.add_root(grid).expect("root");
+        return s;
+    }
+    let half = (n as f32 - 1.0) / 2.0;
+    for i in 0..n * n {
+        let ball = s.add_primitive(Primitive::Sphere { radius: 0.3 }, m).expect("sphere");
+        let at = Vec3::new((i % n) as f32 - half, 0.0, (i / n) as f32 - half);
+        s.set_transform(ball, Transform::from_translation(at)).expect("transform");
+        s.add_root(ball).expect("root");
+    }
+    s
+}
+
+/// The grids, seen from above at 512² (`docs/performance.md`, Copies): the compile of a
+/// repeat of 4 x 4, 100 x 100 and 1000 x 1000 copies (the same cells, built about one
+/// copy of each class) and of 10 000 roots, and the renders of the 100 x 100 repeat and
+/// roots.
+fn copies(c: &mut Criterion) {
+    let camera = Camera {
+        eye: Vec3::new(0.3, 60.0, 40.0),
+        target: Vec3::ZERO,
+        up: Vec3::Y,
+        projection: Projection::Orthographic { height: 100.0 },
+    };
+    let settings = RenderSettings { width: 512, height: 512, shading: false, ..RenderSettings::default() };
+    let lighting = Lighting::default();
+    let mut group = c.benchmark_group("copies, cpu f32, 512², depth only");
+    group.sample_size(10);
+    for (name, scene) in [
+        ("repeat 4x4", grid(4, false)),
+        ("repeat 100x100", grid(100, false)),
+        ("repeat 1000x1000", grid(1000, false)),
+        ("roots 100x100", grid(100, true)),
+    ] {
+        group
+            .bench_function(BenchmarkId::new("compile", name), |b| b.iter(|| Tape::compile(&scene).expect("compiles")));
+        if name.ends_with("100x100") {
+            let tape = Tape::compile(&scene).expect("compiles");
+            let s = sdfmarch::cpu::render::<f32>(&tape, &camera, &lighting, &settings).expect("renders").stats;
+            let evals = s.node_evals_per_pixel.unwrap_or(0.0);
+            eprintln!(
+                "{name}: {} hits, {:.2} steps/px, {evals:.2} node evals/px ({:.2} a step)",
+                s.hits,
+                s.steps_per_pixel,
+                evals / s.steps_per_pixel
+            );
+            group.bench_function(BenchmarkId::new("render", name), |b| {
+                b.iter(|| sdfmarch::cpu::render::<f32>(&tape, &camera, &lighting, &settings).expect("renders"))
+            });
+        }
+    }
+    group.finish();
+}
+
+criterion_group!(benches, compile, render_blobs, cpu_peers, cpu_models, copies);
 criterion_main!(benches);

@@ -3,32 +3,44 @@
 // of steps of `Tape::unfold` (`src/compile/domain.rs`). Each move takes the point and the
 // word index `w` of its parameters.
 
-// One mirror image: each component times the sign in `param(w)`.
+// One mirror image: each component along a mirrored axis (1 in `param(w + 1)`) taken to
+// its size, then each times the sign in `param(w)`.
 fn unfold_reflect(p: vec3f, w: u32) -> vec3f {
-    return p * param(w).xyz;
+    return select(p, abs(p), param(w + 1u).xyz > vec3f(0.0)) * param(w).xyz;
 }
 
-// The index of a candidate copy, where the point lies at `u` in units of the copies'
-// spacing: its own copy, the nearest whole number within `first..=last`, plus `delta`
-// towards the side of it that `u` lies on.
-fn candidate(u: vec3f, delta: vec3f, first: vec3f, last: vec3f) -> vec3f {
-    let own = clamp(floor(u + 0.5), first, last);
-    let side = select(vec3f(-1.0), vec3f(1.0), u >= own);
+// The index of a polar repeat's candidate copy, where the point lies at `u` in units of
+// the copies' angle: its own copy, the nearest whole number, plus `delta` towards the
+// side of it that `u` lies on.
+fn candidate(u: f32, delta: f32) -> f32 {
+    let own = floor(u + 0.5);
+    let side = select(-1.0, 1.0, u >= own);
     return own + delta * side;
 }
 
 // A point into the frame of one candidate copy of a grid: spacing, half the count less
-// one (-1 for copies without end) and the candidate's offset, in the words from `w`.
+// one (-1 for copies without end), the candidate's offset, the reach of the
+// candidates' window and the child's centre in its copy, in the words from `w`; the
+// copies are told apart about that centre, and the window turns to the other side
+// where it would pass the grid's end.
 fn unfold_repeat(p: vec3f, w: u32) -> vec3f {
     let spacing = param(w).xyz;
     let given = param(w + 1u).xyz;
+    let delta = param(w + 2u).xyz;
+    let reach = param(w + 3u).xyz;
+    let centre = param(w + 4u).xyz;
     let endless = given < vec3f(0.0);
     let half = max(given, vec3f(0.0));
     // Without end the own copy is the nearest whole number (the largest f32 either way).
     let big = vec3f(3.4028235e38);
     let first = select(vec3f(0.0), -big, endless);
     let last = select(half + half, big, endless);
-    let j = clamp(candidate(p / spacing + half, param(w + 2u).xyz, first, last), first, last);
+    let u = (p - centre) / spacing + half;
+    let own = clamp(floor(u + 0.5), first, last);
+    let up = u >= own;
+    let past = select(own - reach - 1.0 < first, own + reach + 1.0 > last, up);
+    let side = select(vec3f(-1.0), vec3f(1.0), up != past);
+    let j = clamp(own + delta * side, first, last);
     return p - spacing * (j - half);
 }
 
@@ -36,9 +48,8 @@ fn unfold_repeat(p: vec3f, w: u32) -> vec3f {
 // lane 1 and the candidate's offset in lane 2 of `param(w)`.
 fn unfold_polar(p: vec3f, w: u32) -> vec3f {
     let q = param(w);
-    // Copies are periodic: the own copy needs no clamp (the largest f32 either way).
-    let big = vec3f(3.4028235e38);
-    let a = candidate(vec3f(atan2(p.z, p.x) / q.y), vec3f(q.z), -big, big).x * q.y;
+    // Copies are periodic: the own copy needs no clamp.
+    let a = candidate(atan2(p.z, p.x) / q.y, q.z) * q.y;
     let s = sin(a);
     let c = cos(a);
     return vec3f(c * p.x + s * p.z, p.y, c * p.z - s * p.x);

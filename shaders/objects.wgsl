@@ -148,17 +148,26 @@ struct ObjectCode {
     // The cell's bound at its centre, and the point less that centre, in world units.
     centre_bound: f32,
     offset: vec3f,
+    // The reach of a primary ray's step through a fold's copies (`copy_clip`), or
+    // CELL_NO_BOUND.
+    clear: f32,
 }
 const CELL_NO_BOUND: f32 = -3.4028235e38;
 
 // Those of object `o` at `p`: the pruned instructions of the leaf cell that holds `p`,
-// with the cell's bound at `p`, where the object has cells and `p` is inside their cube;
-// else `object_range` (see `object_code` in objects.rs). The descent reads `p`'s cell at
-// the deepest level, as integer coordinates, a bit per level from the top.
+// with the cell's bound at `p`, where the object has cells and `p` is inside their cube,
+// or through its fold where its copies share their cells (`fold_code`); else
+// `object_range` (see `object_code` in objects.rs).
 fn object_code(o: u32, p: vec3f) -> ObjectCode {
-    let range = ObjectCode(object_range(o), CELL_NO_BOUND, CELL_NO_BOUND, vec3f(0.0));
+    let range = ObjectCode(object_range(o), CELL_NO_BOUND, CELL_NO_BOUND, vec3f(0.0), CELL_NO_BOUND);
+    if (!stage_on(STAGE_REGIONS)) {
+        return range;
+    }
+    if (HAS_FOLDS && object_fold(o) != NO_FOLD) {
+        return fold_code(o, object_fold(o), p);
+    }
     let root = object_cells(o);
-    if (!stage_on(STAGE_REGIONS) || root == NO_CELLS) {
+    if (root == NO_CELLS) {
         return range;
     }
     let sphere = object_sphere(o);
@@ -166,24 +175,41 @@ fn object_code(o: u32, p: vec3f) -> ObjectCode {
     if (any(abs(u) > vec3f(1.0))) {
         return range;
     }
+    let leaf = leaf_at(root, u);
+    let e = (u - leaf.centre) * sphere.w;
+    return leaf_code(leaf, range.range, e);
+}
+
+// A leaf cell and its centre in its cube's units.
+struct Leaf {
+    cell: Cell,
+    centre: vec3f,
+}
+
+// The leaf of the cell tree at word `root` that holds `u`, a point of its cube in the
+// cube's units: the descent reads `u`'s cell at the deepest level, as integer
+// coordinates, a bit per level from the top (`Tape::leaf_of`).
+fn leaf_at(root: u32, u: vec3f) -> Leaf {
     let cells = f32(1u << CELL_DEPTH);
     let at = min(vec3<u32>((u + 1.0) * 0.5 * cells), vec3<u32>((1u << CELL_DEPTH) - 1u));
     var node = root;
-    for (var level = 0u; level <= CELL_DEPTH; level++) {
-        let c = cell(node);
-        if (c.range.y != CELL_SPLIT) {
-            // The leaf's centre, in the cube's units; a leaf of no code of its own runs
-            // the object's.
-            let centre = (vec3f(at >> vec3<u32>(CELL_DEPTH - level)) + 0.5) / f32(1u << level) * 2.0 - 1.0;
-            let e = (u - centre) * sphere.w;
-            let own = select(c.range, range.range, c.range.x == c.range.y);
-            return ObjectCode(own, c.bound - sqrt(e.x * e.x + e.y * e.y + e.z * e.z), c.bound, e);
-        }
-        let bit = vec3<u32>(CELL_DEPTH - 1u - level);
-        let b = (at >> bit) & vec3<u32>(1u);
+    var level = 0u;
+    var c = cell(node);
+    // The compile builds no tree deeper than CELL_DEPTH.
+    for (; level < CELL_DEPTH && c.range.y == CELL_SPLIT; level++) {
+        let b = (at >> vec3<u32>(CELL_DEPTH - 1u - level)) & vec3<u32>(1u);
         node = c.range.x + b.x + 2u * b.y + 4u * b.z;
+        c = cell(node);
     }
-    return range;
+    let centre = (vec3f(at >> vec3<u32>(CELL_DEPTH - level)) + 0.5) / f32(1u << level) * 2.0 - 1.0;
+    return Leaf(c, centre);
+}
+
+// The code of `leaf`, or the object's `range` where it has none of its own, with its
+// bound at the point `e` from its centre, in world units.
+fn leaf_code(leaf: Leaf, range: vec2<u32>, e: vec3f) -> ObjectCode {
+    let own = select(leaf.cell.range, range, leaf.cell.range.x == leaf.cell.range.y);
+    return ObjectCode(own, leaf.cell.bound - sqrt(e.x * e.x + e.y * e.y + e.z * e.z), leaf.cell.bound, e, CELL_NO_BOUND);
 }
 
 fn object_count() -> u32 {

@@ -102,8 +102,8 @@ fn material_id(w: u32) -> u32 {
 
 // One object of the scene (`GpuObject`), OBJECT_WORDS words: its instructions start..end, the
 // factor 1 / stretch of its lower bound and the word of its cell tree's root (or
-// NO_CELLS); its bounding sphere (radius -1 when unbounded); 1 / radius. Each accessor
-// reads one word.
+// NO_CELLS); its bounding sphere (radius -1 when unbounded); 1 / radius and the word of
+// its fold (or NO_FOLD). Each accessor reads one word.
 fn object_instructions(o: u32) -> vec2<u32> {
     return tape.words[tape.header.objects_base + OBJECT_WORDS * o].xy;
 }
@@ -122,6 +122,11 @@ fn object_sphere(o: u32) -> vec4f {
 
 fn object_inv_radius(o: u32) -> f32 {
     return bitcast<f32>(tape.words[tape.header.objects_base + OBJECT_WORDS * o + OBJECT_INV_RADIUS_WORD].x);
+}
+
+// The word of object `o`'s fold (`GpuFold`), or NO_FOLD.
+fn object_fold(o: u32) -> u32 {
+    return tape.words[tape.header.objects_base + OBJECT_WORDS * o + OBJECT_INV_RADIUS_WORD].y;
 }
 
 // A cell at word w: a leaf's first and end instruction words and its bound; or a split

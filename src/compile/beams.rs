@@ -112,7 +112,7 @@ impl Spans {
             // Only objects with cells step on bounds, where rays crawl; a ray over exact
             // objects alone reaches its contact in a step or two from anywhere.
             let list = list(k as usize);
-            if list.iter().any(|&o| tape.objects[o as usize].cells.is_some()) {
+            if list.iter().any(|&o| tape.objects[o as usize].has_cells()) {
                 view.descend(list, [tx * tile, ty * tile], tile, [0.0, far], s, &mut out);
             }
             out
@@ -257,7 +257,7 @@ impl View<'_> {
                 let size = if b.is_infinite() { 0.0 } else { b.center.length() + b.radius };
                 // Past its cells' cube, the bound at the cube's nearest point, less the
                 // way there, where the object's code is too long to pay.
-                let long = o.cells.is_some() && (o.end - o.start) as usize > BEAM_CODE;
+                let long = o.has_cells() && (o.end - o.start) as usize > BEAM_CODE;
                 let leaf = self.tape.leaf_at(k as usize, p);
                 let bound = match leaf {
                     Some((_, bound)) => Some(bound),

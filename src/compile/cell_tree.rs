@@ -7,6 +7,7 @@ use rustc_hash::FxHashMap;
 use glam::DVec3;
 
 use super::cells::{CELL_DEPTH, Pruned, margin, par_map};
+use super::folds::Fold;
 use super::tolerance::Tolerance;
 use super::{Cell, Tape};
 
@@ -118,16 +119,38 @@ impl Tape {
         // The code that each cell of the level prunes, its parent's (an object's own code
         // for the roots), with where that is stored, once a child needed it.
         let mut parents: Vec<Parent> = Vec::new();
-        for k in 0..self.objects.len() {
-            if let Some(code) = self.celled_code(k) {
-                let b = self.objects[k].bounds;
-                let node = build.cells.len();
-                level.push(Pending { object: k, node, centre: b.center, half: b.radius, parent: parents.len() });
-                self.objects[k].cells = Some(node as u32);
+        // A fold's trees are its object's cells: an object without cells has no fold.
+        let celled: Vec<Option<Vec<u32>>> = (0..self.objects.len()).map(|k| self.celled_code(k)).collect();
+        let mut folds = Vec::new();
+        for (o, code) in self.objects.iter_mut().zip(&celled) {
+            o.fold = o.fold.filter(|_| code.is_some()).map(|f| {
+                folds.push(std::mem::replace(&mut self.folds[f as usize], Fold::NONE));
+                folds.len() as u32 - 1
+            });
+        }
+        self.folds = folds;
+        for (k, code) in celled.into_iter().enumerate() {
+            let Some(code) = code else { continue };
+            // An object's own cube, or its fold's trees' cubes in the modifier's frame.
+            let root = |centre, half, tree| Pending { object: k, node: 0, centre, half, parent: 0, tree };
+            let roots: Vec<Pending> = match self.objects[k].fold {
+                Some(f) => {
+                    let trees = self.folds[f as usize].trees.iter().enumerate();
+                    trees.map(|(t, tree)| root(tree.centre, tree.half, Some((f as usize, t)))).collect()
+                }
+                None => vec![root(self.objects[k].bounds.center, self.objects[k].bounds.radius, None)],
+            };
+            for c in roots {
+                let (node, tree) = (build.cells.len(), c.tree);
+                level.push(Pending { node, parent: parents.len(), ..c });
+                match tree {
+                    Some((f, t)) => self.folds[f].trees[t].root = node as u32,
+                    None => self.objects[k].cells = Some(node as u32),
+                }
                 build.cells.push(Cell::Leaf { start: 0, end: 0, bound: f64::NEG_INFINITY });
                 // A root's parent code is its object's: a root runs that where it stores
                 // none.
-                parents.push(Parent { code, stored: Some((0, 0)), error: Tolerance::EXACT });
+                parents.push(Parent { code: code.clone(), stored: Some((0, 0)), error: Tolerance::EXACT });
             }
         }
         // The cells follow the primitives: a cell tree's size grows with the surface, which
@@ -148,11 +171,12 @@ impl Tape {
         let lens: Vec<usize> = self.objects.iter().map(|o| (o.end - o.start) as usize).collect();
         for depth in 0..=CELL_DEPTH {
             let pruned = par_map(&level, |s, c| {
-                let radius = c.half * (1.0 + PAD) * 3f64.sqrt();
+                let (centre, scale) = self.cell_place(c);
+                let radius = c.half * scale * (1.0 + PAD) * 3f64.sqrt();
                 // What the cell's ancestors left of the tolerance.
                 let (m, parent) = (margins[c.object], &parents[c.parent]);
                 let (eps, last) = (tolerances[c.object].less(parent.error), depth == CELL_DEPTH);
-                let mut cell = self.prune_code(&parent.code, c.centre, radius, m, eps, s);
+                let mut cell = self.prune_code(&parent.code, centre, radius, m, eps, s);
                 cell.split = !last
                     && pays_to_split(&cell, depth, |r| {
                         // The floor, for the centre alone, needs no margin.
@@ -183,19 +207,26 @@ impl Tape {
             // The children are numbered in the order their parents come.
             let mut first = build.cells.len() - 8 * split.iter().filter(|s| **s).count();
             let (mut next, mut next_parents) = (Vec::new(), Vec::new());
-            for (i, (c, cell)) in level.iter().zip(pruned).enumerate() {
+            for (i, (c, mut cell)) in level.iter().zip(pruned).enumerate() {
                 if split[i] {
                     build.cells[c.node] = Cell::Split { first: first as u32 };
                     for k in 0..8 {
                         let sign = |bit: usize| if k & bit != 0 { 0.5 } else { -0.5 };
                         let centre = c.centre + DVec3::new(sign(1), sign(2), sign(4)) * c.half;
                         let parent = next_parents.len();
-                        next.push(Pending { object: c.object, node: first + k, centre, half: c.half * 0.5, parent });
+                        let (object, half, tree) = (c.object, c.half * 0.5, c.tree);
+                        next.push(Pending { object, node: first + k, centre, half, parent, tree });
                     }
                     let error = parents[c.parent].error.plus(cell.error);
                     next_parents.push(Parent { code: cell.code, stored: None, error });
                     first += 8;
                 } else {
+                    if let Some((f, t)) = c.tree {
+                        // The leaf's bound stands at every copy of its class (`Fold::class_gap`).
+                        let fold = &self.folds[f];
+                        cell.value -=
+                            2.0 * fold.class_gap(t, c.centre) * self.domains[fold.stage as usize].to_frame.scale;
+                    }
                     build.leaf(c.node, cell, &mut parents[c.parent], lens[c.object], margins[c.object]);
                 }
             }
@@ -208,6 +239,20 @@ impl Tape {
         self.cells = build.cells;
         self.cell_code = build.leaf_code;
         build.capped
+    }
+
+    /// The world centre of cell `c` and the world length of its tree's unit: its own,
+    /// or, in a fold's tree, the point of the copy that represents the tree's class and
+    /// the modifier's scale.
+    fn cell_place(&self, c: &Pending) -> (DVec3, f64) {
+        match c.tree {
+            None => (c.centre, 1.0),
+            Some((f, t)) => {
+                let fold = &self.folds[f];
+                let to_frame = &self.domains[fold.stage as usize].to_frame;
+                (fold.world_point(to_frame, t, c.centre), to_frame.scale)
+            }
+        }
     }
 
     /// Object `k`'s code without its prunes, where it gets cells: three primitives or
@@ -223,10 +268,13 @@ impl Tape {
 struct Pending {
     object: usize,
     node: usize,
+    /// Its centre and half side in its tree's space: the world's, or a fold's
+    /// (`compile::folds`) for a fold's tree, given as `(fold, tree)`.
     centre: DVec3,
     half: f64,
     /// Its parent's code, an index into the level's parents.
     parent: usize,
+    tree: Option<(usize, usize)>,
 }
 
 /// A split cell's code, which its children prune, where it is stored once a child runs

@@ -27,6 +27,7 @@
 
 use glam::DVec3;
 
+use super::folds::FoldAt;
 use super::tolerance::{Tolerance, choose};
 use super::walk::{Interval, Keep, Scratch};
 use super::{Cell, Instr, Tape};
@@ -155,27 +156,52 @@ impl Tape {
     /// Object `k`'s leaf cell that holds `p`, where the object has cells and `p` is inside
     /// their cube: its stored code, if any, and its lower bound of the object's value at
     /// `p` (`Cell::Leaf::bound` less the distance from the cell's centre).
+    /// In a fold's tree (`compile::folds`), the cube is the point's class's, about its
+    /// own copy.
     pub(super) fn leaf_at(&self, k: usize, p: DVec3) -> Option<(Option<&[u32]>, f64)> {
         let o = &self.objects[k];
-        let node = o.cells?;
+        if let Some(f) = o.fold {
+            let fold = &self.folds[f as usize];
+            let FoldAt::Cube { tree, u, .. } = self.fold_at(fold, 1.0 / o.bounds.stretch, p.into()) else {
+                return None;
+            };
+            let t = &fold.trees[tree];
+            let unit = t.half * self.domains[fold.stage as usize].to_frame.scale;
+            return self.cube_leaf(t.root, DVec3::from_array(u), unit);
+        }
         let q = (p - o.bounds.center) / o.bounds.radius;
         if q.abs().max_element() > 1.0 {
             return None;
         }
+        self.cube_leaf(o.cells?, q, o.bounds.radius)
+    }
+
+    /// The leaf of the tree rooted at `node` that holds `q`, a point of its cube in the
+    /// cube's units (`-1..=1`), `unit` world long: its stored code, if any, and its
+    /// bound at `q`.
+    fn cube_leaf(&self, node: u32, q: DVec3, unit: f64) -> Option<(Option<&[u32]>, f64)> {
         let cells = (1u32 << CELL_DEPTH) as f64;
         let at = q.to_array().map(|x| (((x + 1.0) * 0.5 * cells) as u32).min((1 << CELL_DEPTH) - 1));
         let leaf = self.leaf_of(node, at)?;
         let code = (leaf.start < leaf.end).then(|| &self.cell_code[leaf.start as usize..leaf.end as usize]);
         let size = (1u32 << leaf.level) as f64;
         let centre = DVec3::from_array(at.map(|i| ((i >> (CELL_DEPTH - leaf.level)) as f64 + 0.5) / size * 2.0 - 1.0));
-        Some((code, leaf.bound - (q - centre).length() * o.bounds.radius))
+        Some((code, leaf.bound - (q - centre).length() * unit))
     }
 
     /// A lower bound of object `k`'s value at `p`, which has cells, from the leaf that
     /// holds the point of their cube nearest `p` (just inside it): that leaf's bound
-    /// there less the distance to `p`, since the object's field is 1-Lipschitz.
+    /// there less the distance to `p`, since the object's field is 1-Lipschitz. A fold's
+    /// cubes hold every copy, and past them the box of the copies bounds the value.
     pub(super) fn bound_near(&self, k: usize, p: DVec3) -> f64 {
-        let b = self.objects[k].bounds;
+        let o = &self.objects[k];
+        if let Some(f) = o.fold {
+            return match self.fold_at(&self.folds[f as usize], 1.0 / o.bounds.stretch, p.into()) {
+                FoldAt::Outside(bound) => bound,
+                FoldAt::Cube { .. } => self.leaf_at(k, p).map_or(f64::NEG_INFINITY, |(_, bound)| bound),
+            };
+        }
+        let b = o.bounds;
         let inside = 1.0 - 1e-9;
         let q = b.center + ((p - b.center) / b.radius).clamp(DVec3::splat(-inside), DVec3::splat(inside)) * b.radius;
         self.leaf_at(k, q).map_or(f64::NEG_INFINITY, |(_, bound)| bound - (p - q).length())
@@ -232,7 +258,11 @@ impl Tape {
     ) -> Pruned {
         let n = code.len();
         self.node_values(code, center, radius, m, s);
-        let (value, lip) = (s.value[n - 1], if s.exact[n - 1] { 1.0 } else { f64::INFINITY });
+        // The code is its object's, or a pruning of it over a larger sphere, so its value
+        // is the object's here: 1-Lipschitz where every kind in it is exact, though its
+        // root may be a union of some of a modifier's candidates alone.
+        let exact = s.slack[n - 1] == 0.0 || self.exact_kinds(code, 0..n);
+        let (value, lip) = (s.value[n - 1], if exact { 1.0 } else { f64::INFINITY });
         let (code, error) = self.tolerant(code, radius, m, eps, s);
         Pruned { code, error, value, lip, radius, split: false }
     }
@@ -447,12 +477,27 @@ mod tests {
     /// reaches where the point's own copy changes, it keeps both candidates and their union.
     #[test]
     fn a_steady_repeat_keeps_the_nearest_copy() {
-        let (mut s, ids) = spheres(&[Vec3::ZERO]);
-        let row = s.add_modifier(Modifier::Repeat { spacing: Vec3::ONE, counts: [4, 1, 1] }, ids[0]).unwrap();
-        s.set_transform(row, Transform::from_translation(Vec3::new(0.25, 0.0, 0.0))).unwrap();
-        s.add_root(row).unwrap();
-        let tape = Tape::compile(&s).unwrap();
+        let tape = row_at(0.25);
         assert_eq!(pruned_at_origin(&tape, 3, 0.2, 5), (1, 1));
         assert_eq!(pruned_at_origin(&tape, 3, 0.3, 6), (3, 2));
+    }
+
+    /// The same row moved so that a copy sits at the origin: over the ball of radius 0.2
+    /// about it the point crosses that copy, so the other candidate stands for the copy
+    /// on either side, 1 away; bounded by both (`Tape::copy_points`), it lies above the
+    /// near copy over the whole ball, and the pruning keeps the near copy alone. Bounded by
+    /// nothing, it would keep both.
+    #[test]
+    fn a_candidate_is_bounded_by_every_copy_it_may_stand_for() {
+        assert_eq!(pruned_at_origin(&row_at(0.5), 3, 0.2, 7), (1, 1));
+    }
+
+    /// A row of four spheres of radius 0.05, one apart, its frame moved by `x` along x.
+    fn row_at(x: f32) -> Tape {
+        let (mut s, ids) = spheres(&[Vec3::ZERO]);
+        let row = s.add_modifier(Modifier::Repeat { spacing: Vec3::ONE, counts: [4, 1, 1] }, ids[0]).unwrap();
+        s.set_transform(row, Transform::from_translation(Vec3::new(x, 0.0, 0.0))).unwrap();
+        s.add_root(row).unwrap();
+        Tape::compile(&s).unwrap()
     }
 }

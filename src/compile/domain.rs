@@ -2,10 +2,11 @@
 //! child that the march must evaluate, one step of the way from the world to the frame of
 //! each primitive below it (`docs/architecture.md`, Domain modifiers).
 //!
-//! A repeat's field is the minimum over its copies. Along an axis where the child lies
-//! within `m` cells of its own beyond its own (`m = 0` where it fits its cell), a copy
-//! `j` cells from the point's own, on the far side of the point by more than `m`, or on
-//! the near side by more than `m + 1`, is never nearer than the copy one cell closer:
+//! A repeat's field is the minimum over its copies. A point's own copy is the one whose
+//! child's centre is nearest. Along an axis where the child reaches `m` cells past its
+//! centre's (`m = 0` where it fits its cell), a copy `j` cells from the point's own, on
+//! the far side of the point by more than `m`, or on the near side by more than `m + 1`,
+//! is never nearer than the copy one cell closer:
 //! each point of it is farther from the point, component by component, than the same
 //! point of that copy. So the candidates `-m..=m + 1` towards the point's side hold the
 //! nearest copy, and the tape evaluates each once, joined by hard unions; the cells
@@ -16,13 +17,14 @@
 
 use std::f64::consts::TAU;
 
+use arrayvec::ArrayVec;
 use glam::DVec3;
 
 use super::similarity::Similarity;
 use super::{Instr, InverseTransform, Tape};
 use crate::Result;
 pub(crate) use crate::field::DomainOp;
-use crate::field::unfold;
+use crate::field::{repeat_axis, unfold};
 use crate::real::{Real, V3, v3};
 use crate::scene::{Bounds, Modifier, ModifierKind, NodeId};
 
@@ -103,9 +105,6 @@ pub(crate) fn op_of(kind: ModifierKind) -> Option<DomainOp> {
 /// The candidate copies of `modifier` over a child within `child` (in the modifier's
 /// frame), each its op's parameters; or why there would be too many, with the field.
 pub(super) fn candidates(modifier: &Modifier, child: Bounds) -> Result<Vec<Vec<f64>>, (&'static str, String)> {
-    // How many cells past its own a child reaching `extent` from the centre of its cell
-    // reaches, where the cells are `spacing` wide.
-    let cells_past = |extent: f64, spacing: f64| -> f64 { (extent / spacing - 0.5).max(0.0).ceil() };
     let unbounded = child.is_infinite();
     match *modifier {
         Modifier::Round { .. } | Modifier::Onion { .. } | Modifier::Displace { .. } => Ok(Vec::new()),
@@ -117,12 +116,16 @@ pub(super) fn candidates(modifier: &Modifier, child: Bounds) -> Result<Vec<Vec<f
             .filter(|mask| (0..3).all(|a| axes[a] || mask & (1 << a) == 0))
             .map(|mask| {
                 let sign = |a: u32| if mask & (1 << a) != 0 { -1.0 } else { 1.0 };
-                vec![sign(0), sign(1), sign(2), 0.0]
+                let mirrored = |a: usize| f64::from(u8::from(axes[a]));
+                vec![sign(0), sign(1), sign(2), 0.0, mirrored(0), mirrored(1), mirrored(2), 0.0]
             })
             .collect()),
         Modifier::Repeat { spacing, counts } => {
             let spacing = spacing.as_dvec3().to_array();
             let mut per_axis: Vec<Vec<f64>> = Vec::with_capacity(3);
+            let mut reach = [0.0; 3];
+            // A child without bounds is told apart about its cell's centre.
+            let centre = if unbounded { [0.0; 3] } else { child.center.to_array() };
             for a in 0..3 {
                 if counts[a] == 1 {
                     per_axis.push(vec![0.0]);
@@ -135,8 +138,10 @@ pub(super) fn candidates(modifier: &Modifier, child: Bounds) -> Result<Vec<Vec<f
                 // Past `counts - 1` cells the window holds every copy (some twice), as it
                 // must for a child without bounds; without end, there is no such count.
                 let all = if counts[a] == 0 { f64::INFINITY } else { counts[a] as f64 - 1.0 };
-                let m =
-                    if unbounded { all } else { cells_past(child.center[a].abs() + child.radius, spacing[a]).min(all) };
+                // Copies are told apart about the child's centre, which it reaches past by
+                // its radius.
+                let m = if unbounded { all } else { cells_past(child.radius, spacing[a]).min(all) };
+                reach[a] = m;
                 per_axis.push((-(m as i64)..=m as i64 + 1).map(|d| d as f64).collect());
             }
             let total: usize = per_axis.iter().map(Vec::len).product();
@@ -154,7 +159,28 @@ pub(super) fn candidates(modifier: &Modifier, child: Bounds) -> Result<Vec<Vec<f
             for &dz in &per_axis[2] {
                 for &dy in &per_axis[1] {
                     for &dx in &per_axis[0] {
-                        out.push(vec![step(0), step(1), step(2), 0.0, half(0), half(1), half(2), 0.0, dx, dy, dz, 0.0]);
+                        out.push(vec![
+                            step(0),
+                            step(1),
+                            step(2),
+                            0.0,
+                            half(0),
+                            half(1),
+                            half(2),
+                            0.0,
+                            dx,
+                            dy,
+                            dz,
+                            0.0,
+                            reach[0],
+                            reach[1],
+                            reach[2],
+                            0.0,
+                            centre[0],
+                            centre[1],
+                            centre[2],
+                            0.0,
+                        ]);
                     }
                 }
             }
@@ -190,6 +216,58 @@ pub(super) fn candidates(modifier: &Modifier, child: Bounds) -> Result<Vec<Vec<f
             Ok(vec![vec![-e.x, -e.y, -e.z, 0.0, e.x, e.y, e.z, 0.0]])
         }
     }
+}
+
+/// The points of [`Tape::copy_points`].
+pub(super) type CopyPoints = ArrayVec<V3<f64>, MAX_COPY_POINTS>;
+
+/// The most copies [`Tape::copy_points`] lists for a candidate over a sphere, and the
+/// most pieces of the sphere's span it takes along one axis of a repeat: past them the
+/// sphere is large beside the spacing, and a bound over every copy would be loose.
+const MAX_COPY_POINTS: usize = 8;
+const MAX_PIECES: usize = 4;
+
+/// Along axis `a` of a repeat step of parameters `q` (`field::unfold`), the coordinates
+/// at `x` in the frames of the copies that the candidate stands for over `x - r..=x + r`,
+/// `x`'s own first: one for each piece between the places where the candidate changes
+/// (multiples of half the spacing, within the grid), or `None` past [`MAX_PIECES`].
+fn repeat_copies(x: f64, r: f64, a: usize, q: &[f64]) -> Option<ArrayVec<f64, MAX_PIECES>> {
+    let (spacing, given) = (q[a], q[4 + a]);
+    let endless = given < 0.0;
+    let (half, last) = if endless { (0.0, f64::INFINITY) } else { (given, 2.0 * given) };
+    // The candidate's coordinate at `x` where it stands for the copy that it does at `v`.
+    let copy = |v: f64| x - (v - repeat_axis(v, [q[a], q[4 + a], q[8 + a], q[12 + a], q[16 + a]]));
+    let mut out = ArrayVec::new();
+    out.push(copy(x));
+    if last == 0.0 {
+        return Some(out);
+    }
+    let u = (x - q[16 + a]) / spacing + half;
+    let w = r / spacing + rounding_slack(if endless { u.abs() } else { u.abs() + last });
+    // The changes inside the span, in half spacings, within the grid.
+    let first = (2.0 * (u - w)).ceil().max(if endless { f64::NEG_INFINITY } else { 0.0 });
+    let end = (2.0 * (u + w)).floor().min(2.0 * last);
+    if end - first + 2.0 > MAX_PIECES as f64 {
+        return None;
+    }
+    let mut edges: ArrayVec<f64, { MAX_PIECES + 1 }> = ArrayVec::new();
+    edges.push(u - w);
+    edges.extend((first as i64..=end as i64).map(|k| k as f64 / 2.0).filter(|&e| e > u - w && e < u + w));
+    edges.push(u + w);
+    for pair in edges.windows(2) {
+        let at = copy((0.5 * (pair[0] + pair[1]) - half) * spacing + q[16 + a]);
+        // Copies lie a spacing apart; the same copy by another way rounds alike.
+        if out.iter().all(|&o| (o - at).abs() > 0.25 * spacing) {
+            out.try_push(at).ok()?;
+        }
+    }
+    Some(out)
+}
+
+/// How many cells past its own a child reaching `extent` from the centre of its cell
+/// reaches, where the cells are `spacing` wide.
+pub(super) fn cells_past(extent: f64, spacing: f64) -> f64 {
+    (extent / spacing - 0.5).max(0.0).ceil()
 }
 
 /// How far `f32` rounding may move a number of size `size`, with room to spare: a
@@ -234,52 +312,75 @@ impl Tape {
     }
 
     /// Whether every candidate along the chain of a primitive of `transform` stands for
-    /// one copy over the whole sphere of `radius` about `c`: its value there is then a
-    /// fixed copy's, as exact as the primitive. A repeat's candidate changes where the
-    /// point's own copy does (half way between copies) and where the point crosses its
-    /// copy (which changes the side it lies on), both at multiples of half the spacing
-    /// within the grid; a polar repeat's likewise in angle, and near the axis. A mirror's
-    /// images and an elongation's one copy never change. A twist's or a bend's one copy
-    /// never changes either, but its turn stretches space, so the primitive's value is not
-    /// 1-Lipschitz in the world's point: it is never steady, and the warp's own bound is
-    /// (`compile::values`).
+    /// one copy over the whole sphere of `radius` about `c` ([`Tape::copy_points`]): its
+    /// value there is then a fixed copy's, as exact as the primitive.
     pub(super) fn steady(&self, transform: Option<u32>, c: DVec3, radius: f64) -> bool {
-        let Some(first) = transform.and_then(|t| self.transforms[t as usize].domain) else { return true };
-        let (mut p, mut r) = (v3(c.x, c.y, c.z), radius);
+        self.copy_points(transform, c, radius).is_some_and(|points| points.len() == 1)
+    }
+
+    /// The points, in the frame after the chain of steps of a primitive of `transform`,
+    /// of every copy that its candidates may stand for over the sphere of `radius` about
+    /// `c`, each taken at `c` itself: `c`'s own first. `None` where they are too many
+    /// ([`MAX_COPY_POINTS`]) or a step cannot say.
+    ///
+    /// A repeat's candidate changes where the point's own copy does (half way between
+    /// copies) and where the point crosses its copy (which changes the side it lies on),
+    /// both at multiples of half the spacing within the grid: between two of them the
+    /// candidate stands for one copy, so the pieces of the sphere's span along each axis
+    /// give its copies there. A polar repeat's change likewise in angle, and near the axis:
+    /// it says only where it does not change. A mirror's image is numbered from the point's
+    /// own side, so it is the child at a 1-Lipschitz map of the point (its coordinates'
+    /// sizes, signed), as is an elongation's one copy: each is one point. A twist's or a
+    /// bend's one copy never changes either, but its turn stretches space, so the
+    /// primitive's value is not 1-Lipschitz in the world's point: it cannot say, and the
+    /// warp's own bound can (`compile::values`). Each fixed copy's value is 1-Lipschitz,
+    /// so the primitive lies within the values at these points, widened by the radius,
+    /// over the whole sphere.
+    pub(super) fn copy_points(&self, transform: Option<u32>, c: DVec3, radius: f64) -> Option<CopyPoints> {
+        let at = v3(c.x, c.y, c.z);
+        let mut points: ArrayVec<(V3<f64>, f64), MAX_COPY_POINTS> = ArrayVec::new();
+        points.push((at, radius));
+        let Some(first) = transform.and_then(|t| self.transforms[t as usize].domain) else {
+            return Some(points.into_iter().map(|(p, _)| p).collect());
+        };
         for stage in &self.domains[first as usize..] {
             let q = &self.params[stage.param as usize..];
-            p = stage.to_frame.apply(p);
-            // The sphere in the modifier's frame, grown by the rounding of its place.
-            r = r / stage.to_frame.scale + rounding_slack(p.length());
-            let clear = match stage.op {
-                DomainOp::Reflect | DomainOp::Elongate => true,
-                DomainOp::Turn => false,
-                DomainOp::Repeat => (0..3).all(|a| {
-                    // Without end along the axis (`q[4 + a]` is -1), the copy changes at
-                    // every multiple of half the spacing.
-                    let (x, spacing, endless) = ([p.x, p.y, p.z][a], q[a], q[4 + a] < 0.0);
-                    let (half, last) = if endless { (0.0, f64::INFINITY) } else { (q[4 + a], 2.0 * q[4 + a]) };
-                    let u = x / spacing + half;
-                    let change = ((2.0 * u).round() / 2.0).clamp(if endless { f64::NEG_INFINITY } else { 0.0 }, last);
-                    let size = if endless { u.abs() } else { u.abs() + last };
-                    last == 0.0 || (u - change).abs() > r / spacing + rounding_slack(size)
-                }),
-                DomainOp::Polar => {
-                    let axis = p.x.hypot(p.z);
-                    let u = p.z.atan2(p.x) / q[1];
-                    let change = (2.0 * u).round() / 2.0;
-                    axis > r && (u - change).abs() > (r / axis).asin() / q[1] + rounding_slack(q[0])
+            let mut next = ArrayVec::new();
+            for (p, r) in points {
+                let p = stage.to_frame.apply(p);
+                // The sphere in the modifier's frame, grown by the rounding of its place.
+                let r = r / stage.to_frame.scale + rounding_slack(p.length());
+                match stage.op {
+                    DomainOp::Reflect | DomainOp::Elongate => next.try_push((unfold(stage.op, p, q), r)).ok()?,
+                    DomainOp::Turn => return None,
+                    DomainOp::Repeat => {
+                        let (xs, ys, zs) =
+                            (repeat_copies(p.x, r, 0, q)?, repeat_copies(p.y, r, 1, q)?, repeat_copies(p.z, r, 2, q)?);
+                        for &z in &zs {
+                            for &y in &ys {
+                                for &x in &xs {
+                                    next.try_push((v3(x, y, z), r)).ok()?;
+                                }
+                            }
+                        }
+                    }
+                    DomainOp::Polar => {
+                        let axis = p.x.hypot(p.z);
+                        let u = p.z.atan2(p.x) / q[1];
+                        let change = (2.0 * u).round() / 2.0;
+                        if axis <= r || (u - change).abs() <= (r / axis).asin() / q[1] + rounding_slack(q[0]) {
+                            return None;
+                        }
+                        next.try_push((unfold(stage.op, p, q), r)).ok()?;
+                    }
                 }
-            };
-            if !clear {
-                return false;
             }
-            p = unfold(stage.op, p, q);
+            points = next;
             if stage.last {
                 break;
             }
         }
-        true
+        Some(points.into_iter().map(|(p, _)| p).collect())
     }
 
     /// The turns of the kernel's loops that running the instructions `range` takes at

@@ -56,7 +56,7 @@ impl Tape {
         }
         let mut work = vec![Work::Visit(Item::Roots(e.flat.len() - 1), Frame::WORLD, None)];
         while let Some(w) = work.pop() {
-            let (item, parent) = match w {
+            let (item, parent, root) = match w {
                 Work::Emit(instr, bounds, closes) => {
                     e.emit_blend(instr, bounds, closes);
                     continue;
@@ -78,11 +78,12 @@ impl Tape {
                         e.tape.objects[j].start = e.tape.instrs.len() as u32;
                         work.push(Work::EndObject(j));
                     }
-                    (item, parent)
+                    (item, parent, root)
                 }
             };
             // A node visited adds an instruction at least, to those made and to come.
             check_instructions(e.tape.instrs.len() + e.pending + 1, max_instructions)?;
+            e.top = root;
             e.visit(item, parent, &mut work)?;
         }
         Ok(e.finish())
@@ -129,6 +130,8 @@ struct Emitter<'a> {
     /// The blends and prunes on the work stack, each an instruction to come.
     pending: usize,
     open_prunes: Vec<usize>,
+    /// The object whose top node is being visited, for a repeat there to fold it.
+    top: Option<usize>,
 }
 
 impl<'a> Emitter<'a> {
@@ -170,13 +173,20 @@ impl<'a> Emitter<'a> {
             objects: Vec::with_capacity(flat.len()),
             features: FeatureSet::default(),
             cells: Vec::new(),
+            folds: Vec::new(),
             cell_code: Vec::new(),
             instr_bounds: Vec::with_capacity(nodes.len() + flat.len()),
             capped_cells: 0,
             bvh: Bvh::default(),
         };
         for &(r, parent) in &flat {
-            tape.objects.push(Object { start: 0, end: 0, bounds: parent.place(&node_bounds[r.index()]), cells: None });
+            tape.objects.push(Object {
+                start: 0,
+                end: 0,
+                bounds: parent.place(&node_bounds[r.index()]),
+                cells: None,
+                fold: None,
+            });
         }
         Emitter {
             nodes,
@@ -193,6 +203,7 @@ impl<'a> Emitter<'a> {
             depth: 0,
             pending: 0,
             open_prunes: Vec::new(),
+            top: None,
         }
     }
 

@@ -6,6 +6,7 @@
 use super::{Emitter, Frame, Item, Work};
 use crate::compile::Instr;
 use crate::compile::domain::{DomainOp, candidates, op_of};
+use crate::compile::folds::Fold;
 use crate::scene::{BlendOp, Bounds, MAX_STRETCH, Modifier, NodeId, warp_bounds};
 use crate::{Result, SceneError};
 
@@ -112,6 +113,13 @@ impl Emitter<'_> {
         };
         self.tape.features.modifiers.insert(kind);
         let frames = self.tape.copy_frames(op, copies, world, bounds);
+        // An object's top repeat or mirror shares its cells between its copies.
+        if let (Some(j), None, Some(chain)) = (self.top, world.chain, frames[0].chain) {
+            if let Some(fold) = Fold::of(modifier, self.node_bounds[child.index()], chain.first) {
+                self.tape.objects[j].fold = Some(self.tape.folds.len() as u32);
+                self.tape.folds.push(fold);
+            }
+        }
         let k = self.tape.params.len() as u32;
         self.tape.params.extend([0.0; 4]);
         let union = |closes_copies| Instr::Blend {

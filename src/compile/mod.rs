@@ -8,6 +8,7 @@ mod cell_tree;
 mod cells;
 mod domain;
 mod emit;
+mod folds;
 mod opcode;
 mod pack;
 mod params;
@@ -24,6 +25,9 @@ internal_use!(beams::{BLOCK_SIZE, Spans});
 pub(crate) use bvh::{Bvh, MAX_BVH_DEPTH};
 internal_use!(cells::{CELL_DEPTH, EXACT_LEAF_CODE});
 pub(crate) use domain::{DomainOp, op_of};
+pub(crate) use folds::Fold;
+#[cfg(feature = "cpu")]
+pub(crate) use folds::{FoldAt, FoldAxis};
 internal_use!(opcode::{BLEND_BASE, MODIFIER_BASE, Opcode, PRUNE_CODE, kernel_code});
 pub(crate) use opcode::{CELL_SPLIT, NO_CELLS, NO_TRANSFORM, code_word, wgsl_constants};
 #[cfg(test)]

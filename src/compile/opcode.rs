@@ -129,6 +129,7 @@ pub fn wgsl_constants() -> Vec<(String, u32)> {
         ("CELL_DEPTH", super::CELL_DEPTH),
         ("EXACT_LEAF_CODE", super::EXACT_LEAF_CODE),
         ("NO_BVH", super::NO_BVH),
+        ("NO_FOLD", super::pack::NO_FOLD),
         ("MAX_BVH_DEPTH", super::MAX_BVH_DEPTH as u32),
     ] {
         out.push((name.to_string(), v));

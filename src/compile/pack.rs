@@ -14,6 +14,7 @@
 //! | `materials_base`.. | one [`GpuMaterial`] (2 words) per material |
 //! | `objects_base`.. | one [`GpuObject`] (3 words) per object |
 //! | `cells_base`.. | one word per cell: a leaf's first and end positions, its bound as `f32`; or a split cell's first child's word and [`CELL_SPLIT`] |
+//! | after the cells | one [`GpuFold`] per fold of an object whose copies share their cells, each followed by a [`GpuFoldTree`] per class |
 //! | `bvh_base`.. | where the objects' hierarchy is used ([`Bvh::used`]): one [`GpuBvhNode`] (2 words) per node |
 //! | `order_base`.. | the hierarchy's object indices, then its unbounded objects', four `u32` per word |
 //!
@@ -91,7 +92,7 @@ const fn words_of<T>() -> usize {
 
 /// The body's strides and the words of the fields within each entry, by the name the
 /// generated prelude gives them (`wgsl_constants`), where `shaders/pack.wgsl` reads them.
-pub(crate) const LAYOUT: [(&str, usize); 9] = [
+pub(crate) const LAYOUT: [(&str, usize); 17] = [
     ("TRANSFORM_WORDS", words_of::<GpuTransform>()),
     ("TRANSFORM_SCALE_WORD", std::mem::offset_of!(GpuTransform, scale) / 16),
     ("MATERIAL_WORDS", words_of::<GpuMaterial>()),
@@ -101,7 +102,51 @@ pub(crate) const LAYOUT: [(&str, usize); 9] = [
     ("OBJECT_INV_RADIUS_WORD", std::mem::offset_of!(GpuObject, inv_radius) / 16),
     ("BVH_NODE_WORDS", words_of::<GpuBvhNode>()),
     ("BVH_NODE_REST_WORD", std::mem::offset_of!(GpuBvhNode, rest) / 16),
+    ("FOLD_WORDS", words_of::<GpuFold>()),
+    ("FOLD_SPACING_WORD", std::mem::offset_of!(GpuFold, spacing) / 16),
+    ("FOLD_HALF_WORD", std::mem::offset_of!(GpuFold, half) / 16),
+    ("FOLD_CENTRE_WORD", std::mem::offset_of!(GpuFold, centre) / 16),
+    ("FOLD_REACH_WORD", std::mem::offset_of!(GpuFold, reach) / 16),
+    ("FOLD_GRID_LO_WORD", std::mem::offset_of!(GpuFold, grid_lo) / 16),
+    ("FOLD_GRID_HI_WORD", std::mem::offset_of!(GpuFold, grid_hi) / 16),
+    ("FOLD_TREE_WORDS", words_of::<GpuFoldTree>()),
 ];
+
+/// The fold of an object whose copies share their cells ([`Fold`](super::Fold)), read by
+/// `fold_code` in `shaders/folds.wgsl`.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, PartialEq, Pod, Zeroable)]
+pub(crate) struct GpuFold {
+    /// The word of the step that maps a world point into the modifier's frame; a bit per
+    /// axis that repeats (bit 0 for x), and one per axis mirrored (bit 3 for x); the
+    /// classes along x and along y.
+    pub head: [u32; 4],
+    /// Each axis's spacing, and the modifier's world scale.
+    pub spacing: [f32; 4],
+    /// Half the count less one, and padding.
+    pub half: [f32; 4],
+    /// The child's bounding sphere: its centre, about which the copies are told apart,
+    /// and its radius.
+    pub centre: [f32; 4],
+    /// How many cells past its own the child reaches, and how far every other copy's
+    /// sphere lies from a copy's own cell (`Fold::clear`).
+    pub reach: [f32; 4],
+    /// The box that holds every copy in the modifier's frame, each with padding.
+    pub grid_lo: [f32; 4],
+    pub grid_hi: [f32; 4],
+}
+
+/// One class's tree of a [`GpuFold`]: its cube's centre and half side (in the modifier's
+/// frame, folded), then its root cell's word and `1 / half` as `f32` bits, rounded once.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, PartialEq, Pod, Zeroable)]
+pub(crate) struct GpuFoldTree {
+    pub cube: [f32; 4],
+    pub rest: [u32; 4],
+}
+
+/// Lane 1 of an object's last word where it has no fold.
+pub(crate) const NO_FOLD: u32 = u32::MAX;
 
 /// One root of the scene (see [`Object`](super::Object)).
 #[repr(C)]
@@ -113,7 +158,8 @@ pub struct GpuObject {
     /// Bounding sphere: centre xyz and radius, or radius -1 when unbounded.
     pub sphere: [f32; 4],
     /// `1 / radius` of the bounding sphere, rounded once, in lane 0: the cell lookup's
-    /// scale; the rest is padding.
+    /// scale; in lane 1 the word of its fold as `u32` bits, or [`NO_FOLD`]; the rest is
+    /// padding.
     pub inv_radius: [f32; 4],
 }
 
@@ -175,6 +221,30 @@ pub(crate) fn indexes_cell_code(tape: &Tape) -> bool {
     tape.cell_code.len() > COPIED_CELL_CODE
 }
 
+/// The packed words of fold `f` of `tape`, whose step is at word `step`.
+fn gpu_fold(tape: &Tape, f: &super::Fold, step: u32) -> GpuFold {
+    use super::folds::FoldAxis;
+    let mut g = GpuFold::zeroed();
+    g.head = [step, 0, f.axes[0].classes(), f.axes[1].classes()];
+    for (a, axis) in f.axes.iter().enumerate() {
+        if *axis == FoldAxis::Mirror {
+            g.head[1] |= 8 << a;
+        }
+        g.centre[a] = f.child.center[a] as f32;
+        if let FoldAxis::Repeat { spacing, half, reach, .. } = *axis {
+            g.head[1] |= 1 << a;
+            (g.spacing[a], g.half[a], g.reach[a]) = (spacing as f32, half as f32, reach as f32);
+        } else {
+            // An axis that does not repeat divides by 1, not 0, in `fold_code`'s own copy.
+            g.spacing[a] = 1.0;
+        }
+        (g.grid_lo[a], g.grid_hi[a]) = (f.grid[0][a] as f32, f.grid[1][a] as f32);
+    }
+    g.spacing[3] = tape.domains[f.stage as usize].to_frame.scale as f32;
+    (g.centre[3], g.reach[3]) = (f.child.radius as f32, f.clear as f32);
+    g
+}
+
 /// A tape packed into the bytes of one storage buffer.
 #[derive(Clone, Debug, PartialEq)]
 pub struct PackedTape {
@@ -202,7 +272,14 @@ impl PackedTape {
         let objects_base = materials_base + words_of::<GpuMaterial>() * tape.materials.len();
         let cells_base = objects_base + words_of::<GpuObject>() * tape.objects.len();
         let bvh = &tape.bvh;
-        let bvh_base = cells_base + tape.cells.len();
+        let folds_base = cells_base + tape.cells.len();
+        let mut fold_words = Vec::with_capacity(tape.folds.len());
+        let mut next = folds_base;
+        for f in &tape.folds {
+            fold_words.push(next as u32);
+            next += words_of::<GpuFold>() + words_of::<GpuFoldTree>() * f.trees.len();
+        }
+        let bvh_base = next;
         let nodes = if bvh.used(tape.objects.len()) { bvh.nodes.len() } else { 0 };
         let order_base = bvh_base + words_of::<GpuBvhNode>() * nodes;
         let order: Vec<u32> = match nodes {
@@ -305,10 +382,11 @@ impl PackedTape {
         for o in &tape.objects {
             let inv_stretch = (1.0 / o.bounds.stretch) as f32;
             let cells = o.cells.map_or(NO_CELLS, |c| (cells_base + c as usize) as u32);
+            let fold = f32::from_bits(o.fold.map_or(NO_FOLD, |f| fold_words[f as usize]));
             let g = GpuObject {
                 range: [o.start, o.end, inv_stretch.to_bits(), cells],
                 sphere: sphere(&o.bounds),
-                inv_radius: [(1.0 / o.bounds.radius) as f32, 0.0, 0.0, 0.0],
+                inv_radius: [(1.0 / o.bounds.radius) as f32, fold, 0.0, 0.0],
             };
             bytes.extend_from_slice(bytemuck::bytes_of(&g));
         }
@@ -320,6 +398,17 @@ impl PackedTape {
                 Cell::Split { first } => [(cells_base as u32) + first, CELL_SPLIT, 0, 0],
             };
             bytes.extend_from_slice(bytemuck::bytes_of(&word));
+        }
+        for f in &tape.folds {
+            bytes.extend_from_slice(bytemuck::bytes_of(&gpu_fold(tape, f, stage_word(f.stage))));
+            for t in &f.trees {
+                let c = t.centre.as_vec3();
+                let g = GpuFoldTree {
+                    cube: [c.x, c.y, c.z, t.half as f32],
+                    rest: [(cells_base as u32) + t.root, ((1.0 / t.half) as f32).to_bits(), 0, 0],
+                };
+                bytes.extend_from_slice(bytemuck::bytes_of(&g));
+            }
         }
         for n in &bvh.nodes[..nodes] {
             let b = &n.bounds;

@@ -163,6 +163,16 @@ pub struct Object {
     /// The root of its cell tree in [`Tape::cells`], where it has one: the object's
     /// instructions pruned per region of its bounding cube (`compile::cells`).
     pub cells: Option<u32>,
+    /// Its fold in [`Tape::folds`], where its root is a repeat or a mirror whose copies
+    /// share their cells (`compile::folds`): it then has those cells instead.
+    pub(crate) fold: Option<u32>,
+}
+
+impl Object {
+    /// Whether it has cells: a cell tree of its own, or its copies' shared ones.
+    pub(crate) fn has_cells(&self) -> bool {
+        self.cells.is_some() || self.fold.is_some()
+    }
 }
 
 /// A node of an object's cell tree, an octree over the cube around its bounding sphere.
@@ -272,6 +282,8 @@ pub struct Tape {
     pub(crate) features: FeatureSet,
     /// The objects' cell trees, each node's children after it.
     pub(crate) cells: Vec<Cell>,
+    /// The folds of the objects whose copies share their cells.
+    pub(crate) folds: Vec<super::folds::Fold>,
     /// The cells' pruned instructions, as indices into `instrs`: each leaf's a postorder
     /// subsequence of its object's, without prunes.
     pub(crate) cell_code: Vec<u32>,

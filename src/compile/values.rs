@@ -20,7 +20,7 @@ impl Tape {
     /// Evaluates `code` (indices into the instructions: a postorder program of one value,
     /// whose prunes are not taken) at `c` in `f64`, for the pruning of the sphere of
     /// `radius` about it with margin `m`: per position, the node's value into `s.value`,
-    /// whether its Lipschitz constant is 1 into `s.exact`, and where its subtree starts
+    /// how far past the radius it may lie from that value into `s.slack`, and where its subtree starts
     /// into `s.start`.
     ///
     /// A code of [`BOUNDED_CODE`] instructions or more is walked down from its root, and
@@ -39,8 +39,8 @@ impl Tape {
         let n = code.len();
         s.value.clear();
         s.value.resize(n, f64::INFINITY);
-        s.exact.clear();
-        s.exact.resize(n, true);
+        s.slack.clear();
+        s.slack.resize(n, 0.0);
         s.start.clear();
         s.start.reserve(n);
         for (pos, &ix) in code.iter().enumerate() {
@@ -63,8 +63,8 @@ impl Tape {
             let large = pos + 1 - s.start[pos] as usize >= MIN_PRUNED_LEN;
             if large { bounds[code[pos] as usize].grown(radius).lower_bound(c) } else { f64::NEG_INFINITY }
         };
-        let lo = |s: &Scratch, pos: usize| s.value[pos] - if s.exact[pos] { radius } else { f64::INFINITY };
-        let hi = |s: &Scratch, pos: usize| s.value[pos] + if s.exact[pos] { radius } else { f64::INFINITY };
+        let lo = |s: &Scratch, pos: usize| s.value[pos] - (radius + s.slack[pos]);
+        let hi = |s: &Scratch, pos: usize| s.value[pos] + (radius + s.slack[pos]);
         s.tasks.clear();
         s.tasks.push(Task::Visit { pos: n - 1, ceil: f64::INFINITY });
         while let Some(task) = s.tasks.pop() {
@@ -83,8 +83,7 @@ impl Tape {
                         continue;
                     };
                     s.value[pos] = blend(op, kernel, self.params[param as usize], s.value[a], s.value[b]).0;
-                    s.exact[pos] =
-                        s.exact[a] && s.exact[b] || closes_copies && self.exact_kinds(code, s.start[pos] as usize..pos);
+                    s.slack[pos] = self.blend_slack(code, s, pos, (a, b), closes_copies);
                     continue;
                 }
                 Task::Modify { pos } => {
@@ -136,32 +135,47 @@ impl Tape {
     }
 
     /// Evaluates positions `run` of `code` at `c`, a whole subtree in postorder, into
-    /// `s.value` and `s.exact` for the sphere of `radius` about `c` ([`Tape::node_values`],
+    /// `s.value` and `s.slack` for the sphere of `radius` about `c` ([`Tape::node_values`],
     /// whose `s.start` it reads).
     fn run_subtree(&self, code: &[u32], run: std::ops::Range<usize>, c: DVec3, radius: f64, s: &mut Scratch) {
         for pos in run {
             match self.instrs[code[pos] as usize] {
                 Instr::Primitive { kind, param, transform, .. } => {
-                    s.value[pos] = self.primitive_value(kind, param, transform, c);
-                    s.exact[pos] = kind.is_exact() && self.steady(transform, c, radius);
+                    let value = self.primitive_value(kind, param, transform, c);
+                    s.value[pos] = value;
+                    s.slack[pos] = match self.copy_points(transform, c, radius).filter(|_| kind.is_exact()) {
+                        None => f64::INFINITY,
+                        Some(points) if points.len() == 1 => 0.0,
+                        // Each copy's value is 1-Lipschitz: the primitive lies within their
+                        // spread of its own.
+                        Some(points) => points
+                            .iter()
+                            .map(|&at| (self.local_value(kind, param, transform, at) - value).abs())
+                            .fold(0.0, f64::max),
+                    };
                 }
                 Instr::Blend { op, kernel, param, swapped, closes_copies, .. } => {
                     let (second, first) = (pos - 1, s.start[pos - 1] as usize - 1);
                     let (a, b) = if swapped { (second, first) } else { (first, second) };
                     s.value[pos] = blend(op, kernel, self.params[param as usize], s.value[a], s.value[b]).0;
-                    s.exact[pos] =
-                        s.exact[a] && s.exact[b] || closes_copies && self.exact_kinds(code, s.start[pos] as usize..pos);
+                    s.slack[pos] = self.blend_slack(code, s, pos, (a, b), closes_copies);
                 }
                 Instr::Modifier { kind, param, transform, .. } => {
                     let at = || self.frame_point(transform, v3(c.x, c.y, c.z));
                     s.value[pos] = modifier(kind, s.value[pos - 1], &self.params[param as usize..], at);
-                    s.exact[pos] = match kind.value_form() {
+                    s.slack[pos] = match kind.value_form() {
                         // A warp's bound is 1-Lipschitz over a child of exact primitives,
                         // where the modifiers above it keep it one copy's.
                         Some(ValueForm::Warp) => {
-                            self.exact_kinds(code, s.start[pos] as usize..pos) && self.steady(transform, c, radius)
+                            let steady = self.steady(transform, c, radius);
+                            if self.exact_kinds(code, s.start[pos] as usize..pos) && steady {
+                                0.0
+                            } else {
+                                f64::INFINITY
+                            }
                         }
-                        _ => s.exact[pos - 1],
+                        // A rounding's or an onion's value moves by at most its child's.
+                        _ => s.slack[pos - 1],
                     };
                 }
                 Instr::Prune { .. } => {}
@@ -202,12 +216,33 @@ impl Tape {
     /// warp lies among them: the minimum over a modifier's copies is then 1-Lipschitz, as
     /// its child is, and so is a warp's bound over it (a warp's own value is a bound, not
     /// a distance, and a copy that the candidates leave out may lie below it).
-    fn exact_kinds(&self, code: &[u32], run: std::ops::Range<usize>) -> bool {
+    pub(super) fn exact_kinds(&self, code: &[u32], run: std::ops::Range<usize>) -> bool {
         code[run].iter().all(|&i| match self.instrs[i as usize] {
             Instr::Primitive { kind, .. } => kind.is_exact(),
             Instr::Modifier { kind, .. } => !kind.is_warp(),
             _ => true,
         })
+    }
+
+    /// The slack of the blend at `pos` of `code` over operands `a` and `b`: a blend is
+    /// 1-Lipschitz in its operands together, so it moves by at most the larger of theirs;
+    /// the union that closes a modifier's copies is the minimum over every copy, 1-Lipschitz
+    /// again where the primitives below it are exact.
+    fn blend_slack(&self, code: &[u32], s: &Scratch, pos: usize, (a, b): (usize, usize), closes_copies: bool) -> f64 {
+        if closes_copies && self.exact_kinds(code, s.start[pos] as usize..pos) {
+            return 0.0;
+        }
+        s.slack[a].max(s.slack[b])
+    }
+
+    /// The value of a primitive instruction's parts at `p`, a point in the frame after its
+    /// chain of steps (`Tape::copy_points`), in `f64`.
+    fn local_value(&self, kind: PrimitiveKind, param: u32, transform: Option<u32>, p: crate::real::V3<f64>) -> f64 {
+        let q = &self.params[param as usize..];
+        match transform {
+            None => primitive(kind, p, q),
+            Some(t) => primitive(kind, self.transforms[t as usize].apply(p), q) * self.transforms[t as usize].scale,
+        }
     }
 
     /// The value at `p` of a primitive instruction's parts, in `f64`.

@@ -40,8 +40,11 @@ pub(super) enum Task {
 pub(super) struct Scratch {
     /// Per position of the code: the node's value at the centre.
     pub value: Vec<f64>,
-    /// Per position: whether the node's Lipschitz constant is 1 (else it is infinite).
-    pub exact: Vec<bool>,
+    /// Per position: how much farther than the radius the node may lie from its value
+    /// over the sphere: 0 where its Lipschitz constant is 1; the spread of the copies it
+    /// may stand for there, for a candidate of a repeat (`Tape::copy_points`); infinite
+    /// where it has no Lipschitz bound.
+    pub slack: Vec<f64>,
     /// Per position: where the node's subtree starts.
     pub start: Vec<u32>,
     pub keep: Vec<bool>,
@@ -61,9 +64,10 @@ pub(super) struct Scratch {
 
 impl Scratch {
     /// The bound of the node at `pos` over the sphere of `radius` about the centre that
-    /// [`Tape::node_values`] evaluated: exact at the centre, Lipschitz about it.
+    /// [`Tape::node_values`] evaluated: exact at the centre, within its slack of
+    /// Lipschitz about it.
     pub(super) fn interval(&self, pos: usize, radius: f64) -> Interval {
-        let w = if radius == 0.0 || self.exact[pos] { radius } else { f64::INFINITY };
+        let w = if radius == 0.0 { 0.0 } else { radius + self.slack[pos] };
         Interval { lo: self.value[pos] - w, hi: self.value[pos] + w }
     }
 }

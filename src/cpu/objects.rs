@@ -3,16 +3,16 @@
 
 use super::eval::{Code, run};
 use super::value::StackValue;
-use crate::compile::{Bvh, CELL_DEPTH, EXACT_LEAF_CODE, MAX_BVH_DEPTH, Tape};
+use crate::compile::{Bvh, CELL_DEPTH, EXACT_LEAF_CODE, Fold, FoldAt, MAX_BVH_DEPTH, Tape};
 use crate::real::{Real, V3, v3};
 use crate::scene::{Bounds, Stage, Stages};
 
 /// The same value as [`eval`](super::eval()), computed as the minimum over the tape's
 /// objects, skipping each object whose bounds, or whose leaf cell's bound at the point,
-/// prove it no nearer than the minimum so far, and running the tape's prunes. Object `first` goes first (pass the last call's winner
-/// along a ray: it lowers the minimum early, so more objects are skipped); ties go to the
-/// lower index whatever the order, as in the union chain. Returns the value, the
-/// instructions it ran, and the winning object.
+/// prove it no nearer than the minimum so far, and running the tape's prunes. Object
+/// `first` goes first (pass the last call's winner along a ray: it lowers the minimum
+/// early, so more objects are skipped); ties go to the lower index whatever the order, as
+/// in the union chain. Returns the value, the instructions it ran, and the winning object.
 ///
 /// Over more than 64 objects it walks the tape's hierarchy of their bounding spheres,
 /// nearest subtree first, and skips each subtree that cannot be nearer: the same
@@ -180,7 +180,8 @@ fn eval_objects<'a, T: Real, V: StackValue<T>>(
     let mut visit = |at: usize, stack: &mut Vec<V>, rival: T| {
         let (code, bound, ball) =
             staged_code(tape, at, p, ray.as_deref_mut().map(|r| &mut r.leaf), floor.min(rival), stages);
-        leaf_step(tape, code, bound, ball, p, ray.as_deref(), floor, rival, stack, stages)
+        let (v, ran, reach) = leaf_step(tape, code, bound, ball, p, ray.as_deref(), floor, rival, stack, stages);
+        (v, ran, reach.max(super::clip::copies_reach(tape, at, p, ray.as_deref(), floor, stages)))
     };
     // One object, as most tiles of a scene of few objects list: nothing to order or skip.
     if n == 1 {
@@ -396,6 +397,9 @@ pub(super) fn object_code<'a, T: Real>(
 ) -> (Code<'a>, T, Option<(T, V3<T>)>) {
     let o = &tape.objects[k];
     let range = (Code::Range(o.start as usize..o.end as usize), -T::INFINITY, None);
+    if let Some(f) = o.fold {
+        return fold_code(tape, k, &tape.folds[f as usize], p);
+    }
     let Some(node) = o.cells else { return range };
     let last = leaf.as_deref().and_then(|l| l.as_ref()).filter(|l| l.object == k);
     if let Some(l) = last
@@ -444,6 +448,34 @@ pub(super) fn object_code<'a, T: Real>(
         *slot = Some(l);
     }
     out
+}
+
+/// [`object_code`] for object `k`, whose copies share their cells through `fold`: the
+/// leaf of its class's tree that holds `p` folded into its own copy, found as in an
+/// object's own cube (no leaf is kept for reuse: the next step may be in another copy);
+/// outside that cube, the object's instructions and the bound from the box of every
+/// copy, as a ball of no offset (`fold_code` in `shaders/folds.wgsl`).
+#[inline(always)]
+fn fold_code<'a, T: Real>(tape: &'a Tape, k: usize, fold: &Fold, p: V3<T>) -> (Code<'a>, T, Option<(T, V3<T>)>) {
+    let o = &tape.objects[k];
+    let range = Code::Range(o.start as usize..o.end as usize);
+    let (tree, u, sign) = match tape.fold_at(fold, T::of(1.0 / o.bounds.stretch), p) {
+        FoldAt::Outside(bound) => return (range, bound, Some((bound, V3::splat(T::ZERO)))),
+        FoldAt::Cube { tree, u, sign } => (&fold.trees[tree], u, sign),
+    };
+    let cells = T::of((1u32 << CELL_DEPTH) as f64);
+    let half = T::of(0.5);
+    let at = map3(u, |x| (((x + T::ONE) * half * cells).f64() as u32).min((1 << CELL_DEPTH) - 1));
+    let Some(found) = tape.leaf_of(tree.root, at) else { return (range, -T::INFINITY, None) };
+    let code = match found.start == found.end {
+        true => range,
+        false => Code::Cell(&tape.cell_code[found.start as usize..found.end as usize]),
+    };
+    let size = T::of((1u32 << found.level) as f64);
+    let centre = map3(at, |i| (T::of((i >> (CELL_DEPTH - found.level)) as f64) + half) / size * T::of(2.0) - T::ONE);
+    let e = tape.fold_vector(fold, v3(u[0] - centre[0], u[1] - centre[1], u[2] - centre[2]) * T::of(tree.half), sign);
+    let value = T::of(found.bound);
+    (code, value - e.length(), Some((value, e)))
 }
 
 /// The world box of the cell of `index` at `level` of the cube about `bounds`, shrunk by

@@ -10,6 +10,7 @@ mod modifiers;
 mod primitives;
 
 pub use blends::blend;
+pub(crate) use domains::repeat_axis;
 pub use domains::{DomainOp, unfold};
 pub use modifiers::modifier;
 // For the tests, through `cpu`.

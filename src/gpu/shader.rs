@@ -4,7 +4,7 @@
 use super::bindings::Binding;
 use super::generate::generated_objects;
 use super::kernel::{KernelKey, Pass};
-use crate::compile::{Opcode, Tape, wgsl_constants};
+use crate::compile::{DomainOp, Opcode, Tape, wgsl_constants};
 use crate::march::{F32_RESOLUTION, Kept, LATTICE, LATTICE_RANGE, REFINE_STEPS, RELAX_SAFETY, SHADOW_CLEAR};
 use crate::scene::{Stage, Stages};
 use crate::{Error, GpuError, Result};
@@ -28,6 +28,7 @@ const SOURCES: &[(&str, &str)] = &[
     wgsl!("shaders/domains.wgsl"),
     wgsl!("shaders/value.wgsl"),
     wgsl!("shaders/objects.wgsl"),
+    wgsl!("shaders/folds.wgsl"),
     wgsl!("shaders/step.wgsl"),
     wgsl!("shaders/refine.wgsl"),
     wgsl!("shaders/clip.wgsl"),
@@ -78,11 +79,12 @@ const FRAGMENT: (&str, &str) = wgsl!("shaders/fragment.wgsl");
 /// the compiled-in opcodes.
 fn prelude(key: KernelKey) -> String {
     let mut out = format!(
-        "const STACK_SIZE: u32 = {}u;\nconst HAS_PRUNES: bool = {};\nconst HAS_MODIFIERS: bool = {};\nconst HAS_WARPS: bool = {};\nconst HAS_HIERARCHY: bool = {};\nconst GENERATED: bool = {};\nconst UNROLL: u32 = {}u;\nconst INDEXED_CODE: bool = {};\n",
+        "const STACK_SIZE: u32 = {}u;\nconst HAS_PRUNES: bool = {};\nconst HAS_MODIFIERS: bool = {};\nconst HAS_WARPS: bool = {};\nconst HAS_FOLDS: bool = {};\nconst HAS_HIERARCHY: bool = {};\nconst GENERATED: bool = {};\nconst UNROLL: u32 = {}u;\nconst INDEXED_CODE: bool = {};\n",
         key.stack_size.max(1),
         key.prunes,
         key.modifiers != 0,
         key.has_warps(),
+        key.domain_ops().any(|op| matches!(op, DomainOp::Repeat | DomainOp::Reflect)),
         key.hierarchy,
         key.is_generated(),
         key.unroll,

@@ -56,7 +56,7 @@ impl Uploaded {
         let object_iterations: Vec<u64> = tape
             .objects
             .iter()
-            .map(|o| 1 + tape.loop_turns(o.start..o.end) + if o.cells.is_some() { CELL_DEPTH as u64 + 1 } else { 0 })
+            .map(|o| 1 + tape.loop_turns(o.start..o.end) + if o.has_cells() { CELL_DEPTH as u64 + 1 } else { 0 })
             .collect();
         // A walk of the objects' hierarchy adds a turn of its loop per node and object.
         let walk = match tape.bvh.used(tape.objects.len()) {

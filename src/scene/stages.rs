@@ -9,7 +9,8 @@ pub enum Stage {
     /// Frustum culling and per-tile object lists: a primary ray visits only the objects
     /// its tile can see.
     Tiles,
-    /// Ray clipping to the listed objects' bounds (needs [`Stage::Tiles`]).
+    /// Ray clipping to the listed objects' bounds (needs [`Stage::Tiles`]), and, with
+    /// [`Stage::Regions`], a primary ray's steps clipped to a repeat's copies.
     Clip,
     /// Object culling: an object whose bounding sphere is no nearer than the minimum so
     /// far is skipped, and past 64 objects the walk of their hierarchy.

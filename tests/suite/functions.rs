@@ -214,14 +214,21 @@ fn modifier_cases(words: &mut Vec<f32>, rng: &mut Rng) -> Vec<Case> {
 /// its own in `words`.
 fn domain_cases(words: &mut Vec<f32>, rng: &mut Rng) -> Vec<Case> {
     let sector = |n: f64| std::f64::consts::TAU / n;
+    let rep = |words: [[f64; 3]; 5]| words.iter().flat_map(|w| [w[0], w[1], w[2], 0.0]).collect::<Vec<f64>>();
+    let rep = |s, h, d, m, c| rep([s, h, d, m, c]);
     let params: Vec<(DomainOp, Vec<f64>)> = vec![
-        (DomainOp::Reflect, vec![-1.0, 1.0, -1.0, 0.0]),
-        (DomainOp::Reflect, vec![1.0, -1.0, 1.0, 0.0]),
-        (DomainOp::Repeat, vec![0.7, 1.0, 1.3, 0.0, 1.0, 0.0, 2.0, 0.0, 0.0, 0.0, 0.0, 0.0]),
-        (DomainOp::Repeat, vec![0.7, 1.0, 1.3, 0.0, 1.0, 0.0, 2.0, 0.0, 1.0, 0.0, -1.0, 0.0]),
-        (DomainOp::Repeat, vec![0.45, 0.9, 1.0, 0.0, 0.5, 1.5, 0.0, 0.0, 2.0, -1.0, 0.0, 0.0]),
+        // Signs, then the axes mirrored (the point's own side taken first).
+        (DomainOp::Reflect, vec![-1.0, 1.0, -1.0, 0.0, 1.0, 0.0, 1.0, 0.0]),
+        (DomainOp::Reflect, vec![1.0, -1.0, 1.0, 0.0, 0.0, 1.0, 1.0, 0.0]),
+        (DomainOp::Reflect, vec![1.0, 1.0, 1.0, 0.0, 1.0, 1.0, 1.0, 0.0]),
+        // Spacing, half the count less one, the candidate, the window's reach and the
+        // child's centre: windows that turn at the grid's ends, and that hold more copies
+        // than the grid.
+        (DomainOp::Repeat, rep([0.7, 1.0, 1.3], [1.0, 0.0, 2.0], [0.0, 0.0, 0.0], [0.0, 0.0, 0.0], [0.0, 0.0, 0.0])),
+        (DomainOp::Repeat, rep([0.7, 1.0, 1.3], [1.0, 0.0, 2.0], [1.0, 0.0, -1.0], [0.0, 0.0, 1.0], [0.2, 0.0, -0.4])),
+        (DomainOp::Repeat, rep([0.45, 0.9, 1.0], [0.5, 1.5, 0.0], [2.0, -1.0, 0.0], [2.0, 1.0, 0.0], [-0.1, 0.3, 0.0])),
         // Without end along x and z.
-        (DomainOp::Repeat, vec![0.7, 1.0, 0.4, 0.0, -1.0, 0.0, -1.0, 0.0, 1.0, 0.0, -2.0, 0.0]),
+        (DomainOp::Repeat, rep([0.7, 1.0, 0.4], [-1.0, 0.0, -1.0], [1.0, 0.0, -2.0], [0.0, 0.0, 2.0], [0.3, 0.0, 0.1])),
         (DomainOp::Polar, vec![6.0, sector(6.0), 0.0, 0.0]),
         (DomainOp::Polar, vec![6.0, sector(6.0), -1.0, 0.0]),
         (DomainOp::Polar, vec![2.0, sector(2.0), 1.0, 0.0]),

@@ -8,6 +8,7 @@ mod blends;
 mod bounds;
 mod common;
 mod conformance;
+mod copies;
 mod culling;
 mod functions;
 mod gpu;

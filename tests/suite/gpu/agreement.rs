@@ -55,6 +55,43 @@ fn an_endless_repeat_matches_cpu() {
     assert!(cpu.stats.hits > 1000, "{}", cpu.stats);
 }
 
+/// The grids whose copies share their cells (`tests/suite/copies.rs`: a moved sphere on
+/// a rotated, scaled frame, a box whose candidates' window is four an axis,
+/// and two copies along x, a class each), seen from above and aside, shaded, at 96²: the
+/// kernel folds each point into its own copy's class as the CPU does, draws its picture
+/// and counts the same work. (One grazing pixel of the first settles on another copy's
+/// sphere on one path, with or without shared cells: at this size it is within the
+/// thousandth that the agreement spares.)
+#[test]
+fn shared_cells_match_cpu() {
+    let Some(mut r) = shared() else { return };
+    for (g, grid) in crate::copies::grids().iter().enumerate() {
+        let tape = Tape::compile(&grid.scene()).unwrap();
+        let half = grid.reach(0.0);
+        let at = |x: f64, y: f64, z: f64| {
+            grid.world(glam::DVec3::new(x * half.x, y * half.x.max(half.z), z * half.z)).as_vec3()
+        };
+        let camera = Camera::perspective_degrees(at(-0.7, 0.8, -1.0), at(0.2, 0.0, 0.2), 50.0);
+        let s = RenderSettings { max_distance: 60.0, ..settings(96) };
+        let gpu = gpu_frame(&mut r, &tape, &camera, &Lighting::default(), &s);
+        let cpu = sdfmarch::cpu::render::<f32>(&tape, &camera, &Lighting::default(), &s).unwrap();
+        let what = format!("grid {g}");
+        assert_agree(&what, &gpu, &cpu, ROUNDING);
+        assert_counters_close(&what, &gpu, &cpu);
+        assert!(cpu.stats.hits > 300, "{what}: {}", cpu.stats);
+        // The first grid's rays are clipped to its copies, with the stages that do it.
+        let stages = if g == 0 { &[Stage::Clip, Stage::Regions][..] } else { &[] };
+        for &stage in stages {
+            let s = RenderSettings { stages: Stages::ALL.without(stage), ..s };
+            let what = format!("grid {g} without {}", stage.name());
+            let gpu = gpu_frame(&mut r, &tape, &camera, &Lighting::default(), &s);
+            let cpu = sdfmarch::cpu::render::<f32>(&tape, &camera, &Lighting::default(), &s).unwrap();
+            assert_agree(&what, &gpu, &cpu, ROUNDING);
+            assert_counters_close(&what, &gpu, &cpu);
+        }
+    }
+}
+
 /// Random trees with modifiers (mirrors and repeats among them) draw the f32 CPU's
 /// picture, shaded (normals, materials and shadows through the modifiers), and count the
 /// same steps and instructions per pixel, to the rounding that moves a step here and there

@@ -57,13 +57,14 @@ fn fold_code(o: u32, f: u32, p: vec3f) -> ObjectCode {
 // where the ray leaves the own copy's cell, or meets that copy's bounding sphere grown
 // by the tolerance, whichever comes first; NO_FLOOR where the ray misses the grown box,
 // and CELL_NO_BOUND where the fold does not clip, the object's bounds are stretched (a
-// bound primitive's) or the stage is off, and in that sphere (`copy_clip` in
-// src/cpu/clip.rs).
+// bound primitive's), the stage is off or the step is not a primary ray's (over every
+// object: a shadow ray's, whose march reads no reach), and in that sphere (`copy_clip`
+// and `copies_reach` in src/cpu/clip.rs).
 fn copy_clip(o: u32, f: u32, x_at: vec3f, repeats: vec3<bool>) -> f32 {
     let spacing = param(f + FOLD_SPACING_WORD);
     let scale = spacing.w;
     let clear = param(f + FOLD_REACH_WORD).w * scale;
-    if (clear <= bound_floor || object_inv_stretch(o) != 1.0 || !stage_on(STAGE_CLIP)) {
+    if (list_count == 0u || clear <= bound_floor || object_inv_stretch(o) != 1.0 || !stage_on(STAGE_CLIP)) {
         return CELL_NO_BOUND;
     }
     let step = tape.words[f].x;

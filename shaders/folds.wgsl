@@ -52,14 +52,15 @@ fn fold_code(o: u32, f: u32, p: vec3f) -> ObjectCode {
 }
 
 // The reach of a primary ray's step from `x_at`, the point in the modifier's frame of
-// the fold at word `f` of object `o`: outside the box of every copy, to where the ray
-// enters it grown by the tolerance, and on from there (or from `x_at` inside it) to
-// where the ray leaves the own copy's cell, or meets that copy's bounding sphere grown
-// by the tolerance, whichever comes first; NO_FLOOR where the ray misses the grown box,
-// and CELL_NO_BOUND where the fold does not clip, the object's bounds are stretched (a
-// bound primitive's), the stage is off or the step is not a primary ray's (over every
-// object: a shadow ray's, whose march reads no reach), and in that sphere (`copy_clip`
-// and `copies_reach` in src/cpu/clip.rs).
+// the fold at word `f` of object `o`: outside the box of every copy, where the pixel
+// cone is under 1, to where the ray enters it grown by the tolerance, and on from there
+// (or from `x_at` inside it, or anywhere past that cone) to where the ray leaves the
+// own copy's cell, or meets that copy's bounding sphere grown by the tolerance,
+// whichever comes first; NO_FLOOR where the ray misses the grown box, and CELL_NO_BOUND
+// where the fold does not clip, the object's bounds are stretched (a bound
+// primitive's), the stage is off or the step is not a primary ray's (over every object:
+// a shadow ray's, whose march reads no reach), and in that sphere (`copy_clip` and
+// `copies_reach` in src/cpu/clip.rs).
 fn copy_clip(o: u32, f: u32, x_at: vec3f, repeats: vec3<bool>) -> f32 {
     let spacing = param(f + FOLD_SPACING_WORD);
     let scale = spacing.w;
@@ -71,7 +72,8 @@ fn copy_clip(o: u32, f: u32, x_at: vec3f, repeats: vec3<bool>) -> f32 {
     let u = vec3f(dot(param(step).xyz, ray_dir), dot(param(step + 1u).xyz, ray_dir), dot(param(step + 2u).xyz, ray_dir));
     let lo = param(f + FOLD_GRID_LO_WORD).xyz;
     let hi = param(f + FOLD_GRID_HI_WORD).xyz;
-    let outside = any(x_at < lo) || any(x_at > hi);
+    // A cone of 1 or more: no grown box bounds where the ray comes near.
+    let outside = ray_cone < 1.0 && (any(x_at < lo) || any(x_at > hi));
     var entry = 0.0;
     if (outside) {
         let far = length(x_at - (lo + hi) * 0.5) + length(hi - lo) * 0.5;

@@ -97,11 +97,12 @@ pub(super) fn copies_reach<T: Real>(
 
 /// The reach, as a distance (`ball_reach` in `cpu::objects`), of a primary ray's step
 /// from `p` along the unit `dir`, of pixel cone `cone` and hit tolerance `floor` at
-/// `p`, through the copies of `fold`: from outside the box of every copy, to where the
-/// ray enters it grown by the tolerance, and on from there (or from `p` inside it) to
-/// where the ray leaves the own copy's cell, or meets that copy's bounding sphere grown
-/// by the tolerance there, whichever comes first; `f32::MAX` where the ray misses the
-/// grown box, and `-inf` where the fold does not clip ([`Fold::clear`]) or the point
+/// `p`, through the copies of `fold`: from outside the box of every copy, where the
+/// pixel cone is under 1, to where the ray enters it grown by the tolerance, and on
+/// from there (or from `p` inside it, or anywhere past that cone) to where the ray
+/// leaves the own copy's cell, or meets that copy's bounding sphere grown by the
+/// tolerance there, whichever comes first; `f32::MAX` where the ray misses the grown
+/// box, and `-inf` where the fold does not clip ([`Fold::clear`]) or the point
 /// is in that sphere. In the own copy's cell (unbounded past the grid's ends) every other
 /// copy's sphere lies [`Fold::clear`] away, so while the tolerance stays under that,
 /// only the own copy can be hit there (`docs/architecture.md`, Copies share their
@@ -125,7 +126,9 @@ pub(super) fn copy_clip<T: Real>(tape: &Tape, fold: &Fold, p: V3<T>, dir: V3<T>,
     // that near the box.
     let (lo, hi) = (fold.grid[0], fold.grid[1]);
     let (lo, hi) = (v3(T::of(lo.x), T::of(lo.y), T::of(lo.z)), v3(T::of(hi.x), T::of(hi.y), T::of(hi.z)));
-    let outside = x.x < lo.x || x.y < lo.y || x.z < lo.z || x.x > hi.x || x.y > hi.y || x.z > hi.z;
+    // A cone of 1 or more grows the tolerance as fast as the ray goes: no grown box
+    // bounds where it comes near, and the ray steps through the cell it is in.
+    let outside = cone < T::ONE && (x.x < lo.x || x.y < lo.y || x.z < lo.z || x.x > hi.x || x.y > hi.y || x.z > hi.z);
     let entry = match outside {
         false => T::ZERO,
         true => {

@@ -297,3 +297,52 @@ fn ten_thousand_copies_cost_about_one_copy_a_step() {
         each.stats
     );
 }
+
+/// A 9 x 9 grid of spheres of radius 0.1, one apart, seen edge on from 10 away at a
+/// field of view of 120 degrees, at 33² and an epsilon of 16: a pixel cone of 1.68,
+/// over which the hit tolerance grows as fast as the ray goes.
+pub(crate) fn wide_cone() -> (Scene, sdfmarch::scene::Camera, RenderSettings) {
+    let grid = Grid {
+        child: Child::Sphere(0.1),
+        offset: DVec3::ZERO,
+        spacing: DVec3::ONE,
+        counts: [9, 1, 9],
+        turn: Quat::IDENTITY,
+        scale: 1.0,
+        at: DVec3::ZERO,
+        mirror: None,
+    };
+    let camera = sdfmarch::scene::Camera::perspective_degrees(Vec3::new(0.0, 0.0, 10.0), Vec3::ZERO, 120.0);
+    let settings = RenderSettings { epsilon: 16.0, shading: false, ..crate::common::settings(33) };
+    (grid.scene(), camera, settings)
+}
+
+/// Where the pixel cone is 1 or more ([`wide_cone`]), the rays clipped to the copies hit
+/// every pixel whose ray meets a copy (the closed form of a ray and a sphere), and every
+/// pixel that they hit unclipped, from the eye (a box of the copies grown by such a
+/// tolerance would be turned inside out, and missed 29 of the 553).
+#[test]
+fn a_wide_pixel_cone_hits_what_it_hits_unclipped() {
+    use sdfmarch::scene::{Stage, Stages};
+    let (scene, camera, settings) = wide_cone();
+    let tape = Tape::compile(&scene).unwrap();
+    let render = |s: &RenderSettings| sdfmarch::cpu::render::<f32>(&tape, &camera, &Default::default(), s).unwrap();
+    // Without the beams, which would start the rays near the copies.
+    let stages = Stages::ALL.without(Stage::Beams);
+    let clipped = render(&RenderSettings { stages, ..settings });
+    let unclipped = render(&RenderSettings { stages: stages.without(Stage::Clip), ..settings });
+    let rays = camera.rays(33, 33);
+    let mut met = 0;
+    for (n, (a, b)) in clipped.depth.iter().zip(&unclipped.depth).enumerate() {
+        assert_eq!(a.is_finite(), b.is_finite(), "pixel {n}: {a} clipped, {b} not");
+        let (o, d) = rays.ray(n as u32 % 33, n as u32 / 33);
+        let meets = (0..81).any(|c| {
+            let w = o - DVec3::new((c % 9) as f64 - 4.0, 0.0, (c / 9) as f64 - 4.0);
+            let b = w.dot(d);
+            b < 0.0 && b * b - (w.length_squared() - 0.1 * 0.1) >= 0.0
+        });
+        met += usize::from(meets);
+        assert!(!meets || a.is_finite(), "pixel {n} meets a copy, but misses");
+    }
+    assert!(met > 5 && unclipped.stats.hits > 500, "{met} rays meet a copy; {}", unclipped.stats);
+}

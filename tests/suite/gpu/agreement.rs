@@ -92,6 +92,25 @@ fn shared_cells_match_cpu() {
     }
 }
 
+/// Where the pixel cone is 1 or more (`copies::wide_cone`, from the eye, without the
+/// beams), the kernel's rays clipped to the copies hit what the CPU's hit unclipped: no
+/// box of the copies grown by such a tolerance bounds where a ray comes near.
+#[test]
+fn a_wide_pixel_cone_clips_as_the_cpu_steps_unclipped() {
+    let Some(mut r) = shared() else { return };
+    let (scene, camera, settings) = crate::copies::wide_cone();
+    let tape = Tape::compile(&scene).unwrap();
+    let stages = Stages::ALL.without(Stage::Beams);
+    let clipped = RenderSettings { stages, ..settings };
+    let unclipped = RenderSettings { stages: stages.without(Stage::Clip), ..settings };
+    let gpu = gpu_frame(&mut r, &tape, &camera, &Lighting::default(), &clipped);
+    let cpu = sdfmarch::cpu::render::<f32>(&tape, &camera, &Lighting::default(), &unclipped).unwrap();
+    for (n, (g, c)) in gpu.depth.iter().zip(&cpu.depth).enumerate() {
+        assert_eq!(g.is_finite(), c.is_finite(), "pixel {n}: {g} on the GPU, {c} unclipped on the CPU");
+    }
+    assert!(cpu.stats.hits > 500, "{}", cpu.stats);
+}
+
 /// Random trees with modifiers (mirrors and repeats among them) draw the f32 CPU's
 /// picture, shaded (normals, materials and shadows through the modifiers), and count the
 /// same steps and instructions per pixel, to the rounding that moves a step here and there

@@ -144,6 +144,8 @@ conformance!(
     orthographic_copies,
     perspective_elongated,
     orthographic_elongated,
+    perspective_clipped_copies,
+    orthographic_clipped_copies,
 );
 
 /// A scene built twice: in the crate, and as analytic shapes with their material ids.
@@ -450,6 +452,43 @@ fn copies() -> Case {
         .collect();
     case.add_copies(ring, ring_balls, m);
     case
+}
+
+/// A repeat whose rays are clipped to its copies (`cpu::clip`): 6 by 6 copies, 0.5 apart,
+/// of a sphere of radius 0.12, each sphere analytic.
+fn clipped_copies() -> Case {
+    let mut case = Case::new();
+    let m = case.scene.add_material(Material::new(Vec3::new(0.7, 0.7, 0.2))).unwrap();
+    let ball = case.scene.add_primitive(Primitive::Sphere { radius: 0.12 }, m).unwrap();
+    let spacing = Vec3::new(0.5, 1.0, 0.5);
+    let grid = case.scene.add_modifier(Modifier::Repeat { spacing, counts: [6, 1, 6] }, ball).unwrap();
+    let balls = (0..36)
+        .map(|c| {
+            let cell = Vec3::new((c % 6) as f32 - 2.5, 0.0, (c / 6) as f32 - 2.5) * spacing;
+            Shape::Sphere { c: cell.as_dvec3(), r: 0.12 }
+        })
+        .collect();
+    case.add_copies(grid, balls, m);
+    case
+}
+
+/// The clipped copies seen low, so that the rays between the front copies cross several
+/// copies' cells before they meet one (a clip that let them on past their own cell's
+/// face, or three times as far as it, drew holes on every path).
+fn clipped_view(projection: Projection) -> Camera {
+    camera(Vec3::new(0.7, 0.9, 4.0), Vec3::new(0.0, -0.1, 0.0), Vec3::Y, projection)
+}
+
+/// Perspective, the clipped copies: analytic hits of every copy.
+fn perspective_clipped_copies(tracer: Tracer) {
+    let cam = clipped_view(Projection::Perspective { fov_y_degrees: 40.0 });
+    check(tracer, &clipped_copies(), cam, 48, 40, 1e-4, 100.0, true);
+}
+
+/// Orthographic, the same copies.
+fn orthographic_clipped_copies(tracer: Tracer) {
+    let cam = clipped_view(Projection::Orthographic { height: 2.4 });
+    check(tracer, &clipped_copies(), cam, 48, 40, 1e-5, 100.0, true);
 }
 
 /// The elongations, each an analytic shape: a sphere of radius 0.35 elongated by 0.6

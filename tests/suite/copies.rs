@@ -51,6 +51,12 @@ pub(crate) struct Grid {
 }
 
 impl Grid {
+    /// `counts` spheres of radius `r`, one apart, about the origin.
+    fn spheres(r: f64, counts: [u32; 3]) -> Grid {
+        let (offset, spacing, turn, scale, at) = (DVec3::ZERO, DVec3::ONE, Quat::IDENTITY, 1.0, DVec3::ZERO);
+        Grid { child: Child::Sphere(r), offset, spacing, counts, turn, scale, at, mirror: None }
+    }
+
     pub(crate) fn scene(&self) -> Scene {
         let mut s = Scene::new();
         let m = s.add_material(Material::new(Vec3::new(0.8, 0.5, 0.2))).unwrap();
@@ -246,16 +252,7 @@ fn a_grids_cells_do_not_grow_with_its_copies() {
 /// 1.25 times their instructions a pixel.
 #[test]
 fn ten_thousand_copies_cost_about_one_copy_a_step() {
-    let grid = Grid {
-        child: Child::Sphere(0.3),
-        offset: DVec3::ZERO,
-        spacing: DVec3::ONE,
-        counts: [100, 1, 100],
-        turn: Quat::IDENTITY,
-        scale: 1.0,
-        at: DVec3::ZERO,
-        mirror: None,
-    };
+    let grid = Grid::spheres(0.3, [100, 1, 100]);
     let mut roots = Scene::new();
     let m = roots.add_material(Material::new(Vec3::new(0.8, 0.5, 0.2))).unwrap();
     for i in 0..100 {
@@ -302,16 +299,7 @@ fn ten_thousand_copies_cost_about_one_copy_a_step() {
 /// field of view of 120 degrees, at 33² and an epsilon of 16: a pixel cone of 1.68,
 /// over which the hit tolerance grows as fast as the ray goes.
 pub(crate) fn wide_cone() -> (Scene, sdfmarch::scene::Camera, RenderSettings) {
-    let grid = Grid {
-        child: Child::Sphere(0.1),
-        offset: DVec3::ZERO,
-        spacing: DVec3::ONE,
-        counts: [9, 1, 9],
-        turn: Quat::IDENTITY,
-        scale: 1.0,
-        at: DVec3::ZERO,
-        mirror: None,
-    };
+    let grid = Grid::spheres(0.1, [9, 1, 9]);
     let camera = sdfmarch::scene::Camera::perspective_degrees(Vec3::new(0.0, 0.0, 10.0), Vec3::ZERO, 120.0);
     let settings = RenderSettings { epsilon: 16.0, shading: false, ..crate::common::settings(33) };
     (grid.scene(), camera, settings)

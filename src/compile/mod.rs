@@ -4,6 +4,7 @@
 
 mod beams;
 mod bvh;
+mod cell_lookup;
 mod cell_tree;
 mod cells;
 mod domain;

@@ -167,12 +167,8 @@ impl Tape {
                         // A warp's bound is 1-Lipschitz over a child of exact primitives,
                         // where the modifiers above it keep it one copy's.
                         Some(ValueForm::Warp) => {
-                            let steady = self.steady(transform, c, radius);
-                            if self.exact_kinds(code, s.start[pos] as usize..pos) && steady {
-                                0.0
-                            } else {
-                                f64::INFINITY
-                            }
+                            let exact = self.exact_kinds(code, s.start[pos] as usize..pos);
+                            if exact && self.steady(transform, c, radius) { 0.0 } else { f64::INFINITY }
                         }
                         // A rounding's or an onion's value moves by at most its child's.
                         _ => s.slack[pos - 1],
@@ -247,16 +243,9 @@ impl Tape {
 
     /// The value at `p` of a primitive instruction's parts, in `f64`.
     fn primitive_value(&self, kind: PrimitiveKind, param: u32, transform: Option<u32>, p: DVec3) -> f64 {
-        let q = &self.params[param as usize..];
         let p = v3(p.x, p.y, p.z);
-        match transform {
-            None => primitive(kind, p, q),
-            Some(t) => {
-                let t = &self.transforms[t as usize];
-                let p = t.domain.map_or(p, |d| self.unfold(d, p));
-                primitive(kind, t.apply(p), q) * t.scale
-            }
-        }
+        let domain = transform.and_then(|t| self.transforms[t as usize].domain);
+        self.local_value(kind, param, transform, domain.map_or(p, |d| self.unfold(d, p)))
     }
 }
 

@@ -18,8 +18,8 @@ fn fold_code(o: u32, f: u32, p: vec3f) -> ObjectCode {
     let repeats = ((vec3<u32>(head.y) >> vec3<u32>(0u, 1u, 2u)) & vec3<u32>(1u)) != vec3<u32>(0u);
     let mirrors = ((vec3<u32>(head.y) >> vec3<u32>(3u, 4u, 5u)) & vec3<u32>(1u)) != vec3<u32>(0u);
     let last = half + half;
-    // The own copy, as `unfold_repeat` finds it, and the point in its frame.
-    let own = clamp(floor((x - param(f + FOLD_CENTRE_WORD).xyz) / spacing.xyz + half + 0.5), vec3f(0.0), last);
+    // The own copy, and the point in its frame.
+    let own = own_copy(x, param(f + FOLD_CENTRE_WORD).xyz, spacing.xyz, half);
     let q = select(select(x, abs(x), mirrors), x - spacing.xyz * (own - half), repeats);
     // The sign that takes a folded vector back to the point's side of each mirror.
     let sign = select(vec3f(1.0), select(vec3f(-1.0), vec3f(1.0), x >= vec3f(0.0)), mirrors);
@@ -49,6 +49,13 @@ fn fold_code(o: u32, f: u32, p: vec3f) -> ObjectCode {
     var code = leaf_code(leaf, range, world);
     code.clear = copy_clip(o, f, x, repeats);
     return code;
+}
+
+// The index of the copy (`0..=2 half` an axis) that `x`, a point of the modifier's frame,
+// is in, told apart about the child's `centre`, as `unfold_repeat` finds it
+// (`FoldAxis::own`).
+fn own_copy(x: vec3f, centre: vec3f, spacing: vec3f, half: vec3f) -> vec3f {
+    return clamp(floor((x - centre) / spacing + half + 0.5), vec3f(0.0), half + half);
 }
 
 // The reach of a primary ray's step from `x_at`, the point in the modifier's frame of
@@ -91,8 +98,7 @@ fn copy_clip(o: u32, f: u32, x_at: vec3f, repeats: vec3<bool>) -> f32 {
     let sphere = param(f + FOLD_CENTRE_WORD);
     let half = param(f + FOLD_HALF_WORD).xyz;
     let last = half + half;
-    // The own copy there, as `fold_code` finds it.
-    let own = clamp(floor((x - sphere.xyz) / spacing.xyz + half + 0.5), vec3f(0.0), last);
+    let own = own_copy(x, sphere.xyz, spacing.xyz, half);
     // The ray within the cell, and where the tolerance stays under `clear`.
     var exit = select(NO_FLOOR, (clear - floor_in) / ray_cone, ray_cone > 0.0);
     let w = select(x - sphere.xyz, x - spacing.xyz * (own - half) - sphere.xyz, repeats);

@@ -10,7 +10,7 @@ use crate::common::settings;
 use glam::Vec3;
 use sdfmarch::Frame;
 use sdfmarch::compile::{Instr, Tape};
-use sdfmarch::gpu::KernelKind;
+use sdfmarch::gpu::{KernelKind, Renderer};
 use sdfmarch::scene::{
     BlendOp, Camera, Lighting, Material, Primitive, PrimitiveKind, RenderSettings, Scene, SceneFile, SmoothKernel,
     Stage, Stages, Transform,
@@ -48,10 +48,7 @@ fn an_endless_repeat_matches_cpu() {
         projection: sdfmarch::scene::Projection::Perspective { fov_y_degrees: 50.0 },
     };
     let s = RenderSettings { max_distance: 25.0, ..settings(48) };
-    let gpu = gpu_frame(&mut r, &tape, &camera, &Lighting::default(), &s);
-    let cpu = sdfmarch::cpu::render::<f32>(&tape, &camera, &Lighting::default(), &s).unwrap();
-    assert_agree("an endless floor", &gpu, &cpu, ROUNDING);
-    assert_counters_close("an endless floor", &gpu, &cpu);
+    let cpu = matches_cpu(&mut r, "an endless floor", &tape, &camera, &Lighting::default(), &s);
     assert!(cpu.stats.hits > 1000, "{}", cpu.stats);
 }
 
@@ -73,21 +70,15 @@ fn shared_cells_match_cpu() {
         };
         let camera = Camera::perspective_degrees(at(-0.7, 0.8, -1.0), at(0.2, 0.0, 0.2), 50.0);
         let s = RenderSettings { max_distance: 60.0, ..settings(96) };
-        let gpu = gpu_frame(&mut r, &tape, &camera, &Lighting::default(), &s);
-        let cpu = sdfmarch::cpu::render::<f32>(&tape, &camera, &Lighting::default(), &s).unwrap();
         let what = format!("grid {g}");
-        assert_agree(&what, &gpu, &cpu, ROUNDING);
-        assert_counters_close(&what, &gpu, &cpu);
+        let cpu = matches_cpu(&mut r, &what, &tape, &camera, &Lighting::default(), &s);
         assert!(cpu.stats.hits > 300, "{what}: {}", cpu.stats);
         // The first grid's rays are clipped to its copies, with the stages that do it.
         let stages = if g == 0 { &[Stage::Clip, Stage::Regions][..] } else { &[] };
         for &stage in stages {
             let s = RenderSettings { stages: Stages::ALL.without(stage), ..s };
             let what = format!("grid {g} without {}", stage.name());
-            let gpu = gpu_frame(&mut r, &tape, &camera, &Lighting::default(), &s);
-            let cpu = sdfmarch::cpu::render::<f32>(&tape, &camera, &Lighting::default(), &s).unwrap();
-            assert_agree(&what, &gpu, &cpu, ROUNDING);
-            assert_counters_close(&what, &gpu, &cpu);
+            matches_cpu(&mut r, &what, &tape, &camera, &Lighting::default(), &s);
         }
     }
 }
@@ -128,12 +119,26 @@ fn modified_trees_match_cpu_with_equal_counters() {
         moved += tape.instrs().iter().filter(|i| copies(i)).count();
         assert!(tape.instrs().iter().any(|i| copies(i) || matches!(i, Instr::Modifier { .. })), "tree {n}");
         let what = format!("random modified tree {n}");
-        let gpu = gpu_frame(&mut r, &tape, &camera, &Lighting::default(), &settings(48));
-        let cpu = sdfmarch::cpu::render::<f32>(&tape, &camera, &Lighting::default(), &settings(48)).unwrap();
-        assert_agree(&what, &gpu, &cpu, ROUNDING);
-        assert_counters_close(&what, &gpu, &cpu);
+        matches_cpu(&mut r, &what, &tape, &camera, &Lighting::default(), &settings(48));
     }
     assert!(moved > 0, "the trees must hold a modifier that moves points");
+}
+
+/// `tape` rendered by the GPU and by the f32 CPU: the same picture (`assert_agree`, to
+/// [`ROUNDING`]) and the same work (`assert_counters_close`); the CPU's frame.
+fn matches_cpu(
+    r: &mut Renderer,
+    what: &str,
+    tape: &Tape,
+    camera: &Camera,
+    lighting: &Lighting,
+    s: &RenderSettings,
+) -> Frame {
+    let gpu = gpu_frame(r, tape, camera, lighting, s);
+    let cpu = sdfmarch::cpu::render::<f32>(tape, camera, lighting, s).unwrap();
+    assert_agree(what, &gpu, &cpu, ROUNDING);
+    assert_counters_close(what, &gpu, &cpu);
+    cpu
 }
 
 /// The GPU's steps and instructions per pixel within a thousandth of the CPU's, the
@@ -169,10 +174,7 @@ fn models_match_cpu_with_equal_counters() {
             for shading in [false, true] {
                 let s = RenderSettings { shading, ..settings };
                 let what = format!("{name} as {how:?}, shading {shading}");
-                let gpu = gpu_frame(&mut r, &tape, &camera, &Lighting::default(), &s);
-                let cpu = sdfmarch::cpu::render::<f32>(&tape, &camera, &Lighting::default(), &s).unwrap();
-                assert_agree(&what, &gpu, &cpu, ROUNDING);
-                assert_counters_close(&what, &gpu, &cpu);
+                matches_cpu(&mut r, &what, &tape, &camera, &Lighting::default(), &s);
             }
         }
     }
@@ -194,10 +196,7 @@ fn leaf_codes_past_the_copies_are_read_through_their_indices() {
     // instructions a step: 48 steps stay within sixteen times it.
     let (camera, settings) = molecule_view(32);
     let settings = RenderSettings { max_steps: 48, ..settings };
-    let gpu = gpu_frame(&mut r, &tape, &camera, &Lighting::default(), &settings);
-    let cpu = sdfmarch::cpu::render::<f32>(&tape, &camera, &Lighting::default(), &settings).unwrap();
-    assert_agree("10 000 spheres in a chain", &gpu, &cpu, ROUNDING);
-    assert_counters_close("10 000 spheres in a chain", &gpu, &cpu);
+    let cpu = matches_cpu(&mut r, "10 000 spheres in a chain", &tape, &camera, &Lighting::default(), &settings);
     let evals = cpu.stats.node_evals_per_pixel.unwrap();
     assert!(evals < 3000.0, "{evals} instructions a pixel");
 }
@@ -218,10 +217,7 @@ fn each_stage_switches_as_on_the_cpu() {
         for stage in Stage::ALL {
             let s = RenderSettings { width: 64, height: 64, stages: Stages::ALL.without(stage), ..f.settings };
             let what = format!("{name} without {}", stage.name());
-            let gpu = gpu_frame(&mut r, &tape, &f.camera, &f.lighting, &s);
-            let cpu = sdfmarch::cpu::render::<f32>(&tape, &f.camera, &f.lighting, &s).unwrap();
-            assert_agree(&what, &gpu, &cpu, ROUNDING);
-            assert_counters_close(&what, &gpu, &cpu);
+            matches_cpu(&mut r, &what, &tape, &f.camera, &f.lighting, &s);
         }
     }
 }
